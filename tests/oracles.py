@@ -1,0 +1,66 @@
+"""Independent implementations used only as test oracles (robotics-toolbox-python, pinocchio)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from conebot.arm import Arm
+
+
+def rtb_robot(arm: Arm):  # type: ignore[no-untyped-def]
+    """The arm as a robotics-toolbox-python DHRobot (standard DH)."""
+    import roboticstoolbox as rtb
+
+    return rtb.DHRobot(
+        [
+            rtb.RevoluteDH(d=arm.d1, a=0.0, alpha=math.pi / 2),
+            rtb.RevoluteDH(a=arm.a2, offset=math.pi / 2),
+            rtb.RevoluteDH(a=arm.a3, offset=-math.pi / 2 - arm.gamma),
+            rtb.RevoluteDH(a=arm.a4),
+        ],
+        name="conebot",
+    )
+
+
+def pin_model(arm: Arm):  # type: ignore[no-untyped-def]
+    """The arm as a pinocchio model: four revolute-Z joints and a TCP frame.
+
+    Joint i rotates about z_{i-1}; its placement in the parent joint frame is
+    Tz(d_{i-1})·Tx(a_{i-1})·Rx(α_{i-1})·Rz(offset_i). The TCP frame sits at
+    Tz(d4)·Tx(a4)·Rx(α4) in joint 4.
+    """
+    import pinocchio as pin
+
+    rows = [  # (a, alpha, d, offset)
+        (0.0, math.pi / 2, arm.d1, 0.0),
+        (arm.a2, 0.0, 0.0, math.pi / 2),
+        (arm.a3, 0.0, 0.0, -math.pi / 2 - arm.gamma),
+        (arm.a4, 0.0, 0.0, 0.0),
+    ]
+
+    def after(a: float, alpha: float, d: float) -> np.ndarray:
+        M = np.eye(4)
+        M[2, 3] = d
+        Tx = np.eye(4)
+        Tx[0, 3] = a
+        Rx = np.eye(4)
+        Rx[1:3, 1:3] = [[math.cos(alpha), -math.sin(alpha)], [math.sin(alpha), math.cos(alpha)]]
+        return M @ Tx @ Rx
+
+    def rz(t: float) -> np.ndarray:
+        M = np.eye(4)
+        M[:2, :2] = [[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]]
+        return M
+
+    model = pin.Model()
+    parent = 0
+    prev = np.eye(4)
+    for i, (a, alpha, d, off) in enumerate(rows):
+        placement = pin.SE3(prev @ rz(off))
+        parent = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{i + 1}")
+        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Identity())
+        prev = after(a, alpha, d)
+    model.addFrame(pin.Frame("tcp", parent, 0, pin.SE3(prev), pin.FrameType.OP_FRAME))
+    return model
