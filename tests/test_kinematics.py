@@ -157,3 +157,14 @@ def test_bad_q_raises(arm: Arm, bad: object, match: str) -> None:
     for func in (fk, frames, jacobian, tcp_position):
         with pytest.raises(InputError, match=match):
             func(arm, bad)  # type: ignore[arg-type]
+
+
+def test_half_angle_sincos_is_accurate() -> None:
+    from conebot.kinematics import sincos
+
+    x = np.concatenate(
+        [np.linspace(-20, 20, 200001), [np.pi, -np.pi, np.pi / 2, 0.0, 1e-300, 3 * np.pi]]
+    )
+    c, s = sincos(x)
+    np.testing.assert_allclose(c, np.cos(x), rtol=0, atol=4e-16)
+    np.testing.assert_allclose(s, np.sin(x), rtol=0, atol=4e-16)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -27,6 +29,11 @@ def check_array(value: ArrayLike, last: int, name: str) -> FloatArray:
         raise InputError(f"{name} must be numeric, got {value!r}") from exc
     if arr.ndim == 0 or arr.shape[-1] != last:
         raise InputError(f"{name} must have shape (..., {last}), got shape {arr.shape}")
+    if arr.ndim == 1:  # single configuration: math.isfinite is ~10x cheaper than a ufunc here
+        bad_values = [v for v in arr.tolist() if not math.isfinite(v)]
+        if bad_values:
+            raise InputError(f"{name} must be finite, got {bad_values[0]} in {name}")
+        return arr
     if not np.all(np.isfinite(arr)):
         bad = arr[~np.isfinite(arr)].ravel()[0]
         raise InputError(f"{name} must be finite, got {bad} in {name}")

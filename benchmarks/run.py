@@ -1,0 +1,148 @@
+"""conebot benchmarks: ratios against named baselines measured in the same run.
+
+Usage:  python benchmarks/run.py [--quick] [--json FILE]
+
+Baselines: pinocchio (C++, called from Python) and robotics-toolbox-python's ETS (C++ core,
+``robot.ets()`` cached as its docs advise). Times are the best of several repeats.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
+
+import conebot  # noqa: E402
+from oracles import pin_model, rtb_robot  # noqa: E402
+
+
+def best(f: Callable[[], object], number: int, repeat: int = 5) -> float:
+    """Best-of-`repeat` mean seconds per call over `number` calls."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            f()
+        times.append((time.perf_counter() - t0) / number)
+    return min(times)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="fewer repetitions, N = 1e5 instead of 1e6")
+    ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    ap.add_argument("--only", choices=["kinematics", "ik", "planning"], help="run one group")
+    args = ap.parse_args()
+    rows: list[dict[str, object]] = []
+    groups = {"kinematics": bench_kinematics}
+    try:
+        from bench_ik import bench_ik  # type: ignore[import-not-found]
+
+        groups["ik"] = bench_ik
+    except ImportError:
+        pass
+    try:
+        from bench_planning import bench_planning  # type: ignore[import-not-found]
+
+        groups["planning"] = bench_planning
+    except ImportError:
+        pass
+    for name, fn in groups.items():
+        if args.only and name != args.only:
+            continue
+        rows += fn(args.quick)
+    print(f"\nmachine: {platform.processor() or platform.machine()}, python {platform.python_version()}, "
+          f"numpy {np.__version__}")
+    print(f"{'benchmark':46s} {'conebot':>12s} {'baseline':>12s} {'ratio':>8s}  baseline name")
+    for r in rows:
+        print(f"{r['name']:46s} {fmt(r['conebot_s'])} {fmt(r.get('baseline_s'))} "
+              f"{ratio(r):>8s}  {r.get('baseline', '')}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2))
+    return 0
+
+
+def fmt(t: object) -> str:
+    if t is None:
+        return f"{'-':>12s}"
+    t = float(t)  # type: ignore[arg-type]
+    if t < 1e-6:
+        return f"{t * 1e9:9.1f} ns"
+    if t < 1e-3:
+        return f"{t * 1e6:9.2f} µs"
+    return f"{t * 1e3:9.2f} ms"
+
+
+def ratio(r: dict[str, object]) -> str:
+    """baseline / conebot: > 1 means conebot is faster."""
+    if r.get("baseline_s") is None:
+        return "-"
+    return f"{float(r['baseline_s']) / float(r['conebot_s']):7.2f}x"  # type: ignore[arg-type]
+
+
+def bench_kinematics(quick: bool) -> list[dict[str, object]]:
+    import pinocchio as pin
+
+    arm = conebot.seed_arm()
+    model = pin_model(arm)
+    data = model.createData()
+    fid = model.getFrameId("tcp")
+    ets = rtb_robot(arm).ets()
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-math.pi, math.pi, 4)
+    n_call = 2000 if quick else 20000
+
+    def pin_fk() -> np.ndarray:
+        pin.framesForwardKinematics(model, data, q)
+        return data.oMf[fid].homogeneous
+
+    def pin_jac() -> np.ndarray:
+        return pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+
+    rows: list[dict[str, object]] = []
+    rows.append({"name": "FK per call", "conebot_s": best(lambda: conebot.fk(arm, q), n_call),
+                 "baseline_s": best(pin_fk, n_call), "baseline": "pinocchio framesForwardKinematics"})
+    rows.append({"name": "FK per call (vs rtb)", "conebot_s": rows[-1]["conebot_s"],
+                 "baseline_s": best(lambda: ets.fkine(q), n_call), "baseline": "rtb ets().fkine"})
+    rows.append({"name": "J per call", "conebot_s": best(lambda: conebot.jacobian(arm, q), n_call),
+                 "baseline_s": best(pin_jac, n_call), "baseline": "pinocchio computeFrameJacobian"})
+    rows.append({"name": "J per call (vs rtb)", "conebot_s": rows[-1]["conebot_s"],
+                 "baseline_s": best(lambda: ets.jacob0(q), n_call), "baseline": "rtb ets().jacob0"})
+
+    # Python-loop baselines: per-configuration cost does not depend on N; measure on 2000.
+    Qloop = rng.uniform(-math.pi, math.pi, (2000, 4))
+
+    def pin_loop_fk() -> None:
+        for qq in Qloop:
+            pin.framesForwardKinematics(model, data, qq)
+            data.oMf[fid].homogeneous  # noqa: B018
+
+    def pin_loop_j() -> None:
+        for qq in Qloop:
+            pin.computeFrameJacobian(model, data, qq, fid, pin.LOCAL_WORLD_ALIGNED)
+
+    pin_fk_per = best(pin_loop_fk, 1, 3) / len(Qloop)
+    pin_j_per = best(pin_loop_j, 1, 3) / len(Qloop)
+    for n in (1000, 100_000 if quick else 1_000_000):
+        Q = rng.uniform(-math.pi, math.pi, (n, 4))
+        reps = max(1, int(2e5 // n)) if n < 1e5 else 1
+        t_fk = best(lambda Q=Q: conebot.fk(arm, Q), reps, 3) / n
+        t_j = best(lambda Q=Q: conebot.jacobian(arm, Q), reps, 3) / n
+        rows.append({"name": f"FK batched N={n:.0e}, per config", "conebot_s": t_fk,
+                     "baseline_s": pin_fk_per, "baseline": "pinocchio, Python loop"})
+        rows.append({"name": f"J batched N={n:.0e}, per config", "conebot_s": t_j,
+                     "baseline_s": pin_j_per, "baseline": "pinocchio, Python loop"})
+    return rows
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
