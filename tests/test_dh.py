@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from conebot import ConfigError, DHChain, DHRow, chain_fk, chain_jacobian, paper_results_chain
+from conebot import ConfigError, DHChain, DHRow, chain_fk, chain_jacobian
+from conebot.paper import paper_results_chain
 
 # Printed in the paper's Results section (6×4, 4 decimals) and its singular values
 PAPER_J = np.array(

@@ -168,3 +168,14 @@ def test_half_angle_sincos_is_accurate() -> None:
     c, s = sincos(x)
     np.testing.assert_allclose(c, np.cos(x), rtol=0, atol=4e-16)
     np.testing.assert_allclose(s, np.sin(x), rtol=0, atol=4e-16)
+
+
+def test_wrap_angle_range_and_equivalence(rng: np.random.Generator) -> None:
+    from conebot import wrap_angle
+
+    x = np.concatenate([rng.uniform(-50, 50, 100000), [np.pi, -np.pi, 3 * np.pi, 0.0, -1e-300]])
+    w = wrap_angle(x)
+    assert np.all((w > -np.pi) & (w <= np.pi))
+    np.testing.assert_allclose(np.cos(w), np.cos(x), atol=1e-13)
+    np.testing.assert_allclose(np.sin(w), np.sin(x), atol=1e-13)
+    assert wrap_angle(-np.pi) == np.pi and wrap_angle(np.pi) == np.pi

@@ -10,7 +10,7 @@ Public API (SI units: m, s, rad)::
 """
 
 from conebot.arm import Arm, JointLimits, dh_chain, load_arm, seed_arm
-from conebot.dh import DHChain, DHRow, chain_fk, chain_frames, chain_jacobian, paper_results_chain
+from conebot.dh import DHChain, DHRow, chain_fk, chain_frames, chain_jacobian
 from conebot.errors import (
     ConebotError,
     ConfigError,
@@ -19,6 +19,16 @@ from conebot.errors import (
     JointLimitError,
     OrderError,
     UnreachableError,
+)
+from conebot.ik import (
+    BRANCHES,
+    IkBatch,
+    IkSolution,
+    ik,
+    ik_batch,
+    ik_numeric,
+    ik_numeric_batch,
+    workspace_excess,
 )
 from conebot.kinematics import (
     fk,
@@ -31,6 +41,7 @@ from conebot.kinematics import (
     tcp_position,
     wrap_angle,
 )
+from conebot.paper import paper_results_chain
 from conebot.singularity import (
     SingularityReport,
     singular_distances,
@@ -42,11 +53,14 @@ from conebot.singularity import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "BRANCHES",
     "Arm",
     "ConebotError",
     "ConfigError",
     "DHChain",
     "DHRow",
+    "IkBatch",
+    "IkSolution",
     "InfeasibleError",
     "InputError",
     "JointLimitError",
@@ -60,6 +74,10 @@ __all__ = [
     "dh_chain",
     "fk",
     "frames",
+    "ik",
+    "ik_batch",
+    "ik_numeric",
+    "ik_numeric_batch",
     "jacobian",
     "level_configuration",
     "level_q4",
@@ -73,5 +91,6 @@ __all__ = [
     "task_det_closed_form",
     "task_jacobian",
     "tcp_position",
+    "workspace_excess",
     "wrap_angle",
 ]

@@ -16,9 +16,10 @@ from typing import Any, NoReturn
 import numpy as np
 
 from conebot.arm import Arm, load_arm, seed_arm
-from conebot.dh import chain_jacobian, paper_results_chain
+from conebot.dh import chain_jacobian
 from conebot.errors import ConebotError, ConfigError, InputError
 from conebot.kinematics import fk, frames, jacobian
+from conebot.paper import paper_results_chain
 from conebot.singularity import singularity_report
 
 EXIT_OK, EXIT_UNMET, EXIT_USAGE = 0, 1, 2

@@ -2,8 +2,8 @@
 
 Convention (Spong): ``A_i = Rz(theta_i) · Tz(d_i) · Tx(a_i) · Rx(alpha_i)``. For a
 revolute row the joint variable adds to ``theta``; for a prismatic row it adds to ``d``.
-The conebot arm is one instance (:func:`conebot.arm.dh_chain`); so is the paper's mistaken
-planar table (:func:`paper_results_chain`).
+The conebot arm is one instance (:func:`conebot.arm.dh_chain`); so are the paper's mistaken
+tables (:mod:`conebot.paper`).
 """
 
 from __future__ import annotations
@@ -95,9 +95,9 @@ def chain_frames(chain: DHChain, q: ArrayLike) -> FloatArray:
         Poses of shape (..., n + 1, 4, 4); index 0 is the identity (base frame).
 
     Example:
-        >>> chain = paper_results_chain()
-        >>> chain_frames(chain, np.zeros(4)).shape
-        (5, 4, 4)
+        >>> chain = DHChain((DHRow(a=1.0, alpha=0.0, d=0.0, theta=0.0),))
+        >>> chain_frames(chain, [0.5]).shape
+        (2, 4, 4)
     """
     qa = check_array(q, chain.n, "q")
     A = _dh_transforms(chain, qa)
@@ -127,22 +127,3 @@ def chain_jacobian(chain: DHChain, q: ArrayLike) -> FloatArray:
     lin = np.where(prismatic, z, np.cross(z, on - o))
     ang = np.where(prismatic, 0.0, z)
     return np.concatenate([lin, ang], axis=-1).swapaxes(-1, -2)
-
-
-def paper_results_chain() -> DHChain:
-    """The planar table behind the paper's Results-section "always singular" Jacobian.
-
-    The paper evaluates its Jacobian on rows (θ, d, a, α) = (θ1, 1, 0, 0), (θ2, 0, 1, 0),
-    (θ3 − 90° − γ, 0, 1, 0), (θ4, 0, 1, 0) with γ = 90°: α1 = 0 (not 90°) and no +90° on θ2.
-    Every axis is parallel, so the arm is planar and its 6×4 Jacobian always has rank ≤ 3.
-    Evaluate at q = (45°, 45°, 32°, 81°) to reproduce the printed matrix.
-    """
-    gamma = np.pi / 2
-    return DHChain(
-        (
-            DHRow(a=0.0, alpha=0.0, d=1.0, theta=0.0),
-            DHRow(a=1.0, alpha=0.0, d=0.0, theta=0.0),
-            DHRow(a=1.0, alpha=0.0, d=0.0, theta=-np.pi / 2 - gamma),
-            DHRow(a=1.0, alpha=0.0, d=0.0, theta=0.0),
-        )
-    )

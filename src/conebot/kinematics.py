@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray, check_array
 from conebot.arm import Arm
 
+TWO_PI = 2.0 * np.pi
 CHUNK = 8192
 """Batch size processed at once by the batched kernels (keeps temporaries in cache)."""
 
@@ -54,8 +55,8 @@ def link4_pitch(arm: Arm, q: ArrayLike) -> FloatArray:
 def wrap_angle(x: ArrayLike) -> FloatArray:
     """Wrap angles to (−π, π]."""
     xa = np.asarray(x, dtype=np.float64)
-    w = np.mod(xa + np.pi, 2 * np.pi) - np.pi
-    return np.where(w == -np.pi, np.pi, w)
+    w = xa - TWO_PI * np.rint(xa / TWO_PI)  # rint is SIMD; np.mod is ~5x slower
+    return np.where(w <= -np.pi, w + TWO_PI, w)
 
 
 def sincos(x: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -2,7 +2,7 @@
 
 The paper concluded that the arm is "always singular" from a Jacobian evaluated on a
 *different*, planar DH table (α1 = 0, no +90° on θ2, γ = 90°; see
-:func:`conebot.dh.paper_results_chain`). With the real table:
+:func:`conebot.paper.paper_results_chain`). With the real table:
 
 * the 6×4 geometric Jacobian has rank 4 everywhere except where links 2 and 3 are collinear
   (elbow stretched or folded);
