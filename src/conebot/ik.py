@@ -425,8 +425,8 @@ def ik_numeric(
 
     ``method="lm"`` (default): Levenberg–Marquardt on the square 4-D task (position and link-4
     pitch) with Sugihara's damping ``λ = ½·eᵀW_E·e + bias`` (W_E = 0.2·I); each iterate is
-    wrapped and clipped to the joint limits; converged when ``‖p − fk(q)‖ ≤ tol`` [m] **and** ``|pitch| ≤ tol`` [rad]
-    — a tolerance on the error itself, not on ½‖e‖².
+    wrapped and clipped to the joint limits; converged when ``‖p − fk(q)‖ ≤ tol`` [m]
+    **and** ``|pitch| ≤ tol`` [rad] — a tolerance on the error itself, not on ½‖e‖².
 
     ``method="paper"``: the paper's method reproduced faithfully: position-only Newton steps
     with the pseudo-inverse of the 3×4 linear Jacobian, its 0.1 m threshold and its stall
