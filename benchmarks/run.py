@@ -21,8 +21,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
 
-import conebot  # noqa: E402
-from oracles import pin_model, rtb_robot  # noqa: E402
+from oracles import pin_model, rtb_robot
+
+import conebot
 
 
 def best(f: Callable[[], object], number: int, repeat: int = 5) -> float:
@@ -37,8 +38,12 @@ def best(f: Callable[[], object], number: int, repeat: int = 5) -> float:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="fewer repetitions, N = 1e5 instead of 1e6")
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--quick", action="store_true", help="fewer repetitions, N = 1e5 instead of 1e6"
+    )
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     ap.add_argument("--only", choices=["kinematics", "ik", "planning"], help="run one group")
     args = ap.parse_args()
@@ -60,12 +65,16 @@ def main() -> int:
         if args.only and name != args.only:
             continue
         rows += fn(args.quick)
-    print(f"\nmachine: {platform.processor() or platform.machine()}, python {platform.python_version()}, "
-          f"numpy {np.__version__}")
+    print(
+        f"\nmachine: {platform.machine()}, python {platform.python_version()}, "
+        f"numpy {np.__version__}"
+    )
     print(f"{'benchmark':46s} {'conebot':>12s} {'baseline':>12s} {'ratio':>8s}  baseline name")
     for r in rows:
-        print(f"{r['name']:46s} {fmt(r['conebot_s'])} {fmt(r.get('baseline_s'))} "
-              f"{ratio(r):>8s}  {r.get('baseline', '')}")
+        print(
+            f"{r['name']:46s} {fmt(r['conebot_s'])} {fmt(r.get('baseline_s'))} "
+            f"{ratio(r):>8s}  {r.get('baseline', '')}"
+        )
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
     return 0
@@ -109,14 +118,38 @@ def bench_kinematics(quick: bool) -> list[dict[str, object]]:
         return pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
 
     rows: list[dict[str, object]] = []
-    rows.append({"name": "FK per call", "conebot_s": best(lambda: conebot.fk(arm, q), n_call),
-                 "baseline_s": best(pin_fk, n_call), "baseline": "pinocchio framesForwardKinematics"})
-    rows.append({"name": "FK per call (vs rtb)", "conebot_s": rows[-1]["conebot_s"],
-                 "baseline_s": best(lambda: ets.fkine(q), n_call), "baseline": "rtb ets().fkine"})
-    rows.append({"name": "J per call", "conebot_s": best(lambda: conebot.jacobian(arm, q), n_call),
-                 "baseline_s": best(pin_jac, n_call), "baseline": "pinocchio computeFrameJacobian"})
-    rows.append({"name": "J per call (vs rtb)", "conebot_s": rows[-1]["conebot_s"],
-                 "baseline_s": best(lambda: ets.jacob0(q), n_call), "baseline": "rtb ets().jacob0"})
+    rows.append(
+        {
+            "name": "FK per call",
+            "conebot_s": best(lambda: conebot.fk(arm, q), n_call),
+            "baseline_s": best(pin_fk, n_call),
+            "baseline": "pinocchio framesForwardKinematics",
+        }
+    )
+    rows.append(
+        {
+            "name": "FK per call (vs rtb)",
+            "conebot_s": rows[-1]["conebot_s"],
+            "baseline_s": best(lambda: ets.fkine(q), n_call),
+            "baseline": "rtb ets().fkine",
+        }
+    )
+    rows.append(
+        {
+            "name": "J per call",
+            "conebot_s": best(lambda: conebot.jacobian(arm, q), n_call),
+            "baseline_s": best(pin_jac, n_call),
+            "baseline": "pinocchio computeFrameJacobian",
+        }
+    )
+    rows.append(
+        {
+            "name": "J per call (vs rtb)",
+            "conebot_s": rows[-1]["conebot_s"],
+            "baseline_s": best(lambda: ets.jacob0(q), n_call),
+            "baseline": "rtb ets().jacob0",
+        }
+    )
 
     # Python-loop baselines: per-configuration cost does not depend on N; measure on 2000.
     Qloop = rng.uniform(-math.pi, math.pi, (2000, 4))
@@ -137,10 +170,22 @@ def bench_kinematics(quick: bool) -> list[dict[str, object]]:
         reps = max(1, int(2e5 // n)) if n < 1e5 else 1
         t_fk = best(lambda Q=Q: conebot.fk(arm, Q), reps, 3) / n
         t_j = best(lambda Q=Q: conebot.jacobian(arm, Q), reps, 3) / n
-        rows.append({"name": f"FK batched N={n:.0e}, per config", "conebot_s": t_fk,
-                     "baseline_s": pin_fk_per, "baseline": "pinocchio, Python loop"})
-        rows.append({"name": f"J batched N={n:.0e}, per config", "conebot_s": t_j,
-                     "baseline_s": pin_j_per, "baseline": "pinocchio, Python loop"})
+        rows.append(
+            {
+                "name": f"FK batched N={n:.0e}, per config",
+                "conebot_s": t_fk,
+                "baseline_s": pin_fk_per,
+                "baseline": "pinocchio, Python loop",
+            }
+        )
+        rows.append(
+            {
+                "name": f"J batched N={n:.0e}, per config",
+                "conebot_s": t_j,
+                "baseline_s": pin_j_per,
+                "baseline": "pinocchio, Python loop",
+            }
+        )
     return rows
 
 

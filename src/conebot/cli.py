@@ -7,6 +7,7 @@ infeasible order); 2 a usage error (bad flag, bad number, invalid arm or cell fi
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -18,8 +19,9 @@ import numpy as np
 from conebot.arm import Arm, load_arm, seed_arm
 from conebot.dh import chain_jacobian
 from conebot.errors import ConebotError, ConfigError, InputError
+from conebot.ik import IkSolution, ik, ik_numeric, workspace_excess
 from conebot.kinematics import fk, frames, jacobian
-from conebot.paper import paper_results_chain
+from conebot.paper import PAPER_TARGET, paper_results_chain, reproduce_paper_numeric_ik
 from conebot.singularity import singularity_report
 
 EXIT_OK, EXIT_UNMET, EXIT_USAGE = 0, 1, 2
@@ -169,6 +171,113 @@ def cmd_singularity(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _solution_json(sol: IkSolution) -> dict[str, Any]:
+    return {
+        "q": [float(v) for v in sol.q],
+        "branch": sol.branch,
+        "within_limits": sol.within_limits,
+        "position_error_m": sol.position_error_m,
+        "pitch_error_rad": sol.pitch_error_rad,
+        "converged": sol.converged,
+        "iterations": sol.iterations,
+        "time_s": sol.time_s,
+        "note": sol.note,
+    }
+
+
+def cmd_ik(args: argparse.Namespace) -> int:
+    arm = _arm_from(args)
+    p = np.array([_parse_float(v, f"X Y Z value {i + 1}") for i, v in enumerate(args.p)])
+    if len(p) != 3:
+        raise UsageError(f"X Y Z: expected 3 coordinates in metres, got {len(p)}: {args.p}")
+    q0 = parse_joints(args.q0, args.deg, flag="--q0") if args.q0 is not None else np.zeros(4)
+    if args.method == "closed-form":
+        sols = ik(arm, p, q_ref=q0 if args.q0 is not None else None)
+    else:
+        sols = (ik_numeric(arm, p, q0, method="lm" if args.method == "lm" else "paper"),)
+    unit, conv = ("deg", np.degrees) if args.deg else ("rad", lambda v: v)
+    lines = [
+        f"arm: {arm.name}   target p = ({p[0]:g}, {p[1]:g}, {p[2]:g}) m   method: {args.method}"
+    ]
+    lines.append(
+        f"{'branch':18s} {'q1':>10s} {'q2':>10s} {'q3':>10s} {'q4':>10s}  [{unit}]  "
+        f"{'limits':6s} {'pos err [m]':>12s} {'pitch [rad]':>12s} {'iter':>5s} {'time':>9s}"
+    )
+    for s in sols:
+        qs = " ".join(f"{v:10.6f}" for v in conv(s.q))
+        lines.append(
+            f"{s.branch:18s} {qs}  {'':5s}  {'ok' if s.within_limits else 'OUT':6s} "
+            f"{s.position_error_m:12.3e} {s.pitch_error_rad:12.3e} {s.iterations:5d} "
+            f"{s.time_s * 1e6:7.1f}µs"
+        )
+        if s.note:
+            lines.append(f"  note: {s.note}")
+    if args.method == "paper" and np.allclose(p, PAPER_TARGET) and not np.any(q0):
+        run = reproduce_paper_numeric_ik()
+        lines.append(
+            f"  the paper printed best error {run.best_error_m:.4f} m at q = "
+            f"{np.array2string(run.q_loop, precision=4)} and, after its q4 overwrite, TCP "
+            f"{np.array2string(run.tcp_final_paper_model, precision=4)}: conebot reproduces "
+            "that run exactly on the paper's own models (FK with α1 read as 1.5708°, a planar "
+            "Jacobian; see conebot.paper)"
+        )
+    _emit(
+        args,
+        {"method": args.method, "solutions": [_solution_json(s) for s in sols]},
+        "\n".join(lines),
+    )
+    failed = [s for s in sols if not s.converged]
+    if failed:
+        excess = float(workspace_excess(arm, p))
+        where = (
+            f"; the target lies {excess:.6g} m outside the workspace"
+            if excess > 0
+            else "; the target is reachable (try the closed form or another --q0)"
+        )
+        sys.stderr.write(
+            f"conebot ik: {args.method} did not converge: residual "
+            f"{failed[0].position_error_m:.6g} m{where}\n"
+        )
+        return EXIT_UNMET
+    return EXIT_OK
+
+
+def cmd_ik_compare(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from conebot.ik_compare import compare_ik
+
+    if args.n < 1:
+        raise UsageError(f"--n must be ≥ 1, got {args.n}")
+    arm = _arm_from(args)
+
+    def progress(it: Any, total: int, desc: str) -> Any:
+        return tqdm(it, total=total, desc=desc, file=sys.stderr, disable=None, leave=False)
+
+    rows = compare_ik(arm, n=args.n, seed=args.seed, progress=progress)
+    lines = [
+        f"arm: {arm.name}   {args.n} reachable and {args.n} unreachable random targets, seed "
+        f"{args.seed}; success = FK error ≤ 1e-10 m and ≤ 1e-10 rad",
+        f"{'method':20s} {'targets':>7s} {'success':>8s} {'max err [m]':>12s} "
+        f"{'median err':>11s} {'median time':>12s} {'iter med/max':>13s} {'rejects':>8s}",
+    ]
+    for r in rows:
+        lines.append(
+            f"{r.method:20s} {r.targets:7d} {r.success_rate:8.2%} {r.max_error_m:12.3e} "
+            f"{r.median_error_m:11.3e} {r.median_time_s * 1e6:10.2f}µs "
+            f"{r.median_iterations:6.0f}/{r.max_iterations:<6d} {r.rejection_rate:8.2%}"
+        )
+    lines.append("rejects: unreachable targets correctly not reported as solved")
+    payload = {
+        "arm": arm.name,
+        "n": args.n,
+        "seed": args.seed,
+        "methods": [dataclasses.asdict(r) for r in rows],
+    }
+    _emit(args, payload, "\n".join(lines))
+    return EXIT_OK
+
+
 def cmd_symbolic(args: argparse.Namespace) -> int:
     from conebot.symbolic import derive  # sympy is slow to import; only load when asked
 
@@ -209,7 +318,9 @@ def build_parser() -> argparse.ArgumentParser:
             "  conebot jacobian 10 20 30 15 --deg\n"
             "  conebot singularity 0 0 135 0 --deg   elbow stretched (γ = 45°)\n"
             "  conebot singularity 45 45 32 81 --deg --paper-table   the paper's planar table\n"
-            "  conebot symbolic --jacobian --latex"
+            "  conebot symbolic --jacobian --latex\n"
+            "  conebot ik 0.5 0.2 1.3                 all four level-cone IK branches\n"
+            "  conebot ik-compare --n 1000"
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -249,6 +360,44 @@ def build_parser() -> argparse.ArgumentParser:
         help="evaluate on the paper's mistaken planar table instead of the arm",
     )
     p.set_defaults(func=cmd_singularity)
+
+    p = sub.add_parser(
+        "ik",
+        help="inverse kinematics of the level cone: every branch, FK-verified",
+        description=(
+            "Put the TCP at X Y Z [m] with link 4 level. closed-form (default) returns every "
+            "branch (front/back × elbow up/down); lm is Levenberg-Marquardt from --q0; paper "
+            "is the paper's method, which fails (its errors are shown honestly). Exit 1 when "
+            "the target is unreachable or the solver did not converge."
+        ),
+        epilog="examples:\n  conebot ik 0.5 0.2 1.3\n  conebot ik 0.6 0.6 0.6 --method paper\n"
+        "  conebot ik 1.2 0.3 1.1 --method lm --q0 10 20 30 0 --deg --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("p", nargs="*", metavar="X Y Z", help="target TCP position [m]")
+    p.add_argument("--method", choices=["closed-form", "lm", "paper"], default="closed-form")
+    p.add_argument(
+        "--q0",
+        nargs="*",
+        metavar="Q",
+        help="initial guess (lm, paper) or reference for sorting (closed-form)",
+    )
+    p.add_argument("--deg", action="store_true", help="--q0 and printed angles in degrees")
+    p.add_argument("--json", action="store_true", help="print JSON (angles always in rad)")
+    p.add_argument("--arm", metavar="FILE", help="arm TOML file (default: the paper's arm)")
+    p.set_defaults(func=cmd_ik)
+
+    p = sub.add_parser(
+        "ik-compare",
+        help="compare closed-form, LM and the paper's IK on random targets",
+        description="Success rate, errors, time and iterations per IK method, and the rate "
+        "of correct rejection of unreachable targets.",
+    )
+    p.add_argument("--n", type=int, default=10_000, help="targets of each kind (default 10000)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--arm", metavar="FILE", help="arm TOML file (default: the paper's arm)")
+    p.set_defaults(func=cmd_ik_compare)
 
     p = sub.add_parser(
         "symbolic",

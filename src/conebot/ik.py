@@ -25,7 +25,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray, check_array
 from conebot.arm import Arm
 from conebot.errors import InputError, UnreachableError
-from conebot.kinematics import _planar, jacobian, tcp_position, wrap_angle
+from conebot.kinematics import CHUNK, _planar, jacobian, tcp_position, wrap_angle
 
 BRANCHES: tuple[str, ...] = (
     "front-elbow-up",
@@ -43,6 +43,8 @@ BRANCHES: tuple[str, ...] = (
 )
 """Closed-form branch names, in the order of :func:`ik_batch`'s second axis."""
 
+HALF_PI = 0.5 * math.pi
+TWO_PI = 2.0 * math.pi
 REACH_TOL_M = 1e-12
 """A wrist this close [m] outside the annulus is treated as on its boundary (round-off)."""
 BASE_AXIS_TOL_M = 1e-12
@@ -66,8 +68,7 @@ PAPER_MAX_ITERATIONS = 10_000
 Method = Literal["lm", "paper"]
 
 
-@dataclass(frozen=True, slots=True)
-class IkSolution:
+class IkSolution(NamedTuple):
     """One IK solution, verified by forward kinematics.
 
     Attributes:
@@ -103,10 +104,11 @@ def _fk_point(arm: Arm, q1: float, q2: float, q3: float, q4: float) -> tuple[flo
 
 
 def _wrap(x: float) -> float:
-    w = math.fmod(x + math.pi, 2 * math.pi)
-    w = w + 2 * math.pi if w < 0 else w
-    w -= math.pi
-    return math.pi if w == -math.pi else w
+    """Wrap one angle to (−π, π] (fast path for the common in-range case)."""
+    if -math.pi < x <= math.pi:
+        return x
+    w = x - TWO_PI * round(x / TWO_PI)
+    return w + TWO_PI if w <= -math.pi else w
 
 
 def workspace_excess(arm: Arm, p: ArrayLike) -> FloatArray:
@@ -191,60 +193,59 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
     else:
         q1 = math.atan2(y, x)
     v = z - arm.d1
-    sols: list[IkSolution] = []
-    lim = arm.limits
+    raw: list[tuple[str, float, float, float, float]] = []
     for side, base, rho in (("front", q1, R), ("back", q1 + math.pi, -R)):
         u = rho - arm.a4
-        D = math.hypot(u, v)
-        emag = _elbow(arm, D)
+        emag = _elbow(arm, math.hypot(u, v))
         if emag is None:
             continue
+        at = math.atan2(v, u)
         for elbow in ("up", "down"):
             # e < 0 puts the elbow above the shoulder-wrist line when the wrist is in front
             # of joint 2 (u ≥ 0); behind it the sign flips.
             e = -emag if (elbow == "up") == (u >= 0) else emag
-            phi2 = math.atan2(v, u) - math.atan2(
-                arm.a3 * math.sin(e), arm.a2 + arm.a3 * math.cos(e)
-            )
-            q2 = phi2 - math.pi / 2
-            q3 = e + math.pi / 2 + arm.gamma
-            q4 = arm.gamma - q2 - q3
-            q = [_wrap(base), _wrap(q2), _wrap(q3), _wrap(q4)]
-            fx, fy, fz, pitch = _fk_point(arm, *q)
-            within = all(
-                lo <= qi <= hi
-                for qi, lo, hi in zip(q, lim.position_min, lim.position_max, strict=True)
-            )
-            qa = np.array(q)
-            qa.flags.writeable = False
-            sols.append(
-                IkSolution(
-                    q=qa,
-                    branch=f"{side}-elbow-{elbow}",
-                    within_limits=within,
-                    position_error_m=math.sqrt((fx - x) ** 2 + (fy - y) ** 2 + (fz - z) ** 2),
-                    pitch_error_rad=abs(_wrap(pitch)),
-                    note=note,
-                )
-            )
-    if not sols:
+            q2 = at - math.atan2(arm.a3 * math.sin(e), arm.a2 + arm.a3 * math.cos(e)) - HALF_PI
+            q3 = e + HALF_PI + arm.gamma
+            raw.append(
+                (f"{side}-elbow-{elbow}", _wrap(base), _wrap(q2), _wrap(q3),
+                 _wrap(arm.gamma - q2 - q3))
+            )  # fmt: skip
+    if not raw:
         excess = float(workspace_excess(arm, pa))
         raise UnreachableError(
             f"target p = ({x:.6g}, {y:.6g}, {z:.6g}) m is outside the level-cone workspace of arm "
             f"'{arm.name}' by {excess:.6g} m (wrist must lie between {abs(arm.a2 - arm.a3):.6g} "
             f"and {arm.a2 + arm.a3:.6g} m from joint 2)"
         )
+    Q = np.array([r[1:] for r in raw])
+    Q.flags.writeable = False
+    lim = arm.limits
+    within = [
+        all(
+            lo <= qi <= hi
+            for qi, lo, hi in zip(r[1:], lim.position_min, lim.position_max, strict=True)
+        )
+        for r in raw
+    ]
+    checks = [_fk_point(arm, *r[1:]) for r in raw]
+    dt = time.perf_counter() - t0
+    sols = [
+        IkSolution(
+            Q[k],
+            raw[k][0],
+            within[k],
+            math.sqrt((fx - x) ** 2 + (fy - y) ** 2 + (fz - z) ** 2),
+            abs(_wrap(pitch)),
+            True,
+            0,
+            dt,
+            note,
+        )
+        for k, (fx, fy, fz, pitch) in enumerate(checks)
+    ]
     if ref is not None:
         sols.sort(key=lambda s: float(np.linalg.norm(wrap_angle(s.q - ref))))
-    dt = time.perf_counter() - t0
-    return tuple(_with_time(s, dt) for s in sols)
-
-
-def _with_time(s: IkSolution, dt: float) -> IkSolution:
-    return IkSolution(
-        s.q, s.branch, s.within_limits, s.position_error_m, s.pitch_error_rad, s.converged,
-        s.iterations, dt, s.note,
-    )  # fmt: skip
+    return tuple(sols)
 
 
 @dataclass(frozen=True, slots=True)
@@ -267,6 +268,59 @@ class IkBatch:
     pitch_error_rad: FloatArray
 
 
+def _ik_batch_into(
+    arm: Arm, P: FloatArray, Q: FloatArray, valid: np.ndarray, within: np.ndarray
+) -> None:
+    """Closed form for a chunk: fills Q (n, 4, 4), valid (n, 4) and within (n, 4).
+
+    No sin/cos (numpy's float64 sin/cos are not vectorised): with so = √((a2+a3)² − D²) and
+    si = √(D² − (a2−a3)²), the elbow is |e| = 2·atan2(so, si), and cos|e|, sin|e| follow
+    rationally from the half-angle tangent so/si. ``hypot`` is avoided for the same reason.
+    """
+    x, y, z = P[:, 0], P[:, 1], P[:, 2]
+    R = np.sqrt(x * x + y * y)
+    q1 = np.where(R > BASE_AXIS_TOL_M, np.arctan2(y, x), 0.0)
+    v = z - arm.d1
+    a2, a3, g = arm.a2, arm.a3, arm.gamma
+    lo, hi = abs(a2 - a3), a2 + a3
+    qmin, qmax = arm.limits.position_min, arm.limits.position_max
+    buf = np.empty((4, 4, P.shape[0]))  # branch, joint, target: contiguous rows
+
+    def in_limits(values: FloatArray, j: int) -> np.ndarray:
+        return (values >= qmin[j]) & (values <= qmax[j])
+
+    for k, (base, rho) in enumerate(((q1, R), (q1 + np.pi, -R))):
+        u = rho - arm.a4
+        D2 = u * u + v * v
+        D = np.sqrt(D2)
+        ok = (D - hi <= REACH_TOL_M) & (lo - D <= REACH_TOL_M)
+        so2 = np.maximum((hi - D) * (hi + D), 0.0)
+        si2 = np.maximum((D - lo) * (D + lo), 0.0)
+        so, si = np.sqrt(so2), np.sqrt(si2)
+        s2 = so2 + si2  # = 4·a2·a3 (exactly, up to round-off), never 0 for a2, a3 > 0
+        emag = 2.0 * np.arctan2(so, si)
+        cos_e = (si2 - so2) / s2
+        sin_e = 2.0 * so * si / s2
+        beta = np.arctan2(a3 * sin_e, a2 + a3 * cos_e)  # for |e|; negate for −|e|
+        at = np.arctan2(v, u) - HALF_PI
+        base_w = wrap_angle(base)
+        ok_base = ok & in_limits(base_w, 0)
+        front = u >= 0
+        for j, up in enumerate((True, False)):
+            sign = np.where(front == up, -1.0, 1.0)  # e = sign·|e|
+            q2 = at - sign * beta
+            q3 = sign * emag + (HALF_PI + g)
+            col = 2 * k + j
+            b = buf[col]
+            b[0] = base_w
+            b[1] = wrap_angle(q2)
+            b[2] = wrap_angle(q3)
+            b[3] = wrap_angle(g - q2 - q3)
+            valid[:, col] = ok
+            within[:, col] = ok_base & in_limits(b[1], 1) & in_limits(b[2], 2) & in_limits(b[3], 3)
+    Q[:] = buf.transpose(2, 0, 1)
+
+
 def ik_batch(arm: Arm, P: ArrayLike, *, verify: bool = True) -> IkBatch:
     """Vectorised closed-form IK for targets P of shape (N, 3) [m].
 
@@ -282,38 +336,14 @@ def ik_batch(arm: Arm, P: ArrayLike, *, verify: bool = True) -> IkBatch:
     if Pa.ndim != 2:
         raise InputError(f"P must have shape (N, 3), got {Pa.shape}")
     n = Pa.shape[0]
-    x, y, z = Pa[:, 0], Pa[:, 1], Pa[:, 2]
-    R = np.hypot(x, y)
-    q1 = np.where(R > BASE_AXIS_TOL_M, np.arctan2(y, x), 0.0)
-    v = z - arm.d1
-    a2, a3 = arm.a2, arm.a3
-    lo, hi = abs(a2 - a3), a2 + a3
-    Q = np.full((n, 4, 4), np.nan)
-    valid = np.zeros((n, 4), dtype=bool)
-    for k, (base, rho) in enumerate(((q1, R), (q1 + np.pi, -R))):
-        u = rho - arm.a4
-        D = np.hypot(u, v)
-        outer = (hi - D) * (hi + D)
-        inner = (D - lo) * (D + lo)
-        ok = (D - hi <= REACH_TOL_M) & (lo - D <= REACH_TOL_M)
-        outer = np.maximum(outer, 0.0)
-        inner = np.maximum(inner, 0.0)
-        both0 = (outer == 0.0) & (inner == 0.0)
-        emag = np.where(both0, np.pi, 2.0 * np.arctan2(np.sqrt(outer), np.sqrt(inner)))
-        base_w = wrap_angle(base)
-        for j, up in enumerate((True, False)):
-            e = np.where(up == (u >= 0), -emag, emag)
-            phi2 = np.arctan2(v, u) - np.arctan2(a3 * np.sin(e), a2 + a3 * np.cos(e))
-            q2 = phi2 - np.pi / 2
-            q3 = e + np.pi / 2 + arm.gamma
-            col = 2 * k + j
-            Q[:, col, 0] = base_w
-            Q[:, col, 1] = wrap_angle(q2)
-            Q[:, col, 2] = wrap_angle(q3)
-            Q[:, col, 3] = wrap_angle(arm.gamma - q2 - q3)
-            valid[:, col] = ok
-    Q[~valid] = np.nan
-    within = valid & arm.limits.within(np.nan_to_num(Q), 0.0)
+    Q = np.empty((n, 4, 4))
+    valid = np.empty((n, 4), dtype=bool)
+    within = np.empty((n, 4), dtype=bool)
+    for start in range(0, n, CHUNK):
+        stop = min(start + CHUNK, n)
+        _ik_batch_into(arm, Pa[start:stop], Q[start:stop], valid[start:stop], within[start:stop])
+    if not valid.all():
+        Q[~valid] = np.nan
     if verify:
         qv = np.nan_to_num(Q)
         pos = tcp_position(arm, qv)
@@ -462,8 +492,10 @@ def ik_numeric(
         if not (math.isfinite(tol) and tol > 0):
             raise InputError(f"tol must be finite and > 0, got {tol}")
         t0 = time.perf_counter()
-        Q, it = _lm(arm, pa[None, :], qa[None, :], tol, max_iterations, max_searches, seed)
-        return _solution(arm, Q[0], pa, "lm", tol, int(it[0]), time.perf_counter() - t0)
+        q_lm, it_lm = _lm_single(
+            arm, tuple(pa.tolist()), qa.tolist(), tol, max_iterations, max_searches, seed
+        )  # type: ignore[arg-type]
+        return _solution(arm, np.array(q_lm), pa, "lm", tol, it_lm, time.perf_counter() - t0)
     if method == "paper":
         t0 = time.perf_counter()
         q_paper, it_paper = _paper(arm, pa, qa)
@@ -482,17 +514,21 @@ def _solution(
     dt: float,
     wrap: bool = True,
 ) -> IkSolution:
-    qw = np.asarray(wrap_angle(q) if wrap else q, dtype=np.float64)
-    e = _task_residual(arm, qw, p)
-    perr = float(np.linalg.norm(e[:3]))
-    pitch = float(abs(e[3]))
+    """Package a numerical result, verified by (scalar) forward kinematics."""
+    qs = [_wrap(v) for v in q.tolist()] if wrap else q.tolist()
+    x, y, z = p.tolist()
+    fx, fy, fz, pitch_raw = _fk_point(arm, *qs)
+    perr = math.sqrt((fx - x) ** 2 + (fy - y) ** 2 + (fz - z) ** 2)
+    pitch = abs(_wrap(pitch_raw))
+    lim = arm.limits
+    within = all(
+        lo <= v <= hi for v, lo, hi in zip(qs, lim.position_min, lim.position_max, strict=True)
+    )
+    qw = np.array(qs)
     qw.flags.writeable = False
     conv = perr <= tol and pitch <= tol
     note = "" if conv else f"did not converge: residual {perr:.3g} m, pitch {pitch:.3g} rad"
-    return IkSolution(
-        q=qw, branch=name, within_limits=bool(arm.limits.within(qw)), position_error_m=perr,
-        pitch_error_rad=pitch, converged=conv, iterations=it, time_s=dt, note=note,
-    )  # fmt: skip
+    return IkSolution(qw, name, within, perr, pitch, conv, it, dt, note)
 
 
 def _lm(
@@ -540,6 +576,79 @@ def _lm(
         iters[idx] += 1
         in_search[idx] += 1
     return q, iters
+
+
+def _lm_single(
+    arm: Arm,
+    p: tuple[float, float, float],
+    q0: list[float],
+    tol: float,
+    max_iterations: int,
+    max_searches: int,
+    seed: int,
+) -> tuple[list[float], int]:
+    """:func:`_lm` for one target in plain floats: the same iterates, ~50× less overhead.
+
+    Same structured normal equations as :func:`_lm_step` (tested equal to the batch).
+    """
+    a2, a3, a4, d1, g = arm.a2, arm.a3, arm.a4, arm.d1, arm.gamma
+    lo, hi = arm.limits.position_min, arm.limits.position_max
+    px, py, pz = p
+    q = [min(max(_wrap(v), lo[j]), hi[j]) for j, v in enumerate(q0)]
+    rng: np.random.Generator | None = None
+    iters = in_search = 0
+    searches = 1
+    sin, cos, sqrt = math.sin, math.cos, math.sqrt
+    while True:
+        q1, q2, q3, q4 = q
+        c1, s1 = cos(q1), sin(q1)
+        p3 = q2 + q3 - g
+        p4 = p3 + q4
+        r4, h4 = a4 * cos(p4), a4 * sin(p4)
+        r34, h34 = a3 * cos(p3) + r4, a3 * sin(p3) + h4
+        rho, hs = r34 - a2 * sin(q2), h34 + a2 * cos(q2)
+        ex, ey, ez, ep = px - c1 * rho, py - s1 * rho, pz - d1 - hs, -_wrap(p4)
+        if sqrt(ex * ex + ey * ey + ez * ez) <= tol and abs(ep) <= tol:
+            return q, iters
+        if in_search >= max_iterations:
+            if searches >= max_searches:
+                return q, iters
+            if rng is None:
+                rng = np.random.default_rng(seed)
+            q = rng.uniform(lo, hi).tolist()
+            in_search = 0
+            searches += 1
+            continue
+        lam = LM_ERROR_WEIGHT * 0.5 * (ex * ex + ey * ey + ez * ez + ep * ep) + LM_DAMPING_BIAS
+        w = -c1 * ex - s1 * ey
+        # 3×3 SPD block [[A, B, C], [B, D, E], [C, E, F]] by Cholesky
+        g1, g2, g3 = hs * w + rho * ez + ep, h34 * w + r34 * ez + ep, h4 * w + r4 * ez + ep
+        A = hs * hs + rho * rho + 1.0 + lam
+        B = hs * h34 + rho * r34 + 1.0
+        C = hs * h4 + rho * r4 + 1.0
+        D = h34 * h34 + r34 * r34 + 1.0 + lam
+        E = h34 * h4 + r34 * r4 + 1.0
+        F = h4 * h4 + r4 * r4 + 1.0 + lam
+        l11 = sqrt(A)
+        l21, l31 = B / l11, C / l11
+        l22 = sqrt(D - l21 * l21)
+        l32 = (E - l31 * l21) / l22
+        l33 = sqrt(F - l31 * l31 - l32 * l32)
+        y1 = g1 / l11
+        y2 = (g2 - l21 * y1) / l22
+        y3 = (g3 - l31 * y1 - l32 * y2) / l33
+        x3 = y3 / l33
+        x2 = (y2 - l32 * x3) / l22
+        x1 = (y1 - l21 * x2 - l31 * x3) / l11
+        d0 = rho * (c1 * ey - s1 * ex) / (rho * rho + lam)
+        q = [
+            min(max(_wrap(q1 + d0), lo[0]), hi[0]),
+            min(max(_wrap(q2 + x1), lo[1]), hi[1]),
+            min(max(_wrap(q3 + x2), lo[2]), hi[2]),
+            min(max(_wrap(q4 + x3), lo[3]), hi[3]),
+        ]
+        iters += 1
+        in_search += 1
 
 
 def ik_numeric_batch(
