@@ -179,3 +179,32 @@ def test_wrap_angle_range_and_equivalence(rng: np.random.Generator) -> None:
     np.testing.assert_allclose(np.cos(w), np.cos(x), atol=1e-13)
     np.testing.assert_allclose(np.sin(w), np.sin(x), atol=1e-13)
     assert wrap_angle(-np.pi) == np.pi and wrap_angle(np.pi) == np.pi
+
+
+def test_tcp_acceleration_matches_pinocchio_and_finite_differences(
+    odd_arm: Arm, rng: np.random.Generator
+) -> None:
+    import pinocchio as pin
+
+    from conebot.kinematics import tcp_velocity_acceleration
+
+    model = pin_model(odd_arm)
+    data = model.createData()
+    fid = model.getFrameId("tcp")
+    for _ in range(30):
+        q, qd, qdd = random_q(rng), rng.normal(size=4), rng.normal(size=4)
+        v, a = tcp_velocity_acceleration(odd_arm, q, qd, qdd)
+        pin.forwardKinematics(model, data, q, qd, qdd)
+        pin.updateFramePlacements(model, data)
+        ref = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        np.testing.assert_allclose(a, ref.linear, atol=1e-12)
+        np.testing.assert_allclose(v, jacobian(odd_arm, q)[:3] @ qd, atol=1e-12)
+        # along q(t) = q + qd·t + qdd·t²/2, p̈(0) by central differences
+        h = 1e-4
+
+        def p(
+            t: float, q: np.ndarray = q, qd: np.ndarray = qd, qdd: np.ndarray = qdd
+        ) -> np.ndarray:
+            return tcp_position(odd_arm, q + qd * t + qdd * t * t / 2)
+
+        np.testing.assert_allclose(a, (p(h) - 2 * p(0) + p(-h)) / h**2, atol=1e-6)

@@ -12,17 +12,22 @@ import json
 import math
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
 
 from conebot.arm import Arm, load_arm, seed_arm
+from conebot.cell import Cell, load_cell, parse_order
 from conebot.dh import chain_jacobian
-from conebot.errors import ConebotError, ConfigError, InputError
+from conebot.errors import ConebotError, ConfigError, InfeasibleError, InputError, OrderError
 from conebot.ik import IkSolution, ik, ik_numeric, workspace_excess
 from conebot.kinematics import fk, frames, jacobian
 from conebot.paper import PAPER_TARGET, paper_results_chain, reproduce_paper_numeric_ik
+from conebot.planner import Plan, plan_order
 from conebot.singularity import singularity_report
+from conebot.trajectory import LAWS
+from conebot.verify import VerificationReport
 
 EXIT_OK, EXIT_UNMET, EXIT_USAGE = 0, 1, 2
 
@@ -278,6 +283,190 @@ def cmd_ik_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cell_from(args: argparse.Namespace) -> Cell:
+    return load_cell(args.cell)
+
+
+def _plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
+    return {
+        "order": list(plan.order),
+        "feasible": report.ok,
+        "cycle_time_s": plan.cycle_time_s,
+        "law": plan.law,
+        "cone_slowdown_s": plan.cone_slowdown_s,
+        "segments": [
+            {"from": sg.origin, "to": sg.target, "start_s": sg.start_s,
+             "duration_s": sg.duration_s, "q_from": sg.q_from.tolist(), "q_to": sg.q_to.tolist()}
+            for sg in plan.moves
+        ],
+        "dwells": [
+            {"station": sg.origin, "start_s": sg.start_s, "duration_s": sg.duration_s}
+            for sg in plan.segments if sg.kind == "dwell"
+        ],
+        "branches": dict(zip([a for a, _ in plan.arrivals], plan.branches, strict=True)),
+        "checks": {
+            "limits_ok": report.limits_ok,
+            "level_error_max_rad": report.level_error_max_rad,
+            "min_singularity_margin": report.min_singularity_margin_m,
+            "max_cone_accel_mps2": None if math.isnan(report.max_cone_accel_mps2)
+            else report.max_cone_accel_mps2,
+            "max_velocity_ratio": report.max_velocity_ratio,
+            "max_acceleration_ratio": report.max_acceleration_ratio,
+            "max_jerk_ratio": None if math.isinf(report.max_jerk_ratio) else report.max_jerk_ratio,
+            "samples": report.samples,
+            **report.checks,
+        },
+    }  # fmt: skip
+
+
+def _plan_text(plan: Plan, report: VerificationReport, cell: Cell) -> str:
+    lines = [
+        f"order: {' → '.join(plan.order)} (flavor 1 at the bottom)   cell: {cell.name}   "
+        f"law: {plan.law}",
+        f"{'#':>2s}  {'from → to':26s} {'start [s]':>9s} {'move [s]':>9s} {'dwell [s]':>9s} "
+        f"{'done at [s]':>11s}  dwell",
+    ]
+    segs = list(plan.segments)
+    k = 0
+    for i, sg in enumerate(segs):
+        if sg.kind != "move":
+            continue
+        k += 1
+        nxt = segs[i + 1] if i + 1 < len(segs) and segs[i + 1].kind == "dwell" else None
+        dwell = nxt.duration_s if nxt else 0.0
+        done = sg.start_s + sg.duration_s + dwell
+        lines.append(
+            f"{k:2d}  {sg.origin + ' → ' + sg.target:26s} {sg.start_s:9.3f} {sg.duration_s:9.3f} "
+            f"{dwell:9.3f} {done:11.3f}  {nxt.label if nxt else ''}"
+        )
+    lines.append(
+        f"cycle time: {plan.cycle_time_s:.3f} s (limit {cell.max_cycle_s:g} s)"
+        + (
+            f"; the cone acceleration bound costs {plan.cone_slowdown_s:.3f} s"
+            if cell.cone_accel_max_mps2 is not None
+            else ""
+        )
+    )
+    if any(b != "joints" for b in plan.branches):
+        lines.append(
+            "IK branches: "
+            + ", ".join(f"{a}={b}" for (a, _), b in zip(plan.arrivals, plan.branches, strict=True))
+        )
+    cone = (
+        f"{report.max_cone_accel_mps2:.4f} m/s² (limit {cell.cone_accel_max_mps2:g})"
+        if cell.cone_accel_max_mps2 is not None
+        else "not bounded"
+    )
+    lines += [
+        f"verifier ({report.samples} samples, ≤ 1 ms apart, plus every law breakpoint): "
+        + ("PASS" if report.ok else "FAIL"),
+        f"  joint limits {'ok' if report.limits_ok else 'VIOLATED'}: peak |q̇|/v "
+        f"{report.max_velocity_ratio:.3f}, |q̈|/a {report.max_acceleration_ratio:.3f}, "
+        f"|q⃛|/j {report.max_jerk_ratio:.3f}",
+        f"  level error max {report.level_error_max_rad:.2e} rad;  singularity margin min "
+        f"{report.min_singularity_margin_m:.4f} m (required {cell.singularity_margin_m:g});  "
+        f"cone acceleration max {cone}",
+    ]
+    lines += [f"  FAILED: {f}" for f in report.failures]
+    return "\n".join(lines)
+
+
+def _write_csv(path: str, plan: Plan, dt: float) -> None:
+    t, q, qd, qdd = plan.sample(dt)
+    header = ",".join(["t"] + [f"{n}{j}" for n in ("q", "qd", "qdd") for j in range(1, 5)])
+    data = np.column_stack([t, q, qd, qdd])
+    try:
+        np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
+    except OSError as exc:
+        raise UsageError(f"--csv {path}: cannot write ({exc.strerror or exc})") from None
+
+
+def cmd_order(args: argparse.Namespace) -> int:
+    from conebot.verify import verify_plan
+
+    cell = _cell_from(args)
+    if not (math.isfinite(args.dt) and args.dt > 0):
+        raise UsageError(f"--dt must be finite and > 0, got {args.dt}")
+    order = parse_order(cell, args.flavors, where="FLAVOR arguments")
+    try:
+        plan = plan_order(order, cell, law=args.law, verify=False)
+        report = verify_plan(plan, cell)  # the independent check, run once, shown below
+        if not report.ok:
+            raise InfeasibleError(
+                f"order {' '.join(order)}: the plan fails verification: "
+                + "; ".join(report.failures)
+            )
+    except InfeasibleError as exc:
+        if args.json:
+            print(json.dumps({"order": list(order), "feasible": False, "reason": str(exc)}))
+        raise
+    if args.csv:
+        _write_csv(args.csv, plan, args.dt)
+    _emit(args, _plan_json(plan, report), _plan_text(plan, report, cell))
+    return EXIT_OK
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    cell = _cell_from(args)
+    source = "<stdin>" if args.file == "-" else args.file
+    try:
+        text = sys.stdin.read() if args.file == "-" else Path(args.file).read_text("utf-8")
+    except OSError as exc:
+        raise UsageError(f"{source}: cannot read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise UsageError(f"{source}: not UTF-8 text") from None
+    lines = [
+        (n, ln.split("#", 1)[0].replace(",", " ").split())
+        for n, ln in enumerate(text.splitlines(), 1)
+    ]
+    jobs = [(n, words) for n, words in lines if words]
+    served: list[dict[str, Any]] = []
+    rejected: list[dict[str, Any]] = []
+    t = 0.0
+    q_end = cell.station("home").q
+    for n, words in tqdm(jobs, desc="serving", unit="order", file=sys.stderr, disable=None):
+        where = f"{source}:{n}"
+        try:
+            order = parse_order(cell, words, where=where)
+            plan = plan_order(order, cell, law=args.law)
+        except ConebotError as exc:
+            rejected.append({"line": n, "text": " ".join(words), "reason": str(exc)})
+            sys.stderr.write(f"conebot serve: {exc} — skipped\n")
+            continue
+        if np.max(np.abs(plan.arrivals[0][1] - q_end)) > 1e-9:  # pragma: no cover - by design
+            raise InfeasibleError(f"{where}: the cycle does not start where the last one ended")
+        q_end = plan.arrivals[-1][1]
+        served.append(
+            {"line": n, "order": list(plan.order), "start_s": t, "cycle_time_s": plan.cycle_time_s}
+        )
+        t += plan.cycle_time_s
+    rate = 3600.0 * len(served) / t if t > 0 else 0.0
+    out = [f"{'line':>5s}  {'order':34s} {'start [s]':>10s} {'cycle [s]':>10s}"]
+    out += [
+        f"{r['line']:5d}  {' '.join(r['order']):34s} {r['start_s']:10.3f} {r['cycle_time_s']:10.3f}"
+        for r in served
+    ]
+    out.append(
+        f"served {len(served)} order(s) in {t:.3f} s: {rate:.1f} orders/hour; "
+        f"rejected {len(rejected)} line(s)"
+    )
+    out += [f"  line {r['line']}: {r['reason']}" for r in rejected]
+    _emit(
+        args,
+        {
+            "cell": cell.name,
+            "served": served,
+            "rejected": rejected,
+            "total_time_s": t,
+            "orders_per_hour": rate,
+        },
+        "\n".join(out),
+    )
+    return EXIT_OK if not rejected else EXIT_UNMET
+
+
 def cmd_symbolic(args: argparse.Namespace) -> int:
     from conebot.symbolic import derive  # sympy is slow to import; only load when asked
 
@@ -314,6 +503,7 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         epilog=(
             "examples:\n"
+            "  conebot order vanilla chocolate mango    serve an order on the paper's cell\n"
             "  conebot fk 0 0 0 0                 tool pose at home (1.414, 0, 0.586) m\n"
             "  conebot jacobian 10 20 30 15 --deg\n"
             "  conebot singularity 0 0 135 0 --deg   elbow stretched (γ = 45°)\n"
@@ -400,6 +590,56 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_ik_compare)
 
     p = sub.add_parser(
+        "order",
+        help="serve one order: plan, verify and print the timeline (the main job)",
+        description=(
+            "Plan one order cycle: home → cone → each flavor (flavor 1 at the bottom) → "
+            "customer → home, minimum-time, the cone level all the way, and check it with the "
+            "independent verifier. Exit 1 when the order cannot be served (over the cell's "
+            "cycle limit, or infeasible), 2 for a bad flavor, cell or flag."
+        ),
+        epilog=(
+            "examples:\n  conebot order vanilla chocolate mango\n"
+            "  conebot order mango --cell compact --json\n"
+            "  conebot order vanilla vanilla --law trapezoid --csv cycle.csv --dt 0.005"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("flavors", nargs="*", metavar="FLAVOR", help="1 to 3 flavors, bottom first")
+    p.add_argument(
+        "--cell",
+        default="default",
+        help="cell TOML file, or a shipped cell: default (the paper's), compact",
+    )
+    p.add_argument(
+        "--law",
+        choices=list(LAWS),
+        default=None,
+        help="time law (default: the strongest the cell's limits need)",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--csv", metavar="FILE", help="write the sampled trajectory as CSV")
+    p.add_argument("--dt", type=float, default=0.01, help="CSV sample step in s (default 0.01)")
+    p.set_defaults(func=cmd_order)
+
+    p = sub.add_parser(
+        "serve",
+        help="serve orders one after another from a file (one order per line)",
+        description=(
+            "Read one order per line (flavors separated by spaces or commas; # starts a "
+            "comment) and serve them back to back, each cycle starting where the last ended. "
+            "A bad line is reported with its line number and skipped; the others are served."
+        ),
+        epilog="example:\n  printf 'vanilla\\nchocolate mango\\n' | conebot serve -",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("file", nargs="?", default="-", metavar="FILE", help="orders file, - for stdin")
+    p.add_argument("--cell", default="default", help="cell TOML file or shipped cell name")
+    p.add_argument("--law", choices=list(LAWS), default=None, help="time law")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_serve)
+
+    p = sub.add_parser(
         "symbolic",
         help="symbolic T04 or J (sympy), as text or LaTeX",
         description="Derive T04 (or J with --jacobian) in q1..q4, d1, a2, a3, a4, γ.",
@@ -420,7 +660,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as exc:
         sys.stderr.write(f"{prog}: error: {exc}\n")
         return EXIT_USAGE
-    except (ConfigError, InputError) as exc:
+    except (ConfigError, InputError, OrderError) as exc:
         sys.stderr.write(f"{prog}: error: {exc}\n")
         return EXIT_USAGE
     except ConebotError as exc:

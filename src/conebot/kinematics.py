@@ -279,3 +279,58 @@ def task_jacobian(arm: Arm, q_task: ArrayLike) -> FloatArray:
     out[..., 1] -= Jv[..., 3]
     out[..., 2] -= Jv[..., 3]
     return out
+
+
+def tcp_velocity_acceleration(
+    arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """TCP linear velocity and acceleration in the base frame, each (..., 3).
+
+    Second-order forward kinematics in closed form: with ρ, h the radial and vertical
+    coordinates of the TCP in the arm plane (see :func:`fk`),
+    ``ẍ = c1·(ρ̈ − q̇1²ρ) − s1·(q̈1·ρ + 2q̇1·ρ̇)`` and likewise for y and z. Equivalent to
+    ``J·q̈ + J̇·q̇`` (tested against finite differences and pinocchio).
+
+    Args:
+        arm: The arm.
+        q: Joint angles (..., 4) [rad].
+        qd: Joint velocities (..., 4) [rad/s].
+        qdd: Joint accelerations (..., 4) [rad/s²].
+
+    Returns:
+        (ṗ, p̈) in [m/s] and [m/s²].
+    """
+    qa = check_array(q, 4, "q")
+    qv = check_array(qd, 4, "qd")
+    qa2 = check_array(qdd, 4, "qdd")
+    c1, s1, c2, s2, c3, s3, c4, s4 = _planar(arm, qa)
+    w2 = qv[..., 1]
+    w3 = w2 + qv[..., 2]
+    w4 = w3 + qv[..., 3]
+    b2 = qa2[..., 1]
+    b3 = b2 + qa2[..., 2]
+    b4 = b3 + qa2[..., 3]
+    rho = arm.a2 * c2 + arm.a3 * c3 + arm.a4 * c4
+    rho_d = -(arm.a2 * s2 * w2 + arm.a3 * s3 * w3 + arm.a4 * s4 * w4)
+    h_d = arm.a2 * c2 * w2 + arm.a3 * c3 * w3 + arm.a4 * c4 * w4
+    rho_dd = -(
+        arm.a2 * (c2 * w2 * w2 + s2 * b2)
+        + arm.a3 * (c3 * w3 * w3 + s3 * b3)
+        + arm.a4 * (c4 * w4 * w4 + s4 * b4)
+    )
+    h_dd = (
+        arm.a2 * (c2 * b2 - s2 * w2 * w2)
+        + arm.a3 * (c3 * b3 - s3 * w3 * w3)
+        + arm.a4 * (c4 * b4 - s4 * w4 * w4)
+    )
+    w1, b1 = qv[..., 0], qa2[..., 0]
+    vel = np.stack([c1 * rho_d - s1 * w1 * rho, s1 * rho_d + c1 * w1 * rho, h_d], axis=-1)
+    acc = np.stack(
+        [
+            c1 * (rho_dd - w1 * w1 * rho) - s1 * (b1 * rho + 2 * w1 * rho_d),
+            s1 * (rho_dd - w1 * w1 * rho) + c1 * (b1 * rho + 2 * w1 * rho_d),
+            h_dd,
+        ],
+        axis=-1,
+    )
+    return vel, acc

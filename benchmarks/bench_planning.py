@@ -1,0 +1,69 @@
+"""Planning benchmarks: a whole order planned and verified; rest-to-rest profiles vs ruckig."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import conebot.trajectory as tr
+from conebot.cell import default_cell, load_cell
+from conebot.planner import plan_order
+from conebot.verify import verify_plan
+
+
+def _best(f, number: int, repeat: int = 5) -> float:  # type: ignore[no-untyped-def]
+    out = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            f()
+        out = min(out, (time.perf_counter() - t0) / number)
+    return out
+
+
+def bench_planning(quick: bool) -> list[dict[str, object]]:
+    from ruckig import InputParameter, Ruckig, Trajectory
+
+    cell = default_cell()
+    order = ("vanilla", "chocolate", "mango")
+
+    def plan_and_verify() -> None:
+        p = plan_order(order, cell, verify=False)
+        assert verify_plan(p, cell).ok
+
+    n = 3 if quick else 10
+    t_plan = _best(plan_and_verify, n, 3)
+    t_only = _best(lambda: plan_order(order, cell, verify=False), n, 3)
+    compact = load_cell("compact")
+    t_compact = _best(lambda: plan_order(order, compact), 1, 2 if quick else 3)
+
+    inp = InputParameter(1)
+    inp.current_position, inp.target_position = [0.0], [math.pi / 2]
+    traj = Trajectory(1)
+    otg = Ruckig(1)
+
+    def ruckig_calc(v: float, a: float, j: float) -> None:
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v], [a], [j]
+        otg.calculate(inp, traj)
+
+    a = math.radians(20)
+    calls = 2000 if quick else 20000
+    rows: list[dict[str, object]] = [
+        {"name": "plan_order + verify_plan (1 kHz), default, 3 flavors", "conebot_s": t_plan,
+         "baseline_s": None, "baseline": "target 20 ms"},
+        {"name": "plan_order alone, default, 3 flavors", "conebot_s": t_only, "baseline_s": None,
+         "baseline": ""},
+        {"name": "plan_order + verify, compact (cone bound, DP)", "conebot_s": t_compact,
+         "baseline_s": None, "baseline": ""},
+        {"name": "bang-bang profile per call", "conebot_s": _best(lambda: tr.bang_bang(math.pi / 2, a), calls),
+         "baseline_s": _best(lambda: ruckig_calc(math.inf, a, math.inf), calls),
+         "baseline": "ruckig calculate, max_jerk=inf"},
+        {"name": "trapezoid profile per call", "conebot_s": _best(lambda: tr.trapezoid(math.pi / 2, 0.5, a), calls),
+         "baseline_s": _best(lambda: ruckig_calc(0.5, a, math.inf), calls),
+         "baseline": "ruckig calculate, max_jerk=inf"},
+        {"name": "jerk-limited profile per call (wraps ruckig)",
+         "conebot_s": _best(lambda: tr.jerk_limited(math.pi / 2, 0.5, a, 1.0), calls),
+         "baseline_s": _best(lambda: ruckig_calc(0.5, a, 1.0), calls),
+         "baseline": "ruckig calculate"},
+    ]  # fmt: skip
+    return rows

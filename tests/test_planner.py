@@ -1,0 +1,174 @@
+"""Planning orders: every order on the default cell, the compact cell's goal, the verifier."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from conebot import InfeasibleError, OrderError
+from conebot.cell import Cell, default_cell, load_cell
+from conebot.planner import Plan, all_orders, plan_order
+from conebot.verify import verify_plan
+
+
+@pytest.fixture(scope="module")
+def cell() -> Cell:
+    return default_cell()
+
+
+@pytest.fixture(scope="module")
+def compact() -> Cell:
+    return load_cell("compact")
+
+
+def test_every_order_on_the_default_cell(cell: Cell) -> None:
+    orders = all_orders(cell)
+    assert len(orders) == 39
+    a = np.array(cell.arm.limits.acceleration)
+    for order in orders:
+        plan = plan_order(order, cell)
+        rep = verify_plan(plan, cell)
+        assert rep.ok, (order, rep.failures)
+        assert plan.cycle_time_s <= 60.0
+        assert rep.limits_ok and rep.max_acceleration_ratio <= 1 + 1e-9
+        assert rep.level_error_max_rad <= 1e-9
+        # every bang-bang move: T = max_j 2·√(|Δq_j| / a_j), joint 4 included
+        for seg in plan.moves:
+            T = float(np.max(2 * np.sqrt(np.abs(seg.q_to - seg.q_from) / a)))
+            assert seg.duration_s == pytest.approx(T, rel=1e-9)
+        # route: home, cone, the flavors in order, customer, home
+        assert [s for s, _ in plan.arrivals] == ["home", "cone", *order, "customer", "home"]
+
+
+def test_three_flavor_timeline(cell: Cell) -> None:
+    plan = plan_order(["vanilla", "chocolate", "mango"], cell)
+    # home → cone: Δq = (π/2, 0.2, 0.2, −0.4); joint 1 dominates: 2·√((π/2)/(10°/s²)) = 6 s
+    assert plan.moves[0].duration_s == pytest.approx(6.0, rel=1e-12)
+    # dwells as in data/default.toml: 2 + 3·3 + 2 s
+    assert sum(s.duration_s for s in plan.segments if s.kind == "dwell") == pytest.approx(13.0)
+    t = np.array([s.start_s for s in plan.segments])
+    assert np.all(np.diff(t) > 0)
+    ts, q, qd, qdd = plan.sample(0.01)
+    assert ts[-1] == pytest.approx(plan.cycle_time_s) and np.all(np.diff(ts) > 0)
+    np.testing.assert_allclose(q[0], q[-1], atol=1e-12)  # back home: the next cycle can start
+    assert q.shape == qd.shape == qdd.shape == (len(ts), 4)
+
+
+def test_compact_cell_meets_its_27_s_goal(compact: Cell) -> None:
+    plan = plan_order(["vanilla", "chocolate", "mango"], compact)
+    rep = verify_plan(plan, compact)
+    assert rep.ok, rep.failures
+    assert plan.cycle_time_s < 27.0
+    assert compact.cone_accel_max_mps2 is not None
+    assert rep.max_cone_accel_mps2 <= compact.cone_accel_max_mps2 * (1 + 1e-9)
+    assert rep.max_cone_accel_mps2 > 0.999 * compact.cone_accel_max_mps2  # bound is active
+    assert plan.cone_slowdown_s > 0
+    assert rep.max_jerk_ratio <= 1 + 1e-9 and rep.max_velocity_ratio <= 1 + 1e-9
+
+
+def test_compact_branch_choice_is_optimal(compact: Cell) -> None:
+    """Exhaust every combination of branches by brute force; the DP must match the best."""
+    import itertools
+
+    from conebot.planner import _leg, route
+
+    order = ("mango",)
+    stops = route(order)
+    opts = [compact.station(s).options for s in stops]
+    best = math.inf
+    for combo in itertools.product(*[range(len(o)) for o in opts]):
+        if combo[0] != combo[-1]:
+            continue
+        total = 0.0
+        for i in range(len(stops) - 1):
+            lg = _leg(compact, opts[i][combo[i]], opts[i + 1][combo[i + 1]], "jerk")
+            if isinstance(lg, str):
+                total = math.inf
+                break
+            total += lg.duration
+        best = min(best, total)
+    plan = plan_order(order, compact)
+    dwell = sum(s.duration_s for s in plan.segments if s.kind == "dwell")
+    assert plan.cycle_time_s - dwell == pytest.approx(best, rel=1e-6)
+
+
+def test_cycle_limit_makes_an_order_infeasible(cell: Cell) -> None:
+    tight = dataclasses.replace(cell, max_cycle_s=30.0)
+    with pytest.raises(InfeasibleError, match=r"takes 31\.6\d+ s .* over its max_cycle_s = 30 s"):
+        plan_order(["mango"], tight)
+
+
+def test_bad_orders(cell: Cell) -> None:
+    with pytest.raises(OrderError, match="unknown flavor 'kiwi'"):
+        plan_order(["kiwi"], cell)
+    with pytest.raises(OrderError, match="got 4"):
+        plan_order(["mango"] * 4, cell)
+
+
+# --- the verifier catches hand-broken plans -------------------------------------------------
+
+
+@pytest.fixture
+def good(cell: Cell) -> Plan:
+    return plan_order(["vanilla", "mango"], cell)
+
+
+def _replace_move(plan: Plan, k: int, **changes: object) -> Plan:
+    segs = list(plan.segments)
+    idx = [i for i, s in enumerate(segs) if s.kind == "move"][k]
+    segs[idx] = dataclasses.replace(segs[idx], **changes)  # type: ignore[arg-type]
+    return dataclasses.replace(plan, segments=tuple(segs))
+
+
+def test_verifier_passes_the_good_plan(good: Plan, cell: Cell) -> None:
+    assert verify_plan(good, cell).ok
+
+
+def test_verifier_catches_a_too_fast_move(good: Plan, cell: Cell) -> None:
+    seg = good.moves[1]
+    assert seg.move is not None
+    fast = seg.move.slowed(0.9)  # 10 % faster: accelerations × 1/0.81
+    bad = _replace_move(good, 1, move=fast)
+    rep = verify_plan(bad, cell)
+    assert not rep.ok and any("acceleration limit exceeded" in f for f in rep.failures)
+
+
+def test_verifier_catches_a_tipping_cone(good: Plan, cell: Cell) -> None:
+    seg = good.moves[0]
+    assert seg.move is not None
+    tipped_to = seg.q_to + np.array([0, 0, 0, 0.01])
+    mv = dataclasses.replace(seg.move, q_to=tipped_to)
+    rep = verify_plan(_replace_move(good, 0, move=mv, q_to=tipped_to), cell)
+    assert not rep.ok
+    assert any("cone tips" in f for f in rep.failures)
+    assert any("q jumps" in f for f in rep.failures)
+
+
+def test_verifier_catches_a_missed_station(good: Plan, cell: Cell) -> None:
+    arrivals = list(good.arrivals)
+    arrivals[2] = (arrivals[2][0], arrivals[2][1] + 1e-6)
+    rep = verify_plan(dataclasses.replace(good, arrivals=tuple(arrivals)), cell)
+    assert not rep.ok and any("arrival at vanilla misses" in f for f in rep.failures)
+
+
+def test_verifier_catches_jerk_and_cone_violations(compact: Cell) -> None:
+    plan = plan_order(["mango"], compact, law="bang-bang", verify=False)
+    rep = verify_plan(plan, compact)
+    assert not rep.ok
+    assert any("jerk limit exceeded" in f for f in rep.failures)
+    with pytest.raises(InfeasibleError, match=r"fails verification: .*jerk"):
+        plan_order(["mango"], compact, law="bang-bang")
+    # remove the cone slow-down: the bound is broken
+    fast = plan_order(["mango"], dataclasses.replace(compact, cone_accel_max_mps2=None))
+    rep2 = verify_plan(fast, compact)
+    assert any("cone acceleration" in f for f in rep2.failures)
+
+
+def test_verifier_catches_singularity_and_cycle_time(good: Plan, cell: Cell) -> None:
+    strict = dataclasses.replace(cell, singularity_margin_m=1.0, max_cycle_s=10.0)
+    rep = verify_plan(good, strict)
+    assert any("singularity margin" in f for f in rep.failures)
+    assert any("cycle time" in f for f in rep.failures)
