@@ -40,6 +40,7 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.arm import Arm, arm_from_mapping, read_toml
+from conebot.collision import Box, Plane
 from conebot.errors import ConfigError, OrderError, UnreachableError
 from conebot.ik import BRANCHES, ik
 from conebot.kinematics import level_configuration
@@ -79,6 +80,86 @@ class Station:
         return q
 
 
+DEFAULT_LINK_RADIUS_M = 0.05
+DEFAULT_CONE_RADIUS_M = 0.06
+
+
+@dataclass(frozen=True, slots=True)
+class Geometry:
+    """Collision geometry of the arm and the cell.
+
+    Attributes:
+        link_radius: Capsule radius of links 1..4 [m] (link i joins frame origins i−1 and i).
+        cone_radius: Radius of the sphere around the cone at the TCP [m].
+        boxes: Static boxes (counter top, dispenser bodies, walls).
+        floor: The floor or table plane, or None. Link 1 stands on it and is not checked.
+    """
+
+    link_radius: tuple[float, float, float, float] = (DEFAULT_LINK_RADIUS_M,) * 4
+    cone_radius: float = DEFAULT_CONE_RADIUS_M
+    boxes: tuple[Box, ...] = ()
+    floor: Plane | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class SsmParams:
+    """Speed-and-separation parameters (ISO/TS 15066 terms), SI units.
+
+    Attributes:
+        human_speed_mps: v_h far from the arm [m/s] (ISO 13855: 1.6).
+        human_speed_near_mps: v_h within ``near_distance_m`` [m/s] (2.0).
+        near_distance_m: Where the near speed applies [m] (0.5).
+        reaction_time_s: T_r, sensing plus controller reaction [s].
+        intrusion_m: C, intrusion distance [m] (0 for a tracked, inflated sphere).
+        sensor_uncertainty_m: Z_d [m].
+        robot_uncertainty_m: Z_r [m].
+        braking_factor: Braking may use this multiple of the planned joint accelerations.
+        tick_s: Monitor period [s].
+    """
+
+    human_speed_mps: float = 1.6
+    human_speed_near_mps: float = 2.0
+    near_distance_m: float = 0.5
+    reaction_time_s: float = 0.1
+    intrusion_m: float = 0.0
+    sensor_uncertainty_m: float = 0.05
+    robot_uncertainty_m: float = 0.02
+    braking_factor: float = 2.0
+    tick_s: float = 0.005
+
+    def __post_init__(self) -> None:
+        for name in self.__dataclass_fields__:
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ConfigError(f"ssm.{name} = {v} is invalid; allowed: finite and ≥ 0")
+        if self.braking_factor <= 1.0:
+            raise ConfigError(
+                f"ssm.braking_factor = {self.braking_factor} must be > 1 (braking beyond the "
+                "planned acceleration is what lets the arm slow a planned move)"
+            )
+        if self.tick_s <= 0:
+            raise ConfigError(f"ssm.tick_s = {self.tick_s} must be > 0")
+
+
+def ssm_from_mapping(table: Mapping[str, Any], where: str) -> SsmParams:
+    """Read an ``[ssm]`` table (field names as in :class:`SsmParams`)."""
+    fields = set(SsmParams.__dataclass_fields__)
+    unknown = sorted(set(table) - fields)
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(sorted(fields))}"
+        )
+    kw = {}
+    for k, v in table.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ConfigError(f"{where}.{k} = {v!r} is not a number")
+        kw[k] = float(v)
+    try:
+        return SsmParams(**kw)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
 @dataclass(frozen=True, slots=True)
 class Cell:
     """A complete work cell.
@@ -102,6 +183,8 @@ class Cell:
     singularity_margin_m: float = DEFAULT_MARGIN_M
     cone_accel_max_mps2: float | None = None
     source: str = field(default="Cell", compare=False)
+    geometry: Geometry = field(default_factory=Geometry)
+    ssm: SsmParams = field(default_factory=lambda: SsmParams())
 
     def station(self, name: str) -> Station:
         """The station called ``name`` (case-insensitive)."""
@@ -235,11 +318,11 @@ def _station(arm: Arm, name: str, table: Any, where: str, margin_m: float) -> St
 
 def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     """Build and validate a :class:`Cell` from a parsed TOML document."""
-    top_unknown = sorted(set(data) - {"cell", "arm", "menu", "stations"})
+    top_unknown = sorted(set(data) - {"cell", "arm", "menu", "stations", "geometry", "ssm"})
     if top_unknown:
         raise ConfigError(
             f"{source}: unknown table(s) {', '.join(top_unknown)}; "
-            "allowed: cell, arm, menu, stations"
+            "allowed: cell, arm, menu, stations, geometry, ssm"
         )
     for key in ("cell", "arm", "menu", "stations"):
         if key not in data:
@@ -314,7 +397,84 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     name = c.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise ConfigError(f"{source}: cell.name = {name!r} must be a string")
-    return Cell(name, arm, stations, menu, max_cycle, margin, cone, source)
+    geometry = _geometry(data.get("geometry", {}), f"{source}: geometry")
+    ssm_t = data.get("ssm", {})
+    if not isinstance(ssm_t, Mapping):
+        raise ConfigError(f"{source}: ssm must be a table")
+    ssm = ssm_from_mapping(ssm_t, f"{source}: ssm")
+    return Cell(name, arm, stations, menu, max_cycle, margin, cone, source, geometry, ssm)
+
+
+_GEOMETRY_FIELDS = ("link_radius_m", "cone_radius_m", "floor_z_m", "box")
+_BOX_FIELDS = ("name", "center_m", "size_m", "rpy_deg")
+
+
+def _geometry(table: Any, where: str) -> Geometry:
+    if not isinstance(table, Mapping):
+        raise ConfigError(f"{where} must be a table")
+    unknown = sorted(set(table) - set(_GEOMETRY_FIELDS))
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown field(s) {', '.join(unknown)}; "
+            f"allowed: {', '.join(_GEOMETRY_FIELDS)}"
+        )
+    radii = table.get("link_radius_m", [DEFAULT_LINK_RADIUS_M] * 4)
+    if not isinstance(radii, list):
+        radii = [radii] * 4
+    lr = _vec(radii, 4, f"{where}.link_radius_m", "4 radii ≥ 0 [m], links 1..4")
+    if np.any(lr < 0):
+        raise ConfigError(f"{where}.link_radius_m = {radii} is invalid; allowed: radii ≥ 0 [m]")
+    cone = _num(
+        table.get("cone_radius_m", DEFAULT_CONE_RADIUS_M), f"{where}.cone_radius_m", "≥ 0 [m]"
+    )
+    if not (math.isfinite(cone) and cone >= 0):
+        raise ConfigError(f"{where}.cone_radius_m = {cone} is invalid; allowed: ≥ 0 [m]")
+    floor = None
+    if "floor_z_m" in table:
+        z0 = _num(table["floor_z_m"], f"{where}.floor_z_m", "a height [m]")
+        if not math.isfinite(z0):
+            raise ConfigError(f"{where}.floor_z_m = {z0} must be finite")
+        floor = Plane("floor", np.array([0.0, 0.0, 1.0]), z0)
+    boxes = []
+    raw_boxes = table.get("box", [])
+    if not isinstance(raw_boxes, list):
+        raise ConfigError(f"{where}.box must be an array of tables ([[geometry.box]])")
+    for k, b in enumerate(raw_boxes):
+        w = f"{where}.box[{k}]"
+        if not isinstance(b, Mapping):
+            raise ConfigError(f"{w} must be a table")
+        unknown = sorted(set(b) - set(_BOX_FIELDS))
+        if unknown:
+            raise ConfigError(
+                f"{w}: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(_BOX_FIELDS)}"
+            )
+        name = b.get("name", f"box{k}")
+        center = _vec(b.get("center_m"), 3, f"{w}.center_m", "x, y, z [m]")
+        size = _vec(b.get("size_m"), 3, f"{w}.size_m", "edge lengths > 0 [m]")
+        if np.any(size <= 0):
+            raise ConfigError(
+                f"{w}.size_m = {size.tolist()} is invalid; allowed: edge lengths > 0 [m]"
+            )
+        rpy = np.radians(
+            _vec(b.get("rpy_deg", [0, 0, 0]), 3, f"{w}.rpy_deg", "roll, pitch, yaw [deg]")
+        )
+        cr, sr, cp, sp, cy, sy = (
+            np.cos(rpy[0]),
+            np.sin(rpy[0]),
+            np.cos(rpy[1]),
+            np.sin(rpy[1]),
+            np.cos(rpy[2]),
+            np.sin(rpy[2]),
+        )
+        R = np.array(
+            [
+                [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                [-sp, cp * sr, cp * cr],
+            ]
+        )  # Rz(yaw)·Ry(pitch)·Rx(roll)
+        boxes.append(Box(str(name), center, size / 2, R))
+    return Geometry(tuple(float(x) for x in lr), cone, tuple(boxes), floor)  # type: ignore[arg-type]
 
 
 def load_cell(path_or_name: str | Path) -> Cell:

@@ -18,14 +18,17 @@ from typing import Any, NoReturn
 import numpy as np
 
 from conebot.arm import Arm, load_arm, seed_arm
-from conebot.cell import Cell, load_cell, parse_order
+from conebot.cell import Cell, SsmParams, load_cell, parse_order
+from conebot.contacts import Contact, check_plan_collisions
 from conebot.dh import chain_jacobian
 from conebot.errors import ConebotError, ConfigError, InfeasibleError, InputError, OrderError
 from conebot.ik import IkSolution, ik, ik_numeric, workspace_excess
 from conebot.kinematics import fk, frames, jacobian
+from conebot.obstacles import MovingSphere, load_track_csv, parse_sphere_spec
 from conebot.paper import PAPER_TARGET, paper_results_chain, reproduce_paper_numeric_ik
 from conebot.planner import Plan, plan_order
 from conebot.singularity import singularity_report
+from conebot.ssm import monitor_plan
 from conebot.trajectory import LAWS
 from conebot.verify import VerificationReport
 
@@ -402,7 +405,34 @@ def cmd_order(args: argparse.Namespace) -> int:
         raise
     if args.csv:
         _write_csv(args.csv, plan, args.dt)
-    _emit(args, _plan_json(plan, report), _plan_text(plan, report, cell))
+    payload, text = _plan_json(plan, report), _plan_text(plan, report, cell)
+    obstacles = [parse_sphere_spec(s, f"person{k + 1}") for k, s in enumerate(args.obstacle or [])]
+    if args.ssm:
+        safe = monitor_plan(plan, cell, obstacles)
+        payload["events"] = [
+            {"kind": e.kind, "t_s": e.t_s, "plan_time_s": e.plan_time_s,
+             "separation_m": e.separation_m, "protective_distance_m": e.protective_distance_m,
+             "obstacle": e.obstacle}
+            for e in safe.events
+        ]  # fmt: skip
+        payload["delay_s"] = safe.delay_s
+        payload["safe_cycle_time_s"] = safe.cycle_time_s
+        moving = safe.rate > 0
+        gap = safe.separation_m - safe.protective_m
+        payload["min_margin_to_protective_m"] = float(np.min(gap[moving])) if moving.any() else None
+        text += (
+            f"\nspeed-and-separation monitoring ({len(obstacles)} person(s), tick "
+            f"{1000 * SsmParams().tick_s:g} ms): cycle {safe.cycle_time_s:.3f} s, delay "
+            f"{safe.delay_s:.3f} s"
+        )
+        for e in safe.events:
+            text += (
+                f"\n  {e.t_s:8.3f} s  {e.kind:10s} separation {e.separation_m:.3f} m, "
+                f"S_p {e.protective_distance_m:.3f} m ({e.obstacle})"
+            )
+    elif obstacles:
+        raise UsageError("--obstacle needs --ssm (or use 'conebot collide' for a contact report)")
+    _emit(args, payload, text)
     return EXIT_OK
 
 
@@ -465,6 +495,67 @@ def cmd_serve(args: argparse.Namespace) -> int:
         "\n".join(out),
     )
     return EXIT_OK if not rejected else EXIT_UNMET
+
+
+def _obstacles_from(args: argparse.Namespace) -> list[MovingSphere]:
+    obstacles = [parse_sphere_spec(s, f"sphere{k + 1}") for k, s in enumerate(args.sphere or [])]
+    if args.track:
+        if args.radius is None:
+            raise UsageError("--track needs --radius R (the sphere radius in metres)")
+        obstacles.append(load_track_csv(args.track, args.radius))
+    elif args.radius is not None:
+        raise UsageError("--radius only applies with --track FILE.csv")
+    return obstacles
+
+
+def _contact_json(c: Contact | None) -> dict[str, Any] | None:
+    if c is None:
+        return None
+    return {
+        "t_s": c.start_s,
+        "link": c.link,
+        "obstacle": c.obstacle,
+        "distance_m": c.min_distance_m,
+    }
+
+
+def cmd_collide(args: argparse.Namespace) -> int:
+    cell = _cell_from(args)
+    obstacles = _obstacles_from(args)
+    order = parse_order(cell, args.flavors, where="FLAVOR arguments")
+    plan = plan_order(order, cell)
+    rep = check_plan_collisions(plan, cell, obstacles)
+    payload = {
+        "collision_free": rep.collision_free,
+        "first_contact": _contact_json(rep.first_contact),
+        "min_distance_m": rep.min_distance_m,
+        "min_distance_t_s": rep.min_distance_t_s,
+        "min_distance_pair": list(rep.min_distance_pair),
+        "intervals": [
+            {"start_s": c.start_s, "end_s": c.end_s, "link": c.link, "obstacle": c.obstacle,
+             "min_distance_m": c.min_distance_m}
+            for c in rep.intervals
+        ],
+        "cycle_time_s": plan.cycle_time_s,
+    }  # fmt: skip
+    lines = [
+        f"order: {' → '.join(plan.order)}   cell: {cell.name}   cycle {plan.cycle_time_s:.3f} s   "
+        f"obstacles: {', '.join(o.name for o in obstacles) or 'static only'}",
+        ("collision-free" if rep.collision_free else f"{len(rep.intervals)} contact interval(s)")
+        + f"; minimum clearance {rep.min_distance_m:.4f} m at t = {rep.min_distance_t_s:.3f} s "
+        f"({rep.min_distance_pair[0]} ↔ {rep.min_distance_pair[1]})",
+    ]
+    for c in rep.intervals:
+        lines.append(
+            f"  {c.start_s:9.4f} – {c.end_s:9.4f} s  {c.link:6s} ↔ {c.obstacle:12s} "
+            f"deepest {c.min_distance_m:.4f} m"
+        )
+    lines.append(
+        f"continuous check: proven bound on relative motion, {rep.evaluations} pair "
+        "distances evaluated"
+    )
+    _emit(args, payload, "\n".join(lines))
+    return EXIT_OK
 
 
 def cmd_symbolic(args: argparse.Namespace) -> int:
@@ -620,6 +711,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--csv", metavar="FILE", help="write the sampled trajectory as CSV")
     p.add_argument("--dt", type=float, default=0.01, help="CSV sample step in s (default 0.01)")
+    p.add_argument(
+        "--obstacle",
+        action="append",
+        metavar="SPEC",
+        help="a person as a moving sphere X0,Y0,Z0:X1,Y1,Z1:R:T0:T1 (with --ssm)",
+    )
+    p.add_argument(
+        "--ssm",
+        action="store_true",
+        help="re-time the plan with speed-and-separation monitoring (ISO/TS 15066)",
+    )
     p.set_defaults(func=cmd_order)
 
     p = sub.add_parser(
@@ -638,6 +740,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--law", choices=list(LAWS), default=None, help="time law")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_serve)
+
+    p = sub.add_parser(
+        "collide",
+        help="continuous-time contact report of an order against moving spheres and the cell",
+        description=(
+            "Plan the order, then check every instant (not just samples) for contact between "
+            "the links, the cone and: moving spheres (--sphere, --track), the cell's boxes and "
+            "floor, and the arm itself. Exit 0 with the report either way."
+        ),
+        epilog=(
+            "examples:\n  conebot collide mango --sphere=-1,1,2.5:0.5,1,2.5:0.25:0:20\n"
+            "  conebot collide vanilla chocolate --track person.csv --radius 0.2 --json\n"
+            "a sphere spec is X0,Y0,Z0:X1,Y1,Z1:R:T0:T1 (m, m, m, s, s): from (X0,Y0,Z0) at T0 to "
+            "(X1,Y1,Z1) at T1;\nwrite --sphere=SPEC when X0 is negative."
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("flavors", nargs="*", metavar="FLAVOR", help="1 to 3 flavors, bottom first")
+    p.add_argument("--cell", default="default", help="cell TOML file or shipped cell name")
+    p.add_argument(
+        "--sphere",
+        action="append",
+        metavar="SPEC",
+        help="a sphere moving at constant velocity (repeatable)",
+    )
+    p.add_argument("--track", metavar="FILE.csv", help="a recorded track: rows t, x, y, z")
+    p.add_argument("--radius", type=float, help="radius of the --track sphere [m]")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_collide)
 
     p = sub.add_parser(
         "symbolic",
