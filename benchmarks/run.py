@@ -45,7 +45,9 @@ def main() -> int:
         "--quick", action="store_true", help="fewer repetitions, N = 1e5 instead of 1e6"
     )
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
-    ap.add_argument("--only", choices=["kinematics", "ik", "planning"], help="run one group")
+    ap.add_argument(
+        "--only", choices=["kinematics", "ik", "planning", "collision"], help="run one group"
+    )
     args = ap.parse_args()
     rows: list[dict[str, object]] = []
     groups = {"kinematics": bench_kinematics}
@@ -59,6 +61,12 @@ def main() -> int:
         from bench_planning import bench_planning  # type: ignore[import-not-found]
 
         groups["planning"] = bench_planning
+    except ImportError:
+        pass
+    try:
+        from bench_collision import bench_collision  # type: ignore[import-not-found]
+
+        groups["collision"] = bench_collision
     except ImportError:
         pass
     for name, fn in groups.items():

@@ -284,3 +284,14 @@ def test_protective_distance_formula() -> None:
     expect = 1.6 * (0.1 + Ts) + vr * 0.1 + vr * Ts / 2 + 0.2 + 0.05 + 0.02
     assert protective_distance(p, 1.0, r, vb, beta) == pytest.approx(expect)
     assert protective_distance(p, 0.3, r, vb, beta) == pytest.approx(expect + 0.4 * (0.1 + Ts))
+
+
+def test_distance_only_kernel_equals_the_full_one(rng: np.random.Generator) -> None:
+    from conebot.collision import capsule_sphere_distance
+
+    a, b, c = rng.normal(size=(3, 5000, 3))
+    r, rs = rng.uniform(0, 0.3, (2, 5000))
+    b[:10] = a[:10]  # degenerate capsules (points)
+    np.testing.assert_allclose(
+        capsule_sphere_distance(a, b, r, c, rs), capsule_sphere(a, b, r, c, rs).distance, atol=1e-14
+    )

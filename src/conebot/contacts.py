@@ -34,6 +34,7 @@ from conebot.collision import (
     capsule_capsule,
     capsule_plane,
     capsule_sphere,
+    capsule_sphere_distance,
     sphere_box,
     sphere_plane,
     sphere_sphere,
@@ -142,10 +143,10 @@ def pair_distances(
             sp = spheres[p.index]
             c = sp.position(t)
             d = (
-                sphere_sphere(cone, g.cone_radius, c, sp.radius)
+                sphere_sphere(cone, g.cone_radius, c, sp.radius).distance
                 if is_cone
-                else capsule_sphere(a, b, r, c, sp.radius)
-            ).distance
+                else capsule_sphere_distance(a, b, r, c, sp.radius)
+            )
             d = np.where(sp.active(t), d, FAR)
         elif p.kind == "box":
             box = g.boxes[p.index]

@@ -1,0 +1,106 @@
+"""Collision benchmarks against coal, the continuous check and one SSM monitor tick."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from conebot.cell import load_cell
+from conebot.collision import capsule_sphere_distance
+from conebot.contacts import check_plan_collisions, robot_shapes
+from conebot.obstacles import constant_velocity
+from conebot.planner import plan_order
+from conebot.ssm import _separation
+
+
+def _best(f, number: int, repeat: int = 5) -> float:  # type: ignore[no-untyped-def]
+    out = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            f()
+        out = min(out, (time.perf_counter() - t0) / number)
+    return out
+
+
+def bench_collision(quick: bool) -> list[dict[str, object]]:
+    import coal
+
+    cell = load_cell("default")
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-math.pi, math.pi, 4)
+    seg, _ = robot_shapes(cell, q)
+    c = np.array([0.5, 0.5, 1.5])
+    r_link = np.array(cell.geometry.link_radius)
+
+    # coal: 4 capsules (transforms prepared once) against one sphere
+    objs = []
+    for a, b, r in zip(seg[:, 0], seg[:, 1], r_link, strict=True):
+        z = b - a
+        L = float(np.linalg.norm(z))
+        z /= L
+        x = np.cross(z, [1.0, 0, 0]) if abs(z[0]) < 0.9 else np.cross(z, [0, 1.0, 0])
+        x /= np.linalg.norm(x)
+        T = coal.Transform3s()
+        T.setRotation(np.column_stack([x, np.cross(z, x), z]))
+        T.setTranslation((a + b) / 2)
+        objs.append((coal.Capsule(float(r), L), T))
+    sph, Ts = coal.Sphere(0.2), coal.Transform3s()
+    Ts.setTranslation(c)
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+
+    def coal_4() -> None:
+        for g, T in objs:
+            coal.distance(g, T, sph, Ts, req, res)
+
+    def ours_4() -> None:
+        capsule_sphere_distance(seg[:, 0], seg[:, 1], r_link, c, 0.2)
+
+    n_call = 2000 if quick else 20000
+    rows: list[dict[str, object]] = [
+        {"name": "capsule–sphere, 4 links × 1 sphere, per call", "conebot_s": _best(ours_4, n_call),
+         "baseline_s": _best(coal_4, n_call), "baseline": "coal.distance × 4"},
+    ]  # fmt: skip
+    N = 10_000 if quick else 100_000
+    Q = rng.uniform(-math.pi, math.pi, (N, 4))
+    S, _ = robot_shapes(cell, Q)
+    C = rng.uniform(-2, 2, (N, 3))
+
+    def ours_batch() -> None:
+        capsule_sphere_distance(S[:, :, 0], S[:, :, 1], r_link, C[:, None, :], 0.2)
+
+    t_batch = _best(ours_batch, 1, 3) / N
+    rows.append(
+        {
+            "name": f"capsule–sphere batched, {N:.0e} steps × 4 links, per step",
+            "conebot_s": t_batch,
+            "baseline_s": _best(coal_4, n_call),
+            "baseline": "coal.distance × 4 per step",
+        }
+    )
+    plan = plan_order(["vanilla", "chocolate", "mango"], cell)
+    people = [constant_velocity(f"p{i}", [-3, 2 - i, 1.2], [3, 2 - i, 1.2], 0.25, 0, 40)
+              for i in range(3)]  # fmt: skip
+    t_full = _best(lambda: check_plan_collisions(plan, cell, people), 1, 3)
+    rows.append(
+        {
+            "name": "continuous check, full cycle, 3 moving spheres",
+            "conebot_s": t_full,
+            "baseline_s": None,
+            "baseline": "target 50 ms",
+        }
+    )
+    ten = [(*rng.uniform(-2, 2, 3).tolist(), 0.2) for _ in range(10)]
+    qd = plan.evaluate(np.array([5.0]))[0][0]
+    t_tick = _best(lambda: _separation(cell, qd, ten), 200 if quick else 2000)
+    rows.append(
+        {
+            "name": "SSM monitor tick, 4 links + cone × 10 spheres",
+            "conebot_s": t_tick,
+            "baseline_s": None,
+            "baseline": "target 20 µs",
+        }
+    )
+    return rows
