@@ -305,5 +305,7 @@ def capsule_sphere_distance(
     uu = ux * ux + uy * uy + uz * uz
     t = np.clip((wx * ux + wy * uy + wz * uz) / np.where(uu > 0, uu, 1.0), 0.0, 1.0)
     ex, ey, ez = wx - t * ux, wy - t * uy, wz - t * uz
-    out: FloatArray = np.sqrt(ex * ex + ey * ey + ez * ez) - r_capsule - r_sphere
+    rc = np.asarray(r_capsule, dtype=np.float64)
+    rs = np.asarray(r_sphere, dtype=np.float64)
+    out: FloatArray = np.sqrt(ex * ex + ey * ey + ez * ez) - rc - rs
     return out
