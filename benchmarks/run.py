@@ -46,7 +46,7 @@ def main() -> int:
     )
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     ap.add_argument(
-        "--only", choices=["kinematics", "ik", "planning", "collision"], help="run one group"
+        "--only", choices=["kinematics", "ik", "planning", "collision", "viz"], help="run one group"
     )
     args = ap.parse_args()
     rows: list[dict[str, object]] = []
@@ -67,6 +67,12 @@ def main() -> int:
         from bench_collision import bench_collision  # type: ignore[import-not-found]
 
         groups["collision"] = bench_collision
+    except ImportError:
+        pass
+    try:
+        from bench_viz import bench_viz  # type: ignore[import-not-found]
+
+        groups["viz"] = bench_viz
     except ImportError:
         pass
     for name, fn in groups.items():

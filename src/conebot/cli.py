@@ -407,6 +407,7 @@ def cmd_order(args: argparse.Namespace) -> int:
         _write_csv(args.csv, plan, args.dt)
     payload, text = _plan_json(plan, report), _plan_text(plan, report, cell)
     obstacles = [parse_sphere_spec(s, f"person{k + 1}") for k, s in enumerate(args.obstacle or [])]
+    safe = None
     if args.ssm:
         safe = monitor_plan(plan, cell, obstacles)
         payload["events"] = [
@@ -430,9 +431,88 @@ def cmd_order(args: argparse.Namespace) -> int:
                 f"\n  {e.t_s:8.3f} s  {e.kind:10s} separation {e.separation_m:.3f} m, "
                 f"S_p {e.protective_distance_m:.3f} m ({e.obstacle})"
             )
-    elif obstacles:
-        raise UsageError("--obstacle needs --ssm (or use 'conebot collide' for a contact report)")
+    elif obstacles and not (args.animate or args.html):
+        raise UsageError("--obstacle needs --ssm, --animate or --html (or use 'conebot collide')")
+    pictures = _order_pictures(args, plan, cell, obstacles, safe)
+    if pictures:
+        payload["pictures"] = pictures
+        text += "".join(f"\nwrote {p}" for p in pictures)
     _emit(args, payload, text)
+    return EXIT_OK
+
+
+def _viz() -> Any:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise UsageError("pictures need the viz extra: pip install 'conebot[viz]'") from None
+    import conebot.viz.render as render
+
+    return render
+
+
+def _size(text: str | None, default: tuple[int, int]) -> tuple[int, int]:
+    if text is None:
+        return default
+    from conebot.viz.scene import parse_size
+
+    try:
+        return parse_size(text)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _order_pictures(args: argparse.Namespace, plan: Plan, cell: Cell,
+                    obstacles: list[MovingSphere], safe: Any) -> list[str]:  # fmt: skip
+    out: list[str] = []
+    if not (args.plot or args.animate or args.html):
+        return out
+    render = _viz()
+    if args.plot:
+        p = render.render_profiles(plan, cell, args.plot, size=_size(args.size, (1100, 900)))
+        companion = p.with_name(p.stem + "_tcp" + p.suffix)
+        render.render_tcp(plan, cell, companion, size=_size(None, (1100, 500)))
+        out += [str(p), str(companion)]
+    if args.animate:
+        from tqdm import tqdm
+
+        from conebot.viz.animate import animate_cycle
+
+        def bar(it: Any, total: int) -> Any:
+            return tqdm(it, total=total, desc="rendering", unit="frame", file=sys.stderr,
+                        disable=None)  # fmt: skip
+
+        path, _ = animate_cycle(plan, cell, args.animate, fps=args.fps, speed=args.speed,
+                                obstacles=obstacles, safe=safe, size=_size(args.size, (640, 560)),
+                                progress=bar)  # fmt: skip
+        out.append(str(path))
+    if args.html:
+        from conebot.viz.html import write_html
+
+        try:
+            import plotly  # noqa: F401
+        except ImportError:
+            raise UsageError("--html needs plotly: pip install 'conebot[viz]'") from None
+        path, _ = write_html(plan, cell, args.html, obstacles=obstacles)
+        out.append(str(path))
+    return out
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    cell = _cell_from(args)
+    q = parse_joints(args.q, args.deg)
+    render = _viz()
+    path = render.render_arm(cell, q, args.output, size=_size(args.size, (800, 700)),
+                             frames=args.frames)  # fmt: skip
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
+def cmd_workspace(args: argparse.Namespace) -> int:
+    cell = _cell_from(args)
+    render = _viz()
+    path = render.render_workspace(cell, args.output, size=_size(args.size, (900, 750)))
+    print(f"wrote {path}")
     return EXIT_OK
 
 
@@ -722,7 +802,46 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="re-time the plan with speed-and-separation monitoring (ISO/TS 15066)",
     )
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="joint profiles (and FILE_tcp.png: TCP path, cone acceleration)",
+    )
+    p.add_argument("--animate", metavar="FILE.gif|FILE.mp4", help="animate the whole cycle")
+    p.add_argument("--fps", type=float, default=20.0, help="animation frames per second")
+    p.add_argument(
+        "--speed", type=float, default=1.0, help="animation speed-up factor (1 = real plan time)"
+    )
+    p.add_argument("--html", metavar="FILE.html", help="self-contained interactive 3-D viewer")
+    p.add_argument("--size", metavar="WxH", help="picture size in pixels, e.g. 800x600")
     p.set_defaults(func=cmd_order)
+
+    p = sub.add_parser(
+        "show",
+        help="draw the arm at a configuration in its cell (PNG, SVG, PDF, JPEG)",
+        description="Draw the arm in 3-D: links in their own colours, joints, the cone, the "
+        "cell's stations, boxes and floor, optional DH frame triads; equal axis scaling.",
+        epilog="example:\n  conebot show 30 20 40 0 --deg --frames -o arm.png",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    _add_q(p)
+    p.add_argument("--frames", action="store_true", help="draw the DH frame triads")
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="image to write")
+    p.add_argument("--cell", default="default", help="cell TOML file or shipped cell name")
+    p.add_argument("--size", metavar="WxH", help="picture size in pixels (default 800x700)")
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser(
+        "workspace",
+        help="map of the level-cone workspace coloured by singularity margin",
+        description="The reachable region of the TCP with the cone level, in the arm's "
+        "vertical plane, coloured by the best singularity margin over the IK branches, with "
+        "the singular sets and the stations.",
+    )
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="image to write")
+    p.add_argument("--cell", default="default", help="cell TOML file or shipped cell name")
+    p.add_argument("--size", metavar="WxH", help="picture size in pixels (default 900x750)")
+    p.set_defaults(func=cmd_workspace)
 
     p = sub.add_parser(
         "serve",
