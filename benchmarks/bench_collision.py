@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
+from timing import best  # type: ignore[import-not-found]
 
 from conebot.cell import load_cell
 from conebot.collision import capsule_sphere_distance
@@ -13,16 +13,6 @@ from conebot.contacts import check_plan_collisions, robot_shapes
 from conebot.obstacles import constant_velocity
 from conebot.planner import plan_order
 from conebot.ssm import _separation
-
-
-def _best(f, number: int, repeat: int = 5) -> float:  # type: ignore[no-untyped-def]
-    out = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            f()
-        out = min(out, (time.perf_counter() - t0) / number)
-    return out
 
 
 def bench_collision(quick: bool) -> list[dict[str, object]]:
@@ -60,8 +50,8 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
 
     n_call = 2000 if quick else 20000
     rows: list[dict[str, object]] = [
-        {"name": "capsule–sphere, 4 links × 1 sphere, per call", "conebot_s": _best(ours_4, n_call),
-         "baseline_s": _best(coal_4, n_call), "baseline": "coal.distance × 4"},
+        {"name": "capsule–sphere, 4 links × 1 sphere, per call", "conebot_s": best(ours_4, n_call),
+         "baseline_s": best(coal_4, n_call), "baseline": "coal.distance × 4"},
     ]  # fmt: skip
     N = 10_000 if quick else 100_000
     Q = rng.uniform(-math.pi, math.pi, (N, 4))
@@ -71,19 +61,19 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
     def ours_batch() -> None:
         capsule_sphere_distance(S[:, :, 0], S[:, :, 1], r_link, C[:, None, :], 0.2)
 
-    t_batch = _best(ours_batch, 1, 3) / N
+    t_batch = best(ours_batch, 1, 3) / N
     rows.append(
         {
             "name": f"capsule–sphere batched, {N:.0e} steps × 4 links, per step",
             "conebot_s": t_batch,
-            "baseline_s": _best(coal_4, n_call),
+            "baseline_s": best(coal_4, n_call),
             "baseline": "coal.distance × 4 per step",
         }
     )
     plan = plan_order(["vanilla", "chocolate", "mango"], cell)
     people = [constant_velocity(f"p{i}", [-3, 2 - i, 1.2], [3, 2 - i, 1.2], 0.25, 0, 40)
               for i in range(3)]  # fmt: skip
-    t_full = _best(lambda: check_plan_collisions(plan, cell, people), 1, 3)
+    t_full = best(lambda: check_plan_collisions(plan, cell, people), 1, 3)
     rows.append(
         {
             "name": "continuous check, full cycle, 3 moving spheres",
@@ -94,7 +84,7 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
     )
     ten = [(*rng.uniform(-2, 2, 3).tolist(), 0.2) for _ in range(10)]
     qd = plan.evaluate(np.array([5.0]))[0][0]
-    t_tick = _best(lambda: _separation(cell, qd, ten), 200 if quick else 2000)
+    t_tick = best(lambda: _separation(cell, qd, ten), 200 if quick else 2000)
     rows.append(
         {
             "name": "SSM monitor tick, 4 links + cone × 10 spheres",

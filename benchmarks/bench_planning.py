@@ -3,22 +3,13 @@
 from __future__ import annotations
 
 import math
-import time
+
+from timing import best  # type: ignore[import-not-found]
 
 import conebot.trajectory as tr
 from conebot.cell import default_cell, load_cell
 from conebot.planner import plan_order
 from conebot.verify import verify_plan
-
-
-def _best(f, number: int, repeat: int = 5) -> float:  # type: ignore[no-untyped-def]
-    out = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            f()
-        out = min(out, (time.perf_counter() - t0) / number)
-    return out
 
 
 def bench_planning(quick: bool) -> list[dict[str, object]]:
@@ -32,10 +23,10 @@ def bench_planning(quick: bool) -> list[dict[str, object]]:
         assert verify_plan(p, cell).ok
 
     n = 3 if quick else 10
-    t_plan = _best(plan_and_verify, n, 3)
-    t_only = _best(lambda: plan_order(order, cell, verify=False), n, 3)
+    t_plan = best(plan_and_verify, n, 3)
+    t_only = best(lambda: plan_order(order, cell, verify=False), n, 3)
     compact = load_cell("compact")
-    t_compact = _best(lambda: plan_order(order, compact), 1, 2 if quick else 3)
+    t_compact = best(lambda: plan_order(order, compact), 1, 2 if quick else 3)
 
     inp = InputParameter(1)
     inp.current_position, inp.target_position = [0.0], [math.pi / 2]
@@ -56,16 +47,16 @@ def bench_planning(quick: bool) -> list[dict[str, object]]:
         {"name": "plan_order + verify, compact (cone bound, DP)", "conebot_s": t_compact,
          "baseline_s": None, "baseline": ""},
         {"name": "bang-bang profile per call",
-         "conebot_s": _best(lambda: tr.bang_bang(math.pi / 2, a), calls),
-         "baseline_s": _best(lambda: ruckig_calc(math.inf, a, math.inf), calls),
+         "conebot_s": best(lambda: tr.bang_bang(math.pi / 2, a), calls),
+         "baseline_s": best(lambda: ruckig_calc(math.inf, a, math.inf), calls),
          "baseline": "ruckig calculate, max_jerk=inf"},
         {"name": "trapezoid profile per call",
-         "conebot_s": _best(lambda: tr.trapezoid(math.pi / 2, 0.5, a), calls),
-         "baseline_s": _best(lambda: ruckig_calc(0.5, a, math.inf), calls),
+         "conebot_s": best(lambda: tr.trapezoid(math.pi / 2, 0.5, a), calls),
+         "baseline_s": best(lambda: ruckig_calc(0.5, a, math.inf), calls),
          "baseline": "ruckig calculate, max_jerk=inf"},
         {"name": "jerk-limited profile per call (wraps ruckig)",
-         "conebot_s": _best(lambda: tr.jerk_limited(math.pi / 2, 0.5, a, 1.0), calls),
-         "baseline_s": _best(lambda: ruckig_calc(0.5, a, 1.0), calls),
+         "conebot_s": best(lambda: tr.jerk_limited(math.pi / 2, 0.5, a, 1.0), calls),
+         "baseline_s": best(lambda: ruckig_calc(0.5, a, 1.0), calls),
          "baseline": "ruckig calculate"},
     ]  # fmt: skip
     return rows

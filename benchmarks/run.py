@@ -13,8 +13,6 @@ import json
 import math
 import platform
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -22,19 +20,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
 
 from oracles import pin_model, rtb_robot
+from timing import best
 
 import conebot
-
-
-def best(f: Callable[[], object], number: int, repeat: int = 5) -> float:
-    """Best-of-`repeat` mean seconds per call over `number` calls."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            f()
-        times.append((time.perf_counter() - t0) / number)
-    return min(times)
 
 
 def main() -> int:

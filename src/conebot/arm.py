@@ -190,6 +190,15 @@ _ARM_FIELDS = {
 _REQUIRED = ("d1_m", "a2_m", "a3_m", "a4_m", "gamma_deg", "acceleration_max_deg_s2")
 
 
+def reject_unknown(table: Mapping[str, Any], allowed: Sequence[str], where: str) -> None:
+    """Raise ConfigError naming every unknown field of a TOML table and the allowed ones."""
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}"
+        )
+
+
 def _number(table: Mapping[str, Any], key: str, where: str) -> float:
     value = table[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -226,11 +235,7 @@ def arm_from_mapping(table: Mapping[str, Any], where: str = "arm") -> Arm:
     """
     if not isinstance(table, Mapping):
         raise ConfigError(f"{where} must be a table, got {table!r}")
-    unknown = sorted(set(table) - set(_ARM_FIELDS))
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(_ARM_FIELDS)}"
-        )
+    reject_unknown(table, list(_ARM_FIELDS), where)
     missing = [k for k in _REQUIRED if k not in table]
     if missing:
         raise ConfigError(f"{where}: missing required field(s) {', '.join(missing)}")

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.arm import Arm, arm_from_mapping, read_toml
+from conebot.arm import Arm, arm_from_mapping, read_toml, reject_unknown
 from conebot.collision import Box, Plane
 from conebot.errors import ConfigError, OrderError, UnreachableError
 from conebot.ik import BRANCHES, ik
@@ -144,11 +144,7 @@ class SsmParams:
 def ssm_from_mapping(table: Mapping[str, Any], where: str) -> SsmParams:
     """Read an ``[ssm]`` table (field names as in :class:`SsmParams`)."""
     fields = set(SsmParams.__dataclass_fields__)
-    unknown = sorted(set(table) - fields)
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(sorted(fields))}"
-        )
+    reject_unknown(table, sorted(fields), where)
     kw = {}
     for k, v in table.items():
         if isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -245,11 +241,7 @@ _CELL_FIELDS = ("name", "max_cycle_s", "singularity_margin_m", "cone_accel_max_m
 def _station(arm: Arm, name: str, table: Any, where: str, margin_m: float) -> Station:
     if not isinstance(table, Mapping):
         raise ConfigError(f"{where} must be a table, got {table!r}")
-    unknown = sorted(set(table) - set(_STATION_FIELDS))
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(_STATION_FIELDS)}"
-        )
+    reject_unknown(table, _STATION_FIELDS, where)
     given = [k for k in ("q_deg", "q_rad", "position_m") if k in table]
     if len(given) != 1:
         raise ConfigError(
@@ -328,12 +320,7 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
         if key not in data:
             raise ConfigError(f"{source}: missing [{key}] table")
     c = data["cell"]
-    unknown = sorted(set(c) - set(_CELL_FIELDS))
-    if unknown:
-        raise ConfigError(
-            f"{source}: cell: unknown field(s) {', '.join(unknown)}; "
-            f"allowed: {', '.join(_CELL_FIELDS)}"
-        )
+    reject_unknown(c, _CELL_FIELDS, f"{source}: cell")
     max_cycle = _num(
         c.get("max_cycle_s", DEFAULT_MAX_CYCLE_S), f"{source}: cell.max_cycle_s", "> 0 [s]"
     )
@@ -412,12 +399,7 @@ _BOX_FIELDS = ("name", "center_m", "size_m", "rpy_deg")
 def _geometry(table: Any, where: str) -> Geometry:
     if not isinstance(table, Mapping):
         raise ConfigError(f"{where} must be a table")
-    unknown = sorted(set(table) - set(_GEOMETRY_FIELDS))
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown field(s) {', '.join(unknown)}; "
-            f"allowed: {', '.join(_GEOMETRY_FIELDS)}"
-        )
+    reject_unknown(table, _GEOMETRY_FIELDS, where)
     radii = table.get("link_radius_m", [DEFAULT_LINK_RADIUS_M] * 4)
     if not isinstance(radii, list):
         radii = [radii] * 4
@@ -443,11 +425,7 @@ def _geometry(table: Any, where: str) -> Geometry:
         w = f"{where}.box[{k}]"
         if not isinstance(b, Mapping):
             raise ConfigError(f"{w} must be a table")
-        unknown = sorted(set(b) - set(_BOX_FIELDS))
-        if unknown:
-            raise ConfigError(
-                f"{w}: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(_BOX_FIELDS)}"
-            )
+        reject_unknown(b, _BOX_FIELDS, w)
         name = b.get("name", f"box{k}")
         center = _vec(b.get("center_m"), 3, f"{w}.center_m", "x, y, z [m]")
         size = _vec(b.get("size_m"), 3, f"{w}.size_m", "edge lengths > 0 [m]")
