@@ -182,3 +182,24 @@ def test_html_viewer_runs_in_headless_chromium(tmp_path: Path) -> None:
     tag = body.group(0)
     assert f'data-frames="{n}"' in tag, tag
     assert 'data-errors=""' in tag, tag
+
+
+def test_mp4_through_imageio_ffmpeg(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    pytest.importorskip("imageio_ffmpeg")
+    out = tmp_path / "cycle.mp4"
+    code, _, err = run(
+        capsys,
+        "order",
+        "mango",
+        "--cell",
+        "compact",
+        "--animate",
+        str(out),
+        "--fps",
+        "4",
+        "--size",
+        "320x240",
+    )
+    assert code == 0, err
+    data = out.read_bytes()
+    assert len(data) > 2000 and b"ftyp" in data[:64]  # an ISO media (MP4) file

@@ -562,7 +562,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         f"served {len(served)} order(s) in {t:.3f} s: {rate:.1f} orders/hour; "
         f"rejected {len(rejected)} line(s)"
     )
-    out += [f"  line {r['line']}: {r['reason']}" for r in rejected]
+    out += [f"  {r['reason']}" for r in rejected]
     _emit(
         args,
         {
