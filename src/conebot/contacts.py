@@ -172,7 +172,7 @@ def pair_distances(
     return out
 
 
-def _robot_speed_bound(cell: Cell, plan: Plan) -> tuple[FloatArray, FloatArray]:
+def robot_speed_bound(cell: Cell, plan: Plan) -> tuple[FloatArray, FloatArray]:
     """Segment start times and a bound on the speed of any point of the arm on each [m/s]."""
     arm = cell.arm
     r = max(cell.geometry.link_radius + (cell.geometry.cone_radius,))
@@ -204,7 +204,7 @@ def check_plan_collisions(
     """
     T = plan.cycle_time_s
     pairs = make_pairs(cell, obstacles)
-    seg_t, seg_v = _robot_speed_bound(cell, plan)
+    seg_t, seg_v = robot_speed_bound(cell, plan)
     obs_v = np.array([
         obstacles[p.index].max_speed if p.kind == "sphere" else 0.0 for p in pairs
     ])  # fmt: skip

@@ -334,10 +334,10 @@ def plan_order(
         raise InputError(f"law must be one of {', '.join(LAWS)}, got {use_law!r}")
     stops = route(flavors)
     options = [cell.station(s).options for s in stops]
-    cache: dict[tuple[int, int, int, int], _Leg | str] = {}
+    cache: dict[tuple[int, int, int], _Leg | str] = {}
 
     def leg(i: int, a: int, b: int) -> _Leg | str:
-        key = (i, a, b, 0)
+        key = (i, a, b)
         if key not in cache:
             cache[key] = _leg(cell, options[i][a], options[i + 1][b], use_law)
         return cache[key]

@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
 from conebot.cell import Cell, SsmParams
+from conebot.contacts import robot_speed_bound
 from conebot.obstacles import MovingSphere
 from conebot.planner import Plan
 
@@ -94,24 +95,17 @@ def _move_params(
     plan: Plan, cell: Cell, params: SsmParams
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Per segment: start times, point-speed bound at full rate [m/s], braking rate β [1/s]."""
-    arm = cell.arm
-    r = max(cell.geometry.link_radius + (cell.geometry.cone_radius,))
-    reach = arm.a2 + arm.a3 + arm.a4 + r
-    lever = np.array([reach, reach, arm.a3 + arm.a4 + r, arm.a4 + r])
-    starts, vb, beta = [], [], []
+    starts, vb = robot_speed_bound(cell, plan)
+    beta = []
     for seg in plan.segments:
-        starts.append(seg.start_s)
         if seg.move is None:
-            vb.append(0.0)
             beta.append(math.inf)
             continue
-        prof = seg.move.profile
-        sdot = max(abs(v) for v in prof.v)
-        d = np.abs(seg.move.delta)
-        vb.append(float(d @ lever) * sdot)
-        a_s = min(a / x for a, x in zip(arm.limits.acceleration, d.tolist(), strict=True) if x > 0)
+        sdot = max(abs(v) for v in seg.move.profile.v)
+        d = np.abs(seg.move.delta).tolist()
+        a_s = min(a / x for a, x in zip(cell.arm.limits.acceleration, d, strict=True) if x > 0)
         beta.append((params.braking_factor - 1.0) * a_s / sdot if sdot > 0 else math.inf)
-    return np.array(starts), np.array(vb), np.array(beta)
+    return starts, vb, np.array(beta)
 
 
 def _separation(
