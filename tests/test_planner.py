@@ -172,3 +172,27 @@ def test_verifier_catches_singularity_and_cycle_time(good: Plan, cell: Cell) -> 
     rep = verify_plan(good, strict)
     assert any("singularity margin" in f for f in rep.failures)
     assert any("cycle time" in f for f in rep.failures)
+
+
+def test_a_move_that_must_cross_the_base_axis_is_infeasible_with_the_reason(cell: Cell) -> None:
+    """Vanilla reaching back over the base (r < 0) from a cone station in front (r > 0): every
+    path between them crosses the base axis, so no via can help and the order is refused."""
+    import math
+
+    from conebot import level_configuration
+    from conebot.cell import Station
+    from conebot.singularity import level_radial
+
+    q_back = level_configuration(cell.arm, [0.0, 2.0, 0.9])
+    assert float(level_radial(cell.arm, q_back[:3])) < -0.05  # behind the base axis
+    st = cell.station("vanilla")
+    stations = dict(cell.stations)
+    stations["vanilla"] = Station("vanilla", q_back[None, :], ("joints",), None, st.dwell_s)
+    bad = dataclasses.replace(cell, stations=stations)
+    with pytest.raises(
+        InfeasibleError,
+        match=r"cone → vanilla: the straight move passes .* from a "
+        r"singular set .* and no via configuration avoids it",
+    ):
+        plan_order(["vanilla"], bad)
+    assert math.isfinite(plan_order(["mango"], bad).cycle_time_s)  # other orders still plan
