@@ -203,3 +203,28 @@ def test_mp4_through_imageio_ffmpeg(capsys: pytest.CaptureFixture[str], tmp_path
     assert code == 0, err
     data = out.read_bytes()
     assert len(data) > 2000 and b"ftyp" in data[:64]  # an ISO media (MP4) file
+
+
+def test_html_viewer_plays_the_monitored_timeline(tmp_path: Path) -> None:
+    pytest.importorskip("plotly")
+    from conebot.ssm import monitor_plan
+    from conebot.viz.html import write_html
+
+    cell = load_cell("compact")
+    plan = plan_order(["vanilla"], cell)
+    station = cell.station("vanilla").position
+    assert station is not None
+    hand = station + np.array([0.0, 0.0, 0.25])
+    from conebot.obstacles import MovingSphere
+
+    person = MovingSphere(
+        "hand",
+        0.08,
+        np.array([0.0, 1.0, 6.0, 7.0]),
+        np.array([hand + [0, -2, 0], hand, hand, hand + [0, -2, 0]]),
+    )
+    safe = monitor_plan(plan, cell, [person])
+    _, n_plan = write_html(plan, cell, tmp_path / "a.html", fps=2)
+    _, n_safe = write_html(plan, cell, tmp_path / "b.html", fps=2, safe=safe, obstacles=[person])
+    assert n_plan == int(plan.cycle_time_s * 2) + 1
+    assert n_safe == int(safe.cycle_time_s * 2) + 1 > n_plan  # the stop shows as extra time

@@ -493,7 +493,7 @@ def _order_pictures(args: argparse.Namespace, plan: Plan, cell: Cell,
             import plotly  # noqa: F401
         except ImportError:
             raise UsageError("--html needs plotly: pip install 'conebot[viz]'") from None
-        path, _ = write_html(plan, cell, args.html, obstacles=obstacles)
+        path, _ = write_html(plan, cell, args.html, obstacles=obstacles, safe=safe)
         out.append(str(path))
     return out
 

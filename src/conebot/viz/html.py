@@ -14,6 +14,7 @@ from conebot.errors import InputError
 from conebot.kinematics import tcp_position
 from conebot.obstacles import MovingSphere
 from conebot.planner import Plan
+from conebot.ssm import SafePlan
 from conebot.viz.render import check_output
 from conebot.viz.scene import CONE_COLOR, LINK_COLORS
 
@@ -27,19 +28,25 @@ def write_html(
     *,
     fps: float = HTML_FPS,
     obstacles: Sequence[MovingSphere] = (),
+    safe: SafePlan | None = None,
 ) -> tuple[Path, int]:
     """Write the cycle as one HTML file: a 3-D arm with play, pause and a time slider, the
-    stations and the obstacles. Returns the path and the number of animation frames."""
+    stations and the obstacles; with ``safe`` (speed-and-separation monitoring) it plays the
+    monitored timeline. Returns the path and the number of animation frames."""
     import plotly.graph_objects as go
 
     out = check_output(path, (".html",))
     if not (math.isfinite(fps) and 1 <= fps <= 60):
         raise InputError(f"fps {fps}: allowed 1..60")
-    n = max(int(plan.cycle_time_s * fps) + 1, 2)
-    t = np.linspace(0.0, plan.cycle_time_s, n)
-    q = plan.evaluate(t)[0]
+    duration = safe.cycle_time_s if safe is not None else plan.cycle_time_s
+    n = max(int(duration * fps) + 1, 2)
+    t = np.linspace(0.0, duration, n)
+    if safe is not None:
+        q, sigma = safe.evaluate(t)
+    else:
+        q, sigma = plan.evaluate(t)[0], t
     seg, cone = robot_shapes(cell, q)
-    labels = [plan.segments[k].label for k in plan.segment_index(t)]
+    labels = [plan.segments[k].label for k in plan.segment_index(sigma)]
 
     def arm_traces(k: int) -> list[go.Scatter3d]:
         traces = [
