@@ -110,3 +110,10 @@ def test_margin_batch_equals_loop(odd_arm: Arm, rng: np.random.Generator) -> Non
 def test_singularity_report_rejects_batches(arm: Arm) -> None:
     with pytest.raises(InputError, match="shape"):
         singularity_report(arm, np.zeros((2, 4)))
+
+
+def test_elbow_distances_are_accurate_near_the_stretch(odd_arm: Arm) -> None:
+    e = 1e-9
+    d = singular_distances(odd_arm, [0, 0.1, e + math.pi / 2 + odd_arm.gamma])
+    a2, a3 = odd_arm.a2, odd_arm.a3
+    assert d[1] == pytest.approx(4 * a2 * a3 * math.sin(e / 2) ** 2 / (2 * (a2 + a3)), rel=1e-6)

@@ -55,6 +55,19 @@ def elbow_angle(arm: Arm, q3: ArrayLike) -> FloatArray:
     return wrap_angle(np.asarray(q3, dtype=np.float64) - np.pi / 2 - arm.gamma)
 
 
+def _distances(arm: Arm, qt: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The three distances [m]: base axis, elbow stretched, elbow folded (see below)."""
+    e = qt[..., 2] - np.pi / 2 - arm.gamma
+    a2, a3 = arm.a2, arm.a3
+    delta = abs(a2 - a3)
+    cos2 = np.cos(e / 2) ** 2
+    rho_w = np.sqrt(delta * delta + 4 * a2 * a3 * cos2)  # never the root of a negative
+    stretched = 4 * a2 * a3 * np.sin(e / 2) ** 2 / (a2 + a3 + rho_w)
+    den = rho_w + delta
+    folded = np.divide(4 * a2 * a3 * cos2, den, out=np.zeros_like(den), where=den > 0)
+    return np.abs(level_radial(arm, qt)), stretched, folded
+
+
 def singular_distances(arm: Arm, q_task: ArrayLike) -> FloatArray:
     """Distances [m] to the three singular sets, shape (..., 3): base axis, stretched, folded.
 
@@ -67,17 +80,7 @@ def singular_distances(arm: Arm, q_task: ArrayLike) -> FloatArray:
     ``ρ − |a2 − a3| = 4·a2·a3·cos²(e/2) / (ρ + |a2 − a3|)``, with ρ the wrist distance
     from joint 2 and e the elbow angle.
     """
-    qt = check_array(q_task, 3, "q_task")
-    e = qt[..., 2] - np.pi / 2 - arm.gamma
-    a2, a3 = arm.a2, arm.a3
-    delta = abs(a2 - a3)
-    cos2 = np.cos(e / 2) ** 2
-    rho_w = np.sqrt(delta * delta + 4 * a2 * a3 * cos2)  # never the root of a negative
-    stretched = 4 * a2 * a3 * np.sin(e / 2) ** 2 / (a2 + a3 + rho_w)
-    den = rho_w + delta
-    folded = np.divide(4 * a2 * a3 * cos2, den, out=np.zeros_like(den), where=den > 0)
-    r = level_radial(arm, qt)
-    return np.stack([np.abs(r), stretched, folded], axis=-1)
+    return np.stack(_distances(arm, check_array(q_task, 3, "q_task")), axis=-1)
 
 
 def singularity_margin(arm: Arm, q_task: ArrayLike) -> FloatArray:
@@ -88,7 +91,8 @@ def singularity_margin(arm: Arm, q_task: ArrayLike) -> FloatArray:
         >>> round(float(singularity_margin(seed_arm(), [0.0, 0.0, 0.0])), 6)
         0.765367
     """
-    m: FloatArray = np.min(singular_distances(arm, q_task), axis=-1)
+    r, stretched, folded = _distances(arm, check_array(q_task, 3, "q_task"))
+    m: FloatArray = np.minimum(np.minimum(r, stretched), folded)
     return m
 
 
