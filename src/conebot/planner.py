@@ -29,7 +29,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import minimize_scalar
 
 from conebot._validate import FloatArray
 from conebot.cell import Cell, parse_order
@@ -190,6 +189,8 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
     peak, and (``refine=True``) a bounded Brent search on each side of it, so the maximum is
     found to ~1e-12 in time.
     """
+    from scipy.optimize import minimize_scalar  # only cells with a cone bound need it
+
     arm = cell.arm
     T = move.duration
     if T == 0.0:
