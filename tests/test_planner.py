@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from conebot import InfeasibleError, OrderError
+from conebot import InfeasibleError, InputError, OrderError
 from conebot.cell import Cell, default_cell, load_cell
 from conebot.planner import Plan, all_orders, plan_order
 from conebot.verify import verify_plan
@@ -196,3 +196,14 @@ def test_a_move_that_must_cross_the_base_axis_is_infeasible_with_the_reason(cell
     ):
         plan_order(["vanilla"], bad)
     assert math.isfinite(plan_order(["mango"], bad).cycle_time_s)  # other orders still plan
+
+
+def test_cycles_chain_on_the_same_home_branch(compact: Cell) -> None:
+    first = plan_order(["mango"], compact)
+    home = first.arrivals[-1][1]
+    for order in (["vanilla"], ["chocolate", "mango", "vanilla"]):
+        nxt = plan_order(order, compact, home_q=home)
+        np.testing.assert_allclose(nxt.arrivals[0][1], home, atol=0)
+        np.testing.assert_allclose(nxt.arrivals[-1][1], home, atol=0)
+    with pytest.raises(InputError, match=r"home_q = .* is not one of the home station"):
+        plan_order(["mango"], compact, home_q=[0, 0, 0, 0])

@@ -540,13 +540,11 @@ def cmd_serve(args: argparse.Namespace) -> int:
         where = f"{source}:{n}"
         try:
             order = parse_order(cell, words, where=where)
-            plan = plan_order(order, cell, law=args.law)
+            plan = plan_order(order, cell, law=args.law, home_q=q_end)  # start where we are
         except ConebotError as exc:
             rejected.append({"line": n, "text": " ".join(words), "reason": str(exc)})
             sys.stderr.write(f"conebot serve: {exc} — skipped\n")
             continue
-        if np.max(np.abs(plan.arrivals[0][1] - q_end)) > 1e-9:  # pragma: no cover - by design
-            raise InfeasibleError(f"{where}: the cycle does not start where the last one ended")
         q_end = plan.arrivals[-1][1]
         served.append(
             {"line": n, "order": list(plan.order), "start_s": t, "cycle_time_s": plan.cycle_time_s}

@@ -308,7 +308,12 @@ def default_law(cell: Cell) -> Law:
 
 
 def plan_order(
-    order: tuple[str, ...] | list[str], cell: Cell, *, law: Law | None = None, verify: bool = True
+    order: tuple[str, ...] | list[str],
+    cell: Cell,
+    *,
+    law: Law | None = None,
+    verify: bool = True,
+    home_q: ArrayLike | None = None,
 ) -> Plan:
     """Plan one order cycle on a cell, minimum-time, then verify it independently.
 
@@ -317,6 +322,8 @@ def plan_order(
         cell: The cell.
         law: ``"bang-bang"``, ``"trapezoid"`` or ``"jerk"``; default: :func:`default_law`.
         verify: Run :func:`conebot.verify.verify_plan` and raise if it fails (default).
+        home_q: Start (and end) at this home configuration — the one the previous cycle ended
+            at, when home is a position station with several IK branches. Default: the best.
 
     Raises:
         OrderError: A malformed order.
@@ -345,8 +352,15 @@ def plan_order(
 
     best: tuple[float, list[int], list[_Leg]] | None = None
     reasons: list[str] = []
-    n_home = len(options[0])
-    for h in range(n_home):
+    homes = list(range(len(options[0])))
+    if home_q is not None:
+        hq = np.asarray(home_q, dtype=np.float64)
+        homes = [h for h in homes if float(np.max(np.abs(options[0][h] - hq))) <= 1e-9]
+        if not homes:
+            raise InputError(
+                f"home_q = {hq.tolist()} is not one of the home station's configurations"
+            )
+    for h in homes:
         # Viterbi over the route with home's option fixed at both ends
         # option at stop i -> (time, choices, legs)
         cost: dict[int, tuple[float, list[int], list[_Leg]]] = {h: (0.0, [h], [])}
