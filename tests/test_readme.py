@@ -16,7 +16,7 @@ def test_readme_python_example_runs() -> None:
     os.chdir(ROOT)
     try:
         namespace: dict[str, object] = {}
-        exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - our own README
+        exec(compile(code, "README.md", "exec"), namespace)
     finally:
         os.chdir(cwd)
     assert namespace["report"].ok  # type: ignore[attr-defined]
