@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import hand_over_station
 from scipy.spatial.transform import Rotation
 
 from conebot import InputError
@@ -236,15 +237,7 @@ def test_ssm_person_walking_through_keeps_the_protective_distance(seed: int) -> 
 def test_ssm_stops_for_a_person_in_the_path_and_resumes() -> None:
     cell = load_cell("compact")
     plan = plan_order(["vanilla"], cell)
-    station = cell.station("vanilla").position
-    assert station is not None
-    stand = station + np.array([0.0, 0.0, 0.25])
-    person = MovingSphere(
-        "hand",
-        0.08,
-        np.array([0.0, 1.0, 6.0, 7.0]),
-        np.array([stand + [0, -2, 0], stand, stand, stand + [0, -2, 0]]),
-    )
+    person = hand_over_station(cell, "vanilla")
     safe = monitor_plan(plan, cell, [person])
     kinds = [e.kind for e in safe.events]
     assert "stop" in kinds and "resume" in kinds

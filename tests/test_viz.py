@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip("matplotlib")
+from conftest import hand_over_station
 from PIL import Image
 
 from conebot.cell import default_cell, load_cell
@@ -212,17 +213,7 @@ def test_html_viewer_plays_the_monitored_timeline(tmp_path: Path) -> None:
 
     cell = load_cell("compact")
     plan = plan_order(["vanilla"], cell)
-    station = cell.station("vanilla").position
-    assert station is not None
-    hand = station + np.array([0.0, 0.0, 0.25])
-    from conebot.obstacles import MovingSphere
-
-    person = MovingSphere(
-        "hand",
-        0.08,
-        np.array([0.0, 1.0, 6.0, 7.0]),
-        np.array([hand + [0, -2, 0], hand, hand, hand + [0, -2, 0]]),
-    )
+    person = hand_over_station(cell, "vanilla")
     safe = monitor_plan(plan, cell, [person])
     _, n_plan = write_html(plan, cell, tmp_path / "a.html", fps=2)
     _, n_safe = write_html(plan, cell, tmp_path / "b.html", fps=2, safe=safe, obstacles=[person])

@@ -229,25 +229,21 @@ def check_plan_collisions(
         return out
 
     # intervals (k, j) not certified by the bound
-    k_idx, j_idx = (
-        np.nonzero(
-            (D[:-1] + D[1:]) / 2
-            - lipschitz(t[:-1, None], t[1:, None], np.arange(len(pairs)))[...]
-            * (np.diff(t)[:, None] / 2)
-            <= 0
-        )
-        if len(t) > 1
-        else (np.array([], int), np.array([], int))
-    )
+    # (t has at least the two ends of the cycle)
+    width = np.diff(t)[:, None]
+    L0 = lipschitz(t[:-1, None], t[1:, None], np.arange(len(pairs)))
+    k_idx, j_idx = np.nonzero((D[:-1] + D[1:]) / 2 - L0 * width / 2 <= 0)
     lo_t, hi_t = t[k_idx], t[k_idx + 1]
     lo_d, hi_d = D[k_idx, j_idx], D[k_idx + 1, j_idx]
     samples: list[tuple[FloatArray, np.ndarray, FloatArray]] = []  # (t, pair, d)
     while lo_t.size:
         mid = 0.5 * (lo_t + hi_t)
         qm = plan.evaluate(mid)[0]
-        dm_all = pair_distances(cell, pairs, obstacles, mid, qm)
-        dm = dm_all[np.arange(mid.size), j_idx]
-        evaluations += dm_all.size
+        dm = np.empty(mid.size)
+        for j in np.unique(j_idx):  # each interval needs only its own pair
+            sel = j_idx == j
+            dm[sel] = pair_distances(cell, [pairs[j]], obstacles, mid[sel], qm[sel])[:, 0]
+        evaluations += mid.size
         samples.append((mid, j_idx, dm))
         nl_t = np.concatenate([lo_t, mid])
         nh_t = np.concatenate([mid, hi_t])
