@@ -7,12 +7,13 @@ import math
 import numpy as np
 from timing import best  # type: ignore[import-not-found]
 
-from conebot.cell import load_cell
-from conebot.collision import capsule_sphere_distance
-from conebot.contacts import check_plan_collisions, robot_shapes
-from conebot.obstacles import constant_velocity
-from conebot.planner import plan_order
-from conebot.ssm import _separation
+from conebot.config import load_cell
+from conebot.model.shapes import link_capsules
+from conebot.planning import plan_order
+from conebot.safety.contacts import check_collisions
+from conebot.safety.distance import capsule_sphere_distance
+from conebot.safety.obstacles import constant_velocity
+from conebot.safety.ssm import separation
 
 
 def bench_collision(quick: bool) -> list[dict[str, object]]:
@@ -21,7 +22,7 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
     cell = load_cell("default")
     rng = np.random.default_rng(0)
     q = rng.uniform(-math.pi, math.pi, 4)
-    seg, _ = robot_shapes(cell, q)
+    seg, _ = link_capsules(cell.arm, q)
     c = np.array([0.5, 0.5, 1.5])
     r_link = np.array(cell.geometry.link_radius)
 
@@ -55,7 +56,7 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
     ]  # fmt: skip
     N = 10_000 if quick else 100_000
     Q = rng.uniform(-math.pi, math.pi, (N, 4))
-    S, _ = robot_shapes(cell, Q)
+    S, _ = link_capsules(cell.arm, Q)
     C = rng.uniform(-2, 2, (N, 3))
 
     def ours_batch() -> None:
@@ -73,7 +74,7 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
     plan = plan_order(["vanilla", "chocolate", "mango"], cell)
     people = [constant_velocity(f"p{i}", [-3, 2 - i, 1.2], [3, 2 - i, 1.2], 0.25, 0, 40)
               for i in range(3)]  # fmt: skip
-    t_full = best(lambda: check_plan_collisions(plan, cell, people), 1, 3)
+    t_full = best(lambda: check_collisions(plan, cell, people), 1, 3)
     rows.append(
         {
             "name": "continuous check, full cycle, 3 moving spheres",
@@ -82,9 +83,9 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
             "baseline": "target 50 ms",
         }
     )
-    ten = [(*rng.uniform(-2, 2, 3).tolist(), 0.2) for _ in range(10)]
+    ten, radii = rng.uniform(-2, 2, (10, 3)), np.full(10, 0.2)
     qd = plan.evaluate(np.array([5.0]))[0][0]
-    t_tick = best(lambda: _separation(cell, qd, ten), 200 if quick else 2000)
+    t_tick = best(lambda: separation(cell, qd, ten, radii), 200 if quick else 2000)
     rows.append(
         {
             "name": "SSM monitor tick, 4 links + cone × 10 spheres",

@@ -7,9 +7,8 @@ import math
 from timing import best  # type: ignore[import-not-found]
 
 import conebot.trajectory as tr
-from conebot.cell import default_cell, load_cell
-from conebot.planner import plan_order
-from conebot.verify import verify_plan
+from conebot.config import default_cell, load_cell
+from conebot.planning import plan_order, verify_plan
 
 
 def bench_planning(quick: bool) -> list[dict[str, object]]:
@@ -18,13 +17,10 @@ def bench_planning(quick: bool) -> list[dict[str, object]]:
     cell = default_cell()
     order = ("vanilla", "chocolate", "mango")
 
-    def plan_and_verify() -> None:
-        p = plan_order(order, cell, verify=False)
-        assert verify_plan(p, cell).ok
-
     n = 3 if quick else 10
-    t_plan = best(plan_and_verify, n, 3)
-    t_only = best(lambda: plan_order(order, cell, verify=False), n, 3)
+    t_plan = best(lambda: plan_order(order, cell), n, 3)  # always verified
+    plan = plan_order(order, cell)
+    t_verify = best(lambda: verify_plan(plan, cell), n, 3)
     compact = load_cell("compact")
     t_compact = best(lambda: plan_order(order, compact), 1, 2 if quick else 3)
 
@@ -40,10 +36,10 @@ def bench_planning(quick: bool) -> list[dict[str, object]]:
     a = math.radians(20)
     calls = 2000 if quick else 20000
     rows: list[dict[str, object]] = [
-        {"name": "plan_order + verify_plan (1 kHz), default, 3 flavors", "conebot_s": t_plan,
+        {"name": "plan_order (verified, 1 kHz), default, 3 flavors", "conebot_s": t_plan,
          "baseline_s": None, "baseline": "target 20 ms"},
-        {"name": "plan_order alone, default, 3 flavors", "conebot_s": t_only, "baseline_s": None,
-         "baseline": ""},
+        {"name": "verify_plan alone, default, 3 flavors", "conebot_s": t_verify,
+         "baseline_s": None, "baseline": ""},
         {"name": "plan_order + verify, compact (cone bound, DP)", "conebot_s": t_compact,
          "baseline_s": None, "baseline": ""},
         {"name": "bang-bang profile per call",

@@ -6,8 +6,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from conebot.cell import default_cell
-from conebot.planner import plan_order
+from conebot.config import default_cell
+from conebot.planning import plan_order
 
 
 def bench_viz(quick: bool) -> list[dict[str, object]]:

@@ -9,10 +9,12 @@ Baselines: pinocchio (C++, called from Python) and robotics-toolbox-python's ETS
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 import platform
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +26,23 @@ from timing import best
 
 import conebot
 
+GROUPS = ("kinematics", "ik", "planning", "collision", "viz")
+
+
+def load_group(name: str) -> Callable[[bool], list[dict[str, object]]]:
+    """The benchmark function of a group; exits loudly when the group cannot import."""
+    if name == "kinematics":
+        return bench_kinematics
+    try:
+        module = importlib.import_module(f"bench_{name}")
+    except ImportError as exc:
+        raise SystemExit(
+            f"benchmarks: group '{name}' cannot run: {exc} "
+            "(install the baselines: pip install -e '.[test,bench]')"
+        ) from None
+    fn: Callable[[bool], list[dict[str, object]]] = getattr(module, f"bench_{name}")
+    return fn
+
 
 def main() -> int:
     ap = argparse.ArgumentParser(
@@ -34,39 +53,14 @@ def main() -> int:
     )
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     ap.add_argument(
-        "--only", choices=["kinematics", "ik", "planning", "collision", "viz"], help="run one group"
+        "--only", choices=GROUPS, help="run one group"
     )
     args = ap.parse_args()
     rows: list[dict[str, object]] = []
-    groups = {"kinematics": bench_kinematics}
-    try:
-        from bench_ik import bench_ik  # type: ignore[import-not-found]
-
-        groups["ik"] = bench_ik
-    except ImportError:
-        pass
-    try:
-        from bench_planning import bench_planning  # type: ignore[import-not-found]
-
-        groups["planning"] = bench_planning
-    except ImportError:
-        pass
-    try:
-        from bench_collision import bench_collision  # type: ignore[import-not-found]
-
-        groups["collision"] = bench_collision
-    except ImportError:
-        pass
-    try:
-        from bench_viz import bench_viz  # type: ignore[import-not-found]
-
-        groups["viz"] = bench_viz
-    except ImportError:
-        pass
-    for name, fn in groups.items():
+    for name in GROUPS:
         if args.only and name != args.only:
             continue
-        rows += fn(args.quick)
+        rows += load_group(name)(args.quick)
     print(
         f"\nmachine: {platform.machine()}, python {platform.python_version()}, "
         f"numpy {np.__version__}"

@@ -20,17 +20,3 @@ def odd_arm() -> Arm:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261212)
-
-
-def hand_over_station(cell, station: str):  # type: ignore[no-untyped-def]
-    """A hand (8 cm sphere) that comes in 0.25 m above a station at t = 1 s, stays until 6 s
-    and leaves by 7 s: the 'person in the path' scenario of the SSM tests."""
-    from conebot.obstacles import MovingSphere
-
-    pos = cell.station(station).position
-    assert pos is not None
-    hand = pos + np.array([0.0, 0.0, 0.25])
-    away = hand + np.array([0.0, -2.0, 0.0])
-    return MovingSphere(
-        "hand", 0.08, np.array([0.0, 1.0, 6.0, 7.0]), np.array([away, hand, hand, away])
-    )

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from conebot.arm import Arm
+from conebot.model.arm import Arm
 
 
 def rtb_robot(arm: Arm):  # type: ignore[no-untyped-def]

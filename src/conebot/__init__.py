@@ -1,28 +1,34 @@
-"""conebot: kinematics, IK, singularity analysis and order planning for a soft-serve robot.
+"""conebot: kinematics, IK, planning and safety for a multi-flavor soft-serve robot arm.
 
-Public API (SI units: m, s, rad)::
+The curated public API (SI units: m, s, rad)::
 
     import conebot
     arm = conebot.seed_arm()
-    T = conebot.fk(arm, [0, 0, 0, 0])          # (4, 4) tool pose
-    J = conebot.jacobian(arm, [0, 0, 0, 0])    # (6, 4) geometric Jacobian
-    rep = conebot.singularity_report(arm, [0, 0, 0, 0])
+    T = conebot.fk(arm, [0, 0, 0, 0])                   # (4, 4) tool pose
+    sols = conebot.ik(arm, [0.5, 0.2, 1.3])             # every level-cone branch
+
+    cell = conebot.load_cell("default")                 # the paper's cell
+    plan = conebot.plan_order(["vanilla", "mango"], cell)   # verified: plan.verification
+    contacts = conebot.check_collisions(plan, cell)
+
+The layers, lowest first (each imports only those before it): ``model`` ← ``ik`` ←
+``trajectory`` ← ``planning`` (``config`` reads its cells) ← ``safety`` ← ``paper`` ←
+``viz`` ← ``cli``. The paper's own (mistaken) models are in :mod:`conebot.paper` only.
 """
 
-from conebot.arm import Arm, JointLimits, dh_chain, load_arm, seed_arm
-from conebot.dh import DHChain, DHRow, chain_fk, chain_frames, chain_jacobian
+from conebot.config import default_cell, load_arm, load_cell
 from conebot.errors import (
     ConebotError,
     ConfigError,
     InfeasibleError,
     InputError,
-    JointLimitError,
     OrderError,
     UnreachableError,
 )
 from conebot.ik import (
     BRANCHES,
     IkBatch,
+    IkNumericBatch,
     IkSolution,
     ik,
     ik_batch,
@@ -30,7 +36,9 @@ from conebot.ik import (
     ik_numeric_batch,
     workspace_excess,
 )
-from conebot.kinematics import (
+from conebot.model.arm import Arm, JointLimits, dh_chain, seed_arm
+from conebot.model.dh import DHChain, DHRow, chain_fk, chain_frames, chain_jacobian
+from conebot.model.kinematics import (
     fk,
     frames,
     jacobian,
@@ -39,15 +47,34 @@ from conebot.kinematics import (
     link4_pitch,
     task_jacobian,
     tcp_position,
+    tcp_velocity_acceleration,
     wrap_angle,
 )
-from conebot.paper import paper_results_chain
-from conebot.singularity import (
+from conebot.model.singularity import (
     SingularityReport,
     singular_distances,
     singularity_margin,
     singularity_report,
     task_det_closed_form,
+)
+from conebot.planning import (
+    Cell,
+    Plan,
+    Segment,
+    VerificationReport,
+    all_orders,
+    parse_order,
+    plan_order,
+    verify_plan,
+)
+from conebot.safety import (
+    ContactReport,
+    MovingSphere,
+    SafePlan,
+    check_collisions,
+    constant_velocity,
+    load_track_csv,
+    monitor_plan,
 )
 
 __version__ = "0.1.0"
@@ -55,22 +82,33 @@ __version__ = "0.1.0"
 __all__ = [
     "BRANCHES",
     "Arm",
+    "Cell",
     "ConebotError",
     "ConfigError",
+    "ContactReport",
     "DHChain",
     "DHRow",
     "IkBatch",
+    "IkNumericBatch",
     "IkSolution",
     "InfeasibleError",
     "InputError",
-    "JointLimitError",
     "JointLimits",
+    "MovingSphere",
     "OrderError",
+    "Plan",
+    "SafePlan",
+    "Segment",
     "SingularityReport",
     "UnreachableError",
+    "VerificationReport",
+    "all_orders",
     "chain_fk",
     "chain_frames",
     "chain_jacobian",
+    "check_collisions",
+    "constant_velocity",
+    "default_cell",
     "dh_chain",
     "fk",
     "frames",
@@ -83,7 +121,11 @@ __all__ = [
     "level_q4",
     "link4_pitch",
     "load_arm",
-    "paper_results_chain",
+    "load_cell",
+    "load_track_csv",
+    "monitor_plan",
+    "parse_order",
+    "plan_order",
     "seed_arm",
     "singular_distances",
     "singularity_margin",
@@ -91,6 +133,8 @@ __all__ = [
     "task_det_closed_form",
     "task_jacobian",
     "tcp_position",
+    "tcp_velocity_acceleration",
+    "verify_plan",
     "workspace_excess",
     "wrap_angle",
 ]

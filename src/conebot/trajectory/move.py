@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray, check_array
-from conebot.arm import JointLimits
+from conebot.model.arm import JointLimits
 from conebot.trajectory.laws import Law, make_profile
 from conebot.trajectory.profile import Profile, evaluate
 

@@ -10,13 +10,14 @@ from typing import Any
 
 import numpy as np
 
-from conebot.cell import Cell
-from conebot.collision import capsule_sphere_distance, sphere_sphere
-from conebot.contacts import robot_shapes
+from conebot._files import atomic_path
 from conebot.errors import InputError
-from conebot.obstacles import MovingSphere
-from conebot.planner import Plan
-from conebot.ssm import SafePlan
+from conebot.model.shapes import link_capsules
+from conebot.planning.cell import Cell
+from conebot.planning.plan import Plan
+from conebot.safety.distance import capsule_sphere_distance
+from conebot.safety.obstacles import MovingSphere
+from conebot.safety.ssm import SafePlan
 from conebot.viz.render import check_output
 from conebot.viz.scene import (
     CONE_COLOR,
@@ -65,25 +66,42 @@ def animate_cycle(
     protective separation distance.
     """
     out = check_output(path, ANIMATION_FORMATS)
-    if not (math.isfinite(fps) and 1 <= fps <= 120):
-        raise InputError(f"--fps {fps}: allowed 1..120 frames per second")
-    if not (math.isfinite(speed) and 0.01 <= speed <= 100):
-        raise InputError(f"--speed {speed}: allowed 0.01..100 (1 = real time)")
-    import matplotlib
+    check_animation_args(fps, speed)
+    with atomic_path(out) as tmp:
+        n = _render(plan, cell, tmp, fps=fps, speed=speed, obstacles=obstacles, safe=safe,
+                    size=size, progress=progress)  # fmt: skip
+    return out, n
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+FPS_RANGE = (1.0, 120.0)
+SPEED_RANGE = (0.01, 100.0)
+
+
+def check_animation_args(fps: float, speed: float) -> None:
+    """Validate frames per second and speed-up; raises InputError naming the bad one."""
+    if not (math.isfinite(fps) and FPS_RANGE[0] <= fps <= FPS_RANGE[1]):
+        raise InputError.invalid("fps", fps, "1..120 frames per second")
+    if not (math.isfinite(speed) and SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]):
+        raise InputError.invalid("speed", speed, "0.01..100 (1 = real time)")
+
+
+def _render(
+    plan: Plan, cell: Cell, out: Path, *, fps: float, speed: float,
+    obstacles: Sequence[MovingSphere], safe: SafePlan | None, size: tuple[int, int],
+    progress: Callable[[Any, int], Any] | None,
+) -> int:  # fmt: skip
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     sink: _Sink = _Mp4Sink(out, fps) if out.suffix.lower() == ".mp4" else _GifSink(out, fps)
     duration = safe.cycle_time_s if safe is not None else plan.cycle_time_s
     n = max(math.floor(duration / speed * fps) + 1, 2)
     t = np.linspace(0.0, duration, n)
     if safe is not None:
-        q, sigma = safe.evaluate(t)
+        q, sigma = safe.configuration_at(t)
     else:
         sigma = t
         q = plan.evaluate(t)[0]
-    seg, cone = robot_shapes(cell, q)
+    seg, cone = link_capsules(cell.arm, q)
     g = cell.geometry
     red = np.zeros((n, 5), dtype=bool)
     for ob in obstacles:
@@ -92,13 +110,14 @@ def animate_cycle(
         for i in range(4):
             d = capsule_sphere_distance(seg[:, i, 0], seg[:, i, 1], g.link_radius[i], c, ob.radius)
             red[:, i] |= act & (d <= 0)
-        red[:, 4] |= act & (sphere_sphere(cone, g.cone_radius, c, ob.radius).distance <= 0)
+        red[:, 4] |= act & (capsule_sphere_distance(cone, cone, g.cone_radius, c, ob.radius) <= 0)
     if safe is not None:
         inside = np.interp(t, safe.t, (safe.separation_m < safe.protective_m).astype(float)) > 0.5
         red |= inside[:, None]
     labels = [plan.segments[k].label for k in plan.segment_index(sigma)]
 
     fig, ax = new_figure(size, dpi=80)
+    FigureCanvasAgg(fig)  # a canvas of its own: no pyplot, no backend switch
     draw_cell(ax, cell)
     art = draw_arm(ax, cell, q[0], contact=red[0])
     trail = ax.plot([], [], [], color=TRAIL_COLOR, lw=1.0, alpha=0.8)[0]
@@ -140,9 +159,7 @@ def animate_cycle(
         sink.close()
     except OSError as exc:
         raise InputError(f"{out}: cannot write ({exc.strerror or exc})") from None
-    finally:
-        plt.close(fig)
-    return out, n
+    return n
 
 
 class _Sink:

@@ -8,13 +8,14 @@ from pathlib import Path
 
 import numpy as np
 
-from conebot.cell import Cell
-from conebot.contacts import robot_shapes
+from conebot._files import atomic_path
 from conebot.errors import InputError
-from conebot.kinematics import tcp_position
-from conebot.obstacles import MovingSphere
-from conebot.planner import Plan
-from conebot.ssm import SafePlan
+from conebot.model.kinematics import tcp_position
+from conebot.model.shapes import link_capsules
+from conebot.planning.cell import Cell
+from conebot.planning.plan import Plan
+from conebot.safety.obstacles import MovingSphere
+from conebot.safety.ssm import SafePlan
 from conebot.viz.render import check_output
 from conebot.viz.scene import CONE_COLOR, LINK_COLORS
 
@@ -37,15 +38,15 @@ def write_html(
 
     out = check_output(path, (".html",))
     if not (math.isfinite(fps) and 1 <= fps <= 60):
-        raise InputError(f"fps {fps}: allowed 1..60")
+        raise InputError.invalid("fps", fps, "1..60 frames per second")
     duration = safe.cycle_time_s if safe is not None else plan.cycle_time_s
     n = max(int(duration * fps) + 1, 2)
     t = np.linspace(0.0, duration, n)
     if safe is not None:
-        q, sigma = safe.evaluate(t)
+        q, sigma = safe.configuration_at(t)
     else:
         q, sigma = plan.evaluate(t)[0], t
-    seg, cone = robot_shapes(cell, q)
+    seg, cone = link_capsules(cell.arm, q)
     labels = [plan.segments[k].label for k in plan.segment_index(sigma)]
 
     def arm_traces(k: int) -> list[go.Scatter3d]:
@@ -85,10 +86,7 @@ def write_html(
             )
         return traces
 
-    stations = [
-        (name, st.position if st.position is not None else tcp_position(cell.arm, st.q))
-        for name, st in cell.stations.items()
-    ]
+    stations = [(name, cell.station_tcp(name)) for name in cell.stations]
     static = [
         go.Scatter3d(
             x=[p[0] for _, p in stations],
@@ -112,8 +110,7 @@ def write_html(
         )
     )
     for b in cell.geometry.boxes:
-        s = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
-        v = b.center + (s * b.half) @ b.rotation.T
+        v = b.vertices()
         static.append(
             go.Mesh3d(
                 x=v[:, 0],
@@ -194,8 +191,6 @@ def write_html(
         "{ window.__conebotErrors.push(String(e.message)); });</script>"
     )
     html = html.replace("<head>", "<head>" + hook, 1)
-    try:
-        out.write_text(html, "utf-8")
-    except OSError as exc:
-        raise InputError(f"{out}: cannot write ({exc.strerror or exc})") from None
+    with atomic_path(out) as tmp:
+        tmp.write_text(html, "utf-8")
     return out, n

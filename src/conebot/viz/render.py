@@ -1,4 +1,9 @@
-"""Still pictures: the arm in the cell, joint profiles, the TCP path, the workspace map."""
+"""Still pictures: the arm in the cell, joint profiles, the TCP path, the workspace map.
+
+Each ``plot_*`` function draws into the axes it is given (or a new, pyplot-free figure) and
+returns the figure; :func:`save_figure` writes it (atomically). Only the command line picks
+file names and sizes.
+"""
 
 from __future__ import annotations
 
@@ -9,12 +14,16 @@ from typing import Any
 
 import numpy as np
 
+from conebot._files import atomic_path
 from conebot._validate import FloatArray
-from conebot.cell import Cell
 from conebot.errors import InputError
-from conebot.obstacles import MovingSphere
-from conebot.planner import Plan
+from conebot.ik.closed_form import ik_batch
+from conebot.model.kinematics import tcp_position, tcp_velocity_acceleration
+from conebot.model.singularity import singularity_margin
+from conebot.planning.cell import Cell
+from conebot.planning.plan import Plan
 from conebot.viz.scene import (
+    LINK_COLORS,
     SUPPORTED,
     cell_bounds,
     draw_arm,
@@ -26,69 +35,99 @@ from conebot.viz.scene import (
 
 
 def check_output(path: str | Path, allowed: Sequence[str] = SUPPORTED) -> Path:
-    """Validate an output path: known suffix, existing writable folder."""
+    """Validate an output path: known suffix, existing folder, not a directory.
+
+    Raises:
+        InputError: Naming the path and what is allowed.
+    """
     p = Path(path)
     if p.suffix.lower() not in allowed:
         raise InputError(
             f"{p}: unsupported format {p.suffix or '(none)'}; allowed: {', '.join(allowed)}"
         )
-    if not p.parent.exists() if str(p.parent) else False:
+    if str(p.parent) and not p.parent.is_dir():
         raise InputError(f"{p}: folder {p.parent} does not exist")
-    if p.exists() and p.is_dir():
+    if p.is_dir():
         raise InputError(f"{p} is a directory")
     return p
 
 
-def _save(fig: Any, path: Path) -> None:
-    import matplotlib.pyplot as plt
+def save_figure(fig: Any, path: str | Path) -> Path:
+    """Write a figure to ``path`` (format from the suffix), atomically; returns the path.
 
-    try:
-        fig.savefig(path)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot write ({exc.strerror or exc})") from None
-    finally:
-        plt.close(fig)
+    Raises:
+        InputError: For an unsupported suffix or an unwritable place.
+    """
+    out = check_output(path)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, format=out.suffix.lower().lstrip(".").replace("jpg", "jpeg"))
+    return out
 
 
-def render_arm(
-    cell: Cell, q: FloatArray, path: str | Path, *, size: tuple[int, int] = (800, 700),
+def _figure_of(ax: Any, size: tuple[int, int], three_d: bool = True) -> tuple[Any, Any]:
+    if ax is not None:
+        return ax.get_figure(), ax
+    return new_figure(size, three_d=three_d)
+
+
+def plot_arm(
+    cell: Cell, q: FloatArray, *, ax: Any = None, size: tuple[int, int] = (800, 700),
     frames: bool = False, spheres: Sequence[tuple[FloatArray, float]] = (),
     contact: Sequence[bool] | None = None, title: str | None = None,
-) -> Path:  # fmt: skip
+) -> Any:  # fmt: skip
     """Draw the arm at q in its cell (stations, boxes, floor) with optional DH triads and
-    spheres; links in ``contact`` are red."""
-    out = check_output(path)
-    fig, ax = new_figure(size)
+    spheres; links in ``contact`` are red. Returns the figure.
+
+    Args:
+        cell: The cell.
+        q: Configuration (4,) [rad].
+        ax: A matplotlib 3-D axes to draw into (default: a new figure of ``size`` pixels).
+        size: Figure size in pixels when ``ax`` is None.
+        frames: Draw the DH frame triads.
+        spheres: (centre (3,), radius) of spheres to draw [m].
+        contact: Five flags (links 1..4, cone) drawn red when set.
+        title: Axes title (default: the arm and q in degrees).
+    """
+    fig, ax = _figure_of(ax, size)
+    qa = np.asarray(q, dtype=float)
     draw_cell(ax, cell)
-    draw_arm(ax, cell, np.asarray(q, dtype=float), frames=frames, contact=contact)
+    draw_arm(ax, cell, qa, frames=frames, contact=contact)
     for c, r in spheres:
         ax.plot_surface(*sphere_mesh(np.asarray(c), r), color="#e377c2", alpha=0.45, linewidth=0)
     lo, hi = cell_bounds(cell, [np.asarray(c) for c, _ in spheres])
     set_equal(ax, lo, hi)
-    deg = np.degrees(q)
+    deg = np.degrees(qa)
     ax.set_title(title or f"{cell.arm.name} arm, q = ({', '.join(f'{v:.1f}' for v in deg)})°",
                  fontsize=10)  # fmt: skip
     fig.tight_layout()
-    _save(fig, out)
-    return out
+    return fig
 
 
-def render_profiles(
-    plan: Plan, cell: Cell, path: str | Path, *, size: tuple[int, int] = (1100, 900)
-) -> Path:
-    """Joint position, velocity and acceleration against time, limits dashed, dwells shaded."""
-    import matplotlib
+def plot_profiles(
+    plan: Plan, cell: Cell, *, axes: Sequence[Any] | None = None,
+    size: tuple[int, int] = (1100, 900),
+) -> Any:  # fmt: skip
+    """Joint position, velocity and acceleration against time, limits dashed, dwells shaded.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Args:
+        plan: The plan.
+        cell: Its cell (for the limits).
+        axes: Three 2-D axes (position, velocity, acceleration); default: a new figure.
+        size: Figure size in pixels when ``axes`` is None.
 
-    out = check_output(path)
+    Returns:
+        The figure.
+    """
+    if axes is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
+        axes = fig.subplots(3, 1, sharex=True)
+    else:
+        fig = axes[0].get_figure()
     t = np.union1d(np.linspace(0, plan.cycle_time_s, 3000), plan.breakpoints)
     q, qd, qdd, _ = plan.evaluate(t)
     lim = cell.arm.limits
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(size[0] / 100, size[1] / 100), dpi=100)
-    from conebot.viz.scene import LINK_COLORS
-
     for ax, data, name, unit, bounds in (
         (axes[0], q, "position", "deg", None),
         (axes[1], qd, "velocity", "deg/s", lim.velocity),
@@ -115,27 +154,30 @@ def render_profiles(
     fig.suptitle(f"order {' → '.join(plan.order)} on cell {cell.name}: joint profiles "
                  f"({plan.law}; limits dashed; dwells shaded)", fontsize=10)  # fmt: skip
     fig.tight_layout()
-    _save(fig, out)
-    return out
+    return fig
 
 
-def render_tcp(
-    plan: Plan, cell: Cell, path: str | Path, *, size: tuple[int, int] = (1100, 500)
-) -> Path:
-    """The TCP path in 3-D and, where the cell bounds it, the cone's acceleration."""
-    import matplotlib
+def plot_tcp(plan: Plan, cell: Cell, *, fig: Any = None, size: tuple[int, int] = (1100, 500)
+             ) -> Any:  # fmt: skip
+    """The TCP path in 3-D and the cone's acceleration against time, the bound dashed.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Args:
+        plan: The plan.
+        cell: Its cell.
+        fig: A figure to draw into (two axes are added); default: a new one of ``size`` px.
+        size: Figure size in pixels when ``fig`` is None.
 
-    from conebot.kinematics import tcp_position, tcp_velocity_acceleration
+    Returns:
+        The figure.
+    """
+    if fig is None:
+        from matplotlib.figure import Figure
 
-    out = check_output(path)
+        fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
     t = np.union1d(np.linspace(0, plan.cycle_time_s, 3000), plan.breakpoints)
     q, qd, qdd, _ = plan.evaluate(t)
     p = tcp_position(cell.arm, q)
     _, acc = tcp_velocity_acceleration(cell.arm, q, qd, qdd)
-    fig = plt.figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     draw_cell(ax, cell)
     ax.plot(*p.T, color="#1f77b4", lw=1.5)
@@ -154,28 +196,27 @@ def render_tcp(
     ax2.grid(alpha=0.3)
     ax2.legend(fontsize=8)
     fig.tight_layout()
-    _save(fig, out)
-    return out
+    return fig
 
 
-def render_workspace(cell: Cell, path: str | Path, *, size: tuple[int, int] = (900, 750),
-                     resolution: int = 300) -> Path:  # fmt: skip
+def plot_workspace(cell: Cell, *, ax: Any = None, size: tuple[int, int] = (900, 750),
+                   resolution: int = 300) -> Any:  # fmt: skip
     """The level-cone workspace in the arm's vertical plane, coloured by singularity margin.
 
     Signed radius on the horizontal axis (negative: reaching back over the base), height on
     the vertical; each point's colour is the best margin over its IK branches; the singular
     sets (base axis, stretched and folded elbow) are drawn; stations are projected.
+
+    Args:
+        cell: The cell (its arm and stations).
+        ax: A 2-D axes to draw into; default: a new figure of ``size`` pixels.
+        size: Figure size in pixels when ``ax`` is None.
+        resolution: Grid points per axis.
+
+    Returns:
+        The figure.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from conebot.ik import ik_batch
-    from conebot.kinematics import tcp_position
-    from conebot.singularity import singularity_margin
-
-    out = check_output(path)
+    fig, ax = _figure_of(ax, size, three_d=False)
     arm = cell.arm
     R = arm.a2 + arm.a3 + arm.a4
     rr = np.linspace(-R * 1.05, R * 1.05, resolution)
@@ -193,7 +234,6 @@ def render_workspace(cell: Cell, path: str | Path, *, size: tuple[int, int] = (9
         best = np.nanmax(np.where(sol.valid, marg, -np.inf), axis=1)
     best[~np.isfinite(best)] = np.nan  # unreachable: left blank
     M = best.reshape(RR.shape)
-    fig, ax = plt.subplots(figsize=(size[0] / 100, size[1] / 100), dpi=100)
     im = ax.pcolormesh(RR, ZZ, M, shading="auto", cmap="viridis")
     fig.colorbar(im, ax=ax, label="singularity margin [m] (best IK branch)")
     th = np.linspace(0, 2 * math.pi, 400)
@@ -220,7 +260,7 @@ def render_workspace(cell: Cell, path: str | Path, *, size: tuple[int, int] = (9
             )
     ax.axvline(0, color="#bbbbbb", lw=1.5, ls="--", label="base axis")
     for name, st in cell.stations.items():
-        p = st.position if st.position is not None else tcp_position(arm, st.q)
+        p = cell.station_tcp(name)
         # project into the plane of the station's own q1: signed radius along (cos q1, sin q1)
         r = p[0] * math.cos(st.q[0]) + p[1] * math.sin(st.q[0])
         ax.plot(r, p[2], "w^", markeredgecolor="k")
@@ -235,10 +275,4 @@ def render_workspace(cell: Cell, path: str | Path, *, size: tuple[int, int] = (9
                  "planar table)", fontsize=9)  # fmt: skip
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
-    _save(fig, out)
-    return out
-
-
-def obstacles_at(obstacles: Sequence[MovingSphere], t: float) -> list[tuple[FloatArray, float]]:
-    """(centre, radius) of the spheres that exist at time t."""
-    return [(o.position(t), o.radius) for o in obstacles if bool(o.active(t))]
+    return fig

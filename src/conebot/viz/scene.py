@@ -1,4 +1,8 @@
-"""Drawing the arm and the cell into a matplotlib 3-D axes (artists kept for animation)."""
+"""Drawing the arm and the cell into a matplotlib 3-D axes (artists kept for animation).
+
+Everything here draws into an axes the caller gives, or a new :class:`matplotlib.figure.Figure`
+that belongs to no pyplot state: the library never picks a backend (Jupyter keeps its own).
+"""
 
 from __future__ import annotations
 
@@ -10,9 +14,10 @@ from typing import Any
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.cell import Cell
-from conebot.collision import Box
-from conebot.contacts import robot_shapes
+from conebot.errors import InputError
+from conebot.model.kinematics import frames as all_frames
+from conebot.model.shapes import BOX_FACES, Box, link_capsules
+from conebot.planning.cell import Cell
 
 LINK_COLORS = ("#4c72b0", "#55a868", "#dd8452", "#8172b2")
 CONTACT_COLOR = "#d62728"
@@ -20,27 +25,38 @@ CONE_COLOR = "#c8a165"
 SUPPORTED = (".png", ".svg", ".pdf", ".jpg", ".jpeg")
 
 
+SIZE_RANGE_PX = (64, 8000)
+
+
 def parse_size(text: str) -> tuple[int, int]:
-    """``'800x600'`` → (800, 600) pixels; raises ValueError with the allowed form."""
+    """``'800x600'`` → (800, 600) pixels.
+
+    Raises:
+        InputError: Naming the text and the allowed form and range.
+
+    Example:
+        >>> parse_size("800x600")
+        (800, 600)
+    """
+    lo, hi = SIZE_RANGE_PX
+    allowed = f"WIDTHxHEIGHT in pixels, each {lo}..{hi}, e.g. 800x600"
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise ValueError(
-            f"--size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 800x600"
-        ) from None
-    if not (64 <= w <= 8000 and 64 <= h <= 8000):
-        raise ValueError(f"--size {text!r}: width and height must be 64..8000 pixels")
+        raise InputError.invalid("size", text, allowed) from None
+    if not (lo <= w <= hi and lo <= h <= hi):
+        raise InputError.invalid("size", text, allowed)
     return w, h
 
 
-def new_figure(size: tuple[int, int], dpi: int = 100) -> tuple[Any, Any]:
-    """A figure of exactly ``size`` pixels with one 3-D axes."""
-    import matplotlib
+def new_figure(size: tuple[int, int], dpi: int = 100, *, three_d: bool = True
+               ) -> tuple[Any, Any]:  # fmt: skip
+    """A figure of exactly ``size`` pixels (no pyplot, no backend switch) and one axes."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig = plt.figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
+    fig = Figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
+    if not three_d:
+        return fig, fig.add_subplot()
     # draw in a fixed order (floor, boxes, stations, arm) rather than mplot3d's depth sort,
     # which puts the translucent floor over the links from some views
     ax = fig.add_subplot(projection="3d", computed_zorder=False)
@@ -74,20 +90,16 @@ def set_equal(ax: Any, lo: FloatArray, hi: FloatArray) -> None:
 
 
 def _box_faces(box: Box) -> list[FloatArray]:
-    s = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
-    v = box.center + (s * box.half) @ box.rotation.T
-    idx = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
-    return [v[list(f)] for f in idx]
+    v = box.vertices()
+    return [v[list(f)] for f in BOX_FACES]
 
 
 def draw_cell(ax: Any, cell: Cell, *, labels: bool = True) -> None:
     """Stations as labelled markers, static boxes, the floor."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    from conebot.kinematics import tcp_position
-
-    for name, st in cell.stations.items():
-        p = st.position if st.position is not None else tcp_position(cell.arm, st.q)
+    for name in cell.stations:
+        p = cell.station_tcp(name)
         ax.scatter(*p, marker="^", s=40, color="#333333", depthshade=False)
         if labels:
             ax.text(p[0], p[1], p[2] + 0.04 * cell.arm.a2 * 2, name, fontsize=8, color="#333333")
@@ -123,7 +135,7 @@ def draw_arm(ax: Any, cell: Cell, q: FloatArray, *, frames: bool = False,
              contact: Sequence[bool] | None = None) -> ArmArtists:  # fmt: skip
     """The arm at q: links in their own colours (red where ``contact``), joints, the cone."""
     g = cell.geometry
-    seg, cone = robot_shapes(cell, q)
+    seg, cone = link_capsules(cell.arm, q)
     scale = 2.2 * 72 / 0.05  # points per metre of link radius, roughly
     links = []
     for i in range(4):
@@ -139,8 +151,6 @@ def draw_arm(ax: Any, cell: Cell, q: FloatArray, *, frames: bool = False,
     )[0]
     triads = []
     if frames:
-        from conebot.kinematics import frames as all_frames
-
         F = all_frames(cell.arm, q)
         L = 0.15 * (cell.arm.a2 + cell.arm.a3) / 2
         for Fi in F:
@@ -154,7 +164,7 @@ def draw_arm(ax: Any, cell: Cell, q: FloatArray, *, frames: bool = False,
 def update_arm(art: ArmArtists, cell: Cell, q: FloatArray,
                contact: Sequence[bool] | None = None) -> None:  # fmt: skip
     """Move an arm drawn by :func:`draw_arm` to q (no redraw of the figure)."""
-    seg, cone = robot_shapes(cell, q)
+    seg, cone = link_capsules(cell.arm, q)
     for i, ln in enumerate(art.links):
         ln.set_data_3d(*seg[i].T)
         ln.set_color(CONTACT_COLOR if contact is not None and contact[i] else LINK_COLORS[i])

@@ -1,0 +1,63 @@
+"""conebot's command line: parse → convert units → call the library → print text or JSON.
+
+Exit codes: 0 success; 1 a well-formed request that cannot be met (unreachable target,
+infeasible order); 2 a usage error (bad flag, bad number, invalid arm or cell file).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Sequence
+
+from conebot.cli import ik, kinematics, order, pictures, safety
+from conebot.cli.args import EXIT_UNMET, EXIT_USAGE, Parser, UsageError
+from conebot.cli.output import say
+from conebot.errors import ConebotError, ConfigError, InputError, OrderError
+
+
+def build_parser() -> Parser:
+    """The ``conebot`` parser with every command."""
+    parser = Parser(
+        prog="conebot",
+        description=(
+            "conebot: kinematics and order planning for a 4-DOF soft-serve ice-cream robot.\n"
+            "Joint angles are radians unless --deg; lengths are metres."
+        ),
+        epilog=(
+            "examples:\n"
+            "  conebot order vanilla chocolate mango    serve an order on the paper's cell\n"
+            "  conebot fk 0 0 0 0                 tool pose at home (1.414, 0, 0.586) m\n"
+            "  conebot jacobian 10 20 30 15 --deg\n"
+            "  conebot singularity 0 0 135 0 --deg   elbow stretched (γ = 45°)\n"
+            "  conebot singularity 45 45 32 81 --deg --paper-table   the paper's planar table\n"
+            "  conebot symbolic --jacobian --latex\n"
+            "  conebot ik 0.5 0.2 1.3                 all four level-cone IK branches\n"
+            "  conebot ik-compare --n 1000\n"
+            "  conebot collide mango --sphere -1,1,2.5:0.5,1,2.5:0.25:0:20\n"
+            "  conebot show 30 20 40 0 --deg --frames -o arm.png"
+        ),
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    sub.required = True
+    for family in (order, kinematics, ik, safety, pictures):
+        family.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``conebot`` console script; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    prog = f"conebot {args.command}"
+    try:
+        return int(args.func(args))
+    except (UsageError, ConfigError, InputError, OrderError) as exc:
+        say(f"{prog}: error: {exc}", sys.stderr)
+        return EXIT_USAGE
+    except ConebotError as exc:
+        say(f"{prog}: {exc}", sys.stderr)
+        return EXIT_UNMET
+    except BrokenPipeError:  # `conebot … | head`: the reader left; say nothing more
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_UNMET

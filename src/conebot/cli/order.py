@@ -1,0 +1,279 @@
+"""``conebot order`` (the main job) and ``conebot serve`` (orders back to back)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from conebot.cli.args import (
+    EXIT_OK,
+    EXIT_UNMET,
+    UsageError,
+    add_cell,
+    add_json,
+    add_law,
+    add_people,
+    add_pictures,
+    cell_from,
+    flag,
+    people_from,
+)
+from conebot.cli.output import dumps, emit, say, write_csv
+from conebot.cli.pictures import check_picture_flags, order_pictures
+from conebot.cli.safety import ssm_report
+from conebot.errors import ConebotError, InfeasibleError
+from conebot.planning import Cell, Plan, VerificationReport, parse_order, plan_order
+
+DEFAULT_DT_S = 0.01
+MAX_CSV_ROWS = 1_000_000
+"""Largest CSV the command line writes (~130 MB); a smaller --dt is refused."""
+
+
+def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
+    """The plan and its verification as the JSON of ``conebot order --json``."""
+    return {
+        "order": list(plan.order),
+        "feasible": report.ok,
+        "cycle_time_s": plan.cycle_time_s,
+        "law": plan.law,
+        "cone_slowdown_s": plan.cone_slowdown_s,
+        "segments": [
+            {"from": sg.origin, "to": sg.target, "start_s": sg.start_s,
+             "duration_s": sg.duration_s, "q_from": sg.q_from, "q_to": sg.q_to}
+            for sg in plan.moves
+        ],
+        "dwells": [
+            {"station": sg.origin, "start_s": sg.start_s, "duration_s": sg.duration_s}
+            for sg in plan.segments if sg.kind == "dwell"
+        ],
+        "branches": dict(zip([a for a, _ in plan.arrivals], plan.branches, strict=True)),
+        "checks": {
+            "limits_ok": report.limits_ok,
+            "level_error_max_rad": report.level_error_max_rad,
+            "min_singularity_margin": report.min_singularity_margin_m,
+            "max_cone_accel_mps2": report.max_cone_accel_mps2,  # null where not bounded
+            "max_velocity_ratio": report.max_velocity_ratio,
+            "max_acceleration_ratio": report.max_acceleration_ratio,
+            "max_jerk_ratio": report.max_jerk_ratio,  # null: infinite (acceleration steps)
+            "samples": report.samples,
+            **report.checks,
+        },
+    }  # fmt: skip
+
+
+def plan_text(plan: Plan, report: VerificationReport, cell: Cell) -> str:
+    """The plan's timeline and its verification as the text of ``conebot order``."""
+    lines = [
+        f"order: {' → '.join(plan.order)} (flavor 1 at the bottom)   cell: {cell.name}   "
+        f"law: {plan.law}",
+        f"{'#':>2s}  {'from → to':26s} {'start [s]':>9s} {'move [s]':>9s} {'dwell [s]':>9s} "
+        f"{'done at [s]':>11s}  dwell",
+    ]
+    segs = list(plan.segments)
+    k = 0
+    for i, sg in enumerate(segs):
+        if sg.kind != "move":
+            continue
+        k += 1
+        nxt = segs[i + 1] if i + 1 < len(segs) and segs[i + 1].kind == "dwell" else None
+        dwell = nxt.duration_s if nxt else 0.0
+        done = sg.start_s + sg.duration_s + dwell
+        lines.append(
+            f"{k:2d}  {sg.origin + ' → ' + sg.target:26s} {sg.start_s:9.3f} {sg.duration_s:9.3f} "
+            f"{dwell:9.3f} {done:11.3f}  {nxt.label if nxt else ''}"
+        )
+    bounded = cell.cone_accel_max_mps2 is not None
+    lines.append(
+        f"cycle time: {plan.cycle_time_s:.3f} s (limit {cell.max_cycle_s:g} s)"
+        + (f"; the cone acceleration bound costs {plan.cone_slowdown_s:.3f} s" if bounded else "")
+    )
+    if any(b != "joints" for b in plan.branches):
+        lines.append(
+            "IK branches: "
+            + ", ".join(f"{a}={b}" for (a, _), b in zip(plan.arrivals, plan.branches, strict=True))
+        )
+    cone = (
+        f"{report.max_cone_accel_mps2:.4f} m/s² (limit {cell.cone_accel_max_mps2:g})"
+        if bounded
+        else "not bounded"
+    )
+    lines += [
+        f"verifier ({report.samples} samples, ≤ 1 ms apart, plus every law breakpoint): "
+        + ("PASS" if report.ok else "FAIL"),
+        f"  joint limits {'ok' if report.limits_ok else 'VIOLATED'}: peak |q̇|/v "
+        f"{report.max_velocity_ratio:.3f}, |q̈|/a {report.max_acceleration_ratio:.3f}, "
+        f"|q⃛|/j {report.max_jerk_ratio:.3f}",
+        f"  level error max {report.level_error_max_rad:.2e} rad;  singularity margin min "
+        f"{report.min_singularity_margin_m:.4f} m (required {cell.singularity_margin_m:g});  "
+        f"cone acceleration max {cone}",
+    ]
+    lines += [f"  FAILED: {f}" for f in report.failures]
+    return "\n".join(lines)
+
+
+def _write_csv(path: str, plan: Plan, dt: float) -> None:
+    rows = plan.cycle_time_s / dt
+    if rows > MAX_CSV_ROWS:
+        raise UsageError(
+            f"--dt {dt:g}: {rows:.3g} samples for a {plan.cycle_time_s:.3f} s cycle; allowed: "
+            f"--dt ≥ {plan.cycle_time_s / MAX_CSV_ROWS:.3g} s (at most {MAX_CSV_ROWS} rows)"
+        )
+    t, q, qd, qdd = plan.sample(dt)
+    header = ["t"] + [f"{n}{j}" for n in ("q", "qd", "qdd") for j in range(1, 5)]
+    with flag(f"--csv {path}"):
+        write_csv(path, header, np.column_stack([t, q, qd, qdd]))
+
+
+def cmd_order(args: argparse.Namespace) -> int:
+    if args.dt is not None and not args.csv:
+        raise UsageError("--dt only applies with --csv FILE")
+    dt = args.dt if args.dt is not None else DEFAULT_DT_S
+    if not (math.isfinite(dt) and dt > 0):
+        raise UsageError(f"--dt must be finite and > 0, got {dt:g}")
+    if args.csv is not None and not args.csv.strip():
+        raise UsageError("--csv: an empty file name was given")
+    check_picture_flags(args)
+    cell = cell_from(args)
+    people = people_from(args)
+    if people and not (args.ssm or args.animate or args.html):
+        raise UsageError("--sphere/--track need --ssm, --animate or --html (or use "
+                         "'conebot collide')")  # fmt: skip
+    order = parse_order(cell, args.flavors, where="FLAVOR arguments")
+    try:
+        plan = plan_order(order, cell, law=args.law)  # verified, once
+    except InfeasibleError as exc:
+        if args.json:
+            say(dumps({"order": list(order), "feasible": False, "reason": str(exc)}))
+        raise
+    report = plan.verification
+    if report is None:  # plan_order always verifies; a plan without a report is a bug
+        raise InfeasibleError(f"order {' '.join(order)}: the plan carries no verification")
+    if args.csv:
+        _write_csv(args.csv, plan, dt)
+    payload, text = plan_json(plan, report), plan_text(plan, report, cell)
+    safe = None
+    if args.ssm:
+        safe, ssm_payload, ssm_text = ssm_report(plan, cell, people)
+        payload.update(ssm_payload)
+        text += ssm_text
+    pictures = order_pictures(args, plan, cell, people, safe)
+    if pictures:
+        payload["pictures"] = pictures
+        text += "".join(f"\nwrote {p}" for p in pictures)
+    emit(args, payload, text)
+    return EXIT_OK
+
+
+def read_orders(text: str) -> list[tuple[int, list[str]]]:
+    """(line number, words) of each order line: newlines only split lines; ``#`` comments;
+    flavors separated by commas or whitespace."""
+    out = []
+    for n, line in enumerate(text.split("\n"), 1):
+        words = line.split("#", 1)[0].replace(",", " ").split()
+        if words:
+            out.append((n, words))
+    return out
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    cell = cell_from(args)
+    source = "<stdin>" if args.file == "-" else args.file
+    try:
+        text = sys.stdin.read() if args.file == "-" else Path(args.file).read_text("utf-8")
+    except OSError as exc:
+        raise UsageError(f"{source}: cannot read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise UsageError(f"{source}: not UTF-8 text") from None
+    served: list[dict[str, Any]] = []
+    rejected: list[dict[str, Any]] = []
+    t = 0.0
+    q_end = cell.station("home").q
+    jobs = read_orders(text)
+    for n, words in tqdm(jobs, desc="serving", unit="order", file=sys.stderr, disable=None):
+        where = f"{source}:{n}"
+        try:
+            order = parse_order(cell, words, where=where)
+            plan = plan_order(order, cell, law=args.law, home_q=q_end)  # start where we are
+        except ConebotError as exc:
+            rejected.append({"line": n, "text": " ".join(words), "reason": str(exc)})
+            say(f"conebot serve: {exc} — skipped", sys.stderr)
+            continue
+        q_end = plan.arrivals[-1][1]
+        served.append(
+            {"line": n, "order": list(plan.order), "start_s": t, "cycle_time_s": plan.cycle_time_s}
+        )
+        t += plan.cycle_time_s
+    rate = 3600.0 * len(served) / t if t > 0 else 0.0
+    out = [f"{'line':>5s}  {'order':34s} {'start [s]':>10s} {'cycle [s]':>10s}"]
+    out += [
+        f"{r['line']:5d}  {' '.join(r['order']):34s} {r['start_s']:10.3f} {r['cycle_time_s']:10.3f}"
+        for r in served
+    ]
+    out.append(
+        f"served {len(served)} order(s) in {t:.3f} s: {rate:.1f} orders/hour; "
+        f"rejected {len(rejected)} line(s)"
+    )
+    out += [f"  {r['reason']}" for r in rejected]
+    payload = {"cell": cell.name, "served": served, "rejected": rejected, "total_time_s": t,
+               "orders_per_hour": rate}  # fmt: skip
+    emit(args, payload, "\n".join(out))
+    return EXIT_OK if not rejected else EXIT_UNMET
+
+
+def register(sub: Any) -> None:
+    """Add ``order`` and ``serve`` to the subparsers ``sub``."""
+    p = sub.add_parser(
+        "order",
+        help="serve one order: plan, verify and print the timeline (the main job)",
+        description=(
+            "Plan one order cycle: home → cone → each flavor (flavor 1 at the bottom) → "
+            "customer → home, minimum-time, the cone level all the way, and check it with the "
+            "independent verifier. Exit 1 when the order cannot be served (over the cell's "
+            "cycle limit, or infeasible), 2 for a bad flavor, cell or flag."
+        ),
+        epilog=(
+            "examples:\n  conebot order vanilla chocolate mango\n"
+            "  conebot order mango --cell compact --json\n"
+            "  conebot order vanilla vanilla --law trapezoid --csv cycle.csv --dt 0.005\n"
+            "  conebot order vanilla --cell compact --ssm \\\n"
+            "      --sphere 0.45,-3,0.35:0.45,3,0.35:0.15:0:4\n"
+            "  conebot order vanilla chocolate mango --animate cycle.gif --speed 4"
+        ),
+    )
+    p.add_argument("flavors", nargs="*", metavar="FLAVOR", help="1 to 3 flavors, bottom first")
+    add_cell(p)
+    add_law(p)
+    add_json(p)
+    p.add_argument("--csv", metavar="FILE", help="write the sampled trajectory as CSV")
+    p.add_argument("--dt", type=float, default=None,
+                   help=f"CSV sample step in s (default {DEFAULT_DT_S})")  # fmt: skip
+    p.add_argument("--ssm", action="store_true",
+                   help="re-time the plan with speed-and-separation monitoring (ISO/TS 15066)",
+               )
+    add_people(p, alias=True)
+    add_pictures(p)
+    p.set_defaults(func=cmd_order)
+
+    p = sub.add_parser(
+        "serve",
+        help="serve orders one after another from a file (one order per line)",
+        description=(
+            "Read one order per line (flavors separated by spaces or commas; # starts a "
+            "comment) and serve them back to back, each cycle starting where the last ended. "
+            "A bad line is reported with its line number and skipped; the others are served."
+        ),
+        epilog="examples:\n  printf 'vanilla\\nchocolate mango\\n' | conebot serve -\n"
+        "  conebot serve orders.txt --cell compact --json",
+    )
+    p.add_argument("file", nargs="?", default="-", metavar="FILE", help="orders file, - for stdin")
+    add_cell(p)
+    add_law(p)
+    add_json(p)
+    p.set_defaults(func=cmd_serve)

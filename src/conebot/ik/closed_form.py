@@ -1,0 +1,275 @@
+"""Closed-form inverse kinematics of the level-cone task: every branch, single and batched.
+
+The task is always the level cone: put the TCP at p = (x, y, z) with link 4 horizontal
+(4 equations, 4 unknowns).
+
+**Closed form.** With link 4 level, the TCP is ``(c1·ρ, s1·ρ, z)`` where ``ρ = ρ3 + a4``, so the
+wrist centre (origin of frame 3) sits ``a4`` before the TCP along the radial direction.
+``q1 = atan2(y, x)`` (*front*, ρ = +R) or ``q1 + π`` (*back*, reaching over the base, ρ = −R).
+The wrist relative to joint 2 is then ``(u, v) = (ρ − a4, z − d1)`` and links 2–3 are a planar
+2R chain with elbow angle ``e = q3 − π/2 − γ``:
+``tan²(e/2) = ((a2 + a3)² − D²) / (D² − (a2 − a3)²)``, with D = |(u, v)|. Both factors are
+formed as products of sums and differences, so nothing cancels near the stretched or folded
+elbow (``acos`` of the cosine law loses ~1e-11 m there). Up to four solutions.
+
+Failure convention: see :mod:`conebot.ik.solution`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from conebot._validate import FloatArray, check_array
+from conebot.errors import InputError, UnreachableError
+from conebot.ik.solution import IkSolution, verified
+from conebot.model.arm import Arm
+from conebot.model.kinematics import CHUNK, tcp_position
+from conebot.model.planar import level_q4, pitch, wrap_angle
+
+BRANCHES: tuple[str, ...] = (
+    "front-elbow-up",
+    "front-elbow-down",
+    "back-elbow-up",
+    "back-elbow-down",
+)
+"""Closed-form branch names, in the order of :func:`ik_batch`'s second axis."""
+
+HALF_PI = 0.5 * math.pi
+REACH_TOL_M = 1e-12
+"""A wrist this close [m] outside the annulus is treated as on its boundary (round-off)."""
+BASE_AXIS_TOL_M = 1e-12
+"""A target this close [m] to the base axis has an undefined q1 (taken from q_ref or 0)."""
+CLOSED_FORM_TOL_M = 1e-9
+"""A closed-form solution is reported converged when FK confirms it to this [m] and [rad]."""
+
+
+def workspace_excess(arm: Arm, p: ArrayLike) -> FloatArray:
+    """Euclidean distance [m] from p (..., 3) to the level-cone workspace, (...,); 0 inside.
+
+    The workspace is rotationally symmetric about the base axis; in a meridian plane with
+    signed radius it is the union of two annuli (front and back) of radii |a2 − a3| and
+    a2 + a3 centred at (±a4, d1), so the distance to it is exact.
+    """
+    pa = check_array(p, 3, "p")
+    R = np.hypot(pa[..., 0], pa[..., 1])
+    v = pa[..., 2] - arm.d1
+    lo, hi = abs(arm.a2 - arm.a3), arm.a2 + arm.a3
+    out = np.full(R.shape, np.inf)
+    for u in (R - arm.a4, -R - arm.a4):
+        D = np.hypot(u, v)
+        out = np.minimum(out, np.maximum(np.maximum(D - hi, lo - D), 0.0))
+    return out
+
+
+def _elbow(arm: Arm, D: float) -> float | None:
+    """Non-negative elbow magnitude |e| for wrist distance D, or None when out of reach."""
+    a2, a3 = arm.a2, arm.a3
+    outer = (a2 + a3 - D) * (a2 + a3 + D)
+    inner = (D - abs(a2 - a3)) * (D + abs(a2 - a3))
+    if outer < 0:
+        if D - (a2 + a3) > REACH_TOL_M:
+            return None
+        outer = 0.0
+    if inner < 0:
+        if abs(a2 - a3) - D > REACH_TOL_M:
+            return None
+        inner = 0.0
+    if outer == 0.0 and inner == 0.0:  # a2 = a3 and D = 0: wrist on joint 2, any φ2 works
+        return math.pi
+    return 2.0 * math.atan2(math.sqrt(outer), math.sqrt(inner))
+
+
+def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSolution, ...]:
+    """All closed-form level-cone solutions for the TCP position p.
+
+    Args:
+        arm: The arm.
+        p: TCP position (3,) [m].
+        q_ref: Optional reference configuration (4,) [rad]; solutions are sorted by wrapped
+            distance to it, and it supplies q1 when p is on the base axis.
+
+    Returns:
+        Up to four solutions (fewer where the elbow is stretched or folded and branches
+        coincide), each FK-verified. Sorted by distance to ``q_ref`` if given, else in
+        :data:`BRANCHES` order.
+
+    Raises:
+        InputError: If p or q_ref is malformed or not finite.
+        UnreachableError: If p is outside the workspace; the message says by how far.
+
+    Example:
+        >>> from conebot import seed_arm
+        >>> sols = ik(seed_arm(), [0.5, 0.2, 1.3])
+        >>> [s.branch for s in sols]
+        ['front-elbow-up', 'front-elbow-down', 'back-elbow-up', 'back-elbow-down']
+        >>> max(s.position_error_m for s in sols) < 1e-12
+        True
+    """
+    t0 = time.perf_counter()
+    pa = check_array(p, 3, "p")
+    if pa.ndim != 1:
+        raise InputError(f"p must have shape (3,), got {pa.shape}; use ik_batch for batches")
+    ref = None
+    if q_ref is not None:
+        ref = check_array(q_ref, 4, "q_ref")
+        if ref.ndim != 1:
+            raise InputError(f"q_ref must have shape (4,), got {ref.shape}")
+    x, y, z = pa.tolist()
+    R = math.hypot(x, y)
+    note = ""
+    if R <= BASE_AXIS_TOL_M:
+        q1 = float(ref[0]) if ref is not None else 0.0
+        note = f"on the base axis: q1 is undefined, taken as {q1:.6g} rad from " + (
+            "q_ref" if ref is not None else "the default 0"
+        )
+    else:
+        q1 = math.atan2(y, x)
+    v = z - arm.d1
+    raw: list[tuple[str, float, float, float, float]] = []
+    for side, base, rho in (("front", q1, R), ("back", q1 + math.pi, -R)):
+        u = rho - arm.a4
+        emag = _elbow(arm, math.hypot(u, v))
+        if emag is None:
+            continue
+        at = math.atan2(v, u)
+        for elbow in ("up", "down"):
+            # e < 0 puts the elbow above the shoulder-wrist line when the wrist is in front
+            # of joint 2 (u ≥ 0); behind it the sign flips.
+            e = -emag if (elbow == "up") == (u >= 0) else emag
+            q2 = at - math.atan2(arm.a3 * math.sin(e), arm.a2 + arm.a3 * math.cos(e)) - HALF_PI
+            q3 = e + HALF_PI + arm.gamma
+            raw.append(
+                (f"{side}-elbow-{elbow}", wrap_angle(base), wrap_angle(q2), wrap_angle(q3),
+                 wrap_angle(level_q4(arm, q2, q3)))
+            )  # fmt: skip
+    if not raw:
+        raise UnreachableError(
+            (x, y, z), float(workspace_excess(arm, pa)), arm.name,
+            (abs(arm.a2 - arm.a3), arm.a2 + arm.a3),
+        )  # fmt: skip
+    dt = time.perf_counter() - t0
+    sols = [verified(arm, list(r[1:]), (x, y, z), r[0], CLOSED_FORM_TOL_M, 0, dt, note)
+            for r in raw]  # fmt: skip
+    if ref is not None:
+        sols.sort(key=lambda s: float(np.linalg.norm(wrap_angle(s.q - ref))))
+    return tuple(sols)
+
+
+@dataclass(frozen=True, slots=True)
+class IkBatch:
+    """Closed-form solutions for a batch of targets of shape (...,).
+
+    Attributes:
+        q: Solutions (..., 4, 4): target, branch (:data:`BRANCHES` order), joint [rad].
+            Entries of invalid branches are NaN.
+        valid: Mask (..., 4): the branch exists (target reachable by it).
+        within_limits: Mask (..., 4): valid and within the position limits.
+        position_error_m: (..., 4) FK-verified position errors (NaN where invalid).
+        pitch_error_rad: (..., 4) FK-verified pitch errors (NaN where invalid).
+    """
+
+    q: FloatArray
+    valid: np.ndarray
+    within_limits: np.ndarray
+    position_error_m: FloatArray
+    pitch_error_rad: FloatArray
+
+
+def _ik_batch_into(
+    arm: Arm, P: FloatArray, Q: FloatArray, valid: np.ndarray, within: np.ndarray
+) -> None:
+    """Closed form for a chunk: fills Q (n, 4, 4), valid (n, 4) and within (n, 4).
+
+    No sin/cos (numpy's float64 sin/cos are not vectorised): with so = √((a2+a3)² − D²) and
+    si = √(D² − (a2−a3)²), the elbow is |e| = 2·atan2(so, si), and cos|e|, sin|e| follow
+    rationally from the half-angle tangent so/si. ``hypot`` is avoided for the same reason.
+    """
+    x, y, z = P[:, 0], P[:, 1], P[:, 2]
+    R = np.sqrt(x * x + y * y)
+    q1 = np.where(R > BASE_AXIS_TOL_M, np.arctan2(y, x), 0.0)
+    v = z - arm.d1
+    a2, a3, g = arm.a2, arm.a3, arm.gamma
+    lo, hi = abs(a2 - a3), a2 + a3
+    qmin, qmax = arm.limits.position_min, arm.limits.position_max
+    buf = np.empty((4, 4, P.shape[0]))  # branch, joint, target: contiguous rows
+
+    def in_limits(values: FloatArray, j: int) -> np.ndarray:
+        return (values >= qmin[j]) & (values <= qmax[j])
+
+    for k, (base, rho) in enumerate(((q1, R), (q1 + np.pi, -R))):
+        u = rho - arm.a4
+        D2 = u * u + v * v
+        D = np.sqrt(D2)
+        ok = (D - hi <= REACH_TOL_M) & (lo - D <= REACH_TOL_M)
+        so2 = np.maximum((hi - D) * (hi + D), 0.0)
+        si2 = np.maximum((D - lo) * (D + lo), 0.0)
+        so, si = np.sqrt(so2), np.sqrt(si2)
+        s2 = so2 + si2  # = 4·a2·a3 (exactly, up to round-off), never 0 for a2, a3 > 0
+        emag = 2.0 * np.arctan2(so, si)
+        cos_e = (si2 - so2) / s2
+        sin_e = 2.0 * so * si / s2
+        beta = np.arctan2(a3 * sin_e, a2 + a3 * cos_e)  # for |e|; negate for −|e|
+        at = np.arctan2(v, u) - HALF_PI
+        base_w = wrap_angle(base)
+        ok_base = ok & in_limits(base_w, 0)
+        front = u >= 0
+        for j, up in enumerate((True, False)):
+            sign = np.where(front == up, -1.0, 1.0)  # e = sign·|e|
+            q2 = at - sign * beta
+            q3 = sign * emag + (HALF_PI + g)
+            col = 2 * k + j
+            b = buf[col]
+            b[0] = base_w
+            b[1] = wrap_angle(q2)
+            b[2] = wrap_angle(q3)
+            b[3] = wrap_angle(level_q4(arm, q2, q3))
+            valid[:, col] = ok
+            within[:, col] = ok_base & in_limits(b[1], 1) & in_limits(b[2], 2) & in_limits(b[3], 3)
+    Q[:] = buf.transpose(2, 0, 1)
+
+
+def ik_batch(arm: Arm, P: ArrayLike, *, verify: bool = True) -> IkBatch:
+    """Vectorised closed-form IK: the batch twin of :func:`ik`, for targets P (..., 3) [m].
+
+    Branches follow :data:`BRANCHES`; on the base axis q1 is taken as 0. Unreachable targets
+    have ``valid`` all False (no exception: check ``valid.any(axis=-1)``).
+
+    Args:
+        arm: The arm.
+        P: Targets (..., 3) [m].
+        verify: Compute FK-verified errors (costs one batched FK per branch).
+
+    Example:
+        >>> from conebot import seed_arm
+        >>> ik_batch(seed_arm(), np.zeros((2, 5, 3))).q.shape
+        (2, 5, 4, 4)
+    """
+    Pa = check_array(P, 3, "P")
+    lead = Pa.shape[:-1]
+    flat = Pa.reshape(-1, 3)
+    n = flat.shape[0]
+    Q = np.empty((n, 4, 4))
+    valid = np.empty((n, 4), dtype=bool)
+    within = np.empty((n, 4), dtype=bool)
+    for start in range(0, n, CHUNK):
+        stop = min(start + CHUNK, n)
+        _ik_batch_into(arm, flat[start:stop], Q[start:stop], valid[start:stop],
+                       within[start:stop])  # fmt: skip
+    if not valid.all():
+        Q[~valid] = np.nan
+    if verify:
+        qv = np.nan_to_num(Q)
+        perr = np.linalg.norm(tcp_position(arm, qv) - flat[:, None, :], axis=-1)
+        perr_pitch = np.abs(wrap_angle(pitch(arm, qv[..., 1], qv[..., 2], qv[..., 3])))
+        perr[~valid] = np.nan
+        perr_pitch[~valid] = np.nan
+    else:
+        perr = np.full((n, 4), np.nan)
+        perr_pitch = np.full((n, 4), np.nan)
+    return IkBatch(Q.reshape(*lead, 4, 4), valid.reshape(*lead, 4), within.reshape(*lead, 4),
+                   perr.reshape(*lead, 4), perr_pitch.reshape(*lead, 4))  # fmt: skip

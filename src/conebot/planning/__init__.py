@@ -1,0 +1,28 @@
+"""Orders become plans: the cell as data, the plan types, the planner and the verifier.
+
+* :mod:`~conebot.planning.cell` — stations, menu, geometry, SSM parameters;
+* :mod:`~conebot.planning.plan` — :class:`Plan`, :class:`Segment`, :class:`VerificationReport`;
+* :mod:`~conebot.planning.planner` — :func:`plan_order`, minimum-time, verified;
+* :mod:`~conebot.planning.verify` — :func:`verify_plan`, the independent check.
+"""
+
+from conebot.planning.cell import Cell, Geometry, SsmParams, Station, parse_order
+from conebot.planning.plan import Plan, Segment, VerificationReport, route
+from conebot.planning.planner import all_orders, default_law, plan_order
+from conebot.planning.verify import verify_plan
+
+__all__ = [
+    "Cell",
+    "Geometry",
+    "Plan",
+    "Segment",
+    "SsmParams",
+    "Station",
+    "VerificationReport",
+    "all_orders",
+    "default_law",
+    "parse_order",
+    "plan_order",
+    "route",
+    "verify_plan",
+]

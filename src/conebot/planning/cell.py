@@ -1,0 +1,180 @@
+"""The work cell as data: stations, menu, dwell times, limits, geometry, SSM parameters.
+
+Cells are read from TOML by :mod:`conebot.config` (two are shipped: ``default``, the paper's
+Figure 9, and ``compact``, a counter-top cell). Names are case-insensitive and stored in
+lower case.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+from conebot._validate import FloatArray
+from conebot.errors import ConfigError, OrderError
+from conebot.model.arm import Arm
+from conebot.model.kinematics import tcp_position
+from conebot.model.shapes import Box, Plane
+
+ROLES = ("home", "cone", "customer")
+"""Stations every cell must have, besides one per menu flavor."""
+MAX_FLAVORS = 3
+DEFAULT_MAX_CYCLE_S = 60.0
+DEFAULT_MARGIN_M = 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class Station:
+    """A place the arm visits, with its candidate configurations.
+
+    Attributes:
+        name: Lower-case name.
+        options: Candidate level configurations (k, 4) [rad]: one for a joint-space station,
+            every IK branch within limits and the margin for a position station.
+        branches: Branch name of each option ("joints" for a joint-space station).
+        position: The TCP target (3,) [m] for a position station, else None.
+        dwell_s: Time spent at the station [s].
+    """
+
+    name: str
+    options: FloatArray
+    branches: tuple[str, ...]
+    position: FloatArray | None
+    dwell_s: float
+
+    @property
+    def q(self) -> FloatArray:
+        """The first (preferred) configuration (4,) [rad]."""
+        q: FloatArray = self.options[0]
+        return q
+
+
+DEFAULT_LINK_RADIUS_M = 0.05
+DEFAULT_CONE_RADIUS_M = 0.06
+
+
+@dataclass(frozen=True, slots=True)
+class Geometry:
+    """Collision geometry of the arm and the cell.
+
+    Attributes:
+        link_radius: Capsule radius of links 1..4 [m] (link i joins frame origins i−1 and i).
+        cone_radius: Radius of the sphere around the cone at the TCP [m].
+        boxes: Static boxes (counter top, dispenser bodies, walls).
+        floor: The floor or table plane, or None. Link 1 stands on it and is not checked.
+    """
+
+    link_radius: tuple[float, float, float, float] = (DEFAULT_LINK_RADIUS_M,) * 4
+    cone_radius: float = DEFAULT_CONE_RADIUS_M
+    boxes: tuple[Box, ...] = ()
+    floor: Plane | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class SsmParams:
+    """Speed-and-separation parameters (ISO/TS 15066 terms), SI units.
+
+    Attributes:
+        human_speed_mps: v_h far from the arm [m/s] (ISO 13855: 1.6).
+        human_speed_near_mps: v_h within ``near_distance_m`` [m/s] (2.0).
+        near_distance_m: Where the near speed applies [m] (0.5).
+        reaction_time_s: T_r, sensing plus controller reaction [s].
+        intrusion_m: C, intrusion distance [m] (0 for a tracked, inflated sphere).
+        sensor_uncertainty_m: Z_d [m].
+        robot_uncertainty_m: Z_r [m].
+        braking_factor: Braking may use this multiple of the planned joint accelerations.
+        tick_s: Monitor period [s].
+    """
+
+    human_speed_mps: float = 1.6
+    human_speed_near_mps: float = 2.0
+    near_distance_m: float = 0.5
+    reaction_time_s: float = 0.1
+    intrusion_m: float = 0.0
+    sensor_uncertainty_m: float = 0.05
+    robot_uncertainty_m: float = 0.02
+    braking_factor: float = 2.0
+    tick_s: float = 0.005
+
+    def __post_init__(self) -> None:
+        for name in self.__dataclass_fields__:
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ConfigError(f"ssm.{name} = {v} is invalid; allowed: finite and ≥ 0")
+        if self.braking_factor <= 1.0:
+            raise ConfigError(
+                f"ssm.braking_factor = {self.braking_factor} must be > 1 (braking beyond the "
+                "planned acceleration is what lets the arm slow a planned move)"
+            )
+        if self.tick_s <= 0:
+            raise ConfigError(f"ssm.tick_s = {self.tick_s} must be > 0")
+
+
+@dataclass(frozen=True, slots=True)
+class Cell:
+    """A complete work cell.
+
+    Attributes:
+        name: Cell name.
+        arm: The arm, with its limits.
+        stations: All stations, keyed by lower-case name.
+        menu: Flavor names in menu order.
+        max_cycle_s: Longest allowed cycle [s].
+        singularity_margin_m: Margin required along every move [m].
+        cone_accel_max_mps2: TCP acceleration bound [m/s²], or None.
+        source: Where the cell came from (file or shipped name).
+    """
+
+    name: str
+    arm: Arm
+    stations: Mapping[str, Station]
+    menu: tuple[str, ...]
+    max_cycle_s: float = DEFAULT_MAX_CYCLE_S
+    singularity_margin_m: float = DEFAULT_MARGIN_M
+    cone_accel_max_mps2: float | None = None
+    source: str = field(default="Cell", compare=False)
+    geometry: Geometry = field(default_factory=Geometry)
+    ssm: SsmParams = field(default_factory=lambda: SsmParams())
+
+    def station(self, name: str) -> Station:
+        """The station called ``name`` (case-insensitive)."""
+        key = name.lower()
+        if key not in self.stations:
+            raise ConfigError(
+                f"{self.source}: no station {name!r}; stations: {', '.join(self.stations)}"
+            )
+        return self.stations[key]
+
+    def station_tcp(self, name: str) -> FloatArray:
+        """Where the TCP is at a station (3,) [m]: its target, or FK of its configuration."""
+        st = self.station(name)
+        if st.position is not None:
+            return st.position
+        return tcp_position(self.arm, st.q)
+
+
+def parse_order(cell: Cell, flavors: Sequence[str], where: str = "order") -> tuple[str, ...]:
+    """Validate an order: 1–3 flavors from the cell's menu, case-insensitive, repeats allowed.
+
+    Raises:
+        OrderError: Naming the bad flavor and listing the menu, or the bad count.
+
+    Example:
+        >>> from conebot.config import default_cell
+        >>> parse_order(default_cell(), ["Vanilla", "MANGO"])
+        ('vanilla', 'mango')
+    """
+    names = [str(f).strip().lower() for f in flavors]
+    if not 1 <= len(names) <= MAX_FLAVORS:
+        raise OrderError(
+            f"{where}: an order has 1 to {MAX_FLAVORS} flavors, got {len(names)}"
+            + (f" ({', '.join(flavors)})" if flavors else "")
+            + f"; menu: {', '.join(cell.menu)}"
+        )
+    for raw, name in zip(flavors, names, strict=True):
+        if name not in cell.menu:
+            raise OrderError(f"{where}: unknown flavor {raw!r}; menu: {', '.join(cell.menu)}")
+    return tuple(names)
+
+

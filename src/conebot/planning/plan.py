@@ -1,0 +1,188 @@
+"""The types of a planned order cycle: segments, the plan, and the verifier's report.
+
+A :class:`Plan` is a timeline of :class:`Segment` s — straight level moves and dwells at
+stations — built by :func:`conebot.planning.planner.plan_order` and checked by
+:func:`conebot.planning.verify.verify_plan`, whose :class:`VerificationReport` the plan
+carries. The types live apart from both so that neither imports the other.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from conebot._validate import FloatArray
+from conebot.errors import InputError
+from conebot.trajectory import Law, Move
+
+
+@dataclass(frozen=True, slots=True)
+class VerificationReport:
+    """What the verifier measured (see :mod:`conebot.planning.verify`).
+
+    Attributes:
+        ok: Every check passed.
+        failures: One line per failed check.
+        samples: Number of instants checked.
+        limits_ok: Positions, velocities, accelerations and jerks within limits.
+        level_error_max_rad: Largest |pitch| of link 4 [rad].
+        min_singularity_margin_m: Smallest margin [m].
+        max_cone_accel_mps2: Largest TCP acceleration [m/s²]; NaN when the cell sets no
+            bound (then it is not computed).
+        max_velocity_ratio: Largest |q̇_j| / v_j (≤ 1 passes).
+        max_acceleration_ratio: Largest |q̈_j| / a_j.
+        max_jerk_ratio: Largest |q⃛_j| / jerk_j (inf where an acceleration step meets a
+            finite jerk bound).
+    """
+
+    ok: bool
+    failures: tuple[str, ...]
+    samples: int
+    limits_ok: bool
+    level_error_max_rad: float
+    min_singularity_margin_m: float
+    max_cone_accel_mps2: float
+    max_velocity_ratio: float
+    max_acceleration_ratio: float
+    max_jerk_ratio: float
+    checks: dict[str, bool] = field(default_factory=dict)
+
+
+SegmentKind = Literal["move", "dwell"]
+
+
+@dataclass(frozen=True, slots=True)
+class Segment:
+    """One piece of the timeline.
+
+    Attributes:
+        kind: ``"move"`` or ``"dwell"``.
+        start_s: Start time within the cycle [s].
+        duration_s: Duration [s].
+        origin: Station the segment starts at ("via" for a via point).
+        target: Station it ends at (== origin for a dwell).
+        label: Human-readable step ("to chocolate", "dispensing chocolate").
+        q_from: Configuration at the start (4,) [rad].
+        q_to: Configuration at the end (4,) [rad].
+        move: The move (None for a dwell).
+    """
+
+    kind: SegmentKind
+    start_s: float
+    duration_s: float
+    origin: str
+    target: str
+    label: str
+    q_from: FloatArray
+    q_to: FloatArray
+    move: Move | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Plan:
+    """A planned order cycle.
+
+    Attributes:
+        order: Flavors, bottom first.
+        cell_name: The cell it was planned for.
+        law: Time law of the moves.
+        segments: The timeline.
+        arrivals: (station, configuration) at each station arrival, in route order.
+        cycle_time_s: Total duration including dwells [s].
+        cone_slowdown_s: Time added by the cone acceleration bound [s].
+        branches: IK branch chosen at each arrival (``joints`` for joint-space stations).
+        verification: The verifier's report; :func:`~conebot.planning.planner.plan_order`
+            returns only plans whose report passed. None for a plan built by hand.
+    """
+
+    order: tuple[str, ...]
+    cell_name: str
+    law: Law
+    segments: tuple[Segment, ...]
+    arrivals: tuple[tuple[str, FloatArray], ...]
+    cycle_time_s: float
+    cone_slowdown_s: float
+    branches: tuple[str, ...]
+    verification: VerificationReport | None = None
+
+    @property
+    def moves(self) -> tuple[Segment, ...]:
+        """The move segments."""
+        return tuple(s for s in self.segments if s.kind == "move")
+
+    @property
+    def breakpoints(self) -> FloatArray:
+        """Segment boundaries and every law breakpoint [s] (where extrema can occur)."""
+        ts = [0.0]
+        for seg in self.segments:
+            ts.append(seg.start_s + seg.duration_s)
+            if seg.move is not None:
+                ts.extend(seg.start_s + x for x in seg.move.profile.t)
+        return np.unique(np.array(ts))
+
+    def segment_index(self, t: ArrayLike) -> np.ndarray:
+        """Index of the segment active at each time t (clipped to the cycle)."""
+        starts = np.array([s.start_s for s in self.segments])
+        return np.clip(np.searchsorted(starts, np.asarray(t), side="right") - 1, 0, len(starts) - 1)
+
+    def evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """q, q̇, q̈, q⃛ at cycle times t (any shape) [s], each (..., 4)."""
+        ta = np.asarray(t, dtype=np.float64)
+        flat = ta.reshape(-1)
+        order = None
+        if flat.size > 1 and np.any(np.diff(flat) < 0):
+            order = np.argsort(flat, kind="stable")
+            flat = flat[order]
+        idx = self.segment_index(flat)
+        out = [np.zeros((flat.size, 4)) for _ in range(4)]
+        bounds = np.searchsorted(idx, np.arange(len(self.segments) + 1), side="left")
+        for k, seg in enumerate(self.segments):
+            lo, hi = bounds[k], bounds[k + 1]
+            if lo == hi:
+                continue
+            if seg.move is None:
+                out[0][lo:hi] = seg.q_from
+                continue
+            vals = seg.move.evaluate(flat[lo:hi] - seg.start_s)
+            for o, v in zip(out, vals, strict=True):
+                o[lo:hi] = v
+        if order is not None:
+            inv = np.empty_like(order)
+            inv[order] = np.arange(order.size)
+            out = [o[inv] for o in out]
+        shape = (*ta.shape, 4)
+        q, qd, qdd, qddd = (o.reshape(shape) for o in out)
+        return q, qd, qdd, qddd
+
+    def sample(self, dt: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Uniform samples ``(t, q, q̇, q̈)`` with step dt [s], last sample at the cycle end."""
+        if not (math.isfinite(dt) and dt > 0):
+            raise InputError(f"dt must be finite and > 0, got {dt}")
+        n = math.floor(self.cycle_time_s / dt + 1e-9)
+        t: FloatArray = np.arange(n + 1, dtype=np.float64) * dt
+        if t[-1] < self.cycle_time_s:
+            t = np.append(t, self.cycle_time_s)
+        q, qd, qdd, _ = self.evaluate(t)
+        return t, q, qd, qdd
+
+
+def route(order: tuple[str, ...]) -> tuple[str, ...]:
+    """Stations visited by an order: home, cone, the flavors, customer, home."""
+    return ("home", "cone", *order, "customer", "home")
+
+
+def station_label(stop: str, order_pos: int | None) -> str:
+    """What the arm does while dwelling at a stop ("dispensing mango (flavor 3)")."""
+    if stop == "cone":
+        return "picking up a cone"
+    if stop == "customer":
+        return "handing over"
+    if stop == "home":
+        return "at home"
+    return f"dispensing {stop}" + (f" (flavor {order_pos})" if order_pos else "")
+
+

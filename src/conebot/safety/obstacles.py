@@ -1,0 +1,170 @@
+"""Moving spherical obstacles: a person's head or hand, already inflated by its uncertainty.
+
+One model covers the three cases of the brief: a sphere moving along piecewise-linear
+waypoints in time. Constant velocity is two waypoints; a recorded track (a vision system's
+30 Hz log of t, x, y, z) is many, interpolated linearly. The sphere exists only while its
+track runs (``t_first ≤ t ≤ t_last``).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from conebot._validate import FloatArray, parse_float
+from conebot.errors import ConfigError, InputError
+
+
+@dataclass(frozen=True, slots=True)
+class MovingSphere:
+    """A sphere following waypoints (times (K,), points (K, 3)), linear in between.
+
+    Attributes:
+        name: Label used in reports.
+        radius: Radius [m], ≥ 0 (inflate by the measurement uncertainty beforehand).
+        times: Strictly increasing waypoint times (K ≥ 1) [s].
+        points: Positions at those times (K, 3) [m].
+    """
+
+    name: str
+    radius: float
+    times: FloatArray
+    points: FloatArray
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.times, dtype=np.float64)
+        p = np.asarray(self.points, dtype=np.float64)
+        if t.ndim != 1 or t.size < 1 or p.shape != (t.size, 3):
+            raise InputError(
+                f"obstacle {self.name!r}: times must be (K,) and points (K, 3), got "
+                f"{t.shape} and {p.shape}"
+            )
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(p))):
+            raise InputError(f"obstacle {self.name!r}: times and points must be finite")
+        if np.any(np.diff(t) <= 0):
+            k = int(np.argmax(np.diff(t) <= 0))
+            raise InputError(
+                f"obstacle {self.name!r}: times must increase strictly; t[{k + 1}] = {t[k + 1]} "
+                f"follows t[{k}] = {t[k]}"
+            )
+        if not (math.isfinite(self.radius) and self.radius >= 0):
+            raise InputError(f"obstacle {self.name!r}: radius must be ≥ 0, got {self.radius}")
+        object.__setattr__(self, "times", t)
+        object.__setattr__(self, "points", p)
+
+    @property
+    def t_first(self) -> float:
+        return float(self.times[0])
+
+    @property
+    def t_last(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def max_speed(self) -> float:
+        """Largest speed along the track [m/s] (piecewise constant)."""
+        if self.times.size < 2:
+            return 0.0
+        v = np.linalg.norm(np.diff(self.points, axis=0), axis=1) / np.diff(self.times)
+        return float(np.max(v))
+
+    def active(self, t: ArrayLike) -> np.ndarray:
+        """Whether the sphere exists at times t."""
+        ta = np.asarray(t, dtype=np.float64)
+        return np.asarray((ta >= self.times[0]) & (ta <= self.times[-1]), dtype=bool)
+
+    def position(self, t: ArrayLike) -> FloatArray:
+        """Centre at times t (...,) → (..., 3) [m] (held at the ends outside the track)."""
+        ta = np.asarray(t, dtype=np.float64)
+        return np.stack([np.interp(ta, self.times, self.points[:, i]) for i in range(3)], axis=-1)
+
+
+def constant_velocity(
+    name: str, p0: ArrayLike, p1: ArrayLike, radius: float, t0: float, t1: float
+) -> MovingSphere:
+    """A sphere moving at constant velocity from p0 at t0 to p1 at t1."""
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
+        raise InputError(f"obstacle {name!r}: need t1 > t0, got t0 = {t0}, t1 = {t1}")
+    return MovingSphere(name, float(radius), np.array([t0, t1]), np.array([p0, p1], dtype=float))
+
+
+SPHERE_SPEC = "X0,Y0,Z0:X1,Y1,Z1:R:T0:T1"
+"""A sphere moving at constant velocity: from (X0, Y0, Z0) at T0 to (X1, Y1, Z1) at T1 [m, s]."""
+
+
+def parse_sphere_spec(spec: str, name: str) -> MovingSphere:
+    """Parse a sphere spec ``X0,Y0,Z0:X1,Y1,Z1:R:T0:T1`` (metres, seconds).
+
+    Raises:
+        InputError: Naming the spec as written, the bad field and what it must be.
+
+    Example:
+        >>> parse_sphere_spec("-1,1,2.5:0.5,1,2.5:0.25:0:20", "p").max_speed
+        0.075
+    """
+    parts = spec.split(":")
+    fields = ("X0,Y0,Z0", "X1,Y1,Z1", "R", "T0", "T1")
+    head = f"sphere spec {spec!r}"
+    if len(parts) != 5:
+        raise InputError(f"{head}: expected 5 fields {SPHERE_SPEC}, got {len(parts)}")
+
+    def num(text: str, field: str) -> float:
+        try:
+            return parse_float(text, field)
+        except InputError as exc:
+            raise InputError(f"{head}: {exc}") from None
+
+    pts = []
+    for k in (0, 1):
+        xyz = parts[k].split(",")
+        if len(xyz) != 3:
+            raise InputError(f"{head}: {fields[k]} needs 3 comma-separated numbers")
+        pts.append([num(v, fields[k]) for v in xyz])
+    r = num(parts[2], "R")
+    if r < 0:
+        raise InputError(f"{head}: R = {r} must be ≥ 0 (a radius in metres)")
+    t0, t1 = num(parts[3], "T0"), num(parts[4], "T1")
+    if t1 <= t0:
+        raise InputError(f"{head}: T1 = {t1} must be after T0 = {t0}")
+    return constant_velocity(name, pts[0], pts[1], r, t0, t1)
+
+
+def load_track_csv(path: str | Path, radius: float, name: str | None = None) -> MovingSphere:
+    """A recorded track: CSV rows ``t, x, y, z`` (a header row is allowed), in s and m.
+
+    Raises:
+        ConfigError: Naming the file and line for a bad row, NaN, or non-increasing time.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text("utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    rows: list[list[float]] = []
+    for n, row in enumerate(csv.reader(text.splitlines()), 1):
+        if not row or all(not c.strip() for c in row):
+            continue
+        try:
+            vals = [float(c) for c in row]
+        except ValueError:
+            if n == 1 and not rows:
+                continue  # header
+            raise ConfigError(f"{p}:{n}: expected 4 numbers t, x, y, z, got {row}") from None
+        if len(vals) != 4:
+            raise ConfigError(f"{p}:{n}: expected 4 numbers t, x, y, z, got {len(vals)}")
+        if not all(math.isfinite(v) for v in vals):
+            raise ConfigError(f"{p}:{n}: values must be finite, got {row}")
+        if rows and vals[0] <= rows[-1][0]:
+            raise ConfigError(f"{p}:{n}: time {vals[0]} does not increase (previous {rows[-1][0]})")
+        rows.append(vals)
+    if not rows:
+        raise ConfigError(f"{p}: no track rows (expected t, x, y, z)")
+    if not (math.isfinite(radius) and radius >= 0):
+        raise InputError.invalid("radius", radius, "finite and ≥ 0 [m]")
+    arr = np.array(rows)
+    return MovingSphere(name or p.stem, float(radius), arr[:, 0], arr[:, 1:])

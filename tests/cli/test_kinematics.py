@@ -1,0 +1,58 @@
+"""conebot fk, jacobian, singularity, symbolic: values and JSON."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from tests.helpers import run
+
+
+def test_fk_json(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "fk", "0", "0", "0", "0", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["T"][0][3] == pytest.approx(math.sqrt(2))
+    assert data["T"][2][3] == pytest.approx(2 - math.sqrt(2))
+    assert len(data["frames"]) == 5 and data["frames"][1] == [0, 0, 1]
+
+
+def test_fk_degrees_and_negative_numbers(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "fk", "-90", "0", "0", "45", "--deg", "--json")
+    assert code == 0
+    T = json.loads(out)["T"]
+    assert T[1][3] == pytest.approx(-(math.sqrt(0.5) + 1))  # level link 4, facing −y
+
+
+def test_jacobian_json(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "jacobian", "0.1", "0.2", "0.3", "0.4", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["rank"] == 4
+    assert len(data["J"]) == 6 and len(data["J"][0]) == 4 and len(data["singular_values"]) == 4
+
+
+def test_singularity_json(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "singularity", "0", "0", "135", "0", "--deg", "--json")
+    data = json.loads(out)
+    assert code == 0
+    assert data["class"] == "elbow-stretched" and data["rank"] == 3
+    assert data["margin"] == pytest.approx(0, abs=1e-12)
+    assert set(data) >= {"rank", "singular_values", "task_det", "class", "margin"}
+
+
+def test_paper_table(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(
+        capsys, "singularity", "45", "45", "32", "81", "--deg", "--paper-table", "--json"
+    )
+    data = json.loads(out)
+    assert code == 0 and data["rank"] == 3
+    assert [round(s, 4) for s in data["singular_values"]] == [3.3671, 0.8373, 0.2658, 0.0]
+
+
+def test_symbolic_cli(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "symbolic", "--jacobian", "--latex")
+    assert code == 0 and "\\sin" in out and "a_{4}" in out
+    code, out, _ = run(capsys, "symbolic")
+    assert code == 0 and out.startswith("T04[1,1] = cos(q1)*cos(-gamma + q2 + q3 + q4)")

@@ -1,0 +1,112 @@
+"""conebot order and serve: the main job's output, JSON schema, errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tests.helpers import run
+
+
+def test_order_json_schema(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "order", "vanilla", "chocolate", "mango", "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert d["order"] == ["vanilla", "chocolate", "mango"] and d["feasible"] is True
+    assert 0 < d["cycle_time_s"] < 60
+    assert [s["from"] for s in d["segments"]] == [
+        "home",
+        "cone",
+        "vanilla",
+        "chocolate",
+        "mango",
+        "customer",
+    ]
+    assert {"station", "start_s", "duration_s"} <= set(d["dwells"][0])
+    assert all(len(s["q_from"]) == 4 and len(s["q_to"]) == 4 for s in d["segments"])
+    c = d["checks"]
+    assert c["limits_ok"] is True and c["level_error_max_rad"] <= 1e-9
+    assert c["min_singularity_margin"] > 0.05 and c["max_cone_accel_mps2"] is None
+
+
+def test_order_text_and_csv(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    csv = tmp_path / "cycle.csv"
+    code, out, _ = run(capsys, "order", "Mango", "--csv", str(csv), "--dt", "0.05")
+    assert code == 0 and "verifier" in out and "PASS" in out and "cycle time" in out
+    import numpy as np
+
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    header = csv.read_text().splitlines()[0].split(",")
+    assert header[:2] == ["t", "q1"] and header[-1] == "qdd4" and data.shape[1] == 13
+    assert np.all(np.diff(data[:, 0]) > 0)
+
+
+def test_order_compact_cell_reports_cone_limit(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(
+        capsys, "order", "vanilla", "chocolate", "mango", "--cell", "compact", "--json"
+    )
+    d = json.loads(out)
+    assert code == 0 and d["cycle_time_s"] < 27 and d["law"] == "jerk"
+    assert d["checks"]["max_cone_accel_mps2"] <= 2.5 * (1 + 1e-9) and d["cone_slowdown_s"] > 0
+
+
+@pytest.mark.parametrize(
+    ("args", "code", "match"),
+    [
+        (("order", "pistachio"), 2, "unknown flavor 'pistachio'; menu: vanilla, chocolate, mango"),
+        (("order",), 2, "an order has 1 to 3 flavors, got 0"),
+        (("order", "mango", "mango", "mango", "mango"), 2, "got 4"),
+        (("order", "mango", "--cell", "nowhere.toml"), 2, "nowhere.toml: file not found"),
+        (("order", "mango", "--law", "warp"), 2, "invalid choice: 'warp'"),
+        (("order", "mango", "--cell", "compact", "--law", "bang-bang"), 1, "jerk limit exceeded"),
+        (("order", "mango", "--csv", "/nonexistent/dir/x.csv"), 2, "--csv /nonexistent/dir/x.csv"),
+        (("order", "mango", "--csv", "x.csv", "--dt", "0"), 2, "--dt must be finite and > 0"),
+        (("order", "mango", "--dt", "0.1"), 2, "--dt only applies with --csv"),
+    ],
+)
+def test_order_errors(
+    capsys: pytest.CaptureFixture[str], args: tuple[str, ...], code: int, match: str
+) -> None:
+    got, _, err = run(capsys, *args)
+    assert got == code and match in err and "Traceback" not in err
+
+
+def test_order_over_the_cycle_limit_exits_1(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+
+    src = (Path(__file__).parents[2] / "src/conebot/data/default.toml").read_text()
+    p = tmp_path / "slow.toml"
+    p.write_text(src.replace("max_cycle_s = 60.0", "max_cycle_s = 20.0"))
+    code, out, err = run(capsys, "order", "mango", "--cell", str(p), "--json")
+    assert code == 1 and "over its max_cycle_s = 20 s" in err
+    assert json.loads(out)["feasible"] is False
+
+
+def test_serve_skips_bad_lines_and_serves_the_rest(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    f = tmp_path / "orders.txt"
+    f.write_text(
+        "vanilla\n# a comment\n\nchocolate, mango\npistachio\nmango mango mango mango\n"
+        "Vanilla Vanilla\n"
+    )
+    code, out, err = run(capsys, "serve", str(f), "--json")
+    d = json.loads(out)
+    assert code == 1  # some lines could not be served
+    assert [r["line"] for r in d["served"]] == [1, 4, 7]
+    assert [r["line"] for r in d["rejected"]] == [5, 6]
+    assert f"{f}:5: unknown flavor 'pistachio'" in err
+    starts = [r["start_s"] for r in d["served"]]
+    cycles = [r["cycle_time_s"] for r in d["served"]]
+    assert starts == pytest.approx([0, cycles[0], cycles[0] + cycles[1]])
+    assert d["orders_per_hour"] == pytest.approx(3600 * 3 / sum(cycles))
+
+
+def test_serve_all_good_exits_0(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    f = tmp_path / "o.txt"
+    f.write_text("vanilla\nmango chocolate\n")
+    code, out, _ = run(capsys, "serve", str(f))
+    assert code == 0 and "served 2 order(s)" in out and "orders/hour" in out

@@ -1,0 +1,55 @@
+"""The continuous-time contact check."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conebot.config import default_cell, load_cell
+from conebot.model.shapes import link_capsules
+from conebot.planning.planner import plan_order
+from conebot.safety.contacts import check_collisions, make_pairs, pair_distances
+from conebot.safety.obstacles import constant_velocity
+
+
+def test_continuous_check_finds_what_10hz_sampling_misses() -> None:
+    cell = default_cell()
+    plan = plan_order(["mango"], cell)
+    dwell = next(s for s in plan.segments if s.kind == "dwell")  # the arm at rest
+    q = dwell.q_from
+    seg, _ = link_capsules(cell.arm, q)
+    mid = seg[1].mean(axis=0)  # middle of link 2
+    # a 2 cm sphere crossing link 2 at 10 m/s, entirely between two 10 Hz samples
+    t0 = dwell.start_s + 0.0123
+    crossing = constant_velocity("dart", mid + [0, -0.5, 0], mid + [0, 0.5, 0], 0.02, t0, t0 + 0.1)
+    ts = np.arange(0.0, plan.cycle_time_s, 0.1)
+    qs = plan.evaluate(ts)[0]
+    sampled = pair_distances(
+        cell,
+        [
+            p
+            for p in make_pairs(cell, [crossing])
+            if p.kind == "sphere"
+        ],
+        [crossing],
+        ts,
+        qs,
+    )
+    assert np.all(sampled > 0)  # the 10 Hz check sees nothing
+    rep = check_collisions(plan, cell, [crossing])
+    assert not rep.collision_free
+    assert rep.first_contact is not None and rep.first_contact.link == "link2"
+    assert t0 + 0.04 < rep.first_contact.start_s < t0 + 0.05  # enters 0.45 m into its track
+    assert rep.first_contact.end_s - rep.first_contact.start_s == pytest.approx(
+        2 * math.sqrt((cell.geometry.link_radius[1] + 0.02) ** 2) / 10, rel=0.05
+    )
+
+
+def test_default_cells_are_collision_free_without_people() -> None:
+    for name in ("default", "compact"):
+        cell = load_cell(name)
+        rep = check_collisions(plan_order(["vanilla", "chocolate", "mango"], cell), cell)
+        assert rep.collision_free, (name, rep.first_contact)
+        assert rep.min_distance_m > 0

@@ -1,0 +1,224 @@
+"""Arm and cell files: every field validated, every error naming file, field, value and range."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conebot import ConfigError, fk, link4_pitch, load_arm, seed_arm
+from conebot.config import default_cell, load_cell
+
+EXAMPLE = Path(__file__).parents[1] / "examples" / "seed_arm.toml"
+
+
+def test_example_file_is_the_seed_arm() -> None:
+    assert load_arm(EXAMPLE) == seed_arm()
+
+
+def write(tmp_path: Path, body: str) -> Path:
+    p = tmp_path / "arm.toml"
+    p.write_text(body)
+    return p
+
+
+BASE = """[arm]
+d1_m = 1.0
+a2_m = 1.0
+a3_m = 1.0
+a4_m = 1.0
+gamma_deg = 45.0
+acceleration_max_deg_s2 = 10.0
+"""
+
+
+def test_per_joint_lists_and_defaults(tmp_path: Path) -> None:
+    a = load_arm(write(tmp_path, BASE + "velocity_max_deg_s = [90, 90, 120, 180]\n"))
+    assert a.limits.velocity == tuple(math.radians(v) for v in (90, 90, 120, 180))
+    assert a.limits.position_max == (math.pi,) * 4
+
+
+@pytest.mark.parametrize(
+    ("replace", "with_", "match"),
+    [
+        ("a2_m = 1.0", "a2_m = -1.0", r"arm\.toml: arm: a2 = -1\.0 m is invalid; allowed: > 0"),
+        ("a3_m = 1.0", 'a3_m = "long"', r"arm\.a3_m = 'long' is not a number"),
+        (
+            "gamma_deg = 45.0",
+            "gamma_deg = 200.0",
+            r"gamma_deg = 200\.0 is invalid; allowed: \(-180, 180\)",
+        ),
+        ("d1_m = 1.0", "d1_m = nan", r"arm\.d1_m = nan is not a number"),
+        (
+            "acceleration_max_deg_s2 = 10.0",
+            "acceleration_max_deg_s2 = 0.0",
+            r"acceleration_max_deg_s2 = 0\.0 is invalid for joint 1 .*; allowed: .*finite and > 0",
+        ),
+        (
+            "acceleration_max_deg_s2 = 10.0",
+            "acceleration_max_deg_s2 = inf",
+            r"acceleration_max_deg_s2 = inf is invalid for joint 1",
+        ),
+        (
+            "acceleration_max_deg_s2 = 10.0",
+            "acceleration_max_deg_s2 = [1, 2]",
+            r"acceleration_max_deg_s2 = \[1, 2\] is invalid; allowed: one number or 4",
+        ),
+        ("d1_m = 1.0", "d1_m = 1.0\nwrist_m = 3", r"unknown field\(s\) wrist_m"),
+        ("d1_m = 1.0\n", "", r"missing required field\(s\) d1_m"),
+        (
+            "gamma_deg = 45.0",
+            "gamma_deg = 45.0\nposition_min_deg = 10\nposition_max_deg = 0",
+            r"position_min of joint 1 .* must be below position_max",
+        ),
+    ],
+)
+def test_invalid_fields_name_file_field_value_and_range(
+    tmp_path: Path, replace: str, with_: str, match: str
+) -> None:
+    assert replace in BASE
+    with pytest.raises(ConfigError, match=match):
+        load_arm(write(tmp_path, BASE.replace(replace, with_)))
+
+
+def test_unreadable_files(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="file not found"):
+        load_arm(tmp_path / "missing.toml")
+    with pytest.raises(ConfigError, match="invalid TOML"):
+        load_arm(write(tmp_path, "[arm\nd1_m = "))
+    with pytest.raises(ConfigError, match=r"no \[arm\] table"):
+        load_arm(write(tmp_path, "[robot]\n"))
+    with pytest.raises(ConfigError, match="is a directory"):
+        load_arm(tmp_path)
+
+
+COMPACT = Path(__file__).parents[1] / "src" / "conebot" / "data" / "compact.toml"
+
+
+def test_default_cell_is_the_papers_figure_9() -> None:
+    c = default_cell()
+    assert c.menu == ("vanilla", "chocolate", "mango")
+    expect = {
+        "home": (0, 0, 0), "cone": (math.pi / 2, 0.2, 0.2), "vanilla": (0.4, 0.4, 0.4),
+        "chocolate": (0.6, 0.6, 0.6), "mango": (0.8, 0.8, 0.8),
+        "customer": (-math.pi / 2, 0, math.pi / 4),
+    }  # fmt: skip
+    for name, q3 in expect.items():
+        q = c.station(name).q
+        np.testing.assert_allclose(q[:3], q3, atol=1e-15)
+        assert abs(float(link4_pitch(c.arm, q))) < 1e-15
+    assert c.arm.limits.acceleration == (math.radians(10),) * 4
+    assert c.max_cycle_s == 60.0
+
+
+def test_compact_cell_stations_are_counter_positions() -> None:
+    c = load_cell("compact")
+    assert 0.25 <= c.arm.a2 <= 0.35 and c.cone_accel_max_mps2 is not None
+    for st in c.stations.values():
+        assert st.position is not None
+        for q in st.options:  # every option reaches the position, level
+            np.testing.assert_allclose(fk(c.arm, q)[:3, 3], st.position, atol=1e-12)
+    assert all(math.isfinite(v) for v in c.arm.limits.velocity + c.arm.limits.jerk)
+
+
+def edited(tmp_path: Path, old: str, new: str) -> Path:
+    text = COMPACT.read_text()
+    assert old in text, old
+    p = tmp_path / "cell.toml"
+    p.write_text(text.replace(old, new))
+    return p
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "match"),
+    [
+        (
+            "position_m = [0.37, 0.00, 0.30]",
+            "position_m = [3.7, 0.0, 0.3]",
+            r"stations\.chocolate\.position_m = \[3\.7, 0\.0, 0\.3\] is unreachable: .* by ",
+        ),
+        (
+            "dwell_s = 1.5",
+            "dwell_s = -1.5",
+            r"stations\.cone\.dwell_s = -1\.5 is invalid; allowed: finite and ≥ 0",
+        ),
+        ("dwell_s = 1.5", "dwell_s = nan", r"stations\.cone\.dwell_s = nan is not a number"),
+        (
+            "[stations.mango]",
+            "[stations.Chocolate]\nposition_m = [0.3, 0.1, 0.3]\n[stations.mango]",
+            r"duplicate station names 'chocolate' and 'Chocolate'",
+        ),
+        (
+            'flavors = ["vanilla", "chocolate", "mango"]',
+            'flavors = ["vanilla", "chocolate", "mango", "kiwi"]',
+            r"menu flavor 'kiwi' has no \[stations\.kiwi\] table",
+        ),
+        (
+            'flavors = ["vanilla", "chocolate", "mango"]',
+            'flavors = ["vanilla", "Vanilla"]',
+            r"menu\.flavors lists vanilla more than once",
+        ),
+        (
+            "position_m = [0.30, 0.00, 0.42]",
+            "q_deg = [0, 200, 0]",
+            r"stations\.home\.q_deg: joint 2 = 200 deg is outside its limits \[-175, 175\]",
+        ),
+        (
+            "position_m = [0.30, 0.00, 0.42]",
+            "q_deg = [0, 0]",
+            r"stations\.home\.q_deg = \[0, 0\] is invalid",
+        ),
+        (
+            "position_m = [0.30, 0.00, 0.42]",
+            "position_m = [0.3, 0.0, 0.42]\nq_deg = [0, 0, 0]",
+            r"give exactly one of q_deg, q_rad .* or position_m",
+        ),
+        (
+            "dwell_s = 2.0",
+            'dwell_s = 2.0\nbranch = "sideways"',
+            r"branch = 'sideways'; allowed: front-elbow-up",
+        ),
+        (
+            "max_cycle_s = 27.0",
+            "max_cycle_s = -1",
+            r"cell\.max_cycle_s = -1 is invalid; allowed: > 0",
+        ),
+        (
+            "cone_accel_max_mps2 = 2.5",
+            "cone_accel_max_mps2 = 0",
+            r"cone_accel_max_mps2 = 0 is invalid",
+        ),
+        ("a2_m = 0.30", "a2_m = 0", r"arm: a2 = 0\.0 m is invalid; allowed: > 0"),
+        (
+            "[stations.customer]",
+            "[stations.customer]\nspeed = 3",
+            r"stations\.customer: unknown field\(s\) speed",
+        ),
+        (
+            "[stations.home]\nposition_m = [0.30, 0.00, 0.42]\ndwell_s = 0.0\n",
+            "",
+            r"station 'home' has no \[stations\.home\] table",
+        ),
+    ],
+)
+def test_invalid_cells_name_file_field_value_and_range(
+    tmp_path: Path, old: str, new: str, match: str
+) -> None:
+    path = edited(tmp_path, old, new)
+    with pytest.raises(ConfigError, match=match) as info:
+        load_cell(path)
+    assert str(path) in str(info.value)
+
+
+def test_station_too_close_to_a_singularity_is_rejected(tmp_path: Path) -> None:
+    # elbow stretched: q3 = 90° + γ = 110°
+    path = edited(tmp_path, "position_m = [0.30, 0.00, 0.42]", "q_deg = [0, 10, 110]")
+    with pytest.raises(ConfigError, match=r"singularity margin [0-9.e+-]+ m is below .* 0\.03 m"):
+        load_cell(path)
+
+
+def test_unknown_cell_name_is_a_missing_file() -> None:
+    with pytest.raises(ConfigError, match="huge: file not found"):
+        load_cell("huge")
