@@ -155,8 +155,8 @@ def joint_origins(arm: Arm, q: ArrayLike) -> FloatArray:
         r0, r34, r4, z0, z34, z4 = tail_sums(arm, f2, g2, f3, g3, f4, g4)
         d1 = arm.d1
         vals = [0.0, 0.0, 0.0, 0.0, 0.0, d1]
-        for r, z in ((r0 - r34, z0 - z34), (r0 - r4, z0 - z4), (r0, z0)):
-            vals += [f1 * r, g1 * r, d1 + z]
+        for rr, zz in ((r0 - r34, z0 - z34), (r0 - r4, z0 - z4), (r0, z0)):
+            vals += [f1 * rr, g1 * rr, d1 + zz]
         return np.array(vals).reshape(5, 3)
     c1, s1, c2, s2, c3, s3, c4, s4 = cos_sin(arm, qa)
     rho, rho34, rho4, hs, h34, h4 = tail_sums(arm, c2, s2, c3, s3, c4, s4)
