@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from tests.helpers import run
@@ -56,3 +57,35 @@ def test_symbolic_cli(capsys: pytest.CaptureFixture[str]) -> None:
     assert code == 0 and "\\sin" in out and "a_{4}" in out
     code, out, _ = run(capsys, "symbolic")
     assert code == 0 and out.startswith("T04[1,1] = cos(q1)*cos(-gamma + q2 + q3 + q4)")
+
+
+@pytest.mark.parametrize("command", ["fk", "jacobian", "singularity"])
+def test_cell_gives_the_cells_arm(capsys: pytest.CaptureFixture[str], command: str) -> None:
+    from conebot import fk, jacobian, load_cell
+
+    arm = load_cell("compact").arm
+    q = [0.1, 0.2, 0.3, 0.4]
+    code, out, _ = run(capsys, command, *map(str, q), "--cell", "compact", "--json")
+    assert code == 0
+    d = json.loads(out)
+    if command == "fk":
+        np.testing.assert_allclose(d["T"], fk(arm, q), atol=1e-12)
+    elif command == "jacobian":
+        np.testing.assert_allclose(d["J"], jacobian(arm, q), atol=1e-12)
+    else:
+        from conebot import singularity_report
+
+        assert d["margin"] == pytest.approx(singularity_report(arm, q).margin_m, abs=1e-12)
+
+
+def test_arm_and_cell_are_exclusive(capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, "fk", "0", "0", "0", "0", "--cell", "compact", "--arm", "x.toml")
+    assert code == 2 and "not allowed with argument" in err
+
+
+def test_negative_exponents_are_numbers_not_flags(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "fk", "-1e-3", "-.5", "0", "0", "--json")
+    assert code == 0
+    from conebot import fk, seed_arm
+
+    np.testing.assert_allclose(json.loads(out)["T"], fk(seed_arm(), [-1e-3, -0.5, 0, 0]))

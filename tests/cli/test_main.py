@@ -47,3 +47,35 @@ def test_console_script_help_runs() -> None:
         [sys.executable, "-m", "conebot.cli", "--help"], capture_output=True, text=True, check=False
     )
     assert res.returncode == 0 and "examples:" in res.stdout
+
+
+COMMANDS = ("order", "serve", "fk", "jacobian", "singularity", "symbolic", "ik", "ik-compare",
+            "collide", "show", "workspace")  # fmt: skip
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_has_help_with_examples(
+    capsys: pytest.CaptureFixture[str], command: str
+) -> None:
+    code, out, _ = run(capsys, command, "--help")
+    assert code == 0 and "examples:" in out and f"conebot {command}" in out
+
+
+def test_no_command_lists_a_flag_it_ignores(capsys: pytest.CaptureFixture[str]) -> None:
+    _, out, _ = run(capsys, "show", "--help")
+    assert "--json" not in out and "--arm" not in out
+    _, out, _ = run(capsys, "workspace", "--help")
+    assert "--json" not in out and "--deg" not in out
+
+
+def test_every_subcommand_is_tested_for_help() -> None:
+    from conebot.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    assert set(sub.choices) == set(COMMANDS)  # type: ignore[union-attr]
+
+
+def test_python_dash_m_conebot_cli_runs_a_command() -> None:
+    res = subprocess.run([sys.executable, "-m", "conebot.cli", "fk", "0", "0", "0", "0", "--json"],
+                         capture_output=True, text=True, check=False)  # fmt: skip
+    assert res.returncode == 0 and '"T"' in res.stdout

@@ -72,3 +72,43 @@ def test_order_with_ssm_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert code == 0 and d["delay_s"] >= 0 and isinstance(d["events"], list)
     assert d["events"] and d["events"][0]["kind"] == "slowdown"
     assert d["min_margin_to_protective_m"] >= 0
+
+
+def test_order_ssm_reports_the_cells_own_tick(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """Bug (issue 9): the report said 'tick 5 ms' whatever the cell's [ssm] tick_s was."""
+    src = (Path(__file__).parents[2] / "src/conebot/data/compact.toml").read_text()
+    p = tmp_path / "fast.toml"
+    p.write_text(src + "\n[ssm]\ntick_s = 0.002\n")
+    code, out, _ = run(capsys, "order", "vanilla", "--cell", str(p), "--ssm")
+    assert code == 0 and "tick 2 ms" in out
+
+
+@pytest.mark.parametrize("command", ["collide", "order"])
+def test_a_sphere_spec_starting_with_minus_needs_no_equals_sign(
+    capsys: pytest.CaptureFixture[str], command: str
+) -> None:
+    extra = ["--ssm"] if command == "order" else []
+    code, out, err = run(capsys, command, "mango", "--sphere", "-1,0,1.5:1,0,1.5:0.01:0:0.1",
+                         *extra, "--json")  # fmt: skip
+    assert code == 0, err
+    assert json.loads(out)
+
+
+def test_obstacle_is_an_alias_of_sphere_on_order(capsys: pytest.CaptureFixture[str]) -> None:
+    spec = "0.45,-3,0.35:0.45,3,0.35:0.15:0:3.75"
+    runs = [run(capsys, "order", "vanilla", "--cell", "compact", "--ssm", flag, spec, "--json")
+            for flag in ("--sphere", "--obstacle")]  # fmt: skip
+    assert runs[0][0] == runs[1][0] == 0
+    assert json.loads(runs[0][1])["events"] == json.loads(runs[1][1])["events"]
+
+
+def test_order_ssm_json_is_strict(capsys: pytest.CaptureFixture[str]) -> None:
+    def refuse(token: str) -> None:
+        raise ValueError(f"non-standard JSON token {token}")
+
+    code, out, _ = run(capsys, "order", "vanilla", "--cell", "compact", "--ssm",
+                       "--sphere", "0.3,0.5,0.5:0.3,0.5,0.5:0.05:0:1", "--json")  # fmt: skip
+    assert code == 0
+    json.loads(out, parse_constant=refuse)

@@ -135,3 +135,18 @@ def test_bad_targets(arm: Arm, bad: object) -> None:
         ik(arm, bad)  # type: ignore[arg-type]
     with pytest.raises(InputError):
         ik_numeric(arm, bad, [0, 0, 0, 0])  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("shape", [(), (7,), (2, 5)])
+def test_batch_takes_any_leading_shape_and_equals_the_loop(
+    shape: tuple[int, ...], odd_arm: Arm, rng: np.random.Generator
+) -> None:
+    from conebot import ik_batch, tcp_position
+
+    n = int(np.prod(shape))
+    P = tcp_position(odd_arm, random_level(odd_arm, rng, max(n, 1)))[:n].reshape(*shape, 3)
+    b = ik_batch(odd_arm, P)
+    assert b.q.shape == (*shape, 4, 4) and b.valid.shape == (*shape, 4)
+    flat = ik_batch(odd_arm, P.reshape(-1, 3))
+    np.testing.assert_array_equal(b.q.reshape(-1, 4, 4), flat.q)
+    np.testing.assert_array_equal(b.valid.reshape(-1, 4), flat.valid)

@@ -116,3 +116,14 @@ def test_paper_method_on_the_real_arm_reports_its_real_error(arm: Arm) -> None:
     )
     assert s.position_error_m > 0.5
     assert s.pitch_error_rad < 1e-12  # γ = π/4: the paper's level formula happens to hold
+
+
+def test_numeric_batch_takes_any_leading_shape(odd_arm: Arm, rng: np.random.Generator) -> None:
+    P = tcp_position(odd_arm, random_level(odd_arm, rng, 6)).reshape(2, 3, 3)
+    r = ik_numeric_batch(odd_arm, P, np.zeros(4))
+    assert r.q.shape == (2, 3, 4) and r.converged.shape == (2, 3)
+    flat = ik_numeric_batch(odd_arm, P.reshape(-1, 3), np.zeros(4))
+    np.testing.assert_array_equal(r.q.reshape(-1, 4), flat.q)
+    assert r.converged.all() and np.all(r.position_error_m <= 1e-10)
+    with pytest.raises(InputError, match="does not broadcast"):
+        ik_numeric_batch(odd_arm, P, np.zeros((5, 4)))

@@ -52,3 +52,19 @@ def test_wrap_angle_range_and_equivalence(rng: np.random.Generator) -> None:
     np.testing.assert_allclose(np.cos(w), np.cos(x), atol=1e-13)
     np.testing.assert_allclose(np.sin(w), np.sin(x), atol=1e-13)
     assert wrap_angle(-np.pi) == np.pi and wrap_angle(np.pi) == np.pi
+
+
+def test_the_kernel_gives_the_same_numbers_on_floats_and_arrays(
+    odd_arm: Arm, rng: np.random.Generator
+) -> None:
+    from conebot.model.planar import cos_sin, cos_sin_scalar, tail_sums
+
+    q = rng.uniform(-3, 3, (50, 4))
+    batch = tail_sums(odd_arm, *cos_sin(odd_arm, q)[2:])
+    for k in range(0, 50, 7):
+        single = tail_sums(odd_arm, *cos_sin_scalar(odd_arm, *q[k].tolist())[2:])
+        np.testing.assert_allclose([b[k] for b in batch], single, atol=1e-14)
+    from conebot.model.planar import wrap_angle
+
+    assert wrap_angle(3 * np.pi / 2) == -np.pi / 2
+    assert isinstance(wrap_angle(7.0), float) and not isinstance(wrap_angle([7.0]), float)

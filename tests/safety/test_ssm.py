@@ -102,3 +102,25 @@ def test_protective_distance_formula() -> None:
     expect = 1.6 * (0.1 + Ts) + vr * 0.1 + vr * Ts / 2 + 0.2 + 0.05 + 0.02
     assert protective_distance(p, 1.0, r, vb, beta) == pytest.approx(expect)
     assert protective_distance(p, 0.3, r, vb, beta) == pytest.approx(expect + 0.4 * (0.1 + Ts))
+
+
+def test_a_standing_arm_has_the_protective_distance_of_speed_zero() -> None:
+    """Bug (issue 9): right after a move ended, the dwell took the next move's speed bound, so
+    the logged S_p exceeded the separation and a 'slowdown' was logged with the arm at rest.
+    S_p of a standing arm is v_h·T_r + C + Z_d + Z_r; events happen only while it moves."""
+    cell = load_cell("compact")
+    plan = plan_order(["vanilla"], cell)
+    above = cell.station_tcp("vanilla") + np.array([0.0, 0.0, 0.6])
+    hand = constant_velocity("hand", above, above, 0.08, 0.0, 60.0)  # near, never blocking
+    params = cell.ssm
+    safe = monitor_plan(plan, cell, [hand], params)
+    k = plan.segment_index(safe.sigma)
+    standing = np.array([plan.segments[i].kind == "dwell" for i in k]) | (safe.sigma == 0)
+    standing &= np.isfinite(safe.separation_m)
+    assert standing.sum() > 100  # the hand is there during the vanilla dwell
+    expected = [protective_distance(params, d, 0.0, 0.0, math.inf) for d in
+                safe.separation_m[standing]]  # fmt: skip
+    np.testing.assert_allclose(safe.protective_m[standing], expected, rtol=0, atol=1e-12)
+    for e in safe.events:
+        seg = plan.segments[int(plan.segment_index(e.plan_time_s))]
+        assert seg.kind == "move", f"{e.kind} at plan time {e.plan_time_s} during {seg.label}"

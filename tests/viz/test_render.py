@@ -90,3 +90,44 @@ def test_bad_paths_and_formats_exit_2(
     os.chdir(tmp_path)
     code, _, err = run(capsys, *args)
     assert code == 2 and match in err
+
+
+def test_the_library_never_switches_the_matplotlib_backend(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """Bug (issue 9): five functions called matplotlib.use('Agg'), which breaks Jupyter."""
+    import matplotlib
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the library called matplotlib.use")
+
+    monkeypatch.setattr(matplotlib, "use", refuse)
+    from conebot.viz.animate import animate_cycle
+    from conebot.viz.html import write_html
+    from conebot.viz.render import plot_arm, plot_profiles, plot_tcp, plot_workspace, save_figure
+
+    cell = default_cell()
+    plan = plan_order(["mango"], cell)
+    for fig in (plot_arm(cell, cell.station("mango").q), plot_profiles(plan, cell),
+                plot_tcp(plan, cell), plot_workspace(cell, resolution=40)):  # fmt: skip
+        save_figure(fig, tmp_path / "x.png")
+    animate_cycle(plan, cell, tmp_path / "c.gif", fps=1, size=(200, 160))
+    write_html(plan, cell, tmp_path / "v.html", fps=1)
+
+
+def test_pictures_draw_into_the_callers_axes() -> None:
+    from matplotlib.figure import Figure
+
+    from conebot.viz.render import plot_arm, plot_profiles, plot_workspace
+
+    cell = default_cell()
+    fig = Figure()
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax2 = fig.add_subplot(1, 2, 2)
+    assert plot_arm(cell, cell.station("cone").q, ax=ax3) is fig
+    assert len(ax3.lines) >= 4  # the four links
+    assert plot_workspace(cell, ax=ax2, resolution=30) is fig and ax2.collections
+    fig2 = Figure()
+    axes = fig2.subplots(3, 1)
+    assert plot_profiles(plan_order(["mango"], cell), cell, axes=axes) is fig2
+    assert all(len(a.lines) >= 4 for a in axes)

@@ -1,62 +1,19 @@
-"""Reading arms and cells from TOML, every field validated where the user wrote it.
-
-An arm file has an ``[arm]`` table; a cell file has ``[cell]``, ``[arm]``, ``[menu]``,
-``[stations.*]`` and optionally ``[geometry]`` and ``[ssm]``::
-
-    [cell]
-    name = "default"
-    max_cycle_s = 60.0              # a whole order cycle must fit in this
-    singularity_margin_m = 0.05     # required along every move (metres)
-    cone_accel_max_mps2 = 2.5       # optional: TCP acceleration bound so the swirl stays on
-
-    [arm]
-    d1_m = 1.0                      # lengths in metres, angles in degrees (suffixes say so)
-    a2_m = 1.0
-    a3_m = 1.0
-    a4_m = 1.0
-    gamma_deg = 45.0
-    acceleration_max_deg_s2 = 10.0  # one value, or one per joint
-    velocity_max_deg_s = inf        # optional, default inf
-    jerk_max_deg_s3 = inf           # optional, default inf
-    position_min_deg = -180.0       # optional, default -180
-    position_max_deg = 180.0        # optional, default 180
-
-    [menu]
-    flavors = ["vanilla", "chocolate", "mango"]   # each needs a station of the same name
-
-    [stations.home]                 # required: home, cone, customer, and one per flavor
-    q_deg = [0, 0, 0]               # joints q1..q3 (q_rad also accepted); q4 keeps the cone level
-    dwell_s = 0.0
-
-    [stations.vanilla]
-    position_m = [0.32, 0.18, 0.30] # or a TCP position, solved by closed-form IK
-    branch = "front-elbow-up"       # optional preferred IK branch
-    dwell_s = 4.0
-
-Every error names the file, the field, the value as written and what is allowed.
-"""
+"""Cell documents: ``[cell]``, ``[menu]``, ``[stations.*]``, ``[geometry]`` and ``[ssm]``."""
 
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from conebot._validate import (
-    FloatArray,
-    reject_unknown,
-    toml_number,
-    toml_table,
-    toml_vector,
-)
+from conebot._validate import FloatArray, reject_unknown, toml_number, toml_table, toml_vector
+from conebot.config.arm import arm_from_mapping
 from conebot.errors import ConfigError, UnreachableError
 from conebot.ik.closed_form import BRANCHES, ik
-from conebot.model.arm import Arm, JointLimits
+from conebot.model.arm import Arm
 from conebot.model.kinematics import level_configuration
 from conebot.model.shapes import Box, Plane
 from conebot.model.singularity import singularity_margin
@@ -71,145 +28,6 @@ from conebot.planning.cell import (
     SsmParams,
     Station,
 )
-
-SHIPPED = ("default", "compact")
-"""Cells shipped with conebot, loadable by name."""
-
-
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file, turning every I/O and syntax error into :class:`ConfigError`.
-
-    Raises:
-        ConfigError: Naming the file and what is wrong with it.
-    """
-    p = Path(path)
-    if str(path) == "":
-        raise ConfigError("an empty path was given; expected a TOML file")
-    try:
-        with p.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f"{p}: file not found") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{p}: is a directory, expected a TOML file") from None
-    except PermissionError:
-        raise ConfigError(f"{p}: permission denied") from None
-    except OSError as exc:  # ENOTDIR, ENAMETOOLONG, ELOOP, ...
-        raise ConfigError(f"{p}: cannot read ({exc.strerror or exc})") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{p}: not valid UTF-8 text ({exc.reason})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: invalid TOML: {exc}") from None
-
-
-# ---------------------------------------------------------------------------------------------
-# arms
-
-_ARM_FIELDS = {
-    "name": "a label",
-    "d1_m": "≥ 0 [m]",
-    "a2_m": "> 0 [m]",
-    "a3_m": "> 0 [m]",
-    "a4_m": "≥ 0 [m]",
-    "gamma_deg": "(-180, 180) [deg]",
-    "position_min_deg": "one number or 4, finite [deg]",
-    "position_max_deg": "one number or 4, finite, above position_min_deg [deg]",
-    "velocity_max_deg_s": "one number or 4, > 0, inf allowed [deg/s]",
-    "acceleration_max_deg_s2": "one number or 4, finite and > 0 [deg/s²]",
-    "jerk_max_deg_s3": "one number or 4, > 0, inf allowed [deg/s³]",
-}
-_REQUIRED = ("d1_m", "a2_m", "a3_m", "a4_m", "gamma_deg", "acceleration_max_deg_s2")
-_PER_JOINT = {  # field: (default [deg…], finite required, must be > 0)
-    "position_min_deg": (-180.0, True, False),
-    "position_max_deg": (180.0, True, False),
-    "velocity_max_deg_s": (math.inf, False, True),
-    "acceleration_max_deg_s2": (math.nan, True, True),
-    "jerk_max_deg_s3": (math.inf, False, True),
-}
-
-
-def _per_joint(table: Mapping[str, Any], key: str, where: str) -> tuple[float, ...]:
-    """A per-joint limit field, checked in the units the user wrote, returned in radians."""
-    default, finite, positive = _PER_JOINT[key]
-    allowed = _ARM_FIELDS[key]
-    vals = toml_vector(table, key, 4, where, allowed, [default] * 4, broadcast=True)
-    for j, v in enumerate(vals.tolist()):
-        if (finite and not math.isfinite(v)) or (positive and not v > 0):
-            raise ConfigError.invalid(key, table[key], allowed, where,
-                                      why=f"invalid for joint {j + 1} ({v:g})")  # fmt: skip
-    return tuple(math.radians(v) for v in vals.tolist())
-
-
-def arm_from_mapping(table: Any, where: str = "arm") -> Arm:
-    """Build an :class:`~conebot.model.arm.Arm` from an ``[arm]`` table (degrees and metres).
-
-    Args:
-        table: Mapping with the keys of ``[arm]`` in an arm or cell file.
-        where: Location prefix used in error messages, e.g. ``"cell.toml: arm"``.
-
-    Raises:
-        ConfigError: Naming the field, the bad value and the allowed range.
-
-    Example:
-        >>> arm_from_mapping({"d1_m": 1, "a2_m": 1, "a3_m": 1, "a4_m": 1, "gamma_deg": 45,
-        ...                   "acceleration_max_deg_s2": 10}).reach
-        2.0
-    """
-    if not isinstance(table, Mapping):
-        raise ConfigError(f"{where} must be a table, got {table!r}")
-    reject_unknown(table, list(_ARM_FIELDS), where)
-    missing = [k for k in _REQUIRED if k not in table]
-    if missing:
-        raise ConfigError(f"{where}: missing required field(s) {', '.join(missing)}")
-    geom = {k: toml_number(table, k, where, _ARM_FIELDS[k]) for k in _REQUIRED[:5]}
-    gamma_deg = geom["gamma_deg"]
-    if not -180.0 < gamma_deg < 180.0:
-        raise ConfigError.invalid("gamma_deg", table["gamma_deg"], "(-180, 180)", where)
-    limits = {k: _per_joint(table, k, where) for k in _PER_JOINT}
-    for j, (lo, hi) in enumerate(zip(limits["position_min_deg"], limits["position_max_deg"],
-                                     strict=True)):  # fmt: skip
-        if not lo < hi:
-            raise ConfigError(
-                f"{where}: position_min of joint {j + 1} ({math.degrees(lo):g} deg) must be "
-                f"below position_max ({math.degrees(hi):g} deg) (fields position_min_deg, "
-                "position_max_deg)"
-            )
-    name = table.get("name", "arm")
-    if not isinstance(name, str):
-        raise ConfigError.invalid("name", name, "a string", where)
-    return Arm(
-        d1=geom["d1_m"],
-        a2=geom["a2_m"],
-        a3=geom["a3_m"],
-        a4=geom["a4_m"],
-        gamma=math.radians(gamma_deg),
-        limits=JointLimits(
-            position_min=limits["position_min_deg"],
-            position_max=limits["position_max_deg"],
-            velocity=limits["velocity_max_deg_s"],
-            acceleration=limits["acceleration_max_deg_s2"],
-            jerk=limits["jerk_max_deg_s3"],
-            source=where,
-        ),
-        name=name,
-        source=where,
-    )
-
-
-def load_arm(path: str | Path) -> Arm:
-    """Load an arm from a TOML file with an ``[arm]`` table (see the module docstring).
-
-    Raises:
-        ConfigError: Naming the file, the field, the bad value and the allowed range.
-    """
-    data = read_toml(path)
-    if "arm" not in data:
-        raise ConfigError(f"{path}: no [arm] table; expected fields {', '.join(_ARM_FIELDS)}")
-    return arm_from_mapping(data["arm"], where=f"{path}: arm")
-
-
-# ---------------------------------------------------------------------------------------------
-# cells
 
 _TOP_TABLES = ("cell", "arm", "menu", "stations", "geometry", "ssm")
 _CELL_FIELDS = ("name", "max_cycle_s", "singularity_margin_m", "cone_accel_max_mps2")
@@ -436,25 +254,3 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
                                      f"{source}: geometry")  # fmt: skip
     ssm = ssm_from_mapping(toml_table(data, "ssm", source, required=False), f"{source}: ssm")
     return Cell(name, arm, stations, menu, max_cycle, margin, cone, source, geometry, ssm)
-
-
-def load_cell(path_or_name: str | Path) -> Cell:
-    """Load a cell from a TOML file, or a shipped cell by name (``"default"``, ``"compact"``).
-
-    Raises:
-        ConfigError: Naming the file, the field, the bad value and the allowed range.
-
-    Example:
-        >>> load_cell("compact").menu
-        ('vanilla', 'chocolate', 'mango')
-    """
-    key = str(path_or_name)
-    if key in SHIPPED and not Path(key).exists():
-        text = resources.files("conebot.data").joinpath(f"{key}.toml").read_text("utf-8")
-        return cell_from_mapping(tomllib.loads(text), source=f"{key} (shipped)")
-    return cell_from_mapping(read_toml(path_or_name), source=key)
-
-
-def default_cell() -> Cell:
-    """The paper's Figure 9 cell (see ``data/default.toml``)."""
-    return load_cell("default")

@@ -1,0 +1,115 @@
+"""Arm tables: ``[arm]`` in an arm or cell file, validated where the user wrote each field."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from conebot._validate import reject_unknown, toml_number, toml_vector
+from conebot.config.toml import read_toml
+from conebot.errors import ConfigError
+from conebot.model.arm import Arm, JointLimits
+
+_ARM_FIELDS = {
+    "name": "a label",
+    "d1_m": "≥ 0 [m]",
+    "a2_m": "> 0 [m]",
+    "a3_m": "> 0 [m]",
+    "a4_m": "≥ 0 [m]",
+    "gamma_deg": "(-180, 180) [deg]",
+    "position_min_deg": "one number or 4, finite [deg]",
+    "position_max_deg": "one number or 4, finite, above position_min_deg [deg]",
+    "velocity_max_deg_s": "one number or 4, > 0, inf allowed [deg/s]",
+    "acceleration_max_deg_s2": "one number or 4, finite and > 0 [deg/s²]",
+    "jerk_max_deg_s3": "one number or 4, > 0, inf allowed [deg/s³]",
+}
+_REQUIRED = ("d1_m", "a2_m", "a3_m", "a4_m", "gamma_deg", "acceleration_max_deg_s2")
+_PER_JOINT = {  # field: (default [deg…], finite required, must be > 0)
+    "position_min_deg": (-180.0, True, False),
+    "position_max_deg": (180.0, True, False),
+    "velocity_max_deg_s": (math.inf, False, True),
+    "acceleration_max_deg_s2": (math.nan, True, True),
+    "jerk_max_deg_s3": (math.inf, False, True),
+}
+
+
+def _per_joint(table: Mapping[str, Any], key: str, where: str) -> tuple[float, ...]:
+    """A per-joint limit field, checked in the units the user wrote, returned in radians."""
+    default, finite, positive = _PER_JOINT[key]
+    allowed = _ARM_FIELDS[key]
+    vals = toml_vector(table, key, 4, where, allowed, [default] * 4, broadcast=True)
+    for j, v in enumerate(vals.tolist()):
+        if (finite and not math.isfinite(v)) or (positive and not v > 0):
+            raise ConfigError.invalid(key, table[key], allowed, where,
+                                      why=f"invalid for joint {j + 1} ({v:g})")  # fmt: skip
+    return tuple(math.radians(v) for v in vals.tolist())
+
+
+def arm_from_mapping(table: Any, where: str = "arm") -> Arm:
+    """Build an :class:`~conebot.model.arm.Arm` from an ``[arm]`` table (degrees and metres).
+
+    Args:
+        table: Mapping with the keys of ``[arm]`` in an arm or cell file.
+        where: Location prefix used in error messages, e.g. ``"cell.toml: arm"``.
+
+    Raises:
+        ConfigError: Naming the field, the bad value and the allowed range.
+
+    Example:
+        >>> arm_from_mapping({"d1_m": 1, "a2_m": 1, "a3_m": 1, "a4_m": 1, "gamma_deg": 45,
+        ...                   "acceleration_max_deg_s2": 10}).reach
+        2.0
+    """
+    if not isinstance(table, Mapping):
+        raise ConfigError(f"{where} must be a table, got {table!r}")
+    reject_unknown(table, list(_ARM_FIELDS), where)
+    missing = [k for k in _REQUIRED if k not in table]
+    if missing:
+        raise ConfigError(f"{where}: missing required field(s) {', '.join(missing)}")
+    geom = {k: toml_number(table, k, where, _ARM_FIELDS[k]) for k in _REQUIRED[:5]}
+    gamma_deg = geom["gamma_deg"]
+    if not -180.0 < gamma_deg < 180.0:
+        raise ConfigError.invalid("gamma_deg", table["gamma_deg"], "(-180, 180)", where)
+    limits = {k: _per_joint(table, k, where) for k in _PER_JOINT}
+    for j, (lo, hi) in enumerate(zip(limits["position_min_deg"], limits["position_max_deg"],
+                                     strict=True)):  # fmt: skip
+        if not lo < hi:
+            raise ConfigError(
+                f"{where}: position_min of joint {j + 1} ({math.degrees(lo):g} deg) must be "
+                f"below position_max ({math.degrees(hi):g} deg) (fields position_min_deg, "
+                "position_max_deg)"
+            )
+    name = table.get("name", "arm")
+    if not isinstance(name, str):
+        raise ConfigError.invalid("name", name, "a string", where)
+    return Arm(
+        d1=geom["d1_m"],
+        a2=geom["a2_m"],
+        a3=geom["a3_m"],
+        a4=geom["a4_m"],
+        gamma=math.radians(gamma_deg),
+        limits=JointLimits(
+            position_min=limits["position_min_deg"],
+            position_max=limits["position_max_deg"],
+            velocity=limits["velocity_max_deg_s"],
+            acceleration=limits["acceleration_max_deg_s2"],
+            jerk=limits["jerk_max_deg_s3"],
+            source=where,
+        ),
+        name=name,
+        source=where,
+    )
+
+
+def load_arm(path: str | Path) -> Arm:
+    """Load an arm from a TOML file with an ``[arm]`` table (see the module docstring).
+
+    Raises:
+        ConfigError: Naming the file, the field, the bad value and the allowed range.
+    """
+    data = read_toml(path)
+    if "arm" not in data:
+        raise ConfigError(f"{path}: no [arm] table; expected fields {', '.join(_ARM_FIELDS)}")
+    return arm_from_mapping(data["arm"], where=f"{path}: arm")
