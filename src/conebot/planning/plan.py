@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray
 from conebot.errors import InputError
 from conebot.trajectory import Law, Move
+from conebot.trajectory.profile import Side
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,6 +38,11 @@ class VerificationReport:
         max_acceleration_ratio: Largest |q̈_j| / a_j.
         max_jerk_ratio: Largest |q⃛_j| / jerk_j (inf where an acceleration step meets a
             finite jerk bound).
+        checks: Each check's name and whether it passed.
+        route: The stations the motion visits, in order, derived from the motion itself.
+        dwells_s: How long the arm rests at each of them [s], derived from the motion.
+        cycle_time_s: When the motion ends [s], derived from the timeline (not the plan's
+            claim); NaN when the timeline is malformed.
     """
 
     ok: bool
@@ -50,6 +56,9 @@ class VerificationReport:
     max_acceleration_ratio: float
     max_jerk_ratio: float
     checks: dict[str, bool] = field(default_factory=dict)
+    route: tuple[str, ...] = ()
+    dwells_s: tuple[float, ...] = ()
+    cycle_time_s: float = math.nan
 
 
 SegmentKind = Literal["move", "dwell"]
@@ -124,20 +133,30 @@ class Plan:
                 ts.extend(seg.start_s + x for x in seg.move.profile.t)
         return np.unique(np.array(ts))
 
-    def segment_index(self, t: ArrayLike) -> np.ndarray:
-        """Index of the segment active at each time t (clipped to the cycle)."""
-        starts = np.array([s.start_s for s in self.segments])
-        return np.clip(np.searchsorted(starts, np.asarray(t), side="right") - 1, 0, len(starts) - 1)
+    def segment_index(self, t: ArrayLike, side: Side = "right") -> np.ndarray:
+        """Index of the segment active at each time t (clipped to the cycle).
 
-    def evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """q, q̇, q̈, q⃛ at cycle times t (any shape) [s], each (..., 4)."""
+        At a segment boundary: the segment that starts there, or with ``side="left"`` the one
+        that ends there.
+        """
+        starts = np.array([s.start_s for s in self.segments])
+        idx = np.searchsorted(starts, np.asarray(t), side=side) - 1
+        return np.clip(idx, 0, len(starts) - 1)
+
+    def evaluate(self, t: ArrayLike, side: Side = "right"
+                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+        """q, q̇, q̈, q⃛ at cycle times t (any shape) [s], each (..., 4).
+
+        At a segment boundary or a law breakpoint the right-hand limit, or with
+        ``side="left"`` the left-hand one (where the acceleration steps, both matter).
+        """
         ta = np.asarray(t, dtype=np.float64)
         flat = ta.reshape(-1)
         order = None
         if flat.size > 1 and np.any(np.diff(flat) < 0):
             order = np.argsort(flat, kind="stable")
             flat = flat[order]
-        idx = self.segment_index(flat)
+        idx = self.segment_index(flat, side)
         out = [np.zeros((flat.size, 4)) for _ in range(4)]
         bounds = np.searchsorted(idx, np.arange(len(self.segments) + 1), side="left")
         for k, seg in enumerate(self.segments):
@@ -147,7 +166,7 @@ class Plan:
             if seg.move is None:
                 out[0][lo:hi] = seg.q_from
                 continue
-            vals = seg.move.evaluate(flat[lo:hi] - seg.start_s)
+            vals = seg.move.evaluate(flat[lo:hi] - seg.start_s, side)
             for o, v in zip(out, vals, strict=True):
                 o[lo:hi] = v
         if order is not None:

@@ -1,183 +1,333 @@
-"""The independent plan verifier: re-checks a plan from samples, trusting none of its numbers.
+"""The independent plan verifier: it derives everything from the motion and the cell.
 
-:func:`verify_plan` samples the plan at ``dt ≤ 1 ms`` plus every law breakpoint and segment
-boundary (for piecewise-polynomial laws the extrema of velocity and acceleration lie at those
-instants or inside pieces where the derivative vanishes — the breakpoints include both), then
-checks from those samples alone:
+The plan's bookkeeping (its arrivals, cycle time, dwell labels, order) is never used to
+decide anything; it is only compared with what the motion does. :func:`verify_plan`
 
-* every joint's position, velocity, acceleration and jerk limits — jerk including the
-  instantaneous acceleration steps of bang-bang and trapezoid laws, which are infinite jerk;
-* the level cone, from forward kinematics (the vertical component of link 4's axis), not
-  from the q4 formula: ≤ ``LEVEL_TOL_RAD``;
-* the singularity margin (metres, :mod:`conebot.model.singularity`);
-* continuity of q and q̇ across every segment boundary;
-* arrival at every station to ``ARRIVAL_TOL`` (joints, or the TCP position by FK);
-* the cone acceleration bound, from second-order FK;
-* the cycle-time limit.
+1. checks the timeline is well-formed: finite numbers, segments back to back from t = 0,
+   each move lasting as long as its law; the motion's end is derived from it;
+2. samples the motion (``Plan.evaluate``) every ``dt ≤ 1 ms`` on moves, plus both one-sided
+   limits at every law breakpoint and segment boundary (for piecewise-polynomial laws the
+   extrema of velocity and acceleration lie at those instants or inside pieces where the
+   derivative vanishes — the breakpoints include both); a non-finite sample is reported;
+3. checks on those samples every joint's position, velocity, acceleration and jerk limits
+   (acceleration steps under a finite jerk bound are infinite jerk), the level cone from FK
+   (not from the q4 formula), the singularity margin [m], the cone acceleration bound, and
+   that q is continuous and the arm at rest at every segment boundary;
+4. derives the route from the motion: the arm's stops (where it stands still), which
+   station each stop is at (joints, or the TCP position by FK), and how long it rests there;
+   the cycle must start and end at home at rest, visit home → cone → the flavors in order →
+   customer → home, and rest at each at least its ``dwell_s``;
+5. compares the plan's claims (order, arrivals, cycle time, dwell labels) with what it derived,
+   and the derived cycle time with the cell's ``max_cycle_s``.
+
+Each failure is one line naming what is wrong, where and when.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
+from conebot.errors import OrderError
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
 from conebot.model.singularity import singularity_margin
-from conebot.planning.cell import Cell
-from conebot.planning.plan import Plan, Segment, VerificationReport
+from conebot.planning.cell import Cell, parse_order
+from conebot.planning.plan import Plan, VerificationReport, route
 
 VERIFY_DT_S = 1e-3
 LEVEL_TOL_RAD = 1e-9
 ARRIVAL_TOL = 1e-9
+"""A stop is at a station when its joints (or its TCP, by FK) are this close [rad, m]."""
 LIMIT_RTOL = 1e-9
 """Relative slack on velocity/acceleration/jerk/cone bounds (round-off only)."""
 CONTINUITY_TOL = 1e-9
+REST_TOL = 1e-9
+"""The arm is at rest when no joint moves faster than this [rad/s]."""
+DWELL_TOL_S = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class _Stop:
+    """Where the motion stands still: a configuration, from when, for how long."""
+
+    q: np.ndarray
+    start_s: float
+    rest_s: float
 
 
 def _ratio(values: np.ndarray, bounds: tuple[float, ...]) -> float:
     """Largest |value_j| / bound_j over samples and joints (0 where the bound is inf)."""
     if not any(math.isfinite(b) for b in bounds) or values.size == 0:
         return 0.0
-    peak = np.maximum(np.max(values, axis=0), -np.min(values, axis=0))
+    peak = np.max(np.abs(values), axis=0)
     return max(
         (float(p) / b if math.isfinite(b) else 0.0) for p, b in zip(peak, bounds, strict=True)
     )
 
 
-def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> VerificationReport:
-    """Check a plan against the cell (see the module docstring for the list of checks)."""
-    arm = cell.arm
-    lim = arm.limits
-    T = plan.cycle_time_s
-    eps = 1e-9
-    # every move densely (≤ dt) plus its breakpoints and their left limits; a dwell holds
-    # one configuration, so its two ends suffice
-    parts = [np.array([0.0, T])]
+def _timeline(plan: Plan) -> tuple[list[str], float]:
+    """Structural failures of the timeline, and the end of the motion it defines [s]."""
+    bad: list[str] = []
+    if not plan.segments:
+        return ["the plan has no segments"], math.nan
+    t = 0.0
+    for k, seg in enumerate(plan.segments):
+        name = f"segment {k + 1} ('{seg.label}')"
+        numbers = [seg.start_s, seg.duration_s, *np.ravel(seg.q_from), *np.ravel(seg.q_to)]
+        if seg.move is not None:
+            p = seg.move.profile
+            numbers += [*p.t, *p.p, *p.v, *p.a, *p.j]
+        if not all(math.isfinite(float(x)) for x in numbers):
+            bad.append(f"{name} holds a non-finite number (NaN or inf)")
+            return bad, math.nan
+        if seg.duration_s < 0:
+            bad.append(f"{name} lasts {seg.duration_s:.9g} s (negative)")
+        if abs(seg.start_s - t) > CONTINUITY_TOL:
+            bad.append(f"{name} starts at {seg.start_s:.9f} s, but the one before ends at "
+                       f"{t:.9f} s (a gap or an overlap in the timeline)")  # fmt: skip
+        if seg.move is not None and abs(seg.move.duration - seg.duration_s) > CONTINUITY_TOL:
+            bad.append(f"{name} lasts {seg.duration_s:.9f} s but its move takes "
+                       f"{seg.move.duration:.9f} s")  # fmt: skip
+        t = seg.start_s + max(seg.duration_s, 0.0)
+    return bad, t
+
+
+def _sample_times(plan: Plan, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Instants to check (right limits), and breakpoints and boundaries (both limits)."""
+    parts = [np.array([0.0])]
+    edges = [np.array([0.0])]
     for seg in plan.segments:
         a, b = seg.start_s, seg.start_s + seg.duration_s
-        if seg.move is None:
-            parts.append(np.array([a, b]))
+        edges.append(np.array([a, b]))
+        if seg.move is None:  # Plan.evaluate holds q_from: its ends and middle show it
+            parts.append(np.array([a, 0.5 * (a + b), b]))
             continue
         n = max(math.ceil(seg.duration_s / dt), 1)
-        bp = a + np.asarray(seg.move.profile.t)
-        parts += [np.linspace(a, b, n + 1), bp, np.clip(bp - eps, a, b)]
-    t_all = np.unique(np.concatenate(parts))
-    q, qd, qdd, qddd = plan.evaluate(t_all)
-    failures: list[str] = []
-    checks: dict[str, bool] = {}
+        bp = np.clip(a + np.asarray(seg.move.profile.t), a, b)
+        parts += [np.linspace(a, b, n + 1), bp]
+        edges.append(bp)
+    return np.unique(np.concatenate(parts)), np.unique(np.concatenate(edges))
 
+
+def _stops(plan: Plan, t: np.ndarray, q: np.ndarray, qd: np.ndarray, end_s: float
+           ) -> list[_Stop]:  # fmt: skip
+    """The motion's stops, derived from the samples: a stop is a maximal run of segments in
+    which nothing moves, from one segment boundary to another (zero long where one move meets
+    the next). Every boundary belongs to exactly one stop."""
+    still = []
+    for seg in plan.segments:
+        sel = (t >= seg.start_s) & (t <= seg.start_s + seg.duration_s)
+        if not sel.any():
+            still.append(True)
+            continue
+        still.append(float(np.max(np.abs(qd[sel]))) <= REST_TOL
+                     and float(np.max(np.ptp(q[sel], axis=0))) <= ARRIVAL_TOL)  # fmt: skip
+    n = len(plan.segments)
+    bounds = [seg.start_s for seg in plan.segments] + [end_s]
+    stops: list[_Stop] = []
+    i = 0
+    while i <= n:
+        j = i
+        while j < n and still[j]:
+            j += 1
+        qi = plan.evaluate(np.array([bounds[i]]), "left" if i == n else "right")[0][0]
+        stops.append(_Stop(qi, bounds[i], bounds[j] - bounds[i]))
+        i = j + 1  # segment j moves: the next stop starts where it ends
+    return stops
+
+
+def _at_station(cell: Cell, name: str, q: np.ndarray) -> bool:
+    """Whether configuration q is at station ``name``: its joints, or its TCP target by FK."""
+    st = cell.station(name)
+    if any(float(np.max(np.abs(q - o))) <= ARRIVAL_TOL for o in st.options):
+        return True
+    if st.position is not None:
+        return float(np.linalg.norm(fk(cell.arm, q)[:3, 3] - st.position)) <= ARRIVAL_TOL
+    return False
+
+
+def _route_checks(plan: Plan, cell: Cell, stops: list[_Stop], end_s: float
+                  ) -> tuple[list[str], list[str], list[float]]:  # fmt: skip
+    """Failures of the derived route, the stations visited, and the rest at each."""
+    bad: list[str] = []
+    try:
+        full = route(parse_order(cell, list(plan.order), where="plan.order"))
+    except OrderError as exc:
+        return [str(exc)], [], []
+    # the cycle starts at home (no dwell); a station visited twice in a row (a repeated flavor)
+    # is one stop, as long as both dwells together
+    expected: list[str] = []
+    need: list[float] = []
+    for i, name in enumerate(full):
+        dwell = cell.station(name).dwell_s if i > 0 else 0.0
+        if expected and expected[-1] == name:
+            need[-1] += dwell
+        else:
+            expected.append(name)
+            need.append(dwell)
+    names = list(cell.stations)
+    visited: list[str] = []
+    rests: list[float] = []
+    at: list[_Stop] = []
+    for s in stops:
+        hits = [n for n in names if _at_station(cell, n, s.q)]
+        if not hits:
+            if s.rest_s > DWELL_TOL_S:
+                bad.append(f"the arm stands still {s.rest_s:.3f} s from {s.start_s:.3f} s at "
+                           f"q = {np.round(s.q, 6).tolist()}, which is no station")  # fmt: skip
+            continue  # a via point
+        i = len(visited)
+        want = expected[i] if i < len(expected) else None
+        visited.append(want if want in hits else hits[0])
+        rests.append(s.rest_s)
+        at.append(s)
+    if visited != list(expected):
+        bad.append(f"the motion visits {' → '.join(visited) or 'no station'}, but order "
+                   f"{' '.join(plan.order)} needs {' → '.join(expected)}")  # fmt: skip
+    if not stops or stops[0].start_s > CONTINUITY_TOL or not _at_station(cell, "home", stops[0].q):
+        bad.append("the cycle does not start at home at rest")
+    last = stops[-1] if stops else None
+    if last is None or abs(last.start_s + last.rest_s - end_s) > CONTINUITY_TOL or not (
+            _at_station(cell, "home", last.q)):  # fmt: skip
+        bad.append(f"the cycle does not end at home at rest (the motion ends at {end_s:.6f} s)")
+    for i, (name, rest) in enumerate(zip(visited, rests, strict=True)):
+        if i < len(need) and name == expected[i] and rest < need[i] - DWELL_TOL_S:
+            bad.append(f"the arm rests {rest:.6f} s at {name} (stop {i + 1}); the cell's "
+                       f"dwell_s there adds up to {need[i]:g} s")  # fmt: skip
+    # the plan's claims, compared with what the motion does
+    arrivals = [(n, qc) for k, (n, qc) in enumerate(plan.arrivals)
+                if k == 0 or n != plan.arrivals[k - 1][0]]  # fmt: skip
+    claimed = [n for n, _ in arrivals]
+    if claimed != visited:
+        bad.append(f"plan.arrivals claims {' → '.join(claimed)}; the motion visits "
+                   f"{' → '.join(visited)}")  # fmt: skip
+    else:
+        for (n, qc), s in zip(arrivals, at, strict=True):
+            if float(np.max(np.abs(np.asarray(qc) - s.q))) > ARRIVAL_TOL:
+                bad.append(f"plan.arrivals claims the arm reaches {n} at "
+                           f"{np.round(qc, 6).tolist()}; it stops at {np.round(s.q, 6).tolist()}")
+    for seg in plan.segments:
+        if seg.kind == "dwell" and seg.origin in cell.stations:
+            if not _at_station(cell, seg.origin, np.asarray(seg.q_from)):
+                bad.append(f"the dwell '{seg.label}' is not at station {seg.origin}")
+        elif seg.kind == "dwell":
+            bad.append(f"the dwell '{seg.label}' names no station of the cell ({seg.origin!r})")
+    return bad, visited, rests
+
+
+def _failed(failures: list[str], end_s: float) -> VerificationReport:
+    nan = math.nan
+    return VerificationReport(False, tuple(failures), 0, False, nan, nan, nan, nan, nan, nan,
+                              {"timeline_ok": False}, cycle_time_s=end_s)  # fmt: skip
+
+
+def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> VerificationReport:
+    """Check a plan against the cell, deriving everything from its motion (see the module
+    docstring for the list); never raises for a bad plan, it reports.
+
+    Example:
+        >>> from conebot.config import default_cell
+        >>> from conebot.planning import plan_order
+        >>> cell = default_cell()
+        >>> verify_plan(plan_order(["mango"], cell), cell).route
+        ('home', 'cone', 'mango', 'customer', 'home')
+    """
+    structural, end_s = _timeline(plan)
+    if not math.isfinite(end_s):
+        return _failed(structural, end_s)
+    failures = list(structural)
+    checks: dict[str, bool] = {"timeline_ok": not structural}
+    t_all, t_edge = _sample_times(plan, dt)
+    q, qd, qdd, qddd = plan.evaluate(t_all)
+    ql, qdl, qddl, qdddl = plan.evaluate(t_edge, "left")
+    qr, qdr, qddr, _ = plan.evaluate(t_edge)
+    for arr, tt in ((q, t_all), (ql, t_edge), (qd, t_all), (qdd, t_all), (qddl, t_edge)):
+        bad = ~np.all(np.isfinite(arr), axis=-1)
+        if bad.any():
+            k = int(plan.segment_index(tt[np.argmax(bad)]))
+            return _failed([*failures, f"the motion is not finite at t = {tt[np.argmax(bad)]:.6f} "
+                            f"s (segment '{plan.segments[k].label}')"], end_s)  # fmt: skip
+    Q, QD, QDD = np.vstack([q, ql]), np.vstack([qd, qdl]), np.vstack([qdd, qddl])
+    lim = cell.arm.limits
     lo, hi = np.asarray(lim.position_min), np.asarray(lim.position_max)
-    pos_ok = bool(np.all((q >= lo - 1e-12) & (q <= hi + 1e-12)))
+    pos_ok = bool(np.all((Q >= lo - 1e-12) & (Q <= hi + 1e-12)))
     if not pos_ok:
-        j = int(np.argmax(np.max(np.maximum(lo - q, q - hi), axis=0)))
+        j = int(np.argmax(np.max(np.maximum(lo - Q, Q - hi), axis=0)))
         failures.append(f"joint {j + 1} leaves its position limits")
-    v_ratio = _ratio(qd, lim.velocity)
-    a_ratio = _ratio(qdd, lim.acceleration)
-    j_ratio = _ratio(qddd, lim.jerk)
-    # acceleration steps (bang-bang, trapezoid) are infinite jerk
-    bp = plan.breakpoints
-    _, _, a_left, _ = plan.evaluate(np.clip(bp - eps, 0.0, T))
-    _, _, a_right, _ = plan.evaluate(bp)
-    a_left = np.where((bp - eps < 0)[:, None], 0.0, a_left)
-    a_right = np.where((bp >= T)[:, None], 0.0, a_right)
-    step = np.abs(a_right - a_left)
-    for jj in range(4):
-        if math.isfinite(lim.jerk[jj]) and np.max(step[:, jj]) > 1e-6 * lim.acceleration[jj]:
-            j_ratio = math.inf
-    for name, r in (("velocity", v_ratio), ("acceleration", a_ratio), ("jerk", j_ratio)):
-        ok = r <= 1.0 + LIMIT_RTOL
-        checks[f"{name}_ok"] = ok
-        if not ok:
+    ratios = {"velocity": _ratio(QD, lim.velocity), "acceleration": _ratio(QDD, lim.acceleration),
+              "jerk": _ratio(np.vstack([qddd, qdddl]), lim.jerk)}  # fmt: skip
+    step = np.abs(qddr - qddl)  # acceleration steps (bang-bang, trapezoid) are infinite jerk
+    for j in range(4):
+        if math.isfinite(lim.jerk[j]) and np.max(step[:, j]) > 1e-6 * lim.acceleration[j]:
+            ratios["jerk"] = math.inf
+    for name, r in ratios.items():
+        checks[f"{name}_ok"] = r <= 1.0 + LIMIT_RTOL
+        if not checks[f"{name}_ok"]:
             failures.append(
-                f"{name} limit exceeded: largest |{name}| / limit = {r:.6g}"
+                f"{name} limit exceeded: largest |{name}| / limit = {r:.9g}"
                 + (" (acceleration steps under a finite jerk limit)" if math.isinf(r) else "")
             )
-    limits_ok = pos_ok and all(checks[k] for k in ("velocity_ok", "acceleration_ok", "jerk_ok"))
+    limits_ok = pos_ok and all(checks[f"{k}_ok"] for k in ratios)
 
-    T_fk = fk(arm, q)
+    T_fk = fk(cell.arm, Q)
     level = np.abs(np.arcsin(np.clip(T_fk[:, 2, 0], -1.0, 1.0)))  # x4's elevation
     level = np.where(T_fk[:, 2, 1] < 0, np.pi - level, level)  # x4 pointing upside down
     level_max = float(np.max(level))
     checks["level_ok"] = level_max <= LEVEL_TOL_RAD
     if not checks["level_ok"]:
-        failures.append(
-            f"the cone tips: largest link-4 pitch {level_max:.3g} rad > {LEVEL_TOL_RAD:g}"
-        )
-
-    margin = float(np.min(singularity_margin(arm, q[:, :3])))
+        failures.append(f"the cone tips: largest link-4 pitch {level_max:.3g} rad > "
+                        f"{LEVEL_TOL_RAD:g}")  # fmt: skip
+    margin = float(np.min(singularity_margin(cell.arm, Q[:, :3])))
     checks["singularity_ok"] = margin >= cell.singularity_margin_m - 1e-12
     if not checks["singularity_ok"]:
-        failures.append(
-            f"singularity margin {margin:.4g} m < required {cell.singularity_margin_m:g} m"
-        )
+        failures.append(f"singularity margin {margin:.6g} m < required "
+                        f"{cell.singularity_margin_m:g} m")  # fmt: skip
 
-    cont = True
-    pairs = list(zip(plan.segments[:-1], plan.segments[1:], strict=True))
-    seg_a: Segment
-    seg_b: Segment
-    if pairs:
-        ends = np.array([a.start_s + a.duration_s for a, _ in pairs])
-        starts_next = np.array([b.start_s for _, b in pairs])
-        left = np.maximum(ends - eps, [a.start_s for a, _ in pairs])
-        ql, qdl, _, _ = plan.evaluate(left)
-        qr, qdr, _, _ = plan.evaluate(starts_next)
-        for k, (seg_a, seg_b) in enumerate(pairs):
-            if abs(ends[k] - seg_b.start_s) > CONTINUITY_TOL:
-                cont = False
-                failures.append(f"gap in the timeline at {ends[k]:.6f} s")
-            if (
-                np.max(np.abs(seg_a.q_to - seg_b.q_from)) > CONTINUITY_TOL
-                or np.max(np.abs(ql[k] - qr[k])) > 1e-6
-            ):
-                cont = False
-                failures.append(f"q jumps at {seg_b.start_s:.6f} s ({seg_a.label} → {seg_b.label})")
-            if np.max(np.abs(qdr[k])) > 1e-9 or np.max(np.abs(qdl[k])) > 1e-6:
-                cont = False
-                failures.append(f"the arm is not at rest at {seg_b.start_s:.6f} s")
-    checks["continuity_ok"] = cont
+    jumps = np.max(np.abs(qr - ql), axis=1) > CONTINUITY_TOL
+    moving = np.maximum(np.max(np.abs(qdr), axis=1), np.max(np.abs(qdl), axis=1)) > REST_TOL
+    boundaries = np.array([s.start_s for s in plan.segments] + [end_s])
+    at_boundary = np.isin(t_edge, boundaries) | np.isclose(t_edge[:, None], boundaries).any(1)
+    for e in np.flatnonzero(jumps):
+        failures.append(f"q jumps at {t_edge[e]:.6f} s")
+    for e in np.flatnonzero(moving & at_boundary):
+        failures.append(f"the arm is not at rest at the segment boundary {t_edge[e]:.6f} s")
+    checks["continuity_ok"] = not (jumps.any() or (moving & at_boundary).any())
 
-    arr_ok = True
-    for name, qa_ in plan.arrivals:
-        st = cell.station(name)
-        if st.position is not None:
-            err = float(np.linalg.norm(fk(arm, qa_)[:3, 3] - st.position))
-        else:
-            err = float(np.max(np.abs(qa_ - st.options[0])))
-        if err > ARRIVAL_TOL:
-            arr_ok = False
-            failures.append(f"arrival at {name} misses by {err:.3g}")
-    # dwells sit exactly at their station
-    for seg in plan.segments:
-        if seg.kind == "dwell":
-            st = cell.station(seg.origin)
-            if not any(np.max(np.abs(seg.q_from - o)) <= ARRIVAL_TOL for o in st.options):
-                arr_ok = False
-                failures.append(f"the dwell '{seg.label}' is not at station {seg.origin}")
-    checks["arrivals_ok"] = arr_ok
+    stops = _stops(plan, t_all, q, qd, end_s)
+    route_bad, visited, rests = _route_checks(plan, cell, stops, end_s)
+    failures += route_bad
+    checks["route_ok"] = not route_bad
 
     cone = math.nan
     if cell.cone_accel_max_mps2 is not None:
-        _, acc = tcp_velocity_acceleration(arm, q, qd, qdd)
+        acc = tcp_velocity_acceleration(cell.arm, Q, QD, QDD)[1]
         cone = float(np.sqrt(np.max(np.einsum("ij,ij->i", acc, acc))))
         checks["cone_accel_ok"] = cone <= cell.cone_accel_max_mps2 * (1 + LIMIT_RTOL)
         if not checks["cone_accel_ok"]:
-            failures.append(
-                f"cone acceleration {cone:.6g} m/s² > limit {cell.cone_accel_max_mps2:g} m/s²"
-            )
-    checks["cycle_time_ok"] = T <= cell.max_cycle_s
+            failures.append(f"cone acceleration {cone:.9g} m/s² > limit "
+                            f"{cell.cone_accel_max_mps2:.9g} m/s²")  # fmt: skip
+    checks["cycle_time_ok"] = end_s <= cell.max_cycle_s
     if not checks["cycle_time_ok"]:
-        failures.append(f"cycle time {T:.3f} s > max_cycle_s {cell.max_cycle_s:g} s")
+        failures.append(f"cycle time {end_s:.3f} s > max_cycle_s {cell.max_cycle_s:g} s")
+    checks["claims_ok"] = abs(plan.cycle_time_s - end_s) <= CONTINUITY_TOL
+    if not checks["claims_ok"]:
+        failures.append(f"the plan claims a cycle of {plan.cycle_time_s:.6f} s; its motion "
+                        f"lasts {end_s:.6f} s")  # fmt: skip
     return VerificationReport(
         ok=not failures,
         failures=tuple(failures),
-        samples=len(t_all),
+        samples=len(t_all) + len(t_edge),
         limits_ok=limits_ok,
         level_error_max_rad=level_max,
         min_singularity_margin_m=margin,
         max_cone_accel_mps2=cone,
-        max_velocity_ratio=v_ratio,
-        max_acceleration_ratio=a_ratio,
-        max_jerk_ratio=j_ratio,
+        max_velocity_ratio=ratios["velocity"],
+        max_acceleration_ratio=ratios["acceleration"],
+        max_jerk_ratio=ratios["jerk"],
         checks=checks,
+        route=tuple(visited),
+        dwells_s=tuple(rests),
+        cycle_time_s=end_s,
     )

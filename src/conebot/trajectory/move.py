@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray, check_array
 from conebot.model.arm import JointLimits
 from conebot.trajectory.laws import Law, make_profile
-from conebot.trajectory.profile import Profile, evaluate
+from conebot.trajectory.profile import Profile, Side, evaluate
 
 MIN_MOTION_RAD = 1e-12
 """Moves whose largest joint displacement is at most this [rad] take no time (round-off)."""
@@ -53,9 +53,14 @@ class Move:
         """q_to − q_from (4,) [rad]."""
         return self.q_to - self.q_from
 
-    def evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """q, q̇, q̈, q⃛ at times t (any shape, seconds from the move's start), each (..., 4)."""
-        s, sd, sdd, sddd = evaluate(self.profile, t)
+    def evaluate(self, t: ArrayLike, side: Side = "right"
+                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+        """q, q̇, q̈, q⃛ at times t (any shape, seconds from the move's start), each (..., 4).
+
+        ``side="left"`` gives left-hand limits at the law's breakpoints (see
+        :func:`~conebot.trajectory.profile.evaluate`).
+        """
+        s, sd, sdd, sddd = evaluate(self.profile, t, side)
         d = self.delta
         return (
             self.q_from + s[..., None] * d,

@@ -7,7 +7,7 @@ done for every candidate move while planning); :func:`evaluate` converts them to
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -70,22 +70,26 @@ def from_pieces(
     return Profile(tuple(t), tuple(p), tuple(v), tuple(a), tuple(float(x) for x in jerks))
 
 
-def evaluate(profile: Profile, t: ArrayLike) -> tuple[FloatArray, ...]:
+Side = Literal["right", "left"]
+
+
+def evaluate(profile: Profile, t: ArrayLike, side: Side = "right") -> tuple[FloatArray, ...]:
     """Position, velocity, acceleration and jerk at times t (any shape) [s].
 
     Times before 0 give the start state, times after the duration the (resting) end state.
-    At a breakpoint the right-hand limit is returned.
+    At a breakpoint the right-hand limit is returned, or with ``side="left"`` the left-hand
+    one (the end of the piece before it): where the acceleration steps, both are needed.
     """
     ta = np.asarray(t, dtype=np.float64)
     T = np.asarray(profile.t)
     P, V, A, J = (np.asarray(x) for x in (profile.p, profile.v, profile.a, profile.j))
     tc = np.clip(ta, 0.0, T[-1])
-    k = np.clip(np.searchsorted(T, tc, side="right") - 1, 0, len(J) - 1)
+    k = np.clip(np.searchsorted(T, tc, side=side) - 1, 0, len(J) - 1)
     tau = tc - T[k]
     jj = J[k]
     a0, v0, p0 = A[k], V[k], P[k]
     pos = p0 + v0 * tau + a0 * tau * tau / 2 + jj * tau**3 / 6
     vel = v0 + a0 * tau + jj * tau * tau / 2
     acc = a0 + jj * tau
-    rest = (ta >= T[-1]) | (ta < 0)
+    rest = (ta > T[-1]) | (ta < 0) if side == "left" else (ta >= T[-1]) | (ta < 0)
     return pos, np.where(rest, 0.0, vel), np.where(rest, 0.0, acc), np.where(rest, 0.0, jj)
