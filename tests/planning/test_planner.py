@@ -132,3 +132,22 @@ def test_cycles_chain_on_the_same_home_branch(compact: Cell) -> None:
         np.testing.assert_allclose(nxt.arrivals[-1][1], home, atol=0)
     with pytest.raises(InputError, match=r"home_q = .* is not one of the home station"):
         plan_order(["mango"], compact, home_q=[0, 0, 0, 0])
+
+
+@pytest.mark.parametrize(("bound", "orders"), [(0.1, slice(None)), (0.02, slice(0, 39, 7)),
+                                               (0.2, slice(3, 39, 7))])  # fmt: skip
+def test_a_binding_cone_bound_is_met_not_refused(cell: Cell, bound: float, orders: slice) -> None:
+    """Bug (issue 10): the peak search read breakpoints as right limits while the true peak
+    was a left limit, so the verifier saw 5.6e-8 over the bound and every order was refused."""
+    import dataclasses
+
+    from conebot.planning.planner import all_orders, max_cone_accel
+
+    slow = dataclasses.replace(cell, cone_accel_max_mps2=bound, max_cycle_s=1000.0)
+    for order in all_orders(slow)[orders]:
+        plan = plan_order(order, slow, law="bang-bang")
+        rep = plan.verification
+        assert rep is not None and rep.ok
+        assert bound * (1 - 1e-6) <= rep.max_cone_accel_mps2 <= bound * (1 + 1e-9)  # binding
+        peaks = [max_cone_accel(slow, s.move) for s in plan.moves if s.move is not None]
+        assert max(peaks) <= bound * (1 + 1e-9)

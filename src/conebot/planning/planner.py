@@ -38,6 +38,7 @@ from conebot.planning.cell import Cell, parse_order
 from conebot.planning.plan import Plan, Segment, route, station_label
 from conebot.planning.verify import verify_plan
 from conebot.trajectory import LAWS, Law, Move, plan_move
+from conebot.trajectory.profile import Side
 
 MARGIN_SAMPLES = 65
 """Samples per move for the singularity-margin check (then refined around the minimum)."""
@@ -72,7 +73,8 @@ def _min_margin(cell: Cell, qa: FloatArray, qb: FloatArray) -> float:
 def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
     """Largest TCP acceleration magnitude [m/s²] along a move.
 
-    ACCEL_SAMPLES points plus the law's breakpoints, a second vectorised pass around the
+    ACCEL_SAMPLES points plus both one-sided limits at the law's breakpoints (where the
+    acceleration steps, the peak is often a left limit), a second vectorised pass around the
     peak, and (``refine=True``) a bounded Brent search on each side of it, so the maximum is
     found to ~1e-12 in time.
     """
@@ -83,14 +85,14 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
     if T == 0.0:
         return 0.0
 
-    def acc(tt: ArrayLike) -> FloatArray:
-        q, qd, qdd, _ = move.evaluate(tt)
+    def acc(tt: ArrayLike, side: Side = "right") -> FloatArray:
+        q, qd, qdd, _ = move.evaluate(tt, side)
         a = tcp_velocity_acceleration(arm, q, qd, qdd)[1]
         out: FloatArray = np.sqrt(np.einsum("...i,...i->...", a, a))
         return out
 
     t = np.union1d(np.linspace(0.0, T, ACCEL_SAMPLES), move.profile.t)
-    a = acc(t)
+    a = np.maximum(acc(t), acc(t, "left"))  # both limits at every breakpoint
     k = int(np.argmax(a))
     lo, hi = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
     t2 = np.linspace(lo, hi, ACCEL_SAMPLES)
