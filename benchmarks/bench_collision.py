@@ -13,7 +13,7 @@ from conebot.planning import plan_order
 from conebot.safety.contacts import check_collisions
 from conebot.safety.distance import capsule_sphere_distance
 from conebot.safety.obstacles import constant_velocity
-from conebot.safety.ssm import separation
+from conebot.safety.ssm import separations
 
 
 def bench_collision(quick: bool) -> list[dict[str, object]]:
@@ -85,7 +85,7 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
     )
     ten, radii = rng.uniform(-2, 2, (10, 3)), np.full(10, 0.2)
     qd = plan.evaluate(np.array([5.0]))[0][0]
-    t_tick = best(lambda: separation(cell, qd, ten, radii), 200 if quick else 2000)
+    t_tick = best(lambda: separations(cell, qd, ten, radii), 200 if quick else 2000)
     rows.append(
         {
             "name": "SSM monitor tick, 4 links + cone × 10 spheres",

@@ -86,10 +86,14 @@ def test_ssm_without_people_changes_nothing() -> None:
 def test_ssm_params_are_validated() -> None:
     from conebot import ConfigError
 
-    with pytest.raises(ConfigError, match=r"braking_factor = 1\.0 must be > 1"):
+    with pytest.raises(ConfigError, match=r"braking_factor = 1\.0 is invalid; allowed: > 1"):
         SsmParams(braking_factor=1.0)
     with pytest.raises(ConfigError, match="reaction_time_s = -1"):
         SsmParams(reaction_time_s=-1)
+    with pytest.raises(ConfigError, match=r"ssm\.tick_s = 1e-07 is invalid; allowed: 0\.001\.\.0\.1"):
+        SsmParams(tick_s=1e-7)
+    with pytest.raises(ConfigError, match=r"max_wait_s = inf is invalid"):
+        SsmParams(max_wait_s=math.inf)
 
 
 def test_protective_distance_formula() -> None:
@@ -124,3 +128,105 @@ def test_a_standing_arm_has_the_protective_distance_of_speed_zero() -> None:
     for e in safe.events:
         seg = plan.segments[int(plan.segment_index(e.plan_time_s))]
         assert seg.kind == "move", f"{e.kind} at plan time {e.plan_time_s} during {seg.label}"
+
+
+def _independent_sp(params: SsmParams, d: float, rate: float, vb: float, beta: float,
+                    walker_speed: float) -> float:  # fmt: skip
+    """ISO/TS 15066's S_p written out again, v_h the larger of the model's and the walker's."""
+    vh = params.human_speed_near_mps if d < params.near_distance_m else params.human_speed_mps
+    vh = max(vh, walker_speed)
+    ts = rate / beta if math.isfinite(beta) else 0.0
+    vr = rate * vb
+    return (vh * (params.reaction_time_s + ts) + vr * params.reaction_time_s + vr * ts / 2
+            + params.intrusion_m + params.sensor_uncertainty_m + params.robot_uncertainty_m)
+
+
+def _zero_motion_at_rate_zero(safe) -> None:  # type: ignore[no-untyped-def]
+    """Between two ticks whose rate is 0 the arm does not move, except standing in a dwell."""
+    plan = safe.plan
+    for i in np.flatnonzero((safe.rate[:-1] == 0) & (safe.rate[1:] == 0)):
+        seg = plan.segments[int(plan.segment_index(safe.sigma[i]))]
+        if seg.move is not None:
+            assert safe.sigma[i + 1] == safe.sigma[i], f"moved at rate 0 at t = {safe.t[i]:.3f} s"
+
+
+def test_the_arm_does_not_move_while_the_monitor_says_stop() -> None:
+    """Bug (issue 10): the first and last tick of a dwell advanced σ a full tick at rate 1, so
+    a move started one tick at full pace right after the monitor had decided to stop (a person
+    appears 0.1 m above the cone station mid-dwell; at 8.000 s the arm entered 'to vanilla'
+    at separation 0.02 m)."""
+    cell = load_cell("default")
+    plan = plan_order(["vanilla"], cell)
+    dwell = next(s for s in plan.segments if s.kind == "dwell" and s.origin == "cone")
+    above = cell.station_tcp("cone") + np.array([0.0, 0.0, 0.1 + 0.06 + 0.1])
+    t_in = dwell.start_s + dwell.duration_s / 2
+    person = MovingSphere("person1", 0.1, np.array([t_in, t_in + 5.0]), np.array([above, above]))
+    safe = monitor_plan(plan, cell, [person])
+    during = (safe.t >= t_in) & (safe.t <= t_in + 5.0)
+    cone_q = cell.station("cone").q
+    q = safe.configuration_at(safe.t[during])[0]
+    np.testing.assert_array_equal(q, np.broadcast_to(cone_q, q.shape))  # it never left
+    assert safe.rate[during][1:].max() == 0.0
+    _zero_motion_at_rate_zero(safe)
+    assert any(e.kind == "stop" for e in safe.events)
+    assert safe.delay_s == pytest.approx(4.0, abs=0.05)  # 5 s blocked, 1 s of it dwelling
+
+
+@pytest.mark.parametrize("batch", range(4))
+def test_a_hundred_walkers_up_to_2_5_mps_never_get_inside_s_p(batch: int) -> None:
+    """Dense independent re-check over 100 seeded walkers (25 per batch) at 0.5–2.5 m/s, faster
+    than the model's 1.6/2.0 m/s: separation ≥ S_p whenever the arm moves, and zero motion at
+    rate 0 (bug, issue 10: walkers faster than the model broke the guarantee)."""
+    import dataclasses
+
+    from conebot.safety.ssm import _move_params
+
+    cell = load_cell("compact")
+    params = dataclasses.replace(cell.ssm, tick_s=0.01)
+    plan = plan_order(["vanilla"], cell)
+    starts, vb, beta = _move_params(plan, cell, params)
+    rng = np.random.default_rng(1000 + batch)
+    worst = math.inf
+    for _ in range(25):
+        speed = rng.uniform(0.5, 2.5)
+        heading = rng.uniform(0, 2 * math.pi)
+        through = np.array([rng.uniform(0.0, 0.5), rng.uniform(-0.4, 0.4), rng.uniform(0.1, 0.6)])
+        u = np.array([math.cos(heading), math.sin(heading), 0.0])
+        t0 = rng.uniform(-2.0, plan.cycle_time_s)
+        half = 3.0 / speed  # 3 m either side of the closest point
+        walker = constant_velocity("w", through - 3 * u, through + 3 * u, rng.uniform(0.1, 0.2),
+                                   t0, t0 + 2 * half)  # fmt: skip
+        safe = monitor_plan(plan, cell, [walker], params)
+        _zero_motion_at_rate_zero(safe)
+        t = np.union1d(safe.t, 0.5 * (safe.t[1:] + safe.t[:-1]))
+        q, sigma = safe.configuration_at(t)
+        pairs = [p for p in make_pairs(cell, [walker]) if p.kind == "sphere"]
+        d = pair_distances(cell, pairs, [walker], t, q).min(axis=1)
+        rate = np.interp(t, safe.t, safe.rate)
+        k = np.clip(np.searchsorted(starts, sigma, side="right") - 1, 0, len(starts) - 1)
+        moving = (rate > 0) & np.isfinite(beta[k]) & (sigma > starts[k]) & walker.active(t)
+        for i in np.flatnonzero(moving):
+            sp = _independent_sp(params, d[i], rate[i], vb[k[i]], beta[k[i]], speed)
+            worst = min(worst, d[i] - sp)
+    assert worst >= -1e-6, f"separation {worst:.4g} m below S_p while moving"
+
+
+def test_a_person_who_never_leaves_blocks_the_cycle_in_bounded_time() -> None:
+    """Bug (issue 10): a person on the arm until t = 1e9 s made the monitor run forever."""
+    import dataclasses
+    import time
+
+    from conebot import InfeasibleError
+
+    cell = load_cell("compact")
+    plan = plan_order(["vanilla"], cell)
+    params = dataclasses.replace(cell.ssm, max_wait_s=3.0)
+    hand = hand_over_station(cell, "cone")
+    stay = MovingSphere("person1", 0.08, np.array([0.0, 1e6]),
+                        np.array([hand.points[1], hand.points[1]]))  # fmt: skip
+    t0 = time.perf_counter()
+    with pytest.raises(InfeasibleError, match=r"blocked by person1 since \d+\.\d+ s") as info:
+        monitor_plan(plan, cell, [stay], params)
+    assert time.perf_counter() - t0 < 30
+    partial = info.value.report
+    assert partial.delay_s > 3.0 and partial.rate[-1] == 0.0

@@ -145,11 +145,16 @@ def cmd_order(args: argparse.Namespace) -> int:
                          "'conebot collide')")  # fmt: skip
     order = parse_order(cell, args.flavors, where="FLAVOR arguments")
     try:
-        plan = plan_order(order, cell, law=args.law)  # verified, once
+        return _serve_one(args, cell, order, people, dt)
     except InfeasibleError as exc:
         if args.json:
             say(dumps({"order": list(order), "feasible": False, "reason": str(exc)}))
         raise
+
+
+def _serve_one(args: argparse.Namespace, cell: Cell, order: tuple[str, ...],
+               people: list[Any], dt: float) -> int:  # fmt: skip
+    plan = plan_order(order, cell, law=args.law)  # verified, once
     report = plan.verification
     if report is None:  # plan_order always verifies; a plan without a report is a bug
         raise InfeasibleError(f"order {' '.join(order)}: the plan carries no verification")

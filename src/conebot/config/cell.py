@@ -23,6 +23,7 @@ from conebot.planning.cell import (
     DEFAULT_MARGIN_M,
     DEFAULT_MAX_CYCLE_S,
     ROLES,
+    SSM_RANGES,
     Cell,
     Geometry,
     SsmParams,
@@ -47,13 +48,15 @@ def _checked(table: Mapping[str, Any], key: str, where: str, allowed: str, defau
 
 def ssm_from_mapping(table: Mapping[str, Any], where: str) -> SsmParams:
     """Read an ``[ssm]`` table (field names as in :class:`~conebot.planning.cell.SsmParams`)."""
-    fields = sorted(SsmParams.__dataclass_fields__)
-    reject_unknown(table, fields, where)
-    kw = {k: toml_number(table, k, where, "a finite number ≥ 0") for k in table}
-    try:
-        return SsmParams(**kw)
-    except ConfigError as exc:
-        raise ConfigError(f"{where}: {exc}") from None
+    reject_unknown(table, sorted(SSM_RANGES), where)
+    kw = {}
+    for k in table:
+        lo, hi = SSM_RANGES[k]
+        allowed = f"{lo:g}..{hi:g}" + (" (and > 1)" if k == "braking_factor" else "")
+        kw[k] = _checked(table, k, where, allowed, 0.0,
+                         lambda v, lo=lo, hi=hi, k=k: lo <= v <= hi and (k != "braking_factor"
+                                                                        or v > 1))  # fmt: skip
+    return SsmParams(**kw)
 
 
 def _station(arm: Arm, name: str, table: Any, where: str, margin_m: float) -> Station:

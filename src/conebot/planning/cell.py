@@ -84,7 +84,11 @@ class SsmParams:
         sensor_uncertainty_m: Z_d [m].
         robot_uncertainty_m: Z_r [m].
         braking_factor: Braking may use this multiple of the planned joint accelerations.
-        tick_s: Monitor period [s].
+        tick_s: Monitor period [s], 1 ms to 100 ms.
+        speed_uncertainty_mps: Added to a track's own measured speed [m/s]; v_h is the larger
+            of the model's speed and the track's (ISO/TS 15066 allows the measured speed).
+        max_wait_s: Longest the monitor delays a cycle [s]; a person who keeps the arm
+            stopped longer blocks the cycle (reported, never waited out).
     """
 
     human_speed_mps: float = 1.6
@@ -96,19 +100,35 @@ class SsmParams:
     robot_uncertainty_m: float = 0.02
     braking_factor: float = 2.0
     tick_s: float = 0.005
+    speed_uncertainty_mps: float = 0.0
+    max_wait_s: float = 60.0
 
     def __post_init__(self) -> None:
-        for name in self.__dataclass_fields__:
+        for name, (lo, hi) in SSM_RANGES.items():
             v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ConfigError(f"ssm.{name} = {v} is invalid; allowed: finite and ≥ 0")
+            if not (math.isfinite(v) and lo <= v <= hi):
+                raise ConfigError.invalid(name, v, f"{lo:g}..{hi:g}", "ssm")
         if self.braking_factor <= 1.0:
-            raise ConfigError(
-                f"ssm.braking_factor = {self.braking_factor} must be > 1 (braking beyond the "
-                "planned acceleration is what lets the arm slow a planned move)"
+            raise ConfigError.invalid(
+                "braking_factor", self.braking_factor, "> 1 (braking beyond the planned "
+                "acceleration is what lets the arm slow a planned move)", "ssm"
             )
-        if self.tick_s <= 0:
-            raise ConfigError(f"ssm.tick_s = {self.tick_s} must be > 0")
+
+
+SSM_RANGES: dict[str, tuple[float, float]] = {
+    "human_speed_mps": (0.0, 20.0),
+    "human_speed_near_mps": (0.0, 20.0),
+    "near_distance_m": (0.0, 100.0),
+    "reaction_time_s": (0.0, 10.0),
+    "intrusion_m": (0.0, 10.0),
+    "sensor_uncertainty_m": (0.0, 10.0),
+    "robot_uncertainty_m": (0.0, 10.0),
+    "braking_factor": (1.0, 100.0),
+    "tick_s": (1e-3, 0.1),
+    "speed_uncertainty_mps": (0.0, 20.0),
+    "max_wait_s": (0.0, 3600.0),
+}
+"""Allowed range of each :class:`SsmParams` field (its unit is in its name)."""
 
 
 @dataclass(frozen=True, slots=True)

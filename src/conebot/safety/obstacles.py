@@ -19,6 +19,13 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray, parse_float
 from conebot.errors import ConfigError, InputError
 
+MAX_SPEED_MPS = 20.0
+"""Fastest obstacle accepted [m/s]: sprinters reach 12 m/s; faster is a broken track."""
+MAX_RADIUS_M = 10.0
+MAX_TIME_S = 1e6
+"""Waypoint times must lie within ±this [s] (11.6 days)."""
+MAX_POSITION_M = 1e3
+
 
 @dataclass(frozen=True, slots=True)
 class MovingSphere:
@@ -52,8 +59,20 @@ class MovingSphere:
                 f"obstacle {self.name!r}: times must increase strictly; t[{k + 1}] = {t[k + 1]} "
                 f"follows t[{k}] = {t[k]}"
             )
-        if not (math.isfinite(self.radius) and self.radius >= 0):
-            raise InputError(f"obstacle {self.name!r}: radius must be ≥ 0, got {self.radius}")
+        if not (math.isfinite(self.radius) and 0 <= self.radius <= MAX_RADIUS_M):
+            raise InputError(f"obstacle {self.name!r}: radius = {self.radius} m is invalid; "
+                             f"allowed: 0..{MAX_RADIUS_M:g} m")  # fmt: skip
+        if np.max(np.abs(t)) > MAX_TIME_S or np.max(np.abs(p)) > MAX_POSITION_M:
+            raise InputError(f"obstacle {self.name!r}: times must lie within ±{MAX_TIME_S:g} s "
+                             f"and points within ±{MAX_POSITION_M:g} m")  # fmt: skip
+        if t.size > 1:
+            v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
+            if np.max(v) > MAX_SPEED_MPS:
+                k = int(np.argmax(v))
+                raise InputError(
+                    f"obstacle {self.name!r}: speed {v[k]:.6g} m/s from t = {t[k]:g} to "
+                    f"{t[k + 1]:g} s; allowed: ≤ {MAX_SPEED_MPS:g} m/s (a person, not a bullet)"
+                )
         object.__setattr__(self, "times", t)
         object.__setattr__(self, "points", p)
 

@@ -23,9 +23,15 @@ from the links and the cone to every person) and computes the largest rate r_saf
 S_p(r_safe) ≤ d − (v_h + v_bound)·tick_s (the last term covers one tick of approach). If
 r > r_safe it brakes, else it accelerates back toward min(1, r_safe): slow-down, protective
 stop (r = 0: the arm waits, it never moves closer) and resumption to full speed follow from
-this one rule. While braking d − S_p cannot decrease (dS_p/dt ≤ −(v_h + v_r) ≤ ḋ), so the
-separation stays ≥ S_p at every instant, provided people move no faster than v_h; an
-independent dense re-check is in the tests.
+this one rule, person by person (the one who allows the smallest rate binds). While braking
+d − S_p cannot decrease (dS_p/dt ≤ −(v_h + v_r) ≤ ḋ), so the separation stays ≥ S_p at every
+instant, provided people move no faster than v_h — and v_h is the larger of the model's speed
+and the person's own track speed (plus ``speed_uncertainty_mps``), so it holds for any track
+the monitor is given; an independent dense re-check over seeded walkers is in the tests.
+
+A tick whose rate is 0 moves nothing; in a dwell time passes at the station and the next move
+starts at the rate the monitor allows then. The monitor never waits forever: a cycle delayed
+by more than ``max_wait_s`` raises ``InfeasibleError`` ("blocked by person1 since t").
 """
 
 from __future__ import annotations
@@ -71,8 +77,9 @@ class SafePlan:
         t: Real times of the ticks (N,) [s].
         sigma: Plan time reached at each tick (N,) [s].
         rate: dσ/dt at each tick (N,).
-        separation_m: Smallest person–arm distance at each tick (N,) [m] (inf: nobody).
-        protective_m: S_p at each tick (N,) [m].
+        separation_m: Distance from the arm to the binding person at each tick (N,) [m]
+            (the one who allows the smallest rate; inf: nobody there).
+        protective_m: That person's S_p at each tick (N,) [m] (of a standing arm: speed 0).
         events: Slow-down / stop / resume log.
         cycle_time_s: Real duration of the cycle [s].
         delay_s: Added time over the plan [s].
@@ -114,18 +121,14 @@ def _move_params(
     return starts, vb, np.array(beta)
 
 
-def separation(cell: Cell, q: FloatArray, centers: FloatArray,
-               radii: FloatArray) -> tuple[float, int]:  # fmt: skip
-    """Smallest signed distance [m] from links 1..4 and the cone to K spheres, and which one.
+def separations(cell: Cell, q: FloatArray, centers: FloatArray, radii: FloatArray) -> FloatArray:
+    """Signed distance [m] from the arm (links 1..4 and the cone) to each of K spheres, (K,).
 
     Args:
         cell: The cell (arm and link radii).
         q: One configuration (4,) [rad].
-        centers: Sphere centres (K, 3) [m], K ≥ 1.
+        centers: Sphere centres (K, 3) [m].
         radii: Sphere radii (K,) [m].
-
-    Returns:
-        ``(distance, k)``: the smallest distance and the index of the nearest sphere.
     """
     seg, cone = link_capsules(cell.arm, q)
     g = cell.geometry
@@ -133,18 +136,21 @@ def separation(cell: Cell, q: FloatArray, centers: FloatArray,
     b = np.vstack([seg[:, 1], cone])
     r = np.array([*g.link_radius, g.cone_radius])
     D = capsule_sphere_distance(a[:, None], b[:, None], r[:, None], centers[None], radii[None])
-    k = int(np.argmin(D))
-    return float(D.flat[k]), k % centers.shape[0]
+    out: FloatArray = D.min(axis=0)
+    return out
+
+
+def human_speed(params: SsmParams, separation: float, track_speed: float = 0.0) -> float:
+    """v_h [m/s]: the model's (near or far) speed, or the track's own if it is faster."""
+    near = separation < params.near_distance_m
+    model = params.human_speed_near_mps if near else params.human_speed_mps
+    return max(model, track_speed + params.speed_uncertainty_mps if track_speed > 0 else 0.0)
 
 
 def protective_distance(params: SsmParams, separation: float, rate: float, v_bound: float,
-                        beta: float) -> float:  # fmt: skip
-    """S_p for the current rate (see the module docstring)."""
-    vh = (
-        params.human_speed_near_mps
-        if separation < params.near_distance_m
-        else params.human_speed_mps
-    )
+                        beta: float, track_speed: float = 0.0) -> float:  # fmt: skip
+    """S_p for the current rate (see the module docstring); v_h from :func:`human_speed`."""
+    vh = human_speed(params, separation, track_speed)
     Tr = params.reaction_time_s
     Ts = 0.0 if math.isinf(beta) else rate / beta
     vr = rate * v_bound
@@ -159,14 +165,14 @@ def protective_distance(params: SsmParams, separation: float, rate: float, v_bou
     )
 
 
-def _safe_rate(params: SsmParams, d: float, v_bound: float, beta: float) -> float:
+def _safe_rate(params: SsmParams, d: float, v_bound: float, beta: float,
+               track_speed: float = 0.0) -> float:  # fmt: skip
     """Largest r ∈ [0, 1] with S_p(r) ≤ d − (v_h + v_bound)·tick.
 
     Uses the near-field human speed from twice the near distance on, so that S_p's step at
     the near distance never finds the arm too fast.
     """
-    near = d < 2.0 * params.near_distance_m
-    vh = params.human_speed_near_mps if near else params.human_speed_mps
+    vh = human_speed(params, d - params.near_distance_m, track_speed)
     room = d - (vh + v_bound) * params.tick_s - (
         vh * params.reaction_time_s + params.intrusion_m + params.sensor_uncertainty_m
         + params.robot_uncertainty_m
@@ -185,51 +191,55 @@ def _safe_rate(params: SsmParams, d: float, v_bound: float, beta: float) -> floa
 
 def monitor_plan(
     plan: Plan, cell: Cell, obstacles: Sequence[MovingSphere], params: SsmParams | None = None,
-    *, max_time_s: float | None = None,
-) -> SafePlan:  # fmt: skip
+) -> SafePlan:
     """Re-time a plan so every person stays at least S_p from the arm (see the module docstring).
 
     Args:
         plan: The planned cycle.
         cell: Its cell (geometry, limits).
-        obstacles: Tracked people (spheres).
-        params: SSM parameters (default: the cell's, else :class:`SsmParams`).
-        max_time_s: Give up (raise) if the cycle is not finished by then (default: plan
-            duration + 10 × the tracks' span).
+        obstacles: Tracked people (spheres); each one's v_h is the larger of the model's speed
+            and its track's own (plus ``speed_uncertainty_mps``).
+        params: SSM parameters (default: the cell's ``[ssm]``).
+
+    Raises:
+        InfeasibleError: When people delay the cycle by more than ``params.max_wait_s``:
+            "blocked by person1 since t"; the partial monitored plan is its ``report``.
     """
     p = params if params is not None else cell.ssm
     starts, vbound, betas = _move_params(plan, cell, p)
     T = plan.cycle_time_s
-    horizon = (
-        max_time_s if max_time_s is not None else T + 10 * max([o.t_last for o in obstacles] + [T])
-    )
-    # a dwell uses the next move's parameters: the rate it sets is the one that move starts at
+    # a hold (dwell) uses the next move's parameters: the rate it sets is that move's start rate
     nxt_v, nxt_b = vbound.copy(), betas.copy()
     for i in range(len(starts) - 2, -1, -1):
         if math.isinf(betas[i]):
             nxt_v[i], nxt_b[i] = nxt_v[i + 1], nxt_b[i + 1]
+    speeds = [o.max_speed for o in obstacles]
     dt = p.tick_s
-    t, sigma, rate = 0.0, 0.0, 0.0  # the first tick sets the start rate (the arm is at rest)
+    t, sigma, rate = 0.0, 0.0, 0.0
     ts, sigs, rates, seps, sps = [], [], [], [], []
     events: list[SsmEvent] = []
-    mode = "full"
+    mode, stopped_since, blocker = "full", 0.0, ""
     while True:
-        k = int(np.searchsorted(starts, sigma, side="right") - 1)
-        k = min(max(k, 0), len(starts) - 1)
-        moving = not math.isinf(betas[k]) and sigma > 0.0
+        k = int(np.clip(np.searchsorted(starts, sigma, side="right") - 1, 0, len(starts) - 1))
+        seg = plan.segments[k]
+        holding = seg.move is None  # the arm stands at a station; time passes there
+        at_rest = holding or sigma <= seg.start_s or sigma >= T  # q̇ of the plan is 0 here
         vb, beta = float(nxt_v[k]), float(nxt_b[k])
-        present = [o for o in obstacles if o.active(t)]
-        names = [o.name for o in present]
-        q = plan.evaluate(np.array([sigma]))[0][0]
-        d, who = math.inf, -1
+        present = [i for i, o in enumerate(obstacles) if o.active(t)]
+        d, who, r_safe, sp = math.inf, -1, 1.0, protective_distance(p, math.inf, 0.0, 0.0, math.inf)
         if present:
-            centers = np.array([o.position(t) for o in present])
-            d, who = separation(cell, q, centers, np.array([o.radius for o in present]))
-        # S_p of the arm as it is: a standing arm (a dwell) has speed 0 and stops in no time;
-        # the next move's bound only decides the rate that move may start at (below)
-        sp = protective_distance(p, d, rate, vb, beta) if moving else protective_distance(
-            p, d, 0.0, 0.0, math.inf
-        )
+            q = plan.evaluate(np.array([sigma]))[0][0]
+            centers = np.array([obstacles[i].position(t) for i in present])
+            radii = np.array([obstacles[i].radius for i in present])
+            dist = separations(cell, q, centers, radii)
+            # the binding person: the one who allows the smallest rate (then the nearest)
+            allowed = [_safe_rate(p, float(dk), vb, beta, speeds[i])
+                       for dk, i in zip(dist, present, strict=True)]  # fmt: skip
+            j = min(range(len(present)), key=lambda m: (allowed[m], float(dist[m])))
+            d, who, r_safe = float(dist[j]), present[j], allowed[j]
+            # S_p of the arm as it is: standing, it has speed 0 and stops in no time
+            sp = (protective_distance(p, d, 0.0, 0.0, math.inf, speeds[who]) if at_rest else
+                  protective_distance(p, d, rate, vb, beta, speeds[who]))  # fmt: skip
         ts.append(t)
         sigs.append(sigma)
         rates.append(rate)
@@ -237,39 +247,53 @@ def monitor_plan(
         sps.append(sp)
         if sigma >= T:
             break
-        if t > horizon:
+        if t - T > p.max_wait_s:
+            since = stopped_since if mode == "stop" else t
+            partial = _safe_plan(plan, ts, sigs, rates, seps, sps, events, T)
             raise InfeasibleError(
-                f"the monitored cycle is not finished after {t:.1f} s (plan {T:.1f} s): a person "
-                "stays inside the protective separation distance"
+                f"blocked by {blocker or 'a person'} since {since:.3f} s: the monitored cycle "
+                f"is {t - T:.1f} s late, over ssm.max_wait_s = {p.max_wait_s:g} s",
+                partial,
             )
-        r_safe = _safe_rate(p, d, vb, beta)
-        if not moving:  # a dwell: the arm is at rest, the rate only matters for the next move
+        if at_rest:  # from rest any rate is reachable at once: the plan's q̇ is 0 there
             new_rate = min(1.0, r_safe)
         elif rate > r_safe:
             new_rate = max(rate - beta * dt, 0.0)
         else:
             new_rate = min(rate + beta * dt, min(1.0, r_safe))
-        # event log (with hysteresis: slow-down → stop → resume → full speed), of what the
-        # arm does: a standing arm (a dwell) neither slows down nor stops
-        who_name = names[who] if who >= 0 else ""
+        # event log of what the arm does (with hysteresis: slow-down → stop → resume → full
+        # speed); a standing arm (a hold) neither slows down nor stops
         kind: EventKind | None = None
-        if not moving:
-            pass
-        elif mode == "full" and new_rate < 1.0:
-            kind, mode = "slowdown", "slow"
-        if moving and mode in ("slow", "full") and new_rate == 0.0:
-            kind, mode = "stop", "stop"
-        elif mode == "stop" and new_rate > 0.0:
-            kind, mode = "resume", "slow"
-        elif mode == "slow" and new_rate >= 1.0:
-            kind, mode = "full-speed", "full"
+        if not holding:
+            if mode in ("slow", "full") and new_rate == 0.0:
+                kind, mode, stopped_since = "stop", "stop", t
+            elif mode == "full" and new_rate < 1.0:
+                kind, mode = "slowdown", "slow"
+            elif mode == "stop" and new_rate > 0.0:
+                kind, mode = "resume", "slow"
+            elif mode == "slow" and new_rate >= 1.0:
+                kind, mode = "full-speed", "full"
+        name = obstacles[who].name if who >= 0 else ""
         if kind is not None:
-            events.append(SsmEvent(kind, t, sigma, d, sp, who_name))
-        # advance: σ moves by the mean rate over the tick (rate is piecewise linear); dwells
-        # run at their own pace, the arm being at rest
-        sigma = min(T, sigma + (0.5 * (rate + new_rate) if moving else 1.0) * dt)
+            events.append(SsmEvent(kind, t, sigma, d, sp, name))
+            blocker = name or blocker
+        # advance σ: in a hold at the pace of time, up to its end, and what is left of the
+        # tick at the next move's new rate; in a move by the mean rate over the tick (the rate
+        # is piecewise linear), from rest at the new rate. A rate of 0 moves nothing.
+        if holding:
+            end = seg.start_s + seg.duration_s
+            sigma = sigma + dt if sigma + dt <= end else end + new_rate * (sigma + dt - end)
+        else:
+            sigma += (new_rate if at_rest else 0.5 * (rate + new_rate)) * dt
+        sigma = min(T, sigma)
         rate = new_rate
         t += dt
+    return _safe_plan(plan, ts, sigs, rates, seps, sps, events, T)
+
+
+def _safe_plan(plan: Plan, ts: list[float], sigs: list[float], rates: list[float],
+               seps: list[float], sps: list[float], events: list[SsmEvent],
+               T: float) -> SafePlan:  # fmt: skip
     return SafePlan(
         plan=plan,
         t=np.array(ts),
