@@ -17,6 +17,12 @@ from conebot.errors import ConfigError, InputError
 FloatArray = NDArray[np.float64]
 
 
+MAX_MAGNITUDE = 1e6
+"""Largest magnitude any array input may hold: 1000 km, 10⁶ rad (angles lose no precision
+that matters below it), 10⁶ rad/s. Beyond it sums of angles and squares of speeds overflow
+into inf and NaN, so it is refused, not computed."""
+
+
 def check_array(value: ArrayLike, last: int, name: str) -> FloatArray:
     """Return ``value`` as a finite float64 array whose last axis has length ``last``.
 
@@ -26,7 +32,8 @@ def check_array(value: ArrayLike, last: int, name: str) -> FloatArray:
         name: Name used in error messages (e.g. ``"q"``).
 
     Raises:
-        InputError: If the value is not numeric, has the wrong last axis or is not finite.
+        InputError: If the value is not numeric, has the wrong last axis, is not finite or
+            exceeds :data:`MAX_MAGNITUDE`.
 
     Example:
         >>> check_array([1, 2, 3], 3, "p").dtype
@@ -34,19 +41,24 @@ def check_array(value: ArrayLike, last: int, name: str) -> FloatArray:
     """
     try:
         arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InputError(f"{name} must be numeric, got {value!r}") from exc
     if arr.ndim == 0 or arr.shape[-1] != last:
         raise InputError(f"{name} must have shape (..., {last}), got shape {arr.shape}")
-    if arr.ndim == 1:  # single configuration: math.isfinite is ~10x cheaper than a ufunc here
-        bad_values = [v for v in arr.tolist() if not math.isfinite(v)]
+    if arr.ndim == 1:  # single configuration: plain comparisons are ~10x cheaper than ufuncs
+        bad_values = [v for v in arr.tolist() if not -MAX_MAGNITUDE <= v <= MAX_MAGNITUDE]
         if bad_values:
-            raise InputError(f"{name} must be finite, got {bad_values[0]} in {name}")
+            _refuse(name, bad_values[0])
         return arr
-    if not np.all(np.isfinite(arr)):
-        bad = arr[~np.isfinite(arr)].ravel()[0]
-        raise InputError(f"{name} must be finite, got {bad} in {name}")
+    if not np.all(np.abs(arr) <= MAX_MAGNITUDE):  # NaN fails the comparison too
+        _refuse(name, float(arr[~(np.abs(arr) <= MAX_MAGNITUDE)].ravel()[0]))
     return arr
+
+
+def _refuse(name: str, bad: float) -> None:
+    if not math.isfinite(bad):
+        raise InputError(f"{name} must be finite, got {bad} in {name}")
+    raise InputError(f"{name} holds {bad:g}, out of range; allowed: |{name}| ≤ {MAX_MAGNITUDE:g}")
 
 
 def parse_float(text: str, name: str, allowed: str = "a finite number") -> float:

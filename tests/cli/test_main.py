@@ -39,7 +39,7 @@ def test_invalid_arm_file_exits_2(capsys: pytest.CaptureFixture[str], tmp_path: 
         "[arm]\nd1_m=1\na2_m=0\na3_m=1\na4_m=1\ngamma_deg=45\nacceleration_max_deg_s2=10\n"
     )
     code, _, err = run(capsys, "fk", "0", "0", "0", "0", "--arm", str(p))
-    assert code == 2 and "bad.toml: arm: a2 = 0.0 m is invalid; allowed: > 0" in err
+    assert code == 2 and "bad.toml: arm.a2_m = 0 is invalid; allowed: (0, 100] [m]" in err
 
 
 def test_console_script_help_runs() -> None:

@@ -41,7 +41,7 @@ def test_per_joint_lists_and_defaults(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("replace", "with_", "match"),
     [
-        ("a2_m = 1.0", "a2_m = -1.0", r"arm\.toml: arm: a2 = -1\.0 m is invalid; allowed: > 0"),
+        ("a2_m = 1.0", "a2_m = -1.0", r"arm\.toml: arm\.a2_m = -1\.0 is invalid; allowed: \(0,"),
         ("a3_m = 1.0", 'a3_m = "long"', r"arm\.a3_m = 'long' is not a number"),
         (
             "gamma_deg = 45.0",
@@ -52,7 +52,7 @@ def test_per_joint_lists_and_defaults(tmp_path: Path) -> None:
         (
             "acceleration_max_deg_s2 = 10.0",
             "acceleration_max_deg_s2 = 0.0",
-            r"acceleration_max_deg_s2 = 0\.0 is invalid for joint 1 .*; allowed: .*finite and > 0",
+            r"acceleration_max_deg_s2 = 0\.0 is invalid for joint 1 .*; allowed: .*0\.001\.\.1e7",
         ),
         (
             "acceleration_max_deg_s2 = 10.0",
@@ -90,3 +90,44 @@ def test_unreadable_files(tmp_path: Path) -> None:
         load_arm(write(tmp_path, "[robot]\n"))
     with pytest.raises(ConfigError, match="is a directory"):
         load_arm(tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("line", "match"),
+    [
+        ("acceleration_max_deg_s2 = -10", r"arm\.acceleration_max_deg_s2 = -10 is invalid"),
+        ("acceleration_max_deg_s2 = 1e12", r"deg_s2 = 1000000000000\.0 is invalid for joint 1"),
+        ("acceleration_max_deg_s2 = [10, 10, 10, 0]", r"invalid for joint 4 \(0\)"),
+        ("acceleration_max_deg_s2 = 10\njerk_max_deg_s3 = 1e-300", r"jerk_max_deg_s3 = 1e-300"),
+        ("acceleration_max_deg_s2 = 10\nvelocity_max_deg_s = -inf", r"velocity_max_deg_s = -inf"),
+        ("acceleration_max_deg_s2 = 10\nposition_max_deg = 1e9", r"position_max_deg = 1000000000"),
+        ("acceleration_max_deg_s2 = 10\nd1_m = 1e300", r"d1_m"),
+    ],
+)
+def test_fields_are_reported_in_the_units_and_form_written(
+    tmp_path: Path, line: str, match: str
+) -> None:
+    """Bug (issue 10): a field written in degrees was reported in radians without its name."""
+    body = BASE.replace("acceleration_max_deg_s2 = 10.0", line)
+    if "d1_m = 1e300" in line:
+        body = body.replace("d1_m = 1.0\n", "")
+    with pytest.raises(ConfigError, match=match):
+        load_arm(write(tmp_path, body))
+
+
+def test_the_extremes_of_the_ranges_plan_and_verify(tmp_path: Path) -> None:
+    """Huge accelerations gave plans the verifier rejected; the range's ends must work."""
+    from conebot import InfeasibleError, plan_order
+    from conebot.config import load_cell
+
+    src = (Path(__file__).parents[2] / "src/conebot/data/default.toml").read_text()
+    for accel, ok in (("1e7", True), ("0.001", False)):
+        p = tmp_path / f"a{accel}.toml"
+        p.write_text(src.replace("acceleration_max_deg_s2 = 10.0",
+                                 f"acceleration_max_deg_s2 = {accel}"))  # fmt: skip
+        cell = load_cell(p)
+        if ok:
+            assert plan_order(["mango"], cell).verification.ok  # type: ignore[union-attr]
+        else:
+            with pytest.raises(InfeasibleError, match="over its max_cycle_s"):
+                plan_order(["mango"], cell)

@@ -107,7 +107,7 @@ def edited(tmp_path: Path, old: str, new: str) -> Path:
             "cone_accel_max_mps2 = 0",
             r"cone_accel_max_mps2 = 0 is invalid",
         ),
-        ("a2_m = 0.30", "a2_m = 0", r"arm: a2 = 0\.0 m is invalid; allowed: > 0"),
+        ("a2_m = 0.30", "a2_m = 0", r"arm\.a2_m = 0 is invalid; allowed: \(0, 100\]"),
         (
             "[stations.customer]",
             "[stations.customer]\nspeed = 3",

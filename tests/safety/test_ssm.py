@@ -90,7 +90,7 @@ def test_ssm_params_are_validated() -> None:
         SsmParams(braking_factor=1.0)
     with pytest.raises(ConfigError, match="reaction_time_s = -1"):
         SsmParams(reaction_time_s=-1)
-    with pytest.raises(ConfigError, match=r"ssm\.tick_s = 1e-07 is invalid; allowed: 0\.001\.\.0\.1"):
+    with pytest.raises(ConfigError, match=r"ssm\.tick_s = 1e-07 is invalid; allowed: 0\.001\.\."):
         SsmParams(tick_s=1e-7)
     with pytest.raises(ConfigError, match=r"max_wait_s = inf is invalid"):
         SsmParams(max_wait_s=math.inf)

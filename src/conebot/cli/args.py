@@ -17,7 +17,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from conebot._validate import FloatArray, parse_float
+from conebot._validate import MAX_MAGNITUDE, FloatArray, parse_float
 from conebot.config import load_arm, load_cell
 from conebot.errors import ConfigError, InputError
 from conebot.model.arm import Arm, seed_arm
@@ -66,8 +66,15 @@ def floats(values: Sequence[str], n: int, what: str) -> FloatArray:
     """n finite numbers from command-line words; ``what`` names them (``"Q1..Q4"``)."""
     if len(values) != n:
         raise UsageError(f"{what}: expected {n} values, got {len(values)}: {list(values)}")
+    out = []
+    allowed = f"a finite number, |x| ≤ {MAX_MAGNITUDE:g}"
     with flag(what):
-        return np.array([parse_float(v, f"value {i + 1}") for i, v in enumerate(values)])
+        for i, v in enumerate(values):
+            x = parse_float(v, f"value {i + 1}", allowed)
+            if abs(x) > MAX_MAGNITUDE:
+                raise InputError.invalid(f"value {i + 1}", v, allowed, why="out of range")
+            out.append(x)
+    return np.array(out)
 
 
 def joints(values: Sequence[str], deg: bool, what: str = "Q1..Q4") -> FloatArray:

@@ -14,34 +14,38 @@ from conebot.model.arm import Arm, JointLimits
 
 _ARM_FIELDS = {
     "name": "a label",
-    "d1_m": "≥ 0 [m]",
-    "a2_m": "> 0 [m]",
-    "a3_m": "> 0 [m]",
-    "a4_m": "≥ 0 [m]",
+    "d1_m": "0..100 [m]",
+    "a2_m": "(0, 100] [m]",
+    "a3_m": "(0, 100] [m]",
+    "a4_m": "0..100 [m]",
     "gamma_deg": "(-180, 180) [deg]",
-    "position_min_deg": "one number or 4, finite [deg]",
-    "position_max_deg": "one number or 4, finite, above position_min_deg [deg]",
-    "velocity_max_deg_s": "one number or 4, > 0, inf allowed [deg/s]",
-    "acceleration_max_deg_s2": "one number or 4, finite and > 0 [deg/s²]",
-    "jerk_max_deg_s3": "one number or 4, > 0, inf allowed [deg/s³]",
+    "position_min_deg": "one number or 4, -3600..3600 [deg]",
+    "position_max_deg": "one number or 4, -3600..3600, above position_min_deg [deg]",
+    "velocity_max_deg_s": "one number or 4, 0.001..1e6, or inf [deg/s]",
+    "acceleration_max_deg_s2": "one number or 4, 0.001..1e7 [deg/s²]",
+    "jerk_max_deg_s3": "one number or 4, 0.001..1e9, or inf [deg/s³]",
 }
 _REQUIRED = ("d1_m", "a2_m", "a3_m", "a4_m", "gamma_deg", "acceleration_max_deg_s2")
-_PER_JOINT = {  # field: (default [deg…], finite required, must be > 0)
-    "position_min_deg": (-180.0, True, False),
-    "position_max_deg": (180.0, True, False),
-    "velocity_max_deg_s": (math.inf, False, True),
-    "acceleration_max_deg_s2": (math.nan, True, True),
-    "jerk_max_deg_s3": (math.inf, False, True),
+_LENGTHS = {"d1_m": (0.0, False), "a2_m": (0.0, True), "a3_m": (0.0, True), "a4_m": (0.0, False)}
+MAX_LENGTH_M = 100.0
+_PER_JOINT = {  # field: (default [deg…], lower, upper, inf allowed)
+    "position_min_deg": (-180.0, -3600.0, 3600.0, False),
+    "position_max_deg": (180.0, -3600.0, 3600.0, False),
+    "velocity_max_deg_s": (math.inf, 1e-3, 1e6, True),
+    "acceleration_max_deg_s2": (math.nan, 1e-3, 1e7, False),
+    "jerk_max_deg_s3": (math.inf, 1e-3, 1e9, True),
 }
+"""Ranges a planner can work with: beyond them laws degenerate (ruckig fails near 1e-300) or
+moves shrink below the verifier's resolution."""
 
 
 def _per_joint(table: Mapping[str, Any], key: str, where: str) -> tuple[float, ...]:
     """A per-joint limit field, checked in the units the user wrote, returned in radians."""
-    default, finite, positive = _PER_JOINT[key]
+    default, lo, hi, inf_ok = _PER_JOINT[key]
     allowed = _ARM_FIELDS[key]
     vals = toml_vector(table, key, 4, where, allowed, [default] * 4, broadcast=True)
     for j, v in enumerate(vals.tolist()):
-        if (finite and not math.isfinite(v)) or (positive and not v > 0):
+        if not (lo <= v <= hi or (inf_ok and v == math.inf)):
             raise ConfigError.invalid(key, table[key], allowed, where,
                                       why=f"invalid for joint {j + 1} ({v:g})")  # fmt: skip
     return tuple(math.radians(v) for v in vals.tolist())
@@ -69,6 +73,10 @@ def arm_from_mapping(table: Any, where: str = "arm") -> Arm:
     if missing:
         raise ConfigError(f"{where}: missing required field(s) {', '.join(missing)}")
     geom = {k: toml_number(table, k, where, _ARM_FIELDS[k]) for k in _REQUIRED[:5]}
+    for k, (lo, strict) in _LENGTHS.items():
+        v = geom[k]
+        if not ((v > lo if strict else v >= lo) and v <= MAX_LENGTH_M):
+            raise ConfigError.invalid(k, table[k], _ARM_FIELDS[k], where)
     gamma_deg = geom["gamma_deg"]
     if not -180.0 < gamma_deg < 180.0:
         raise ConfigError.invalid("gamma_deg", table["gamma_deg"], "(-180, 180)", where)
