@@ -47,10 +47,15 @@ def build_parser() -> Parser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``conebot`` console script; returns the exit code."""
+    for stream in (sys.stdout, sys.stderr):  # a terminal that cannot show '→' gets '?'
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="replace")
     args = build_parser().parse_args(argv)
     prog = f"conebot {args.command}"
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return code
     except (UsageError, ConfigError, InputError, OrderError) as exc:
         say(f"{prog}: error: {exc}", sys.stderr)
         return EXIT_USAGE

@@ -174,14 +174,42 @@ def _serve_one(args: argparse.Namespace, cell: Cell, order: tuple[str, ...],
     return EXIT_OK
 
 
-def read_orders(text: str) -> list[tuple[int, list[str]]]:
-    """(line number, words) of each order line: newlines only split lines; ``#`` comments;
-    flavors separated by commas or whitespace."""
+def split_flavors(line: str, menu: tuple[str, ...]) -> list[str]:
+    """The flavors of one order line (the separator rule of ``conebot serve``).
+
+    ``#`` starts a comment. With a comma on the line, flavors are separated by commas
+    (``cookies and cream, mango``); without one, by whitespace, where a run of words that
+    spells a menu name counts as one flavor, longest first (``cookies and cream mango``).
+    Menu names contain neither ``,`` nor ``#`` (the cell loader refuses them).
+
+    Example:
+        >>> split_flavors("Cookies  and cream mango # for Ann", ("cookies and cream", "mango"))
+        ['Cookies and cream', 'mango']
+    """
+    body = line.split("#", 1)[0]
+    if "," in body:
+        return [" ".join(item.split()) for item in body.split(",")]
+    words = body.split()
+    longest = max((len(m.split()) for m in menu), default=1)
+    out, i = [], 0
+    while i < len(words):
+        for k in range(min(longest, len(words) - i), 0, -1):
+            name = " ".join(words[i : i + k])
+            if k == 1 or name.lower() in menu:
+                out.append(name)
+                i += k
+                break
+    return out
+
+
+def read_orders(text: str, menu: tuple[str, ...]) -> list[tuple[int, list[str]]]:
+    """(line number, flavors) of each order line; only a newline ends a line (a form feed,
+    \\x85 or \\u2028 inside a line is whitespace, never a line break)."""
     out = []
     for n, line in enumerate(text.split("\n"), 1):
-        words = line.split("#", 1)[0].replace(",", " ").split()
-        if words:
-            out.append((n, words))
+        flavors = split_flavors(line, menu)
+        if any(flavors):
+            out.append((n, flavors))
     return out
 
 
@@ -200,7 +228,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     rejected: list[dict[str, Any]] = []
     t = 0.0
     q_end = cell.station("home").q
-    jobs = read_orders(text)
+    jobs = read_orders(text, cell.menu)
     for n, words in tqdm(jobs, desc="serving", unit="order", file=sys.stderr, disable=None):
         where = f"{source}:{n}"
         try:

@@ -190,9 +190,14 @@ def _menu(data: Mapping[str, Any], source: str) -> tuple[str, ...]:
         raise ConfigError(
             f"{source}: menu.flavors = {flavors!r}; allowed: a non-empty list of names"
         )
-    menu = tuple(f.strip().lower() for f in flavors)
+    menu = tuple(" ".join(f.split()).lower() for f in flavors)
     if not all(menu):
         raise ConfigError(f"{source}: menu.flavors = {flavors!r}: a name is empty")
+    odd = [f for f in flavors if "," in f or "#" in f]
+    if odd:
+        raise ConfigError(f"{source}: menu.flavors name {odd[0]!r} contains ',' or '#'; "
+                          "allowed: names without them (orders separate flavors with commas "
+                          "and '#' starts a comment)")  # fmt: skip
     dup = sorted({f for f in menu if menu.count(f) > 1})
     if dup:
         raise ConfigError(f"{source}: menu.flavors lists {', '.join(dup)} more than once")

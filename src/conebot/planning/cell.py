@@ -185,7 +185,7 @@ def parse_order(cell: Cell, flavors: Sequence[str], where: str = "order") -> tup
         >>> parse_order(default_cell(), ["Vanilla", "MANGO"])
         ('vanilla', 'mango')
     """
-    names = [str(f).strip().lower() for f in flavors]
+    names = [" ".join(str(f).split()).lower() for f in flavors]
     if not 1 <= len(names) <= MAX_FLAVORS:
         raise OrderError(
             f"{where}: an order has 1 to {MAX_FLAVORS} flavors, got {len(names)}"

@@ -25,6 +25,8 @@ MAX_RADIUS_M = 10.0
 MAX_TIME_S = 1e6
 """Waypoint times must lie within ±this [s] (11.6 days)."""
 MAX_POSITION_M = 1e3
+MAX_TRACK_BYTES = 50_000_000
+"""Largest track file read [bytes] (about half a day of a 30 Hz track as CSV)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -153,6 +155,14 @@ def parse_sphere_spec(spec: str, name: str) -> MovingSphere:
     return constant_velocity(name, pts[0], pts[1], r, t0, t1)
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def load_track_csv(path: str | Path, radius: float, name: str | None = None) -> MovingSphere:
     """A recorded track: CSV rows ``t, x, y, z`` (a header row is allowed), in s and m.
 
@@ -161,23 +171,38 @@ def load_track_csv(path: str | Path, radius: float, name: str | None = None) -> 
     """
     p = Path(path)
     try:
-        text = p.read_text("utf-8")
+        if p.stat().st_size > MAX_TRACK_BYTES:
+            raise ConfigError(f"{p}: {p.stat().st_size} bytes; allowed: at most "
+                              f"{MAX_TRACK_BYTES} bytes of track")  # fmt: skip
+        raw = p.read_bytes()
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ConfigError(f"{p}:{line}: not UTF-8 text (byte {raw[exc.start]:#04x})") from None
     rows: list[list[float]] = []
-    for n, row in enumerate(csv.reader(text.splitlines()), 1):
+    lines = text.split("\n")  # newlines only: \f, \v, \x85, \u2028 do not split a row
+    for n, line_text in enumerate(lines, 1):
+        try:
+            row = next(csv.reader([line_text.rstrip("\r")]), [])
+        except csv.Error as exc:
+            raise ConfigError(f"{p}:{n}: not a CSV row ({exc})") from None
         if not row or all(not c.strip() for c in row):
             continue
+        shown = [c if len(c) <= 40 else c[:40] + "…" for c in row[:6]]
         try:
             vals = [float(c) for c in row]
         except ValueError:
-            if n == 1 and not rows:
-                continue  # header
-            raise ConfigError(f"{p}:{n}: expected 4 numbers t, x, y, z, got {row}") from None
+            if not rows and all(not _is_number(c) for c in row):
+                continue  # a header: no cell is a number
+
+            raise ConfigError(f"{p}:{n}: expected 4 numbers t, x, y, z, got {shown}") from None
         if len(vals) != 4:
             raise ConfigError(f"{p}:{n}: expected 4 numbers t, x, y, z, got {len(vals)}")
         if not all(math.isfinite(v) for v in vals):
-            raise ConfigError(f"{p}:{n}: values must be finite, got {row}")
+            raise ConfigError(f"{p}:{n}: values must be finite, got {shown}")
         if rows and vals[0] <= rows[-1][0]:
             raise ConfigError(f"{p}:{n}: time {vals[0]} does not increase (previous {rows[-1][0]})")
         rows.append(vals)
