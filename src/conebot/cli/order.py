@@ -125,7 +125,7 @@ def _write_csv(path: str, plan: Plan, dt: float) -> None:
         )
     t, q, qd, qdd = plan.sample(dt)
     header = ["t"] + [f"{n}{j}" for n in ("q", "qd", "qdd") for j in range(1, 5)]
-    with flag(f"--csv {path}"):
+    with flag("--csv"):
         write_csv(path, header, np.column_stack([t, q, qd, qdd]))
 
 
