@@ -8,10 +8,10 @@ import numpy as np
 from timing import best  # type: ignore[import-not-found]
 
 from conebot.config import load_cell
+from conebot.model.distance import capsule_sphere_distance
 from conebot.model.shapes import link_capsules
 from conebot.planning import plan_order
-from conebot.safety.contacts import check_collisions
-from conebot.safety.distance import capsule_sphere_distance
+from conebot.planning.contacts import check_collisions
 from conebot.safety.obstacles import constant_velocity
 from conebot.safety.ssm import separations
 

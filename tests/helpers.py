@@ -9,8 +9,8 @@ import pytest
 
 from conebot import Arm, level_configuration, workspace_excess, wrap_angle
 from conebot.cli import main
+from conebot.model.shapes import MovingSphere
 from conebot.planning import Cell
-from conebot.safety import MovingSphere
 
 
 def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:

@@ -13,7 +13,9 @@ The curated public API (SI units: m, s, rad)::
 
 The layers, lowest first (each imports only those before it): ``model`` ← ``ik`` ←
 ``trajectory`` ← ``planning`` (``config`` reads its cells) ← ``safety`` ← ``paper`` ←
-``viz`` ← ``cli``. The paper's own (mistaken) models are in :mod:`conebot.paper` only.
+``viz`` ← ``cli``. The geometry (shapes, exact distances) is in ``model``; the contact check of
+a plan in ``planning``; people and speed-and-separation monitoring in ``safety``. The
+paper's own (mistaken) models are in :mod:`conebot.paper` only.
 """
 
 from conebot.config import default_cell, load_arm, load_cell
@@ -50,6 +52,7 @@ from conebot.model.kinematics import (
     tcp_velocity_acceleration,
     wrap_angle,
 )
+from conebot.model.shapes import MovingSphere
 from conebot.model.singularity import (
     SingularityReport,
     singular_distances,
@@ -59,23 +62,17 @@ from conebot.model.singularity import (
 )
 from conebot.planning import (
     Cell,
+    ContactReport,
     Plan,
     Segment,
     VerificationReport,
     all_orders,
+    check_collisions,
     parse_order,
     plan_order,
     verify_plan,
 )
-from conebot.safety import (
-    ContactReport,
-    MovingSphere,
-    SafePlan,
-    check_collisions,
-    constant_velocity,
-    load_track_csv,
-    monitor_plan,
-)
+from conebot.safety import SafePlan, constant_velocity, load_track_csv, monitor_plan
 
 __version__ = "0.1.0"
 

@@ -63,7 +63,7 @@ def test_order_compact_cell_reports_cone_limit(capsys: pytest.CaptureFixture[str
         (("order", "mango", "--cell", "nowhere.toml"), 2, "nowhere.toml: file not found"),
         (("order", "mango", "--law", "warp"), 2, "invalid choice: 'warp'"),
         (("order", "mango", "--cell", "compact", "--law", "bang-bang"), 1, "jerk limit exceeded"),
-        (("order", "mango", "--csv", "/nonexistent/dir/x.csv"), 2, "--csv /nonexistent/dir/x.csv"),
+        (("order", "mango", "--csv", "/nonexistent/dir/x.csv"), 2, "--csv: /nonexistent/dir/x.csv"),
         (("order", "mango", "--csv", "x.csv", "--dt", "0"), 2, "--dt must be finite and > 0"),
         (("order", "mango", "--dt", "0.1"), 2, "--dt only applies with --csv"),
     ],

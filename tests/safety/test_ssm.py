@@ -9,8 +9,8 @@ import pytest
 
 from conebot.config import load_cell
 from conebot.planning.cell import Cell, SsmParams
+from conebot.planning.contacts import make_pairs, pair_distances
 from conebot.planning.planner import plan_order
-from conebot.safety.contacts import make_pairs, pair_distances
 from conebot.safety.obstacles import MovingSphere, constant_velocity
 from conebot.safety.ssm import monitor_plan, protective_distance
 from tests.helpers import hand_over_station

@@ -21,8 +21,9 @@ from conebot.cli.args import (
     size_from,
 )
 from conebot.cli.output import say
+from conebot.model.shapes import MovingSphere
 from conebot.planning import Cell, Plan
-from conebot.safety import MovingSphere, SafePlan
+from conebot.safety import SafePlan
 
 DEFAULT_FPS, DEFAULT_SPEED = 20.0, 1.0
 

@@ -9,8 +9,9 @@ import numpy as np
 
 from conebot.cli.args import EXIT_OK, add_cell, add_json, add_people, cell_from, people_from
 from conebot.cli.output import emit
-from conebot.planning import Cell, Plan, parse_order, plan_order
-from conebot.safety import Contact, MovingSphere, SafePlan, check_collisions, monitor_plan
+from conebot.model.shapes import MovingSphere
+from conebot.planning import Cell, Contact, Plan, check_collisions, parse_order, plan_order
+from conebot.safety import SafePlan, monitor_plan
 
 
 def _contact_json(c: Contact | None) -> dict[str, Any] | None:

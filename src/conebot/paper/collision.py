@@ -2,7 +2,7 @@
 
 The paper checks the distance from a sphere to a few points at the start of pieces of each
 link, at its trajectory samples only; conebot's exact capsule distances and continuous-time
-check (:mod:`conebot.safety.contacts`) are what it meant.
+check (:mod:`conebot.planning.contacts`) are what it meant.
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.config import default_cell
 from conebot.model.arm import seed_arm
+from conebot.model.distance import closest_on_segment
 from conebot.model.kinematics import frames, level_configuration
 from conebot.paper.trajectory import paper_move
 from conebot.planning.cell import Geometry
+from conebot.planning.contacts import check_collisions
 from conebot.planning.plan import Plan, Segment
-from conebot.safety.contacts import check_collisions
-from conebot.safety.distance import closest_on_segment
 from conebot.safety.obstacles import constant_velocity
 from conebot.trajectory import plan_move
 

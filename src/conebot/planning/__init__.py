@@ -3,16 +3,20 @@
 * :mod:`~conebot.planning.cell` — stations, menu, geometry, SSM parameters;
 * :mod:`~conebot.planning.plan` — :class:`Plan`, :class:`Segment`, :class:`VerificationReport`;
 * :mod:`~conebot.planning.planner` — :func:`plan_order`, minimum-time, verified;
+* :mod:`~conebot.planning.contacts` — the continuous-time contact check of a plan;
 * :mod:`~conebot.planning.verify` — :func:`verify_plan`, the independent check.
 """
 
 from conebot.planning.cell import Cell, Geometry, SsmParams, Station, parse_order
+from conebot.planning.contacts import Contact, ContactReport, check_collisions
 from conebot.planning.plan import Plan, Segment, VerificationReport, route
 from conebot.planning.planner import all_orders, default_law, plan_order
 from conebot.planning.verify import verify_plan
 
 __all__ = [
     "Cell",
+    "Contact",
+    "ContactReport",
     "Geometry",
     "Plan",
     "Segment",
@@ -20,6 +24,7 @@ __all__ = [
     "Station",
     "VerificationReport",
     "all_orders",
+    "check_collisions",
     "default_law",
     "parse_order",
     "plan_order",

@@ -1,108 +1,23 @@
-"""Moving spherical obstacles: a person's head or hand, already inflated by its uncertainty.
-
-One model covers the three cases of the brief: a sphere moving along piecewise-linear
-waypoints in time. Constant velocity is two waypoints; a recorded track (a vision system's
-30 Hz log of t, x, y, z) is many, interpolated linearly. The sphere exists only while its
-track runs (``t_first ≤ t ≤ t_last``).
+"""People as moving spheres, from the three inputs of the brief: constant velocity (two
+waypoints), a sphere spec from the command line, a recorded track (a vision system's 30 Hz
+log of t, x, y, z). The sphere itself is :class:`conebot.model.shapes.MovingSphere`.
 """
 
 from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from conebot._validate import FloatArray, parse_float
+from conebot._validate import parse_float
 from conebot.errors import ConfigError, InputError
+from conebot.model.shapes import MovingSphere
 
-MAX_SPEED_MPS = 20.0
-"""Fastest obstacle accepted [m/s]: sprinters reach 12 m/s; faster is a broken track."""
-MAX_RADIUS_M = 10.0
-MAX_TIME_S = 1e6
-"""Waypoint times must lie within ±this [s] (11.6 days)."""
-MAX_POSITION_M = 1e3
 MAX_TRACK_BYTES = 50_000_000
 """Largest track file read [bytes] (about half a day of a 30 Hz track as CSV)."""
-
-
-@dataclass(frozen=True, slots=True)
-class MovingSphere:
-    """A sphere following waypoints (times (K,), points (K, 3)), linear in between.
-
-    Attributes:
-        name: Label used in reports.
-        radius: Radius [m], ≥ 0 (inflate by the measurement uncertainty beforehand).
-        times: Strictly increasing waypoint times (K ≥ 1) [s].
-        points: Positions at those times (K, 3) [m].
-    """
-
-    name: str
-    radius: float
-    times: FloatArray
-    points: FloatArray
-
-    def __post_init__(self) -> None:
-        t = np.asarray(self.times, dtype=np.float64)
-        p = np.asarray(self.points, dtype=np.float64)
-        if t.ndim != 1 or t.size < 1 or p.shape != (t.size, 3):
-            raise InputError(
-                f"obstacle {self.name!r}: times must be (K,) and points (K, 3), got "
-                f"{t.shape} and {p.shape}"
-            )
-        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(p))):
-            raise InputError(f"obstacle {self.name!r}: times and points must be finite")
-        if np.any(np.diff(t) <= 0):
-            k = int(np.argmax(np.diff(t) <= 0))
-            raise InputError(
-                f"obstacle {self.name!r}: times must increase strictly; t[{k + 1}] = {t[k + 1]} "
-                f"follows t[{k}] = {t[k]}"
-            )
-        if not (math.isfinite(self.radius) and 0 <= self.radius <= MAX_RADIUS_M):
-            raise InputError(f"obstacle {self.name!r}: radius = {self.radius} m is invalid; "
-                             f"allowed: 0..{MAX_RADIUS_M:g} m")  # fmt: skip
-        if np.max(np.abs(t)) > MAX_TIME_S or np.max(np.abs(p)) > MAX_POSITION_M:
-            raise InputError(f"obstacle {self.name!r}: times must lie within ±{MAX_TIME_S:g} s "
-                             f"and points within ±{MAX_POSITION_M:g} m")  # fmt: skip
-        if t.size > 1:
-            v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
-            if np.max(v) > MAX_SPEED_MPS:
-                k = int(np.argmax(v))
-                raise InputError(
-                    f"obstacle {self.name!r}: speed {v[k]:.6g} m/s from t = {t[k]:g} to "
-                    f"{t[k + 1]:g} s; allowed: ≤ {MAX_SPEED_MPS:g} m/s (a person, not a bullet)"
-                )
-        object.__setattr__(self, "times", t)
-        object.__setattr__(self, "points", p)
-
-    @property
-    def t_first(self) -> float:
-        return float(self.times[0])
-
-    @property
-    def t_last(self) -> float:
-        return float(self.times[-1])
-
-    @property
-    def max_speed(self) -> float:
-        """Largest speed along the track [m/s] (piecewise constant)."""
-        if self.times.size < 2:
-            return 0.0
-        v = np.linalg.norm(np.diff(self.points, axis=0), axis=1) / np.diff(self.times)
-        return float(np.max(v))
-
-    def active(self, t: ArrayLike) -> np.ndarray:
-        """Whether the sphere exists at times t."""
-        ta = np.asarray(t, dtype=np.float64)
-        return np.asarray((ta >= self.times[0]) & (ta <= self.times[-1]), dtype=bool)
-
-    def position(self, t: ArrayLike) -> FloatArray:
-        """Centre at times t (...,) → (..., 3) [m] (held at the ends outside the track)."""
-        ta = np.asarray(t, dtype=np.float64)
-        return np.stack([np.interp(ta, self.times, self.points[:, i]) for i in range(3)], axis=-1)
 
 
 def constant_velocity(

@@ -46,12 +46,11 @@ from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
 from conebot.errors import InfeasibleError
-from conebot.model.shapes import link_capsules
+from conebot.model.distance import capsule_sphere_distance
+from conebot.model.shapes import MovingSphere, link_capsules
 from conebot.planning.cell import Cell, SsmParams
+from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
-from conebot.safety.contacts import robot_speed_bound
-from conebot.safety.distance import capsule_sphere_distance
-from conebot.safety.obstacles import MovingSphere
 
 EventKind = Literal["slowdown", "stop", "resume", "full-speed"]
 

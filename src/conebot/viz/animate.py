@@ -12,11 +12,10 @@ import numpy as np
 
 from conebot._files import atomic_path
 from conebot.errors import InputError
-from conebot.model.shapes import link_capsules
+from conebot.model.distance import capsule_sphere_distance
+from conebot.model.shapes import MovingSphere, link_capsules
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
-from conebot.safety.distance import capsule_sphere_distance
-from conebot.safety.obstacles import MovingSphere
 from conebot.safety.ssm import SafePlan
 from conebot.viz.render import check_output
 from conebot.viz.scene import (

@@ -29,10 +29,7 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import InputError
-from conebot.model.shapes import link_capsules
-from conebot.planning.cell import Cell
-from conebot.planning.plan import Plan
-from conebot.safety.distance import (
+from conebot.model.distance import (
     capsule_box,
     capsule_capsule,
     capsule_plane,
@@ -42,7 +39,9 @@ from conebot.safety.distance import (
     sphere_plane,
     sphere_sphere,
 )
-from conebot.safety.obstacles import MovingSphere
+from conebot.model.shapes import MovingSphere, link_capsules
+from conebot.planning.cell import Cell
+from conebot.planning.plan import Plan
 
 SHAPES = ("link1", "link2", "link3", "link4", "cone")
 SELF_PAIRS = (("link4", "link1"), ("cone", "link1"))

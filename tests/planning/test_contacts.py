@@ -9,8 +9,8 @@ import pytest
 
 from conebot.config import default_cell, load_cell
 from conebot.model.shapes import link_capsules
+from conebot.planning.contacts import check_collisions, make_pairs, pair_distances
 from conebot.planning.planner import plan_order
-from conebot.safety.contacts import check_collisions, make_pairs, pair_distances
 from conebot.safety.obstacles import constant_velocity
 
 

@@ -9,8 +9,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from conebot.config import default_cell
+from conebot.model.distance import capsule_box, capsule_capsule, capsule_sphere, sphere_box
 from conebot.model.shapes import Box, link_capsules
-from conebot.safety.distance import capsule_box, capsule_capsule, capsule_sphere, sphere_box
 
 
 def _coal(g1, T1, g2, T2) -> float:  # type: ignore[no-untyped-def]
@@ -98,7 +98,7 @@ def test_distances_agree_with_coal_on_1e5_random_cases(rng: np.random.Generator)
 
 
 def test_distance_only_kernel_equals_the_full_one(rng: np.random.Generator) -> None:
-    from conebot.safety.distance import capsule_sphere_distance
+    from conebot.model.distance import capsule_sphere_distance
 
     a, b, c = rng.normal(size=(3, 5000, 3))
     r, rs = rng.uniform(0, 0.3, (2, 5000))
