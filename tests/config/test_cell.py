@@ -59,7 +59,7 @@ def edited(tmp_path: Path, old: str, new: str) -> Path:
         (
             "dwell_s = 1.5",
             "dwell_s = -1.5",
-            r"stations\.cone\.dwell_s = -1\.5 is invalid; allowed: finite and ≥ 0",
+            r"stations\.cone\.dwell_s = -1\.5 is invalid; allowed: 0\.\.3600",
         ),
         ("dwell_s = 1.5", "dwell_s = nan", r"stations\.cone\.dwell_s = nan is not a number"),
         (
@@ -100,7 +100,7 @@ def edited(tmp_path: Path, old: str, new: str) -> Path:
         (
             "max_cycle_s = 27.0",
             "max_cycle_s = -1",
-            r"cell\.max_cycle_s = -1 is invalid; allowed: > 0",
+            r"cell\.max_cycle_s = -1 is invalid; allowed: \(0, 86400\]",
         ),
         (
             "cone_accel_max_mps2 = 2.5",

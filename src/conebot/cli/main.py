@@ -45,6 +45,11 @@ def build_parser() -> Parser:
     return parser
 
 
+def _one_line(exc: Exception) -> str:
+    """The message on one line: a newline the user typed into a value is shown as \\n."""
+    return str(exc).replace("\r", "\\r").replace("\n", "\\n")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``conebot`` console script; returns the exit code."""
     for stream in (sys.stdout, sys.stderr):  # a terminal that cannot show '→' gets '?'
@@ -57,10 +62,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout.flush()  # a closed pipe shows here, not at exit
         return code
     except (UsageError, ConfigError, InputError, OrderError) as exc:
-        say(f"{prog}: error: {exc}", sys.stderr)
+        say(f"{prog}: error: {_one_line(exc)}", sys.stderr)
         return EXIT_USAGE
     except ConebotError as exc:
-        say(f"{prog}: {exc}", sys.stderr)
+        say(f"{prog}: {_one_line(exc)}", sys.stderr)
         return EXIT_UNMET
     except BrokenPipeError:  # `conebot … | head`: the reader left; say nothing more
         devnull = os.open(os.devnull, os.O_WRONLY)

@@ -113,7 +113,9 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     render = _viz()
     with flag("-o"):
         render.check_output(args.output)
-        path = render.save_figure(render.plot_workspace(cell, size=size), args.output)
+        resolution = min(300, max(60, size[0] // 3))  # grid points: no finer than the pixels
+        fig = render.plot_workspace(cell, size=size, resolution=resolution)
+        path = render.save_figure(fig, args.output)
     say(f"wrote {path}")
     return EXIT_OK
 

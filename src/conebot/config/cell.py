@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,7 @@ from conebot.model.kinematics import level_configuration
 from conebot.model.shapes import Box, Plane
 from conebot.model.singularity import singularity_margin
 from conebot.planning.cell import (
+    DEFAULT_CLEARANCE_M,
     DEFAULT_CONE_RADIUS_M,
     DEFAULT_LINK_RADIUS_M,
     DEFAULT_MARGIN_M,
@@ -29,10 +31,21 @@ from conebot.planning.cell import (
     SsmParams,
     Station,
 )
+from conebot.planning.contacts import SHAPES as _SHAPES
+from conebot.planning.contacts import static_clearances
 
 _TOP_TABLES = ("cell", "arm", "menu", "stations", "geometry", "ssm")
-_CELL_FIELDS = ("name", "max_cycle_s", "singularity_margin_m", "cone_accel_max_mps2")
-_STATION_FIELDS = ("q_deg", "q_rad", "position_m", "branch", "dwell_s")
+_CELL_FIELDS = ("name", "max_cycle_s", "singularity_margin_m", "cone_accel_max_mps2",
+                "clearance_m")  # fmt: skip
+_STATION_FIELDS = ("q_deg", "q_rad", "position_m", "branch", "dwell_s", "near",
+                   "near_clearance_m")  # fmt: skip
+MAX_CLEARANCE_M = 1.0
+MAX_RADIUS_M = 1.0
+MAX_EXTENT_M = 100.0
+MAX_DWELL_S = 3600.0
+MAX_CYCLE_S = 86_400.0
+CONE_ACCEL_RANGE = (1e-3, 1e3)
+"""Ranges of cell fields: a day's cycle at most, an hour's dwell, fixtures within 100 m."""
 _GEOMETRY_FIELDS = ("link_radius_m", "cone_radius_m", "floor_z_m", "box")
 _BOX_FIELDS = ("name", "center_m", "size_m", "rpy_deg")
 
@@ -69,8 +82,8 @@ def _station(arm: Arm, name: str, table: Any, where: str, margin_m: float) -> St
             f"{where}: give exactly one of q_deg, q_rad (joints q1..q3) or position_m "
             f"(TCP x, y, z), got {given or 'none'}"
         )
-    dwell = _checked(table, "dwell_s", where, "finite and ≥ 0 [s]", 0.0,
-                     lambda v: math.isfinite(v) and v >= 0)  # fmt: skip
+    dwell = _checked(table, "dwell_s", where, f"0..{MAX_DWELL_S:g} [s]", 0.0,
+                     lambda v: 0 <= v <= MAX_DWELL_S)  # fmt: skip
     if given[0] in ("q_deg", "q_rad"):
         if "branch" in table:
             raise ConfigError(f"{where}.branch only applies to position_m stations")
@@ -148,16 +161,17 @@ def _rotation_rpy(rpy_deg: FloatArray) -> FloatArray:
 def geometry_from_mapping(table: Mapping[str, Any], where: str) -> Geometry:
     """Read a ``[geometry]`` table: link and cone radii, the floor, ``[[geometry.box]]``."""
     reject_unknown(table, _GEOMETRY_FIELDS, where)
-    lr = toml_vector(table, "link_radius_m", 4, where, "one radius or 4, finite and ≥ 0 [m]",
+    lr = toml_vector(table, "link_radius_m", 4, where, "one radius or 4, 0..1 [m]",
                      [DEFAULT_LINK_RADIUS_M] * 4, broadcast=True)  # fmt: skip
-    if not np.all(np.isfinite(lr) & (lr >= 0)):
+    if not np.all((lr >= 0) & (lr <= MAX_RADIUS_M)):
         raise ConfigError.invalid("link_radius_m", table["link_radius_m"],
-                                  "radii finite and ≥ 0 [m]", where)  # fmt: skip
-    cone = _checked(table, "cone_radius_m", where, "finite and ≥ 0 [m]", DEFAULT_CONE_RADIUS_M,
-                    lambda v: math.isfinite(v) and v >= 0)  # fmt: skip
+                                  f"radii 0..{MAX_RADIUS_M:g} [m]", where)  # fmt: skip
+    cone = _checked(table, "cone_radius_m", where, f"0..{MAX_RADIUS_M:g} [m]",
+                    DEFAULT_CONE_RADIUS_M, lambda v: 0 <= v <= MAX_RADIUS_M)  # fmt: skip
     floor = None
     if "floor_z_m" in table:
-        z0 = _checked(table, "floor_z_m", where, "a finite height [m]", 0.0, math.isfinite)
+        z0 = _checked(table, "floor_z_m", where, f"a height within ±{MAX_EXTENT_M:g} [m]", 0.0,
+                      lambda v: abs(v) <= MAX_EXTENT_M)  # fmt: skip
         floor = Plane("floor", np.array([0.0, 0.0, 1.0]), z0)
     raw_boxes = table.get("box", [])
     if not isinstance(raw_boxes, list):
@@ -171,14 +185,17 @@ def geometry_from_mapping(table: Mapping[str, Any], where: str) -> Geometry:
         name = b.get("name", f"box{k}")
         if not isinstance(name, str):
             raise ConfigError.invalid("name", name, "a string", w)
-        center = toml_vector(b, "center_m", 3, w, "x, y, z, finite [m]")
-        size = toml_vector(b, "size_m", 3, w, "3 edge lengths, finite and > 0 [m]")
-        rpy = toml_vector(b, "rpy_deg", 3, w, "roll, pitch, yaw, finite [deg]", [0.0] * 3)
-        for key, ok in (("center_m", np.isfinite(center)),
-                        ("size_m", np.isfinite(size) & (size > 0)),
-                        ("rpy_deg", np.isfinite(rpy))):  # fmt: skip
+        box_fields = {"center_m": f"x, y, z within ±{MAX_EXTENT_M:g} [m]",
+                      "size_m": f"3 edge lengths in (0, {MAX_EXTENT_M:g}] [m]",
+                      "rpy_deg": "roll, pitch, yaw within ±3600 [deg]"}  # fmt: skip
+        center = toml_vector(b, "center_m", 3, w, box_fields["center_m"])
+        size = toml_vector(b, "size_m", 3, w, box_fields["size_m"])
+        rpy = toml_vector(b, "rpy_deg", 3, w, box_fields["rpy_deg"], [0.0] * 3)
+        for key, ok in (("center_m", np.abs(center) <= MAX_EXTENT_M),
+                        ("size_m", (size > 0) & (size <= MAX_EXTENT_M)),
+                        ("rpy_deg", np.abs(rpy) <= 3600)):  # fmt: skip
             if not np.all(ok):
-                raise ConfigError.invalid(key, b[key], "finite numbers (sizes > 0)", w)
+                raise ConfigError.invalid(key, b[key], box_fields[key], w)
         boxes.append(Box(name, center, size / 2, _rotation_rpy(rpy)))
     radii = (float(lr[0]), float(lr[1]), float(lr[2]), float(lr[3]))
     return Geometry(radii, cone, tuple(boxes), floor)
@@ -224,20 +241,23 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     c = toml_table(data, "cell", source)
     where = f"{source}: cell"
     reject_unknown(c, _CELL_FIELDS, where)
-    max_cycle = _checked(c, "max_cycle_s", where, "> 0 [s]", DEFAULT_MAX_CYCLE_S,
-                         lambda v: math.isfinite(v) and v > 0)  # fmt: skip
-    margin = _checked(c, "singularity_margin_m", where, "≥ 0 [m]", DEFAULT_MARGIN_M,
-                      lambda v: math.isfinite(v) and v >= 0)  # fmt: skip
+    max_cycle = _checked(c, "max_cycle_s", where, f"(0, {MAX_CYCLE_S:g}] [s]",
+                         DEFAULT_MAX_CYCLE_S, lambda v: 0 < v <= MAX_CYCLE_S)  # fmt: skip
+    margin = _checked(c, "singularity_margin_m", where, "0..10 [m]", DEFAULT_MARGIN_M,
+                      lambda v: 0 <= v <= 10)  # fmt: skip
+    clearance = _checked(c, "clearance_m", where, f"0..{MAX_CLEARANCE_M:g} [m]",
+                         DEFAULT_CLEARANCE_M, lambda v: 0 <= v <= MAX_CLEARANCE_M)  # fmt: skip
     cone = None
     if "cone_accel_max_mps2" in c:
-        cone = _checked(c, "cone_accel_max_mps2", where, "> 0 [m/s²]", 0.0,
-                        lambda v: math.isfinite(v) and v > 0)  # fmt: skip
+        lo, hi = CONE_ACCEL_RANGE
+        cone = _checked(c, "cone_accel_max_mps2", where, f"{lo:g}..{hi:g} [m/s²]", 0.0,
+                        lambda v: lo <= v <= hi)  # fmt: skip
     arm = arm_from_mapping(toml_table(data, "arm", source), where=f"{source}: arm")
     menu = _menu(data, source)
     st = toml_table(data, "stations", source)
     lowered: dict[str, str] = {}
     for raw in st:
-        key = raw.strip().lower()
+        key = " ".join(raw.split()).lower()
         if key in lowered:
             raise ConfigError(
                 f"{source}: duplicate station names {lowered[key]!r} and {raw!r} (names are "
@@ -261,4 +281,44 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     geometry = geometry_from_mapping(toml_table(data, "geometry", source, required=False),
                                      f"{source}: geometry")  # fmt: skip
     ssm = ssm_from_mapping(toml_table(data, "ssm", source, required=False), f"{source}: ssm")
-    return Cell(name, arm, stations, menu, max_cycle, margin, cone, source, geometry, ssm)
+    cell = Cell(name, arm, stations, menu, max_cycle, margin, cone, source, geometry, ssm,
+                clearance)  # fmt: skip
+    fixtures = [b.name for b in geometry.boxes] + (["floor"] if geometry.floor else [])
+    checked = {key: _clear_station(cell, stations[key], st[raw], f"{source}: stations.{raw}",
+                                   fixtures) for key, raw in lowered.items()}  # fmt: skip
+    return replace(cell, stations=checked)
+
+
+def _clear_station(cell: Cell, station: Station, table: Mapping[str, Any], where: str,
+                   fixtures: list[str]) -> Station:  # fmt: skip
+    """The station's fixture allowance, and only those options that keep the clearance."""
+    near = table.get("near", [])
+    if not isinstance(near, list) or not all(isinstance(n, str) for n in near):
+        raise ConfigError.invalid("near", near, "a list of fixture names", where)
+    unknown = [n for n in near if n not in fixtures]
+    if unknown:
+        raise ConfigError(f"{where}.near names {unknown[0]!r}, which is no fixture; fixtures: "
+                          f"{', '.join(fixtures) or 'none'}")  # fmt: skip
+    allowed = f"0..clearance_m ({cell.clearance_m:g}) [m]"
+    near_c = _checked(table, "near_clearance_m", where, allowed, 0.0,
+                      lambda v: 0 <= v <= cell.clearance_m)  # fmt: skip
+    st = replace(station, near=tuple(near), near_clearance_m=near_c)
+    keep, why = [], []
+    for k, q in enumerate(st.options):
+        worst = None
+        for shape, fixture, d in static_clearances(cell, q):
+            need = (near_c if fixture in st.near
+                    else 0.0 if fixture in _SHAPES else cell.clearance_m)  # fmt: skip
+            if d < need and (worst is None or d - need < worst[2] - worst[3]):
+                worst = (shape, fixture, d, need)
+        if worst is None:
+            keep.append(k)
+        else:
+            shape, fixture, d, need = worst
+            inside = "inside" if d < 0 else "within the clearance of"
+            why.append(f"{st.branches[k]}: {shape} is {inside} {fixture} ({d:.4g} m, needs "
+                       f"{need:g} m)")  # fmt: skip
+    if not keep:
+        raise ConfigError(f"{where}: the arm cannot stand at this station: "
+                          + "; ".join(why))  # fmt: skip
+    return replace(st, options=st.options[keep], branches=tuple(st.branches[k] for k in keep))

@@ -22,6 +22,9 @@ ROLES = ("home", "cone", "customer")
 MAX_FLAVORS = 3
 DEFAULT_MAX_CYCLE_S = 60.0
 DEFAULT_MARGIN_M = 0.05
+DEFAULT_CLEARANCE_M = 0.01
+"""Default smallest link/cone–fixture distance [m]: 1 cm, above the arm's repeatability
+(typically 0.1 mm) and a cone's wobble, small enough for a counter-top cell."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,6 +38,10 @@ class Station:
         branches: Branch name of each option ("joints" for a joint-space station).
         position: The TCP target (3,) [m] for a position station, else None.
         dwell_s: Time spent at the station [s].
+        near: Fixtures the arm may come closer to than the cell's ``clearance_m`` at this
+            station (a nozzle's dispenser over the cone): while it rests here and on the moves
+            in and out, down to ``near_clearance_m``, never into them.
+        near_clearance_m: The clearance to the ``near`` fixtures there [m], ≥ 0.
     """
 
     name: str
@@ -42,6 +49,8 @@ class Station:
     branches: tuple[str, ...]
     position: FloatArray | None
     dwell_s: float
+    near: tuple[str, ...] = ()
+    near_clearance_m: float = 0.0
 
     @property
     def q(self) -> FloatArray:
@@ -144,6 +153,10 @@ class Cell:
         singularity_margin_m: Margin required along every move [m].
         cone_accel_max_mps2: TCP acceleration bound [m/s²], or None.
         source: Where the cell came from (file or shipped name).
+        geometry: Link and cone radii, the fixtures (boxes, floor).
+        ssm: Speed-and-separation parameters.
+        clearance_m: Smallest distance allowed between any link or the cone and any fixture,
+            at every instant of the cycle [m] (stations may allow less for named fixtures).
     """
 
     name: str
@@ -156,6 +169,7 @@ class Cell:
     source: str = field(default="Cell", compare=False)
     geometry: Geometry = field(default_factory=Geometry)
     ssm: SsmParams = field(default_factory=lambda: SsmParams())
+    clearance_m: float = DEFAULT_CLEARANCE_M
 
     def station(self, name: str) -> Station:
         """The station called ``name`` (case-insensitive)."""

@@ -22,7 +22,7 @@ base column); adjacent links are never paired.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,12 +85,14 @@ class ContactReport:
     """Result of :func:`check_collisions`.
 
     Attributes:
-        collision_free: No contact at any instant.
+        collision_free: No pair closer than it must keep (0, or the ``clearance`` given) at
+            any instant.
         first_contact: The earliest contact, or None.
         min_distance_m: Smallest signed distance over all pairs and times [m].
         min_distance_t_s: When it occurs [s].
         min_distance_pair: (shape, obstacle) of the minimum.
-        intervals: Every interval in contact, sorted by start.
+        intervals: Every interval closer than allowed (in contact, or inside the clearance),
+            sorted by start; each with its smallest distance.
         evaluations: Pair-distance evaluations used (the cost of the proof).
     """
 
@@ -165,6 +167,13 @@ def pair_distances(
     return out
 
 
+def static_clearances(cell: Cell, q: FloatArray) -> list[tuple[str, str, float]]:
+    """(shape, fixture or link, signed distance [m]) for every static and self pair at q (4,)."""
+    pairs = make_pairs(cell, ())
+    d = pair_distances(cell, pairs, (), np.zeros(1), np.asarray(q, dtype=np.float64)[None, :])
+    return [(p.shape, p.obstacle, float(d[0, j])) for j, p in enumerate(pairs)]
+
+
 def robot_speed_bound(cell: Cell, plan: Plan) -> tuple[FloatArray, FloatArray]:
     """Segment start times and a bound on the speed of any point of the arm on each [m/s]."""
     arm = cell.arm
@@ -183,10 +192,49 @@ def robot_speed_bound(cell: Cell, plan: Plan) -> tuple[FloatArray, FloatArray]:
     return np.array(starts), np.array(bounds)
 
 
+@dataclass(frozen=True, slots=True)
+class Clearance:
+    """Distances each pair must keep, instead of 0 (contact).
+
+    Attributes:
+        fixtures_m: What every link and the cone must keep from every box and the floor [m].
+        relaxed: ``(t0, t1, fixture, distance_m)``: between t0 and t1 (open interval) the pairs
+            with that fixture need only ``distance_m`` (a station's allowance).
+    """
+
+    fixtures_m: float
+    relaxed: tuple[tuple[float, float, str, float], ...] = ()
+
+
+def _need(pairs: Sequence[Pair], clearance: Clearance | None) -> Callable[..., FloatArray]:
+    """need(t (m,), cols (m,) or (n,)) → the distance each (time, pair) must keep [m]."""
+    fixture = np.array([p.kind in ("box", "floor") for p in pairs])
+    base = np.where(fixture, clearance.fixtures_m if clearance else 0.0, 0.0)
+    names = np.array([p.obstacle for p in pairs])
+    relaxed = clearance.relaxed if clearance else ()
+
+    def need(t: FloatArray, cols: np.ndarray) -> FloatArray:
+        out: FloatArray = np.array(base[cols], dtype=np.float64)
+        for t0, t1, name, value in relaxed:
+            hit = (names[cols] == name) & fixture[cols] & (t > t0) & (t < t1)
+            out = np.where(hit, value, out)
+        return out
+
+    return need
+
+
 def check_collisions(
-    plan: Plan, cell: Cell, obstacles: Sequence[MovingSphere] = ()
-) -> ContactReport:
+    plan: Plan, cell: Cell, obstacles: Sequence[MovingSphere] = (),
+    clearance: Clearance | None = None,
+) -> ContactReport:  # fmt: skip
     """Continuous-time contact check of a plan (see the module docstring for the proof).
+
+    Args:
+        plan: The plan.
+        cell: Its cell (arm, geometry).
+        obstacles: Moving spheres (people).
+        clearance: Distances the pairs must keep (default: 0, i.e. contact); an interval is
+            reported wherever a pair comes closer than that.
 
     Example:
         >>> from conebot.config import default_cell
@@ -204,9 +252,14 @@ def check_collisions(
     knots = [np.linspace(0.0, T, max(int(np.ceil(T / BASE_STEP_S)), 1) + 1), seg_t]
     for sp in obstacles:
         knots.append(np.clip(sp.times, 0.0, T))
+    if clearance is not None:  # no interval straddles a change of the required distance
+        knots += [np.clip([r[0], r[1]], 0.0, T) for r in clearance.relaxed]
     t = np.unique(np.concatenate(knots))
     q = plan.evaluate(t)[0]
+    need = _need(pairs, clearance)
+    cols_all = np.arange(len(pairs))
     D = pair_distances(cell, pairs, obstacles, t, q)
+    E = D - need(t[:, None], cols_all[None, :])  # < 0: closer than allowed
     evaluations = D.size
 
     def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray) -> FloatArray:
@@ -225,10 +278,10 @@ def check_collisions(
     # (t has at least the two ends of the cycle)
     width = np.diff(t)[:, None]
     L0 = lipschitz(t[:-1, None], t[1:, None], np.arange(len(pairs)))
-    k_idx, j_idx = np.nonzero((D[:-1] + D[1:]) / 2 - L0 * width / 2 <= 0)
+    k_idx, j_idx = np.nonzero((E[:-1] + E[1:]) / 2 - L0 * width / 2 <= 0)
     lo_t, hi_t = t[k_idx], t[k_idx + 1]
-    lo_d, hi_d = D[k_idx, j_idx], D[k_idx + 1, j_idx]
-    samples: list[tuple[FloatArray, np.ndarray, FloatArray]] = []  # (t, pair, d)
+    lo_d, hi_d = E[k_idx, j_idx], E[k_idx + 1, j_idx]
+    samples: list[tuple[FloatArray, np.ndarray, FloatArray, FloatArray]] = []  # t, pair, d, e
     while lo_t.size:
         mid = 0.5 * (lo_t + hi_t)
         qm = plan.evaluate(mid)[0]
@@ -237,7 +290,9 @@ def check_collisions(
             sel = j_idx == j
             dm[sel] = pair_distances(cell, [pairs[j]], obstacles, mid[sel], qm[sel])[:, 0]
         evaluations += mid.size
-        samples.append((mid, j_idx, dm))
+        em = dm - need(mid, j_idx)
+        samples.append((mid, j_idx, dm, em))
+        dm = em
         nl_t = np.concatenate([lo_t, mid])
         nh_t = np.concatenate([mid, hi_t])
         nl_d = np.concatenate([lo_d, dm])
@@ -256,18 +311,20 @@ def check_collisions(
     extra_t = np.concatenate([s[0] for s in samples]) if samples else np.array([])
     extra_j = np.concatenate([s[1] for s in samples]) if samples else np.array([], int)
     extra_d = np.concatenate([s[2] for s in samples]) if samples else np.array([])
+    extra_e = np.concatenate([s[3] for s in samples]) if samples else np.array([])
     intervals: list[Contact] = []
     best = (np.inf, 0.0, ("", ""))
     for j, p in enumerate(pairs):
         sel = extra_j == j
         tj = np.concatenate([t, extra_t[sel]])
         dj = np.concatenate([D[:, j], extra_d[sel]])
+        ej = np.concatenate([E[:, j], extra_e[sel]])
         order = np.argsort(tj, kind="stable")
-        tj, dj = tj[order], dj[order]
+        tj, dj, ej = tj[order], dj[order], ej[order]
         m = int(np.argmin(dj))
         if dj[m] < best[0]:
             best = (float(dj[m]), float(tj[m]), (p.shape, p.obstacle))
-        inside = dj <= 0
+        inside = ej <= 0
         if not np.any(inside):
             continue
         edges = np.flatnonzero(np.diff(np.concatenate([[0], inside.astype(int), [0]])))

@@ -43,6 +43,12 @@ class VerificationReport:
         dwells_s: How long the arm rests at each of them [s], derived from the motion.
         cycle_time_s: When the motion ends [s], derived from the timeline (not the plan's
             claim); NaN when the timeline is malformed.
+        min_clearance_m: Smallest distance from any link or the cone to any fixture or to the
+            arm itself over the whole cycle [m] (continuous-time; NaN when not checked).
+        clearance_pair: (shape, fixture or link) of that minimum.
+        clearance_t_s: When it occurs [s].
+        contacts: ``(start_s, end_s, shape, fixture, min_distance_m)`` of every interval in
+            which a pair comes closer than the cell allows.
     """
 
     ok: bool
@@ -59,6 +65,10 @@ class VerificationReport:
     route: tuple[str, ...] = ()
     dwells_s: tuple[float, ...] = ()
     cycle_time_s: float = math.nan
+    min_clearance_m: float = math.nan
+    clearance_pair: tuple[str, str] = ("", "")
+    clearance_t_s: float = math.nan
+    contacts: tuple[tuple[float, float, str, str, float], ...] = ()
 
 
 SegmentKind = Literal["move", "dwell"]

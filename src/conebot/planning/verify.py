@@ -34,6 +34,7 @@ from conebot.errors import OrderError
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
 from conebot.model.singularity import singularity_margin
 from conebot.planning.cell import Cell, parse_order
+from conebot.planning.contacts import SHAPES, Clearance, Contact, check_collisions
 from conebot.planning.plan import Plan, VerificationReport, route
 
 VERIFY_DT_S = 1e-3
@@ -217,6 +218,39 @@ def _route_checks(plan: Plan, cell: Cell, stops: list[_Stop], end_s: float
     return bad, visited, rests
 
 
+def _station_stops(cell: Cell, stops: list[_Stop]) -> list[tuple[int, str]]:
+    """(index into stops, station) of each stop that is at a station with an allowance."""
+    out = []
+    for k, s in enumerate(stops):
+        for name, st in cell.stations.items():
+            if st.near and _at_station(cell, name, s.q):
+                out.append((k, name))
+    return out
+
+
+def _clearance(cell: Cell, stops: list[_Stop], end_s: float) -> Clearance:
+    """The cell's clearance, relaxed to a station's allowance for its ``near`` fixtures from
+    the moment the arm leaves the stop before it until it reaches the stop after it."""
+    relaxed = []
+    for k, name in _station_stops(cell, stops):
+        st = cell.station(name)
+        t0 = stops[k - 1].start_s + stops[k - 1].rest_s if k > 0 else -1.0
+        t1 = stops[k + 1].start_s if k + 1 < len(stops) else end_s + 1.0
+        relaxed += [(t0, t1, f, st.near_clearance_m) for f in st.near]
+    return Clearance(cell.clearance_m, tuple(relaxed))
+
+
+def _needed(cell: Cell, stops: list[_Stop], c: Contact) -> float:
+    for t0, t1, f, v in _clearance(cell, stops, math.inf).relaxed:
+        if f == c.obstacle and t0 < c.start_s < t1:
+            return v
+    return cell.clearance_m
+
+
+def _label_at(plan: Plan, t: float) -> str:
+    return plan.segments[int(plan.segment_index(t))].label
+
+
 def _failed(failures: list[str], end_s: float) -> VerificationReport:
     nan = math.nan
     return VerificationReport(False, tuple(failures), 0, False, nan, nan, nan, nan, nan, nan,
@@ -300,6 +334,15 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
     failures += route_bad
     checks["route_ok"] = not route_bad
 
+    contacts = check_collisions(plan, cell, (), _clearance(cell, stops, end_s))
+    for c in contacts.intervals:
+        need = ("no contact" if c.obstacle in SHAPES else
+                f"clearance {_needed(cell, stops, c):g} m")  # fmt: skip
+        what = "is inside" if c.min_distance_m < 0 else "comes within"
+        failures.append(f"{c.link} {what} {c.obstacle} ({c.min_distance_m:.4g} m, {need}) from "
+                        f"{c.start_s:.3f} s to {c.end_s:.3f} s ('{_label_at(plan, c.start_s)}')")
+    checks["clearance_ok"] = contacts.collision_free
+
     cone = math.nan
     if cell.cone_accel_max_mps2 is not None:
         acc = tcp_velocity_acceleration(cell.arm, Q, QD, QDD)[1]
@@ -330,4 +373,9 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
         route=tuple(visited),
         dwells_s=tuple(rests),
         cycle_time_s=end_s,
+        min_clearance_m=contacts.min_distance_m,
+        clearance_pair=contacts.min_distance_pair,
+        clearance_t_s=contacts.min_distance_t_s,
+        contacts=tuple((c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m)
+                       for c in contacts.intervals),
     )

@@ -45,10 +45,13 @@ def check_output(path: str | Path, allowed: Sequence[str] = SUPPORTED) -> Path:
         raise InputError(
             f"{p}: unsupported format {p.suffix or '(none)'}; allowed: {', '.join(allowed)}"
         )
-    if str(p.parent) and not p.parent.is_dir():
-        raise InputError(f"{p}: folder {p.parent} does not exist")
-    if p.is_dir():
-        raise InputError(f"{p} is a directory")
+    try:
+        if str(p.parent) and not p.parent.is_dir():
+            raise InputError(f"{p}: folder {p.parent} does not exist")
+        if p.is_dir():
+            raise InputError(f"{p} is a directory")
+    except OSError as exc:  # ENAMETOOLONG and friends
+        raise InputError(f"{p}: cannot write ({exc.strerror or exc})") from None
     return p
 
 
