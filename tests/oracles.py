@@ -1,4 +1,5 @@
-"""Independent implementations used only as test oracles (robotics-toolbox-python, pinocchio)."""
+"""Independent implementations used only as test oracles (robotics-toolbox-python, pinocchio,
+coal)."""
 
 from __future__ import annotations
 
@@ -64,3 +65,38 @@ def pin_model(arm: Arm):  # type: ignore[no-untyped-def]
         prev = after(a, alpha, d)
     model.addFrame(pin.Frame("tcp", parent, 0, pin.SE3(prev), pin.FrameType.OP_FRAME))
     return model
+
+
+def coal_distance(g1, T1, g2, T2) -> float:  # type: ignore[no-untyped-def]
+    """Signed distance between two coal geometries at two transforms [m]."""
+    import coal  # the caller has skipped when coal is missing
+
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    return float(coal.distance(g1, T1, g2, T2, req, coal.DistanceResult()))
+
+
+def coal_capsule(a: np.ndarray, b: np.ndarray, r: float):  # type: ignore[no-untyped-def]
+    """A coal capsule (axis along z) and its transform for the segment ab of radius r."""
+    import coal  # the caller has skipped when coal is missing
+
+    z = b - a
+    L = float(np.linalg.norm(z))
+    z = z / L
+    x = np.cross(z, [1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.cross(z, [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    T = coal.Transform3s()
+    T.setRotation(np.column_stack([x, np.cross(z, x), z]))
+    T.setTranslation((a + b) / 2)
+    return coal.Capsule(r, L), T
+
+
+def coal_at(p: np.ndarray, R: np.ndarray | None = None):  # type: ignore[no-untyped-def]
+    """A coal transform at p (rotation R)."""
+    import coal  # the caller has skipped when coal is missing
+
+    T = coal.Transform3s()
+    T.setTranslation(p)
+    if R is not None:
+        T.setRotation(R)
+    return T

@@ -11,44 +11,13 @@ from scipy.spatial.transform import Rotation
 from conebot.config import default_cell
 from conebot.model.distance import capsule_box, capsule_capsule, capsule_sphere, sphere_box
 from conebot.model.shapes import Box, link_capsules
-
-
-def _coal(g1, T1, g2, T2) -> float:  # type: ignore[no-untyped-def]
-    import coal  # the caller has skipped when coal is missing
-
-    req = coal.DistanceRequest()
-    req.enable_signed_distance = True
-    return float(coal.distance(g1, T1, g2, T2, req, coal.DistanceResult()))
-
-
-def _capsule(a: np.ndarray, b: np.ndarray, r: float):  # type: ignore[no-untyped-def]
-    import coal  # the caller has skipped when coal is missing
-
-    z = b - a
-    L = float(np.linalg.norm(z))
-    z = z / L
-    x = np.cross(z, [1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.cross(z, [0.0, 1.0, 0.0])
-    x /= np.linalg.norm(x)
-    T = coal.Transform3s()
-    T.setRotation(np.column_stack([x, np.cross(z, x), z]))
-    T.setTranslation((a + b) / 2)
-    return coal.Capsule(r, L), T
-
-
-def _at(p: np.ndarray, R: np.ndarray | None = None):  # type: ignore[no-untyped-def]
-    import coal  # the caller has skipped when coal is missing
-
-    T = coal.Transform3s()
-    T.setTranslation(p)
-    if R is not None:
-        T.setRotation(R)
-    return T
+from tests.oracles import coal_at, coal_capsule, coal_distance
 
 
 def test_distances_agree_with_coal_on_1e5_random_cases(rng: np.random.Generator) -> None:
-    coal = pytest.importorskip("coal")
     """25 000 each of capsule–sphere, capsule–capsule, capsule–box, sphere–box; about a third
     penetrating; no sign disagreement anywhere (no false positive or negative)."""
+    coal = pytest.importorskip("coal")
     cell = default_cell()
     n = 25_000
     q = rng.uniform(-math.pi, math.pi, (n, 4))
@@ -81,15 +50,15 @@ def test_distances_agree_with_coal_on_1e5_random_cases(rng: np.random.Generator)
         ours["sb"][sel] = sphere_box(c[sel], rs[sel], box).distance
     ref = {key: np.empty(n) for key in ours}
     for k in range(n):
-        cap, Tc = _capsule(a[k], b[k], r[k])
-        ref["cs"][k] = _coal(cap, Tc, coal.Sphere(rs[k]), _at(c[k]))
-        cap2, Tc2 = _capsule(a2[k], b2[k], r2[k])
-        ref["cc"][k] = _coal(cap, Tc, cap2, Tc2)
+        cap, Tc = coal_capsule(a[k], b[k], r[k])
+        ref["cs"][k] = coal_distance(cap, Tc, coal.Sphere(rs[k]), coal_at(c[k]))
+        cap2, Tc2 = coal_capsule(a2[k], b2[k], r2[k])
+        ref["cc"][k] = coal_distance(cap, Tc, cap2, Tc2)
         box = boxes[which[k]]
         bx = coal.Box(*(2 * box.half))
-        Tb = _at(box.center, box.rotation)
-        ref["cb"][k] = _coal(cap, Tc, bx, Tb)
-        ref["sb"][k] = _coal(coal.Sphere(rs[k]), _at(c[k]), bx, Tb)
+        Tb = coal_at(box.center, box.rotation)
+        ref["cb"][k] = coal_distance(cap, Tc, bx, Tb)
+        ref["sb"][k] = coal_distance(coal.Sphere(rs[k]), coal_at(c[k]), bx, Tb)
     for key in ours:
         np.testing.assert_allclose(ours[key], ref[key], atol=1e-9, err_msg=key)
         clear = np.abs(ref[key]) > 1e-9

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -46,6 +47,8 @@ ACCEL_SAMPLES = 257
 """Samples per move for the cone-acceleration maximum (then refined around the peak)."""
 VIA_GRID = 24
 """Elbow angles tried for a via configuration."""
+MAX_REROUTES = 32
+"""How often the planner forbids a leg that came too close to a fixture and routes again."""
 CONE_SAFETY = 1.0 + 1e-9
 """The slow-down factor is inflated by this so round-off never leaves the bound exceeded."""
 
@@ -227,8 +230,6 @@ def plan_order(
             cache[key] = _leg(cell, options[i][a], options[i + 1][b], use_law)
         return cache[key]
 
-    best: tuple[float, list[int], list[_Leg]] | None = None
-    reasons: list[str] = []
     homes = list(range(len(options[0])))
     if home_q is not None:
         hq = np.asarray(home_q, dtype=np.float64)
@@ -237,8 +238,54 @@ def plan_order(
             raise InputError(
                 f"home_q = {hq.tolist()} is not one of the home station's configurations"
             )
+    for _ in range(MAX_REROUTES + 1):
+        best, reasons = _best_route(stops, options, homes, leg)
+        if best is None:
+            why = "; ".join(dict.fromkeys(reasons)) or "no feasible route"
+            raise InfeasibleError(
+                f"order {' '.join(flavors)} cannot be served on cell '{cell.name}': {why}"
+            )
+        _, choice, legs = best
+        plan, spans = _assemble(cell, flavors, stops, choice, legs, use_law)
+        if plan.cycle_time_s > cell.max_cycle_s:
+            raise InfeasibleError(
+                f"order {' '.join(flavors)} takes {plan.cycle_time_s:.3f} s on cell "
+                f"'{cell.name}', over its max_cycle_s = {cell.max_cycle_s:g} s"
+            )
+        report = verify_plan(plan, cell)
+        if report.ok:
+            return replace(plan, verification=report)
+        others = [k for k, ok in report.checks.items() if not ok and k != "clearance_ok"]
+        if others or not report.contacts:
+            break
+        # a leg comes too close to a fixture: forbid that leg (that pair of IK branches) and
+        # route again; other branches may pass the fixture
+        for t0, _t1, shape, fixture, dist in report.contacts:
+            k = min(range(len(spans)), key=lambda j: _gap(spans[j], t0))
+            cache[(k, choice[k], choice[k + 1])] = (
+                f"{shape} would come {dist:.4g} m from {fixture} (clearance "
+                f"{cell.clearance_m:g} m) on the straight move"
+            )
+    raise InfeasibleError(
+        f"order {' '.join(flavors)}: the plan fails verification: " + "; ".join(report.failures),
+        report,
+    )
+
+
+def _gap(span: tuple[float, float], t: float) -> float:
+    """How far t lies outside the interval [span] (0 inside)."""
+    return max(span[0] - t, t - span[1], 0.0)
+
+
+def _best_route(
+    stops: tuple[str, ...], options: list[FloatArray], homes: list[int],
+    leg: Callable[[int, int, int], _Leg | str],
+) -> tuple[tuple[float, list[int], list[_Leg]] | None, list[str]]:  # fmt: skip
+    """The fastest choice of one option per stop (Viterbi; home's option is shared by the start
+    and the end), its legs, and why the legs that could not be used were refused."""
+    best: tuple[float, list[int], list[_Leg]] | None = None
+    reasons: list[str] = []
     for h in homes:
-        # Viterbi over the route with home's option fixed at both ends
         # option at stop i -> (time, choices, legs)
         cost: dict[int, tuple[float, list[int], list[_Leg]]] = {h: (0.0, [h], [])}
         for i in range(len(stops) - 1):
@@ -258,32 +305,15 @@ def plan_order(
                 break
         if h in cost and (best is None or cost[h][0] < best[0]):
             best = cost[h]
-    if best is None:
-        why = "; ".join(dict.fromkeys(reasons)) or "no feasible route"
-        raise InfeasibleError(
-            f"order {' '.join(flavors)} cannot be served on cell '{cell.name}': {why}"
-        )
-    _, choice, legs = best
-    plan = _assemble(cell, flavors, stops, choice, legs, use_law)
-    if plan.cycle_time_s > cell.max_cycle_s:
-        raise InfeasibleError(
-            f"order {' '.join(flavors)} takes {plan.cycle_time_s:.3f} s on cell '{cell.name}', "
-            f"over its max_cycle_s = {cell.max_cycle_s:g} s"
-        )
-    report = verify_plan(plan, cell)
-    if not report.ok:
-        raise InfeasibleError(
-            f"order {' '.join(flavors)}: the plan fails verification: "
-            + "; ".join(report.failures),
-            report,
-        )
-    return replace(plan, verification=report)
+    return best, reasons
 
 
 def _assemble(
     cell: Cell, flavors: tuple[str, ...], stops: tuple[str, ...], choice: list[int],
     legs: list[_Leg], law: Law,
-) -> Plan:  # fmt: skip
+) -> tuple[Plan, list[tuple[float, float]]]:  # fmt: skip
+    """The plan of the chosen legs, and each leg's time span [s] (its moves)."""
+    spans: list[tuple[float, float]] = []
     segs: list[Segment] = []
     t = 0.0
     arrivals: list[tuple[str, FloatArray]] = []
@@ -295,6 +325,7 @@ def _assemble(
         q = st.options[choice[i]]
         if i > 0:
             lg = legs[i - 1]
+            t_leg = t
             for m_idx, mv0 in enumerate(lg.moves):
                 mv = _cone_limited(cell, mv0, refine=True)  # exact on the chosen moves
                 slowdown += lg.slowdown * (m_idx == 0) + (mv.duration - mv0.duration)
@@ -315,6 +346,7 @@ def _assemble(
                         )
                     )
                     t += mv.duration
+            spans.append((t_leg, t))
         arrivals.append((stop, q))
         branches.append(st.branches[choice[i]])
         if st.dwell_s > 0 and not (i == 0):
@@ -327,7 +359,8 @@ def _assemble(
     if not segs:  # degenerate: nothing moves and nothing dwells
         q0 = arrivals[0][1]
         segs.append(Segment("dwell", 0.0, 0.0, "home", "home", "at home", q0, q0))
-    return Plan(flavors, cell.name, law, tuple(segs), tuple(arrivals), t, slowdown, tuple(branches))
+    plan = Plan(flavors, cell.name, law, tuple(segs), tuple(arrivals), t, slowdown, tuple(branches))
+    return plan, spans
 
 
 def all_orders(cell: Cell) -> list[tuple[str, ...]]:
