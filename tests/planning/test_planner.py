@@ -63,8 +63,8 @@ def test_compact_branch_choice_is_optimal(compact: Cell) -> None:
     """Exhaust every combination of branches by brute force; the DP must match the best."""
     import itertools
 
+    from conebot.planning.legs import best_leg as _leg
     from conebot.planning.plan import route
-    from conebot.planning.planner import _leg
 
     order = ("mango",)
     stops = route(order)
@@ -141,7 +141,8 @@ def test_a_binding_cone_bound_is_met_not_refused(cell: Cell, bound: float, order
     was a left limit, so the verifier saw 5.6e-8 over the bound and every order was refused."""
     import dataclasses
 
-    from conebot.planning.planner import all_orders, max_cone_accel
+    from conebot.planning.legs import max_cone_accel
+    from conebot.planning.planner import all_orders
 
     slow = dataclasses.replace(cell, cone_accel_max_mps2=bound, max_cycle_s=1000.0)
     for order in all_orders(slow)[orders]:

@@ -47,6 +47,12 @@ def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
              "duration_s": sg.duration_s, "q_from": sg.q_from, "q_to": sg.q_to}
             for sg in plan.moves
         ],
+        "legs": _legs(plan),
+        "route": list(report.route),
+        "dwells_s": list(report.dwells_s),
+        "min_clearance_m": report.min_clearance_m,
+        "clearance_pair": list(report.clearance_pair),
+        "clearance_t_s": report.clearance_t_s,
         "dwells": [
             {"station": sg.origin, "start_s": sg.start_s, "duration_s": sg.duration_s}
             for sg in plan.segments if sg.kind == "dwell"
@@ -64,6 +70,22 @@ def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
             **report.checks,
         },
     }  # fmt: skip
+
+
+def _legs(plan: Plan) -> list[dict[str, Any]]:
+    """Each leg (station to station) and its path: straight, or a detour through N vias."""
+    legs: list[dict[str, Any]] = []
+    for sg in plan.moves:
+        if sg.origin != "via":
+            legs.append({"from": sg.origin, "to": sg.target, "start_s": sg.start_s, "vias": 0})
+        else:
+            legs[-1]["vias"] += 1
+        if sg.target != "via":
+            legs[-1]["to"] = sg.target
+            legs[-1]["end_s"] = sg.start_s + sg.duration_s
+    for leg in legs:
+        leg["path"] = "straight" if leg["vias"] == 0 else f"detour with {leg['vias']} via(s)"
+    return legs
 
 
 def plan_text(plan: Plan, report: VerificationReport, cell: Cell) -> str:
@@ -111,6 +133,9 @@ def plan_text(plan: Plan, report: VerificationReport, cell: Cell) -> str:
         f"  level error max {report.level_error_max_rad:.2e} rad;  singularity margin min "
         f"{report.min_singularity_margin_m:.4f} m (required {cell.singularity_margin_m:g});  "
         f"cone acceleration max {cone}",
+        f"  clearance min {report.min_clearance_m:.4f} m ({report.clearance_pair[0]} ↔ "
+        f"{report.clearance_pair[1]} at {report.clearance_t_s:.3f} s; required "
+        f"{cell.clearance_m:g} m to fixtures);  route {' → '.join(report.route)}",
     ]
     lines += [f"  FAILED: {f}" for f in report.failures]
     return "\n".join(lines)

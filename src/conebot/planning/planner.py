@@ -26,149 +26,21 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
 from conebot.errors import InfeasibleError, InputError
-from conebot.model.kinematics import level_configuration, tcp_velocity_acceleration
-from conebot.model.singularity import singularity_margin
 from conebot.planning.cell import Cell, parse_order
+from conebot.planning.legs import Leg, best_leg, cone_limited, detour_leg
 from conebot.planning.plan import Plan, Segment, route, station_label
 from conebot.planning.verify import verify_plan
-from conebot.trajectory import LAWS, Law, Move, plan_move
-from conebot.trajectory.profile import Side
+from conebot.trajectory import LAWS, Law
 
-MARGIN_SAMPLES = 65
-"""Samples per move for the singularity-margin check (then refined around the minimum)."""
-ACCEL_SAMPLES = 257
-"""Samples per move for the cone-acceleration maximum (then refined around the peak)."""
-VIA_GRID = 24
-"""Elbow angles tried for a via configuration."""
-MAX_REROUTES = 32
-"""How often the planner forbids a leg that came too close to a fixture and routes again."""
-CONE_SAFETY = 1.0 + 1e-9
-"""The slow-down factor is inflated by this so round-off never leaves the bound exceeded."""
-
-# ---------------------------------------------------------------------------------------------
-# moves between configurations
-
-
-def _min_margin(cell: Cell, qa: FloatArray, qb: FloatArray) -> float:
-    """Smallest singularity margin [m] on the straight segment qa → qb.
-
-    Two vectorised passes: MARGIN_SAMPLES points on the segment, then as many again across
-    the two intervals around the smallest (step ~1/2000 of the move).
-    """
-    arm = cell.arm
-    d = (qb - qa)[:3]
-    s = np.linspace(0.0, 1.0, MARGIN_SAMPLES)
-    m = singularity_margin(arm, qa[None, :3] + s[:, None] * d)
-    k = int(np.argmin(m))
-    lo, hi = s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]
-    s2 = np.linspace(lo, hi, MARGIN_SAMPLES)
-    m2 = singularity_margin(arm, qa[None, :3] + s2[:, None] * d)
-    return float(min(m[k], np.min(m2)))
-
-
-def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
-    """Largest TCP acceleration magnitude [m/s²] along a move.
-
-    ACCEL_SAMPLES points plus both one-sided limits at the law's breakpoints (where the
-    acceleration steps, the peak is often a left limit), a second vectorised pass around the
-    peak, and (``refine=True``) a bounded Brent search on each side of it, so the maximum is
-    found to ~1e-12 in time.
-    """
-    from scipy.optimize import minimize_scalar  # only cells with a cone bound need it
-
-    arm = cell.arm
-    T = move.duration
-    if T == 0.0:
-        return 0.0
-
-    def acc(tt: ArrayLike, side: Side = "right") -> FloatArray:
-        q, qd, qdd, _ = move.evaluate(tt, side)
-        a = tcp_velocity_acceleration(arm, q, qd, qdd)[1]
-        out: FloatArray = np.sqrt(np.einsum("...i,...i->...", a, a))
-        return out
-
-    t = np.union1d(np.linspace(0.0, T, ACCEL_SAMPLES), move.profile.t)
-    a = np.maximum(acc(t), acc(t, "left"))  # both limits at every breakpoint
-    k = int(np.argmax(a))
-    lo, hi = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
-    t2 = np.linspace(lo, hi, ACCEL_SAMPLES)
-    a2 = acc(t2)
-    k2 = int(np.argmax(a2))
-    best = float(max(a[k], a2[k2]))
-    if refine:
-        for lo2, hi2 in ((t2[max(k2 - 1, 0)], t2[k2]), (t2[k2], t2[min(k2 + 1, len(t2) - 1)])):
-            if hi2 > lo2:
-                res = minimize_scalar(
-                    lambda x: -float(acc(np.array([x]))[0]), bounds=(lo2, hi2),
-                    method="bounded", options={"xatol": 1e-12},
-                )  # fmt: skip
-                best = max(best, -float(res.fun))
-    return best
-
-
-def _cone_limited(cell: Cell, move: Move, *, refine: bool) -> Move:
-    """The move slowed just enough that its TCP acceleration stays within the cone bound."""
-    limit = cell.cone_accel_max_mps2
-    if limit is None or move.duration == 0.0:
-        return move
-    amax = max_cone_accel(cell, move, refine=refine)
-    if amax <= limit:
-        return move
-    return move.slowed(math.sqrt(amax / limit) * CONE_SAFETY)
-
-
-@dataclass(frozen=True, slots=True)
-class _Leg:
-    moves: tuple[Move, ...]
-    duration: float
-    slowdown: float
-    via: bool
-
-
-def _leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> _Leg | str:
-    """The fastest feasible way from qa to qb: straight, or through a via point; else a reason."""
-    straight = _straight(cell, qa, qb, law)
-    if isinstance(straight, _Leg):
-        return straight
-    best: _Leg | None = None
-    arm = cell.arm
-    mid = 0.5 * (qa + qb)
-    for e in np.linspace(-math.pi, math.pi, VIA_GRID, endpoint=False):
-        qv = level_configuration(arm, [mid[0], mid[1], e + math.pi / 2 + arm.gamma])
-        if not arm.limits.within(qv):
-            continue
-        first = _straight(cell, qa, qv, law)
-        second = _straight(cell, qv, qb, law)
-        if isinstance(first, _Leg) and isinstance(second, _Leg):
-            cand = _Leg(
-                first.moves + second.moves,
-                first.duration + second.duration,
-                first.slowdown + second.slowdown,
-                True,
-            )
-            if best is None or cand.duration < best.duration:
-                best = cand
-    return best if best is not None else f"{straight}, and no via configuration avoids it"
-
-
-def _straight(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> _Leg | str:
-    m = _min_margin(cell, qa, qb)
-    if m < cell.singularity_margin_m:
-        return (
-            f"the straight move passes {m:.4g} m from a singular set (margin required "
-            f"{cell.singularity_margin_m:g} m)"
-        )
-    move = plan_move(qa, qb, cell.arm.limits, law)
-    slowed = _cone_limited(cell, move, refine=False)  # for ranking; made exact in _assemble
-    return _Leg((slowed,), slowed.duration, slowed.duration - move.duration, False)
-
+MAX_REROUTES = 8
+"""How often the planner replaces a leg that came too close to a fixture and routes again."""
 
 # ---------------------------------------------------------------------------------------------
 # the order
@@ -222,12 +94,12 @@ def plan_order(
         raise InputError(f"law must be one of {', '.join(LAWS)}, got {use_law!r}")
     stops = route(flavors)
     options = [cell.station(s).options for s in stops]
-    cache: dict[tuple[int, int, int], _Leg | str] = {}
+    cache: dict[tuple[int, int, int], Leg | str] = {}
 
-    def leg(i: int, a: int, b: int) -> _Leg | str:
+    def leg(i: int, a: int, b: int) -> Leg | str:
         key = (i, a, b)
         if key not in cache:
-            cache[key] = _leg(cell, options[i][a], options[i + 1][b], use_law)
+            cache[key] = best_leg(cell, options[i][a], options[i + 1][b], use_law)
         return cache[key]
 
     homes = list(range(len(options[0])))
@@ -258,14 +130,20 @@ def plan_order(
         others = [k for k, ok in report.checks.items() if not ok and k != "clearance_ok"]
         if others or not report.contacts:
             break
-        # a leg comes too close to a fixture: forbid that leg (that pair of IK branches) and
-        # route again; other branches may pass the fixture
+        # a leg comes too close to a fixture: go around it (a detour through a via) or, where
+        # none keeps the clearance, forbid that leg (that pair of IK branches); route again
         for t0, _t1, shape, fixture, dist in report.contacts:
             k = min(range(len(spans)), key=lambda j: _gap(spans[j], t0))
-            cache[(k, choice[k], choice[k + 1])] = (
-                f"{shape} would come {dist:.4g} m from {fixture} (clearance "
-                f"{cell.clearance_m:g} m) on the straight move"
-            )
+            key = (k, choice[k], choice[k + 1])
+            blocked = (f"{shape} comes {dist:.4g} m from {fixture} (clearance "
+                       f"{cell.clearance_m:g} m)")  # fmt: skip
+            previous = cache.get(key)
+            if isinstance(previous, Leg) and not previous.via:
+                around = detour_leg(cell, options[k][choice[k]], options[k + 1][choice[k + 1]],
+                                    use_law)  # fmt: skip
+                cache[key] = around if isinstance(around, Leg) else f"{blocked}; {around}"
+            else:
+                cache[key] = f"{blocked} even through a via"
     raise InfeasibleError(
         f"order {' '.join(flavors)}: the plan fails verification: " + "; ".join(report.failures),
         report,
@@ -279,17 +157,17 @@ def _gap(span: tuple[float, float], t: float) -> float:
 
 def _best_route(
     stops: tuple[str, ...], options: list[FloatArray], homes: list[int],
-    leg: Callable[[int, int, int], _Leg | str],
-) -> tuple[tuple[float, list[int], list[_Leg]] | None, list[str]]:  # fmt: skip
+    leg: Callable[[int, int, int], Leg | str],
+) -> tuple[tuple[float, list[int], list[Leg]] | None, list[str]]:  # fmt: skip
     """The fastest choice of one option per stop (Viterbi; home's option is shared by the start
     and the end), its legs, and why the legs that could not be used were refused."""
-    best: tuple[float, list[int], list[_Leg]] | None = None
+    best: tuple[float, list[int], list[Leg]] | None = None
     reasons: list[str] = []
     for h in homes:
         # option at stop i -> (time, choices, legs)
-        cost: dict[int, tuple[float, list[int], list[_Leg]]] = {h: (0.0, [h], [])}
+        cost: dict[int, tuple[float, list[int], list[Leg]]] = {h: (0.0, [h], [])}
         for i in range(len(stops) - 1):
-            nxt: dict[int, tuple[float, list[int], list[_Leg]]] = {}
+            nxt: dict[int, tuple[float, list[int], list[Leg]]] = {}
             targets = [h] if i + 1 == len(stops) - 1 else range(len(options[i + 1]))
             for b in targets:
                 for a, (c, ch, legs) in cost.items():
@@ -310,7 +188,7 @@ def _best_route(
 
 def _assemble(
     cell: Cell, flavors: tuple[str, ...], stops: tuple[str, ...], choice: list[int],
-    legs: list[_Leg], law: Law,
+    legs: list[Leg], law: Law,
 ) -> tuple[Plan, list[tuple[float, float]]]:  # fmt: skip
     """The plan of the chosen legs, and each leg's time span [s] (its moves)."""
     spans: list[tuple[float, float]] = []
@@ -327,7 +205,7 @@ def _assemble(
             lg = legs[i - 1]
             t_leg = t
             for m_idx, mv0 in enumerate(lg.moves):
-                mv = _cone_limited(cell, mv0, refine=True)  # exact on the chosen moves
+                mv = cone_limited(cell, mv0, refine=True)  # exact on the chosen moves
                 slowdown += lg.slowdown * (m_idx == 0) + (mv.duration - mv0.duration)
                 if mv.duration > 0:
                     origin = stops[i - 1] if m_idx == 0 else "via"
