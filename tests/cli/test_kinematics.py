@@ -89,3 +89,9 @@ def test_negative_exponents_are_numbers_not_flags(capsys: pytest.CaptureFixture[
     from conebot import fk, seed_arm
 
     np.testing.assert_allclose(json.loads(out)["T"], fk(seed_arm(), [-1e-3, -0.5, 0, 0]))
+
+
+def test_paper_table_refuses_an_arm_it_would_ignore(capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, "singularity", "45", "45", "32", "81", "--deg", "--paper-table",
+                       "--cell", "compact")  # fmt: skip
+    assert code == 2 and "--arm and --cell do not apply" in err

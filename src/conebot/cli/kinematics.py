@@ -8,7 +8,15 @@ from typing import Any
 
 import numpy as np
 
-from conebot.cli.args import EXIT_OK, add_joints, add_json, add_model, arm_from, joints
+from conebot.cli.args import (
+    EXIT_OK,
+    UsageError,
+    add_joints,
+    add_json,
+    add_model,
+    arm_from,
+    joints,
+)
 from conebot.cli.output import emit, fmt_matrix, say
 from conebot.model.dh import chain_jacobian
 from conebot.model.kinematics import fk, frames, jacobian
@@ -62,6 +70,9 @@ def _paper_table(args: argparse.Namespace, q: np.ndarray) -> int:
 def cmd_singularity(args: argparse.Namespace) -> int:
     q = joints(args.q, args.deg)
     if args.paper_table:
+        if args.arm is not None or args.cell is not None:
+            raise UsageError("--paper-table evaluates the paper's own planar table; --arm and "
+                             "--cell do not apply to it")  # fmt: skip
         return _paper_table(args, q)
     arm = arm_from(args)
     rep = singularity_report(arm, q)
