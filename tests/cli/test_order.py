@@ -199,3 +199,17 @@ def test_a_terminal_that_cannot_show_unicode_gets_ascii(tmp_path: Path) -> None:
                              text=True, env=env, check=False)  # fmt: skip
         assert res.returncode in (0, 2) and "Traceback" not in res.stderr, res.stderr
         assert "?" in res.stdout + res.stderr or args[0] == "fk"  # '→', '×' became '?'
+
+
+@pytest.mark.parametrize("from_stdin", [False, True])
+def test_serve_names_undecodable_bytes_alike_from_file_and_stdin(
+    tmp_path: Path, from_stdin: bool
+) -> None:
+    f = tmp_path / "orders.txt"
+    f.write_bytes(b"vanilla\n\xffmango\n")
+    args = [sys.executable, "-m", "conebot.cli", "serve", "-" if from_stdin else str(f)]
+    with f.open("rb") as fh:
+        res = subprocess.run(args, stdin=fh if from_stdin else None, capture_output=True,
+                             text=True, check=False)  # fmt: skip
+    assert res.returncode == 2
+    assert res.stderr.strip().endswith(":2: not UTF-8 text (byte 0xff)"), res.stderr

@@ -238,17 +238,24 @@ def read_orders(text: str, menu: tuple[str, ...]) -> list[tuple[int, list[str]]]
     return out
 
 
+def _stdin_bytes() -> bytes:
+    buffer = getattr(sys.stdin, "buffer", None)
+    return buffer.read() if buffer is not None else sys.stdin.read().encode("utf-8")
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     cell = cell_from(args)
     source = "<stdin>" if args.file == "-" else args.file
-    try:
-        text = sys.stdin.read() if args.file == "-" else Path(args.file).read_text("utf-8")
+    try:  # bytes from either, decoded alike (stdin's own encoding may not be UTF-8)
+        raw = _stdin_bytes() if args.file == "-" else Path(args.file).read_bytes()
+        text = raw.decode("utf-8")
     except OSError as exc:
         raise UsageError(f"{source}: cannot read ({exc.strerror or exc})") from None
-    except UnicodeDecodeError:
-        raise UsageError(f"{source}: not UTF-8 text") from None
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise UsageError(f"{source}:{line}: not UTF-8 text (byte {raw[exc.start]:#04x})") from None
     served: list[dict[str, Any]] = []
     rejected: list[dict[str, Any]] = []
     t = 0.0
