@@ -205,6 +205,13 @@ class Clearance:
     fixtures_m: float
     relaxed: tuple[tuple[float, float, str, float], ...] = ()
 
+    def at(self, fixture: str, t: float) -> float:
+        """What a shape must keep from this fixture at time t [m]."""
+        for t0, t1, name, value in self.relaxed:
+            if name == fixture and t0 < t < t1:
+                return value
+        return self.fixtures_m
+
 
 def _need(pairs: Sequence[Pair], clearance: Clearance | None) -> Callable[..., FloatArray]:
     """need(t (m,), cols (m,) or (n,)) → the distance each (time, pair) must keep [m]."""

@@ -34,7 +34,7 @@ from conebot.errors import OrderError
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
 from conebot.model.singularity import singularity_margin
 from conebot.planning.cell import Cell, parse_order
-from conebot.planning.contacts import SHAPES, Clearance, Contact, check_collisions
+from conebot.planning.contacts import SHAPES, Clearance, check_collisions
 from conebot.planning.plan import Plan, VerificationReport, route
 
 VERIFY_DT_S = 1e-3
@@ -240,13 +240,6 @@ def _clearance(cell: Cell, stops: list[_Stop], end_s: float) -> Clearance:
     return Clearance(cell.clearance_m, tuple(relaxed))
 
 
-def _needed(cell: Cell, stops: list[_Stop], c: Contact) -> float:
-    for t0, t1, f, v in _clearance(cell, stops, math.inf).relaxed:
-        if f == c.obstacle and t0 < c.start_s < t1:
-            return v
-    return cell.clearance_m
-
-
 def _label_at(plan: Plan, t: float) -> str:
     return plan.segments[int(plan.segment_index(t))].label
 
@@ -334,10 +327,11 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
     failures += route_bad
     checks["route_ok"] = not route_bad
 
-    contacts = check_collisions(plan, cell, (), _clearance(cell, stops, end_s))
+    clearance = _clearance(cell, stops, end_s)
+    contacts = check_collisions(plan, cell, (), clearance)
     for c in contacts.intervals:
         need = ("no contact" if c.obstacle in SHAPES else
-                f"clearance {_needed(cell, stops, c):g} m")  # fmt: skip
+                f"clearance {clearance.at(c.obstacle, c.start_s):g} m")  # fmt: skip
         what = "is inside" if c.min_distance_m < 0 else "comes within"
         failures.append(f"{c.link} {what} {c.obstacle} ({c.min_distance_m:.4g} m, {need}) from "
                         f"{c.start_s:.3f} s to {c.end_s:.3f} s ('{_label_at(plan, c.start_s)}')")

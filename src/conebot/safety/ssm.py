@@ -218,6 +218,7 @@ def monitor_plan(
     ts, sigs, rates, seps, sps = [], [], [], [], []
     events: list[SsmEvent] = []
     mode, stopped_since, blocker = "full", 0.0, ""
+    sp_nobody = protective_distance(p, math.inf, 0.0, 0.0, math.inf)  # logged when nobody is near
     while True:
         k = int(np.clip(np.searchsorted(starts, sigma, side="right") - 1, 0, len(starts) - 1))
         seg = plan.segments[k]
@@ -225,7 +226,7 @@ def monitor_plan(
         at_rest = holding or sigma <= seg.start_s or sigma >= T  # q̇ of the plan is 0 here
         vb, beta = float(nxt_v[k]), float(nxt_b[k])
         present = [i for i, o in enumerate(obstacles) if o.active(t)]
-        d, who, r_safe, sp = math.inf, -1, 1.0, protective_distance(p, math.inf, 0.0, 0.0, math.inf)
+        d, who, r_safe, sp = math.inf, -1, 1.0, sp_nobody
         if present:
             q = plan.evaluate(np.array([sigma]))[0][0]
             centers = np.array([obstacles[i].position(t) for i in present])
