@@ -1,8 +1,8 @@
 """The house rules, checked on the source: imports flow one way, no cycles, rooms stay small.
 
 Layers, lowest first: the base (errors, _validate, _files) ← model ← ik ← trajectory ←
-planning ← config ← safety ← paper ← viz ← cli; the top-level ``__init__`` may use anything
-below viz. Nothing below viz/ and cli/ imports matplotlib; nothing below cli/ names a flag.
+dynamics ← planning ← config ← safety ← paper ← export ← sim ← viz ← sweep ← shop ← cli; the
+top-level ``__init__`` may use anything below paper. Nothing below viz/ and cli/ imports matplotlib; nothing below cli/ names a flag.
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).parents[1] / "src" / "conebot"
-LAYERS = ("base", "model", "ik", "trajectory", "planning", "config", "safety", "paper", "viz",
-          "cli", "top")  # fmt: skip
+LAYERS = ("base", "model", "ik", "trajectory", "dynamics", "planning", "config", "safety",
+          "paper", "export", "sim", "viz", "sweep", "shop", "cli", "top")  # fmt: skip
 MAX_LINES = 400
 FLAG = re.compile(r"(?:^|[\s(\"'])--[a-z]")
 
