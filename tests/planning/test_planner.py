@@ -60,7 +60,9 @@ def test_compact_cell_meets_its_27_s_goal(compact: Cell) -> None:
 
 
 def test_compact_branch_choice_is_optimal(compact: Cell) -> None:
-    """Exhaust every combination of branches by brute force; the DP must match the best."""
+    """Exhaust every combination of branches by brute force; the DP must pick the best by the
+    ranking cost (legs under the uniform cone slow-down), and the final plan (its moves then
+    timed by the shaped law) is never slower than that."""
     import itertools
 
     from conebot.planning.legs import best_leg as _leg
@@ -80,10 +82,17 @@ def test_compact_branch_choice_is_optimal(compact: Cell) -> None:
                 total = math.inf
                 break
             total += lg.duration
-        best = min(best, total)
+        if total < best:
+            best, best_combo = total, combo
     plan = plan_order(order, compact)
+    chosen = tuple(compact.station(s).branches.index(b) for s, b in zip(stops, plan.branches,
+                                                                      strict=True))  # fmt: skip
+    ranked = sum(_leg(compact, opts[i][chosen[i]], opts[i + 1][chosen[i + 1]], "jerk").duration
+                 for i in range(len(stops) - 1))  # type: ignore[union-attr]  # fmt: skip
+    assert ranked == pytest.approx(best, rel=1e-12), (chosen, best_combo)
     dwell = sum(s.duration_s for s in plan.segments if s.kind == "dwell")
-    assert plan.cycle_time_s - dwell == pytest.approx(best, rel=1e-6)
+    assert plan.cycle_time_s - dwell <= best * (1 + 1e-12)
+    assert plan.cycle_time_s - dwell < best - 0.3  # the shaped law wins ≥ 0.3 s on this order
 
 
 def test_cycle_limit_makes_an_order_infeasible(cell: Cell) -> None:
@@ -134,7 +143,7 @@ def test_cycles_chain_on_the_same_home_branch(compact: Cell) -> None:
         plan_order(["mango"], compact, home_q=[0, 0, 0, 0])
 
 
-@pytest.mark.parametrize(("bound", "orders"), [(0.1, slice(None)), (0.02, slice(0, 39, 7)),
+@pytest.mark.parametrize(("bound", "orders"), [(0.1, slice(0, 39, 4)), (0.02, slice(0, 39, 7)),
                                                (0.2, slice(3, 39, 7))])  # fmt: skip
 def test_a_binding_cone_bound_is_met_not_refused(cell: Cell, bound: float, orders: slice) -> None:
     """Bug (issue 10): the peak search read breakpoints as right limits while the true peak

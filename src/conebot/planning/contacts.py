@@ -186,7 +186,7 @@ def robot_speed_bound(cell: Cell, plan: Plan) -> tuple[FloatArray, FloatArray]:
         if seg.move is None:
             bounds.append(0.0)
             continue
-        sdot = max(abs(v) for v in seg.move.profile.v)
+        sdot = seg.move.profile.peak_speed()
         qdot = np.abs(seg.move.delta) * sdot
         bounds.append(float(qdot @ lever))
     return np.array(starts), np.array(bounds)

@@ -30,7 +30,9 @@ from conebot.planning.cell import Cell
 from conebot.planning.contacts import Clearance, check_collisions
 from conebot.planning.plan import Plan, Segment
 from conebot.trajectory import Law, Move, plan_move
+from conebot.trajectory.move import path_bounds
 from conebot.trajectory.profile import Side
+from conebot.trajectory.topp import cone_law, toppra_law
 
 MARGIN_SAMPLES = 65
 """Samples per move for the singularity-margin check (then refined around the minimum)."""
@@ -38,6 +40,8 @@ ACCEL_SAMPLES = 257
 """Samples per move for the cone-acceleration maximum (then refined around the peak)."""
 VIA_GRID = 24
 """Elbow angles tried for a via configuration."""
+PATH_GRID = 256
+"""Intervals of s on which a move's b(s), c(s) are tabulated for the shaped law."""
 CONE_SAFETY = 1.0 + 1e-9
 """The slow-down factor is inflated by this so round-off never leaves the bound exceeded."""
 
@@ -102,15 +106,65 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
     return best
 
 
+def path_accel(cell: Cell, move: Move, n: int = PATH_GRID) -> tuple[FloatArray, FloatArray]:
+    """The move's b(s) = J·Δq and c(s) = Δqᵀ·H·Δq on n + 1 points of s ∈ [0, 1], (n + 1, 3)
+    each: its TCP acceleration is p̈ = b·s̈ + c·ṡ² (see :mod:`conebot.trajectory.topp`)."""
+    d = move.delta
+    q = move.q_from + np.linspace(0.0, 1.0, n + 1)[:, None] * d
+    zero, dq = np.zeros_like(q), np.broadcast_to(d, q.shape)
+    b = tcp_velocity_acceleration(cell.arm, q, zero, dq)[1]
+    c = tcp_velocity_acceleration(cell.arm, q, dq, zero)[1]
+    return b, c
+
+
+def shaped_law(cell: Cell, move: Move) -> Move | None:
+    """The move on the same path under the time-optimal law for the cone bound and the joint
+    limits (:func:`~conebot.trajectory.topp.cone_law` with a jerk bound, toppra's
+    :func:`~conebot.trajectory.topp.toppra_law` without), or None where there is none."""
+    limit = cell.cone_accel_max_mps2
+    if limit is None or move.duration == 0.0:
+        return None
+    b, c = path_accel(cell, move)
+    v, a, j = path_bounds(move.delta, cell.arm.limits)
+    if move.law == "jerk" and math.isfinite(j):
+        prof = cone_law(b, c, limit, v, a, j)
+    else:
+        prof = toppra_law(b, c, limit, v if move.law == "trapezoid" else math.inf, a)
+    if prof is None:
+        return None
+    shaped = Move(move.q_from, move.q_to, prof, move.law, prof.duration / move.duration)
+    if move.law != "jerk":
+        # toppra's polytope sits inside the ball: play the law uniformly faster until the
+        # cone bound (or a joint's acceleration or velocity limit) binds exactly
+        k = max(math.sqrt(max_cone_accel(cell, shaped) / limit) * CONE_SAFETY,
+                math.sqrt(max(abs(x) for x in prof.a) / a) * CONE_SAFETY,
+                prof.peak_speed() / v * CONE_SAFETY if move.law == "trapezoid" else 0.0)
+        shaped = shaped.slowed(k)  # k < 1: faster
+    return shaped
+
+
 def cone_limited(cell: Cell, move: Move, *, refine: bool) -> Move:
-    """The move slowed just enough that its TCP acceleration stays within the cone bound."""
+    """The move timed so that its TCP acceleration stays within the cone bound.
+
+    With ``refine=False`` (ranking candidate legs) the law is slowed uniformly by
+    ``k = √(a_peak / a_cone)``. With ``refine=True`` (the chosen moves) the time-optimal law
+    along the path (:func:`shaped_law`) is used where it is faster and its peak cone
+    acceleration, found by :func:`max_cone_accel`, is within the bound; else the uniform one.
+    """
     limit = cell.cone_accel_max_mps2
     if limit is None or move.duration == 0.0:
         return move
     amax = max_cone_accel(cell, move, refine=refine)
     if amax <= limit:
         return move
-    return move.slowed(math.sqrt(amax / limit) * CONE_SAFETY)
+    uniform = move.slowed(math.sqrt(amax / limit) * CONE_SAFETY)
+    if not refine:
+        return uniform
+    shaped = shaped_law(cell, move)
+    if (shaped is not None and shaped.duration < uniform.duration
+            and max_cone_accel(cell, shaped) <= limit):  # fmt: skip
+        return shaped
+    return uniform
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,9 +172,9 @@ class Leg:
     """A way between two configurations: one or more rest-to-rest moves.
 
     Attributes:
-        moves: The moves, in order.
-        duration: Their total duration [s].
-        slowdown: Time the cone bound added [s].
+        moves: The moves, in order, each under the joints' law (the cone bound not yet applied).
+        duration: Their total duration with the cone bound (uniform slow-down) [s], for ranking.
+        slowdown: Time the cone bound added to that [s].
         via: Whether the leg goes through a via configuration.
     """
 
@@ -164,8 +218,9 @@ def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | 
             f"{cell.singularity_margin_m:g} m)"
         )
     move = plan_move(qa, qb, cell.arm.limits, law)
-    slowed = cone_limited(cell, move, refine=False)  # for ranking; made exact in _assemble
-    return Leg((slowed,), slowed.duration, slowed.duration - move.duration, False)
+    slowed = cone_limited(cell, move, refine=False)  # its duration ranks the leg
+    # the leg keeps the move at the joints' law: _assemble times the chosen ones exactly
+    return Leg((move,), slowed.duration, slowed.duration - move.duration, False)
 
 
 

@@ -206,7 +206,7 @@ def _assemble(
             t_leg = t
             for m_idx, mv0 in enumerate(lg.moves):
                 mv = cone_limited(cell, mv0, refine=True)  # exact on the chosen moves
-                slowdown += lg.slowdown * (m_idx == 0) + (mv.duration - mv0.duration)
+                slowdown += mv.duration - mv0.duration
                 if mv.duration > 0:
                     origin = stops[i - 1] if m_idx == 0 else "via"
                     target = stop if m_idx == len(lg.moves) - 1 else "via"

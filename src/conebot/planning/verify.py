@@ -107,7 +107,8 @@ def _sample_times(plan: Plan, dt: float) -> tuple[np.ndarray, np.ndarray]:
             continue
         n = max(math.ceil(seg.duration_s / dt), 1)
         bp = np.clip(a + np.asarray(seg.move.profile.t), a, b)
-        parts += [np.linspace(a, b, n + 1), bp]
+        turns = a + np.asarray(seg.move.profile.turning_times())  # velocity extrema in pieces
+        parts += [np.linspace(a, b, n + 1), bp, turns]
         edges.append(bp)
     return np.unique(np.concatenate(parts)), np.unique(np.concatenate(edges))
 

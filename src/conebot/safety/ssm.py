@@ -113,7 +113,7 @@ def _move_params(
         if seg.move is None:
             beta.append(math.inf)
             continue
-        sdot = max(abs(v) for v in seg.move.profile.v)
+        sdot = seg.move.profile.peak_speed()
         d = np.abs(seg.move.delta).tolist()
         a_s = min(a / x for a, x in zip(cell.arm.limits.acceleration, d, strict=True) if x > 0)
         beta.append((params.braking_factor - 1.0) * a_s / sdot if sdot > 0 else math.inf)

@@ -37,6 +37,32 @@ class Profile(NamedTuple):
         """Duration [s]."""
         return self.t[-1]
 
+    def turning_times(self) -> tuple[float, ...]:
+        """Instants inside pieces where the acceleration crosses 0 (the velocity turns) [s].
+
+        With the breakpoints they hold every extremum of the velocity: on a piece the
+        acceleration is linear, so the velocity peaks at a piece end or where s̈ = 0.
+        """
+        out = []
+        for k, jj in enumerate(self.j):
+            a0 = self.a[k]
+            dt = self.t[k + 1] - self.t[k]
+            if jj != 0.0 and dt > 0.0:
+                tau = -a0 / jj
+                if 0.0 < tau < dt:
+                    out.append(self.t[k] + tau)
+        return tuple(out)
+
+    def peak_speed(self) -> float:
+        """The largest |velocity| over the whole profile (exact, pieces' interiors included)."""
+        best = max(abs(v) for v in self.v)
+        for k, jj in enumerate(self.j):
+            a0 = self.a[k]
+            tau = -a0 / jj if jj != 0.0 else -1.0
+            if 0.0 < tau < self.t[k + 1] - self.t[k]:
+                best = max(best, abs(self.v[k] + a0 * tau + jj * tau * tau / 2))
+        return best
+
     def scaled(self, k: float) -> Profile:
         """The same motion played k times slower (v/k, a/k², j/k³)."""
         k2, k3 = k * k, k * k * k
