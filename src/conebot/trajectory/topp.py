@@ -41,8 +41,8 @@ TICK_S = 4e-3
 """Piece length [s] with which :func:`cone_law` follows the edges of the allowed interval."""
 MARGIN = 2e-4
 """Relative margin on the bounds that :func:`cone_law` and :func:`toppra_law` follow."""
-TOPPRA_GRID = 400
-"""Grid intervals of s for toppra."""
+TOPPRA_GRID = 256
+"""Grid intervals of s for toppra (b and c are interpolated onto it)."""
 POLYTOPE_DIRECTIONS = 96
 """Directions of the polytopes that stand in for the ball |p̈| ≤ A in toppra."""
 _BISECT = 60
@@ -266,7 +266,7 @@ def _toppra(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: flo
     import toppra.constraint as con
 
     toppra.setup_logging("WARNING")
-    grid = np.linspace(0.0, 1.0, len(b))
+    grid = np.linspace(0.0, 1.0, TOPPRA_GRID + 1)
     dirs = _polytope(POLYTOPE_DIRECTIONS)
 
     def accel(s: FloatArray, sd: FloatArray, sdd: FloatArray) -> FloatArray:
