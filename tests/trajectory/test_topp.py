@@ -61,7 +61,7 @@ def test_on_a_constant_bound_the_shooting_law_is_ruckigs_optimum(A: float, v: fl
     assert prof.p[-1] == pytest.approx(1.0, abs=1e-14)
     assert abs(prof.v[-1]) < 1e-12 and abs(prof.a[-1]) < 1e-9
     t = np.linspace(0, prof.duration, 5001)
-    s, sd, sdd, _ = evaluate(prof, t)
+    s, _, sdd, _ = evaluate(prof, t)
     assert np.all(np.diff(s) >= -1e-15) and np.max(np.abs(sdd)) <= A
 
 

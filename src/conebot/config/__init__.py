@@ -59,7 +59,7 @@ __all__ = [
     "ssm_from_mapping",
 ]
 
-SHIPPED = ("default", "compact")
+SHIPPED = ("default", "compact", "counter")
 """Cells shipped with conebot, loadable by name."""
 
 

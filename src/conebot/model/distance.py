@@ -201,8 +201,15 @@ def capsule_box(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> Distance:
     g = (np.sqrt(5.0) - 1.0) / 2.0
     d = ba - aa
 
-    def f(t: FloatArray) -> FloatArray:
-        return _point_box(aa + t[..., None] * d, box)[0]
+    rot, center, half = box.rotation, box.center, box.half
+    start = (aa - center) @ rot  # the segment in the box's frame: local(t) = start + t·dl
+    dl = d @ rot
+
+    def f(t: FloatArray) -> FloatArray:  # the signed distance alone (the search's only need)
+        qv = np.abs(start + t[..., None] * dl) - half
+        out = np.maximum(qv, 0.0)
+        sd: FloatArray = np.sqrt(_dot(out, out)) + np.minimum(np.max(qv, axis=-1), 0.0)
+        return sd
 
     x1 = hi - g * (hi - lo)
     x2 = lo + g * (hi - lo)

@@ -6,15 +6,12 @@
 * **Via (singularities).** A straight move closer than the cell's margin to a singular set is
   replaced by two through a via configuration (the elbow bent the other way, on a grid).
 * **Detour (fixtures).** A straight move that comes closer than the cell's clearance to a
-  fixture is replaced by two through the via configuration, from a deterministic lattice
-  around the midpoint (shortest joint-space detours first), whose two moves keep the
-  clearance in the continuous-time check. The arm comes to rest at the via (rest-to-rest
-  moves); blending through vias is future work.
+  fixture is replaced by a path through one or two via configurations
+  (:mod:`conebot.planning.detours`).
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
@@ -22,13 +19,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
-from conebot.model.distance import sphere_box
 from conebot.model.kinematics import level_configuration, tcp_velocity_acceleration
-from conebot.model.shapes import link_capsules
 from conebot.model.singularity import singularity_margin
 from conebot.planning.cell import Cell
-from conebot.planning.contacts import Clearance, check_collisions
-from conebot.planning.plan import Plan, Segment
 from conebot.trajectory import Law, Move, plan_move
 from conebot.trajectory.move import path_bounds
 from conebot.trajectory.profile import Side
@@ -175,13 +168,19 @@ class Leg:
         moves: The moves, in order, each under the joints' law (the cone bound not yet applied).
         duration: Their total duration with the cone bound (uniform slow-down) [s], for ranking.
         slowdown: Time the cone bound added to that [s].
-        via: Whether the leg goes through a via configuration.
+        kind: ``"straight"``, ``"via"`` (around a singular set) or ``"detour"`` (around a
+            fixture).
     """
 
     moves: tuple[Move, ...]
     duration: float
     slowdown: float
-    via: bool
+    kind: str
+
+    @property
+    def via(self) -> bool:
+        """Whether the leg goes through a via configuration."""
+        return self.kind != "straight"
 
 
 def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | str:
@@ -203,7 +202,7 @@ def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | str:
                 first.moves + second.moves,
                 first.duration + second.duration,
                 first.slowdown + second.slowdown,
-                True,
+                "via",
             )
             if best is None or cand.duration < best.duration:
                 best = cand
@@ -220,71 +219,7 @@ def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | 
     move = plan_move(qa, qb, cell.arm.limits, law)
     slowed = cone_limited(cell, move, refine=False)  # its duration ranks the leg
     # the leg keeps the move at the joints' law: _assemble times the chosen ones exactly
-    return Leg((move,), slowed.duration, slowed.duration - move.duration, False)
+    return Leg((move,), slowed.duration, slowed.duration - move.duration, "straight")
 
 
 
-
-DETOUR_STEPS_RAD = (-0.8, -0.4, 0.0, 0.4, 0.8)
-"""Offsets of the detour lattice around the midpoint, per joint q1, q2, q3 [rad]."""
-DETOUR_BUDGET = 16
-"""Lattice points tried (shortest detours first) before a blocked leg is given up."""
-SCREEN_SAMPLES = 48
-SCREEN_MARGIN_M = 0.01
-"""A detour whose samples come within clearance + this of a fixture is not tried further."""
-
-
-def _clear(cell: Cell, moves: tuple[Move, ...]) -> bool:
-    """Whether rest-to-rest moves keep the cell's clearance (continuous-time check), after a
-    cheap screen on SCREEN_SAMPLES instants per move that rejects near misses early."""
-    g = cell.geometry
-    f = np.linspace(0.0, 1.0, 5)
-    radii = np.array([*np.repeat(g.link_radius[1:], len(f)), g.cone_radius])
-    for mv in moves:
-        s = np.linspace(0.0, mv.duration, SCREEN_SAMPLES)
-        seg, cone = link_capsules(cell.arm, mv.evaluate(s)[0])
-        # links 2–4 as chains of spheres, and the cone: an upper bound on their distances
-        a, b = seg[:, 1:, 0], seg[:, 1:, 1]
-        pts = a[:, :, None, :] + f[None, None, :, None] * (b - a)[:, :, None, :]
-        pts = np.concatenate([pts.reshape(len(seg), -1, 3), cone[:, None, :]], axis=1)
-        near = [sphere_box(pts, radii, box).distance.min() for box in g.boxes]
-        if g.floor is not None:
-            near.append(float((pts[..., 2] - radii).min() - g.floor.offset))
-        if near and min(near) < cell.clearance_m + SCREEN_MARGIN_M:
-            return False
-    segs, t = [], 0.0
-    for mv in moves:
-        segs.append(Segment("move", t, mv.duration, "a", "b", "detour", mv.q_from, mv.q_to, mv))
-        t += mv.duration
-    plan = Plan((), cell.name, moves[0].law, tuple(segs), (), t, 0.0, ())
-    return check_collisions(plan, cell, (), Clearance(cell.clearance_m)).collision_free
-
-
-def detour_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | str:
-    """The fastest two-move way from qa to qb through one lattice via that keeps the
-    clearance and the singularity margin; else a reason (see the module docstring)."""
-    arm = cell.arm
-    mid = 0.5 * (qa + qb)[:3]
-    cands = []
-    for d in itertools.product(DETOUR_STEPS_RAD, repeat=3):
-        if not any(d):
-            continue
-        qv = level_configuration(arm, mid + np.array(d))
-        if arm.limits.within(qv):
-            cands.append((float(np.abs(qv - qa).sum() + np.abs(qb - qv).sum()), qv))
-    cands.sort(key=lambda c: c[0])
-    best: Leg | None = None
-    for _, qv in cands[:DETOUR_BUDGET]:
-        first, second = straight_leg(cell, qa, qv, law), straight_leg(cell, qv, qb, law)
-        if not (isinstance(first, Leg) and isinstance(second, Leg)):
-            continue
-        moves = first.moves + second.moves
-        if best is not None and first.duration + second.duration >= best.duration:
-            continue
-        if _clear(cell, moves):
-            best = Leg(moves, first.duration + second.duration,
-                       first.slowdown + second.slowdown, True)  # fmt: skip
-    if best is None:
-        n = min(len(cands), DETOUR_BUDGET)
-        return f"no detour through {n} lattice vias keeps the clearance"
-    return best

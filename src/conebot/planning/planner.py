@@ -34,7 +34,8 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray
 from conebot.errors import InfeasibleError, InputError
 from conebot.planning.cell import Cell, parse_order
-from conebot.planning.legs import Leg, best_leg, cone_limited, detour_leg
+from conebot.planning.detours import detour_leg
+from conebot.planning.legs import Leg, best_leg, cone_limited
 from conebot.planning.plan import Plan, Segment, route, station_label
 from conebot.planning.verify import verify_plan
 from conebot.trajectory import LAWS, Law
@@ -132,18 +133,22 @@ def plan_order(
             break
         # a leg comes too close to a fixture: go around it (a detour through a via) or, where
         # none keeps the clearance, forbid that leg (that pair of IK branches); route again
+        worst: dict[int, tuple[float, str, str]] = {}  # per blocked leg: its closest contact
         for t0, _t1, shape, fixture, dist in report.contacts:
             k = min(range(len(spans)), key=lambda j: _gap(spans[j], t0))
+            if k not in worst or dist < worst[k][0]:
+                worst[k] = (dist, shape, fixture)
+        for k, (dist, shape, fixture) in worst.items():
             key = (k, choice[k], choice[k + 1])
             blocked = (f"{shape} comes {dist:.4g} m from {fixture} (clearance "
                        f"{cell.clearance_m:g} m)")  # fmt: skip
             previous = cache.get(key)
-            if isinstance(previous, Leg) and not previous.via:
+            if isinstance(previous, Leg) and previous.kind != "detour":
                 around = detour_leg(cell, options[k][choice[k]], options[k + 1][choice[k + 1]],
                                     use_law)  # fmt: skip
                 cache[key] = around if isinstance(around, Leg) else f"{blocked}; {around}"
             else:
-                cache[key] = f"{blocked} even through a via"
+                cache[key] = f"{blocked} even through a detour"
     raise InfeasibleError(
         f"order {' '.join(flavors)}: the plan fails verification: " + "; ".join(report.failures),
         report,

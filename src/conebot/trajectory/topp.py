@@ -32,6 +32,7 @@ Two laws solve the minimum-time problem under these constraints:
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
 from conebot._validate import FloatArray
@@ -122,7 +123,8 @@ class _Shooter:
             out.append((t, s, v, a, jj))
             if s >= 1.0 or a + jj * h < -self.a:
                 break
-            s, v, a = s + v * h + a * h * h / 2 + jj * h**3 / 6, v + a * h + jj * h * h / 2, a + jj * h
+            s, v, a = (s + v * h + a * h * h / 2 + jj * h**3 / 6, v + a * h + jj * h * h / 2,
+                       a + jj * h)  # fmt: skip
             t += h
         return out
 
@@ -146,13 +148,17 @@ class _Shooter:
                 return dur, jer, acc, math.inf  # it cannot brake in time: far past the end
             step = h if tau is None else tau
             if step > 0.0:
-                dur.append(step), jer.append(jj), acc.append(a)
+                dur.append(step)
+                jer.append(jj)
+                acc.append(a)
                 s, v, a = (s + v * step + a * step * step / 2 + jj * step**3 / 6,
                            v + a * step + jj * step * step / 2, a + jj * step)  # fmt: skip
             if tau is not None:
                 last = -a / j if a < 0.0 else 0.0
                 if last > 0.0:
-                    dur.append(last), jer.append(j), acc.append(a)
+                    dur.append(last)
+                    jer.append(j)
+                    acc.append(a)
                     s += v * last + a * last * last / 2 + j * last**3 / 6
                 return dur, jer, acc, s
         raise RuntimeError("the braking phase did not end")  # pragma: no cover
@@ -179,8 +185,10 @@ def _ramp_start(v: float, a: float, jj: float, j: float, h: float) -> float | No
     return hi
 
 
-def cone_law(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float,
-             j_max: float, *, tick: float = TICK_S, margin: float = MARGIN) -> Profile | None:  # fmt: skip
+def cone_law(
+    b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float, j_max: float, *,
+    tick: float = TICK_S, margin: float = MARGIN,
+) -> Profile | None:  # fmt: skip
     """A jerk-limited law from s = 0 to 1 at rest that keeps |b·s̈ + c·ṡ²| ≤ ``bound``.
 
     Args:
@@ -215,21 +223,40 @@ def cone_law(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: fl
         acc = [st[3] for st in states[:k]]
         dt = t_sw - t
         if dt > 0.0:
-            dur.append(dt), jer.append(jj), acc.append(a)
+            dur.append(dt)
+            jer.append(jj)
+            acc.append(a)
             s, v, a = (s + v * dt + a * dt * dt / 2 + jj * dt**3 / 6, v + a * dt + jj * dt * dt / 2,
                        a + jj * dt)  # fmt: skip
         d2, j2, a2, s_end = sh.brake(t_sw, s, v, a)
         return dur + d2, jer + j2, acc + a2, s_end
 
+    # the switch time t_sw: s_end(t_sw) − 1 is increasing; the Illinois variant of regula
+    # falsi (bisection where a side is infinite) brackets its root to round-off
     lo, hi = 0.0, states[-1][0]
-    if shoot(hi)[3] < 1.0:
+    f_lo, f_hi = shoot(lo)[3] - 1.0, shoot(hi)[3] - 1.0
+    if f_hi < 0.0:
         return None  # the edge cannot be followed far enough
+    if f_lo >= 0.0:
+        hi = lo
+    side = 0
     for _ in range(_BISECT):
-        mid = 0.5 * (lo + hi)
-        if shoot(mid)[3] < 1.0:
-            lo = mid
+        if hi - lo <= 1e-13 * max(hi, 1e-3):
+            break
+        x = hi - f_hi * (hi - lo) / (f_hi - f_lo) if math.isfinite(f_lo + f_hi) else math.nan
+        if not lo < x < hi:
+            x = 0.5 * (lo + hi)
+        fx = shoot(x)[3] - 1.0
+        if fx < 0.0:
+            lo, f_lo = x, fx
+            f_hi = f_hi / 2 if side == -1 else f_hi
+            side = -1
         else:
-            hi = mid
+            hi, f_hi = x, fx
+            f_lo = f_lo / 2 if side == 1 else f_lo
+            side = 1
+        if fx == 0.0:
+            break
     dur, jer, acc, s_end = shoot(hi)
     if not math.isfinite(s_end) or s_end <= 0.0:
         return None
@@ -288,7 +315,7 @@ def _toppra(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: flo
     if math.isfinite(v_max):
         cons.append(con.JointVelocityConstraint(np.array([[-v_max, v_max]])))
     inst = algo.TOPPRA(cons, path, gridpoints=grid)
-    sdd, sd, _ = inst.compute_parameterization(0.0, 0.0)
+    _, sd, _ = inst.compute_parameterization(0.0, 0.0)
     if sd is None or not np.all(np.isfinite(sd)):
         return None
     sd = np.maximum(np.asarray(sd, dtype=np.float64), 0.0)

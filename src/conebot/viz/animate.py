@@ -25,6 +25,7 @@ from conebot.viz.scene import (
     cell_bounds,
     draw_arm,
     draw_cell,
+    draw_path,
     new_figure,
     set_equal,
     update_arm,
@@ -118,6 +119,8 @@ def _render(
     fig, ax = new_figure(size, dpi=80)
     FigureCanvasAgg(fig)  # a canvas of its own: no pyplot, no backend switch
     draw_cell(ax, cell)
+    if any("via" in (sg.origin, sg.target) for sg in plan.moves):
+        draw_path(ax, plan, cell)  # show where the detours go
     art = draw_arm(ax, cell, q[0], contact=red[0])
     trail = ax.plot([], [], [], color=TRAIL_COLOR, lw=1.0, alpha=0.8)[0]
     sphere_art = [

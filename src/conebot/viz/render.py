@@ -28,6 +28,7 @@ from conebot.viz.scene import (
     cell_bounds,
     draw_arm,
     draw_cell,
+    draw_path,
     new_figure,
     set_equal,
     sphere_mesh,
@@ -183,8 +184,8 @@ def plot_tcp(plan: Plan, cell: Cell, *, fig: Any = None, size: tuple[int, int] =
     _, acc = tcp_velocity_acceleration(cell.arm, q, qd, qdd)
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     draw_cell(ax, cell)
-    ax.plot(*p.T, color="#1f77b4", lw=1.5)
-    lo, hi = cell_bounds(cell)
+    draw_path(ax, plan, cell)
+    lo, hi = cell_bounds(cell, list(p))
     set_equal(ax, lo, hi)
     ax.set_title("TCP path", fontsize=10)
     ax2 = fig.add_subplot(1, 2, 2)

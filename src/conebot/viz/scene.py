@@ -18,8 +18,11 @@ from conebot.errors import InputError
 from conebot.model.kinematics import frames as all_frames
 from conebot.model.shapes import BOX_FACES, Box, link_capsules
 from conebot.planning.cell import Cell
+from conebot.planning.plan import Plan
 
 LINK_COLORS = ("#4c72b0", "#55a868", "#dd8452", "#8172b2")
+PATH_COLOR = "#1f77b4"
+DETOUR_COLOR = "#ff7f0e"
 CONTACT_COLOR = "#d62728"
 CONE_COLOR = "#c8a165"
 SUPPORTED = (".png", ".svg", ".pdf", ".jpg", ".jpeg")
@@ -119,6 +122,29 @@ def draw_cell(ax: Any, cell: Cell, *, labels: bool = True) -> None:
         z = cell.geometry.floor.offset
         xx, yy = np.meshgrid([lo[0], hi[0]], [lo[1], hi[1]])
         ax.plot_surface(xx, yy, np.full_like(xx, z), color="#e8e4da", alpha=0.5, zorder=0)
+
+
+def draw_path(ax: Any, plan: Plan, cell: Cell, *, samples: int = 60) -> None:
+    """The TCP path of every move: straight legs in blue, detours (the moves into and out of
+    a via configuration) in orange, each via marked with a diamond and labelled."""
+    from conebot.model.kinematics import tcp_position
+
+    shown: set[str] = set()
+    for seg in plan.moves:
+        if seg.move is None:
+            continue
+        q = seg.move.evaluate(np.linspace(0.0, seg.duration_s, samples))[0]
+        p = tcp_position(cell.arm, q)
+        detour = "via" in (seg.origin, seg.target)
+        label = "detour" if detour else "straight"
+        ax.plot(*p.T, color=DETOUR_COLOR if detour else PATH_COLOR, lw=2.0 if detour else 1.5,
+                label=None if label in shown else label)  # fmt: skip
+        shown.add(label)
+        if seg.target == "via":
+            ax.scatter(*p[-1], marker="D", s=30, color=DETOUR_COLOR, depthshade=False)
+            ax.text(*p[-1], " via", fontsize=7, color=DETOUR_COLOR)
+    if shown:
+        ax.legend(fontsize=7, loc="upper left")
 
 
 @dataclass
