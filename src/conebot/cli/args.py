@@ -119,7 +119,7 @@ def add_model(p: argparse.ArgumentParser) -> None:
 
 def add_cell(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cell", default="default", metavar="CELL",
-                   help="cell TOML file, or a shipped cell: default (the paper's), compact",
+                   help="cell TOML file, or a shipped cell: default (the paper's), compact, counter",
                )
 
 

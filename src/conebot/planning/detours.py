@@ -33,7 +33,7 @@ from conebot.planning.cell import Cell
 from conebot.planning.contacts import Clearance, check_collisions
 from conebot.planning.legs import Leg, straight_leg
 from conebot.planning.plan import Plan, Segment
-from conebot.trajectory import Law, Move
+from conebot.trajectory import Law, Move, plan_move
 
 DETOUR_STEPS_RAD = (-0.8, -0.4, 0.0, 0.4, 0.8)
 """Offsets of the detour lattice around the midpoint, per joint q1, q2, q3 [rad]."""
@@ -135,6 +135,11 @@ def detour_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | st
         if tried >= DETOUR_BUDGET:
             break
         pts = (qa, *chain, qb)
+        # the geometry first (cheap, and the same whatever the timing), then the legs
+        raw = tuple(plan_move(pts[i], pts[i + 1], cell.arm.limits, law)
+                    for i in range(len(pts) - 1))  # fmt: skip
+        if not screened(cell, raw):
+            continue
         legs = [straight_leg(cell, pts[i], pts[i + 1], law) for i in range(len(pts) - 1)]
         if not all(isinstance(lg, Leg) for lg in legs):
             continue
@@ -143,8 +148,6 @@ def detour_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | st
         if best is not None and duration >= best.duration:
             continue
         moves = tuple(mv for lg in ok for mv in lg.moves)
-        if not screened(cell, moves):
-            continue
         tried += 1
         if exactly_clear(cell, moves):
             best = Leg(moves, duration, sum(lg.slowdown for lg in ok), "detour")
