@@ -7,6 +7,7 @@ clearance: two orders by default (30 s each on a 2-core machine), every planned 
 
 from __future__ import annotations
 
+import itertools
 import os
 
 import numpy as np
@@ -32,7 +33,7 @@ def _blocked_straight_legs(cell: Cell, plan: object) -> int:
     straight between the same two station configurations."""
     arrivals = [q for _, q in plan.arrivals]  # type: ignore[attr-defined]
     n = 0
-    for qa, qb in zip(arrivals, arrivals[1:], strict=False):
+    for qa, qb in itertools.pairwise(arrivals):
         lg = straight_leg(cell, qa, qb, plan.law)  # type: ignore[attr-defined]
         if isinstance(lg, Leg) and not clear(cell, lg.moves):
             n += 1

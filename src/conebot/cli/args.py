@@ -119,7 +119,8 @@ def add_model(p: argparse.ArgumentParser) -> None:
 
 def add_cell(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cell", default="default", metavar="CELL",
-                   help="cell TOML file, or a shipped cell: default (the paper's), compact, counter",
+                   help="cell TOML file, or a shipped cell: default (the paper's), compact, "
+                        "counter",
                )
 
 
