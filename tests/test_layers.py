@@ -2,7 +2,8 @@
 
 Layers, lowest first: the base (errors, _validate, _files) ← model ← ik ← trajectory ←
 dynamics ← planning ← config ← safety ← paper ← export ← sim ← viz ← sweep ← shop ← cli; the
-top-level ``__init__`` may use anything below paper. Nothing below viz/ and cli/ imports matplotlib; nothing below cli/ names a flag.
+top-level ``__init__`` may use anything below paper. Nothing below viz/ and cli/ imports
+matplotlib; nothing below cli/ names a flag.
 """
 
 from __future__ import annotations

@@ -46,6 +46,7 @@ class Parser(argparse.ArgumentParser):
         self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
+        """Print the message on one line with a pointer to ``--help``; exit 2."""
         sys.stderr.write(f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
         raise SystemExit(EXIT_USAGE)
 
@@ -107,6 +108,7 @@ def bounded(kind: type, lo: float, hi: float, unit: str = "") -> Any:
 
 
 def add_json(p: argparse.ArgumentParser) -> None:
+    """``--json``: print strict JSON instead of text."""
     p.add_argument("--json", action="store_true", help="print strict JSON (no NaN/Infinity)")
 
 
@@ -118,17 +120,20 @@ def add_model(p: argparse.ArgumentParser) -> None:
 
 
 def add_cell(p: argparse.ArgumentParser) -> None:
+    """``--cell CELL``: a cell TOML file or a shipped cell's name; default ``default``."""
     p.add_argument("--cell", default="default", metavar="CELL",
                    help="cell TOML file, or a shipped cell: default (the paper's), compact",
                )
 
 
 def add_law(p: argparse.ArgumentParser) -> None:
+    """``--law``: one of the time laws; default the strongest the cell's limits need."""
     p.add_argument("--law", choices=list(LAWS), default=None,
                    help="time law (default: the strongest the cell's limits need)")  # fmt: skip
 
 
 def add_joints(p: argparse.ArgumentParser) -> None:
+    """Four joint angles ``Q1..Q4`` (radians, or degrees with ``--deg``)."""
     p.add_argument("q", nargs="*", metavar="Q", help="four joint angles q1 q2 q3 q4 (rad)")
     p.add_argument("--deg", action="store_true", help="joint angles are in degrees")
 
@@ -145,6 +150,7 @@ def add_people(p: argparse.ArgumentParser, *, alias: bool = False) -> None:
 
 
 def add_pictures(p: argparse.ArgumentParser) -> None:
+    """``--plot``, ``--animate``, ``--html`` and their ``--fps/--speed/--size``."""
     p.add_argument("--plot", metavar="FILE.png",
                    help="joint profiles (and FILE_tcp.png: TCP path, cone acceleration)",
                )
@@ -172,6 +178,7 @@ def arm_from(args: argparse.Namespace) -> Arm:
 
 
 def cell_from(args: argparse.Namespace) -> Cell:
+    """The cell named by ``--cell``; a bad file or name becomes a usage error."""
     with flag("--cell"):
         return load_cell(args.cell)
 
@@ -193,6 +200,7 @@ def people_from(args: argparse.Namespace) -> list[MovingSphere]:
 
 
 def size_from(text: str | None, default: tuple[int, int]) -> tuple[int, int]:
+    """``--size WxH`` as (width, height) in pixels, or ``default`` when not given."""
     if text is None:
         return default
     from conebot.viz.scene import parse_size

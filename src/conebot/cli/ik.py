@@ -42,6 +42,7 @@ def _solution_json(sol: IkSolution) -> dict[str, Any]:
 
 
 def cmd_ik(args: argparse.Namespace) -> int:
+    """``conebot ik X Y Z``: every closed-form branch, or one LM/paper solution from ``--q0``."""
     arm = arm_from(args)
     p = floats(args.p, 3, "X Y Z")
     q0 = joints(args.q0, args.deg, "--q0") if args.q0 is not None else np.zeros(4)
@@ -90,6 +91,7 @@ def cmd_ik(args: argparse.Namespace) -> int:
 
 
 def cmd_ik_compare(args: argparse.Namespace) -> int:
+    """``conebot ik-compare``: closed form vs LM vs the paper's IK on random targets."""
     from tqdm import tqdm
 
     from conebot.ik.compare import compare_ik

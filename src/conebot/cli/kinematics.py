@@ -25,6 +25,7 @@ from conebot.paper import paper_results_chain
 
 
 def cmd_fk(args: argparse.Namespace) -> int:
+    """``conebot fk Q1 Q2 Q3 Q4``: the tool pose T_base_tool and the frame origins."""
     arm = arm_from(args)
     q = joints(args.q, args.deg)
     T = fk(arm, q)
@@ -41,6 +42,7 @@ def cmd_fk(args: argparse.Namespace) -> int:
 
 
 def cmd_jacobian(args: argparse.Namespace) -> int:
+    """``conebot jacobian Q1 Q2 Q3 Q4``: the 6×4 geometric Jacobian in the base frame."""
     arm = arm_from(args)
     q = joints(args.q, args.deg)
     J = jacobian(arm, q)
@@ -68,6 +70,7 @@ def _paper_table(args: argparse.Namespace, q: np.ndarray) -> int:
 
 
 def cmd_singularity(args: argparse.Namespace) -> int:
+    """``conebot singularity Q1 Q2 Q3 Q4``: the report (or the paper's planar table)."""
     q = joints(args.q, args.deg)
     if args.paper_table:
         if args.arm is not None or args.cell is not None:
@@ -112,6 +115,7 @@ def cmd_singularity(args: argparse.Namespace) -> int:
 
 
 def cmd_symbolic(args: argparse.Namespace) -> int:
+    """``conebot symbolic``: the sympy T04 or Jacobian, as text or LaTeX."""
     from conebot.model.symbolic import derive  # sympy is slow to import; only load when asked
 
     sk = derive()

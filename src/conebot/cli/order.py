@@ -155,6 +155,7 @@ def _write_csv(path: str, plan: Plan, dt: float) -> None:
 
 
 def cmd_order(args: argparse.Namespace) -> int:
+    """``conebot order FLAVOR..``: plan, verify and print one cycle (and its files)."""
     if args.dt is not None and not args.csv:
         raise UsageError("--dt only applies with --csv FILE")
     dt = args.dt if args.dt is not None else DEFAULT_DT_S
@@ -244,6 +245,7 @@ def _stdin_bytes() -> bytes:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
+    """``conebot serve [FILE|-]``: serve one order per line (a file or stdin), cycle after cycle."""
     from tqdm import tqdm
 
     cell = cell_from(args)

@@ -95,6 +95,7 @@ def order_pictures(args: argparse.Namespace, plan: Plan, cell: Cell,
 
 
 def cmd_show(args: argparse.Namespace) -> int:
+    """``conebot show Q1 Q2 Q3 Q4 -o FILE``: a still 3-D view of the arm in its cell."""
     cell = cell_from(args)
     q = joints(args.q, args.deg)
     size = size_from(args.size, (800, 700))
@@ -108,6 +109,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 
 def cmd_workspace(args: argparse.Namespace) -> int:
+    """``conebot workspace -o FILE``: the workspace coloured by singularity margin."""
     cell = cell_from(args)
     size = size_from(args.size, (900, 750))
     render = _viz()

@@ -22,6 +22,7 @@ def _contact_json(c: Contact | None) -> dict[str, Any] | None:
 
 
 def cmd_collide(args: argparse.Namespace) -> int:
+    """``conebot collide FLAVOR..``: the continuous-time contact report of one cycle."""
     cell = cell_from(args)
     people = people_from(args)
     order = parse_order(cell, args.flavors, where="FLAVOR arguments")

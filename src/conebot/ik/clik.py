@@ -31,6 +31,7 @@ from conebot.model.kinematics import level_configuration, task_jacobian, tcp_pos
 
 Scheme = Literal["explicit-euler", "implicit-euler", "trapezoidal"]
 SCHEMES: tuple[Scheme, ...] = ("explicit-euler", "implicit-euler", "trapezoidal")
+"""The integration schemes :func:`track_line` accepts."""
 DIVERGED_M = 1.0
 """A run whose task error exceeds this [m] is declared unstable."""
 

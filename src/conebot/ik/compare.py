@@ -24,6 +24,7 @@ from conebot.model.arm import Arm
 from conebot.model.kinematics import level_configuration, tcp_position, wrap_angle
 
 SUCCESS_TOL_M = 1e-10
+"""Success: the TCP within this of the target [m], link 4 within this of level [rad]."""
 PAPER_MAX_TARGETS = 1000
 """The paper's method is slow (a pinv per step): it runs on at most this many targets."""
 PAPER_MAX_UNREACHABLE = 20

@@ -121,10 +121,12 @@ class MovingSphere:
 
     @property
     def t_first(self) -> float:
+        """Time of the first waypoint [s]."""
         return float(self.times[0])
 
     @property
     def t_last(self) -> float:
+        """Time of the last waypoint [s]."""
         return float(self.times[-1])
 
     @property

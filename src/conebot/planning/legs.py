@@ -157,6 +157,11 @@ def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | str:
 
 
 def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | str:
+    """The straight move from ``qa`` to ``qb`` (slowed for the cone bound), or why not.
+
+    Returns a reason instead when the move passes closer to a singular set than the cell's
+    singularity margin; the cone-bound slow-down here ranks legs and is made exact later.
+    """
     m = _min_margin(cell, qa, qb)
     if m < cell.singularity_margin_m:
         return (

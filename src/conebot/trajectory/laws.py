@@ -19,6 +19,7 @@ from conebot.trajectory.profile import Profile, from_pieces
 
 Law = Literal["bang-bang", "trapezoid", "jerk"]
 LAWS: tuple[Law, ...] = ("bang-bang", "trapezoid", "jerk")
+"""The time laws by name: acceleration only, + velocity, + jerk (ruckig)."""
 
 
 def _check(distance: float, **bounds: float) -> None:
