@@ -18,6 +18,7 @@ a plan in ``planning``; people and speed-and-separation monitoring in ``safety``
 paper's own (mistaken) models are in :mod:`conebot.paper` only.
 """
 
+from conebot._version import __version__ as __version__
 from conebot.config import default_cell, load_arm, load_cell
 from conebot.errors import (
     ConebotError,
@@ -73,8 +74,6 @@ from conebot.planning import (
     verify_plan,
 )
 from conebot.safety import SafePlan, constant_velocity, load_track_csv, monitor_plan
-
-__version__ = "0.1.0"
 
 __all__ = [
     "BRANCHES",

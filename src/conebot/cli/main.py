@@ -10,6 +10,7 @@ import os
 import sys
 from collections.abc import Sequence
 
+from conebot._version import __version__
 from conebot.cli import ik, kinematics, order, pictures, safety
 from conebot.cli.args import EXIT_UNMET, EXIT_USAGE, Parser, UsageError
 from conebot.cli.output import say
@@ -27,6 +28,7 @@ def build_parser() -> Parser:
         epilog=(
             "examples:\n"
             "  conebot order vanilla chocolate mango    serve an order on the paper's cell\n"
+            "  python -m conebot order vanilla    the same command line, as a module\n"
             "  conebot fk 0 0 0 0                 tool pose at home (1.414, 0, 0.586) m\n"
             "  conebot jacobian 10 20 30 15 --deg\n"
             "  conebot singularity 0 0 135 0 --deg   elbow stretched (γ = 45°)\n"
@@ -38,6 +40,7 @@ def build_parser() -> Parser:
             "  conebot show 30 20 40 0 --deg --frames -o arm.png"
         ),
     )
+    parser.add_argument("--version", action="version", version=f"conebot {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
     for family in (order, kinematics, ik, safety, pictures):
