@@ -55,6 +55,8 @@ autodoc_typehints = "signature"
 autodoc_class_signature = "separated"
 # Each object is documented once, in the module that defines it (re-exports in __all__ are not
 # repeated; references to them are sent to the definition, see _resolve below).
+# Fields are listed (undoc-members) so that a reference to one (:attr:`Plan.verification`)
+# has a target; their descriptions are the class's "Attributes:" section.
 autodoc_default_options = {"members": True, "undoc-members": True, "show-inheritance": True,
                            "ignore-module-all": True}  # fmt: skip
 autodoc_preserve_defaults = True
@@ -83,8 +85,9 @@ _BUILTINS = (
 nitpick_ignore_regex = [
     (r"py:.*", "(?:{})(?:\\..*)?".format("|".join(re.escape(n) for n in _EXTERNAL))),
     (r"py:.*", "(?:{})".format("|".join(_BUILTINS))),
-    (r"py:.*", r"conebot(?:\.\w+)*\._\w+"),  # private names (a TypeVar) in signatures
-    (r"py:class", r"FloatArray"),  # NDArray[np.float64], explained on the conebot page
+    # private names in signatures: a TypeVar; FloatArray (NDArray[np.float64], see conebot)
+    (r"py:.*", r"conebot(?:\.\w+)*\._\w+(?:\.\w+)*"),
+    (r"py:class", r"FloatArray"),
 ]
 
 
@@ -127,7 +130,8 @@ def _top_page() -> str:
         "---------------",
         "",
         "``import conebot`` gives these names; each is documented where it is defined.",
-        "In signatures, ``FloatArray`` is ``numpy.typing.NDArray[numpy.float64]``.",
+        "Arrays are float64: ``ndarray[tuple[Any, ...], dtype[float64]]`` in a signature (and",
+        "``FloatArray`` where a signature names it) is ``numpy.typing.NDArray[numpy.float64]``.",
         "",
     ]
     for name in conebot.__all__:
