@@ -12,7 +12,6 @@ a subpackage added later gets its page without editing a list here.
 
 from __future__ import annotations
 
-import ast
 import importlib
 import inspect
 import re
@@ -95,83 +94,67 @@ nitpick_ignore_regex = [
 # the API pages, generated from the package tree
 
 
-def _public(path: Path) -> bool:
-    return not any(part.startswith("_") for part in path.relative_to(SRC).with_suffix("").parts
-                   if part != "__init__")  # fmt: skip
+def _public(path: Path, src: Path) -> bool:
+    """No part of the dotted name starts with ``_`` (``__init__`` aside)."""
+    parts = path.relative_to(src).with_suffix("").parts
+    return not any(part.startswith("_") for part in parts if part != "__init__")
 
 
-def _modules(package: Path) -> list[str]:
-    """Dotted names of the public modules of a package and its subpackages, in tree order."""
-    out = []
-    for path in sorted(package.rglob("*.py")):
-        if path.name in ("__init__.py", "__main__.py") or not _public(path):
-            continue
-        out.append(".".join(path.relative_to(SRC).with_suffix("").parts))
-    return out
+def _dotted(path: Path, src: Path) -> str:
+    parts = path.relative_to(src).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def _title(dotted: str) -> str:
-    return f"``{dotted}``\n" + "=" * (len(dotted) + 4) + "\n"
+def _section(dotted: str, underline: str) -> list[str]:
+    return [f"``{dotted}``", underline * (len(dotted) + 4), "", f".. automodule:: {dotted}", ""]
 
 
-def _summary(package: Path) -> str:
-    """The first line of a package's docstring (read from the source, not imported)."""
-    doc = ast.get_docstring(ast.parse((package / "__init__.py").read_text("utf-8"))) or ""
-    return doc.strip().splitlines()[0] if doc.strip() else ""
-
-
-def _top_page() -> str:
-    lines = [
-        _title("conebot"),
-        ".. automodule:: conebot",
-        "   :no-members:",
-        "",
-        "The curated API",
-        "---------------",
-        "",
-        "``import conebot`` gives these names; each is documented where it is defined.",
-        "Arrays are float64: ``ndarray[tuple[Any, ...], dtype[float64]]`` in a signature (and",
-        "``FloatArray`` where a signature names it) is ``numpy.typing.NDArray[numpy.float64]``.",
-        "",
-    ]
+def _top_page(package: Path, src: Path) -> str:
+    lines = _section(_dotted(package / "__init__.py", src), "=")
+    lines[-1:] = ["   :no-members:", "", "The curated API", "---------------", "",
+                  "``import conebot`` gives these names; each is documented where it is defined.",
+                  "Arrays are float64: ``ndarray[tuple[Any, ...], dtype[float64]]`` in a",
+                  "signature (and ``FloatArray`` where a signature names it) is",
+                  "``numpy.typing.NDArray[numpy.float64]``.", ""]  # fmt: skip
     for name in conebot.__all__:
         obj = getattr(conebot, name)
-        module = getattr(obj, "__module__", None)
         if isinstance(obj, type) or callable(obj):
             role = "class" if isinstance(obj, type) else "func"
-            lines.append(f"- :{role}:`{name} <{module}.{obj.__qualname__}>`")
+            lines.append(f"- :{role}:`{name} <{obj.__module__}.{obj.__qualname__}>`")
         else:
             lines.append(f"- ``{name}``")
     lines.append("")
-    for path in sorted(PACKAGE.glob("*.py")):
-        if path.name != "__init__.py" and _public(path):
-            dotted = f"conebot.{path.stem}"
-            lines += [dotted, "-" * len(dotted), "", f".. automodule:: {dotted}", ""]
+    for path in sorted(package.glob("*.py")):  # the top-level public modules (errors)
+        if path.name != "__init__.py" and _public(path, src):
+            lines += _section(_dotted(path, src), "-")
     return "\n".join(lines)
 
 
-def _package_page(package: Path) -> str:
-    dotted = ".".join(package.relative_to(SRC).parts)
-    lines = [_title(dotted), f".. automodule:: {dotted}", ""]
-    for module in _modules(package):
-        lines += [module, "-" * len(module), "", f".. automodule:: {module}", ""]
+def _package_page(package: Path, src: Path) -> str:
+    """The subpackage's docstring, then each public module in it (and below it), in tree order."""
+    lines = _section(_dotted(package / "__init__.py", src), "=")
+    for path in sorted(package.rglob("*.py")):
+        if path != package / "__init__.py" and _public(path, src):  # __main__.py is private
+            lines += _section(_dotted(path, src), "-")
     return "\n".join(lines)
 
 
-def write_api_pages(out: Path = API) -> list[str]:
-    """Write ``api/conebot.rst`` and one ``api/<subpackage>.rst`` per subpackage; their names."""
+def write_api_pages(package: Path = PACKAGE, out: Path = API) -> list[str]:
+    """Write ``conebot.rst`` and one ``conebot.<room>.rst`` per public subpackage; their names.
+
+    The list comes from the tree: every directory of ``package`` with an ``__init__.py`` whose
+    name does not start with ``_`` is a subpackage and gets a page.
+    """
+    src = package.parent
     shutil.rmtree(out, ignore_errors=True)
     out.mkdir(parents=True)
-    pages = {"conebot": _top_page()}
-    for init in sorted(PACKAGE.glob("*/__init__.py")):
-        if _public(init):
-            pages[f"conebot.{init.parent.name}"] = _package_page(init.parent)
+    pages = {package.name: _top_page(package, src)}
+    for init in sorted(package.glob("*/__init__.py")):
+        if _public(init, src):
+            pages[_dotted(init, src)] = _package_page(init.parent, src)
     for name, text in pages.items():
         (out / f"{name}.rst").write_text(text, "utf-8")
     return list(pages)
-
-
-write_api_pages()
 
 
 # -------------------------------------------------------------------------------------------
@@ -266,7 +249,8 @@ def _resolve(app: Any, env: Any, node: Any, contnode: Any) -> Any:
 
 
 def setup(app: Any) -> dict[str, Any]:
-    """Plain-text bars, prose constants, and the reader's cross-references."""
+    """The API pages, plain-text bars, prose constants, and the reader's cross-references."""
+    app.connect("builder-inited", lambda app: write_api_pages())
     app.connect("autodoc-process-docstring", _plain_bars, priority=100)
     app.connect("builder-inited", _napoleon_skips_constants)
     app.connect("missing-reference", _resolve)
