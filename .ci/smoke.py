@@ -27,7 +27,7 @@ def main() -> int:
     for name in ("default", "compact"):
         cell = conebot.load_cell(name)
         plan = conebot.plan_order([cell.menu[0]], cell)
-        if not plan.verification.ok:
+        if plan.verification is None or not plan.verification.ok:
             raise SystemExit(f"smoke: the {name} cell's first flavor did not verify")
     T = conebot.fk(conebot.seed_arm(), [0, 0, 0, 0])
     if abs(T[0, 3] - 2**0.5) > 1e-12:
