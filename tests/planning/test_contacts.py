@@ -53,3 +53,21 @@ def test_default_cells_are_collision_free_without_people() -> None:
         rep = check_collisions(plan_order(["vanilla", "chocolate", "mango"], cell), cell)
         assert rep.collision_free, (name, rep.first_contact)
         assert rep.min_distance_m > 0
+
+
+def test_the_broad_phase_changes_nothing_but_the_work(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Link–box distances far above the clearance are only bounded from below; the report
+    (minimum, its pair and time, the intervals) is the same as with every distance exact."""
+    from conebot import load_cell, plan_order
+    from conebot.planning import contacts
+
+    cell = load_cell("counter")
+    plan = plan_order(["mango"], cell)
+    # a tighter clearance than the cell's so that there are intervals to compare too
+    fast = check_collisions(plan, cell, (), contacts.Clearance(0.03))
+    monkeypatch.setattr(contacts, "BROAD_MARGIN_M", math.inf)
+    exact = check_collisions(plan, cell, (), contacts.Clearance(0.03))
+    assert fast.intervals == exact.intervals and fast.intervals
+    assert (fast.min_distance_m, fast.min_distance_t_s, fast.min_distance_pair) == (
+        exact.min_distance_m, exact.min_distance_t_s, exact.min_distance_pair)
+    assert fast.evaluations == exact.evaluations

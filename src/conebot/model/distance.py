@@ -184,6 +184,16 @@ def _point_box(p: FloatArray, box: Box) -> tuple[FloatArray, FloatArray, FloatAr
     return sd, surf, normal
 
 
+def point_box_distance(p: ArrayLike, box: Box) -> FloatArray:
+    """Signed distance [m] of points p (..., 3) to a box (negative inside), alone: the cheap
+    part of :func:`sphere_box` for screens and bounds."""
+    local = (np.asarray(p, dtype=np.float64) - box.center) @ box.rotation
+    qv = np.abs(local) - box.half
+    out = np.maximum(qv, 0.0)
+    sd: FloatArray = np.sqrt(_dot(out, out)) + np.minimum(np.max(qv, axis=-1), 0.0)
+    return sd
+
+
 def sphere_box(c: ArrayLike, r: ArrayLike, box: Box) -> Distance:
     """Sphere (centre c, radius r) against a box."""
     ca = np.asarray(c, dtype=np.float64)

@@ -35,6 +35,7 @@ from conebot.model.distance import (
     capsule_plane,
     capsule_sphere,
     capsule_sphere_distance,
+    point_box_distance,
     sphere_box,
     sphere_plane,
     sphere_sphere,
@@ -46,6 +47,8 @@ from conebot.planning.plan import Plan
 SHAPES = ("link1", "link2", "link3", "link4", "cone")
 SELF_PAIRS = (("link4", "link1"), ("cone", "link1"))
 BASE_STEP_S = 0.01
+BROAD_MARGIN_M = 0.1
+"""Link–box distances above the largest required one + this are only bounded from below."""
 TIME_RESOLUTION_S = 1e-6
 FAR = 1e9
 """Distance reported for an obstacle that does not exist at that time [m]."""
@@ -167,6 +170,36 @@ def pair_distances(
     return out
 
 
+def _broad_phase(
+    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
+    q: FloatArray, cutoff: float,
+) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
+    """:func:`pair_distances`, except that a link–box distance known to exceed ``cutoff`` is
+    replaced by its cheap lower bound: the distance from the box to the sphere around the
+    capsule (centre its midpoint, radius half its length plus its own). Returns the distances
+    and where they are such lower bounds (which keeps every certificate built on them valid).
+    """
+    seg = link_capsules(cell.arm, q)[0]
+    out = np.empty((len(t), len(pairs)))
+    approx = np.zeros((len(t), len(pairs)), dtype=bool)
+    for j, p in enumerate(pairs):
+        if p.kind != "box" or p.shape == "cone":
+            out[:, j] = pair_distances(cell, [p], spheres, t, q)[:, 0]
+            continue
+        i = SHAPES.index(p.shape)
+        a, b = seg[:, i, 0], seg[:, i, 1]
+        half = 0.5 * np.sqrt(np.einsum("ij,ij->i", b - a, b - a))
+        box = cell.geometry.boxes[p.index]
+        lb = point_box_distance(0.5 * (a + b), box) - half - cell.geometry.link_radius[i]
+        far = lb > cutoff
+        out[:, j] = lb
+        approx[:, j] = far
+        near = ~far
+        if np.any(near):
+            out[near, j] = pair_distances(cell, [p], spheres, t[near], q[near])[:, 0]
+    return out, approx
+
+
 def static_clearances(cell: Cell, q: FloatArray) -> list[tuple[str, str, float]]:
     """(shape, fixture or link, signed distance [m]) for every static and self pair at q (4,)."""
     pairs = make_pairs(cell, ())
@@ -265,8 +298,9 @@ def check_collisions(
     q = plan.evaluate(t)[0]
     need = _need(pairs, clearance)
     cols_all = np.arange(len(pairs))
-    D = pair_distances(cell, pairs, obstacles, t, q)
-    E = D - need(t[:, None], cols_all[None, :])  # < 0: closer than allowed
+    needed = need(t[:, None], cols_all[None, :])
+    D, approx = _broad_phase(cell, pairs, obstacles, t, q, float(np.max(needed)) + BROAD_MARGIN_M)
+    E = D - needed  # < 0: closer than allowed
     evaluations = D.size
 
     def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray) -> FloatArray:
@@ -320,6 +354,17 @@ def check_collisions(
     extra_d = np.concatenate([s[2] for s in samples]) if samples else np.array([])
     extra_e = np.concatenate([s[3] for s in samples]) if samples else np.array([])
     intervals: list[Contact] = []
+    # the reported minimum must be exact: while the closest pair's minimum rests on broad-phase
+    # lower bounds, compute that pair exactly (each pass makes one more pair exact)
+    while True:
+        col_min = np.min(D, axis=0)
+        j_best = int(np.argmin(col_min)) if len(pairs) else 0
+        if not len(pairs) or not np.any(approx[:, j_best]):
+            break
+        D[:, j_best] = pair_distances(cell, [pairs[j_best]], obstacles, t, q)[:, 0]
+        evaluations += len(t)
+        approx[:, j_best] = False
+    E = D - needed
     best = (np.inf, 0.0, ("", ""))
     for j, p in enumerate(pairs):
         sel = extra_j == j

@@ -26,7 +26,7 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.errors import ConebotError
 from conebot.ik.closed_form import ik
-from conebot.model.distance import sphere_box
+from conebot.model.distance import point_box_distance
 from conebot.model.kinematics import level_configuration, tcp_position
 from conebot.model.shapes import link_capsules
 from conebot.planning.cell import Cell
@@ -66,7 +66,7 @@ def screened(cell: Cell, moves: tuple[Move, ...]) -> bool:
         a, b = seg[:, 1:, 0], seg[:, 1:, 1]
         pts = a[:, :, None, :] + f[None, None, :, None] * (b - a)[:, :, None, :]
         pts = np.concatenate([pts.reshape(len(seg), -1, 3), cone[:, None, :]], axis=1)
-        near = [sphere_box(pts, radii, box).distance.min() for box in g.boxes]
+        near = [float(np.min(point_box_distance(pts, box) - radii)) for box in g.boxes]
         if g.floor is not None:
             near.append(float((pts[..., 2] - radii).min() - g.floor.offset))
         if near and min(near) < cell.clearance_m + SCREEN_MARGIN_M:
