@@ -182,9 +182,11 @@ def _broad_phase(
     seg = link_capsules(cell.arm, q)[0]
     out = np.empty((len(t), len(pairs)))
     approx = np.zeros((len(t), len(pairs)), dtype=bool)
+    rest = [j for j, p in enumerate(pairs) if p.kind != "box" or p.shape == "cone"]
+    if rest:  # every pair that is cheap anyway, in one pass
+        out[:, rest] = pair_distances(cell, [pairs[j] for j in rest], spheres, t, q)
     for j, p in enumerate(pairs):
         if p.kind != "box" or p.shape == "cone":
-            out[:, j] = pair_distances(cell, [p], spheres, t, q)[:, 0]
             continue
         i = SHAPES.index(p.shape)
         a, b = seg[:, i, 0], seg[:, i, 1]
@@ -289,7 +291,14 @@ def check_collisions(
     obs_v = np.array([
         obstacles[p.index].max_speed if p.kind == "sphere" else 0.0 for p in pairs
     ])  # fmt: skip
-    knots = [np.linspace(0.0, T, max(int(np.ceil(T / BASE_STEP_S)), 1) + 1), seg_t]
+    if obstacles:  # people move during dwells too
+        knots = [np.linspace(0.0, T, max(int(np.ceil(T / BASE_STEP_S)), 1) + 1), seg_t]
+    else:  # only the arm moves: a dwell (speed bound 0) is certified by its two ends
+        knots = [np.array([0.0, T]), seg_t]
+        for seg in plan.segments:
+            if seg.move is not None and seg.duration_s > 0:
+                n = max(int(np.ceil(seg.duration_s / BASE_STEP_S)), 1)
+                knots.append(np.linspace(seg.start_s, seg.start_s + seg.duration_s, n + 1))
     for sp in obstacles:
         knots.append(np.clip(sp.times, 0.0, T))
     if clearance is not None:  # no interval straddles a change of the required distance
