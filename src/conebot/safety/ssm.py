@@ -46,8 +46,7 @@ from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
 from conebot.errors import InfeasibleError
-from conebot.model.distance import capsule_sphere_distance
-from conebot.model.shapes import MovingSphere, link_capsules
+from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell, SsmParams
 from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
@@ -129,14 +128,10 @@ def separations(cell: Cell, q: FloatArray, centers: FloatArray, radii: FloatArra
         centers: Sphere centres (K, 3) [m].
         radii: Sphere radii (K,) [m].
     """
-    seg, cone = link_capsules(cell.arm, q)
+    from conebot.model.separation import arm_sphere_separations  # compiled: numba on first use
+
     g = cell.geometry
-    a = np.vstack([seg[:, 0], cone])  # the cone is a capsule of length 0
-    b = np.vstack([seg[:, 1], cone])
-    r = np.array([*g.link_radius, g.cone_radius])
-    D = capsule_sphere_distance(a[:, None], b[:, None], r[:, None], centers[None], radii[None])
-    out: FloatArray = D.min(axis=0)
-    return out
+    return arm_sphere_separations(cell.arm, g.link_radius, g.cone_radius, q, centers, radii)
 
 
 def human_speed(params: SsmParams, separation: float, track_speed: float = 0.0) -> float:
