@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from conebot._validate import FloatArray, check_array
+from conebot._validate import MAX_MAGNITUDE, FloatArray, check_array
 from conebot.errors import InputError, UnreachableError
-from conebot.ik.solution import IkSolution, verified
+from conebot.ik.solution import IkSolution
 from conebot.model.arm import Arm
 from conebot.model.kinematics import CHUNK, tcp_position
 from conebot.model.planar import level_q4, pitch, wrap_angle
@@ -111,15 +111,21 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
         True
     """
     t0 = time.perf_counter()
-    pa = check_array(p, 3, "p")
-    if pa.ndim != 1:
-        raise InputError(f"p must have shape (3,), got {pa.shape}; use ik_batch for batches")
+    if type(p) is np.ndarray and p.shape == (3,) and p.dtype == np.float64:
+        pa = p  # the common call: skip the conversion, keep the range check below
+    else:
+        pa = check_array(p, 3, "p")
+        if pa.ndim != 1:
+            raise InputError(f"p must have shape (3,), got {pa.shape}; use ik_batch for batches")
+    x, y, z = pa.tolist()
+    if not (-MAX_MAGNITUDE <= x <= MAX_MAGNITUDE and -MAX_MAGNITUDE <= y <= MAX_MAGNITUDE
+            and -MAX_MAGNITUDE <= z <= MAX_MAGNITUDE):  # fmt: skip
+        check_array(pa, 3, "p")  # raises, naming the bad value
     ref = None
     if q_ref is not None:
         ref = check_array(q_ref, 4, "q_ref")
         if ref.ndim != 1:
             raise InputError(f"q_ref must have shape (4,), got {ref.shape}")
-    x, y, z = pa.tolist()
     R = math.hypot(x, y)
     note = ""
     if R <= BASE_AXIS_TOL_M:
@@ -129,34 +135,76 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
         )
     else:
         q1 = math.atan2(y, x)
-    v = z - arm.d1
-    raw: list[tuple[str, float, float, float, float]] = []
-    for side, base, rho in (("front", q1, R), ("back", q1 + math.pi, -R)):
-        u = rho - arm.a4
+    # Plain floats throughout (a numpy call costs more than this whole arithmetic); angles
+    # already in (−π, π] skip wrap_angle's call (it would return them unchanged).
+    d1, a2, a3, a4, g = arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma
+    v = z - d1
+    (lo1, lo2, lo3, lo4), (hi1, hi2, hi3, hi4) = arm.limits.position_min, arm.limits.position_max
+    sin, cos, atan2, sqrt, pi, wrap = math.sin, math.cos, math.atan2, math.sqrt, math.pi, wrap_angle
+    flat: list[float] = []
+    rows: list[tuple[str, bool, float, float]] = []
+    for k in (0, 1):
+        base, rho = (q1, R) if k == 0 else (q1 + pi, -R)  # front, back
+        u = rho - a4
         emag = _elbow(arm, math.hypot(u, v))
         if emag is None:
             continue
-        at = math.atan2(v, u)
-        for elbow in ("up", "down"):
+        at = atan2(v, u)
+        b1 = base if -pi < base <= pi else wrap(base)
+        c1, s1 = cos(b1), sin(b1)  # FK of the reported q1, shared by both elbows
+        in1 = lo1 <= b1 <= hi1
+        beta = atan2(a3 * sin(emag), a2 + a3 * cos(emag))  # for e = −|e| it is −beta
+        for j in (0, 1):  # elbow up, down
             # e < 0 puts the elbow above the shoulder-wrist line when the wrist is in front
             # of joint 2 (u ≥ 0); behind it the sign flips.
-            e = -emag if (elbow == "up") == (u >= 0) else emag
-            q2 = at - math.atan2(arm.a3 * math.sin(e), arm.a2 + arm.a3 * math.cos(e)) - HALF_PI
-            q3 = e + HALF_PI + arm.gamma
-            raw.append(
-                (f"{side}-elbow-{elbow}", wrap_angle(base), wrap_angle(q2), wrap_angle(q3),
-                 wrap_angle(level_q4(arm, q2, q3)))
-            )  # fmt: skip
-    if not raw:
+            e, sb = (-emag, -beta) if (j == 0) == (u >= 0) else (emag, beta)
+            q2 = at - sb - HALF_PI
+            q3 = e + HALF_PI + g
+            q4 = g - q2 - q3  # level_q4
+            b2 = q2 if -pi < q2 <= pi else wrap(q2)
+            b3 = q3 if -pi < q3 <= pi else wrap(q3)
+            b4 = q4 if -pi < q4 <= pi else wrap(q4)
+            # FK-verify the wrapped q: the planar kernel (cos_sin_scalar, tail_sums, pitch)
+            p3 = b2 + b3 - g
+            p4 = p3 + b4
+            r4, h4 = a4 * cos(p4), a4 * sin(p4)
+            rr = a2 * -sin(b2) + (a3 * cos(p3) + r4)
+            hh = a2 * cos(b2) + (a3 * sin(p3) + h4)
+            ex, ey, ez = c1 * rr - x, s1 * rr - y, d1 + hh - z
+            pt = b2 + b3 + b4 - g
+            flat += (b1, b2, b3, b4)
+            rows.append((
+                BRANCHES[2 * k + j],
+                in1 and lo2 <= b2 <= hi2 and lo3 <= b3 <= hi3 and lo4 <= b4 <= hi4,
+                sqrt(ex * ex + ey * ey + ez * ez),
+                abs(pt if -pi < pt <= pi else wrap(pt)),
+            ))  # fmt: skip
+    if not rows:
         raise UnreachableError(
             (x, y, z), float(workspace_excess(arm, pa)), arm.name,
             (abs(arm.a2 - arm.a3), arm.a2 + arm.a3),
         )  # fmt: skip
+    Q = np.array(flat).reshape(-1, 4)
+    Q.flags.writeable = False  # its rows are the solutions' q (read-only views)
     dt = time.perf_counter() - t0
-    sols = [verified(arm, list(r[1:]), (x, y, z), r[0], CLOSED_FORM_TOL_M, 0, dt, note)
-            for r in raw]  # fmt: skip
+    tol = CLOSED_FORM_TOL_M
+    new = tuple.__new__
+    sols = []
+    for qi, (name, inside, perr, pp) in zip(Q, rows, strict=True):
+        conv = perr <= tol and pp <= tol
+        msg = note or ("" if conv else
+                       f"did not converge: residual {perr:.3g} m, pitch {pp:.3g} rad")  # fmt: skip
+        sols.append(new(IkSolution, (qi, name, inside, perr, pp, conv, 0, dt, msg)))
     if ref is not None:
-        sols.sort(key=lambda s: float(np.linalg.norm(wrap_angle(s.q - ref))))
+        r1, r2, r3, r4 = ref.tolist()
+
+        def distance(s: IkSolution) -> float:
+            k1, k2, k3, k4 = s.q.tolist()
+            w1, w2 = wrap_angle(k1 - r1), wrap_angle(k2 - r2)
+            w3, w4 = wrap_angle(k3 - r3), wrap_angle(k4 - r4)
+            return math.sqrt(w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4)
+
+        sols.sort(key=distance)
     return tuple(sols)
 
 
