@@ -3,7 +3,7 @@
 * :mod:`~conebot.trajectory.profile` — a 1-D piecewise-constant-jerk profile, evaluated
   analytically (position, velocity, acceleration, jerk) at any time, scalar or array;
 * :mod:`~conebot.trajectory.laws` — minimum-time rest-to-rest laws: bang-bang (acceleration
-  bound), trapezoid (velocity and acceleration), jerk-limited (ruckig);
+  bound), trapezoid (velocity and acceleration), jerk-limited (seven phases, closed form);
 * :mod:`~conebot.trajectory.move` — a straight joint-space move: all joints follow one
   shared law, so every linear relation between joints (the level cone) holds exactly.
 """

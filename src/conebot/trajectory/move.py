@@ -96,7 +96,7 @@ def plan_move(q_from: ArrayLike, q_to: ArrayLike, limits: JointLimits, law: Law)
         q_to: End configuration (4,) [rad].
         limits: Joint limits (velocity, acceleration, jerk used per the law).
         law: ``"bang-bang"`` (acceleration only), ``"trapezoid"`` (+ velocity) or
-            ``"jerk"`` (+ jerk, via ruckig).
+            ``"jerk"`` (+ jerk, closed form).
 
     Example:
         >>> from conebot import seed_arm
