@@ -9,6 +9,7 @@ show, honestly, that it fails; :mod:`conebot.paper` reproduces its printed run o
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -21,9 +22,10 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray, check_array
 from conebot.errors import InputError
 from conebot.ik.solution import IkSolution, verified
+from conebot.model._jit import kernel
 from conebot.model.arm import Arm
 from conebot.model.kinematics import jacobian, tcp_position
-from conebot.model.planar import cos_sin, cos_sin_scalar, pitch, tail_sums, wrap_angle
+from conebot.model.planar import wrap_angle
 
 LM_TOL_M = 1e-10
 """Default LM tolerance on the position error itself [m] (and on the pitch error [rad])."""
@@ -64,64 +66,136 @@ class IkNumericBatch:
     pitch_error_rad: FloatArray
 
 
-def _solve_spd(a: list[list[FloatArray]], b: list[FloatArray]) -> list[FloatArray]:
-    """Solve a x = b for a batch of small SPD systems given as nested lists of (n,) columns.
+@kernel
+def _lm(
+    P: FloatArray,
+    Q0: FloatArray,
+    geo: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    restarts: FloatArray,
+    tol: float,
+    max_iterations: int,
+    Q: FloatArray,
+    iters: np.ndarray,
+    errors: FloatArray,
+) -> None:  # pragma: no cover - compiled by numba (coverage cannot see inside)
+    """LM with restarts, target by target: fills Q (n, 4), iters (n,) (all searches) and
+    errors (n, 2): the position [m] and |pitch| [rad] errors of FK at the final iterate.
 
-    An unrolled Cholesky factorisation: several times faster than ``np.linalg.solve`` on
-    stacks of tiny matrices. LM's JᵀJ + λI with λ > 0 is SPD.
+    Each target runs the same scalar iteration: the residual (position, pitch), Sugihara's
+    damping, the structured normal equations — J's first column (−s1·ρ, c1·ρ, 0, 0) is
+    orthogonal to the others (−c1·Δh_k, −s1·Δh_k, Δρ_k, 1), so JᵀJ + λI is (ρ² + λ) ⊕ a 3×3
+    SPD block, solved by an unrolled Cholesky — then the iterate wrapped and clipped to the
+    limits. A search stalled after ``max_iterations`` restarts from ``restarts[k]`` (the k-th
+    restart of every target is the same configuration, so a target's result does not depend
+    on the batch around it); there are ``len(restarts) + 1`` searches. geo = (d1, a2, a3, a4, γ).
     """
-    m = len(b)
-    L: list[list[FloatArray]] = [[] for _ in range(m)]
-    for i in range(m):
-        for j in range(i + 1):
-            acc = a[i][j]
-            for k in range(j):
-                acc = acc - L[i][k] * L[j][k]
-            L[i].append(np.sqrt(acc) if i == j else acc / L[j][j])
-    y: list[FloatArray] = []
-    for i in range(m):
-        acc = b[i]
-        for k in range(i):
-            acc = acc - L[i][k] * y[k]
-        y.append(acc / L[i][i])
-    x: list[FloatArray] = list(y)
-    for i in range(m - 1, -1, -1):
-        acc = y[i]
-        for k in range(i + 1, m):
-            acc = acc - L[k][i] * x[k]
-        x[i] = acc / L[i][i]
-    return x
+    d1, a2, a3, a4, gamma = geo[0], geo[1], geo[2], geo[3], geo[4]
+    pi, two_pi = math.pi, 2.0 * math.pi
+    q = np.empty(4)
+    for n in range(P.shape[0]):
+        px, py, pz = P[n, 0], P[n, 1], P[n, 2]
+        for j in range(4):
+            w = Q0[n, j]
+            if not -pi < w <= pi:  # planar.wrap_angle
+                w = w - two_pi * np.rint(w / two_pi)
+                w = w + two_pi if w <= -pi else w
+            q[j] = min(max(w, lo[j]), hi[j])
+        it = in_search = 0
+        searches = 1
+        while True:
+            q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
+            p3 = q2 + q3 - gamma  # planar.cos_sin_scalar and tail_sums
+            p4 = p3 + q4
+            c1, s1 = math.cos(q1), math.sin(q1)
+            c2, s2 = -math.sin(q2), math.cos(q2)
+            c3, s3, c4, s4 = math.cos(p3), math.sin(p3), math.cos(p4), math.sin(p4)
+            r4, h4 = a4 * c4, a4 * s4
+            r34, h34 = a3 * c3 + r4, a3 * s3 + h4
+            rho, hs = a2 * c2 + r34, a2 * s2 + h34
+            ex, ey, ez = px - c1 * rho, py - s1 * rho, pz - d1 - hs
+            ep = q2 + q3 + q4 - gamma  # planar.pitch, wrapped
+            if not -pi < ep <= pi:
+                ep = ep - two_pi * np.rint(ep / two_pi)
+                ep = ep + two_pi if ep <= -pi else ep
+            ep = -ep
+            if math.sqrt(ex * ex + ey * ey + ez * ez) <= tol and abs(ep) <= tol:
+                break
+            if in_search >= max_iterations:
+                if searches > restarts.shape[0]:
+                    break
+                for j in range(4):
+                    q[j] = restarts[searches - 1, j]
+                in_search = 0
+                searches += 1
+                continue
+            lam = LM_ERROR_WEIGHT * 0.5 * (ex * ex + ey * ey + ez * ez + ep * ep) + LM_DAMPING_BIAS
+            w = -c1 * ex - s1 * ey
+            g1, g2, g3 = hs * w + rho * ez + ep, h34 * w + r34 * ez + ep, h4 * w + r4 * ez + ep
+            A = hs * hs + rho * rho + 1.0 + lam
+            B = hs * h34 + rho * r34 + 1.0
+            C = hs * h4 + rho * r4 + 1.0
+            D = h34 * h34 + r34 * r34 + 1.0 + lam
+            E = h34 * h4 + r34 * r4 + 1.0
+            F = h4 * h4 + r4 * r4 + 1.0 + lam
+            l11 = math.sqrt(A)
+            l21, l31 = B / l11, C / l11
+            l22 = math.sqrt(D - l21 * l21)
+            l32 = (E - l31 * l21) / l22
+            l33 = math.sqrt(F - l31 * l31 - l32 * l32)
+            y1 = g1 / l11
+            y2 = (g2 - l21 * y1) / l22
+            y3 = (g3 - l31 * y1 - l32 * y2) / l33
+            x3 = y3 / l33
+            x2 = (y2 - l32 * x3) / l22
+            x1 = (y1 - l21 * x2 - l31 * x3) / l11
+            d0 = rho * (c1 * ey - s1 * ex) / (rho * rho + lam)
+            q[0], q[1], q[2], q[3] = q1 + d0, q2 + x1, q3 + x2, q4 + x3
+            for j in range(4):
+                w = q[j]
+                if not -pi < w <= pi:
+                    w = w - two_pi * np.rint(w / two_pi)
+                    w = w + two_pi if w <= -pi else w
+                q[j] = min(max(w, lo[j]), hi[j])
+            it += 1
+            in_search += 1
+        for j in range(4):
+            Q[n, j] = q[j]
+        iters[n] = it
+        # FK of the final q as solution.verified computes it (the same bits as a single solve)
+        fx, fy, fz = c1 * rho - px, s1 * rho - py, d1 + hs - pz
+        errors[n, 0], errors[n, 1] = math.sqrt(fx * fx + fy * fy + fz * fz), abs(ep)
 
 
-def _lm_step(arm: Arm, q: FloatArray, p: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Residual e (n, 4) and the damped step dq (n, 4) = (JᵀJ + λI)⁻¹ Jᵀ e, structured.
-
-    For this arm the normal equations decouple: J's first column (−s1·ρ, c1·ρ, 0, 0) is
-    orthogonal to the others, (−c1·Δh_k, −s1·Δh_k, Δρ_k, 1), so JᵀJ is ρ² ⊕ a 3×3 block with
-    entries Δh_k·Δh_m + Δρ_k·Δρ_m + 1. Tested against the generic dense step.
-    """
-    c1, s1, c2, s2, c3, s3, c4, s4 = cos_sin(arm, q)
-    rho, r34, r4, hsum, h34, h4 = tail_sums(arm, c2, s2, c3, s3, c4, s4)
-    ex = p[:, 0] - c1 * rho
-    ey = p[:, 1] - s1 * rho
-    ez = p[:, 2] - (arm.d1 + hsum)
-    ep = -wrap_angle(pitch(arm, q[:, 1], q[:, 2], q[:, 3]))
-    lam = LM_ERROR_WEIGHT * 0.5 * (ex * ex + ey * ey + ez * ez + ep * ep) + LM_DAMPING_BIAS
-    w = -c1 * ex - s1 * ey
-    dr, dh = (rho, r34, r4), (hsum, h34, h4)
-    g = [dh[k] * w + dr[k] * ez + ep for k in range(3)]
-    a = [[dh[k] * dh[m] + dr[k] * dr[m] + 1.0 + (lam if k == m else 0.0) for m in range(3)]
-         for k in range(3)]  # fmt: skip
-    d123 = _solve_spd(a, g)
-    d0 = rho * (c1 * ey - s1 * ex) / (rho * rho + lam)
-    return np.stack([ex, ey, ez, ep], axis=-1), np.stack([d0, *d123], axis=-1)
+@functools.lru_cache(maxsize=32)
+def _restarts(seed: int, lo: tuple[float, ...], hi: tuple[float, ...], count: int) -> FloatArray:
+    """The restart configurations (count, 4), uniform within the limits, from the seed."""
+    out = np.random.default_rng(seed).uniform(lo, hi, (count, 4))
+    out.flags.writeable = False
+    return out
 
 
-def _project(arm: Arm, q: FloatArray) -> FloatArray:
-    """Wrap revolute angles to (−π, π] (same pose) and clip into the position limits."""
-    return np.clip(
-        wrap_angle(q), np.asarray(arm.limits.position_min), np.asarray(arm.limits.position_max)
-    )
+def _solve(arm: Arm, P: FloatArray, Q0: FloatArray, tol: float, max_iterations: int,
+           max_searches: int, seed: int) -> tuple[FloatArray, np.ndarray, FloatArray]:  # fmt: skip
+    """The LM kernel for targets P (n, 3) from Q0 (n, 4): q (n, 4), iterations, errors (n, 2)."""
+    lim = arm.limits
+    lo, hi = tuple(lim.position_min), tuple(lim.position_max)
+    restarts = _restarts(seed, lo, hi, max(max_searches - 1, 0))
+    Q = np.empty((P.shape[0], 4))
+    iters = np.empty(P.shape[0], dtype=np.int64)
+    errors = np.empty((P.shape[0], 2))
+    _lm(np.ascontiguousarray(P), np.ascontiguousarray(Q0), _geometry(arm), np.asarray(lo),
+        np.asarray(hi), restarts, float(tol), int(max_iterations), Q, iters, errors)  # fmt: skip
+    return Q, iters, errors
+
+
+@functools.lru_cache(maxsize=32)
+def _geometry(arm: Arm) -> FloatArray:
+    """The kernel's (d1, a2, a3, a4, γ), built once per arm."""
+    geo = np.array([arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma])
+    geo.flags.writeable = False
+    return geo
 
 
 def ik_numeric(
@@ -183,126 +257,10 @@ def ik_numeric(
         return verified(arm, q_paper.tolist(), target, "paper", PAPER_THRESHOLD_M, it_paper, dt)
     if not (math.isfinite(tol) and tol > 0):
         raise InputError.invalid("tol", tol, "finite and > 0 [m]")
-    q_lm, it_lm = _lm_single(arm, target, qa.tolist(), tol, max_iterations, max_searches, seed)
+    q_lm, it_lm, _ = _solve(arm, pa[None], qa[None], tol, max_iterations, max_searches, seed)
     dt = time.perf_counter() - t0
-    return verified(arm, [wrap_angle(v) for v in q_lm], target, "lm", tol, it_lm, dt)
-
-
-def _lm(
-    arm: Arm,
-    P: FloatArray,
-    Q0: FloatArray,
-    tol: float,
-    max_iterations: int,
-    max_searches: int = 1,
-    seed: int = 0,
-) -> tuple[FloatArray, np.ndarray]:
-    """Batched LM with restarts; returns final q (N, 4) and total iteration counts (N,).
-
-    A search that has not converged after ``max_iterations`` (typically stuck at a stretched
-    elbow, where the gradient vanishes) restarts from a configuration drawn uniformly within
-    the joint limits by ``numpy.random.default_rng(seed)``, up to ``max_searches`` searches.
-    """
-    rng = np.random.default_rng(seed)
-    lo = np.asarray(arm.limits.position_min)
-    hi = np.asarray(arm.limits.position_max)
-    q = _project(arm, Q0.copy())
-    n = q.shape[0]
-    iters = np.zeros(n, dtype=np.int64)
-    in_search = np.zeros(n, dtype=np.int64)
-    searches = np.ones(n, dtype=np.int64)
-    active = np.ones(n, dtype=bool)
-    while True:
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        qa = q[idx]
-        e, dq = _lm_step(arm, qa, P[idx])
-        done = (np.sqrt(np.sum(e[:, :3] ** 2, axis=1)) <= tol) & (np.abs(e[:, 3]) <= tol)
-        stalled = ~done & (in_search[idx] >= max_iterations)
-        give_up = stalled & (searches[idx] >= max_searches)
-        active[idx[done | give_up]] = False
-        restart = idx[stalled & ~give_up]
-        if restart.size:
-            q[restart] = rng.uniform(lo, hi, (restart.size, 4))
-            in_search[restart] = 0
-            searches[restart] += 1
-        step = ~(done | stalled)
-        idx = idx[step]
-        q[idx] = _project(arm, qa[step] + dq[step])
-        iters[idx] += 1
-        in_search[idx] += 1
-    return q, iters
-
-
-def _lm_single(
-    arm: Arm,
-    p: tuple[float, float, float],
-    q0: list[float],
-    tol: float,
-    max_iterations: int,
-    max_searches: int,
-    seed: int,
-) -> tuple[list[float], int]:
-    """:func:`_lm` for one target in plain floats: the same iterates, ~50× less overhead.
-
-    Same structured normal equations as :func:`_lm_step` (tested equal to the batch).
-    """
-    d1 = arm.d1
-    lo, hi = arm.limits.position_min, arm.limits.position_max
-    px, py, pz = p
-    q = [min(max(wrap_angle(v), lo[j]), hi[j]) for j, v in enumerate(q0)]
-    rng: np.random.Generator | None = None
-    iters = in_search = 0
-    searches = 1
-    sqrt = math.sqrt
-    while True:
-        q1, q2, q3, q4 = q
-        c1, s1, c2, s2, c3, s3, c4, s4 = cos_sin_scalar(arm, q1, q2, q3, q4)
-        rho, r34, r4, hs, h34, h4 = tail_sums(arm, c2, s2, c3, s3, c4, s4)
-        ex, ey, ez = px - c1 * rho, py - s1 * rho, pz - d1 - hs
-        ep = -wrap_angle(pitch(arm, q2, q3, q4))
-        if sqrt(ex * ex + ey * ey + ez * ez) <= tol and abs(ep) <= tol:
-            return q, iters
-        if in_search >= max_iterations:
-            if searches >= max_searches:
-                return q, iters
-            if rng is None:
-                rng = np.random.default_rng(seed)
-            q = rng.uniform(lo, hi).tolist()
-            in_search = 0
-            searches += 1
-            continue
-        lam = LM_ERROR_WEIGHT * 0.5 * (ex * ex + ey * ey + ez * ez + ep * ep) + LM_DAMPING_BIAS
-        w = -c1 * ex - s1 * ey
-        # 3×3 SPD block [[A, B, C], [B, D, E], [C, E, F]] by Cholesky
-        g1, g2, g3 = hs * w + rho * ez + ep, h34 * w + r34 * ez + ep, h4 * w + r4 * ez + ep
-        A = hs * hs + rho * rho + 1.0 + lam
-        B = hs * h34 + rho * r34 + 1.0
-        C = hs * h4 + rho * r4 + 1.0
-        D = h34 * h34 + r34 * r34 + 1.0 + lam
-        E = h34 * h4 + r34 * r4 + 1.0
-        F = h4 * h4 + r4 * r4 + 1.0 + lam
-        l11 = sqrt(A)
-        l21, l31 = B / l11, C / l11
-        l22 = sqrt(D - l21 * l21)
-        l32 = (E - l31 * l21) / l22
-        l33 = sqrt(F - l31 * l31 - l32 * l32)
-        y1 = g1 / l11
-        y2 = (g2 - l21 * y1) / l22
-        y3 = (g3 - l31 * y1 - l32 * y2) / l33
-        x3 = y3 / l33
-        x2 = (y2 - l32 * x3) / l22
-        x1 = (y1 - l21 * x2 - l31 * x3) / l11
-        d0 = rho * (c1 * ey - s1 * ex) / (rho * rho + lam)
-        q = [
-            min(max(wrap_angle(q1 + d0), lo[0]), hi[0]),
-            min(max(wrap_angle(q2 + x1), lo[1]), hi[1]),
-            min(max(wrap_angle(q3 + x2), lo[2]), hi[2]),
-            min(max(wrap_angle(q4 + x3), lo[3]), hi[3]),
-        ]
-        iters += 1
-        in_search += 1
+    return verified(arm, [wrap_angle(v) for v in q_lm[0].tolist()], target, "lm",
+                    tol, int(it_lm[0]), dt)  # fmt: skip
 
 
 def ik_numeric_batch(
@@ -345,10 +303,9 @@ def ik_numeric_batch(
     except ValueError:
         raise InputError(f"Q0 of shape {Qa.shape} does not broadcast to {(*lead, 4)}") from None
     flat = Pa.reshape(-1, 3)
-    q, it = _lm(arm, flat, Qb, tol, max_iterations, max_searches, seed)
+    q, it, err = _solve(arm, flat, Qb, tol, max_iterations, max_searches, seed)
     q = wrap_angle(q)
-    perr = np.linalg.norm(tcp_position(arm, q) - flat, axis=1)
-    perr_pitch = np.abs(wrap_angle(pitch(arm, q[:, 1], q[:, 2], q[:, 3])))
+    perr, perr_pitch = err[:, 0], err[:, 1]
     conv = (perr <= tol) & (perr_pitch <= tol)
     return IkNumericBatch(q.reshape(*lead, 4), conv.reshape(lead), it.reshape(lead),
                           perr.reshape(lead), perr_pitch.reshape(lead))  # fmt: skip
