@@ -9,7 +9,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from conebot.config import default_cell
-from conebot.model.distance import capsule_box, capsule_capsule, capsule_sphere, sphere_box
+from conebot.model.distance import (
+    capsule_box,
+    capsule_capsule,
+    capsule_sphere,
+    closest_on_segment,
+    sphere_box,
+)
 from conebot.model.shapes import Box, link_capsules
 from tests.oracles import coal_at, coal_capsule, coal_distance
 
@@ -75,3 +81,25 @@ def test_distance_only_kernel_equals_the_full_one(rng: np.random.Generator) -> N
     np.testing.assert_allclose(
         capsule_sphere_distance(a, b, r, c, rs), capsule_sphere(a, b, r, c, rs).distance, atol=1e-14
     )
+
+
+@pytest.mark.parametrize(
+    ("a_shape", "c_shape", "r_shape"),
+    [((50, 4, 3), (50, 1, 3), (4,)), ((50, 3), (50, 3), ()), ((4, 3), (50, 1, 3), (4,)),
+     ((1, 7, 3), (50, 1, 3), (50, 7)), ((50, 2, 3, 3), (3, 3), ())],
+)  # fmt: skip
+def test_chunked_capsule_sphere_distance_is_the_one_piece_result(
+    monkeypatch: pytest.MonkeyPatch, a_shape: tuple[int, ...], c_shape: tuple[int, ...],
+    r_shape: tuple[int, ...],
+) -> None:  # fmt: skip
+    import conebot.model.distance as dist
+
+    rng = np.random.default_rng(5)
+    a, b = rng.uniform(-1, 1, a_shape), rng.uniform(-1, 1, a_shape)
+    c, r = rng.uniform(-1, 1, c_shape), rng.uniform(0, 0.3, r_shape)
+    b[..., 0, :] = a[..., 0, :]  # some degenerate capsules (spheres)
+    whole = dist.capsule_sphere_distance(a, b, r, c, 0.1)
+    monkeypatch.setattr(dist, "DISTANCE_CHUNK", 7)  # many ragged chunks
+    np.testing.assert_array_equal(dist.capsule_sphere_distance(a, b, r, c, 0.1), whole)
+    ref = np.linalg.norm(c - closest_on_segment(c, a, b)[1], axis=-1) - r - 0.1
+    np.testing.assert_allclose(whole, ref, rtol=0, atol=1e-15)

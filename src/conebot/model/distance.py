@@ -17,6 +17,7 @@ coal (the maintained successor of FCL) is the ground truth in the tests.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -40,6 +41,8 @@ __all__ = [
     "sphere_sphere",
 ]
 
+DISTANCE_CHUNK = 8192
+"""Results per chunk of :func:`capsule_sphere_distance` (its temporaries then stay in cache)."""
 GOLDEN_ITERATIONS = 80
 """Golden-section steps for capsule–box: the bracket shrinks by 0.618⁸⁰ ≈ 2e-17."""
 _EPS = 1e-300
@@ -73,13 +76,18 @@ def segment_parameter(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray
     """The point–segment kernel: t ∈ [0, 1] of the point of segment ab closest to p, (...,).
 
     Written per component (no einsum, no temporaries): every capsule–sphere distance in
-    conebot goes through it.
+    conebot goes through it (:func:`_segment_terms`).
     """
+    return _segment_terms(p, a, b)[0]
+
+
+def _segment_terms(p: FloatArray, a: FloatArray, b: FloatArray) -> tuple[FloatArray, ...]:
+    """(t, wx, wy, wz, ux, uy, uz): the segment parameter, w = p − a and u = b − a."""
     ux, uy, uz = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1], b[..., 2] - a[..., 2]
     wx, wy, wz = p[..., 0] - a[..., 0], p[..., 1] - a[..., 1], p[..., 2] - a[..., 2]
     uu = ux * ux + uy * uy + uz * uz
     t: FloatArray = np.clip((wx * ux + wy * uy + wz * uz) / np.where(uu > 0, uu, 1.0), 0.0, 1.0)
-    return t
+    return t, wx, wy, wz, ux, uy, uz
 
 
 def closest_on_segment(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -298,14 +306,49 @@ def capsule_sphere_distance(
 
     The hot path of the continuous check and the SSM monitor: the same kernel as
     :func:`capsule_sphere` (:func:`segment_parameter`), without the closest points — about
-    5× faster on long batches. A sphere is a capsule with a = b.
+    5× faster on long batches. A sphere is a capsule with a = b. Long batches run in chunks
+    of about :data:`DISTANCE_CHUNK` results along the first axis, so that the dozen
+    temporaries stay in cache (results are the same bits as in one piece).
+
+    Args:
+        a: Capsule axis start points (..., 3) [m].
+        b: Capsule axis end points (..., 3) [m].
+        r_capsule: Capsule radii (...) [m].
+        c: Sphere centres (..., 3) [m].
+        r_sphere: Sphere radii (...) [m].
+
+    Returns:
+        The signed distances, the broadcast shape of the inputs' leading axes [m].
     """
     aa, ba, ca = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
-    t = segment_parameter(ca, aa, ba)
-    ex = ca[..., 0] - aa[..., 0] - t * (ba[..., 0] - aa[..., 0])
-    ey = ca[..., 1] - aa[..., 1] - t * (ba[..., 1] - aa[..., 1])
-    ez = ca[..., 2] - aa[..., 2] - t * (ba[..., 2] - aa[..., 2])
     rc = np.asarray(r_capsule, dtype=np.float64)
     rs = np.asarray(r_sphere, dtype=np.float64)
+    lead = np.broadcast_shapes(aa.shape[:-1], ba.shape[:-1], ca.shape[:-1], rc.shape, rs.shape)
+    inner = math.prod(lead[1:])
+    if not lead or lead[0] * inner <= DISTANCE_CHUNK:
+        return _capsule_sphere(aa, ba, rc, ca, rs)
+    out = np.empty(lead)
+    step = max(1, DISTANCE_CHUNK // max(inner, 1))
+    nd = len(lead)
+
+    def part(x: FloatArray, point: int, sl: slice) -> FloatArray:
+        # an input spanning the first axis is sliced; one broadcast along it is kept whole
+        spans = x.ndim - point == nd and x.shape[0] == lead[0] and lead[0] != 1
+        return x[sl] if spans else x
+
+    for start in range(0, lead[0], step):
+        sl = slice(start, start + step)
+        out[sl] = _capsule_sphere(part(aa, 1, sl), part(ba, 1, sl), part(rc, 0, sl),
+                                  part(ca, 1, sl), part(rs, 0, sl))  # fmt: skip
+    return out
+
+
+def _capsule_sphere(a: FloatArray, b: FloatArray, rc: FloatArray, c: FloatArray,
+                    rs: FloatArray) -> FloatArray:  # fmt: skip
+    """:func:`capsule_sphere_distance` on one chunk."""
+    t, wx, wy, wz, ux, uy, uz = _segment_terms(c, a, b)
+    ex = wx - t * ux
+    ey = wy - t * uy
+    ez = wz - t * uz
     out: FloatArray = np.sqrt(ex * ex + ey * ey + ez * ez) - rc - rs
     return out
