@@ -150,3 +150,75 @@ def test_batch_takes_any_leading_shape_and_equals_the_loop(
     flat = ik_batch(odd_arm, P.reshape(-1, 3))
     np.testing.assert_array_equal(b.q.reshape(-1, 4, 4), flat.q)
     np.testing.assert_array_equal(b.valid.reshape(-1, 4), flat.valid)
+
+
+def _frozen_batch(arm: Arm, P: np.ndarray) -> tuple[np.ndarray, ...]:
+    """ik_batch's numpy closed form before its compiled stages (kept here as the reference)."""
+    n = P.shape[0]
+    Q, valid, within = np.empty((n, 4, 4)), np.empty((n, 4), bool), np.empty((n, 4), bool)
+    x, y, z = P[:, 0], P[:, 1], P[:, 2]
+    R = np.sqrt(x * x + y * y)
+    q1 = np.where(R > 1e-12, np.arctan2(y, x), 0.0)
+    v = z - arm.d1
+    a2, a3, g = arm.a2, arm.a3, arm.gamma
+    lo, hi = abs(a2 - a3), a2 + a3
+    qmin, qmax = arm.limits.position_min, arm.limits.position_max
+    for k, (base, rho) in enumerate(((q1, R), (q1 + np.pi, -R))):
+        u = rho - arm.a4
+        D = np.sqrt(u * u + v * v)
+        ok = (D - hi <= 1e-12) & (lo - D <= 1e-12)
+        so2 = np.maximum((hi - D) * (hi + D), 0.0)
+        si2 = np.maximum((D - lo) * (D + lo), 0.0)
+        so, si = np.sqrt(so2), np.sqrt(si2)
+        s2 = so2 + si2
+        emag = 2.0 * np.arctan2(so, si)
+        beta = np.arctan2(a3 * (2.0 * so * si / s2), a2 + a3 * ((si2 - so2) / s2))
+        at = np.arctan2(v, u) - math.pi / 2
+        for j, up in enumerate((True, False)):
+            sign = np.where((u >= 0) == up, -1.0, 1.0)
+            q2 = at - sign * beta
+            q3 = sign * emag + (math.pi / 2 + g)
+            b = np.stack([wrap_angle(base), wrap_angle(q2), wrap_angle(q3),
+                          wrap_angle(g - q2 - q3)], axis=-1)  # fmt: skip
+            Q[:, 2 * k + j] = b
+            valid[:, 2 * k + j] = ok
+            within[:, 2 * k + j] = ok & np.all((b >= qmin) & (b <= qmax), axis=-1)
+    Q[~valid] = np.nan
+    qv = np.nan_to_num(Q)
+    perr = np.linalg.norm(tcp_position(arm, qv) - P[:, None, :], axis=-1)
+    pitch = np.abs(wrap_angle(qv[..., 1] + qv[..., 2] + qv[..., 3] - g))
+    perr[~valid] = pitch[~valid] = np.nan
+    return Q, valid, within, perr, pitch
+
+
+@pytest.mark.parametrize("fixture", ["arm", "odd_arm"])
+def test_batch_is_the_former_numpy_closed_form_bit_for_bit(
+    fixture: str, request: pytest.FixtureRequest, rng: np.random.Generator
+) -> None:
+    arm = request.getfixturevalue(fixture)
+    axis = [[0.0, 0.0, 1.3], [0.0, 0.0, 0.2]]  # on the base axis
+    P = np.concatenate([tcp_position(arm, random_level(arm, rng, 20_000)),
+                        rng.uniform(-3, 3, (2000, 3)), axis])  # fmt: skip
+    b = ik_batch(arm, P)
+    for got, ref in zip((b.q, b.valid, b.within_limits, b.position_error_m, b.pitch_error_rad),
+                        _frozen_batch(arm, P), strict=True):  # fmt: skip
+        np.testing.assert_array_equal(got, ref)
+    np.testing.assert_array_equal(ik_batch(arm, P, verify=False).q, b.q)
+
+
+def test_single_solutions_carry_their_fk_verified_errors(
+    arm: Arm, rng: np.random.Generator
+) -> None:
+    """The inlined FK check of ik() gives exactly what solution.verified computes."""
+    from conebot.ik.solution import verified
+
+    for p in np.concatenate([tcp_position(arm, random_level(arm, rng, 300)),
+                             rng.uniform(-2, 2, (300, 3))]):  # fmt: skip
+        try:
+            sols = ik(arm, p)
+        except UnreachableError:
+            continue
+        for s in sols:
+            ref = verified(arm, s.q.tolist(), tuple(p.tolist()), s.branch, 1e-9)
+            assert s[2:6] == ref[2:6] and s.note == ref.note
+            assert not s.q.flags.writeable

@@ -27,9 +27,10 @@ from numpy.typing import ArrayLike
 from conebot._validate import MAX_MAGNITUDE, FloatArray, check_array
 from conebot.errors import InputError, UnreachableError
 from conebot.ik.solution import IkSolution
+from conebot.model._jit import kernel
 from conebot.model.arm import Arm
 from conebot.model.kinematics import CHUNK, tcp_position
-from conebot.model.planar import level_q4, pitch, wrap_angle
+from conebot.model.planar import pitch, wrap_angle
 
 BRANCHES: tuple[str, ...] = (
     "front-elbow-up",
@@ -228,57 +229,77 @@ class IkBatch:
     pitch_error_rad: FloatArray
 
 
-def _ik_batch_into(
-    arm: Arm, P: FloatArray, Q: FloatArray, valid: np.ndarray, within: np.ndarray
-) -> None:
-    """Closed form for a chunk: fills Q (n, 4, 4), valid (n, 4) and within (n, 4).
+@kernel
+def _ik_prepare(P: FloatArray, geo: FloatArray, Y: FloatArray, X: FloatArray,
+                aux: FloatArray) -> None:  # fmt: skip  # pragma: no cover - compiled by numba
+    """Stage 1 of a chunk: the arguments (Y, X) (7, n) of its seven arctan2 and aux (5, n).
 
-    No sin/cos (numpy's float64 sin/cos are not vectorised): with so = √((a2+a3)² − D²) and
-    si = √(D² − (a2−a3)²), the elbow is |e| = 2·atan2(so, si), and cos|e|, sin|e| follow
-    rationally from the half-angle tangent so/si. ``hypot`` is avoided for the same reason.
+    Rows: q1 = atan2(y, x); then for the front and the back side |e|/2 = atan2(so, si),
+    β = atan2(a3·sin|e|, a2 + a3·cos|e|) and the wrist direction atan2(v, u). aux = (R, u
+    front, u back, D front, D back). No sin/cos anywhere: with so = √((a2+a3)² − D²) and
+    si = √(D² − (a2−a3)²), cos|e| and sin|e| follow rationally from the half-angle tangent
+    so/si.
     """
-    x, y, z = P[:, 0], P[:, 1], P[:, 2]
-    R = np.sqrt(x * x + y * y)
-    q1 = np.where(R > BASE_AXIS_TOL_M, np.arctan2(y, x), 0.0)
-    v = z - arm.d1
-    a2, a3, g = arm.a2, arm.a3, arm.gamma
+    d1, a2, a3, a4 = geo[0], geo[1], geo[2], geo[3]
     lo, hi = abs(a2 - a3), a2 + a3
-    qmin, qmax = arm.limits.position_min, arm.limits.position_max
-    buf = np.empty((4, 4, P.shape[0]))  # branch, joint, target: contiguous rows
+    for n in range(P.shape[0]):
+        x, y, z = P[n, 0], P[n, 1], P[n, 2]
+        R = math.sqrt(x * x + y * y)
+        v = z - d1
+        Y[0, n], X[0, n] = y, x
+        aux[0, n] = R
+        for k in range(2):
+            u = (R if k == 0 else -R) - a4
+            D = math.sqrt(u * u + v * v)
+            so2 = max((hi - D) * (hi + D), 0.0)
+            si2 = max((D - lo) * (D + lo), 0.0)
+            so, si = math.sqrt(so2), math.sqrt(si2)
+            s2 = so2 + si2  # = 4·a2·a3 up to round-off, never 0 for a2, a3 > 0
+            cos_e = (si2 - so2) / s2
+            sin_e = 2.0 * so * si / s2
+            r = 1 + 3 * k
+            Y[r, n], X[r, n] = so, si
+            Y[r + 1, n], X[r + 1, n] = a3 * sin_e, a2 + a3 * cos_e
+            Y[r + 2, n], X[r + 2, n] = v, u
+            aux[1 + k, n], aux[3 + k, n] = u, D
 
-    def in_limits(values: FloatArray, j: int) -> np.ndarray:
-        return (values >= qmin[j]) & (values <= qmax[j])
 
-    for k, (base, rho) in enumerate(((q1, R), (q1 + np.pi, -R))):
-        u = rho - arm.a4
-        D2 = u * u + v * v
-        D = np.sqrt(D2)
-        ok = (D - hi <= REACH_TOL_M) & (lo - D <= REACH_TOL_M)
-        so2 = np.maximum((hi - D) * (hi + D), 0.0)
-        si2 = np.maximum((D - lo) * (D + lo), 0.0)
-        so, si = np.sqrt(so2), np.sqrt(si2)
-        s2 = so2 + si2  # = 4·a2·a3 (exactly, up to round-off), never 0 for a2, a3 > 0
-        emag = 2.0 * np.arctan2(so, si)
-        cos_e = (si2 - so2) / s2
-        sin_e = 2.0 * so * si / s2
-        beta = np.arctan2(a3 * sin_e, a2 + a3 * cos_e)  # for |e|; negate for −|e|
-        at = np.arctan2(v, u) - HALF_PI
-        base_w = wrap_angle(base)
-        ok_base = ok & in_limits(base_w, 0)
-        front = u >= 0
-        for j, up in enumerate((True, False)):
-            sign = np.where(front == up, -1.0, 1.0)  # e = sign·|e|
-            q2 = at - sign * beta
-            q3 = sign * emag + (HALF_PI + g)
-            col = 2 * k + j
-            b = buf[col]
-            b[0] = base_w
-            b[1] = wrap_angle(q2)
-            b[2] = wrap_angle(q3)
-            b[3] = wrap_angle(level_q4(arm, q2, q3))
-            valid[:, col] = ok
-            within[:, col] = ok_base & in_limits(b[1], 1) & in_limits(b[2], 2) & in_limits(b[3], 3)
-    Q[:] = buf.transpose(2, 0, 1)
+@kernel
+def _ik_finish(A: FloatArray, aux: FloatArray, geo: FloatArray, qmin: FloatArray,
+               qmax: FloatArray, Q: FloatArray, valid: np.ndarray,
+               within: np.ndarray) -> None:  # fmt: skip  # pragma: no cover - numba
+    """Stage 2 of a chunk: from the arctan2 values A (7, n), fill Q (n, 4, 4) (NaN where a
+    branch does not exist), valid (n, 4) and within (n, 4), in :data:`BRANCHES` order."""
+    a2, a3, g = geo[1], geo[2], geo[4]
+    lo, hi = abs(a2 - a3), a2 + a3
+    pi, two_pi, half_pi = math.pi, 2.0 * math.pi, 0.5 * math.pi
+    b = np.empty(4)
+    for n in range(A.shape[1]):
+        q1 = A[0, n] if aux[0, n] > BASE_AXIS_TOL_M else 0.0
+        for k in range(2):
+            r = 1 + 3 * k
+            emag, beta, at = 2.0 * A[r, n], A[r + 1, n], A[r + 2, n] - half_pi
+            u, D = aux[1 + k, n], aux[3 + k, n]
+            ok = (D - hi <= REACH_TOL_M) and (lo - D <= REACH_TOL_M)
+            front = u >= 0
+            for j in range(2):  # elbow up, down: e = sign·|e|
+                sign = -1.0 if front == (j == 0) else 1.0
+                q2 = at - sign * beta
+                q3 = sign * emag + (half_pi + g)
+                b[0], b[1], b[2], b[3] = q1 + pi if k == 1 else q1, q2, q3, g - q2 - q3
+                inside = True
+                for i in range(4):  # planar.wrap_angle (a no-op inside), then the limits
+                    w = b[i]
+                    if not -pi < w <= pi:
+                        w = w - two_pi * np.rint(w / two_pi)
+                        w = w + two_pi if w <= -pi else w
+                    b[i] = w
+                    inside = inside and qmin[i] <= w <= qmax[i]
+                col = 2 * k + j
+                for i in range(4):
+                    Q[n, col, i] = b[i] if ok else np.nan
+                valid[n, col] = ok
+                within[n, col] = ok and inside
 
 
 def ik_batch(arm: Arm, P: ArrayLike, *, verify: bool = True) -> IkBatch:
@@ -304,20 +325,26 @@ def ik_batch(arm: Arm, P: ArrayLike, *, verify: bool = True) -> IkBatch:
     Q = np.empty((n, 4, 4))
     valid = np.empty((n, 4), dtype=bool)
     within = np.empty((n, 4), dtype=bool)
+    perr = np.full((n, 4), np.nan)
+    perr_pitch = np.full((n, 4), np.nan)
+    geo = np.array([arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma])
+    qmin, qmax = np.array(arm.limits.position_min), np.array(arm.limits.position_max)
+    m = min(n, CHUNK)
+    Y, X, A, aux = np.empty((7, m)), np.empty((7, m)), np.empty((7, m)), np.empty((5, m))
     for start in range(0, n, CHUNK):
         stop = min(start + CHUNK, n)
-        _ik_batch_into(arm, flat[start:stop], Q[start:stop], valid[start:stop],
-                       within[start:stop])  # fmt: skip
-    if not valid.all():
-        Q[~valid] = np.nan
-    if verify:
-        qv = np.nan_to_num(Q)
-        perr = np.linalg.norm(tcp_position(arm, qv) - flat[:, None, :], axis=-1)
-        perr_pitch = np.abs(wrap_angle(pitch(arm, qv[..., 1], qv[..., 2], qv[..., 3])))
-        perr[~valid] = np.nan
-        perr_pitch[~valid] = np.nan
-    else:
-        perr = np.full((n, 4), np.nan)
-        perr_pitch = np.full((n, 4), np.nan)
+        k = stop - start
+        Pc = np.ascontiguousarray(flat[start:stop])
+        _ik_prepare(Pc, geo, Y[:, :k], X[:, :k], aux[:, :k])
+        np.arctan2(Y[:, :k], X[:, :k], out=A[:, :k])  # numpy's arctan2 is SIMD, numba's is not
+        _ik_finish(A[:, :k], aux[:, :k], geo, qmin, qmax, Q[start:stop], valid[start:stop],
+                   within[start:stop])  # fmt: skip
+        if verify:  # chunk by chunk: a few hundred bytes of temporaries per target, not per batch
+            qv = np.nan_to_num(Q[start:stop])
+            e = np.linalg.norm(tcp_position(arm, qv) - Pc[:, None, :], axis=-1)
+            ep = np.abs(wrap_angle(pitch(arm, qv[..., 1], qv[..., 2], qv[..., 3])))
+            ok = valid[start:stop]
+            perr[start:stop][ok] = e[ok]
+            perr_pitch[start:stop][ok] = ep[ok]
     return IkBatch(Q.reshape(*lead, 4, 4), valid.reshape(*lead, 4), within.reshape(*lead, 4),
                    perr.reshape(*lead, 4), perr_pitch.reshape(*lead, 4))  # fmt: skip
