@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
-from timing import best  # type: ignore[import-not-found]
+from timing import best, interleaved  # type: ignore[import-not-found]
 
 from conebot.config import load_cell
 from conebot.model.distance import capsule_sphere_distance
@@ -62,13 +63,18 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
     def ours_batch() -> None:
         capsule_sphere_distance(S[:, :, 0], S[:, :, 1], r_link, C[:, None, :], 0.2)
 
-    t_batch = best(ours_batch, 1, 3) / N
+    def coal_loop() -> None:
+        for _ in range(200):
+            coal_4()
+
+    m = interleaved({"ours": (ours_batch, N), "coal": (coal_loop, 200)}, repeat=3 if quick else 7)
     rows.append(
         {
             "name": f"capsule–sphere batched, {N:.0e} steps × 4 links, per step",
-            "conebot_s": t_batch,
-            "baseline_s": best(coal_4, n_call),
+            "conebot_s": m["ours"][0],
+            "baseline_s": m["coal"][0],
             "baseline": "coal.distance × 4 per step",
+            "spread": f"±{m['ours'][1] / 2:.0%} / ±{m['coal'][1] / 2:.0%}",
         }
     )
     plan = plan_order(["vanilla", "chocolate", "mango"], cell)
@@ -83,15 +89,38 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
             "baseline": "target 50 ms",
         }
     )
-    ten, radii = rng.uniform(-2, 2, (10, 3)), np.full(10, 0.2)
     qd = plan.evaluate(np.array([5.0]))[0][0]
-    t_tick = best(lambda: separations(cell, qd, ten, radii), 200 if quick else 2000)
-    rows.append(
-        {
-            "name": "SSM monitor tick, 4 links + cone × 10 spheres",
-            "conebot_s": t_tick,
-            "baseline_s": None,
-            "baseline": "target 20 µs",
-        }
-    )
+    g = cell.geometry
+    r5 = np.array([*g.link_radius, g.cone_radius])
+
+    def numpy_separations(centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """The former separations(): frames, then a (5, K) numpy broadcast."""
+        seg, cone = link_capsules(cell.arm, qd)
+        a, b = np.vstack([seg[:, 0], cone]), np.vstack([seg[:, 1], cone])
+        D = capsule_sphere_distance(a[:, None], b[:, None], r5[:, None], centers[None],
+                                    radii[None])  # fmt: skip
+        return D.min(axis=0)
+
+    def many(f: Callable[[], object], k: int = 200) -> tuple[Callable[[], None], int]:
+        def run() -> None:
+            for _ in range(k):
+                f()
+
+        return run, k
+
+    for k in (10, 50):
+        centers, radii = rng.uniform(-2, 2, (k, 3)), np.full(k, 0.2)
+        m = interleaved({
+            "ours": many(lambda c=centers, r=radii: separations(cell, qd, c, r)),
+            "numpy": many(lambda c=centers, r=radii: numpy_separations(c, r)),
+        }, repeat=5 if quick else 15)  # fmt: skip
+        rows.append(
+            {
+                "name": f"SSM separation, 4 links + cone × {k} spheres",
+                "conebot_s": m["ours"][0],
+                "baseline_s": m["numpy"][0],
+                "baseline": "the former numpy broadcast (frames + (5, K) kernel)",
+                "spread": f"±{m['ours'][1] / 2:.0%} / ±{m['numpy'][1] / 2:.0%}",
+            }
+        )
     return rows

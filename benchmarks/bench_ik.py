@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 from oracles import rtb_robot  # type: ignore[import-not-found]
+from timing import interleaved, loop  # type: ignore[import-not-found]
 
 import conebot
 
@@ -48,40 +48,40 @@ def bench_ik(quick: bool) -> list[dict[str, object]]:
     ets = rtb_robot(arm).ets()
     home = np.zeros(4)
 
-    def per_call(f, items) -> float:  # type: ignore[no-untyped-def]
-        best = math.inf
-        for _ in range(3):
-            t0 = time.perf_counter()
-            for it in items:
-                f(it)
-            best = min(best, (time.perf_counter() - t0) / len(items))
-        return best
-
     # rtb ik_LM on the full level pose, from home, to machine precision (tol is on ½‖e‖²)
     def rtb(Tk: np.ndarray):  # type: ignore[no-untyped-def]
         return ets.ik_LM(Tk, q0=home, ilimit=100, slimit=10, tol=1e-24, k=1e-8, method="sugihara")
 
-    t_rtb = per_call(rtb, T)
     rtb_ok = np.mean([
         np.linalg.norm(conebot.fk(arm, rtb(Tk).q)[:3, 3] - Tk[:3, 3]) < 1e-10 for Tk in T[:200]
     ])  # fmt: skip
-    t_cf = per_call(lambda p: conebot.ik(arm, p), P)
-    t_lm = per_call(lambda p: conebot.ik_numeric(arm, p, home), P)
     lm_ok = np.mean([conebot.ik_numeric(arm, p, home).converged for p in P])
+    N = 100_000 if quick else 1_000_000
+    PB = conebot.tcp_position(
+        arm, conebot.level_configuration(arm, rng.uniform(-math.pi, math.pi, (N, 3)))
+    )
+    N2 = 10_000
+    # every case in turns, so that rtb and conebot see the same load (see timing.interleaved)
+    m = interleaved({
+        "rtb": (loop(rtb, T), n),
+        "cf": (loop(lambda p: conebot.ik(arm, p), P), n),
+        "lm": (loop(lambda p: conebot.ik_numeric(arm, p, home), P), n),
+        "batch": (lambda: conebot.ik_batch(arm, PB, verify=False), N),
+        "batch_verify": (lambda: conebot.ik_batch(arm, PB), N),
+        "lm_batch": (lambda: conebot.ik_numeric_batch(arm, PB[:N2], home), N2),
+    }, repeat=3 if quick else 5)  # fmt: skip
+    t_rtb = m["rtb"][0]
+    t_lm = m["lm"][0]
+
+    def row(name: str, key: str, baseline: str) -> dict[str, object]:
+        return {"name": name, "conebot_s": m[key][0], "baseline_s": t_rtb, "baseline": baseline,
+                "spread": f"±{m[key][1] / 2:.0%} / ±{m['rtb'][1] / 2:.0%}"}  # fmt: skip
+
     rows: list[dict[str, object]] = [
-        {
-            "name": "IK closed form (all branches) per call",
-            "conebot_s": t_cf,
-            "baseline_s": t_rtb,
-            "baseline": f"rtb ets().ik_LM from home ({rtb_ok:.0%} reach 1e-10 m)",
-        },
-        {
-            "name": f"IK LM per call ({lm_ok:.0%} to 1e-10 m)",
-            "conebot_s": t_lm,
-            "baseline_s": t_rtb,
-            "baseline": "rtb ets().ik_LM from home",
-        },
-    ]
+        row("IK closed form (all branches) per call", "cf",
+            f"rtb ets().ik_LM from home ({rtb_ok:.0%} reach 1e-10 m)"),
+        row(f"IK LM per call ({lm_ok:.0%} to 1e-10 m)", "lm", "rtb ets().ik_LM from home"),
+    ]  # fmt: skip
     try:
         chain = _ikpy_chain(arm)
         assert np.allclose(chain.forward_kinematics([0, *q_true[0], 0])[:3, 3], P[0], atol=1e-9)
@@ -90,8 +90,8 @@ def bench_ik(quick: bool) -> list[dict[str, object]]:
             x4 = T[k, :3, 0]
             return chain.inverse_kinematics(P[k], target_orientation=x4, orientation_mode="X")
 
-        m = 20 if quick else 50
-        t_ikpy = per_call(ikpy_solve, range(m))
+        k_ikpy = 20 if quick else 50
+        t_ikpy = interleaved({"ikpy": (loop(ikpy_solve, range(k_ikpy)), k_ikpy)}, 3)["ikpy"][0]
         rows.append(
             {
                 "name": "IK LM per call (vs ikpy)",
@@ -103,31 +103,10 @@ def bench_ik(quick: bool) -> list[dict[str, object]]:
     except ImportError:
         pass
 
-    N = 100_000 if quick else 1_000_000
-    PB = conebot.tcp_position(
-        arm, conebot.level_configuration(arm, rng.uniform(-math.pi, math.pi, (N, 3)))
-    )
-    t0 = time.perf_counter()
-    conebot.ik_batch(arm, PB, verify=False)
-    t_b = (time.perf_counter() - t0) / N
-    rows.append(
-        {
-            "name": f"IK closed form batched N={N:.0e}, per target",
-            "conebot_s": t_b,
-            "baseline_s": t_rtb,
-            "baseline": "rtb ets().ik_LM per call",
-        }
-    )
-    N2 = 10_000
-    t0 = time.perf_counter()
-    conebot.ik_numeric_batch(arm, PB[:N2], home)
-    t_lb = (time.perf_counter() - t0) / N2
-    rows.append(
-        {
-            "name": "IK LM batched N=1e4, per target",
-            "conebot_s": t_lb,
-            "baseline_s": t_rtb,
-            "baseline": "rtb ets().ik_LM per call",
-        }
-    )
+    rows += [
+        row(f"IK closed form batched N={N:.0e}, per target", "batch", "rtb ets().ik_LM per call"),
+        row(f"IK closed form batched N={N:.0e}, verify=True, per target", "batch_verify",
+            "rtb ets().ik_LM per call"),
+        row("IK LM batched N=1e4, per target", "lm_batch", "rtb ets().ik_LM per call"),
+    ]  # fmt: skip
     return rows

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
-from timing import best  # type: ignore[import-not-found]
+from timing import best, interleaved  # type: ignore[import-not-found]
 
 import conebot.trajectory as tr
 from conebot.config import default_cell, load_cell
@@ -50,9 +51,19 @@ def bench_planning(quick: bool) -> list[dict[str, object]]:
          "conebot_s": best(lambda: tr.trapezoid(math.pi / 2, 0.5, a), calls),
          "baseline_s": best(lambda: ruckig_calc(0.5, a, math.inf), calls),
          "baseline": "ruckig calculate, max_jerk=inf"},
-        {"name": "jerk-limited profile per call (wraps ruckig)",
-         "conebot_s": best(lambda: tr.jerk_limited(math.pi / 2, 0.5, a, 1.0), calls),
-         "baseline_s": best(lambda: ruckig_calc(0.5, a, 1.0), calls),
-         "baseline": "ruckig calculate"},
     ]  # fmt: skip
+
+    def many(f: Callable[[], object], k: int = 1000) -> tuple[Callable[[], None], int]:
+        def run() -> None:
+            for _ in range(k):
+                f()
+
+        return run, k
+
+    m = interleaved({"ours": many(lambda: tr.jerk_limited(math.pi / 2, 0.5, a, 1.0)),
+                     "ruckig": many(lambda: ruckig_calc(0.5, a, 1.0))},
+                    repeat=5 if quick else 21)  # fmt: skip
+    rows.append({"name": "jerk-limited profile per call (closed form)", "conebot_s": m["ours"][0],
+                 "baseline_s": m["ruckig"][0], "baseline": "ruckig calculate",
+                 "spread": f"±{m['ours'][1] / 2:.0%} / ±{m['ruckig'][1] / 2:.0%}"})  # fmt: skip
     return rows

@@ -3,7 +3,9 @@
 Usage:  python benchmarks/run.py [--quick] [--json FILE]
 
 Baselines: pinocchio (C++, called from Python) and robotics-toolbox-python's ETS (C++ core,
-``robot.ets()`` cached as its docs advise). Times are the best of several repeats.
+``robot.ets()`` cached as its docs advise). Times are the best of several repeats, or (rows
+with a spread) the median of rounds that interleave conebot and its baseline; the spread is
+± half the range over the rounds, conebot / baseline.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
 
 from oracles import pin_model, rtb_robot
-from timing import best
+from timing import best, interleaved
 
 import conebot
 
@@ -70,6 +72,7 @@ def main() -> int:
         print(
             f"{r['name']:46s} {fmt(r['conebot_s'])} {fmt(r.get('baseline_s'))} "
             f"{ratio(r):>8s}  {r.get('baseline', '')}"
+            + (f"  [spread {r['spread']}]" if r.get("spread") else "")
         )
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
@@ -159,19 +162,25 @@ def bench_kinematics(quick: bool) -> list[dict[str, object]]:
         for qq in Qloop:
             pin.computeFrameJacobian(model, data, qq, fid, pin.LOCAL_WORLD_ALIGNED)
 
-    pin_fk_per = best(pin_loop_fk, 1, 3) / len(Qloop)
     pin_j_per = best(pin_loop_j, 1, 3) / len(Qloop)
     for n in (1000, 100_000 if quick else 1_000_000):
         Q = rng.uniform(-math.pi, math.pi, (n, 4))
-        reps = max(1, int(2e5 // n)) if n < 1e5 else 1
-        t_fk = best(lambda Q=Q: conebot.fk(arm, Q), reps, 3) / n
+        reps = max(1, int(2e5 // n))
+
+        def fk_n(Q: np.ndarray = Q, reps: int = reps) -> None:
+            for _ in range(reps):
+                conebot.fk(arm, Q)
+
+        m = interleaved({"fk": (fk_n, n * reps), "pin": (pin_loop_fk, len(Qloop))},
+                        repeat=3 if quick else 7)  # fmt: skip
         t_j = best(lambda Q=Q: conebot.jacobian(arm, Q), reps, 3) / n
         rows.append(
             {
                 "name": f"FK batched N={n:.0e}, per config",
-                "conebot_s": t_fk,
-                "baseline_s": pin_fk_per,
+                "conebot_s": m["fk"][0],
+                "baseline_s": m["pin"][0],
                 "baseline": "pinocchio, Python loop",
+                "spread": f"±{m['fk'][1] / 2:.0%} / ±{m['pin'][1] / 2:.0%}",
             }
         )
         rows.append(
