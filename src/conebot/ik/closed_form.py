@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 from conebot._validate import MAX_MAGNITUDE, FloatArray, check_array
 from conebot.errors import InputError, UnreachableError
 from conebot.ik.solution import IkSolution
-from conebot.model._jit import kernel
+from conebot.model._jit import c_array, kernel
 from conebot.model.arm import Arm
 from conebot.model.kinematics import CHUNK, tcp_position
 from conebot.model.planar import pitch, wrap_angle
@@ -329,16 +329,17 @@ def ik_batch(arm: Arm, P: ArrayLike, *, verify: bool = True) -> IkBatch:
     perr_pitch = np.full((n, 4), np.nan)
     geo = np.array([arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma])
     qmin, qmax = np.array(arm.limits.position_min), np.array(arm.limits.position_max)
-    m = min(n, CHUNK)
-    Y, X, A, aux = np.empty((7, m)), np.empty((7, m)), np.empty((7, m)), np.empty((5, m))
+    buffers: dict[int, tuple[FloatArray, ...]] = {}  # C-contiguous, one set per chunk length
     for start in range(0, n, CHUNK):
         stop = min(start + CHUNK, n)
         k = stop - start
-        Pc = np.ascontiguousarray(flat[start:stop])
-        _ik_prepare(Pc, geo, Y[:, :k], X[:, :k], aux[:, :k])
-        np.arctan2(Y[:, :k], X[:, :k], out=A[:, :k])  # numpy's arctan2 is SIMD, numba's is not
-        _ik_finish(A[:, :k], aux[:, :k], geo, qmin, qmax, Q[start:stop], valid[start:stop],
-                   within[start:stop])  # fmt: skip
+        if k not in buffers:
+            buffers[k] = (np.empty((7, k)), np.empty((7, k)), np.empty((7, k)), np.empty((5, k)))
+        Y, X, A, aux = buffers[k]
+        Pc = c_array(flat[start:stop])
+        _ik_prepare(Pc, geo, Y, X, aux)
+        np.arctan2(Y, X, out=A)  # numpy's arctan2 is SIMD, numba's is not
+        _ik_finish(A, aux, geo, qmin, qmax, Q[start:stop], valid[start:stop], within[start:stop])
         if verify:  # chunk by chunk: a few hundred bytes of temporaries per target, not per batch
             qv = np.nan_to_num(Q[start:stop])
             e = np.linalg.norm(tcp_position(arm, qv) - Pc[:, None, :], axis=-1)

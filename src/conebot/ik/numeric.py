@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray, check_array
 from conebot.errors import InputError
 from conebot.ik.solution import IkSolution, verified
-from conebot.model._jit import kernel
+from conebot.model._jit import c_array, kernel
 from conebot.model.arm import Arm
 from conebot.model.kinematics import jacobian, tcp_position
 from conebot.model.planar import wrap_angle
@@ -171,9 +171,8 @@ def _lm(
 @functools.lru_cache(maxsize=32)
 def _restarts(seed: int, lo: tuple[float, ...], hi: tuple[float, ...], count: int) -> FloatArray:
     """The restart configurations (count, 4), uniform within the limits, from the seed."""
-    out = np.random.default_rng(seed).uniform(lo, hi, (count, 4))
-    out.flags.writeable = False
-    return out
+    out: FloatArray = np.random.default_rng(seed).uniform(lo, hi, (count, 4))
+    return out  # private: the kernel only reads it
 
 
 def _solve(arm: Arm, P: FloatArray, Q0: FloatArray, tol: float, max_iterations: int,
@@ -185,17 +184,15 @@ def _solve(arm: Arm, P: FloatArray, Q0: FloatArray, tol: float, max_iterations: 
     Q = np.empty((P.shape[0], 4))
     iters = np.empty(P.shape[0], dtype=np.int64)
     errors = np.empty((P.shape[0], 2))
-    _lm(np.ascontiguousarray(P), np.ascontiguousarray(Q0), _geometry(arm), np.asarray(lo),
-        np.asarray(hi), restarts, float(tol), int(max_iterations), Q, iters, errors)  # fmt: skip
+    _lm(c_array(P), c_array(Q0), _geometry(arm), np.array(lo), np.array(hi), restarts,
+        float(tol), int(max_iterations), Q, iters, errors)  # fmt: skip
     return Q, iters, errors
 
 
 @functools.lru_cache(maxsize=32)
 def _geometry(arm: Arm) -> FloatArray:
     """The kernel's (d1, a2, a3, a4, γ), built once per arm."""
-    geo = np.array([arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma])
-    geo.flags.writeable = False
-    return geo
+    return np.array([arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma])  # private, read only
 
 
 def ik_numeric(

@@ -19,7 +19,23 @@ import functools
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+import numpy as np
+
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+def c_array(x: Any, dtype: type = np.float64) -> Any:
+    """x as a writeable C-contiguous array of dtype, copied only when it is not one already.
+
+    numba compiles one specialisation per argument layout: a read-only or strided input
+    (an ``IkSolution.q``, a column slice) would otherwise compile the kernel again, for
+    seconds, in the middle of a run. Every kernel input goes through this; outputs are
+    allocated C-contiguous by their callers.
+    """
+    a: Any = np.asarray(x, dtype=dtype)
+    if a.flags.c_contiguous and a.flags.writeable:
+        return a
+    return np.array(a, dtype=dtype, order="C")
 
 
 def kernel(fn: F) -> F:
@@ -35,15 +51,19 @@ def kernel(fn: F) -> F:
     Returns:
         A callable with the same signature that runs the compiled kernel.
     """
-    compiled: Callable[..., Any] | None = None
+    compiled: Any = None
 
-    @functools.wraps(fn)
-    def call(*args: Any) -> Any:
+    def dispatcher() -> Any:
         nonlocal compiled
         if compiled is None:
             import numba  # type: ignore[import-untyped]
 
             compiled = numba.njit(cache=True, nogil=True)(fn)
-        return compiled(*args)
+        return compiled
 
+    @functools.wraps(fn)
+    def call(*args: Any) -> Any:
+        return (compiled or dispatcher())(*args)
+
+    call.dispatcher = dispatcher  # type: ignore[attr-defined]  # the numba dispatcher (tests)
     return call  # type: ignore[return-value]

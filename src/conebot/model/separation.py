@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.model._jit import kernel
+from conebot.model._jit import c_array, kernel
 from conebot.model.arm import Arm
 
 
@@ -73,9 +73,7 @@ def _separations(
 @functools.lru_cache(maxsize=64)
 def _geometry(values: tuple[float, ...]) -> FloatArray:
     """The kernel's geometry vector, built once per arm and radii (it costs ~1 µs a call)."""
-    geo = np.array(values, dtype=np.float64)
-    geo.flags.writeable = False
-    return geo
+    return np.array(values, dtype=np.float64)  # private: the kernel only reads it
 
 
 def arm_sphere_separations(
@@ -110,7 +108,5 @@ def arm_sphere_separations(
     """
     geo = _geometry((arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma, *link_radius, cone_radius))
     out = np.empty(centers.shape[0])
-    _separations(np.ascontiguousarray(q, dtype=np.float64), geo,
-                 np.ascontiguousarray(centers, dtype=np.float64),
-                 np.ascontiguousarray(radii, dtype=np.float64), out)  # fmt: skip
+    _separations(c_array(q), geo, c_array(centers), c_array(radii), out)
     return out
