@@ -29,7 +29,7 @@ from conebot.errors import InputError, UnreachableError
 from conebot.ik.solution import IkSolution
 from conebot.model._jit import c_array, kernel
 from conebot.model.arm import Arm
-from conebot.model.kinematics import CHUNK, tcp_position
+from conebot.model.kinematics import tcp_position
 from conebot.model.planar import pitch, wrap_angle
 
 BRANCHES: tuple[str, ...] = (
@@ -45,6 +45,8 @@ REACH_TOL_M = 1e-12
 """A wrist this close [m] outside the annulus is treated as on its boundary (round-off)."""
 BASE_AXIS_TOL_M = 1e-12
 """A target this close [m] to the base axis has an undefined q1 (taken from q_ref or 0)."""
+IK_CHUNK = 1024
+"""Targets per chunk of :func:`ik_batch`: its stage buffers (19 floats a target) stay in cache."""
 CLOSED_FORM_TOL_M = 1e-9
 """A closed-form solution is reported converged when FK confirms it to this [m] and [rad]."""
 
@@ -218,8 +220,9 @@ class IkBatch:
             Entries of invalid branches are NaN.
         valid: Mask (..., 4): the branch exists (target reachable by it).
         within_limits: Mask (..., 4): valid and within the position limits.
-        position_error_m: (..., 4) FK-verified position errors (NaN where invalid).
-        pitch_error_rad: (..., 4) FK-verified pitch errors (NaN where invalid).
+        position_error_m: (..., 4) FK-verified position errors (NaN where invalid, and
+            everywhere, as a read-only broadcast, when ``verify=False``).
+        pitch_error_rad: (..., 4) FK-verified pitch errors (NaN likewise).
     """
 
     q: FloatArray
@@ -325,13 +328,15 @@ def ik_batch(arm: Arm, P: ArrayLike, *, verify: bool = True) -> IkBatch:
     Q = np.empty((n, 4, 4))
     valid = np.empty((n, 4), dtype=bool)
     within = np.empty((n, 4), dtype=bool)
-    perr = np.full((n, 4), np.nan)
-    perr_pitch = np.full((n, 4), np.nan)
+    if verify:
+        perr, perr_pitch = np.full((n, 4), np.nan), np.full((n, 4), np.nan)
+    else:  # nothing measured: one read-only NaN broadcast, not 64 bytes per target to write
+        perr = perr_pitch = np.broadcast_to(np.nan, (n, 4))
     geo = np.array([arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma])
     qmin, qmax = np.array(arm.limits.position_min), np.array(arm.limits.position_max)
     buffers: dict[int, tuple[FloatArray, ...]] = {}  # C-contiguous, one set per chunk length
-    for start in range(0, n, CHUNK):
-        stop = min(start + CHUNK, n)
+    for start in range(0, n, IK_CHUNK):
+        stop = min(start + IK_CHUNK, n)
         k = stop - start
         if k not in buffers:
             buffers[k] = (np.empty((7, k)), np.empty((7, k)), np.empty((7, k)), np.empty((5, k)))
