@@ -118,8 +118,11 @@ def jerk_limited(distance: float, v_max: float, a_max: float, j_max: float) -> P
             tj = A / J
             r = D / A
             ta = max(2.0 * (r - 2.0 * tj * tj) / (3.0 * tj + math.sqrt(tj * tj + 4.0 * r)), 0.0)
-    ap = J * tj if J * tj < A else A  # the peak acceleration (J·t_j = A when it is reached)
-    jj = J if J < inf else 0.0  # an infinite jerk lives in zero-length phases
+    if J < inf:
+        jj = J
+        ap = J * tj if J * tj < A else A  # the peak acceleration (J·t_j = A once reached)
+    else:
+        ap, jj = A, 0.0  # an infinite jerk lives in zero-length phases
     v1 = 0.5 * jj * tj * tj
     p1 = v1 * tj / 3.0
     v2 = v1 + ap * ta
