@@ -30,7 +30,7 @@ from conebot.ik.solution import IkSolution
 from conebot.model._jit import c_array, kernel
 from conebot.model.arm import Arm
 from conebot.model.kinematics import tcp_position
-from conebot.model.planar import pitch, wrap_angle
+from conebot.model.planar import TWO_PI, pitch, wrap_angle
 
 BRANCHES: tuple[str, ...] = (
     "front-elbow-up",
@@ -69,22 +69,10 @@ def workspace_excess(arm: Arm, p: ArrayLike) -> FloatArray:
     return out
 
 
-def _elbow(arm: Arm, D: float) -> float | None:
-    """Non-negative elbow magnitude |e| for wrist distance D, or None when out of reach."""
-    a2, a3 = arm.a2, arm.a3
-    outer = (a2 + a3 - D) * (a2 + a3 + D)
-    inner = (D - abs(a2 - a3)) * (D + abs(a2 - a3))
-    if outer < 0:
-        if D - (a2 + a3) > REACH_TOL_M:
-            return None
-        outer = 0.0
-    if inner < 0:
-        if abs(a2 - a3) - D > REACH_TOL_M:
-            return None
-        inner = 0.0
-    if outer == 0.0 and inner == 0.0:  # a2 = a3 and D = 0: wrist on joint 2, any φ2 works
-        return math.pi
-    return 2.0 * math.atan2(math.sqrt(outer), math.sqrt(inner))
+def _rewrap(x: float) -> float:
+    """:func:`~conebot.model.planar.wrap_angle` for a float known to be outside (−π, π]."""
+    w = x - TWO_PI * round(x / TWO_PI)
+    return w + TWO_PI if w <= -math.pi else w
 
 
 def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSolution, ...]:
@@ -143,15 +131,28 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
     d1, a2, a3, a4, g = arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma
     v = z - d1
     (lo1, lo2, lo3, lo4), (hi1, hi2, hi3, hi4) = arm.limits.position_min, arm.limits.position_max
-    sin, cos, atan2, sqrt, pi, wrap = math.sin, math.cos, math.atan2, math.sqrt, math.pi, wrap_angle
+    sin, cos, atan2, sqrt, pi, wrap = math.sin, math.cos, math.atan2, math.sqrt, math.pi, _rewrap
     flat: list[float] = []
     rows: list[tuple[str, bool, float, float]] = []
+    hi, lo = a2 + a3, abs(a2 - a3)
     for k in (0, 1):
         base, rho = (q1, R) if k == 0 else (q1 + pi, -R)  # front, back
         u = rho - a4
-        emag = _elbow(arm, math.hypot(u, v))
-        if emag is None:
-            continue
+        # the elbow magnitude |e| ≥ 0 for the wrist distance D (or out of reach)
+        D = math.hypot(u, v)
+        outer, inner = (hi - D) * (hi + D), (D - lo) * (D + lo)
+        if outer < 0.0:
+            if D - hi > REACH_TOL_M:
+                continue
+            outer = 0.0
+        if inner < 0.0:
+            if lo - D > REACH_TOL_M:
+                continue
+            inner = 0.0
+        if outer == 0.0 and inner == 0.0:  # a2 = a3 and D = 0: wrist on joint 2
+            emag = pi
+        else:
+            emag = 2.0 * atan2(sqrt(outer), sqrt(inner))
         at = atan2(v, u)
         b1 = base if -pi < base <= pi else wrap(base)
         c1, s1 = cos(b1), sin(b1)  # FK of the reported q1, shared by both elbows
