@@ -1,0 +1,259 @@
+"""Before/after in ONE process: an older commit against this checkout (issue 12's rows).
+
+Usage:  python benchmarks/before_after.py [--rev fef8733] [--quick] [--cpu]
+
+The older commit's ``src/conebot`` is extracted with ``git archive`` into a temporary folder
+and renamed ``conebot_base`` (its imports rewritten), so both versions run side by side, round
+by round with each row's baseline library, and see the same machine load. Prints a Markdown
+table: median per unit and ± half the range over the rounds (wall time, or CPU time with
+``--cpu`` when the machine is shared with other jobs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import io
+import math
+import re
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+Case = tuple[Callable[[], object], int]
+
+
+def base_package(rev: str) -> Path:
+    """Extract ``rev``'s package as ``conebot_base`` into a temporary folder; return it."""
+    out = Path(tempfile.mkdtemp(prefix="conebot_base_"))
+    tar = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", rev, "src/conebot"], check=True, capture_output=True
+    ).stdout
+    with tarfile.open(fileobj=io.BytesIO(tar)) as t:
+        t.extractall(out, filter="data")
+    pkg = out / "conebot_base"
+    (out / "src" / "conebot").rename(pkg)
+    for f in pkg.rglob("*.py"):
+        text = re.sub(r"\bconebot\.", "conebot_base.", f.read_text("utf-8"))
+        text = text.replace("from conebot import", "from conebot_base import")
+        f.write_text(re.sub(r"^import conebot$", "import conebot_base", text, flags=re.M))
+    return out
+
+
+class Bench:
+    """Interleaved rounds and the Markdown rows they produce."""
+
+    def __init__(self, rounds: int, clock: Callable[[], float]) -> None:
+        self.rounds, self.clock = rounds, clock
+
+    def run(
+        self, cases: dict[str, Case], rounds: int | None = None
+    ) -> dict[str, tuple[float, float]]:
+        for f, _ in cases.values():
+            f()  # untimed: page faults, caches, compilation
+        s: dict[str, list[float]] = {k: [] for k in cases}
+        for _ in range(rounds or self.rounds):
+            for k, (f, units) in cases.items():
+                t0 = self.clock()
+                f()
+                s[k].append((self.clock() - t0) / units)
+        return {
+            k: (statistics.median(v), (max(v) - min(v)) / statistics.median(v))
+            for k, v in s.items()
+        }
+
+    @staticmethod
+    def row(
+        title: str, r: dict[str, tuple[float, float]], base: tuple[str, str] | None = None
+    ) -> str:
+        (b, sb), (a, sa) = r["before"], r["after"]
+        line = f"| {title} | {fmt(b)} ±{sb / 2:.0%} | {fmt(a)} ±{sa / 2:.0%} | {b / a:.2f}× |"
+        if base:
+            c, sc = r[base[0]]
+            line += f" {base[1]} {fmt(c)} ±{sc / 2:.0%}: before {c / b:.2f}×, after {c / a:.2f}× |"
+        else:
+            line += " |"
+        print(line, flush=True)
+        return line
+
+
+def fmt(t: float) -> str:
+    if t < 1e-6:
+        return f"{t * 1e9:.1f} ns"
+    return f"{t * 1e6:.2f} µs" if t < 1e-3 else f"{t * 1e3:.2f} ms"
+
+
+def each(f: Callable[[Any], object], items: Any) -> Case:
+    """A case calling f on every item (units: the items)."""
+
+    def run() -> None:
+        for it in items:
+            f(it)
+
+    return run, len(items)
+
+
+def times(f: Callable[[], object], k: int) -> Case:
+    """A case calling f k times (units: the calls)."""
+
+    def run() -> None:
+        for _ in range(k):
+            f()
+
+    return run, k
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--rev", default="fef8733", help="the older commit (default: fef8733)")
+    ap.add_argument("--quick", action="store_true", help="fewer rounds, N = 1e5 instead of 1e6")
+    ap.add_argument("--cpu", action="store_true", help="CPU time (process_time), not wall time")
+    args = ap.parse_args()
+    sys.path[:0] = [str(base_package(args.rev)), str(ROOT / "src"), str(ROOT)]
+    import conebot_base
+    import pinocchio as pin
+    from ruckig import InputParameter, Ruckig, Trajectory
+
+    import conebot
+    from tests.oracles import pin_model, rtb_robot
+
+    new = {
+        m: importlib.import_module(f"conebot.{m}")
+        for m in ("config", "safety.ssm", "model.distance", "model.shapes", "trajectory")
+    }
+    old = {m: importlib.import_module(f"conebot_base.{m}") for m in new}
+    bench = Bench(3 if args.quick else 7, time.process_time if args.cpu else time.perf_counter)
+    rows = [
+        "| row | before | after | speed-up | baseline in the same rounds |",
+        "|---|---|---|---|---|",
+    ]
+    print("\n".join(rows))
+    arm, armb = conebot.seed_arm(), conebot_base.seed_arm()
+    rng = np.random.default_rng(1)
+    qt = conebot.level_configuration(arm, rng.uniform(-math.pi, math.pi, (300, 3)))
+    T = conebot.fk(arm, conebot.wrap_angle(qt))
+    P, home = T[:, :3, 3].copy(), np.zeros(4)
+    ets = rtb_robot(arm).ets()
+
+    def rtb(Tk: np.ndarray) -> object:
+        return ets.ik_LM(Tk, q0=home, ilimit=100, slimit=10, tol=1e-24, k=1e-8, method="sugihara")
+
+    for title, fo, fn in (
+        (
+            "IK closed form per call (4 branches)",
+            lambda p: conebot_base.ik(armb, p),
+            lambda p: conebot.ik(arm, p),
+        ),
+        (
+            "IK LM per call",
+            lambda p: conebot_base.ik_numeric(armb, p, home),
+            lambda p: conebot.ik_numeric(arm, p, home),
+        ),
+    ):
+        r = bench.run({"before": each(fo, P), "after": each(fn, P), "rtb": each(rtb, T)})
+        rows.append(bench.row(title, r, ("rtb", "rtb ik_LM")))
+    N = 100_000 if args.quick else 1_000_000
+    qb = conebot.level_configuration(arm, rng.uniform(-math.pi, math.pi, (N, 3)))
+    PB = conebot.tcp_position(arm, qb)
+    for title, fo, fn, n in (
+        (
+            f"IK closed form batched N={N:.0e}, verify=False, per target",
+            lambda: conebot_base.ik_batch(armb, PB, verify=False),
+            lambda: conebot.ik_batch(arm, PB, verify=False),
+            N,
+        ),
+        (
+            "IK closed form batched N=2e5, verify=True, per target",
+            lambda: conebot_base.ik_batch(armb, PB[:200_000]),
+            lambda: conebot.ik_batch(arm, PB[:200_000]),
+            200_000,
+        ),
+        (
+            "IK LM batched N=1e4, per target",
+            lambda: conebot_base.ik_numeric_batch(armb, PB[:10_000], home),
+            lambda: conebot.ik_numeric_batch(arm, PB[:10_000], home),
+            10_000,
+        ),
+    ):
+        rows.append(bench.row(title, bench.run({"before": (fo, n), "after": (fn, n)})))
+    Q = rng.uniform(-math.pi, math.pi, (N, 4))
+    model = pin_model(arm)
+    data = model.createData()
+    fid = model.getFrameId("tcp")
+
+    def pin_fk(q: np.ndarray) -> None:
+        pin.framesForwardKinematics(model, data, q)
+        data.oMf[fid].homogeneous  # noqa: B018
+
+    r = bench.run(
+        {
+            "before": (lambda: conebot_base.fk(armb, Q), N),
+            "after": (lambda: conebot.fk(arm, Q), N),
+            "pin": each(pin_fk, Q[:2000]),
+        }
+    )
+    rows.append(bench.row(f"FK batched N={N:.0e}, per config", r, ("pin", "pinocchio loop")))
+    inp, traj, otg = InputParameter(1), Trajectory(1), Ruckig(1)
+    inp.current_position, inp.target_position = [0.0], [math.pi / 2]
+    a20 = math.radians(20)
+
+    def ruckig_calc() -> None:
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = [0.5], [a20], [1.0]
+        otg.calculate(inp, traj)
+
+    r = bench.run(
+        {
+            "before": times(
+                lambda: old["trajectory"].jerk_limited(math.pi / 2, 0.5, a20, 1.0), 1000
+            ),
+            "after": times(
+                lambda: new["trajectory"].jerk_limited(math.pi / 2, 0.5, a20, 1.0), 1000
+            ),
+            "ruckig": times(ruckig_calc, 1000),
+        },
+        5 if args.quick else 21,
+    )
+    rows.append(bench.row("jerk-limited profile per call", r, ("ruckig", "ruckig calculate")))
+    cell, cellb = new["config"].load_cell("default"), old["config"].load_cell("default")
+    M = 10_000 if args.quick else 100_000
+    S, _ = new["model.shapes"].link_capsules(cell.arm, rng.uniform(-math.pi, math.pi, (M, 4)))
+    C, rl = rng.uniform(-2, 2, (M, 3)), np.array(cell.geometry.link_radius)
+    ends = (S[:, :, 0], S[:, :, 1], rl, C[:, None, :], 0.2)
+    r = bench.run(
+        {
+            "before": (lambda: old["model.distance"].capsule_sphere_distance(*ends), M),
+            "after": (lambda: new["model.distance"].capsule_sphere_distance(*ends), M),
+        }
+    )
+    rows.append(bench.row(f"capsule–sphere batched, {M:.0e} steps × 4 links, per step", r))
+    qd = np.array([0.3, -0.2, 0.4, 0.1])
+    for k in (10, 50):
+        cen, rad = rng.uniform(-2, 2, (k, 3)), np.full(k, 0.2)
+        r = bench.run(
+            {
+                "before": times(
+                    lambda c=cen, s=rad: old["safety.ssm"].separations(cellb, qd, c, s), 300
+                ),
+                "after": times(
+                    lambda c=cen, s=rad: new["safety.ssm"].separations(cell, qd, c, s), 300
+                ),
+            },
+            5 if args.quick else 15,
+        )
+        rows.append(bench.row(f"SSM separations(), {k} people", r))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
