@@ -24,12 +24,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from conebot._validate import FloatArray, check_array
+from conebot._validate import MAX_MAGNITUDE, FloatArray, check_array
 from conebot.errors import InputError, UnreachableError
-from conebot.ik.solution import IkSolution, verified
+from conebot.ik.solution import IkSolution
+from conebot.model._jit import c_array, kernel
 from conebot.model.arm import Arm
-from conebot.model.kinematics import CHUNK, tcp_position
-from conebot.model.planar import level_q4, pitch, wrap_angle
+from conebot.model.kinematics import tcp_position
+from conebot.model.planar import TWO_PI, pitch, wrap_angle
 
 BRANCHES: tuple[str, ...] = (
     "front-elbow-up",
@@ -44,6 +45,8 @@ REACH_TOL_M = 1e-12
 """A wrist this close [m] outside the annulus is treated as on its boundary (round-off)."""
 BASE_AXIS_TOL_M = 1e-12
 """A target this close [m] to the base axis has an undefined q1 (taken from q_ref or 0)."""
+IK_CHUNK = 1024
+"""Targets per chunk of :func:`ik_batch`: its stage buffers (19 floats a target) stay in cache."""
 CLOSED_FORM_TOL_M = 1e-9
 """A closed-form solution is reported converged when FK confirms it to this [m] and [rad]."""
 
@@ -66,22 +69,10 @@ def workspace_excess(arm: Arm, p: ArrayLike) -> FloatArray:
     return out
 
 
-def _elbow(arm: Arm, D: float) -> float | None:
-    """Non-negative elbow magnitude |e| for wrist distance D, or None when out of reach."""
-    a2, a3 = arm.a2, arm.a3
-    outer = (a2 + a3 - D) * (a2 + a3 + D)
-    inner = (D - abs(a2 - a3)) * (D + abs(a2 - a3))
-    if outer < 0:
-        if D - (a2 + a3) > REACH_TOL_M:
-            return None
-        outer = 0.0
-    if inner < 0:
-        if abs(a2 - a3) - D > REACH_TOL_M:
-            return None
-        inner = 0.0
-    if outer == 0.0 and inner == 0.0:  # a2 = a3 and D = 0: wrist on joint 2, any φ2 works
-        return math.pi
-    return 2.0 * math.atan2(math.sqrt(outer), math.sqrt(inner))
+def _rewrap(x: float) -> float:
+    """:func:`~conebot.model.planar.wrap_angle` for a float known to be outside (−π, π]."""
+    w = x - TWO_PI * round(x / TWO_PI)
+    return w + TWO_PI if w <= -math.pi else w
 
 
 def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSolution, ...]:
@@ -111,15 +102,21 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
         True
     """
     t0 = time.perf_counter()
-    pa = check_array(p, 3, "p")
-    if pa.ndim != 1:
-        raise InputError(f"p must have shape (3,), got {pa.shape}; use ik_batch for batches")
+    if type(p) is np.ndarray and p.shape == (3,) and p.dtype == np.float64:
+        pa = p  # the common call: skip the conversion, keep the range check below
+    else:
+        pa = check_array(p, 3, "p")
+        if pa.ndim != 1:
+            raise InputError(f"p must have shape (3,), got {pa.shape}; use ik_batch for batches")
+    x, y, z = pa.tolist()
+    if not (-MAX_MAGNITUDE <= x <= MAX_MAGNITUDE and -MAX_MAGNITUDE <= y <= MAX_MAGNITUDE
+            and -MAX_MAGNITUDE <= z <= MAX_MAGNITUDE):  # fmt: skip
+        check_array(pa, 3, "p")  # raises, naming the bad value
     ref = None
     if q_ref is not None:
         ref = check_array(q_ref, 4, "q_ref")
         if ref.ndim != 1:
             raise InputError(f"q_ref must have shape (4,), got {ref.shape}")
-    x, y, z = pa.tolist()
     R = math.hypot(x, y)
     note = ""
     if R <= BASE_AXIS_TOL_M:
@@ -129,34 +126,89 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
         )
     else:
         q1 = math.atan2(y, x)
-    v = z - arm.d1
-    raw: list[tuple[str, float, float, float, float]] = []
-    for side, base, rho in (("front", q1, R), ("back", q1 + math.pi, -R)):
-        u = rho - arm.a4
-        emag = _elbow(arm, math.hypot(u, v))
-        if emag is None:
-            continue
-        at = math.atan2(v, u)
-        for elbow in ("up", "down"):
+    # Plain floats throughout (a numpy call costs more than this whole arithmetic); angles
+    # already in (−π, π] skip wrap_angle's call (it would return them unchanged).
+    d1, a2, a3, a4, g = arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma
+    v = z - d1
+    (lo1, lo2, lo3, lo4), (hi1, hi2, hi3, hi4) = arm.limits.position_min, arm.limits.position_max
+    sin, cos, atan2, sqrt, pi, wrap = math.sin, math.cos, math.atan2, math.sqrt, math.pi, _rewrap
+    flat: list[float] = []
+    rows: list[tuple[str, bool, float, float]] = []
+    hi, lo = a2 + a3, abs(a2 - a3)
+    for k in (0, 1):
+        base, rho = (q1, R) if k == 0 else (q1 + pi, -R)  # front, back
+        u = rho - a4
+        # the elbow magnitude |e| ≥ 0 for the wrist distance D (or out of reach)
+        D = math.hypot(u, v)
+        outer, inner = (hi - D) * (hi + D), (D - lo) * (D + lo)
+        if outer < 0.0:
+            if D - hi > REACH_TOL_M:
+                continue
+            outer = 0.0
+        if inner < 0.0:
+            if lo - D > REACH_TOL_M:
+                continue
+            inner = 0.0
+        if outer == 0.0 and inner == 0.0:  # a2 = a3 and D = 0: wrist on joint 2
+            emag = pi
+        else:
+            emag = 2.0 * atan2(sqrt(outer), sqrt(inner))
+        at = atan2(v, u)
+        b1 = base if -pi < base <= pi else wrap(base)
+        c1, s1 = cos(b1), sin(b1)  # FK of the reported q1, shared by both elbows
+        in1 = lo1 <= b1 <= hi1
+        beta = atan2(a3 * sin(emag), a2 + a3 * cos(emag))  # for e = −|e| it is −beta
+        for j in (0, 1):  # elbow up, down
             # e < 0 puts the elbow above the shoulder-wrist line when the wrist is in front
             # of joint 2 (u ≥ 0); behind it the sign flips.
-            e = -emag if (elbow == "up") == (u >= 0) else emag
-            q2 = at - math.atan2(arm.a3 * math.sin(e), arm.a2 + arm.a3 * math.cos(e)) - HALF_PI
-            q3 = e + HALF_PI + arm.gamma
-            raw.append(
-                (f"{side}-elbow-{elbow}", wrap_angle(base), wrap_angle(q2), wrap_angle(q3),
-                 wrap_angle(level_q4(arm, q2, q3)))
-            )  # fmt: skip
-    if not raw:
+            e, sb = (-emag, -beta) if (j == 0) == (u >= 0) else (emag, beta)
+            q2 = at - sb - HALF_PI
+            q3 = e + HALF_PI + g
+            q4 = g - q2 - q3  # level_q4
+            b2 = q2 if -pi < q2 <= pi else wrap(q2)
+            b3 = q3 if -pi < q3 <= pi else wrap(q3)
+            b4 = q4 if -pi < q4 <= pi else wrap(q4)
+            # FK-verify the wrapped q: the planar kernel (cos_sin_scalar, tail_sums, pitch)
+            p3 = b2 + b3 - g
+            p4 = p3 + b4
+            r4, h4 = a4 * cos(p4), a4 * sin(p4)
+            rr = a2 * -sin(b2) + (a3 * cos(p3) + r4)
+            hh = a2 * cos(b2) + (a3 * sin(p3) + h4)
+            ex, ey, ez = c1 * rr - x, s1 * rr - y, d1 + hh - z
+            pt = b2 + b3 + b4 - g
+            flat += (b1, b2, b3, b4)
+            rows.append((
+                BRANCHES[2 * k + j],
+                in1 and lo2 <= b2 <= hi2 and lo3 <= b3 <= hi3 and lo4 <= b4 <= hi4,
+                sqrt(ex * ex + ey * ey + ez * ez),
+                abs(pt if -pi < pt <= pi else wrap(pt)),
+            ))  # fmt: skip
+    if not rows:
         raise UnreachableError(
             (x, y, z), float(workspace_excess(arm, pa)), arm.name,
             (abs(arm.a2 - arm.a3), arm.a2 + arm.a3),
         )  # fmt: skip
+    Q = np.array(flat).reshape(-1, 4)
+    Q.flags.writeable = False  # its rows are the solutions' q (read-only views)
     dt = time.perf_counter() - t0
-    sols = [verified(arm, list(r[1:]), (x, y, z), r[0], CLOSED_FORM_TOL_M, 0, dt, note)
-            for r in raw]  # fmt: skip
+    tol = CLOSED_FORM_TOL_M
+    new = tuple.__new__
+    sols = []
+    for qi, (name, inside, perr, pp) in zip(Q, rows, strict=True):
+        conv = perr <= tol and pp <= tol
+        msg = note or ("" if conv else
+                       f"did not converge: residual {perr:.3g} m, pitch {pp:.3g} rad")  # fmt: skip
+        sols.append(new(IkSolution, (qi, name, inside, perr, pp, conv, 0, dt, msg)))
     if ref is not None:
-        sols.sort(key=lambda s: float(np.linalg.norm(wrap_angle(s.q - ref))))
+        r1, r2, r3, r4 = ref.tolist()
+
+        def distance(s: IkSolution) -> float:
+            k1, k2, k3, k4 = s.q.tolist()
+            w1, w2 = wrap_angle(k1 - r1), wrap_angle(k2 - r2)
+            w3, w4 = wrap_angle(k3 - r3), wrap_angle(k4 - r4)
+            return math.sqrt(w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4)
+
+        sols.sort(key=distance)
     return tuple(sols)
 
 
@@ -169,8 +221,9 @@ class IkBatch:
             Entries of invalid branches are NaN.
         valid: Mask (..., 4): the branch exists (target reachable by it).
         within_limits: Mask (..., 4): valid and within the position limits.
-        position_error_m: (..., 4) FK-verified position errors (NaN where invalid).
-        pitch_error_rad: (..., 4) FK-verified pitch errors (NaN where invalid).
+        position_error_m: (..., 4) FK-verified position errors (NaN where invalid, and
+            everywhere, as a read-only broadcast, when ``verify=False``).
+        pitch_error_rad: (..., 4) FK-verified pitch errors (NaN likewise).
     """
 
     q: FloatArray
@@ -180,57 +233,77 @@ class IkBatch:
     pitch_error_rad: FloatArray
 
 
-def _ik_batch_into(
-    arm: Arm, P: FloatArray, Q: FloatArray, valid: np.ndarray, within: np.ndarray
-) -> None:
-    """Closed form for a chunk: fills Q (n, 4, 4), valid (n, 4) and within (n, 4).
+@kernel
+def _ik_prepare(P: FloatArray, geo: FloatArray, Y: FloatArray, X: FloatArray,
+                aux: FloatArray) -> None:  # fmt: skip  # pragma: no cover - compiled by numba
+    """Stage 1 of a chunk: the arguments (Y, X) (7, n) of its seven arctan2 and aux (5, n).
 
-    No sin/cos (numpy's float64 sin/cos are not vectorised): with so = √((a2+a3)² − D²) and
-    si = √(D² − (a2−a3)²), the elbow is |e| = 2·atan2(so, si), and cos|e|, sin|e| follow
-    rationally from the half-angle tangent so/si. ``hypot`` is avoided for the same reason.
+    Rows: q1 = atan2(y, x); then for the front and the back side |e|/2 = atan2(so, si),
+    β = atan2(a3·sin|e|, a2 + a3·cos|e|) and the wrist direction atan2(v, u). aux = (R, u
+    front, u back, D front, D back). No sin/cos anywhere: with so = √((a2+a3)² − D²) and
+    si = √(D² − (a2−a3)²), cos|e| and sin|e| follow rationally from the half-angle tangent
+    so/si.
     """
-    x, y, z = P[:, 0], P[:, 1], P[:, 2]
-    R = np.sqrt(x * x + y * y)
-    q1 = np.where(R > BASE_AXIS_TOL_M, np.arctan2(y, x), 0.0)
-    v = z - arm.d1
-    a2, a3, g = arm.a2, arm.a3, arm.gamma
+    d1, a2, a3, a4 = geo[0], geo[1], geo[2], geo[3]
     lo, hi = abs(a2 - a3), a2 + a3
-    qmin, qmax = arm.limits.position_min, arm.limits.position_max
-    buf = np.empty((4, 4, P.shape[0]))  # branch, joint, target: contiguous rows
+    for n in range(P.shape[0]):
+        x, y, z = P[n, 0], P[n, 1], P[n, 2]
+        R = math.sqrt(x * x + y * y)
+        v = z - d1
+        Y[0, n], X[0, n] = y, x
+        aux[0, n] = R
+        for k in range(2):
+            u = (R if k == 0 else -R) - a4
+            D = math.sqrt(u * u + v * v)
+            so2 = max((hi - D) * (hi + D), 0.0)
+            si2 = max((D - lo) * (D + lo), 0.0)
+            so, si = math.sqrt(so2), math.sqrt(si2)
+            s2 = so2 + si2  # = 4·a2·a3 up to round-off, never 0 for a2, a3 > 0
+            cos_e = (si2 - so2) / s2
+            sin_e = 2.0 * so * si / s2
+            r = 1 + 3 * k
+            Y[r, n], X[r, n] = so, si
+            Y[r + 1, n], X[r + 1, n] = a3 * sin_e, a2 + a3 * cos_e
+            Y[r + 2, n], X[r + 2, n] = v, u
+            aux[1 + k, n], aux[3 + k, n] = u, D
 
-    def in_limits(values: FloatArray, j: int) -> np.ndarray:
-        return (values >= qmin[j]) & (values <= qmax[j])
 
-    for k, (base, rho) in enumerate(((q1, R), (q1 + np.pi, -R))):
-        u = rho - arm.a4
-        D2 = u * u + v * v
-        D = np.sqrt(D2)
-        ok = (D - hi <= REACH_TOL_M) & (lo - D <= REACH_TOL_M)
-        so2 = np.maximum((hi - D) * (hi + D), 0.0)
-        si2 = np.maximum((D - lo) * (D + lo), 0.0)
-        so, si = np.sqrt(so2), np.sqrt(si2)
-        s2 = so2 + si2  # = 4·a2·a3 (exactly, up to round-off), never 0 for a2, a3 > 0
-        emag = 2.0 * np.arctan2(so, si)
-        cos_e = (si2 - so2) / s2
-        sin_e = 2.0 * so * si / s2
-        beta = np.arctan2(a3 * sin_e, a2 + a3 * cos_e)  # for |e|; negate for −|e|
-        at = np.arctan2(v, u) - HALF_PI
-        base_w = wrap_angle(base)
-        ok_base = ok & in_limits(base_w, 0)
-        front = u >= 0
-        for j, up in enumerate((True, False)):
-            sign = np.where(front == up, -1.0, 1.0)  # e = sign·|e|
-            q2 = at - sign * beta
-            q3 = sign * emag + (HALF_PI + g)
-            col = 2 * k + j
-            b = buf[col]
-            b[0] = base_w
-            b[1] = wrap_angle(q2)
-            b[2] = wrap_angle(q3)
-            b[3] = wrap_angle(level_q4(arm, q2, q3))
-            valid[:, col] = ok
-            within[:, col] = ok_base & in_limits(b[1], 1) & in_limits(b[2], 2) & in_limits(b[3], 3)
-    Q[:] = buf.transpose(2, 0, 1)
+@kernel
+def _ik_finish(A: FloatArray, aux: FloatArray, geo: FloatArray, qmin: FloatArray,
+               qmax: FloatArray, Q: FloatArray, valid: np.ndarray,
+               within: np.ndarray) -> None:  # fmt: skip  # pragma: no cover - numba
+    """Stage 2 of a chunk: from the arctan2 values A (7, n), fill Q (n, 4, 4) (NaN where a
+    branch does not exist), valid (n, 4) and within (n, 4), in :data:`BRANCHES` order."""
+    a2, a3, g = geo[1], geo[2], geo[4]
+    lo, hi = abs(a2 - a3), a2 + a3
+    pi, two_pi, half_pi = math.pi, 2.0 * math.pi, 0.5 * math.pi
+    b = np.empty(4)
+    for n in range(A.shape[1]):
+        q1 = A[0, n] if aux[0, n] > BASE_AXIS_TOL_M else 0.0
+        for k in range(2):
+            r = 1 + 3 * k
+            emag, beta, at = 2.0 * A[r, n], A[r + 1, n], A[r + 2, n] - half_pi
+            u, D = aux[1 + k, n], aux[3 + k, n]
+            ok = (D - hi <= REACH_TOL_M) and (lo - D <= REACH_TOL_M)
+            front = u >= 0
+            for j in range(2):  # elbow up, down: e = sign·|e|
+                sign = -1.0 if front == (j == 0) else 1.0
+                q2 = at - sign * beta
+                q3 = sign * emag + (half_pi + g)
+                b[0], b[1], b[2], b[3] = q1 + pi if k == 1 else q1, q2, q3, g - q2 - q3
+                inside = True
+                for i in range(4):  # planar.wrap_angle (a no-op inside), then the limits
+                    w = b[i]
+                    if not -pi < w <= pi:
+                        w = w - two_pi * np.rint(w / two_pi)
+                        w = w + two_pi if w <= -pi else w
+                    b[i] = w
+                    inside = inside and qmin[i] <= w <= qmax[i]
+                col = 2 * k + j
+                for i in range(4):
+                    Q[n, col, i] = b[i] if ok else np.nan
+                valid[n, col] = ok
+                within[n, col] = ok and inside
 
 
 def ik_batch(arm: Arm, P: ArrayLike, *, verify: bool = True) -> IkBatch:
@@ -256,20 +329,29 @@ def ik_batch(arm: Arm, P: ArrayLike, *, verify: bool = True) -> IkBatch:
     Q = np.empty((n, 4, 4))
     valid = np.empty((n, 4), dtype=bool)
     within = np.empty((n, 4), dtype=bool)
-    for start in range(0, n, CHUNK):
-        stop = min(start + CHUNK, n)
-        _ik_batch_into(arm, flat[start:stop], Q[start:stop], valid[start:stop],
-                       within[start:stop])  # fmt: skip
-    if not valid.all():
-        Q[~valid] = np.nan
     if verify:
-        qv = np.nan_to_num(Q)
-        perr = np.linalg.norm(tcp_position(arm, qv) - flat[:, None, :], axis=-1)
-        perr_pitch = np.abs(wrap_angle(pitch(arm, qv[..., 1], qv[..., 2], qv[..., 3])))
-        perr[~valid] = np.nan
-        perr_pitch[~valid] = np.nan
-    else:
-        perr = np.full((n, 4), np.nan)
-        perr_pitch = np.full((n, 4), np.nan)
+        perr, perr_pitch = np.full((n, 4), np.nan), np.full((n, 4), np.nan)
+    else:  # nothing measured: one read-only NaN broadcast, not 64 bytes per target to write
+        perr = perr_pitch = np.broadcast_to(np.nan, (n, 4))
+    geo = np.array([arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma])
+    qmin, qmax = np.array(arm.limits.position_min), np.array(arm.limits.position_max)
+    buffers: dict[int, tuple[FloatArray, ...]] = {}  # C-contiguous, one set per chunk length
+    for start in range(0, n, IK_CHUNK):
+        stop = min(start + IK_CHUNK, n)
+        k = stop - start
+        if k not in buffers:
+            buffers[k] = (np.empty((7, k)), np.empty((7, k)), np.empty((7, k)), np.empty((5, k)))
+        Y, X, A, aux = buffers[k]
+        Pc = c_array(flat[start:stop])
+        _ik_prepare(Pc, geo, Y, X, aux)
+        np.arctan2(Y, X, out=A)  # numpy's arctan2 is SIMD, numba's is not
+        _ik_finish(A, aux, geo, qmin, qmax, Q[start:stop], valid[start:stop], within[start:stop])
+        if verify:  # chunk by chunk: a few hundred bytes of temporaries per target, not per batch
+            qv = np.nan_to_num(Q[start:stop])
+            e = np.linalg.norm(tcp_position(arm, qv) - Pc[:, None, :], axis=-1)
+            ep = np.abs(wrap_angle(pitch(arm, qv[..., 1], qv[..., 2], qv[..., 3])))
+            ok = valid[start:stop]
+            perr[start:stop][ok] = e[ok]
+            perr_pitch[start:stop][ok] = ep[ok]
     return IkBatch(Q.reshape(*lead, 4, 4), valid.reshape(*lead, 4), within.reshape(*lead, 4),
                    perr.reshape(*lead, 4), perr_pitch.reshape(*lead, 4))  # fmt: skip
