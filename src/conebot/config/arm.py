@@ -8,9 +8,11 @@ from pathlib import Path
 from typing import Any
 
 from conebot._validate import reject_unknown, toml_number, toml_vector
+from conebot.config.inertia import dynamics_from_mapping
 from conebot.config.toml import read_toml
 from conebot.errors import ConfigError
 from conebot.model.arm import Arm, JointLimits
+from conebot.planning.cell import DEFAULT_LINK_RADIUS_M
 
 _ARM_FIELDS = {
     "name": "a label",
@@ -24,6 +26,8 @@ _ARM_FIELDS = {
     "velocity_max_deg_s": "one number or 4, 0.001..1e6, or inf [deg/s]",
     "acceleration_max_deg_s2": "one number or 4, 0.001..1e7 [deg/s²]",
     "jerk_max_deg_s3": "one number or 4, 0.001..1e9, or inf [deg/s³]",
+    "dynamics": "a table [arm.dynamics] (see conebot.config.inertia)",
+    "payload": "a table [arm.payload] (needs [arm.dynamics])",
 }
 _REQUIRED = ("d1_m", "a2_m", "a3_m", "a4_m", "gamma_deg", "acceleration_max_deg_s2")
 _LENGTHS = {"d1_m": (0.0, False), "a2_m": (0.0, True), "a3_m": (0.0, True), "a4_m": (0.0, False)}
@@ -51,12 +55,18 @@ def _per_joint(table: Mapping[str, Any], key: str, where: str) -> tuple[float, .
     return tuple(math.radians(v) for v in vals.tolist())
 
 
-def arm_from_mapping(table: Any, where: str = "arm") -> Arm:
+_RADII = (DEFAULT_LINK_RADIUS_M,) * 4
+
+
+def arm_from_mapping(table: Any, where: str = "arm", link_radii: tuple[float, ...] = _RADII
+                     ) -> Arm:  # fmt: skip
     """Build an :class:`~conebot.model.arm.Arm` from an ``[arm]`` table (degrees and metres).
 
     Args:
-        table: Mapping with the keys of ``[arm]`` in an arm or cell file.
+        table: Mapping with the keys of ``[arm]`` in an arm or cell file (the optional
+            ``[arm.dynamics]`` and ``[arm.payload]`` are read by :mod:`conebot.config.inertia`).
         where: Location prefix used in error messages, e.g. ``"cell.toml: arm"``.
+        link_radii: Capsule radii of links 1..4 [m], for default link inertias.
 
     Raises:
         ConfigError: Naming the field, the bad value and the allowed range.
@@ -92,6 +102,14 @@ def arm_from_mapping(table: Any, where: str = "arm") -> Arm:
     name = table.get("name", "arm")
     if not isinstance(name, str):
         raise ConfigError.invalid("name", name, "a string", where)
+    dynamics = None
+    if "dynamics" in table:
+        lengths = (geom["d1_m"], geom["a2_m"], geom["a3_m"], geom["a4_m"])
+        dynamics = dynamics_from_mapping(table["dynamics"], table.get("payload", {}), lengths,
+                                         link_radii, where)  # fmt: skip
+    elif "payload" in table:
+        raise ConfigError(f"{where}.payload needs an [arm.dynamics] table (torque_max_nm at "
+                          "least)")  # fmt: skip
     return Arm(
         d1=geom["d1_m"],
         a2=geom["a2_m"],
@@ -108,6 +126,7 @@ def arm_from_mapping(table: Any, where: str = "arm") -> Arm:
         ),
         name=name,
         source=where,
+        dynamics=dynamics,
     )
 
 

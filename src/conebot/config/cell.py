@@ -12,6 +12,7 @@ import numpy as np
 
 from conebot._validate import FloatArray, reject_unknown, toml_number, toml_table, toml_vector
 from conebot.config.arm import arm_from_mapping
+from conebot.config.inertia import check_portions
 from conebot.errors import ConfigError, UnreachableError
 from conebot.ik.closed_form import BRANCHES, ik
 from conebot.model.arm import Arm
@@ -252,8 +253,12 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
         lo, hi = CONE_ACCEL_RANGE
         cone = _checked(c, "cone_accel_max_mps2", where, f"{lo:g}..{hi:g} [m/s²]", 0.0,
                         lambda v: lo <= v <= hi)  # fmt: skip
-    arm = arm_from_mapping(toml_table(data, "arm", source), where=f"{source}: arm")
+    geometry = geometry_from_mapping(toml_table(data, "geometry", source, required=False),
+                                     f"{source}: geometry")  # fmt: skip
+    arm = arm_from_mapping(toml_table(data, "arm", source), f"{source}: arm",
+                           geometry.link_radius)  # fmt: skip
     menu = _menu(data, source)
+    check_portions(arm.dynamics, menu, source)
     st = toml_table(data, "stations", source)
     lowered: dict[str, str] = {}
     for raw in st:
@@ -278,8 +283,6 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     name = c.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise ConfigError.invalid("name", name, "a string", where)
-    geometry = geometry_from_mapping(toml_table(data, "geometry", source, required=False),
-                                     f"{source}: geometry")  # fmt: skip
     ssm = ssm_from_mapping(toml_table(data, "ssm", source, required=False), f"{source}: ssm")
     cell = Cell(name, arm, stations, menu, max_cycle, margin, cone, source, geometry, ssm,
                 clearance)  # fmt: skip

@@ -22,6 +22,7 @@ import numpy as np
 
 from conebot.errors import ConfigError
 from conebot.model.dh import DHChain, DHRow
+from conebot.model.inertia import Dynamics
 
 N_JOINTS = 4
 SEED_ACCELERATION_DEG_S2 = 10.0
@@ -111,6 +112,8 @@ class Arm:
         gamma: Elbow offset γ [rad], |γ| < π.
         limits: Per-joint limits.
         name: A label for reports.
+        dynamics: Masses, inertias, motors and payload (:mod:`conebot.model.inertia`), or
+            None for a purely kinematic arm.
     """
 
     d1: float
@@ -121,6 +124,7 @@ class Arm:
     limits: JointLimits = field(default_factory=default_limits)
     name: str = "arm"
     source: str = field(default="Arm", compare=False)
+    dynamics: Dynamics | None = None
 
     def __post_init__(self) -> None:
         checks = (

@@ -1,0 +1,158 @@
+"""The whole cell as MJCF (MuJoCo's format): the arm, its motors, the cone, the fixtures.
+
+* links 1..4 as capsules (the cell's radii) on hinge joints ``joint1`` … ``joint4`` with the
+  joint limits, the rotors' reflected inertia (``armature``), viscous friction (``damping``)
+  and Coulomb friction (``frictionloss``); inertials from ``arm.dynamics``;
+* the cone: a body ``cone`` in link 4 at the payload's centre carrying the payload's mass (a
+  solid sphere) and the cone's collision sphere at the TCP; site ``tcp`` is frame 4;
+* fixtures: boxes as boxes, the floor as a plane (link 1 stands on it: their contact bits do
+  not meet, as conebot pairs them);
+* torque-limited motors (``ctrlrange`` ± the motor's limit, one per joint, named as the
+  joint); sensors at the TCP: position, linear acceleration, frame-4 x axis (the cone's
+  tilt), and the joint positions and velocities;
+* a ``home`` keyframe at the home station; 1 ms time step, standard gravity.
+
+Bodies follow :mod:`conebot.export.frames`, so body i's pose times A_i is DH frame i.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from conebot._files import atomic_path
+from conebot.dynamics.rnea import require_dynamics
+from conebot.errors import InputError
+from conebot.export.frames import (
+    JOINT_NAMES,
+    LINK_NAMES,
+    body_frames,
+    capsule_ends,
+    link_inertial,
+    num,
+    vec,
+    xyaxes,
+)
+from conebot.planning.cell import Cell
+
+TIMESTEP_S = 1e-3
+"""The simulation step written into the model [s]."""
+LINK_BITS, BASE_BITS, FLOOR_BITS = 3, 1, 2
+"""contype/conaffinity: link 1 (1) and the floor (2) share no bit; links 2–4 and the cone (3)
+meet both; boxes (3) meet everything."""
+
+
+def _pose(T: np.ndarray) -> str:
+    return f'pos="{vec(T[:3, 3])}" xyaxes="{xyaxes(T[:3, :3])}"'
+
+
+def _full(inertia: np.ndarray) -> str:
+    """MJCF's ``fullinertia``: ixx iyy izz ixy ixz iyz."""
+    m = inertia
+    return vec((m[0, 0], m[1, 1], m[2, 2], m[0, 1], m[0, 2], m[1, 2]))
+
+
+def mjcf(cell: Cell, *, payload_kg: float | None = None) -> str:
+    """The cell as an MJCF document.
+
+    Args:
+        cell: The cell; its arm needs an inertial model (``[arm.dynamics]``).
+        payload_kg: Mass of the cone body [kg] (default: the empty cone). A simulation
+            changes it as portions are dispensed (``model.body_mass``).
+
+    Returns:
+        The MJCF text (UTF-8 XML).
+
+    Raises:
+        InputError: The arm has no inertial model, or a negative payload.
+
+    Example:
+        >>> from conebot.config import load_cell
+        >>> "<keyframe>" in mjcf(load_cell("compact"))
+        True
+    """
+    arm = cell.arm
+    dyn = require_dynamics(arm)
+    pl = dyn.payload
+    mass = pl.cone_mass if payload_kg is None else float(payload_kg)
+    if not (np.isfinite(mass) and mass >= 0):
+        raise InputError.invalid("payload_kg", payload_kg, "finite and ≥ 0 [kg]", "argument")
+    placements, after = body_frames(arm)
+    lim = arm.limits
+    geo = cell.geometry
+    out = [f"<mujoco model={quoteattr('conebot-' + cell.name)}>",
+           '  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>',
+           f'  <option timestep="{num(TIMESTEP_S)}" gravity="{vec(dyn.gravity)}" '
+           'integrator="implicitfast"/>',
+           '  <visual><global offwidth="1280" offheight="720"/></visual>',
+           "  <worldbody>",
+           '    <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>']  # fmt: skip
+    if geo.floor is not None:
+        out.append(f'    <geom name="floor" type="plane" pos="0 0 {num(geo.floor.offset)}" '
+                   f'size="0 0 0.05" contype="{FLOOR_BITS}" conaffinity="{FLOOR_BITS}" '
+                   'rgba="0.8 0.8 0.75 1"/>')  # fmt: skip
+    for b in geo.boxes:
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = b.rotation, b.center
+        out.append(f"    <geom name={quoteattr(b.name)} type=\"box\" {_pose(T)} "
+                   f'size="{vec(b.half)}" contype="{LINK_BITS}" conaffinity="{LINK_BITS}" '
+                   'rgba="0.6 0.6 0.7 1"/>')  # fmt: skip
+    for i in range(4):
+        ind = "    " + "  " * i
+        com, inertia = link_inertial(dyn.links[i], after[i])
+        a, e = capsule_ends(after[i])
+        m = dyn.motors[i]
+        bits = BASE_BITS if i == 0 else LINK_BITS
+        out += [f'{ind}<body name="{LINK_NAMES[i]}" {_pose(placements[i])}>',
+                f'{ind}  <joint name="{JOINT_NAMES[i]}" type="hinge" axis="0 0 1" '
+                f'range="{num(lim.position_min[i])} {num(lim.position_max[i])}" '
+                f'armature="{num(m.armature)}" damping="{num(m.viscous)}" '
+                f'frictionloss="{num(m.coulomb)}"/>',
+                f'{ind}  <inertial pos="{vec(com)}" mass="{num(dyn.links[i].mass)}" '
+                f'fullinertia="{_full(inertia)}"/>']  # fmt: skip
+        r = geo.link_radius[i]
+        if r > 0:
+            kind = f'fromto="{vec((*a, *e))}"' if np.linalg.norm(e) > 0 else f'pos="{vec(a)}"'
+            shape = "capsule" if np.linalg.norm(e) > 0 else "sphere"
+            out.append(f'{ind}  <geom name="{LINK_NAMES[i]}" type="{shape}" {kind} '
+                       f'size="{num(r)}" contype="{bits}" conaffinity="{bits}" '
+                       'rgba="0.9 0.5 0.2 1"/>')  # fmt: skip
+    ind = "    " + "  " * 4
+    T4 = after[3]
+    com_b = T4[:3, :3] @ np.asarray(pl.com) + T4[:3, 3]
+    out += [f'{ind[:-2]}<site name="tcp" {_pose(T4)} size="0.01"/>',
+            f'{ind[:-2]}<body name="cone" pos="{vec(com_b)}">']  # fmt: skip
+    if mass > 0:
+        j = 0.4 * mass * pl.radius**2
+        out.append(f'{ind}<inertial pos="0 0 0" mass="{num(mass)}" '
+                   f'diaginertia="{vec((j, j, j))}"/>')  # fmt: skip
+    if geo.cone_radius > 0:
+        out.append(f'{ind}<geom name="cone" type="sphere" pos="{vec(T4[:3, 3] - com_b)}" '
+                   f'size="{num(geo.cone_radius)}" contype="{LINK_BITS}" '
+                   f'conaffinity="{LINK_BITS}" rgba="0.95 0.85 0.6 1"/>')  # fmt: skip
+    out.append(f"{ind[:-2]}</body>")
+    out += ["    " + "  " * i + "</body>" for i in range(3, -1, -1)]
+    out += ["  </worldbody>", "  <actuator>"]
+    for i in range(4):
+        t = dyn.motors[i].torque_max
+        out.append(f'    <motor name="{JOINT_NAMES[i]}" joint="{JOINT_NAMES[i]}" '
+                   f'ctrlrange="{num(-t)} {num(t)}"/>')  # fmt: skip
+    out += ["  </actuator>", "  <sensor>",
+            '    <framepos name="tcp_pos" objtype="site" objname="tcp"/>',
+            '    <framelinacc name="tcp_acc" objtype="site" objname="tcp"/>',
+            '    <framexaxis name="tcp_xaxis" objtype="site" objname="tcp"/>']  # fmt: skip
+    out += [f'    <jointpos name="{j}_pos" joint="{j}"/>' for j in JOINT_NAMES]
+    out += [f'    <jointvel name="{j}_vel" joint="{j}"/>' for j in JOINT_NAMES]
+    home = cell.station("home").q
+    out += ["  </sensor>", "  <keyframe>", f'    <key name="home" qpos="{vec(home)}"/>',
+            "  </keyframe>", "</mujoco>", ""]  # fmt: skip
+    return "\n".join(out)
+
+
+def write_mjcf(path: str | Path, cell: Cell, *, payload_kg: float | None = None) -> None:
+    """Write :func:`mjcf` of the cell to ``path`` atomically."""
+    text = mjcf(cell, payload_kg=payload_kg)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
