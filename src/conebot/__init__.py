@@ -10,6 +10,7 @@ The curated public API (SI units: m, s, rad)::
     cell = conebot.load_cell("default")                 # the paper's cell
     plan = conebot.plan_order(["vanilla", "mango"], cell)   # verified: plan.verification
     contacts = conebot.check_collisions(plan, cell)
+    tau = conebot.inverse_dynamics(cell.arm, q, qd, qdd, payload)   # (..., 4) [N·m]
 
 The layers, lowest first (each imports only those before it): ``model`` ← ``ik`` ←
 ``trajectory`` ← ``planning`` (``config`` reads its cells) ← ``safety`` ← ``paper`` ←
@@ -19,6 +20,7 @@ paper's own (mistaken) models are in :mod:`conebot.paper` only.
 """
 
 from conebot.config import default_cell, load_arm, load_cell
+from conebot.dynamics import gravity_torque, inverse_dynamics
 from conebot.errors import (
     ConebotError,
     ConfigError,
@@ -109,10 +111,12 @@ __all__ = [
     "dh_chain",
     "fk",
     "frames",
+    "gravity_torque",
     "ik",
     "ik_batch",
     "ik_numeric",
     "ik_numeric_batch",
+    "inverse_dynamics",
     "jacobian",
     "level_configuration",
     "level_q4",
