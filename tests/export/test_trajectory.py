@@ -1,0 +1,87 @@
+"""The plan as a ROS 2 JointTrajectory (YAML, JSON) and a bag: read back, it is the plan."""
+
+from __future__ import annotations
+
+import functools
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conebot import InputError
+from conebot.config import load_cell
+from conebot.export.trajectory import (
+    TOPIC,
+    joint_trajectory,
+    write_bag,
+    write_trajectory,
+)
+from conebot.planning import plan_order
+from conebot.planning.plan import Plan
+
+yaml = pytest.importorskip("yaml")
+
+
+@functools.cache
+def plan() -> Plan:
+    return plan_order(["vanilla", "chocolate", "mango"], load_cell("compact"))
+
+
+def _check_points(msg: dict, p: Plan) -> None:  # type: ignore[type-arg]
+    assert msg["joint_names"] == ["joint1", "joint2", "joint3", "joint4"]
+    t = np.array([pt["time_from_start"]["sec"] + pt["time_from_start"]["nanosec"] * 1e-9
+                  for pt in msg["points"]])  # fmt: skip
+    assert t[0] == 0 and np.all(np.diff(t) > 0)
+    assert t[-1] == pytest.approx(p.cycle_time_s, abs=1e-9)
+    for key in ("positions", "velocities", "accelerations"):
+        assert all(len(pt[key]) == 4 for pt in msg["points"])
+    q, qd, qdd, _ = p.evaluate(t)
+    np.testing.assert_allclose([pt["positions"] for pt in msg["points"]], q, atol=1e-12)
+    np.testing.assert_allclose([pt["velocities"] for pt in msg["points"]], qd, atol=1e-12)
+    np.testing.assert_allclose([pt["accelerations"] for pt in msg["points"]], qdd, atol=1e-9)
+    # every law breakpoint is a point: the controller sees each acceleration step
+    bp = np.round(p.breakpoints * 1e9) * 1e-9
+    assert np.all(np.min(np.abs(t[:, None] - bp[None, :]), axis=0) < 1e-12)
+
+
+@pytest.mark.parametrize("suffix", [".yaml", ".json"])
+def test_file_round_trip_is_the_sampled_plan(tmp_path: Path, suffix: str) -> None:
+    path = tmp_path / f"plan{suffix}"
+    write_trajectory(path, plan())
+    text = path.read_text()
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    msg = json.loads(text) if suffix == ".json" else yaml.load(text, Loader=loader)
+    _check_points(msg, plan())
+    if suffix == ".yaml":
+        assert msg == json.loads(json.dumps(joint_trajectory(plan())))
+
+
+def test_bag_reads_back(tmp_path: Path) -> None:
+    pytest.importorskip("rosbags")
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    path = tmp_path / "plan_bag"
+    write_bag(path, plan())
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    with Reader(path) as reader:
+        conns = [c for c in reader.connections if c.topic == TOPIC]
+        assert len(conns) == 1 and conns[0].msgtype == "trajectory_msgs/msg/JointTrajectory"
+        msgs = [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()]
+    assert len(msgs) == 1
+    m = msgs[0]
+    back = {"joint_names": list(m.joint_names),
+            "points": [{"positions": list(pt.positions), "velocities": list(pt.velocities),
+                        "accelerations": list(pt.accelerations),
+                        "time_from_start": {"sec": pt.time_from_start.sec,
+                                            "nanosec": pt.time_from_start.nanosec}}
+                       for pt in m.points]}  # fmt: skip
+    _check_points(back, plan())
+    with pytest.raises(InputError, match="exists; a bag is a new folder"):
+        write_bag(path, plan())
+
+
+def test_refuses_a_tiny_step() -> None:
+    with pytest.raises(InputError, match=r"dt = 1e-06 is invalid"):
+        joint_trajectory(plan(), 1e-6)
