@@ -213,3 +213,18 @@ def test_serve_names_undecodable_bytes_alike_from_file_and_stdin(
                              text=True, check=False)  # fmt: skip
     assert res.returncode == 2
     assert res.stderr.strip().endswith(":2: not UTF-8 text (byte 0xff)"), res.stderr
+
+
+def test_order_json_reports_the_peak_torque_ratio_per_joint(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from conebot.config import load_cell
+    from conebot.dynamics.feasibility import torque_check
+    from conebot.planning import plan_order
+
+    code, out, _ = run(capsys, "order", "mango", "--cell", "compact", "--json")
+    assert code == 0
+    ratio = json.loads(out)["peak_torque_ratio"]
+    cell = load_cell("compact")
+    assert ratio == list(torque_check(plan_order(["mango"], cell), cell.arm).peak_ratio)
+    assert len(ratio) == 4 and all(0 < r < 1 for r in ratio)

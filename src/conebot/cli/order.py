@@ -186,6 +186,13 @@ def _serve_one(args: argparse.Namespace, cell: Cell, order: tuple[str, ...],
     if args.csv:
         _write_csv(args.csv, plan, dt)
     payload, text = plan_json(plan, report), plan_text(plan, report, cell)
+    if cell.arm.dynamics is not None:  # issue 13: the motors' share of their limits
+        from conebot.dynamics.feasibility import torque_check
+
+        ratio = list(torque_check(plan, cell.arm).peak_ratio)
+        payload["peak_torque_ratio"] = ratio
+        text += "\n  peak torque / limit: " + ", ".join(f"j{j + 1} {r:.3f}" for j, r in
+                                                      enumerate(ratio))  # fmt: skip
     safe = None
     if args.ssm:
         safe, ssm_payload, ssm_text = ssm_report(plan, cell, people)

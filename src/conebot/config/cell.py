@@ -12,7 +12,7 @@ import numpy as np
 
 from conebot._validate import FloatArray, reject_unknown, toml_number, toml_table, toml_vector
 from conebot.config.arm import arm_from_mapping
-from conebot.config.inertia import check_portions
+from conebot.config.inertia import check_portions, hold_station
 from conebot.errors import ConfigError, UnreachableError
 from conebot.ik.closed_form import BRANCHES, ik
 from conebot.model.arm import Arm
@@ -289,6 +289,8 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     fixtures = [b.name for b in geometry.boxes] + (["floor"] if geometry.floor else [])
     checked = {key: _clear_station(cell, stations[key], st[raw], f"{source}: stations.{raw}",
                                    fixtures) for key, raw in lowered.items()}  # fmt: skip
+    checked = {key: hold_station(arm, checked[key], menu, f"{source}: stations.{raw}")
+               for key, raw in lowered.items()}  # fmt: skip
     return replace(cell, stations=checked)
 
 

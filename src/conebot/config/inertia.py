@@ -28,12 +28,15 @@ the cell's ``[geometry] link_radius_m``) of uniform density; see
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from conebot._validate import FloatArray, reject_unknown, toml_number, toml_vector
+from conebot.dynamics.rnea import gravity_torque
 from conebot.errors import ConfigError
+from conebot.model.arm import Arm
 from conebot.model.inertia import (
     DEFAULT_DENSITY_KG_M3,
     DEFAULT_PAYLOAD_RADIUS_M,
@@ -44,6 +47,7 @@ from conebot.model.inertia import (
     capsule_link,
     check_inertia,
 )
+from conebot.planning.cell import MAX_FLAVORS, Station
 
 _DYN_FIELDS = {
     "link_mass_kg": "one number or 4, (0, 1000] [kg]",
@@ -218,3 +222,32 @@ def check_portions(dyn: Dynamics | None, menu: tuple[str, ...], where: str) -> N
         if flavor not in menu:
             raise ConfigError(f"{where}: arm.payload.portions_kg names {flavor!r}, which is not "
                               f"on the menu; menu: {', '.join(menu)}")  # fmt: skip
+
+
+def hold_station(arm: Arm, station: Station, menu: tuple[str, ...], where: str) -> Station:
+    """The station's options at which the motors can hold the arm still with the heaviest
+    payload it can carry there: none at home, the empty cone at the cone station, the cone
+    with :data:`~conebot.planning.cell.MAX_FLAVORS` of the heaviest portion elsewhere
+    (gravity plus Coulomb friction, which a motor must also overcome to start moving).
+
+    Raises:
+        ConfigError: No option can be held: names the joint, the torque needed and the limit.
+    """
+    dyn = arm.dynamics
+    if dyn is None:
+        return station
+    pl = dyn.payload
+    heaviest = max((pl.portion(f) for f in menu), default=0.0)
+    mass = {"home": 0.0, "cone": pl.cone_mass}.get(station.name,
+                                                   pl.cone_mass + MAX_FLAVORS * heaviest)
+    tau = np.abs(gravity_torque(arm, station.options, mass)) + [m.coulomb for m in dyn.motors]
+    ratio = tau / dyn.torque_max
+    keep = [k for k in range(len(station.options)) if np.all(ratio[k] <= 1.0)]
+    if not keep:
+        k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+        raise ConfigError(f"{where}: the motors cannot hold the arm here: joint {j + 1} needs "
+                          f"{tau[k, j]:.4g} N·m (gravity with a {mass:.4g} kg payload, and "
+                          f"Coulomb friction), over its limit {dyn.torque_max[j]:g} N·m "
+                          f"(arm.dynamics.torque_max_nm)")  # fmt: skip
+    return replace(station, options=station.options[keep],
+                   branches=tuple(station.branches[k] for k in keep))  # fmt: skip

@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
+from conebot.dynamics.feasibility import torque_retimed
 from conebot.errors import InfeasibleError, InputError
 from conebot.planning.cell import Cell, parse_order
 from conebot.planning.legs import Leg, best_leg, cone_limited, detour_leg
@@ -124,6 +125,8 @@ def plan_order(
                 f"order {' '.join(flavors)} takes {plan.cycle_time_s:.3f} s on cell "
                 f"'{cell.name}', over its max_cycle_s = {cell.max_cycle_s:g} s"
             )
+        if cell.arm.dynamics is not None:  # issue 13: slow the moves the motors cannot drive
+            plan = torque_retimed(plan, cell.arm)
         report = verify_plan(plan, cell)
         if report.ok:
             return replace(plan, verification=report)

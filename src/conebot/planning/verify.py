@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from conebot.dynamics.feasibility import torque_verdict
 from conebot.errors import OrderError
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
 from conebot.model.singularity import singularity_margin
@@ -345,6 +346,9 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
         if not checks["cone_accel_ok"]:
             failures.append(f"cone acceleration {cone:.9g} m/s² > limit "
                             f"{cell.cone_accel_max_mps2:.9g} m/s²")  # fmt: skip
+    if cell.arm.dynamics is not None:  # issue 13: motor torques with the growing payload
+        checks["torque_ok"], torque_bad = torque_verdict(plan, cell.arm)
+        failures += torque_bad
     checks["cycle_time_ok"] = end_s <= cell.max_cycle_s
     if not checks["cycle_time_ok"]:
         failures.append(f"cycle time {end_s:.3f} s > max_cycle_s {cell.max_cycle_s:g} s")

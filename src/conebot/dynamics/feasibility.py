@@ -1,0 +1,349 @@
+"""Torque feasibility of a plan: the motors against the motion with the growing payload.
+
+**The payload schedule** (:func:`payload_schedule`) follows the plan's timeline: nothing until
+the cone is picked up (carried from the start of the cone dwell), then each flavor's portion
+grows linearly over its dispensing dwell, and the full cone is carried until the end of the
+hand-over dwell. Where a station has no dwell, the change happens as the arm leaves it.
+
+**The check** (:func:`torque_check`) evaluates :func:`~conebot.dynamics.rnea.inverse_dynamics`
+at every law breakpoint and segment boundary (both one-sided limits, where the acceleration
+steps) and every ``dt`` inside each law piece of a move (at most :data:`PIECE_SAMPLES` per
+piece), and reports per joint the peak |τ| / limit and every interval over the limit. During a
+dwell the arm is still and τ is linear in the growing payload, so its ends suffice.
+
+**The slow-down** (:func:`torque_time_scale`): playing a move k ≥ 1 times slower along the same
+path gives ``q̇/k`` and ``q̈/k²`` at the corresponding instants, so every sample's torque is
+
+    τ(k) = A/k² + B/k + c,   A = M(q)q̈ + C(q, q̇)q̇ (+ rotor inertia),  B = b·q̇,
+                             c = g(q) + τ_c·sign(q̇)
+
+(Coriolis terms are quadratic in q̇; Coulomb friction keeps its sign). With u = 1/k each
+sample's |τ| ≤ L is a quadratic condition in u; as u → 0 it tends to |c| ≤ L, the arm held
+still, which must hold or no slow-down helps. The answer is the first u at which any sample
+meets ±L (the smallest positive root of ``A u² + B u + c ∓ L``): k* = max(1, 1/u*). It is the
+smallest k from which on every slower play is feasible too (a narrower band of faster feasible
+k can exist in principle; conebot never plans into one). Dwells (q̇ = q̈ = 0) do not scale.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any, Protocol, TypeVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from conebot._validate import FloatArray
+from conebot.dynamics.rnea import require_dynamics, torque_terms
+from conebot.errors import InfeasibleError, InputError
+from conebot.model.arm import Arm
+from conebot.model.inertia import Payload
+
+CHECK_DT_S = 1e-3
+"""Spacing of the dense samples inside a law piece [s], the verifier's..."""
+PIECE_SAMPLES = 64
+"""...but at most this many per piece: inside a piece q is a cubic in t and τ a smooth
+function of it (the steps of q̈, where τ jumps, are the piece ends, always checked)."""
+TORQUE_RTOL = 1e-9
+"""Relative slack on the torque limit (round-off only)."""
+NON_CUSTOMER = ("home", "cone", "customer")
+RETIME_MARGIN = 1e-3
+"""The planner slows a move by k*·(1 + this): the verifier samples the slower move at other
+points of its path, where the torque may be a hair above the samples k* came from."""
+
+
+class _Segment(Protocol):
+    @property
+    def kind(self) -> str: ...
+    @property
+    def start_s(self) -> float: ...
+    @property
+    def duration_s(self) -> float: ...
+    @property
+    def origin(self) -> str: ...
+    @property
+    def target(self) -> str: ...
+    @property
+    def move(self) -> Any: ...
+
+
+class Timeline(Protocol):
+    """What these checks read of a plan (:class:`conebot.planning.plan.Plan` is one)."""
+
+    @property
+    def segments(self) -> Sequence[_Segment]: ...
+    @property
+    def breakpoints(self) -> FloatArray: ...
+    @property
+    def cycle_time_s(self) -> float: ...
+    def evaluate(self, t: ArrayLike, side: Any = "right"
+                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]: ...  # fmt: skip
+
+
+def payload_pieces(plan: Timeline, payload: Payload) -> list[tuple[float, float, float, float]]:
+    """``(t0, t1, m0, m1)`` per segment: the payload [kg] runs linearly from m0 to m1."""
+    m, out = 0.0, []
+    dwelt = False
+    for seg in plan.segments:
+        t0, t1 = seg.start_s, seg.start_s + seg.duration_s
+        if seg.kind == "move":
+            if seg.origin != "via" and not dwelt:  # a station without a dwell
+                m = _leave(seg.origin, m, payload)
+            dwelt = False
+            out.append((t0, t1, m, m))
+            continue
+        st, dwelt = seg.target, True
+        if st == "cone":
+            m = payload.cone_mass
+            out.append((t0, t1, m, m))
+        elif st in NON_CUSTOMER:
+            out.append((t0, t1, m, m))
+            if st == "customer":
+                m = 0.0
+        else:
+            out.append((t0, t1, m, m + payload.portion(st)))
+            m += payload.portion(st)
+    return out
+
+
+def _leave(station: str, m: float, payload: Payload) -> float:
+    if station == "cone":
+        return payload.cone_mass
+    if station == "customer":
+        return 0.0
+    if station == "home":
+        return m
+    return m + payload.portion(station)
+
+
+def payload_schedule(plan: Timeline, payload: Payload, t: ArrayLike) -> FloatArray:
+    """Payload [kg] at times t (any shape); at an instant where it changes, the larger."""
+    ta = np.asarray(t, dtype=np.float64)
+    out = np.zeros_like(ta)
+    for t0, t1, m0, m1 in payload_pieces(plan, payload):
+        inside = (ta >= t0) & (ta <= t1)
+        frac = np.clip((ta - t0) / (t1 - t0), 0.0, 1.0) if t1 > t0 else np.ones_like(ta)
+        out = np.where(inside, np.maximum(out, m0 + (m1 - m0) * frac), out)
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class TorqueViolation:
+    """An interval in which a joint needs more torque than its motor gives.
+
+    Attributes:
+        joint: Joint number, 1..4.
+        t_s: When the need is largest [s].
+        start_s: Start of the interval [s].
+        end_s: End of the interval [s].
+        torque_nm: The torque needed then (signed) [N·m].
+        limit_nm: The motor's limit [N·m].
+    """
+
+    joint: int
+    t_s: float
+    start_s: float
+    end_s: float
+    torque_nm: float
+    limit_nm: float
+
+    def __str__(self) -> str:
+        return (f"joint {self.joint} needs {abs(self.torque_nm):.4g} N·m at t = {self.t_s:.3f} s "
+                f"(over its limit {self.limit_nm:g} N·m from {self.start_s:.3f} to "
+                f"{self.end_s:.3f} s)")  # fmt: skip
+
+
+@dataclass(frozen=True, slots=True)
+class TorqueReport:
+    """What :func:`torque_check` found.
+
+    Attributes:
+        ok: No joint over its limit.
+        peak_ratio: Per joint the largest |τ| / limit (4 values).
+        peak_torque_nm: Per joint the signed torque at that peak [N·m].
+        peak_t_s: When each peak occurs [s].
+        violations: Every interval over a limit, in time order.
+        samples: Instants checked.
+    """
+
+    ok: bool
+    peak_ratio: tuple[float, ...]
+    peak_torque_nm: tuple[float, ...]
+    peak_t_s: tuple[float, ...]
+    violations: tuple[TorqueViolation, ...]
+    samples: int
+
+
+def _samples(plan: Timeline, dt: float
+             ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    """Times, q, q̇, q̈ and payload at dense samples and both sides of every breakpoint."""
+    if not (math.isfinite(dt) and dt > 0):
+        raise InputError.invalid("dt", dt, "finite and > 0 [s]", "argument")
+    parts = []
+    for seg in plan.segments:
+        if seg.move is None:  # at rest: τ = g(q) + payload term, linear in the payload
+            continue
+        bp = np.asarray(seg.move.profile.t)
+        for a, b in itertools.pairwise(bp.tolist()):
+            n = min(max(math.ceil((b - a) / dt), 1), PIECE_SAMPLES)
+            parts.append(seg.start_s + a + (b - a) * np.arange(1, n) / n)
+    dense = np.concatenate(parts) if parts else np.zeros(0)
+    edges = np.asarray(plan.breakpoints)
+    t = np.concatenate([dense, edges, edges])
+    right = plan.evaluate(np.concatenate([dense, edges]))
+    left = plan.evaluate(edges, "left")
+    q, qd, qdd = (np.concatenate([r, lf]) for r, lf in zip(right[:3], left[:3], strict=True))
+    order = np.argsort(t, kind="stable")
+    return t[order], q[order], qd[order], qdd[order]
+
+
+def _sampled(plan: Timeline, arm: Arm, dt: float
+             ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    dyn = require_dynamics(arm)
+    t, q, qd, qdd = _samples(plan, dt)
+    return t, q, qd, qdd, payload_schedule(plan, dyn.payload, t)
+
+
+def torque_check(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> TorqueReport:
+    """Peak torque ratio per joint and every violation of the motor limits over a plan.
+
+    Args:
+        plan: The plan (its segments, breakpoints and ``evaluate``).
+        arm: The arm, with an inertial model.
+        dt: Spacing of the dense samples [s].
+
+    Raises:
+        InputError: The arm has no inertial model, or a bad dt.
+
+    Example:
+        >>> from conebot.config import load_cell
+        >>> from conebot.planning import plan_order
+        >>> cell = load_cell("compact")
+        >>> torque_check(plan_order(["mango"], cell), cell.arm).ok
+        True
+    """
+    t, q, qd, qdd, m = _sampled(plan, arm, dt)
+    limit = require_dynamics(arm).torque_max
+    terms = torque_terms(arm, q, qd, qdd, m)
+    tau = terms.inertial + terms.viscous + terms.static
+    ratio = np.abs(tau) / limit
+    peak = np.argmax(ratio, axis=0)
+    over = ratio > 1.0 + TORQUE_RTOL
+    violations = []
+    for j in range(4):
+        idx = np.flatnonzero(over[:, j])
+        if idx.size == 0:
+            continue
+        runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+        for run in runs:
+            k = run[np.argmax(ratio[run, j])]
+            violations.append(TorqueViolation(j + 1, float(t[k]), float(t[run[0]]),
+                                              float(t[run[-1]]), float(tau[k, j]),
+                                              float(limit[j])))  # fmt: skip
+    violations.sort(key=lambda v: (v.start_s, v.joint))
+    return TorqueReport(not violations, tuple(float(ratio[peak[j], j]) for j in range(4)),
+                        tuple(float(tau[peak[j], j]) for j in range(4)),
+                        tuple(float(t[peak[j]]) for j in range(4)), tuple(violations),
+                        len(t))  # fmt: skip
+
+
+def _first_crossing(A: FloatArray, B: FloatArray, C: FloatArray) -> FloatArray:
+    """Smallest positive root u of ``A u² + B u + C = 0`` elementwise (inf where none)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = B * B - 4.0 * A * C
+        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
+        qq = -0.5 * (B + np.where(B >= 0, 1.0, -1.0) * sq)
+        r1 = np.where(A != 0, qq / A, np.nan)
+        r2 = np.where(qq != 0, C / qq, np.nan)
+        lin = np.where((A == 0) & (B != 0), -C / B, np.nan)
+    roots = np.stack([r1, r2, lin])
+    roots = np.where(np.isfinite(roots) & (roots > 0), roots, np.inf)
+    out: FloatArray = np.min(roots, axis=0)
+    return out
+
+
+def torque_time_scale(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> float:
+    """The smallest uniform slow-down k ≥ 1 of the plan's moves that keeps every motor within
+    its limit, k and every slower play (see the module docstring for the derivation).
+
+    Raises:
+        InfeasibleError: The arm cannot even hold still somewhere (gravity with the payload,
+            plus Coulomb friction, over a limit): names the joint, time, torque and limit.
+        InputError: The arm has no inertial model, or a bad dt.
+    """
+    t, q, qd, qdd, m = _sampled(plan, arm, dt)
+    return _scale(t, arm, q, qd, qdd, m)
+
+
+def _scale(t: FloatArray, arm: Arm, q: FloatArray, qd: FloatArray, qdd: FloatArray,
+           m: FloatArray) -> float:  # fmt: skip
+    L = require_dynamics(arm).torque_max * (1.0 + TORQUE_RTOL)
+    terms = torque_terms(arm, q, qd, qdd, m)
+    A, B, c = terms.inertial, terms.viscous, terms.static
+    static = np.abs(c) / L
+    if np.any(static >= 1.0):
+        k, j = np.unravel_index(int(np.argmax(static)), static.shape)
+        raise InfeasibleError(
+            f"joint {j + 1} needs {abs(float(c[k, j])):.4g} N·m to hold the arm at t = "
+            f"{float(t[k]):.3f} s (gravity with a {float(m[k]):.4g} kg payload, and friction), "
+            f"over its limit {float(L[j]) / (1 + TORQUE_RTOL):g} N·m: no slow-down helps"
+        )
+    u = np.minimum(_first_crossing(A, B, c - L), _first_crossing(A, B, c + L))
+    u_star = float(np.min(u))
+    return 1.0 if u_star >= 1.0 else 1.0 / u_star
+
+
+_P = TypeVar("_P")
+
+
+def slowed_plan(plan: _P, scales: Sequence[float]) -> _P:
+    """The plan with move i played ``scales[i]`` times slower (dwells kept), re-timed back to
+    back; its verification is cleared. Works on any frozen dataclass plan whose segments are
+    dataclasses with ``move.slowed(k)`` (:class:`conebot.planning.plan.Plan`)."""
+    t, segs, i = 0.0, [], 0
+    for seg in plan.segments:  # type: ignore[attr-defined]
+        if seg.move is not None:
+            mv = seg.move.slowed(scales[i]) if scales[i] > 1.0 else seg.move
+            i += 1
+            segs.append(replace(seg, start_s=t, duration_s=mv.duration, move=mv))
+            t += mv.duration
+        else:
+            segs.append(replace(seg, start_s=t))
+            t += seg.duration_s
+    return replace(plan, segments=tuple(segs), cycle_time_s=t,  # type: ignore[type-var]
+                   verification=None)  # fmt: skip
+
+
+def move_time_scales(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> list[float]:
+    """Per move segment the smallest k ≥ 1 of :func:`torque_time_scale` for that move alone
+    (their maximum is the whole plan's uniform k)."""
+    t, q, qd, qdd, m = _sampled(plan, arm, dt)
+    out = []
+    for seg in plan.segments:
+        if seg.move is None:
+            continue
+        inside = (t >= seg.start_s) & (t <= seg.start_s + seg.duration_s)
+        out.append(_scale(t[inside], arm, q[inside], qd[inside], qdd[inside], m[inside]))
+    return out
+
+
+def torque_verdict(plan: Timeline, arm: Arm) -> tuple[bool, list[str]]:
+    """The verifier's torque check: (passed, one failure line per violation)."""
+    report = torque_check(plan, arm)
+    return report.ok, [f"motor torque exceeded: {v}" for v in report.violations]
+
+
+def torque_retimed(plan: _P, arm: Arm, dt: float = CHECK_DT_S) -> _P:
+    """The plan with each move slowed by its own :func:`move_time_scales` factor where the
+    motors need it (the planner's hook); the plan itself where none does.
+
+    Raises:
+        InfeasibleError: The arm cannot hold still somewhere (names joint, torque and limit).
+    """
+    scales = move_time_scales(plan, arm, dt)  # type: ignore[arg-type]
+    if max(scales, default=1.0) <= 1.0:
+        return plan
+    return slowed_plan(plan, [k * (1 + RETIME_MARGIN) if k > 1 else k for k in scales])
