@@ -1,0 +1,230 @@
+"""Replaying a plan in MuJoCo: servos, feed-forward, the growing cone, and what happened.
+
+The cell is the MJCF of :mod:`conebot.export.mjcf` (1 ms step, torque-limited motors). Each
+step the controller of joint j commands
+
+    τ_j = clip(kp·(q_ref − q) + kv·(q̇_ref − q̇) [+ τ_id(q_ref, q̇_ref, q̈_ref, payload)], ±τ_max)
+
+— a position servo, a velocity servo on q̇_ref, and with ``control="ff"`` conebot's inverse
+dynamics (:func:`conebot.dynamics.inverse_dynamics`) of the reference; ``"pd"`` leaves it out.
+The cone body's mass follows :func:`conebot.dynamics.feasibility.payload_schedule`.
+
+Measured: per joint the tracking error and the peak command against the limit (and the steps
+where the command was clipped), the cone's tilt from the simulated link 4 (frame 4's x axis
+out of the horizontal), the TCP's acceleration from MuJoCo's ``framelinacc`` sensor (which
+reads a − g; gravity is added back), and every contact MuJoCo reports, as intervals per pair.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from conebot._validate import FloatArray
+from conebot.dynamics.feasibility import payload_schedule
+from conebot.dynamics.rnea import inverse_dynamics, require_dynamics
+from conebot.errors import InputError
+from conebot.export.mjcf import TIMESTEP_S, mjcf
+from conebot.planning.cell import Cell
+from conebot.planning.plan import Plan
+
+Control = Literal["ff", "pd"]
+CONTROLS = ("ff", "pd")
+KP_NM_RAD = 400.0
+KV_NM_S_RAD = 40.0
+"""Servo gains of every joint [N·m/rad, N·m·s/rad] (those of the measurements in issue 13)."""
+SPILL_TILT_DEG = 2.0
+"""conebot's spill model: soft serve slides off when the cone tilts more than this [deg]..."""
+ACCEL_SLACK = 0.05
+"""...or when the TCP accelerates more than 5 % over the cell's bound."""
+
+
+def mujoco_module() -> Any:
+    """mujoco, or an InputError saying how to install it."""
+    try:
+        import mujoco
+    except ImportError:
+        raise InputError("simulation needs MuJoCo: pip install 'conebot[sim]'") from None
+    return mujoco
+
+
+@dataclass(frozen=True, slots=True)
+class SimContact:
+    """An interval in which MuJoCo reports contact between two geoms.
+
+    Attributes:
+        geom1: One geom (a link, "cone", a fixture, "floor").
+        geom2: The other.
+        start_s: First step in contact [s].
+        end_s: Last step in contact [s].
+        min_distance_m: Deepest penetration (MuJoCo's contact distance, < 0 inside) [m].
+    """
+
+    geom1: str
+    geom2: str
+    start_s: float
+    end_s: float
+    min_distance_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class SimResult:
+    """What happened when the plan was replayed.
+
+    Attributes:
+        control: ``"ff"`` or ``"pd"``.
+        t: Step times (n,) [s].
+        q: Simulated joint angles (n, 4) [rad].
+        q_ref: The plan's (n, 4) [rad].
+        tau: Commanded (clipped) torques (n, 4) [N·m].
+        tilt_deg: The cone's tilt (n,) [deg].
+        tcp_accel_mps2: |TCP acceleration| (n,) [m/s²].
+        tracking_error_rad: Per joint the largest |q − q_ref| (4,) [rad].
+        peak_torque_nm: Per joint the largest |τ| commanded (4,) [N·m].
+        torque_limit_nm: The motors' limits (4,) [N·m].
+        saturated_steps: Per joint the steps whose command was clipped (4,).
+        accel_bound_mps2: The cell's TCP acceleration bound, or None.
+        contacts: Every contact interval.
+        verdict: ``"served"``, ``"spilled"``, ``"collided"`` or ``"motor saturated"``.
+        wall_s: Wall time of the simulation [s].
+    """
+
+    control: str
+    t: FloatArray
+    q: FloatArray
+    q_ref: FloatArray
+    tau: FloatArray
+    tilt_deg: FloatArray
+    tcp_accel_mps2: FloatArray
+    tracking_error_rad: FloatArray
+    peak_torque_nm: FloatArray
+    torque_limit_nm: FloatArray
+    saturated_steps: tuple[int, ...]
+    accel_bound_mps2: float | None
+    contacts: tuple[SimContact, ...]
+    verdict: str
+    wall_s: float
+
+    @property
+    def tilt_max_deg(self) -> float:
+        """Largest tilt [deg]."""
+        return float(np.max(self.tilt_deg))
+
+    @property
+    def tcp_accel_max_mps2(self) -> float:
+        """Largest TCP acceleration [m/s²]."""
+        return float(np.max(self.tcp_accel_mps2))
+
+
+def _verdict(contacts: int, saturated: bool, tilt: float, accel: float,
+             bound: float | None) -> str:  # fmt: skip
+    if contacts:
+        return "collided"
+    if tilt > SPILL_TILT_DEG or (bound is not None and accel > bound * (1 + ACCEL_SLACK)):
+        return "spilled"
+    return "motor saturated" if saturated else "served"
+
+
+def simulate(plan: Plan, cell: Cell, control: Control = "ff", *, kp: float = KP_NM_RAD,
+             kv: float = KV_NM_S_RAD, progress: Any = None) -> SimResult:  # fmt: skip
+    """Replay a plan in MuJoCo at 1 ms (see the module docstring).
+
+    Args:
+        plan: The plan.
+        cell: Its cell; the arm needs an inertial model.
+        control: ``"ff"`` (servos + inverse-dynamics feed-forward) or ``"pd"`` (servos only).
+        kp: Position gain of every joint [N·m/rad].
+        kv: Velocity gain of every joint [N·m·s/rad].
+        progress: Optional callable taking the number of steps just done (a progress bar).
+
+    Raises:
+        InputError: No MuJoCo, no inertial model, or a bad control or gain.
+    """
+    import time
+
+    mujoco = mujoco_module()
+    dyn = require_dynamics(cell.arm)
+    if control not in CONTROLS:
+        raise InputError.invalid("control", control, " or ".join(CONTROLS), "argument")
+    for name, g in (("kp", kp), ("kv", kv)):
+        if not (math.isfinite(g) and g >= 0):
+            raise InputError.invalid(name, g, "finite and ≥ 0", "argument")
+    t = np.arange(0.0, plan.cycle_time_s + TIMESTEP_S / 2, TIMESTEP_S)
+    q_ref, qd_ref, qdd_ref, _ = plan.evaluate(t)
+    mass = payload_schedule(plan, dyn.payload, t)
+    ff = (inverse_dynamics(cell.arm, q_ref, qd_ref, qdd_ref, mass) if control == "ff"
+          else np.zeros_like(q_ref))  # fmt: skip
+    model = mujoco.MjModel.from_xml_string(mjcf(cell, payload_kg=max(float(mass.max()), 1e-6)))
+    data = mujoco.MjData(model)
+    data.qpos[:] = q_ref[0]
+    data.qvel[:] = qd_ref[0]
+    mujoco.mj_forward(model, data)
+    # the servo in MuJoCo's actuator: force = u − kp·q − kv·q̇ with u = τ_ff + kp·q_ref +
+    # kv·q̇_ref, clamped to ±τ_max (forcerange): the sum clipped at the motor limit
+    model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
+    model.actuator_biasprm[:, :3] = [0.0, -kp, -kv]
+    model.actuator_ctrllimited[:] = 0
+    model.actuator_forcelimited[:] = 1
+    model.actuator_forcerange[:] = np.column_stack([-dyn.torque_max, dyn.torque_max])
+    u = ff + kp * q_ref + kv * qd_ref
+    # explicit Euler: the servo acts on the state at the step's start, as a digital servo
+    # does, and the acceleration sensor reads the acceleration the step integrates (the
+    # implicit integrators would fold kv into the step and the sensor would not)
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    cone = model.body("cone").id
+    r2 = 0.4 * dyn.payload.radius**2
+    lim = dyn.torque_max
+    adr = {n: model.sensor_adr[model.sensor(n).id] for n in ("tcp_acc", "tcp_xaxis")}
+    n = t.size
+    q, qd = np.empty((n, 4)), np.empty((n, 4))
+    acc, xaxis = np.empty((n, 3)), np.empty((n, 3))
+    a_acc, a_x = adr["tcp_acc"], adr["tcp_xaxis"]
+    hits: dict[tuple[str, str], list[float]] = {}
+    names = [model.geom(i).name for i in range(model.ngeom)]
+    last_m = -1.0
+    start = time.perf_counter()
+    for k in range(n):
+        if mass[k] != last_m:
+            last_m = float(mass[k])
+            model.body_mass[cone] = last_m
+            model.body_inertia[cone] = r2 * last_m
+        q[k], qd[k] = data.qpos, data.qvel
+        data.ctrl[:] = u[k]
+        mujoco.mj_step(model, data)  # sensors and contacts: of the state at the step's start
+        acc[k], xaxis[k] = data.sensordata[a_acc : a_acc + 3], data.sensordata[a_x : a_x + 3]
+        if data.ncon:  # (reading data.contact costs ~0.3 ms: only when there is one)
+            for c in data.contact[: data.ncon]:
+                pair = tuple(sorted((names[c.geom1], names[c.geom2])))
+                h = hits.setdefault(pair, [])  # type: ignore[arg-type]
+                h.append(t[k])
+                h.append(float(c.dist))
+        if progress is not None and k % 1000 == 999:
+            progress(1000)
+    wall = time.perf_counter() - start
+    cmd = u - kp * q - kv * qd
+    tau = np.clip(cmd, -lim, lim)
+    sat = np.sum(np.abs(cmd) > lim, axis=0)
+    tcp_acc = acc + np.asarray(dyn.gravity)
+    accel = np.sqrt(np.einsum("ij,ij->i", tcp_acc, tcp_acc))
+    tilt = np.degrees(np.abs(np.arcsin(np.clip(xaxis[:, 2], -1.0, 1.0))))
+    contacts = _intervals(hits)
+    bound = cell.cone_accel_max_mps2
+    verdict = _verdict(len(contacts), bool(sat.any()), float(tilt.max()), float(accel.max()),
+                       bound)  # fmt: skip
+    return SimResult(control, t, q, q_ref, tau, tilt, accel,
+                     np.max(np.abs(q - q_ref), axis=0), np.max(np.abs(tau), axis=0), lim,
+                     tuple(int(s) for s in sat), bound, contacts, verdict, wall)  # fmt: skip
+
+
+def _intervals(hits: dict[tuple[str, str], list[float]]) -> tuple[SimContact, ...]:
+    """Contact steps per pair → intervals (steps more than 1.5 ms apart start a new one)."""
+    out = []
+    for (g1, g2), flat in hits.items():
+        times, dist = np.array(flat[0::2]), np.array(flat[1::2])
+        cuts = np.flatnonzero(np.diff(times) > 1.5 * TIMESTEP_S) + 1
+        for tt, dd in zip(np.split(times, cuts), np.split(dist, cuts), strict=True):
+            out.append(SimContact(g1, g2, float(tt[0]), float(tt[-1]), float(dd.min())))
+    return tuple(sorted(out, key=lambda c: c.start_s))
