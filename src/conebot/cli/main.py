@@ -10,7 +10,7 @@ import os
 import sys
 from collections.abc import Sequence
 
-from conebot.cli import export, ik, kinematics, order, pictures, safety
+from conebot.cli import export, ik, kinematics, order, pictures, safety, simulate
 from conebot.cli.args import EXIT_UNMET, EXIT_USAGE, Parser, UsageError
 from conebot.cli.output import say
 from conebot.errors import ConebotError, ConfigError, InputError, OrderError
@@ -36,12 +36,13 @@ def build_parser() -> Parser:
             "  conebot ik-compare --n 1000\n"
             "  conebot collide mango --sphere -1,1,2.5:0.5,1,2.5:0.25:0:20\n"
             "  conebot show 30 20 40 0 --deg --frames -o arm.png\n"
-            "  conebot export urdf --cell compact -o compact.urdf"
+            "  conebot export urdf --cell compact -o compact.urdf\n"
+            "  conebot simulate vanilla chocolate mango --cell compact"
         ),
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for family in (order, kinematics, ik, safety, pictures, export):
+    for family in (order, kinematics, ik, safety, pictures, export, simulate):
         family.register(sub)
     return parser
 
