@@ -14,6 +14,7 @@ from conebot.cli.args import (
     add_cell,
     add_json,
     add_law,
+    bounded,
     cell_from,
     flag,
 )
@@ -68,6 +69,8 @@ def _text(res: Any, cycle_s: float) -> str:
 def cmd_simulate(args: argparse.Namespace) -> int:
     if args.video is not None and not args.video.lower().endswith(".mp4"):
         raise UsageError(f"--video must name an .mp4 file, got {args.video!r}")
+    if args.fps is not None and args.video is None:
+        raise UsageError("--fps only applies with --video FILE.mp4")
     cell = cell_from(args)
     if cell.arm.dynamics is None:
         raise UsageError(f"--cell: cell '{cell.name}' has no [arm.dynamics] table; a "
@@ -92,10 +95,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.video is not None:
         from conebot.sim.video import DEFAULT_FPS, render_video
 
-        frames = int(plan.cycle_time_s * DEFAULT_FPS) + 1
+        fps = DEFAULT_FPS if args.fps is None else args.fps
+        frames = int(plan.cycle_time_s * fps) + 1
         with tqdm(total=frames, unit="frame", disable=args.json or None, leave=False) as bar, \
                 flag("--video"):  # fmt: skip
-            render_video(res, cell, args.video, progress=bar.update)
+            render_video(res, cell, args.video, fps=fps, progress=bar.update)
         payload["video"] = args.video
         text += f"\nwrote {args.video}"
     emit(args, payload, text)
@@ -133,6 +137,8 @@ def register(sub: Any) -> None:
                    help="plan without the motor torque limits, to see what the motors then do")
     p.add_argument("--video", metavar="FILE.mp4",
                    help="render the simulation offscreen (MuJoCo, EGL or OSMesa)")
+    p.add_argument("--fps", type=bounded(float, 1, 120), default=None,
+                   help="video frames per second, 1..120 (default 20)")  # fmt: skip
     p.set_defaults(func=cmd_simulate)
 
 
