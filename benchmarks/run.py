@@ -26,7 +26,7 @@ from timing import best
 
 import conebot
 
-GROUPS = ("kinematics", "ik", "planning", "collision", "viz")
+GROUPS = ("kinematics", "ik", "planning", "collision", "viz", "dynamics")
 
 
 def load_group(name: str) -> Callable[[bool], list[dict[str, object]]]:

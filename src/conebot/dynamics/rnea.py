@@ -44,52 +44,82 @@ def require_dynamics(arm: Arm) -> Dynamics:
     return arm.dynamics
 
 
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    out: FloatArray = np.cross(a, b)
-    return out
+Vec = tuple[FloatArray, FloatArray, FloatArray]
+"""A batch of 3-vectors as its three components, each (n,) (contiguous: fast elementwise)."""
+
+
+def _cross(a: Vec, b: Vec) -> Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _add(*vs: Vec) -> Vec:
+    return (sum(v[0] for v in vs), sum(v[1] for v in vs), sum(v[2] for v in vs))  # type: ignore[return-value]
+
+
+def _scale(s: FloatArray | float, v: Vec) -> Vec:
+    return (s * v[0], s * v[1], s * v[2])
+
+
+def _rot(R: list[list[FloatArray]], v: Vec, transpose: bool = False) -> Vec:
+    """R·v (or Rᵀ·v) for a batch of rotations given as 3×3 component arrays."""
+    if transpose:
+        return tuple(R[0][i] * v[0] + R[1][i] * v[1] + R[2][i] * v[2]  # type: ignore[return-value]
+                     for i in range(3))  # fmt: skip
+    return tuple(R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2]  # type: ignore[return-value]
+                 for i in range(3))  # fmt: skip
+
+
+def _const(M: FloatArray, v: Vec) -> Vec:
+    """A constant 3×3 matrix times a batch of vectors."""
+    return tuple(M[i, 0] * v[0] + M[i, 1] * v[1] + M[i, 2] * v[2]  # type: ignore[return-value]
+                 for i in range(3))  # fmt: skip
 
 
 def _rnea(dyn: Dynamics, F: FloatArray, qd: FloatArray, qdd: FloatArray, payload: FloatArray,
           gravity: bool) -> FloatArray:  # fmt: skip
     """Rigid-body joint torques (n, 4) for frames F (n, 5, 4, 4), rates (n, 4), payload (n,)."""
     n = F.shape[0]
-    z = F[:, :4, :3, 2]
-    o = F[:, :, :3, 3]
-    R = F[:, 1:, :3, :3]
-    w = np.zeros((n, 3))
-    dw = np.zeros((n, 3))
-    a = np.zeros((n, 3))
-    if gravity:
-        a -= np.asarray(dyn.gravity)
-    pl = dyn.payload
-    masses = [link.mass for link in dyn.links]
+    comp = np.ascontiguousarray(np.moveaxis(F[:, :, :3, :], 0, -1))  # (5, 3, 4, n)
+    z: list[Vec] = [(comp[i, 0, 2], comp[i, 1, 2], comp[i, 2, 2]) for i in range(4)]
+    o: list[Vec] = [(comp[i, 0, 3], comp[i, 1, 3], comp[i, 2, 3]) for i in range(5)]
+    Rs = [[[comp[i, r, c] for c in range(3)] for r in range(3)] for i in range(1, 5)]
+    zero = np.zeros(n)
+    w: Vec = (zero, zero, zero)
+    dw: Vec = (zero, zero, zero)
+    g = dyn.gravity if gravity else (0.0, 0.0, 0.0)
+    a: Vec = (zero - g[0], zero - g[1], zero - g[2])
+    qdT, qddT = np.ascontiguousarray(qd.T), np.ascontiguousarray(qdd.T)
     acc, rs, moments = [], [], []
     for i, link in enumerate(dyn.links):
-        zq = z[:, i] * qd[:, i : i + 1]
-        dw = dw + z[:, i] * qdd[:, i : i + 1] + _cross(w, zq)
-        w = w + zq
-        p = o[:, i + 1] - o[:, i]
-        a = a + _cross(dw, p) + _cross(w, _cross(w, p))
-        r = R[:, i] @ np.asarray(link.com)
-        Iw = R[:, i] @ link.matrix @ np.swapaxes(R[:, i], -1, -2)
-        acc.append(a + _cross(dw, r) + _cross(w, _cross(w, r)))
+        zq = _scale(qdT[i], z[i])
+        dw = _add(dw, _scale(qddT[i], z[i]), _cross(w, zq))
+        w = _add(w, zq)
+        p = _add(o[i + 1], _scale(-1.0, o[i]))
+        a = _add(a, _cross(dw, p), _cross(w, _cross(w, p)))
+        com = link.com
+        R = Rs[i]
+        r = tuple(R[k][0] * com[0] + R[k][1] * com[1] + R[k][2] * com[2] for k in range(3))
         rs.append(r)
-        moments.append(np.einsum("nij,nj->ni", Iw, dw)
-                       + _cross(w, np.einsum("nij,nj->ni", Iw, w)))  # fmt: skip
+        acc.append(_add(a, _cross(dw, r), _cross(w, _cross(w, r))))  # type: ignore[arg-type]
+        Ic = link.matrix
+        Iw_dw = _rot(R, _const(Ic, _rot(R, dw, transpose=True)))
+        Iw_w = _rot(R, _const(Ic, _rot(R, w, transpose=True)))
+        moments.append(_add(Iw_dw, _cross(w, Iw_w)))
     # the payload: a solid sphere (isotropic inertia 2/5·m·r²) at its centre in frame 4
-    rp = R[:, 3] @ np.asarray(pl.com)
-    ap = a + _cross(dw, rp) + _cross(w, _cross(w, rp))  # a is o_4's acceleration here
-    fp = payload[:, None] * ap
-    np_ = (0.4 * pl.radius**2) * payload[:, None] * dw  # ω × (I ω) = 0 for an isotropic I
-    f = fp
-    nn = np_ + _cross(rp, fp)  # about o_4
+    pl = dyn.payload
+    R4 = Rs[3]
+    rp = tuple(R4[k][0] * pl.com[0] + R4[k][1] * pl.com[1] + R4[k][2] * pl.com[2]
+               for k in range(3))  # fmt: skip
+    ap = _add(a, _cross(dw, rp), _cross(w, _cross(w, rp)))  # type: ignore[arg-type]  # a: o_4's
+    f = _scale(payload, ap)
+    nn = _add(_scale((0.4 * pl.radius**2) * payload, dw), _cross(rp, f))  # type: ignore[arg-type]
     tau = np.empty((n, 4))
     for i in range(3, -1, -1):
-        fb = masses[i] * acc[i]
-        lever = o[:, i + 1] - o[:, i]
-        nn = nn + _cross(lever, f) + _cross(lever + rs[i], fb) + moments[i]
-        f = f + fb
-        tau[:, i] = np.einsum("ni,ni->n", z[:, i], nn)
+        fb = _scale(dyn.links[i].mass, acc[i])
+        lever = _add(o[i + 1], _scale(-1.0, o[i]))
+        nn = _add(nn, _cross(lever, f), _cross(_add(lever, rs[i]), fb), moments[i])  # type: ignore[arg-type]
+        f = _add(f, fb)
+        tau[:, i] = z[i][0] * nn[0] + z[i][1] * nn[1] + z[i][2] * nn[2]
     return tau
 
 
