@@ -21,6 +21,13 @@ An arm file has an ``[arm]`` table; a cell file has ``[cell]``, ``[arm]``, ``[me
     position_min_deg = -180.0       # optional, default -180
     position_max_deg = 180.0        # optional, default 180
 
+    [arm.dynamics]                  # optional: masses and motors (see conebot.config.inertia)
+    torque_max_nm = [12, 12, 6, 2]  # required there; link masses default from the capsules
+
+    [arm.payload]                   # optional: the cone and its portions
+    cone_mass_kg = 0.02
+    portion_mass_kg = 0.085
+
     [menu]
     flavors = ["vanilla", "chocolate", "mango"]   # each needs a station of the same name
 
