@@ -46,7 +46,12 @@ CHECK_DT_S = 1e-3
 """Spacing of the dense samples inside a law piece [s], the verifier's..."""
 PIECE_SAMPLES = 64
 """...but at most this many per piece: inside a piece q is a cubic in t and τ a smooth
-function of it (the steps of q̈, where τ jumps, are the piece ends, always checked)."""
+function of it (the steps of q̈, where τ jumps, are the piece ends, always checked)..."""
+PIECE_MIN = 8
+"""...and at least this many, however short the piece."""
+RETIME_ROUNDS = 4
+"""The planner's re-timing re-checks the slowed plan (sampled anew, at other points of the
+path) and slows again where needed, at most this often."""
 TORQUE_RTOL = 1e-9
 """Relative slack on the torque limit (round-off only)."""
 NON_CUSTOMER = ("home", "cone", "customer")
@@ -188,7 +193,7 @@ def _samples(plan: Timeline, dt: float
             continue
         bp = np.asarray(seg.move.profile.t)
         for a, b in itertools.pairwise(bp.tolist()):
-            n = min(max(math.ceil((b - a) / dt), 1), PIECE_SAMPLES)
+            n = min(max(math.ceil((b - a) / dt), PIECE_MIN), PIECE_SAMPLES)
             parts.append(seg.start_s + a + (b - a) * np.arange(1, n) / n)
     dense = np.concatenate(parts) if parts else np.zeros(0)
     edges = np.asarray(plan.breakpoints)
@@ -338,12 +343,17 @@ def torque_verdict(plan: Timeline, arm: Arm) -> tuple[bool, list[str]]:
 
 def torque_retimed(plan: _P, arm: Arm, dt: float = CHECK_DT_S) -> _P:
     """The plan with each move slowed by its own :func:`move_time_scales` factor where the
-    motors need it (the planner's hook); the plan itself where none does.
+    motors need it (the planner's hook), re-checked on the slowed plan's own samples and
+    slowed again where those find more (:data:`RETIME_ROUNDS`); the plan itself where no
+    move needs it. The verifier has the last word.
 
     Raises:
         InfeasibleError: The arm cannot hold still somewhere (names joint, torque and limit).
     """
-    scales = move_time_scales(plan, arm, dt)  # type: ignore[arg-type]
-    if max(scales, default=1.0) <= 1.0:
-        return plan
-    return slowed_plan(plan, [k * (1 + RETIME_MARGIN) if k > 1 else k for k in scales])
+    out = plan
+    for _ in range(RETIME_ROUNDS):
+        scales = move_time_scales(out, arm, dt)  # type: ignore[arg-type]
+        if max(scales, default=1.0) <= 1.0:
+            break
+        out = slowed_plan(out, [k * (1 + RETIME_MARGIN) if k > 1 else k for k in scales])
+    return out
