@@ -79,13 +79,24 @@ class Timeline(Protocol):
     """What these checks read of a plan (:class:`conebot.planning.plan.Plan` is one)."""
 
     @property
-    def segments(self) -> Sequence[_Segment]: ...
+    def segments(self) -> Sequence[_Segment]:
+        """The timeline: moves and dwells, back to back."""
+        ...
+
     @property
-    def breakpoints(self) -> FloatArray: ...
+    def breakpoints(self) -> FloatArray:
+        """Segment boundaries and law breakpoints [s]."""
+        ...
+
     @property
-    def cycle_time_s(self) -> float: ...
+    def cycle_time_s(self) -> float:
+        """When the motion ends [s]."""
+        ...
+
     def evaluate(self, t: ArrayLike, side: Any = "right"
-                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]: ...  # fmt: skip
+                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+        """q, q̇, q̈, q⃛ at times t, each (..., 4)."""
+        ...
 
 
 def payload_pieces(plan: Timeline, payload: Payload) -> list[tuple[float, float, float, float]]:
