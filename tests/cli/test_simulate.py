@@ -62,3 +62,26 @@ def test_video_renders_offscreen(tmp_path: Path) -> None:
 
     img = np.frombuffer(frames[5], np.uint8)
     assert img.std() > 5  # a picture, not a blank frame
+
+
+def test_the_fallback_video_draws_the_simulated_motion(tmp_path: Path) -> None:
+    """Where MuJoCo cannot render, conebot's renderer draws the simulated joint angles."""
+    pytest.importorskip("matplotlib")
+    iio = pytest.importorskip("imageio_ffmpeg")
+    import numpy as np
+
+    from conebot.cli.simulate import _Replayed, fallback_video
+    from conebot.config import load_cell
+    from conebot.planning import plan_order
+    from conebot.sim import simulate
+
+    cell = load_cell("compact")
+    plan = plan_order(["mango"], cell)
+    res = simulate(plan, cell)
+    q = _Replayed(plan, res).evaluate(res.t[::100])[0]
+    np.testing.assert_array_equal(q, res.q[::100])  # the simulated states, not the plan's
+    out = tmp_path / "fallback.mp4"
+    fallback_video(plan, res, cell, str(out), 1.0)
+    reader = iio.read_frames(str(out))
+    next(reader)
+    assert len(list(reader)) == 13

@@ -66,6 +66,32 @@ def _text(res: Any, cycle_s: float) -> str:
     return "\n".join(lines)
 
 
+class _Replayed:
+    """The plan's timeline carrying the simulated joint angles (for conebot's renderer)."""
+
+    def __init__(self, plan: Any, res: Any) -> None:
+        self._plan, self._res = plan, res
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._plan, name)
+
+    def evaluate(self, t: Any, side: str = "right") -> tuple[Any, Any, Any, Any]:
+        import numpy as np
+
+        ta = np.asarray(t, dtype=np.float64)
+        q = np.stack([np.interp(ta, self._res.t, self._res.q[:, j]) for j in range(4)], -1)
+        z = np.zeros_like(q)
+        return q, z, z, z
+
+
+def fallback_video(plan: Any, res: Any, cell: Any, path: str, fps: float) -> None:
+    """The simulated motion drawn by :func:`conebot.viz.animate.animate_cycle` (matplotlib)."""
+    from conebot.viz.animate import animate_cycle
+
+    with flag("--video"):
+        animate_cycle(_Replayed(plan, res), cell, path, fps=fps)  # type: ignore[arg-type]
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     if args.video is not None and not args.video.lower().endswith(".mp4"):
         raise UsageError(f"--video must name an .mp4 file, got {args.video!r}")
@@ -93,13 +119,19 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                **_result_json(res)}  # fmt: skip
     text = _text(res, plan.cycle_time_s)
     if args.video is not None:
-        from conebot.sim.video import DEFAULT_FPS, render_video
+        from conebot.sim.video import DEFAULT_FPS, RenderUnavailableError, render_video
 
         fps = DEFAULT_FPS if args.fps is None else args.fps
         frames = int(plan.cycle_time_s * fps) + 1
         with tqdm(total=frames, unit="frame", disable=args.json or None, leave=False) as bar, \
                 flag("--video"):  # fmt: skip
-            render_video(res, cell, args.video, fps=fps, progress=bar.update)
+            try:
+                render_video(res, cell, args.video, fps=fps, progress=bar.update)
+                payload["video_renderer"] = "mujoco"
+            except RenderUnavailableError as exc:
+                fallback_video(plan, res, cell, args.video, fps)
+                payload["video_renderer"] = "conebot.viz"
+                text += f"\n{exc}; drew the simulated motion with conebot's renderer instead"
         payload["video"] = args.video
         text += f"\nwrote {args.video}"
     emit(args, payload, text)

@@ -21,6 +21,11 @@ from conebot.export.mjcf import mjcf
 from conebot.planning.cell import Cell
 from conebot.sim.replay import SimResult, mujoco_module
 
+
+class RenderUnavailableError(InputError):
+    """MuJoCo could not make an offscreen OpenGL context here."""
+
+
 DEFAULT_FPS = 20.0
 DEFAULT_SIZE = (640, 480)
 
@@ -31,8 +36,8 @@ def render_video(result: SimResult, cell: Cell, path: str | Path, *, fps: float 
     """Render the simulated states to an MP4 at ``fps`` (real time); returns the frame count.
 
     Raises:
-        InputError: No OpenGL context could be made (names MUJOCO_GL's choices), no
-            imageio-ffmpeg, or the file cannot be written.
+        RenderUnavailableError: No OpenGL context could be made (names MUJOCO_GL's choices).
+        InputError: No imageio-ffmpeg, or the file cannot be written.
     """
     mujoco = mujoco_module()
     if not (math.isfinite(fps) and 1 <= fps <= 120):
@@ -47,8 +52,9 @@ def render_video(result: SimResult, cell: Cell, path: str | Path, *, fps: float 
     try:
         renderer = mujoco.Renderer(model, h, w)
     except Exception as exc:  # the GL backends raise assorted errors
-        raise InputError(f"MuJoCo cannot render offscreen here ({exc}); set MUJOCO_GL=egl "
-                         "or MUJOCO_GL=osmesa before starting") from None  # fmt: skip
+        raise RenderUnavailableError(f"MuJoCo cannot render offscreen here ({exc}); set "
+                                     "MUJOCO_GL=egl or MUJOCO_GL=osmesa before starting"
+                                     ) from None  # fmt: skip
     cam = mujoco.MjvCamera()
     tcps = np.array([cell.station_tcp(s) for s in cell.stations])
     cam.lookat[:] = tcps.mean(axis=0)
