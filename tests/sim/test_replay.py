@@ -112,3 +112,16 @@ def test_refuses_bad_arguments() -> None:
     with pytest.raises(InputError, match="has no inertial model"):
         simulate(plan("compact"), replace(cell("compact"), arm=replace(cell("compact").arm,
                                                                        dynamics=None)))  # fmt: skip
+
+
+def test_people_are_mocap_spheres_whose_contacts_are_collisions() -> None:
+    from conebot.safety.obstacles import parse_sphere_spec
+
+    c, p = cell("compact"), plan_order(["mango"], cell("compact"))
+    far = parse_sphere_spec("3,-1,0.3:3,1,0.3:0.1:0:8", "passer-by")
+    assert simulate(p, c, people=[far]).verdict == "served"
+    across = parse_sphere_spec("0.3,-0.6,0.3:0.3,0.6,0.3:0.1:0:8", "walker")
+    res = simulate(p, c, people=[across])
+    assert res.verdict == "collided"
+    hit = [x for x in res.contacts if "walker" in (x.geom1, x.geom2)]
+    assert hit and all(0 <= x.start_s <= 8 for x in hit)  # only while the track runs

@@ -14,9 +14,11 @@ from conebot.cli.args import (
     add_cell,
     add_json,
     add_law,
+    add_people,
     bounded,
     cell_from,
     flag,
+    people_from,
 )
 from conebot.cli.output import emit
 from conebot.planning import parse_order, plan_order
@@ -102,6 +104,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise UsageError(f"--cell: cell '{cell.name}' has no [arm.dynamics] table; a "
                          "simulation needs masses and motor torques")  # fmt: skip
     order = parse_order(cell, args.flavors, where="FLAVOR arguments")
+    people = people_from(args)
     # --kinematic-plan: plan as if the arm had no motors (conebot before torque checks)
     planning_cell = replace(cell, arm=replace(cell.arm, dynamics=None)) if args.kinematic_plan \
         else cell  # fmt: skip
@@ -114,7 +117,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     steps = int(plan.cycle_time_s * 1000) + 1
     with tqdm(total=steps, unit="step", disable=args.json or None, leave=False) as bar:
-        res = simulate(plan, cell, args.control, progress=bar.update)
+        res = simulate(plan, cell, args.control, people=people, progress=bar.update)
     payload = {"order": list(order), "cell": cell.name, "cycle_time_s": plan.cycle_time_s,
                **_result_json(res)}  # fmt: skip
     text = _text(res, plan.cycle_time_s)
@@ -156,7 +159,8 @@ def register(sub: Any) -> None:
             "examples:\n  conebot simulate vanilla chocolate mango --cell compact\n"
             "  conebot simulate mango --cell compact --control pd --json\n"
             "  conebot simulate vanilla --cell compact --video cycle.mp4\n"
-            "  conebot simulate vanilla --cell heavy.toml --kinematic-plan"
+            "  conebot simulate vanilla --cell heavy.toml --kinematic-plan\n"
+            "  conebot simulate vanilla --cell compact --sphere 0.3,-0.6,0.3:0.3,0.6,0.3:0.1:0:8"
         ),
     )
     p.add_argument("flavors", nargs="*", metavar="FLAVOR", help="1 to 3 flavors, bottom first")
@@ -167,6 +171,7 @@ def register(sub: Any) -> None:
                    help="ff: servos + inverse-dynamics feed-forward (default); pd: servos only")
     p.add_argument("--kinematic-plan", action="store_true",
                    help="plan without the motor torque limits, to see what the motors then do")
+    add_people(p)
     p.add_argument("--video", metavar="FILE.mp4",
                    help="render the simulation offscreen (MuJoCo, EGL or OSMesa)")
     p.add_argument("--fps", type=bounded(float, 1, 120), default=None,

@@ -17,6 +17,7 @@ Bodies follow :mod:`conebot.export.frames`, so body i's pose times A_i is DH fra
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -35,6 +36,7 @@ from conebot.export.frames import (
     vec,
     xyaxes,
 )
+from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell
 
 TIMESTEP_S = 1e-3
@@ -54,13 +56,15 @@ def _full(inertia: np.ndarray) -> str:
     return vec((m[0, 0], m[1, 1], m[2, 2], m[0, 1], m[0, 2], m[1, 2]))
 
 
-def mjcf(cell: Cell, *, payload_kg: float | None = None) -> str:
+def mjcf(cell: Cell, *, payload_kg: float | None = None,
+         people: Sequence[MovingSphere] = ()) -> str:  # fmt: skip
     """The cell as an MJCF document.
 
     Args:
         cell: The cell; its arm needs an inertial model (``[arm.dynamics]``).
         payload_kg: Mass of the cone body [kg] (default: the empty cone). A simulation
             changes it as portions are dispensed (``model.body_mass``).
+        people: People as spheres: mocap bodies ``person1`` … (a simulation moves them).
 
     Returns:
         The MJCF text (UTF-8 XML).
@@ -99,6 +103,11 @@ def mjcf(cell: Cell, *, payload_kg: float | None = None) -> str:
         out.append(f"    <geom name={quoteattr(b.name)} type=\"box\" {_pose(T)} "
                    f'size="{vec(b.half)}" contype="{LINK_BITS}" conaffinity="{LINK_BITS}" '
                    'rgba="0.6 0.6 0.7 1"/>')  # fmt: skip
+    for k, person in enumerate(people):
+        out += [f'    <body name="person{k + 1}" mocap="true" pos="0 0 -1000">',
+                f"      <geom name={quoteattr(person.name)} type=\"sphere\" "
+                f'size="{num(max(person.radius, 1e-6))}" contype="{LINK_BITS}" '
+                f'conaffinity="{LINK_BITS}" rgba="0.3 0.6 0.9 0.5"/>', "    </body>"]  # fmt: skip
     for i in range(4):
         ind = "    " + "  " * i
         com, inertia = link_inertial(dyn.links[i], after[i])

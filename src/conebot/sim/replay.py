@@ -18,6 +18,7 @@ reads a − g; gravity is added back), and every contact MuJoCo reports, as inte
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -28,6 +29,7 @@ from conebot.dynamics.feasibility import payload_schedule
 from conebot.dynamics.rnea import inverse_dynamics, require_dynamics
 from conebot.errors import InputError
 from conebot.export.mjcf import TIMESTEP_S, mjcf
+from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 
@@ -36,6 +38,8 @@ CONTROLS = ("ff", "pd")
 KP_NM_RAD = 400.0
 KV_NM_S_RAD = 40.0
 """Servo gains of every joint [N·m/rad, N·m·s/rad] (those of the measurements in issue 13)."""
+CONTACT_GAP_S = 0.01
+"""Contacts of one pair less than this apart are one interval (bodies bounce) [s]."""
 SPILL_TILT_DEG = 2.0
 """conebot's spill model: soft serve slides off when the cone tilts more than this [deg]..."""
 ACCEL_SLACK = 0.05
@@ -129,7 +133,8 @@ def _verdict(contacts: int, saturated: bool, tilt: float, accel: float,
 
 
 def simulate(plan: Plan, cell: Cell, control: Control = "ff", *, kp: float = KP_NM_RAD,
-             kv: float = KV_NM_S_RAD, progress: Any = None) -> SimResult:  # fmt: skip
+             kv: float = KV_NM_S_RAD, people: Sequence[MovingSphere] = (),
+             progress: Any = None) -> SimResult:  # fmt: skip
     """Replay a plan in MuJoCo at 1 ms (see the module docstring).
 
     Args:
@@ -138,6 +143,9 @@ def simulate(plan: Plan, cell: Cell, control: Control = "ff", *, kp: float = KP_
         control: ``"ff"`` (servos + inverse-dynamics feed-forward) or ``"pd"`` (servos only).
         kp: Position gain of every joint [N·m/rad].
         kv: Velocity gain of every joint [N·m·s/rad].
+        people: People as moving spheres (MuJoCo mocap bodies, out of the cell while their
+            track does not run); they move as given and push what they meet (the plan is
+            not monitored here: see :mod:`conebot.safety`); a contact with one is a collision.
         progress: Optional callable taking the number of steps just done (a progress bar).
 
     Raises:
@@ -157,7 +165,10 @@ def simulate(plan: Plan, cell: Cell, control: Control = "ff", *, kp: float = KP_
     mass = payload_schedule(plan, dyn.payload, t)
     ff = (inverse_dynamics(cell.arm, q_ref, qd_ref, qdd_ref, mass) if control == "ff"
           else np.zeros_like(q_ref))  # fmt: skip
-    model = mujoco.MjModel.from_xml_string(mjcf(cell, payload_kg=max(float(mass.max()), 1e-6)))
+    model = mujoco.MjModel.from_xml_string(mjcf(cell, payload_kg=max(float(mass.max()), 1e-6),
+                                                people=people))  # fmt: skip
+    away = np.array([0.0, 0.0, -1000.0])
+    tracks = [np.where(p.active(t)[:, None], p.position(t), away) for p in people]
     data = mujoco.MjData(model)
     data.qpos[:] = q_ref[0]
     data.qvel[:] = qd_ref[0]
@@ -193,6 +204,8 @@ def simulate(plan: Plan, cell: Cell, control: Control = "ff", *, kp: float = KP_
             model.body_inertia[cone] = r2 * last_m
         q[k], qd[k] = data.qpos, data.qvel
         data.ctrl[:] = u[k]
+        for i, track in enumerate(tracks):
+            data.mocap_pos[i] = track[k]
         mujoco.mj_step(model, data)  # sensors and contacts: of the state at the step's start
         acc[k], xaxis[k] = data.sensordata[a_acc : a_acc + 3], data.sensordata[a_x : a_x + 3]
         if data.ncon:  # (reading data.contact costs ~0.3 ms: only when there is one)
@@ -220,11 +233,11 @@ def simulate(plan: Plan, cell: Cell, control: Control = "ff", *, kp: float = KP_
 
 
 def _intervals(hits: dict[tuple[str, str], list[float]]) -> tuple[SimContact, ...]:
-    """Contact steps per pair → intervals (steps more than 1.5 ms apart start a new one)."""
+    """Contact steps per pair → intervals (a gap over :data:`CONTACT_GAP_S` starts a new one)."""
     out = []
     for (g1, g2), flat in hits.items():
         times, dist = np.array(flat[0::2]), np.array(flat[1::2])
-        cuts = np.flatnonzero(np.diff(times) > 1.5 * TIMESTEP_S) + 1
+        cuts = np.flatnonzero(np.diff(times) > CONTACT_GAP_S) + 1
         for tt, dd in zip(np.split(times, cuts), np.split(dist, cuts), strict=True):
             out.append(SimContact(g1, g2, float(tt[0]), float(tt[-1]), float(dd.min())))
     return tuple(sorted(out, key=lambda c: c.start_s))
