@@ -28,7 +28,7 @@ from timing import best, interleaved
 
 import conebot
 
-GROUPS = ("kinematics", "ik", "planning", "paths", "collision", "viz")
+GROUPS = ("kinematics", "ik", "planning", "paths", "collision", "viz", "dynamics")
 
 
 def load_group(name: str) -> Callable[[bool], list[dict[str, object]]]:
