@@ -98,6 +98,10 @@ class SsmParams:
             of the model's speed and the track's (ISO/TS 15066 allows the measured speed).
         max_wait_s: Longest the monitor delays a cycle [s]; a person who keeps the arm
             stopped longer blocks the cycle (reported, never waited out).
+        sensor_period_s: Period of the people sensor (a vision system's tracker) [s]
+            (1/30: 30 Hz).
+        stale_periods: A live monitor whose newest people data is older than this many
+            sensor periods stops the arm (the data is stale); see :attr:`stale_after_s`.
     """
 
     human_speed_mps: float = 1.6
@@ -111,6 +115,13 @@ class SsmParams:
     tick_s: float = 0.005
     speed_uncertainty_mps: float = 0.0
     max_wait_s: float = 60.0
+    sensor_period_s: float = 1.0 / 30.0
+    stale_periods: float = 3.0
+
+    @property
+    def stale_after_s(self) -> float:
+        """Age of the newest people data beyond which it is stale [s]: period × N."""
+        return self.sensor_period_s * self.stale_periods
 
     def __post_init__(self) -> None:
         for name, (lo, hi) in SSM_RANGES.items():
@@ -136,6 +147,8 @@ SSM_RANGES: dict[str, tuple[float, float]] = {
     "tick_s": (1e-3, 0.1),
     "speed_uncertainty_mps": (0.0, 20.0),
     "max_wait_s": (0.0, 3600.0),
+    "sensor_period_s": (1e-3, 1.0),
+    "stale_periods": (1.0, 100.0),
 }
 """Allowed range of each :class:`SsmParams` field (its unit is in its name)."""
 

@@ -29,6 +29,11 @@ instant, provided people move no faster than v_h — and v_h is the larger of th
 and the person's own track speed (plus ``speed_uncertainty_mps``), so it holds for any track
 the monitor is given; an independent dense re-check over seeded walkers is in the tests.
 
+The rule lives once, in :class:`SsmMonitor` (``step`` = one tick); :func:`monitor_plan` runs it
+over recorded tracks and the shop's executor (:mod:`conebot.shop`) runs it live on the
+people a vision system posts. Live data older than ``stale_after_s`` (the sensor period × N)
+binds as :data:`STALE` with rate 0: the arm brakes to a stop along its path.
+
 A tick whose rate is 0 moves nothing; in a dwell time passes at the station and the next move
 starts at the rate the monitor allows then. The monitor never waits forever: a cycle delayed
 by more than ``max_wait_s`` raises ``InfeasibleError`` ("blocked by person1 since t").
@@ -188,10 +193,168 @@ def _safe_rate(params: SsmParams, d: float, v_bound: float, beta: float,
     return min(1.0, max(0.0, r))
 
 
+@dataclass(frozen=True, slots=True)
+class SsmTick:
+    """What one monitor tick measured at real time ``t_s`` and what it did.
+
+    Attributes:
+        t_s: Real time of the tick [s].
+        sigma: Plan time at the tick, before it advanced [s].
+        rate: dσ/dt at the tick, before it changed.
+        separation_m: Distance to the binding person [m] (inf: nobody; NaN: told to stop).
+        protective_m: That person's S_p for the arm as it is [m].
+        binding: The binding person's name ("" for nobody; the ``stop`` reason if given).
+        new_sigma: Plan time after the tick [s] (== sigma on the last tick).
+        new_rate: Rate after the tick.
+        event: The slow-down / stop / resume logged at this tick, or None.
+    """
+    t_s: float
+    sigma: float
+    rate: float
+    separation_m: float
+    protective_m: float
+    binding: str
+    new_sigma: float
+    new_rate: float
+    event: SsmEvent | None
+
+
+STALE = "stale people data"
+"""The binding "person" when the people data is too old: the arm brakes to a stop."""
+
+
+class SsmMonitor:
+    """The one SSM tick rule, as state: the offline :func:`monitor_plan` and a live executor
+    both call :meth:`step` once per ``tick_s`` with the people present at that instant.
+
+    Args:
+        plan: The planned cycle (its path is followed exactly).
+        cell: Its cell (geometry, limits).
+        params: SSM parameters (default: the cell's ``[ssm]``).
+
+    Attributes:
+        sigma: Plan time reached [s].
+        rate: Current dσ/dt ∈ [0, 1].
+        events: Slow-down / stop / resume log so far.
+    """
+
+    def __init__(self, plan: Plan, cell: Cell, params: SsmParams | None = None) -> None:
+        self.plan, self.cell = plan, cell
+        self.params = p = params if params is not None else cell.ssm
+        self._starts, vbound, betas = _move_params(plan, cell, p)
+        # a hold (dwell) uses the next move's parameters: the rate it sets is that move's start
+        self._vb, self._beta = vbound.copy(), betas.copy()
+        for i in range(len(self._starts) - 2, -1, -1):
+            if math.isinf(betas[i]):
+                self._vb[i], self._beta[i] = self._vb[i + 1], self._beta[i + 1]
+        self.sigma, self.rate = 0.0, 0.0
+        self.events: list[SsmEvent] = []
+        self._mode, self.stopped_since, self.blocker = "full", 0.0, ""
+        self._sp_nobody = protective_distance(p, math.inf, 0.0, 0.0, math.inf)
+
+    @property
+    def done(self) -> bool:
+        """The cycle is complete (σ reached the plan's end)."""
+        return self.sigma >= self.plan.cycle_time_s
+
+    def step(self, t: float, centers: ArrayLike = (), radii: ArrayLike = (),
+             speeds: Sequence[float] = (), names: Sequence[str] = (), *,
+             stop: str = "") -> SsmTick:  # fmt: skip
+        """One tick at real time t: measure, then brake or accelerate and advance σ by tick_s.
+
+        Args:
+            t: Real time [s] (used for the log and the wait bound).
+            centers: Centres of the people present now (K, 3) [m].
+            radii: Their radii (K,) [m].
+            speeds: Their own measured speeds (K,) [m/s] (default 0: the model's v_h).
+            names: Their names (K,) (default "person1", …).
+            stop: A reason to brake to a stop whoever is near (:data:`STALE` people data, an
+                operator's pause); it binds with rate 0.
+
+        Returns:
+            The tick: what was measured at t and the new σ and rate.
+
+        Raises:
+            InfeasibleError: When the cycle is later than ``max_wait_s`` ("blocked by …");
+                its ``report`` is this tick's measurement (σ and rate unchanged).
+        """
+        p, plan, sigma, rate = self.params, self.plan, self.sigma, self.rate
+        sigma0, T = sigma, plan.cycle_time_s
+        k = int(np.clip(np.searchsorted(self._starts, sigma, side="right") - 1, 0,
+                        len(self._starts) - 1))  # fmt: skip
+        seg = plan.segments[k]
+        holding = seg.move is None  # the arm stands at a station; time passes there
+        at_rest = holding or sigma <= seg.start_s or sigma >= T  # q̇ of the plan is 0 here
+        vb, beta = float(self._vb[k]), float(self._beta[k])
+        c = np.asarray(centers, dtype=np.float64).reshape(-1, 3)
+        d, name, r_safe, sp = math.inf, "", 1.0, self._sp_nobody
+        if stop:
+            d, name, r_safe = math.nan, stop, 0.0
+        elif len(c):
+            q = plan.evaluate(np.array([sigma]))[0][0]
+            dist = separations(self.cell, q, c, np.asarray(radii, dtype=np.float64))
+            sp_k = [float(s) for s in speeds] or [0.0] * len(c)
+            # the binding person: the one who allows the smallest rate (then the nearest)
+            allowed = [_safe_rate(p, float(dk), vb, beta, sk)
+                       for dk, sk in zip(dist, sp_k, strict=True)]  # fmt: skip
+            j = min(range(len(c)), key=lambda m: (allowed[m], float(dist[m])))
+            d, r_safe = float(dist[j]), allowed[j]
+            name = names[j] if names else f"person{j + 1}"
+            # S_p of the arm as it is: standing, it has speed 0 and stops in no time
+            sp = (protective_distance(p, d, 0.0, 0.0, math.inf, sp_k[j]) if at_rest else
+                  protective_distance(p, d, rate, vb, beta, sp_k[j]))  # fmt: skip
+        if sigma >= T:
+            return SsmTick(t, sigma, rate, d, sp, name, sigma, rate, None)
+        if t - T > p.max_wait_s:
+            since = self.stopped_since if self._mode == "stop" else t
+            raise InfeasibleError(
+                f"blocked by {self.blocker or 'a person'} since {since:.3f} s: the monitored "
+                f"cycle is {t - T:.1f} s late, over ssm.max_wait_s = {p.max_wait_s:g} s",
+                SsmTick(t, sigma, rate, d, sp, name, sigma, rate, None),
+            )
+        dt = p.tick_s
+        if at_rest:  # from rest any rate is reachable at once: the plan's q̇ is 0 there
+            new_rate = min(1.0, r_safe)
+        elif rate > r_safe:
+            new_rate = max(rate - beta * dt, 0.0)
+        else:
+            new_rate = min(rate + beta * dt, min(1.0, r_safe))
+        # event log of what the arm does (with hysteresis: slow-down → stop → resume → full
+        # speed); a standing arm (a hold) neither slows down nor stops
+        kind: EventKind | None = None
+        mode = self._mode
+        if not holding:
+            if mode in ("slow", "full") and new_rate == 0.0:
+                kind, self._mode, self.stopped_since = "stop", "stop", t
+            elif mode == "full" and new_rate < 1.0:
+                kind, self._mode = "slowdown", "slow"
+            elif mode == "stop" and new_rate > 0.0:
+                kind, self._mode = "resume", "slow"
+            elif mode == "slow" and new_rate >= 1.0:
+                kind, self._mode = "full-speed", "full"
+        event = None
+        if kind is not None:
+            event = SsmEvent(kind, t, sigma, d, sp, name)
+            self.events.append(event)
+            self.blocker = name or self.blocker
+        # advance σ: in a hold at the pace of time, up to its end, and what is left of the
+        # tick at the next move's new rate; in a move by the mean rate over the tick (the rate
+        # is piecewise linear), from rest at the new rate. A rate of 0 moves nothing.
+        if holding:
+            end = seg.start_s + seg.duration_s
+            sigma = sigma + dt if sigma + dt <= end else end + new_rate * (sigma + dt - end)
+        else:
+            sigma += (new_rate if at_rest else 0.5 * (rate + new_rate)) * dt
+        self.sigma, self.rate = min(T, sigma), new_rate
+        return SsmTick(t, sigma0, rate, d, sp, name, self.sigma, new_rate, event)
+
+
 def monitor_plan(
     plan: Plan, cell: Cell, obstacles: Sequence[MovingSphere], params: SsmParams | None = None,
 ) -> SafePlan:
     """Re-time a plan so every person stays at least S_p from the arm (see the module docstring).
+
+    Each tick is one :meth:`SsmMonitor.step` with the people whose tracks run at that instant.
 
     Args:
         plan: The planned cycle.
@@ -204,104 +367,34 @@ def monitor_plan(
         InfeasibleError: When people delay the cycle by more than ``params.max_wait_s``:
             "blocked by person1 since t"; the partial monitored plan is its ``report``.
     """
-    p = params if params is not None else cell.ssm
-    starts, vbound, betas = _move_params(plan, cell, p)
-    T = plan.cycle_time_s
-    # a hold (dwell) uses the next move's parameters: the rate it sets is that move's start rate
-    nxt_v, nxt_b = vbound.copy(), betas.copy()
-    for i in range(len(starts) - 2, -1, -1):
-        if math.isinf(betas[i]):
-            nxt_v[i], nxt_b[i] = nxt_v[i + 1], nxt_b[i + 1]
+    mon = SsmMonitor(plan, cell, params)
     speeds = [o.max_speed for o in obstacles]
-    dt = p.tick_s
-    t, sigma, rate = 0.0, 0.0, 0.0
-    ts, sigs, rates, seps, sps = [], [], [], [], []
-    events: list[SsmEvent] = []
-    mode, stopped_since, blocker = "full", 0.0, ""
-    sp_nobody = protective_distance(p, math.inf, 0.0, 0.0, math.inf)  # logged when nobody is near
+    t, ticks = 0.0, []
     while True:
-        k = int(np.clip(np.searchsorted(starts, sigma, side="right") - 1, 0, len(starts) - 1))
-        seg = plan.segments[k]
-        holding = seg.move is None  # the arm stands at a station; time passes there
-        at_rest = holding or sigma <= seg.start_s or sigma >= T  # q̇ of the plan is 0 here
-        vb, beta = float(nxt_v[k]), float(nxt_b[k])
         present = [i for i, o in enumerate(obstacles) if o.active(t)]
-        d, who, r_safe, sp = math.inf, -1, 1.0, sp_nobody
-        if present:
-            q = plan.evaluate(np.array([sigma]))[0][0]
-            centers = np.array([obstacles[i].position(t) for i in present])
-            radii = np.array([obstacles[i].radius for i in present])
-            dist = separations(cell, q, centers, radii)
-            # the binding person: the one who allows the smallest rate (then the nearest)
-            allowed = [_safe_rate(p, float(dk), vb, beta, speeds[i])
-                       for dk, i in zip(dist, present, strict=True)]  # fmt: skip
-            j = min(range(len(present)), key=lambda m: (allowed[m], float(dist[m])))
-            d, who, r_safe = float(dist[j]), present[j], allowed[j]
-            # S_p of the arm as it is: standing, it has speed 0 and stops in no time
-            sp = (protective_distance(p, d, 0.0, 0.0, math.inf, speeds[who]) if at_rest else
-                  protective_distance(p, d, rate, vb, beta, speeds[who]))  # fmt: skip
-        ts.append(t)
-        sigs.append(sigma)
-        rates.append(rate)
-        seps.append(d)
-        sps.append(sp)
-        if sigma >= T:
-            break
-        if t - T > p.max_wait_s:
-            since = stopped_since if mode == "stop" else t
-            partial = _safe_plan(plan, ts, sigs, rates, seps, sps, events, T)
-            raise InfeasibleError(
-                f"blocked by {blocker or 'a person'} since {since:.3f} s: the monitored cycle "
-                f"is {t - T:.1f} s late, over ssm.max_wait_s = {p.max_wait_s:g} s",
-                partial,
-            )
-        if at_rest:  # from rest any rate is reachable at once: the plan's q̇ is 0 there
-            new_rate = min(1.0, r_safe)
-        elif rate > r_safe:
-            new_rate = max(rate - beta * dt, 0.0)
-        else:
-            new_rate = min(rate + beta * dt, min(1.0, r_safe))
-        # event log of what the arm does (with hysteresis: slow-down → stop → resume → full
-        # speed); a standing arm (a hold) neither slows down nor stops
-        kind: EventKind | None = None
-        if not holding:
-            if mode in ("slow", "full") and new_rate == 0.0:
-                kind, mode, stopped_since = "stop", "stop", t
-            elif mode == "full" and new_rate < 1.0:
-                kind, mode = "slowdown", "slow"
-            elif mode == "stop" and new_rate > 0.0:
-                kind, mode = "resume", "slow"
-            elif mode == "slow" and new_rate >= 1.0:
-                kind, mode = "full-speed", "full"
-        name = obstacles[who].name if who >= 0 else ""
-        if kind is not None:
-            events.append(SsmEvent(kind, t, sigma, d, sp, name))
-            blocker = name or blocker
-        # advance σ: in a hold at the pace of time, up to its end, and what is left of the
-        # tick at the next move's new rate; in a move by the mean rate over the tick (the rate
-        # is piecewise linear), from rest at the new rate. A rate of 0 moves nothing.
-        if holding:
-            end = seg.start_s + seg.duration_s
-            sigma = sigma + dt if sigma + dt <= end else end + new_rate * (sigma + dt - end)
-        else:
-            sigma += (new_rate if at_rest else 0.5 * (rate + new_rate)) * dt
-        sigma = min(T, sigma)
-        rate = new_rate
-        t += dt
-    return _safe_plan(plan, ts, sigs, rates, seps, sps, events, T)
+        try:
+            tick = mon.step(t, [obstacles[i].position(t) for i in present],
+                            [obstacles[i].radius for i in present], [speeds[i] for i in present],
+                            [obstacles[i].name for i in present])  # fmt: skip
+        except InfeasibleError as exc:
+            partial = _safe_plan(plan, [*ticks, exc.report], mon.events)
+            raise InfeasibleError(str(exc), partial) from None
+        ticks.append(tick)
+        if tick.sigma >= plan.cycle_time_s:
+            return _safe_plan(plan, ticks, mon.events)
+        t += mon.params.tick_s
 
 
-def _safe_plan(plan: Plan, ts: list[float], sigs: list[float], rates: list[float],
-               seps: list[float], sps: list[float], events: list[SsmEvent],
-               T: float) -> SafePlan:  # fmt: skip
+def _safe_plan(plan: Plan, ticks: list[SsmTick], events: list[SsmEvent]) -> SafePlan:
+    t = np.array([k.t_s for k in ticks])
     return SafePlan(
         plan=plan,
-        t=np.array(ts),
-        sigma=np.array(sigs),
-        rate=np.array(rates),
-        separation_m=np.array(seps),
-        protective_m=np.array(sps),
+        t=t,
+        sigma=np.array([k.sigma for k in ticks]),
+        rate=np.array([k.rate for k in ticks]),
+        separation_m=np.array([k.separation_m for k in ticks]),
+        protective_m=np.array([k.protective_m for k in ticks]),
         events=tuple(events),
-        cycle_time_s=ts[-1],
-        delay_s=ts[-1] - T,
+        cycle_time_s=float(t[-1]),
+        delay_s=float(t[-1]) - plan.cycle_time_s,
     )

@@ -1,0 +1,101 @@
+"""``conebot shop``: the order service (kiosk, operator, queue, executor) on uvicorn."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import secrets
+import sys
+from pathlib import Path
+from typing import Any
+
+from conebot.cli.args import EXIT_OK, UsageError, add_cell, add_law, bounded, cell_from
+from conebot.cli.output import say
+
+TOKEN_ENV = "CONEBOT_SHOP_TOKEN"
+MAX_TOKEN_BYTES = 4096
+
+
+def _token(args: argparse.Namespace) -> tuple[str, str]:
+    """The operator token and where it came from: --token-file, the environment, or new."""
+    if args.token_file is not None:
+        path = Path(args.token_file)
+        try:
+            raw = path.read_bytes()[: MAX_TOKEN_BYTES + 1]
+        except OSError as exc:
+            raise UsageError(f"--token-file {path}: cannot read ({exc.strerror})") from None
+        token = raw.decode("utf-8", "replace").strip()
+        if not token or len(raw) > MAX_TOKEN_BYTES:
+            raise UsageError(f"--token-file {path}: needs one token of 1 to "
+                             f"{MAX_TOKEN_BYTES} bytes, got {len(raw)} bytes")  # fmt: skip
+        return token, f"from {path}"
+    env = os.environ.get(TOKEN_ENV, "").strip()
+    if env:
+        return env, f"from ${TOKEN_ENV}"
+    return secrets.token_urlsafe(18), "new"
+
+
+def cmd_shop(args: argparse.Namespace) -> int:
+    """Run the shop until interrupted."""
+    try:
+        import uvicorn
+
+        from conebot.shop.api import create_app
+        from conebot.shop.service import Shop
+    except ImportError as exc:
+        raise UsageError(f"conebot shop needs the shop extra: pip install 'conebot[shop]' "
+                         f"({exc.name} is missing)") from None  # fmt: skip
+    cell = cell_from(args)
+    token, source = _token(args)
+    db = Path(args.db)
+    if not db.parent.is_dir():
+        raise UsageError(f"--db {db}: folder {db.parent} does not exist")
+    shop = Shop(cell, db, speed=args.speed, law=args.law, require_people=args.require_people)
+    app = create_app(shop, token)
+    base = f"http://{args.host}:{args.port}"
+    say(f"conebot shop: cell {cell.name}, database {db}, speed {args.speed:g}×\n"
+        f"  kiosk     {base}/\n  operator  {base}/operator\n  API docs  {base}/docs",
+        sys.stderr)  # fmt: skip
+    say(f"  operator token ({source}): {token}" if source == "new" else
+        f"  operator token {source}", sys.stderr)  # fmt: skip
+    uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level,
+                access_log=False)  # fmt: skip
+    return EXIT_OK
+
+
+def register(sub: Any) -> None:
+    """Add ``shop`` to the subparsers ``sub``."""
+    p = sub.add_parser(
+        "shop",
+        help="run the shop: kiosk and operator pages, a crash-safe queue, the robot executor",
+        description=(
+            "Serve orders from a kiosk page and a JSON API (OpenAPI at /docs), one at a time in "
+            "queue order, each planned and verified, executed on a clock with live speed-and-"
+            "separation monitoring of the people a vision system posts to /api/people. "
+            "Orders live in an SQLite file and survive a crash; the one being prepared is "
+            "marked interrupted. Operator endpoints need the bearer token (--token-file, or "
+            f"${TOKEN_ENV}; otherwise a new one is printed). Needs the shop extra."
+        ),
+        epilog=(
+            "examples:\n  conebot shop\n"
+            "  conebot shop --cell compact --speed 10 --port 8080\n"
+            "  CONEBOT_SHOP_TOKEN=s3cret conebot shop --db /var/lib/conebot/shop.sqlite\n"
+            "  curl -X POST localhost:8000/api/orders -H 'Content-Type: application/json' \\\n"
+            "       -H 'Idempotency-Key: k1' -d '{\"flavors\": [\"vanilla\", \"mango\"]}'"
+        ),
+    )
+    add_cell(p)
+    add_law(p)
+    p.add_argument("--db", default="shop.sqlite", metavar="FILE",
+                   help="SQLite database (created if missing; default shop.sqlite)")  # fmt: skip
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (127.0.0.1)")
+    p.add_argument("--port", type=bounded(int, 1, 65535), default=8000, help="port (8000)")
+    p.add_argument("--speed", type=bounded(float, 0.01, 1000.0), default=1.0,
+                   help="cycle seconds per wall second, for demos (1.0 = real time)")  # fmt: skip
+    p.add_argument("--token-file", metavar="FILE", help="file holding the operator token")
+    p.add_argument("--require-people", action="store_true",
+                   help="the arm moves only while fresh people data arrives (a vision system)")
+    p.add_argument("--log-level", default="warning",
+                   choices=["critical", "error", "warning", "info", "debug"],
+                   help="uvicorn's log level (warning)")  # fmt: skip
+    p.set_defaults(func=cmd_shop)

@@ -1,0 +1,211 @@
+"""The shop without HTTP: order intake, views with queue position and wait estimate, stats.
+
+:class:`Shop` ties the store, the planner, the people feed and the executor together; the
+web layer (:mod:`conebot.shop.api`) only translates HTTP to these calls. :class:`Hub` wakes
+the live streams when anything changes (from any thread).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+import json
+import math
+import threading
+import time
+import unicodedata
+from pathlib import Path
+from typing import Any
+
+from conebot.errors import InputError
+from conebot.planning.cell import MAX_FLAVORS, Cell
+from conebot.shop.executor import Executor
+from conebot.shop.people import PeopleFeed
+from conebot.shop.planner import Planner
+from conebot.shop.store import Order, SqliteStore
+from conebot.trajectory import Law
+
+MAX_NAME_CHARS = 40
+"""Longest customer name."""
+ORDERS_WHERE = "POST /api/orders"
+
+
+class Hub:
+    """Wakes every waiting stream when something changed; :meth:`notify` is thread-safe."""
+
+    def __init__(self) -> None:
+        self.loop: asyncio.AbstractEventLoop | None = None
+        self._waiters: set[asyncio.Event] = set()
+        self._lock = threading.Lock()
+
+    def subscribe(self) -> asyncio.Event:
+        """A new event set on every change (call from the event loop)."""
+        self.loop = asyncio.get_running_loop()
+        ev = asyncio.Event()
+        with self._lock:
+            self._waiters.add(ev)
+        return ev
+
+    def unsubscribe(self, ev: asyncio.Event) -> None:
+        """Stop waking ``ev``."""
+        with self._lock:
+            self._waiters.discard(ev)
+
+    def notify(self) -> None:
+        """Wake every subscriber (from any thread)."""
+        loop = self.loop
+        if loop is None or loop.is_closed():
+            return
+        with self._lock:
+            waiters = list(self._waiters)
+        for ev in waiters:
+            loop.call_soon_threadsafe(ev.set)
+
+
+def parse_order_body(cell: Cell, body: Any) -> tuple[tuple[str, ...], str]:
+    """Check an order: ``{"flavors": [1–3 menu names, bottom first], "name"?: text}``.
+
+    Returns:
+        (flavors in lower case, the name as typed, "" if none).
+
+    Raises:
+        InputError: Naming the field, the value as posted and what is allowed.
+    """
+    menu = ", ".join(cell.menu)
+    if not isinstance(body, dict):
+        raise InputError.invalid("body", body, '{"flavors": [...], "name": "..."}', ORDERS_WHERE)
+    extra = sorted(set(body) - {"flavors", "name"})
+    if extra:
+        raise InputError.invalid(extra[0], body[extra[0]], "flavors, name", ORDERS_WHERE)
+    fl = body.get("flavors")
+    if not isinstance(fl, list) or not 1 <= len(fl) <= MAX_FLAVORS:
+        raise InputError.invalid("flavors", fl, f"a list of 1 to {MAX_FLAVORS} of: {menu}",
+                                 ORDERS_WHERE)  # fmt: skip
+    out = []
+    for i, f in enumerate(fl):
+        key = " ".join(f.split()).lower() if isinstance(f, str) else None
+        if key not in cell.menu:
+            raise InputError.invalid(f"flavors[{i}]", f, menu, ORDERS_WHERE)
+        out.append(key)
+    name = body.get("name", "")
+    if name is None:
+        name = ""
+    if not isinstance(name, str) or len(name) > MAX_NAME_CHARS or any(
+            unicodedata.category(c).startswith("C") for c in name):  # fmt: skip
+        raise InputError.invalid("name", name, f"text of at most {MAX_NAME_CHARS} characters, "
+                                 "no control characters", ORDERS_WHERE)  # fmt: skip
+    return tuple(out), name.strip()
+
+
+class Shop:
+    """The whole shop in one process.
+
+    Args:
+        cell: The cell (menu, stations, SSM parameters).
+        db: The SQLite file.
+        speed: Cycle seconds per wall second (> 0).
+        law: The time law (None: the planner's default).
+        require_people: The arm waits for a fresh people frame before it moves.
+    """
+
+    def __init__(self, cell: Cell, db: str | Path, *, speed: float = 1.0,
+                 law: Law | None = None, require_people: bool = False) -> None:  # fmt: skip
+        if not (math.isfinite(speed) and 0 < speed <= 1000):
+            raise InputError.invalid("speed", speed, "0 < speed ≤ 1000", "shop")
+        self.cell, self.speed = cell, speed
+        self.store = SqliteStore(db)
+        self.hub = Hub()
+        self.planner = Planner(cell, self.store, law)
+        self.feed = PeopleFeed(cell.ssm, require_people)
+        self.executor = Executor(self.store, cell, self.feed, self.planner, speed=speed,
+                                 notify=self.hub.notify)  # fmt: skip
+        self.started_at = time.time()
+
+    def start(self) -> list[int]:
+        """Recover after a crash (returns the orders marked interrupted), then serve."""
+        ids = self.store.recover(time.time())
+        self.store.log("system", time.time(), event="start", interrupted=ids)
+        self.planner.start()
+        self.executor.start()
+        return ids
+
+    def close(self) -> None:
+        """Stop the executor and the planner; close the database."""
+        self.executor.close()
+        self.planner.close()
+        self.store.close()
+
+    def submit(self, body: Any, key: str | None) -> tuple[dict[str, Any], bool]:
+        """Validate and store an order (committed before this returns).
+
+        Returns:
+            (the order's view, created): created is False for an idempotent replay.
+
+        Raises:
+            InputError: A bad body. IdempotencyConflict: the key names another body.
+        """
+        flavors, name = parse_order_body(self.cell, body)
+        digest = hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
+        order, created = self.store.create_order(key, digest, flavors, name, time.time())
+        if created:
+            self.executor.wake()
+            self.hub.notify()
+        return self.view(order), created
+
+    def view(self, order: Order) -> dict[str, Any]:
+        """The order with its queue position and estimated ready time (while waiting)."""
+        out = order.public()
+        if order.status not in ("queued", "preparing"):
+            return out
+        snap = self.executor.snapshot()
+        ahead_s = 0.0
+        basis = "planned"
+        if order.status == "queued":
+            cur = snap.get("cycle_s")
+            if snap.get("order_id") is not None and cur is not None:
+                ahead_s += max(0.0, cur - snap.get("sigma", 0.0))
+            for o in self.store.orders(("queued",), limit=100_000):
+                if o.id > order.id:
+                    break
+                c, b = self.planner.cycle_time(o.flavors)
+                ahead_s += c
+                basis = b if o.id == order.id else basis
+            out["position"] = self.store.position(order.id)
+        else:
+            own = order.cycle_s if order.cycle_s is not None else self.planner.cycle_time(
+                order.flavors)[0]  # fmt: skip
+            sigma = snap.get("sigma", 0.0) if snap.get("order_id") == order.id else 0.0
+            ahead_s = max(0.0, own - sigma)
+            out["position"] = 0
+        wait = ahead_s / self.speed
+        out.update(estimated_ready_s=wait, estimated_ready_at=time.time() + wait,
+                   estimate_basis=basis)  # fmt: skip
+        return out
+
+    def stats(self) -> dict[str, Any]:
+        """Today's numbers (since 00:00 UTC): served, orders/hour, cycle times, SSM."""
+        now = time.time()
+        day = now - now % 86400
+        todays = [o for o in self.store.orders(limit=1_000_000) if o.created_at >= day]
+        served = [o for o in todays if o.ready_at is not None]
+        cycles = [o.cycle_s for o in served if o.cycle_s is not None]
+        real = [(o.ready_at - o.started_at) for o in served
+                if o.ready_at is not None and o.started_at is not None]  # fmt: skip
+        first = min((o.started_at for o in served if o.started_at), default=now)
+        hours = max((now - first) / 3600.0, 1e-9)
+        count = {s: sum(o.status == s for o in todays) for s in
+                 ("queued", "preparing", "ready", "collected", "cancelled", "failed",
+                  "interrupted")}  # fmt: skip
+        return {"orders": len(todays), "served": len(served), "by_status": count,
+                "orders_per_hour": len(served) / hours if served else 0.0,
+                "planned_cycle_s": _summary(cycles), "wall_to_ready_s": _summary(real),
+                "ssm_delay_s": sum(o.delay_s or 0.0 for o in served),
+                "ssm_stops": sum(o.ssm_stops for o in served),
+                "people_frames": self.feed.frames, "speed": self.speed,
+                "paused": self.executor.paused}  # fmt: skip
+
+
+def _summary(xs: list[float]) -> dict[str, float | None]:
+    if not xs:
+        return {"mean": None, "min": None, "max": None}
+    return {"mean": sum(xs) / len(xs), "min": min(xs), "max": max(xs)}

@@ -1,0 +1,138 @@
+"use strict";
+// The operator page: sign in with the bearer token, then a live view over the operator stream.
+let token = sessionStorage.getItem("conebot-token") || "";
+let controller = null;
+const auth = () => ({ Authorization: "Bearer " + token });
+
+async function call(path) {
+  const res = await fetch(path, { method: "POST", headers: auth() });
+  if (res.status === 401) { signOut("token refused"); return null; }
+  return res.json();
+}
+
+function signOut(msg) {
+  if (controller) controller.abort();
+  token = "";
+  sessionStorage.removeItem("conebot-token");
+  $("#panel").classList.add("hidden");
+  $("#login").classList.remove("hidden");
+  $("#login-error").textContent = msg || "";
+  $("#state").textContent = "signed out";
+}
+
+async function signIn() {
+  token = $("#token").value.trim();
+  const res = await fetch("/api/operator/stats", { headers: auth() });
+  if (res.status !== 200) { signOut("wrong token"); return; }
+  sessionStorage.setItem("conebot-token", token);
+  $("#login").classList.add("hidden");
+  $("#panel").classList.remove("hidden");
+  $("#state").textContent = "signed in";
+  start();
+}
+
+function drawArm(arm) {
+  const c = $("#arm"), g = c.getContext("2d");
+  g.clearRect(0, 0, c.width, c.height);
+  const pts = arm.points_m || [];
+  if (!pts.length) return;
+  const reach = Math.max(0.1, ...pts.map((p) => Math.max(Math.hypot(p[0], p[1]), Math.abs(p[2]))));
+  const s = 100 / reach;
+  const views = [
+    { x0: 140, y0: 200, f: (p) => [Math.hypot(p[0], p[1]) * Math.sign(p[0] || 1), p[2]], name: "side" },
+    { x0: 420, y0: 120, f: (p) => [p[0], p[1]], name: "top" },
+  ];
+  for (const v of views) {
+    g.fillStyle = "#7c6f64";
+    g.fillText(v.name, v.x0 - 130, 14);
+    g.strokeStyle = "#c2410c";
+    g.lineWidth = 6;
+    g.lineCap = "round";
+    g.beginPath();
+    pts.forEach((p, i) => {
+      const [a, b] = v.f(p);
+      const X = v.x0 + a * s, Y = v.y0 - b * s;
+      if (i === 0) g.moveTo(X, Y); else g.lineTo(X, Y);
+    });
+    g.stroke();
+    const [a, b] = v.f(pts[pts.length - 1]);
+    g.fillStyle = "#d9a25f";
+    g.beginPath();
+    g.arc(v.x0 + a * s, v.y0 - b * s, 7, 0, 2 * Math.PI);
+    g.fill();
+  }
+}
+
+function stat(label, value) {
+  const d = el("div", label);
+  d.prepend(el("b", value));
+  return d;
+}
+const num = (x, d = 1) => (x === null || x === undefined ? "—" : Number(x).toFixed(d));
+
+function render(s) {
+  const arm = s.arm;
+  $("#paused").textContent = arm.paused ? "paused" : "running";
+  $("#paused").dataset.paused = arm.paused ? "1" : "0";
+  const cur = s.queue.find((o) => o.status === "preparing");
+  $("#current").textContent = cur ? `#${cur.id} ${cur.step || "starting"}` : "idle";
+  $("#safety").textContent = arm.order_id ? `rate ${num(arm.rate, 2)}` +
+    (arm.binding ? ` · held by ${arm.binding}` : "") +
+    (arm.separation_m !== null && arm.separation_m !== undefined ? ` · ${num(arm.separation_m, 2)} m` : "") : "";
+  drawArm(arm);
+  const st = s.stats;
+  $("#stats").replaceChildren(stat("served", String(st.served)), stat("orders/hour", num(st.orders_per_hour)),
+    stat("mean cycle [s]", num(st.planned_cycle_s.mean)), stat("SSM delay [s]", num(st.ssm_delay_s)),
+    stat("SSM stops", String(st.ssm_stops)), stat("interrupted", String(st.by_status.interrupted)));
+  const rows = s.queue.map((o) => {
+    const tr = el("tr");
+    tr.dataset.id = String(o.id);
+    tr.append(el("td", o.id), el("td", o.name), el("td", o.flavors.join(", ")),
+      el("td", o.status + (o.step ? ` (${o.step})` : "") + (o.reason ? ` — ${o.reason}` : "")),
+      el("td", o.estimated_ready_s !== undefined ? fmtWait(o.estimated_ready_s) : ""));
+    const td = el("td");
+    if (o.status === "queued" || o.status === "preparing") {
+      const b = el("button", "Cancel");
+      b.addEventListener("click", () => call(`/api/orders/${o.id}/cancel`));
+      td.append(b);
+    } else if (o.status === "ready") {
+      const b = el("button", "Collected");
+      b.addEventListener("click", () => call(`/api/orders/${o.id}/collected`));
+      td.append(b);
+    }
+    tr.append(td);
+    return tr;
+  });
+  $("#queue").replaceChildren(...rows);
+  const log = $("#log");
+  for (const e of s.events) {
+    const { id, t, order_id, kind, ...rest } = e;
+    const when = new Date(t * 1000).toLocaleTimeString();
+    log.prepend(el("li", `${when} ${order_id ? "#" + order_id + " " : ""}${kind} ${JSON.stringify(rest)}`));
+  }
+  while (log.children.length > 200) log.lastChild.remove();
+}
+
+async function start() {
+  controller = new AbortController();
+  let after = 0;
+  for (;;) {
+    try {
+      await streamEvents(`/api/operator/stream?after=${after}`, auth(), (ev, s) => {
+        if (s.events.length) after = s.events[s.events.length - 1].id;
+        render(s);
+      }, controller.signal);
+    } catch (e) {
+      if (controller.signal.aborted) return;
+      if (String(e).includes("401")) { signOut("token refused"); return; }
+    }
+    await new Promise((r) => setTimeout(r, 1000));  // the server restarted: reconnect
+  }
+}
+
+$("#signin").addEventListener("click", signIn);
+$("#token").addEventListener("keydown", (e) => { if (e.key === "Enter") signIn(); });
+$("#pause").addEventListener("click", () => call("/api/operator/pause"));
+$("#resume").addEventListener("click", () => call("/api/operator/resume"));
+$("#stop").addEventListener("click", () => call("/api/operator/stop"));
+if (token) { $("#token").value = token; signIn(); }

@@ -1,0 +1,349 @@
+"""The shop's repository: orders, their event log and known cycle times, in SQLite.
+
+Everything the shop must not forget goes through :class:`SqliteStore`, one small class whose
+methods are the whole storage contract (:class:`Store` names it, so a server database can
+follow). SQLite runs in WAL mode with ``synchronous=FULL``: a transaction that returned is
+on disk, so an order acknowledged with 201 survives a power cut or SIGKILL. Every state change
+of an order and the event that records it are written in one transaction.
+
+Order states: ``queued`` → ``preparing`` (with its step) → ``ready`` → ``collected``, or
+``cancelled``, ``failed`` (with a reason) or ``interrupted`` (the server died while it was
+being prepared; a half-made cone is not resumed).
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import threading
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+from conebot.errors import ConebotError
+
+SCHEMA_VERSION = 1
+STATUSES = ("queued", "preparing", "ready", "collected", "cancelled", "failed", "interrupted")
+"""Every order status, in lifecycle order."""
+TERMINAL = frozenset({"collected", "cancelled", "failed", "interrupted"})
+"""Statuses an order never leaves."""
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS orders(
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    idem_key TEXT UNIQUE,
+    body_hash TEXT NOT NULL,
+    flavors TEXT NOT NULL,
+    name TEXT NOT NULL,
+    status TEXT NOT NULL,
+    step TEXT NOT NULL DEFAULT '',
+    reason TEXT NOT NULL DEFAULT '',
+    created_at REAL NOT NULL,
+    started_at REAL,
+    ready_at REAL,
+    finished_at REAL,
+    cycle_s REAL,
+    delay_s REAL,
+    ssm_stops INTEGER NOT NULL DEFAULT 0
+);
+CREATE INDEX IF NOT EXISTS orders_status ON orders(status, id);
+CREATE TABLE IF NOT EXISTS events(
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    t REAL NOT NULL,
+    order_id INTEGER,
+    kind TEXT NOT NULL,
+    detail TEXT NOT NULL
+);
+CREATE INDEX IF NOT EXISTS events_order ON events(order_id, id);
+CREATE TABLE IF NOT EXISTS cycle_times(
+    cell TEXT NOT NULL, flavors TEXT NOT NULL, cycle_s REAL NOT NULL,
+    PRIMARY KEY(cell, flavors)
+);
+"""
+
+
+class IdempotencyConflict(ConebotError):
+    """An ``Idempotency-Key`` already names an order with a different body."""
+
+
+@dataclass(frozen=True, slots=True)
+class Order:
+    """One order as stored.
+
+    Attributes:
+        id: Order number (1, 2, …), also its place in the queue.
+        flavors: Flavors, bottom first (lower case, from the menu).
+        name: The customer's name as typed ("" if none); shown escaped, never as markup.
+        status: One of :data:`STATUSES`.
+        step: While preparing: "cone", "flavor 2: mango", "handing over" ("" otherwise).
+        reason: Why it was cancelled, failed or interrupted ("" otherwise).
+        created_at: When it was acknowledged (Unix time) [s].
+        started_at: When preparing began (Unix time) [s], or None.
+        ready_at: When it became ready (Unix time) [s], or None.
+        finished_at: When it was collected/cancelled/failed/interrupted [s], or None.
+        cycle_s: Planned cycle time (the planner's) [s], or None before planning.
+        delay_s: Time the safety monitor and pauses added [s], or None.
+        ssm_stops: Protective stops during its cycle.
+    """
+
+    id: int
+    flavors: tuple[str, ...]
+    name: str
+    status: str
+    step: str
+    reason: str
+    created_at: float
+    started_at: float | None
+    ready_at: float | None
+    finished_at: float | None
+    cycle_s: float | None
+    delay_s: float | None
+    ssm_stops: int
+
+    def public(self) -> dict[str, Any]:
+        """The order as the JSON API shows it."""
+        return {"id": self.id, "flavors": list(self.flavors), "name": self.name,
+                "status": self.status, "step": self.step, "reason": self.reason,
+                "created_at": self.created_at, "started_at": self.started_at,
+                "ready_at": self.ready_at, "finished_at": self.finished_at,
+                "cycle_s": self.cycle_s, "delay_s": self.delay_s,
+                "ssm_stops": self.ssm_stops}  # fmt: skip
+
+
+_COLUMNS = ("id, flavors, name, status, step, reason, created_at, started_at, ready_at, "
+            "finished_at, cycle_s, delay_s, ssm_stops")  # fmt: skip
+
+
+def _order(row: tuple[Any, ...]) -> Order:
+    return Order(row[0], tuple(json.loads(row[1])), *row[2:])
+
+
+class Store(Protocol):
+    """What the shop needs from its database (implemented by :class:`SqliteStore`)."""
+
+    def create_order(self, key: str | None, body_hash: str, flavors: tuple[str, ...],
+                     name: str, now: float) -> tuple[Order, bool]: ...  # fmt: skip
+    def get(self, order_id: int) -> Order | None: ...
+    def orders(self, statuses: Iterable[str] = (), limit: int = 200) -> list[Order]: ...
+    def next_queued(self) -> Order | None: ...
+    def position(self, order_id: int) -> int: ...
+    def transition(self, order_id: int, expect: Iterable[str], status: str, now: float,
+                   **fields: Any) -> bool: ...  # fmt: skip
+    def log(self, kind: str, now: float, order_id: int | None = None, **detail: Any) -> int: ...
+    def events(self, after: int = 0, order_id: int | None = None,
+               limit: int = 500) -> list[dict[str, Any]]: ...  # fmt: skip
+    def recover(self, now: float) -> list[int]: ...
+    def cycle_time(self, cell: str, flavors: tuple[str, ...]) -> float | None: ...
+    def cycle_times(self, cell: str) -> dict[tuple[str, ...], float]: ...
+    def put_cycle_time(self, cell: str, flavors: tuple[str, ...], cycle_s: float) -> None: ...
+    def setting(self, key: str, default: str = "") -> str: ...
+    def put_setting(self, key: str, value: str, now: float) -> None: ...
+
+
+class SqliteStore:
+    """:class:`Store` on one SQLite file (WAL, ``synchronous=FULL``), safe across threads.
+
+    Args:
+        path: The database file (created with its schema if missing).
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self._db = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None,
+                                   timeout=30.0)  # fmt: skip
+        self._lock = threading.Lock()
+        with self._lock:
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=FULL")
+            self._db.execute("PRAGMA foreign_keys=ON")
+            self._db.executescript(_SCHEMA)
+            self._db.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)",
+                             (str(SCHEMA_VERSION),))  # fmt: skip
+
+    def close(self) -> None:
+        """Close the connection."""
+        with self._lock:
+            self._db.close()
+
+    def _tx(self, sql: list[tuple[str, tuple[Any, ...]]]) -> list[sqlite3.Cursor]:
+        """Run statements in one immediate transaction (all or nothing)."""
+        out = []
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                out = [self._db.execute(q, a) for q, a in sql]
+                self._db.execute("COMMIT")
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+        return out
+
+    def _one(self, q: str, a: tuple[Any, ...] = ()) -> Any:
+        with self._lock:
+            return self._db.execute(q, a).fetchone()
+
+    def _all(self, q: str, a: tuple[Any, ...] = ()) -> list[Any]:
+        with self._lock:
+            return self._db.execute(q, a).fetchall()
+
+    def create_order(self, key: str | None, body_hash: str, flavors: tuple[str, ...],
+                     name: str, now: float) -> tuple[Order, bool]:  # fmt: skip
+        """Store a new queued order, or return the one this idempotency key made.
+
+        Returns:
+            (order, created): created is False for a replay of the same key and body.
+
+        Raises:
+            IdempotencyConflict: The key was used with a different body.
+        """
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                row = None if key is None else self._db.execute(
+                    f"SELECT {_COLUMNS}, body_hash FROM orders WHERE idem_key = ?", (key,)
+                ).fetchone()  # fmt: skip
+                if row is not None:
+                    self._db.execute("COMMIT")
+                    if row[-1] != body_hash:
+                        raise IdempotencyConflict(
+                            f"Idempotency-Key {key!r} was used for order {row[0]} with a "
+                            "different body; allowed: the same body, or a new key"
+                        )
+                    return _order(row[:-1]), False
+                cur = self._db.execute(
+                    "INSERT INTO orders(idem_key, body_hash, flavors, name, status, created_at) "
+                    "VALUES (?, ?, ?, ?, 'queued', ?)",
+                    (key, body_hash, json.dumps(list(flavors)), name, now),
+                )
+                oid = int(cur.lastrowid or 0)
+                self._db.execute("INSERT INTO events(t, order_id, kind, detail) VALUES "
+                                 "(?, ?, 'status', ?)",
+                                 (now, oid, json.dumps({"status": "queued"})))  # fmt: skip
+                row = self._db.execute(f"SELECT {_COLUMNS} FROM orders WHERE id = ?",
+                                       (oid,)).fetchone()  # fmt: skip
+                self._db.execute("COMMIT")
+            except IdempotencyConflict:
+                raise
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+        return _order(row), True
+
+    def get(self, order_id: int) -> Order | None:
+        """The order with this id, or None."""
+        row = self._one(f"SELECT {_COLUMNS} FROM orders WHERE id = ?", (order_id,))
+        return None if row is None else _order(row)
+
+    def orders(self, statuses: Iterable[str] = (), limit: int = 200) -> list[Order]:
+        """Orders in queue order (all, or those with one of ``statuses``), at most ``limit``."""
+        st = tuple(statuses)
+        where = f"WHERE status IN ({','.join('?' * len(st))})" if st else ""
+        rows = self._all(f"SELECT {_COLUMNS} FROM orders {where} ORDER BY id LIMIT ?",
+                         (*st, limit))  # fmt: skip
+        return [_order(r) for r in rows]
+
+    def next_queued(self) -> Order | None:
+        """The oldest queued order, or None."""
+        row = self._one(f"SELECT {_COLUMNS} FROM orders WHERE status = 'queued' "
+                        "ORDER BY id LIMIT 1")  # fmt: skip
+        return None if row is None else _order(row)
+
+    def position(self, order_id: int) -> int:
+        """Orders to be served before this one (queued earlier, or being prepared)."""
+        row = self._one("SELECT COUNT(*) FROM orders WHERE (status = 'queued' AND id < ?) "
+                        "OR (status = 'preparing' AND id != ?)", (order_id, order_id))  # fmt: skip
+        return int(row[0])
+
+    def transition(self, order_id: int, expect: Iterable[str], status: str, now: float,
+                   **fields: Any) -> bool:  # fmt: skip
+        """Move an order to ``status`` if it is in one of ``expect``; log it; atomically.
+
+        Args:
+            order_id: The order.
+            expect: Statuses it may be in now (compare-and-set: a cancel and the executor
+                cannot both win).
+            status: The new status (or the same, to change ``step``).
+            now: Unix time [s].
+            **fields: Other columns to set (step, reason, started_at, cycle_s, …).
+
+        Returns:
+            Whether the order was in an expected status (and so changed).
+        """
+        ex = tuple(expect)
+        cols = {"status": status, **fields}
+        sets = ", ".join(f"{k} = ?" for k in cols)
+        detail = json.dumps({"status": status, **{k: v for k, v in fields.items()
+                                                   if k in ("step", "reason")}})  # fmt: skip
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                cur = self._db.execute(
+                    f"UPDATE orders SET {sets} WHERE id = ? AND status IN "
+                    f"({','.join('?' * len(ex))})", (*cols.values(), order_id, *ex))
+                if cur.rowcount:
+                    self._db.execute("INSERT INTO events(t, order_id, kind, detail) VALUES "
+                                     "(?, ?, 'status', ?)", (now, order_id, detail))  # fmt: skip
+                self._db.execute("COMMIT")
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+        return bool(cur.rowcount)
+
+    def log(self, kind: str, now: float, order_id: int | None = None, **detail: Any) -> int:
+        """Append an event (kind: status, step, ssm, operator, system); returns its id."""
+        cur = self._tx([("INSERT INTO events(t, order_id, kind, detail) VALUES (?, ?, ?, ?)",
+                         (now, order_id, kind, json.dumps(detail)))])[0]  # fmt: skip
+        return int(cur.lastrowid or 0)
+
+    def events(self, after: int = 0, order_id: int | None = None,
+               limit: int = 500) -> list[dict[str, Any]]:  # fmt: skip
+        """Events with id > ``after`` (of one order, or all), oldest first."""
+        q = "SELECT id, t, order_id, kind, detail FROM events WHERE id > ?"
+        args: tuple[Any, ...] = (after,)
+        if order_id is not None:
+            q, args = q + " AND order_id = ?", (after, order_id)
+        rows = self._all(q + " ORDER BY id LIMIT ?", (*args, limit))
+        return [{"id": r[0], "t": r[1], "order_id": r[2], "kind": r[3], **json.loads(r[4])}
+                for r in rows]  # fmt: skip
+
+    def last_event_id(self) -> int:
+        """The newest event's id (0 if none)."""
+        return int(self._one("SELECT COALESCE(MAX(id), 0) FROM events")[0])
+
+    def recover(self, now: float) -> list[int]:
+        """After a crash: mark every order that was being prepared ``interrupted``."""
+        ids = [r[0] for r in self._all("SELECT id FROM orders WHERE status = 'preparing'")]
+        for oid in ids:
+            self.transition(oid, ("preparing",), "interrupted", now, finished_at=now,
+                            reason="the server stopped while it was being prepared; "
+                                   "a half-made cone is not resumed")  # fmt: skip
+        return ids
+
+    def cycle_time(self, cell: str, flavors: tuple[str, ...]) -> float | None:
+        """The planner's cycle time for this order on this cell [s], if known."""
+        row = self._one("SELECT cycle_s FROM cycle_times WHERE cell = ? AND flavors = ?",
+                        (cell, json.dumps(list(flavors))))  # fmt: skip
+        return None if row is None else float(row[0])
+
+    def cycle_times(self, cell: str) -> dict[tuple[str, ...], float]:
+        """Every known cycle time on this cell [s], by order."""
+        rows = self._all("SELECT flavors, cycle_s FROM cycle_times WHERE cell = ?", (cell,))
+        return {tuple(json.loads(f)): float(c) for f, c in rows}
+
+    def put_cycle_time(self, cell: str, flavors: tuple[str, ...], cycle_s: float) -> None:
+        """Remember the planner's cycle time for this order on this cell [s]."""
+        self._tx([("INSERT OR REPLACE INTO cycle_times VALUES (?, ?, ?)",
+                   (cell, json.dumps(list(flavors)), cycle_s))])  # fmt: skip
+
+    def setting(self, key: str, default: str = "") -> str:
+        """A persisted setting (e.g. ``paused``)."""
+        row = self._one("SELECT value FROM meta WHERE key = ?", (f"setting.{key}",))
+        return default if row is None else str(row[0])
+
+    def put_setting(self, key: str, value: str, now: float) -> None:
+        """Persist a setting and log the change."""
+        self._tx([("INSERT OR REPLACE INTO meta VALUES (?, ?)", (f"setting.{key}", value)),
+                  ("INSERT INTO events(t, order_id, kind, detail) VALUES (?, NULL, 'operator', ?)",
+                   (now, json.dumps({key: value})))])  # fmt: skip
