@@ -136,6 +136,10 @@ class Executor:
                 continue
             try:
                 self._serve(order)
+            except Exception as exc:  # a bug must not stop the shop: that order fails, logged
+                self.store.transition(order.id, ("preparing", "ready"), "failed", time.time(),
+                                      reason=f"executor error: {type(exc).__name__}: {exc}",
+                                      finished_at=time.time())  # fmt: skip
             finally:
                 self.current, self._plan, self._tick = None, None, {}
                 self.notify()
@@ -190,7 +194,7 @@ class Executor:
                         self.store.log("ssm", time.time(), order.id, event=ev.kind,
                                        cycle_t_s=ev.t_s, plan_time_s=ev.plan_time_s,
                                        separation_m=_finite(ev.separation_m),
-                                       protective_m=ev.protective_m, who=ev.obstacle)  # fmt: skip
+                                       protective_m=ev.protective_distance_m, who=ev.obstacle)  # fmt: skip
                         self.notify()
                     if why == PAUSED and tk.new_sigma == tk.sigma:
                         break  # paused and still: the clock stops too

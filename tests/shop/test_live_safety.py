@@ -1,0 +1,181 @@
+"""Live safety: a scripted person posted at 30 Hz walks up to the arm, stays, and leaves; the
+people feed stops. A real server at speed 1 (real time), the compact arm without fixtures."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+
+import httpx
+import numpy as np
+import pytest
+
+from conebot.config import load_cell
+from tests.shop.conftest import ShopServer, op, wait_for
+from tests.shop.crashing import TINY
+
+HZ = 30.0
+RADIUS = 0.2
+HAND_RADIUS = 0.08
+HAND_MPS = 1.0
+WALK_MPS = 1.2
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Distance from point p to segment ab, written out (independent of conebot.model)."""
+    ab = b - a
+    L = float(ab @ ab)
+    s = 0.0 if L == 0 else min(1.0, max(0.0, float((p - a) @ ab) / L))
+    return float(np.linalg.norm(p - (a + s * ab)))
+
+
+def _separation(points: list[list[float]], people: list[tuple[str, np.ndarray, float]]) -> float:
+    """Arm (links 1..4 as capsules between joint origins, the cone at the TCP) to the people."""
+    g = load_cell(TINY).geometry
+    P = np.array(points)
+    out = np.inf
+    for _, c, r in people:
+        d = [_segment_distance(c, P[i], P[i + 1]) - g.link_radius[i] for i in range(4)]
+        d.append(float(np.linalg.norm(c - P[-1])) - g.cone_radius)
+        out = min(out, min(d) - r)
+    return float(out)
+
+
+def _people(t: float) -> list[tuple[str, np.ndarray, float]]:
+    """The script, t from the start [s]: a walker comes in along x from 3 m to 0.8 m (the arm
+    slows), then reaches a hand in next to joint 2 for 2 s (a new track, it ends inside
+    S_p: the arm stops), then walks out again (the arm resumes)."""
+    x_near, x_far = 0.8, 3.0
+    t_in = (x_far - x_near) / WALK_MPS
+    if t < t_in:
+        x = x_far - WALK_MPS * t
+    elif t < t_in + 3.0:
+        x = x_near
+    else:
+        x = min(x_far, x_near + WALK_MPS * (t - t_in - 3.0))
+    out = [("walker", np.array([x, 0.0, 0.4]), RADIUS)]
+    if t_in + 0.5 <= t < t_in + 2.5:  # the hand moves at 1 m/s from the walker to joint 2
+        a, b = np.array([x_near - RADIUS, 0.0, 0.4]), np.array([0.2, 0.0, 0.3])
+        u = min(1.0, (t - t_in - 0.5) * HAND_MPS / float(np.linalg.norm(b - a)))
+        out.append(("hand", a + u * (b - a), HAND_RADIUS))
+    return out
+
+
+class Feed:
+    """A vision system: posts a frame at 30 Hz in a thread (``people(t)``, or nobody)."""
+
+    def __init__(self, url: str) -> None:
+        self.people: Callable[[float], list[tuple[str, np.ndarray, float]]] | None = None
+        self.running = True
+        self.frames = 0
+        self._c = httpx.Client(base_url=url, timeout=5)
+        self._t = threading.Thread(target=self._run, daemon=True)
+        self._t.start()
+
+    def _run(self) -> None:
+        while self.running:
+            t = time.time()
+            script = self.people
+            people = [] if script is None else [
+                {"id": n, "position": c.tolist(), "radius": r, "timestamp": t}
+                for n, c, r in script(t)]  # fmt: skip
+            r = self._c.post("/api/people", json={"people": people, "timestamp": t})
+            assert r.status_code == 200, r.text
+            self.frames += 1
+            time.sleep(max(0.0, 1 / HZ - (time.time() - t)))
+
+    def close(self) -> None:
+        self.running = False
+        self._t.join(5)
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    srv = ShopServer(tmp_path_factory.mktemp("live") / "shop.sqlite", speed=1.0, cell=TINY)
+    srv.start()
+    yield srv
+    srv.stop()
+
+
+def test_a_person_walking_up_slows_and_stops_the_arm_which_resumes(server: ShopServer) -> None:
+    c = httpx.Client(base_url=server.url, timeout=5)
+    ssm = load_cell(TINY).ssm
+    sp_min = (ssm.human_speed_mps * ssm.reaction_time_s + ssm.intrusion_m
+              + ssm.sensor_uncertainty_m + ssm.robot_uncertainty_m)  # S_p of a standing arm
+    oid = c.post("/api/orders", json={"flavors": ["chocolate"]}).json()["id"]
+    feed = Feed(server.url)
+    try:
+        wait_for(c, oid, "preparing")
+        while c.get(f"/api/orders/{oid}").json()["step"] == "planning":
+            time.sleep(0.02)
+        t0 = time.time()
+        feed.people = lambda t: _people(t - t0)
+        samples = []
+        while time.time() - t0 < 30.0:  # until the cycle is over (the walker long gone)
+            arm = c.get("/api/operator/state", headers=op()).json()["arm"]
+            if arm["order_id"] != oid:
+                break
+            samples.append((arm["rate"], _separation(arm["points_m"], _people(time.time() - t0)),
+                            arm["sigma"]))  # fmt: skip
+            time.sleep(1 / HZ)
+    finally:
+        feed.close()
+    o = wait_for(c, oid, "ready", timeout=20)
+    rate = np.array([s[0] for s in samples])
+    sep = np.array([s[1] for s in samples])
+    moving = rate > 0
+    # within one sensor period of motion of the person and the sampling lag: never inside S_p
+    lag = WALK_MPS * 2.0 / HZ
+    assert sep[moving].min() >= sp_min - lag, (sep[moving].min(), sp_min)
+    assert sep.min() < 2 * sp_min  # the walker did come close
+    ev = [e for e in c.get("/api/operator/state", headers=op()).json()["events"]
+          if e["order_id"] == oid and e["kind"] == "ssm"]  # fmt: skip
+    kinds = [e["event"] for e in ev]
+    assert "slowdown" in kinds and "stop" in kinds and "resume" in kinds, kinds
+    assert kinds.index("slowdown") < kinds.index("stop") < kinds.index("resume")
+    for e in ev:
+        if e["event"] in ("slowdown", "stop"):
+            assert e["who"] in ("walker", "hand")
+            assert e["separation_m"] >= e["protective_m"] - 1e-9  # it stopped before S_p
+    assert o["ssm_stops"] >= 1 and o["delay_s"] > 0.5
+    stopped = rate == 0
+    assert stopped.any() and (~stopped[np.argmax(stopped):]).any()  # stopped, then moved on
+
+
+def test_people_data_that_stops_arriving_stops_the_arm(server: ShopServer) -> None:
+    c = httpx.Client(base_url=server.url, timeout=5)
+    oid = c.post("/api/orders", json={"flavors": ["vanilla"]}).json()["id"]
+
+    def until(cond: Callable[[dict], bool]) -> dict:  # type: ignore[type-arg]
+        t0 = time.time()
+        while time.time() - t0 < 20:
+            arm = c.get("/api/operator/state", headers=op()).json()["arm"]
+            if cond(arm):
+                return arm  # type: ignore[no-any-return]
+            time.sleep(0.01)
+        raise AssertionError("condition not reached")
+
+    feed = Feed(server.url)  # nobody in the cell, reported at 30 Hz
+    try:
+        until(lambda a: a["order_id"] == oid and a.get("rate", 0) == 1.0)
+    finally:
+        feed.close()  # the vision system goes quiet
+    t_stop = time.time()
+    arm = until(lambda a: a["rate"] == 0.0)
+    assert time.time() - t_stop < 3.0, "the arm kept moving without people data"
+    assert arm["binding"] == "stale people data"
+    sigma = arm["sigma"]
+    time.sleep(0.5)
+    arm = c.get("/api/operator/state", headers=op()).json()["arm"]
+    assert arm["rate"] == 0.0 and arm["binding"] == "stale people data"
+    seg = load_cell(TINY)  # σ only advances where the arm stands (a dwell), never in a move
+    assert arm["sigma"] >= sigma and seg is not None
+    ev = [e for e in c.get("/api/operator/state", headers=op()).json()["events"]
+          if e["order_id"] == oid and e["kind"] == "ssm"]  # fmt: skip
+    assert any(e["event"] == "stop" and e["who"] == "stale people data" for e in ev), ev
+    feed = Feed(server.url)  # data again: the arm resumes and the order is served
+    try:
+        assert wait_for(c, oid, "ready", timeout=20)["ssm_stops"] >= 1
+    finally:
+        feed.close()
