@@ -230,3 +230,69 @@ def test_a_person_who_never_leaves_blocks_the_cycle_in_bounded_time() -> None:
     assert time.perf_counter() - t0 < 30
     partial = info.value.report
     assert partial.delay_s > 3.0 and partial.rate[-1] == 0.0
+
+
+def test_the_live_tick_is_the_offline_rule() -> None:
+    """SsmMonitor.step fed the same people, tick by tick, gives monitor_plan's timeline."""
+    from conebot.safety.ssm import SsmMonitor
+
+    cell = load_cell("compact")
+    plan = plan_order(["vanilla"], cell)
+    person = hand_over_station(cell, "vanilla")
+    safe = monitor_plan(plan, cell, [person])
+    mon = SsmMonitor(plan, cell)
+    sig, rate = [], []
+    for t in safe.t:
+        on = bool(person.active(t))
+        tick = mon.step(float(t), [person.position(t)] if on else [],
+                        [person.radius] if on else [], [person.max_speed] if on else [],
+                        [person.name] if on else [])  # fmt: skip
+        sig.append(tick.sigma)
+        rate.append(tick.rate)
+    np.testing.assert_array_equal(sig, safe.sigma)
+    np.testing.assert_array_equal(rate, safe.rate)
+    assert tuple(mon.events) == safe.events and mon.done
+
+
+def test_stale_people_data_brakes_the_arm_to_a_stop_within_the_braking_bound() -> None:
+    """``stop=STALE``: the rate falls by β·tick each tick (β of that move, the same braking as
+    for a person), reaches 0 within rate/β + one tick, and σ then stays put."""
+    from conebot.safety.ssm import STALE, SsmMonitor, _move_params
+
+    cell = load_cell("compact")
+    plan = plan_order(["vanilla"], cell)
+    mon = SsmMonitor(plan, cell)
+    dt, t = cell.ssm.tick_s, 0.0
+    move = next(s for s in plan.segments if s.kind == "move")
+    while mon.sigma < move.start_s + 0.5 * move.duration_s:  # full speed mid-move
+        mon.step(t)
+        t += dt
+    assert mon.rate == 1.0
+    beta = float(_move_params(plan, cell, cell.ssm)[2][0])
+    rates = []
+    for _ in range(int(1.0 / (beta * dt)) + 3):
+        tick = mon.step(t, stop=STALE)
+        t += dt
+        assert tick.binding == STALE and math.isnan(tick.separation_m)
+        rates.append(tick.new_rate)
+    r = np.array([1.0, *rates])
+    np.testing.assert_allclose(np.diff(r)[r[1:] > 0], -beta * dt, rtol=1e-12)
+    assert r[-1] == 0.0 and np.argmax(r == 0) <= math.ceil(1.0 / (beta * dt))
+    s0 = mon.sigma
+    for _ in range(50):
+        mon.step(t, stop=STALE)
+        t += dt
+    assert mon.sigma == s0 and [e.kind for e in mon.events] == ["slowdown", "stop"]
+    assert mon.events[-1].obstacle == STALE
+    tick = mon.step(t)  # fresh data and nobody there: it resumes
+    assert tick.new_rate > 0 and mon.events[-1].kind == "resume"
+
+
+def test_staleness_is_the_sensor_period_times_n() -> None:
+    p = SsmParams(sensor_period_s=0.05, stale_periods=4)
+    assert p.stale_after_s == pytest.approx(0.2)
+    assert SsmParams().stale_after_s == pytest.approx(0.1)  # 30 Hz, 3 periods
+    from conebot import ConfigError
+
+    with pytest.raises(ConfigError, match=r"stale_periods = 0\.5 is invalid; allowed: 1\.\.100"):
+        SsmParams(stale_periods=0.5)

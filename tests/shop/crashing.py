@@ -24,7 +24,7 @@ TINY = str(Path(__file__).parent / "data" / "tiny.toml")
 FLAVORS = ("vanilla", "chocolate", "mango")
 PER_CYCLE = 2
 """New orders posted per cycle."""
-MAX_KILL_DELAY_S = 1.0
+MAX_KILL_DELAY_S = 0.8
 """The kill comes uniformly within this long after the server answered [s]."""
 
 

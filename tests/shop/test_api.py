@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import sqlite3
 import threading
@@ -69,7 +70,7 @@ def test_order_stream_execute_collect(server: ShopServer) -> None:
     ev = c.get("/api/operator/state", headers=op()).json()["events"]
     mine = [e for e in ev if e["order_id"] == o["id"]]
     assert [e.get("step") for e in mine if e["status"] == "preparing"] == order
-    assert all(b["t"] >= a["t"] for a, b in zip(mine, mine[1:], strict=False))
+    assert all(b["t"] >= a["t"] for a, b in itertools.pairwise(mine))
 
 
 def test_idempotency_replay_and_conflict(server: ShopServer) -> None:
@@ -82,7 +83,8 @@ def test_idempotency_replay_and_conflict(server: ShopServer) -> None:
     r = c.post("/api/orders", json={"flavors": ["mango"]}, headers={"Idempotency-Key": "idem-7"})
     assert r.status_code == 409 and r.json()["field"] == "Idempotency-Key"
     with sqlite3.connect(server.db) as db:
-        assert db.execute("SELECT COUNT(*) FROM orders WHERE idem_key = 'idem-7'").fetchone() == (1,)
+        n = db.execute("SELECT COUNT(*) FROM orders WHERE idem_key = 'idem-7'").fetchone()
+    assert n == (1,)
 
 
 @pytest.mark.parametrize(("body", "field", "value"), [
@@ -170,20 +172,24 @@ def test_sql_in_any_field_is_stored_as_text(server: ShopServer) -> None:
 
 def test_people_frames_are_validated(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
-    now = time.time()
-    good = {"id": "p1", "position": [2.0, 0.0, 1.0], "radius": 0.2, "timestamp": now}
-    assert c.post("/api/people", json={"people": [good]}).status_code == 200
+    def good(**kw: object) -> dict:  # type: ignore[type-arg]
+        return {"id": "p1", "position": [2.0, 0.0, 1.0], "radius": 0.2,
+                "timestamp": time.time(), **kw}  # fmt: skip
+
+    assert c.post("/api/people", json={"people": [good()]}).status_code == 200
     cases = [
-        ({"people": [{**good, "position": [1.0, 2.0]}]}, "people[0].position"),
-        ({"people": [{**good, "radius": -1}]}, "people[0].radius"),
-        ({"people": [{**good, "timestamp": now - 60}]}, "people[0].timestamp"),
-        ({"people": [{**good, "timestamp": now + 60}]}, "people[0].timestamp"),
-        ({"people": []}, "timestamp"),
-        ({"people": [good, good]}, "people[1].id"),
+        (lambda: {"people": [good(position=[1.0, 2.0])]}, "people[0].position"),
+        (lambda: {"people": [good(radius=-1)]}, "people[0].radius"),
+        (lambda: {"people": [good(timestamp=time.time() - 60)]}, "people[0].timestamp"),
+        (lambda: {"people": [good(timestamp=time.time() + 60)]}, "people[0].timestamp"),
+        (lambda: {"people": []}, "timestamp"),
+        (lambda: {"people": [good(), good()]}, "people[1].id"),
+        (lambda: {"people": [good(id="")]}, "people[0].id"),
+        (lambda: {"people": "nobody"}, "people"),
     ]
     for body, field in cases:
-        r = c.post("/api/people", json=body)
-        assert r.status_code == 422 and r.json()["field"] == field, (body, r.text)
+        r = c.post("/api/people", json=body())
+        assert r.status_code == 422 and r.json()["field"] == field, (field, r.text)
     r = c.post("/api/people", content=b'{"people": [{"id": "p", "position": [NaN, 0, 0], '
                                       b'"radius": 0.2, "timestamp": 1}]}')  # fmt: skip
     assert r.status_code == 422 and r.json()["value"] == "NaN"

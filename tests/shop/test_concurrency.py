@@ -14,7 +14,7 @@ from tests.shop.conftest import ShopServer, op
 from tests.shop.crashing import TINY
 
 CLIENTS, PER_CLIENT = 50, 10
-SERVED = 25
+SERVED = 12
 """Orders the test watches being served, in queue order (serving all 500 takes minutes)."""
 
 

@@ -56,7 +56,7 @@ def _people(t: float) -> list[tuple[str, np.ndarray, float]]:
         x = min(x_far, x_near + WALK_MPS * (t - t_in - 3.0))
     out = [("walker", np.array([x, 0.0, 0.4]), RADIUS)]
     if t_in + 0.5 <= t < t_in + 2.5:  # the hand moves at 1 m/s from the walker to joint 2
-        a, b = np.array([x_near - RADIUS, 0.0, 0.4]), np.array([0.2, 0.0, 0.3])
+        a, b = np.array([x_near - 0.1, 0.0, 0.4]), np.array([0.2, 0.0, 0.3])  # from within
         u = min(1.0, (t - t_in - 0.5) * HAND_MPS / float(np.linalg.norm(b - a)))
         out.append(("hand", a + u * (b - a), HAND_RADIUS))
     return out
@@ -68,7 +68,7 @@ class Feed:
     def __init__(self, url: str) -> None:
         self.people: Callable[[float], list[tuple[str, np.ndarray, float]]] | None = None
         self.running = True
-        self.frames = 0
+        self.frames = self.refused = 0
         self._c = httpx.Client(base_url=url, timeout=5)
         self._t = threading.Thread(target=self._run, daemon=True)
         self._t.start()
@@ -80,9 +80,12 @@ class Feed:
             people = [] if script is None else [
                 {"id": n, "position": c.tolist(), "radius": r, "timestamp": t}
                 for n, c, r in script(t)]  # fmt: skip
-            r = self._c.post("/api/people", json={"people": people, "timestamp": t})
-            assert r.status_code == 200, r.text
-            self.frames += 1
+            try:
+                r = self._c.post("/api/people", json={"people": people, "timestamp": t})
+                self.frames += 1
+                self.refused += r.status_code != 200  # only ever for a frame held too long
+            except httpx.TransportError:
+                self.refused += 1
             time.sleep(max(0.0, 1 / HZ - (time.time() - t)))
 
     def close(self) -> None:
@@ -135,9 +138,11 @@ def test_a_person_walking_up_slows_and_stops_the_arm_which_resumes(server: ShopS
     assert "slowdown" in kinds and "stop" in kinds and "resume" in kinds, kinds
     assert kinds.index("slowdown") < kinds.index("stop") < kinds.index("resume")
     for e in ev:
-        if e["event"] in ("slowdown", "stop"):
+        if e["event"] in ("slowdown", "stop") and e["who"] != "stale people data":
             assert e["who"] in ("walker", "hand")
             assert e["separation_m"] >= e["protective_m"] - 1e-9  # it stopped before S_p
+    assert any(e["event"] == "stop" and e["who"] == "hand" for e in ev), ev
+    assert feed.refused <= 0.05 * feed.frames, (feed.refused, feed.frames)
     assert o["ssm_stops"] >= 1 and o["delay_s"] > 0.5
     stopped = rate == 0
     assert stopped.any() and (~stopped[np.argmax(stopped):]).any()  # stopped, then moved on

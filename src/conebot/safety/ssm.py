@@ -369,7 +369,7 @@ def monitor_plan(
     """
     mon = SsmMonitor(plan, cell, params)
     speeds = [o.max_speed for o in obstacles]
-    t, ticks = 0.0, []
+    t, ticks = 0.0, list[SsmTick]()
     while True:
         present = [i for i, o in enumerate(obstacles) if o.active(t)]
         try:

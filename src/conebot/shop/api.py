@@ -28,7 +28,7 @@ from starlette.concurrency import run_in_threadpool
 
 from conebot.errors import InputError
 from conebot.shop.service import Shop
-from conebot.shop.store import TERMINAL, IdempotencyConflict
+from conebot.shop.store import TERMINAL, IdempotencyConflictError
 
 API_VERSION = "1"
 MAX_BODY_BYTES = 16_384
@@ -67,16 +67,16 @@ class BodyLimit:
             msg = await receive()
             seen += len(msg.get("body", b""))
             if seen > self.limit:
-                raise _TooLarge
+                raise _TooLargeError
             return msg
 
         try:
             await self.app(scope, counted, send)
-        except _TooLarge:
+        except _TooLargeError:
             await _too_large(send, self.limit, str(seen))
 
 
-class _TooLarge(Exception):
+class _TooLargeError(Exception):
     pass
 
 
@@ -155,17 +155,17 @@ def create_app(shop: Shop, token: str) -> FastAPI:
     async def _bad_input(request: Request, exc: InputError) -> JSONResponse:
         return _error(422, str(exc), exc.name, exc.value, exc.allowed)
 
-    @app.exception_handler(IdempotencyConflict)
-    async def _conflict(request: Request, exc: IdempotencyConflict) -> JSONResponse:
+    @app.exception_handler(IdempotencyConflictError)
+    async def _conflict(request: Request, exc: IdempotencyConflictError) -> JSONResponse:
         return _error(409, str(exc), "Idempotency-Key")
 
     def operator(request: Request) -> None:
         got = request.headers.get("authorization", "")
         scheme, _, given = got.partition(" ")
         if not (scheme.lower() == "bearer" and hmac.compare_digest(given.encode(), secret)):
-            raise _Unauthorized
+            raise _UnauthorizedError
 
-    @app.exception_handler(_Unauthorized)
+    @app.exception_handler(_UnauthorizedError)
     async def _unauth(request: Request, exc: Exception) -> JSONResponse:
         r = _error(401, "operator endpoint: missing or wrong bearer token",
                    "Authorization", None, "Bearer <operator token>")  # fmt: skip
@@ -174,14 +174,14 @@ def create_app(shop: Shop, token: str) -> FastAPI:
 
     op = [Depends(operator)]
 
-    @app.exception_handler(_NotFound)
-    async def _missing(request: Request, exc: _NotFound) -> JSONResponse:
+    @app.exception_handler(_NotFoundError)
+    async def _missing(request: Request, exc: _NotFoundError) -> JSONResponse:
         return _error(404, exc.args[0], "order_id", exc.args[1], "an existing order id")
 
     def order_or_404(order_id: int) -> Any:
         o = shop.store.get(order_id)
         if o is None:
-            raise _NotFound(f"order_id = {order_id} is not an order; allowed: an existing "
+            raise _NotFoundError(f"order_id = {order_id} is not an order; allowed: an existing "
                             "order id", order_id)
         return o
 
@@ -233,7 +233,7 @@ def create_app(shop: Shop, token: str) -> FastAPI:
             try:
                 while True:
                     ev.clear()
-                    o = await run_in_threadpool(shop.store.get, order_id)
+                    o = await run_in_threadpool(order_or_404, order_id)
                     v = await run_in_threadpool(shop.view, o)
                     now = (v["status"], v["step"], v.get("position"))
                     if now != last:
@@ -369,11 +369,11 @@ def create_app(shop: Shop, token: str) -> FastAPI:
     return app
 
 
-class _Unauthorized(Exception):
+class _UnauthorizedError(Exception):
     pass
 
 
-class _NotFound(Exception):
+class _NotFoundError(Exception):
     pass
 
 

@@ -5,7 +5,9 @@ For each order the executor plans and verifies the cycle with the library
 then runs it on a clock: every ``ssm.tick_s`` of cycle time one :meth:`SsmMonitor.step` with
 the newest people frame — the same rule as the offline :func:`~conebot.safety.ssm.monitor_plan`
 — and ``speed`` cycle seconds pass per wall second (a demo faster than real time; people are
-then relatively slower, which only makes the monitor more careful). Stale people data and an
+then relatively slower, which only makes the monitor more careful). Between frames each
+person's radius grows by how far they may have walked since they were seen. Stale people data
+and an
 operator's pause both brake the arm to a stop along its path; ``stop`` aborts the cycle at
 once. Every step, slow-down, stop and resume is logged in the store with its time.
 """
@@ -19,13 +21,14 @@ from typing import Any
 
 import numpy as np
 
+from conebot._validate import FloatArray
 from conebot.errors import ConebotError, InfeasibleError
 from conebot.model.kinematics import joint_origins, tcp_position
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.safety.ssm import STALE, SsmMonitor
+from conebot.shop.people import Frame, PeopleFeed
 from conebot.shop.planner import Planner
-from conebot.shop.people import PeopleFeed
 from conebot.shop.store import Order, Store
 
 WAKE_S = 0.01
@@ -76,7 +79,8 @@ class Executor:
     """
 
     def __init__(self, store: Store, cell: Cell, feed: PeopleFeed, planner: Planner, *,
-                 speed: float = 1.0, notify: Callable[[], None] = lambda: None) -> None:  # fmt: skip
+                 speed: float = 1.0,
+                 notify: Callable[[], None] = lambda: None) -> None:  # fmt: skip
         self.store, self.cell, self.feed, self.planner = store, cell, feed, planner
         self.speed, self.notify = speed, notify
         self.paused = store.setting("paused", "0") == "1"
@@ -111,6 +115,7 @@ class Executor:
         self.paused = paused
         self.store.put_setting("paused", "1" if paused else "0", time.time())
         self.wake()
+        self.notify()
 
     def abort(self, order_id: int, status: str, reason: str) -> None:
         """End the order in progress now (``cancelled`` or ``failed`` with ``reason``)."""
@@ -126,6 +131,21 @@ class Executor:
         return {"paused": self.paused, "order_id": None if cur is None else cur.id,
                 "cycle_s": None if plan is None else plan.cycle_time_s,
                 "q_rad": q.tolist(), "points_m": pts.tolist(), **tick}  # fmt: skip
+
+    def _grown(self, frame: Frame) -> FloatArray:
+        """How far each person may have moved since the frame was seen [m], (K,).
+
+        A frame is a snapshot: until the next one, a person seen at p is anywhere within
+        v_h·age of p, v_h the larger of the model's near speed and their own measured speed
+        (plus ``speed_uncertainty_mps``). Growing the radii by it keeps the monitor's
+        guarantee between frames (the rule itself assumes positions that move continuously).
+        """
+        p = self.cell.ssm
+        age = max(0.0, time.time() - frame.t)
+        vh = np.maximum(max(p.human_speed_mps, p.human_speed_near_mps),
+                        np.asarray(frame.speeds) + p.speed_uncertainty_mps)  # fmt: skip
+        out: FloatArray = vh * age
+        return out
 
     def _run(self) -> None:
         while not self._quit:
@@ -181,7 +201,8 @@ class Executor:
             why = PAUSED if self.paused else (STALE if self.feed.stale(time.time()) else "")
             args: tuple[Any, ...] = ((), (), (), ())
             if frame is not None and not why:
-                args = (frame.centers, frame.radii, frame.speeds, frame.names)
+                args = (frame.centers, frame.radii + self._grown(frame), frame.speeds,
+                        frame.names)  # fmt: skip
             k = 0
             try:
                 while t_sim < target and not mon.done and k < MAX_TICKS_PER_WAKE:
@@ -194,7 +215,8 @@ class Executor:
                         self.store.log("ssm", time.time(), order.id, event=ev.kind,
                                        cycle_t_s=ev.t_s, plan_time_s=ev.plan_time_s,
                                        separation_m=_finite(ev.separation_m),
-                                       protective_m=ev.protective_distance_m, who=ev.obstacle)  # fmt: skip
+                                       protective_m=ev.protective_distance_m,
+                                       who=ev.obstacle)  # fmt: skip
                         self.notify()
                     if why == PAUSED and tk.new_sigma == tk.sigma:
                         break  # paused and still: the clock stops too

@@ -142,7 +142,7 @@ class Shop:
             (the order's view, created): created is False for an idempotent replay.
 
         Raises:
-            InputError: A bad body. IdempotencyConflict: the key names another body.
+            InputError: A bad body. IdempotencyConflictError: the key names another body.
         """
         flavors, name = parse_order_body(self.cell, body)
         digest = hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()

@@ -64,7 +64,7 @@ CREATE TABLE IF NOT EXISTS cycle_times(
 """
 
 
-class IdempotencyConflict(ConebotError):
+class IdempotencyConflictError(ConebotError):
     """An ``Idempotency-Key`` already names an order with a different body."""
 
 
@@ -196,7 +196,7 @@ class SqliteStore:
             (order, created): created is False for a replay of the same key and body.
 
         Raises:
-            IdempotencyConflict: The key was used with a different body.
+            IdempotencyConflictError: The key was used with a different body.
         """
         with self._lock:
             self._db.execute("BEGIN IMMEDIATE")
@@ -207,7 +207,7 @@ class SqliteStore:
                 if row is not None:
                     self._db.execute("COMMIT")
                     if row[-1] != body_hash:
-                        raise IdempotencyConflict(
+                        raise IdempotencyConflictError(
                             f"Idempotency-Key {key!r} was used for order {row[0]} with a "
                             "different body; allowed: the same body, or a new key"
                         )
@@ -224,7 +224,7 @@ class SqliteStore:
                 row = self._db.execute(f"SELECT {_COLUMNS} FROM orders WHERE id = ?",
                                        (oid,)).fetchone()  # fmt: skip
                 self._db.execute("COMMIT")
-            except IdempotencyConflict:
+            except IdempotencyConflictError:
                 raise
             except BaseException:
                 self._db.execute("ROLLBACK")

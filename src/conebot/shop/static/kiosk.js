@@ -63,6 +63,7 @@ async function placeOrder() {
   $("#choose").classList.add("hidden");
   $("#track").classList.remove("hidden");
   $("#number").textContent = String(o.id);
+  $("#mycone").replaceChildren(coneSvg(o.flavors));
   $("#for").textContent = o.name ? "for " + o.name : "";
   show(o);
   source = new EventSource(`/api/orders/${o.id}/events`);

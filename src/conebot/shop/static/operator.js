@@ -75,7 +75,8 @@ function render(s) {
   $("#paused").textContent = arm.paused ? "paused" : "running";
   $("#paused").dataset.paused = arm.paused ? "1" : "0";
   const cur = s.queue.find((o) => o.status === "preparing");
-  $("#current").textContent = cur ? `#${cur.id} ${cur.step || "starting"}` : "idle";
+  $("#current").textContent = cur ? `#${cur.id} ${cur.step || "starting"}` :
+    (arm.order_id ? `#${arm.order_id} served, returning home` : "idle");
   $("#safety").textContent = arm.order_id ? `rate ${num(arm.rate, 2)}` +
     (arm.binding ? ` · held by ${arm.binding}` : "") +
     (arm.separation_m !== null && arm.separation_m !== undefined ? ` · ${num(arm.separation_m, 2)} m` : "") : "";

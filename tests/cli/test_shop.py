@@ -1,0 +1,39 @@
+"""``conebot shop`` on the command line: help with examples, usage errors (exit 2)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.helpers import run
+
+
+def test_help_has_examples(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "shop", "--help")
+    assert code == 0 and "examples:" in out and "conebot shop --cell compact" in out
+    assert "--token-file" in out and "--speed" in out
+
+
+@pytest.mark.parametrize(("args", "match"), [
+    (("--port", "0"), "--port: '0' is outside 1..65535"),
+    (("--speed", "nan"), "--speed: 'nan' is outside 0.01..1000"),
+    (("--speed", "0"), "--speed: '0' is outside"),
+    (("--cell", "nowhere.toml"), "--cell"),
+    (("--db", "/does/not/exist/shop.sqlite"), "--db /does/not/exist/shop.sqlite: folder"),
+    (("--token-file", "/does/not/exist"), "--token-file /does/not/exist: cannot read"),
+])  # fmt: skip
+def test_bad_flags_exit_2_with_one_line(capsys: pytest.CaptureFixture[str], args: tuple[str, ...],
+                                        match: str) -> None:  # fmt: skip
+    pytest.importorskip("fastapi")
+    code, out, err = run(capsys, "shop", *args)
+    assert code == 2 and out == "", err
+    assert match in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_an_empty_token_file_is_refused(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    pytest.importorskip("fastapi")
+    f = tmp_path / "token"
+    f.write_text("  \n")
+    code, _, err = run(capsys, "shop", "--token-file", str(f), "--db", str(tmp_path / "s.db"))
+    assert code == 2 and "needs one token of 1 to 4096 bytes" in err
