@@ -12,6 +12,7 @@ issue: POST p95 ≤ 50 ms, status-stream latency ≤ 200 ms.
 from __future__ import annotations
 
 import argparse
+import asyncio
 import json
 import platform
 import sys
@@ -36,54 +37,61 @@ from tests.shop.crashing import TINY  # noqa: E402
 CLIENTS = 50
 
 
-def _hammer(url: str, n_per: int, post: bool, tag: str) -> list[float]:
+async def _clients(url: str, n_per: int, post: bool, tag: str, period_s: float | None
+                   ) -> tuple[list[float], float]:  # fmt: skip
+    """50 clients in one event loop; each sends n_per requests, back to back (period None:
+    saturation) or one every period_s from a random phase (an offered load). Returns the
+    latencies [s] and the wall time."""
     lat: list[float] = []
-    lock = threading.Lock()
+    rng = np.random.default_rng(0)
+    phases = rng.uniform(0, period_s or 0.0, CLIENTS)
 
-    def client(c: int) -> None:
-        mine = []
-        with httpx.Client(base_url=url, timeout=30) as h:
+    async def client(c: int) -> None:
+        async with httpx.AsyncClient(base_url=url, timeout=60) as h:
+            t_start = time.perf_counter() + phases[c]
             for i in range(n_per):
+                if period_s is not None:
+                    await asyncio.sleep(max(0.0, t_start + i * period_s - time.perf_counter()))
                 t0 = time.perf_counter()
                 if post:
-                    r = h.post("/api/orders", json={"flavors": ["vanilla"]},
-                               headers={"Idempotency-Key": f"{tag}-{c}-{i}"})  # fmt: skip
-                    ok = r.status_code == 201
+                    r = await h.post("/api/orders", json={"flavors": ["vanilla"]},
+                                     headers={"Idempotency-Key": f"{tag}-{c}-{i}"})  # fmt: skip
+                    assert r.status_code == 201, r.text
                 else:
-                    ok = h.get("/api/health").status_code == 200
-                mine.append(time.perf_counter() - t0)
-                assert ok
-        with lock:
-            lat.extend(mine)
+                    assert (await h.get("/api/health")).status_code == 200
+                lat.append(time.perf_counter() - t0)
 
-    ts = [threading.Thread(target=client, args=(c,)) for c in range(CLIENTS)]
-    for t in ts:
-        t.start()
-    for t in ts:
-        t.join()
-    return lat
+    t0 = time.perf_counter()
+    await asyncio.gather(*(client(c) for c in range(CLIENTS)))
+    return lat, time.perf_counter() - t0
+
+
+def _pct(v: list[float]) -> dict[str, float]:
+    a = np.array(v) * 1e3
+    return {"p50": float(np.percentile(a, 50)), "p95": float(np.percentile(a, 95)),
+            "p99": float(np.percentile(a, 99)), "n": len(v)}
 
 
 def bench_intake(srv: ShopServer, n_per: int, rounds: int) -> dict[str, object]:
-    """Interleaved rounds of GET (baseline) and POST, 50 clients each."""
+    """Interleaved rounds: GET (baseline) then POST, 50 clients, saturated and at an offered
+    50 orders/s (each client one a second); the arm paused, then (last) running."""
     base = httpx.Client(base_url=srv.url, timeout=30)
-    base.post("/api/operator/pause", headers=op())  # measure intake alone, then with the arm
-    out: dict[str, list[float]] = {"get": [], "post": [], "post_running": []}
+    base.post("/api/operator/pause", headers=op())
+    out: dict[str, list[float]] = {k: [] for k in ("get_sat", "post_sat", "get_50", "post_50",
+                                                   "post_50_running")}  # fmt: skip
     rates = []
     for k in range(rounds):
-        out["get"] += _hammer(srv.url, n_per, False, "")
-        t0 = time.perf_counter()
-        lat = _hammer(srv.url, n_per, True, f"r{k}")
-        rates.append(len(lat) / (time.perf_counter() - t0))
-        out["post"] += lat
+        out["get_sat"] += asyncio.run(_clients(srv.url, n_per, False, "", None))[0]
+        lat, wall = asyncio.run(_clients(srv.url, n_per, True, f"s{k}", None))
+        out["post_sat"] += lat
+        rates.append(len(lat) / wall)
+        out["get_50"] += asyncio.run(_clients(srv.url, n_per, False, "", 1.0))[0]
+        out["post_50"] += asyncio.run(_clients(srv.url, n_per, True, f"o{k}", 1.0))[0]
     base.post("/api/operator/resume", headers=op())
-    out["post_running"] += _hammer(srv.url, n_per, True, "run")
+    out["post_50_running"] += asyncio.run(_clients(srv.url, n_per, True, "run", 1.0))[0]
     res: dict[str, object] = {"orders_per_s_median": float(np.median(rates)),
                               "orders_per_s_spread": [float(min(rates)), float(max(rates))]}
-    for k, v in out.items():
-        a = np.array(v) * 1e3
-        res[k] = {p: float(np.percentile(a, q)) for p, q in (("p50", 50), ("p95", 95),
-                                                              ("p99", 99))} | {"n": len(v)}
+    res.update({k: _pct(v) for k, v in out.items()})
     return res
 
 
@@ -171,10 +179,15 @@ def main() -> int:
     res = {"intake": intake, "stream": stream, "executor": ex,
            "machine": f"{platform.machine()}, python {platform.python_version()}"}
     print(json.dumps(res, indent=1))
-    p, g = intake["post"], intake["get"]  # type: ignore[index]
-    print(f"\nPOST /api/orders, {CLIENTS} clients: p50 {p['p50']:.1f} ms, p95 {p['p95']:.1f} "  # type: ignore[index]
-          f"ms, p99 {p['p99']:.1f} ms; {intake['orders_per_s_median']:.0f} orders/s "
-          f"(baseline GET /api/health p95 {g['p95']:.1f} ms; goal p95 ≤ 50 ms)")  # type: ignore[index]
+    for kind in ("sat", "50"):
+        p, g = intake[f"post_{kind}"], intake[f"get_{kind}"]
+        what = "saturating" if kind == "sat" else "offering 50 orders/s"
+        print(f"POST /api/orders, {CLIENTS} clients {what}: p50 {p['p50']:.1f} ms, "  # type: ignore[index]
+              f"p95 {p['p95']:.1f} ms, p99 {p['p99']:.1f} ms (baseline GET /api/health: "  # type: ignore[index]
+              f"p50 {g['p50']:.1f} ms, p95 {g['p95']:.1f} ms)")  # type: ignore[index]
+    r = intake["post_50_running"]
+    print(f"  with the arm running: p95 {r['p95']:.1f} ms; saturated throughput "  # type: ignore[index]
+          f"{intake['orders_per_s_median']:.0f} orders/s (goal p95 ≤ 50 ms)")
     print(f"status stream: p50 {stream['p50_ms']:.1f} ms, p95 {stream['p95_ms']:.1f} ms "
           "(goal ≤ 200 ms)")
     print(f"executor: {ex['executor_tick_us_to_ready']:.1f} µs per tick vs bare "

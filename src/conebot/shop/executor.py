@@ -7,9 +7,8 @@ the newest people frame — the same rule as the offline :func:`~conebot.safety.
 — and ``speed`` cycle seconds pass per wall second (a demo faster than real time; people are
 then relatively slower, which only makes the monitor more careful). Between frames each
 person's radius grows by how far they may have walked since they were seen. Stale people data
-and an
-operator's pause both brake the arm to a stop along its path; ``stop`` aborts the cycle at
-once. Every step, slow-down, stop and resume is logged in the store with its time.
+and an operator's pause both brake the arm to a stop along its path; ``stop`` aborts the cycle
+at once. Every step, slow-down, stop and resume is logged in the store with its time.
 """
 
 from __future__ import annotations

@@ -164,12 +164,10 @@ class Shop:
             cur = snap.get("cycle_s")
             if snap.get("order_id") is not None and cur is not None:
                 ahead_s += max(0.0, cur - snap.get("sigma", 0.0))
-            for o in self.store.orders(("queued",), limit=100_000):
-                if o.id > order.id:
-                    break
-                c, b = self.planner.cycle_time(o.flavors)
-                ahead_s += c
-                basis = b if o.id == order.id else basis
+            for flavors, n in self.store.queued_up_to(order.id).items():
+                c, _ = self.planner.cycle_time(flavors)
+                ahead_s += n * c
+            basis = self.planner.cycle_time(order.flavors)[1]
             out["position"] = self.store.position(order.id)
         else:
             own = order.cycle_s if order.cycle_s is not None else self.planner.cycle_time(

@@ -129,6 +129,7 @@ class Store(Protocol):
     def orders(self, statuses: Iterable[str] = (), limit: int = 200) -> list[Order]: ...
     def next_queued(self) -> Order | None: ...
     def position(self, order_id: int) -> int: ...
+    def queued_up_to(self, order_id: int) -> dict[tuple[str, ...], int]: ...
     def transition(self, order_id: int, expect: Iterable[str], status: str, now: float,
                    **fields: Any) -> bool: ...  # fmt: skip
     def log(self, kind: str, now: float, order_id: int | None = None, **detail: Any) -> int: ...
@@ -255,6 +256,12 @@ class SqliteStore:
         row = self._one("SELECT COUNT(*) FROM orders WHERE (status = 'queued' AND id < ?) "
                         "OR (status = 'preparing' AND id != ?)", (order_id, order_id))  # fmt: skip
         return int(row[0])
+
+    def queued_up_to(self, order_id: int) -> dict[tuple[str, ...], int]:
+        """How many queued orders with id ≤ ``order_id`` there are of each kind."""
+        rows = self._all("SELECT flavors, COUNT(*) FROM orders WHERE status = 'queued' AND "
+                         "id <= ? GROUP BY flavors", (order_id,))  # fmt: skip
+        return {tuple(json.loads(f)): int(n) for f, n in rows}
 
     def transition(self, order_id: int, expect: Iterable[str], status: str, now: float,
                    **fields: Any) -> bool:  # fmt: skip
