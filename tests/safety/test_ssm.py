@@ -236,7 +236,7 @@ def test_the_live_tick_is_the_offline_rule() -> None:
     """SsmMonitor.step fed the same people, tick by tick, gives monitor_plan's timeline."""
     from conebot.safety.ssm import SsmMonitor
 
-    cell = load_cell("compact")
+    cell = load_cell("default")
     plan = plan_order(["vanilla"], cell)
     person = hand_over_station(cell, "vanilla")
     safe = monitor_plan(plan, cell, [person])
@@ -251,7 +251,7 @@ def test_the_live_tick_is_the_offline_rule() -> None:
         rate.append(tick.rate)
     np.testing.assert_array_equal(sig, safe.sigma)
     np.testing.assert_array_equal(rate, safe.rate)
-    assert tuple(mon.events) == safe.events and mon.done
+    assert tuple(mon.events) == safe.events and mon.done and len(safe.events) >= 2
 
 
 def test_stale_people_data_brakes_the_arm_to_a_stop_within_the_braking_bound() -> None:
@@ -259,7 +259,7 @@ def test_stale_people_data_brakes_the_arm_to_a_stop_within_the_braking_bound() -
     for a person), reaches 0 within rate/β + one tick, and σ then stays put."""
     from conebot.safety.ssm import STALE, SsmMonitor, _move_params
 
-    cell = load_cell("compact")
+    cell = load_cell("default")
     plan = plan_order(["vanilla"], cell)
     mon = SsmMonitor(plan, cell)
     dt, t = cell.ssm.tick_s, 0.0

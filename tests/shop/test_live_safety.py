@@ -184,3 +184,29 @@ def test_people_data_that_stops_arriving_stops_the_arm(server: ShopServer) -> No
         assert wait_for(c, oid, "ready", timeout=20)["ssm_stops"] >= 1
     finally:
         feed.close()
+
+
+def test_operator_stop_fails_the_order_in_progress_and_cancel_ends_a_queued_one(
+        server: ShopServer) -> None:  # fmt: skip
+    c = httpx.Client(base_url=server.url, timeout=5)
+    feed = Feed(server.url)
+    try:
+        oid = c.post("/api/orders", json={"flavors": ["mango"]}).json()["id"]
+        wait_for(c, oid, "preparing")
+    finally:
+        feed.close()  # no more people data: the arm holds wherever it is, the order in progress
+    assert c.get(f"/api/orders/{oid}").json()["status"] == "preparing"
+    r = c.post("/api/operator/stop", headers=op())
+    assert r.status_code == 200 and r.json() == {"paused": True, "stopped": oid}
+    o = wait_for(c, oid, "failed")
+    assert o["reason"] == "stopped by the operator" and o["finished_at"] is not None
+    queued = c.post("/api/orders", json={"flavors": ["vanilla"]}).json()["id"]
+    time.sleep(0.3)
+    assert c.get(f"/api/orders/{queued}").json()["status"] == "queued"  # paused by the stop
+    r = c.post(f"/api/orders/{queued}/cancel", headers=op())
+    assert r.status_code == 200 and r.json()["status"] == "cancelled"
+    r = c.post(f"/api/orders/{queued}/cancel", headers=op())  # not twice
+    assert r.status_code == 422 and r.json()["allowed"] == "queued or preparing"
+    r = c.post(f"/api/orders/{oid}/collected", headers=op())  # a failed cone is not collected
+    assert r.status_code == 422 and r.json()["value"] == "failed"
+    assert c.post("/api/operator/resume", headers=op()).json() == {"paused": False}

@@ -191,7 +191,7 @@ class Executor:
                 self._abort = None
                 if oid == order.id:
                     if st == "failed":  # cancelled is set by the API before it calls abort
-                        self._set(order, ("preparing", "ready"), st, reason=why,
+                        self._set(order, ("preparing",), st, reason=why,  # a served cone stays
                                   finished_at=time.time())  # fmt: skip
                     return
             tick = self.cell.ssm.tick_s
