@@ -73,6 +73,14 @@ def test_order_stream_execute_collect(server: ShopServer) -> None:
     assert all(b["t"] >= a["t"] for a, b in itertools.pairwise(mine))
 
 
+def test_the_wait_for_a_new_order(server: ShopServer) -> None:
+    c = httpx.Client(base_url=server.url, timeout=10)
+    w = c.get("/api/wait", params={"flavors": ["vanilla", "mango"]}).json()
+    assert w["flavors"] == ["vanilla", "mango"] and w["estimated_ready_s"] > 0
+    r = c.get("/api/wait", params={"flavors": ["vanilla"] * 4})
+    assert r.status_code == 422 and r.json()["field"] == "flavors"
+
+
 def test_idempotency_replay_and_conflict(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
     body = {"flavors": ["chocolate"]}

@@ -69,6 +69,7 @@ def _kiosk_then_operator(browser, srv: ShopServer) -> None:  # type: ignore[no-u
     assert kiosk.locator("#picked li").all_inner_texts() == ["vanilla", "mango"]
     assert kiosk.locator("#cone ellipse").count() == 2
     kiosk.fill("#name", EVIL)
+    kiosk.screenshot(path=str(DOCS / "shop-kiosk-menu.png"))
     kiosk.click("#order")
     kiosk.wait_for_selector("#track:not(.hidden)")
     number = int(kiosk.inner_text("#number"))

@@ -22,7 +22,7 @@ from contextlib import asynccontextmanager
 from importlib import resources
 from typing import Any
 
-from fastapi import Depends, FastAPI, Request
+from fastapi import Depends, FastAPI, Query, Request
 from fastapi.responses import HTMLResponse, JSONResponse, Response, StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
@@ -194,6 +194,11 @@ def create_app(shop: Shop, token: str) -> FastAPI:
     def menu() -> dict[str, Any]:
         """The menu (flavors in order), the most flavors per order, the cell's cycle limit."""
         return {"flavors": list(shop.cell.menu), "max_flavors": 3, "cell": shop.cell.name}
+
+    @app.get("/api/wait", tags=["customer"])
+    def wait(flavors: list[str] = Query(default=[])) -> Any:  # noqa: B008
+        """The wait for an order of these flavors placed now (``?flavors=a&flavors=b``)."""
+        return _jsonable(shop.quote(flavors))
 
     @app.post("/api/orders", status_code=201, tags=["customer"], openapi_extra={
         "requestBody": {"required": True, "content": {"application/json": {"schema": {

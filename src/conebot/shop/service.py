@@ -180,6 +180,23 @@ class Shop:
                    estimate_basis=basis)  # fmt: skip
         return out
 
+    def quote(self, flavors: list[str]) -> dict[str, Any]:
+        """The wait for an order of these flavors placed now (nothing is stored).
+
+        Raises:
+            InputError: A bad flavor list (as for :meth:`submit`).
+        """
+        order, _ = parse_order_body(self.cell, {"flavors": flavors})
+        snap = self.executor.snapshot()
+        ahead = 0.0
+        if snap.get("order_id") is not None and snap.get("cycle_s") is not None:
+            ahead += max(0.0, snap["cycle_s"] - snap.get("sigma", 0.0))
+        counts = self.store.queued_up_to(2**62)
+        ahead += sum(n * self.planner.cycle_time(f)[0] for f, n in counts.items())
+        own, basis = self.planner.cycle_time(order)
+        return {"flavors": list(order), "queue_length": sum(counts.values()),
+                "estimated_ready_s": (ahead + own) / self.speed, "estimate_basis": basis}
+
     def stats(self) -> dict[str, Any]:
         """Today's numbers (since 00:00 UTC): served, orders/hour, cycle times, SSM."""
         now = time.time()

@@ -120,6 +120,15 @@ def _order(row: tuple[Any, ...]) -> Order:
     return Order(row[0], tuple(json.loads(row[1])), *row[2:])
 
 
+class _Pending:
+    """An order waiting for the next group commit."""
+
+    def __init__(self, args: tuple[str | None, str, tuple[str, ...], str, float]) -> None:
+        self.args = args
+        self.result: tuple[Order, bool] | None = None
+        self.error: BaseException | None = None
+
+
 class Store(Protocol):
     """What the shop needs from its database (implemented by :class:`SqliteStore`)."""
 
@@ -154,7 +163,10 @@ class SqliteStore:
         self.path = Path(path)
         self._db = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None,
                                    timeout=30.0)  # fmt: skip
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # the one writer connection
+        self._local = threading.local()
+        self._queue_lock = threading.Lock()
+        self._queue: list[_Pending] = []
         with self._lock:
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=FULL")
@@ -181,17 +193,28 @@ class SqliteStore:
                 raise
         return out
 
+    def _reader(self) -> sqlite3.Connection:
+        """This thread's read connection: WAL readers never wait for the writer's fsync."""
+        con: sqlite3.Connection | None = getattr(self._local, "db", None)
+        if con is None:
+            con = sqlite3.connect(self.path, isolation_level=None, timeout=30.0)
+            con.execute("PRAGMA query_only=ON")
+            self._local.db = con
+        return con
+
     def _one(self, q: str, a: tuple[Any, ...] = ()) -> Any:
-        with self._lock:
-            return self._db.execute(q, a).fetchone()
+        return self._reader().execute(q, a).fetchone()
 
     def _all(self, q: str, a: tuple[Any, ...] = ()) -> list[Any]:
-        with self._lock:
-            return self._db.execute(q, a).fetchall()
+        return self._reader().execute(q, a).fetchall()
 
     def create_order(self, key: str | None, body_hash: str, flavors: tuple[str, ...],
                      name: str, now: float) -> tuple[Order, bool]:  # fmt: skip
         """Store a new queued order, or return the one this idempotency key made.
+
+        Concurrent calls share one transaction (group commit): whichever thread gets the
+        writer first commits every order waiting, so N orders cost one fsync, not N. Each
+        call returns only after the commit that holds its order.
 
         Returns:
             (order, created): created is False for a replay of the same key and body.
@@ -199,37 +222,58 @@ class SqliteStore:
         Raises:
             IdempotencyConflictError: The key was used with a different body.
         """
+        req = _Pending((key, body_hash, flavors, name, now))
+        with self._queue_lock:
+            self._queue.append(req)
         with self._lock:
-            self._db.execute("BEGIN IMMEDIATE")
-            try:
-                row = None if key is None else self._db.execute(
-                    f"SELECT {_COLUMNS}, body_hash FROM orders WHERE idem_key = ?", (key,)
-                ).fetchone()  # fmt: skip
-                if row is not None:
-                    self._db.execute("COMMIT")
-                    if row[-1] != body_hash:
-                        raise IdempotencyConflictError(
-                            f"Idempotency-Key {key!r} was used for order {row[0]} with a "
-                            "different body; allowed: the same body, or a new key"
-                        )
-                    return _order(row[:-1]), False
-                cur = self._db.execute(
-                    "INSERT INTO orders(idem_key, body_hash, flavors, name, status, created_at) "
-                    "VALUES (?, ?, ?, ?, 'queued', ?)",
-                    (key, body_hash, json.dumps(list(flavors)), name, now),
+            if req.result is None and req.error is None:
+                with self._queue_lock:
+                    batch, self._queue = self._queue, []
+                self._commit_batch(batch)
+        if req.error is not None:
+            raise req.error
+        if req.result is None:  # cannot happen: the batch that held it set one or the other
+            raise RuntimeError("order lost between batches")
+        return req.result
+
+    def _commit_batch(self, batch: list[_Pending]) -> None:
+        """One transaction for every waiting order (called with the writer lock held)."""
+        self._db.execute("BEGIN IMMEDIATE")
+        try:
+            out = [self._insert(*r.args) for r in batch]
+            self._db.execute("COMMIT")
+        except BaseException as exc:
+            self._db.execute("ROLLBACK")
+            for r in batch:
+                r.error = exc
+            return
+        for r, res in zip(batch, out, strict=True):
+            if isinstance(res, IdempotencyConflictError):
+                r.error = res
+            else:
+                r.result = res
+
+    def _insert(self, key: str | None, body_hash: str, flavors: tuple[str, ...], name: str,
+                now: float) -> tuple[Order, bool] | IdempotencyConflictError:  # fmt: skip
+        row = None if key is None else self._db.execute(
+            f"SELECT {_COLUMNS}, body_hash FROM orders WHERE idem_key = ?", (key,)
+        ).fetchone()  # fmt: skip
+        if row is not None:
+            if row[-1] != body_hash:
+                return IdempotencyConflictError(
+                    f"Idempotency-Key {key!r} was used for order {row[0]} with a different "
+                    "body; allowed: the same body, or a new key"
                 )
-                oid = int(cur.lastrowid or 0)
-                self._db.execute("INSERT INTO events(t, order_id, kind, detail) VALUES "
-                                 "(?, ?, 'status', ?)",
-                                 (now, oid, json.dumps({"status": "queued"})))  # fmt: skip
-                row = self._db.execute(f"SELECT {_COLUMNS} FROM orders WHERE id = ?",
-                                       (oid,)).fetchone()  # fmt: skip
-                self._db.execute("COMMIT")
-            except IdempotencyConflictError:
-                raise
-            except BaseException:
-                self._db.execute("ROLLBACK")
-                raise
+            return _order(row[:-1]), False
+        cur = self._db.execute(
+            "INSERT INTO orders(idem_key, body_hash, flavors, name, status, created_at) "
+            "VALUES (?, ?, ?, ?, 'queued', ?)",
+            (key, body_hash, json.dumps(list(flavors)), name, now),
+        )
+        oid = int(cur.lastrowid or 0)
+        self._db.execute("INSERT INTO events(t, order_id, kind, detail) VALUES "
+                         "(?, ?, 'status', ?)", (now, oid, json.dumps({"status": "queued"})))
+        row = self._db.execute(f"SELECT {_COLUMNS} FROM orders WHERE id = ?", (oid,)).fetchone()
         return _order(row), True
 
     def get(self, order_id: int) -> Order | None:

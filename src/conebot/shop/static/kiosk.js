@@ -14,6 +14,16 @@ function render() {
   $("#undo").disabled = picked.length === 0;
   $("#order").disabled = picked.length === 0;
   document.querySelectorAll(".flavor").forEach((b) => { b.disabled = picked.length >= MAX; });
+  quote();
+}
+
+async function quote() {
+  const q = $("#quote");
+  if (!picked.length) { q.textContent = ""; return; }
+  const res = await fetch("/api/wait?" + picked.map((f) => "flavors=" + encodeURIComponent(f)).join("&"));
+  if (!res.ok) return;
+  const w = await res.json();
+  q.textContent = `wait ${fmtWait(w.estimated_ready_s)}` + (w.queue_length ? ` · ${w.queue_length} in the queue` : "");
 }
 
 async function loadMenu() {
