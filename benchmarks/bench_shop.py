@@ -169,7 +169,7 @@ def main() -> int:
     args = ap.parse_args()
     n_per, rounds, n_stream, rep = (4, 2, 20, 3) if args.quick else (10, 3, 50, 5)
     with tempfile.TemporaryDirectory() as d:
-        srv = ShopServer(Path(d) / "bench.sqlite", speed=1000, cell=TINY).start()
+        srv = ShopServer(Path(d) / "bench.sqlite", speed=1.0, cell=TINY).start()  # real time
         try:
             intake = bench_intake(srv, n_per, rounds)
             stream = bench_stream(srv, n_stream)

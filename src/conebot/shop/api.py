@@ -17,7 +17,7 @@ import hmac
 import html
 import json
 import time
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from importlib import resources
 from typing import Any
@@ -29,10 +29,9 @@ from starlette.concurrency import run_in_threadpool
 from conebot.errors import InputError
 from conebot.shop.service import Shop
 from conebot.shop.store import TERMINAL, IdempotencyConflictError
+from conebot.shop.web import BodyLimit, jsonable
 
 API_VERSION = "1"
-MAX_BODY_BYTES = 16_384
-"""Largest request body [bytes]; a bigger one is 413 before it is read."""
 MAX_KEY_CHARS = 200
 KEEPALIVE_S = 15.0
 OPERATOR_FRAME_S = 0.25
@@ -41,71 +40,10 @@ STATIC = {"kiosk.js": "text/javascript", "operator.js": "text/javascript",
           "shop.css": "text/css", "common.js": "text/javascript"}  # fmt: skip
 CSP = "default-src 'self'; img-src 'self' data:; object-src 'none'; base-uri 'none'"
 
-ASGIApp = Callable[[dict[str, Any], Callable[[], Awaitable[Any]],
-                    Callable[[dict[str, Any]], Awaitable[None]]], Awaitable[None]]  # fmt: skip
-
-
-class BodyLimit:
-    """ASGI middleware: 413 for a body over ``limit`` bytes (declared or streamed)."""
-
-    def __init__(self, app: ASGIApp, limit: int = MAX_BODY_BYTES) -> None:
-        self.app, self.limit = app, limit
-
-    async def __call__(self, scope: dict[str, Any], receive: Callable[[], Awaitable[Any]],
-                       send: Callable[[dict[str, Any]], Awaitable[None]]) -> None:  # fmt: skip
-        if scope["type"] != "http":
-            await self.app(scope, receive, send)
-            return
-        length = dict(scope.get("headers", [])).get(b"content-length")
-        if length is not None and (not length.isdigit() or int(length) > self.limit):
-            await _too_large(send, self.limit, length.decode("latin-1"))
-            return
-        seen = 0
-
-        async def counted() -> Any:
-            nonlocal seen
-            msg = await receive()
-            seen += len(msg.get("body", b""))
-            if seen > self.limit:
-                raise _TooLargeError
-            return msg
-
-        try:
-            await self.app(scope, counted, send)
-        except _TooLargeError:
-            await _too_large(send, self.limit, str(seen))
-
-
-class _TooLargeError(Exception):
-    pass
-
-
-async def _too_large(send: Callable[[dict[str, Any]], Awaitable[None]], limit: int,
-                     got: str) -> None:  # fmt: skip
-    body = json.dumps({"error": f"request body = {got} bytes is too large; allowed: at most "
-                                f"{limit} bytes", "field": "body", "value": got,
-                       "allowed": f"≤ {limit} bytes"}).encode()  # fmt: skip
-    await send({"type": "http.response.start", "status": 413,
-                "headers": [(b"content-type", b"application/json"),
-                            (b"content-length", str(len(body)).encode())]})  # fmt: skip
-    await send({"type": "http.response.body", "body": body})
-
-
 def _error(status: int, message: str, field: str = "", value: Any = None,
            allowed: str = "") -> JSONResponse:  # fmt: skip
-    return JSONResponse({"error": message, "field": field, "value": _jsonable(value),
+    return JSONResponse({"error": message, "field": field, "value": jsonable(value),
                          "allowed": allowed}, status_code=status)  # fmt: skip
-
-
-def _jsonable(v: Any) -> Any:
-    """Strict JSON: NaN and ±inf become null (also inside lists and objects)."""
-    if isinstance(v, float):
-        return v if v == v and abs(v) != float("inf") else None
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_jsonable(x) for x in v]
-    return v
 
 
 def _reject_constant(name: str) -> Any:
@@ -124,7 +62,7 @@ async def _json_body(request: Request) -> Any:
 
 def _sse(event: str, data: Any, eid: int | None = None) -> str:
     head = f"id: {eid}\n" if eid is not None else ""
-    return f"{head}event: {event}\ndata: {json.dumps(_jsonable(data))}\n\n"
+    return f"{head}event: {event}\ndata: {json.dumps(jsonable(data))}\n\n"
 
 
 def create_app(shop: Shop, token: str) -> FastAPI:
@@ -198,7 +136,7 @@ def create_app(shop: Shop, token: str) -> FastAPI:
     @app.get("/api/wait", tags=["customer"])
     def wait(flavors: list[str] = Query(default=[])) -> Any:  # noqa: B008
         """The wait for an order of these flavors placed now (``?flavors=a&flavors=b``)."""
-        return _jsonable(shop.quote(flavors))
+        return jsonable(shop.quote(flavors))
 
     @app.post("/api/orders", status_code=201, tags=["customer"], openapi_extra={
         "requestBody": {"required": True, "content": {"application/json": {"schema": {
@@ -219,12 +157,12 @@ def create_app(shop: Shop, token: str) -> FastAPI:
         body = await _json_body(request)
         view, created = await run_in_threadpool(shop.submit, body, key)
         headers = {} if created else {"Idempotent-Replayed": "true"}
-        return JSONResponse(_jsonable(view), status_code=201, headers=headers)
+        return JSONResponse(jsonable(view), status_code=201, headers=headers)
 
     @app.get("/api/orders/{order_id}", tags=["customer"])
     def get_order(order_id: int) -> Any:
         """One order: status, step, position and estimate."""
-        return _jsonable(shop.view(order_or_404(order_id)))
+        return jsonable(shop.view(order_or_404(order_id)))
 
     @app.get("/api/orders/{order_id}/events", tags=["customer"],
              response_class=StreamingResponse)  # fmt: skip
@@ -297,7 +235,7 @@ def create_app(shop: Shop, token: str) -> FastAPI:
             raise InputError.invalid("status", o.status, "queued or preparing", f"order {o.id}")
         shop.executor.abort(o.id, "cancelled", "cancelled by the operator")
         shop.hub.notify()
-        return _jsonable(shop.view(order_or_404(order_id)))
+        return jsonable(shop.view(order_or_404(order_id)))
 
     @app.post("/api/orders/{order_id}/collected", tags=["operator"], dependencies=op)
     def collected(order_id: int) -> Any:
@@ -307,17 +245,17 @@ def create_app(shop: Shop, token: str) -> FastAPI:
                                      finished_at=time.time()):  # fmt: skip
             raise InputError.invalid("status", o.status, "ready", f"order {o.id}")
         shop.hub.notify()
-        return _jsonable(shop.view(order_or_404(order_id)))
+        return jsonable(shop.view(order_or_404(order_id)))
 
     @app.get("/api/operator/stats", tags=["operator"], dependencies=op)
     def stats() -> Any:
         """Today's stats: served, orders/hour, cycle times, SSM delays and stops."""
-        return _jsonable(shop.stats())
+        return jsonable(shop.stats())
 
     @app.get("/api/operator/state", tags=["operator"], dependencies=op)
     def state(after: int = 0) -> Any:
         """The queue, the arm, and the event log after event id ``after``."""
-        return _jsonable(_state(after))
+        return jsonable(_state(after))
 
     def _state(after: int) -> dict[str, Any]:
         if after <= 0:  # a new viewer: the last lines of the log
