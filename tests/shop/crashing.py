@@ -52,7 +52,7 @@ def _post(client: httpx.Client, log: CrashLog, key: str) -> bool:
     return True
 
 
-def run_cycles(db: Path, cycles: int, seed: int, speed: float = 200.0) -> CrashLog:
+def run_cycles(db: Path, cycles: int, seed: int, speed: float = 50.0) -> CrashLog:
     """``cycles`` start–post–SIGKILL cycles on ``db``, then a draining run (see module doc)."""
     rng = np.random.default_rng(seed)
     log = CrashLog()

@@ -12,6 +12,8 @@ from pathlib import Path
 import httpx
 import pytest
 
+from conebot.config import load_cell
+from conebot.planning import plan_order
 from tests.shop.conftest import TOKEN, ShopServer, op, wait_for
 
 TINY = str(Path(__file__).parent / "data" / "tiny.toml")
@@ -55,7 +57,8 @@ def test_order_stream_execute_collect(server: ShopServer) -> None:
     threading.Thread(target=_stream, args=(f"{server.url}/api/orders/{o['id']}/events", seen,
                                            done), daemon=True).start()  # fmt: skip
     ready = wait_for(c, o["id"], "ready")
-    assert ready["cycle_s"] == pytest.approx(8.52, abs=0.05)  # the planner's, tiny cell
+    planned = plan_order(["vanilla", "mango"], load_cell(TINY)).cycle_time_s
+    assert ready["cycle_s"] == pytest.approx(planned, rel=1e-12)  # the library's plan, run
     r = c.post(f"/api/orders/{o['id']}/collected", headers=op())
     assert r.status_code == 200 and r.json()["status"] == "collected"
     assert done.wait(20)
