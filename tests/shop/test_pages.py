@@ -13,6 +13,8 @@ from tests.shop.conftest import TOKEN, ShopServer, op, wait_for
 from tests.shop.crashing import TINY
 
 DOCS = Path(__file__).parents[2] / "docs"
+"""Where the screenshots go with CONEBOT_UPDATE_DOCS=1 (otherwise into the test's tmp_path, so
+a test run leaves the repository as it was)."""
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
         "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
 EVIL = "<script>window.pwned=1</script>"
@@ -37,7 +39,10 @@ def test_kiosk_and_operator_in_headless_chromium(tmp_path: Path) -> None:
             browser = pw.chromium.launch(executable_path=exe, args=ARGS)  # while it starts
             srv.wait_ready()
             try:
-                _kiosk_then_operator(browser, srv)
+                out = DOCS if os.environ.get("CONEBOT_UPDATE_DOCS") else tmp_path
+                _kiosk_then_operator(browser, srv, out)
+                for name in ("shop-kiosk-menu.png", "shop-kiosk.png", "shop-operator.png"):
+                    assert (out / name).stat().st_size > 10_000
             finally:
                 browser.close()
     finally:
@@ -57,7 +62,7 @@ def _watch(page) -> list[str]:  # type: ignore[no-untyped-def]
 srv_url = [""]
 
 
-def _kiosk_then_operator(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
+def _kiosk_then_operator(browser, srv: ShopServer, out: Path) -> None:  # type: ignore[no-untyped-def]
     srv_url[0] = srv.url
     api = httpx.Client(base_url=srv.url, timeout=10)
     # the customer, on a phone-sized screen, orders vanilla then mango by clicking
@@ -69,14 +74,14 @@ def _kiosk_then_operator(browser, srv: ShopServer) -> None:  # type: ignore[no-u
     assert kiosk.locator("#picked li").all_inner_texts() == ["vanilla", "mango"]
     assert kiosk.locator("#cone ellipse").count() == 2
     kiosk.fill("#name", EVIL)
-    kiosk.screenshot(path=str(DOCS / "shop-kiosk-menu.png"))
+    kiosk.screenshot(path=str(out / "shop-kiosk-menu.png"))
     kiosk.click("#order")
     kiosk.wait_for_selector("#track:not(.hidden)")
     number = int(kiosk.inner_text("#number"))
     assert kiosk.inner_text("#for") == "for " + EVIL  # shown as text
     kiosk.wait_for_selector("#status[data-status=ready]", timeout=60_000)
     assert "ready" in kiosk.inner_text("#status")
-    kiosk.screenshot(path=str(DOCS / "shop-kiosk.png"))
+    kiosk.screenshot(path=str(out / "shop-kiosk.png"))
     o = api.get(f"/api/orders/{number}").json()
     assert o["flavors"] == ["vanilla", "mango"] and o["name"] == EVIL
     # the operator signs in (a wrong token first), pauses and resumes
@@ -106,7 +111,7 @@ def _kiosk_then_operator(browser, srv: ShopServer) -> None:  # type: ignore[no-u
     wait_for(api, nxt, "ready")
     opage.locator(f"#queue tr[data-id='{nxt}']", has_text="ready").wait_for()
     opage.locator("#log li").nth(5).wait_for()
-    opage.screenshot(path=str(DOCS / "shop-operator.png"), full_page=True)
+    opage.screenshot(path=str(out / "shop-operator.png"), full_page=True)
     for page in (kiosk, opage):  # nothing the customer typed ran as markup
         assert page.evaluate("window.pwned === undefined")
         assert page.evaluate("window.errors") == []
