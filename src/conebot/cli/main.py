@@ -11,7 +11,7 @@ import sys
 from collections.abc import Sequence
 
 from conebot._version import __version__
-from conebot.cli import export, ik, kinematics, order, pictures, safety, simulate
+from conebot.cli import export, ik, kinematics, order, pictures, safety, shop, simulate
 from conebot.cli.args import EXIT_UNMET, EXIT_USAGE, Parser, UsageError
 from conebot.cli.output import say
 from conebot.errors import ConebotError, ConfigError, InputError, OrderError
@@ -39,13 +39,14 @@ def build_parser() -> Parser:
             "  conebot collide mango --sphere -1,1,2.5:0.5,1,2.5:0.25:0:20\n"
             "  conebot show 30 20 40 0 --deg --frames -o arm.png\n"
             "  conebot export urdf --cell compact -o compact.urdf\n"
-            "  conebot simulate vanilla chocolate mango --cell compact"
+            "  conebot simulate vanilla chocolate mango --cell compact\n"
+            "  conebot shop --cell compact          the order service: kiosk, operator, robot"
         ),
     )
     parser.add_argument("--version", action="version", version=f"conebot {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for family in (order, kinematics, ik, safety, pictures, export, simulate):
+    for family in (order, kinematics, ik, safety, pictures, export, simulate, shop):
         family.register(sub)
     return parser
 
