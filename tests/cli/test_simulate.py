@@ -57,8 +57,14 @@ def test_video_renders_offscreen(tmp_path: Path) -> None:
     reader = iio.read_frames(str(out))
     meta = next(reader)
     frames = [f for f in reader]
-    assert meta["size"] == (640, 480) and len(frames) == 13  # 12.5 s at 1 fps
+    import math
+
     import numpy as np
+
+    from conebot import load_cell, plan_order
+
+    cycle = plan_order(["mango"], load_cell("compact")).cycle_time_s  # 11.78 s
+    assert meta["size"] == (640, 480) and len(frames) == math.floor(cycle * 1) + 1  # 1 fps
 
     img = np.frombuffer(frames[5], np.uint8)
     assert img.std() > 5  # a picture, not a blank frame
@@ -84,4 +90,6 @@ def test_the_fallback_video_draws_the_simulated_motion(tmp_path: Path) -> None:
     fallback_video(plan, res, cell, str(out), 1.0)
     reader = iio.read_frames(str(out))
     next(reader)
-    assert len(list(reader)) == 13
+    import math
+
+    assert len(list(reader)) == math.floor(float(res.t[-1]) * 1.0) + 1  # 1 fps over the cycle
