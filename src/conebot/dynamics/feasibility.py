@@ -294,11 +294,17 @@ def torque_time_scale(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> float
     return _scale(t, arm, q, qd, qdd, m)
 
 
-def _scale(t: FloatArray, arm: Arm, q: FloatArray, qd: FloatArray, qdd: FloatArray,
-           m: FloatArray) -> float:  # fmt: skip
+def _scale(
+    t: FloatArray, arm: Arm, q: FloatArray, qd: FloatArray, qdd: FloatArray, m: FloatArray,
+    rows: np.ndarray | None = None, terms: object = None,
+) -> float:  # fmt: skip
+    """k for the samples (all of them, or ``rows`` of precomputed ``terms``)."""
     L = require_dynamics(arm).torque_max * (1.0 + TORQUE_RTOL)
-    terms = torque_terms(arm, q, qd, qdd, m)
-    A, B, c = terms.inertial, terms.viscous, terms.static
+    if terms is None:
+        terms = torque_terms(arm, q, qd, qdd, m)
+    A, B, c = terms.inertial, terms.viscous, terms.static  # type: ignore[attr-defined]
+    if rows is not None:
+        t, m, A, B, c = t[rows], m[rows], A[rows], B[rows], c[rows]
     static = np.abs(c) / L
     if np.any(static >= 1.0):
         k, j = np.unravel_index(int(np.argmax(static)), static.shape)
@@ -337,12 +343,13 @@ def move_time_scales(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> list[f
     """Per move segment the smallest k ≥ 1 of :func:`torque_time_scale` for that move alone
     (their maximum is the whole plan's uniform k)."""
     t, q, qd, qdd, m = _sampled(plan, arm, dt)
+    terms = torque_terms(arm, q, qd, qdd, m)  # once for the whole plan, then per move
     out = []
     for seg in plan.segments:
         if seg.move is None:
             continue
         inside = (t >= seg.start_s) & (t <= seg.start_s + seg.duration_s)
-        out.append(_scale(t[inside], arm, q[inside], qd[inside], qdd[inside], m[inside]))
+        out.append(_scale(t, arm, q, qd, qdd, m, rows=inside, terms=terms))
     return out
 
 
