@@ -125,8 +125,9 @@ def plan_text(plan: Plan, report: VerificationReport, cell: Cell) -> str:
         else "not bounded"
     )
     lines += [
-        f"verifier ({report.samples} samples, ≤ 1 ms apart, plus every law breakpoint): "
-        + ("PASS" if report.ok else "FAIL"),
+        f"verifier ({report.samples} exact instants: law breakpoints, velocity turns and "
+        f"zeros{'; the cone acceleration also every ≤ 1 ms' if bounded else ''}; the margin "
+        f"proven on every move): " + ("PASS" if report.ok else "FAIL"),
         f"  joint limits {'ok' if report.limits_ok else 'VIOLATED'}: peak |q̇|/v "
         f"{report.max_velocity_ratio:.3f}, |q̈|/a {report.max_acceleration_ratio:.3f}, "
         f"|q⃛|/j {report.max_jerk_ratio:.3f}",
