@@ -10,7 +10,7 @@ import os
 import sys
 from collections.abc import Sequence
 
-from conebot.cli import ik, kinematics, order, pictures, safety
+from conebot.cli import ik, kinematics, order, pictures, safety, sweep
 from conebot.cli.args import EXIT_UNMET, EXIT_USAGE, Parser, UsageError
 from conebot.cli.output import say
 from conebot.errors import ConebotError, ConfigError, InputError, OrderError
@@ -35,12 +35,13 @@ def build_parser() -> Parser:
             "  conebot ik 0.5 0.2 1.3                 all four level-cone IK branches\n"
             "  conebot ik-compare --n 1000\n"
             "  conebot collide mango --sphere -1,1,2.5:0.5,1,2.5:0.25:0:20\n"
-            "  conebot show 30 20 40 0 --deg --frames -o arm.png"
+            "  conebot show 30 20 40 0 --deg --frames -o arm.png\n"
+            "  conebot sweep safety --cell compact --people 4 --scenarios 2000"
         ),
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for family in (order, kinematics, ik, safety, pictures):
+    for family in (order, kinematics, ik, safety, pictures, sweep):
         family.register(sub)
     return parser
 

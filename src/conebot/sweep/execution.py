@@ -64,12 +64,19 @@ def serial_runner() -> Runner:
     return Runner(None, 1, "serial")
 
 
+def _ignore_sigint() -> None:
+    """Pool workers leave Ctrl-C to the parent, which cancels the sweep and keeps its results."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def process_runner(workers: int | None = None) -> Runner:
     """A local :class:`~concurrent.futures.ProcessPoolExecutor` (default: all cores)."""
     n = workers if workers is not None else (os.cpu_count() or 1)
     if n < 1:
         raise InputError.invalid("workers", n, "an integer ≥ 1")
-    pool = cf.ProcessPoolExecutor(max_workers=n)
+    pool = cf.ProcessPoolExecutor(max_workers=n, initializer=_ignore_sigint)
 
     def close() -> None:
         pool.shutdown(wait=True, cancel_futures=True)

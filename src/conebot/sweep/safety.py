@@ -59,7 +59,9 @@ class ScenarioResult:
         planned_cycle_s: Cycle time without people.
         cycle_s: Monitored cycle time (a lower bound when blocked).
         delay_s: ``cycle_s − planned_cycle_s``.
-        stops: Protective stops.
+        stops: Protective stops (the monitor's stop events; a creeping arm that stops,
+            resumes and stops again counts each time).
+        stopped_s: Time the arm stood still inside a move (held by the monitor) [s].
         slowdowns: Slow-downs.
         blocked: People kept the arm waiting longer than ``ssm.max_wait_s``.
         min_margin_m: min over moving ticks and people of (true separation − S_p); inf when
@@ -78,6 +80,7 @@ class ScenarioResult:
     cycle_s: float
     delay_s: float
     stops: int
+    stopped_s: float
     slowdowns: int
     blocked: bool
     min_margin_m: float
@@ -158,7 +161,10 @@ def check_scenario(safe: SafePlan, cell: Cell, people: list[Person], params: Ssm
             margin = min(margin, float(true_d[i, j]) - sp)
             monitor_margin = min(monitor_margin, dm - sp)
     near = true_d.min(axis=1) if people else np.full(len(t), math.inf)
+    in_move = np.array([plan.segments[j].move is not None for j in k]) & (sigma < plan.cycle_time_s)
+    dt = np.diff(t, append=t[-1])
     return {
+        "stopped_s": float(np.sum(dt[in_move & (rate == 0)])),
         "min_margin_m": margin,
         "min_monitor_margin_m": monitor_margin,
         "min_separation_m": float(near.min()) if len(near) else math.inf,
@@ -250,7 +256,9 @@ def summarize(results: list[ScenarioResult]) -> dict[str, Any]:
         "delay_s": {"mean": float(delay.mean()), "max": float(delay.max()),
                     **{f"p{p}": float(np.percentile(delay, p)) for p in pct}},
         "stops_per_cycle": {"mean": float(stops.mean()), "max": int(stops.max()),
+                            "p50": float(np.percentile(stops, 50)),
                             "cycles_with_a_stop": float(np.mean(stops > 0))},
+        "stopped_s_per_cycle": float(np.mean([r.stopped_s for r in results])),
         "min_margin_m": float(finite.min()) if finite.size else None,
         "margin_m_p1": float(np.percentile(finite, 1)) if finite.size else None,
         "min_separation_m": float(min(r.min_separation_m for r in results)),

@@ -1,0 +1,185 @@
+"""One execution layer: serial, a process pool and a real Dask cluster give the same bits.
+
+The Dask tests start a real ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1
+(free ports), run a small safety sweep and a small layout search there, and compare with the
+serial run; then one worker is killed mid-sweep and the sweep still completes, identically.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import conebot
+from conebot.errors import InputError
+from conebot.planning import Cell, Plan
+from conebot.sweep import (
+    ClusterError,
+    SafetySweep,
+    dask_executor,
+    process_runner,
+    run_tasks,
+    safety_sweep,
+    scenario_seeds,
+)
+from conebot.sweep.execution import Runner, chunks, collect
+from conebot.sweep.layout import LayoutResult, LayoutSpace, search_layout
+from tests.sweep.conftest import LAYOUT_BUDGET, LAYOUT_SEED, SMALL_K, SMALL_N, SMALL_SEED
+
+
+def _square(x: int) -> int:
+    return x * x
+
+
+def test_seeds_are_seedsequence_spawn() -> None:
+    ours = scenario_seeds(42, 5)
+    ref = np.random.SeedSequence(42).spawn(5)
+    for a, b in zip(ours, ref, strict=True):
+        assert np.array_equal(a.generate_state(4), b.generate_state(4))
+    # child i does not depend on how many were spawned: a replay needs only (seed, i)
+    assert np.array_equal(scenario_seeds(42, 2)[1].generate_state(4), ref[1].generate_state(4))
+    with pytest.raises(InputError, match="scenarios = 0"):
+        scenario_seeds(1, 0)
+    with pytest.raises(InputError, match="seed = -1"):
+        scenario_seeds(-1, 3)
+
+
+def test_chunks_cover_every_index_once() -> None:
+    got = [i for r in chunks(11, 4) for i in r]
+    assert got == list(range(11))
+
+
+def test_a_process_pool_gives_the_serial_results() -> None:
+    runner = process_runner(2)
+    try:
+        got = collect(run_tasks(_square, list(range(30)), runner), 30)
+    finally:
+        runner.shutdown()
+    assert got == [x * x for x in range(30)]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    src = str(Path(conebot.__file__).parents[1])
+    env["PYTHONPATH"] = os.pathsep.join([src, env.get("PYTHONPATH", "")])
+    return env
+
+
+class Cluster:
+    """A scheduler and worker processes on 127.0.0.1, stopped at the end."""
+
+    def __init__(self, n_workers: int) -> None:
+        self.port = _free_port()
+        self.address = f"tcp://127.0.0.1:{self.port}"
+        dask = [sys.executable, "-m", "dask"]
+        log = subprocess.DEVNULL
+        self.scheduler = subprocess.Popen(
+            [*dask, "scheduler", "--host", "127.0.0.1", "--port", str(self.port),
+             "--no-dashboard"], env=_env(), stdout=log, stderr=log)  # fmt: skip
+        self.workers = [
+            subprocess.Popen([*dask, "worker", self.address, "--nworkers", "1", "--nthreads",
+                              "1", "--host", "127.0.0.1", "--no-dashboard"],
+                             env=_env(), stdout=log, stderr=log)  # fmt: skip
+            for _ in range(n_workers)
+        ]
+
+    def runner(self) -> Runner:
+        """Connect once every worker has registered (a worker takes seconds to start)."""
+        from distributed import Client
+
+        deadline = time.monotonic() + 120
+        while True:
+            try:
+                with Client(self.address, timeout=5) as c:
+                    c.wait_for_workers(len(self.workers), timeout=60)
+                break
+            except (OSError, TimeoutError):
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.5)
+        return dask_executor(self.address)
+
+    def stop(self) -> None:
+        for p in [*self.workers, self.scheduler]:
+            if p.poll() is None:
+                p.kill()
+            p.wait(timeout=30)
+
+
+@pytest.fixture(scope="module")
+def cluster() -> Iterator[Cluster]:
+    pytest.importorskip("distributed")
+    c = Cluster(2)
+    try:
+        yield c
+    finally:
+        c.stop()
+
+
+def test_safety_sweep_on_dask_equals_serial(cluster: Cluster, compact: Cell, plans: list[Plan],
+                                            serial_safety: SafetySweep) -> None:  # fmt: skip
+    runner = cluster.runner()
+    try:
+        assert runner.workers == 2
+        got = safety_sweep(compact, plans, SMALL_N, SMALL_K, SMALL_SEED, runner, chunk=1)
+    finally:
+        runner.shutdown()
+    assert got.results == serial_safety.results  # every float, bit for bit
+    assert all(r is not None for r in got.results)
+
+
+def test_layout_search_on_dask_equals_serial(cluster: Cluster, space: LayoutSpace,
+                                             serial_layout: LayoutResult) -> None:  # fmt: skip
+    runner = cluster.runner()
+    try:
+        got = search_layout(space, LAYOUT_BUDGET, LAYOUT_SEED, runner)
+    finally:
+        runner.shutdown()
+    assert len(got.candidates) == len(serial_layout.candidates) == LAYOUT_BUDGET
+    for a, b in zip(got.candidates, serial_layout.candidates, strict=True):
+        assert np.array_equal(a.x, b.x)
+        assert (a.worst_cycle_s, a.worst_order, a.reason) == (b.worst_cycle_s, b.worst_order,
+                                                              b.reason)  # fmt: skip
+
+
+def test_killing_a_worker_mid_sweep_completes_identically(
+    cluster: Cluster, compact: Cell, plans: list[Plan], serial_safety: SafetySweep
+) -> None:  # runs last in this module: the cluster is down to one worker afterwards
+    runner = cluster.runner()
+    victim = cluster.workers[0]
+    done = []
+
+    def on_done(n: int) -> None:
+        done.append(n)
+        if len(done) == 1:  # the first scenario is back: others are running or queued
+            victim.kill()
+
+    try:
+        got = safety_sweep(compact, plans, SMALL_N, SMALL_K, SMALL_SEED, runner,
+                           on_done=on_done, chunk=1)  # fmt: skip
+    finally:
+        runner.shutdown()
+    assert victim.poll() is not None  # it really died mid-sweep
+    assert len(done) == SMALL_N
+    assert got.results == serial_safety.results
+
+
+def test_an_unreachable_scheduler_is_a_clear_error() -> None:
+    pytest.importorskip("distributed")
+    port = _free_port()  # nothing listens there
+    with pytest.raises(ClusterError, match=rf"127\.0\.0\.1:{port}.*within 2 s"):
+        dask_executor(f"tcp://127.0.0.1:{port}", timeout_s=2.0)
