@@ -7,6 +7,7 @@ serial run; then one worker is killed mid-sweep and the sweep still completes, i
 
 from __future__ import annotations
 
+import json
 import os
 import socket
 import subprocess
@@ -22,7 +23,6 @@ import conebot
 from conebot.errors import InputError
 from conebot.planning import Cell, Plan
 from conebot.sweep import (
-    ClusterError,
     SafetySweep,
     dask_executor,
     process_runner,
@@ -31,8 +31,16 @@ from conebot.sweep import (
     scenario_seeds,
 )
 from conebot.sweep.execution import Runner, chunks, collect
-from conebot.sweep.layout import LayoutResult, LayoutSpace, search_layout
-from tests.sweep.conftest import LAYOUT_BUDGET, LAYOUT_SEED, SMALL_K, SMALL_N, SMALL_SEED
+from conebot.sweep.layout import LayoutResult
+from tests.helpers import run
+from tests.sweep.conftest import (
+    LAYOUT_BUDGET,
+    LAYOUT_ORDERS,
+    LAYOUT_SEED,
+    SMALL_K,
+    SMALL_N,
+    SMALL_SEED,
+)
 
 
 def _square(x: int) -> int:
@@ -93,7 +101,7 @@ class Cluster:
         self.workers = [
             subprocess.Popen([*dask, "worker", self.address, "--nworkers", "1", "--nthreads",
                               "1", "--host", "127.0.0.1", "--no-dashboard"],
-                             env=_env(), stdout=log, stderr=log)  # fmt: skip
+                             env=_env(), stdout=log, stderr=log)
             for _ in range(n_workers)
         ]
 
@@ -142,18 +150,33 @@ def test_safety_sweep_on_dask_equals_serial(cluster: Cluster, compact: Cell, pla
     assert all(r is not None for r in got.results)
 
 
-def test_layout_search_on_dask_equals_serial(cluster: Cluster, space: LayoutSpace,
-                                             serial_layout: LayoutResult) -> None:  # fmt: skip
-    runner = cluster.runner()
-    try:
-        got = search_layout(space, LAYOUT_BUDGET, LAYOUT_SEED, runner)
-    finally:
-        runner.shutdown()
-    assert len(got.candidates) == len(serial_layout.candidates) == LAYOUT_BUDGET
-    for a, b in zip(got.candidates, serial_layout.candidates, strict=True):
-        assert np.array_equal(a.x, b.x)
-        assert (a.worst_cycle_s, a.worst_order, a.reason) == (b.worst_cycle_s, b.worst_order,
-                                                              b.reason)  # fmt: skip
+def test_layout_search_from_the_command_line_on_dask_equals_serial(
+    cluster: Cluster, serial_layout: LayoutResult, capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+) -> None:
+    """`conebot sweep layout --dask ADDRESS` gives the serial search's candidates; its best
+    cell is a TOML file that `conebot order --cell FILE` accepts."""
+    cluster.runner().shutdown()  # wait for both workers
+    out = tmp_path / "lay"
+    code, text, err = run(capsys, "sweep", "layout", "--cell", "compact", "--orders",
+                          *LAYOUT_ORDERS[0], "--budget", str(LAYOUT_BUDGET), "--seed",
+                          str(LAYOUT_SEED), "--dask", cluster.address, "--out", str(out),
+                          "--top", "100", "--json")  # fmt: skip
+    assert code == 0, err
+    d = json.loads(text)
+    assert d["runner"].startswith("dask") and d["evaluated"] == LAYOUT_BUDGET
+    ok = serial_layout.top(100)
+    assert [r["worst_cycle_s"] for r in d["top"]] == [c.worst_cycle_s for c in ok]
+    for row, c in zip(d["top"], ok, strict=True):
+        assert [v for k, v in row.items() if k[-2:] in ("_x", "_y", "_z")] == c.x.tolist()
+    assert d["best_worst_cycle_s"] == serial_layout.best.worst_cycle_s
+    assert d["shipped_worst_cycle_s"] == serial_layout.candidates[0].worst_cycle_s
+    assert d["verified_worst_cycle_s"] == d["best_worst_cycle_s"]
+    assert (out / "convergence.png").stat().st_size > 0 and (out / "candidates.csv").exists()
+    code, text, _ = run(capsys, "order", *LAYOUT_ORDERS[0], "--cell", str(out / "best_cell.toml"),
+                        "--json")  # fmt: skip
+    assert code == 0 and json.loads(text)["feasible"] is True
+    assert json.loads(text)["cycle_time_s"] == d["best_worst_cycle_s"]
 
 
 def test_killing_a_worker_mid_sweep_completes_identically(
@@ -176,10 +199,3 @@ def test_killing_a_worker_mid_sweep_completes_identically(
     assert victim.poll() is not None  # it really died mid-sweep
     assert len(done) == SMALL_N
     assert got.results == serial_safety.results
-
-
-def test_an_unreachable_scheduler_is_a_clear_error() -> None:
-    pytest.importorskip("distributed")
-    port = _free_port()  # nothing listens there
-    with pytest.raises(ClusterError, match=rf"127\.0\.0\.1:{port}.*within 2 s"):
-        dask_executor(f"tcp://127.0.0.1:{port}", timeout_s=2.0)

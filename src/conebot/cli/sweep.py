@@ -10,9 +10,8 @@ from pathlib import Path
 from typing import Any
 
 from conebot.cli.args import EXIT_OK, EXIT_UNMET, UsageError, add_cell, add_json, bounded, flag
-from conebot.cli.output import dumps, emit, say
+from conebot.cli.output import dumps, emit
 from conebot.cli.pictures import _viz
-from conebot.errors import ConebotError
 from conebot.planning import Cell, Plan, all_orders, parse_order, plan_order
 
 EXIT_INTERRUPTED = 130

@@ -20,7 +20,7 @@ from conebot.sweep.execution import (
     serial_runner,
 )
 from conebot.sweep.people import PeopleModel, Person, draw_people
-from conebot.sweep.safety import ScenarioResult, SafetySweep, run_scenario, safety_sweep
+from conebot.sweep.safety import SafetySweep, ScenarioResult, run_scenario, safety_sweep
 
 __all__ = [
     "ClusterError",

@@ -93,18 +93,19 @@ def dask_executor(address: str, timeout_s: float = DASK_TIMEOUT_S) -> Runner:
             at ``address`` within ``timeout_s``.
     """
     try:
-        from distributed import Client, LocalCluster
+        import distributed
     except ImportError:
         raise ClusterError("Dask is not installed; install the extra: pip install "
                            "'conebot[cluster]'") from None  # fmt: skip
-    cluster = None
+    dist: Any = distributed  # untyped: called through Any
+    cluster: Any = None
     try:
         if address == "local":
-            cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1,
+            cluster = dist.LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1,
                                    processes=True, dashboard_address=None)  # fmt: skip
-            client = Client(cluster, timeout=timeout_s)
+            client = dist.Client(cluster, timeout=timeout_s)
         else:
-            client = Client(address, timeout=timeout_s)
+            client = dist.Client(address, timeout=timeout_s)
     except (OSError, TimeoutError, ValueError) as exc:
         if cluster is not None:
             cluster.close()
@@ -205,7 +206,7 @@ def collect(it: Iterator[tuple[int, Any]], n: int, on_done: Callable[[int], None
     return out
 
 
-class Interrupted(ConebotError):
+class Interrupted(ConebotError):  # noqa: N818 (a stop, not a fault)
     """A sweep stopped by Ctrl-C; ``partial`` holds the finished task results (None
     elsewhere) and ``result`` the sweep's own partial result object, where it makes one."""
 

@@ -221,7 +221,8 @@ def evaluate_candidate(task: tuple[LayoutSpace, FloatArray]) -> Candidate:
                          f"(by {deficit:.4f} m)")  # fmt: skip
     try:
         cell = cell_from_mapping(candidate_document(space, x), source="candidate")
-        worst, which = -math.inf, ()
+        worst = -math.inf
+        which: tuple[str, ...] = ()
         for order in space.orders:
             t = plan_order(order, cell).cycle_time_s
             if t > worst:

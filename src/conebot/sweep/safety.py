@@ -42,7 +42,7 @@ from conebot.sweep.execution import (
     run_tasks,
     scenario_seeds,
 )
-from conebot.sweep.people import Person, PeopleModel, draw_people
+from conebot.sweep.people import PeopleModel, Person, draw_people
 
 VIOLATION_TOL_M = 1e-6
 """A margin below −1 µm is a violation (the monitor's own arithmetic is exact to ~1e-12 m)."""
@@ -202,11 +202,8 @@ def run_scenario(cell: Cell, plan: Plan, seed: np.random.SeedSequence, k: int, i
         safe, blocked = exc.report, True
     checks = check_scenario(safe, cell, people, p)
     stops = [e for e in safe.events if e.kind == "stop"]
-    points = tuple(
-        tuple(float(v) for v in tcp_position(cell.arm, plan.evaluate(np.array([e.plan_time_s]))
-                                             [0][0]))  # fmt: skip
-        for e in stops
-    )
+    at = plan.evaluate(np.array([e.plan_time_s for e in stops]))[0].reshape(-1, 4)
+    points = tuple(tuple(float(v) for v in tcp_position(cell.arm, q)) for q in at)
     res = ScenarioResult(
         index=index, order=" ".join(plan.order), people=k,
         planned_cycle_s=plan.cycle_time_s, cycle_s=safe.cycle_time_s,
