@@ -77,3 +77,35 @@ def test_an_unreachable_dask_address_fails_clearly(capsys: pytest.CaptureFixture
                        "--dask-timeout", "1", "--out", str(tmp_path))  # fmt: skip
     assert code == 1
     assert f"cannot reach the Dask scheduler at 'tcp://127.0.0.1:{port}' within 1 s" in err
+
+
+def test_ctrl_c_writes_partial_results(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                       monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    """Ctrl-C after two scenarios (KeyboardInterrupt from the progress callback, as Ctrl-C
+    raises it in the main process): exit 130, the two rows and a summary marked interrupted."""
+    import conebot.sweep as sweep
+
+    real = sweep.safety_sweep
+
+    def interrupted_after_two(*args, on_done=None, **kw):  # type: ignore[no-untyped-def]
+        count = []
+
+        def tick(n: int) -> None:
+            count.append(n)
+            if on_done is not None:
+                on_done(n)
+            if len(count) == 2:
+                raise KeyboardInterrupt
+
+        return real(*args, on_done=tick, chunk=1, **kw)
+
+    monkeypatch.setattr(sweep, "safety_sweep", interrupted_after_two)
+    out = tmp_path / "c"
+    code, text, _ = run(capsys, "sweep", "safety", "--cell", "compact", "--orders", "mango",
+                        "--scenarios", "50", "--people", "1", "--workers", "1", "--no-plots",
+                        "--out", str(out))  # fmt: skip
+    assert code == 130
+    assert "interrupted: 2 of 50 scenarios finished" in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["scenarios"] == 2
+    assert len(list(csv.DictReader((out / "scenarios.csv").open()))) == 2

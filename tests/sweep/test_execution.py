@@ -199,3 +199,32 @@ def test_killing_a_worker_mid_sweep_completes_identically(
     assert victim.poll() is not None  # it really died mid-sweep
     assert len(done) == SMALL_N
     assert got.results == serial_safety.results
+
+
+def test_ctrl_c_stops_a_pool_sweep_with_the_finished_scenarios(
+    compact: Cell, plans: list[Plan], serial_safety: SafetySweep
+) -> None:
+    """KeyboardInterrupt (what Ctrl-C raises in the main process) after the second result:
+    the pool is cancelled and the finished scenarios come back, equal to the serial ones."""
+    from conebot.sweep import Interrupted
+
+    seen = []
+
+    def on_done(n: int) -> None:
+        seen.append(n)
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    runner = process_runner(2)
+    try:
+        with pytest.raises(Interrupted, match="interrupted after 2 of") as info:
+            safety_sweep(compact, plans, SMALL_N, SMALL_K, SMALL_SEED, runner, on_done=on_done,
+                         chunk=1)  # fmt: skip
+    finally:
+        runner.shutdown()
+    partial = info.value.result
+    assert isinstance(partial, SafetySweep)
+    done = [i for i, r in enumerate(partial.results) if r is not None]
+    assert len(done) == 2
+    for i in done:
+        assert partial.results[i] == serial_safety.results[i]

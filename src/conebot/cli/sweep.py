@@ -17,6 +17,8 @@ from conebot.planning import Cell, Plan, all_orders, parse_order, plan_order
 EXIT_INTERRUPTED = 130
 MAX_SCENARIOS = 10_000_000
 MAX_PEOPLE = 100
+MAX_STOP_POINTS = 100_000
+"""Stop positions kept in summary.json (the first ones; the plot shows them all)."""
 
 
 def _bar(total: int, what: str) -> Any:
@@ -46,14 +48,14 @@ def _orders(args: argparse.Namespace, cell: Cell) -> list[tuple[str, ...]]:
     return [parse_order(cell, o, where="--orders") for o in given]
 
 
-def _plans(cell: Cell, orders: list[tuple[str, ...]]) -> list[Plan]:
+def _plans(cell: Cell, orders: list[tuple[str, ...]], runner: Any) -> list[Plan]:
+    from conebot.sweep.safety import plan_orders
+
     bar = _bar(len(orders), "planning")
-    out = []
-    for o in orders:
-        out.append(plan_order(o, cell))
-        bar.update(1)
-    bar.close()
-    return out
+    try:
+        return plan_orders(cell, orders, runner, bar.update)
+    finally:
+        bar.close()
 
 
 def _out_dir(text: str) -> Path:
@@ -89,6 +91,7 @@ def replay_commands(args: argparse.Namespace, index: int, order: str,
 
 
 def cmd_safety(args: argparse.Namespace) -> int:
+    """``conebot sweep safety``: exit 0 clean, 1 on a violation, 130 interrupted."""
     from conebot.sweep import Interrupted, run_scenario, safety_sweep, scenario_seeds
     from conebot.sweep.output import stop_points, summary_text, write_rows, write_tracks
     from conebot.sweep.safety import summarize
@@ -105,7 +108,11 @@ def cmd_safety(args: argparse.Namespace) -> int:
     if args.replay is not None:
         return _replay(args, cell, orders, out)
     runner = _runner(args)
-    plans = _plans(cell, orders)
+    try:
+        plans = _plans(cell, orders, runner)
+    except BaseException:
+        runner.shutdown()
+        raise
     bar = _bar(args.scenarios, "scenarios")
     t0 = time.perf_counter()
     interrupted = False
@@ -140,7 +147,7 @@ def cmd_safety(args: argparse.Namespace) -> int:
                "people": args.people, "seed": args.seed, "requested": args.scenarios,
                "interrupted": interrupted, "runner": runner.name, "elapsed_s": elapsed,
                **summary, "violation_details": violations,
-               "stop_points_m": stop_points(done)}  # fmt: skip
+               "stop_points_m": stop_points(done)[:MAX_STOP_POINTS]}  # fmt: skip
     with flag("--out"):
         from conebot._files import atomic_path
 
@@ -191,6 +198,7 @@ def _replay(args: argparse.Namespace, cell: Cell, orders: list[tuple[str, ...]],
 
 
 def cmd_layout(args: argparse.Namespace) -> int:
+    """``conebot sweep layout``: writes the best cell, its table and the convergence plot."""
     from conebot.cli.args import cell_from
     from conebot.config import load_cell
     from conebot.sweep.layout import (

@@ -191,6 +191,7 @@ class Candidate:
 
     @property
     def feasible(self) -> bool:
+        """Whether the candidate loaded and every order planned and verified."""
         return not self.reason
 
     def score(self, space: LayoutSpace) -> float:

@@ -266,6 +266,22 @@ def summarize(results: list[ScenarioResult]) -> dict[str, Any]:
     }  # fmt: skip
 
 
+def plan_task(task: tuple[Cell, tuple[str, ...]]) -> Plan:
+    """Plan one order (module level, so executors can send it)."""
+    from conebot.planning.planner import plan_order
+
+    cell, order = task
+    return plan_order(order, cell)
+
+
+def plan_orders(cell: Cell, orders: list[tuple[str, ...]], runner: Runner | None = None,
+                on_done: Callable[[int], None] | None = None) -> list[Plan]:  # fmt: skip
+    """Plan (and verify) every order, on the runner; in the orders' order."""
+    out: list[Plan] = collect(run_tasks(plan_task, [(cell, o) for o in orders], runner),
+                              len(orders), on_done)  # fmt: skip
+    return out
+
+
 CHUNK = 4
 """Scenarios per task: few enough to spread over the workers, enough to amortise sending."""
 
