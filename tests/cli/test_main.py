@@ -50,7 +50,7 @@ def test_console_script_help_runs() -> None:
 
 
 COMMANDS = ("order", "serve", "fk", "jacobian", "singularity", "symbolic", "ik", "ik-compare",
-            "collide", "show", "workspace")  # fmt: skip
+            "collide", "show", "workspace", "sweep")  # fmt: skip
 
 
 @pytest.mark.parametrize("command", COMMANDS)

@@ -288,6 +288,12 @@ def _span(text: str) -> list[float]:
     return vals
 
 
+def _wrap(text: str) -> str:
+    import textwrap
+
+    return textwrap.fill(text, 90)
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     add_cell(p)
     p.add_argument("--orders", nargs="+", action="append", metavar="FLAVOR",
@@ -312,18 +318,21 @@ def register(sub: Any) -> None:
     from conebot.cli.args import Parser
 
     p = sub.add_parser("sweep", help="sweeps at scale: safety Monte-Carlo, layout search",
-                       description="Run many plans or SSM simulations, locally (a process "
-                       "pool on all cores) or on a Dask cluster (--dask), with identical "
-                       "results either way.")  # fmt: skip
+                       description=_wrap("Run many plans or SSM simulations, locally (a "
+                       "process pool on all cores) or on a Dask cluster (--dask), with "
+                       "identical results either way."),
+                       epilog="examples:\n  conebot sweep safety --cell compact --people 4 "
+                       "--scenarios 2000\n  conebot sweep layout --cell compact --budget 100 "
+                       "--dask local")  # fmt: skip
     kinds = p.add_subparsers(dest="sweep", metavar="KIND", parser_class=Parser)
     kinds.required = True
     s = kinds.add_parser(
         "safety", help="Monte-Carlo speed-and-separation certification with seeded people",
-        description="Draw N scenarios of K people (ISO 13855 walking at up to 1.6 m/s, "
+        description=_wrap("Draw N scenarios of K people (ISO 13855 walking at up to 1.6 m/s, "
         "approaching at up to 2.0 m/s near the arm, pausing at a station, leaving; seen by a "
         "sensor with latency and noise), run the SSM monitor over each order's cycle and "
         "check the true separation against S_p whenever the arm moves. Exit 1 if any "
-        "scenario violates it (each reported with its seed and a replay command).",
+        "scenario violates it (each reported with its seed and a replay command)."),
         epilog="examples:\n  conebot sweep safety --cell compact --orders vanilla chocolate "
         "mango --scenarios 2000 --people 4\n  conebot sweep safety --scenarios 100000 --dask "
         "tcp://10.0.0.5:8786 --out big\n  conebot sweep safety --cell compact --people 4 "
@@ -338,10 +347,10 @@ def register(sub: Any) -> None:
     s.set_defaults(func=cmd_safety)
     lay = kinds.add_parser(
         "layout", help="search station positions (and link lengths) for the fastest cell",
-        description="Differential evolution (scipy) over station positions within a box "
-        "about each shipped station (--span) and optionally the link lengths (±20 %%), "
+        description=_wrap("Differential evolution (scipy) over station positions within a box "
+        "about each shipped station (--span) and optionally the link lengths (±20 %), "
         "minimising the worst cycle time over the orders; every candidate is loaded and "
-        "every order planned and verified. Writes the best cell as TOML.",
+        "every order planned and verified. Writes the best cell as TOML."),
         epilog="examples:\n  conebot sweep layout --cell compact --budget 200\n"
         "  conebot sweep layout --cell compact --vary both --orders vanilla chocolate mango "
         "--budget 40 --out lay\n  conebot order vanilla --cell lay/best_cell.toml")  # fmt: skip
