@@ -213,3 +213,14 @@ def test_bad_counts_are_refused(compact: Cell, plans: list[Plan]) -> None:
         safety_sweep(compact, plans, 3, -1)
     with pytest.raises(InputError, match="orders"):
         safety_sweep(compact, [], 3, 1)
+
+
+def test_people_enter_outside_the_largest_protective_distance(compact: Cell) -> None:
+    """ISO 13855: a person is first seen outside S_p. By hand from the model's fields."""
+    from conebot.sweep.people import entry_radius
+
+    m = PeopleModel()
+    reach = compact.arm.a2 + compact.arm.a3 + compact.arm.a4
+    slack = 0.05 + 0.2 + 0.03 + 2.0 * 0.1 + 0.01  # link 1 radius, person, noise, latency, tick
+    assert entry_radius(compact, m, 3.0, 0.01) == pytest.approx(reach + 3.0 + slack)
+    assert entry_radius(compact, m, 0.1, 0.01) == pytest.approx(reach + m.entry_margin_m)

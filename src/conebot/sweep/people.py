@@ -2,9 +2,12 @@
 
 Each person of a scenario is drawn from :class:`PeopleModel` (every distribution is a field):
 
-* **Entry** on a circle of radius ``reach + entry_margin_m`` about the base, at an angle
-  uniform in ±``entry_angle_deg`` from the +x axis (the counter's front; the wall is behind),
-  at a time uniform in [``-lead_s``, cycle time].
+* **Entry** on a circle about the base, at an angle uniform in ±``entry_angle_deg`` from the
+  +x axis (the counter's front; the wall is behind), at a time uniform in [``-lead_s``, cycle
+  time]. Its radius is the arm's reach (a2 + a3 + a4) plus ``entry_margin_m`` or, where more,
+  plus the largest protective distance of the cycle and the slack of the person's size and
+  sensing (:func:`entry_radius`): as ISO 13855 requires of a detection zone, nobody is first
+  seen already inside S_p.
 * **Walk** toward a station (uniform over every station but home) at a speed uniform in
   [``walk_speed_mps``] — up to ISO 13855's 1.6 m/s walking speed.
 * **Approach**: the last ``approach_m`` before the stop point at a speed uniform in
@@ -83,8 +86,32 @@ def _edge_point(rng: np.random.Generator, radius: float, half_angle: float, z: f
     return np.array([radius * math.cos(a), radius * math.sin(a), z])
 
 
+def entry_radius(cell: Cell, model: PeopleModel | None = None, sp_max_m: float = 0.0,
+                 tick_approach_m: float = 0.0) -> float:  # fmt: skip
+    """Radius of the entry circle [m]: reach + max(``entry_margin_m``, S_p,max + slack).
+
+    The slack is the largest link or cone radius, the largest person radius, the largest
+    inflation of the measured sphere (approach speed × latency + noise) and one tick of
+    approach (``tick_approach_m``), so a person on the circle is at least S_p,max from any
+    point of the arm as the monitor measures it.
+
+    Args:
+        cell: The cell (arm lengths, link radii).
+        model: The people distributions.
+        sp_max_m: The largest protective distance of the cycle [m].
+        tick_approach_m: (v_h + v_bound)·tick [m].
+    """
+    m = model if model is not None else PeopleModel()
+    arm, g = cell.arm, cell.geometry
+    reach = arm.a2 + arm.a3 + arm.a4
+    slack = (max(*g.link_radius, g.cone_radius) + m.radius_m[1] + m.noise_m[1]
+             + m.approach_speed_mps[1] * m.latency_s[1] + tick_approach_m)  # fmt: skip
+    return reach + max(m.entry_margin_m, sp_max_m + slack)
+
+
 def draw_person(rng: np.random.Generator, cell: Cell, cycle_s: float, name: str,
-                model: PeopleModel | None = None) -> Person:  # fmt: skip
+                model: PeopleModel | None = None, ring_m: float | None = None
+                ) -> Person:  # fmt: skip
     """One person of a scenario (see the module docstring for every distribution).
 
     Args:
@@ -93,11 +120,10 @@ def draw_person(rng: np.random.Generator, cell: Cell, cycle_s: float, name: str,
         cycle_s: The planned cycle time [s] (entries are spread over it).
         name: The person's name in reports.
         model: The distributions (default :class:`PeopleModel`).
+        ring_m: Radius of the entry circle [m] (default: :func:`entry_radius` of the cell).
     """
     m = model if model is not None else PeopleModel()
-    arm = cell.arm
-    reach = arm.a2 + arm.a3 + arm.a4
-    ring = reach + m.entry_margin_m
+    ring = ring_m if ring_m is not None else entry_radius(cell, m)
     half = math.radians(m.entry_angle_deg)
     names = [s for s in cell.stations if s != "home"]
     station = names[int(rng.integers(len(names)))]
@@ -139,6 +165,7 @@ def draw_person(rng: np.random.Generator, cell: Cell, cycle_s: float, name: str,
 
 
 def draw_people(rng: np.random.Generator, cell: Cell, cycle_s: float, k: int,
-                model: PeopleModel | None = None) -> list[Person]:  # fmt: skip
+                model: PeopleModel | None = None, ring_m: float | None = None
+                ) -> list[Person]:  # fmt: skip
     """``k`` people for one scenario, ``person1`` … ``personK`` (see :func:`draw_person`)."""
-    return [draw_person(rng, cell, cycle_s, f"person{i + 1}", model) for i in range(k)]
+    return [draw_person(rng, cell, cycle_s, f"person{i + 1}", model, ring_m) for i in range(k)]

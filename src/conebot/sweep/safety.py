@@ -42,7 +42,7 @@ from conebot.sweep.execution import (
     run_tasks,
     scenario_seeds,
 )
-from conebot.sweep.people import PeopleModel, Person, draw_people
+from conebot.sweep.people import PeopleModel, Person, draw_people, entry_radius
 
 VIOLATION_TOL_M = 1e-6
 """A margin below −1 µm is a violation (the monitor's own arithmetic is exact to ~1e-12 m)."""
@@ -173,6 +173,21 @@ def check_scenario(safe: SafePlan, cell: Cell, people: list[Person], params: Ssm
     }
 
 
+def scenario_entry_radius(cell: Cell, plan: Plan, params: SsmParams, model: PeopleModel
+                          ) -> float:  # fmt: skip
+    """Where people enter for this plan [m]: :func:`~conebot.sweep.people.entry_radius` with
+    the plan's largest S_p (full rate, the fastest person the model draws, on every move)."""
+    _, vb = robot_speed_bound(cell, plan)
+    beta = braking_rates(plan, cell, params)
+    v_fast = model.approach_speed_mps[1]
+    sp = [protective_distance(params, 0.0, 1.0, float(v), float(b), v_fast)
+          for v, b in zip(vb, beta, strict=True) if math.isfinite(b)]  # fmt: skip
+    vh = max(params.human_speed_near_mps, params.human_speed_mps,
+             v_fast + params.speed_uncertainty_mps)  # fmt: skip
+    tick = (vh + float(np.max(vb, initial=0.0))) * params.tick_s
+    return entry_radius(cell, model, max(sp, default=0.0), tick)
+
+
 def run_scenario(cell: Cell, plan: Plan, seed: np.random.SeedSequence, k: int, index: int,
                  model: PeopleModel | None = None, params: SsmParams | None = None
                  ) -> tuple[ScenarioResult, list[Person], SafePlan]:  # fmt: skip
@@ -191,8 +206,10 @@ def run_scenario(cell: Cell, plan: Plan, seed: np.random.SeedSequence, k: int, i
         The result, the people drawn and the monitored plan (partial when blocked).
     """
     p = params if params is not None else cell.ssm
+    m = model if model is not None else PeopleModel()
     rng = np.random.default_rng(seed)
-    people = draw_people(rng, cell, plan.cycle_time_s, k, model)
+    ring = scenario_entry_radius(cell, plan, p, m)
+    people = draw_people(rng, cell, plan.cycle_time_s, k, m, ring)
     blocked = False
     try:
         safe = monitor_plan(plan, cell, [x.measured for x in people], p)
