@@ -61,7 +61,7 @@ def test_safety_sweep_writes_its_results_and_replays_a_scenario(
 )
 def test_bad_input_exits_2_with_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path,
                                          argv: list[str], message: str) -> None:  # fmt: skip
-    code, _, err = run(capsys, "sweep", *argv, "--cell", "compact", "--out", str(tmp_path))
+    code, _, err = run(capsys, "sweep", *argv, "--cell", "default", "--out", str(tmp_path))
     assert code == 2
     assert message in err and len(err.strip().splitlines()) == 1
 
@@ -72,7 +72,7 @@ def test_an_unreachable_dask_address_fails_clearly(capsys: pytest.CaptureFixture
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    code, _, err = run(capsys, "sweep", "safety", "--cell", "compact", "--orders", "mango",
+    code, _, err = run(capsys, "sweep", "safety", "--cell", "default", "--orders", "mango",
                        "--scenarios", "2", "--dask", f"tcp://127.0.0.1:{port}",
                        "--dask-timeout", "1", "--out", str(tmp_path))  # fmt: skip
     assert code == 1
@@ -101,7 +101,7 @@ def test_ctrl_c_writes_partial_results(capsys: pytest.CaptureFixture[str], tmp_p
 
     monkeypatch.setattr(sweep, "safety_sweep", interrupted_after_two)
     out = tmp_path / "c"
-    code, text, _ = run(capsys, "sweep", "safety", "--cell", "compact", "--orders", "mango",
+    code, text, _ = run(capsys, "sweep", "safety", "--cell", "default", "--orders", "mango",
                         "--scenarios", "50", "--people", "1", "--workers", "1", "--no-plots",
                         "--out", str(out))  # fmt: skip
     assert code == 130

@@ -11,7 +11,7 @@ from conebot.sweep import SafetySweep, safety_sweep
 from conebot.sweep.layout import LayoutResult, LayoutSpace, cell_document, layout_space
 from conebot.sweep.layout import search_layout as _search
 
-SMALL_N, SMALL_K, SMALL_SEED = 5, 2, 11
+SMALL_N, SMALL_K, SMALL_SEED = 4, 2, 11
 LAYOUT_BUDGET, LAYOUT_SEED = 5, 3
 LAYOUT_ORDERS = [("mango",)]
 

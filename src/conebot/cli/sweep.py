@@ -27,11 +27,15 @@ def _bar(total: int, what: str) -> Any:
     return tqdm(total=total, desc=what, unit="", file=sys.stderr, disable=None)
 
 
+def _check_runner_flags(args: argparse.Namespace) -> None:
+    if args.dask is not None and args.workers is not None:
+        raise UsageError("--dask and --workers exclude each other (Dask has its own workers)")
+
+
 def _runner(args: argparse.Namespace) -> Any:
     from conebot.sweep import dask_executor, process_runner, serial_runner
 
-    if args.dask is not None and args.workers is not None:
-        raise UsageError("--dask and --workers exclude each other (Dask has its own workers)")
+    _check_runner_flags(args)
     if args.dask is not None:
         return dask_executor(args.dask, args.dask_timeout)
     if args.workers == 1:
@@ -100,6 +104,7 @@ def cmd_safety(args: argparse.Namespace) -> int:
         raise UsageError(f"--scenarios {args.scenarios}: allowed: 1..{MAX_SCENARIOS}")
     if args.people < 0:
         raise UsageError(f"--people {args.people}: allowed: 0..{MAX_PEOPLE}")
+    _check_runner_flags(args)
     from conebot.cli.args import cell_from
 
     cell = cell_from(args)
@@ -213,6 +218,7 @@ def cmd_layout(args: argparse.Namespace) -> int:
     if args.budget < 5:
         raise UsageError(f"--budget {args.budget}: allowed: ≥ 5 (differential evolution's "
                          "smallest population)")  # fmt: skip
+    _check_runner_flags(args)
     cell = cell_from(args)
     with flag("--cell"):
         doc = cell_document(args.cell)
