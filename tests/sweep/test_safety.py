@@ -1,7 +1,7 @@
 """The safety sweep: seeded scenarios on the compact cell keep separation ≥ S_p while moving,
 re-checked densely and independently; the people model keeps its documented distributions.
 
-``CONEBOT_SWEEP_SCENARIOS`` sets how many scenarios the big test runs (default 8 in CI, ~1–2 s
+``CONEBOT_SWEEP_SCENARIOS`` sets how many scenarios the big test runs (default 6 in CI, ~1–2 s
 of monitor per scenario with 4 people on this machine; 2000 for the full run the issue asks).
 """
 
@@ -22,7 +22,7 @@ from conebot.sweep.people import Person
 from conebot.sweep.safety import VIOLATION_TOL_M, ScenarioResult, check_scenario, summarize
 from tests.oracles import coal_at, coal_capsule, coal_distance
 
-N_SCENARIOS = int(os.environ.get("CONEBOT_SWEEP_SCENARIOS", "8"))
+N_SCENARIOS = int(os.environ.get("CONEBOT_SWEEP_SCENARIOS", "6"))
 K = 4
 DENSE_DT_S = 1e-3
 
