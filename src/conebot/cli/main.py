@@ -11,7 +11,7 @@ import sys
 from collections.abc import Sequence
 
 from conebot._version import __version__
-from conebot.cli import export, ik, kinematics, order, pictures, safety, shop, simulate
+from conebot.cli import export, ik, kinematics, order, pictures, safety, shop, simulate, sweep
 from conebot.cli.args import EXIT_UNMET, EXIT_USAGE, Parser, UsageError
 from conebot.cli.output import say
 from conebot.errors import ConebotError, ConfigError, InputError, OrderError
@@ -40,13 +40,14 @@ def build_parser() -> Parser:
             "  conebot show 30 20 40 0 --deg --frames -o arm.png\n"
             "  conebot export urdf --cell compact -o compact.urdf\n"
             "  conebot simulate vanilla chocolate mango --cell compact\n"
-            "  conebot shop --cell compact          the order service: kiosk, operator, robot"
+            "  conebot shop --cell compact          the order service: kiosk, operator, robot\n"
+            "  conebot sweep safety --cell compact --people 4 --scenarios 2000"
         ),
     )
     parser.add_argument("--version", action="version", version=f"conebot {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for family in (order, kinematics, ik, safety, pictures, export, simulate, shop):
+    for family in (order, kinematics, ik, safety, pictures, export, simulate, shop, sweep):
         family.register(sub)
     return parser
 
