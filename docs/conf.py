@@ -71,7 +71,9 @@ _EXTERNAL = (
     "sympy", "matplotlib", "mpl_toolkits", "plotly", "ruckig", "tqdm", "argparse", "collections",
     "collections.abc", "typing", "types", "pathlib", "os", "io", "dataclasses", "enum",
     "contextlib", "datetime", "csv", "json", "tomllib", "threading", "concurrent", "PIL",
-    "imageio_ffmpeg", "coal",
+    "imageio_ffmpeg", "coal", "asyncio", "fastapi", "starlette", "uvicorn", "pydantic", "mujoco",
+    "dask", "distributed", "rosbags", "yaml", "sqlite3", "http", "signal", "subprocess",
+    "socket", "toppra", "numba", "hmac", "queue", "logging",
 )  # fmt: skip
 _BUILTINS = (
     "int", "float", "complex", "str", "bytes", "bool", "object", "None", "list", "dict", "tuple",
@@ -87,6 +89,8 @@ nitpick_ignore_regex = [
     # private names in signatures: a TypeVar; FloatArray (NDArray[np.float64], see conebot)
     (r"py:.*", r"conebot(?:\.\w+)*\._\w+(?:\.\w+)*"),
     (r"py:class", r"FloatArray"),
+    # a one-capital-letter name in a signature is a TypeVar (T, R), which autodoc cannot link
+    (r"py:class", r"conebot(?:\.\w+)*\.[A-Z]"),
 ]
 
 

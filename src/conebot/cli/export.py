@@ -15,6 +15,7 @@ MIN_DT_S = 1e-3
 
 
 def cmd_export(args: argparse.Namespace) -> int:
+    """``conebot export``: write the URDF, MJCF, trajectory or bag file."""
     if not args.output.strip():
         raise UsageError("-o/--output: an empty file name was given")
     cell = cell_from(args)

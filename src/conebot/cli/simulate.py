@@ -95,6 +95,7 @@ def fallback_video(plan: Any, res: Any, cell: Any, path: str, fps: float) -> Non
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """``conebot simulate``: replay an order in MuJoCo and report how it went."""
     if args.video is not None and not args.video.lower().endswith(".mp4"):
         raise UsageError(f"--video must name an .mp4 file, got {args.video!r}")
     if args.fps is not None and args.video is None:

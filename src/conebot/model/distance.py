@@ -76,7 +76,7 @@ def segment_parameter(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray
     """The point–segment kernel: t ∈ [0, 1] of the point of segment ab closest to p, (...,).
 
     Written per component (no einsum, no temporaries): every capsule–sphere distance in
-    conebot goes through it (:func:`_segment_terms`).
+    conebot goes through it (``_segment_terms``).
     """
     return _segment_terms(p, a, b)[0]
 

@@ -20,6 +20,7 @@ from conebot.model.shapes import Box, Plane
 ROLES = ("home", "cone", "customer")
 """Stations every cell must have, besides one per menu flavor."""
 MAX_FLAVORS = 3
+"""The most flavors one order may have (the paper's cone holds three)."""
 DEFAULT_MAX_CYCLE_S = 60.0
 DEFAULT_MARGIN_M = 0.05
 DEFAULT_CLEARANCE_M = 0.01

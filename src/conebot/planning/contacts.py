@@ -14,10 +14,8 @@ speed is |Δq_j| times the law's peak ṡ, and a point of the arm moves no faste
 Σ_j |q̇_j|·ℓ_j, with ℓ_j the arm's reach from joint j. An obstacle's speed is its track's
 largest segment speed.
 
-Shapes: links 1..4 are capsules between consecutive frame origins; the cone is a sphere at the
-TCP. Pairs: every shape against every moving sphere and box; links 2–4 and the cone against
-the floor (link 1 stands on it); self-collision of link 4 and the cone against link 1 (the
-base column); adjacent links are never paired.
+The shapes and pairs, and their distances, are in :mod:`conebot.planning.pairs` (re-exported
+here).
 """
 
 from __future__ import annotations
@@ -28,40 +26,29 @@ from dataclasses import dataclass
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.errors import InputError
-from conebot.model.distance import (
-    capsule_box,
-    capsule_capsule,
-    capsule_plane,
-    capsule_sphere,
-    capsule_sphere_distance,
-    point_box_distance,
-    sphere_box,
-    sphere_plane,
-    sphere_sphere,
-)
-from conebot.model.shapes import MovingSphere, link_capsules
+from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell
+from conebot.planning.pairs import (  # re-exported: the pairs are part of this check's API
+    FAR,
+    SELF_PAIRS,
+    SHAPES,
+    Pair,
+    bounded_distances,
+    make_pairs,
+    pair_distances,
+    static_clearances,
+)
 from conebot.planning.plan import Plan
 
-SHAPES = ("link1", "link2", "link3", "link4", "cone")
-SELF_PAIRS = (("link4", "link1"), ("cone", "link1"))
+__all__ = [
+    "FAR", "SELF_PAIRS", "SHAPES", "Clearance", "Contact", "ContactReport", "Pair",
+    "check_collisions", "make_pairs", "pair_distances", "robot_speed_bound", "static_clearances",
+]  # fmt: skip
+
 BASE_STEP_S = 0.01
 BROAD_MARGIN_M = 0.1
 """Link–box distances above the largest required one + this are only bounded from below."""
 TIME_RESOLUTION_S = 1e-6
-FAR = 1e9
-"""Distance reported for an obstacle that does not exist at that time [m]."""
-
-
-@dataclass(frozen=True, slots=True)
-class Pair:
-    """A checked pair: a robot shape and an obstacle (sphere, box, floor or a link)."""
-
-    shape: str
-    obstacle: str
-    kind: str  # "sphere", "box", "floor", "self"
-    index: int  # index into the obstacle list of that kind (or of SHAPES for self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,107 +93,6 @@ class ContactReport:
     min_distance_pair: tuple[str, str]
     intervals: tuple[Contact, ...]
     evaluations: int
-
-
-def make_pairs(cell: Cell, spheres: Sequence[MovingSphere]) -> list[Pair]:
-    """Every pair the check covers (see the module docstring)."""
-    pairs = []
-    for s in SHAPES:
-        for k, sp in enumerate(spheres):
-            pairs.append(Pair(s, sp.name, "sphere", k))
-        for k, b in enumerate(cell.geometry.boxes):
-            pairs.append(Pair(s, b.name, "box", k))
-        if cell.geometry.floor is not None and s != "link1":
-            pairs.append(Pair(s, "floor", "floor", 0))
-    for s, o in SELF_PAIRS:
-        pairs.append(Pair(s, o, "self", SHAPES.index(o)))
-    return pairs
-
-
-def pair_distances(
-    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
-    q: FloatArray,
-) -> FloatArray:  # fmt: skip
-    """Signed distances (len(t), len(pairs)) at times t with configurations q (len(t), 4)."""
-    seg, cone = link_capsules(cell.arm, q)
-    g = cell.geometry
-    out = np.empty((len(t), len(pairs)))
-    for j, p in enumerate(pairs):
-        is_cone = p.shape == "cone"
-        if not is_cone:
-            i = SHAPES.index(p.shape)
-            a, b, r = seg[:, i, 0], seg[:, i, 1], g.link_radius[i]
-        if p.kind == "sphere":
-            sp = spheres[p.index]
-            c = sp.position(t)
-            d = (
-                sphere_sphere(cone, g.cone_radius, c, sp.radius).distance
-                if is_cone
-                else capsule_sphere_distance(a, b, r, c, sp.radius)
-            )
-            d = np.where(sp.active(t), d, FAR)
-        elif p.kind == "box":
-            box = g.boxes[p.index]
-            d = (
-                sphere_box(cone, g.cone_radius, box) if is_cone else capsule_box(a, b, r, box)
-            ).distance
-        elif p.kind == "floor":
-            if g.floor is None:
-                raise InputError(f"pair {p.shape} ↔ floor, but cell '{cell.name}' has no floor")
-            d = (
-                sphere_plane(cone, g.cone_radius, g.floor)
-                if is_cone
-                else capsule_plane(a, b, r, g.floor)
-            ).distance
-        else:
-            k = p.index
-            a2, b2, r2 = seg[:, k, 0], seg[:, k, 1], g.link_radius[k]
-            d = (
-                capsule_sphere(a2, b2, r2, cone, g.cone_radius)
-                if is_cone
-                else capsule_capsule(a, b, r, a2, b2, r2)
-            ).distance
-        out[:, j] = d
-    return out
-
-
-def _broad_phase(
-    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
-    q: FloatArray, cutoff: float,
-) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
-    """:func:`pair_distances`, except that a link–box distance known to exceed ``cutoff`` is
-    replaced by its cheap lower bound: the distance from the box to the sphere around the
-    capsule (centre its midpoint, radius half its length plus its own). Returns the distances
-    and where they are such lower bounds (which keeps every certificate built on them valid).
-    """
-    seg = link_capsules(cell.arm, q)[0]
-    out = np.empty((len(t), len(pairs)))
-    approx = np.zeros((len(t), len(pairs)), dtype=bool)
-    rest = [j for j, p in enumerate(pairs) if p.kind != "box" or p.shape == "cone"]
-    if rest:  # every pair that is cheap anyway, in one pass
-        out[:, rest] = pair_distances(cell, [pairs[j] for j in rest], spheres, t, q)
-    for j, p in enumerate(pairs):
-        if p.kind != "box" or p.shape == "cone":
-            continue
-        i = SHAPES.index(p.shape)
-        a, b = seg[:, i, 0], seg[:, i, 1]
-        half = 0.5 * np.sqrt(np.einsum("ij,ij->i", b - a, b - a))
-        box = cell.geometry.boxes[p.index]
-        lb = point_box_distance(0.5 * (a + b), box) - half - cell.geometry.link_radius[i]
-        far = lb > cutoff
-        out[:, j] = lb
-        approx[:, j] = far
-        near = ~far
-        if np.any(near):
-            out[near, j] = pair_distances(cell, [p], spheres, t[near], q[near])[:, 0]
-    return out, approx
-
-
-def static_clearances(cell: Cell, q: FloatArray) -> list[tuple[str, str, float]]:
-    """(shape, fixture or link, signed distance [m]) for every static and self pair at q (4,)."""
-    pairs = make_pairs(cell, ())
-    d = pair_distances(cell, pairs, (), np.zeros(1), np.asarray(q, dtype=np.float64)[None, :])
-    return [(p.shape, p.obstacle, float(d[0, j])) for j, p in enumerate(pairs)]
 
 
 def robot_speed_bound(cell: Cell, plan: Plan) -> tuple[FloatArray, FloatArray]:
@@ -308,7 +194,8 @@ def check_collisions(
     need = _need(pairs, clearance)
     cols_all = np.arange(len(pairs))
     needed = need(t[:, None], cols_all[None, :])
-    D, approx = _broad_phase(cell, pairs, obstacles, t, q, float(np.max(needed)) + BROAD_MARGIN_M)
+    cutoff = float(np.max(needed)) + BROAD_MARGIN_M
+    D, approx = bounded_distances(cell, pairs, obstacles, t, q, cutoff)
     E = D - needed  # < 0: closer than allowed
     evaluations = D.size
 

@@ -7,15 +7,16 @@ decide anything; it is only compared with what the motion does. :func:`verify_pl
    each move lasting as long as its law; the motion's end is derived from it;
 2. evaluates the motion (``Plan.evaluate``) at the instants that hold every extremum of a
    piecewise-cubic law: both one-sided limits at every law breakpoint and segment boundary,
-   and inside pieces where the velocity turns or crosses zero (see :func:`_sample_times`);
-   only the cone acceleration, which has no closed form, is also sampled every ``dt ≤ 1 ms``;
+   and inside pieces where the velocity turns or crosses zero (see
+   :func:`~conebot.planning.instants.sample_times`); only the cone acceleration, which has
+   no closed form, is also sampled every ``dt ≤ 1 ms``;
    a non-finite value is reported;
 3. checks at those instants every joint's position, velocity, acceleration and jerk limits
    (acceleration steps under a finite jerk bound are infinite jerk), the level cone from FK
    (not from the q4 formula; the pitch is affine along a straight move), the cone
    acceleration bound, and that q is continuous and the arm at rest at every segment
    boundary; the singularity margin [m] is proven on every move with a Lipschitz bound
-   (:func:`_certified_margin`), not sampled;
+   (:func:`~conebot.planning.instants.certified_margin`), not sampled;
 4. derives the route from the motion: the arm's stops (where it stands still), which
    station each stop is at (joints, or the TCP position by FK), and how long it rests there;
    the cycle must start and end at home at rest, visit home → cone → the flavors in order →
@@ -36,17 +37,13 @@ import numpy as np
 from conebot.dynamics.feasibility import torque_verdict
 from conebot.errors import OrderError
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
-from conebot.model.singularity import singularity_margin
 from conebot.planning.cell import Cell, parse_order
 from conebot.planning.contacts import SHAPES, Clearance, check_collisions
+from conebot.planning.instants import certified_margin, sample_times
 from conebot.planning.plan import Plan, VerificationReport, route
-from conebot.trajectory import Move
-from conebot.trajectory.profile import Profile, evaluate
 
 VERIFY_DT_S = 1e-3
 """Grid step [s] for the one check with no closed form: the cone acceleration bound."""
-MARGIN_GRID = 33
-"""Points of a move's s range where the singularity margin is sampled before refining."""
 LEVEL_TOL_RAD = 1e-9
 ARRIVAL_TOL = 1e-9
 """A stop is at a station when its joints (or its TCP, by FK) are this close [rad, m]."""
@@ -102,97 +99,6 @@ def _timeline(plan: Plan) -> tuple[list[str], float]:
                        f"{seg.move.duration:.9f} s")  # fmt: skip
         t = seg.start_s + max(seg.duration_s, 0.0)
     return bad, t
-
-
-def _velocity_zeros(prof: Profile) -> list[float]:
-    """Instants inside pieces where the velocity crosses 0 (where the position turns) [s]."""
-    out = []
-    for k, jj in enumerate(prof.j):
-        v0, a0, dt = prof.v[k], prof.a[k], prof.t[k + 1] - prof.t[k]
-        if dt <= 0.0:
-            continue
-        if jj == 0.0:
-            roots = [-v0 / a0] if a0 != 0.0 else []
-        else:
-            disc = a0 * a0 - 2.0 * jj * v0
-            roots = [] if disc < 0 else [(-a0 + sg * math.sqrt(disc)) / jj for sg in (-1, 1)]
-        out += [prof.t[k] + r for r in roots if 0.0 < r < dt]
-    return out
-
-
-def _sample_times(plan: Plan, dt: float | None) -> tuple[np.ndarray, np.ndarray]:
-    """Instants to check (right limits), and breakpoints and boundaries (both limits).
-
-    On a move q = q_from + s(t)·Δq with s(t) piecewise cubic, every extremum of a joint's
-    position, velocity, acceleration and jerk, and of the link-4 pitch (affine in s), lies at a
-    law breakpoint (both limits), where the velocity turns (s̈ = 0 inside a piece) or where it
-    crosses 0 (ṡ = 0 inside a piece): those instants are exact. A grid every ``dt`` is added
-    only where no closed form exists (``dt`` given: the cone acceleration bound).
-    """
-    parts = [np.array([0.0])]
-    edges = [np.array([0.0])]
-    for seg in plan.segments:
-        a, b = seg.start_s, seg.start_s + seg.duration_s
-        edges.append(np.array([a, b]))
-        if seg.move is None:  # Plan.evaluate holds q_from: its ends and middle show it
-            parts.append(np.array([a, 0.5 * (a + b), b]))
-            continue
-        prof = seg.move.profile
-        bp = np.clip(a + np.asarray(prof.t), a, b)
-        inner = a + np.asarray([*prof.turning_times(), *_velocity_zeros(prof)])
-        parts += [bp, np.clip(inner, a, b), np.array([0.5 * (a + b)])]
-        if dt is not None:
-            parts.append(np.linspace(a, b, max(math.ceil(seg.duration_s / dt), 1) + 1))
-        edges.append(bp)
-    return np.unique(np.concatenate(parts)), np.unique(np.concatenate(edges))
-
-
-def _certified_margin(cell: Cell, plan: Plan, t: np.ndarray, q: np.ndarray
-                      ) -> tuple[float, bool]:  # fmt: skip
-    """The smallest singularity margin [m] found, and whether the required one is proven on
-    every move.
-
-    On a move the margin is Lipschitz in s: it depends on q2 and q3 only (the TCP's radius
-    from the base axis and the wrist's distance from the elbow circles), each at most
-    (a2 + a3 + a4)·(|Δq2| + |Δq3|) per unit s. The move's s range is sampled (33 points), and
-    every interval whose Lipschitz lower bound falls below the requirement is halved until it
-    is proven, a sample violates it, or it is narrower than 1e-12 (round-off).
-    """
-    arm = cell.arm
-    need = cell.singularity_margin_m - 1e-12
-    best = float(np.min(singularity_margin(arm, q[:, :3])))  # the exact instants (dwells too)
-    ok = best >= need
-    lever = arm.a2 + arm.a3 + arm.a4
-    for seg in plan.segments:
-        mv = seg.move
-        if mv is None or not ok:
-            continue
-        sel = (t >= seg.start_s) & (t <= seg.start_s + seg.duration_s)
-        s_vals = evaluate(mv.profile, t[sel] - seg.start_s)[0]
-        s_lo, s_hi = float(np.min(s_vals)), float(np.max(s_vals))
-        d = mv.delta
-        L = lever * (abs(float(d[1])) + abs(float(d[2])))
-
-        def margin(sv: np.ndarray, mv: Move = mv) -> np.ndarray:
-            out: np.ndarray = singularity_margin(arm, (mv.q_from + sv[:, None] * mv.delta)[:, :3])
-            return out
-
-        sv = np.linspace(s_lo, s_hi, MARGIN_GRID)
-        mvals = margin(sv)
-        lo, hi, mlo, mhi = sv[:-1], sv[1:], mvals[:-1], mvals[1:]
-        best = min(best, float(np.min(mvals)))
-        for _ in range(64):
-            keep = ((mlo + mhi) / 2 - L * (hi - lo) / 2 < need) & (hi - lo > 1e-12)
-            if not keep.any() or best < need:
-                break
-            lo, hi, mlo, mhi = lo[keep], hi[keep], mlo[keep], mhi[keep]
-            mid = 0.5 * (lo + hi)
-            mm = margin(mid)
-            best = min(best, float(np.min(mm)))
-            lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
-            mlo, mhi = np.concatenate([mlo, mm]), np.concatenate([mm, mhi])
-        ok = best >= need
-    return best, ok
 
 
 def _stops(plan: Plan, t: np.ndarray, q: np.ndarray, qd: np.ndarray, end_s: float
@@ -349,7 +255,7 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
         return _failed(structural, end_s)
     failures = list(structural)
     checks: dict[str, bool] = {"timeline_ok": not structural}
-    t_all, t_edge = _sample_times(plan, None)
+    t_all, t_edge = sample_times(plan, None)
     q, qd, qdd, qddd = plan.evaluate(t_all)
     ql, qdl, qddl, qdddl = plan.evaluate(t_edge, "left")
     qr, qdr, qddr, _ = plan.evaluate(t_edge)
@@ -389,7 +295,7 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
     if not checks["level_ok"]:
         failures.append(f"the cone tips: largest link-4 pitch {level_max:.3g} rad > "
                         f"{LEVEL_TOL_RAD:g}")  # fmt: skip
-    margin, margin_ok = _certified_margin(cell, plan, t_all, q)
+    margin, margin_ok = certified_margin(cell, plan, t_all, q)
     checks["singularity_ok"] = margin_ok
     if not checks["singularity_ok"]:
         failures.append(f"singularity margin {margin:.6g} m < required "
@@ -422,7 +328,7 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
 
     cone = math.nan
     if cell.cone_accel_max_mps2 is not None:  # no closed form: the exact instants + a dt grid
-        t_cone = _sample_times(plan, dt)[0]
+        t_cone = sample_times(plan, dt)[0]
         qc, qdc, qddc, _ = plan.evaluate(t_cone)
         acc = tcp_velocity_acceleration(cell.arm, np.vstack([qc, ql]), np.vstack([qdc, qdl]),
                                         np.vstack([qddc, qddl]))[1]  # fmt: skip

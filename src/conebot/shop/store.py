@@ -17,18 +17,20 @@ import json
 import sqlite3
 import threading
 from collections.abc import Iterable
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
-from conebot.errors import ConebotError
+from conebot.shop.orders import (  # re-exported: the model and the protocol this implements
+    STATUSES,
+    TERMINAL,
+    IdempotencyConflictError,
+    Order,
+    Store,
+)
+
+__all__ = ["STATUSES", "TERMINAL", "IdempotencyConflictError", "Order", "SqliteStore", "Store"]
 
 SCHEMA_VERSION = 1
-STATUSES = ("queued", "preparing", "ready", "collected", "cancelled", "failed", "interrupted")
-"""Every order status, in lifecycle order."""
-TERMINAL = frozenset({"collected", "cancelled", "failed", "interrupted"})
-"""Statuses an order never leaves."""
-
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS orders(
@@ -64,54 +66,6 @@ CREATE TABLE IF NOT EXISTS cycle_times(
 """
 
 
-class IdempotencyConflictError(ConebotError):
-    """An ``Idempotency-Key`` already names an order with a different body."""
-
-
-@dataclass(frozen=True, slots=True)
-class Order:
-    """One order as stored.
-
-    Attributes:
-        id: Order number (1, 2, …), also its place in the queue.
-        flavors: Flavors, bottom first (lower case, from the menu).
-        name: The customer's name as typed ("" if none); shown escaped, never as markup.
-        status: One of :data:`STATUSES`.
-        step: While preparing: "cone", "flavor 2: mango", "handing over" ("" otherwise).
-        reason: Why it was cancelled, failed or interrupted ("" otherwise).
-        created_at: When it was acknowledged (Unix time) [s].
-        started_at: When preparing began (Unix time) [s], or None.
-        ready_at: When it became ready (Unix time) [s], or None.
-        finished_at: When it was collected/cancelled/failed/interrupted [s], or None.
-        cycle_s: Planned cycle time (the planner's) [s], or None before planning.
-        delay_s: Time the safety monitor and pauses added [s], or None.
-        ssm_stops: Protective stops during its cycle.
-    """
-
-    id: int
-    flavors: tuple[str, ...]
-    name: str
-    status: str
-    step: str
-    reason: str
-    created_at: float
-    started_at: float | None
-    ready_at: float | None
-    finished_at: float | None
-    cycle_s: float | None
-    delay_s: float | None
-    ssm_stops: int
-
-    def public(self) -> dict[str, Any]:
-        """The order as the JSON API shows it."""
-        return {"id": self.id, "flavors": list(self.flavors), "name": self.name,
-                "status": self.status, "step": self.step, "reason": self.reason,
-                "created_at": self.created_at, "started_at": self.started_at,
-                "ready_at": self.ready_at, "finished_at": self.finished_at,
-                "cycle_s": self.cycle_s, "delay_s": self.delay_s,
-                "ssm_stops": self.ssm_stops}  # fmt: skip
-
-
 _COLUMNS = ("id, flavors, name, status, step, reason, created_at, started_at, ready_at, "
             "finished_at, cycle_s, delay_s, ssm_stops")  # fmt: skip
 
@@ -127,29 +81,6 @@ class _Pending:
         self.args = args
         self.result: tuple[Order, bool] | None = None
         self.error: BaseException | None = None
-
-
-class Store(Protocol):
-    """What the shop needs from its database (implemented by :class:`SqliteStore`)."""
-
-    def create_order(self, key: str | None, body_hash: str, flavors: tuple[str, ...],
-                     name: str, now: float) -> tuple[Order, bool]: ...  # fmt: skip
-    def get(self, order_id: int) -> Order | None: ...
-    def orders(self, statuses: Iterable[str] = (), limit: int = 200) -> list[Order]: ...
-    def next_queued(self) -> Order | None: ...
-    def position(self, order_id: int) -> int: ...
-    def queued_up_to(self, order_id: int) -> dict[tuple[str, ...], int]: ...
-    def transition(self, order_id: int, expect: Iterable[str], status: str, now: float,
-                   **fields: Any) -> bool: ...  # fmt: skip
-    def log(self, kind: str, now: float, order_id: int | None = None, **detail: Any) -> int: ...
-    def events(self, after: int = 0, order_id: int | None = None,
-               limit: int = 500) -> list[dict[str, Any]]: ...  # fmt: skip
-    def recover(self, now: float) -> list[int]: ...
-    def cycle_time(self, cell: str, flavors: tuple[str, ...]) -> float | None: ...
-    def cycle_times(self, cell: str) -> dict[tuple[str, ...], float]: ...
-    def put_cycle_time(self, cell: str, flavors: tuple[str, ...], cycle_s: float) -> None: ...
-    def setting(self, key: str, default: str = "") -> str: ...
-    def put_setting(self, key: str, value: str, now: float) -> None: ...
 
 
 class SqliteStore:

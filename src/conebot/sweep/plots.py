@@ -1,7 +1,8 @@
 """Pictures of a sweep, drawn into the caller's axes (or a new pyplot-free figure).
 
-Each ``plot_*`` takes ``ax=None`` and returns the figure; :func:`safety_figures` and
-:func:`layout_figure` write the standard set with :func:`conebot.viz.render.save_figure`.
+Each ``plot_*`` takes ``ax=None`` and returns the figure; :func:`safety_figures` writes the
+standard set with :func:`conebot.viz.render.save_figure` (the layout search's picture is
+:func:`plot_convergence`).
 """
 
 from __future__ import annotations

@@ -1,0 +1,114 @@
+"""Where a plan's motion must be evaluated, and what a Lipschitz bound proves between.
+
+On a move q = q_from + s(t)·Δq with s(t) piecewise cubic, every extremum of a joint's position,
+velocity, acceleration and jerk, and of anything affine in q (the link-4 pitch), lies at a law
+breakpoint, where the velocity turns or where it crosses zero: :func:`sample_times` lists those
+instants. The singularity margin is not affine: :func:`certified_margin` proves it on every
+move. Used by :func:`conebot.planning.verify.verify_plan`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from conebot.model.singularity import singularity_margin
+from conebot.planning.cell import Cell
+from conebot.planning.plan import Plan
+from conebot.trajectory import Move
+from conebot.trajectory.profile import Profile, evaluate
+
+MARGIN_GRID = 33
+"""Points of a move's s range where the singularity margin is sampled before refining."""
+
+
+def velocity_zeros(prof: Profile) -> list[float]:
+    """Instants inside pieces where the velocity crosses 0 (where the position turns) [s]."""
+    out = []
+    for k, jj in enumerate(prof.j):
+        v0, a0, dt = prof.v[k], prof.a[k], prof.t[k + 1] - prof.t[k]
+        if dt <= 0.0:
+            continue
+        if jj == 0.0:
+            roots = [-v0 / a0] if a0 != 0.0 else []
+        else:
+            disc = a0 * a0 - 2.0 * jj * v0
+            roots = [] if disc < 0 else [(-a0 + sg * math.sqrt(disc)) / jj for sg in (-1, 1)]
+        out += [prof.t[k] + r for r in roots if 0.0 < r < dt]
+    return out
+
+
+def sample_times(plan: Plan, dt: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Instants to check (right limits), and breakpoints and boundaries (both limits).
+
+    On a move q = q_from + s(t)·Δq with s(t) piecewise cubic, every extremum of a joint's
+    position, velocity, acceleration and jerk, and of the link-4 pitch (affine in s), lies at a
+    law breakpoint (both limits), where the velocity turns (s̈ = 0 inside a piece) or where it
+    crosses 0 (ṡ = 0 inside a piece): those instants are exact. A grid every ``dt`` is added
+    only where no closed form exists (``dt`` given: the cone acceleration bound).
+    """
+    parts = [np.array([0.0])]
+    edges = [np.array([0.0])]
+    for seg in plan.segments:
+        a, b = seg.start_s, seg.start_s + seg.duration_s
+        edges.append(np.array([a, b]))
+        if seg.move is None:  # Plan.evaluate holds q_from: its ends and middle show it
+            parts.append(np.array([a, 0.5 * (a + b), b]))
+            continue
+        prof = seg.move.profile
+        bp = np.clip(a + np.asarray(prof.t), a, b)
+        inner = a + np.asarray([*prof.turning_times(), *velocity_zeros(prof)])
+        parts += [bp, np.clip(inner, a, b), np.array([0.5 * (a + b)])]
+        if dt is not None:
+            parts.append(np.linspace(a, b, max(math.ceil(seg.duration_s / dt), 1) + 1))
+        edges.append(bp)
+    return np.unique(np.concatenate(parts)), np.unique(np.concatenate(edges))
+
+
+def certified_margin(cell: Cell, plan: Plan, t: np.ndarray, q: np.ndarray
+                      ) -> tuple[float, bool]:  # fmt: skip
+    """The smallest singularity margin [m] found, and whether the required one is proven on
+    every move.
+
+    On a move the margin is Lipschitz in s: it depends on q2 and q3 only (the TCP's radius
+    from the base axis and the wrist's distance from the elbow circles), each at most
+    (a2 + a3 + a4)·(|Δq2| + |Δq3|) per unit s. The move's s range is sampled (33 points), and
+    every interval whose Lipschitz lower bound falls below the requirement is halved until it
+    is proven, a sample violates it, or it is narrower than 1e-12 (round-off).
+    """
+    arm = cell.arm
+    need = cell.singularity_margin_m - 1e-12
+    best = float(np.min(singularity_margin(arm, q[:, :3])))  # the exact instants (dwells too)
+    ok = best >= need
+    lever = arm.a2 + arm.a3 + arm.a4
+    for seg in plan.segments:
+        mv = seg.move
+        if mv is None or not ok:
+            continue
+        sel = (t >= seg.start_s) & (t <= seg.start_s + seg.duration_s)
+        s_vals = evaluate(mv.profile, t[sel] - seg.start_s)[0]
+        s_lo, s_hi = float(np.min(s_vals)), float(np.max(s_vals))
+        d = mv.delta
+        L = lever * (abs(float(d[1])) + abs(float(d[2])))
+
+        def margin(sv: np.ndarray, mv: Move = mv) -> np.ndarray:
+            out: np.ndarray = singularity_margin(arm, (mv.q_from + sv[:, None] * mv.delta)[:, :3])
+            return out
+
+        sv = np.linspace(s_lo, s_hi, MARGIN_GRID)
+        mvals = margin(sv)
+        lo, hi, mlo, mhi = sv[:-1], sv[1:], mvals[:-1], mvals[1:]
+        best = min(best, float(np.min(mvals)))
+        for _ in range(64):
+            keep = ((mlo + mhi) / 2 - L * (hi - lo) / 2 < need) & (hi - lo > 1e-12)
+            if not keep.any() or best < need:
+                break
+            lo, hi, mlo, mhi = lo[keep], hi[keep], mlo[keep], mhi[keep]
+            mid = 0.5 * (lo + hi)
+            mm = margin(mid)
+            best = min(best, float(np.min(mm)))
+            lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
+            mlo, mhi = np.concatenate([mlo, mm]), np.concatenate([mm, mhi])
+        ok = best >= need
+    return best, ok
