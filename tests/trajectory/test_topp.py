@@ -105,3 +105,27 @@ def test_on_the_compact_cell_shaped_beats_uniform_and_respects_the_lower_bound(
         assert max_cone_accel(cell, shaped) <= A  # type: ignore[arg-type]
         assert max(abs(x) for x in shaped.profile.j) <= j * (1 + 1e-12)
         assert max(abs(x) for x in shaped.profile.a) <= a
+
+
+def test_position_at_is_evaluate_to_round_off() -> None:
+    """The scalar path the SSM tick uses gives what the array path gives, on shaped laws and
+    7-phase profiles, at random times, at every breakpoint and outside — to one rounding of
+    the cubic term (numpy's vectorised τ**3 and libm's pow() differ in the last bit)."""
+    from conebot.trajectory.profile import from_pieces
+
+    rng = np.random.default_rng(11)
+    b, c = _line()
+    profiles = [cone_law(b, c, 2.0, 1.2, 10.0, 50.0), jerk_limited(1.0, 0.5, 2.0, 9.0)]
+    for _ in range(20):
+        n = int(rng.integers(1, 9))
+        profiles.append(from_pieces(rng.uniform(0, 1, n).tolist(), rng.normal(0, 3, n).tolist(),
+                                    rng.normal(0, 2, n).tolist()))  # fmt: skip
+    for prof in profiles:
+        assert prof is not None
+        t = np.concatenate([rng.uniform(-0.5, prof.duration + 0.5, 300), np.asarray(prof.t)])
+        ref = evaluate(prof, t)[0]
+        got = np.array([prof.position_at(float(x)) for x in t])
+        cubic = np.abs(np.asarray(prof.j)).max() * prof.duration**3 / 6 if prof.j else 0.0
+        tol = 2 * np.finfo(float).eps * (np.abs(ref) + cubic)
+        assert np.all(np.abs(got - ref) <= tol)
+        assert np.mean(got == ref) > 0.9  # mostly the very same bits

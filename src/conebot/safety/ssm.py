@@ -41,6 +41,7 @@ by more than ``max_wait_s`` raises ``InfeasibleError`` ("blocked by person1 sinc
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -214,6 +215,8 @@ class SsmTick:
     event: SsmEvent | None
 
 
+TICK_BLOCK = 256
+"""Ticks whose people positions :func:`monitor_plan` computes in one vectorised pass."""
 STALE = "stale people data"
 """The binding "person" when the people data is too old: the arm brakes to a stop."""
 
@@ -237,6 +240,7 @@ class SsmMonitor:
         self.plan, self.cell = plan, cell
         self.params = p = params if params is not None else cell.ssm
         self._starts, vbound, betas = _move_params(plan, cell, p)
+        self._start_list = self._starts.tolist()  # searched every tick: bisect, not numpy
         # a hold (dwell) uses the next move's parameters: the rate it sets is that move's start
         self._vb, self._beta = vbound.copy(), betas.copy()
         for i in range(len(self._starts) - 2, -1, -1):
@@ -275,8 +279,7 @@ class SsmMonitor:
         """
         p, plan, sigma, rate = self.params, self.plan, self.sigma, self.rate
         sigma0, T = sigma, plan.cycle_time_s
-        k = int(np.clip(np.searchsorted(self._starts, sigma, side="right") - 1, 0,
-                        len(self._starts) - 1))  # fmt: skip
+        k = min(max(bisect.bisect_right(self._start_list, sigma) - 1, 0), len(self._start_list) - 1)
         seg = plan.segments[k]
         holding = seg.move is None  # the arm stands at a station; time passes there
         at_rest = holding or sigma <= seg.start_s or sigma >= T  # q̇ of the plan is 0 here
@@ -285,8 +288,10 @@ class SsmMonitor:
         d, name, r_safe, sp = math.inf, "", 1.0, self._sp_nobody
         if stop:
             d, name, r_safe = math.nan, stop, 0.0
-        elif len(c):
-            q = plan.evaluate(np.array([sigma]))[0][0]
+        elif len(c):  # q at σ from this segment alone (what Plan.evaluate would return)
+            mv = seg.move
+            q = (seg.q_from if mv is None else
+                 mv.q_from + mv.profile.position_at(sigma - seg.start_s) * mv.delta)  # fmt: skip
             dist = separations(self.cell, q, c, np.asarray(radii, dtype=np.float64))
             sp_k = [float(s) for s in speeds] or [0.0] * len(c)
             # the binding person: the one who allows the smallest rate (then the nearest)
@@ -364,13 +369,22 @@ def monitor_plan(
     """
     mon = SsmMonitor(plan, cell, params)
     speeds = [o.max_speed for o in obstacles]
+    radii = [o.radius for o in obstacles]
+    names = [o.name for o in obstacles]
     t, ticks = 0.0, list[SsmTick]()
+    block: list[tuple[list[int], FloatArray]] = []
     while True:
-        present = [i for i, o in enumerate(obstacles) if o.active(t)]
+        if not block:  # the people for the next TICK_BLOCK ticks at once (t += tick_s each)
+            times = np.cumsum(np.array([t] + [mon.params.tick_s] * (TICK_BLOCK - 1)))
+            act = [o.active(times) for o in obstacles]
+            pos = [o.position(times) for o in obstacles]
+            block = [([i for i in range(len(obstacles)) if act[i][n]],
+                      np.array([pos[i][n] for i in range(len(obstacles)) if act[i][n]]))
+                     for n in range(TICK_BLOCK - 1, -1, -1)]  # fmt: skip
+        present, centers = block.pop()
         try:
-            tick = mon.step(t, [obstacles[i].position(t) for i in present],
-                            [obstacles[i].radius for i in present], [speeds[i] for i in present],
-                            [obstacles[i].name for i in present])  # fmt: skip
+            tick = mon.step(t, centers.reshape(-1, 3), [radii[i] for i in present],
+                            [speeds[i] for i in present], [names[i] for i in present])  # fmt: skip
         except InfeasibleError as exc:
             partial = _safe_plan(plan, [*ticks, exc.report], mon.events)
             raise InfeasibleError(str(exc), partial) from None

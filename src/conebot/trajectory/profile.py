@@ -6,6 +6,7 @@ done for every candidate move while planning); :func:`evaluate` converts them to
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Sequence
 from typing import Literal, NamedTuple
 
@@ -62,6 +63,17 @@ class Profile(NamedTuple):
             if 0.0 < tau < self.t[k + 1] - self.t[k]:
                 best = max(best, abs(self.v[k] + a0 * tau + jj * tau * tau / 2))
         return best
+
+    def position_at(self, t: float) -> float:
+        """Position at one time t [s], as :func:`evaluate` gives it (the same operations; the
+        cubic term can differ in its last bit, numpy's vectorised τ**3 rounding differently
+        from libm's pow), without building arrays: for callers that step one tick at a time.
+        """
+        T = self.t
+        tc = min(max(t, 0.0), T[-1])
+        k = min(max(bisect.bisect_right(T, tc) - 1, 0), len(self.j) - 1)
+        tau = tc - T[k]
+        return self.p[k] + self.v[k] * tau + self.a[k] * tau * tau / 2 + self.j[k] * tau**3 / 6
 
     def scaled(self, k: float) -> Profile:
         """The same motion played k times slower (v/k, a/k², j/k³)."""
