@@ -56,6 +56,9 @@ from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell, SsmParams
 from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
+from conebot.safety.protective import _safe_rate
+from conebot.safety.protective import human_speed as human_speed  # re-exported
+from conebot.safety.protective import protective_distance as protective_distance  # re-exported
 
 EventKind = Literal["slowdown", "stop", "resume", "full-speed"]
 
@@ -138,55 +141,6 @@ def separations(cell: Cell, q: FloatArray, centers: FloatArray, radii: FloatArra
 
     g = cell.geometry
     return arm_sphere_separations(cell.arm, g.link_radius, g.cone_radius, q, centers, radii)
-
-
-def human_speed(params: SsmParams, separation: float, track_speed: float = 0.0) -> float:
-    """v_h [m/s]: the model's (near or far) speed, or the track's own if it is faster."""
-    near = separation < params.near_distance_m
-    model = params.human_speed_near_mps if near else params.human_speed_mps
-    return max(model, track_speed + params.speed_uncertainty_mps if track_speed > 0 else 0.0)
-
-
-def protective_distance(params: SsmParams, separation: float, rate: float, v_bound: float,
-                        beta: float, track_speed: float = 0.0) -> float:  # fmt: skip
-    """S_p for the current rate (see the module docstring); v_h from :func:`human_speed`."""
-    vh = human_speed(params, separation, track_speed)
-    Tr = params.reaction_time_s
-    Ts = 0.0 if math.isinf(beta) else rate / beta
-    vr = rate * v_bound
-    B = vr * Ts / 2.0
-    return (
-        vh * (Tr + Ts)
-        + vr * Tr
-        + B
-        + params.intrusion_m
-        + params.sensor_uncertainty_m
-        + params.robot_uncertainty_m
-    )
-
-
-def _safe_rate(params: SsmParams, d: float, v_bound: float, beta: float,
-               track_speed: float = 0.0) -> float:  # fmt: skip
-    """Largest r ∈ [0, 1] with S_p(r) ≤ d − (v_h + v_bound)·tick.
-
-    Uses the near-field human speed from twice the near distance on, so that S_p's step at
-    the near distance never finds the arm too fast.
-    """
-    vh = human_speed(params, d - params.near_distance_m, track_speed)
-    room = d - (vh + v_bound) * params.tick_s - (
-        vh * params.reaction_time_s + params.intrusion_m + params.sensor_uncertainty_m
-        + params.robot_uncertainty_m
-    )  # fmt: skip
-    if room <= 0:
-        return 0.0
-    if math.isinf(beta):  # not moving: the rate does not matter
-        return 1.0
-    a = vh / beta + v_bound * params.reaction_time_s
-    b = v_bound / (2 * beta)
-    if b == 0:
-        return min(1.0, room / a) if a > 0 else 1.0
-    r = (-a + math.sqrt(a * a + 4 * b * room)) / (2 * b)
-    return min(1.0, max(0.0, r))
 
 
 @dataclass(frozen=True, slots=True)
