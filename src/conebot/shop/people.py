@@ -22,6 +22,7 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.errors import InputError
 from conebot.planning.cell import SsmParams
+from conebot.shop.web import json_object
 
 MAX_PEOPLE = 50
 """Most people in one frame."""
@@ -77,11 +78,8 @@ def parse_frame(body: Any, now: float, params: SsmParams,
     Raises:
         InputError: Naming the field, the value as posted and what is allowed.
     """
-    if not isinstance(body, dict):
-        raise InputError.invalid("body", body, 'an object {"people": [...]}', WHERE)
-    unknown = sorted(set(body) - {"people", "timestamp"})
-    if unknown:
-        raise InputError.invalid(unknown[0], body[unknown[0]], "people, timestamp", WHERE)
+    body = json_object(body, "body", ("people", "timestamp"), 'an object {"people": [...]}',
+                       WHERE)  # fmt: skip
     people = body.get("people")
     if not isinstance(people, list) or len(people) > MAX_PEOPLE:
         raise InputError.invalid("people", people, f"a list of 0 to {MAX_PEOPLE} people", WHERE)
@@ -96,13 +94,8 @@ def parse_frame(body: Any, now: float, params: SsmParams,
     names, centers, radii = [], [], []
     for i, p in enumerate(people):
         f = f"people[{i}]"
-        if not isinstance(p, dict):
-            raise InputError.invalid(f, p, "an object with id, position, radius, timestamp",
-                                     WHERE)  # fmt: skip
-        extra = sorted(set(p) - {"id", "position", "radius", "timestamp"})
-        if extra:
-            raise InputError.invalid(f"{f}.{extra[0]}", p[extra[0]],
-                                     "id, position, radius, timestamp", WHERE)  # fmt: skip
+        p = json_object(p, f, ("id", "position", "radius", "timestamp"),
+                        "an object with id, position, radius, timestamp", WHERE)  # fmt: skip
         pid = p.get("id")
         if isinstance(pid, int) and not isinstance(pid, bool):
             pid = str(pid)

@@ -23,6 +23,7 @@ from conebot.shop.executor import Executor
 from conebot.shop.people import PeopleFeed
 from conebot.shop.planner import Planner
 from conebot.shop.store import Order, SqliteStore
+from conebot.shop.web import json_object
 from conebot.trajectory import Law
 
 MAX_NAME_CHARS = 40
@@ -72,11 +73,8 @@ def parse_order_body(cell: Cell, body: Any) -> tuple[tuple[str, ...], str]:
         InputError: Naming the field, the value as posted and what is allowed.
     """
     menu = ", ".join(cell.menu)
-    if not isinstance(body, dict):
-        raise InputError.invalid("body", body, '{"flavors": [...], "name": "..."}', ORDERS_WHERE)
-    extra = sorted(set(body) - {"flavors", "name"})
-    if extra:
-        raise InputError.invalid(extra[0], body[extra[0]], "flavors, name", ORDERS_WHERE)
+    body = json_object(body, "body", ("flavors", "name"), '{"flavors": [...], "name": "..."}',
+                       ORDERS_WHERE)  # fmt: skip
     fl = body.get("flavors")
     if not isinstance(fl, list) or not 1 <= len(fl) <= MAX_FLAVORS:
         raise InputError.invalid("flavors", fl, f"a list of 1 to {MAX_FLAVORS} of: {menu}",

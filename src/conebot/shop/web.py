@@ -6,6 +6,8 @@ import json
 from collections.abc import Awaitable, Callable
 from typing import Any
 
+from conebot.errors import InputError
+
 MAX_BODY_BYTES = 16_384
 """Largest request body [bytes]; a bigger one is 413 before it is read."""
 
@@ -68,3 +70,16 @@ def jsonable(v: Any) -> Any:
     if isinstance(v, list | tuple):
         return [jsonable(x) for x in v]
     return v
+
+
+def json_object(value: Any, field: str, fields: tuple[str, ...], shape: str,
+                where: str) -> dict[str, Any]:  # fmt: skip
+    """``value`` as a JSON object holding only ``fields``, else an :class:`InputError` naming
+    ``field`` (``"body"``: the request body itself) or the first unknown key in it."""
+    if not isinstance(value, dict):
+        raise InputError.invalid(field, value, shape, where)
+    extra = sorted(set(value) - set(fields))
+    if extra:
+        name = extra[0] if field == "body" else f"{field}.{extra[0]}"
+        raise InputError.invalid(name, value[extra[0]], ", ".join(fields), where)
+    return value
