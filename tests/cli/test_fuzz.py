@@ -39,7 +39,9 @@ from hypothesis import strategies as st
 from conebot.cli import main
 
 HANG_S = 9
-"""An example running longer than this is a hang (the CLI promises none)."""
+"""An example using more CPU seconds than this is a hang (the CLI promises none)."""
+HANG_WALL_S = 60
+"""... or waiting longer than this on the wall clock (a loaded machine is slow, not hung)."""
 
 _BASE = settings(
     derandomize=True,
@@ -71,10 +73,14 @@ def run(argv: list[str], stdin: str = "") -> tuple[int, str, str]:
     out, err = io.StringIO(), io.StringIO()
 
     def on_alarm(signum: int, frame: Any) -> None:
-        raise HangError(f"{argv!r} ran longer than {HANG_S} s")
+        raise HangError(f"{argv!r} ran longer than {HANG_S} CPU s or {HANG_WALL_S} s")
 
+    # CPU time, not the wall clock: a loaded machine must not fail an example (a spin hang
+    # burns CPU); a blocked one (a read that never returns) is caught by the wall alarm
     old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.alarm(HANG_S)
+    old_prof = signal.signal(signal.SIGPROF, on_alarm)
+    signal.setitimer(signal.ITIMER_PROF, HANG_S)
+    signal.alarm(HANG_WALL_S)
     old_stdin = sys.stdin
     sys.stdin = io.StringIO(stdin)
     try:
@@ -87,7 +93,9 @@ def run(argv: list[str], stdin: str = "") -> tuple[int, str, str]:
                     code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     finally:
         signal.alarm(0)
+        signal.setitimer(signal.ITIMER_PROF, 0)
         signal.signal(signal.SIGALRM, old)
+        signal.signal(signal.SIGPROF, old_prof)
         sys.stdin = old_stdin
     text = err.getvalue() + "".join(
         warnings.formatwarning(w.message, w.category, w.filename, w.lineno) for w in caught

@@ -42,6 +42,9 @@ def _stream(url: str, out: list[dict], done: threading.Event) -> None:  # type: 
 
 def test_order_stream_execute_collect(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
+    # paused until the stream is open, so that it sees every step (at speed 50 the cone step
+    # can be over before a late subscriber connects)
+    assert c.post("/api/operator/pause", headers=op()).status_code == 200
     r = c.post("/api/orders", json={"flavors": ["vanilla", "Mango"], "name": "Ada"},
                headers={"Idempotency-Key": "e2e-1"})  # fmt: skip
     assert r.status_code == 201, r.text
@@ -56,6 +59,11 @@ def test_order_stream_execute_collect(server: ShopServer) -> None:
     done = threading.Event()
     threading.Thread(target=_stream, args=(f"{server.url}/api/orders/{o['id']}/events", seen,
                                            done), daemon=True).start()  # fmt: skip
+    t0 = time.monotonic()
+    while not seen and time.monotonic() - t0 < 20:  # the stream's first event: its state now
+        time.sleep(0.01)
+    assert seen and seen[0]["status"] == "queued", seen
+    assert c.post("/api/operator/resume", headers=op()).status_code == 200
     ready = wait_for(c, o["id"], "ready")
     planned = plan_order(["vanilla", "mango"], load_cell(TINY)).cycle_time_s
     assert ready["cycle_s"] == pytest.approx(planned, rel=1e-12)  # the library's plan, run
