@@ -42,8 +42,7 @@ def _stream(url: str, out: list[dict], done: threading.Event) -> None:  # type: 
 
 def test_order_stream_execute_collect(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
-    # paused until the stream is open, so that it sees every step (at speed 50 the cone step
-    # can be over before a late subscriber connects)
+    # paused until the stream is open, so that it sees the order from its first state
     assert c.post("/api/operator/pause", headers=op()).status_code == 200
     r = c.post("/api/orders", json={"flavors": ["vanilla", "Mango"], "name": "Ada"},
                headers={"Idempotency-Key": "e2e-1"})  # fmt: skip
@@ -72,11 +71,12 @@ def test_order_stream_execute_collect(server: ShopServer) -> None:
     assert done.wait(20)
     statuses = [s["status"] for s in seen]
     steps = [s["step"] for s in seen if s["status"] == "preparing"]
-    assert statuses[-2:] == ["ready", "collected"]
-    assert {"cone", "flavor 1: vanilla", "flavor 2: mango", "handing over"} <= set(steps)
-    # steps in the order the cone is made
+    assert statuses[0] == "queued" and statuses[-2:] == ["ready", "collected"]
+    assert "preparing" in statuses
+    # the stream sends the order's state when it changes (coalescing: at speed 50 a step can
+    # be over before the stream looks), so what it shows comes in the order the cone is made
     order = ["planning", "cone", "flavor 1: vanilla", "flavor 2: mango", "handing over"]
-    assert [order.index(s) for s in steps] == sorted(order.index(s) for s in steps)
+    assert steps and [order.index(s) for s in steps] == sorted(order.index(s) for s in steps)
     # every step is in the database's event log with its time
     ev = c.get("/api/operator/state", headers=op()).json()["events"]
     mine = [e for e in ev if e["order_id"] == o["id"]]

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from conebot.config import load_cell
+from conebot.planning import plan_order
 from tests.shop.conftest import ShopServer, op, wait_for
 from tests.shop.crashing import TINY
 
@@ -136,7 +137,14 @@ def test_a_person_walking_up_slows_and_stops_the_arm_which_resumes(server: ShopS
           if e["order_id"] == oid and e["kind"] == "ssm"]  # fmt: skip
     kinds = [e["event"] for e in ev]
     assert "slowdown" in kinds and "stop" in kinds and "resume" in kinds, kinds
-    assert kinds.index("slowdown") < kinds.index("stop") < kinds.index("resume")
+    assert kinds.index("stop") < len(kinds) - 1 - kinds[::-1].index("resume"), kinds
+    # a moving arm slows down before it stops; one standing at a station (the walker came
+    # during a dwell: where in the cycle depends on the wall clock) does not start its move
+    starts = {seg.start_s for seg in plan_order(["chocolate"], load_cell(TINY)).segments}
+    for i, e in enumerate(ev):
+        if e["event"] == "stop":
+            before = ev[i - 1]["event"] if i else ""
+            assert before in ("slowdown", "resume") or e["plan_time_s"] in starts, (i, ev)
     for e in ev:
         if e["event"] in ("slowdown", "stop") and e["who"] != "stale people data":
             assert e["who"] in ("walker", "hand")

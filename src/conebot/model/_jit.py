@@ -9,13 +9,22 @@ compiled (or loaded from the cache) when it is first called, and the command-lin
 that never call a kernel (``conebot --help``, ``conebot order``) never import numba.
 
 Kernels are used only where numpy cannot get there: scalar loops whose per-call numpy
-overhead dominates (one SSM separation, an LM solve per target). One implementation per
-kernel: there is no pure-Python twin to keep in sync.
+overhead dominates (one SSM separation, an LM solve per target, the SSM tick loop). One
+implementation per kernel: there is no pure-Python twin to keep in sync.
+
+**Kernels calling kernels.** A kernel may call other kernels by their module-level names:
+when it is compiled, each name that refers to a kernel is bound to that kernel's compiled
+form. numba's on-disk cache checks only the caller's own source file, so a change in a
+callee's file would leave a stale caller in the cache; the cached name of a caller therefore
+carries a hash of its callees' source files (a changed callee compiles a fresh caller).
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
+import inspect
+import types
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -42,8 +51,9 @@ def kernel(fn: F) -> F:
     """Decorate a scalar-loop function as a compiled kernel (numba ``njit``, cached).
 
     The function must use only what numba compiles in nopython mode (math, loops, numpy
-    arrays indexed element by element) and call no other kernel. numba is imported and the
-    function compiled, or loaded from the on-disk cache, on the first call.
+    arrays indexed element by element); it may call other kernels by their module-level
+    names (see the module docstring). numba is imported and the function compiled, or loaded
+    from the on-disk cache, on the first call.
 
     Args:
         fn: The kernel's Python source.
@@ -58,7 +68,7 @@ def kernel(fn: F) -> F:
         if compiled is None:
             import numba  # type: ignore[import-untyped]
 
-            compiled = numba.njit(cache=True, nogil=True)(fn)
+            compiled = numba.njit(cache=True, nogil=True)(_bind_callees(fn))
         return compiled
 
     @functools.wraps(fn)
@@ -67,3 +77,35 @@ def kernel(fn: F) -> F:
 
     call.dispatcher = dispatcher  # type: ignore[attr-defined]  # the numba dispatcher (tests)
     return call  # type: ignore[return-value]
+
+
+def _callees(fn: Callable[..., Any]) -> dict[str, Any]:
+    """The kernels ``fn`` calls by module-level name: {name: kernel wrapper}."""
+    g = fn.__globals__
+    return {n: g[n] for n in fn.__code__.co_names if hasattr(g.get(n), "dispatcher")}
+
+
+def _bind_callees(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``fn`` itself, or (when it calls kernels) a copy whose globals bind each callee's name to
+    the callee's compiled form, named with a hash of the callees' source files (the cache key
+    numba's own staleness check does not cover)."""
+    callees = _callees(fn)
+    if not callees:
+        return fn
+    files: set[str] = set()
+    todo = list(callees.values())
+    while todo:  # every file a callee, or a callee's callee, is defined in
+        k = todo.pop().__wrapped__
+        if (path := inspect.getfile(k)) not in files:
+            files.add(path)
+        todo += [c for c in _callees(k).values() if inspect.getfile(c.__wrapped__) not in files]
+    digest = hashlib.sha1()
+    for path in sorted(files):
+        with open(path, "rb") as f:
+            digest.update(f.read())
+    bound = types.FunctionType(fn.__code__, {**fn.__globals__,
+                                             **{n: k.dispatcher() for n, k in callees.items()}},
+                               fn.__name__, fn.__defaults__, fn.__closure__)  # fmt: skip
+    bound.__qualname__ = f"{fn.__qualname__}_{digest.hexdigest()[:12]}"
+    bound.__module__ = fn.__module__
+    return bound

@@ -41,7 +41,6 @@ by more than ``max_wait_s`` raises ``InfeasibleError`` ("blocked by person1 sinc
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -52,13 +51,31 @@ from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
 from conebot.errors import InfeasibleError
+from conebot.model._jit import c_array
+from conebot.model.separation import _geometry
 from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell, SsmParams
 from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
-from conebot.safety.protective import _safe_rate
 from conebot.safety.protective import human_speed as human_speed  # re-exported
+from conebot.safety.protective import params_vector
 from conebot.safety.protective import protective_distance as protective_distance  # re-exported
+from conebot.safety.tick import (
+    BLOCKED,
+    FINISHED,
+    FULL,
+    KINDS,
+    MODE,
+    OUT,
+    RATE,
+    RUNNING,
+    SIGMA,
+    SINCE,
+    STOPPED,
+    _run,
+    _tick,
+    plan_arrays,
+)  # fmt: skip
 
 EventKind = Literal["slowdown", "stop", "resume", "full-speed"]
 
@@ -177,7 +194,9 @@ STALE = "stale people data"
 
 class SsmMonitor:
     """The one SSM tick rule, as state: the offline :func:`monitor_plan` and a live executor
-    both call :meth:`step` once per ``tick_s`` with the people present at that instant.
+    both run it (the compiled kernel :func:`conebot.safety.tick._tick`): :meth:`step` once
+    per ``tick_s`` with the people present at that instant, :func:`monitor_plan` a block of
+    recorded ticks at a time.
 
     Args:
         plan: The planned cycle (its path is followed exactly).
@@ -185,25 +204,46 @@ class SsmMonitor:
         params: SSM parameters (default: the cell's ``[ssm]``).
 
     Attributes:
-        sigma: Plan time reached [s].
-        rate: Current dσ/dt ∈ [0, 1].
         events: Slow-down / stop / resume log so far.
+        stopped_since: Real time of the last protective stop [s].
+        blocker: Name of the person (or reason) behind the last event.
     """
 
     def __init__(self, plan: Plan, cell: Cell, params: SsmParams | None = None) -> None:
         self.plan, self.cell = plan, cell
         self.params = p = params if params is not None else cell.ssm
-        self._starts, vbound, betas = _move_params(plan, cell, p)
-        self._start_list = self._starts.tolist()  # searched every tick: bisect, not numpy
+        _, vbound, betas = _move_params(plan, cell, p)
         # a hold (dwell) uses the next move's parameters: the rate it sets is that move's start
-        self._vb, self._beta = vbound.copy(), betas.copy()
-        for i in range(len(self._starts) - 2, -1, -1):
+        vb, beta = vbound.copy(), betas.copy()
+        for i in range(len(vb) - 2, -1, -1):
             if math.isinf(betas[i]):
-                self._vb[i], self._beta[i] = self._vb[i + 1], self._beta[i + 1]
-        self.sigma, self.rate = 0.0, 0.0
+                vb[i], beta[i] = vb[i + 1], beta[i + 1]
+        self._arrays = a = plan_arrays(plan, vb, beta)
+        g = cell.geometry
+        self._P = params_vector(p)
+        self._args = (self._P, _geometry((cell.arm.d1, cell.arm.a2, cell.arm.a3, cell.arm.a4,
+                                          cell.arm.gamma, *g.link_radius, g.cone_radius)),
+                      a.starts, a.ends, a.hold, a.vb, a.beta, a.q_from, a.delta, a.offsets,
+                      a.pieces, a.cycle_s)  # fmt: skip
+        self._state = np.array([0.0, 0.0, FULL, 0.0])  # σ, rate, mode, stopped since
+        self._out = np.empty(len(OUT))
         self.events: list[SsmEvent] = []
-        self._mode, self.stopped_since, self.blocker = "full", 0.0, ""
-        self._sp_nobody = protective_distance(p, math.inf, 0.0, 0.0, math.inf)
+        self.blocker = ""
+
+    @property
+    def sigma(self) -> float:
+        """Plan time reached [s]."""
+        return float(self._state[SIGMA])
+
+    @property
+    def rate(self) -> float:
+        """Current dσ/dt ∈ [0, 1]."""
+        return float(self._state[RATE])
+
+    @property
+    def stopped_since(self) -> float:
+        """Real time of the last protective stop [s] (0 before the first)."""
+        return float(self._state[SINCE])
 
     @property
     def done(self) -> bool:
@@ -231,76 +271,34 @@ class SsmMonitor:
             InfeasibleError: When the cycle is later than ``max_wait_s`` ("blocked by …");
                 its ``report`` is this tick's measurement (σ and rate unchanged).
         """
-        p, plan, sigma, rate = self.params, self.plan, self.sigma, self.rate
-        sigma0, T = sigma, plan.cycle_time_s
-        k = min(max(bisect.bisect_right(self._start_list, sigma) - 1, 0), len(self._start_list) - 1)
-        seg = plan.segments[k]
-        holding = seg.move is None  # the arm stands at a station; time passes there
-        at_rest = holding or sigma <= seg.start_s or sigma >= T  # q̇ of the plan is 0 here
-        vb, beta = float(self._vb[k]), float(self._beta[k])
-        c = np.asarray(centers, dtype=np.float64).reshape(-1, 3)
-        d, name, r_safe, sp = math.inf, "", 1.0, self._sp_nobody
-        if stop:
-            d, name, r_safe = math.nan, stop, 0.0
-        elif len(c):  # q at σ from this segment alone (what Plan.evaluate would return)
-            mv = seg.move
-            q = (seg.q_from if mv is None else
-                 mv.q_from + mv.profile.position_at(sigma - seg.start_s) * mv.delta)  # fmt: skip
-            dist = separations(self.cell, q, c, np.asarray(radii, dtype=np.float64))
-            sp_k = [float(s) for s in speeds] or [0.0] * len(c)
-            # the binding person: the one who allows the smallest rate (then the nearest)
-            allowed = [_safe_rate(p, float(dk), vb, beta, sk)
-                       for dk, sk in zip(dist, sp_k, strict=True)]  # fmt: skip
-            j = min(range(len(c)), key=lambda m: (allowed[m], float(dist[m])))
-            d, r_safe = float(dist[j]), allowed[j]
-            name = names[j] if names else f"person{j + 1}"
-            # S_p of the arm as it is: standing, it has speed 0 and stops in no time
-            sp = (protective_distance(p, d, 0.0, 0.0, math.inf, sp_k[j]) if at_rest else
-                  protective_distance(p, d, rate, vb, beta, sp_k[j]))  # fmt: skip
-        if sigma >= T:
-            return SsmTick(t, sigma, rate, d, sp, name, sigma, rate, None)
-        if t - T > p.max_wait_s:
-            since = self.stopped_since if self._mode == "stop" else t
+        c = c_array(np.asarray(centers, dtype=np.float64).reshape(-1, 3))
+        r = c_array(np.asarray(radii, dtype=np.float64).reshape(-1))
+        v = c_array(np.asarray(speeds, dtype=np.float64).reshape(-1))
+        if len(v) == 0:
+            v = np.zeros(len(c))
+        status = _tick(*self._args, self._state, float(t), c, r, v, 1 if stop else 0, self._out)
+        j = int(self._out[4])
+        name = stop or ((names[j] if names else f"person{j + 1}") if j >= 0 else "")
+        return self._tick_record(float(t), self._out, name, status)
+
+    def _tick_record(self, t: float, row: FloatArray, name: str, status: int) -> SsmTick:
+        """The :class:`SsmTick` of a kernel's output row (logging its event); raises when the
+        row is BLOCKED."""
+        sigma, rate, d, sp = float(row[0]), float(row[1]), float(row[2]), float(row[3])
+        if status == BLOCKED:
+            since = self.stopped_since if self._state[MODE] == STOPPED else t
             raise InfeasibleError(
                 f"blocked by {self.blocker or 'a person'} since {since:.3f} s: the monitored "
-                f"cycle is {t - T:.1f} s late, over ssm.max_wait_s = {p.max_wait_s:g} s",
+                f"cycle is {t - self.plan.cycle_time_s:.1f} s late, over ssm.max_wait_s = "
+                f"{self.params.max_wait_s:g} s",
                 SsmTick(t, sigma, rate, d, sp, name, sigma, rate, None),
             )
-        dt = p.tick_s
-        if at_rest:  # from rest any rate is reachable at once: the plan's q̇ is 0 there
-            new_rate = min(1.0, r_safe)
-        elif rate > r_safe:
-            new_rate = max(rate - beta * dt, 0.0)
-        else:
-            new_rate = min(rate + beta * dt, min(1.0, r_safe))
-        # event log of what the arm does (with hysteresis: slow-down → stop → resume → full
-        # speed); a standing arm (a hold) neither slows down nor stops
-        kind: EventKind | None = None
-        mode = self._mode
-        if not holding:
-            if mode in ("slow", "full") and new_rate == 0.0:
-                kind, self._mode, self.stopped_since = "stop", "stop", t
-            elif mode == "full" and new_rate < 1.0:
-                kind, self._mode = "slowdown", "slow"
-            elif mode == "stop" and new_rate > 0.0:
-                kind, self._mode = "resume", "slow"
-            elif mode == "slow" and new_rate >= 1.0:
-                kind, self._mode = "full-speed", "full"
         event = None
-        if kind is not None:
-            event = SsmEvent(kind, t, sigma, d, sp, name)
+        if row[7]:
+            event = SsmEvent(KINDS[int(row[7])], t, sigma, d, sp, name)  # type: ignore[arg-type]
             self.events.append(event)
             self.blocker = name or self.blocker
-        # advance σ: in a hold at the pace of time, up to its end, and what is left of the
-        # tick at the next move's new rate; in a move by the mean rate over the tick (the rate
-        # is piecewise linear), from rest at the new rate. A rate of 0 moves nothing.
-        if holding:
-            end = seg.start_s + seg.duration_s
-            sigma = sigma + dt if sigma + dt <= end else end + new_rate * (sigma + dt - end)
-        else:
-            sigma += (new_rate if at_rest else 0.5 * (rate + new_rate)) * dt
-        self.sigma, self.rate = min(T, sigma), new_rate
-        return SsmTick(t, sigma0, rate, d, sp, name, self.sigma, new_rate, event)
+        return SsmTick(t, sigma, rate, d, sp, name, float(row[5]), float(row[6]), event)
 
 
 def monitor_plan(
@@ -308,7 +306,8 @@ def monitor_plan(
 ) -> SafePlan:
     """Re-time a plan so every person stays at least S_p from the arm (see the module docstring).
 
-    Each tick is one :meth:`SsmMonitor.step` with the people whose tracks run at that instant.
+    The ticks run the monitor's rule (:class:`SsmMonitor`) with the people whose tracks run at
+    each instant, :data:`TICK_BLOCK` ticks per call of the compiled loop.
 
     Args:
         plan: The planned cycle.
@@ -322,41 +321,47 @@ def monitor_plan(
             "blocked by person1 since t"; the partial monitored plan is its ``report``.
     """
     mon = SsmMonitor(plan, cell, params)
-    speeds = [o.max_speed for o in obstacles]
-    radii = [o.radius for o in obstacles]
+    speeds = np.array([o.max_speed for o in obstacles], dtype=np.float64)
+    radii = np.array([o.radius for o in obstacles], dtype=np.float64)
     names = [o.name for o in obstacles]
-    t, ticks = 0.0, list[SsmTick]()
-    block: list[tuple[list[int], FloatArray]] = []
-    while True:
-        if not block:  # the people for the next TICK_BLOCK ticks at once (t += tick_s each)
-            times = np.cumsum(np.array([t] + [mon.params.tick_s] * (TICK_BLOCK - 1)))
-            act = [o.active(times) for o in obstacles]
-            pos = [o.position(times) for o in obstacles]
-            block = [([i for i in range(len(obstacles)) if act[i][n]],
-                      np.array([pos[i][n] for i in range(len(obstacles)) if act[i][n]]))
-                     for n in range(TICK_BLOCK - 1, -1, -1)]  # fmt: skip
-        present, centers = block.pop()
-        try:
-            tick = mon.step(t, centers.reshape(-1, 3), [radii[i] for i in present],
-                            [speeds[i] for i in present], [names[i] for i in present])  # fmt: skip
-        except InfeasibleError as exc:
-            partial = _safe_plan(plan, [*ticks, exc.report], mon.events)
-            raise InfeasibleError(str(exc), partial) from None
-        ticks.append(tick)
-        if tick.sigma >= plan.cycle_time_s:
-            return _safe_plan(plan, ticks, mon.events)
-        t += mon.params.tick_s
+    K, dt = len(obstacles), mon.params.tick_s
+    t, rows, times_done = 0.0, list[FloatArray](), list[FloatArray]()
+    while True:  # the people for the next TICK_BLOCK ticks at once (t += tick_s each)
+        times = np.cumsum(np.array([t] + [dt] * (TICK_BLOCK - 1)))
+        centers = np.zeros((TICK_BLOCK, K, 3))
+        active = np.zeros((TICK_BLOCK, K), dtype=np.bool_)
+        for i, o in enumerate(obstacles):
+            active[:, i] = o.active(times)
+            if active[:, i].any():
+                centers[active[:, i], i] = o.position(times[active[:, i]])
+        out = np.empty((TICK_BLOCK, len(OUT)))
+        n, status = _run(*mon._args, mon._state, times, centers, active, radii, speeds, out)
+        rows.append(out[:n])
+        times_done.append(times[:n])
+        for i in np.flatnonzero(out[:n, 7]).tolist() + ([n - 1] if status == BLOCKED else []):
+            j = int(out[i, 4])
+            try:
+                mon._tick_record(float(times[i]), out[i], names[j] if j >= 0 else "",
+                                 status if i == n - 1 else RUNNING)  # fmt: skip
+            except InfeasibleError as exc:
+                partial = _safe_plan(plan, np.concatenate(times_done), np.concatenate(rows),
+                                     mon.events)  # fmt: skip
+                raise InfeasibleError(str(exc), partial) from None
+        if status == FINISHED:
+            return _safe_plan(plan, np.concatenate(times_done), np.concatenate(rows), mon.events)
+        t = float(times[-1]) + dt
 
 
-def _safe_plan(plan: Plan, ticks: list[SsmTick], events: list[SsmEvent]) -> SafePlan:
-    t = np.array([k.t_s for k in ticks])
+def _safe_plan(plan: Plan, t: FloatArray, rows: FloatArray, events: list[SsmEvent]
+               ) -> SafePlan:  # fmt: skip
+    """The monitored plan from the ticks' times (N,) and kernel output rows (N, 8)."""
     return SafePlan(
         plan=plan,
         t=t,
-        sigma=np.array([k.sigma for k in ticks]),
-        rate=np.array([k.rate for k in ticks]),
-        separation_m=np.array([k.separation_m for k in ticks]),
-        protective_m=np.array([k.protective_m for k in ticks]),
+        sigma=rows[:, 0].copy(),
+        rate=rows[:, 1].copy(),
+        separation_m=rows[:, 2].copy(),
+        protective_m=rows[:, 3].copy(),
         events=tuple(events),
         cycle_time_s=float(t[-1]),
         delay_s=float(t[-1]) - plan.cycle_time_s,

@@ -167,7 +167,11 @@ def create_app(shop: Shop, token: str) -> FastAPI:
     @app.get("/api/orders/{order_id}/events", tags=["customer"],
              response_class=StreamingResponse)  # fmt: skip
     async def order_events(order_id: int) -> StreamingResponse:
-        """Server-sent events ``status`` for one order until it is collected or ends."""
+        """Server-sent events ``status`` for one order until it is collected or ends.
+
+        Each frame is the order's state when it changed (frames coalesce: a step shorter
+        than the stream's wake-up may not get its own frame; the event log has every one).
+        """
         await run_in_threadpool(order_or_404, order_id)
 
         async def gen() -> AsyncIterator[str]:

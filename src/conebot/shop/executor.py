@@ -182,6 +182,9 @@ class Executor:
         labels = stop_labels(plan)
         n = len(order.flavors)
         mon = SsmMonitor(plan, self.cell)
+        # the tick kernel is compiled (or loaded from numba's cache) on its first call: on a
+        # throw-away monitor, before this cycle's clock starts (else the arm jumps ahead)
+        SsmMonitor(plan, self.cell).step(0.0, np.zeros((1, 3)), [1.0], [0.0], [""])
         t_sim, stops, shown = 0.0, 0, ""
         wall_ref, sim_ref = time.monotonic(), 0.0
         status = "preparing"
@@ -202,7 +205,7 @@ class Executor:
             if frame is not None and not why:
                 args = (frame.centers, frame.radii + self._grown(frame), frame.speeds,
                         frame.names)  # fmt: skip
-            k = 0
+            k, seg_before = 0, int(plan.segment_index(mon.sigma))
             try:
                 while t_sim < target and not mon.done and k < MAX_TICKS_PER_WAKE:
                     tk = mon.step(t_sim, *args, stop=why)
@@ -219,6 +222,8 @@ class Executor:
                         self.notify()
                     if why == PAUSED and tk.new_sigma == tk.sigma:
                         break  # paused and still: the clock stops too
+                    if int(plan.segment_index(mon.sigma)) != seg_before:
+                        break  # a new segment: its step is logged before the next tick
             except InfeasibleError as exc:
                 self._set(order, ("preparing",), "failed", reason=str(exc),
                           finished_at=time.time())  # fmt: skip

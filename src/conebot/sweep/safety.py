@@ -33,6 +33,7 @@ from conebot.model.shapes import MovingSphere, link_capsules
 from conebot.planning.cell import Cell, SsmParams
 from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
+from conebot.safety.protective import protective_distances
 from conebot.safety.ssm import SafePlan, monitor_plan, protective_distance
 from conebot.sweep.execution import (
     Interrupted,
@@ -149,17 +150,12 @@ def check_scenario(safe: SafePlan, cell: Cell, people: list[Person], params: Ssm
     _, vb = robot_speed_bound(cell, plan)
     beta = braking_rates(plan, cell, params)
     k = plan.segment_index(sigma)
-    margin, monitor_margin = math.inf, math.inf
-    for i in np.flatnonzero(moving):
-        for j, p in enumerate(people):
-            dm = float(meas_d[i, j])
-            if not math.isfinite(dm):
-                continue
-            vh_speed = p.measured.max_speed
-            sp = protective_distance(params, dm, float(rate[i]), float(vb[k[i]]),
-                                     float(beta[k[i]]), vh_speed)  # fmt: skip
-            margin = min(margin, float(true_d[i, j]) - sp)
-            monitor_margin = min(monitor_margin, dm - sp)
+    # S_p of each measured person at each moving tick, as the monitor saw them
+    i, j = np.nonzero(np.isfinite(meas_d) & moving[:, None])
+    own = np.array([p.measured.max_speed for p in people])
+    sp = protective_distances(params, meas_d[i, j], rate[i], vb[k[i]], beta[k[i]], own[j])
+    margin = float(np.min(true_d[i, j] - sp, initial=math.inf))
+    monitor_margin = float(np.min(meas_d[i, j] - sp, initial=math.inf))
     near = true_d.min(axis=1) if people else np.full(len(t), math.inf)
     in_move = np.array([plan.segments[j].move is not None for j in k]) & (sigma < plan.cycle_time_s)
     dt = np.diff(t, append=t[-1])

@@ -1,0 +1,221 @@
+"""The SSM tick rule as one compiled kernel, and the loop that runs it over recorded tracks.
+
+:func:`_tick` is the rule of :mod:`conebot.safety.ssm` (measure the separation, brake or
+accelerate, log the change, advance σ) for one tick; :class:`~conebot.safety.ssm.SsmMonitor`
+calls it once per live tick, and :func:`_run` calls it for a block of recorded ticks in one
+compiled loop (no Python per tick). There is one rule: both paths run this code.
+
+The plan travels as :class:`PlanArrays` (segments, their braking parameters and the
+constant-jerk pieces of each move's profile), the SSM parameters as
+:func:`~conebot.safety.protective.params_vector`, and the monitor's state as a float vector
+(σ, rate, mode, stopped-since). Names, events and errors are built in Python from the codes
+the kernels return.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from conebot._validate import FloatArray
+from conebot.model._jit import kernel
+from conebot.model.separation import _separations
+from conebot.planning.plan import Plan
+from conebot.safety.protective import MAX_WAIT, TICK, _rate, _sp
+
+FULL, SLOW, STOPPED = 0.0, 1.0, 2.0
+"""Modes of the event log's hysteresis (state[2])."""
+KINDS = ("", "slowdown", "stop", "resume", "full-speed")
+"""Event kinds by the code a tick returns (0: no event)."""
+SIGMA, RATE, MODE, SINCE = range(4)
+"""Indices into the monitor's state vector."""
+OUT = ("sigma", "rate", "separation", "protective", "binding", "new_sigma", "new_rate", "event")
+"""Columns of a tick's output row (binding: index of the binding person, −1 for nobody)."""
+RUNNING, FINISHED, BLOCKED = 0, 1, 2
+"""What a tick or a block of ticks ended with."""
+
+
+@dataclass(frozen=True, slots=True)
+class PlanArrays:
+    """A plan as the tick kernel reads it (built once per monitor).
+
+    Attributes:
+        starts: Segment start times (S,) [s].
+        ends: Segment end times (S,) [s].
+        hold: 1 for a dwell (the arm stands), 0 for a move (S,).
+        vb: Point-speed bound at full rate (S,) [m/s] (a dwell: the next move's).
+        beta: Braking rate β (S,) [1/s] (a dwell: the next move's).
+        q_from: Start configuration of each segment (S, 4) [rad].
+        delta: Joint displacement of each move (S, 4) [rad] (0 for a dwell).
+        offsets: Start of each segment's pieces in the piece arrays (S + 1,).
+        pieces: Breakpoint t, p, v, a and the piece's jerk (0 after the last) (5, P).
+        cycle_s: The plan's cycle time [s].
+    """
+
+    starts: FloatArray
+    ends: FloatArray
+    hold: FloatArray
+    vb: FloatArray
+    beta: FloatArray
+    q_from: FloatArray
+    delta: FloatArray
+    offsets: npt.NDArray[np.int64]
+    pieces: FloatArray
+    cycle_s: float
+
+
+def plan_arrays(plan: Plan, vb: FloatArray, beta: FloatArray) -> PlanArrays:
+    """Pack a plan and its per-segment speed bounds and braking rates (dwells: the next move's)."""
+    starts, ends, hold, qf, dl, offsets = [], [], [], [], [], [0]
+    cols: list[list[float]] = [[], [], [], [], []]
+    for seg in plan.segments:
+        starts.append(seg.start_s)
+        ends.append(seg.start_s + seg.duration_s)
+        mv = seg.move
+        hold.append(1.0 if mv is None else 0.0)
+        qf.append(seg.q_from if mv is None else mv.q_from)
+        dl.append(np.zeros(4) if mv is None else mv.delta)
+        if mv is not None:
+            pr = mv.profile
+            for c, x in zip(cols, (pr.t, pr.p, pr.v, pr.a, (*pr.j, 0.0)), strict=True):
+                c.extend(float(v) for v in x)
+        offsets.append(len(cols[0]))
+    return PlanArrays(
+        np.array(starts), np.array(ends), np.array(hold), np.array(vb, dtype=np.float64),
+        np.array(beta, dtype=np.float64), np.array(qf, dtype=np.float64).reshape(-1, 4),
+        np.array(dl, dtype=np.float64).reshape(-1, 4), np.array(offsets, dtype=np.int64),
+        np.array(cols, dtype=np.float64).reshape(5, -1), float(plan.cycle_time_s),
+    )  # fmt: skip
+
+
+@kernel
+def _bisect_right(a: FloatArray, lo: int, hi: int, x: float
+                  ) -> int:  # pragma: no cover - compiled by numba  # fmt: skip
+    """bisect.bisect_right(a, x, lo, hi): the first index in [lo, hi) whose value is > x."""
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x < a[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@kernel
+def _position(pieces: FloatArray, lo: int, hi: int, t: float
+              ) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
+    """Profile.position_at for the profile stored in pieces[:, lo:hi], operation by operation."""
+    T = pieces[0]
+    tc = min(max(t, 0.0), T[hi - 1])
+    # the piece: bisect_right − 1 over the breakpoints, at most the last piece (hi − 2)
+    k = min(max(_bisect_right(T, lo, hi, tc) - 1, lo), hi - 2)
+    tau = tc - T[k]
+    return float(pieces[1, k] + pieces[2, k] * tau + pieces[3, k] * tau * tau / 2
+                 + pieces[4, k] * tau**3.0 / 6)  # fmt: skip
+
+
+@kernel
+def _tick(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
+          hold: FloatArray, vb_s: FloatArray, beta_s: FloatArray, q_from: FloatArray,
+          delta: FloatArray, offsets: npt.NDArray[np.int64], pieces: FloatArray, T: float,
+          state: FloatArray, t: float, centers: FloatArray, radii: FloatArray,
+          speeds: FloatArray, stop: int, out: FloatArray
+          ) -> int:  # pragma: no cover - compiled by numba  # fmt: skip
+    """One tick at real time t with the K people in centers/radii/speeds; fills out (8,) (see
+    :data:`OUT`), updates state, returns RUNNING, FINISHED (σ was at the end: nothing moved) or
+    BLOCKED (the wait bound: nothing moved)."""
+    sigma, rate = state[SIGMA], state[RATE]
+    k = min(max(_bisect_right(starts, 0, starts.shape[0], sigma) - 1, 0), starts.shape[0] - 1)
+    holding = hold[k] > 0.0
+    at_rest = holding or sigma <= starts[k] or sigma >= T  # q̇ of the plan is 0 here
+    vb, beta = vb_s[k], beta_s[k]
+    d, j, r_safe, sp = math.inf, -1, 1.0, _sp(P, math.inf, 0.0, 0.0, math.inf, 0.0)
+    if stop:
+        d, r_safe = math.nan, 0.0
+    elif centers.shape[0] > 0:  # q at σ from this segment alone (what Plan.evaluate gives)
+        q = np.empty(4)
+        if holding:
+            for i in range(4):
+                q[i] = q_from[k, i]
+        else:
+            s = _position(pieces, offsets[k], offsets[k + 1], sigma - starts[k])
+            for i in range(4):
+                q[i] = q_from[k, i] + s * delta[k, i]
+        dist = np.empty(centers.shape[0])
+        _separations(q, geo, centers, radii, dist)
+        best = math.inf
+        for m in range(centers.shape[0]):  # the binding person: smallest rate, then nearest
+            a = _rate(P, dist[m], vb, beta, speeds[m])
+            if j < 0 or a < best or (a == best and dist[m] < d):
+                j, best, d = m, a, dist[m]
+        r_safe = best
+        # S_p of the arm as it is: standing, it has speed 0 and stops in no time
+        sp = (_sp(P, d, 0.0, 0.0, math.inf, speeds[j]) if at_rest else
+              _sp(P, d, rate, vb, beta, speeds[j]))  # fmt: skip
+    out[0], out[1], out[2], out[3], out[4] = sigma, rate, d, sp, j
+    out[5], out[6], out[7] = sigma, rate, 0.0
+    if sigma >= T:
+        return 1
+    if t - T > P[MAX_WAIT]:
+        return 2
+    dt = P[TICK]
+    if at_rest:  # from rest any rate is reachable at once: the plan's q̇ is 0 there
+        new_rate = min(1.0, r_safe)
+    elif rate > r_safe:
+        new_rate = max(rate - beta * dt, 0.0)
+    else:
+        new_rate = min(rate + beta * dt, min(1.0, r_safe))
+    # event log (hysteresis: slow-down → stop → resume → full speed); a hold logs nothing
+    mode, kind = state[MODE], 0
+    if not holding:
+        if (mode == 1.0 or mode == 0.0) and new_rate == 0.0:
+            kind, state[MODE], state[SINCE] = 2, 2.0, t
+        elif mode == 0.0 and new_rate < 1.0:
+            kind, state[MODE] = 1, 1.0
+        elif mode == 2.0 and new_rate > 0.0:
+            kind, state[MODE] = 3, 1.0
+        elif mode == 1.0 and new_rate >= 1.0:
+            kind, state[MODE] = 4, 0.0
+    # advance σ: in a hold at the pace of time, up to its end, and what is left of the tick
+    # at the next move's new rate; in a move by the mean rate over the tick (the rate is
+    # piecewise linear), from rest at the new rate. A rate of 0 moves nothing.
+    if holding:
+        end = ends[k]
+        sigma = sigma + dt if sigma + dt <= end else end + new_rate * (sigma + dt - end)
+    else:
+        sigma += (new_rate if at_rest else 0.5 * (rate + new_rate)) * dt
+    state[SIGMA], state[RATE] = min(T, sigma), new_rate
+    out[5], out[6], out[7] = state[SIGMA], new_rate, kind
+    return 0
+
+
+@kernel
+def _run(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
+         hold: FloatArray, vb_s: FloatArray, beta_s: FloatArray, q_from: FloatArray,
+         delta: FloatArray, offsets: npt.NDArray[np.int64], pieces: FloatArray, T: float,
+         state: FloatArray, times: FloatArray, centers: FloatArray, active: npt.NDArray[np.bool_],
+         radii: FloatArray, speeds: FloatArray, out: FloatArray
+         ) -> tuple[int, int]:  # pragma: no cover - compiled by numba  # fmt: skip
+    """:func:`_tick` at each of the N times with the people active then (centers (N, K, 3),
+    active (N, K)); out (N, 8) with the binding column as the person's index in K. Returns
+    (ticks done, status): it stops after a FINISHED or BLOCKED tick (that tick included)."""
+    K = radii.shape[0]
+    c, r, v = np.empty((K, 3)), np.empty(K), np.empty(K)
+    index = np.empty(K, dtype=np.int64)
+    for i in range(times.shape[0]):
+        m = 0
+        for p in range(K):
+            if active[i, p]:
+                c[m, 0], c[m, 1], c[m, 2] = centers[i, p, 0], centers[i, p, 1], centers[i, p, 2]
+                r[m], v[m], index[m] = radii[p], speeds[p], p
+                m += 1
+        status = _tick(P, geo, starts, ends, hold, vb_s, beta_s, q_from, delta, offsets,
+                       pieces, T, state, times[i], c[:m], r[:m], v[:m], 0, out[i])  # fmt: skip
+        if out[i, 4] >= 0:
+            out[i, 4] = index[int(out[i, 4])]
+        if status != 0:
+            return i + 1, status
+    return times.shape[0], 0
