@@ -119,6 +119,7 @@ def main() -> int:
     ap.add_argument("--rev", default="fef8733", help="the older commit (default: fef8733)")
     ap.add_argument("--quick", action="store_true", help="fewer rounds, N = 1e5 instead of 1e6")
     ap.add_argument("--cpu", action="store_true", help="CPU time (process_time), not wall time")
+    ap.add_argument("--only", choices=("ssm",), help="only these rows (e.g. the SSM tick rows)")
     args = ap.parse_args()
     sys.path[:0] = [str(base_package(args.rev)), str(ROOT / "src"), str(ROOT)]
     import conebot_base
@@ -139,6 +140,9 @@ def main() -> int:
         "|---|---|---|---|---|",
     ]
     print("\n".join(rows))
+    if args.only == "ssm":
+        ssm_rows(bench, rows, new, old, args.quick)
+        return 0
     arm, armb = conebot.seed_arm(), conebot_base.seed_arm()
     rng = np.random.default_rng(1)
     qt = conebot.level_configuration(arm, rng.uniform(-math.pi, math.pi, (300, 3)))
@@ -252,7 +256,54 @@ def main() -> int:
             5 if args.quick else 15,
         )
         rows.append(bench.row(f"SSM separations(), {k} people", r))
+    ssm_rows(bench, rows, new, old, args.quick)
     return 0
+
+
+def ssm_rows(bench: Bench, rows: list[str], new: dict[str, Any], old: dict[str, Any],
+             quick: bool) -> None:  # fmt: skip
+    """One live SSM tick with 10 and 50 people, and whole monitored cycles with 4 walkers."""
+    import conebot.planning as planning_new
+
+    planning_old = importlib.import_module(old["config"].__name__.replace("config", "planning"))
+    obst_new = importlib.import_module("conebot.safety.obstacles")
+    obst_old = importlib.import_module(old["safety.ssm"].__name__.replace("ssm", "obstacles"))
+    rng = np.random.default_rng(3)
+    for cname, order in (("compact", ["vanilla"]), ("default", ["vanilla", "chocolate", "mango"])):
+        cell, cellb = new["config"].load_cell(cname), old["config"].load_cell(cname)
+        plan, planb = planning_new.plan_order(order, cell), planning_old.plan_order(order, cellb)
+        ends = [(f"p{i}", [-3.0, 2 - i, 0.8], [3.0, 2 - i, 0.8], 0.25, 0, 30) for i in range(4)]
+        ppl = [obst_new.constant_velocity(*e) for e in ends]
+        pplb = [obst_old.constant_velocity(*e) for e in ends]
+        ticks = len(new["safety.ssm"].monitor_plan(plan, cell, ppl).t)
+        r = bench.run({
+            "before": (lambda a=(planb, cellb, pplb): old["safety.ssm"].monitor_plan(*a), 1),
+            "after": (lambda a=(plan, cell, ppl): new["safety.ssm"].monitor_plan(*a), 1),
+        }, 3 if quick else 7)  # fmt: skip
+        rows.append(bench.row(f"SSM monitor_plan, {cname} {' '.join(order)}, 4 walkers "
+                              f"({ticks} ticks), per cycle", r))  # fmt: skip
+        if cname != "compact" or not hasattr(old["safety.ssm"], "SsmMonitor"):
+            continue
+        for k in (10, 50):
+            cen, rad = rng.uniform(-2, 2, (k, 3)), np.full(k, 0.2)
+            spd, names = [1.0] * k, [f"p{i}" for i in range(k)]
+
+            def live(mod: Any, pl: Any, ce: Any, people: tuple[Any, ...]) -> Case:
+                fresh = [mod.SsmMonitor(pl, ce) for _ in range(20)]  # built outside the clock
+
+                def run() -> None:  # a monitor's ticks over the first 1.5 s of the cycle
+                    mon, t = fresh.pop(), 0.0
+                    for _ in range(300):
+                        mon.step(t, *people)
+                        t += 0.005
+
+                return run, 300
+
+            group = (cen, rad, spd, names)
+            r = bench.run({"before": live(old["safety.ssm"], planb, cellb, group),
+                           "after": live(new["safety.ssm"], plan, cell, group)},
+                          5 if quick else 15)  # fmt: skip
+            rows.append(bench.row(f"SSM live tick SsmMonitor.step, compact, {k} people", r))
 
 
 if __name__ == "__main__":

@@ -71,7 +71,7 @@ def bench_sweep(m: int, repeats: int) -> dict[str, object]:
     ref = None
     for _ in range(repeats):
         t = time.perf_counter()
-        ref = safety_sweep(cell, [plan], m, K, SEED, chunk=1)
+        ref = safety_sweep(cell, [plan], m, K, SEED)
         serial_s.append(time.perf_counter() - t)
     per_core = [m / s for s in serial_s]
     clusters = {n: _cluster(n) for n in (1, 2)}
@@ -80,11 +80,11 @@ def bench_sweep(m: int, repeats: int) -> dict[str, object]:
     try:
         runners = {n: dask_executor(addr) for n, (addr, _) in clusters.items()}
         for n in (1, 2):  # warm-up: workers import conebot and scipy once
-            safety_sweep(cell, [plan], n, K, SEED, runners[n], chunk=1)
+            safety_sweep(cell, [plan], n, K, SEED, runners[n])
         for _ in range(repeats):
             for n in (1, 2):
                 t = time.perf_counter()
-                got = safety_sweep(cell, [plan], m, K, SEED, runners[n], chunk=1)
+                got = safety_sweep(cell, [plan], m, K, SEED, runners[n])
                 times[n].append(time.perf_counter() - t)
                 identical &= ref is not None and got.results == ref.results
         for r in runners.values():
@@ -97,7 +97,7 @@ def bench_sweep(m: int, repeats: int) -> dict[str, object]:
     pairs = [a / b for a, b in zip(times[1], times[2], strict=True)]
     rate = statistics.median(per_core)
     return {
-        "machine": f"{os.cpu_count()} cores (shared, loaded)",
+        "machine": f"{os.cpu_count()} cores",
         "scenario": f"compact, {' '.join(ORDER)}, {K} people, cycle {plan.cycle_time_s:.3f} s",
         "scenarios_per_run": m,
         "serial_s": serial_s,

@@ -1,8 +1,8 @@
 """The safety sweep: seeded scenarios on the compact cell keep separation ≥ S_p while moving,
 re-checked densely and independently; the people model keeps its documented distributions.
 
-``CONEBOT_SWEEP_SCENARIOS`` sets how many scenarios the big test runs (default 6 in CI, ~1–2 s
-of monitor per scenario with 4 people on this machine; 2000 for the full run the issue asks).
+``CONEBOT_SWEEP_SCENARIOS`` sets how many scenarios the big test runs (default 2000, the count
+the issue asks: ~20 s on two processes here, ~15 ms a scenario with the compiled SSM tick).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from conebot.sweep.people import Person
 from conebot.sweep.safety import VIOLATION_TOL_M, ScenarioResult, check_scenario, summarize
 from tests.oracles import coal_at, coal_capsule, coal_distance
 
-N_SCENARIOS = int(os.environ.get("CONEBOT_SWEEP_SCENARIOS", "6"))
+N_SCENARIOS = int(os.environ.get("CONEBOT_SWEEP_SCENARIOS", "2000"))
 K = 4
 DENSE_DT_S = 1e-3
 
@@ -123,7 +123,8 @@ def test_a_dense_independent_recheck_of_a_sample(compact: Cell, plans: list[Plan
     coal = pytest.importorskip("coal")
     del coal
     closest = sorted(big.done, key=lambda r: r.min_margin_m)[:2]  # the hardest cases
-    for r in closest:
+    others = np.random.default_rng(9).choice(len(big.done), min(6, len(big.done)), replace=False)
+    for r in closest + [big.done[int(i)] for i in others]:  # and a seeded random sample
         plan = plans[r.index % len(plans)]
         seed = npr.SeedSequence(2026).spawn(r.index + 1)[r.index]
         again, people, safe = run_scenario(compact, plan, seed, K, r.index)
