@@ -18,8 +18,10 @@ Failure convention: see :mod:`conebot.ik.solution`.
 from __future__ import annotations
 
 import math
-import time
+import struct
 from dataclasses import dataclass
+from math import atan2, cos, hypot, pi, sin, sqrt
+from time import perf_counter
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -49,6 +51,9 @@ IK_CHUNK = 1024
 """Targets per chunk of :func:`ik_batch`: its stage buffers (19 floats a target) stay in cache."""
 CLOSED_FORM_TOL_M = 1e-9
 """A closed-form solution is reported converged when FK confirms it to this [m] and [rad]."""
+_FU, _FD, _BU, _BD = BRANCHES
+_F64 = np.dtype(np.float64)
+_PACK8, _PACK16 = struct.Struct("8d").pack, struct.Struct("16d").pack  # 2 or 4 solutions' q
 
 
 def workspace_excess(arm: Arm, p: ArrayLike) -> FloatArray:
@@ -73,6 +78,18 @@ def _rewrap(x: float) -> float:
     """:func:`~conebot.model.planar.wrap_angle` for a float known to be outside (−π, π]."""
     w = x - TWO_PI * round(x / TWO_PI)
     return w + TWO_PI if w <= -math.pi else w
+
+
+def _unmet(perr: float, pp: float) -> str:
+    """The note of a solution whose FK check fails the tolerance."""
+    return f"did not converge: residual {perr:.3g} m, pitch {pp:.3g} rad"
+
+
+def _distance(q: FloatArray, ref: list[float]) -> float:
+    """Wrapped joint-space distance [rad] of q (4,) to ref (4 floats), as ``wrap_angle`` does."""
+    d = [k - r for k, r in zip(q.tolist(), ref, strict=True)]
+    w = [v if -math.pi < v <= math.pi else _rewrap(v) for v in d]
+    return math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3])
 
 
 def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSolution, ...]:
@@ -101,45 +118,43 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
         >>> max(s.position_error_m for s in sols) < 1e-12
         True
     """
-    t0 = time.perf_counter()
-    if type(p) is np.ndarray and p.shape == (3,) and p.dtype == np.float64:
+    t0 = perf_counter()
+    if type(p) is np.ndarray and p.dtype is _F64 and p.shape == (3,):
         pa = p  # the common call: skip the conversion, keep the range check below
     else:
         pa = check_array(p, 3, "p")
         if pa.ndim != 1:
             raise InputError(f"p must have shape (3,), got {pa.shape}; use ik_batch for batches")
     x, y, z = pa.tolist()
-    if not (-MAX_MAGNITUDE <= x <= MAX_MAGNITUDE and -MAX_MAGNITUDE <= y <= MAX_MAGNITUDE
-            and -MAX_MAGNITUDE <= z <= MAX_MAGNITUDE):  # fmt: skip
+    M = MAX_MAGNITUDE
+    if not (-M <= x <= M and -M <= y <= M and -M <= z <= M):
         check_array(pa, 3, "p")  # raises, naming the bad value
     ref = None
     if q_ref is not None:
-        ref = check_array(q_ref, 4, "q_ref")
-        if ref.ndim != 1:
-            raise InputError(f"q_ref must have shape (4,), got {ref.shape}")
-    R = math.hypot(x, y)
+        ra = check_array(q_ref, 4, "q_ref")
+        if ra.ndim != 1:
+            raise InputError(f"q_ref must have shape (4,), got {ra.shape}")
+        ref = ra.tolist()
+    R = hypot(x, y)
     note = ""
     if R <= BASE_AXIS_TOL_M:
-        q1 = float(ref[0]) if ref is not None else 0.0
+        q1 = ref[0] if ref is not None else 0.0
         note = f"on the base axis: q1 is undefined, taken as {q1:.6g} rad from " + (
             "q_ref" if ref is not None else "the default 0"
         )
     else:
-        q1 = math.atan2(y, x)
-    # Plain floats throughout (a numpy call costs more than this whole arithmetic); angles
-    # already in (−π, π] skip wrap_angle's call (it would return them unchanged).
+        q1 = atan2(y, x)
+    # Plain floats and one loop body (a numpy call costs more than a branch's arithmetic);
+    # angles already in (−π, π] skip the call of wrap_angle (it would return them unchanged).
     d1, a2, a3, a4, g = arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma
-    v = z - d1
+    v, na2, hp, wrap, tol = z - d1, -a2, HALF_PI, _rewrap, CLOSED_FORM_TOL_M
     (lo1, lo2, lo3, lo4), (hi1, hi2, hi3, hi4) = arm.limits.position_min, arm.limits.position_max
-    sin, cos, atan2, sqrt, pi, wrap = math.sin, math.cos, math.atan2, math.sqrt, math.pi, _rewrap
-    flat: list[float] = []
-    rows: list[tuple[str, bool, float, float]] = []
+    flat: list[float] = []  # the q of every branch, packed into one buffer at the end
+    rows: list[tuple[str, bool, float, float, bool, str]] = []
     hi, lo = a2 + a3, abs(a2 - a3)
-    for k in (0, 1):
-        base, rho = (q1, R) if k == 0 else (q1 + pi, -R)  # front, back
-        u = rho - a4
+    for base, u, up, down in ((q1, R - a4, _FU, _FD), (q1 + pi, -R - a4, _BU, _BD)):
         # the elbow magnitude |e| ≥ 0 for the wrist distance D (or out of reach)
-        D = math.hypot(u, v)
+        D = hypot(u, v)
         outer, inner = (hi - D) * (hi + D), (D - lo) * (D + lo)
         if outer < 0.0:
             if D - hi > REACH_TOL_M:
@@ -158,12 +173,10 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
         c1, s1 = cos(b1), sin(b1)  # FK of the reported q1, shared by both elbows
         in1 = lo1 <= b1 <= hi1
         beta = atan2(a3 * sin(emag), a2 + a3 * cos(emag))  # for e = −|e| it is −beta
-        for j in (0, 1):  # elbow up, down
-            # e < 0 puts the elbow above the shoulder-wrist line when the wrist is in front
-            # of joint 2 (u ≥ 0); behind it the sign flips.
-            e, sb = (-emag, -beta) if (j == 0) == (u >= 0) else (emag, beta)
-            q2 = at - sb - HALF_PI
-            q3 = e + HALF_PI + g
+        # e < 0 puts the elbow above the shoulder-wrist line when the wrist is in front of
+        # joint 2 (u ≥ 0); behind it the sign flips. Elbow down is e → −e, beta → −beta.
+        e, sb = (-emag, -beta) if u >= 0 else (emag, beta)
+        for q2, q3, name in ((at - sb - hp, e + hp + g, up), (at + sb - hp, -e + hp + g, down)):
             q4 = g - q2 - q3  # level_q4
             b2 = q2 if -pi < q2 <= pi else wrap(q2)
             b3 = q3 if -pi < q3 <= pi else wrap(q3)
@@ -171,44 +184,46 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
             # FK-verify the wrapped q: the planar kernel (cos_sin_scalar, tail_sums, pitch)
             p3 = b2 + b3 - g
             p4 = p3 + b4
-            r4, h4 = a4 * cos(p4), a4 * sin(p4)
-            rr = a2 * -sin(b2) + (a3 * cos(p3) + r4)
-            hh = a2 * cos(b2) + (a3 * sin(p3) + h4)
+            rr = na2 * sin(b2) + (a3 * cos(p3) + a4 * cos(p4))
+            hh = a2 * cos(b2) + (a3 * sin(p3) + a4 * sin(p4))
             ex, ey, ez = c1 * rr - x, s1 * rr - y, d1 + hh - z
             pt = b2 + b3 + b4 - g
+            perr = sqrt(ex * ex + ey * ey + ez * ez)
+            pp = abs(pt if -pi < pt <= pi else wrap(pt))
             flat += (b1, b2, b3, b4)
-            rows.append((
-                BRANCHES[2 * k + j],
-                in1 and lo2 <= b2 <= hi2 and lo3 <= b3 <= hi3 and lo4 <= b4 <= hi4,
-                sqrt(ex * ex + ey * ey + ez * ez),
-                abs(pt if -pi < pt <= pi else wrap(pt)),
-            ))  # fmt: skip
+            ok = perr <= tol and pp <= tol
+            inside = in1 and lo2 <= b2 <= hi2 and lo3 <= b3 <= hi3 and lo4 <= b4 <= hi4
+            rows.append((name, inside, perr, pp, ok, note or ("" if ok else _unmet(perr, pp))))
     if not rows:
         raise UnreachableError(
             (x, y, z), float(workspace_excess(arm, pa)), arm.name,
             (abs(arm.a2 - arm.a3), arm.a2 + arm.a3),
         )  # fmt: skip
-    Q = np.array(flat).reshape(-1, 4)
-    Q.flags.writeable = False  # its rows are the solutions' q (read-only views)
-    dt = time.perf_counter() - t0
-    tol = CLOSED_FORM_TOL_M
-    new = tuple.__new__
-    sols = []
-    for qi, (name, inside, perr, pp) in zip(Q, rows, strict=True):
-        conv = perr <= tol and pp <= tol
-        msg = note or ("" if conv else
-                       f"did not converge: residual {perr:.3g} m, pitch {pp:.3g} rad")  # fmt: skip
-        sols.append(new(IkSolution, (qi, name, inside, perr, pp, conv, 0, dt, msg)))
+    # Each side gives both elbows, so 2 or 4 solutions: their q are read-only views of one
+    # buffer (bytes → np.frombuffer is read-only without a flags call); unrolled, since a
+    # loop over the rows costs as much as the rest of this block.
+    new, S = tuple.__new__, IkSolution
+    if len(rows) == 4:
+        Q = np.frombuffer(_PACK16(*flat))
+        (
+            (n0, w0, e0, p0, c0, m0),
+            (n1, w1, e1, p1, c1, m1),
+            (n2, w2, e2, p2, c2, m2),
+            (n3, w3, e3, p3, c3, m3),
+        ) = rows
+        dt = perf_counter() - t0
+        sols = [new(S, (Q[0:4], n0, w0, e0, p0, c0, 0, dt, m0)),
+                new(S, (Q[4:8], n1, w1, e1, p1, c1, 0, dt, m1)),
+                new(S, (Q[8:12], n2, w2, e2, p2, c2, 0, dt, m2)),
+                new(S, (Q[12:16], n3, w3, e3, p3, c3, 0, dt, m3))]  # fmt: skip
+    else:
+        Q = np.frombuffer(_PACK8(*flat))
+        (n0, w0, e0, p0, c0, m0), (n1, w1, e1, p1, c1, m1) = rows
+        dt = perf_counter() - t0
+        sols = [new(S, (Q[0:4], n0, w0, e0, p0, c0, 0, dt, m0)),
+                new(S, (Q[4:8], n1, w1, e1, p1, c1, 0, dt, m1))]  # fmt: skip
     if ref is not None:
-        r1, r2, r3, r4 = ref.tolist()
-
-        def distance(s: IkSolution) -> float:
-            k1, k2, k3, k4 = s.q.tolist()
-            w1, w2 = wrap_angle(k1 - r1), wrap_angle(k2 - r2)
-            w3, w4 = wrap_angle(k3 - r3), wrap_angle(k4 - r4)
-            return math.sqrt(w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4)
-
-        sols.sort(key=distance)
+        sols.sort(key=lambda s: _distance(s.q, ref))
     return tuple(sols)
 
 
