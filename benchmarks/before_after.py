@@ -149,19 +149,30 @@ def main() -> int:
     def rtb(Tk: np.ndarray) -> object:
         return ets.ik_LM(Tk, q0=home, ilimit=100, slimit=10, tol=1e-24, k=1e-8, method="sugihara")
 
-    for title, fo, fn in (
+    P10 = np.tile(P, (10, 1))  # closed form: 3,000 calls a round, not one short burst
+    q_ref = rng.uniform(-math.pi, math.pi, 4)
+    for title, fo, fn, targets in (
         (
             "IK closed form per call (4 branches)",
             lambda p: conebot_base.ik(armb, p),
             lambda p: conebot.ik(arm, p),
+            P10,
+        ),
+        (
+            "IK closed form per call (4 branches, sorted by q_ref)",
+            lambda p: conebot_base.ik(armb, p, q_ref=q_ref),
+            lambda p: conebot.ik(arm, p, q_ref=q_ref),
+            P10,
         ),
         (
             "IK LM per call",
             lambda p: conebot_base.ik_numeric(armb, p, home),
             lambda p: conebot.ik_numeric(arm, p, home),
+            P,
         ),
     ):
-        r = bench.run({"before": each(fo, P), "after": each(fn, P), "rtb": each(rtb, T)})
+        r = bench.run({"before": each(fo, targets), "after": each(fn, targets),
+                       "rtb": each(rtb, T)})  # fmt: skip
         rows.append(bench.row(title, r, ("rtb", "rtb ik_LM")))
     N = 100_000 if args.quick else 1_000_000
     qb = conebot.level_configuration(arm, rng.uniform(-math.pi, math.pi, (N, 3)))

@@ -210,6 +210,8 @@ def test_inputs_and_errors_are_the_former_ones(p: object) -> None:
     arm = ARMS["seed"]
     assert _outcome(cf.ik, arm, p) == _outcome(_frozen_ik, arm, p)
     for q_ref in ([0.1, 0.2, 0.3, 0.4], [1, 2, 3], [float("nan")] * 4, np.zeros((2, 4)), "abcd",
-                  [1e7, 0, 0, 0], np.array([9.0, -9.0, 4.0, 0.5])):  # fmt: skip
+                  [1e7, 0, 0, 0], np.array([9.0, -9.0, 4.0, 0.5]), np.array([0, 0, np.nan, 0]),
+                  np.array([0.0, 0.0, 0.0, -2e6]), np.zeros(4, np.float32), np.zeros((1, 4)),
+                  np.arange(8.0)[::2]):  # fmt: skip
         assert _outcome(cf.ik, arm, p, q_ref=q_ref) == _outcome(_frozen_ik, arm, p, q_ref=q_ref)
 

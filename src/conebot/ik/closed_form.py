@@ -87,9 +87,13 @@ def _unmet(perr: float, pp: float) -> str:
 
 def _distance(q: FloatArray, ref: list[float]) -> float:
     """Wrapped joint-space distance [rad] of q (4,) to ref (4 floats), as ``wrap_angle`` does."""
-    d = [k - r for k, r in zip(q.tolist(), ref, strict=True)]
-    w = [v if -math.pi < v <= math.pi else _rewrap(v) for v in d]
-    return math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3])
+    (k1, k2, k3, k4), (r1, r2, r3, r4) = q.tolist(), ref
+    w1, w2, w3, w4 = k1 - r1, k2 - r2, k3 - r3, k4 - r4
+    w1 = w1 if -pi < w1 <= pi else _rewrap(w1)
+    w2 = w2 if -pi < w2 <= pi else _rewrap(w2)
+    w3 = w3 if -pi < w3 <= pi else _rewrap(w3)
+    w4 = w4 if -pi < w4 <= pi else _rewrap(w4)
+    return sqrt(w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4)
 
 
 def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSolution, ...]:
@@ -130,7 +134,11 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
     if not (-M <= x <= M and -M <= y <= M and -M <= z <= M):
         check_array(pa, 3, "p")  # raises, naming the bad value
     ref = None
-    if q_ref is not None:
+    if type(q_ref) is np.ndarray and q_ref.dtype is _F64 and q_ref.shape == (4,):
+        ref = q_ref.tolist()  # like p: no conversion, the same range check
+        if not all(-M <= r <= M for r in ref):
+            check_array(q_ref, 4, "q_ref")  # raises, naming the bad value
+    elif q_ref is not None:
         ra = check_array(q_ref, 4, "q_ref")
         if ra.ndim != 1:
             raise InputError(f"q_ref must have shape (4,), got {ra.shape}")
@@ -203,6 +211,7 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
     # buffer (bytes → np.frombuffer is read-only without a flags call); unrolled, since a
     # loop over the rows costs as much as the rest of this block.
     new, S = tuple.__new__, IkSolution
+    sols: tuple[IkSolution, ...]
     if len(rows) == 4:
         Q = np.frombuffer(_PACK16(*flat))
         (
@@ -212,19 +221,19 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
             (n3, w3, e3, p3, c3, m3),
         ) = rows
         dt = perf_counter() - t0
-        sols = [new(S, (Q[0:4], n0, w0, e0, p0, c0, 0, dt, m0)),
+        sols = (new(S, (Q[0:4], n0, w0, e0, p0, c0, 0, dt, m0)),
                 new(S, (Q[4:8], n1, w1, e1, p1, c1, 0, dt, m1)),
                 new(S, (Q[8:12], n2, w2, e2, p2, c2, 0, dt, m2)),
-                new(S, (Q[12:16], n3, w3, e3, p3, c3, 0, dt, m3))]  # fmt: skip
+                new(S, (Q[12:16], n3, w3, e3, p3, c3, 0, dt, m3)))  # fmt: skip
     else:
         Q = np.frombuffer(_PACK8(*flat))
         (n0, w0, e0, p0, c0, m0), (n1, w1, e1, p1, c1, m1) = rows
         dt = perf_counter() - t0
-        sols = [new(S, (Q[0:4], n0, w0, e0, p0, c0, 0, dt, m0)),
-                new(S, (Q[4:8], n1, w1, e1, p1, c1, 0, dt, m1))]  # fmt: skip
+        sols = (new(S, (Q[0:4], n0, w0, e0, p0, c0, 0, dt, m0)),
+                new(S, (Q[4:8], n1, w1, e1, p1, c1, 0, dt, m1)))  # fmt: skip
     if ref is not None:
-        sols.sort(key=lambda s: _distance(s.q, ref))
-    return tuple(sols)
+        return tuple(sorted(sols, key=lambda s: _distance(s.q, ref)))
+    return sols
 
 
 @dataclass(frozen=True, slots=True)
