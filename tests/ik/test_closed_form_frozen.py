@@ -136,12 +136,15 @@ def _frozen_ik(arm, p, *, q_ref=None):  # type: ignore[no-untyped-def]
     return tuple(sols)
 
 
-def _fields(sols: tuple[IkSolution, ...]) -> list[tuple[Any, ...]]:
+def _fields(sols: tuple[IkSolution, ...]) -> list[dict[str, Any]]:
     """Everything a solution reports except its wall time, floats by their bits."""
     return [
-        (s.q.tobytes(), s.q.shape, s.q.dtype, s.q.flags.writeable, type(s.q), s.branch,
-         s.within_limits, s.position_error_m.hex(), s.pitch_error_rad.hex(), s.converged,
-         s.iterations, s.note, type(s.time_s))
+        {"q": s.q.tobytes(), "shape": s.q.shape, "dtype": s.q.dtype, "type": type(s.q),
+         "flags": (s.q.flags.writeable, s.q.flags.c_contiguous, s.q.flags.aligned),
+         "branch": s.branch, "within_limits": s.within_limits,
+         "position_error_m": s.position_error_m.hex(), "pitch_error_rad": s.pitch_error_rad.hex(),
+         "converged": s.converged, "iterations": s.iterations, "note": s.note,
+         "time_s": type(s.time_s)}
         for s in sols
     ]  # fmt: skip
 
@@ -185,7 +188,7 @@ def test_ik_is_the_former_closed_form_bit_for_bit(name: str, rng: np.random.Gene
                 seen["unreachable"] += 1
             else:
                 seen[f"{len(old)} solutions"] += 1
-                seen["base axis"] += "base axis" in old[0][11]
+                seen["base axis"] += "base axis" in old[0]["note"]
     assert min(seen.values()) >= 10, seen  # every path was taken
 
 
@@ -196,7 +199,7 @@ def test_unconverged_notes_are_the_former_ones(monkeypatch: pytest.MonkeyPatch) 
     for p in tcp_position(arm, random_level(arm, rng, 200)):
         old, new = _fields(_frozen_ik(arm, p)), _fields(cf.ik(arm, p))
         assert new == old
-        unmet += sum(not row[9] for row in new)
+        unmet += sum(not row["converged"] and "did not converge" in row["note"] for row in new)
     assert unmet > 100
 
 
