@@ -208,8 +208,8 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
             (abs(arm.a2 - arm.a3), arm.a2 + arm.a3),
         )  # fmt: skip
     # Each side gives both elbows, so 2 or 4 solutions: their q are read-only views of one
-    # buffer (bytes → np.frombuffer is read-only without a flags call); unrolled, since a
-    # loop over the rows costs as much as the rest of this block.
+    # buffer (np.frombuffer of bytes is read-only without a flags call, and costs half of
+    # np.array of the list); unrolled, since a loop over the rows cost ~1 µs more.
     new, S = tuple.__new__, IkSolution
     sols: tuple[IkSolution, ...]
     if len(rows) == 4:
