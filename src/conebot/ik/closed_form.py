@@ -134,15 +134,16 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
     if not (-M <= x <= M and -M <= y <= M and -M <= z <= M):
         check_array(pa, 3, "p")  # raises, naming the bad value
     ref = None
-    if type(q_ref) is np.ndarray and q_ref.dtype is _F64 and q_ref.shape == (4,):
-        ref = q_ref.tolist()  # like p: no conversion, the same range check
-        if not all(-M <= r <= M for r in ref):
-            check_array(q_ref, 4, "q_ref")  # raises, naming the bad value
-    elif q_ref is not None:
-        ra = check_array(q_ref, 4, "q_ref")
-        if ra.ndim != 1:
-            raise InputError(f"q_ref must have shape (4,), got {ra.shape}")
-        ref = ra.tolist()
+    if q_ref is not None:
+        if type(q_ref) is np.ndarray and q_ref.dtype is _F64 and q_ref.shape == (4,):
+            ref = q_ref.tolist()  # like p: no conversion, the same range check
+            if not all(-M <= r <= M for r in ref):
+                check_array(q_ref, 4, "q_ref")  # raises, naming the bad value
+        else:
+            ra = check_array(q_ref, 4, "q_ref")
+            if ra.ndim != 1:
+                raise InputError(f"q_ref must have shape (4,), got {ra.shape}")
+            ref = ra.tolist()
     R = hypot(x, y)
     note = ""
     if R <= BASE_AXIS_TOL_M:
