@@ -192,7 +192,7 @@ def test_people_keep_their_distributions(compact: Cell) -> None:
 
 def test_the_summary_by_hand() -> None:
     def row(i: int, planned: float, cycle: float, stops: int, margin: float) -> ScenarioResult:
-        return ScenarioResult(i, "mango", 1, planned, cycle, cycle - planned, stops, 0.0, 0,
+        return ScenarioResult(i, "mango", 1, planned, cycle, cycle - planned, stops, stops, 0.0, 0,
                               False, margin, margin, margin, 0, 0, ())  # fmt: skip
 
     s = summarize([row(0, 20.0, 25.0, 1, 0.3), row(1, 20.0, 35.0, 3, 0.1)])
@@ -225,3 +225,19 @@ def test_people_enter_outside_the_largest_protective_distance(compact: Cell) -> 
     slack = 0.05 + 0.2 + 0.03 + 2.0 * 0.1 + 0.01  # link 1 radius, person, noise, latency, tick
     assert entry_radius(compact, m, 3.0, 0.01) == pytest.approx(reach + 3.0 + slack)
     assert entry_radius(compact, m, 0.1, 0.01) == pytest.approx(reach + m.entry_margin_m)
+
+
+def test_stop_episodes_merge_a_creeping_arm_s_stops() -> None:
+    from conebot.safety.ssm import SafePlan, SsmEvent
+
+    def ev(kind: str, t: float) -> SsmEvent:
+        return SsmEvent(kind, t, 0.0, 0.3, 0.3, "p")  # type: ignore[arg-type]
+
+    log = [ev("slowdown", 1.0), ev("stop", 2.0), ev("resume", 3.0), ev("stop", 3.2),
+           ev("resume", 3.3), ev("stop", 3.9), ev("resume", 5.0), ev("stop", 6.0),
+           ev("resume", 6.5), ev("full-speed", 7.0)]  # fmt: skip
+    empty = np.zeros(1)
+    safe = SafePlan(None, empty, empty, empty, empty, empty, tuple(log), 8.0, 1.0)  # type: ignore[arg-type]
+    assert [e.t_s for e in safe.stop_episodes()] == [2.0, 6.0]  # 3.2, 3.9 continue the first
+    assert [e.t_s for e in safe.stop_episodes(0.5)] == [2.0, 3.9, 6.0]  # 0.6 s after 3.3
+    assert [e.t_s for e in safe.stop_episodes(0.1)] == [2.0, 3.2, 3.9, 6.0]

@@ -78,6 +78,9 @@ from conebot.safety.tick import (
 )  # fmt: skip
 
 EventKind = Literal["slowdown", "stop", "resume", "full-speed"]
+STOP_MERGE_S = 1.0
+"""A stop this soon after a resume [s] continues the same stop episode (see
+:meth:`SafePlan.stop_episodes`)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,6 +121,19 @@ class SafePlan:
     events: tuple[SsmEvent, ...]
     cycle_time_s: float
     delay_s: float
+
+    def stop_episodes(self, merge_s: float = STOP_MERGE_S) -> tuple[SsmEvent, ...]:
+        """The first stop of each protective-stop episode: a stop less than ``merge_s`` after
+        the last resume continues the episode (an arm creeping past a person who stands at
+        the edge of S_p stops, resumes and stops again every few ticks)."""
+        out: list[SsmEvent] = []
+        resumed = -math.inf
+        for e in self.events:
+            if e.kind == "stop" and (not out or e.t_s - resumed >= merge_s):
+                out.append(e)
+            elif e.kind == "resume":
+                resumed = e.t_s
+        return tuple(out)
 
     def configuration_at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Configuration (..., 4) and plan time σ at real times t (linear in σ between ticks).

@@ -19,7 +19,7 @@ checks the result against the *true* people, independently of the monitor's inte
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -60,8 +60,9 @@ class ScenarioResult:
         planned_cycle_s: Cycle time without people.
         cycle_s: Monitored cycle time (a lower bound when blocked).
         delay_s: ``cycle_s − planned_cycle_s``.
-        stops: Protective stops (the monitor's stop events; a creeping arm that stops,
-            resumes and stops again counts each time).
+        stops: Protective-stop episodes (:meth:`~conebot.safety.ssm.SafePlan.stop_episodes`:
+            a creeping arm that stops, resumes and stops again within a second is one).
+        stop_events: The monitor's stop events (each stop of such a creeping arm).
         stopped_s: Time the arm stood still inside a move (held by the monitor) [s].
         slowdowns: Slow-downs.
         blocked: People kept the arm waiting longer than ``ssm.max_wait_s``.
@@ -71,7 +72,7 @@ class ScenarioResult:
         min_separation_m: Smallest true separation at any tick (moving or not).
         contacts_moving: Ticks with a true separation < 0 while the arm moves.
         contacts_standing: Ticks with a true separation < 0 while the arm stands.
-        stop_points: Cone (TCP) position at each stop, ((x, y, z), …).
+        stop_points: Cone (TCP) position at each stop episode's first stop, ((x, y, z), …).
     """
 
     index: int
@@ -81,6 +82,7 @@ class ScenarioResult:
     cycle_s: float
     delay_s: float
     stops: int
+    stop_events: int
     stopped_s: float
     slowdowns: int
     blocked: bool
@@ -214,13 +216,14 @@ def run_scenario(cell: Cell, plan: Plan, seed: np.random.SeedSequence, k: int, i
             raise
         safe, blocked = exc.report, True
     checks = check_scenario(safe, cell, people, p)
-    stops = [e for e in safe.events if e.kind == "stop"]
+    stops = safe.stop_episodes()
     at = plan.evaluate(np.array([e.plan_time_s for e in stops]))[0].reshape(-1, 4)
     points = tuple(tuple(float(v) for v in tcp_position(cell.arm, q)) for q in at)
     res = ScenarioResult(
         index=index, order=" ".join(plan.order), people=k,
         planned_cycle_s=plan.cycle_time_s, cycle_s=safe.cycle_time_s,
         delay_s=safe.cycle_time_s - plan.cycle_time_s, stops=len(stops),
+        stop_events=sum(e.kind == "stop" for e in safe.events),
         slowdowns=sum(e.kind == "slowdown" for e in safe.events), blocked=blocked,
         stop_points=points,  # type: ignore[arg-type]
         **checks,
@@ -296,7 +299,20 @@ def plan_orders(cell: Cell, orders: list[tuple[str, ...]], runner: Runner | None
 
 
 CHUNK = 4
-"""Scenarios per task: few enough to spread over the workers, enough to amortise sending."""
+"""Fewest scenarios per task (enough to amortise sending a task)."""
+MAX_CHUNK = 50
+"""Most scenarios per task (~1 s of work: progress and Ctrl-C stay responsive)."""
+
+
+def chunk_size(n: int, workers: int) -> int:
+    """Scenarios per task for N scenarios on W workers: about eight tasks per worker (each task
+    costs a Dask worker ~25 ms to receive and run), within [:data:`CHUNK`, :data:`MAX_CHUNK`].
+
+    Example:
+        >>> chunk_size(400, 2), chunk_size(10, 2), chunk_size(100_000, 2)
+        (25, 4, 50)
+    """
+    return max(CHUNK, min(MAX_CHUNK, -(-n // (8 * max(1, workers)))))
 
 
 @dataclass(frozen=True, slots=True)
@@ -324,7 +340,7 @@ class SafetySweep:
 def safety_sweep(cell: Cell, plans: list[Plan], n: int, k: int, seed: int = 0,
                  runner: Runner | None = None, model: PeopleModel | None = None,
                  params: SsmParams | None = None, on_done: Callable[[int], None] | None = None,
-                 chunk: int = CHUNK) -> SafetySweep:  # fmt: skip
+                 chunk: int | None = None) -> SafetySweep:  # fmt: skip
     """Run N scenarios of K people each over the plans (scenario i: ``plans[i % len]``).
 
     Args:
@@ -337,7 +353,8 @@ def safety_sweep(cell: Cell, plans: list[Plan], n: int, k: int, seed: int = 0,
         model: People distributions.
         params: SSM parameters (default: the cell's).
         on_done: Called with the number of scenarios just finished (a progress bar).
-        chunk: Scenarios per task.
+        chunk: Scenarios per task (default :func:`chunk_size` for the runner's workers); the
+            results do not depend on it.
 
     Raises:
         InputError: For n ≤ 0, k < 0, seed < 0 or no plans.
@@ -350,10 +367,15 @@ def safety_sweep(cell: Cell, plans: list[Plan], n: int, k: int, seed: int = 0,
     seeds = scenario_seeds(seed, n)
     m = model if model is not None else PeopleModel()
     p = params if params is not None else cell.ssm
-    parts = chunks(n, chunk)
+    parts = chunks(n, chunk or chunk_size(n, runner.workers if runner is not None else 1))
     tasks = [SafetyTask(cell, tuple(plans), k, tuple(r), tuple(seeds[i] for i in r), m, p)
              for r in parts]  # fmt: skip
-    progress = (lambda _: on_done(chunk)) if on_done is not None else None
+
+    def counted(it: Iterator[tuple[int, Any]]) -> Iterator[tuple[int, Any]]:
+        for i, part in it:  # the progress counts the scenarios of each finished task
+            yield i, part
+            if on_done is not None:
+                on_done(len(parts[i]))
 
     def flat(out: list[Any]) -> tuple[ScenarioResult | None, ...]:
         res: list[ScenarioResult | None] = [None] * n
@@ -364,7 +386,7 @@ def safety_sweep(cell: Cell, plans: list[Plan], n: int, k: int, seed: int = 0,
         return tuple(res)
 
     try:
-        out = collect(run_tasks(safety_chunk, tasks, runner), len(tasks), progress)
+        out = collect(counted(run_tasks(safety_chunk, tasks, runner)), len(tasks))
     except Interrupted as exc:
         raise Interrupted(exc.partial, SafetySweep(tuple(plans), flat(exc.partial), seed, k)
                           ) from None  # fmt: skip
