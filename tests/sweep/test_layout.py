@@ -89,3 +89,33 @@ def test_bad_budgets_and_seeds_are_refused(space: LayoutSpace) -> None:
         search_layout(space, 4)
     with pytest.raises(InputError, match="seed = -2"):
         search_layout(space, 5, seed=-2)
+
+
+def test_candidates_the_motors_cannot_hold_are_refused_naming_the_torque(compact: Cell) -> None:
+    """Torque is a constraint of the search: the same layout with a 1.6 N·m joint-2 motor
+    (the shipped one gives 12) is infeasible, and its reason names the joint and the limit."""
+    import copy
+
+    from conebot.sweep.layout import evaluate_candidate
+
+    doc = cell_document("compact")
+    assert doc["arm"]["dynamics"]["torque_max_nm"][1] == 12.0
+    weak = copy.deepcopy(doc)
+    weak["arm"]["dynamics"]["torque_max_nm"][1] = 1.6
+    for d, feasible in ((doc, True), (weak, False)):
+        sp = layout_space(compact, d, "links", orders=LAYOUT_ORDERS)
+        c = evaluate_candidate((sp, sp.start))
+        assert c.feasible is feasible, c.reason
+    assert "over its limit 1.6 N·m" in c.reason and "arm.dynamics.torque_max_nm" in c.reason
+    # what the least demanding branch needs at the cone station (the one the plan uses):
+    # gravity with the empty cone (RNEA, tested against pinocchio) plus Coulomb friction
+    import conebot
+
+    plan = plan_order(LAYOUT_ORDERS[0], compact)
+    cone = next(g for g in plan.segments if g.kind == "dwell").q_from
+    dyn = compact.arm.dynamics
+    assert dyn is not None
+    need = abs(conebot.inverse_dynamics(compact.arm, cone, np.zeros(4), np.zeros(4),
+                                        dyn.payload.cone_mass)[1]) + dyn.motors[1].coulomb  # fmt: skip
+    want = f"stations.cone: the motors cannot hold the arm here: joint 2 needs {need:.4g} N·m"
+    assert want in c.reason

@@ -244,7 +244,8 @@ def hold_station(arm: Arm, station: Station, menu: tuple[str, ...], where: str) 
     ratio = tau / dyn.torque_max
     keep = [k for k in range(len(station.options)) if np.all(ratio[k] <= 1.0)]
     if not keep:
-        k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+        k = int(np.argmin(ratio.max(axis=1)))  # the least demanding option, its worst joint
+        j = int(np.argmax(ratio[k]))
         raise ConfigError(f"{where}: the motors cannot hold the arm here: joint {j + 1} needs "
                           f"{tau[k, j]:.4g} N·m (gravity with a {mass:.4g} kg payload, and "
                           f"Coulomb friction), over its limit {dyn.torque_max[j]:g} N·m "
