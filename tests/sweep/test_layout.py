@@ -115,7 +115,8 @@ def test_candidates_the_motors_cannot_hold_are_refused_naming_the_torque(compact
     cone = next(g for g in plan.segments if g.kind == "dwell").q_from
     dyn = compact.arm.dynamics
     assert dyn is not None
-    need = abs(conebot.inverse_dynamics(compact.arm, cone, np.zeros(4), np.zeros(4),
-                                        dyn.payload.cone_mass)[1]) + dyn.motors[1].coulomb  # fmt: skip
+    tau = conebot.inverse_dynamics(compact.arm, cone, np.zeros(4), np.zeros(4),
+                                   dyn.payload.cone_mass)  # fmt: skip
+    need = abs(tau[1]) + dyn.motors[1].coulomb
     want = f"stations.cone: the motors cannot hold the arm here: joint 2 needs {need:.4g} N·m"
     assert want in c.reason
