@@ -130,3 +130,16 @@ def test_the_loop_compiles_once() -> None:
     for group in ([], [p.measured for p in people]):
         monitor_plan(plan, cell, group)
     assert len(_run.dispatcher().signatures) == 1  # type: ignore[attr-defined]
+
+
+def test_a_tick_with_mismatched_people_arrays_is_refused() -> None:
+    """The kernel trusts its lengths, so step checks them (a short radii would be read past)."""
+    from conebot.errors import InputError
+
+    cell = load_cell("compact")
+    mon = SsmMonitor(plan_order(["vanilla"], cell), cell)
+    with pytest.raises(InputError, match=r"radii, speeds = \(1, 2\) is invalid; allowed: 2 each"):
+        mon.step(0.0, np.zeros((2, 3)), [0.2], [1.0, 1.0])
+    with pytest.raises(InputError, match=r"\(2, 1\)"):
+        mon.step(0.0, np.zeros((2, 3)), [0.2, 0.2], [1.0])
+    assert mon.sigma == 0.0 and mon.step(0.0, np.zeros((2, 3)) + 3.0, [0.2, 0.2]).binding

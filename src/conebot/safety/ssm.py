@@ -50,7 +50,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
-from conebot.errors import InfeasibleError
+from conebot.errors import InfeasibleError, InputError
 from conebot.model._jit import c_array
 from conebot.model.separation import _geometry
 from conebot.model.shapes import MovingSphere
@@ -173,6 +173,9 @@ def separations(cell: Cell, q: FloatArray, centers: FloatArray, radii: FloatArra
     from conebot.model.separation import arm_sphere_separations  # compiled: numba on first use
 
     g = cell.geometry
+    if len(radii) != len(centers):  # the kernel trusts its lengths
+        raise InputError.invalid("radii", len(radii), f"{len(centers)} (one per centre)",
+                                 "separations")  # fmt: skip
     return arm_sphere_separations(cell.arm, g.link_radius, g.cone_radius, q, centers, radii)
 
 
@@ -292,6 +295,9 @@ class SsmMonitor:
         v = c_array(np.asarray(speeds, dtype=np.float64).reshape(-1))
         if len(v) == 0:
             v = np.zeros(len(c))
+        if len(r) != len(c) or len(v) != len(c):  # the kernel trusts its lengths
+            raise InputError.invalid("radii, speeds", (len(r), len(v)), f"{len(c)} each (one per "
+                                     "centre; speeds may be empty)", "SsmMonitor.step")  # fmt: skip
         status = _tick(*self._args, self._state, float(t), c, r, v, 1 if stop else 0, self._out)
         j = int(self._out[4])
         name = stop or ((names[j] if names else f"person{j + 1}") if j >= 0 else "")
