@@ -47,7 +47,7 @@ def _vh(P: FloatArray, separation: float, track_speed: float
 @kernel
 def _sp(P: FloatArray, separation: float, rate: float, v_bound: float, beta: float,
         track_speed: float) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
-    """S_p [m] at rate r (see the module docstring); v_h from :func:`_vh`."""
+    """S_p [m] at rate r (see the module docstring); v_h from ``_vh``."""
     vh = _vh(P, separation, track_speed)
     Tr = P[TR]
     Ts = 0.0 if math.isinf(beta) else rate / beta
@@ -59,7 +59,7 @@ def _sp(P: FloatArray, separation: float, rate: float, v_bound: float, beta: flo
 @kernel
 def _rate(P: FloatArray, d: float, v_bound: float, beta: float,
           track_speed: float) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
-    """Largest r ∈ [0, 1] with S_p(r) ≤ d − (v_h + v_bound)·tick (see :func:`_safe_rate`)."""
+    """Largest r ∈ [0, 1] with S_p(r) ≤ d − (v_h + v_bound)·tick (see ``_safe_rate``)."""
     vh = _vh(P, d - P[NEAR], track_speed)
     room = d - (vh + v_bound) * P[TICK] - (vh * P[TR] + P[INTRUSION] + P[ZD] + P[ZR])
     if room <= 0:
@@ -78,7 +78,7 @@ def _rate(P: FloatArray, d: float, v_bound: float, beta: float,
 def _sp_many(P: FloatArray, separation: FloatArray, rate: FloatArray, v_bound: FloatArray,
              beta: FloatArray, track_speed: FloatArray, out: FloatArray
              ) -> None:  # pragma: no cover - compiled by numba  # fmt: skip
-    """out[i] = :func:`_sp` of the i-th entries (all (N,))."""
+    """out[i] = ``_sp`` of the i-th entries (all (N,))."""
     for i in range(out.shape[0]):
         out[i] = _sp(P, separation[i], rate[i], v_bound[i], beta[i], track_speed[i])
 

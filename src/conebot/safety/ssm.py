@@ -213,7 +213,7 @@ STALE = "stale people data"
 
 class SsmMonitor:
     """The one SSM tick rule, as state: the offline :func:`monitor_plan` and a live executor
-    both run it (the compiled kernel :func:`conebot.safety.tick._tick`): :meth:`step` once
+    both run it (the compiled kernel ``conebot.safety.tick._tick``): :meth:`step` once
     per ``tick_s`` with the people present at that instant, :func:`monitor_plan` a block of
     recorded ticks at a time.
 

@@ -1,8 +1,8 @@
 """The SSM tick rule as one compiled kernel, and the loop that runs it over recorded tracks.
 
-:func:`_tick` is the rule of :mod:`conebot.safety.ssm` (measure the separation, brake or
+``_tick`` is the rule of :mod:`conebot.safety.ssm` (measure the separation, brake or
 accelerate, log the change, advance σ) for one tick; :class:`~conebot.safety.ssm.SsmMonitor`
-calls it once per live tick, and :func:`_run` calls it for a block of recorded ticks in one
+calls it once per live tick, and ``_run`` calls it for a block of recorded ticks in one
 compiled loop (no Python per tick). There is one rule: both paths run this code.
 
 The plan travels as :class:`PlanArrays` (segments, their braking parameters and the
@@ -199,7 +199,7 @@ def _run(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
          state: FloatArray, times: FloatArray, centers: FloatArray, active: npt.NDArray[np.bool_],
          radii: FloatArray, speeds: FloatArray, out: FloatArray
          ) -> tuple[int, int]:  # pragma: no cover - compiled by numba  # fmt: skip
-    """:func:`_tick` at each of the N times with the people active then (centers (N, K, 3),
+    """``_tick`` at each of the N times with the people active then (centers (N, K, 3),
     active (N, K)); out (N, 8) with the binding column as the person's index in K. Returns
     (ticks done, status): it stops after a FINISHED or BLOCKED tick (that tick included)."""
     K = radii.shape[0]
