@@ -1,9 +1,9 @@
-"""The chunked, in-place batched FK is bit-identical to the FK it replaced (issue 12).
+"""Batched FK keeps its exact bits: a frozen copy of the kernel pins them (issue 12).
 
-``_old_fk`` is a frozen copy of ``conebot.fk`` (with ``planar.sincos``, ``cos_sin`` and
-``tail_sums``) as of commit 359b7b5, before the kernel wrote into preallocated buffers and
-folded the signs. Equality is checked on the bit patterns (``view(uint64)``), so a changed
-rounding or a flipped sign of zero fails.
+``_old_fk`` is a frozen copy of ``conebot.fk``'s batched path (with ``planar.sincos``,
+``cos_sin`` and ``tail_sums``) as of commit 359b7b5. A faster rewrite (in-place ufuncs,
+folded signs, another chunk size, a compiled kernel) must give the same bit patterns
+(``view(uint64)``) on these inputs, so a changed rounding or a flipped sign of zero fails.
 """
 
 from __future__ import annotations
@@ -102,7 +102,7 @@ def _inputs(rng: np.random.Generator) -> dict[str, np.ndarray]:
 
 
 @pytest.mark.parametrize("which", ["arm", "odd_arm"])
-def test_batched_fk_is_bit_identical_to_the_old_kernel(
+def test_batched_fk_is_bit_identical_to_the_frozen_kernel(
     which: str, request: pytest.FixtureRequest, rng: np.random.Generator
 ) -> None:
     arm: Arm = request.getfixturevalue(which)

@@ -56,57 +56,27 @@ def link4_pitch(arm: Arm, q: ArrayLike) -> FloatArray:
     return wrap_angle(pitch(arm, qa[..., 1], qa[..., 2], qa[..., 3]))
 
 
-def _fk_into(arm: Arm, q: FloatArray, out: FloatArray, buf: FloatArray, w: FloatArray) -> None:
-    """Write T for a chunk q (n, 4) into out (n, 16), through a (16, n) row-major buffer.
+def _fk_into(arm: Arm, q: FloatArray, out: FloatArray, buf: FloatArray) -> None:
+    """Write T for a chunk q (n, 4) into out (n, 4, 4), through a (16, n) row-major buffer.
 
-    The same floating-point operations, in the same order, as :func:`cos_sin` and
-    :func:`tail_sums` (bit-identical, tested), but every ufunc writes into ``buf`` (rows 10,
-    12–15 hold the constant 0, 0, 0, 0, 1) or the (12, n) workspace ``w`` instead of a fresh
-    array, the four half-angle tangents go through one (4, n) pass, and the signs are folded
-    (``ρ = ρ34 − a2·sin q2`` is ``a2·cos φ2 + ρ34`` with ``cos φ2 = −sin q2``; ``−c1·s4`` is
-    ``(−c1)·s4``). Filling 16 contiguous rows and transposing once is cheaper than 16
-    strided writes.
+    Filling 16 contiguous rows and transposing once is cheaper than 16 strided writes.
     """
-    T, K = w[0:4], w[4:8]  # tan(φ/2) and 2/(1 + tan²(φ/2)) for φ = q1, q2, φ3, φ4
-    c1, x, y, z = w[8], w[9], w[10], w[11]
-    s1, s4, c4 = buf[2], buf[8], buf[9]
-    np.add(q[:, 1], q[:, 2], out=T[2])
-    np.subtract(T[2], arm.gamma, out=T[2])  # φ3
-    np.add(T[2], q[:, 3], out=T[3])  # φ4
-    np.multiply(q[:, 0:2].T, 0.5, out=T[0:2])
-    np.multiply(T[2:4], 0.5, out=T[2:4])
-    np.tan(T, out=T)
-    np.multiply(T, T, out=K)
-    np.add(K, 1.0, out=K)
-    np.divide(2.0, K, out=K)  # cos = k − 1, sin = t·k (see planar.sincos)
-    np.subtract(K[0], 1.0, out=c1)
-    np.multiply(T[0], K[0], out=s1)
-    np.subtract(K[3], 1.0, out=c4)
-    np.multiply(T[3], K[3], out=s4)
-    np.subtract(K[2], 1.0, out=x)  # c3
-    np.multiply(x, arm.a3, out=x)
-    np.multiply(c4, arm.a4, out=y)
-    np.add(x, y, out=x)  # ρ34
-    np.multiply(T[1], K[1], out=y)  # sin q2 = −cos φ2
-    np.multiply(y, arm.a2, out=y)
-    np.subtract(x, y, out=x)  # ρ
-    np.multiply(T[2], K[2], out=y)  # s3
-    np.multiply(y, arm.a3, out=y)
-    np.multiply(s4, arm.a4, out=z)
-    np.add(y, z, out=y)  # h34
-    np.subtract(K[1], 1.0, out=z)  # cos q2 = sin φ2
-    np.multiply(z, arm.a2, out=z)
-    np.add(z, y, out=z)  # h
-    np.add(z, arm.d1, out=buf[11])
-    np.negative(c1, out=buf[6])
+    c1, s1, c2, s2, c3, s3, c4, s4 = cos_sin(arm, q)
+    rho, _, _, hs, _, _ = tail_sums(arm, c2, s2, c3, s3, c4, s4)
+    h = arm.d1 + hs
+    ns4 = -s4
     np.multiply(c1, c4, out=buf[0])
-    np.multiply(buf[6], s4, out=buf[1])
-    np.multiply(c1, x, out=buf[3])
+    np.multiply(c1, ns4, out=buf[1])
+    buf[2] = s1
+    np.multiply(c1, rho, out=buf[3])
     np.multiply(s1, c4, out=buf[4])
-    np.multiply(s1, s4, out=buf[5])
-    np.negative(buf[5], out=buf[5])
-    np.multiply(s1, x, out=buf[7])
-    out[:] = buf.T
+    np.multiply(s1, ns4, out=buf[5])
+    np.negative(c1, out=buf[6])
+    np.multiply(s1, rho, out=buf[7])
+    buf[8] = s4
+    buf[9] = c4
+    buf[11] = h
+    out.reshape(-1, 16)[:] = buf.T
 
 
 def _fk_single(arm: Arm, q: FloatArray) -> FloatArray:
@@ -151,14 +121,12 @@ def fk(arm: Arm, q: ArrayLike) -> FloatArray:
         return _fk_single(arm, qa)
     flat = qa.reshape(-1, 4)
     n = flat.shape[0]
-    out = np.empty((n, 16))
-    m = min(n, CHUNK)
-    buf, w = np.zeros((16, m)), np.empty((12, m))
+    out = np.empty((n, 4, 4))
+    buf = np.zeros((16, min(n, CHUNK)))
     buf[15] = 1.0  # rows 10, 12, 13, 14 stay 0
     for start in range(0, n, CHUNK):
         stop = min(start + CHUNK, n)
-        k = stop - start
-        _fk_into(arm, flat[start:stop], out[start:stop], buf[:, :k], w[:, :k])
+        _fk_into(arm, flat[start:stop], out[start:stop], buf[:, : stop - start])
     return out.reshape(*qa.shape[:-1], 4, 4)
 
 
