@@ -119,15 +119,14 @@ def main() -> int:
     ap.add_argument("--rev", default="fef8733", help="the older commit (default: fef8733)")
     ap.add_argument("--quick", action="store_true", help="fewer rounds, N = 1e5 instead of 1e6")
     ap.add_argument("--cpu", action="store_true", help="CPU time (process_time), not wall time")
-    ap.add_argument("--only", choices=("ssm",), help="only these rows (e.g. the SSM tick rows)")
+    ap.add_argument("--only", choices=("ssm", "fk"), help="only these rows: SSM ticks or FK")
     args = ap.parse_args()
     sys.path[:0] = [str(base_package(args.rev)), str(ROOT / "src"), str(ROOT)]
     import conebot_base
-    import pinocchio as pin
     from ruckig import InputParameter, Ruckig, Trajectory
 
     import conebot
-    from tests.oracles import pin_model, rtb_robot
+    from tests.oracles import rtb_robot
 
     new = {
         m: importlib.import_module(f"conebot.{m}")
@@ -144,6 +143,9 @@ def main() -> int:
         ssm_rows(bench, rows, new, old, args.quick)
         return 0
     arm, armb = conebot.seed_arm(), conebot_base.seed_arm()
+    if args.only == "fk":
+        fk_rows(bench, rows, arm, armb, conebot, conebot_base)
+        return 0
     rng = np.random.default_rng(1)
     qt = conebot.level_configuration(arm, rng.uniform(-math.pi, math.pi, (300, 3)))
     T = conebot.fk(arm, conebot.wrap_angle(qt))
@@ -202,23 +204,7 @@ def main() -> int:
         ),
     ):
         rows.append(bench.row(title, bench.run({"before": (fo, n), "after": (fn, n)})))
-    Q = rng.uniform(-math.pi, math.pi, (N, 4))
-    model = pin_model(arm)
-    data = model.createData()
-    fid = model.getFrameId("tcp")
-
-    def pin_fk(q: np.ndarray) -> None:
-        pin.framesForwardKinematics(model, data, q)
-        data.oMf[fid].homogeneous  # noqa: B018
-
-    r = bench.run(
-        {
-            "before": (lambda: conebot_base.fk(armb, Q), N),
-            "after": (lambda: conebot.fk(arm, Q), N),
-            "pin": each(pin_fk, Q[:2000]),
-        }
-    )
-    rows.append(bench.row(f"FK batched N={N:.0e}, per config", r, ("pin", "pinocchio loop")))
+    fk_rows(bench, rows, arm, armb, conebot, conebot_base)
     inp, traj, otg = InputParameter(1), Trajectory(1), Ruckig(1)
     inp.current_position, inp.target_position = [0.0], [math.pi / 2]
     a20 = math.radians(20)
@@ -269,6 +255,51 @@ def main() -> int:
         rows.append(bench.row(f"SSM separations(), {k} people", r))
     ssm_rows(bench, rows, new, old, args.quick)
     return 0
+
+
+def fk_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, new: Any, old: Any) -> None:
+    """Batched FK at N = 1e6 (the issue's size, also with --quick), one configuration, peak."""
+    import tracemalloc
+
+    import pinocchio as pin
+
+    from tests.oracles import pin_model
+
+    N = 1_000_000
+    rng = np.random.default_rng(2)
+    Q = rng.uniform(-math.pi, math.pi, (N, 4))
+    model = pin_model(arm)
+    data = model.createData()
+    fid = model.getFrameId("tcp")
+
+    def pin_fk(q: np.ndarray) -> None:
+        pin.framesForwardKinematics(model, data, q)
+        data.oMf[fid].homogeneous  # noqa: B018
+
+    r = bench.run(
+        {
+            "before": (lambda: old.fk(armb, Q), N),
+            "after": (lambda: new.fk(arm, Q), N),
+            "pin": each(pin_fk, Q[:2000]),
+        },
+        max(bench.rounds, 7),
+    )
+    rows.append(bench.row(f"FK batched N={N:.0e}, per config", r, ("pin", "pinocchio loop")))
+    q1 = list(Q[:3000])
+    r = bench.run({"before": each(lambda q: old.fk(armb, q), q1),
+                   "after": each(lambda q: new.fk(arm, q), q1),
+                   "pin": each(pin_fk, q1)}, max(bench.rounds, 7))  # fmt: skip
+    rows.append(bench.row("FK per call, one configuration (4,)", r, ("pin", "pinocchio")))
+    peaks = []
+    for f, a in ((old.fk, armb), (new.fk, arm)):
+        tracemalloc.start()
+        f(a, Q)
+        peaks.append(tracemalloc.get_traced_memory()[1] / N)
+        tracemalloc.stop()
+    line = f"| FK batched N={N:.0e}, memory peak per config | {peaks[0]:.1f} B | {peaks[1]:.1f} B"
+    line += f" | {peaks[0] / peaks[1]:.2f}× | output alone: 128 B |"
+    print(line, flush=True)
+    rows.append(line)
 
 
 def ssm_rows(bench: Bench, rows: list[str], new: dict[str, Any], old: dict[str, Any],
