@@ -1,6 +1,6 @@
 """Before/after in ONE process: an older commit against this checkout (issue 12's rows).
 
-Usage:  python benchmarks/before_after.py [--rev fef8733] [--quick] [--cpu]
+Usage:  python benchmarks/before_after.py [--rev fef8733] [--quick] [--cpu] [--only ssm|fk]
 
 The older commit's ``src/conebot`` is extracted with ``git archive`` into a temporary folder
 and renamed ``conebot_base`` (its imports rewritten), so both versions run side by side, round
@@ -285,6 +285,25 @@ def fk_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, new: Any, old: A
         max(bench.rounds, 7),
     )
     rows.append(bench.row(f"FK batched N={N:.0e}, per config", r, ("pin", "pinocchio loop")))
+    chunk, k = 8192, N // 8192
+    src, dst = rng.uniform(-1, 1, (14, chunk)), np.empty((14, chunk))  # a kernel's working set
+
+    def passes() -> None:  # the 46 arithmetic passes of FK (planar.sincos, tail_sums, entries)
+        for _ in range(k):
+            for i in range(46):
+                np.multiply(src[i % 14], src[(i + 5) % 14], out=dst[(i + 3) % 14])
+
+    def tans() -> None:  # its 4 tangents
+        for _ in range(k):
+            np.tan(src[:4], out=dst[:4])
+
+    r = bench.run({"write": (lambda: np.empty((N, 16)).fill(1.0), N), "passes": (passes, N),
+                   "tan": (tans, N)}, max(bench.rounds, 7))  # fmt: skip
+    line = (f"| FK floor in numpy, per config: fresh (N, 4, 4) write {fmt(r['write'][0])} "
+            f"±{r['write'][1] / 2:.0%} + 46 passes {fmt(r['passes'][0])} ±{r['passes'][1] / 2:.0%}"
+            f" + 4 tan {fmt(r['tan'][0])} ±{r['tan'][1] / 2:.0%} | | | | |")  # fmt: skip
+    print(line, flush=True)
+    rows.append(line)
     q1 = list(Q[:3000])
     r = bench.run({"before": each(lambda q: old.fk(armb, q), q1),
                    "after": each(lambda q: new.fk(arm, q), q1),
