@@ -121,6 +121,23 @@ def test_a_kernel_calling_kernels_is_cached_under_its_callees_source(tmp_path: P
         names.append(bound.__qualname__)
     assert names[0].startswith("f_") and names[0] != names[1]
     assert _bind_callees(ka.g.__wrapped__) is ka.g.__wrapped__  # no callees: itself
+    # a file reached only through a callee in an already-seen file counts too: f (ka) → g (kb)
+    # → g2 (kb) → h (kc); and a kernel calling itself is not bound to itself
+    kb_src = ("from conebot.model._jit import kernel\nfrom kc import h\n\n"
+              "@kernel\ndef g2(x):\n    return h(x)\n\n"
+              "@kernel\ndef g(x):\n    return g2(x) if x > 0 else g(1.0)\n")
+    (tmp_path / "kb.py").write_text(kb_src)
+    chain = []
+    for body in ("x + 1.0", "x + 3.0"):
+        (tmp_path / "kc.py").write_text("from conebot.model._jit import kernel\n\n"
+                                        f"@kernel\ndef h(x):\n    return {body}\n")  # fmt: skip
+        for mod in ("ka", "kb", "kc"):
+            sys.modules.pop(mod, None)
+        ka = importlib.import_module("ka")
+        chain.append(_bind_callees(ka.f.__wrapped__).__qualname__)
+    assert chain[0] != chain[1]
+    kb = sys.modules["kb"]
+    assert _bind_callees(kb.g.__wrapped__).__globals__["g"] is kb.g  # not bound: no recursion
 
 
 def test_the_loop_compiles_once() -> None:
@@ -138,8 +155,46 @@ def test_a_tick_with_mismatched_people_arrays_is_refused() -> None:
 
     cell = load_cell("compact")
     mon = SsmMonitor(plan_order(["vanilla"], cell), cell)
-    with pytest.raises(InputError, match=r"radii, speeds = \(1, 2\) is invalid; allowed: 2 each"):
-        mon.step(0.0, np.zeros((2, 3)), [0.2], [1.0, 1.0])
-    with pytest.raises(InputError, match=r"\(2, 1\)"):
-        mon.step(0.0, np.zeros((2, 3)), [0.2, 0.2], [1.0])
-    assert mon.sigma == 0.0 and mon.step(0.0, np.zeros((2, 3)) + 3.0, [0.2, 0.2]).binding
+    for args in ((np.zeros((2, 3)), [0.2], [1.0, 1.0]), (np.zeros((2, 3)), [0.2, 0.2], [1.0]),
+                 ((), [0.2]), ((), (), [1.0])):  # fmt: skip
+        with pytest.raises(InputError, match=r"SsmMonitor.step.radii, speeds = .* is invalid"):
+            mon.step(0.0, *args)
+    with pytest.raises(InputError, match=r"centers = \(2, 2\) is invalid; allowed: shape \(K, 3\)"):
+        mon.step(0.0, np.zeros((2, 2)), [0.2, 0.2])
+    with pytest.raises(InputError, match=r"names = 1 is invalid; allowed: 2 \(one per centre\)"):
+        mon.step(0.0, np.zeros((2, 3)) + 0.1, [0.2, 0.2], [], ["a"])  # before the tick ran
+    assert mon.sigma == 0.0 and mon.rate == 0.0 and not mon.events
+    assert mon.step(0.0, np.zeros((2, 3)) + 3.0, [0.2, 0.2]).binding == "person1"
+
+
+def test_separations_refuse_what_the_kernel_would_read_past() -> None:
+    from conebot.errors import InputError
+    from conebot.safety.ssm import separations
+
+    cell = load_cell("compact")
+    for q, c, r, what in ((np.zeros(2), np.zeros((1, 3)), [0.1], "q must have shape"),
+                          (np.zeros((1, 4)), np.zeros((1, 3)), [0.1], "shape \\(4,\\)"),
+                          (np.zeros(4), np.zeros((2, 2)), [0.1, 0.1], "centers"),
+                          (np.zeros(4), [[0.0, 0.0, 1.0]], [0.1, 0.2], "radii")):  # fmt: skip
+        with pytest.raises(InputError, match=what):
+            separations(cell, q, c, r)  # type: ignore[arg-type]
+    d = separations(cell, np.zeros(4), [[3.0, 0.0, 0.0]], [0.2])  # type: ignore[arg-type]
+    assert d.shape == (1,) and d[0] > 2.0
+
+
+def test_a_plan_the_kernel_cannot_read_is_refused() -> None:
+    from conebot.errors import InputError
+    from conebot.trajectory.profile import Profile
+
+    cell = load_cell("compact")
+    plan = plan_order(["vanilla"], cell)
+    n = len(plan.segments)
+    with pytest.raises(InputError, match="segments = \\(\\) is invalid; allowed: at least one"):
+        plan_arrays(dataclasses.replace(plan, segments=()), np.zeros(0), np.zeros(0))
+    k = next(i for i, g in enumerate(plan.segments) if g.move is not None)
+    bad = dataclasses.replace(plan.segments[k].move, profile=Profile((0.0,), (0.0,), (0.0,),
+                                                                      (0.0,), ()))  # fmt: skip
+    segs = list(plan.segments)
+    segs[k] = dataclasses.replace(segs[k], move=bad)
+    with pytest.raises(InputError, match=f"segment {k}.profile = '1 breakpoints, 0 jerks' is"):
+        plan_arrays(dataclasses.replace(plan, segments=tuple(segs)), np.zeros(n), np.zeros(n))

@@ -228,3 +228,39 @@ def test_ctrl_c_stops_a_pool_sweep_with_the_finished_scenarios(
     assert len(done) == 2
     for i in done:
         assert partial.results[i] == serial_safety.results[i]
+
+
+def test_ctrl_c_in_the_progress_cancels_the_queued_tasks_at_once(compact: Cell) -> None:
+    """The tasks not yet started are cancelled when the interrupt is raised, not when the
+    exception (which holds the iterators alive) is dropped and no runner is shut down."""
+    import concurrent.futures as cf
+    import time
+
+    import conebot.sweep.safety as sweep_safety
+    from conebot.planning import plan_order
+    from conebot.sweep import Interrupted
+    from conebot.sweep.execution import Runner
+
+    started: list[float] = []
+    original = sweep_safety.safety_chunk
+
+    def spy(task: object) -> object:
+        started.append(time.monotonic())
+        return original(task)  # type: ignore[arg-type]
+
+    def on_done(n: int) -> None:
+        raise KeyboardInterrupt
+
+    pool = cf.ThreadPoolExecutor(1)
+    runner = Runner(pool, 1, "threads")
+    plans = [plan_order(["mango"], compact)]
+    sweep_safety.safety_chunk = spy  # type: ignore[assignment]
+    try:
+        with pytest.raises(Interrupted) as info:
+            safety_sweep(compact, plans, 40, 0, runner=runner, on_done=on_done, chunk=4)
+        at_interrupt = len(started)
+        time.sleep(1.0)  # the exception is still alive here
+        assert len(started) == at_interrupt <= 2 and info.value.result is not None
+    finally:
+        sweep_safety.safety_chunk = original  # type: ignore[assignment]
+        pool.shutdown(cancel_futures=True)

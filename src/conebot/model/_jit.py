@@ -80,9 +80,11 @@ def kernel(fn: F) -> F:
 
 
 def _callees(fn: Callable[..., Any]) -> dict[str, Any]:
-    """The kernels ``fn`` calls by module-level name: {name: kernel wrapper}."""
+    """The kernels ``fn`` calls by module-level name: {name: kernel wrapper} (not itself: a
+    kernel may not call itself, nor kernels that call it back)."""
     g = fn.__globals__
-    return {n: g[n] for n in fn.__code__.co_names if hasattr(g.get(n), "dispatcher")}
+    return {n: g[n] for n in fn.__code__.co_names
+            if hasattr(g.get(n), "dispatcher") and g[n].__wrapped__ is not fn}  # fmt: skip
 
 
 def _bind_callees(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -92,13 +94,14 @@ def _bind_callees(fn: Callable[..., Any]) -> Callable[..., Any]:
     callees = _callees(fn)
     if not callees:
         return fn
-    files: set[str] = set()
-    todo = list(callees.values())
-    while todo:  # every file a callee, or a callee's callee, is defined in
-        k = todo.pop().__wrapped__
-        if (path := inspect.getfile(k)) not in files:
-            files.add(path)
-        todo += [c for c in _callees(k).values() if inspect.getfile(c.__wrapped__) not in files]
+    seen: set[Callable[..., Any]] = set()
+    todo = [c.__wrapped__ for c in callees.values()]
+    while todo:  # every callee, and every callee's callee
+        k = todo.pop()
+        if k not in seen:
+            seen.add(k)
+            todo += [c.__wrapped__ for c in _callees(k).values()]
+    files = {inspect.getfile(k) for k in seen}  # the files they are defined in
     digest = hashlib.sha1()
     for path in sorted(files):
         with open(path, "rb") as f:

@@ -49,9 +49,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from conebot._validate import FloatArray
+from conebot._validate import FloatArray, check_array
 from conebot.errors import InfeasibleError, InputError
-from conebot.model._jit import c_array
 from conebot.model.separation import _geometry
 from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell, SsmParams
@@ -74,6 +73,7 @@ from conebot.safety.tick import (
     STOPPED,
     _run,
     _tick,
+    people_arrays,
     plan_arrays,
 )  # fmt: skip
 
@@ -173,10 +173,11 @@ def separations(cell: Cell, q: FloatArray, centers: FloatArray, radii: FloatArra
     from conebot.model.separation import arm_sphere_separations  # compiled: numba on first use
 
     g = cell.geometry
-    if len(radii) != len(centers):  # the kernel trusts its lengths
-        raise InputError.invalid("radii", len(radii), f"{len(centers)} (one per centre)",
-                                 "separations")  # fmt: skip
-    return arm_sphere_separations(cell.arm, g.link_radius, g.cone_radius, q, centers, radii)
+    qv = check_array(q, 4, "separations: q")
+    if qv.shape != (4,):
+        raise InputError.invalid("q", qv.shape, "one configuration, shape (4,)", "separations")
+    c, r, _ = people_arrays(centers, radii, (), "separations")
+    return arm_sphere_separations(cell.arm, g.link_radius, g.cone_radius, qv, c, r)
 
 
 @dataclass(frozen=True, slots=True)
@@ -290,17 +291,14 @@ class SsmMonitor:
             InfeasibleError: When the cycle is later than ``max_wait_s`` ("blocked by …");
                 its ``report`` is this tick's measurement (σ and rate unchanged).
         """
-        c = c_array(np.asarray(centers, dtype=np.float64).reshape(-1, 3))
-        r = c_array(np.asarray(radii, dtype=np.float64).reshape(-1))
-        v = c_array(np.asarray(speeds, dtype=np.float64).reshape(-1))
-        if len(v) == 0:
-            v = np.zeros(len(c))
-        if len(r) != len(c) or len(v) != len(c):  # the kernel trusts its lengths
-            raise InputError.invalid("radii, speeds", (len(r), len(v)), f"{len(c)} each (one per "
-                                     "centre; speeds may be empty)", "SsmMonitor.step")  # fmt: skip
+        c, r, v = people_arrays(centers, radii, speeds, "SsmMonitor.step")
+        who = [str(n) for n in names]
+        if who and len(who) != len(c):
+            raise InputError.invalid("names", len(who), f"{len(c)} (one per centre) or none",
+                                     "SsmMonitor.step")  # fmt: skip
         status = _tick(*self._args, self._state, float(t), c, r, v, 1 if stop else 0, self._out)
         j = int(self._out[4])
-        name = stop or ((names[j] if names else f"person{j + 1}") if j >= 0 else "")
+        name = stop or ((who[j] if who else f"person{j + 1}") if j >= 0 else "")
         return self._tick_record(float(t), self._out, name, status)
 
     def _tick_record(self, t: float, row: FloatArray, name: str, status: int) -> SsmTick:

@@ -19,9 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
-from conebot.model._jit import kernel
+from conebot.errors import InputError
+from conebot.model._jit import c_array, kernel
 from conebot.model.separation import _separations
 from conebot.planning.plan import Plan
 from conebot.safety.protective import MAX_WAIT, TICK, _rate, _sp
@@ -68,7 +70,14 @@ class PlanArrays:
 
 
 def plan_arrays(plan: Plan, vb: FloatArray, beta: FloatArray) -> PlanArrays:
-    """Pack a plan and its per-segment speed bounds and braking rates (dwells: the next move's)."""
+    """Pack a plan and its per-segment speed bounds and braking rates (dwells: the next move's).
+
+    Raises:
+        InputError: A plan without segments, or a move whose profile has no piece (the
+            kernels trust the layout; the planner never builds either).
+    """
+    if not plan.segments:
+        raise InputError.invalid("segments", (), "at least one", "SSM plan")
     starts, ends, hold, qf, dl, offsets = [], [], [], [], [], [0]
     cols: list[list[float]] = [[], [], [], [], []]
     for seg in plan.segments:
@@ -80,6 +89,10 @@ def plan_arrays(plan: Plan, vb: FloatArray, beta: FloatArray) -> PlanArrays:
         dl.append(np.zeros(4) if mv is None else mv.delta)
         if mv is not None:
             pr = mv.profile
+            if len(pr.t) < 2 or len(pr.j) != len(pr.t) - 1:
+                raise InputError.invalid("profile", f"{len(pr.t)} breakpoints, {len(pr.j)} "
+                                         "jerks", "K + 1 ≥ 2 and K", f"SSM plan: segment "
+                                         f"{len(starts) - 1}")  # fmt: skip
             for c, x in zip(cols, (pr.t, pr.p, pr.v, pr.a, (*pr.j, 0.0)), strict=True):
                 c.extend(float(v) for v in x)
         offsets.append(len(cols[0]))
@@ -89,6 +102,27 @@ def plan_arrays(plan: Plan, vb: FloatArray, beta: FloatArray) -> PlanArrays:
         np.array(dl, dtype=np.float64).reshape(-1, 4), np.array(offsets, dtype=np.int64),
         np.array(cols, dtype=np.float64).reshape(5, -1), float(plan.cycle_time_s),
     )  # fmt: skip
+
+
+def people_arrays(centers: ArrayLike, radii: ArrayLike, speeds: ArrayLike, where: str
+            ) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    """Centres (K, 3), radii (K,) and speeds (K,; 0 when none are given) as the compiled
+    kernels read them; the kernels trust their shapes, so they are checked here."""
+    try:
+        c = c_array(np.asarray(centers, dtype=np.float64))
+        r = c_array(np.asarray(radii, dtype=np.float64))
+        v = c_array(np.asarray(speeds, dtype=np.float64))
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{where}: people must be numeric ({exc})") from None
+    if c.size == 0:
+        c = np.zeros((0, 3))
+    if c.ndim != 2 or c.shape[1] != 3:
+        raise InputError.invalid("centers", c.shape, "shape (K, 3)", where)
+    v = np.zeros(len(c)) if v.size == 0 else v
+    if r.shape != (len(c),) or v.shape != (len(c),):
+        raise InputError.invalid("radii, speeds", (r.shape, v.shape), f"shape ({len(c)},) each "
+                                 "(one per centre; speeds may be empty)", where)  # fmt: skip
+    return c, r, v
 
 
 @kernel

@@ -13,6 +13,7 @@ at once. Every step, slow-down, stop and resume is logged in the store with its 
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -187,6 +188,8 @@ class Executor:
         SsmMonitor(plan, self.cell).step(0.0, np.zeros((1, 3)), [1.0], [0.0], [""])
         t_sim, stops, shown = 0.0, 0, ""
         wall_ref, sim_ref = time.monotonic(), 0.0
+        burst = 0  # ticks run since the loop last slept (a wake may end at a segment change)
+        seg_starts = [s.start_s for s in plan.segments[1:]] + [math.inf]
         status = "preparing"
         while not mon.done and not self._quit:
             if self._abort is not None:
@@ -205,9 +208,9 @@ class Executor:
             if frame is not None and not why:
                 args = (frame.centers, frame.radii + self._grown(frame), frame.speeds,
                         frame.names)  # fmt: skip
-            k, seg_before = 0, int(plan.segment_index(mon.sigma))
+            k, next_start = 0, seg_starts[int(plan.segment_index(mon.sigma))]
             try:
-                while t_sim < target and not mon.done and k < MAX_TICKS_PER_WAKE:
+                while t_sim < target and not mon.done and burst + k < MAX_TICKS_PER_WAKE:
                     tk = mon.step(t_sim, *args, stop=why)
                     t_sim += tick
                     k += 1
@@ -222,7 +225,7 @@ class Executor:
                         self.notify()
                     if why == PAUSED and tk.new_sigma == tk.sigma:
                         break  # paused and still: the clock stops too
-                    if int(plan.segment_index(mon.sigma)) != seg_before:
+                    if mon.sigma >= next_start:
                         break  # a new segment: its step is logged before the next tick
             except InfeasibleError as exc:
                 self._set(order, ("preparing",), "failed", reason=str(exc),
@@ -248,11 +251,14 @@ class Executor:
                 wall_ref, sim_ref = time.monotonic(), t_sim
                 with self._wake:
                     self._wake.wait(IDLE_S)
-                wall_ref = time.monotonic()
+                wall_ref, burst = time.monotonic(), 0
                 continue
-            if k == MAX_TICKS_PER_WAKE:  # behind: do not try to catch up the backlog
-                wall_ref, sim_ref = time.monotonic(), t_sim
+            burst += k
+            if burst >= MAX_TICKS_PER_WAKE:  # behind: do not try to catch up the backlog
+                wall_ref, sim_ref, burst = time.monotonic(), t_sim, 0
             ahead = (t_sim - target) / self.speed
+            if ahead > 0:
+                burst = 0
             time.sleep(min(WAKE_S, max(0.0, ahead)))
         if status == "ready" and stops:
             self.store.log("ssm", time.time(), order.id, event="cycle", stops=stops,

@@ -372,10 +372,15 @@ def safety_sweep(cell: Cell, plans: list[Plan], n: int, k: int, seed: int = 0,
              for r in parts]  # fmt: skip
 
     def counted(it: Iterator[tuple[int, Any]]) -> Iterator[tuple[int, Any]]:
-        for i, part in it:  # the progress counts the scenarios of each finished task
-            yield i, part
-            if on_done is not None:
-                on_done(len(parts[i]))
+        try:
+            for i, part in it:  # the progress counts the scenarios of each finished task
+                yield i, part
+                if on_done is not None:
+                    on_done(len(parts[i]))
+        finally:  # a Ctrl-C in on_done: run_tasks (a generator) cancels what has not started
+            close = getattr(it, "close", None)
+            if close is not None:
+                close()
 
     def flat(out: list[Any]) -> tuple[ScenarioResult | None, ...]:
         res: list[ScenarioResult | None] = [None] * n
