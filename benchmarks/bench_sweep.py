@@ -4,6 +4,8 @@ Usage:  python benchmarks/bench_sweep.py [--scenarios M] [--repeats R] [--json F
 
 * **Per core.** M scenarios of the compact cell's three-flavor order with 4 people, serially
   in this process (one core): scenarios/s, the median of R runs and their spread.
+* **Process pool 1 → 2.** The same sweep on a local pool of two processes, interleaved with
+  the in-process runs: the speed-up the machine itself allows (Dask's reference).
 * **Dask 1 → 2 workers.** Two real clusters on 127.0.0.1, one with one worker and one with two
   (each ``dask worker --nthreads 1``); both warmed up, then the same M-scenario sweep runs on
   each, interleaved (1, 2, 1, 2, …) R times; the speed-up is the ratio of medians (and of each
@@ -24,7 +26,7 @@ import time
 from pathlib import Path
 
 import conebot
-from conebot.sweep import dask_executor, safety_sweep
+from conebot.sweep import dask_executor, process_runner, safety_sweep
 
 ORDER = ("vanilla", "chocolate", "mango")
 K = 4
@@ -67,12 +69,18 @@ def _cluster(n: int) -> tuple[str, list[subprocess.Popen[bytes]]]:
 def bench_sweep(m: int, repeats: int) -> dict[str, object]:
     cell = conebot.load_cell("compact")
     plan = conebot.plan_order(ORDER, cell)
-    serial_s = []
+    serial_s, pool_s = [], []
     ref = None
-    for _ in range(repeats):
+    pool = process_runner(2)
+    safety_sweep(cell, [plan], 16, K, SEED, pool)  # warm-up: the workers import conebot
+    for _ in range(repeats):  # in-process and a local pool of 2, interleaved
         t = time.perf_counter()
         ref = safety_sweep(cell, [plan], m, K, SEED)
         serial_s.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        safety_sweep(cell, [plan], m, K, SEED, pool)
+        pool_s.append(time.perf_counter() - t)
+    pool.shutdown()
     per_core = [m / s for s in serial_s]
     clusters = {n: _cluster(n) for n in (1, 2)}
     times: dict[int, list[float]] = {1: [], 2: []}
@@ -103,6 +111,8 @@ def bench_sweep(m: int, repeats: int) -> dict[str, object]:
         "serial_s": serial_s,
         "scenarios_per_s_per_core_median": rate,
         "scenarios_per_s_per_core_range": [min(per_core), max(per_core)],
+        "pool_2_processes_s": pool_s,
+        "pool_speedup_1_to_2_median": statistics.median(serial_s) / statistics.median(pool_s),
         "dask_1_worker_s": times[1],
         "dask_2_workers_s": times[2],
         "speedup_1_to_2_median": statistics.median(times[1]) / statistics.median(times[2]),
