@@ -76,6 +76,13 @@ def _geometry(values: tuple[float, ...]) -> FloatArray:
     return np.array(values, dtype=np.float64)  # private: the kernel only reads it
 
 
+def separation_geometry(arm: Arm, link_radius: tuple[float, float, float, float],
+                        cone_radius: float) -> FloatArray:  # fmt: skip
+    """The geometry vector the separation kernel reads: (d1, a2, a3, a4, γ, r_link1..4, r_cone)
+    (cached; callers must not write to it)."""
+    return _geometry((arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma, *link_radius, cone_radius))
+
+
 def arm_sphere_separations(
     arm: Arm,
     link_radius: tuple[float, float, float, float],
@@ -106,7 +113,7 @@ def arm_sphere_separations(
         >>> round(float(d[0]), 6)
         1.390522
     """
-    geo = _geometry((arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma, *link_radius, cone_radius))
+    geo = separation_geometry(arm, link_radius, cone_radius)
     out = np.empty(centers.shape[0])
     _separations(c_array(q), geo, c_array(centers), c_array(radii), out)
     return out

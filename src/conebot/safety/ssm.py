@@ -51,7 +51,7 @@ from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray, check_array
 from conebot.errors import InfeasibleError, InputError
-from conebot.model.separation import _geometry
+from conebot.model.separation import separation_geometry
 from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell, SsmParams
 from conebot.planning.contacts import robot_speed_bound
@@ -238,11 +238,10 @@ class SsmMonitor:
         for i in range(len(vb) - 2, -1, -1):
             if math.isinf(betas[i]):
                 vb[i], beta[i] = vb[i + 1], beta[i + 1]
-        self._arrays = a = plan_arrays(plan, vb, beta)
-        g = cell.geometry
-        self._P = params_vector(p)
-        self._args = (self._P, _geometry((cell.arm.d1, cell.arm.a2, cell.arm.a3, cell.arm.a4,
-                                          cell.arm.gamma, *g.link_radius, g.cone_radius)),
+        a, g = plan_arrays(plan, vb, beta), cell.geometry
+        # what every kernel call takes first: parameters, geometry, the plan
+        self._args = (params_vector(p), separation_geometry(cell.arm, g.link_radius,
+                                                            g.cone_radius),
                       a.starts, a.ends, a.hold, a.vb, a.beta, a.q_from, a.delta, a.offsets,
                       a.pieces, a.cycle_s)  # fmt: skip
         self._state = np.array([0.0, 0.0, FULL, 0.0])  # σ, rate, mode, stopped since

@@ -32,6 +32,8 @@ FULL, SLOW, STOPPED = 0.0, 1.0, 2.0
 """Modes of the event log's hysteresis (state[2])."""
 KINDS = ("", "slowdown", "stop", "resume", "full-speed")
 """Event kinds by the code a tick returns (0: no event)."""
+SLOWDOWN_EVENT, STOP_EVENT, RESUME_EVENT, FULL_SPEED_EVENT = 1, 2, 3, 4
+"""The codes of :data:`KINDS`."""
 SIGMA, RATE, MODE, SINCE = range(4)
 """Indices into the monitor's state vector."""
 OUT = ("sigma", "rate", "separation", "protective", "binding", "new_sigma", "new_rate", "event")
@@ -192,9 +194,9 @@ def _tick(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
     out[0], out[1], out[2], out[3], out[4] = sigma, rate, d, sp, j
     out[5], out[6], out[7] = sigma, rate, 0.0
     if sigma >= T:
-        return 1
+        return FINISHED
     if t - T > P[MAX_WAIT]:
-        return 2
+        return BLOCKED
     dt = P[TICK]
     if at_rest:  # from rest any rate is reachable at once: the plan's q̇ is 0 there
         new_rate = min(1.0, r_safe)
@@ -205,14 +207,14 @@ def _tick(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
     # event log (hysteresis: slow-down → stop → resume → full speed); a hold logs nothing
     mode, kind = state[MODE], 0
     if not holding:
-        if (mode == 1.0 or mode == 0.0) and new_rate == 0.0:
-            kind, state[MODE], state[SINCE] = 2, 2.0, t
-        elif mode == 0.0 and new_rate < 1.0:
-            kind, state[MODE] = 1, 1.0
-        elif mode == 2.0 and new_rate > 0.0:
-            kind, state[MODE] = 3, 1.0
-        elif mode == 1.0 and new_rate >= 1.0:
-            kind, state[MODE] = 4, 0.0
+        if (mode == SLOW or mode == FULL) and new_rate == 0.0:
+            kind, state[MODE], state[SINCE] = STOP_EVENT, STOPPED, t
+        elif mode == FULL and new_rate < 1.0:
+            kind, state[MODE] = SLOWDOWN_EVENT, SLOW
+        elif mode == STOPPED and new_rate > 0.0:
+            kind, state[MODE] = RESUME_EVENT, SLOW
+        elif mode == SLOW and new_rate >= 1.0:
+            kind, state[MODE] = FULL_SPEED_EVENT, FULL
     # advance σ: in a hold at the pace of time, up to its end, and what is left of the tick
     # at the next move's new rate; in a move by the mean rate over the tick (the rate is
     # piecewise linear), from rest at the new rate. A rate of 0 moves nothing.
@@ -223,7 +225,7 @@ def _tick(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
         sigma += (new_rate if at_rest else 0.5 * (rate + new_rate)) * dt
     state[SIGMA], state[RATE] = min(T, sigma), new_rate
     out[5], out[6], out[7] = state[SIGMA], new_rate, kind
-    return 0
+    return RUNNING
 
 
 @kernel
@@ -250,6 +252,6 @@ def _run(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
                        pieces, T, state, times[i], c[:m], r[:m], v[:m], 0, out[i])  # fmt: skip
         if out[i, 4] >= 0:
             out[i, 4] = index[int(out[i, 4])]
-        if status != 0:
+        if status != RUNNING:
             return i + 1, status
-    return times.shape[0], 0
+    return times.shape[0], RUNNING
