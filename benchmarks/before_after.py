@@ -1,6 +1,6 @@
 """Before/after in ONE process: an older commit against this checkout (issue 12's rows).
 
-Usage:  python benchmarks/before_after.py [--rev fef8733] [--quick] [--cpu] [--only ssm|fk]
+Usage:  python benchmarks/before_after.py [--rev fef8733] [--quick] [--cpu] [--only ssm|fk|plan]
 
 The older commit's ``src/conebot`` is extracted with ``git archive`` into a temporary folder
 and renamed ``conebot_base`` (its imports rewritten), so both versions run side by side, round
@@ -119,7 +119,8 @@ def main() -> int:
     ap.add_argument("--rev", default="fef8733", help="the older commit (default: fef8733)")
     ap.add_argument("--quick", action="store_true", help="fewer rounds, N = 1e5 instead of 1e6")
     ap.add_argument("--cpu", action="store_true", help="CPU time (process_time), not wall time")
-    ap.add_argument("--only", choices=("ssm", "fk"), help="only these rows: SSM ticks or FK")
+    ap.add_argument("--only", choices=("ssm", "fk", "plan"),
+                    help="only these rows: SSM ticks, FK, or planning + verification")  # fmt: skip
     args = ap.parse_args()
     sys.path[:0] = [str(base_package(args.rev)), str(ROOT / "src"), str(ROOT)]
     import conebot_base
@@ -141,6 +142,9 @@ def main() -> int:
     print("\n".join(rows))
     if args.only == "ssm":
         ssm_rows(bench, rows, new, old, args.quick)
+        return 0
+    if args.only == "plan":
+        plan_rows(bench, rows, args.quick)
         return 0
     arm, armb = conebot.seed_arm(), conebot_base.seed_arm()
     if args.only == "fk":
@@ -254,7 +258,45 @@ def main() -> int:
         )
         rows.append(bench.row(f"SSM separations(), {k} people", r))
     ssm_rows(bench, rows, new, old, args.quick)
+    plan_rows(bench, rows, args.quick)
     return 0
+
+
+def plan_rows(bench: Bench, rows: list[str], quick: bool) -> None:
+    """plan_order (planned and verified) and verify_plan alone on the shipped cells, and a
+    ``conebot serve`` of every order of the default cell (each cycle from the last's home)."""
+    pn = importlib.import_module("conebot.planning")
+    po = importlib.import_module("conebot_base.planning")
+    cn, co = (importlib.import_module(f"{m}.config") for m in ("conebot", "conebot_base"))
+    order = ("vanilla", "chocolate", "mango")
+    for cname, k in (("default", 20), ("compact", 5), ("counter", 1)):
+        cell, cellb = cn.load_cell(cname), co.load_cell(cname)
+        r = bench.run({"before": times(lambda c=cellb: po.plan_order(order, c), k),
+                       "after": times(lambda c=cell: pn.plan_order(order, c), k)},
+                      3 if quick or cname == "counter" else None)  # fmt: skip
+        rows.append(bench.row(f"plan_order + verify, {cname}, 3 flavors, per plan", r))
+        if cname == "default":
+            plan, planb = pn.plan_order(order, cell), po.plan_order(order, cellb)
+            r = bench.run({"before": times(lambda: po.verify_plan(planb, cellb), k),
+                           "after": times(lambda: pn.verify_plan(plan, cell), k)})  # fmt: skip
+            rows.append(bench.row(f"verify_plan alone, {cname}, 3 flavors, per plan", r))
+
+    def serve(mod: Any, cell: Any) -> Case:
+        orders = mod.all_orders(cell)
+
+        def run() -> None:
+            q = cell.station("home").q
+            for o in orders:
+                q = mod.plan_order(o, cell, home_q=q).arrivals[-1][1]
+
+        return run, len(orders)
+
+    cell, cellb = cn.load_cell("default"), co.load_cell("default")
+    r = bench.run({"before": serve(po, cellb), "after": serve(pn, cell)}, 3 if quick else None)
+    line = bench.row("serve every order of the default cell (39), per order", r)
+    line += f" orders/s: {1 / r['before'][0]:.0f} → {1 / r['after'][0]:.0f} |"
+    print(f"  (orders/s: {1 / r['before'][0]:.0f} → {1 / r['after'][0]:.0f})", flush=True)
+    rows.append(line)
 
 
 def fk_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, new: Any, old: Any) -> None:

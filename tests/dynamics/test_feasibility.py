@@ -170,6 +170,33 @@ def test_the_verifier_reports_torque_over_the_limit() -> None:
     report = verify_plan(p, cell)
     assert not report.ok and not report.checks["torque_ok"]
     assert any(f.startswith("motor torque exceeded: joint 3 needs") for f in report.failures)
+    assert report.peak_torque_ratio[2] == pytest.approx(1 / 0.9, rel=1e-12)  # joint 3 binds
+    assert max(verify_plan(p, compact()).peak_torque_ratio) <= 1.0 + 1e-9
+    bare = replace(compact(), arm=replace(compact().arm, dynamics=None))
+    assert verify_plan(p, bare).peak_torque_ratio == ()
+
+
+def test_the_verifiers_slowdowns_are_per_move_the_smallest_that_work() -> None:
+    from conebot.planning import verify_plan
+
+    p = plan3()
+    cell = replace(compact(), arm=_tight(p, compact().arm), max_cycle_s=100.0)
+    ks = verify_plan(p, cell).torque_slowdowns
+    assert len(ks) == len(p.moves) and max(ks) > 1.0
+    assert verify_plan(p, compact()).torque_slowdowns == (1.0,) * len(p.moves)
+    moves = [i for i, s in enumerate(p.segments) if s.move is not None]
+    for i, k in enumerate(ks):
+        seg = p.segments[moves[i]]
+        for f, ok in ((1 + 1e-3, True), (1 - 1e-3, False)):
+            if k == 1.0 and not ok:
+                continue
+            scales = [1.0] * len(ks)
+            scales[i] = max(k * f, 1.0)
+            slow = slowed_plan(p, scales)
+            s2 = slow.segments[moves[i]]
+            inside = [v for v in torque_check(slow, cell.arm).violations
+                      if v.end_s >= s2.start_s and v.start_s <= s2.start_s + s2.duration_s]
+            assert (not inside) == ok, (i, k, f, seg.label, inside[:1])
 
 
 def test_an_arm_that_cannot_hold_still_is_refused_at_any_speed() -> None:

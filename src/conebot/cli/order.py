@@ -188,10 +188,8 @@ def _serve_one(args: argparse.Namespace, cell: Cell, order: tuple[str, ...],
     if args.csv:
         _write_csv(args.csv, plan, dt)
     payload, text = plan_json(plan, report), plan_text(plan, report, cell)
-    if cell.arm.dynamics is not None:  # issue 13: the motors' share of their limits
-        from conebot.dynamics.feasibility import torque_check
-
-        ratio = list(torque_check(plan, cell.arm).peak_ratio)
+    if report.peak_torque_ratio:  # issue 13: the motors' share of their limits (verified)
+        ratio = list(report.peak_torque_ratio)
         payload["peak_torque_ratio"] = ratio
         text += "\n  peak torque / limit: " + ", ".join(f"j{j + 1} {r:.3f}" for j, r in
                                                       enumerate(ratio))  # fmt: skip

@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
-from conebot.dynamics.rnea import require_dynamics, torque_terms
+from conebot.dynamics.rnea import TorqueTerms, require_dynamics, torque_terms
 from conebot.errors import InfeasibleError, InputError
 from conebot.model.arm import Arm
 from conebot.model.inertia import Payload
@@ -50,8 +50,9 @@ function of it (the steps of q̈, where τ jumps, are the piece ends, always che
 PIECE_MIN = 8
 """...and at least this many, however short the piece."""
 RETIME_ROUNDS = 4
-"""The planner's re-timing re-checks the slowed plan (sampled anew, at other points of the
-path) and slows again where needed, at most this often."""
+"""The planner's re-timing (from the verifier's torque check) re-verifies the slowed plan
+(sampled anew, at other points of the path) and slows again where needed, at most this
+often."""
 TORQUE_RTOL = 1e-9
 """Relative slack on the torque limit (round-off only)."""
 NON_CUSTOMER = ("home", "cone", "customer")
@@ -183,6 +184,10 @@ class TorqueReport:
         peak_t_s: When each peak occurs [s].
         violations: Every interval over a limit, in time order.
         samples: Instants checked.
+        slowdowns: Per move segment, the smallest k ≥ 1 from which that move played k or
+            more times slower stays within every limit at these samples (the planner's
+            re-timing reads it; see the module docstring); inf where the arm cannot even hold
+            still during the move.
     """
 
     ok: bool
@@ -191,6 +196,7 @@ class TorqueReport:
     peak_t_s: tuple[float, ...]
     violations: tuple[TorqueViolation, ...]
     samples: int
+    slowdowns: tuple[float, ...] = ()
 
 
 def _samples(plan: Timeline, dt: float
@@ -244,6 +250,8 @@ def torque_check(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> TorqueRepo
     t, q, qd, qdd, m = _sampled(plan, arm, dt)
     limit = require_dynamics(arm).torque_max
     terms = torque_terms(arm, q, qd, qdd, m)
+    u = _crossings(terms, limit * (1.0 + TORQUE_RTOL))
+    slowdowns = tuple(_k_star(u[lo:hi]) for lo, hi in _move_rows(plan, t))
     tau = terms.inertial + terms.viscous + terms.static
     ratio = np.abs(tau) / limit
     peak = np.argmax(ratio, axis=0)
@@ -263,7 +271,33 @@ def torque_check(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> TorqueRepo
     return TorqueReport(not violations, tuple(float(ratio[peak[j], j]) for j in range(4)),
                         tuple(float(tau[peak[j], j]) for j in range(4)),
                         tuple(float(t[peak[j]]) for j in range(4)), tuple(violations),
-                        len(t))  # fmt: skip
+                        len(t), slowdowns)  # fmt: skip
+
+
+def _move_rows(plan: Timeline, t: FloatArray) -> list[tuple[int, int]]:
+    """Per move segment the rows [lo, hi) of the sorted sample times t inside it (its ends
+    included)."""
+    return [(int(np.searchsorted(t, seg.start_s, "left")),
+             int(np.searchsorted(t, seg.start_s + seg.duration_s, "right")))
+            for seg in plan.segments if seg.move is not None]  # fmt: skip
+
+
+def _crossings(terms: TorqueTerms, L: FloatArray) -> FloatArray:
+    """Per sample and joint the smallest u = 1/k > 0 at which |A u² + B u + c| meets L
+    (inf where it never does; NaN where |c| ≥ L already: no slow-down helps)."""
+    A, B, c = terms.inertial, terms.viscous, terms.static
+    u = np.minimum(_first_crossing(A, B, c - L), _first_crossing(A, B, c + L))
+    return np.where(np.abs(c) >= L, np.nan, u)
+
+
+def _k_star(u: FloatArray) -> float:
+    """k* = max(1, 1/min u) of some samples' crossings (inf where one cannot hold still)."""
+    if u.size == 0:
+        return 1.0
+    if np.isnan(u).any():
+        return math.inf
+    u_star = float(np.min(u))
+    return 1.0 if u_star >= 1.0 else 1.0 / u_star
 
 
 def _first_crossing(A: FloatArray, B: FloatArray, C: FloatArray) -> FloatArray:
@@ -291,31 +325,23 @@ def torque_time_scale(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> float
         InputError: The arm has no inertial model, or a bad dt.
     """
     t, q, qd, qdd, m = _sampled(plan, arm, dt)
-    return _scale(t, arm, q, qd, qdd, m)
-
-
-def _scale(
-    t: FloatArray, arm: Arm, q: FloatArray, qd: FloatArray, qdd: FloatArray, m: FloatArray,
-    rows: np.ndarray | None = None, terms: object = None,
-) -> float:  # fmt: skip
-    """k for the samples (all of them, or ``rows`` of precomputed ``terms``)."""
+    terms = torque_terms(arm, q, qd, qdd, m)
     L = require_dynamics(arm).torque_max * (1.0 + TORQUE_RTOL)
-    if terms is None:
-        terms = torque_terms(arm, q, qd, qdd, m)
-    A, B, c = terms.inertial, terms.viscous, terms.static  # type: ignore[attr-defined]
-    if rows is not None:
-        t, m, A, B, c = t[rows], m[rows], A[rows], B[rows], c[rows]
+    k = _k_star(_crossings(terms, L))
+    if not math.isfinite(k):
+        raise _cannot_hold(t, m, terms.static, L)
+    return k
+
+
+def _cannot_hold(t: FloatArray, m: FloatArray, c: FloatArray, L: FloatArray) -> InfeasibleError:
+    """The error for the sample where holding the arm still needs the most over its limit."""
     static = np.abs(c) / L
-    if np.any(static >= 1.0):
-        k, j = np.unravel_index(int(np.argmax(static)), static.shape)
-        raise InfeasibleError(
-            f"joint {j + 1} needs {abs(float(c[k, j])):.4g} N·m to hold the arm at t = "
-            f"{float(t[k]):.3f} s (gravity with a {float(m[k]):.4g} kg payload, and friction), "
-            f"over its limit {float(L[j]) / (1 + TORQUE_RTOL):g} N·m: no slow-down helps"
-        )
-    u = np.minimum(_first_crossing(A, B, c - L), _first_crossing(A, B, c + L))
-    u_star = float(np.min(u))
-    return 1.0 if u_star >= 1.0 else 1.0 / u_star
+    k, j = np.unravel_index(int(np.argmax(static)), static.shape)
+    return InfeasibleError(
+        f"joint {j + 1} needs {abs(float(c[k, j])):.4g} N·m to hold the arm at t = "
+        f"{float(t[k]):.3f} s (gravity with a {float(m[k]):.4g} kg payload, and friction), "
+        f"over its limit {float(L[j]) / (1 + TORQUE_RTOL):g} N·m: no slow-down helps"
+    )
 
 
 _P = TypeVar("_P")
@@ -341,16 +367,18 @@ def slowed_plan(plan: _P, scales: Sequence[float]) -> _P:
 
 def move_time_scales(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> list[float]:
     """Per move segment the smallest k ≥ 1 of :func:`torque_time_scale` for that move alone
-    (their maximum is the whole plan's uniform k)."""
-    t, q, qd, qdd, m = _sampled(plan, arm, dt)
-    terms = torque_terms(arm, q, qd, qdd, m)  # once for the whole plan, then per move
-    out = []
-    for seg in plan.segments:
-        if seg.move is None:
-            continue
-        inside = (t >= seg.start_s) & (t <= seg.start_s + seg.duration_s)
-        out.append(_scale(t, arm, q, qd, qdd, m, rows=inside, terms=terms))
-    return out
+    (their maximum is the whole plan's uniform k): :attr:`TorqueReport.slowdowns`.
+
+    Raises:
+        InfeasibleError: The arm cannot hold still somewhere (names joint, torque and limit).
+        InputError: The arm has no inertial model, or a bad dt.
+    """
+    report = torque_check(plan, arm, dt)
+    if all(math.isfinite(k) for k in report.slowdowns):
+        return list(report.slowdowns)
+    t, q, qd, qdd, m = _sampled(plan, arm, dt)  # the failure path only: find the worst sample
+    L = require_dynamics(arm).torque_max * (1.0 + TORQUE_RTOL)
+    raise _cannot_hold(t, m, torque_terms(arm, q, qd, qdd, m).static, L)
 
 
 def torque_verdict(plan: Timeline, arm: Arm) -> tuple[bool, list[str]]:
@@ -359,19 +387,10 @@ def torque_verdict(plan: Timeline, arm: Arm) -> tuple[bool, list[str]]:
     return report.ok, [f"motor torque exceeded: {v}" for v in report.violations]
 
 
-def torque_retimed(plan: _P, arm: Arm, dt: float = CHECK_DT_S) -> _P:
-    """The plan with each move slowed by its own :func:`move_time_scales` factor where the
-    motors need it (the planner's hook), re-checked on the slowed plan's own samples and
-    slowed again where those find more (:data:`RETIME_ROUNDS`); the plan itself where no
-    move needs it. The verifier has the last word.
-
-    Raises:
-        InfeasibleError: The arm cannot hold still somewhere (names joint, torque and limit).
-    """
-    out = plan
-    for _ in range(RETIME_ROUNDS):
-        scales = move_time_scales(out, arm, dt)  # type: ignore[arg-type]
-        if max(scales, default=1.0) <= 1.0:
-            break
-        out = slowed_plan(out, [k * (1 + RETIME_MARGIN) if k > 1 else k for k in scales])
-    return out
+def retime_scales(slowdowns: Sequence[float]) -> list[float] | None:
+    """The factors by which the planner slows each move, from a torque check's
+    :attr:`~TorqueReport.slowdowns`: k*·(1 + :data:`RETIME_MARGIN`) where k* > 1, else 1;
+    None when no move needs it."""
+    if max(slowdowns, default=1.0) <= 1.0:
+        return None
+    return [k * (1 + RETIME_MARGIN) if k > 1 else k for k in slowdowns]

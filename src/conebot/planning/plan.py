@@ -49,6 +49,11 @@ class VerificationReport:
         clearance_t_s: When it occurs [s].
         contacts: ``(start_s, end_s, shape, fixture, min_distance_m)`` of every interval in
             which a pair comes closer than the cell allows.
+        peak_torque_ratio: Per joint the largest |τ_j| / limit_j over the cycle with the
+            growing payload (≤ 1 passes); empty when the arm has no inertial model.
+        torque_slowdowns: Per move, the smallest k ≥ 1 from which that move played k or more
+            times slower stays within the motor limits (inf: the arm cannot hold still);
+            empty without an inertial model. The planner slows moves by these.
     """
 
     ok: bool
@@ -69,6 +74,8 @@ class VerificationReport:
     clearance_pair: tuple[str, str] = ("", "")
     clearance_t_s: float = math.nan
     contacts: tuple[tuple[float, float, str, str, float], ...] = ()
+    peak_torque_ratio: tuple[float, ...] = ()
+    torque_slowdowns: tuple[float, ...] = ()
 
 
 SegmentKind = Literal["move", "dwell"]
@@ -213,5 +220,3 @@ def station_label(stop: str, order_pos: int | None) -> str:
     if stop == "home":
         return "at home"
     return f"dispensing {stop}" + (f" (flavor {order_pos})" if order_pos else "")
-
-

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
-from conebot.dynamics.feasibility import torque_retimed
+from conebot.dynamics.feasibility import RETIME_ROUNDS, move_time_scales, retime_scales, slowed_plan
 from conebot.errors import InfeasibleError, InputError
 from conebot.planning.cell import Cell, parse_order
 from conebot.planning.detours import detour_leg
@@ -126,9 +126,15 @@ def plan_order(
                 f"order {' '.join(flavors)} takes {plan.cycle_time_s:.3f} s on cell "
                 f"'{cell.name}', over its max_cycle_s = {cell.max_cycle_s:g} s"
             )
-        if cell.arm.dynamics is not None:  # issue 13: slow the moves the motors cannot drive
-            plan = torque_retimed(plan, cell.arm)
         report = verify_plan(plan, cell)
+        for _ in range(RETIME_ROUNDS):  # issue 13: slow the moves the motors cannot drive
+            if not all(math.isfinite(k) for k in report.torque_slowdowns):
+                move_time_scales(plan, cell.arm)  # raises, naming joint, time and torque
+            scales = retime_scales(report.torque_slowdowns)
+            if scales is None:
+                break
+            plan = slowed_plan(plan, scales)
+            report = verify_plan(plan, cell)  # at other points of the slowed path
         if report.ok:
             return replace(plan, verification=report)
         others = [k for k, ok in report.checks.items() if not ok and k != "clearance_ok"]

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from conebot.dynamics.feasibility import torque_verdict
+from conebot.dynamics.feasibility import torque_check
 from conebot.errors import OrderError
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
 from conebot.planning.cell import Cell, parse_order
@@ -337,9 +337,13 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
         if not checks["cone_accel_ok"]:
             failures.append(f"cone acceleration {cone:.9g} m/s² > limit "
                             f"{cell.cone_accel_max_mps2:.9g} m/s²")  # fmt: skip
+    torque_ratio: tuple[float, ...] = ()
+    slowdowns: tuple[float, ...] = ()
     if cell.arm.dynamics is not None:  # issue 13: motor torques with the growing payload
-        checks["torque_ok"], torque_bad = torque_verdict(plan, cell.arm)
-        failures += torque_bad
+        torque = torque_check(plan, cell.arm)
+        checks["torque_ok"] = torque.ok
+        failures += [f"motor torque exceeded: {v}" for v in torque.violations]
+        torque_ratio, slowdowns = torque.peak_ratio, torque.slowdowns
     checks["cycle_time_ok"] = end_s <= cell.max_cycle_s
     if not checks["cycle_time_ok"]:
         failures.append(f"cycle time {end_s:.3f} s > max_cycle_s {cell.max_cycle_s:g} s")
@@ -367,4 +371,6 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
         clearance_t_s=contacts.min_distance_t_s,
         contacts=tuple((c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m)
                        for c in contacts.intervals),
+        peak_torque_ratio=torque_ratio,
+        torque_slowdowns=slowdowns,
     )
