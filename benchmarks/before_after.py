@@ -277,8 +277,10 @@ def plan_rows(bench: Bench, rows: list[str], quick: bool) -> None:
         rows.append(bench.row(f"plan_order + verify, {cname}, 3 flavors, per plan", r))
         if cname == "default":
             plan, planb = pn.plan_order(order, cell), po.plan_order(order, cellb)
-            r = bench.run({"before": times(lambda: po.verify_plan(planb, cellb), k),
-                           "after": times(lambda: pn.verify_plan(plan, cell), k)})  # fmt: skip
+            r = bench.run({
+                "before": times(lambda a=(planb, cellb): po.verify_plan(*a), k),
+                "after": times(lambda a=(plan, cell): pn.verify_plan(*a), k),
+            })  # fmt: skip
             rows.append(bench.row(f"verify_plan alone, {cname}, 3 flavors, per plan", r))
 
     def serve(mod: Any, cell: Any) -> Case:
@@ -293,10 +295,8 @@ def plan_rows(bench: Bench, rows: list[str], quick: bool) -> None:
 
     cell, cellb = cn.load_cell("default"), co.load_cell("default")
     r = bench.run({"before": serve(po, cellb), "after": serve(pn, cell)}, 3 if quick else None)
-    line = bench.row("serve every order of the default cell (39), per order", r)
-    line += f" orders/s: {1 / r['before'][0]:.0f} → {1 / r['after'][0]:.0f} |"
-    print(f"  (orders/s: {1 / r['before'][0]:.0f} → {1 / r['after'][0]:.0f})", flush=True)
-    rows.append(line)
+    rows.append(bench.row(f"serve every order of the default cell (39), per order; orders/s: "
+                          f"{1 / r['before'][0]:.0f} → {1 / r['after'][0]:.0f}", r))  # fmt: skip
 
 
 def fk_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, new: Any, old: Any) -> None:
