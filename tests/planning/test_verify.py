@@ -170,7 +170,32 @@ def _extra_stop(p: Plan, c: Cell) -> tuple[Plan, Cell]:
     return _segments(p, [*segs[: k + 1], fake, *segs[k + 1:]]), c
 
 
+def _profile_changed(edit: Callable[[object], object]) -> Callable[[Plan, Cell],
+                                                                    tuple[Plan, Cell]]:  # fmt: skip
+    def tamper(p: Plan, c: Cell) -> tuple[Plan, Cell]:
+        segs = list(p.segments)
+        k = _moves(p)[1]
+        mv = segs[k].move
+        assert mv is not None
+        segs[k] = dataclasses.replace(segs[k], move=dataclasses.replace(mv, profile=edit(
+            mv.profile)))  # fmt: skip
+        return dataclasses.replace(p, segments=tuple(segs)), c
+
+    return tamper
+
+
+def _falling(prof: object) -> object:
+    t = prof.t  # type: ignore[attr-defined]
+    return prof._replace(t=(t[0], t[2], t[1], *t[3:]))  # type: ignore[attr-defined]
+
+
+def _jerk_dropped(prof: object) -> object:
+    return prof._replace(j=prof.j[:-1])  # type: ignore[attr-defined]
+
+
 TAMPERS = {
+    "a law's breakpoints out of order": (_profile_changed(_falling), r"law is malformed"),
+    "a law's last jerk dropped": (_profile_changed(_jerk_dropped), r"law is malformed"),
     "every dwell cut to 10 %": (_dwells_scaled(0.1), r"rests 0\.3\d+ s at vanilla .* 3 s"),
     "every dwell removed": (_no_dwells, r"rests 0\.000000 s at cone"),
     "first flavor skipped": (_skip_first_flavor, r"visits home → cone → chocolate → mango"),

@@ -166,32 +166,36 @@ class Plan:
 
         At a segment boundary or a law breakpoint the right-hand limit, or with
         ``side="left"`` the left-hand one (where the acceleration steps, both matter).
+
+        All times at once, whatever segment they fall in: the segments' law pieces are laid
+        out as one table (built on every call, never cached on the plan), each time finds
+        its segment and then its piece, and the cubic is evaluated with the same operations
+        as :meth:`conebot.trajectory.Move.evaluate` (the results are the same to the bit).
         """
         ta = np.asarray(t, dtype=np.float64)
         flat = ta.reshape(-1)
-        order = None
-        if flat.size > 1 and np.any(np.diff(flat) < 0):
-            order = np.argsort(flat, kind="stable")
-            flat = flat[order]
+        if not self.segments:  # a degenerate hand-built plan: nothing moves
+            zero = np.zeros((*ta.shape, 4))
+            return zero, zero.copy(), zero.copy(), zero.copy()
+        tab = _PieceTable(self.segments)
         idx = self.segment_index(flat, side)
-        out = [np.zeros((flat.size, 4)) for _ in range(4)]
-        bounds = np.searchsorted(idx, np.arange(len(self.segments) + 1), side="left")
-        for k, seg in enumerate(self.segments):
-            lo, hi = bounds[k], bounds[k + 1]
-            if lo == hi:
-                continue
-            if seg.move is None:
-                out[0][lo:hi] = seg.q_from
-                continue
-            vals = seg.move.evaluate(flat[lo:hi] - seg.start_s, side)
-            for o, v in zip(out, vals, strict=True):
-                o[lo:hi] = v
-        if order is not None:
-            inv = np.empty_like(order)
-            inv[order] = np.arange(order.size)
-            out = [o[inv] for o in out]
+        local = flat - tab.start[idx]  # the time within the segment
+        end = tab.end[idx]
+        tc = np.clip(local, 0.0, end)
+        first = tab.first[idx]  # the piece: found on the cycle's clock, kept in the segment
+        g = np.clip(np.searchsorted(tab.at, flat, side) - 1, first, first + tab.pieces[idx] - 1)
+        tau = tc - tab.t0[g]
+        jj, a0, v0, p0 = tab.j[g], tab.a[g], tab.v[g], tab.p[g]
+        pos = p0 + v0 * tau + a0 * tau * tau / 2 + jj * tau**3 / 6
+        vel = v0 + a0 * tau + jj * tau * tau / 2
+        acc = a0 + jj * tau
+        rest = (local > end) | (local < 0) if side == "left" else (local >= end) | (local < 0)
+        for x in (vel, acc, jj):  # at rest outside the law (in place: these are fresh arrays)
+            x[rest] = 0.0
+        d = np.take(tab.delta, idx, axis=0)
         shape = (*ta.shape, 4)
-        q, qd, qdd, qddd = (o.reshape(shape) for o in out)
+        q = (np.take(tab.q_from, idx, axis=0) + pos[:, None] * d).reshape(shape)
+        qd, qdd, qddd = ((x[:, None] * d).reshape(shape) for x in (vel, acc, jj))
         return q, qd, qdd, qddd
 
     def sample(self, dt: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -204,6 +208,58 @@ class Plan:
             t = np.append(t, self.cycle_time_s)
         q, qd, qdd, _ = self.evaluate(t)
         return t, q, qd, qdd
+
+
+class _PieceTable:
+    """Every segment's constant-jerk pieces in flat arrays, for :meth:`Plan.evaluate`.
+
+    Per segment: its start, its law's duration (a dwell's: its own, one resting piece), its
+    first piece's row, its number of pieces, and the start configuration and Δq of its move
+    (a dwell: its q_from and Δq = 0). Per piece (row): when it starts on the cycle's clock
+    (segment start + breakpoint, as :attr:`Plan.breakpoints` has it) and within its segment,
+    and s, ṡ, s̈ there and its jerk.
+    """
+
+    __slots__ = ("a", "at", "delta", "end", "first", "j", "p", "pieces", "q_from", "start",
+                 "t0", "v")  # fmt: skip
+
+    def __init__(self, segments: tuple[Segment, ...]) -> None:
+        t0: list[float] = []
+        p: list[float] = []
+        v: list[float] = []
+        a: list[float] = []
+        j: list[float] = []
+        first, pieces, end, at, q_from, delta = [], [], [], [], [], []
+        for seg in segments:
+            first.append(len(t0))
+            T: tuple[float, ...]
+            if seg.move is None:
+                T = (0.0, seg.duration_s)
+                for x in (t0, p, v, a, j):
+                    x.append(0.0)
+                q_from.append(seg.q_from)
+                delta.append(np.zeros(4))
+            else:
+                prof = seg.move.profile
+                T, k = prof.t, len(prof.j)
+                t0 += prof.t[:k]
+                p += prof.p[:k]
+                v += prof.v[:k]
+                a += prof.a[:k]
+                j += prof.j
+                q_from.append(seg.move.q_from)
+                delta.append(seg.move.delta)
+            pieces.append(len(T) - 1)
+            end.append(T[-1])
+            at += [seg.start_s + x for x in T[:-1]]
+        self.start = np.array([seg.start_s for seg in segments], dtype=np.float64)
+        self.end = np.array(end, dtype=np.float64)
+        self.first, self.pieces = np.array(first), np.array(pieces)
+        self.at = np.array(at, dtype=np.float64)
+        self.t0, self.p, self.v, self.a, self.j = (np.array(x, dtype=np.float64)
+                                                   for x in (t0, p, v, a, j))  # fmt: skip
+        self.q_from = np.array(q_from, dtype=np.float64).reshape(-1, 4)
+        self.delta = np.array(delta, dtype=np.float64).reshape(-1, 4)
 
 
 def route(order: tuple[str, ...]) -> tuple[str, ...]:

@@ -29,6 +29,7 @@ Each failure is one line naming what is wrong, where and when.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -41,6 +42,7 @@ from conebot.planning.cell import Cell, parse_order
 from conebot.planning.contacts import SHAPES, Clearance, check_collisions
 from conebot.planning.instants import certified_margin, sample_times
 from conebot.planning.plan import Plan, VerificationReport, route
+from conebot.trajectory.profile import Profile
 
 VERIFY_DT_S = 1e-3
 """Grid step [s] for the one check with no closed form: the cone acceleration bound."""
@@ -82,12 +84,17 @@ def _timeline(plan: Plan) -> tuple[list[str], float]:
     t = 0.0
     for k, seg in enumerate(plan.segments):
         name = f"segment {k + 1} ('{seg.label}')"
-        numbers = [seg.start_s, seg.duration_s, *np.ravel(seg.q_from), *np.ravel(seg.q_to)]
+        numbers = [(seg.start_s, seg.duration_s), np.ravel(seg.q_from), np.ravel(seg.q_to)]
         if seg.move is not None:
             p = seg.move.profile
-            numbers += [*p.t, *p.p, *p.v, *p.a, *p.j]
-        if not all(math.isfinite(float(x)) for x in numbers):
+            numbers += [np.ravel(x) for x in (seg.move.q_from, seg.move.q_to, p.t, p.p, p.v,
+                                              p.a, p.j)]  # fmt: skip
+        if not np.all(np.isfinite(np.concatenate(numbers, dtype=np.float64))):
             bad.append(f"{name} holds a non-finite number (NaN or inf)")
+            return bad, math.nan
+        if seg.move is not None and not _well_formed(seg.move.profile):
+            bad.append(f"{name}'s law is malformed (breakpoints not rising from 0, or the "
+                       "pieces' lists of unequal lengths)")  # fmt: skip
             return bad, math.nan
         if seg.duration_s < 0:
             bad.append(f"{name} lasts {seg.duration_s:.9g} s (negative)")
@@ -99,6 +106,13 @@ def _timeline(plan: Plan) -> tuple[list[str], float]:
                        f"{seg.move.duration:.9f} s")  # fmt: skip
         t = seg.start_s + max(seg.duration_s, 0.0)
     return bad, t
+
+
+def _well_formed(p: Profile) -> bool:
+    """K ≥ 1 pieces: K + 1 breakpoints from 0, non-decreasing, and K + 1 p, v, a, K j."""
+    k = len(p.j)
+    return (k >= 1 and len(p.t) == len(p.p) == len(p.v) == len(p.a) == k + 1 and p.t[0] == 0.0
+            and all(a <= b for a, b in itertools.pairwise(p.t)))  # fmt: skip
 
 
 def _stops(plan: Plan, t: np.ndarray, q: np.ndarray, qd: np.ndarray, end_s: float
@@ -116,16 +130,19 @@ def _stops(plan: Plan, t: np.ndarray, q: np.ndarray, qd: np.ndarray, end_s: floa
                      and float(np.max(np.ptp(q[sel], axis=0))) <= ARRIVAL_TOL)  # fmt: skip
     n = len(plan.segments)
     bounds = [seg.start_s for seg in plan.segments] + [end_s]
-    stops: list[_Stop] = []
+    runs: list[tuple[int, int]] = []  # (first boundary, last) of each stop
     i = 0
     while i <= n:
         j = i
         while j < n and still[j]:
             j += 1
-        qi = plan.evaluate(np.array([bounds[i]]), "left" if i == n else "right")[0][0]
-        stops.append(_Stop(qi, bounds[i], bounds[j] - bounds[i]))
+        runs.append((i, j))
         i = j + 1  # segment j moves: the next stop starts where it ends
-    return stops
+    at = np.array([bounds[i] for i, _ in runs])
+    q_at = plan.evaluate(at)[0]  # at a segment's start: the segment that starts there...
+    if runs[-1][0] == n:  # ...but the cycle's end: the last segment's end
+        q_at[-1] = plan.evaluate(at[-1:], "left")[0][0]
+    return [_Stop(q_at[k], bounds[i], bounds[j] - bounds[i]) for k, (i, j) in enumerate(runs)]
 
 
 def _at_station(cell: Cell, name: str, q: np.ndarray) -> bool:
