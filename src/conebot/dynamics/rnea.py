@@ -1,23 +1,35 @@
-"""Recursive Newton–Euler inverse dynamics of the DH chain, batched over leading axes.
+"""Recursive Newton–Euler inverse dynamics of the conebot arm, batched over leading axes.
 
-Written in the base frame (Craig's outward/inward recursions with every vector in base
-coordinates, so the frames come from :func:`conebot.model.kinematics.frames` once):
+The arm's structure does most of the work: joint 1 turns about the base's vertical axis and
+joints 2–4 about parallel horizontal axes, so written in frame 1's axes (``e_x`` radial,
+``e_y`` up, ``e_z = z_1 = z_2 = z_3``, positions from o_1 on joint 1's axis) every frame
+origin lies in the plane z = 0, every link frame is a rotation about e_z by its angle φ_b
+(from :func:`conebot.model.planar.cos_sin`) and, with ``σ_b``, ``α_b`` the sums of q̇, q̈ over
+joints 2..b (0 for link 1):
 
-* outward, for links i = 1..4 with joint i turning about z_{i−1} through o_{i−1}:
-  ``ω_i = ω_{i−1} + z_{i−1} q̇_i``, ``ω̇_i = ω̇_{i−1} + z_{i−1} q̈_i + ω_{i−1} × z_{i−1} q̇_i``,
-  ``a_i = a_{i−1} + ω̇_i × (o_i − o_{i−1}) + ω_i × (ω_i × (o_i − o_{i−1}))`` with ``a_0 = −g``
-  (gravity as an upward acceleration of the base), and the centre of mass
-  ``a_ci = a_i + ω̇_i × r_i + ω_i × (ω_i × r_i)``, ``r_i = R_i c_i``;
-* inward: ``f_i = f_{i+1} + m_i a_ci``, and about o_{i−1}
-  ``n_i = n_{i+1} + (o_i − o_{i−1}) × f_{i+1} + (o_i + r_i − o_{i−1}) × m_i a_ci
-  + I_i ω̇_i + ω_i × I_i ω_i`` with ``I_i = R_i I_ci R_iᵀ``;
-* ``τ_i = z_{i−1}·n_i + G_i² J_r,i q̈_i + b_i q̇_i + τ_c,i sign(q̇_i)``.
+* outward (Craig's recursion ``ω_i = ω_{i−1} + z_{i−1} q̇_i``,
+  ``ω̇_i = ω̇_{i−1} + z_{i−1} q̈_i + ω_{i−1} × z_{i−1} q̇_i``, ``a_i = a_{i−1} + ω̇_i × p
+  + ω_i × (ω_i × p)``, in these axes): ``ω_b = (0, q̇1, σ_b)``, ``ω̇_b = (q̇1 σ_b, q̈1, α_b)``
+  and a lever r = (x, y, z) adds ``(q̈1 z − α y − (q̇1² + σ²) x, α x − σ² y,
+  2 q̇1 σ y − q̈1 x − q̇1² z)`` to the acceleration; the centre of mass of link b is
+  ``c_b = o_b + R_b c_b'``;
+* inward, for all links at once: ``F_b = m_b a_cb``, ``N_b = R_b (I_b ω̇' + ω' × I_b ω')``
+  (ω' = R_bᵀ ω in the link's frame, I_b its inertia there) and the moment about o_{j−1}
+  ``n_j = Σ_{b ≥ j} (c_b × F_b + N_b) − o_{j−1} × Σ_{b ≥ j} F_b``; ``τ_1 = e_y·n_1``,
+  ``τ_j = e_z·n_j`` (j = 2..4);
+* gravity without a second pass: ``τ_g,j = z_{j−1}·Σ_{b ≥ j} (c_b − o_{j−1}) × m_b (−g)``;
+* ``τ_i = τ_rigid,i + τ_g,i + G_i² J_r,i q̈_i + b_i q̇_i + τ_c,i sign(q̇_i)``.
 
-The payload (a solid sphere of the current mass at its centre in frame 4) rides on link 4.
+The payload (a solid sphere of the current mass at its centre in frame 4, inertia
+``(2/5) m r²``, so no gyroscopic term) rides on link 4 as a fifth body. Batches run in chunks of
+:data:`CHUNK` samples over (bodies, samples) arrays, a few dozen numpy calls a chunk. This gives
+the numbers of the generic base-frame recursion to round-off (tested against a frozen copy of
+it, and against pinocchio and MuJoCo).
 """
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
@@ -27,7 +39,7 @@ from conebot._validate import FloatArray, check_array
 from conebot.errors import InputError
 from conebot.model.arm import Arm
 from conebot.model.inertia import Dynamics
-from conebot.model.kinematics import frames
+from conebot.model.planar import cos_sin
 
 __all__ = ["TorqueTerms", "gravity_torque", "inverse_dynamics", "torque_terms"]
 
@@ -44,83 +56,156 @@ def require_dynamics(arm: Arm) -> Dynamics:
     return arm.dynamics
 
 
-Vec = tuple[FloatArray, FloatArray, FloatArray]
-"""A batch of 3-vectors as its three components, each (n,) (contiguous: fast elementwise)."""
+CHUNK = 8192
+"""Samples handled at once (keeps the (5, n) temporaries in cache for large batches)."""
 
 
-def _cross(a: Vec, b: Vec) -> Vec:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+class _Constants(NamedTuple):
+    """One :class:`Dynamics` as arrays; bodies 0–3 are the links, body 4 the payload."""
+
+    mass: FloatArray  # (4, 1) link masses [kg]
+    com: FloatArray  # (3, 5, 1) centres of mass in the bodies' own frames [m]
+    inertia: FloatArray  # (4, 3, 3) link inertias about their centres [kg·m²]
+    tail_mass: FloatArray  # (2, 1) link masses summed from link 3 and from link 4 on [kg]
+    sphere: float  # 2/5·r²: the payload sphere's inertia per kilogram [m²]
+    up: tuple[float, float, float]  # −g: the base's upward acceleration [m/s²]
+    armature: FloatArray  # (4,) G²·J_r [kg·m²]
+    viscous: FloatArray  # (4,) b [N·m·s/rad]
+    coulomb: FloatArray  # (4,) τ_c [N·m]
 
 
-def _add(*vs: Vec) -> Vec:
-    return (sum(v[0] for v in vs), sum(v[1] for v in vs), sum(v[2] for v in vs))  # type: ignore[return-value]
+@functools.lru_cache(maxsize=64)
+def _constants(dyn: Dynamics) -> _Constants:
+    m = np.array([link.mass for link in dyn.links])
+    com = np.array([link.com for link in dyn.links] + [dyn.payload.com]).T[:, :, None]
+    inertia = np.array([link.matrix for link in dyn.links])
+    gx, gy, gz = dyn.gravity
+    out = _Constants(m[:, None], com, inertia, np.array([[m[2:].sum()], [m[3:].sum()]]),
+                     0.4 * dyn.payload.radius**2, (-gx, -gy, -gz),
+                     np.array([mo.armature for mo in dyn.motors]),
+                     np.array([mo.viscous for mo in dyn.motors]),
+                     np.array([mo.coulomb for mo in dyn.motors]))  # fmt: skip
+    for a in out:
+        if isinstance(a, np.ndarray):
+            a.flags.writeable = False  # shared between calls through the cache
+    return out
 
 
-def _scale(s: FloatArray | float, v: Vec) -> Vec:
-    return (s * v[0], s * v[1], s * v[2])
+def _rigid(arm: Arm, k: _Constants, q: FloatArray, qd: FloatArray, qdd: FloatArray,
+           payload: FloatArray, tau: FloatArray | None, tau_g: FloatArray) -> None:  # fmt: skip
+    """Rigid-body torques of a chunk (n, 4): ``tau`` without gravity, ``tau_g`` gravity alone.
+
+    Every vector is written in frame 1's axes (``e_x`` radial, ``e_y`` up, ``e_z`` along joints
+    2–4), positions from o_1; body b = 0..3 is link b + 1 at o_{b+1}, body 4 the payload at o_4.
+    ``tau`` (None: skipped) and ``tau_g`` are written in place.
+    """
+    n = q.shape[0]
+    c1, s1, c2, s2, c3, s3, c4, s4 = cos_sin(arm, q)
+    cs = np.empty((2, 5, n))  # cos and sin of each body frame's angle about e_z
+    cs[0, 0], cs[1, 0] = 1.0, 0.0
+    cs[0, 1], cs[1, 1], cs[0, 2], cs[1, 2], cs[0, 3], cs[1, 3] = c2, s2, c3, s3, c4, s4
+    cs[:, 4] = cs[:, 3]
+    C, S = cs[0], cs[1]
+    lever = cs[:, 1:4] * np.array([[arm.a2], [arm.a3], [arm.a4]])  # o_{b+1} − o_b, (2, 3, n)
+    o = np.empty((2, 5, n))  # (x, y) of each body's frame origin; all have z = 0
+    o[:, 0] = 0.0
+    o[:, 1] = lever[:, 0]
+    np.add(o[:, 1], lever[:, 1], out=o[:, 2])
+    np.add(o[:, 2], lever[:, 2], out=o[:, 3])
+    o[:, 4] = o[:, 3]
+    cx, cy, cz = k.com
+    rx, ry = C * cx - S * cy, S * cx + C * cy  # R_b c_b; its z is cz
+    px, py = o[0] + rx, o[1] + ry  # the centres of mass
+    mass = np.empty((5, n))
+    mass[:4] = k.mass
+    mass[4] = payload
+    if tau is not None:
+        _inertial(k, qd, qdd, payload, C, S, lever, o, rx, ry, px, py, mass, tau)
+    # gravity: τ_j = z_j · Σ_{b ≥ j} (p_b − o_j) × m_b·(−g), the bodies' weights alone
+    gx, gy, gz = k.up
+    ux, uy, uz = c1 * gx + s1 * gy, gz, s1 * gx - c1 * gy  # −g in frame 1's axes
+    mx, my = mass * px, mass * py
+    tau_g[:, 0] = ux * (mass * cz).sum(axis=0) - uz * mx.sum(axis=0)
+    for Y in (mx, my):  # Σ over bodies b ≥ j, for j = 1..3 in rows 1..3
+        Y[3] += Y[4]
+        Y[2] += Y[3]
+        Y[1] += Y[2]
+    tau_g[:, 1] = uy * mx[1] - ux * my[1]  # o_1 is the origin
+    tail = k.tail_mass + payload  # Σ_{b ≥ j} m_b for j = 2, 3
+    arm_ = uy * o[0, 1:3] - ux * o[1, 1:3]
+    tau_g[:, 2:] = (uy * mx[2:4] - ux * my[2:4] - tail * arm_).T
 
 
-def _rot(R: list[list[FloatArray]], v: Vec, transpose: bool = False) -> Vec:
-    """R·v (or Rᵀ·v) for a batch of rotations given as 3×3 component arrays."""
-    if transpose:
-        return tuple(R[0][i] * v[0] + R[1][i] * v[1] + R[2][i] * v[2]  # type: ignore[return-value]
-                     for i in range(3))  # fmt: skip
-    return tuple(R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2]  # type: ignore[return-value]
-                 for i in range(3))  # fmt: skip
+def _inertial(k: _Constants, qd: FloatArray, qdd: FloatArray, payload: FloatArray,
+              C: FloatArray, S: FloatArray, lever: FloatArray, o: FloatArray, rx: FloatArray,
+              ry: FloatArray, px: FloatArray, py: FloatArray, mass: FloatArray,
+              tau: FloatArray) -> None:  # fmt: skip
+    """The torques of the motion without gravity (``a_0 = 0``) into tau (n, 4), in place.
 
-
-def _const(M: FloatArray, v: Vec) -> Vec:
-    """A constant 3×3 matrix times a batch of vectors."""
-    return tuple(M[i, 0] * v[0] + M[i, 1] * v[1] + M[i, 2] * v[2]  # type: ignore[return-value]
-                 for i in range(3))  # fmt: skip
-
-
-def _rnea(dyn: Dynamics, F: FloatArray, qd: FloatArray, qdd: FloatArray, payload: FloatArray,
-          gravity: bool) -> FloatArray:  # fmt: skip
-    """Rigid-body joint torques (n, 4) for frames F (n, 5, 4, 4), rates (n, 4), payload (n,)."""
-    n = F.shape[0]
-    comp = np.ascontiguousarray(np.moveaxis(F[:, :, :3, :], 0, -1))  # (5, 3, 4, n)
-    z: list[Vec] = [(comp[i, 0, 2], comp[i, 1, 2], comp[i, 2, 2]) for i in range(4)]
-    o: list[Vec] = [(comp[i, 0, 3], comp[i, 1, 3], comp[i, 2, 3]) for i in range(5)]
-    Rs = [[[comp[i, r, c] for c in range(3)] for r in range(3)] for i in range(1, 5)]
-    zero = np.zeros(n)
-    w: Vec = (zero, zero, zero)
-    dw: Vec = (zero, zero, zero)
-    g = dyn.gravity if gravity else (0.0, 0.0, 0.0)
-    a: Vec = (zero - g[0], zero - g[1], zero - g[2])
-    qdT, qddT = np.ascontiguousarray(qd.T), np.ascontiguousarray(qdd.T)
-    acc, rs, moments = [], [], []
-    for i, link in enumerate(dyn.links):
-        zq = _scale(qdT[i], z[i])
-        dw = _add(dw, _scale(qddT[i], z[i]), _cross(w, zq))
-        w = _add(w, zq)
-        p = _add(o[i + 1], _scale(-1.0, o[i]))
-        a = _add(a, _cross(dw, p), _cross(w, _cross(w, p)))
-        com = link.com
-        R = Rs[i]
-        r = tuple(R[k][0] * com[0] + R[k][1] * com[1] + R[k][2] * com[2] for k in range(3))
-        rs.append(r)
-        acc.append(_add(a, _cross(dw, r), _cross(w, _cross(w, r))))  # type: ignore[arg-type]
-        Ic = link.matrix
-        Iw_dw = _rot(R, _const(Ic, _rot(R, dw, transpose=True)))
-        Iw_w = _rot(R, _const(Ic, _rot(R, w, transpose=True)))
-        moments.append(_add(Iw_dw, _cross(w, Iw_w)))
-    # the payload: a solid sphere (isotropic inertia 2/5·m·r²) at its centre in frame 4
-    pl = dyn.payload
-    R4 = Rs[3]
-    rp = tuple(R4[k][0] * pl.com[0] + R4[k][1] * pl.com[1] + R4[k][2] * pl.com[2]
-               for k in range(3))  # fmt: skip
-    ap = _add(a, _cross(dw, rp), _cross(w, _cross(w, rp)))  # type: ignore[arg-type]  # a: o_4's
-    f = _scale(payload, ap)
-    nn = _add(_scale((0.4 * pl.radius**2) * payload, dw), _cross(rp, f))  # type: ignore[arg-type]
-    tau = np.empty((n, 4))
-    for i in range(3, -1, -1):
-        fb = _scale(dyn.links[i].mass, acc[i])
-        lever = _add(o[i + 1], _scale(-1.0, o[i]))
-        nn = _add(nn, _cross(lever, f), _cross(_add(lever, rs[i]), fb), moments[i])  # type: ignore[arg-type]
-        f = _add(f, fb)
-        tau[:, i] = z[i][0] * nn[0] + z[i][1] * nn[1] + z[i][2] * nn[2]
-    return tau
+    ``ω_b = (0, q̇1, σ_b)`` and ``ω̇_b = (q̇1·σ_b, q̈1, α_b)`` with σ_b, α_b the sums of q̇, q̈
+    over joints 2..b+1; a point at lever r = (x, y, z) from a body's origin accelerates by
+    ``(q̈1 z − α y − (q̇1² + σ²) x, α x − σ² y, 2 q̇1 σ y − q̈1 x − q̇1² z)`` more than it.
+    """
+    n = qd.shape[0]
+    qq = np.empty((2, 4, n))  # q̇ and q̈ by joint, contiguous rows
+    qq[0], qq[1] = qd.T, qdd.T
+    W, A = qq[0, 0], qq[1, 0]
+    rate = np.empty((2, 5, n))  # σ_b, α_b
+    rate[:, 0] = 0.0
+    rate[:, 1] = qq[:, 1]
+    np.add(rate[:, 1], qq[:, 2], out=rate[:, 2])
+    np.add(rate[:, 2], qq[:, 3], out=rate[:, 3])
+    rate[:, 4] = rate[:, 3]
+    sig, alp = rate
+    W2 = W * W
+    sig2 = sig * sig
+    spin = sig2 + W2
+    cor = (2.0 * W) * sig
+    cz = k.com[2]
+    # a(o_{b+1}): a(o_1) = 0 on joint 1's axis, then one lever (z = 0) per link 2..4
+    ao = np.empty((3, 5, n))
+    ao[:, 0] = 0.0
+    lx, ly = lever
+    ao[0, 1:4] = -alp[1:4] * ly - spin[1:4] * lx
+    ao[1, 1:4] = alp[1:4] * lx - sig2[1:4] * ly
+    ao[2, 1:4] = cor[1:4] * ly - A * lx
+    ao[:, 2] += ao[:, 1]
+    ao[:, 3] += ao[:, 2]
+    ao[:, 4] = ao[:, 3]
+    # the centres of mass, and their forces m_b·a_cb
+    Fx = mass * (ao[0] + A * cz - alp * ry - spin * rx)
+    Fy = mass * (ao[1] + alp * rx - sig2 * ry)
+    Fz = mass * (ao[2] + cor * ry - A * rx - W2 * cz)
+    # links' moments about their centres, in their own frames: I ω̇ + ω × I ω
+    C4, S4, s4 = C[:4], S[:4], sig[:4]
+    L = np.empty((4, 3, 2, n))  # ω and ω̇ in each link's frame (Rᵀ ω, R a rotation about e_z)
+    np.multiply(S4, W, out=L[:, 0, 0])
+    np.multiply(C4, W, out=L[:, 1, 0])
+    L[:, 2, 0] = s4
+    Ws = W * s4
+    L[:, 0, 1] = C4 * Ws + S4 * A
+    L[:, 1, 1] = C4 * A - S4 * Ws
+    L[:, 2, 1] = alp[:4]
+    IL = (k.inertia @ L.reshape(4, 3, 2 * n)).reshape(4, 3, 2, n)  # one small GEMM per link
+    w, Iw, Idw = L[:, :, 0], IL[:, :, 0], IL[:, :, 1]
+    Nx = Idw[:, 0] + w[:, 1] * Iw[:, 2] - w[:, 2] * Iw[:, 1]
+    Ny = Idw[:, 1] + w[:, 2] * Iw[:, 0] - w[:, 0] * Iw[:, 2]
+    Nz = Idw[:, 2] + w[:, 0] * Iw[:, 1] - w[:, 1] * Iw[:, 0]
+    sphere = k.sphere * payload  # the payload: (2/5)·m·r² ω̇, no gyroscopic term
+    # τ_1 = e_y · Σ_b (p_b × F_b + N_b) about o_1 (on joint 1's axis)
+    tau[:, 0] = ((cz * Fx - px * Fz).sum(axis=0) + (S4 * Nx + C4 * Ny).sum(axis=0)
+                 + sphere * A)  # fmt: skip
+    # τ_j = e_z · (Σ_{b ≥ j} (p_b × F_b + N_b) − o_j × Σ_{b ≥ j} F_b), j = 2..4
+    X = np.empty((3, 5, n))
+    X[0] = px * Fy - py * Fx
+    X[0, :4] += Nz
+    X[0, 4] += sphere * alp[4]
+    X[1], X[2] = Fx, Fy
+    X[:, 3] += X[:, 4]
+    X[:, 2] += X[:, 3]
+    X[:, 1] += X[:, 2]
+    tau[:, 1] = X[0, 1]
+    tau[:, 2:] = (X[0, 2:4] - o[0, 1:3] * X[2, 2:4] + o[1, 1:3] * X[1, 2:4]).T
 
 
 class TorqueTerms(NamedTuple):
@@ -154,6 +239,22 @@ def _inputs(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: Arra
     return dyn, shape, flat[0], flat[1], flat[2], np.broadcast_to(pa, shape).reshape(-1)
 
 
+def _rigid_all(arm: Arm, dyn: Dynamics, q: FloatArray, qd: FloatArray, qdd: FloatArray,
+               payload: FloatArray, inertial: bool
+               ) -> tuple[_Constants, FloatArray | None, FloatArray]:  # fmt: skip
+    """:func:`_rigid` over a flat batch (n, 4) in chunks: the constants, τ without gravity
+    (None unless ``inertial``) and the gravity torques, each (n, 4) [N·m]."""
+    k = _constants(dyn)
+    n = q.shape[0]
+    tau = np.empty((n, 4)) if inertial else None
+    grav = np.empty((n, 4))
+    for a in range(0, n, CHUNK):
+        b = min(a + CHUNK, n)
+        _rigid(arm, k, q[a:b], qd[a:b], qdd[a:b], payload[a:b],
+               None if tau is None else tau[a:b], grav[a:b])  # fmt: skip
+    return k, tau, grav
+
+
 def torque_terms(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike = 0.0
                  ) -> TorqueTerms:  # fmt: skip
     """The joint torques of :func:`inverse_dynamics`, split as :class:`TorqueTerms`.
@@ -169,13 +270,11 @@ def torque_terms(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload:
         InputError: No inertial model, malformed or non-broadcasting inputs, a negative payload.
     """
     dyn, shape, qf, qdf, qddf, pf = _inputs(arm, q, qd, qdd, payload)
-    F = frames(arm, qf)
-    zero = np.zeros_like(qdf)
-    arm_j = np.array([m.armature for m in dyn.motors])
-    inertial = _rnea(dyn, F, qdf, qddf, pf, gravity=False) + arm_j * qddf
-    grav = _rnea(dyn, F, zero, zero, pf, gravity=True)
-    visc = np.array([m.viscous for m in dyn.motors]) * qdf
-    static = grav + np.array([m.coulomb for m in dyn.motors]) * np.sign(qdf)
+    k, tau, grav = _rigid_all(arm, dyn, qf, qdf, qddf, pf, inertial=True)
+    assert tau is not None
+    inertial = tau + k.armature * qddf
+    visc = k.viscous * qdf
+    static = grav + k.coulomb * np.sign(qdf)
     out = (x.reshape(*shape, 4) for x in (inertial, visc, static))
     return TorqueTerms(*out)
 
@@ -207,11 +306,11 @@ def inverse_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
         (4,)
     """
     dyn, shape, qf, qdf, qddf, pf = _inputs(arm, q, qd, qdd, payload)
-    F = frames(arm, qf)
-    tau = _rnea(dyn, F, qdf, qddf, pf, gravity=True)
-    for j, m in enumerate(dyn.motors):
-        tau[:, j] += m.armature * qddf[:, j] + m.viscous * qdf[:, j]
-        tau[:, j] += m.coulomb * np.sign(qdf[:, j])
+    k, tau, grav = _rigid_all(arm, dyn, qf, qdf, qddf, pf, inertial=True)
+    assert tau is not None
+    tau += grav
+    tau += k.armature * qddf + k.viscous * qdf
+    tau += k.coulomb * np.sign(qdf)
     out: FloatArray = tau.reshape(*shape, 4)
     return out
 
@@ -219,4 +318,8 @@ def inverse_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
 def gravity_torque(arm: Arm, q: ArrayLike, payload: ArrayLike = 0.0) -> FloatArray:
     """Joint torques (..., 4) [N·m] that hold the arm still at q (..., 4) with the payload."""
     qa = check_array(q, 4, "q")
-    return inverse_dynamics(arm, qa, np.zeros_like(qa), np.zeros_like(qa), payload)
+    zero = np.zeros_like(qa)
+    dyn, shape, qf, _, _, pf = _inputs(arm, qa, zero, zero, payload)
+    _, _, grav = _rigid_all(arm, dyn, qf, qf, qf, pf, inertial=False)  # q̇ = q̈ = 0: weights only
+    out: FloatArray = grav.reshape(*shape, 4)
+    return out
