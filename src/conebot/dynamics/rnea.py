@@ -5,7 +5,7 @@ joints 2–4 about parallel horizontal axes, so written in frame 1's axes (``e_x
 ``e_y`` up, ``e_z = z_1 = z_2 = z_3``, positions from o_1 on joint 1's axis) every frame
 origin lies in the plane z = 0, every link frame is a rotation about e_z by its angle φ_b
 (from :func:`conebot.model.planar.cos_sin`) and, with ``σ_b``, ``α_b`` the sums of q̇, q̈ over
-joints 2..b (0 for link 1):
+joints 2..b:
 
 * outward (Craig's recursion ``ω_i = ω_{i−1} + z_{i−1} q̇_i``,
   ``ω̇_i = ω̇_{i−1} + z_{i−1} q̈_i + ω_{i−1} × z_{i−1} q̇_i``, ``a_i = a_{i−1} + ω̇_i × p
@@ -20,8 +20,10 @@ joints 2..b (0 for link 1):
 * gravity without a second pass: ``τ_g,j = z_{j−1}·Σ_{b ≥ j} (c_b − o_{j−1}) × m_b (−g)``;
 * ``τ_i = τ_rigid,i + τ_g,i + G_i² J_r,i q̈_i + b_i q̇_i + τ_c,i sign(q̇_i)``.
 
-The payload (a solid sphere of the current mass at its centre in frame 4, inertia
-``(2/5) m r²``, so no gyroscopic term) rides on link 4 as a fifth body. Batches run in chunks of
+Link 1 turns with joint 1 alone, so it adds ``(I_yy + m (c_x² + c_z²)) q̈1`` (its inertia
+about joint 1's axis) and its weight's moment to τ_1 and nothing else. The payload (a solid
+sphere of the current mass at its centre in frame 4, inertia ``(2/5) m r²``, so no gyroscopic
+term) rides on link 4 as a fourth body beside links 2–4. Batches run in chunks of
 :data:`CHUNK` samples over (bodies, samples) arrays, a few dozen numpy calls a chunk. This gives
 the numbers of the generic base-frame recursion to round-off (tested against a frozen copy of
 it, and against pinocchio and MuJoCo).
@@ -57,16 +59,18 @@ def require_dynamics(arm: Arm) -> Dynamics:
 
 
 CHUNK = 8192
-"""Samples handled at once (keeps the (5, n) temporaries in cache for large batches)."""
+"""Samples handled at once (keeps the (bodies, n) temporaries in cache for large batches)."""
 
 
 class _Constants(NamedTuple):
-    """One :class:`Dynamics` as arrays; bodies 0–3 are the links, body 4 the payload."""
+    """One :class:`Dynamics` as arrays; bodies 0–2 are links 2–4, body 3 the payload."""
 
-    mass: FloatArray  # (4, 1) link masses [kg]
-    com: FloatArray  # (3, 5, 1) centres of mass in the bodies' own frames [m]
-    inertia: FloatArray  # (4, 3, 3) link inertias about their centres [kg·m²]
+    mass: FloatArray  # (3, 1) masses of links 2–4 [kg]
+    com: FloatArray  # (3, 4, 1) centres of mass in the bodies' own frames [m]
+    inertia: FloatArray  # (3, 3, 3) inertias of links 2–4 about their centres [kg·m²]
     tail_mass: FloatArray  # (2, 1) link masses summed from link 3 and from link 4 on [kg]
+    mcz: float  # Σ m·c_z over links 2–4 [kg·m]
+    link1: tuple[float, float, float]  # link 1: inertia about joint 1's axis, m·c_z, m·c_x
     sphere: float  # 2/5·r²: the payload sphere's inertia per kilogram [m²]
     up: tuple[float, float, float]  # −g: the base's upward acceleration [m/s²]
     armature: FloatArray  # (4,) G²·J_r [kg·m²]
@@ -76,11 +80,16 @@ class _Constants(NamedTuple):
 
 @functools.lru_cache(maxsize=64)
 def _constants(dyn: Dynamics) -> _Constants:
-    m = np.array([link.mass for link in dyn.links])
-    com = np.array([link.com for link in dyn.links] + [dyn.payload.com]).T[:, :, None]
-    inertia = np.array([link.matrix for link in dyn.links])
+    first, links = dyn.links[0], dyn.links[1:]
+    m = np.array([link.mass for link in links])
+    com = np.array([link.com for link in links] + [dyn.payload.com]).T[:, :, None]
+    inertia = np.array([link.matrix for link in links])
+    # link 1 turns with joint 1 alone: its torque there is (I_yy + m·(c_x² + c_z²))·q̈1
+    m1, (cx, _, cz) = first.mass, first.com
+    axial = float(first.matrix[1, 1]) + m1 * (cx * cx + cz * cz)
     gx, gy, gz = dyn.gravity
-    out = _Constants(m[:, None], com, inertia, np.array([[m[2:].sum()], [m[3:].sum()]]),
+    out = _Constants(m[:, None], com, inertia, np.array([[m[1:].sum()], [m[2:].sum()]]),
+                     float(m @ com[2, :3, 0]), (axial, m1 * cz, m1 * cx),
                      0.4 * dyn.payload.radius**2, (-gx, -gy, -gz),
                      np.array([mo.armature for mo in dyn.motors]),
                      np.array([mo.viscous for mo in dyn.motors]),
@@ -96,44 +105,45 @@ def _rigid(arm: Arm, k: _Constants, q: FloatArray, qd: FloatArray, qdd: FloatArr
     """Rigid-body torques of a chunk (n, 4): ``tau`` without gravity, ``tau_g`` gravity alone.
 
     Every vector is written in frame 1's axes (``e_x`` radial, ``e_y`` up, ``e_z`` along joints
-    2–4), positions from o_1; body b = 0..3 is link b + 1 at o_{b+1}, body 4 the payload at o_4.
-    ``tau`` (None: skipped) and ``tau_g`` are written in place.
+    2–4), positions from o_1; body b = 0..2 is link b + 2 at o_{b+2}, body 3 the payload at
+    o_4; link 1 enters through constants. ``tau`` (None: skipped) and ``tau_g`` are written in
+    place.
     """
     n = q.shape[0]
     c1, s1, c2, s2, c3, s3, c4, s4 = cos_sin(arm, q)
-    cs = np.empty((2, 5, n))  # cos and sin of each body frame's angle about e_z
-    cs[0, 0], cs[1, 0] = 1.0, 0.0
-    cs[0, 1], cs[1, 1], cs[0, 2], cs[1, 2], cs[0, 3], cs[1, 3] = c2, s2, c3, s3, c4, s4
-    cs[:, 4] = cs[:, 3]
+    cs = np.empty((2, 4, n))  # cos and sin of each body frame's angle about e_z
+    cs[0, 0], cs[1, 0], cs[0, 1], cs[1, 1], cs[0, 2], cs[1, 2] = c2, s2, c3, s3, c4, s4
+    cs[:, 3] = cs[:, 2]
     C, S = cs[0], cs[1]
-    lever = cs[:, 1:4] * np.array([[arm.a2], [arm.a3], [arm.a4]])  # o_{b+1} − o_b, (2, 3, n)
-    o = np.empty((2, 5, n))  # (x, y) of each body's frame origin; all have z = 0
-    o[:, 0] = 0.0
-    o[:, 1] = lever[:, 0]
-    np.add(o[:, 1], lever[:, 1], out=o[:, 2])
-    np.add(o[:, 2], lever[:, 2], out=o[:, 3])
-    o[:, 4] = o[:, 3]
+    lever = cs[:, :3] * np.array([[arm.a2], [arm.a3], [arm.a4]])  # o_{b+2} − o_{b+1}
+    o = np.empty((2, 4, n))  # (x, y) of each body's frame origin; all have z = 0
+    o[:, 0] = lever[:, 0]
+    np.add(o[:, 0], lever[:, 1], out=o[:, 1])
+    np.add(o[:, 1], lever[:, 2], out=o[:, 2])
+    o[:, 3] = o[:, 2]
     cx, cy, cz = k.com
     rx, ry = C * cx - S * cy, S * cx + C * cy  # R_b c_b; its z is cz
     px, py = o[0] + rx, o[1] + ry  # the centres of mass
-    mass = np.empty((5, n))
-    mass[:4] = k.mass
-    mass[4] = payload
+    mass = np.empty((4, n))
+    mass[:3] = k.mass
+    mass[3] = payload
     if tau is not None:
         _inertial(k, qd, qdd, payload, C, S, lever, o, rx, ry, px, py, mass, tau)
-    # gravity: τ_j = z_j · Σ_{b ≥ j} (p_b − o_j) × m_b·(−g), the bodies' weights alone
+    # gravity: τ_j = z_{j−1} · Σ_{b ≥ j} (c_b − o_{j−1}) × m_b·(−g), the bodies' weights alone
     gx, gy, gz = k.up
     ux, uy, uz = c1 * gx + s1 * gy, gz, s1 * gx - c1 * gy  # −g in frame 1's axes
     mx, my = mass * px, mass * py
-    tau_g[:, 0] = ux * (mass * cz).sum(axis=0) - uz * mx.sum(axis=0)
-    for Y in (mx, my):  # Σ over bodies b ≥ j, for j = 1..3 in rows 1..3
-        Y[3] += Y[4]
+    _, m1z, m1x = k.link1
+    mz = k.mcz + payload * float(cz[3, 0])
+    tau_g[:, 0] = ux * (mz + m1z) - uz * (mx.sum(axis=0) + m1x)
+    for Y in (mx, my):  # Σ over bodies b ≥ j − 2 for joint j = 2..4, in rows 0..2
         Y[2] += Y[3]
         Y[1] += Y[2]
-    tau_g[:, 1] = uy * mx[1] - ux * my[1]  # o_1 is the origin
-    tail = k.tail_mass + payload  # Σ_{b ≥ j} m_b for j = 2, 3
-    arm_ = uy * o[0, 1:3] - ux * o[1, 1:3]
-    tau_g[:, 2:] = (uy * mx[2:4] - ux * my[2:4] - tail * arm_).T
+        Y[0] += Y[1]
+    tau_g[:, 1] = uy * mx[0] - ux * my[0]  # o_1 is the origin
+    tail = k.tail_mass + payload  # Σ_{b ≥ j − 2} m_b for j = 3, 4
+    moment = uy * o[0, :2] - ux * o[1, :2]
+    tau_g[:, 2:] = (uy * mx[1:3] - ux * my[1:3] - tail * moment).T
 
 
 def _inertial(k: _Constants, qd: FloatArray, qdd: FloatArray, payload: FloatArray,
@@ -143,69 +153,67 @@ def _inertial(k: _Constants, qd: FloatArray, qdd: FloatArray, payload: FloatArra
     """The torques of the motion without gravity (``a_0 = 0``) into tau (n, 4), in place.
 
     ``ω_b = (0, q̇1, σ_b)`` and ``ω̇_b = (q̇1·σ_b, q̈1, α_b)`` with σ_b, α_b the sums of q̇, q̈
-    over joints 2..b+1; a point at lever r = (x, y, z) from a body's origin accelerates by
+    over joints 2..b+2; a point at lever r = (x, y, z) from a body's origin accelerates by
     ``(q̈1 z − α y − (q̇1² + σ²) x, α x − σ² y, 2 q̇1 σ y − q̈1 x − q̇1² z)`` more than it.
     """
     n = qd.shape[0]
     qq = np.empty((2, 4, n))  # q̇ and q̈ by joint, contiguous rows
     qq[0], qq[1] = qd.T, qdd.T
     W, A = qq[0, 0], qq[1, 0]
-    rate = np.empty((2, 5, n))  # σ_b, α_b
-    rate[:, 0] = 0.0
-    rate[:, 1] = qq[:, 1]
-    np.add(rate[:, 1], qq[:, 2], out=rate[:, 2])
-    np.add(rate[:, 2], qq[:, 3], out=rate[:, 3])
-    rate[:, 4] = rate[:, 3]
+    rate = np.empty((2, 4, n))  # σ_b, α_b
+    rate[:, 0] = qq[:, 1]
+    np.add(rate[:, 0], qq[:, 2], out=rate[:, 1])
+    np.add(rate[:, 1], qq[:, 3], out=rate[:, 2])
+    rate[:, 3] = rate[:, 2]
     sig, alp = rate
     W2 = W * W
     sig2 = sig * sig
     spin = sig2 + W2
     cor = (2.0 * W) * sig
     cz = k.com[2]
-    # a(o_{b+1}): a(o_1) = 0 on joint 1's axis, then one lever (z = 0) per link 2..4
-    ao = np.empty((3, 5, n))
-    ao[:, 0] = 0.0
+    # a(o_{b+2}): o_1 is on joint 1's axis (a = 0), then one lever (z = 0) per link 2..4
+    ao = np.empty((3, 4, n))
     lx, ly = lever
-    ao[0, 1:4] = -alp[1:4] * ly - spin[1:4] * lx
-    ao[1, 1:4] = alp[1:4] * lx - sig2[1:4] * ly
-    ao[2, 1:4] = cor[1:4] * ly - A * lx
+    ao[0, :3] = -alp[:3] * ly - spin[:3] * lx
+    ao[1, :3] = alp[:3] * lx - sig2[:3] * ly
+    ao[2, :3] = cor[:3] * ly - A * lx
+    ao[:, 1] += ao[:, 0]
     ao[:, 2] += ao[:, 1]
-    ao[:, 3] += ao[:, 2]
-    ao[:, 4] = ao[:, 3]
+    ao[:, 3] = ao[:, 2]
     # the centres of mass, and their forces m_b·a_cb
     Fx = mass * (ao[0] + A * cz - alp * ry - spin * rx)
     Fy = mass * (ao[1] + alp * rx - sig2 * ry)
     Fz = mass * (ao[2] + cor * ry - A * rx - W2 * cz)
     # links' moments about their centres, in their own frames: I ω̇ + ω × I ω
-    C4, S4, s4 = C[:4], S[:4], sig[:4]
-    L = np.empty((4, 3, 2, n))  # ω and ω̇ in each link's frame (Rᵀ ω, R a rotation about e_z)
-    np.multiply(S4, W, out=L[:, 0, 0])
-    np.multiply(C4, W, out=L[:, 1, 0])
-    L[:, 2, 0] = s4
-    Ws = W * s4
-    L[:, 0, 1] = C4 * Ws + S4 * A
-    L[:, 1, 1] = C4 * A - S4 * Ws
-    L[:, 2, 1] = alp[:4]
-    IL = (k.inertia @ L.reshape(4, 3, 2 * n)).reshape(4, 3, 2, n)  # one small GEMM per link
+    C3, S3, s3 = C[:3], S[:3], sig[:3]
+    L = np.empty((3, 3, 2, n))  # ω and ω̇ in each link's frame (Rᵀ ω, R a rotation about e_z)
+    np.multiply(S3, W, out=L[:, 0, 0])
+    np.multiply(C3, W, out=L[:, 1, 0])
+    L[:, 2, 0] = s3
+    Ws = W * s3
+    L[:, 0, 1] = C3 * Ws + S3 * A
+    L[:, 1, 1] = C3 * A - S3 * Ws
+    L[:, 2, 1] = alp[:3]
+    IL = (k.inertia @ L.reshape(3, 3, 2 * n)).reshape(3, 3, 2, n)  # one small GEMM per link
     w, Iw, Idw = L[:, :, 0], IL[:, :, 0], IL[:, :, 1]
     Nx = Idw[:, 0] + w[:, 1] * Iw[:, 2] - w[:, 2] * Iw[:, 1]
     Ny = Idw[:, 1] + w[:, 2] * Iw[:, 0] - w[:, 0] * Iw[:, 2]
     Nz = Idw[:, 2] + w[:, 0] * Iw[:, 1] - w[:, 1] * Iw[:, 0]
     sphere = k.sphere * payload  # the payload: (2/5)·m·r² ω̇, no gyroscopic term
-    # τ_1 = e_y · Σ_b (p_b × F_b + N_b) about o_1 (on joint 1's axis)
-    tau[:, 0] = ((cz * Fx - px * Fz).sum(axis=0) + (S4 * Nx + C4 * Ny).sum(axis=0)
-                 + sphere * A)  # fmt: skip
-    # τ_j = e_z · (Σ_{b ≥ j} (p_b × F_b + N_b) − o_j × Σ_{b ≥ j} F_b), j = 2..4
-    X = np.empty((3, 5, n))
+    # τ_1 = e_y · Σ_b (c_b × F_b + N_b) about o_1 (on joint 1's axis), link 1 included
+    tau[:, 0] = ((cz * Fx - px * Fz).sum(axis=0) + (S3 * Nx + C3 * Ny).sum(axis=0)
+                 + (sphere + k.link1[0]) * A)  # fmt: skip
+    # τ_j = e_z · (Σ_{b ≥ j−2} (c_b × F_b + N_b) − o_{j−1} × Σ_{b ≥ j−2} F_b), j = 2..4
+    X = np.empty((3, 4, n))
     X[0] = px * Fy - py * Fx
-    X[0, :4] += Nz
-    X[0, 4] += sphere * alp[4]
+    X[0, :3] += Nz
+    X[0, 3] += sphere * alp[3]
     X[1], X[2] = Fx, Fy
-    X[:, 3] += X[:, 4]
     X[:, 2] += X[:, 3]
     X[:, 1] += X[:, 2]
-    tau[:, 1] = X[0, 1]
-    tau[:, 2:] = (X[0, 2:4] - o[0, 1:3] * X[2, 2:4] + o[1, 1:3] * X[1, 2:4]).T
+    X[:, 0] += X[:, 1]
+    tau[:, 1] = X[0, 0]  # o_1 is the origin
+    tau[:, 2:] = (X[0, 1:3] - o[0, :2] * X[2, 1:3] + o[1, :2] * X[1, 1:3]).T
 
 
 class TorqueTerms(NamedTuple):
@@ -235,8 +243,11 @@ def _inputs(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: Arra
         raise InputError(f"q, qd, qdd (..., 4) and payload (...) must broadcast: {exc}") from None
     if not np.all((pa >= 0) & np.isfinite(pa)):
         raise InputError.invalid("payload", payload, "finite masses ≥ 0 [kg]", "argument")
-    flat = [np.broadcast_to(x, (*shape, 4)).reshape(-1, 4) for x in (qa, qda, qdda)]
-    return dyn, shape, flat[0], flat[1], flat[2], np.broadcast_to(pa, shape).reshape(-1)
+    full = (*shape, 4)  # broadcast_to only where needed: it costs more than the arithmetic
+    flat = [(x if x.shape == full else np.broadcast_to(x, full)).reshape(-1, 4)
+            for x in (qa, qda, qdda)]  # fmt: skip
+    pf = (pa if pa.shape == shape else np.broadcast_to(pa, shape)).reshape(-1)
+    return dyn, shape, flat[0], flat[1], flat[2], pf
 
 
 def _rigid_all(arm: Arm, dyn: Dynamics, q: FloatArray, qd: FloatArray, qdd: FloatArray,
