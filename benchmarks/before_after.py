@@ -1,6 +1,9 @@
 """Before/after in ONE process: an older commit against this checkout (issue 12's rows).
 
-Usage:  python benchmarks/before_after.py [--rev fef8733] [--quick] [--cpu] [--only ssm|fk]
+Usage:  python benchmarks/before_after.py [--rev fef8733] [--quick] [--cpu] [--only ssm|fk|rnea]
+
+(The RNEA rows need a ``--rev`` that has ``conebot.dynamics``, e.g. ``--rev d576d19``; the full
+run adds them only when it does.)
 
 The older commit's ``src/conebot`` is extracted with ``git archive`` into a temporary folder
 and renamed ``conebot_base`` (its imports rewritten), so both versions run side by side, round
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import io
 import math
 import re
@@ -119,7 +123,8 @@ def main() -> int:
     ap.add_argument("--rev", default="fef8733", help="the older commit (default: fef8733)")
     ap.add_argument("--quick", action="store_true", help="fewer rounds, N = 1e5 instead of 1e6")
     ap.add_argument("--cpu", action="store_true", help="CPU time (process_time), not wall time")
-    ap.add_argument("--only", choices=("ssm", "fk"), help="only these rows: SSM ticks or FK")
+    ap.add_argument("--only", choices=("ssm", "fk", "rnea"),
+                    help="only these rows: SSM ticks, FK or the RNEA torques")  # fmt: skip
     args = ap.parse_args()
     sys.path[:0] = [str(base_package(args.rev)), str(ROOT / "src"), str(ROOT)]
     import conebot_base
@@ -141,6 +146,9 @@ def main() -> int:
     print("\n".join(rows))
     if args.only == "ssm":
         ssm_rows(bench, rows, new, old, args.quick)
+        return 0
+    if args.only == "rnea":
+        rnea_rows(bench, rows, args.rev)
         return 0
     arm, armb = conebot.seed_arm(), conebot_base.seed_arm()
     if args.only == "fk":
@@ -254,7 +262,41 @@ def main() -> int:
         )
         rows.append(bench.row(f"SSM separations(), {k} people", r))
     ssm_rows(bench, rows, new, old, args.quick)
+    if importlib.util.find_spec("conebot_base.dynamics") is not None:
+        rnea_rows(bench, rows, args.rev)
     return 0
+
+
+def rnea_rows(bench: Bench, rows: list[str], rev: str) -> None:
+    """torque_terms on a 3-flavor default plan's torque-check samples, and at 1e4 and 1e5."""
+    if importlib.util.find_spec("conebot_base.dynamics") is None:
+        raise SystemExit(f"--rev {rev} has no conebot.dynamics; name a later one (d576d19)")
+    from conebot.config import load_cell
+    from conebot.dynamics import feasibility, torque_terms
+    from conebot.planning import plan_order
+
+    old = importlib.import_module("conebot_base.dynamics.rnea")
+    cell = load_cell("default")
+    arm, armb = cell.arm, importlib.import_module("conebot_base.config").load_cell("default").arm
+    plan = plan_order(["vanilla", "chocolate", "mango"], cell)
+    assert cell.arm.dynamics is not None
+    samples = getattr(feasibility, "_samples", None)  # the torque check's own instants
+    if samples is not None:
+        t, q, qd, qdd = samples(plan, 1e-3)
+    else:  # as many instants, evenly spaced, should _samples change its name
+        t = np.linspace(0.0, plan.cycle_time_s, 792)
+        q, qd, qdd = plan.evaluate(t)[:3]
+    m = feasibility.payload_schedule(plan, cell.arm.dynamics.payload, t)
+    rng = np.random.default_rng(4)
+    for title, args, calls in (
+        (f"torque_terms, default 3-flavor plan's {len(t)} samples, per call", (q, qd, qdd, m), 20),
+        *((f"torque_terms, {n:.0e} random states, per call",
+           (*rng.uniform(-2, 2, (3, n, 4)), rng.uniform(0, 1, n)), 1)
+          for n in (10_000, 100_000)),
+    ):  # fmt: skip
+        r = bench.run({"before": times(lambda a=args: old.torque_terms(armb, *a), calls),
+                       "after": times(lambda a=args: torque_terms(arm, *a), calls)})  # fmt: skip
+        rows.append(bench.row(title, r))
 
 
 def fk_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, new: Any, old: Any) -> None:
