@@ -251,19 +251,18 @@ def _inputs(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: Arra
 
 
 def _rigid_all(arm: Arm, dyn: Dynamics, q: FloatArray, qd: FloatArray, qdd: FloatArray,
-               payload: FloatArray, inertial: bool
-               ) -> tuple[_Constants, FloatArray | None, FloatArray]:  # fmt: skip
-    """:func:`_rigid` over a flat batch (n, 4) in chunks: the constants, τ without gravity
-    (None unless ``inertial``) and the gravity torques, each (n, 4) [N·m]."""
+               payload: FloatArray, tau: FloatArray | None
+               ) -> tuple[_Constants, FloatArray]:  # fmt: skip
+    """:func:`_rigid` over a flat batch (n, 4) in chunks: τ without gravity into ``tau``
+    (n, 4) [N·m] unless it is None; returns the constants and the gravity torques (n, 4)."""
     k = _constants(dyn)
     n = q.shape[0]
-    tau = np.empty((n, 4)) if inertial else None
     grav = np.empty((n, 4))
     for a in range(0, n, CHUNK):
         b = min(a + CHUNK, n)
         _rigid(arm, k, q[a:b], qd[a:b], qdd[a:b], payload[a:b],
                None if tau is None else tau[a:b], grav[a:b])  # fmt: skip
-    return k, tau, grav
+    return k, grav
 
 
 def torque_terms(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike = 0.0
@@ -281,8 +280,8 @@ def torque_terms(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload:
         InputError: No inertial model, malformed or non-broadcasting inputs, a negative payload.
     """
     dyn, shape, qf, qdf, qddf, pf = _inputs(arm, q, qd, qdd, payload)
-    k, tau, grav = _rigid_all(arm, dyn, qf, qdf, qddf, pf, inertial=True)
-    assert tau is not None
+    tau = np.empty(qf.shape)
+    k, grav = _rigid_all(arm, dyn, qf, qdf, qddf, pf, tau)
     inertial = tau + k.armature * qddf
     visc = k.viscous * qdf
     static = grav + k.coulomb * np.sign(qdf)
@@ -317,8 +316,8 @@ def inverse_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
         (4,)
     """
     dyn, shape, qf, qdf, qddf, pf = _inputs(arm, q, qd, qdd, payload)
-    k, tau, grav = _rigid_all(arm, dyn, qf, qdf, qddf, pf, inertial=True)
-    assert tau is not None
+    tau = np.empty(qf.shape)
+    k, grav = _rigid_all(arm, dyn, qf, qdf, qddf, pf, tau)
     tau += grav
     tau += k.armature * qddf + k.viscous * qdf
     tau += k.coulomb * np.sign(qdf)
@@ -330,7 +329,7 @@ def gravity_torque(arm: Arm, q: ArrayLike, payload: ArrayLike = 0.0) -> FloatArr
     """Joint torques (..., 4) [N·m] that hold the arm still at q (..., 4) with the payload."""
     qa = check_array(q, 4, "q")
     zero = np.zeros_like(qa)
-    dyn, shape, qf, _, _, pf = _inputs(arm, qa, zero, zero, payload)
-    _, _, grav = _rigid_all(arm, dyn, qf, qf, qf, pf, inertial=False)  # q̇ = q̈ = 0: weights only
+    dyn, shape, qf, qdf, qddf, pf = _inputs(arm, qa, zero, zero, payload)
+    _, grav = _rigid_all(arm, dyn, qf, qdf, qddf, pf, None)  # q̇ = q̈ = 0: the weights alone
     out: FloatArray = grav.reshape(*shape, 4)
     return out
