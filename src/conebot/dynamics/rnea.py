@@ -58,8 +58,10 @@ def require_dynamics(arm: Arm) -> Dynamics:
     return arm.dynamics
 
 
-CHUNK = 8192
-"""Samples handled at once (keeps the (bodies, n) temporaries in cache for large batches)."""
+CHUNK = 4096
+"""Samples handled at once, so that a chunk's (bodies, n) temporaries (~2 MB) stay in a core's
+cache: on the shared 2-core machine 8192 was as fast when it was quiet and up to ~1.6× slower
+per state at 10⁵ states when it was loaded."""
 
 
 class _Constants(NamedTuple):
