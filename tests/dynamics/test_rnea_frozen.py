@@ -264,3 +264,18 @@ def _escape(text: str) -> str:
     import re
 
     return re.escape(text)
+
+
+def test_a_model_built_with_arrays_is_not_refused() -> None:
+    """Dynamics fields given as arrays (unhashable, so not cached) give the same torques."""
+    from conebot.model.inertia import LinkInertia
+
+    arm = _arm("random3")
+    dyn = arm.dynamics
+    assert dyn is not None
+    links = tuple(LinkInertia(lk.mass, np.array(lk.com), lk.inertia) for lk in dyn.links)
+    loose = replace(arm, dynamics=replace(dyn, links=links))  # type: ignore[arg-type]
+    q, qd, qdd, p = _states(np.random.default_rng(9), (40,))
+    assert _compare(loose, q, qd, qdd, p) <= REL
+    np.testing.assert_array_equal(inverse_dynamics(loose, q, qd, qdd, p),
+                                  inverse_dynamics(arm, q, qd, qdd, p))  # fmt: skip

@@ -59,7 +59,7 @@ def require_dynamics(arm: Arm) -> Dynamics:
 
 
 CHUNK = 4096
-"""Samples handled at once, so that a chunk's (bodies, n) temporaries (~2 MB) stay in a core's
+"""Samples handled at once, so that more of a chunk's (bodies, n) temporaries stay in a core's
 cache: on the shared 2-core machine 8192 was as fast when it was quiet and up to ~1.6× slower
 per state at 10⁵ states when it was loaded."""
 
@@ -80,8 +80,16 @@ class _Constants(NamedTuple):
     coulomb: FloatArray  # (4,) τ_c [N·m]
 
 
-@functools.lru_cache(maxsize=64)
 def _constants(dyn: Dynamics) -> _Constants:
+    """The constants of ``dyn``, cached per (equal) model; built afresh for one that cannot be
+    hashed (fields given as lists or arrays instead of tuples)."""
+    try:
+        return _cached_constants(dyn)
+    except TypeError:
+        return _build_constants(dyn)
+
+
+def _build_constants(dyn: Dynamics) -> _Constants:
     first, links = dyn.links[0], dyn.links[1:]
     m = np.array([link.mass for link in links])
     com = np.array([link.com for link in links] + [dyn.payload.com]).T[:, :, None]
@@ -100,6 +108,9 @@ def _constants(dyn: Dynamics) -> _Constants:
         if isinstance(a, np.ndarray):
             a.flags.writeable = False  # shared between calls through the cache
     return out
+
+
+_cached_constants = functools.lru_cache(maxsize=64)(_build_constants)
 
 
 def _rigid(arm: Arm, k: _Constants, q: FloatArray, qd: FloatArray, qdd: FloatArray,
