@@ -151,6 +151,7 @@ def main() -> int:
         return 0
     if args.only == "plan":
         plan_rows(bench, rows, args.quick)
+        return 0
     if args.only == "rnea":
         rnea_rows(bench, rows, args.rev)
         return 0

@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from conebot.dynamics.feasibility import torque_check
 from conebot.errors import OrderError
@@ -84,7 +85,8 @@ def _timeline(plan: Plan) -> tuple[list[str], float]:
     t = 0.0
     for k, seg in enumerate(plan.segments):
         name = f"segment {k + 1} ('{seg.label}')"
-        numbers = [(seg.start_s, seg.duration_s), np.ravel(seg.q_from), np.ravel(seg.q_to)]
+        numbers: list[ArrayLike] = [(seg.start_s, seg.duration_s), np.ravel(seg.q_from),
+                                    np.ravel(seg.q_to)]  # fmt: skip
         if seg.move is not None:
             p = seg.move.profile
             numbers += [np.ravel(x) for x in (seg.move.q_from, seg.move.q_to, p.t, p.p, p.v,
