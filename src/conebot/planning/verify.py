@@ -60,11 +60,13 @@ DWELL_TOL_S = 1e-9
 
 @dataclass(frozen=True, slots=True)
 class _Stop:
-    """Where the motion stands still: a configuration, from when, for how long."""
+    """Where the motion stands still: a configuration, from when, for how long, and the
+    stations of the cell it is at (see :func:`_stations_at`)."""
 
     q: np.ndarray
     start_s: float
     rest_s: float
+    stations: tuple[str, ...] = ()
 
 
 def _ratio(values: np.ndarray, bounds: tuple[float, ...]) -> float:
@@ -117,19 +119,20 @@ def _well_formed(p: Profile) -> bool:
             and all(a <= b for a, b in itertools.pairwise(p.t)))  # fmt: skip
 
 
-def _stops(plan: Plan, t: np.ndarray, q: np.ndarray, qd: np.ndarray, end_s: float
+def _stops(plan: Plan, cell: Cell, t: np.ndarray, q: np.ndarray, qd: np.ndarray, end_s: float
            ) -> list[_Stop]:  # fmt: skip
     """The motion's stops, derived from the samples: a stop is a maximal run of segments in
     which nothing moves, from one segment boundary to another (zero long where one move meets
     the next). Every boundary belongs to exactly one stop."""
     still = []
-    for seg in plan.segments:
-        sel = (t >= seg.start_s) & (t <= seg.start_s + seg.duration_s)
-        if not sel.any():
+    for seg in plan.segments:  # t is sorted: a segment's samples are a slice of it
+        lo = int(np.searchsorted(t, seg.start_s, "left"))
+        hi = int(np.searchsorted(t, seg.start_s + seg.duration_s, "right"))
+        if hi <= lo:
             still.append(True)
             continue
-        still.append(float(np.max(np.abs(qd[sel]))) <= REST_TOL
-                     and float(np.max(np.ptp(q[sel], axis=0))) <= ARRIVAL_TOL)  # fmt: skip
+        still.append(float(np.max(np.abs(qd[lo:hi]))) <= REST_TOL
+                     and float(np.max(np.ptp(q[lo:hi], axis=0))) <= ARRIVAL_TOL)  # fmt: skip
     n = len(plan.segments)
     bounds = [seg.start_s for seg in plan.segments] + [end_s]
     runs: list[tuple[int, int]] = []  # (first boundary, last) of each stop
@@ -144,17 +147,27 @@ def _stops(plan: Plan, t: np.ndarray, q: np.ndarray, qd: np.ndarray, end_s: floa
     q_at = plan.evaluate(at)[0]  # at a segment's start: the segment that starts there...
     if runs[-1][0] == n:  # ...but the cycle's end: the last segment's end
         q_at[-1] = plan.evaluate(at[-1:], "left")[0][0]
-    return [_Stop(q_at[k], bounds[i], bounds[j] - bounds[i]) for k, (i, j) in enumerate(runs)]
+    at_st = _stations_at(cell, q_at)
+    return [_Stop(q_at[k], bounds[i], bounds[j] - bounds[i], at_st[k])
+            for k, (i, j) in enumerate(runs)]  # fmt: skip
 
 
-def _at_station(cell: Cell, name: str, q: np.ndarray) -> bool:
-    """Whether configuration q is at station ``name``: its joints, or its TCP target by FK."""
-    st = cell.station(name)
-    if any(float(np.max(np.abs(q - o))) <= ARRIVAL_TOL for o in st.options):
-        return True
-    if st.position is not None:
-        return float(np.linalg.norm(fk(cell.arm, q)[:3, 3] - st.position)) <= ARRIVAL_TOL
-    return False
+def _stations_at(cell: Cell, q: np.ndarray) -> list[tuple[str, ...]]:
+    """Per configuration of q (n, 4) the stations it is at, in the cell's order: within
+    :data:`ARRIVAL_TOL` of one of a station's joint options, or its TCP (by FK) of the
+    station's position."""
+    q = np.asarray(q, dtype=np.float64).reshape(-1, 4)
+    tcp = fk(cell.arm, q)[:, :3, 3] if q.size else np.zeros((0, 3))
+    hits = []
+    for st in cell.stations.values():
+        opts = np.asarray(st.options, dtype=np.float64).reshape(-1, 4)
+        at = np.any(np.max(np.abs(q[:, None, :] - opts[None]), axis=2) <= ARRIVAL_TOL, axis=1)
+        if st.position is not None:
+            at |= np.linalg.norm(tcp - st.position, axis=1) <= ARRIVAL_TOL
+        hits.append(at)
+    names = list(cell.stations)
+    return [tuple(n for n, h in zip(names, row, strict=True) if h) for row in
+            (np.array(hits).T if hits else np.zeros((len(q), 0), dtype=bool))]  # fmt: skip
 
 
 def _route_checks(plan: Plan, cell: Cell, stops: list[_Stop], end_s: float
@@ -176,12 +189,11 @@ def _route_checks(plan: Plan, cell: Cell, stops: list[_Stop], end_s: float
         else:
             expected.append(name)
             need.append(dwell)
-    names = list(cell.stations)
     visited: list[str] = []
     rests: list[float] = []
     at: list[_Stop] = []
     for s in stops:
-        hits = [n for n in names if _at_station(cell, n, s.q)]
+        hits = s.stations
         if not hits:
             if s.rest_s > DWELL_TOL_S:
                 bad.append(f"the arm stands still {s.rest_s:.3f} s from {s.start_s:.3f} s at "
@@ -195,11 +207,11 @@ def _route_checks(plan: Plan, cell: Cell, stops: list[_Stop], end_s: float
     if visited != list(expected):
         bad.append(f"the motion visits {' → '.join(visited) or 'no station'}, but order "
                    f"{' '.join(plan.order)} needs {' → '.join(expected)}")  # fmt: skip
-    if not stops or stops[0].start_s > CONTINUITY_TOL or not _at_station(cell, "home", stops[0].q):
+    if not stops or stops[0].start_s > CONTINUITY_TOL or "home" not in stops[0].stations:
         bad.append("the cycle does not start at home at rest")
     last = stops[-1] if stops else None
-    if last is None or abs(last.start_s + last.rest_s - end_s) > CONTINUITY_TOL or not (
-            _at_station(cell, "home", last.q)):  # fmt: skip
+    if last is None or abs(last.start_s + last.rest_s - end_s) > CONTINUITY_TOL or (
+            "home" not in last.stations):  # fmt: skip
         bad.append(f"the cycle does not end at home at rest (the motion ends at {end_s:.6f} s)")
     for i, (name, rest) in enumerate(zip(visited, rests, strict=True)):
         if i < len(need) and name == expected[i] and rest < need[i] - DWELL_TOL_S:
@@ -217,23 +229,22 @@ def _route_checks(plan: Plan, cell: Cell, stops: list[_Stop], end_s: float
             if float(np.max(np.abs(np.asarray(qc) - s.q))) > ARRIVAL_TOL:
                 bad.append(f"plan.arrivals claims the arm reaches {n} at "
                            f"{np.round(qc, 6).tolist()}; it stops at {np.round(s.q, 6).tolist()}")
-    for seg in plan.segments:
-        if seg.kind == "dwell" and seg.origin in cell.stations:
-            if not _at_station(cell, seg.origin, np.asarray(seg.q_from)):
+    dwells = [seg for seg in plan.segments if seg.kind == "dwell"]
+    dwelt = _stations_at(cell, np.array([np.asarray(seg.q_from, dtype=np.float64).reshape(4)
+                                         for seg in dwells]))  # fmt: skip
+    for seg, here in zip(dwells, dwelt, strict=True):
+        if seg.origin in cell.stations:
+            if seg.origin not in here:
                 bad.append(f"the dwell '{seg.label}' is not at station {seg.origin}")
-        elif seg.kind == "dwell":
+        else:
             bad.append(f"the dwell '{seg.label}' names no station of the cell ({seg.origin!r})")
     return bad, visited, rests
 
 
 def _station_stops(cell: Cell, stops: list[_Stop]) -> list[tuple[int, str]]:
     """(index into stops, station) of each stop that is at a station with an allowance."""
-    out = []
-    for k, s in enumerate(stops):
-        for name, st in cell.stations.items():
-            if st.near and _at_station(cell, name, s.q):
-                out.append((k, name))
-    return out
+    return [(k, name) for k, s in enumerate(stops) for name, st in cell.stations.items()
+            if st.near and name in s.stations]  # fmt: skip
 
 
 def _clearance(cell: Cell, stops: list[_Stop], end_s: float) -> Clearance:
@@ -330,7 +341,7 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
         failures.append(f"the arm is not at rest at the segment boundary {t_edge[e]:.6f} s")
     checks["continuity_ok"] = not (jumps.any() or (moving & at_boundary).any())
 
-    stops = _stops(plan, t_all, q, qd, end_s)
+    stops = _stops(plan, cell, t_all, q, qd, end_s)
     route_bad, visited, rests = _route_checks(plan, cell, stops, end_s)
     failures += route_bad
     checks["route_ok"] = not route_bad
