@@ -42,21 +42,23 @@ CONE_SAFETY = 1.0 + 1e-9
 # moves between configurations
 
 
-def _min_margin(cell: Cell, qa: FloatArray, qb: FloatArray) -> float:
-    """Smallest singularity margin [m] on the straight segment qa → qb.
+def min_margins(cell: Cell, qa: FloatArray, qb: FloatArray) -> FloatArray:
+    """Smallest singularity margin [m] on each straight segment qa[i] → qb[i] (each (n, 4)).
 
-    Two vectorised passes: MARGIN_SAMPLES points on the segment, then as many again across
-    the two intervals around the smallest (step ~1/2000 of the move).
+    Two vectorised passes over all segments at once: MARGIN_SAMPLES points on each, then as
+    many again across the two intervals around its smallest (step ~1/2000 of the move).
     """
     arm = cell.arm
-    d = (qb - qa)[:3]
+    qa, qb = np.asarray(qa, dtype=np.float64), np.asarray(qb, dtype=np.float64)
+    d = (qb - qa)[:, None, :3]
     s = np.linspace(0.0, 1.0, MARGIN_SAMPLES)
-    m = singularity_margin(arm, qa[None, :3] + s[:, None] * d)
-    k = int(np.argmin(m))
-    lo, hi = s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]
-    s2 = np.linspace(lo, hi, MARGIN_SAMPLES)
-    m2 = singularity_margin(arm, qa[None, :3] + s2[:, None] * d)
-    return float(min(m[k], np.min(m2)))
+    m = singularity_margin(arm, qa[:, None, :3] + s[None, :, None] * d)
+    k = np.argmin(m, axis=1)
+    lo, hi = s[np.maximum(k - 1, 0)], s[np.minimum(k + 1, len(s) - 1)]
+    s2 = np.linspace(lo, hi, MARGIN_SAMPLES, axis=1)
+    m2 = singularity_margin(arm, qa[:, None, :3] + s2[:, :, None] * d)
+    out: FloatArray = np.minimum(m[np.arange(len(k)), k], np.min(m2, axis=1))
+    return out
 
 
 def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
@@ -183,9 +185,11 @@ class Leg:
         return self.kind != "straight"
 
 
-def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | str:
-    """The fastest feasible way from qa to qb: straight, or through a via point; else a reason."""
-    straight = straight_leg(cell, qa, qb, law)
+def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float | None = None
+             ) -> Leg | str:  # fmt: skip
+    """The fastest feasible way from qa to qb: straight, or through a via point; else a reason.
+    ``margin``: the straight segment's :func:`min_margins`, where the caller has it."""
+    straight = straight_leg(cell, qa, qb, law, margin)
     if isinstance(straight, Leg):
         return straight
     best: Leg | None = None
@@ -209,13 +213,15 @@ def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | str:
     return best if best is not None else f"{straight}, and no via configuration avoids it"
 
 
-def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | str:
+def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law,
+                 margin: float | None = None) -> Leg | str:  # fmt: skip
     """The straight move from ``qa`` to ``qb`` (slowed for the cone bound), or why not.
 
     Returns a reason instead when the move passes closer to a singular set than the cell's
-    singularity margin; the cone-bound slow-down here ranks legs and is made exact later.
+    singularity margin (``margin``: its :func:`min_margins`, computed here where not given);
+    the cone-bound slow-down here ranks legs and is made exact later.
     """
-    m = _min_margin(cell, qa, qb)
+    m = float(min_margins(cell, qa[None], qb[None])[0]) if margin is None else margin
     if m < cell.singularity_margin_m:
         return (
             f"the straight move passes {m:.4g} m from a singular set (margin required "

@@ -36,7 +36,7 @@ from conebot.dynamics.feasibility import RETIME_ROUNDS, move_time_scales, retime
 from conebot.errors import InfeasibleError, InputError
 from conebot.planning.cell import Cell, parse_order
 from conebot.planning.detours import detour_leg
-from conebot.planning.legs import Leg, best_leg, cone_limited
+from conebot.planning.legs import Leg, best_leg, cone_limited, min_margins
 from conebot.planning.plan import Plan, Segment, route, station_label
 from conebot.planning.verify import verify_plan
 from conebot.trajectory import LAWS, Law
@@ -97,11 +97,16 @@ def plan_order(
     stops = route(flavors)
     options = [cell.station(s).options for s in stops]
     cache: dict[tuple[int, int, int], Leg | str] = {}
+    keys = [(i, a, b) for i in range(len(stops) - 1) for a in range(len(options[i]))
+            for b in range(len(options[i + 1]))]  # fmt: skip
+    margins = dict(zip(keys, min_margins(cell, np.array([options[i][a] for i, a, _ in keys]),
+                                         np.array([options[i + 1][b] for i, _, b in keys])
+                                         ).tolist(), strict=True))  # fmt: skip
 
     def leg(i: int, a: int, b: int) -> Leg | str:
         key = (i, a, b)
         if key not in cache:
-            cache[key] = best_leg(cell, options[i][a], options[i + 1][b], use_law)
+            cache[key] = best_leg(cell, options[i][a], options[i + 1][b], use_law, margins[key])
         return cache[key]
 
     homes = list(range(len(options[0])))
