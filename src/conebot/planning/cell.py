@@ -11,10 +11,12 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from conebot._validate import FloatArray
 from conebot.errors import ConfigError, OrderError
 from conebot.model.arm import Arm
-from conebot.model.kinematics import tcp_position
+from conebot.model.kinematics import fk, tcp_position
 from conebot.model.shapes import Box, Plane
 
 ROLES = ("home", "cone", "customer")
@@ -226,3 +228,19 @@ def parse_order(cell: Cell, flavors: Sequence[str], where: str = "order") -> tup
     return tuple(names)
 
 
+def stations_at(cell: Cell, q: FloatArray, tol: float) -> list[tuple[str, ...]]:
+    """Per configuration of q (n, 4) [rad] the stations it is at, in the cell's order: within
+    ``tol`` [rad] of one of a station's joint options, or its TCP (by FK) within ``tol`` [m] of
+    the station's position."""
+    q = np.asarray(q, dtype=np.float64).reshape(-1, 4)
+    tcp = fk(cell.arm, q)[:, :3, 3] if q.size else np.zeros((0, 3))
+    hits = []
+    for st in cell.stations.values():
+        opts = np.asarray(st.options, dtype=np.float64).reshape(-1, 4)
+        at = np.any(np.max(np.abs(q[:, None, :] - opts[None]), axis=2) <= tol, axis=1)
+        if st.position is not None:
+            at |= np.linalg.norm(tcp - st.position, axis=1) <= tol
+        hits.append(at)
+    names = list(cell.stations)
+    return [tuple(n for n, h in zip(names, row, strict=True) if h) for row in
+            (np.array(hits).T if hits else np.zeros((len(q), 0), dtype=bool))]  # fmt: skip

@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike
 from conebot.dynamics.feasibility import torque_check
 from conebot.errors import OrderError
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
-from conebot.planning.cell import Cell, parse_order
+from conebot.planning.cell import Cell, parse_order, stations_at
 from conebot.planning.contacts import SHAPES, Clearance, check_collisions
 from conebot.planning.instants import certified_margin, sample_times
 from conebot.planning.plan import Plan, VerificationReport, route
@@ -61,7 +61,7 @@ DWELL_TOL_S = 1e-9
 @dataclass(frozen=True, slots=True)
 class _Stop:
     """Where the motion stands still: a configuration, from when, for how long, and the
-    stations of the cell it is at (see :func:`_stations_at`)."""
+    stations of the cell it is at (:func:`~conebot.planning.cell.stations_at`)."""
 
     q: np.ndarray
     start_s: float
@@ -147,27 +147,9 @@ def _stops(plan: Plan, cell: Cell, t: np.ndarray, q: np.ndarray, qd: np.ndarray,
     q_at = plan.evaluate(at)[0]  # at a segment's start: the segment that starts there...
     if runs[-1][0] == n:  # ...but the cycle's end: the last segment's end
         q_at[-1] = plan.evaluate(at[-1:], "left")[0][0]
-    at_st = _stations_at(cell, q_at)
+    at_st = stations_at(cell, q_at, ARRIVAL_TOL)
     return [_Stop(q_at[k], bounds[i], bounds[j] - bounds[i], at_st[k])
             for k, (i, j) in enumerate(runs)]  # fmt: skip
-
-
-def _stations_at(cell: Cell, q: np.ndarray) -> list[tuple[str, ...]]:
-    """Per configuration of q (n, 4) the stations it is at, in the cell's order: within
-    :data:`ARRIVAL_TOL` of one of a station's joint options, or its TCP (by FK) of the
-    station's position."""
-    q = np.asarray(q, dtype=np.float64).reshape(-1, 4)
-    tcp = fk(cell.arm, q)[:, :3, 3] if q.size else np.zeros((0, 3))
-    hits = []
-    for st in cell.stations.values():
-        opts = np.asarray(st.options, dtype=np.float64).reshape(-1, 4)
-        at = np.any(np.max(np.abs(q[:, None, :] - opts[None]), axis=2) <= ARRIVAL_TOL, axis=1)
-        if st.position is not None:
-            at |= np.linalg.norm(tcp - st.position, axis=1) <= ARRIVAL_TOL
-        hits.append(at)
-    names = list(cell.stations)
-    return [tuple(n for n, h in zip(names, row, strict=True) if h) for row in
-            (np.array(hits).T if hits else np.zeros((len(q), 0), dtype=bool))]  # fmt: skip
 
 
 def _route_checks(plan: Plan, cell: Cell, stops: list[_Stop], end_s: float
@@ -230,8 +212,8 @@ def _route_checks(plan: Plan, cell: Cell, stops: list[_Stop], end_s: float
                 bad.append(f"plan.arrivals claims the arm reaches {n} at "
                            f"{np.round(qc, 6).tolist()}; it stops at {np.round(s.q, 6).tolist()}")
     dwells = [seg for seg in plan.segments if seg.kind == "dwell"]
-    dwelt = _stations_at(cell, np.array([np.asarray(seg.q_from, dtype=np.float64).reshape(4)
-                                         for seg in dwells]))  # fmt: skip
+    dwelt = stations_at(cell, np.array([np.asarray(seg.q_from, dtype=np.float64).reshape(4)
+                                        for seg in dwells]), ARRIVAL_TOL)  # fmt: skip
     for seg, here in zip(dwells, dwelt, strict=True):
         if seg.origin in cell.stations:
             if seg.origin not in here:
