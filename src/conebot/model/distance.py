@@ -29,6 +29,7 @@ from conebot.model.shapes import Box, Plane
 __all__ = [
     "Distance",
     "capsule_box",
+    "capsule_box_distance",
     "capsule_capsule",
     "capsule_plane",
     "capsule_sphere",
@@ -210,17 +211,16 @@ def sphere_box(c: ArrayLike, r: ArrayLike, box: Box) -> Distance:
     return Distance(sd - ra, ca - ra[..., None] * normal if ra.ndim else ca - ra * normal, surf)
 
 
-def capsule_box(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> Distance:
-    """Capsule (segment ab, radius r) against a box: golden-section on the convex profile."""
-    aa = np.asarray(a, dtype=np.float64)
-    ba = np.asarray(b, dtype=np.float64)
-    lo = np.zeros(aa.shape[:-1])
-    hi = np.ones(aa.shape[:-1])
+def _golden_segment_box(a: FloatArray, b: FloatArray, box: Box) -> FloatArray:
+    """The point of segment ab (..., 3) where the box's signed distance is smallest (golden
+    section on that convex profile, then compared with the two ends exactly), (..., 3)."""
+    lo = np.zeros(a.shape[:-1])
+    hi = np.ones(a.shape[:-1])
     g = (np.sqrt(5.0) - 1.0) / 2.0
-    d = ba - aa
+    d = b - a
 
     rot, center, half = box.rotation, box.center, box.half
-    start = (aa - center) @ rot  # the segment in the box's frame: local(t) = start + t·dl
+    start = (a - center) @ rot  # the segment in the box's frame: local(t) = start + t·dl
     dl = d @ rot
 
     def f(t: FloatArray) -> FloatArray:  # the signed distance alone (the search's only need)
@@ -245,7 +245,15 @@ def capsule_box(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> Distance:
     cand = np.stack([t, np.zeros_like(t), np.ones_like(t)], axis=-1)
     vals = np.stack([f(cand[..., i]) for i in range(3)], axis=-1)
     best = np.take_along_axis(cand, np.argmin(vals, axis=-1)[..., None], -1)[..., 0]
-    p = aa + best[..., None] * d
+    out: FloatArray = a + best[..., None] * d
+    return out
+
+
+def capsule_box(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> Distance:
+    """Capsule (segment ab, radius r) against a box: golden-section on the convex profile."""
+    aa = np.asarray(a, dtype=np.float64)
+    ba = np.asarray(b, dtype=np.float64)
+    p = _golden_segment_box(aa, ba, box)
     sd, surf, normal = _point_box(p, box)
     ra = np.asarray(r, dtype=np.float64)
     rr = ra[..., None] if ra.ndim else ra
@@ -261,6 +269,29 @@ def capsule_box(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> Distance:
         point_a = np.where(core_in[..., None], _support(aa, ba, -u) - rr * u, point_a)
         point_b = np.where(core_in[..., None], _box_support(box, u), point_b)
     return Distance(sd - ra, point_a, point_b)
+
+
+def capsule_box_distance(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> FloatArray:
+    """:func:`capsule_box`'s signed distance alone [m], the same bits, without the closest
+    points (the contact check's need).
+
+    Args:
+        a: Capsule axis start points (..., 3) [m].
+        b: Capsule axis end points (..., 3) [m].
+        r: Capsule radii (...) or one radius [m].
+        box: The box.
+
+    Returns:
+        The signed distances (...,) [m].
+    """
+    aa = np.asarray(a, dtype=np.float64)
+    ba = np.asarray(b, dtype=np.float64)
+    sd = point_box_distance(_golden_segment_box(aa, ba, box), box)
+    core_in = sd < 0
+    if np.any(core_in):
+        sd = np.where(core_in, -_segment_box_depth(aa, ba, box)[0], sd)
+    out: FloatArray = sd - np.asarray(r, dtype=np.float64)
+    return out
 
 
 def _support(a: FloatArray, b: FloatArray, u: FloatArray) -> FloatArray:

@@ -49,6 +49,10 @@ BASE_STEP_S = 0.01
 BROAD_MARGIN_M = 0.1
 """Link–box distances above the largest required one + this are only bounded from below."""
 TIME_RESOLUTION_S = 1e-6
+SCREEN_STRIDE = 8
+"""Grid samples per bracket of the screen (see :func:`_screen`)."""
+SCREEN_SLACK_M = 1e-9
+"""Round-off allowance of the screen's inequalities [m]."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,6 +117,35 @@ def robot_speed_bound(cell: Cell, plan: Plan) -> tuple[FloatArray, FloatArray]:
     return np.array(starts), np.array(bounds)
 
 
+def shape_speed_bounds(cell: Cell, plan: Plan) -> FloatArray:
+    """A bound on the speed of any point of each shape on each plan segment [m/s].
+
+    Per shape, tighter than :func:`robot_speed_bound` (which bounds the whole arm): link i
+    (frame origins i − 1 to i) moves with joints 1..i only, and joint j turns it about an
+    axis through origin j − 1 (joint 1: the base axis), at most a_j + … + a_i plus its radius
+    away (the triangle inequality along the chain; the cone at the TCP is link 4's end with
+    the cone's radius). Link 1 is the base column on the joint-1 axis, a capsule that turning
+    about its own axis leaves unchanged: its speed is 0.
+
+    Returns:
+        (segments, len(SHAPES)) [m/s]; 0 on a dwell.
+    """
+    arm, g = cell.arm, cell.geometry
+    a = (0.0, arm.a2, arm.a3, arm.a4)  # link i's length, origin i − 1 → i (i = 2..4)
+    radius = (*g.link_radius, g.cone_radius)
+    lever = np.zeros((len(SHAPES), 4))
+    for i in range(1, len(SHAPES)):  # link2, link3, link4, cone (= link 4's end)
+        last = min(i, 3)  # the last link of the chain that carries the shape
+        lever[i, 0] = sum(a[1:last + 1]) + radius[i]
+        for j in range(1, last + 1):
+            lever[i, j] = sum(a[j:last + 1]) + radius[i]
+    out = np.zeros((len(plan.segments), len(SHAPES)))
+    for k, seg in enumerate(plan.segments):
+        if seg.move is not None:
+            out[k] = lever @ (np.abs(seg.move.delta) * seg.move.profile.peak_speed())
+    return out
+
+
 @dataclass(frozen=True, slots=True)
 class Clearance:
     """Distances each pair must keep, instead of 0 (contact).
@@ -149,6 +182,92 @@ def _need(pairs: Sequence[Pair], clearance: Clearance | None) -> Callable[..., F
         return out
 
     return need
+
+
+def _lipschitz(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray]:
+    """lipschitz(t0 (m, 1), t1 (m, 1), cols (P,)) → bound on |ḋ| over [t0, t1] (m, P) [m/s],
+    from seg_v (segments, pairs): the max over the plan segments the interval overlaps (never
+    smaller on a longer interval)."""
+    cm = np.maximum.accumulate(seg_v, axis=0)
+
+    def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray) -> FloatArray:
+        i0 = np.clip(np.searchsorted(seg_t, t0, side="right") - 1, 0, len(seg_t) - 1)
+        i1 = np.clip(np.searchsorted(seg_t, t1, side="left") - 1, 0, len(seg_t) - 1)
+        rob = np.maximum(seg_v[i0, cols], seg_v[i1, cols])
+        if len(seg_t) > 1:  # an interval spanning more than two segments: take the max between
+            rob = np.where(i1 > i0 + 1, cm[i1, cols], rob)  # cheap upper bound when i1 > i0 + 1
+        out: FloatArray = rob
+        return out
+
+    return lipschitz
+
+
+class _Samples:
+    """Grid samples evaluated so far: q (n, 4), bounded distances and their flags (n, P)."""
+
+    def __init__(self, plan: Plan, cell: Cell, pairs: Sequence[Pair],
+                 obstacles: Sequence[MovingSphere], t: FloatArray, cutoff: float) -> None:  # fmt: skip
+        self.plan, self.cell, self.pairs, self.obstacles = plan, cell, pairs, obstacles
+        self.t, self.cutoff = t, cutoff
+        self.q = plan.evaluate(t)[0]  # one call: its cost is mostly per call
+        self.D = np.zeros((len(t), len(pairs)))
+        self.approx = np.zeros((len(t), len(pairs)), dtype=bool)
+        self.have = np.zeros(len(t), dtype=bool)
+
+    def fill(self, idx: np.ndarray) -> int:
+        """Evaluate every pair at the grid samples idx; returns the evaluations."""
+        if not idx.size:
+            return 0
+        self.D[idx], self.approx[idx] = bounded_distances(
+            self.cell, self.pairs, self.obstacles, self.t[idx], self.q[idx], self.cutoff
+        )
+        self.have[idx] = True
+        return int(idx.size * len(self.pairs))
+
+
+def _screen(
+    s: _Samples, needed: FloatArray,
+    bounds: tuple[Callable[..., FloatArray], Callable[..., FloatArray]], anchors: np.ndarray,
+) -> int:  # fmt: skip
+    """Evaluate the grid where the old full evaluation could matter; returns the evaluations.
+
+    Every ``SCREEN_STRIDE``-th sample (and the anchors) is evaluated first. Between two such
+    samples l < r (a bracket, every sample in it sharing one obstacle state) each pair's
+    distance obeys d(t) ≥ (d_l + d_r − L·(t_r − t_l)) / 2 =: b, with L its Lipschitz bound
+    over the bracket (the same argument as for one grid interval). A bracket's inner samples
+    are skipped for a pair when both
+
+    * b > m + slack, with m the smallest exact distance among the first samples (an upper
+      bound on the reported minimum): no skipped sample can be, or tie, the minimum; and
+    * min(b, cutoff) − max need > L·h_max/2 + slack: every skipped value (exact, or a
+      broad-phase bound above the cutoff) exceeds its need by more than L·h/2, so the grid
+      interval it bounds is certified, exactly as the full evaluation would have certified it,
+      and it lies in no reported interval.
+
+    All pairs are evaluated at the inner samples of every bracket that some pair does not
+    skip, so a grid interval either has both ends evaluated or is certified for every pair.
+    """
+    n, n_pairs = needed.shape
+    coarse = np.unique(np.concatenate([np.arange(0, n, SCREEN_STRIDE), [n - 1], anchors]))
+    evaluations = s.fill(coarse)
+    if len(coarse) < 2 or not n_pairs:
+        return evaluations
+    lo, hi = coarse[:-1], coarse[1:]
+    cols = np.arange(n_pairs)
+    width = s.t[hi] - s.t[lo]
+    h_max = np.maximum.reduceat(np.diff(s.t), lo)
+    L_check = bounds[0](s.t[lo, None], s.t[hi, None], cols)  # what the certificate uses
+    L = bounds[1](s.t[lo, None], s.t[hi, None], cols)  # a tighter one, true all the same
+    b = (s.D[lo] + s.D[hi]) / 2 - L * width[:, None] / 2
+    exact = np.where(s.approx[coarse], np.inf, s.D[coarse])
+    best = float(np.min(exact))
+    need_max = np.maximum(np.maximum.reduceat(needed, lo, axis=0), needed[hi])
+    margin = L_check * h_max[:, None] / 2 + SCREEN_SLACK_M
+    skip = (b > best + SCREEN_SLACK_M) & (np.minimum(b, s.cutoff) - need_max > margin)
+    fine = np.append(~skip.all(axis=1), False)  # per bracket (and the last sample)
+    bracket = np.searchsorted(coarse, np.arange(n), side="right") - 1
+    evaluations += s.fill(np.flatnonzero(fine[bracket] & ~s.have))
+    return evaluations
 
 
 def check_collisions(
@@ -189,33 +308,34 @@ def check_collisions(
         knots.append(np.clip(sp.times, 0.0, T))
     if clearance is not None:  # no interval straddles a change of the required distance
         knots += [np.clip([r[0], r[1]], 0.0, T) for r in clearance.relaxed]
-    t = np.unique(np.concatenate(knots))
-    q = plan.evaluate(t)[0]
+    t_grid = np.unique(np.concatenate(knots))
     need = _need(pairs, clearance)
     cols_all = np.arange(len(pairs))
-    needed = need(t[:, None], cols_all[None, :])
-    cutoff = float(np.max(needed)) + BROAD_MARGIN_M
-    D, approx = bounded_distances(cell, pairs, obstacles, t, q, cutoff)
+    needed_grid = np.broadcast_to(need(t_grid[:, None], cols_all[None, :]),
+                                  (len(t_grid), len(pairs)))  # fmt: skip
+    cutoff = float(np.max(needed_grid)) + BROAD_MARGIN_M
+    self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)
+    lipschitz = _lipschitz(seg_t, np.where(self_pair, 2 * seg_v[:, None], seg_v[:, None]) + obs_v)
+    shape = shape_speed_bounds(cell, plan)  # a tighter bound per pair, for the screen only
+    own = shape[:, [SHAPES.index(p.shape) for p in pairs]]
+    other = np.where(self_pair, shape[:, [p.index if p.kind == "self" else 0 for p in pairs]], 0.0)
+    tight = _lipschitz(seg_t, own + other + obs_v)
+    # a sphere appears and vanishes at its first and last waypoint: brackets end there
+    ends = np.clip([x for sp in obstacles for x in (sp.t_first, sp.t_last)], 0.0, T)
+    grid = _Samples(plan, cell, pairs, obstacles, t_grid, cutoff)
+    evaluations = _screen(grid, needed_grid, (lipschitz, tight), np.searchsorted(t_grid, ends))
+    rows = np.flatnonzero(grid.have)  # from here on, the evaluated grid samples only
+    t, q, D, approx = t_grid[rows], grid.q[rows], grid.D[rows], grid.approx[rows]
+    needed = needed_grid[rows]
     E = D - needed  # < 0: closer than allowed
-    evaluations = D.size
 
-    def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray) -> FloatArray:
-        # the robot bound over [t0, t1]: max over the plan segments it overlaps
-        i0 = np.clip(np.searchsorted(seg_t, t0, side="right") - 1, 0, len(seg_t) - 1)
-        i1 = np.clip(np.searchsorted(seg_t, t1, side="left") - 1, 0, len(seg_t) - 1)
-        rob = np.maximum(seg_v[i0], seg_v[i1])
-        if len(seg_t) > 1:  # an interval spanning more than two segments: take the max between
-            cm = np.maximum.accumulate(seg_v)  # cheap upper bound when i1 > i0 + 1
-            rob = np.where(i1 > i0 + 1, cm[i1], rob)
-        self_pair = np.array([p.kind == "self" for p in pairs])[cols]
-        out: FloatArray = np.where(self_pair, 2 * rob, rob) + obs_v[cols]
-        return out
-
-    # intervals (k, j) not certified by the bound
-    # (t has at least the two ends of the cycle)
-    width = np.diff(t)[:, None]
-    L0 = lipschitz(t[:-1, None], t[1:, None], np.arange(len(pairs)))
-    k_idx, j_idx = np.nonzero((E[:-1] + E[1:]) / 2 - L0 * width / 2 <= 0)
+    # intervals (k, j) not certified by the bound: grid intervals with both ends evaluated
+    # (any other is certified by the screen)
+    adj = np.flatnonzero(rows[1:] == rows[:-1] + 1)
+    width = (t[adj + 1] - t[adj])[:, None]
+    L0 = lipschitz(t[adj, None], t[adj + 1, None], cols_all)
+    kk, j_idx = np.nonzero((E[adj] + E[adj + 1]) / 2 - L0 * width / 2 <= 0)
+    k_idx = adj[kk]
     lo_t, hi_t = t[k_idx], t[k_idx + 1]
     lo_d, hi_d = E[k_idx, j_idx], E[k_idx + 1, j_idx]
     samples: list[tuple[FloatArray, np.ndarray, FloatArray, FloatArray]] = []  # t, pair, d, e

@@ -17,17 +17,15 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.errors import InputError
 from conebot.model.distance import (
-    capsule_box,
-    capsule_capsule,
-    capsule_plane,
-    capsule_sphere,
+    capsule_box_distance,
     capsule_sphere_distance,
+    closest_segment_segment,
     point_box_distance,
-    sphere_box,
-    sphere_plane,
+    segment_parameter,
     sphere_sphere,
 )
-from conebot.model.shapes import MovingSphere, link_capsules
+from conebot.model.kinematics import joint_origins
+from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell
 
 SHAPES = ("link1", "link2", "link3", "link4", "cone")
@@ -63,50 +61,70 @@ def make_pairs(cell: Cell, spheres: Sequence[MovingSphere]) -> list[Pair]:
     return pairs
 
 
+def _link_ends(origins: FloatArray, i: int) -> tuple[FloatArray, FloatArray]:
+    """Axis ends of link i (0-based: frame origins i and i + 1), each (m, 3) [m]."""
+    return origins[:, i], origins[:, i + 1]
+
+
 def pair_distances(
     cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
     q: FloatArray,
 ) -> FloatArray:  # fmt: skip
-    """Signed distances (len(t), len(pairs)) at times t with configurations q (len(t), 4)."""
-    seg, cone = link_capsules(cell.arm, q)
+    """Signed distances (len(t), len(pairs)) at times t with configurations q (len(t), 4).
+
+    The distances alone, each kind of pair in as few array operations as it allows (the
+    same arithmetic, and so the same bits, as the kernels of :mod:`conebot.model.distance`
+    that also return the closest points).
+    """
+    o = joint_origins(cell.arm, q)  # (m, 5, 3): links join consecutive origins; cone at 4
     g = cell.geometry
+    cone = o[:, 4]
     out = np.empty((len(t), len(pairs)))
+    radius = np.array([*g.link_radius, g.cone_radius])
+    floor = [j for j, p in enumerate(pairs) if p.kind == "floor"]
+    if floor:
+        if g.floor is None:
+            p = pairs[floor[0]]
+            raise InputError(f"pair {p.shape} ↔ floor, but cell '{cell.name}' has no floor")
+        # the height of every origin above the plane; a capsule's lowest point is an end's
+        height = np.einsum("...i,...i->...", o, g.floor.normal) - g.floor.offset
+        i = np.array([SHAPES.index(pairs[j].shape) for j in floor])
+        end = np.minimum(i + 1, 4)  # the cone: origin 4 alone
+        out[:, floor] = np.minimum(height[:, np.minimum(i, 4)], height[:, end]) - radius[i]
+    for k, sp in enumerate(spheres):
+        cols = [j for j, p in enumerate(pairs) if p.kind == "sphere" and p.index == k]
+        if not cols:
+            continue
+        c, alive = sp.position(t), sp.active(t)
+        for j in cols:
+            if pairs[j].shape == "cone":
+                d = sphere_sphere(cone, g.cone_radius, c, sp.radius).distance
+            else:
+                i = SHAPES.index(pairs[j].shape)
+                a, b = _link_ends(o, i)
+                d = capsule_sphere_distance(a, b, g.link_radius[i], c, sp.radius)
+            out[:, j] = np.where(alive, d, FAR)
     for j, p in enumerate(pairs):
-        is_cone = p.shape == "cone"
-        if not is_cone:
-            i = SHAPES.index(p.shape)
-            a, b, r = seg[:, i, 0], seg[:, i, 1], g.link_radius[i]
-        if p.kind == "sphere":
-            sp = spheres[p.index]
-            c = sp.position(t)
-            d = (
-                sphere_sphere(cone, g.cone_radius, c, sp.radius).distance
-                if is_cone
-                else capsule_sphere_distance(a, b, r, c, sp.radius)
-            )
-            d = np.where(sp.active(t), d, FAR)
-        elif p.kind == "box":
+        if p.kind == "box":
             box = g.boxes[p.index]
-            d = (
-                sphere_box(cone, g.cone_radius, box) if is_cone else capsule_box(a, b, r, box)
-            ).distance
-        elif p.kind == "floor":
-            if g.floor is None:
-                raise InputError(f"pair {p.shape} ↔ floor, but cell '{cell.name}' has no floor")
-            d = (
-                sphere_plane(cone, g.cone_radius, g.floor)
-                if is_cone
-                else capsule_plane(a, b, r, g.floor)
-            ).distance
-        else:
+            if p.shape == "cone":
+                out[:, j] = point_box_distance(cone, box) - g.cone_radius
+            else:
+                i = SHAPES.index(p.shape)
+                out[:, j] = capsule_box_distance(*_link_ends(o, i), g.link_radius[i], box)
+        elif p.kind == "self":
             k = p.index
-            a2, b2, r2 = seg[:, k, 0], seg[:, k, 1], g.link_radius[k]
-            d = (
-                capsule_sphere(a2, b2, r2, cone, g.cone_radius)
-                if is_cone
-                else capsule_capsule(a, b, r, a2, b2, r2)
-            ).distance
-        out[:, j] = d
+            a2, b2 = _link_ends(o, k)
+            if p.shape == "cone":  # as capsule_sphere: the closest point on the link's axis
+                u = segment_parameter(cone, a2, b2)
+                diff = cone - (a2 + u[:, None] * (b2 - a2))
+                r1, r2 = g.link_radius[k], g.cone_radius
+            else:
+                i = SHAPES.index(p.shape)
+                c1, c2 = closest_segment_segment(*_link_ends(o, i), a2, b2)
+                diff = c2 - c1
+                r1, r2 = g.link_radius[i], g.link_radius[k]
+            out[:, j] = np.sqrt(np.einsum("...i,...i->...", diff, diff)) - r1 - r2
     return out
 
 
@@ -119,26 +137,34 @@ def bounded_distances(
     capsule (centre its midpoint, radius half its length plus its own). Returns the distances
     and where they are such lower bounds (which keeps every certificate built on them valid).
     """
-    seg = link_capsules(cell.arm, q)[0]
+    boxed = [j for j, p in enumerate(pairs) if p.kind == "box" and p.shape != "cone"]
+    rest = [j for j, p in enumerate(pairs) if p.kind != "box" or p.shape == "cone"]
     out = np.empty((len(t), len(pairs)))
     approx = np.zeros((len(t), len(pairs)), dtype=bool)
-    rest = [j for j, p in enumerate(pairs) if p.kind != "box" or p.shape == "cone"]
     if rest:  # every pair that is cheap anyway, in one pass
         out[:, rest] = pair_distances(cell, [pairs[j] for j in rest], spheres, t, q)
-    for j, p in enumerate(pairs):
-        if p.kind != "box" or p.shape == "cone":
+    if not boxed:
+        return out, approx
+    o = joint_origins(cell.arm, q)
+    g = cell.geometry
+    for k, box in enumerate(g.boxes):  # per box, every link's rows near it in one search
+        cols = [j for j in boxed if pairs[j].index == k]
+        if not cols:
             continue
-        i = SHAPES.index(p.shape)
-        a, b = seg[:, i, 0], seg[:, i, 1]
-        half = 0.5 * np.sqrt(np.einsum("ij,ij->i", b - a, b - a))
-        box = cell.geometry.boxes[p.index]
-        lb = point_box_distance(0.5 * (a + b), box) - half - cell.geometry.link_radius[i]
+        i = np.array([SHAPES.index(pairs[j].shape) for j in cols])
+        a, b = o[:, i], o[:, i + 1]  # (m, links, 3)
+        ab = b - a
+        half = 0.5 * np.sqrt(np.einsum("...i,...i->...", ab, ab))
+        mid = (0.5 * (a + b)).reshape(-1, 3)
+        r = np.array(g.link_radius)[i]
+        lb = point_box_distance(mid, box).reshape(half.shape) - half - r
         far = lb > cutoff
-        out[:, j] = lb
-        approx[:, j] = far
-        near = ~far
-        if np.any(near):
-            out[near, j] = pair_distances(cell, [p], spheres, t[near], q[near])[:, 0]
+        out[:, cols], approx[:, cols] = lb, far
+        rows, which = np.nonzero(~far)
+        if rows.size:
+            out[rows, np.array(cols)[which]] = capsule_box_distance(
+                a[rows, which], b[rows, which], r[which], box
+            )
     return out, approx
 
 

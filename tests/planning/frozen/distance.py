@@ -1,0 +1,371 @@
+"""Exact signed distances between capsules, spheres, boxes and planes, batched over time.
+
+Every function broadcasts over leading axes (typically time) and returns a
+:class:`Distance`: the signed distance [m] (negative when penetrating) and the closest points
+on each shape (on the surface; when penetrating, the points of deepest penetration).
+
+* capsule–sphere and capsule–capsule reduce to point–segment and segment–segment distances
+  in closed form (Ericson, *Real-Time Collision Detection*, §5.1.9, with the degenerate cases
+  handled);
+* sphere–box is the closed-form point–box signed distance;
+* capsule–box minimises the (convex) signed distance of the box along the capsule's axis by
+  golden-section search, to 1e-13 of the segment — exact to round-off, and vectorised;
+* planes (the floor or the table) are half-spaces z ≥ z0 with an arbitrary normal.
+
+coal (the maintained successor of FCL) is the ground truth in the tests.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from conebot._validate import FloatArray
+from conebot.model.shapes import Box, Plane
+
+__all__ = [
+    "Distance",
+    "capsule_box",
+    "capsule_capsule",
+    "capsule_plane",
+    "capsule_sphere",
+    "capsule_sphere_distance",
+    "closest_on_segment",
+    "closest_segment_segment",
+    "segment_parameter",
+    "sphere_box",
+    "sphere_plane",
+    "sphere_sphere",
+]
+
+DISTANCE_CHUNK = 8192
+"""Results per chunk of :func:`capsule_sphere_distance` (its temporaries then stay in cache)."""
+GOLDEN_ITERATIONS = 80
+"""Golden-section steps for capsule–box: the bracket shrinks by 0.618⁸⁰ ≈ 2e-17."""
+_EPS = 1e-300
+
+
+class Distance(NamedTuple):
+    """Signed distance and closest points.
+
+    Attributes:
+        distance: Signed distance (...,) [m], negative when the shapes overlap.
+        point_a: Closest point on the first shape (..., 3) [m].
+        point_b: Closest point on the second shape (..., 3) [m].
+    """
+
+    distance: FloatArray
+    point_a: FloatArray
+    point_b: FloatArray
+
+
+def _dot(u: FloatArray, v: FloatArray) -> FloatArray:
+    out: FloatArray = np.einsum("...i,...i->...", u, v)
+    return out
+
+
+def _normalize(v: FloatArray, fallback: FloatArray) -> FloatArray:
+    n = np.sqrt(_dot(v, v))[..., None]
+    return np.where(n > 1e-15, v / np.maximum(n, _EPS), fallback)
+
+
+def segment_parameter(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """The point–segment kernel: t ∈ [0, 1] of the point of segment ab closest to p, (...,).
+
+    Written per component (no einsum, no temporaries): every capsule–sphere distance in
+    conebot goes through it (``_segment_terms``).
+    """
+    return _segment_terms(p, a, b)[0]
+
+
+def _segment_terms(p: FloatArray, a: FloatArray, b: FloatArray) -> tuple[FloatArray, ...]:
+    """(t, wx, wy, wz, ux, uy, uz): the segment parameter, w = p − a and u = b − a."""
+    ux, uy, uz = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1], b[..., 2] - a[..., 2]
+    wx, wy, wz = p[..., 0] - a[..., 0], p[..., 1] - a[..., 1], p[..., 2] - a[..., 2]
+    uu = ux * ux + uy * uy + uz * uz
+    t: FloatArray = np.clip((wx * ux + wy * uy + wz * uz) / np.where(uu > 0, uu, 1.0), 0.0, 1.0)
+    return t, wx, wy, wz, ux, uy, uz
+
+
+def closest_on_segment(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Parameter t ∈ [0, 1] and point of segment ab closest to p; each (...,), (..., 3)."""
+    pa, aa, ba = (np.asarray(x, dtype=np.float64) for x in (p, a, b))
+    t = segment_parameter(pa, aa, ba)
+    return t, aa + t[..., None] * (ba - aa)
+
+
+def _pair(
+    pa: FloatArray, ra: ArrayLike, pb: FloatArray, rb: ArrayLike, axis: FloatArray
+) -> Distance:
+    """Two 'core' closest points → sphere-swept distance; axis used when the cores touch."""
+    ra_, rb_ = np.asarray(ra, dtype=np.float64), np.asarray(rb, dtype=np.float64)
+    diff = pb - pa
+    n = _normalize(diff, axis)
+    dist: FloatArray = np.sqrt(_dot(diff, diff)) - ra_ - rb_
+    return Distance(dist, pa + ra_[..., None] * n, pb - rb_[..., None] * n)
+
+
+_UP = np.array([0.0, 0.0, 1.0])
+
+
+def capsule_sphere(a: ArrayLike, b: ArrayLike, r_capsule: ArrayLike, c: ArrayLike,
+                   r_sphere: ArrayLike) -> Distance:  # fmt: skip
+    """Capsule (segment ab, radius) against a sphere (centre c, radius)."""
+    _, q = closest_on_segment(c, a, b)
+    return _pair(q, r_capsule, np.asarray(c, dtype=np.float64), r_sphere, _UP)
+
+
+def sphere_sphere(c1: ArrayLike, r1: ArrayLike, c2: ArrayLike, r2: ArrayLike) -> Distance:
+    """Sphere against sphere."""
+    return _pair(np.asarray(c1, dtype=np.float64), r1, np.asarray(c2, dtype=np.float64), r2, _UP)
+
+
+def closest_segment_segment(
+    a1: ArrayLike, b1: ArrayLike, a2: ArrayLike, b2: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """Closest points of segments a1b1 and a2b2 (Ericson §5.1.9), each (..., 3)."""
+    p1, q1, p2, q2 = (np.asarray(x, dtype=np.float64) for x in (a1, b1, a2, b2))
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e, f = _dot(d1, d1), _dot(d2, d2), _dot(d2, r)
+    c, bb = _dot(d1, r), _dot(d1, d2)
+    tiny = 1e-30
+    denom = a * e - bb * bb
+    safe_a = np.where(a > tiny, a, 1.0)
+    safe_e = np.where(e > tiny, e, 1.0)
+    # general case: s from the unclamped solution (0 when parallel), clamped
+    s = np.where(
+        denom > tiny * np.maximum(a * e, tiny),
+        (bb * f - c * e) / np.where(denom > 0, denom, 1.0),
+        0.0,
+    )
+    s = np.clip(s, 0.0, 1.0)
+    t = (bb * s + f) / safe_e
+    # t outside [0, 1]: clamp it and recompute s
+    s = np.where(
+        t < 0,
+        np.clip(-c / safe_a, 0.0, 1.0),
+        np.where(t > 1, np.clip((bb - c) / safe_a, 0.0, 1.0), s),
+    )
+    t = np.clip(t, 0.0, 1.0)
+    # degenerate segments (points)
+    first_point = a <= tiny
+    second_point = e <= tiny
+    s = np.where(first_point, 0.0, s)
+    t = np.where(first_point & ~second_point, np.clip(f / safe_e, 0.0, 1.0), t)
+    s = np.where(second_point & ~first_point, np.clip(-c / safe_a, 0.0, 1.0), s)
+    t = np.where(second_point, 0.0, t)
+    return p1 + s[..., None] * d1, p2 + t[..., None] * d2
+
+
+def capsule_capsule(a1: ArrayLike, b1: ArrayLike, r1: ArrayLike, a2: ArrayLike, b2: ArrayLike,
+                    r2: ArrayLike) -> Distance:  # fmt: skip
+    """Capsule against capsule."""
+    c1, c2 = closest_segment_segment(a1, b1, a2, b2)
+    return _pair(c1, r1, c2, r2, _UP)
+
+
+def _point_box(p: FloatArray, box: Box) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Signed distance of points p (..., 3) to a box, the closest surface point, the normal."""
+    local = (p - box.center) @ box.rotation  # coordinates along the box axes
+    h = box.half
+    qv = np.abs(local) - h
+    outside = np.sqrt(_dot(np.maximum(qv, 0.0), np.maximum(qv, 0.0)))
+    inside = np.minimum(np.max(qv, axis=-1), 0.0)
+    sd = outside + inside
+    clamped = np.clip(local, -h, h)
+    # inside: push to the nearest face
+    k = np.argmax(qv, axis=-1)
+    face = clamped.copy()
+    sign = np.where(np.take_along_axis(local, k[..., None], -1) >= 0, 1.0, -1.0)
+    np.put_along_axis(face, k[..., None], sign * h[k][..., None], -1)
+    is_in = np.all(qv <= 0, axis=-1)
+    surf_local = np.where(is_in[..., None], face, clamped)
+    surf = box.center + surf_local @ box.rotation.T
+    n_out = _normalize(p - surf, np.zeros(3))
+    n_in_local = np.zeros_like(local)
+    np.put_along_axis(n_in_local, k[..., None], sign, -1)
+    n_in = n_in_local @ box.rotation.T
+    normal = np.where(is_in[..., None], n_in, n_out)
+    return sd, surf, normal
+
+
+def point_box_distance(p: ArrayLike, box: Box) -> FloatArray:
+    """Signed distance [m] of points p (..., 3) to a box (negative inside), alone: the cheap
+    part of :func:`sphere_box` for screens and bounds."""
+    local = (np.asarray(p, dtype=np.float64) - box.center) @ box.rotation
+    qv = np.abs(local) - box.half
+    out = np.maximum(qv, 0.0)
+    sd: FloatArray = np.sqrt(_dot(out, out)) + np.minimum(np.max(qv, axis=-1), 0.0)
+    return sd
+
+
+def sphere_box(c: ArrayLike, r: ArrayLike, box: Box) -> Distance:
+    """Sphere (centre c, radius r) against a box."""
+    ca = np.asarray(c, dtype=np.float64)
+    sd, surf, normal = _point_box(ca, box)
+    ra = np.asarray(r, dtype=np.float64)
+    return Distance(sd - ra, ca - ra[..., None] * normal if ra.ndim else ca - ra * normal, surf)
+
+
+def capsule_box(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> Distance:
+    """Capsule (segment ab, radius r) against a box: golden-section on the convex profile."""
+    aa = np.asarray(a, dtype=np.float64)
+    ba = np.asarray(b, dtype=np.float64)
+    lo = np.zeros(aa.shape[:-1])
+    hi = np.ones(aa.shape[:-1])
+    g = (np.sqrt(5.0) - 1.0) / 2.0
+    d = ba - aa
+
+    rot, center, half = box.rotation, box.center, box.half
+    start = (aa - center) @ rot  # the segment in the box's frame: local(t) = start + t·dl
+    dl = d @ rot
+
+    def f(t: FloatArray) -> FloatArray:  # the signed distance alone (the search's only need)
+        qv = np.abs(start + t[..., None] * dl) - half
+        out = np.maximum(qv, 0.0)
+        sd: FloatArray = np.sqrt(_dot(out, out)) + np.minimum(np.max(qv, axis=-1), 0.0)
+        return sd
+
+    x1 = hi - g * (hi - lo)
+    x2 = lo + g * (hi - lo)
+    f1, f2 = f(x1), f(x2)
+    for _ in range(GOLDEN_ITERATIONS):
+        left = f1 < f2  # the minimum lies in [lo, x2]
+        hi = np.where(left, x2, hi)
+        lo = np.where(left, lo, x1)
+        xn = np.where(left, hi - g * (hi - lo), lo + g * (hi - lo))
+        fn = f(xn)
+        x1, x2 = np.where(left, xn, x2), np.where(left, x1, xn)
+        f1, f2 = np.where(left, fn, f2), np.where(left, f1, fn)
+    t = 0.5 * (lo + hi)
+    # the ends can be the minimum: compare with them exactly
+    cand = np.stack([t, np.zeros_like(t), np.ones_like(t)], axis=-1)
+    vals = np.stack([f(cand[..., i]) for i in range(3)], axis=-1)
+    best = np.take_along_axis(cand, np.argmin(vals, axis=-1)[..., None], -1)[..., 0]
+    p = aa + best[..., None] * d
+    sd, surf, normal = _point_box(p, box)
+    ra = np.asarray(r, dtype=np.float64)
+    rr = ra[..., None] if ra.ndim else ra
+    point_a, point_b = p - rr * normal, surf
+    # The segment itself enters the box: the signed distance is minus the penetration depth
+    # (the shortest translation that separates them, as coal defines it), the smallest
+    # support value of the polytope segment − box over its facet normals: the box axes and
+    # the normalised cross products of the axes with the segment direction.
+    core_in = sd < 0
+    if np.any(core_in):
+        depth, u = _segment_box_depth(aa, ba, box)
+        sd = np.where(core_in, -depth, sd)
+        point_a = np.where(core_in[..., None], _support(aa, ba, -u) - rr * u, point_a)
+        point_b = np.where(core_in[..., None], _box_support(box, u), point_b)
+    return Distance(sd - ra, point_a, point_b)
+
+
+def _support(a: FloatArray, b: FloatArray, u: FloatArray) -> FloatArray:
+    """Support point of segment ab in direction u."""
+    return np.where((_dot(a, u) >= _dot(b, u))[..., None], a, b)
+
+
+def _box_support(box: Box, u: FloatArray) -> FloatArray:
+    """Support point of the box in direction u."""
+    local = u @ box.rotation
+    return box.center + (np.where(local >= 0, 1.0, -1.0) * box.half) @ box.rotation.T
+
+
+def _segment_box_depth(a: FloatArray, b: FloatArray, box: Box) -> tuple[FloatArray, FloatArray]:
+    """Penetration depth of segment ab into the box, and the separating direction (unit)."""
+    axes = box.rotation.T  # rows: box axes
+    d = b - a
+    cands = [axes[k] * np.ones_like(a) for k in range(3)]
+    for k in range(3):
+        c = np.cross(np.broadcast_to(axes[k], d.shape), d)
+        cands.append(_normalize(c, axes[k] * np.ones_like(a)))
+    best = np.full(a.shape[:-1], np.inf)
+    best_u = np.zeros_like(a)
+    for u0 in cands:
+        for u in (u0, -u0):
+            # f(u) = h_S(u) + h_{-B}(u) = max(u·a, u·b) − u·c + Σ h_i |u·e_i|
+            val = (
+                np.maximum(_dot(u, a), _dot(u, b))
+                - _dot(u, box.center)
+                + np.abs(u @ box.rotation) @ box.half
+            )
+            better = val < best
+            best = np.where(better, val, best)
+            best_u = np.where(better[..., None], u, best_u)
+    return best, best_u
+
+
+def capsule_plane(a: ArrayLike, b: ArrayLike, r: ArrayLike, plane: Plane) -> Distance:
+    """Capsule against the half-space boundary ``n·x = offset``."""
+    aa, ba = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    da = _dot(aa, plane.normal) - plane.offset
+    db = _dot(ba, plane.normal) - plane.offset
+    p = np.where((da <= db)[..., None], aa, ba)
+    dmin = np.minimum(da, db)
+    ra = np.asarray(r, dtype=np.float64)
+    rn = (ra[..., None] if ra.ndim else ra) * plane.normal
+    return Distance(dmin - ra, p - rn, p - dmin[..., None] * plane.normal)
+
+
+def sphere_plane(c: ArrayLike, r: ArrayLike, plane: Plane) -> Distance:
+    """Sphere against the half-space boundary."""
+    ca = np.asarray(c, dtype=np.float64)
+    return capsule_plane(ca, ca, r, plane)
+
+
+def capsule_sphere_distance(
+    a: ArrayLike, b: ArrayLike, r_capsule: ArrayLike, c: ArrayLike, r_sphere: ArrayLike
+) -> FloatArray:
+    """Signed distance only (no closest points) of capsules to spheres, broadcasting.
+
+    The hot path of the continuous check and the SSM monitor: the same kernel as
+    :func:`capsule_sphere` (:func:`segment_parameter`), without the closest points — about
+    5× faster on long batches. A sphere is a capsule with a = b. Long batches run in chunks
+    of about :data:`DISTANCE_CHUNK` results along the first axis, so that the dozen
+    temporaries stay in cache (results are the same bits as in one piece).
+
+    Args:
+        a: Capsule axis start points (..., 3) [m].
+        b: Capsule axis end points (..., 3) [m].
+        r_capsule: Capsule radii (...) [m].
+        c: Sphere centres (..., 3) [m].
+        r_sphere: Sphere radii (...) [m].
+
+    Returns:
+        The signed distances, the broadcast shape of the inputs' leading axes [m].
+    """
+    aa, ba, ca = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
+    rc = np.asarray(r_capsule, dtype=np.float64)
+    rs = np.asarray(r_sphere, dtype=np.float64)
+    lead = np.broadcast_shapes(aa.shape[:-1], ba.shape[:-1], ca.shape[:-1], rc.shape, rs.shape)
+    inner = math.prod(lead[1:])
+    if not lead or lead[0] * inner <= DISTANCE_CHUNK:
+        return _capsule_sphere(aa, ba, rc, ca, rs)
+    out = np.empty(lead)
+    step = max(1, DISTANCE_CHUNK // max(inner, 1))
+    nd = len(lead)
+
+    def part(x: FloatArray, point: int, sl: slice) -> FloatArray:
+        # an input spanning the first axis is sliced; one broadcast along it is kept whole
+        spans = x.ndim - point == nd and x.shape[0] == lead[0] and lead[0] != 1
+        return x[sl] if spans else x
+
+    for start in range(0, lead[0], step):
+        sl = slice(start, start + step)
+        out[sl] = _capsule_sphere(part(aa, 1, sl), part(ba, 1, sl), part(rc, 0, sl),
+                                  part(ca, 1, sl), part(rs, 0, sl))  # fmt: skip
+    return out
+
+
+def _capsule_sphere(a: FloatArray, b: FloatArray, rc: FloatArray, c: FloatArray,
+                    rs: FloatArray) -> FloatArray:  # fmt: skip
+    """:func:`capsule_sphere_distance` on one chunk."""
+    t, wx, wy, wz, ux, uy, uz = _segment_terms(c, a, b)
+    ex = wx - t * ux
+    ey = wy - t * uy
+    ez = wz - t * uz
+    out: FloatArray = np.sqrt(ex * ex + ey * ey + ez * ez) - rc - rs
+    return out
