@@ -68,6 +68,13 @@ def _dot(u: FloatArray, v: FloatArray) -> FloatArray:
     return out
 
 
+def _max3(v: FloatArray) -> FloatArray:
+    """The largest of the three components (..., 3) → (...,): np.max(v, axis=-1), exactly,
+    without a reduction over a short axis (several times slower)."""
+    out: FloatArray = np.maximum(np.maximum(v[..., 0], v[..., 1]), v[..., 2])
+    return out
+
+
 def _normalize(v: FloatArray, fallback: FloatArray) -> FloatArray:
     n = np.sqrt(_dot(v, v))[..., None]
     return np.where(n > 1e-15, v / np.maximum(n, _EPS), fallback)
@@ -199,7 +206,7 @@ def point_box_distance(p: ArrayLike, box: Box) -> FloatArray:
     local = (np.asarray(p, dtype=np.float64) - box.center) @ box.rotation
     qv = np.abs(local) - box.half
     out = np.maximum(qv, 0.0)
-    sd: FloatArray = np.sqrt(_dot(out, out)) + np.minimum(np.max(qv, axis=-1), 0.0)
+    sd: FloatArray = np.sqrt(_dot(out, out)) + np.minimum(_max3(qv), 0.0)
     return sd
 
 
@@ -226,7 +233,7 @@ def _golden_segment_box(a: FloatArray, b: FloatArray, box: Box) -> FloatArray:
     def f(t: FloatArray) -> FloatArray:  # the signed distance alone (the search's only need)
         qv = np.abs(start + t[..., None] * dl) - half
         out = np.maximum(qv, 0.0)
-        sd: FloatArray = np.sqrt(_dot(out, out)) + np.minimum(np.max(qv, axis=-1), 0.0)
+        sd: FloatArray = np.sqrt(_dot(out, out)) + np.minimum(_max3(qv), 0.0)
         return sd
 
     x1 = hi - g * (hi - lo)

@@ -36,6 +36,7 @@ from conebot.planning.pairs import (  # re-exported: the pairs are part of this 
     bounded_distances,
     make_pairs,
     pair_distances,
+    pair_distances_at,
     static_clearances,
 )
 from conebot.planning.plan import Plan
@@ -191,8 +192,9 @@ def _lipschitz(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray
     cm = np.maximum.accumulate(seg_v, axis=0)
 
     def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray) -> FloatArray:
-        i0 = np.clip(np.searchsorted(seg_t, t0, side="right") - 1, 0, len(seg_t) - 1)
-        i1 = np.clip(np.searchsorted(seg_t, t1, side="left") - 1, 0, len(seg_t) - 1)
+        # the segments holding t0 and t1 (searchsorted − 1 lies in [−1, len − 1])
+        i0 = np.maximum(np.searchsorted(seg_t, t0, side="right") - 1, 0)
+        i1 = np.maximum(np.searchsorted(seg_t, t1, side="left") - 1, 0)
         rob = np.maximum(seg_v[i0, cols], seg_v[i1, cols])
         if len(seg_t) > 1:  # an interval spanning more than two segments: take the max between
             rob = np.where(i1 > i0 + 1, cm[i1, cols], rob)  # cheap upper bound when i1 > i0 + 1
@@ -203,26 +205,28 @@ def _lipschitz(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray
 
 
 class _Samples:
-    """Grid samples evaluated so far: q (n, 4), bounded distances and their flags (n, P)."""
+    """The grid: q (n, 4), and where evaluated (``have``, (n, P)) the bounded distances and
+    their flags (n, P)."""
 
     def __init__(self, plan: Plan, cell: Cell, pairs: Sequence[Pair],
                  obstacles: Sequence[MovingSphere], t: FloatArray, cutoff: float) -> None:  # fmt: skip
-        self.plan, self.cell, self.pairs, self.obstacles = plan, cell, pairs, obstacles
+        self.cell, self.pairs, self.obstacles = cell, pairs, obstacles
         self.t, self.cutoff = t, cutoff
         self.q = plan.evaluate(t)[0]  # one call: its cost is mostly per call
         self.D = np.zeros((len(t), len(pairs)))
         self.approx = np.zeros((len(t), len(pairs)), dtype=bool)
-        self.have = np.zeros(len(t), dtype=bool)
+        self.have = np.zeros((len(t), len(pairs)), dtype=bool)
 
-    def fill(self, idx: np.ndarray) -> int:
-        """Evaluate every pair at the grid samples idx; returns the evaluations."""
+    def fill(self, idx: np.ndarray, wanted: np.ndarray | None = None) -> int:
+        """Evaluate the pairs wanted (len(idx), P; default all) at grid samples idx (cheap
+        pairs at all of them); returns the evaluations."""
         if not idx.size:
             return 0
-        self.D[idx], self.approx[idx] = bounded_distances(
-            self.cell, self.pairs, self.obstacles, self.t[idx], self.q[idx], self.cutoff
+        d, approx, valid = bounded_distances(
+            self.cell, self.pairs, self.obstacles, self.t[idx], self.q[idx], self.cutoff, wanted
         )
-        self.have[idx] = True
-        return int(idx.size * len(self.pairs))
+        self.D[idx], self.approx[idx], self.have[idx] = d, approx, valid
+        return int(np.count_nonzero(valid))
 
 
 def _screen(
@@ -244,8 +248,10 @@ def _screen(
       interval it bounds is certified, exactly as the full evaluation would have certified it,
       and it lies in no reported interval.
 
-    All pairs are evaluated at the inner samples of every bracket that some pair does not
-    skip, so a grid interval either has both ends evaluated or is certified for every pair.
+    A pair is evaluated at the inner samples of every bracket it does not skip (and cheap
+    pairs wherever any is), so for each pair a grid interval (never straddling two brackets)
+    either has both ends evaluated or is certified; and a skipped bracket's ends, evaluated
+    and outside every interval, keep two reported intervals apart.
     """
     n, n_pairs = needed.shape
     coarse = np.unique(np.concatenate([np.arange(0, n, SCREEN_STRIDE), [n - 1], anchors]))
@@ -264,9 +270,11 @@ def _screen(
     need_max = np.maximum(np.maximum.reduceat(needed, lo, axis=0), needed[hi])
     margin = L_check * h_max[:, None] / 2 + SCREEN_SLACK_M
     skip = (b > best + SCREEN_SLACK_M) & (np.minimum(b, s.cutoff) - need_max > margin)
-    fine = np.append(~skip.all(axis=1), False)  # per bracket (and the last sample)
+    fine = np.vstack([~skip, np.zeros((1, n_pairs), dtype=bool)])  # (and the last sample)
     bracket = np.searchsorted(coarse, np.arange(n), side="right") - 1
-    evaluations += s.fill(np.flatnonzero(fine[bracket] & ~s.have))
+    wanted = fine[bracket] & ~s.have
+    idx = np.flatnonzero(wanted.any(axis=1))
+    evaluations += s.fill(idx, wanted[idx])
     return evaluations
 
 
@@ -324,9 +332,9 @@ def check_collisions(
     ends = np.clip([x for sp in obstacles for x in (sp.t_first, sp.t_last)], 0.0, T)
     grid = _Samples(plan, cell, pairs, obstacles, t_grid, cutoff)
     evaluations = _screen(grid, needed_grid, (lipschitz, tight), np.searchsorted(t_grid, ends))
-    rows = np.flatnonzero(grid.have)  # from here on, the evaluated grid samples only
+    rows = np.flatnonzero(grid.have.any(axis=1))  # from here on, the evaluated samples only
     t, q, D, approx = t_grid[rows], grid.q[rows], grid.D[rows], grid.approx[rows]
-    needed = needed_grid[rows]
+    needed, have = needed_grid[rows], grid.have[rows]
     E = D - needed  # < 0: closer than allowed
 
     # intervals (k, j) not certified by the bound: grid intervals with both ends evaluated
@@ -334,7 +342,8 @@ def check_collisions(
     adj = np.flatnonzero(rows[1:] == rows[:-1] + 1)
     width = (t[adj + 1] - t[adj])[:, None]
     L0 = lipschitz(t[adj, None], t[adj + 1, None], cols_all)
-    kk, j_idx = np.nonzero((E[adj] + E[adj + 1]) / 2 - L0 * width / 2 <= 0)
+    open_ = ((E[adj] + E[adj + 1]) / 2 - L0 * width / 2 <= 0) & have[adj] & have[adj + 1]
+    kk, j_idx = np.nonzero(open_)
     k_idx = adj[kk]
     lo_t, hi_t = t[k_idx], t[k_idx + 1]
     lo_d, hi_d = E[k_idx, j_idx], E[k_idx + 1, j_idx]
@@ -342,10 +351,7 @@ def check_collisions(
     while lo_t.size:
         mid = 0.5 * (lo_t + hi_t)
         qm = plan.evaluate(mid)[0]
-        dm = np.empty(mid.size)
-        for j in np.unique(j_idx):  # each interval needs only its own pair
-            sel = j_idx == j
-            dm[sel] = pair_distances(cell, [pairs[j]], obstacles, mid[sel], qm[sel])[:, 0]
+        dm = pair_distances_at(cell, pairs, obstacles, mid, qm, j_idx)  # each its own pair
         evaluations += mid.size
         em = dm - need(mid, j_idx)
         samples.append((mid, j_idx, dm, em))
@@ -373,22 +379,29 @@ def check_collisions(
     # the reported minimum must be exact: while the closest pair's minimum rests on broad-phase
     # lower bounds, compute that pair exactly (each pass makes one more pair exact)
     while True:
-        col_min = np.min(D, axis=0)
+        col_min = np.min(np.where(have, D, np.inf), axis=0)
         j_best = int(np.argmin(col_min)) if len(pairs) else 0
-        if not len(pairs) or not np.any(approx[:, j_best]):
+        sel = np.flatnonzero(have[:, j_best] & approx[:, j_best]) if len(pairs) else []
+        if not len(sel):
             break
-        D[:, j_best] = pair_distances(cell, [pairs[j_best]], obstacles, t, q)[:, 0]
-        evaluations += len(t)
+        D[sel, j_best] = pair_distances(cell, [pairs[j_best]], obstacles, t[sel], q[sel])[:, 0]
+        evaluations += len(sel)
         approx[:, j_best] = False
     E = D - needed
     best = (np.inf, 0.0, ("", ""))
+    order_j = np.argsort(extra_j, kind="stable")
+    cuts = np.searchsorted(extra_j[order_j], np.arange(len(pairs) + 1))
     for j, p in enumerate(pairs):
-        sel = extra_j == j
-        tj = np.concatenate([t, extra_t[sel]])
-        dj = np.concatenate([D[:, j], extra_d[sel]])
-        ej = np.concatenate([E[:, j], extra_e[sel]])
-        order = np.argsort(tj, kind="stable")
-        tj, dj, ej = tj[order], dj[order], ej[order]
+        sel = order_j[cuts[j]:cuts[j + 1]]
+        rows_j = have[:, j]
+        if not sel.size:  # the evaluated grid alone, time-sorted already
+            tj, dj, ej = t[rows_j], D[rows_j, j], E[rows_j, j]
+        else:
+            tj = np.concatenate([t[rows_j], extra_t[sel]])
+            dj = np.concatenate([D[rows_j, j], extra_d[sel]])
+            ej = np.concatenate([E[rows_j, j], extra_e[sel]])
+            order = np.argsort(tj, kind="stable")
+            tj, dj, ej = tj[order], dj[order], ej[order]
         m = int(np.argmin(dj))
         if dj[m] < best[0]:
             best = (float(dj[m]), float(tj[m]), (p.shape, p.obstacle))

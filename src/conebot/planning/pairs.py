@@ -66,6 +66,50 @@ def _link_ends(origins: FloatArray, i: int) -> tuple[FloatArray, FloatArray]:
     return origins[:, i], origins[:, i + 1]
 
 
+def _heights(cell: Cell, o: FloatArray) -> FloatArray:
+    """Height of every frame origin (m, 5) above the floor plane [m]."""
+    plane = cell.geometry.floor
+    if plane is None:
+        raise InputError(f"a pair with the floor, but cell '{cell.name}' has no floor")
+    out: FloatArray = np.einsum("...i,...i->...", o, plane.normal) - plane.offset
+    return out
+
+
+def _column(cell: Cell, p: Pair, spheres: Sequence[MovingSphere], t: FloatArray,
+            o: FloatArray) -> FloatArray:  # fmt: skip
+    """The distances of one pair at rows with frame origins o (m, 5, 3), (m,) [m]."""
+    g = cell.geometry
+    cone = o[:, 4]
+    i = SHAPES.index(p.shape)
+    r = g.cone_radius if p.shape == "cone" else g.link_radius[i]
+    if p.kind == "floor":  # a capsule's lowest point is one of its ends
+        h = _heights(cell, o)
+        d: FloatArray = np.minimum(h[:, min(i, 4)], h[:, min(i + 1, 4)]) - r
+    elif p.kind == "sphere":
+        sp = spheres[p.index]
+        c = sp.position(t)
+        d = (sphere_sphere(cone, r, c, sp.radius).distance if p.shape == "cone"
+             else capsule_sphere_distance(o[:, i], o[:, i + 1], r, c, sp.radius))  # fmt: skip
+        d = np.where(sp.active(t), d, FAR)
+    elif p.kind == "box":
+        box = g.boxes[p.index]
+        d = (point_box_distance(cone, box) - r if p.shape == "cone"
+             else capsule_box_distance(o[:, i], o[:, i + 1], r, box))  # fmt: skip
+    else:
+        k = p.index
+        a2, b2 = o[:, k], o[:, k + 1]
+        if p.shape == "cone":  # as capsule_sphere: the closest point on the link's axis
+            u = segment_parameter(cone, a2, b2)
+            diff = cone - (a2 + u[:, None] * (b2 - a2))
+            r1, r2 = g.link_radius[k], r
+        else:
+            c1, c2 = closest_segment_segment(o[:, i], o[:, i + 1], a2, b2)
+            diff = c2 - c1
+            r1, r2 = r, g.link_radius[k]
+        d = np.sqrt(np.einsum("...i,...i->...", diff, diff)) - r1 - r2
+    return d
+
+
 def pair_distances(
     cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
     q: FloatArray,
@@ -77,74 +121,78 @@ def pair_distances(
     that also return the closest points).
     """
     o = joint_origins(cell.arm, q)  # (m, 5, 3): links join consecutive origins; cone at 4
-    g = cell.geometry
-    cone = o[:, 4]
     out = np.empty((len(t), len(pairs)))
-    radius = np.array([*g.link_radius, g.cone_radius])
     floor = [j for j, p in enumerate(pairs) if p.kind == "floor"]
-    if floor:
-        if g.floor is None:
-            p = pairs[floor[0]]
-            raise InputError(f"pair {p.shape} ↔ floor, but cell '{cell.name}' has no floor")
-        # the height of every origin above the plane; a capsule's lowest point is an end's
-        height = np.einsum("...i,...i->...", o, g.floor.normal) - g.floor.offset
+    if floor:  # every floor pair at once
+        h = _heights(cell, o)
         i = np.array([SHAPES.index(pairs[j].shape) for j in floor])
-        end = np.minimum(i + 1, 4)  # the cone: origin 4 alone
-        out[:, floor] = np.minimum(height[:, np.minimum(i, 4)], height[:, end]) - radius[i]
-    for k, sp in enumerate(spheres):
-        cols = [j for j, p in enumerate(pairs) if p.kind == "sphere" and p.index == k]
-        if not cols:
-            continue
-        c, alive = sp.position(t), sp.active(t)
-        for j in cols:
-            if pairs[j].shape == "cone":
-                d = sphere_sphere(cone, g.cone_radius, c, sp.radius).distance
-            else:
-                i = SHAPES.index(pairs[j].shape)
-                a, b = _link_ends(o, i)
-                d = capsule_sphere_distance(a, b, g.link_radius[i], c, sp.radius)
-            out[:, j] = np.where(alive, d, FAR)
+        radius = np.array([*cell.geometry.link_radius, cell.geometry.cone_radius])
+        out[:, floor] = np.minimum(h[:, np.minimum(i, 4)], h[:, np.minimum(i + 1, 4)]) - radius[i]
     for j, p in enumerate(pairs):
-        if p.kind == "box":
-            box = g.boxes[p.index]
-            if p.shape == "cone":
-                out[:, j] = point_box_distance(cone, box) - g.cone_radius
-            else:
-                i = SHAPES.index(p.shape)
-                out[:, j] = capsule_box_distance(*_link_ends(o, i), g.link_radius[i], box)
-        elif p.kind == "self":
-            k = p.index
-            a2, b2 = _link_ends(o, k)
-            if p.shape == "cone":  # as capsule_sphere: the closest point on the link's axis
-                u = segment_parameter(cone, a2, b2)
-                diff = cone - (a2 + u[:, None] * (b2 - a2))
-                r1, r2 = g.link_radius[k], g.cone_radius
-            else:
-                i = SHAPES.index(p.shape)
-                c1, c2 = closest_segment_segment(*_link_ends(o, i), a2, b2)
-                diff = c2 - c1
-                r1, r2 = g.link_radius[i], g.link_radius[k]
-            out[:, j] = np.sqrt(np.einsum("...i,...i->...", diff, diff)) - r1 - r2
+        if p.kind != "floor":
+            out[:, j] = _column(cell, p, spheres, t, o)
+    return out
+
+
+def pair_distances_at(
+    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
+    q: FloatArray, cols: np.ndarray,
+) -> FloatArray:  # fmt: skip
+    """The distance of pair ``cols[m]`` at time ``t[m]``, configuration ``q[m]``, (m,) [m].
+
+    One kinematics pass for all rows; the link–box rows of one box in one search.
+    """
+    o = joint_origins(cell.arm, q)
+    out = np.empty(len(t))
+    todo = np.ones(len(t), dtype=bool)
+    g = cell.geometry
+    for k, box in enumerate(g.boxes):
+        links = np.array([p.kind == "box" and p.index == k and p.shape != "cone" for p in pairs])
+        rows = np.flatnonzero(links[cols]) if len(pairs) else np.zeros(0, int)
+        if rows.size:
+            i = np.array([SHAPES.index(p.shape) for p in pairs])[cols[rows]]
+            r = np.array(g.link_radius)[i]
+            out[rows] = capsule_box_distance(o[rows, i], o[rows, i + 1], r, box)
+            todo[rows] = False
+    for j in np.unique(cols[todo]):
+        sel = np.flatnonzero(todo & (cols == j))
+        out[sel] = _column(cell, pairs[j], spheres, t[sel], o[sel])
     return out
 
 
 def bounded_distances(
     cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
-    q: FloatArray, cutoff: float,
-) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
+    q: FloatArray, cutoff: float, wanted: np.ndarray | None = None,
+) -> tuple[FloatArray, np.ndarray, np.ndarray]:  # fmt: skip
     """:func:`pair_distances`, except that a link–box distance known to exceed ``cutoff`` is
     replaced by its cheap lower bound: the distance from the box to the sphere around the
-    capsule (centre its midpoint, radius half its length plus its own). Returns the distances
-    and where they are such lower bounds (which keeps every certificate built on them valid).
+    capsule (centre its midpoint, radius half its length plus its own).
+
+    Args:
+        cell: The cell.
+        pairs: The pairs (P of them).
+        spheres: The moving spheres the pairs index.
+        t: Times (m,) [s].
+        q: Configurations (m, 4) [rad].
+        cutoff: Link–box distances above it may be bounds [m].
+        wanted: (m, P): the entries needed (default: all); a link–box entry that is not
+            wanted and not known to be far is left out (every other pair is cheap: all rows).
+
+    Returns:
+        ``(distances, bound, valid)``, each (m, P): the distances [m], where they are such
+        lower bounds (which keeps every certificate built on them valid), and where they are
+        computed at all.
     """
+    m = len(t)
     boxed = [j for j, p in enumerate(pairs) if p.kind == "box" and p.shape != "cone"]
     rest = [j for j, p in enumerate(pairs) if p.kind != "box" or p.shape == "cone"]
-    out = np.empty((len(t), len(pairs)))
-    approx = np.zeros((len(t), len(pairs)), dtype=bool)
+    out = np.empty((m, len(pairs)))
+    approx = np.zeros((m, len(pairs)), dtype=bool)
+    valid = np.ones((m, len(pairs)), dtype=bool)
     if rest:  # every pair that is cheap anyway, in one pass
         out[:, rest] = pair_distances(cell, [pairs[j] for j in rest], spheres, t, q)
     if not boxed:
-        return out, approx
+        return out, approx, valid
     o = joint_origins(cell.arm, q)
     g = cell.geometry
     for k, box in enumerate(g.boxes):  # per box, every link's rows near it in one search
@@ -160,12 +208,14 @@ def bounded_distances(
         lb = point_box_distance(mid, box).reshape(half.shape) - half - r
         far = lb > cutoff
         out[:, cols], approx[:, cols] = lb, far
-        rows, which = np.nonzero(~far)
+        near = ~far if wanted is None else ~far & wanted[:, cols]
+        valid[:, cols] = far | near
+        rows, which = np.nonzero(near)
         if rows.size:
             out[rows, np.array(cols)[which]] = capsule_box_distance(
                 a[rows, which], b[rows, which], r[which], box
             )
-    return out, approx
+    return out, approx, valid
 
 
 def static_clearances(cell: Cell, q: FloatArray) -> list[tuple[str, str, float]]:
