@@ -69,8 +69,7 @@ def _dot(u: FloatArray, v: FloatArray) -> FloatArray:
 
 
 def _max3(v: FloatArray) -> FloatArray:
-    """The largest of the three components (..., 3) → (...,): np.max(v, axis=-1), exactly,
-    without a reduction over a short axis (several times slower)."""
+    """np.max(v, axis=-1) of (..., 3), exactly, without the (slow) reduction."""
     out: FloatArray = np.maximum(np.maximum(v[..., 0], v[..., 1]), v[..., 2])
     return out
 
@@ -279,18 +278,8 @@ def capsule_box(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> Distance:
 
 
 def capsule_box_distance(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> FloatArray:
-    """:func:`capsule_box`'s signed distance alone [m], the same bits, without the closest
-    points (the contact check's need).
-
-    Args:
-        a: Capsule axis start points (..., 3) [m].
-        b: Capsule axis end points (..., 3) [m].
-        r: Capsule radii (...) or one radius [m].
-        box: The box.
-
-    Returns:
-        The signed distances (...,) [m].
-    """
+    """:func:`capsule_box`'s signed distance (...,) [m] alone, the same bits, of capsules with
+    axes a, b (..., 3) [m] and radii r (...) [m] (the contact check's need)."""
     aa = np.asarray(a, dtype=np.float64)
     ba = np.asarray(b, dtype=np.float64)
     sd = point_box_distance(_golden_segment_box(aa, ba, box), box)

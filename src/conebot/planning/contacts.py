@@ -32,18 +32,20 @@ from conebot.planning.pairs import (  # re-exported: the pairs are part of this 
     FAR,
     SELF_PAIRS,
     SHAPES,
+    GridSamples,
     Pair,
-    bounded_distances,
     make_pairs,
     pair_distances,
     pair_distances_at,
+    shape_speed_bounds,
     static_clearances,
 )
 from conebot.planning.plan import Plan
 
 __all__ = [
     "FAR", "SELF_PAIRS", "SHAPES", "Clearance", "Contact", "ContactReport", "Pair",
-    "check_collisions", "make_pairs", "pair_distances", "robot_speed_bound", "static_clearances",
+    "check_collisions", "make_pairs", "pair_distances", "robot_speed_bound", "shape_speed_bounds",
+    "static_clearances",
 ]  # fmt: skip
 
 BASE_STEP_S = 0.01
@@ -118,35 +120,6 @@ def robot_speed_bound(cell: Cell, plan: Plan) -> tuple[FloatArray, FloatArray]:
     return np.array(starts), np.array(bounds)
 
 
-def shape_speed_bounds(cell: Cell, plan: Plan) -> FloatArray:
-    """A bound on the speed of any point of each shape on each plan segment [m/s].
-
-    Per shape, tighter than :func:`robot_speed_bound` (which bounds the whole arm): link i
-    (frame origins i − 1 to i) moves with joints 1..i only, and joint j turns it about an
-    axis through origin j − 1 (joint 1: the base axis), at most a_j + … + a_i plus its radius
-    away (the triangle inequality along the chain; the cone at the TCP is link 4's end with
-    the cone's radius). Link 1 is the base column on the joint-1 axis, a capsule that turning
-    about its own axis leaves unchanged: its speed is 0.
-
-    Returns:
-        (segments, len(SHAPES)) [m/s]; 0 on a dwell.
-    """
-    arm, g = cell.arm, cell.geometry
-    a = (0.0, arm.a2, arm.a3, arm.a4)  # link i's length, origin i − 1 → i (i = 2..4)
-    radius = (*g.link_radius, g.cone_radius)
-    lever = np.zeros((len(SHAPES), 4))
-    for i in range(1, len(SHAPES)):  # link2, link3, link4, cone (= link 4's end)
-        last = min(i, 3)  # the last link of the chain that carries the shape
-        lever[i, 0] = sum(a[1:last + 1]) + radius[i]
-        for j in range(1, last + 1):
-            lever[i, j] = sum(a[j:last + 1]) + radius[i]
-    out = np.zeros((len(plan.segments), len(SHAPES)))
-    for k, seg in enumerate(plan.segments):
-        if seg.move is not None:
-            out[k] = lever @ (np.abs(seg.move.delta) * seg.move.profile.peak_speed())
-    return out
-
-
 @dataclass(frozen=True, slots=True)
 class Clearance:
     """Distances each pair must keep, instead of 0 (contact).
@@ -204,33 +177,8 @@ def _lipschitz(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray
     return lipschitz
 
 
-class _Samples:
-    """The grid: q (n, 4), and where evaluated (``have``, (n, P)) the bounded distances and
-    their flags (n, P)."""
-
-    def __init__(self, plan: Plan, cell: Cell, pairs: Sequence[Pair],
-                 obstacles: Sequence[MovingSphere], t: FloatArray, cutoff: float) -> None:  # fmt: skip
-        self.cell, self.pairs, self.obstacles = cell, pairs, obstacles
-        self.t, self.cutoff = t, cutoff
-        self.q = plan.evaluate(t)[0]  # one call: its cost is mostly per call
-        self.D = np.zeros((len(t), len(pairs)))
-        self.approx = np.zeros((len(t), len(pairs)), dtype=bool)
-        self.have = np.zeros((len(t), len(pairs)), dtype=bool)
-
-    def fill(self, idx: np.ndarray, wanted: np.ndarray | None = None) -> int:
-        """Evaluate the pairs wanted (len(idx), P; default all) at grid samples idx (cheap
-        pairs at all of them); returns the evaluations."""
-        if not idx.size:
-            return 0
-        d, approx, valid = bounded_distances(
-            self.cell, self.pairs, self.obstacles, self.t[idx], self.q[idx], self.cutoff, wanted
-        )
-        self.D[idx], self.approx[idx], self.have[idx] = d, approx, valid
-        return int(np.count_nonzero(valid))
-
-
 def _screen(
-    s: _Samples, needed: FloatArray,
+    s: GridSamples, needed: FloatArray,
     bounds: tuple[Callable[..., FloatArray], Callable[..., FloatArray]], anchors: np.ndarray,
 ) -> int:  # fmt: skip
     """Evaluate the grid where the old full evaluation could matter; returns the evaluations.
@@ -330,7 +278,7 @@ def check_collisions(
     tight = _lipschitz(seg_t, own + other + obs_v)
     # a sphere appears and vanishes at its first and last waypoint: brackets end there
     ends = np.clip([x for sp in obstacles for x in (sp.t_first, sp.t_last)], 0.0, T)
-    grid = _Samples(plan, cell, pairs, obstacles, t_grid, cutoff)
+    grid = GridSamples(plan, cell, pairs, obstacles, t_grid, cutoff)
     evaluations = _screen(grid, needed_grid, (lipschitz, tight), np.searchsorted(t_grid, ends))
     rows = np.flatnonzero(grid.have.any(axis=1))  # from here on, the evaluated samples only
     t, q, D, approx = t_grid[rows], grid.q[rows], grid.D[rows], grid.approx[rows]
@@ -378,11 +326,10 @@ def check_collisions(
     intervals: list[Contact] = []
     # the reported minimum must be exact: while the closest pair's minimum rests on broad-phase
     # lower bounds, compute that pair exactly (each pass makes one more pair exact)
-    while True:
-        col_min = np.min(np.where(have, D, np.inf), axis=0)
-        j_best = int(np.argmin(col_min)) if len(pairs) else 0
-        sel = np.flatnonzero(have[:, j_best] & approx[:, j_best]) if len(pairs) else []
-        if not len(sel):
+    while len(pairs):
+        j_best = int(np.argmin(np.min(np.where(have, D, np.inf), axis=0)))
+        sel = np.flatnonzero(have[:, j_best] & approx[:, j_best])
+        if not sel.size:
             break
         D[sel, j_best] = pair_distances(cell, [pairs[j_best]], obstacles, t[sel], q[sel])[:, 0]
         evaluations += len(sel)
@@ -392,7 +339,7 @@ def check_collisions(
     order_j = np.argsort(extra_j, kind="stable")
     cuts = np.searchsorted(extra_j[order_j], np.arange(len(pairs) + 1))
     for j, p in enumerate(pairs):
-        sel = order_j[cuts[j]:cuts[j + 1]]
+        sel = order_j[cuts[j] : cuts[j + 1]]
         rows_j = have[:, j]
         if not sel.size:  # the evaluated grid alone, time-sorted already
             tj, dj, ej = t[rows_j], D[rows_j, j], E[rows_j, j]

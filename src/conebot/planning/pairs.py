@@ -27,6 +27,7 @@ from conebot.model.distance import (
 from conebot.model.kinematics import joint_origins
 from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell
+from conebot.planning.plan import Plan
 
 SHAPES = ("link1", "link2", "link3", "link4", "cone")
 """The robot's shapes, in the order pairs index them."""
@@ -216,6 +217,69 @@ def bounded_distances(
                 a[rows, which], b[rows, which], r[which], box
             )
     return out, approx, valid
+
+
+def shape_speed_bounds(cell: Cell, plan: Plan) -> FloatArray:
+    """A bound on the speed of any point of each shape on each plan segment [m/s].
+
+    Per shape, tighter than :func:`robot_speed_bound` (which bounds the whole arm): link i
+    (frame origins i − 1 to i) moves with joints 1..i only, and joint j turns it about an
+    axis through origin j − 1 (joint 1: the base axis), at most a_j + … + a_i plus its radius
+    away (the triangle inequality along the chain; the cone at the TCP is link 4's end with
+    the cone's radius). Link 1 is the base column on the joint-1 axis, a capsule that turning
+    about its own axis leaves unchanged: its speed is 0.
+
+    Returns:
+        (segments, len(SHAPES)) [m/s]; 0 on a dwell.
+    """
+    arm, g = cell.arm, cell.geometry
+    a = (0.0, arm.a2, arm.a3, arm.a4)  # link i's length, origin i − 1 → i (i = 2..4)
+    radius = (*g.link_radius, g.cone_radius)
+    lever = np.zeros((len(SHAPES), 4))
+    for i in range(1, len(SHAPES)):  # link2, link3, link4, cone (= link 4's end)
+        last = min(i, 3)  # the last link of the chain that carries the shape
+        lever[i, 0] = sum(a[1 : last + 1]) + radius[i]
+        for j in range(1, last + 1):
+            lever[i, j] = sum(a[j : last + 1]) + radius[i]
+    out = np.zeros((len(plan.segments), len(SHAPES)))
+    for k, seg in enumerate(plan.segments):
+        if seg.move is not None:
+            out[k] = lever @ (np.abs(seg.move.delta) * seg.move.profile.peak_speed())
+    return out
+
+
+class GridSamples:
+    """A plan's sample grid, its pairs evaluated piece by piece (the contact check's screen).
+
+    Attributes:
+        q: The configurations at every grid time (n, 4) [rad] (one plan evaluation: its
+            cost is mostly per call).
+        D: Bounded distances (:func:`bounded_distances`) where ``have`` (n, P) [m].
+        approx: Where they are broad-phase lower bounds (n, P).
+        have: Where they are evaluated (n, P).
+    """
+
+    def __init__(
+        self, plan: Plan, cell: Cell, pairs: Sequence[Pair], obstacles: Sequence[MovingSphere],
+        t: FloatArray, cutoff: float,
+    ) -> None:  # fmt: skip
+        self.cell, self.pairs, self.obstacles = cell, pairs, obstacles
+        self.t, self.cutoff = t, cutoff
+        self.q = plan.evaluate(t)[0]
+        self.D = np.zeros((len(t), len(pairs)))
+        self.approx = np.zeros((len(t), len(pairs)), dtype=bool)
+        self.have = np.zeros((len(t), len(pairs)), dtype=bool)
+
+    def fill(self, idx: np.ndarray, wanted: np.ndarray | None = None) -> int:
+        """Evaluate the pairs wanted (len(idx), P; default all) at grid samples idx (cheap
+        pairs at all of them); returns the evaluations."""
+        if not idx.size:
+            return 0
+        d, approx, valid = bounded_distances(
+            self.cell, self.pairs, self.obstacles, self.t[idx], self.q[idx], self.cutoff, wanted
+        )
+        self.D[idx], self.approx[idx], self.have[idx] = d, approx, valid
+        return int(np.count_nonzero(valid))
 
 
 def static_clearances(cell: Cell, q: FloatArray) -> list[tuple[str, str, float]]:

@@ -28,6 +28,7 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell
+from conebot.planning.plan import Plan
 from tests.planning.frozen.pairs import (
     FAR,
     SELF_PAIRS,
@@ -38,7 +39,6 @@ from tests.planning.frozen.pairs import (
     pair_distances,
     static_clearances,
 )
-from conebot.planning.plan import Plan
 
 __all__ = [
     "FAR", "SELF_PAIRS", "SHAPES", "Clearance", "Contact", "ContactReport", "Pair",

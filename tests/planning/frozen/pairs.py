@@ -16,6 +16,8 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import InputError
+from conebot.model.shapes import MovingSphere, link_capsules
+from conebot.planning.cell import Cell
 from tests.planning.frozen.distance import (
     capsule_box,
     capsule_capsule,
@@ -27,8 +29,6 @@ from tests.planning.frozen.distance import (
     sphere_plane,
     sphere_sphere,
 )
-from conebot.model.shapes import MovingSphere, link_capsules
-from conebot.planning.cell import Cell
 
 SHAPES = ("link1", "link2", "link3", "link4", "cone")
 """The robot's shapes, in the order pairs index them."""
