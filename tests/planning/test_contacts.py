@@ -70,4 +70,4 @@ def test_the_broad_phase_changes_nothing_but_the_work(monkeypatch: pytest.Monkey
     assert fast.intervals == exact.intervals and fast.intervals
     assert (fast.min_distance_m, fast.min_distance_t_s, fast.min_distance_pair) == (
         exact.min_distance_m, exact.min_distance_t_s, exact.min_distance_pair)
-    assert fast.evaluations == exact.evaluations
+    # the work differs now: the screen skips by the (bounded or exact) values it is given
