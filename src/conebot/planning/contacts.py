@@ -34,6 +34,7 @@ from conebot.planning.pairs import (  # re-exported: the pairs are part of this 
     SHAPES,
     GridSamples,
     Pair,
+    joint_speed_bounds,
     make_pairs,
     pair_distances,
     pair_distances_at,
@@ -102,21 +103,19 @@ class ContactReport:
     evaluations: int
 
 
-def robot_speed_bound(cell: Cell, plan: Plan) -> tuple[FloatArray, FloatArray]:
-    """Segment start times and a bound on the speed of any point of the arm on each [m/s]."""
+def robot_speed_bound(
+    cell: Cell, plan: Plan, joint_speeds: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """Segment start times and a bound on the speed of any point of the arm on each [m/s]
+    (from :func:`joint_speed_bounds`, which can be given)."""
     arm = cell.arm
     r = max(cell.geometry.link_radius + (cell.geometry.cone_radius,))
     reach = arm.a2 + arm.a3 + arm.a4 + r  # from joint 2 (and radially from the base axis)
     lever = np.array([reach, reach, arm.a3 + arm.a4 + r, arm.a4 + r])
-    starts, bounds = [], []
-    for seg in plan.segments:
-        starts.append(seg.start_s)
-        if seg.move is None:
-            bounds.append(0.0)
-            continue
-        sdot = seg.move.profile.peak_speed()
-        qdot = np.abs(seg.move.delta) * sdot
-        bounds.append(float(qdot @ lever))
+    qdot = joint_speed_bounds(plan) if joint_speeds is None else joint_speeds
+    starts = [seg.start_s for seg in plan.segments]
+    bounds = [float(qdot[k] @ lever) if seg.move is not None else 0.0
+              for k, seg in enumerate(plan.segments)]  # fmt: skip
     return np.array(starts), np.array(bounds)
 
 
@@ -180,6 +179,7 @@ def _lipschitz(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray
 def _screen(
     s: GridSamples, needed: FloatArray,
     bounds: tuple[Callable[..., FloatArray], Callable[..., FloatArray]], anchors: np.ndarray,
+    relaxed: bool,
 ) -> int:  # fmt: skip
     """Evaluate the grid where the old full evaluation could matter; returns the evaluations.
 
@@ -202,7 +202,10 @@ def _screen(
     and outside every interval, keep two reported intervals apart.
     """
     n, n_pairs = needed.shape
-    coarse = np.unique(np.concatenate([np.arange(0, n, SCREEN_STRIDE), [n - 1], anchors]))
+    coarse = np.arange(0, n + SCREEN_STRIDE - 1, SCREEN_STRIDE)
+    coarse[-1] = n - 1  # the last bracket may be shorter
+    if anchors.size:
+        coarse = np.unique(np.concatenate([coarse, anchors]))
     evaluations = s.fill(coarse)
     if len(coarse) < 2 or not n_pairs:
         return evaluations
@@ -215,11 +218,17 @@ def _screen(
     b = (s.D[lo] + s.D[hi]) / 2 - L * width[:, None] / 2
     exact = np.where(s.approx[coarse], np.inf, s.D[coarse])
     best = float(np.min(exact))
-    need_max = np.maximum(np.maximum.reduceat(needed, lo, axis=0), needed[hi])
+    if relaxed:  # the need changes along the plan
+        need_max = np.maximum(np.maximum.reduceat(needed, lo, axis=0), needed[hi])
+    else:
+        need_max = needed[:1]
     margin = L_check * h_max[:, None] / 2 + SCREEN_SLACK_M
     skip = (b > best + SCREEN_SLACK_M) & (np.minimum(b, s.cutoff) - need_max > margin)
     fine = np.vstack([~skip, np.zeros((1, n_pairs), dtype=bool)])  # (and the last sample)
-    bracket = np.searchsorted(coarse, np.arange(n), side="right") - 1
+    if anchors.size:
+        bracket = np.searchsorted(coarse, np.arange(n), side="right") - 1
+    else:
+        bracket = np.arange(n) // SCREEN_STRIDE
     wanted = fine[bracket] & ~s.have
     idx = np.flatnonzero(wanted.any(axis=1))
     evaluations += s.fill(idx, wanted[idx])
@@ -248,7 +257,8 @@ def check_collisions(
     """
     T = plan.cycle_time_s
     pairs = make_pairs(cell, obstacles)
-    seg_t, seg_v = robot_speed_bound(cell, plan)
+    joint_speeds = joint_speed_bounds(plan)
+    seg_t, seg_v = robot_speed_bound(cell, plan, joint_speeds)
     obs_v = np.array([
         obstacles[p.index].max_speed if p.kind == "sphere" else 0.0 for p in pairs
     ])  # fmt: skip
@@ -272,14 +282,15 @@ def check_collisions(
     cutoff = float(np.max(needed_grid)) + BROAD_MARGIN_M
     self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)
     lipschitz = _lipschitz(seg_t, np.where(self_pair, 2 * seg_v[:, None], seg_v[:, None]) + obs_v)
-    shape = shape_speed_bounds(cell, plan)  # a tighter bound per pair, for the screen only
+    shape = shape_speed_bounds(cell, plan, joint_speeds)  # tighter, per pair: for the screen
     own = shape[:, [SHAPES.index(p.shape) for p in pairs]]
     other = np.where(self_pair, shape[:, [p.index if p.kind == "self" else 0 for p in pairs]], 0.0)
     tight = _lipschitz(seg_t, own + other + obs_v)
     # a sphere appears and vanishes at its first and last waypoint: brackets end there
     ends = np.clip([x for sp in obstacles for x in (sp.t_first, sp.t_last)], 0.0, T)
     grid = GridSamples(plan, cell, pairs, obstacles, t_grid, cutoff)
-    evaluations = _screen(grid, needed_grid, (lipschitz, tight), np.searchsorted(t_grid, ends))
+    evaluations = _screen(grid, needed_grid, (lipschitz, tight), np.searchsorted(t_grid, ends),
+                          bool(clearance and clearance.relaxed))  # fmt: skip
     rows = np.flatnonzero(grid.have.any(axis=1))  # from here on, the evaluated samples only
     t, q, D, approx = t_grid[rows], grid.q[rows], grid.D[rows], grid.approx[rows]
     needed, have = needed_grid[rows], grid.have[rows]
@@ -338,7 +349,15 @@ def check_collisions(
     best = (np.inf, 0.0, ("", ""))
     order_j = np.argsort(extra_j, kind="stable")
     cuts = np.searchsorted(extra_j[order_j], np.arange(len(pairs) + 1))
+    # a pair without extra samples or any inside needs no loop: its grid minimum, at once
+    Dm = np.where(have, D, np.inf)
+    first = np.argmin(Dm, axis=0) if len(t) else np.zeros(len(pairs), int)
+    simple = (cuts[1:] == cuts[:-1]) & ~np.any(have & (E <= 0), axis=0)
     for j, p in enumerate(pairs):
+        if simple[j]:
+            if Dm[first[j], j] < best[0]:
+                best = (float(Dm[first[j], j]), float(t[first[j]]), (p.shape, p.obstacle))
+            continue
         sel = order_j[cuts[j] : cuts[j + 1]]
         rows_j = have[:, j]
         if not sel.size:  # the evaluated grid alone, time-sorted already

@@ -121,7 +121,13 @@ def pair_distances(
     same arithmetic, and so the same bits, as the kernels of :mod:`conebot.model.distance`
     that also return the closest points).
     """
-    o = joint_origins(cell.arm, q)  # (m, 5, 3): links join consecutive origins; cone at 4
+    return _distances(cell, pairs, spheres, t, joint_origins(cell.arm, q))
+
+
+def _distances(cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere],
+               t: FloatArray, o: FloatArray) -> FloatArray:  # fmt: skip
+    """:func:`pair_distances` from the frame origins o (m, 5, 3) (links join consecutive
+    origins; the cone is at origin 4)."""
     out = np.empty((len(t), len(pairs)))
     floor = [j for j, p in enumerate(pairs) if p.kind == "floor"]
     if floor:  # every floor pair at once
@@ -176,8 +182,9 @@ def bounded_distances(
         t: Times (m,) [s].
         q: Configurations (m, 4) [rad].
         cutoff: Link–box distances above it may be bounds [m].
-        wanted: (m, P): the entries needed (default: all); a link–box entry that is not
-            wanted and not known to be far is left out (every other pair is cheap: all rows).
+        wanted: (m, P): the entries needed (default: all); self, sphere and link–box entries
+            not wanted are left out (unless known far: a link–box bound is cheap), the floor
+            and cone–box pairs, cheap, are computed for every row.
 
     Returns:
         ``(distances, bound, valid)``, each (m, P): the distances [m], where they are such
@@ -185,16 +192,26 @@ def bounded_distances(
         computed at all.
     """
     m = len(t)
+    o = joint_origins(cell.arm, q)
     boxed = [j for j, p in enumerate(pairs) if p.kind == "box" and p.shape != "cone"]
-    rest = [j for j, p in enumerate(pairs) if p.kind != "box" or p.shape == "cone"]
+    cheap = [j for j, p in enumerate(pairs)
+             if p.kind == "floor" or (p.kind == "box" and p.shape == "cone")]  # fmt: skip
     out = np.empty((m, len(pairs)))
     approx = np.zeros((m, len(pairs)), dtype=bool)
     valid = np.ones((m, len(pairs)), dtype=bool)
-    if rest:  # every pair that is cheap anyway, in one pass
-        out[:, rest] = pair_distances(cell, [pairs[j] for j in rest], spheres, t, q)
+    if cheap:  # the floor and cone–box pairs: a few operations for every row
+        out[:, cheap] = _distances(cell, [pairs[j] for j in cheap], spheres, t, o)
+    for j, p in enumerate(pairs):  # self and sphere pairs: the rows wanted
+        if p.kind in ("self", "sphere"):
+            if wanted is None:
+                out[:, j] = _column(cell, p, spheres, t, o)
+                continue
+            valid[:, j] = wanted[:, j]
+            rows = np.flatnonzero(wanted[:, j])
+            if rows.size:
+                out[rows, j] = _column(cell, p, spheres, t[rows], o[rows])
     if not boxed:
         return out, approx, valid
-    o = joint_origins(cell.arm, q)
     g = cell.geometry
     for k, box in enumerate(g.boxes):  # per box, every link's rows near it in one search
         cols = [j for j in boxed if pairs[j].index == k]
@@ -219,7 +236,19 @@ def bounded_distances(
     return out, approx, valid
 
 
-def shape_speed_bounds(cell: Cell, plan: Plan) -> FloatArray:
+def joint_speed_bounds(plan: Plan) -> FloatArray:
+    """Each joint's peak speed on each plan segment, (segments, 4) [rad/s]: |Δq_j| times the
+    law's peak ṡ (0 on a dwell)."""
+    out = np.zeros((len(plan.segments), 4))
+    for k, seg in enumerate(plan.segments):
+        if seg.move is not None:
+            out[k] = np.abs(seg.move.delta) * seg.move.profile.peak_speed()
+    return out
+
+
+def shape_speed_bounds(
+    cell: Cell, plan: Plan, joint_speeds: FloatArray | None = None
+) -> FloatArray:
     """A bound on the speed of any point of each shape on each plan segment [m/s].
 
     Per shape, tighter than :func:`robot_speed_bound` (which bounds the whole arm): link i
@@ -228,6 +257,11 @@ def shape_speed_bounds(cell: Cell, plan: Plan) -> FloatArray:
     away (the triangle inequality along the chain; the cone at the TCP is link 4's end with
     the cone's radius). Link 1 is the base column on the joint-1 axis, a capsule that turning
     about its own axis leaves unchanged: its speed is 0.
+
+    Args:
+        cell: The cell.
+        plan: The plan.
+        joint_speeds: :func:`joint_speed_bounds` of the plan, if at hand.
 
     Returns:
         (segments, len(SHAPES)) [m/s]; 0 on a dwell.
@@ -241,10 +275,8 @@ def shape_speed_bounds(cell: Cell, plan: Plan) -> FloatArray:
         lever[i, 0] = sum(a[1 : last + 1]) + radius[i]
         for j in range(1, last + 1):
             lever[i, j] = sum(a[j : last + 1]) + radius[i]
-    out = np.zeros((len(plan.segments), len(SHAPES)))
-    for k, seg in enumerate(plan.segments):
-        if seg.move is not None:
-            out[k] = lever @ (np.abs(seg.move.delta) * seg.move.profile.peak_speed())
+    qdot = joint_speed_bounds(plan) if joint_speeds is None else joint_speeds
+    out: FloatArray = qdot @ lever.T
     return out
 
 
@@ -252,8 +284,7 @@ class GridSamples:
     """A plan's sample grid, its pairs evaluated piece by piece (the contact check's screen).
 
     Attributes:
-        q: The configurations at every grid time (n, 4) [rad] (one plan evaluation: its
-            cost is mostly per call).
+        q: The configurations at the grid times evaluated (n, 4) [rad].
         D: Bounded distances (:func:`bounded_distances`) where ``have`` (n, P) [m].
         approx: Where they are broad-phase lower bounds (n, P).
         have: Where they are evaluated (n, P).
@@ -265,18 +296,20 @@ class GridSamples:
     ) -> None:  # fmt: skip
         self.cell, self.pairs, self.obstacles = cell, pairs, obstacles
         self.t, self.cutoff = t, cutoff
-        self.q = plan.evaluate(t)[0]
+        self.plan = plan
+        self.q = np.zeros((len(t), 4))
         self.D = np.zeros((len(t), len(pairs)))
         self.approx = np.zeros((len(t), len(pairs)), dtype=bool)
         self.have = np.zeros((len(t), len(pairs)), dtype=bool)
 
     def fill(self, idx: np.ndarray, wanted: np.ndarray | None = None) -> int:
-        """Evaluate the pairs wanted (len(idx), P; default all) at grid samples idx (cheap
-        pairs at all of them); returns the evaluations."""
+        """Evaluate the pairs wanted (len(idx), P; default all) at new grid samples idx (the
+        cheap pairs at all of them); returns the evaluations."""
         if not idx.size:
             return 0
+        q = self.q[idx] = self.plan.evaluate(self.t[idx])[0]
         d, approx, valid = bounded_distances(
-            self.cell, self.pairs, self.obstacles, self.t[idx], self.q[idx], self.cutoff, wanted
+            self.cell, self.pairs, self.obstacles, self.t[idx], q, self.cutoff, wanted
         )
         self.D[idx], self.approx[idx], self.have[idx] = d, approx, valid
         return int(np.count_nonzero(valid))
