@@ -158,18 +158,21 @@ def _need(pairs: Sequence[Pair], clearance: Clearance | None) -> Callable[..., F
 
 
 def _lipschitz(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray]:
-    """lipschitz(t0 (m, 1), t1 (m, 1), cols (P,)) → bound on |ḋ| over [t0, t1] (m, P) [m/s],
-    from seg_v (segments, pairs): the max over the plan segments the interval overlaps (never
-    smaller on a longer interval)."""
+    """lipschitz(t0 (m,), t1 (m,), cols (m,) or None) → a bound on |ḋ| over [t0, t1] [m/s]
+    of pair cols[k] on interval k (m,), or of every pair (m, P), from seg_v (segments, P):
+    the max over the plan segments the interval overlaps (never smaller on a longer one)."""
     cm = np.maximum.accumulate(seg_v, axis=0)
 
-    def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray) -> FloatArray:
+    def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray | None) -> FloatArray:
         # the segments holding t0 and t1 (searchsorted − 1 lies in [−1, len − 1])
         i0 = np.maximum(np.searchsorted(seg_t, t0, side="right") - 1, 0)
         i1 = np.maximum(np.searchsorted(seg_t, t1, side="left") - 1, 0)
-        rob = np.maximum(seg_v[i0, cols], seg_v[i1, cols])
+        at = (i0, i1) if cols is None else ((i0, cols), (i1, cols))
+        rob = np.maximum(seg_v[at[0]], seg_v[at[1]])
         if len(seg_t) > 1:  # an interval spanning more than two segments: take the max between
-            rob = np.where(i1 > i0 + 1, cm[i1, cols], rob)  # cheap upper bound when i1 > i0 + 1
+            span = i1 > i0 + 1  # (a cheap upper bound when i1 > i0 + 1)
+            if np.any(span):
+                rob = np.where(span[:, None] if cols is None else span, cm[at[1]], rob)
         out: FloatArray = rob
         return out
 
@@ -210,11 +213,10 @@ def _screen(
     if len(coarse) < 2 or not n_pairs:
         return evaluations
     lo, hi = coarse[:-1], coarse[1:]
-    cols = np.arange(n_pairs)
     width = s.t[hi] - s.t[lo]
     h_max = np.maximum.reduceat(np.diff(s.t), lo)
-    L_check = bounds[0](s.t[lo, None], s.t[hi, None], cols)  # what the certificate uses
-    L = bounds[1](s.t[lo, None], s.t[hi, None], cols)  # a tighter one, true all the same
+    L_check = bounds[0](s.t[lo], s.t[hi], None)  # what the certificate uses
+    L = bounds[1](s.t[lo], s.t[hi], None)  # a tighter one, true all the same
     b = (s.D[lo] + s.D[hi]) / 2 - L * width[:, None] / 2
     exact = np.where(s.approx[coarse], np.inf, s.D[coarse])
     best = float(np.min(exact))
@@ -300,7 +302,7 @@ def check_collisions(
     # (any other is certified by the screen)
     adj = np.flatnonzero(rows[1:] == rows[:-1] + 1)
     width = (t[adj + 1] - t[adj])[:, None]
-    L0 = lipschitz(t[adj, None], t[adj + 1, None], cols_all)
+    L0 = lipschitz(t[adj], t[adj + 1], None)
     open_ = ((E[adj] + E[adj + 1]) / 2 - L0 * width / 2 <= 0) & have[adj] & have[adj + 1]
     kk, j_idx = np.nonzero(open_)
     k_idx = adj[kk]
