@@ -83,6 +83,29 @@ def test_distance_only_kernel_equals_the_full_one(rng: np.random.Generator) -> N
     )
 
 
+def test_capsule_box_distance_is_capsule_box_bit_for_bit(rng: np.random.Generator) -> None:
+    """The distance-only capsule–box (the contact check's), one box or several searched
+    together, is the full kernel's distance to the last bit, outside and inside. (Batches
+    against batches: numpy's matmul takes another BLAS path for one row, so a lone row can
+    differ from a batched one in the last bit, in either kernel.)"""
+    from conebot.model.distance import capsule_box_distance
+
+    boxes = [Box(f"b{k}", rng.normal(0, 0.3, 3), rng.uniform(0.02, 0.3, 3),
+                 Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix())
+             for k in range(3)]  # fmt: skip
+    a, b = rng.normal(0, 0.5, (2, 4000, 3))
+    r = rng.uniform(0, 0.1, 4000)
+    b[:20] = a[:20]  # points
+    a[20:200] = boxes[0].center + rng.normal(0, 0.05, (180, 3))  # ends inside the first box
+    which = rng.integers(0, 3, 4000)
+    several = capsule_box_distance(a, b, r, boxes, which)
+    assert (several < 0).sum() > 20 and (several > 0).sum() > 1000
+    for k, box in enumerate(boxes):
+        sel = which == k
+        assert np.array_equal(capsule_box_distance(a[sel], b[sel], r[sel], box), several[sel])
+        assert np.array_equal(capsule_box(a[sel], b[sel], r[sel], box).distance, several[sel])
+
+
 @pytest.mark.parametrize(
     ("a_shape", "c_shape", "r_shape"),
     [((50, 4, 3), (50, 1, 3), (4,)), ((50, 3), (50, 3), ()), ((4, 3), (50, 1, 3), (4,)),

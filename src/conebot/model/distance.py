@@ -5,8 +5,7 @@ Every function broadcasts over leading axes (typically time) and returns a
 on each shape (on the surface; when penetrating, the points of deepest penetration).
 
 * capsule–sphere and capsule–capsule reduce to point–segment and segment–segment distances
-  in closed form (Ericson, *Real-Time Collision Detection*, §5.1.9, with the degenerate cases
-  handled);
+  in closed form (Ericson, *Real-Time Collision Detection*, §5.1.9, degenerate cases too);
 * sphere–box is the closed-form point–box signed distance;
 * capsule–box minimises the (convex) signed distance of the box along the capsule's axis by
   golden-section search, to 1e-13 of the segment — exact to round-off, and vectorised;
@@ -217,17 +216,12 @@ def sphere_box(c: ArrayLike, r: ArrayLike, box: Box) -> Distance:
     return Distance(sd - ra, ca - ra[..., None] * normal if ra.ndim else ca - ra * normal, surf)
 
 
-def _golden_segment_box(a: FloatArray, b: FloatArray, box: Box) -> FloatArray:
-    """The point of segment ab (..., 3) where the box's signed distance is smallest (golden
-    section on that convex profile, then compared with the two ends exactly), (..., 3)."""
-    lo = np.zeros(a.shape[:-1])
-    hi = np.ones(a.shape[:-1])
+def _golden(start: FloatArray, dl: FloatArray, half: FloatArray) -> FloatArray:
+    """The t ∈ [0, 1] (n,) where the box's signed distance of start + t·dl (n, 3, box frame;
+    half extents (n, 3) or (3,)) is least: golden section, then the two ends compared."""
+    lo = np.zeros(start.shape[:-1])
+    hi = np.ones(start.shape[:-1])
     g = (np.sqrt(5.0) - 1.0) / 2.0
-    d = b - a
-
-    rot, center, half = box.rotation, box.center, box.half
-    start = (a - center) @ rot  # the segment in the box's frame: local(t) = start + t·dl
-    dl = d @ rot
 
     def f(t: FloatArray) -> FloatArray:  # the signed distance alone (the search's only need)
         qv = np.abs(start + t[..., None] * dl) - half
@@ -242,24 +236,23 @@ def _golden_segment_box(a: FloatArray, b: FloatArray, box: Box) -> FloatArray:
         left = f1 < f2  # the minimum lies in [lo, x2]
         hi = np.where(left, x2, hi)
         lo = np.where(left, lo, x1)
-        xn = np.where(left, hi - g * (hi - lo), lo + g * (hi - lo))
+        step = g * (hi - lo)
+        xn = np.where(left, hi - step, lo + step)
         fn = f(xn)
         x1, x2 = np.where(left, xn, x2), np.where(left, x1, xn)
         f1, f2 = np.where(left, fn, f2), np.where(left, f1, fn)
     t = 0.5 * (lo + hi)
-    # the ends can be the minimum: compare with them exactly
     cand = np.stack([t, np.zeros_like(t), np.ones_like(t)], axis=-1)
     vals = np.stack([f(cand[..., i]) for i in range(3)], axis=-1)
-    best = np.take_along_axis(cand, np.argmin(vals, axis=-1)[..., None], -1)[..., 0]
-    out: FloatArray = a + best[..., None] * d
+    out: FloatArray = np.take_along_axis(cand, np.argmin(vals, axis=-1)[..., None], -1)[..., 0]
     return out
 
 
 def capsule_box(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> Distance:
     """Capsule (segment ab, radius r) against a box: golden-section on the convex profile."""
-    aa = np.asarray(a, dtype=np.float64)
-    ba = np.asarray(b, dtype=np.float64)
-    p = _golden_segment_box(aa, ba, box)
+    aa, ba = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    d = ba - aa
+    p = aa + _golden((aa - box.center) @ box.rotation, d @ box.rotation, box.half)[..., None] * d
     sd, surf, normal = _point_box(p, box)
     ra = np.asarray(r, dtype=np.float64)
     rr = ra[..., None] if ra.ndim else ra
@@ -277,15 +270,28 @@ def capsule_box(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> Distance:
     return Distance(sd - ra, point_a, point_b)
 
 
-def capsule_box_distance(a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box) -> FloatArray:
-    """:func:`capsule_box`'s signed distance (...,) [m] alone, the same bits, of capsules with
-    axes a, b (..., 3) [m] and radii r (...) [m] (the contact check's need)."""
-    aa = np.asarray(a, dtype=np.float64)
-    ba = np.asarray(b, dtype=np.float64)
-    sd = point_box_distance(_golden_segment_box(aa, ba, box), box)
-    core_in = sd < 0
-    if np.any(core_in):
-        sd = np.where(core_in, -_segment_box_depth(aa, ba, box)[0], sd)
+def capsule_box_distance(
+    a: ArrayLike, b: ArrayLike, r: ArrayLike, box: Box | list[Box], which: ArrayLike = 0
+) -> FloatArray:
+    """:func:`capsule_box`'s signed distance alone [m], the same bits, of capsules with axes
+    a, b (n, 3) [m] and radii r (n,) [m] to ``box``, or to ``box[which[k]]`` for a list (every
+    box's rows searched together: the contact check's need), (n,)."""
+    aa, ba = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    boxes, idx = ([box], np.zeros(len(aa), int)) if isinstance(box, Box) else (box, which)
+    idx = np.broadcast_to(np.asarray(idx), aa.shape[:-1])
+    start, dl, half = np.empty_like(aa), np.empty_like(aa), np.empty_like(aa)
+    rows = [np.flatnonzero(idx == k) for k in range(len(boxes))]
+    for k, bx in enumerate(boxes):  # each in its own frame, as capsule_box does
+        start[rows[k]] = (aa[rows[k]] - bx.center) @ bx.rotation
+        dl[rows[k]], half[rows[k]] = (ba[rows[k]] - aa[rows[k]]) @ bx.rotation, bx.half
+    p = aa + _golden(start, dl, half)[..., None] * (ba - aa)
+    sd = np.empty(aa.shape[:-1])
+    for k, bx in enumerate(boxes):
+        sd[rows[k]] = point_box_distance(p[rows[k]], bx)
+        core_in = np.flatnonzero(sd[rows[k]] < 0)
+        if core_in.size:
+            i = rows[k][core_in]
+            sd[i] = -_segment_box_depth(aa[i], ba[i], bx)[0]
     out: FloatArray = sd - np.asarray(r, dtype=np.float64)
     return out
 
@@ -297,8 +303,7 @@ def _support(a: FloatArray, b: FloatArray, u: FloatArray) -> FloatArray:
 
 def _box_support(box: Box, u: FloatArray) -> FloatArray:
     """Support point of the box in direction u."""
-    local = u @ box.rotation
-    return box.center + (np.where(local >= 0, 1.0, -1.0) * box.half) @ box.rotation.T
+    return box.center + (np.where(u @ box.rotation >= 0, 1.0, -1.0) * box.half) @ box.rotation.T
 
 
 def _segment_box_depth(a: FloatArray, b: FloatArray, box: Box) -> tuple[FloatArray, FloatArray]:
@@ -314,11 +319,8 @@ def _segment_box_depth(a: FloatArray, b: FloatArray, box: Box) -> tuple[FloatArr
     for u0 in cands:
         for u in (u0, -u0):
             # f(u) = h_S(u) + h_{-B}(u) = max(u·a, u·b) − u·c + Σ h_i |u·e_i|
-            val = (
-                np.maximum(_dot(u, a), _dot(u, b))
-                - _dot(u, box.center)
-                + np.abs(u @ box.rotation) @ box.half
-            )
+            val = (np.maximum(_dot(u, a), _dot(u, b)) - _dot(u, box.center)
+                   + np.abs(u @ box.rotation) @ box.half)  # fmt: skip
             better = val < best
             best = np.where(better, val, best)
             best_u = np.where(better[..., None], u, best_u)

@@ -147,20 +147,20 @@ def pair_distances_at(
 ) -> FloatArray:  # fmt: skip
     """The distance of pair ``cols[m]`` at time ``t[m]``, configuration ``q[m]``, (m,) [m].
 
-    One kinematics pass for all rows; the link–box rows of one box in one search.
+    One kinematics pass for all rows; every link–box row in one search.
     """
     o = joint_origins(cell.arm, q)
     out = np.empty(len(t))
     todo = np.ones(len(t), dtype=bool)
     g = cell.geometry
-    for k, box in enumerate(g.boxes):
-        links = np.array([p.kind == "box" and p.index == k and p.shape != "cone" for p in pairs])
-        rows = np.flatnonzero(links[cols]) if len(pairs) else np.zeros(0, int)
-        if rows.size:
-            i = np.array([SHAPES.index(p.shape) for p in pairs])[cols[rows]]
-            r = np.array(g.link_radius)[i]
-            out[rows] = capsule_box_distance(o[rows, i], o[rows, i + 1], r, box)
-            todo[rows] = False
+    link_box = np.array([p.kind == "box" and p.shape != "cone" for p in pairs], dtype=bool)
+    rows = np.flatnonzero(link_box[cols]) if len(pairs) else np.zeros(0, int)
+    if rows.size:  # every box's rows in one search
+        i = np.array([SHAPES.index(p.shape) for p in pairs])[cols[rows]]
+        box_of = np.array([p.index for p in pairs])[cols[rows]]
+        r = np.array(g.link_radius)[i]
+        out[rows] = capsule_box_distance(o[rows, i], o[rows, i + 1], r, list(g.boxes), box_of)
+        todo[rows] = False
     for j in np.unique(cols[todo]):
         sel = np.flatnonzero(todo & (cols == j))
         out[sel] = _column(cell, pairs[j], spheres, t[sel], o[sel])
@@ -213,7 +213,9 @@ def bounded_distances(
     if not boxed:
         return out, approx, valid
     g = cell.geometry
-    for k, box in enumerate(g.boxes):  # per box, every link's rows near it in one search
+    # the lower bound of every link–box entry; the near ones wanted, all boxes in one search
+    pick = []
+    for k, box in enumerate(g.boxes):
         cols = [j for j in boxed if pairs[j].index == k]
         if not cols:
             continue
@@ -229,9 +231,12 @@ def bounded_distances(
         near = ~far if wanted is None else ~far & wanted[:, cols]
         valid[:, cols] = far | near
         rows, which = np.nonzero(near)
+        pick.append((rows, np.array(cols)[which], i[which], r[which], np.full(rows.size, k)))
+    if pick:
+        rows, at, links, radii, box_of = (np.concatenate(x) for x in zip(*pick, strict=True))
         if rows.size:
-            out[rows, np.array(cols)[which]] = capsule_box_distance(
-                a[rows, which], b[rows, which], r[which], box
+            out[rows, at] = capsule_box_distance(
+                o[rows, links], o[rows, links + 1], radii, list(g.boxes), box_of
             )
     return out, approx, valid
 
