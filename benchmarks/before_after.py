@@ -1,6 +1,7 @@
 """Before/after in ONE process: an older commit against this checkout (issue 12's rows).
 
-Usage:  python benchmarks/before_after.py [--rev fef8733] [--quick] [--cpu] [--only ssm|fk]
+Usage:  python benchmarks/before_after.py [--rev fef8733] [--quick] [--cpu]
+                                          [--only ssm|fk|contacts]
 
 The older commit's ``src/conebot`` is extracted with ``git archive`` into a temporary folder
 and renamed ``conebot_base`` (its imports rewritten), so both versions run side by side, round
@@ -119,7 +120,8 @@ def main() -> int:
     ap.add_argument("--rev", default="fef8733", help="the older commit (default: fef8733)")
     ap.add_argument("--quick", action="store_true", help="fewer rounds, N = 1e5 instead of 1e6")
     ap.add_argument("--cpu", action="store_true", help="CPU time (process_time), not wall time")
-    ap.add_argument("--only", choices=("ssm", "fk"), help="only these rows: SSM ticks or FK")
+    ap.add_argument("--only", choices=("ssm", "fk", "contacts"),
+                    help="only these rows: SSM ticks, FK or the contact check")  # fmt: skip
     args = ap.parse_args()
     sys.path[:0] = [str(base_package(args.rev)), str(ROOT / "src"), str(ROOT)]
     import conebot_base
@@ -141,6 +143,9 @@ def main() -> int:
     print("\n".join(rows))
     if args.only == "ssm":
         ssm_rows(bench, rows, new, old, args.quick)
+        return 0
+    if args.only == "contacts":
+        contact_rows(bench, rows, new, old, args.quick)
         return 0
     arm, armb = conebot.seed_arm(), conebot_base.seed_arm()
     if args.only == "fk":
@@ -254,6 +259,7 @@ def main() -> int:
         )
         rows.append(bench.row(f"SSM separations(), {k} people", r))
     ssm_rows(bench, rows, new, old, args.quick)
+    contact_rows(bench, rows, new, old, args.quick)
     return 0
 
 
@@ -365,6 +371,45 @@ def ssm_rows(bench: Bench, rows: list[str], new: dict[str, Any], old: dict[str, 
                            "after": live(new["safety.ssm"], plan, cell, group)},
                           5 if quick else 15)  # fmt: skip
             rows.append(bench.row(f"SSM live tick SsmMonitor.step, compact, {k} people", r))
+
+
+def contact_rows(bench: Bench, rows: list[str], new: dict[str, Any], old: dict[str, Any],
+                 quick: bool) -> None:  # fmt: skip
+    """The continuous contact check of a 3-flavor plan (as the verifier calls it: the cell's
+    clearance, no people) on the shipped cells, with 4 walkers on the default cell, and the
+    planning that calls it on candidate legs (detours) on the compact and counter cells."""
+    import conebot.planning as planning_new
+
+    planning_old = importlib.import_module(old["config"].__name__.replace("config", "planning"))
+    ct_new = importlib.import_module("conebot.planning.contacts")
+    ct_old = importlib.import_module(planning_old.__name__ + ".contacts")
+    obst_new = importlib.import_module("conebot.safety.obstacles")
+    obst_old = importlib.import_module(old["safety.ssm"].__name__.replace("ssm", "obstacles"))
+    order = ["vanilla", "chocolate", "mango"]
+    for cname in ("default", "compact", "counter"):
+        cell, cellb = new["config"].load_cell(cname), old["config"].load_cell(cname)
+        plan, planb = planning_new.plan_order(order, cell), planning_old.plan_order(order, cellb)
+        cl, clb = ct_new.Clearance(cell.clearance_m), ct_old.Clearance(cellb.clearance_m)
+        r = bench.run({
+            "before": times(lambda a=(planb, cellb, (), clb): ct_old.check_collisions(*a), 10),
+            "after": times(lambda a=(plan, cell, (), cl): ct_new.check_collisions(*a), 10),
+        }, 5 if quick else 15)  # fmt: skip
+        rows.append(bench.row(f"check_collisions, {cname} 3 flavors, cell clearance", r))
+        if cname == "default":
+            ends = [(f"p{i}", [-3.0, 2 - i, 0.8], [3.0, 2 - i, 0.8], 0.25, 0, 30) for i in range(4)]
+            ppl = [obst_new.constant_velocity(*e) for e in ends]
+            pplb = [obst_old.constant_velocity(*e) for e in ends]
+            r = bench.run({
+                "before": times(lambda a=(planb, cellb, pplb): ct_old.check_collisions(*a), 3),
+                "after": times(lambda a=(plan, cell, ppl): ct_new.check_collisions(*a), 3),
+            }, 3 if quick else 7)  # fmt: skip
+            rows.append(bench.row("check_collisions, default 3 flavors, 4 walkers", r))
+        else:
+            r = bench.run({
+                "before": (lambda c=cellb: planning_old.plan_order(order, c), 1),
+                "after": (lambda c=cell: planning_new.plan_order(order, c), 1),
+            }, 3 if quick else 5)  # fmt: skip
+            rows.append(bench.row(f"plan_order, {cname} 3 flavors (checks candidate legs)", r))
 
 
 if __name__ == "__main__":
