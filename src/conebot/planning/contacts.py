@@ -181,20 +181,22 @@ def _lipschitz(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray
 
 def _screen(
     s: GridSamples, needed: FloatArray,
-    bounds: tuple[Callable[..., FloatArray], Callable[..., FloatArray]], anchors: np.ndarray,
-    relaxed: bool,
+    L_grid: FloatArray, tight: Callable[..., FloatArray], anchors: np.ndarray, relaxed: bool,
 ) -> int:  # fmt: skip
     """Evaluate the grid where the old full evaluation could matter; returns the evaluations.
 
     Every ``SCREEN_STRIDE``-th sample (and the anchors) is evaluated first. Between two such
     samples l < r (a bracket, every sample in it sharing one obstacle state) each pair's
-    distance obeys d(t) ≥ (d_l + d_r − L·(t_r − t_l)) / 2 =: b, with L its Lipschitz bound
-    over the bracket (the same argument as for one grid interval). A bracket's inner samples
-    are skipped for a pair when both
+    distance obeys d(t) ≥ d_l − W(t_l, t) and d(t) ≥ d_r − W(t, t_r), with W the sum of
+    L_k·h_k over the grid intervals between (L_k a Lipschitz bound on interval k, h_k its
+    width; the part of one interval for its part), so d(t) ≥ (d_l + d_r − W(t_l, t_r)) / 2
+    =: b (the same argument as for one grid interval). A bracket's inner samples are skipped
+    for a pair when both
 
     * b > m + slack, with m the smallest exact distance among the first samples (an upper
       bound on the reported minimum): no skipped sample can be, or tie, the minimum; and
-    * min(b, cutoff) − max need > L·h_max/2 + slack: every skipped value (exact, or a
+    * min(b, cutoff) − max need > max L_k·h_k/2 + slack, over the bracket's grid intervals k
+      with the certificate's own bounds L_k (``L_grid``): every skipped value (exact, or a
       broad-phase bound above the cutoff) exceeds its need by more than L·h/2, so the grid
       interval it bounds is certified, exactly as the full evaluation would have certified it,
       and it lies in no reported interval.
@@ -213,18 +215,20 @@ def _screen(
     if len(coarse) < 2 or not n_pairs:
         return evaluations
     lo, hi = coarse[:-1], coarse[1:]
-    width = s.t[hi] - s.t[lo]
-    h_max = np.maximum.reduceat(np.diff(s.t), lo)
-    L_check = bounds[0](s.t[lo], s.t[hi], None)  # what the certificate uses
-    L = bounds[1](s.t[lo], s.t[hi], None)  # a tighter one, true all the same
-    b = (s.D[lo] + s.D[hi]) / 2 - L * width[:, None] / 2
+    steps = np.diff(s.t)[:, None]
+    # what the certificate asks of each grid interval: a dwell (bound 0) asks nothing
+    ask = np.maximum.reduceat(L_grid * steps, lo, axis=0)
+    # how far each pair's distance can move over each bracket, interval by interval, with
+    # the tighter (as true) bound: a dwell inside a bracket costs nothing
+    travel = np.add.reduceat(tight(s.t[:-1], s.t[1:], None) * steps, lo, axis=0)
+    b = (s.D[lo] + s.D[hi] - travel) / 2
     exact = np.where(s.approx[coarse], np.inf, s.D[coarse])
     best = float(np.min(exact))
     if relaxed:  # the need changes along the plan
         need_max = np.maximum(np.maximum.reduceat(needed, lo, axis=0), needed[hi])
     else:
         need_max = needed[:1]
-    margin = L_check * h_max[:, None] / 2 + SCREEN_SLACK_M
+    margin = ask / 2 + SCREEN_SLACK_M
     skip = (b > best + SCREEN_SLACK_M) & (np.minimum(b, s.cutoff) - need_max > margin)
     fine = np.vstack([~skip, np.zeros((1, n_pairs), dtype=bool)])  # (and the last sample)
     if anchors.size:
@@ -291,7 +295,8 @@ def check_collisions(
     # a sphere appears and vanishes at its first and last waypoint: brackets end there
     ends = np.clip([x for sp in obstacles for x in (sp.t_first, sp.t_last)], 0.0, T)
     grid = GridSamples(plan, cell, pairs, obstacles, t_grid, cutoff)
-    evaluations = _screen(grid, needed_grid, (lipschitz, tight), np.searchsorted(t_grid, ends),
+    L_grid = lipschitz(t_grid[:-1], t_grid[1:], None)  # each grid interval's, (n − 1, P)
+    evaluations = _screen(grid, needed_grid, L_grid, tight, np.searchsorted(t_grid, ends),
                           bool(clearance and clearance.relaxed))  # fmt: skip
     rows = np.flatnonzero(grid.have.any(axis=1))  # from here on, the evaluated samples only
     t, q, D, approx = t_grid[rows], grid.q[rows], grid.D[rows], grid.approx[rows]
@@ -302,7 +307,7 @@ def check_collisions(
     # (any other is certified by the screen)
     adj = np.flatnonzero(rows[1:] == rows[:-1] + 1)
     width = (t[adj + 1] - t[adj])[:, None]
-    L0 = lipschitz(t[adj], t[adj + 1], None)
+    L0 = L_grid[rows[adj]]
     open_ = ((E[adj] + E[adj + 1]) / 2 - L0 * width / 2 <= 0) & have[adj] & have[adj + 1]
     kk, j_idx = np.nonzero(open_)
     k_idx = adj[kk]
