@@ -19,6 +19,7 @@ from conebot.config import load_cell
 from conebot.model.shapes import Box, MovingSphere, link_capsules
 from conebot.planning import Cell, Plan, plan_order
 from conebot.planning import contacts as new
+from conebot.planning.pairs import SHAPES
 from conebot.safety.obstacles import constant_velocity
 from tests.planning.frozen import contacts as old
 
@@ -64,6 +65,13 @@ def test_the_shipped_plans_report_the_same(plans: dict[str, tuple[Cell, Plan]], 
     for clearance in (None, (cell.clearance_m, ()), (0.03, ()), (tight, ()), (0.05, relaxed)):
         found += _same(plan, cell, [], clearance)
     assert found > 0  # the tighter clearances are violated somewhere: intervals compared too
+    # a clearance just under the fixtures' closest approach (whose certificate needs the
+    # bisection there) while a self pair is closer still: the screen's certification
+    # margin, not its minimum test, must keep those grid intervals
+    everywhere = old.check_collisions(plan, cell, [], old.Clearance(10.0))
+    assert _same(plan, cell, [], (10.0, ())) >= len(everywhere.intervals) > 0
+    closest = min(c.min_distance_m for c in everywhere.intervals if c.obstacle not in SHAPES)
+    _same(plan, cell, [], (closest - 0.004, ()))
 
 
 def _random_box(rng: np.random.Generator, cell: Cell, plan: Plan, k: int) -> Box:

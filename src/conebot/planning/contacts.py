@@ -199,7 +199,8 @@ def _screen(
       with the certificate's own bounds L_k (``L_grid``): every skipped value (exact, or a
       broad-phase bound above the cutoff) exceeds its need by more than L·h/2, so the grid
       interval it bounds is certified, exactly as the full evaluation would have certified it,
-      and it lies in no reported interval.
+      and it lies in no reported interval. (b > need alone certifies the bracket and keeps
+      the report; the margin keeps the bisection, and so the work, the old one's too.)
 
     A pair is evaluated at the inner samples of every bracket it does not skip (and cheap
     pairs wherever any is), so for each pair a grid interval (never straddling two brackets)
