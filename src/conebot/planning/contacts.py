@@ -181,7 +181,7 @@ def _lipschitz(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray
 
 def _screen(
     s: GridSamples, needed: FloatArray,
-    L_grid: FloatArray, tight: Callable[..., FloatArray], anchors: np.ndarray, relaxed: bool,
+    L_grid: FloatArray, L_tight: FloatArray, anchors: np.ndarray, relaxed: bool,
 ) -> int:  # fmt: skip
     """Evaluate the grid where the old full evaluation could matter; returns the evaluations.
 
@@ -221,7 +221,7 @@ def _screen(
     ask = np.maximum.reduceat(L_grid * steps, lo, axis=0)
     # how far each pair's distance can move over each bracket, interval by interval, with
     # the tighter (as true) bound: a dwell inside a bracket costs nothing
-    travel = np.add.reduceat(tight(s.t[:-1], s.t[1:], None) * steps, lo, axis=0)
+    travel = np.add.reduceat(L_tight * steps, lo, axis=0)
     b = (s.D[lo] + s.D[hi] - travel) / 2
     exact = np.where(s.approx[coarse], np.inf, s.D[coarse])
     best = float(np.min(exact))
@@ -288,16 +288,24 @@ def check_collisions(
                                   (len(t_grid), len(pairs)))  # fmt: skip
     cutoff = float(np.max(needed_grid)) + BROAD_MARGIN_M
     self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)
-    lipschitz = _lipschitz(seg_t, np.where(self_pair, 2 * seg_v[:, None], seg_v[:, None]) + obs_v)
+    pair_v = np.where(self_pair, 2 * seg_v[:, None], seg_v[:, None]) + obs_v  # (segments, P)
+    lipschitz = _lipschitz(seg_t, pair_v)
     shape = shape_speed_bounds(cell, plan, joint_speeds)  # tighter, per pair: for the screen
     own = shape[:, [SHAPES.index(p.shape) for p in pairs]]
     other = np.where(self_pair, shape[:, [p.index if p.kind == "self" else 0 for p in pairs]], 0.0)
-    tight = _lipschitz(seg_t, own + other + obs_v)
+    tight = own + other + obs_v
     # a sphere appears and vanishes at its first and last waypoint: brackets end there
     ends = np.clip([x for sp in obstacles for x in (sp.t_first, sp.t_last)], 0.0, T)
     grid = GridSamples(plan, cell, pairs, obstacles, t_grid, cutoff)
-    L_grid = lipschitz(t_grid[:-1], t_grid[1:], None)  # each grid interval's, (n − 1, P)
-    evaluations = _screen(grid, needed_grid, L_grid, tight, np.searchsorted(t_grid, ends),
+    # each grid interval's bound, (n − 1, P): every segment start is a knot, so an interval
+    # lies in one segment, whose bound it is (lipschitz() gives that same value)
+    seg_of = np.maximum(np.searchsorted(seg_t, t_grid[:-1], side="right") - 1, 0)
+    if np.array_equal(seg_of, np.maximum(np.searchsorted(seg_t, t_grid[1:], side="left") - 1, 0)):
+        L_grid, L_tight = pair_v[seg_of], tight[seg_of]
+    else:  # (cannot happen; the general bound all the same)
+        L_grid = lipschitz(t_grid[:-1], t_grid[1:], None)
+        L_tight = _lipschitz(seg_t, tight)(t_grid[:-1], t_grid[1:], None)
+    evaluations = _screen(grid, needed_grid, L_grid, L_tight, np.searchsorted(t_grid, ends),
                           bool(clearance and clearance.relaxed))  # fmt: skip
     rows = np.flatnonzero(grid.have.any(axis=1))  # from here on, the evaluated samples only
     t, q, D, approx = t_grid[rows], grid.q[rows], grid.D[rows], grid.approx[rows]
