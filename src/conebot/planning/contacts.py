@@ -14,6 +14,14 @@ speed is |Δq_j| times the law's peak ṡ, and a point of the arm moves no faste
 Σ_j |q̇_j|·ℓ_j, with ℓ_j the arm's reach from joint j. An obstacle's speed is its track's
 largest segment speed.
 
+**Screen: the same report for a fraction of the work.** The grid and the proof are the ones
+above, but not every grid sample is evaluated: every ``SCREEN_STRIDE``-th one is, and a
+bracket between two of them is skipped, for one pair, when a bound over the whole bracket
+shows that none of its samples could be the minimum, be inside an interval, or open a
+bisection (:func:`_screen`: the bracket bound sums per-shape speed bounds, tighter than L,
+interval by interval, so a dwell costs nothing). The report — verdict, intervals, minimum,
+its time and pair — is the full evaluation's, bit for bit; only ``evaluations`` drops.
+
 The shapes and pairs, and their distances, are in :mod:`conebot.planning.pairs` (re-exported
 here).
 """
@@ -34,6 +42,7 @@ from conebot.planning.pairs import (  # re-exported: the pairs are part of this 
     SHAPES,
     GridSamples,
     Pair,
+    interval_bound,
     joint_speed_bounds,
     make_pairs,
     pair_distances,
@@ -157,28 +166,6 @@ def _need(pairs: Sequence[Pair], clearance: Clearance | None) -> Callable[..., F
     return need
 
 
-def _lipschitz(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray]:
-    """lipschitz(t0 (m,), t1 (m,), cols (m,) or None) → a bound on |ḋ| over [t0, t1] [m/s]
-    of pair cols[k] on interval k (m,), or of every pair (m, P), from seg_v (segments, P):
-    the max over the plan segments the interval overlaps (never smaller on a longer one)."""
-    cm = np.maximum.accumulate(seg_v, axis=0)
-
-    def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray | None) -> FloatArray:
-        # the segments holding t0 and t1 (searchsorted − 1 lies in [−1, len − 1])
-        i0 = np.maximum(np.searchsorted(seg_t, t0, side="right") - 1, 0)
-        i1 = np.maximum(np.searchsorted(seg_t, t1, side="left") - 1, 0)
-        at = (i0, i1) if cols is None else ((i0, cols), (i1, cols))
-        rob = np.maximum(seg_v[at[0]], seg_v[at[1]])
-        if len(seg_t) > 1:  # an interval spanning more than two segments: take the max between
-            span = i1 > i0 + 1  # (a cheap upper bound when i1 > i0 + 1)
-            if np.any(span):
-                rob = np.where(span[:, None] if cols is None else span, cm[at[1]], rob)
-        out: FloatArray = rob
-        return out
-
-    return lipschitz
-
-
 def _screen(
     s: GridSamples, needed: FloatArray,
     L_grid: FloatArray, L_tight: FloatArray, anchors: np.ndarray, relaxed: bool,
@@ -289,7 +276,7 @@ def check_collisions(
     cutoff = float(np.max(needed_grid)) + BROAD_MARGIN_M
     self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)
     pair_v = np.where(self_pair, 2 * seg_v[:, None], seg_v[:, None]) + obs_v  # (segments, P)
-    lipschitz = _lipschitz(seg_t, pair_v)
+    lipschitz = interval_bound(seg_t, pair_v)
     shape = shape_speed_bounds(cell, plan, joint_speeds)  # tighter, per pair: for the screen
     own = shape[:, [SHAPES.index(p.shape) for p in pairs]]
     other = np.where(self_pair, shape[:, [p.index if p.kind == "self" else 0 for p in pairs]], 0.0)
@@ -304,7 +291,7 @@ def check_collisions(
         L_grid, L_tight = pair_v[seg_of], tight[seg_of]
     else:  # (cannot happen; the general bound all the same)
         L_grid = lipschitz(t_grid[:-1], t_grid[1:], None)
-        L_tight = _lipschitz(seg_t, tight)(t_grid[:-1], t_grid[1:], None)
+        L_tight = interval_bound(seg_t, tight)(t_grid[:-1], t_grid[1:], None)
     evaluations = _screen(grid, needed_grid, L_grid, L_tight, np.searchsorted(t_grid, ends),
                           bool(clearance and clearance.relaxed))  # fmt: skip
     rows = np.flatnonzero(grid.have.any(axis=1))  # from here on, the evaluated samples only

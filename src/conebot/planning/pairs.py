@@ -9,7 +9,7 @@ distances into a continuous-time check.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -318,6 +318,36 @@ class GridSamples:
         )
         self.D[idx], self.approx[idx], self.have[idx] = d, approx, valid
         return int(np.count_nonzero(valid))
+
+
+def interval_bound(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray]:
+    """The contact check's bound on |ḋ| over time intervals, from one per plan segment.
+
+    Args:
+        seg_t: Segment start times (segments,) [s].
+        seg_v: The bound on each segment for each pair (segments, P) [m/s].
+
+    Returns:
+        ``lipschitz(t0 (m,), t1 (m,), cols (m,) or None)``: the bound for pair cols[k] over
+        [t0[k], t1[k]] (m,), or for every pair (m, P): the max over the segments the interval
+        overlaps (never smaller on a longer interval) [m/s].
+    """
+    cm = np.maximum.accumulate(seg_v, axis=0)
+
+    def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray | None) -> FloatArray:
+        # the segments holding t0 and t1 (searchsorted − 1 lies in [−1, len − 1])
+        i0 = np.maximum(np.searchsorted(seg_t, t0, side="right") - 1, 0)
+        i1 = np.maximum(np.searchsorted(seg_t, t1, side="left") - 1, 0)
+        at = (i0, i1) if cols is None else ((i0, cols), (i1, cols))
+        rob = np.maximum(seg_v[at[0]], seg_v[at[1]])
+        if len(seg_t) > 1:  # an interval spanning more than two segments: take the max between
+            span = i1 > i0 + 1  # (a cheap upper bound when i1 > i0 + 1)
+            if np.any(span):
+                rob = np.where(span[:, None] if cols is None else span, cm[at[1]], rob)
+        out: FloatArray = rob
+        return out
+
+    return lipschitz
 
 
 def static_clearances(cell: Cell, q: FloatArray) -> list[tuple[str, str, float]]:
