@@ -18,7 +18,7 @@ largest segment speed.
 above, but not every grid sample is evaluated: every ``SCREEN_STRIDE``-th one is, and a
 bracket between two of them is skipped, for one pair, when a bound over the whole bracket
 shows that none of its samples could be the minimum, be inside an interval, or open a
-bisection (:func:`_screen`: the bracket bound sums per-shape speed bounds, tighter than L,
+bisection (``_screen``: the bracket bound sums per-shape speed bounds, tighter than L,
 interval by interval, so a dwell costs nothing). The report — verdict, intervals, minimum,
 its time and pair — is the full evaluation's, bit for bit; only ``evaluations`` drops.
 
@@ -63,7 +63,7 @@ BROAD_MARGIN_M = 0.1
 """Link–box distances above the largest required one + this are only bounded from below."""
 TIME_RESOLUTION_S = 1e-6
 SCREEN_STRIDE = 8
-"""Grid samples per bracket of the screen (see :func:`_screen`)."""
+"""Grid samples per bracket of the screen (see the module docstring)."""
 SCREEN_SLACK_M = 1e-9
 """Round-off allowance of the screen's inequalities [m]."""
 
@@ -116,7 +116,7 @@ def robot_speed_bound(
     cell: Cell, plan: Plan, joint_speeds: FloatArray | None = None
 ) -> tuple[FloatArray, FloatArray]:
     """Segment start times and a bound on the speed of any point of the arm on each [m/s]
-    (from :func:`joint_speed_bounds`, which can be given)."""
+    (from :func:`~conebot.planning.pairs.joint_speed_bounds`, which can be given)."""
     arm = cell.arm
     r = max(cell.geometry.link_radius + (cell.geometry.cone_radius,))
     reach = arm.a2 + arm.a3 + arm.a4 + r  # from joint 2 (and radially from the base axis)

@@ -256,8 +256,8 @@ def shape_speed_bounds(
 ) -> FloatArray:
     """A bound on the speed of any point of each shape on each plan segment [m/s].
 
-    Per shape, tighter than :func:`robot_speed_bound` (which bounds the whole arm): link i
-    (frame origins i − 1 to i) moves with joints 1..i only, and joint j turns it about an
+    Per shape, tighter than :func:`~conebot.planning.contacts.robot_speed_bound` (the whole
+    arm): link i (frame origins i − 1 to i) moves with joints 1..i only; joint j turns it about an
     axis through origin j − 1 (joint 1: the base axis), at most a_j + … + a_i plus its radius
     away (the triangle inequality along the chain; the cone at the TCP is link 4's end with
     the cone's radius). Link 1 is the base column on the joint-1 axis, a capsule that turning
