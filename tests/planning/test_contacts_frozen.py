@@ -142,3 +142,23 @@ def test_each_shape_moves_no_faster_than_its_bound(plans: dict[str, tuple[Cell, 
                 if i:  # the base column (i = 0) moves only in itself: checked below
                     assert v.max() + omega * radius[i] <= bound[k, i] + 1e-9
         assert not bound[:, 0].any()  # the base column only turns about its own axis
+
+
+def test_base_column_and_level_floor_pairs_do_not_change_with_joint_1(
+    plans: dict[str, tuple[Cell, Plan]],
+) -> None:
+    """Why the screen's bound leaves joint 1 out for them: turning the base maps the column
+    (link 1, on the joint-1 axis) and a level floor onto themselves."""
+    rng = np.random.default_rng(7)
+    for cell, _ in plans.values():
+        pairs = [p for p in new.make_pairs(cell, []) if p.obstacle in ("link1", "floor")]
+        assert {p.kind for p in pairs} == {"self", "floor"}
+        q = rng.uniform(-np.pi, np.pi, (500, 4))
+        turned = q + np.array([1.0, 0.0, 0.0, 0.0]) * rng.uniform(-np.pi, np.pi, (500, 1))
+        t = np.zeros(500)
+        d, d_turned = (new.pair_distances(cell, pairs, [], t, x) for x in (q, turned))
+        np.testing.assert_allclose(d_turned, d, rtol=0, atol=1e-12)
+        others = [p for p in new.make_pairs(cell, []) if p.kind == "box"]
+        if others:  # a box does not turn with the base: those pairs do change
+            b, b_turned = (new.pair_distances(cell, others, [], t, x) for x in (q, turned))
+            assert np.abs(b_turned - b).max() > 0.01

@@ -278,7 +278,15 @@ def check_collisions(
     pair_v = np.where(self_pair, 2 * seg_v[:, None], seg_v[:, None]) + obs_v  # (segments, P)
     lipschitz = interval_bound(seg_t, pair_v)
     shape = shape_speed_bounds(cell, plan, joint_speeds)  # tighter, per pair: for the screen
-    own = shape[:, [SHAPES.index(p.shape) for p in pairs]]
+    # turning joint 1 maps the base column and a level floor onto themselves: pairs with them
+    # do not change with q1, and their bound leaves joint 1 out
+    turned = shape_speed_bounds(cell, plan, joint_speeds * np.array([0.0, 1.0, 1.0, 1.0]))
+    fl = cell.geometry.floor
+    level = fl is not None and fl.normal[0] == 0.0 and fl.normal[1] == 0.0
+    axial = np.array([(p.kind == "self" and p.obstacle == "link1") or (p.kind == "floor" and level)
+                      for p in pairs], dtype=bool)  # fmt: skip
+    shape_of = [SHAPES.index(p.shape) for p in pairs]
+    own = np.where(axial, turned[:, shape_of], shape[:, shape_of])
     other = np.where(self_pair, shape[:, [p.index if p.kind == "self" else 0 for p in pairs]], 0.0)
     tight = own + other + obs_v
     # a sphere appears and vanishes at its first and last waypoint: brackets end there
