@@ -218,14 +218,14 @@ def _screen(
         need_max = needed[:1]
     margin = ask / 2 + SCREEN_SLACK_M
     skip = (b > best + SCREEN_SLACK_M) & (np.minimum(b, s.cutoff) - need_max > margin)
-    fine = np.vstack([~skip, np.zeros((1, n_pairs), dtype=bool)])  # (and the last sample)
-    if anchors.size:
-        bracket = np.searchsorted(coarse, np.arange(n), side="right") - 1
-    else:
-        bracket = np.arange(n) // SCREEN_STRIDE
-    wanted = fine[bracket] & ~s.have
-    idx = np.flatnonzero(wanted.any(axis=1))
-    evaluations += s.fill(idx, wanted[idx])
+    fine = ~skip
+    some = np.flatnonzero(fine.any(axis=1))  # brackets some pair does not skip
+    if not some.size:
+        return evaluations
+    inner = hi[some] - lo[some] - 1  # their inner samples, in order
+    bracket = np.repeat(some, inner)
+    idx = lo[bracket] + 1 + np.arange(bracket.size) - np.repeat(np.cumsum(inner) - inner, inner)
+    evaluations += s.fill(idx, fine[bracket])
     return evaluations
 
 
