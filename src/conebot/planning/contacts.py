@@ -47,6 +47,7 @@ from conebot.planning.pairs import (  # re-exported: the pairs are part of this 
     make_pairs,
     pair_distances,
     pair_distances_at,
+    pair_speed_bounds,
     shape_speed_bounds,
     static_clearances,
 )
@@ -167,8 +168,8 @@ def _need(pairs: Sequence[Pair], clearance: Clearance | None) -> Callable[..., F
 
 
 def _screen(
-    s: GridSamples, needed: FloatArray,
-    L_grid: FloatArray, L_tight: FloatArray, anchors: np.ndarray, relaxed: bool,
+    s: GridSamples, needed: FloatArray, coarse: np.ndarray, ask: FloatArray, travel: FloatArray,
+    relaxed: bool,
 ) -> int:  # fmt: skip
     """Evaluate the grid where the old full evaluation could matter; returns the evaluations.
 
@@ -182,8 +183,8 @@ def _screen(
 
     * b > m + slack, with m the smallest exact distance among the first samples (an upper
       bound on the reported minimum): no skipped sample can be, or tie, the minimum; and
-    * min(b, cutoff) − max need > max L_k·h_k/2 + slack, over the bracket's grid intervals k
-      with the certificate's own bounds L_k (``L_grid``): every skipped value (exact, or a
+    * min(b, cutoff) − max need > ask/2 + slack, ask ≥ L_k·h_k for the bracket's grid
+      intervals k with the certificate's own bounds L_k: every skipped value (exact, or a
       broad-phase bound above the cutoff) exceeds its need by more than L·h/2, so the grid
       interval it bounds is certified, exactly as the full evaluation would have certified it,
       and it lies in no reported interval. (b > need alone certifies the bracket and keeps
@@ -194,21 +195,11 @@ def _screen(
     either has both ends evaluated or is certified; and a skipped bracket's ends, evaluated
     and outside every interval, keep two reported intervals apart.
     """
-    n, n_pairs = needed.shape
-    coarse = np.arange(0, n + SCREEN_STRIDE - 1, SCREEN_STRIDE)
-    coarse[-1] = n - 1  # the last bracket may be shorter
-    if anchors.size:
-        coarse = np.unique(np.concatenate([coarse, anchors]))
+    n_pairs = needed.shape[1]
     evaluations = s.fill(coarse)
     if len(coarse) < 2 or not n_pairs:
         return evaluations
     lo, hi = coarse[:-1], coarse[1:]
-    steps = np.diff(s.t)[:, None]
-    # what the certificate asks of each grid interval: a dwell (bound 0) asks nothing
-    ask = np.maximum.reduceat(L_grid * steps, lo, axis=0)
-    # how far each pair's distance can move over each bracket, interval by interval, with
-    # the tighter (as true) bound: a dwell inside a bracket costs nothing
-    travel = np.add.reduceat(L_tight * steps, lo, axis=0)
     b = (s.D[lo] + s.D[hi] - travel) / 2
     exact = np.where(s.approx[coarse], np.inf, s.D[coarse])
     best = float(np.min(exact))
@@ -277,32 +268,35 @@ def check_collisions(
     self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)
     pair_v = np.where(self_pair, 2 * seg_v[:, None], seg_v[:, None]) + obs_v  # (segments, P)
     lipschitz = interval_bound(seg_t, pair_v)
-    shape = shape_speed_bounds(cell, plan, joint_speeds)  # tighter, per pair: for the screen
-    # turning joint 1 maps the base column and a level floor onto themselves: pairs with them
-    # do not change with q1, and their bound leaves joint 1 out
-    turned = shape_speed_bounds(cell, plan, joint_speeds * np.array([0.0, 1.0, 1.0, 1.0]))
-    fl = cell.geometry.floor
-    level = fl is not None and fl.normal[0] == 0.0 and fl.normal[1] == 0.0
-    axial = np.array([(p.kind == "self" and p.obstacle == "link1") or (p.kind == "floor" and level)
-                      for p in pairs], dtype=bool)  # fmt: skip
-    shape_of = [SHAPES.index(p.shape) for p in pairs]
-    own = np.where(axial, turned[:, shape_of], shape[:, shape_of])
-    other = np.where(self_pair, shape[:, [p.index if p.kind == "self" else 0 for p in pairs]], 0.0)
-    tight = own + other + obs_v
+    tight = pair_speed_bounds(cell, plan, pairs, joint_speeds) + obs_v  # for the screen only
     # a sphere appears and vanishes at its first and last waypoint: brackets end there
     ends = np.clip([x for sp in obstacles for x in (sp.t_first, sp.t_last)], 0.0, T)
     grid = GridSamples(plan, cell, pairs, obstacles, t_grid, cutoff)
-    # each grid interval's bound, (n − 1, P): every segment start is a knot, so an interval
-    # lies in one segment, whose bound it is (lipschitz() gives that same value)
+    n = len(t_grid)
+    coarse = np.arange(0, n + SCREEN_STRIDE - 1, SCREEN_STRIDE)
+    coarse[-1] = n - 1  # the last bracket may be shorter
+    if len(ends):
+        coarse = np.unique(np.concatenate([coarse, np.searchsorted(t_grid, ends)]))
+    lo, steps = coarse[:-1], np.diff(t_grid)
+    # every segment start is a knot, so a grid interval lies in one segment, and its bound is
+    # that segment's (the value lipschitz() gives)
     seg_of = np.maximum(np.searchsorted(seg_t, t_grid[:-1], side="right") - 1, 0)
-    if np.array_equal(seg_of, np.maximum(np.searchsorted(seg_t, t_grid[1:], side="left") - 1, 0)):
-        L_grid, L_tight = pair_v[seg_of], tight[seg_of]
-    else:  # (cannot happen; the general bound all the same)
-        L_grid = lipschitz(t_grid[:-1], t_grid[1:], None)
-        L_tight = interval_bound(seg_t, tight)(t_grid[:-1], t_grid[1:], None)
-    evaluations = _screen(grid, needed_grid, L_grid, L_tight, np.searchsorted(t_grid, ends),
+    plain = np.array_equal(seg_of, np.maximum(np.searchsorted(seg_t, t_grid[1:], "left") - 1, 0))
+    ask = travel = np.full((len(lo), len(pairs)), np.inf)  # (otherwise: no screen)
+    if plain and len(lo):
+        # what the certificate asks of each grid interval (≤ c·v_k·h_k + v_obstacle·h_k, c = 2
+        # for self pairs): a dwell (v = 0) asks nothing
+        c = np.where(self_pair, 2.0, 1.0)
+        ask = (np.maximum.reduceat(seg_v[seg_of] * steps, lo)[:, None] * c
+               + np.maximum.reduceat(steps, lo)[:, None] * obs_v)  # fmt: skip
+        # how far each distance can move over a bracket: its time in each segment times that
+        # segment's tighter (as true) bound
+        by = np.searchsorted(lo, np.arange(n - 1), side="right") - 1
+        H = np.bincount(by * len(seg_t) + seg_of, steps, len(lo) * len(seg_t))
+        travel = H.reshape(len(lo), len(seg_t)) @ tight
+    evaluations = _screen(grid, needed_grid, coarse, ask, travel,
                           bool(clearance and clearance.relaxed))  # fmt: skip
-    rows = np.flatnonzero(grid.have.any(axis=1))  # from here on, the evaluated samples only
+    rows = np.flatnonzero(grid.have_row)  # from here on, the evaluated samples only
     t, q, D, approx = t_grid[rows], grid.q[rows], grid.D[rows], grid.approx[rows]
     needed, have = needed_grid[rows], grid.have[rows]
     E = D - needed  # < 0: closer than allowed
@@ -311,7 +305,7 @@ def check_collisions(
     # (any other is certified by the screen)
     adj = np.flatnonzero(rows[1:] == rows[:-1] + 1)
     width = (t[adj + 1] - t[adj])[:, None]
-    L0 = L_grid[rows[adj]]
+    L0 = pair_v[seg_of[rows[adj]]] if plain else lipschitz(t[adj], t[adj + 1], None)
     open_ = ((E[adj] + E[adj + 1]) / 2 - L0 * width / 2 <= 0) & have[adj] & have[adj + 1]
     kk, j_idx = np.nonzero(open_)
     k_idx = adj[kk]

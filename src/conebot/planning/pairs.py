@@ -285,6 +285,35 @@ def shape_speed_bounds(
     return out
 
 
+def pair_speed_bounds(
+    cell: Cell, plan: Plan, pairs: Sequence[Pair], joint_speeds: FloatArray
+) -> FloatArray:
+    """A bound on how fast each pair's distance changes on each plan segment, the obstacle's
+    own speed left out, (segments, P) [m/s]: its shape's :func:`shape_speed_bounds` (plus
+    the other link's for a self pair). Turning joint 1 maps the base column and a level floor
+    onto themselves, so pairs with them do not change with q1: their bound leaves joint 1 out.
+
+    Args:
+        cell: The cell.
+        plan: The plan.
+        pairs: The pairs.
+        joint_speeds: :func:`joint_speed_bounds` of the plan (segments, 4) [rad/s].
+    """
+    shape = shape_speed_bounds(cell, plan, joint_speeds)
+    turned = shape_speed_bounds(cell, plan, joint_speeds * np.array([0.0, 1.0, 1.0, 1.0]))
+    fl = cell.geometry.floor
+    level = fl is not None and fl.normal[0] == 0.0 and fl.normal[1] == 0.0
+    axial = np.array([(p.kind == "self" and p.obstacle == "link1") or (p.kind == "floor" and level)
+                      for p in pairs], dtype=bool)  # fmt: skip
+    of = [SHAPES.index(p.shape) for p in pairs]
+    other = [p.index if p.kind == "self" else 0 for p in pairs]
+    self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)
+    out: FloatArray = np.where(axial, turned[:, of], shape[:, of]) + np.where(
+        self_pair, shape[:, other], 0.0
+    )
+    return out
+
+
 class GridSamples:
     """A plan's sample grid, its pairs evaluated piece by piece (the contact check's screen).
 
@@ -293,6 +322,7 @@ class GridSamples:
         D: Bounded distances (:func:`bounded_distances`) where ``have`` (n, P) [m].
         approx: Where they are broad-phase lower bounds (n, P).
         have: Where they are evaluated (n, P).
+        have_row: The grid samples where any pair is (n,).
     """
 
     def __init__(
@@ -306,6 +336,7 @@ class GridSamples:
         self.D = np.zeros((len(t), len(pairs)))
         self.approx = np.zeros((len(t), len(pairs)), dtype=bool)
         self.have = np.zeros((len(t), len(pairs)), dtype=bool)
+        self.have_row = np.zeros(len(t), dtype=bool)
 
     def fill(self, idx: np.ndarray, wanted: np.ndarray | None = None) -> int:
         """Evaluate the pairs wanted (len(idx), P; default all) at new grid samples idx (the
@@ -317,6 +348,7 @@ class GridSamples:
             self.cell, self.pairs, self.obstacles, self.t[idx], q, self.cutoff, wanted
         )
         self.D[idx], self.approx[idx], self.have[idx] = d, approx, valid
+        self.have_row[idx] = True
         return int(np.count_nonzero(valid))
 
 
