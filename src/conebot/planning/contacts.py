@@ -192,8 +192,9 @@ def _screen(
 
     A pair is evaluated at the inner samples of every bracket it does not skip (and cheap
     pairs wherever any is), so for each pair a grid interval (never straddling two brackets)
-    either has both ends evaluated or is certified; and a skipped bracket's ends, evaluated
-    and outside every interval, keep two reported intervals apart.
+    either has both ends evaluated or is certified; and a skipped bracket's ends are
+    evaluated, at least one outside every interval (both where d is continuous; the side a
+    sphere is absent on where it appears or vanishes), which keeps two intervals apart.
     """
     n_pairs = needed.shape[1]
     evaluations = s.fill(coarse)
