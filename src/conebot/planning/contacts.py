@@ -14,6 +14,14 @@ speed is |Δq_j| times the law's peak ṡ, and a point of the arm moves no faste
 Σ_j |q̇_j|·ℓ_j, with ℓ_j the arm's reach from joint j. An obstacle's speed is its track's
 largest segment speed.
 
+**Screen: the same report for a fraction of the work.** The grid and the proof are the ones
+above, but not every grid sample is evaluated: every ``SCREEN_STRIDE``-th one is, and a
+bracket between two of them is skipped, for one pair, when a bound over the whole bracket
+shows that none of its samples could be the minimum, be inside an interval, or open a
+bisection (``_screen``: the bracket bound sums per-shape speed bounds, tighter than L,
+interval by interval, so a dwell costs nothing). The report — verdict, intervals, minimum,
+its time and pair — is the full evaluation's, bit for bit; only ``evaluations`` drops.
+
 The shapes and pairs, and their distances, are in :mod:`conebot.planning.pairs` (re-exported
 here).
 """
@@ -32,23 +40,33 @@ from conebot.planning.pairs import (  # re-exported: the pairs are part of this 
     FAR,
     SELF_PAIRS,
     SHAPES,
+    GridSamples,
     Pair,
-    bounded_distances,
+    interval_bound,
+    joint_speed_bounds,
     make_pairs,
     pair_distances,
+    pair_distances_at,
+    pair_speed_bounds,
+    shape_speed_bounds,
     static_clearances,
 )
 from conebot.planning.plan import Plan
 
 __all__ = [
     "FAR", "SELF_PAIRS", "SHAPES", "Clearance", "Contact", "ContactReport", "Pair",
-    "check_collisions", "make_pairs", "pair_distances", "robot_speed_bound", "static_clearances",
+    "check_collisions", "make_pairs", "pair_distances", "robot_speed_bound", "shape_speed_bounds",
+    "static_clearances",
 ]  # fmt: skip
 
 BASE_STEP_S = 0.01
 BROAD_MARGIN_M = 0.1
 """Link–box distances above the largest required one + this are only bounded from below."""
 TIME_RESOLUTION_S = 1e-6
+SCREEN_STRIDE = 8
+"""Grid samples per bracket of the screen (see the module docstring)."""
+SCREEN_SLACK_M = 1e-9
+"""Round-off allowance of the screen's inequalities [m]."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,21 +113,19 @@ class ContactReport:
     evaluations: int
 
 
-def robot_speed_bound(cell: Cell, plan: Plan) -> tuple[FloatArray, FloatArray]:
-    """Segment start times and a bound on the speed of any point of the arm on each [m/s]."""
+def robot_speed_bound(
+    cell: Cell, plan: Plan, joint_speeds: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """Segment start times and a bound on the speed of any point of the arm on each [m/s]
+    (from :func:`~conebot.planning.pairs.joint_speed_bounds`, which can be given)."""
     arm = cell.arm
     r = max(cell.geometry.link_radius + (cell.geometry.cone_radius,))
     reach = arm.a2 + arm.a3 + arm.a4 + r  # from joint 2 (and radially from the base axis)
     lever = np.array([reach, reach, arm.a3 + arm.a4 + r, arm.a4 + r])
-    starts, bounds = [], []
-    for seg in plan.segments:
-        starts.append(seg.start_s)
-        if seg.move is None:
-            bounds.append(0.0)
-            continue
-        sdot = seg.move.profile.peak_speed()
-        qdot = np.abs(seg.move.delta) * sdot
-        bounds.append(float(qdot @ lever))
+    qdot = joint_speed_bounds(plan) if joint_speeds is None else joint_speeds
+    starts = [seg.start_s for seg in plan.segments]
+    bounds = [float(qdot[k] @ lever) if seg.move is not None else 0.0
+              for k, seg in enumerate(plan.segments)]  # fmt: skip
     return np.array(starts), np.array(bounds)
 
 
@@ -151,6 +167,60 @@ def _need(pairs: Sequence[Pair], clearance: Clearance | None) -> Callable[..., F
     return need
 
 
+def _screen(
+    s: GridSamples, needed: FloatArray, coarse: np.ndarray, ask: FloatArray, travel: FloatArray,
+    relaxed: bool,
+) -> int:  # fmt: skip
+    """Evaluate the grid where the old full evaluation could matter; returns the evaluations.
+
+    Every ``SCREEN_STRIDE``-th sample (and the anchors) is evaluated first. Between two such
+    samples l < r (a bracket, every sample in it sharing one obstacle state) each pair's
+    distance obeys d(t) ≥ d_l − W(t_l, t) and d(t) ≥ d_r − W(t, t_r), with W the sum of
+    L_k·h_k over the grid intervals between (L_k a Lipschitz bound on interval k, h_k its
+    width; the part of one interval for its part), so d(t) ≥ (d_l + d_r − W(t_l, t_r)) / 2
+    =: b (the same argument as for one grid interval). A bracket's inner samples are skipped
+    for a pair when both
+
+    * b > m + slack, with m the smallest exact distance among the first samples (an upper
+      bound on the reported minimum): no skipped sample can be, or tie, the minimum; and
+    * min(b, cutoff) − max need > ask/2 + slack, ask ≥ L_k·h_k for the bracket's grid
+      intervals k with the certificate's own bounds L_k: every skipped value (exact, or a
+      broad-phase bound above the cutoff) exceeds its need by more than L·h/2, so the grid
+      interval it bounds is certified, exactly as the full evaluation would have certified it,
+      and it lies in no reported interval. (b > need alone certifies the bracket and keeps
+      the report; the margin keeps the bisection, and so the work, the old one's too.)
+
+    A pair is evaluated at the inner samples of every bracket it does not skip (and cheap
+    pairs wherever any is), so for each pair a grid interval (never straddling two brackets)
+    either has both ends evaluated or is certified; and a skipped bracket's ends are
+    evaluated, at least one outside every interval (both where d is continuous; the side a
+    sphere is absent on where it appears or vanishes), which keeps two intervals apart.
+    """
+    n_pairs = needed.shape[1]
+    evaluations = s.fill(coarse)
+    if len(coarse) < 2 or not n_pairs:
+        return evaluations
+    lo, hi = coarse[:-1], coarse[1:]
+    b = (s.D[lo] + s.D[hi] - travel) / 2
+    exact = np.where(s.approx[coarse], np.inf, s.D[coarse])
+    best = float(np.min(exact))
+    if relaxed:  # the need changes along the plan
+        need_max = np.maximum(np.maximum.reduceat(needed, lo, axis=0), needed[hi])
+    else:
+        need_max = needed[:1]
+    margin = ask / 2 + SCREEN_SLACK_M
+    skip = (b > best + SCREEN_SLACK_M) & (np.minimum(b, s.cutoff) - need_max > margin)
+    fine = ~skip
+    some = np.flatnonzero(fine.any(axis=1))  # brackets some pair does not skip
+    if not some.size:
+        return evaluations
+    inner = hi[some] - lo[some] - 1  # their inner samples, in order
+    bracket = np.repeat(some, inner)
+    idx = lo[bracket] + 1 + np.arange(bracket.size) - np.repeat(np.cumsum(inner) - inner, inner)
+    evaluations += s.fill(idx, fine[bracket])
+    return evaluations
+
+
 def check_collisions(
     plan: Plan, cell: Cell, obstacles: Sequence[MovingSphere] = (),
     clearance: Clearance | None = None,
@@ -173,7 +243,8 @@ def check_collisions(
     """
     T = plan.cycle_time_s
     pairs = make_pairs(cell, obstacles)
-    seg_t, seg_v = robot_speed_bound(cell, plan)
+    joint_speeds = joint_speed_bounds(plan)
+    seg_t, seg_v = robot_speed_bound(cell, plan, joint_speeds)
     obs_v = np.array([
         obstacles[p.index].max_speed if p.kind == "sphere" else 0.0 for p in pairs
     ])  # fmt: skip
@@ -189,43 +260,63 @@ def check_collisions(
         knots.append(np.clip(sp.times, 0.0, T))
     if clearance is not None:  # no interval straddles a change of the required distance
         knots += [np.clip([r[0], r[1]], 0.0, T) for r in clearance.relaxed]
-    t = np.unique(np.concatenate(knots))
-    q = plan.evaluate(t)[0]
+    t_grid = np.unique(np.concatenate(knots))
     need = _need(pairs, clearance)
     cols_all = np.arange(len(pairs))
-    needed = need(t[:, None], cols_all[None, :])
-    cutoff = float(np.max(needed)) + BROAD_MARGIN_M
-    D, approx = bounded_distances(cell, pairs, obstacles, t, q, cutoff)
+    needed_grid = np.broadcast_to(need(t_grid[:, None], cols_all[None, :]),
+                                  (len(t_grid), len(pairs)))  # fmt: skip
+    cutoff = float(np.max(needed_grid)) + BROAD_MARGIN_M
+    self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)
+    pair_v = np.where(self_pair, 2 * seg_v[:, None], seg_v[:, None]) + obs_v  # (segments, P)
+    lipschitz = interval_bound(seg_t, pair_v)
+    tight = pair_speed_bounds(cell, plan, pairs, joint_speeds) + obs_v  # for the screen only
+    # a sphere appears and vanishes at its first and last waypoint: brackets end there
+    ends = np.clip([x for sp in obstacles for x in (sp.t_first, sp.t_last)], 0.0, T)
+    grid = GridSamples(plan, cell, pairs, obstacles, t_grid, cutoff)
+    n = len(t_grid)
+    coarse = np.arange(0, n + SCREEN_STRIDE - 1, SCREEN_STRIDE)
+    coarse[-1] = n - 1  # the last bracket may be shorter
+    if len(ends):
+        coarse = np.unique(np.concatenate([coarse, np.searchsorted(t_grid, ends)]))
+    lo, steps = coarse[:-1], np.diff(t_grid)
+    # every segment start is a knot, so a grid interval lies in one segment, and its bound is
+    # that segment's (the value lipschitz() gives)
+    seg_of = np.maximum(np.searchsorted(seg_t, t_grid[:-1], side="right") - 1, 0)
+    plain = np.array_equal(seg_of, np.maximum(np.searchsorted(seg_t, t_grid[1:], "left") - 1, 0))
+    ask = travel = np.full((len(lo), len(pairs)), np.inf)  # (otherwise: no screen)
+    if plain and len(lo):
+        # what the certificate asks of each grid interval (≤ c·v_k·h_k + v_obstacle·h_k, c = 2
+        # for self pairs): a dwell (v = 0) asks nothing
+        c = np.where(self_pair, 2.0, 1.0)
+        ask = (np.maximum.reduceat(seg_v[seg_of] * steps, lo)[:, None] * c
+               + np.maximum.reduceat(steps, lo)[:, None] * obs_v)  # fmt: skip
+        # how far each distance can move over a bracket: its time in each segment times that
+        # segment's tighter (as true) bound
+        by = np.searchsorted(lo, np.arange(n - 1), side="right") - 1
+        H = np.bincount(by * len(seg_t) + seg_of, steps, len(lo) * len(seg_t))
+        travel = H.reshape(len(lo), len(seg_t)) @ tight
+    evaluations = _screen(grid, needed_grid, coarse, ask, travel,
+                          bool(clearance and clearance.relaxed))  # fmt: skip
+    rows = np.flatnonzero(grid.have_row)  # from here on, the evaluated samples only
+    t, q, D, approx = t_grid[rows], grid.q[rows], grid.D[rows], grid.approx[rows]
+    needed, have = needed_grid[rows], grid.have[rows]
     E = D - needed  # < 0: closer than allowed
-    evaluations = D.size
 
-    def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray) -> FloatArray:
-        # the robot bound over [t0, t1]: max over the plan segments it overlaps
-        i0 = np.clip(np.searchsorted(seg_t, t0, side="right") - 1, 0, len(seg_t) - 1)
-        i1 = np.clip(np.searchsorted(seg_t, t1, side="left") - 1, 0, len(seg_t) - 1)
-        rob = np.maximum(seg_v[i0], seg_v[i1])
-        if len(seg_t) > 1:  # an interval spanning more than two segments: take the max between
-            cm = np.maximum.accumulate(seg_v)  # cheap upper bound when i1 > i0 + 1
-            rob = np.where(i1 > i0 + 1, cm[i1], rob)
-        self_pair = np.array([p.kind == "self" for p in pairs])[cols]
-        out: FloatArray = np.where(self_pair, 2 * rob, rob) + obs_v[cols]
-        return out
-
-    # intervals (k, j) not certified by the bound
-    # (t has at least the two ends of the cycle)
-    width = np.diff(t)[:, None]
-    L0 = lipschitz(t[:-1, None], t[1:, None], np.arange(len(pairs)))
-    k_idx, j_idx = np.nonzero((E[:-1] + E[1:]) / 2 - L0 * width / 2 <= 0)
+    # intervals (k, j) not certified by the bound: grid intervals with both ends evaluated
+    # (any other is certified by the screen)
+    adj = np.flatnonzero(rows[1:] == rows[:-1] + 1)
+    width = (t[adj + 1] - t[adj])[:, None]
+    L0 = pair_v[seg_of[rows[adj]]] if plain else lipschitz(t[adj], t[adj + 1], None)
+    open_ = ((E[adj] + E[adj + 1]) / 2 - L0 * width / 2 <= 0) & have[adj] & have[adj + 1]
+    kk, j_idx = np.nonzero(open_)
+    k_idx = adj[kk]
     lo_t, hi_t = t[k_idx], t[k_idx + 1]
     lo_d, hi_d = E[k_idx, j_idx], E[k_idx + 1, j_idx]
     samples: list[tuple[FloatArray, np.ndarray, FloatArray, FloatArray]] = []  # t, pair, d, e
     while lo_t.size:
         mid = 0.5 * (lo_t + hi_t)
         qm = plan.evaluate(mid)[0]
-        dm = np.empty(mid.size)
-        for j in np.unique(j_idx):  # each interval needs only its own pair
-            sel = j_idx == j
-            dm[sel] = pair_distances(cell, [pairs[j]], obstacles, mid[sel], qm[sel])[:, 0]
+        dm = pair_distances_at(cell, pairs, obstacles, mid, qm, j_idx)  # each its own pair
         evaluations += mid.size
         em = dm - need(mid, j_idx)
         samples.append((mid, j_idx, dm, em))
@@ -252,23 +343,37 @@ def check_collisions(
     intervals: list[Contact] = []
     # the reported minimum must be exact: while the closest pair's minimum rests on broad-phase
     # lower bounds, compute that pair exactly (each pass makes one more pair exact)
-    while True:
-        col_min = np.min(D, axis=0)
-        j_best = int(np.argmin(col_min)) if len(pairs) else 0
-        if not len(pairs) or not np.any(approx[:, j_best]):
+    while len(pairs):
+        j_best = int(np.argmin(np.min(np.where(have, D, np.inf), axis=0)))
+        sel = np.flatnonzero(have[:, j_best] & approx[:, j_best])
+        if not sel.size:
             break
-        D[:, j_best] = pair_distances(cell, [pairs[j_best]], obstacles, t, q)[:, 0]
-        evaluations += len(t)
+        D[sel, j_best] = pair_distances(cell, [pairs[j_best]], obstacles, t[sel], q[sel])[:, 0]
+        evaluations += len(sel)
         approx[:, j_best] = False
     E = D - needed
     best = (np.inf, 0.0, ("", ""))
+    order_j = np.argsort(extra_j, kind="stable")
+    cuts = np.searchsorted(extra_j[order_j], np.arange(len(pairs) + 1))
+    # a pair without extra samples or any inside needs no loop: its grid minimum, at once
+    Dm = np.where(have, D, np.inf)
+    first = np.argmin(Dm, axis=0) if len(t) else np.zeros(len(pairs), int)
+    simple = (cuts[1:] == cuts[:-1]) & ~np.any(have & (E <= 0), axis=0)
     for j, p in enumerate(pairs):
-        sel = extra_j == j
-        tj = np.concatenate([t, extra_t[sel]])
-        dj = np.concatenate([D[:, j], extra_d[sel]])
-        ej = np.concatenate([E[:, j], extra_e[sel]])
-        order = np.argsort(tj, kind="stable")
-        tj, dj, ej = tj[order], dj[order], ej[order]
+        if simple[j]:
+            if Dm[first[j], j] < best[0]:
+                best = (float(Dm[first[j], j]), float(t[first[j]]), (p.shape, p.obstacle))
+            continue
+        sel = order_j[cuts[j] : cuts[j + 1]]
+        rows_j = have[:, j]
+        if not sel.size:  # the evaluated grid alone, time-sorted already
+            tj, dj, ej = t[rows_j], D[rows_j, j], E[rows_j, j]
+        else:
+            tj = np.concatenate([t[rows_j], extra_t[sel]])
+            dj = np.concatenate([D[rows_j, j], extra_d[sel]])
+            ej = np.concatenate([E[rows_j, j], extra_e[sel]])
+            order = np.argsort(tj, kind="stable")
+            tj, dj, ej = tj[order], dj[order], ej[order]
         m = int(np.argmin(dj))
         if dj[m] < best[0]:
             best = (float(dj[m]), float(tj[m]), (p.shape, p.obstacle))

@@ -9,7 +9,7 @@ distances into a continuous-time check.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,18 +17,17 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.errors import InputError
 from conebot.model.distance import (
-    capsule_box,
-    capsule_capsule,
-    capsule_plane,
-    capsule_sphere,
+    capsule_box_distance,
     capsule_sphere_distance,
+    closest_segment_segment,
     point_box_distance,
-    sphere_box,
-    sphere_plane,
+    segment_parameter,
     sphere_sphere,
 )
-from conebot.model.shapes import MovingSphere, link_capsules
+from conebot.model.kinematics import joint_origins
+from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell
+from conebot.planning.plan import Plan
 
 SHAPES = ("link1", "link2", "link3", "link4", "cone")
 """The robot's shapes, in the order pairs index them."""
@@ -63,83 +62,324 @@ def make_pairs(cell: Cell, spheres: Sequence[MovingSphere]) -> list[Pair]:
     return pairs
 
 
+def _link_ends(origins: FloatArray, i: int) -> tuple[FloatArray, FloatArray]:
+    """Axis ends of link i (0-based: frame origins i and i + 1), each (m, 3) [m]."""
+    return origins[:, i], origins[:, i + 1]
+
+
+def _heights(cell: Cell, o: FloatArray) -> FloatArray:
+    """Height of every frame origin (m, 5) above the floor plane [m]."""
+    plane = cell.geometry.floor
+    if plane is None:
+        raise InputError(f"a pair with the floor, but cell '{cell.name}' has no floor")
+    out: FloatArray = np.einsum("...i,...i->...", o, plane.normal) - plane.offset
+    return out
+
+
+def _column(cell: Cell, p: Pair, spheres: Sequence[MovingSphere], t: FloatArray,
+            o: FloatArray) -> FloatArray:  # fmt: skip
+    """The distances of one pair at rows with frame origins o (m, 5, 3), (m,) [m]."""
+    g = cell.geometry
+    cone = o[:, 4]
+    i = SHAPES.index(p.shape)
+    r = g.cone_radius if p.shape == "cone" else g.link_radius[i]
+    if p.kind == "floor":  # a capsule's lowest point is one of its ends
+        h = _heights(cell, o)
+        d: FloatArray = np.minimum(h[:, min(i, 4)], h[:, min(i + 1, 4)]) - r
+    elif p.kind == "sphere":
+        sp = spheres[p.index]
+        c = sp.position(t)
+        d = (sphere_sphere(cone, r, c, sp.radius).distance if p.shape == "cone"
+             else capsule_sphere_distance(o[:, i], o[:, i + 1], r, c, sp.radius))  # fmt: skip
+        d = np.where(sp.active(t), d, FAR)
+    elif p.kind == "box":
+        box = g.boxes[p.index]
+        d = (point_box_distance(cone, box) - r if p.shape == "cone"
+             else capsule_box_distance(o[:, i], o[:, i + 1], r, box))  # fmt: skip
+    else:
+        k = p.index
+        a2, b2 = o[:, k], o[:, k + 1]
+        if p.shape == "cone":  # as capsule_sphere: the closest point on the link's axis
+            u = segment_parameter(cone, a2, b2)
+            diff = cone - (a2 + u[:, None] * (b2 - a2))
+            r1, r2 = g.link_radius[k], r
+        else:
+            c1, c2 = closest_segment_segment(o[:, i], o[:, i + 1], a2, b2)
+            diff = c2 - c1
+            r1, r2 = r, g.link_radius[k]
+        d = np.sqrt(np.einsum("...i,...i->...", diff, diff)) - r1 - r2
+    return d
+
+
 def pair_distances(
     cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
     q: FloatArray,
 ) -> FloatArray:  # fmt: skip
-    """Signed distances (len(t), len(pairs)) at times t with configurations q (len(t), 4)."""
-    seg, cone = link_capsules(cell.arm, q)
-    g = cell.geometry
+    """Signed distances (len(t), len(pairs)) at times t with configurations q (len(t), 4).
+
+    The distances alone, each kind of pair in as few array operations as it allows (the
+    same arithmetic, and so the same bits, as the kernels of :mod:`conebot.model.distance`
+    that also return the closest points).
+    """
+    return _distances(cell, pairs, spheres, t, joint_origins(cell.arm, q))
+
+
+def _distances(cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere],
+               t: FloatArray, o: FloatArray) -> FloatArray:  # fmt: skip
+    """:func:`pair_distances` from the frame origins o (m, 5, 3) (links join consecutive
+    origins; the cone is at origin 4)."""
     out = np.empty((len(t), len(pairs)))
+    floor = [j for j, p in enumerate(pairs) if p.kind == "floor"]
+    if floor:  # every floor pair at once
+        h = _heights(cell, o)
+        i = np.array([SHAPES.index(pairs[j].shape) for j in floor])
+        radius = np.array([*cell.geometry.link_radius, cell.geometry.cone_radius])
+        out[:, floor] = np.minimum(h[:, np.minimum(i, 4)], h[:, np.minimum(i + 1, 4)]) - radius[i]
     for j, p in enumerate(pairs):
-        is_cone = p.shape == "cone"
-        if not is_cone:
-            i = SHAPES.index(p.shape)
-            a, b, r = seg[:, i, 0], seg[:, i, 1], g.link_radius[i]
-        if p.kind == "sphere":
-            sp = spheres[p.index]
-            c = sp.position(t)
-            d = (
-                sphere_sphere(cone, g.cone_radius, c, sp.radius).distance
-                if is_cone
-                else capsule_sphere_distance(a, b, r, c, sp.radius)
-            )
-            d = np.where(sp.active(t), d, FAR)
-        elif p.kind == "box":
-            box = g.boxes[p.index]
-            d = (
-                sphere_box(cone, g.cone_radius, box) if is_cone else capsule_box(a, b, r, box)
-            ).distance
-        elif p.kind == "floor":
-            if g.floor is None:
-                raise InputError(f"pair {p.shape} ↔ floor, but cell '{cell.name}' has no floor")
-            d = (
-                sphere_plane(cone, g.cone_radius, g.floor)
-                if is_cone
-                else capsule_plane(a, b, r, g.floor)
-            ).distance
-        else:
-            k = p.index
-            a2, b2, r2 = seg[:, k, 0], seg[:, k, 1], g.link_radius[k]
-            d = (
-                capsule_sphere(a2, b2, r2, cone, g.cone_radius)
-                if is_cone
-                else capsule_capsule(a, b, r, a2, b2, r2)
-            ).distance
-        out[:, j] = d
+        if p.kind != "floor":
+            out[:, j] = _column(cell, p, spheres, t, o)
+    return out
+
+
+def pair_distances_at(
+    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
+    q: FloatArray, cols: np.ndarray,
+) -> FloatArray:  # fmt: skip
+    """The distance of pair ``cols[m]`` at time ``t[m]``, configuration ``q[m]``, (m,) [m].
+
+    One kinematics pass for all rows; every link–box row in one search.
+    """
+    o = joint_origins(cell.arm, q)
+    out = np.empty(len(t))
+    todo = np.ones(len(t), dtype=bool)
+    g = cell.geometry
+    link_box = np.array([p.kind == "box" and p.shape != "cone" for p in pairs], dtype=bool)
+    rows = np.flatnonzero(link_box[cols]) if len(pairs) else np.zeros(0, int)
+    if rows.size:  # every box's rows in one search
+        i = np.array([SHAPES.index(p.shape) for p in pairs])[cols[rows]]
+        box_of = np.array([p.index for p in pairs])[cols[rows]]
+        r = np.array(g.link_radius)[i]
+        out[rows] = capsule_box_distance(o[rows, i], o[rows, i + 1], r, list(g.boxes), box_of)
+        todo[rows] = False
+    for j in np.unique(cols[todo]):
+        sel = np.flatnonzero(todo & (cols == j))
+        out[sel] = _column(cell, pairs[j], spheres, t[sel], o[sel])
     return out
 
 
 def bounded_distances(
     cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
-    q: FloatArray, cutoff: float,
-) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
+    q: FloatArray, cutoff: float, wanted: np.ndarray | None = None,
+) -> tuple[FloatArray, np.ndarray, np.ndarray]:  # fmt: skip
     """:func:`pair_distances`, except that a link–box distance known to exceed ``cutoff`` is
     replaced by its cheap lower bound: the distance from the box to the sphere around the
-    capsule (centre its midpoint, radius half its length plus its own). Returns the distances
-    and where they are such lower bounds (which keeps every certificate built on them valid).
+    capsule (centre its midpoint, radius half its length plus its own).
+
+    Args:
+        cell: The cell.
+        pairs: The pairs (P of them).
+        spheres: The moving spheres the pairs index.
+        t: Times (m,) [s].
+        q: Configurations (m, 4) [rad].
+        cutoff: Link–box distances above it may be bounds [m].
+        wanted: (m, P): the entries needed (default: all); self, sphere and link–box entries
+            not wanted are left out (unless known far: a link–box bound is cheap), the floor
+            and cone–box pairs, cheap, are computed for every row.
+
+    Returns:
+        ``(distances, bound, valid)``, each (m, P): the distances [m], where they are such
+        lower bounds (which keeps every certificate built on them valid), and where they are
+        computed at all.
     """
-    seg = link_capsules(cell.arm, q)[0]
-    out = np.empty((len(t), len(pairs)))
-    approx = np.zeros((len(t), len(pairs)), dtype=bool)
-    rest = [j for j, p in enumerate(pairs) if p.kind != "box" or p.shape == "cone"]
-    if rest:  # every pair that is cheap anyway, in one pass
-        out[:, rest] = pair_distances(cell, [pairs[j] for j in rest], spheres, t, q)
-    for j, p in enumerate(pairs):
-        if p.kind != "box" or p.shape == "cone":
+    m = len(t)
+    o = joint_origins(cell.arm, q)
+    boxed = [j for j, p in enumerate(pairs) if p.kind == "box" and p.shape != "cone"]
+    cheap = [j for j, p in enumerate(pairs)
+             if p.kind == "floor" or (p.kind == "box" and p.shape == "cone")]  # fmt: skip
+    out = np.empty((m, len(pairs)))
+    approx = np.zeros((m, len(pairs)), dtype=bool)
+    valid = np.ones((m, len(pairs)), dtype=bool)
+    if cheap:  # the floor and cone–box pairs: a few operations for every row
+        out[:, cheap] = _distances(cell, [pairs[j] for j in cheap], spheres, t, o)
+    for j, p in enumerate(pairs):  # self and sphere pairs: the rows wanted
+        if p.kind in ("self", "sphere"):
+            if wanted is None:
+                out[:, j] = _column(cell, p, spheres, t, o)
+                continue
+            valid[:, j] = wanted[:, j]
+            rows = np.flatnonzero(wanted[:, j])
+            if rows.size:
+                out[rows, j] = _column(cell, p, spheres, t[rows], o[rows])
+    if not boxed:
+        return out, approx, valid
+    g = cell.geometry
+    # the lower bound of every link–box entry; the near ones wanted, all boxes in one search
+    pick = []
+    for k, box in enumerate(g.boxes):
+        cols = [j for j in boxed if pairs[j].index == k]
+        if not cols:
             continue
-        i = SHAPES.index(p.shape)
-        a, b = seg[:, i, 0], seg[:, i, 1]
-        half = 0.5 * np.sqrt(np.einsum("ij,ij->i", b - a, b - a))
-        box = cell.geometry.boxes[p.index]
-        lb = point_box_distance(0.5 * (a + b), box) - half - cell.geometry.link_radius[i]
+        i = np.array([SHAPES.index(pairs[j].shape) for j in cols])
+        a, b = o[:, i], o[:, i + 1]  # (m, links, 3)
+        ab = b - a
+        half = 0.5 * np.sqrt(np.einsum("...i,...i->...", ab, ab))
+        mid = (0.5 * (a + b)).reshape(-1, 3)
+        r = np.array(g.link_radius)[i]
+        lb = point_box_distance(mid, box).reshape(half.shape) - half - r
         far = lb > cutoff
-        out[:, j] = lb
-        approx[:, j] = far
-        near = ~far
-        if np.any(near):
-            out[near, j] = pair_distances(cell, [p], spheres, t[near], q[near])[:, 0]
-    return out, approx
+        out[:, cols], approx[:, cols] = lb, far
+        near = ~far if wanted is None else ~far & wanted[:, cols]
+        valid[:, cols] = far | near
+        rows, which = np.nonzero(near)
+        pick.append((rows, np.array(cols)[which], i[which], r[which], np.full(rows.size, k)))
+    if pick:
+        rows, at, links, radii, box_of = (np.concatenate(x) for x in zip(*pick, strict=True))
+        if rows.size:
+            out[rows, at] = capsule_box_distance(
+                o[rows, links], o[rows, links + 1], radii, list(g.boxes), box_of
+            )
+    return out, approx, valid
+
+
+def joint_speed_bounds(plan: Plan) -> FloatArray:
+    """Each joint's peak speed on each plan segment, (segments, 4) [rad/s]: |Δq_j| times the
+    law's peak ṡ (0 on a dwell)."""
+    out = np.zeros((len(plan.segments), 4))
+    for k, seg in enumerate(plan.segments):
+        if seg.move is not None:
+            out[k] = np.abs(seg.move.delta) * seg.move.profile.peak_speed()
+    return out
+
+
+def shape_speed_bounds(
+    cell: Cell, plan: Plan, joint_speeds: FloatArray | None = None
+) -> FloatArray:
+    """A bound on the speed of any point of each shape on each plan segment [m/s].
+
+    Per shape, tighter than :func:`~conebot.planning.contacts.robot_speed_bound` (the whole
+    arm): link i (frame origins i − 1 to i) moves with joints 1..i only; joint j turns it about an
+    axis through origin j − 1 (joint 1: the base axis), at most a_j + … + a_i plus its radius
+    away (the triangle inequality along the chain; the cone at the TCP is link 4's end with
+    the cone's radius). Link 1 is the base column on the joint-1 axis, a capsule that turning
+    about its own axis leaves unchanged: its speed is 0.
+
+    Args:
+        cell: The cell.
+        plan: The plan.
+        joint_speeds: :func:`joint_speed_bounds` of the plan, if at hand.
+
+    Returns:
+        (segments, len(SHAPES)) [m/s]; 0 on a dwell.
+    """
+    arm, g = cell.arm, cell.geometry
+    a = (0.0, arm.a2, arm.a3, arm.a4)  # link i's length, origin i − 1 → i (i = 2..4)
+    radius = (*g.link_radius, g.cone_radius)
+    lever = np.zeros((len(SHAPES), 4))
+    for i in range(1, len(SHAPES)):  # link2, link3, link4, cone (= link 4's end)
+        last = min(i, 3)  # the last link of the chain that carries the shape
+        lever[i, 0] = sum(a[1 : last + 1]) + radius[i]
+        for j in range(1, last + 1):
+            lever[i, j] = sum(a[j : last + 1]) + radius[i]
+    qdot = joint_speed_bounds(plan) if joint_speeds is None else joint_speeds
+    out: FloatArray = qdot @ lever.T
+    return out
+
+
+def pair_speed_bounds(
+    cell: Cell, plan: Plan, pairs: Sequence[Pair], joint_speeds: FloatArray
+) -> FloatArray:
+    """A bound on how fast each pair's distance changes on each plan segment, the obstacle's
+    own speed left out, (segments, P) [m/s]: its shape's :func:`shape_speed_bounds` (plus
+    the other link's for a self pair). Turning joint 1 maps the base column and a level floor
+    onto themselves, so pairs with them do not change with q1: their bound leaves joint 1 out.
+
+    Args:
+        cell: The cell.
+        plan: The plan.
+        pairs: The pairs.
+        joint_speeds: :func:`joint_speed_bounds` of the plan (segments, 4) [rad/s].
+    """
+    shape = shape_speed_bounds(cell, plan, joint_speeds)
+    turned = shape_speed_bounds(cell, plan, joint_speeds * np.array([0.0, 1.0, 1.0, 1.0]))
+    fl = cell.geometry.floor
+    level = fl is not None and fl.normal[0] == 0.0 and fl.normal[1] == 0.0
+    axial = np.array([(p.kind == "self" and p.obstacle == "link1") or (p.kind == "floor" and level)
+                      for p in pairs], dtype=bool)  # fmt: skip
+    of = [SHAPES.index(p.shape) for p in pairs]
+    other = [p.index if p.kind == "self" else 0 for p in pairs]
+    self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)
+    out: FloatArray = np.where(axial, turned[:, of], shape[:, of]) + np.where(
+        self_pair, shape[:, other], 0.0
+    )
+    return out
+
+
+class GridSamples:
+    """A plan's sample grid, its pairs evaluated piece by piece (the contact check's screen).
+
+    Attributes:
+        q: The configurations at the grid times evaluated (n, 4) [rad].
+        D: Bounded distances (:func:`bounded_distances`) where ``have`` (n, P) [m].
+        approx: Where they are broad-phase lower bounds (n, P).
+        have: Where they are evaluated (n, P).
+        have_row: The grid samples where any pair is (n,).
+    """
+
+    def __init__(
+        self, plan: Plan, cell: Cell, pairs: Sequence[Pair], obstacles: Sequence[MovingSphere],
+        t: FloatArray, cutoff: float,
+    ) -> None:  # fmt: skip
+        self.cell, self.pairs, self.obstacles = cell, pairs, obstacles
+        self.t, self.cutoff = t, cutoff
+        self.plan = plan
+        self.q = np.zeros((len(t), 4))
+        self.D = np.zeros((len(t), len(pairs)))
+        self.approx = np.zeros((len(t), len(pairs)), dtype=bool)
+        self.have = np.zeros((len(t), len(pairs)), dtype=bool)
+        self.have_row = np.zeros(len(t), dtype=bool)
+
+    def fill(self, idx: np.ndarray, wanted: np.ndarray | None = None) -> int:
+        """Evaluate the pairs wanted (len(idx), P; default all) at new grid samples idx (the
+        cheap pairs at all of them); returns the evaluations."""
+        if not idx.size:
+            return 0
+        q = self.q[idx] = self.plan.evaluate(self.t[idx])[0]
+        d, approx, valid = bounded_distances(
+            self.cell, self.pairs, self.obstacles, self.t[idx], q, self.cutoff, wanted
+        )
+        self.D[idx], self.approx[idx], self.have[idx] = d, approx, valid
+        self.have_row[idx] = True
+        return int(np.count_nonzero(valid))
+
+
+def interval_bound(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray]:
+    """The contact check's bound on |ḋ| over time intervals, from one per plan segment.
+
+    Args:
+        seg_t: Segment start times (segments,) [s].
+        seg_v: The bound on each segment for each pair (segments, P) [m/s].
+
+    Returns:
+        ``lipschitz(t0 (m,), t1 (m,), cols (m,) or None)``: the bound for pair cols[k] over
+        [t0[k], t1[k]] (m,), or for every pair (m, P): the max over the segments the interval
+        overlaps (never smaller on a longer interval) [m/s].
+    """
+    cm = np.maximum.accumulate(seg_v, axis=0)
+
+    def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray | None) -> FloatArray:
+        # the segments holding t0 and t1 (searchsorted − 1 lies in [−1, len − 1])
+        i0 = np.maximum(np.searchsorted(seg_t, t0, side="right") - 1, 0)
+        i1 = np.maximum(np.searchsorted(seg_t, t1, side="left") - 1, 0)
+        at = (i0, i1) if cols is None else ((i0, cols), (i1, cols))
+        rob = np.maximum(seg_v[at[0]], seg_v[at[1]])
+        if len(seg_t) > 1:  # an interval spanning more than two segments: take the max between
+            span = i1 > i0 + 1  # (a cheap upper bound when i1 > i0 + 1)
+            if np.any(span):
+                rob = np.where(span[:, None] if cols is None else span, cm[at[1]], rob)
+        out: FloatArray = rob
+        return out
+
+    return lipschitz
 
 
 def static_clearances(cell: Cell, q: FloatArray) -> list[tuple[str, str, float]]:
