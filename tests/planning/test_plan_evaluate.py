@@ -120,3 +120,11 @@ def test_tampered_plans_give_the_same_bits() -> None:
             new, old = p.evaluate(t, side), frozen_evaluate(p, t, side)  # type: ignore[arg-type]
             for x, y in zip(new[:2], old[:2], strict=True):
                 np.testing.assert_allclose(x, y, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("side", ["right", "left"])
+def test_positions_are_evaluates_first_output_to_the_bit(side: str) -> None:
+    rng = np.random.default_rng(3)
+    for plan in plans()[::3]:
+        t = np.concatenate([rng.uniform(-1.0, plan.cycle_time_s + 1.0, 500), plan.breakpoints])
+        assert np.array_equal(plan.positions(t, side), plan.evaluate(t, side)[0])  # type: ignore[arg-type]

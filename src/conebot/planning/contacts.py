@@ -315,7 +315,7 @@ def check_collisions(
     samples: list[tuple[FloatArray, np.ndarray, FloatArray, FloatArray]] = []  # t, pair, d, e
     while lo_t.size:
         mid = 0.5 * (lo_t + hi_t)
-        qm = plan.evaluate(mid)[0]
+        qm = plan.positions(mid)
         dm = pair_distances_at(cell, pairs, obstacles, mid, qm, j_idx)  # each its own pair
         evaluations += mid.size
         em = dm - need(mid, j_idx)

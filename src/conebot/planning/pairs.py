@@ -343,7 +343,7 @@ class GridSamples:
         cheap pairs at all of them); returns the evaluations."""
         if not idx.size:
             return 0
-        q = self.q[idx] = self.plan.evaluate(self.t[idx])[0]
+        q = self.q[idx] = self.plan.positions(self.t[idx])
         d, approx, valid = bounded_distances(
             self.cell, self.pairs, self.obstacles, self.t[idx], q, self.cutoff, wanted
         )

@@ -168,15 +168,25 @@ class Plan:
         ``side="left"`` the left-hand one (where the acceleration steps, both matter).
 
         All times at once, whatever segment they fall in: the segments' law pieces are laid
-        out as one table (built on every call, never cached on the plan), each time finds
-        its segment and then its piece, and the cubic is evaluated with the same operations
-        as :meth:`conebot.trajectory.Move.evaluate` (the results are the same to the bit).
+        out as one table (built on every call, never cached on the plan), each time finds its
+        segment and then its piece on the cycle's clock (at t = segment start + breakpoint,
+        as :attr:`breakpoints` has it, the piece the breakpoint starts, or with
+        ``side="left"`` ends), and the cubic is evaluated with the same operations as
+        :meth:`conebot.trajectory.Move.evaluate`.
         """
+        out = self._at(t, side, derivatives=True)
+        return out[0], out[1], out[2], out[3]
+
+    def positions(self, t: ArrayLike, side: Side = "right") -> FloatArray:
+        """q at cycle times t (any shape) [s], (..., 4): :meth:`evaluate`'s first output, to
+        the bit, without computing the derivatives."""
+        return self._at(t, side, derivatives=False)[0]
+
+    def _at(self, t: ArrayLike, side: Side, derivatives: bool) -> list[FloatArray]:
         ta = np.asarray(t, dtype=np.float64)
         flat = ta.reshape(-1)
         if not self.segments:  # a degenerate hand-built plan: nothing moves
-            zero = np.zeros((*ta.shape, 4))
-            return zero, zero.copy(), zero.copy(), zero.copy()
+            return [np.zeros((*ta.shape, 4)) for _ in range(4 if derivatives else 1)]
         tab = _PieceTable(self.segments)
         idx = self.segment_index(flat, side)
         local = flat - tab.start[idx]  # the time within the segment
@@ -187,16 +197,17 @@ class Plan:
         tau = tc - tab.t0[g]
         jj, a0, v0, p0 = tab.j[g], tab.a[g], tab.v[g], tab.p[g]
         pos = p0 + v0 * tau + a0 * tau * tau / 2 + jj * tau**3 / 6
-        vel = v0 + a0 * tau + jj * tau * tau / 2
-        acc = a0 + jj * tau
-        rest = (local > end) | (local < 0) if side == "left" else (local >= end) | (local < 0)
-        for x in (vel, acc, jj):  # at rest outside the law (in place: these are fresh arrays)
-            x[rest] = 0.0
         d = np.take(tab.delta, idx, axis=0)
         shape = (*ta.shape, 4)
-        q = (np.take(tab.q_from, idx, axis=0) + pos[:, None] * d).reshape(shape)
-        qd, qdd, qddd = ((x[:, None] * d).reshape(shape) for x in (vel, acc, jj))
-        return q, qd, qdd, qddd
+        out = [(np.take(tab.q_from, idx, axis=0) + pos[:, None] * d).reshape(shape)]
+        if derivatives:
+            vel = v0 + a0 * tau + jj * tau * tau / 2
+            acc = a0 + jj * tau
+            rest = (local > end) | (local < 0) if side == "left" else (local >= end) | (local < 0)
+            for x in (vel, acc, jj):  # at rest outside the law (in place: fresh arrays)
+                x[rest] = 0.0
+            out += [(x[:, None] * d).reshape(shape) for x in (vel, acc, jj)]
+        return out
 
     def sample(self, dt: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Uniform samples ``(t, q, q̇, q̈)`` with step dt [s], last sample at the cycle end."""
