@@ -139,11 +139,13 @@ def _leave(station: str, m: float, payload: Payload) -> float:
 def payload_schedule(plan: Timeline, payload: Payload, t: ArrayLike) -> FloatArray:
     """Payload [kg] at times t (any shape); at an instant where it changes, the larger."""
     ta = np.asarray(t, dtype=np.float64)
-    out = np.zeros_like(ta)
-    for t0, t1, m0, m1 in payload_pieces(plan, payload):
-        inside = (ta >= t0) & (ta <= t1)
-        frac = np.clip((ta - t0) / (t1 - t0), 0.0, 1.0) if t1 > t0 else np.ones_like(ta)
-        out = np.where(inside, np.maximum(out, m0 + (m1 - m0) * frac), out)
+    pieces = np.array(payload_pieces(plan, payload), dtype=np.float64).reshape(-1, 4)
+    t0, t1, m0, m1 = (pieces[:, k] for k in range(4))  # all pieces against all times at once
+    x = ta[..., None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        frac = np.where(t1 > t0, np.clip((x - t0) / (t1 - t0), 0.0, 1.0), 1.0)
+    mass = np.where((x >= t0) & (x <= t1), m0 + (m1 - m0) * frac, 0.0)
+    out: FloatArray = np.max(mass, axis=-1, initial=0.0)
     return out
 
 
