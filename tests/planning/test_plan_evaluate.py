@@ -128,3 +128,33 @@ def test_positions_are_evaluates_first_output_to_the_bit(side: str) -> None:
     for plan in plans()[::3]:
         t = np.concatenate([rng.uniform(-1.0, plan.cycle_time_s + 1.0, 500), plan.breakpoints])
         assert np.array_equal(plan.positions(t, side), plan.evaluate(t, side)[0])  # type: ignore[arg-type]
+
+
+def test_a_segment_shorter_than_its_law_is_evaluated_by_its_own_pieces() -> None:
+    """Hand-built plans whose segment durations disagree with their laws (a zero-duration
+    move, a move cut short: the verifier rejects them, but evaluates them first), so the
+    law pieces are out of time order across segments: every time gives the same bits as the
+    old per-segment evaluation, and alone as in a batch. (A search over all segments' pieces
+    at once got 2 of these 46 plans wrong, and depended on the batch.)"""
+    rng = np.random.default_rng(9)
+    checked = 0
+    for base in plans()[::5]:
+        moves = [k for k, s in enumerate(base.segments) if s.move is not None]
+        for k in moves:
+            for f in (0.0, 0.3):
+                t0, segs = 0.0, []
+                for i, s in enumerate(base.segments):
+                    segs.append(replace(s, start_s=t0,
+                                        duration_s=s.duration_s * (f if i == k else 1)))
+                    t0 += segs[-1].duration_s
+                p = replace(base, segments=tuple(segs), cycle_time_s=t0)
+                t = rng.uniform(0.0, t0, 300)
+                for side in ("right", "left"):
+                    batch = p.evaluate(t, side)  # type: ignore[arg-type]
+                    assert _same(batch, frozen_evaluate(p, t, side))
+                    if checked < 4:
+                        alone = [p.evaluate(x, side) for x in t[:60]]  # type: ignore[arg-type]
+                        for j in range(4):
+                            assert np.array_equal(batch[j][:60], np.array([a[j] for a in alone]))
+                checked += 1
+    assert checked == 46

@@ -192,8 +192,12 @@ class Plan:
         local = flat - tab.start[idx]  # the time within the segment
         end = tab.end[idx]
         tc = np.clip(local, 0.0, end)
-        first = tab.first[idx]  # the piece: found on the cycle's clock, kept in the segment
-        g = np.clip(np.searchsorted(tab.at, flat, side) - 1, first, first + tab.pieces[idx] - 1)
+        # the piece: found on the cycle's clock among its own segment's pieces (a hand-built
+        # plan's pieces need not be in time order across segments)
+        at = tab.at[idx]
+        count = np.count_nonzero(at <= flat[:, None] if side == "right" else at < flat[:, None],
+                                 axis=1)  # fmt: skip
+        g = tab.first[idx] + np.clip(count - 1, 0, tab.pieces[idx] - 1)
         tau = tc - tab.t0[g]
         jj, a0, v0, p0 = tab.j[g], tab.a[g], tab.v[g], tab.p[g]
         pos = p0 + v0 * tau + a0 * tau * tau / 2 + jj * tau**3 / 6
@@ -225,10 +229,11 @@ class _PieceTable:
     """Every segment's constant-jerk pieces in flat arrays, for :meth:`Plan.evaluate`.
 
     Per segment: its start, its law's duration (a dwell's: its own, one resting piece), its
-    first piece's row, its number of pieces, and the start configuration and Δq of its move
-    (a dwell: its q_from and Δq = 0). Per piece (row): when it starts on the cycle's clock
-    (segment start + breakpoint, as :attr:`Plan.breakpoints` has it) and within its segment,
-    and s, ṡ, s̈ there and its jerk.
+    first piece's row, its number of pieces, when each of its pieces starts on the cycle's
+    clock (segment start + breakpoint, as :attr:`Plan.breakpoints` has it; padded with inf to
+    the widest segment), and the start configuration and Δq of its move (a dwell: its q_from
+    and Δq = 0). Per piece (row): when it starts within its segment, and s, ṡ, s̈ there and its
+    jerk.
     """
 
     __slots__ = ("a", "at", "delta", "end", "first", "j", "p", "pieces", "q_from", "start",
@@ -262,11 +267,13 @@ class _PieceTable:
                 delta.append(seg.move.delta)
             pieces.append(len(T) - 1)
             end.append(T[-1])
-            at += [seg.start_s + x for x in T[:-1]]
+            at.append([seg.start_s + x for x in T[:-1]])
         self.start = np.array([seg.start_s for seg in segments], dtype=np.float64)
         self.end = np.array(end, dtype=np.float64)
         self.first, self.pieces = np.array(first), np.array(pieces)
-        self.at = np.array(at, dtype=np.float64)
+        self.at = np.full((len(at), max(len(x) for x in at)), np.inf)
+        for k, x in enumerate(at):
+            self.at[k, : len(x)] = x
         self.t0, self.p, self.v, self.a, self.j = (np.array(x, dtype=np.float64)
                                                    for x in (t0, p, v, a, j))  # fmt: skip
         self.q_from = np.array(q_from, dtype=np.float64).reshape(-1, 4)
