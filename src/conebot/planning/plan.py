@@ -192,11 +192,17 @@ class Plan:
         local = flat - tab.start[idx]  # the time within the segment
         end = tab.end[idx]
         tc = np.clip(local, 0.0, end)
-        # the piece: found on the cycle's clock among its own segment's pieces (a hand-built
-        # plan's pieces need not be in time order across segments)
-        at = tab.at[idx]
-        count = np.count_nonzero(at <= flat[:, None] if side == "right" else at < flat[:, None],
-                                 axis=1)  # fmt: skip
+        # the piece: found on the cycle's clock among its own segment's pieces. Where all the
+        # plan's pieces are in time order, one search over all of them finds the same piece
+        # (every earlier segment's pieces start before t, every later one's after); a
+        # hand-built plan whose segment is shorter than its law has them out of order, and
+        # each time is then compared with its own segment's pieces only.
+        if tab.in_order:
+            count = np.searchsorted(tab.at_all, flat, side) - tab.first[idx]
+        else:
+            at = tab.at[idx]
+            count = np.count_nonzero(at <= flat[:, None] if side == "right"
+                                     else at < flat[:, None], axis=1)  # fmt: skip
         g = tab.first[idx] + np.clip(count - 1, 0, tab.pieces[idx] - 1)
         tau = tc - tab.t0[g]
         jj, a0, v0, p0 = tab.j[g], tab.a[g], tab.v[g], tab.p[g]
@@ -236,8 +242,8 @@ class _PieceTable:
     jerk.
     """
 
-    __slots__ = ("a", "at", "delta", "end", "first", "j", "p", "pieces", "q_from", "start",
-                 "t0", "v")  # fmt: skip
+    __slots__ = ("a", "at", "at_all", "delta", "end", "first", "in_order", "j", "p", "pieces",
+                 "q_from", "start", "t0", "v")  # fmt: skip
 
     def __init__(self, segments: tuple[Segment, ...]) -> None:
         t0: list[float] = []
@@ -274,6 +280,8 @@ class _PieceTable:
         self.at = np.full((len(at), max(len(x) for x in at)), np.inf)
         for k, x in enumerate(at):
             self.at[k, : len(x)] = x
+        self.at_all = np.array([x for row in at for x in row], dtype=np.float64)
+        self.in_order = bool(np.all(self.at_all[1:] >= self.at_all[:-1]))
         self.t0, self.p, self.v, self.a, self.j = (np.array(x, dtype=np.float64)
                                                    for x in (t0, p, v, a, j))  # fmt: skip
         self.q_from = np.array(q_from, dtype=np.float64).reshape(-1, 4)
