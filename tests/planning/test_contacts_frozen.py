@@ -164,27 +164,29 @@ def test_base_column_and_level_floor_pairs_do_not_change_with_joint_1(
             assert np.abs(b_turned - b).max() > 0.01
 
 
-def _zero_duration_move(cell: Cell, plan: Plan, k: int) -> Plan:
-    """The plan with move k's duration set to 0 and the timeline laid back to back: q jumps
-    from the station before move k to the one after it (a hand-built plan the verifier
-    rejects, but still checked, and reported)."""
+def _move_left_out(plan: Plan, k: int) -> Plan:
+    """The plan without move k, the timeline laid back to back: q jumps from the station
+    before move k to the one after it (a hand-built plan the verifier rejects, but still
+    checked, and reported; every segment keeps its law's duration, so the plan's law pieces
+    stay in time order)."""
     t, segs = 0.0, []
     for i, s in enumerate(plan.segments):
-        segs.append(dataclasses.replace(s, start_s=t, duration_s=0.0 if i == k else s.duration_s))
-        t += segs[-1].duration_s
+        if i != k:
+            segs.append(dataclasses.replace(s, start_s=t))
+            t += s.duration_s
     return dataclasses.replace(plan, segments=tuple(segs), cycle_time_s=t)
 
 
 def test_a_jump_in_q_inside_a_bracket_reports_the_same() -> None:
-    """Where q jumps (a zero-duration move), d(t) is only bounded from one side of the jump:
-    a bracket around it must not be skipped on the two-sided bound. Found by fuzzing: the
-    screen skipped the mango dwell, reporting the minimum 0.0802 m at 6.598 s instead of
-    0.08 m at the dwell's start, and a box in contact through the whole dwell from 6.598 s
-    instead of 2.559 s (4 s of contact missed)."""
+    """Where q jumps (a move left out), d(t) is only bounded from one side of the jump: a
+    bracket around it must not be skipped on the two-sided bound. Found by fuzzing: the
+    screen skipped the mango dwell after the jump, reporting the minimum 0.0802 m at 6.598 s
+    instead of 0.08 m at the dwell's start, and a box the cone touches through the whole
+    dwell from 6.598 s on instead of from the jump (4 s of contact missed)."""
     cell = load_cell("compact")
-    plan = _zero_duration_move(cell, plan_order(["mango"], cell), 2)
+    plan = _move_left_out(plan_order(["mango"], cell), 2)
     _same(plan, cell, [], None)
-    t_end = plan.segments[4].start_s  # the mango dwell's end, where the next move leaves
+    t_end = plan.segments[3].start_s  # the mango dwell's end, where the next move leaves
     tcp = link_capsules(cell.arm, plan.evaluate(np.array([t_end, t_end + 0.1]))[0])[1]
     away = (tcp[0] - tcp[1]) / np.linalg.norm(tcp[0] - tcp[1])
     box = Box("blob", tcp[0] + away * (cell.geometry.cone_radius + 0.0095), np.full(3, 0.01),
