@@ -36,6 +36,7 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell
+from conebot.planning.jumps import jump_travel
 from conebot.planning.pairs import (  # re-exported: the pairs are part of this check's API
     FAR,
     SELF_PAIRS,
@@ -177,7 +178,8 @@ def _screen(
     samples l < r (a bracket, every sample in it sharing one obstacle state) each pair's
     distance obeys d(t) ≥ d_l − W(t_l, t) and d(t) ≥ d_r − W(t, t_r), with W the sum of
     L_k·h_k over the grid intervals between (L_k a Lipschitz bound on interval k, h_k its
-    width; the part of one interval for its part), so d(t) ≥ (d_l + d_r − W(t_l, t_r)) / 2
+    width; the part of one interval for its part, plus the size of any jump of q in (t_l, t_r],
+    :func:`~conebot.planning.jumps.jump_travel`), so d(t) ≥ (d_l + d_r − W(t_l, t_r)) / 2
     =: b (the same argument as for one grid interval). A bracket's inner samples are skipped
     for a pair when both
 
@@ -291,10 +293,10 @@ def check_collisions(
         ask = (np.maximum.reduceat(seg_v[seg_of] * steps, lo)[:, None] * c
                + np.maximum.reduceat(steps, lo)[:, None] * obs_v)  # fmt: skip
         # how far each distance can move over a bracket: its time in each segment times that
-        # segment's tighter (as true) bound
+        # segment's tighter (as true) bound, plus any jump of q in it (a hand-built plan)
         by = np.searchsorted(lo, np.arange(n - 1), side="right") - 1
-        H = np.bincount(by * len(seg_t) + seg_of, steps, len(lo) * len(seg_t))
-        travel = H.reshape(len(lo), len(seg_t)) @ tight
+        H = np.bincount(by * len(seg_t) + seg_of, steps, len(lo) * len(seg_t)).reshape(len(lo), -1)
+        travel = H @ tight + jump_travel(cell, plan, pairs, t_grid[coarse])
     evaluations = _screen(grid, needed_grid, coarse, ask, travel,
                           bool(clearance and clearance.relaxed))  # fmt: skip
     rows = np.flatnonzero(grid.have_row)  # from here on, the evaluated samples only
