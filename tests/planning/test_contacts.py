@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -71,3 +72,19 @@ def test_the_broad_phase_changes_nothing_but_the_work(monkeypatch: pytest.Monkey
     assert (fast.min_distance_m, fast.min_distance_t_s, fast.min_distance_pair) == (
         exact.min_distance_m, exact.min_distance_t_s, exact.min_distance_pair)
     # the work differs now: the screen skips by the (bounded or exact) values it is given
+
+
+@pytest.mark.parametrize(("fixtures", "relaxed", "bad"), [
+    (-0.01, (), "fixtures_m = -0.01"),
+    (math.nan, (), "fixtures_m = nan"),
+    (0.03, ((1.0, 2.0, "floor", 0.05),), "relaxed distance_m = 0.05"),
+    (0.03, ((1.0, 2.0, "floor", -1e-3),), "relaxed distance_m = -0.001"),
+])  # fmt: skip
+def test_a_clearance_that_tightens_or_is_not_a_distance_is_refused(
+    fixtures: float, relaxed: tuple[tuple[float, float, str, float], ...], bad: str
+) -> None:
+    from conebot import InputError
+    from conebot.planning.contacts import Clearance
+
+    with pytest.raises(InputError, match=re.escape(f"Clearance.{bad} is invalid")):
+        Clearance(fixtures, relaxed)

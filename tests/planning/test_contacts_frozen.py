@@ -59,7 +59,7 @@ def _same(plan: Plan, cell: Cell, spheres: list[MovingSphere], clearance: Need |
 def test_the_shipped_plans_report_the_same(plans: dict[str, tuple[Cell, Plan]], name: str) -> None:
     cell, plan = plans[name]
     fixtures = [b.name for b in cell.geometry.boxes] + ["floor"]
-    relaxed = tuple((4.0, 9.0, f, 0.0) for f in fixtures) + ((12.0, 15.0, "floor", 0.2),)
+    relaxed = tuple((4.0, 9.0, f, 0.0) for f in fixtures) + ((12.0, 15.0, "floor", 0.02),)
     found = 0
     tight = 1.0 if name == "default" else 0.1  # the default cell keeps 0.65 m from all
     for clearance in (None, (cell.clearance_m, ()), (0.03, ()), (tight, ()), (0.05, relaxed)):

@@ -129,9 +129,10 @@ def test_tampered_crowded_plans_report_the_same(plans: list[tuple[Cell, Plan]], 
     people = [_person(rng, cell, plan, k) for k in range(int(rng.integers(0, 3)))]
     fixtures = [b.name for b in g.boxes] + ["floor"]
     starts = rng.uniform(-1.0, plan.cycle_time_s, int(rng.integers(0, 4)))
-    relaxed = tuple((float(t0), float(t0 + rng.uniform(0.001, 4.0)), str(rng.choice(fixtures)),
-                     float(rng.choice([0.0, rng.uniform(0.0, 0.4)]))) for t0 in starts)  # fmt: skip
     need = float(rng.choice([0.0, 0.01, 0.03, 0.1, rng.uniform(0.0, 0.3)]))
+    relaxed = tuple((float(t0), float(t0 + rng.uniform(0.001, 4.0)), str(rng.choice(fixtures)),
+                     float(rng.choice([0.0, rng.uniform(0.0, need)])))
+                    for t0 in starts)  # fmt: skip  (an allowance is at most the need)
     for clearance in (None, (need, relaxed)):
         a = new.check_collisions(
             plan, cell, people, None if clearance is None else new.Clearance(*clearance)

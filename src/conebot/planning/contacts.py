@@ -28,7 +28,7 @@ here).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +36,7 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell
+from conebot.planning.clearance import Clearance, need_of
 from conebot.planning.jumps import jump_travel
 from conebot.planning.pairs import (  # re-exported: the pairs are part of this check's API
     FAR,
@@ -128,44 +129,6 @@ def robot_speed_bound(
     bounds = [float(qdot[k] @ lever) if seg.move is not None else 0.0
               for k, seg in enumerate(plan.segments)]  # fmt: skip
     return np.array(starts), np.array(bounds)
-
-
-@dataclass(frozen=True, slots=True)
-class Clearance:
-    """Distances each pair must keep, instead of 0 (contact).
-
-    Attributes:
-        fixtures_m: What every link and the cone must keep from every box and the floor [m].
-        relaxed: ``(t0, t1, fixture, distance_m)``: between t0 and t1 (open interval) the pairs
-            with that fixture need only ``distance_m`` (a station's allowance).
-    """
-
-    fixtures_m: float
-    relaxed: tuple[tuple[float, float, str, float], ...] = ()
-
-    def at(self, fixture: str, t: float) -> float:
-        """What a shape must keep from this fixture at time t [m]."""
-        for t0, t1, name, value in self.relaxed:
-            if name == fixture and t0 < t < t1:
-                return value
-        return self.fixtures_m
-
-
-def _need(pairs: Sequence[Pair], clearance: Clearance | None) -> Callable[..., FloatArray]:
-    """need(t (m,), cols (m,) or (n,)) → the distance each (time, pair) must keep [m]."""
-    fixture = np.array([p.kind in ("box", "floor") for p in pairs])
-    base = np.where(fixture, clearance.fixtures_m if clearance else 0.0, 0.0)
-    names = np.array([p.obstacle for p in pairs])
-    relaxed = clearance.relaxed if clearance else ()
-
-    def need(t: FloatArray, cols: np.ndarray) -> FloatArray:
-        out: FloatArray = np.array(base[cols], dtype=np.float64)
-        for t0, t1, name, value in relaxed:
-            hit = (names[cols] == name) & fixture[cols] & (t > t0) & (t < t1)
-            out = np.where(hit, value, out)
-        return out
-
-    return need
 
 
 def _screen(
@@ -263,7 +226,7 @@ def check_collisions(
     if clearance is not None:  # no interval straddles a change of the required distance
         knots += [np.clip([r[0], r[1]], 0.0, T) for r in clearance.relaxed]
     t_grid = np.unique(np.concatenate(knots))
-    need = _need(pairs, clearance)
+    need = need_of(pairs, clearance)
     cols_all = np.arange(len(pairs))
     needed_grid = np.broadcast_to(need(t_grid[:, None], cols_all[None, :]),
                                   (len(t_grid), len(pairs)))  # fmt: skip
