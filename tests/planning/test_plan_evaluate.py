@@ -158,3 +158,17 @@ def test_a_segment_shorter_than_its_law_is_evaluated_by_its_own_pieces() -> None
                             assert np.array_equal(batch[j][:60], np.array([a[j] for a in alone]))
                 checked += 1
     assert checked == 46
+
+
+def test_a_law_with_unequal_lists_is_refused_not_misread() -> None:
+    from conebot import InputError
+
+    plan = plans()[0]
+    segs = list(plan.segments)
+    k = next(i for i, s in enumerate(segs) if s.move is not None)
+    mv = segs[k].move
+    assert mv is not None
+    bad = mv.profile._replace(j=mv.profile.j[:-1])
+    segs[k] = replace(segs[k], move=replace(mv, profile=bad))
+    with pytest.raises(InputError, match=r"segment 'to cone': its law's lists have unequal"):
+        replace(plan, segments=tuple(segs)).evaluate(1.0)

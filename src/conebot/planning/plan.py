@@ -264,6 +264,9 @@ class _PieceTable:
             else:
                 prof = seg.move.profile
                 T, k = prof.t, len(prof.j)
+                if not (k >= 1 and len(T) == len(prof.p) == len(prof.v) == len(prof.a) == k + 1):
+                    raise InputError(f"segment '{seg.label}': its law's lists have unequal "
+                                     "lengths (expected K + 1 t, p, v, a and K ≥ 1 j)")
                 t0 += prof.t[:k]
                 p += prof.p[:k]
                 v += prof.v[:k]
