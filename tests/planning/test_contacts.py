@@ -88,3 +88,18 @@ def test_a_clearance_that_tightens_or_is_not_a_distance_is_refused(
 
     with pytest.raises(InputError, match=re.escape(f"Clearance.{bad} is invalid")):
         Clearance(fixtures, relaxed)
+
+
+def test_clearance_at_names_the_need_the_check_applies_where_windows_overlap() -> None:
+    from conebot.planning.clearance import need_of
+    from conebot.planning.contacts import Clearance
+
+    cell = load_cell("compact")
+    pairs = make_pairs(cell, ())
+    box = next(k for k, p in enumerate(pairs) if p.kind == "box")
+    name = pairs[box].obstacle
+    c = Clearance(0.03, ((1.0, 5.0, name, 0.02), (3.0, 8.0, name, 0.01)))
+    need = need_of(pairs, c)
+    for t, want in ((0.5, 0.03), (2.0, 0.02), (4.0, 0.01), (6.0, 0.01), (9.0, 0.03)):
+        assert c.at(name, t) == want
+        assert float(need(np.array([t]), np.array([box]))[0]) == want

@@ -46,11 +46,13 @@ class Clearance:
                     "allowance relaxes, never tightens", "Clearance")  # fmt: skip
 
     def at(self, fixture: str, t: float) -> float:
-        """What a shape must keep from this fixture at time t [m]."""
+        """What a shape must keep from this fixture at time t [m]: where windows for the same
+        fixture overlap, the last one's (as the check applies them, :func:`need_of`)."""
+        out = self.fixtures_m
         for t0, t1, name, value in self.relaxed:
             if name == fixture and t0 < t < t1:
-                return value
-        return self.fixtures_m
+                out = value
+        return out
 
 
 def need_of(pairs: Sequence[Pair], clearance: Clearance | None) -> Callable[..., FloatArray]:
