@@ -43,7 +43,7 @@ def jump_travel(cell: Cell, plan: Plan, pairs: Sequence[Pair], ends: FloatArray)
     if not plan.segments or not out.size:
         return out
     t = np.unique(np.concatenate([plan.breakpoints, [s.start_s for s in plan.segments]]))
-    dq = np.abs(plan.evaluate(t)[0] - plan.evaluate(t, side="left")[0])
+    dq = np.abs(plan.positions(t) - plan.positions(t, side="left"))
     at = np.searchsorted(ends, t, side="left") - 1
     hit = (at >= 0) & (at < len(out)) & dq.any(axis=1)
     np.add.at(out, at[hit], pair_speed_bounds(cell, plan, pairs, dq[hit]))
