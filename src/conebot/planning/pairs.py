@@ -62,11 +62,6 @@ def make_pairs(cell: Cell, spheres: Sequence[MovingSphere]) -> list[Pair]:
     return pairs
 
 
-def _link_ends(origins: FloatArray, i: int) -> tuple[FloatArray, FloatArray]:
-    """Axis ends of link i (0-based: frame origins i and i + 1), each (m, 3) [m]."""
-    return origins[:, i], origins[:, i + 1]
-
-
 def _heights(cell: Cell, o: FloatArray) -> FloatArray:
     """Height of every frame origin (m, 5) above the floor plane [m]."""
     plane = cell.geometry.floor

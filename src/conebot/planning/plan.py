@@ -200,7 +200,7 @@ class Plan:
         if tab.in_order:
             count = np.searchsorted(tab.at_all, flat, side) - tab.first[idx]
         else:
-            at = tab.at[idx]
+            at = tab.padded_starts()[idx]
             count = np.count_nonzero(at <= flat[:, None] if side == "right"
                                      else at < flat[:, None], axis=1)  # fmt: skip
         g = tab.first[idx] + np.clip(count - 1, 0, tab.pieces[idx] - 1)
@@ -236,10 +236,9 @@ class _PieceTable:
 
     Per segment: its start, its law's duration (a dwell's: its own, one resting piece), its
     first piece's row, its number of pieces, when each of its pieces starts on the cycle's
-    clock (segment start + breakpoint, as :attr:`Plan.breakpoints` has it; padded with inf to
-    the widest segment), and the start configuration and Δq of its move (a dwell: its q_from
-    and Δq = 0). Per piece (row): when it starts within its segment, and s, ṡ, s̈ there and its
-    jerk.
+    clock (segment start + breakpoint, as :attr:`Plan.breakpoints` has it), and the start
+    configuration and Δq of its move (a dwell: its q_from and Δq = 0). Per piece (row): when
+    it starts within its segment, and s, ṡ, s̈ there and its jerk.
     """
 
     __slots__ = ("a", "at", "at_all", "delta", "end", "first", "in_order", "j", "p", "pieces",
@@ -280,15 +279,21 @@ class _PieceTable:
         self.start = np.array([seg.start_s for seg in segments], dtype=np.float64)
         self.end = np.array(end, dtype=np.float64)
         self.first, self.pieces = np.array(first), np.array(pieces)
-        self.at = np.full((len(at), max(len(x) for x in at)), np.inf)
-        for k, x in enumerate(at):
-            self.at[k, : len(x)] = x
+        self.at = at
         self.at_all = np.array([x for row in at for x in row], dtype=np.float64)
         self.in_order = bool(np.all(self.at_all[1:] >= self.at_all[:-1]))
         self.t0, self.p, self.v, self.a, self.j = (np.array(x, dtype=np.float64)
                                                    for x in (t0, p, v, a, j))  # fmt: skip
         self.q_from = np.array(q_from, dtype=np.float64).reshape(-1, 4)
         self.delta = np.array(delta, dtype=np.float64).reshape(-1, 4)
+
+    def padded_starts(self) -> FloatArray:
+        """Per segment its pieces' starts on the cycle's clock, padded with inf (nseg, widest)
+        (only plans whose pieces are out of time order need them)."""
+        out = np.full((len(self.at), max(len(x) for x in self.at)), np.inf)
+        for k, x in enumerate(self.at):
+            out[k, : len(x)] = x
+        return out
 
 
 def route(order: tuple[str, ...]) -> tuple[str, ...]:
