@@ -1,7 +1,7 @@
 """The house rules, checked on the source: imports flow one way, no cycles, rooms stay small.
 
 Layers, lowest first: the base (errors, _validate, _files) ← model ← ik ← trajectory ←
-dynamics ← planning ← config ← safety ← paper ← export ← sim ← viz ← sweep ← shop ← cli; the
+dynamics ← planning ← config ← safety ← paper ← export ← robot ← sim ← viz ← sweep ← shop ← cli; the
 top-level ``__init__`` may use anything below paper. Nothing below viz/ and cli/ imports
 matplotlib; nothing below cli/ names a flag.
 """
@@ -16,7 +16,7 @@ import pytest
 
 SRC = Path(__file__).parents[1] / "src" / "conebot"
 LAYERS = ("base", "model", "ik", "trajectory", "dynamics", "planning", "config", "safety",
-          "paper", "export", "sim", "viz", "sweep", "shop", "cli", "top")  # fmt: skip
+          "paper", "export", "robot", "sim", "viz", "sweep", "shop", "cli", "top")  # fmt: skip
 MAX_LINES = 400
 FLAG = re.compile(r"(?:^|[\s(\"'])--[a-z]")
 

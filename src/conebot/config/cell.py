@@ -1,4 +1,5 @@
-"""Cell documents: ``[cell]``, ``[menu]``, ``[stations.*]``, ``[geometry]`` and ``[ssm]``."""
+"""Cell documents: ``[cell]``, ``[menu]``, ``[stations.*]``, ``[geometry]``, ``[ssm]``,
+``[driver]``."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import numpy as np
 
 from conebot._validate import FloatArray, reject_unknown, toml_number, toml_table, toml_vector
 from conebot.config.arm import arm_from_mapping
+from conebot.config.driver import driver_from_mapping
 from conebot.config.inertia import check_portions, hold_station
 from conebot.errors import ConfigError, UnreachableError
 from conebot.ik.closed_form import BRANCHES, ik
@@ -35,7 +37,7 @@ from conebot.planning.cell import (
 from conebot.planning.contacts import SHAPES as _SHAPES
 from conebot.planning.contacts import static_clearances
 
-_TOP_TABLES = ("cell", "arm", "menu", "stations", "geometry", "ssm")
+_TOP_TABLES = ("cell", "arm", "menu", "stations", "geometry", "ssm", "driver")
 _CELL_FIELDS = ("name", "max_cycle_s", "singularity_margin_m", "cone_accel_max_mps2",
                 "clearance_m")  # fmt: skip
 _STATION_FIELDS = ("q_deg", "q_rad", "position_m", "branch", "dwell_s", "near",
@@ -284,8 +286,10 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     if not isinstance(name, str):
         raise ConfigError.invalid("name", name, "a string", where)
     ssm = ssm_from_mapping(toml_table(data, "ssm", source, required=False), f"{source}: ssm")
+    driver = driver_from_mapping(toml_table(data, "driver", source, required=False),
+                                 f"{source}: driver")  # fmt: skip
     cell = Cell(name, arm, stations, menu, max_cycle, margin, cone, source, geometry, ssm,
-                clearance)  # fmt: skip
+                clearance, driver)  # fmt: skip
     fixtures = [b.name for b in geometry.boxes] + (["floor"] if geometry.floor else [])
     checked = {key: _clear_station(cell, stations[key], st[raw], f"{source}: stations.{raw}",
                                    fixtures) for key, raw in lowered.items()}  # fmt: skip

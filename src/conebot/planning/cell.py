@@ -156,6 +156,50 @@ SSM_RANGES: dict[str, tuple[float, float]] = {
 """Allowed range of each :class:`SsmParams` field (its unit is in its name)."""
 
 
+DXL_MODELS = ("XM430-W210", "XM430-W350", "XM540-W150", "XM540-W270")
+"""Dynamixel models a ``[driver]`` table may name (their control tables are in
+:mod:`conebot.robot.dynamixel`)."""
+
+
+@dataclass(frozen=True, slots=True)
+class DriverParams:
+    """How the arm is driven: control rate, watchdog, tolerances, motor calibration.
+
+    The ideal and MuJoCo drivers use the rate, the watchdog and the tolerances; the Dynamixel
+    driver also the bus and the per-joint calibration, where a servo's position in ticks is
+    ``2048 + direction·gear·(q − zero_offset)·4096/2π`` (4096 ticks a motor turn, 2048 the
+    middle of the range).
+
+    Attributes:
+        rate_hz: Control rate: one read and one command per cycle [Hz], 10..1000.
+        watchdog_s: The arm holds by itself after this long without a command [s]
+            (Dynamixel's bus watchdog counts 20 ms units: 0.02..2.54).
+        tracking_tolerance: Largest |q_measured − q_commanded| per joint while moving (4,)
+            [rad]; beyond it the loop makes a protective stop.
+        station_tolerance: A measured configuration within this of a station (every joint)
+            counts as being at it [rad]; elsewhere the arm needs a recovery move.
+        lost_frames_max: Consecutive lost feedback frames tolerated before a protective stop.
+        baud: Serial bus speed [bit/s] (Dynamixel).
+        ids: Servo id per joint (Dynamixel), or () when the cell names no servos.
+        models: Dynamixel model per joint (one of :data:`DXL_MODELS`).
+        zero_offset: Joint angle at the servo's middle tick, per joint (4,) [rad].
+        direction: +1 or −1 per joint: the servo's positive sense against the joint's.
+        gear: Motor turns per joint turn (4,) (1 for a servo on the joint).
+    """
+
+    rate_hz: float = 100.0
+    watchdog_s: float = 0.1
+    tracking_tolerance: tuple[float, ...] = (math.radians(5.0),) * 4
+    station_tolerance: float = math.radians(0.5)
+    lost_frames_max: int = 3
+    baud: int = 1_000_000
+    ids: tuple[int, ...] = ()
+    models: tuple[str, ...] = ()
+    zero_offset: tuple[float, ...] = (0.0,) * 4
+    direction: tuple[int, ...] = (1,) * 4
+    gear: tuple[float, ...] = (1.0,) * 4
+
+
 @dataclass(frozen=True, slots=True)
 class Cell:
     """A complete work cell.
@@ -173,6 +217,7 @@ class Cell:
         ssm: Speed-and-separation parameters.
         clearance_m: Smallest distance allowed between any link or the cone and any fixture,
             at every instant of the cycle [m] (stations may allow less for named fixtures).
+        driver: How the arm is driven (``[driver]``).
     """
 
     name: str
@@ -186,6 +231,7 @@ class Cell:
     geometry: Geometry = field(default_factory=Geometry)
     ssm: SsmParams = field(default_factory=lambda: SsmParams())
     clearance_m: float = DEFAULT_CLEARANCE_M
+    driver: DriverParams = field(default_factory=lambda: DriverParams())
 
     def station(self, name: str) -> Station:
         """The station called ``name`` (case-insensitive)."""

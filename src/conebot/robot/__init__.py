@@ -1,0 +1,23 @@
+"""The arm in the loop: drivers that know where the arm is, and the loop that streams plans.
+
+* :mod:`~conebot.robot.driver` — the :class:`Driver` protocol, :class:`JointState`,
+  :class:`DriverFault` (every backend implements it);
+* :mod:`~conebot.robot.clock` — wall, scaled and manual clocks;
+* :mod:`~conebot.robot.ideal` — position = command (demos, fast tests).
+"""
+
+from conebot.robot.clock import Clock, ManualClock, WallClock
+from conebot.robot.driver import (
+    BaseDriver,
+    Driver,
+    DriverError,
+    DriverFault,
+    DriverLimits,
+    JointFault,
+    JointState,
+)
+from conebot.robot.ideal import IdealDriver, cell_limits
+
+__all__ = ["BaseDriver", "Clock", "Driver", "DriverError", "DriverFault", "DriverLimits",
+           "IdealDriver", "JointFault", "JointState", "ManualClock", "WallClock",
+           "cell_limits"]  # fmt: skip
