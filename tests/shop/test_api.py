@@ -80,7 +80,8 @@ def test_order_stream_execute_collect(server: ShopServer) -> None:
     # every step is in the database's event log with its time
     ev = c.get("/api/operator/state", headers=op()).json()["events"]
     mine = [e for e in ev if e["order_id"] == o["id"]]
-    assert [e.get("step") for e in mine if e["status"] == "preparing"] == order
+    assert [e.get("step") for e in mine if e["kind"] == "status"
+            and e["status"] == "preparing"] == order
     assert all(b["t"] >= a["t"] for a, b in itertools.pairwise(mine))
 
 

@@ -1,7 +1,8 @@
 """conebot's command line: parse → convert units → call the library → print text or JSON.
 
 Exit codes: 0 success; 1 a well-formed request that cannot be met (unreachable target,
-infeasible order); 2 a usage error (bad flag, bad number, invalid arm or cell file).
+infeasible order, an arm fault during a run); 2 a usage error (bad flag, bad number, invalid
+arm or cell file, an arm that cannot be reached, a database or port another process holds).
 """
 
 from __future__ import annotations
@@ -10,11 +11,24 @@ import os
 import sys
 from collections.abc import Sequence
 
+from conebot._lock import LockedError
 from conebot._version import __version__
-from conebot.cli import export, ik, kinematics, order, pictures, safety, shop, simulate, sweep
+from conebot.cli import (
+    export,
+    ik,
+    kinematics,
+    order,
+    pictures,
+    robot,
+    safety,
+    shop,
+    simulate,
+    sweep,
+)
 from conebot.cli.args import EXIT_UNMET, EXIT_USAGE, Parser, UsageError
 from conebot.cli.output import say
 from conebot.errors import ConebotError, ConfigError, InputError, OrderError
+from conebot.robot.driver import DriverError
 
 
 def build_parser() -> Parser:
@@ -40,6 +54,8 @@ def build_parser() -> Parser:
             "  conebot show 30 20 40 0 --deg --frames -o arm.png\n"
             "  conebot export urdf --cell compact -o compact.urdf\n"
             "  conebot simulate vanilla chocolate mango --cell compact\n"
+            "  conebot run vanilla mango --cell compact --driver mujoco   an order, closed loop\n"
+            "  conebot arm status --driver dynamixel --port /dev/ttyUSB0 --cell compact\n"
             "  conebot shop --cell compact          the order service: kiosk, operator, robot\n"
             "  conebot sweep safety --cell compact --people 4 --scenarios 2000"
         ),
@@ -47,7 +63,7 @@ def build_parser() -> Parser:
     parser.add_argument("--version", action="version", version=f"conebot {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for family in (order, kinematics, ik, safety, pictures, export, simulate, shop, sweep):
+    for family in (order, kinematics, ik, safety, pictures, export, simulate, robot, shop, sweep):
         family.register(sub)
     return parser
 
@@ -68,7 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         code = int(args.func(args))
         sys.stdout.flush()  # a closed pipe shows here, not at exit
         return code
-    except (UsageError, ConfigError, InputError, OrderError) as exc:
+    except (UsageError, ConfigError, InputError, OrderError, DriverError, LockedError) as exc:
         say(f"{prog}: error: {_one_line(exc)}", sys.stderr)
         return EXIT_USAGE
     except ConebotError as exc:

@@ -50,10 +50,25 @@ def cmd_shop(args: argparse.Namespace) -> int:
     db = Path(args.db)
     if not db.parent.is_dir():
         raise UsageError(f"--db {db}: folder {db.parent} does not exist")
-    shop = Shop(cell, db, speed=args.speed, law=args.law, require_people=args.require_people)
+    if args.driver == "dynamixel" and not args.serial_port:
+        raise UsageError("--driver dynamixel needs --serial-port DEV (e.g. /dev/ttyUSB0)")
+    if args.driver != "dynamixel" and args.serial_port:
+        raise UsageError(f"--serial-port {args.serial_port}: only the dynamixel driver has one")
+    if args.driver == "dynamixel" and args.speed != 1.0:
+        raise UsageError(f"--speed {args.speed:g}: real motors run at --speed 1 only")
+    if db.is_dir():
+        raise UsageError(f"--db {db}: is a folder, not a database file")
+    shop = Shop(cell, db, speed=args.speed, law=args.law, require_people=args.require_people,
+                driver=args.driver, port=args.serial_port, baud=args.baud)  # fmt: skip
+    try:
+        shop.start_driver()
+    except BaseException:
+        shop.close()
+        raise
     app = create_app(shop, token)
     base = f"http://{args.host}:{args.port}"
-    say(f"conebot shop: cell {cell.name}, database {db}, speed {args.speed:g}×\n"
+    say(f"conebot shop: cell {cell.name}, database {db}, speed {args.speed:g}×, "
+        f"driver {args.driver}\n"
         f"  kiosk     {base}/\n  operator  {base}/operator\n  API docs  {base}/docs",
         sys.stderr)  # fmt: skip
     say(f"  operator token ({source}): {token}" if source == "new" else
@@ -70,8 +85,10 @@ def register(sub: Any) -> None:
         help="run the shop: kiosk and operator pages, a crash-safe queue, the robot executor",
         description=(
             "Serve orders from a kiosk page and a JSON API (OpenAPI at /docs), one at a time in "
-            "queue order, each planned and verified, executed on a clock with live speed-and-"
-            "separation monitoring of the people a vision system posts to /api/people. "
+            "queue order, each planned and verified, streamed to the arm's driver and read back "
+            "every control cycle, with live speed-and-separation monitoring of the people a "
+            "vision system posts to /api/people. One shop per database and per arm: a second "
+            "on the same --db or --serial-port is refused (exit 2). "
             "Orders live in an SQLite file and survive a crash; the one being prepared is "
             "marked interrupted. Operator endpoints need the bearer token (--token-file, or "
             f"${TOKEN_ENV}; otherwise a new one is printed). Needs the shop extra."
@@ -79,6 +96,8 @@ def register(sub: Any) -> None:
         epilog=(
             "examples:\n  conebot shop\n"
             "  conebot shop --cell compact --speed 10 --port 8080\n"
+            "  conebot shop --cell compact --driver mujoco --speed 5\n"
+            "  conebot shop --cell compact --driver dynamixel --serial-port /dev/ttyUSB0\n"
             "  CONEBOT_SHOP_TOKEN=s3cret conebot shop --db /var/lib/conebot/shop.sqlite\n"
             "  curl -X POST localhost:8000/api/orders -H 'Content-Type: application/json' \\\n"
             "       -H 'Idempotency-Key: k1' -d '{\"flavors\": [\"vanilla\", \"mango\"]}'"
@@ -95,6 +114,13 @@ def register(sub: Any) -> None:
     p.add_argument("--token-file", metavar="FILE", help="file holding the operator token")
     p.add_argument("--require-people", action="store_true",
                    help="the arm moves only while fresh people data arrives (a vision system)")
+    p.add_argument("--driver", choices=["ideal", "mujoco", "dynamixel"], default="ideal",
+                   help="the arm: ideal (position = command; default), mujoco (the physics "
+                        "twin in closed loop) or dynamixel (real servos on --serial-port)")
+    p.add_argument("--serial-port", metavar="DEV",
+                   help="the Dynamixel bus's serial port (--port is the HTTP port)")
+    p.add_argument("--baud", type=bounded(int, 9600, 4_500_000), default=None,
+                   help="bus speed [bit/s] (default: the cell's [driver] baud)")
     p.add_argument("--log-level", default="warning",
                    choices=["critical", "error", "warning", "info", "debug"],
                    help="uvicorn's log level (warning)")  # fmt: skip

@@ -224,20 +224,25 @@ def _samples(plan: Timeline, dt: float
     return t[order], q[order], qd[order], qdd[order]
 
 
-def _sampled(plan: Timeline, arm: Arm, dt: float
+def _sampled(plan: Timeline, arm: Arm, dt: float, payload_kg: float | None = None
              ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
     dyn = require_dynamics(arm)
     t, q, qd, qdd = _samples(plan, dt)
+    if payload_kg is not None:
+        return t, q, qd, qdd, np.full(t.shape, float(payload_kg))
     return t, q, qd, qdd, payload_schedule(plan, dyn.payload, t)
 
 
-def torque_check(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> TorqueReport:
+def torque_check(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S, *,
+                 payload_kg: float | None = None) -> TorqueReport:  # fmt: skip
     """Peak torque ratio per joint and every violation of the motor limits over a plan.
 
     Args:
         plan: The plan (its segments, breakpoints and ``evaluate``).
         arm: The arm, with an inertial model.
         dt: Spacing of the dense samples [s].
+        payload_kg: A constant payload held throughout [kg] (a recovery move); default the
+            order's growing payload (:func:`payload_schedule`).
 
     Raises:
         InputError: The arm has no inertial model, or a bad dt.
@@ -249,7 +254,7 @@ def torque_check(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> TorqueRepo
         >>> torque_check(plan_order(["mango"], cell), cell.arm).ok
         True
     """
-    t, q, qd, qdd, m = _sampled(plan, arm, dt)
+    t, q, qd, qdd, m = _sampled(plan, arm, dt, payload_kg)
     limit = require_dynamics(arm).torque_max
     terms = torque_terms(arm, q, qd, qdd, m)
     u = _crossings(terms, limit * (1.0 + TORQUE_RTOL))

@@ -31,42 +31,37 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot.dynamics.feasibility import torque_check
-from conebot.errors import OrderError
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
-from conebot.planning.cell import Cell, parse_order, stations_at
-from conebot.planning.contacts import SHAPES, Clearance, check_collisions
+from conebot.planning.cell import Cell
+from conebot.planning.contacts import SHAPES, check_collisions
 from conebot.planning.instants import certified_margin, sample_times
-from conebot.planning.plan import Plan, VerificationReport, route
+from conebot.planning.plan import Plan, VerificationReport
+from conebot.planning.route import (
+    ARRIVAL_TOL,
+    CONTINUITY_TOL,
+    DWELL_TOL_S,
+    REST_TOL,
+    Recovery,
+    clearance_windows,
+    derive_stops,
+    recovery_checks,
+    recovery_clearance,
+    route_checks,
+)
 from conebot.trajectory.profile import Profile
 
 VERIFY_DT_S = 1e-3
 """Grid step [s] for the one check with no closed form: the cone acceleration bound."""
 LEVEL_TOL_RAD = 1e-9
-ARRIVAL_TOL = 1e-9
-"""A stop is at a station when its joints (or its TCP, by FK) are this close [rad, m]."""
 LIMIT_RTOL = 1e-9
 """Relative slack on velocity/acceleration/jerk/cone bounds (round-off only)."""
-CONTINUITY_TOL = 1e-9
-REST_TOL = 1e-9
-"""The arm is at rest when no joint moves faster than this [rad/s]."""
-DWELL_TOL_S = 1e-9
-
-
-@dataclass(frozen=True, slots=True)
-class _Stop:
-    """Where the motion stands still: a configuration, from when, for how long, and the
-    stations of the cell it is at (:func:`~conebot.planning.cell.stations_at`)."""
-
-    q: np.ndarray
-    start_s: float
-    rest_s: float
-    stations: tuple[str, ...] = ()
+__all__ = ["ARRIVAL_TOL", "CONTINUITY_TOL", "DWELL_TOL_S", "LEVEL_TOL_RAD", "LIMIT_RTOL",
+           "REST_TOL", "VERIFY_DT_S", "Recovery", "verify_plan"]  # fmt: skip
 
 
 def _ratio(values: np.ndarray, bounds: tuple[float, ...]) -> float:
@@ -119,126 +114,11 @@ def _well_formed(p: Profile) -> bool:
             and all(a <= b for a, b in itertools.pairwise(p.t)))  # fmt: skip
 
 
-def _stops(plan: Plan, cell: Cell, t: np.ndarray, q: np.ndarray, qd: np.ndarray, end_s: float
-           ) -> list[_Stop]:  # fmt: skip
-    """The motion's stops, derived from the samples: a stop is a maximal run of segments in
-    which nothing moves, from one segment boundary to another (zero long where one move meets
-    the next). Every boundary belongs to exactly one stop."""
-    still = []
-    for seg in plan.segments:  # t is sorted: a segment's samples are a slice of it
-        lo = int(np.searchsorted(t, seg.start_s, "left"))
-        hi = int(np.searchsorted(t, seg.start_s + seg.duration_s, "right"))
-        if hi <= lo:
-            still.append(True)
-            continue
-        still.append(float(np.max(np.abs(qd[lo:hi]))) <= REST_TOL
-                     and float(np.max(np.ptp(q[lo:hi], axis=0))) <= ARRIVAL_TOL)  # fmt: skip
-    n = len(plan.segments)
-    bounds = [seg.start_s for seg in plan.segments] + [end_s]
-    runs: list[tuple[int, int]] = []  # (first boundary, last) of each stop
-    i = 0
-    while i <= n:
-        j = i
-        while j < n and still[j]:
-            j += 1
-        runs.append((i, j))
-        i = j + 1  # segment j moves: the next stop starts where it ends
-    at = np.array([bounds[i] for i, _ in runs])
-    q_at = plan.evaluate(at)[0]  # at a segment's start: the segment that starts there...
-    if runs[-1][0] == n:  # ...but the cycle's end: the last segment's end
-        q_at[-1] = plan.evaluate(at[-1:], "left")[0][0]
-    at_st = stations_at(cell, q_at, ARRIVAL_TOL)
-    return [_Stop(q_at[k], bounds[i], bounds[j] - bounds[i], at_st[k])
-            for k, (i, j) in enumerate(runs)]  # fmt: skip
-
-
-def _route_checks(plan: Plan, cell: Cell, stops: list[_Stop], end_s: float
-                  ) -> tuple[list[str], list[str], list[float]]:  # fmt: skip
-    """Failures of the derived route, the stations visited, and the rest at each."""
-    bad: list[str] = []
-    try:
-        full = route(parse_order(cell, list(plan.order), where="plan.order"))
-    except OrderError as exc:
-        return [str(exc)], [], []
-    # the cycle starts at home (no dwell); a station visited twice in a row (a repeated flavor)
-    # is one stop, as long as both dwells together
-    expected: list[str] = []
-    need: list[float] = []
-    for i, name in enumerate(full):
-        dwell = cell.station(name).dwell_s if i > 0 else 0.0
-        if expected and expected[-1] == name:
-            need[-1] += dwell
-        else:
-            expected.append(name)
-            need.append(dwell)
-    visited: list[str] = []
-    rests: list[float] = []
-    at: list[_Stop] = []
-    for s in stops:
-        hits = s.stations
-        if not hits:
-            if s.rest_s > DWELL_TOL_S:
-                bad.append(f"the arm stands still {s.rest_s:.3f} s from {s.start_s:.3f} s at "
-                           f"q = {np.round(s.q, 6).tolist()}, which is no station")  # fmt: skip
-            continue  # a via point
-        i = len(visited)
-        want = expected[i] if i < len(expected) else None
-        visited.append(want if want in hits else hits[0])
-        rests.append(s.rest_s)
-        at.append(s)
-    if visited != list(expected):
-        bad.append(f"the motion visits {' → '.join(visited) or 'no station'}, but order "
-                   f"{' '.join(plan.order)} needs {' → '.join(expected)}")  # fmt: skip
-    if not stops or stops[0].start_s > CONTINUITY_TOL or "home" not in stops[0].stations:
-        bad.append("the cycle does not start at home at rest")
-    last = stops[-1] if stops else None
-    if last is None or abs(last.start_s + last.rest_s - end_s) > CONTINUITY_TOL or (
-            "home" not in last.stations):  # fmt: skip
-        bad.append(f"the cycle does not end at home at rest (the motion ends at {end_s:.6f} s)")
-    for i, (name, rest) in enumerate(zip(visited, rests, strict=True)):
-        if i < len(need) and name == expected[i] and rest < need[i] - DWELL_TOL_S:
-            bad.append(f"the arm rests {rest:.6f} s at {name} (stop {i + 1}); the cell's "
-                       f"dwell_s there adds up to {need[i]:g} s")  # fmt: skip
-    # the plan's claims, compared with what the motion does
-    arrivals = [(n, qc) for k, (n, qc) in enumerate(plan.arrivals)
-                if k == 0 or n != plan.arrivals[k - 1][0]]  # fmt: skip
-    claimed = [n for n, _ in arrivals]
-    if claimed != visited:
-        bad.append(f"plan.arrivals claims {' → '.join(claimed)}; the motion visits "
-                   f"{' → '.join(visited)}")  # fmt: skip
-    else:
-        for (n, qc), s in zip(arrivals, at, strict=True):
-            if float(np.max(np.abs(np.asarray(qc) - s.q))) > ARRIVAL_TOL:
-                bad.append(f"plan.arrivals claims the arm reaches {n} at "
-                           f"{np.round(qc, 6).tolist()}; it stops at {np.round(s.q, 6).tolist()}")
-    dwells = [seg for seg in plan.segments if seg.kind == "dwell"]
-    dwelt = stations_at(cell, np.array([np.asarray(seg.q_from, dtype=np.float64).reshape(4)
-                                        for seg in dwells]), ARRIVAL_TOL)  # fmt: skip
-    for seg, here in zip(dwells, dwelt, strict=True):
-        if seg.origin in cell.stations:
-            if seg.origin not in here:
-                bad.append(f"the dwell '{seg.label}' is not at station {seg.origin}")
-        else:
-            bad.append(f"the dwell '{seg.label}' names no station of the cell ({seg.origin!r})")
-    return bad, visited, rests
-
-
-def _station_stops(cell: Cell, stops: list[_Stop]) -> list[tuple[int, str]]:
-    """(index into stops, station) of each stop that is at a station with an allowance."""
-    return [(k, name) for k, s in enumerate(stops) for name, st in cell.stations.items()
-            if st.near and name in s.stations]  # fmt: skip
-
-
-def _clearance(cell: Cell, stops: list[_Stop], end_s: float) -> Clearance:
-    """The cell's clearance, relaxed to a station's allowance for its ``near`` fixtures from
-    the moment the arm leaves the stop before it until it reaches the stop after it."""
-    relaxed = []
-    for k, name in _station_stops(cell, stops):
-        st = cell.station(name)
-        t0 = stops[k - 1].start_s + stops[k - 1].rest_s if k > 0 else -1.0
-        t1 = stops[k + 1].start_s if k + 1 < len(stops) else end_s + 1.0
-        relaxed += [(t0, t1, f, st.near_clearance_m) for f in st.near]
-    return Clearance(cell.clearance_m, tuple(relaxed))
+def _pitch(cell: Cell, q: np.ndarray) -> float:
+    """|Pitch| of link 4 at q [rad] (the level check's measure)."""
+    T = fk(cell.arm, np.asarray(q, dtype=np.float64).reshape(1, 4))[0]
+    up = float(np.abs(np.arcsin(np.clip(T[2, 0], -1.0, 1.0))))
+    return math.pi - up if T[2, 1] < 0 else up
 
 
 def _label_at(plan: Plan, t: float) -> str:
@@ -251,9 +131,16 @@ def _failed(failures: list[str], end_s: float) -> VerificationReport:
                               {"timeline_ok": False}, cycle_time_s=end_s)  # fmt: skip
 
 
-def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> VerificationReport:
+def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S, *,
+                recovery: Recovery | None = None) -> VerificationReport:  # fmt: skip
     """Check a plan against the cell, deriving everything from its motion (see the module
     docstring for the list); never raises for a bad plan, it reports.
+
+    With ``recovery`` the plan is a recovery move, not an order's cycle: its route must start
+    at ``recovery.start`` and end at ``recovery.goal`` at rest
+    (:func:`~conebot.planning.route.recovery_checks`); the cone may be as far from level as it
+    is at the start, never farther; the torques are those with ``recovery.payload_kg`` held;
+    the cell's ``max_cycle_s`` does not apply. Every other check is the same.
 
     Example:
         >>> from conebot.config import default_cell
@@ -303,10 +190,12 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
     level = np.abs(np.arcsin(np.clip(T_fk[:, 2, 0], -1.0, 1.0)))  # x4's elevation
     level = np.where(T_fk[:, 2, 1] < 0, np.pi - level, level)  # x4 pointing upside down
     level_max = float(np.max(level))
-    checks["level_ok"] = level_max <= LEVEL_TOL_RAD
+    level_tol = LEVEL_TOL_RAD if recovery is None else max(
+        LEVEL_TOL_RAD, _pitch(cell, recovery.start) + LEVEL_TOL_RAD)  # fmt: skip
+    checks["level_ok"] = level_max <= level_tol
     if not checks["level_ok"]:
         failures.append(f"the cone tips: largest link-4 pitch {level_max:.3g} rad > "
-                        f"{LEVEL_TOL_RAD:g}")  # fmt: skip
+                        f"{level_tol:g}")  # fmt: skip
     margin, margin_ok = certified_margin(cell, plan, t_all, q)
     checks["singularity_ok"] = margin_ok
     if not checks["singularity_ok"]:
@@ -323,12 +212,16 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
         failures.append(f"the arm is not at rest at the segment boundary {t_edge[e]:.6f} s")
     checks["continuity_ok"] = not (jumps.any() or (moving & at_boundary).any())
 
-    stops = _stops(plan, cell, t_all, q, qd, end_s)
-    route_bad, visited, rests = _route_checks(plan, cell, stops, end_s)
+    stops = derive_stops(plan, cell, t_all, q, qd, end_s)
+    if recovery is None:
+        route_bad, visited, rests = route_checks(plan, cell, stops, end_s)
+        clearance = clearance_windows(cell, stops, end_s)
+    else:
+        route_bad, visited, rests = recovery_checks(plan, cell, stops, end_s, recovery)
+        clearance = recovery_clearance(cell, stops, recovery)
     failures += route_bad
     checks["route_ok"] = not route_bad
 
-    clearance = _clearance(cell, stops, end_s)
     contacts = check_collisions(plan, cell, (), clearance)
     for c in contacts.intervals:
         need = ("no contact" if c.obstacle in SHAPES else
@@ -352,12 +245,14 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S) -> Verification
     torque_ratio: tuple[float, ...] = ()
     slowdowns: tuple[float, ...] = ()
     if cell.arm.dynamics is not None:  # issue 13: motor torques with the growing payload
-        torque = torque_check(plan, cell.arm)
+        torque = torque_check(plan, cell.arm,
+                              payload_kg=None if recovery is None else recovery.payload_kg)
         checks["torque_ok"] = torque.ok
         failures += [f"motor torque exceeded: {v}" for v in torque.violations]
         torque_ratio, slowdowns = torque.peak_ratio, torque.slowdowns
-    checks["cycle_time_ok"] = end_s <= cell.max_cycle_s
-    if not checks["cycle_time_ok"]:
+    if recovery is None:
+        checks["cycle_time_ok"] = end_s <= cell.max_cycle_s
+    if not checks.get("cycle_time_ok", True):
         failures.append(f"cycle time {end_s:.3f} s > max_cycle_s {cell.max_cycle_s:g} s")
     checks["claims_ok"] = abs(plan.cycle_time_s - end_s) <= CONTINUITY_TOL
     if not checks["claims_ok"]:

@@ -81,3 +81,38 @@ class ManualClock:
     def advance(self, dt: float) -> None:
         """Move the time on by ``dt`` ≥ 0 [s]."""
         self.sleep_until(self._t + max(0.0, float(dt)))
+
+
+class PacedClock(ManualClock):
+    """A manual clock that paces itself by the wall: ``sleep_until(t)`` sets the time to ``t``
+    and sleeps until wall time has caught up at ``speed`` clock seconds per wall second.
+
+    For the twin and the ideal driver: their physics advances only to the clock's time, so
+    the loop and the arm stay in lock step whatever the host does; a host too slow for the
+    speed runs the arm slower (never in bursts: a cycle that comes late re-bases the pacing
+    instead of catching up).
+
+    Example:
+        >>> c = PacedClock(speed=1000.0); c.sleep_until(0.5); c.now()
+        0.5
+    """
+
+    def __init__(self, speed: float = 1.0, t0: float = 0.0) -> None:
+        super().__init__(t0)
+        if not (math.isfinite(speed) and 0 < speed <= 1e4):
+            raise InputError.invalid("speed", speed, "0 < speed ≤ 10000", "clock")
+        self.speed = float(speed)
+        self._ref = (time.monotonic(), float(t0))
+        self.late = 0
+        """Times a sleep found the wall already past its time by over 50 ms (re-based)."""
+
+    def sleep_until(self, t: float) -> None:
+        """Set the time to ``t`` and sleep until the wall reaches it (at ``speed``)."""
+        super().sleep_until(t)
+        wall0, t_ref = self._ref
+        ahead = wall0 + (self._t - t_ref) / self.speed - time.monotonic()
+        if ahead > 0:
+            time.sleep(ahead)
+        elif ahead < -0.05:  # behind: re-base, never burst to catch up
+            self._ref = (time.monotonic(), self._t)
+            self.late += 1

@@ -140,6 +140,8 @@ class Driver(Protocol):
     """What :meth:`command` accepts."""
     watchdog_s: float
     """The arm holds by itself when no command came for this long [s]."""
+    torque_on: bool
+    """Whether the motors are energized (after :meth:`hold`, until :meth:`release`)."""
 
     def connect(self) -> None:
         """Open the connection and read the first state (torque as found)."""

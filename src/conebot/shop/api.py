@@ -216,18 +216,23 @@ def create_app(shop: Shop, token: str) -> FastAPI:
 
     @app.post("/api/operator/resume", tags=["operator"], dependencies=op)
     def resume() -> dict[str, Any]:
-        """Resume the arm and the queue."""
+        """Resume the arm and the queue (after a stop, a fault or an emergency stop: first the
+        recovery move from where the arm is)."""
         shop.executor.set_paused(False)
         return {"paused": False}
 
     @app.post("/api/operator/stop", tags=["operator"], dependencies=op)
     def stop() -> dict[str, Any]:
-        """Stop now: the order in progress fails ("stopped by the operator"), queue paused."""
-        shop.executor.set_paused(True)
-        cur = shop.executor.current
-        if cur is not None:
-            shop.executor.abort(cur.id, "failed", "stopped by the operator")
-        return {"paused": True, "stopped": None if cur is None else cur.id}
+        """Controlled stop (IEC 60204-1 category 2): the arm brakes along its path and holds;
+        the order in progress fails ("stopped by the operator"); the queue is paused. Resume
+        runs a verified recovery move home from where the arm is, then the queue."""
+        return {"paused": True, "stopped": shop.executor.stop()}
+
+    @app.post("/api/operator/estop", tags=["operator"], dependencies=op)
+    def estop(release: bool = False) -> dict[str, Any]:
+        """Emergency stop: the arm holds where it is at once (category 1; ``release=true``
+        cuts the torque: category 0); the order fails; resume runs the recovery move."""
+        return {"paused": True, "estopped": shop.executor.estop(release)}
 
     @app.post("/api/orders/{order_id}/cancel", tags=["operator"], dependencies=op)
     def cancel(order_id: int) -> Any:

@@ -1,19 +1,36 @@
-"""The robot executor: one order at a time, in queue order, on a clock, watched by the SSM.
+"""The robot executor: the order lifecycle as a state machine, on a driver that knows the arm.
 
-For each order the executor plans and verifies the cycle with the library
-(:func:`conebot.planning.plan_order`; plans are cached per order, cycle times persisted),
-then runs it on a clock: every ``ssm.tick_s`` of cycle time one :meth:`SsmMonitor.step` with
-the newest people frame — the same rule as the offline :func:`~conebot.safety.ssm.monitor_plan`
-— and ``speed`` cycle seconds pass per wall second (a demo faster than real time; people are
-then relatively slower, which only makes the monitor more careful). Between frames each
-person's radius grows by how far they may have walked since they were seen. Stale people data
-and an operator's pause both brake the arm to a stop along its path; ``stop`` aborts the cycle
-at once. Every step, slow-down, stop and resume is logged in the store with its time.
+The executor serves one order at a time, in queue order. It never advances the arm itself:
+each order's verified plan is streamed to a :mod:`conebot.robot` driver by a
+:class:`~conebot.robot.loop.ControlLoop` (read the arm → tracking and fault checks → the SSM
+monitor on the measured configuration → write the set point), and everything it reports
+about the arm — :meth:`Executor.snapshot` — is the driver's last measured state, with the
+commanded configuration beside it.
+
+States (:data:`STATES`)::
+
+    idle → planning → running (⇄ holding: paused, stale people data, SSM) → idle
+    running → stopping (braking along the path) → stopped → recovering → idle
+    running → fault (a driver fault, a tracking error)   → (operator resume) → recovering
+    running → estop (emergency stop: held at once)        → (operator resume) → recovering
+
+**Recovery.** After a stop, a cancel, a fault, an emergency stop or a crash the arm is not at a
+station: the executor plans a verified move from the *measured* configuration home
+(:func:`~conebot.planning.recovery.plan_recovery`; to a ``discard`` station instead if the cell
+has one and a cone is held) and runs it, SSM-monitored — at once after a cancel or a blocked
+cycle, when the operator resumes after a stop, a fault or an emergency stop, and before
+anything else at start-up if the arm is not at home. If none verifies, the shop stays stopped
+and says why. Every order starts from the measured configuration: within the cell's
+``station_tolerance`` of the plan's home, else the recovery comes first.
+
+Operator commands arrive on a queue and are consumed between control cycles. Order statuses
+follow :data:`ORDER_STATUS`; every step, slow-down, stop and fault is logged in the store.
 """
 
 from __future__ import annotations
 
 import math
+import queue
 import threading
 import time
 from collections.abc import Callable
@@ -22,137 +39,230 @@ from typing import Any
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.errors import ConebotError, InfeasibleError
+from conebot.dynamics.feasibility import payload_schedule
+from conebot.errors import ConebotError
 from conebot.model.kinematics import joint_origins, tcp_position
+from conebot.planning import plan_order
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
-from conebot.safety.ssm import STALE, SsmMonitor
+from conebot.planning.recovery import plan_recovery
+from conebot.robot.clock import Clock
+from conebot.robot.driver import Driver, DriverError, JointState
+from conebot.robot.ideal import PositionFile
+from conebot.robot.loop import ControlLoop, LoopTick, People, RunResult
+from conebot.safety.ssm import STALE
+from conebot.shop.orders import step_name, stop_labels
 from conebot.shop.people import Frame, PeopleFeed
 from conebot.shop.planner import Planner
 from conebot.shop.store import Order, Store
 
-WAKE_S = 0.01
-"""Longest the executor sleeps between batches of ticks [s] (wall time)."""
 IDLE_S = 0.2
-"""Longest it waits for a new order or a resume before looking again [s]."""
-MAX_TICKS_PER_WAKE = 2000
-"""Ticks run in one batch at most (a slow machine falls behind rather than stalling)."""
+"""Longest the executor waits for a new order or a resume before looking again [s]."""
 PAUSED = "paused by the operator"
-
-
-def stop_labels(plan: Plan) -> list[int]:
-    """For each segment, the index of the route stop it serves (1 cone, 2.. flavors, …).
-
-    A move serves the stop it heads for (a via move the next station), a dwell the stop it
-    rests at: route = home, cone, flavor 1..n, customer, home.
-    """
-    stop, out = 0, []
-    for seg in plan.segments:
-        if seg.kind == "move":
-            out.append(stop + 1)
-            stop += seg.target != "via"
-        else:
-            out.append(stop)
-    return out
-
-
-def step_name(order: tuple[str, ...], stop: int) -> str:
-    """What the order is at while the arm serves route stop ``stop``."""
-    n = len(order)
-    if stop <= 1:
-        return "cone"
-    if stop <= n + 1:
-        return f"flavor {stop - 1}: {order[stop - 2]}"
-    return "handing over" if stop == n + 2 else "returning home"
+STATES = ("idle", "planning", "running", "stopping", "stopped", "recovering", "fault", "estop")
+"""The executor's states (see the module docstring)."""
+ORDER_STATUS = {"planning": "preparing", "running": "preparing", "stopping": "preparing"}
+"""The order status while the executor is in a state (other states have no order running)."""
+AFTER_RUN = {"stopped": ("stopped", "failed"), "estopped": ("estop", "failed"),
+             "fault": ("fault", "failed"), "tracking": ("fault", "failed"),
+             "blocked": ("idle", "failed")}  # fmt: skip
+"""A run's outcome → (the executor's next state, the order's status)."""
+DISCARD = "discard"
+"""A cell station where a half-made cone is left, if the cell has one."""
 
 
 class Executor:
-    """The robot: a thread that serves the queue (see the module docstring).
+    """The robot: a thread that serves the queue on a driver (see the module docstring).
 
     Args:
         store: The orders.
         cell: The cell.
         feed: The live people feed.
         planner: Plans and cycle times.
-        speed: Cycle seconds per wall second (> 0).
+        driver: The arm (not yet connected: :meth:`start` connects it and reads it first).
+        clock: The driver's clock.
         notify: Called (from the executor's thread) after every change it stores.
+        memory: Where a simulated arm's measured position is kept across processes.
     """
 
-    def __init__(self, store: Store, cell: Cell, feed: PeopleFeed, planner: Planner, *,
-                 speed: float = 1.0,
-                 notify: Callable[[], None] = lambda: None) -> None:  # fmt: skip
+    def __init__(self, store: Store, cell: Cell, feed: PeopleFeed, planner: Planner,
+                 driver: Driver, clock: Clock, *, notify: Callable[[], None] = lambda: None,
+                 memory: PositionFile | None = None) -> None:  # fmt: skip
         self.store, self.cell, self.feed, self.planner = store, cell, feed, planner
-        self.speed, self.notify = speed, notify
+        self.driver, self.clock, self.notify, self.memory = driver, clock, notify, memory
         self.paused = store.setting("paused", "0") == "1"
+        self.state, self.why = "idle", ""
+        self.current: Order | None = None
         self._wake = threading.Condition()
         self._quit = False
-        self._abort: tuple[int, str, str] | None = None  # (order, status, reason)
+        self._commands: queue.SimpleQueue[str] = queue.SimpleQueue()
+        self._cancel: int | None = None
         self._thread: threading.Thread | None = None
-        self.current: Order | None = None
         self._plan: Plan | None = None
         self._tick: dict[str, Any] = {}
+        self._js: JointState | None = None
+        self._q_cmd: FloatArray | None = None
+        self._recover: tuple[float, tuple[str, ...]] | None = None  # (payload, near stations)
+        self.recovery_error = ""
+
+    # --- life cycle -------------------------------------------------------------------------
+    def connect(self) -> None:
+        """Connect the driver and read where the arm is (idempotent); an arm not at home gets
+        a recovery move before anything is served.
+
+        Raises:
+            DriverError: The arm cannot be reached.
+        """
+        if self._js is not None:
+            return
+        self.driver.connect()
+        self._js = self.driver.read()
+        if not self._at_home(self._js.q):
+            held = self.cell.arm.dynamics
+            worst = 0.0 if held is None else held.payload.cone_mass + 3 * max(
+                (held.payload.portion(f) for f in self.cell.menu), default=0.0)  # fmt: skip
+            near = tuple(n for n, s in self.cell.stations.items() if s.near)
+            self._recover = (worst, near)
+            self.store.log("arm", time.time(), event="not at home", q_rad=self._js.q.tolist())
 
     def start(self) -> None:
-        """Start serving in a daemon thread."""
+        """:meth:`connect`, then serve in a daemon thread.
+
+        Raises:
+            DriverError: The arm cannot be reached (nothing is served).
+        """
+        self.connect()
         self._thread = threading.Thread(target=self._run, name="conebot-executor", daemon=True)
         self._thread.start()
 
     def close(self) -> None:
-        """Stop the thread (the order in progress stays ``preparing``: a restart marks it)."""
+        """Stop the thread (the arm holds; an order in progress stays ``preparing``)."""
         with self._wake:
             self._quit = True
+            self._commands.put("stop")
             self._wake.notify_all()
         if self._thread is not None:
-            self._thread.join(timeout=5.0)
+            self._thread.join(timeout=10.0)
+        try:
+            self.driver.close()
+        except ConebotError:
+            pass
 
     def wake(self) -> None:
         """A new order or a resume: look at the queue now."""
         with self._wake:
             self._wake.notify_all()
 
+    # --- operator commands --------------------------------------------------------------------
     def set_paused(self, paused: bool) -> None:
-        """Pause (the arm brakes to a stop along its path and holds) or resume."""
+        """Pause (the arm brakes to a stop along its path and holds) or resume (after a stop,
+        a fault or an emergency stop: run the recovery move, then the queue)."""
         self.paused = paused
         self.store.put_setting("paused", "1" if paused else "0", time.time())
+        self._commands.put("pause" if paused else "resume")
         self.wake()
         self.notify()
 
+    def stop(self) -> int | None:
+        """A controlled stop (category 2): brake along the path, hold; the order fails. The
+        queue stays paused until resumed. Returns the stopped order's id, if any."""
+        cur = self.current
+        self.set_paused(True)
+        self._commands.put("stop")
+        return None if cur is None else cur.id
+
+    def estop(self, release: bool = False) -> int | None:
+        """An emergency stop: hold at once (or cut the torque with ``release``); the order
+        fails. Returns its id, if any."""
+        cur = self.current
+        self.set_paused(True)
+        self._commands.put("release" if release else "estop")
+        return None if cur is None else cur.id
+
     def abort(self, order_id: int, status: str, reason: str) -> None:
-        """End the order in progress now (``cancelled`` or ``failed`` with ``reason``)."""
-        self._abort = (order_id, status, reason)
+        """End the order in progress with a controlled stop (``cancelled`` is set by the API;
+        ``failed`` with ``reason`` here); then the arm recovers home by itself."""
+        cur = self.current
+        if cur is not None and cur.id == order_id:
+            self._cancel = order_id
+            if status == "failed":
+                self.store.transition(order_id, ("preparing",), "failed", time.time(),
+                                      reason=reason, finished_at=time.time())  # fmt: skip
+            self._commands.put("stop")
         self.wake()
 
+    # --- what the arm is doing ------------------------------------------------------------------
     def snapshot(self) -> dict[str, Any]:
-        """What the arm is doing: order, step, σ, rate, the binding person, joint points."""
-        cur, plan, tick = self.current, self._plan, dict(self._tick)
-        q = self.cell.stations["home"].q if plan is None else \
-            plan.evaluate(np.array([tick.get("sigma", 0.0)]))[0][0]  # fmt: skip
-        pts = np.vstack([joint_origins(self.cell.arm, q), tcp_position(self.cell.arm, q)])
-        return {"paused": self.paused, "order_id": None if cur is None else cur.id,
-                "cycle_s": None if plan is None else plan.cycle_time_s,
-                "q_rad": q.tolist(), "points_m": pts.tolist(), **tick}  # fmt: skip
-
-    def _grown(self, frame: Frame) -> FloatArray:
-        """How far each person may have moved since the frame was seen [m], (K,).
-
-        A frame is a snapshot: until the next one, a person seen at p is anywhere within
-        v_h·age of p, v_h the larger of the model's near speed and their own measured speed
-        (plus ``speed_uncertainty_mps``). Growing the radii by it keeps the monitor's
-        guarantee between frames (the rule itself assumes positions that move continuously).
-        """
-        p = self.cell.ssm
-        age = max(0.0, time.time() - frame.t)
-        vh = np.maximum(max(p.human_speed_mps, p.human_speed_near_mps),
-                        np.asarray(frame.speeds) + p.speed_uncertainty_mps)  # fmt: skip
-        out: FloatArray = vh * age
+        """The arm as measured (and, apart, as commanded), the state, the order, σ, the rate."""
+        cur, plan, tick, js, qc = self.current, self._plan, dict(self._tick), self._js, self._q_cmd
+        arm = self.cell.arm
+        q = js.q if js is not None else None
+        out: dict[str, Any] = {
+            "state": self.state, "why": self.why, "paused": self.paused,
+            "driver": self.driver.name, "order_id": None if cur is None else cur.id,
+            "cycle_s": None if plan is None or cur is None else plan.cycle_time_s,
+            "q_rad": None if q is None else q.tolist(),
+            "q_cmd_rad": None if qc is None else qc.tolist(),
+            "points_m": None if q is None else
+            np.vstack([joint_origins(arm, q), tcp_position(arm, q)]).tolist(),
+            "faults": [] if js is None else [str(f) for f in js.faults],
+            "recovery_error": self.recovery_error, **tick}  # fmt: skip
         return out
+
+    # --- the thread -------------------------------------------------------------------------
+    def _set_state(self, state: str, why: str = "") -> None:
+        if (state, why) != (self.state, self.why):
+            self.state, self.why = state, why
+            self.store.log("arm", time.time(), None if self.current is None else self.current.id,
+                           event="state", state=state, why=why)  # fmt: skip
+            self.notify()
+
+    def _at_home(self, q: FloatArray) -> bool:
+        tol = self.cell.driver.station_tolerance
+        return any(float(np.max(np.abs(q - o))) <= tol for o in self.cell.station("home").options)
+
+    def _drain(self) -> list[str]:
+        out = []
+        while True:
+            try:
+                out.append(self._commands.get_nowait())
+            except queue.Empty:
+                return out
+
+    def _idle_read(self) -> None:
+        try:
+            self._js = self.driver.read()
+        except DriverError as exc:
+            self._set_state("fault", str(exc))
+
+    def _wait(self) -> None:
+        with self._wake:
+            self._wake.wait(IDLE_S)
 
     def _run(self) -> None:
         while not self._quit:
+            self._idle_read()
+            cmds = self._drain()
+            if "estop" in cmds or "release" in cmds:
+                if "release" in cmds:
+                    self.driver.release()
+                self._set_state("estop", "emergency stop")
+            if self.state in ("stopped", "fault", "estop"):
+                if self.paused or self.recovery_error:
+                    if self.recovery_error and "resume" in cmds:
+                        self.recovery_error = ""  # try again
+                    self._wait()
+                    continue
+                self._set_state("idle")
+            if self._recover is not None:
+                if self.paused:
+                    self._wait()
+                    continue
+                self._run_recovery()
+                continue
             order = None if self.paused else self.store.next_queued()
             if order is None:
-                with self._wake:
-                    self._wake.wait(IDLE_S)
+                self._wait()
                 continue
             try:
                 self._serve(order)
@@ -160,110 +270,200 @@ class Executor:
                 self.store.transition(order.id, ("preparing", "ready"), "failed", time.time(),
                                       reason=f"executor error: {type(exc).__name__}: {exc}",
                                       finished_at=time.time())  # fmt: skip
+                self._recover = (0.0, ())
+                self.set_paused(True)
+                self._set_state("fault", f"executor error: {exc}")
             finally:
-                self.current, self._plan, self._tick = None, None, {}
+                self.current, self._plan, self._tick, self._cancel = None, None, {}, None
                 self.notify()
 
-    def _set(self, order: Order, expect: tuple[str, ...], status: str, **fields: Any) -> bool:
-        ok = self.store.transition(order.id, expect, status, time.time(), **fields)
+    def _loop(self, on_tick: Callable[[LoopTick], None] | None = None) -> ControlLoop:
+        def tick(t: LoopTick) -> None:
+            self._js, self._q_cmd = t.state, t.q_cmd
+            if self.memory is not None:
+                self.memory.write(t.state.q)
+            if on_tick is not None:
+                on_tick(t)
+
+        def command() -> str | None:
+            try:
+                return self._commands.get_nowait()
+            except queue.Empty:
+                return None
+
+        return ControlLoop(self.driver, self.cell, self.clock, people=self._people,
+                           command=command, on_tick=tick, on_event=self._on_event,
+                           trace=False)  # fmt: skip
+
+    def _on_event(self, kind: str, f: dict[str, Any]) -> None:
+        oid = None if self.current is None else self.current.id
+        if kind == "ssm":
+            sep = f["separation_m"]
+            self.store.log("ssm", time.time(), oid, event=f["event"], cycle_t_s=f["t_s"],
+                           plan_time_s=f["plan_time_s"],
+                           separation_m=sep if math.isfinite(sep) else None,
+                           protective_m=f["protective_m"], who=f["who"])  # fmt: skip
+        else:
+            self.store.log("arm", time.time(), oid, event=kind,
+                           **{k: v for k, v in f.items() if k != "t_s"})  # fmt: skip
         self.notify()
-        return ok
+
+    def _people(self, _t: float) -> People:
+        frame = self.feed.latest()
+        if self.feed.stale(time.time()):
+            return People(stop=STALE)
+        if frame is None:
+            return People()
+        return People(frame.centers, frame.radii + self._grown(frame),
+                      np.asarray(frame.speeds, dtype=np.float64), frame.names)  # fmt: skip
+
+    def _grown(self, frame: Frame) -> FloatArray:
+        """How far each person may have moved since the frame was seen [m], (K,): v_h·age,
+        v_h the larger of the model's near speed and their own measured speed (plus
+        ``speed_uncertainty_mps``), which keeps the monitor's guarantee between frames."""
+        p = self.cell.ssm
+        age = max(0.0, time.time() - frame.t)
+        vh = np.maximum(max(p.human_speed_mps, p.human_speed_near_mps),
+                        np.asarray(frame.speeds) + p.speed_uncertainty_mps)  # fmt: skip
+        out: FloatArray = vh * age
+        return out
+
+    def _after(self, result: RunResult, plan: Plan) -> None:
+        """Where the arm ended: what it holds and which stations' fixtures it may be near."""
+        self._js = result.state
+        if self._at_home(result.state.q) and result.outcome == "done":
+            self._recover = None
+            return
+        dyn = self.cell.arm.dynamics
+        held = 0.0 if dyn is None else float(payload_schedule(plan, dyn.payload,
+                                                              [result.sigma])[0])  # fmt: skip
+        seg = plan.segments[int(plan.segment_index(min(result.sigma, plan.cycle_time_s)))]
+        near = tuple(n for n in (seg.origin, seg.target)
+                     if n in self.cell.stations and self.cell.stations[n].near)  # fmt: skip
+        self._recover = (held, near)
+
+    def _run_recovery(self) -> None:
+        if self._recover is None:
+            return
+        held, near = self._recover
+        self._set_state("recovering", "planning a recovery move")
+        q = self.driver.read().q
+        goal = DISCARD if held > 0 and DISCARD in self.cell.stations else "home"
+        try:
+            plan = plan_recovery(self.cell, q, goal=goal, payload_kg=held, near=near)
+        except ConebotError as exc:
+            self.recovery_error = str(exc)
+            self.store.log("arm", time.time(), event="no recovery", reason=str(exc))
+            self._set_state("stopped", str(exc))
+            return
+        self.store.log("arm", time.time(), event="recovery", goal=goal,
+                       duration_s=plan.cycle_time_s, from_q_rad=q.tolist())  # fmt: skip
+        self._plan = plan
+        self._set_state("recovering", f"moving to {goal}")
+        try:
+            result = self._loop().run(plan)
+        except DriverError as exc:
+            self._set_state("fault", str(exc))
+            return
+        finally:
+            self._plan = None
+        self._after(result, plan)
+        if result.outcome == "done":
+            self._recover = None
+            self._set_state("idle")
+        else:
+            state = AFTER_RUN[result.outcome][0]
+            self._set_state("stopped" if state == "idle" else state, result.reason)
+
+    def _order_plan(self, order: Order) -> Plan:
+        plan = self.planner.plan(order.flavors)
+        q = self.driver.read().q
+        tol = self.cell.driver.station_tolerance
+        if float(np.max(np.abs(plan.arrivals[0][1] - q))) <= tol:
+            return plan
+        for home in self.cell.station("home").options:  # another IK branch of home
+            if float(np.max(np.abs(home - q))) <= tol:
+                return plan_order(order.flavors, self.cell, law=self.planner.law, home_q=home)
+        raise DriverError(f"the arm is not at home (q = {np.round(q, 4).tolist()} rad)")
 
     def _serve(self, order: Order) -> None:
         now = time.time()
-        if not self._set(order, ("queued",), "preparing", step="planning", started_at=now):
+        if not self.store.transition(order.id, ("queued",), "preparing", now, step="planning",
+                                     started_at=now):  # fmt: skip
             return
+        self.notify()
         self.current = order
+        self._set_state("planning")
         try:
-            plan = self.planner.plan(order.flavors)
+            plan = self._order_plan(order)
+        except DriverError as exc:  # not at home: back to the queue after a recovery
+            self.store.transition(order.id, ("preparing",), "queued", time.time(), step="")
+            self._recover = (0.0, ())
+            self._set_state("idle", str(exc))
+            return
         except ConebotError as exc:
-            self._set(order, ("preparing",), "failed", reason=str(exc), finished_at=time.time())
+            self.store.transition(order.id, ("preparing",), "failed", time.time(),
+                                  reason=str(exc), finished_at=time.time())  # fmt: skip
+            self._set_state("idle")
             return
         self._plan = plan
-        labels = stop_labels(plan)
-        n = len(order.flavors)
-        mon = SsmMonitor(plan, self.cell)
-        # the tick kernel is compiled (or loaded from numba's cache) on its first call: on a
-        # throw-away monitor, before this cycle's clock starts (else the arm jumps ahead)
-        SsmMonitor(plan, self.cell).step(0.0, np.zeros((1, 3)), [1.0], [0.0], [""])
-        t_sim, stops, shown = 0.0, 0, ""
-        wall_ref, sim_ref = time.monotonic(), 0.0
-        burst = 0  # ticks run since the loop last slept (a wake may end at a segment change)
-        seg_starts = [s.start_s for s in plan.segments[1:]] + [math.inf]
-        status = "preparing"
-        while not mon.done and not self._quit:
-            if self._abort is not None:
-                oid, st, why = self._abort
-                self._abort = None
-                if oid == order.id:
-                    if st == "failed":  # cancelled is set by the API before it calls abort
-                        self._set(order, ("preparing",), st, reason=why,  # a served cone stays
-                                  finished_at=time.time())  # fmt: skip
-                    return
-            tick = self.cell.ssm.tick_s
-            target = sim_ref + (time.monotonic() - wall_ref) * self.speed
-            frame = self.feed.latest()
-            why = PAUSED if self.paused else (STALE if self.feed.stale(time.time()) else "")
-            args: tuple[Any, ...] = ((), (), (), ())
-            if frame is not None and not why:
-                args = (frame.centers, frame.radii + self._grown(frame), frame.speeds,
-                        frame.names)  # fmt: skip
-            k, next_start = 0, seg_starts[int(plan.segment_index(mon.sigma))]
-            try:
-                while t_sim < target and not mon.done and burst + k < MAX_TICKS_PER_WAKE:
-                    tk = mon.step(t_sim, *args, stop=why)
-                    t_sim += tick
-                    k += 1
-                    if tk.event is not None:
-                        ev = tk.event
-                        stops += ev.kind == "stop"
-                        self.store.log("ssm", time.time(), order.id, event=ev.kind,
-                                       cycle_t_s=ev.t_s, plan_time_s=ev.plan_time_s,
-                                       separation_m=_finite(ev.separation_m),
-                                       protective_m=ev.protective_distance_m,
-                                       who=ev.obstacle)  # fmt: skip
-                        self.notify()
-                    if why == PAUSED and tk.new_sigma == tk.sigma:
-                        break  # paused and still: the clock stops too
-                    if mon.sigma >= next_start:
-                        break  # a new segment: its step is logged before the next tick
-            except InfeasibleError as exc:
-                self._set(order, ("preparing",), "failed", reason=str(exc),
-                          finished_at=time.time())  # fmt: skip
-                return
-            self._tick = {"sigma": mon.sigma, "rate": mon.rate, "t_s": t_sim,
-                          "binding": tk.binding if k else why,
-                          "separation_m": _finite(tk.separation_m) if k else None,
-                          "stops": stops}  # fmt: skip
-            seg = int(plan.segment_index(mon.sigma))
+        labels, n = stop_labels(plan), len(order.flavors)
+        shown, status, stops = "", ["preparing"], [0]
+
+        def on_tick(t: LoopTick) -> None:
+            nonlocal shown
+            tk = t.ssm
+            stops[0] += tk is not None and tk.event is not None and tk.event.kind == "stop"
+            self._tick = {"sigma": t.sigma, "rate": t.rate, "t_s": t.t_s,
+                          "binding": tk.binding if tk is not None else t.why,
+                          "separation_m": None if tk is None or not math.isfinite(
+                              tk.separation_m) else tk.separation_m,
+                          "stops": stops[0]}  # fmt: skip
+            seg = int(plan.segment_index(min(t.sigma, plan.cycle_time_s)))
             stop = labels[seg]
-            is_ready = stop >= n + 3 or (stop == n + 2 and plan.segments[seg].kind == "dwell")
-            if status == "preparing" and (is_ready or mon.done):
-                status = "ready"
-                self._set(order, ("preparing",), "ready", step="", ready_at=time.time(),
-                          cycle_s=plan.cycle_time_s, ssm_stops=stops,
-                          delay_s=max(0.0, t_sim - mon.sigma))  # fmt: skip
-            elif status == "preparing" and step_name(order.flavors, stop) != shown:
+            ready = stop >= n + 3 or (stop == n + 2 and plan.segments[seg].kind == "dwell")
+            if status[0] == "preparing" and ready:
+                status[0] = "ready"
+                self.store.transition(order.id, ("preparing",), "ready", time.time(), step="",
+                                      ready_at=time.time(), cycle_s=plan.cycle_time_s,
+                                      ssm_stops=stops[0],
+                                      delay_s=max(0.0, t.t_s - t.sigma))  # fmt: skip
+                self.notify()
+            elif status[0] == "preparing" and step_name(order.flavors, stop) != shown:
                 shown = step_name(order.flavors, stop)
-                self._set(order, ("preparing",), "preparing", step=shown,
-                          cycle_s=plan.cycle_time_s)  # fmt: skip
-            if why == PAUSED and k and tk.new_sigma == tk.sigma:
-                wall_ref, sim_ref = time.monotonic(), t_sim
-                with self._wake:
-                    self._wake.wait(IDLE_S)
-                wall_ref, burst = time.monotonic(), 0
-                continue
-            burst += k
-            if burst >= MAX_TICKS_PER_WAKE:  # behind: do not try to catch up the backlog
-                wall_ref, sim_ref, burst = time.monotonic(), t_sim, 0
-            ahead = (t_sim - target) / self.speed
-            if ahead > 0:
-                burst = 0
-            time.sleep(min(WAKE_S, max(0.0, ahead)))
-        if status == "ready" and stops:
-            self.store.log("ssm", time.time(), order.id, event="cycle", stops=stops,
-                           cycle_t_s=t_sim)  # fmt: skip
+                self.store.transition(order.id, ("preparing",), "preparing", time.time(),
+                                      step=shown, cycle_s=plan.cycle_time_s)  # fmt: skip
+                self.notify()
+
+        self._set_state("running")
+        try:
+            result = self._loop(on_tick).run(plan, paused=self.paused)
+        except DriverError as exc:
+            self.store.transition(order.id, ("preparing",), "queued", time.time(), step="")
+            self._recover = (0.0, ())
+            self._set_state("idle", str(exc))
+            return
+        self._after(result, plan)
+        if result.outcome == "done":
+            if status[0] == "preparing":
+                self.store.transition(order.id, ("preparing",), "ready", time.time(), step="",
+                                      ready_at=time.time(), cycle_s=plan.cycle_time_s,
+                                      ssm_stops=stops[0])  # fmt: skip
+            self._set_state("idle")
+            return
+        state, order_status = AFTER_RUN[result.outcome]
+        cancelled = self._cancel == order.id
+        reason = result.reason if not cancelled else "cancelled by the operator"
+        self.store.transition(order.id, ("preparing",), order_status, time.time(),
+                              reason=reason, finished_at=time.time())  # fmt: skip
+        if cancelled and result.outcome == "stopped":
+            state = "idle"  # a cancel recovers by itself (unless the queue is paused)
+        if state in ("fault", "estop") and not self.paused:
+            self.set_paused(True)  # the operator resets a fault: resume runs the recovery
+        self._set_state(state, reason)
 
 
-def _finite(x: float) -> float | None:
-    return x if np.isfinite(x) else None
+def measured_q(snapshot: dict[str, Any]) -> FloatArray | None:
+    """The measured configuration of an :meth:`Executor.snapshot`, or None."""
+    q = snapshot.get("q_rad")
+    return None if q is None else np.asarray(q, dtype=np.float64)

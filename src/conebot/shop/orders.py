@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from conebot.errors import ConebotError
+from conebot.planning.plan import Plan
 
 STATUSES = ("queued", "preparing", "ready", "collected", "cancelled", "failed", "interrupted")
 """Every order status, in lifecycle order."""
@@ -118,3 +119,29 @@ class Store(Protocol):
 
     def put_setting(self, key: str, value: str, now: float) -> None:
         """Store a setting."""
+
+
+def stop_labels(plan: Plan) -> list[int]:
+    """For each segment, the index of the route stop it serves (1 cone, 2.. flavors, …).
+
+    A move serves the stop it heads for (a via move the next station), a dwell the stop it
+    rests at: route = home, cone, flavor 1..n, customer, home.
+    """
+    stop, out = 0, []
+    for seg in plan.segments:
+        if seg.kind == "move":
+            out.append(stop + 1)
+            stop += seg.target != "via"
+        else:
+            out.append(stop)
+    return out
+
+
+def step_name(order: tuple[str, ...], stop: int) -> str:
+    """What the order is at while the arm serves route stop ``stop``."""
+    n = len(order)
+    if stop <= 1:
+        return "cone"
+    if stop <= n + 1:
+        return f"flavor {stop - 1}: {order[stop - 2]}"
+    return "handing over" if stop == n + 2 else "returning home"

@@ -17,8 +17,12 @@ import unicodedata
 from pathlib import Path
 from typing import Any
 
+from conebot._lock import ProcessLock, port_lock_path
 from conebot.errors import InputError
 from conebot.planning.cell import MAX_FLAVORS, Cell
+from conebot.robot.clock import PacedClock, WallClock
+from conebot.robot.factory import SIMULATED, make_driver
+from conebot.robot.ideal import PositionFile
 from conebot.shop.executor import Executor
 from conebot.shop.people import PeopleFeed
 from conebot.shop.planner import Planner
@@ -104,34 +108,70 @@ class Shop:
         speed: Cycle seconds per wall second (> 0).
         law: The time law (None: the planner's default).
         require_people: The arm waits for a fresh people frame before it moves.
+        driver: The arm's backend: ``"ideal"``, ``"mujoco"`` or ``"dynamixel"``.
+        port: The Dynamixel bus's serial port.
+        baud: Its speed (default: the cell's ``[driver] baud``).
+
+    Raises:
+        LockedError: Another process holds the database (or the port): one controller per
+            arm.
+        InputError: A bad speed, driver or port (motors run at speed 1 only).
     """
 
     def __init__(self, cell: Cell, db: str | Path, *, speed: float = 1.0,
-                 law: Law | None = None, require_people: bool = False) -> None:  # fmt: skip
+                 law: Law | None = None, require_people: bool = False, driver: str = "ideal",
+                 port: str | None = None, baud: int | None = None) -> None:  # fmt: skip
         if not (math.isfinite(speed) and 0 < speed <= 1000):
             raise InputError.invalid("speed", speed, "0 < speed ≤ 1000", "shop")
+        if driver not in SIMULATED and speed != 1.0:
+            raise InputError.invalid("speed", speed, f"1 (real motors on the {driver} driver "
+                                     "run in real time)", "shop")  # fmt: skip
         self.cell, self.speed = cell, speed
+        self.locks = [ProcessLock(f"{db}.lock", f"database {db}")]
+        if port:
+            self.locks.append(ProcessLock(port_lock_path(port), f"serial port {port}"))
         self.store = SqliteStore(db)
         self.hub = Hub()
         self.planner = Planner(cell, self.store, law)
         self.feed = PeopleFeed(cell.ssm, require_people)
-        self.executor = Executor(self.store, cell, self.feed, self.planner, speed=speed,
-                                 notify=self.hub.notify)  # fmt: skip
+        clock = PacedClock(speed) if driver in SIMULATED else WallClock()
+        kept = f"{db}.arm"  # a simulated arm stays where it was across a crash, as a real one
+        arm = make_driver(driver, cell, clock, port=port, baud=baud,
+                          state_path=kept if driver in SIMULATED else None)  # fmt: skip
+        memory = PositionFile(kept) if driver == "mujoco" else None
+        self.executor = Executor(self.store, cell, self.feed, self.planner, arm, clock,
+                                 notify=self.hub.notify, memory=memory)  # fmt: skip
         self.started_at = time.time()
 
+    def start_driver(self) -> None:
+        """Connect the arm's driver and read where the arm is (before serving anything).
+
+        Raises:
+            DriverError: The arm cannot be reached.
+        """
+        self.executor.connect()
+
     def start(self) -> list[int]:
-        """Recover after a crash (returns the orders marked interrupted), then serve."""
+        """Recover after a crash (returns the orders marked interrupted), read where the arm
+        is, then serve (a recovery move first if the arm is not at home).
+
+        Raises:
+            DriverError: The arm cannot be reached.
+        """
         ids = self.store.recover(time.time())
-        self.store.log("system", time.time(), event="start", interrupted=ids)
+        self.store.log("system", time.time(), event="start", interrupted=ids,
+                       driver=self.executor.driver.name)  # fmt: skip
         self.planner.start()
         self.executor.start()
         return ids
 
     def close(self) -> None:
-        """Stop the executor and the planner; close the database."""
+        """Stop the executor (the arm holds) and the planner; close the database; unlock."""
         self.executor.close()
         self.planner.close()
         self.store.close()
+        for lock in self.locks:
+            lock.release()
 
     def submit(self, body: Any, key: str | None) -> tuple[dict[str, Any], bool]:
         """Validate and store an order (committed before this returns).

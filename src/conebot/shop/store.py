@@ -274,7 +274,7 @@ class SqliteStore:
         return bool(cur.rowcount)
 
     def log(self, kind: str, now: float, order_id: int | None = None, **detail: Any) -> int:
-        """Append an event (kind: status, step, ssm, operator, system); returns its id."""
+        """Append an event (kind: status, step, ssm, arm, operator, system); returns its id."""
         cur = self._tx([("INSERT INTO events(t, order_id, kind, detail) VALUES (?, ?, ?, ?)",
                          (now, order_id, kind, json.dumps(detail)))])[0]  # fmt: skip
         return int(cur.lastrowid or 0)

@@ -74,6 +74,8 @@ function render(s) {
   const arm = s.arm;
   $("#paused").textContent = arm.paused ? "paused" : "running";
   $("#paused").dataset.paused = arm.paused ? "1" : "0";
+  $("#armstate").textContent = arm.state || "idle";
+  $("#armwhy").textContent = arm.why || arm.recovery_error || "";
   const cur = s.queue.find((o) => o.status === "preparing");
   $("#current").textContent = cur ? `#${cur.id} ${cur.step || "starting"}` :
     (arm.order_id ? `#${arm.order_id} served, returning home` : "idle");
@@ -135,5 +137,10 @@ $("#signin").addEventListener("click", signIn);
 $("#token").addEventListener("keydown", (e) => { if (e.key === "Enter") signIn(); });
 $("#pause").addEventListener("click", () => call("/api/operator/pause"));
 $("#resume").addEventListener("click", () => call("/api/operator/resume"));
-$("#stop").addEventListener("click", () => call("/api/operator/stop"));
+$("#stop").addEventListener("click", () => {
+  if (confirm("Stop the arm? It brakes along its path; the order in progress fails.")) {
+    call("/api/operator/stop");
+  }
+});
+$("#estop").addEventListener("click", () => call("/api/operator/estop"));
 if (token) { $("#token").value = token; signIn(); }
