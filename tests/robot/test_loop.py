@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from conebot.config import load_cell
+from conebot.errors import InputError
 from conebot.model.kinematics import tcp_position
 from conebot.planning import plan_order
 from conebot.robot import DriverError, IdealDriver, JointFault, ManualClock
@@ -221,3 +222,17 @@ def test_the_monitor_sees_the_measured_arm_where_it_is_nearer() -> None:
         got = separations(CELL, q_plan, c, grown)
         want = np.minimum(separations(CELL, q_plan, c, r), separations(CELL, q_meas, c, r))
         np.testing.assert_allclose(got, want, atol=1e-12)
+
+
+def test_a_driver_refuses_a_jump_and_a_command_outside_the_limits() -> None:
+    d, _ = _driver()
+    d.hold()
+    home = d.read().q
+    far = home + np.array([0.0, 0.0, 0.2, 0.0])
+    with pytest.raises(InputError, match=r"q\[3\] = .*\(a step of 0\.2 rad is a jump\)"):
+        d.command(far, np.zeros(4))
+    with pytest.raises(InputError, match=r"q\[1\] = 4\.0 is invalid; allowed: -3\.05.*\.\.3\.05"):
+        d.command(np.array([4.0, *home[1:]]), np.zeros(4))
+    d.release()
+    with pytest.raises(DriverError, match="torque is off"):
+        d.command(home, np.zeros(4))

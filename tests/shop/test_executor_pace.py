@@ -1,16 +1,17 @@
-"""The executor's clock: after a stall it does not run more than MAX_TICKS_PER_WAKE of backlog
-(against people data from one instant), and it logs every step of the cycle."""
+"""The executor on a driver: every step of the cycle is logged in order, the arm reported is
+the driver's measured one, and after a host stall the arm is never driven in a burst."""
 
 from __future__ import annotations
 
 import types
 from typing import Any
 
-import pytest
+import numpy as np
 
-import conebot.shop.executor as ex_mod
 from conebot.config import load_cell
 from conebot.planning import plan_order
+from conebot.robot import IdealDriver, ManualClock
+from conebot.shop.executor import Executor
 
 ORDER = ("vanilla", "chocolate", "mango")
 
@@ -18,17 +19,24 @@ ORDER = ("vanilla", "chocolate", "mango")
 class _Store:
     def __init__(self) -> None:
         self.steps: list[str] = []
+        self.statuses: list[str] = []
+        self.logs: list[tuple[str, dict[str, Any]]] = []
 
     def transition(self, oid: int, frm: Any, to: str, now: float, **kw: Any) -> bool:
+        self.statuses.append(to)
         if to == "preparing" and kw.get("step"):
             self.steps.append(kw["step"])
         return True
 
-    def log(self, *a: Any, **k: Any) -> int:
+    def log(self, kind: str, now: float, oid: Any = None, **k: Any) -> int:
+        self.logs.append((kind, k))
         return 0
 
     def setting(self, k: str, d: Any) -> Any:
         return d
+
+    def put_setting(self, *a: Any) -> None:
+        pass
 
 
 class _Feed:
@@ -39,32 +47,49 @@ class _Feed:
         return False
 
 
-def test_a_stall_runs_at_most_the_backlog_cap_and_every_step_is_logged(
-        monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+class _Stalling(ManualClock):
+    """The host stalls 15 s once, 1 s into the cycle."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.stalled = False
+
+    def sleep_until(self, t: float) -> None:
+        super().sleep_until(t)
+        if not self.stalled and t >= 1.0:
+            self.stalled = True
+            self.advance(15.0)
+
+
+class _Recording(IdealDriver):
+    def __init__(self, *a: Any, **k: Any) -> None:
+        super().__init__(*a, **k)
+        self.sent: list[np.ndarray] = []
+
+    def _command(self, q: np.ndarray, qd_ff: np.ndarray) -> None:
+        self.sent.append(q.copy())
+        super()._command(q, qd_ff)
+
+
+def test_every_step_is_logged_and_a_stall_drives_no_burst() -> None:
     cell = load_cell("compact")
     plan = plan_order(ORDER, cell)
-    planner = types.SimpleNamespace(plan=lambda flavors: plan)
+    clock = _Stalling()
+    driver = _Recording(cell, clock=clock)
     store = _Store()
-    ex = ex_mod.Executor(store, cell, _Feed(), planner, speed=1.0)  # type: ignore[arg-type]
-    clock = {"now": 0.0, "stalled": False}
-    sleeps: list[tuple[float, float]] = []  # (cycle time reached, sleep asked)
-
-    def sleep(s: float) -> None:
-        reached = ex._tick.get("t_s", 0.0)
-        sleeps.append((reached, s))
-        if not clock["stalled"] and reached >= 1.0:
-            clock["now"] += 15.0  # the wall clock jumps 15 s: the process was stalled
-            clock["stalled"] = True
-        clock["now"] += max(s, 1e-6)
-
-    fake = types.SimpleNamespace(monotonic=lambda: clock["now"], sleep=sleep, time=lambda: 0.0)
-    monkeypatch.setattr(ex_mod, "time", fake)
-    order = types.SimpleNamespace(id=1, flavors=ORDER)
-    ex._serve(order)  # type: ignore[arg-type]
-    i = next(k for k, (t, _) in enumerate(sleeps) if t >= 1.0)  # the stall happens in sleep i
-    j = next(k for k in range(i + 1, len(sleeps)) if sleeps[k][1] > 0)  # the next real sleep
-    caught_up = sleeps[j][0] - sleeps[i][0]
-    cap = ex_mod.MAX_TICKS_PER_WAKE * cell.ssm.tick_s
-    assert cap - 0.1 <= caught_up <= cap + 2 * cell.ssm.tick_s  # 10 s of the 15 s backlog
+    planner = types.SimpleNamespace(plan=lambda flavors: plan, law=None)
+    ex = Executor(store, cell, _Feed(), planner, driver, clock)  # type: ignore[arg-type]
+    ex.connect()
+    ex._serve(types.SimpleNamespace(id=1, flavors=ORDER))  # type: ignore[arg-type]
+    assert clock.stalled
     assert store.steps == ["planning", "cone", "flavor 1: vanilla", "flavor 2: chocolate",
                            "flavor 3: mango", "handing over"]  # fmt: skip
+    assert store.statuses[-1] == "ready" and ex.state == "idle"
+    late = [k for kind, k in store.logs if kind == "arm" and k.get("event") == "late"]
+    assert len(late) == 1 and abs(late[0]["late_s"] - 15.0) < 0.02
+    # one period of plan per command, stall or not: never faster than the joints' limits
+    step = np.abs(np.diff(np.array(driver.sent), axis=0)) * cell.driver.rate_hz
+    assert np.all(step <= np.array(cell.arm.limits.velocity) + 1e-9)
+    snap = ex.snapshot()  # the arm as measured: home, where the cycle ended
+    np.testing.assert_allclose(snap["q_rad"], plan.arrivals[-1][1], atol=1e-12)
+    assert snap["q_cmd_rad"] == snap["q_rad"] and snap["driver"] == "ideal"

@@ -167,6 +167,30 @@ class Driver(Protocol):
                  tb: TracebackType | None) -> None: ...  # fmt: skip
 
 
+JUMP_PERIODS = 2.0
+"""A set point may be at most this many control periods of the joint's top speed from the last
+one (or from where the arm held): a step beyond is refused, never streamed."""
+JUMP_MIN_RAD = 0.02
+"""...or this far [rad], whichever is more (the start of a plan within a station tolerance)."""
+
+
+def check_step(limits: DriverLimits, last: FloatArray, q: FloatArray, period_s: float) -> None:
+    """Refuse a set point that jumps from the last: more than :data:`JUMP_PERIODS` periods at
+    the joint's velocity limit (and :data:`JUMP_MIN_RAD`) away.
+
+    Raises:
+        InputError: Naming the joint, the step and the largest allowed.
+    """
+    step = np.abs(np.asarray(q, dtype=np.float64) - last)
+    bound = np.maximum(limits.velocity_max * period_s * JUMP_PERIODS, JUMP_MIN_RAD)
+    over = np.flatnonzero(step > bound)
+    if over.size:
+        j = int(over[0])
+        raise InputError.invalid(f"q[{j + 1}]", float(q[j]), f"within {bound[j]:.4g} rad of the "
+                                 f"last set point {float(last[j]):.6g} (a step of "
+                                 f"{step[j]:.4g} rad is a jump)", "driver command")  # fmt: skip
+
+
 def check_command(limits: DriverLimits, q: FloatArray, qd_ff: FloatArray) -> None:
     """Refuse a set point a driver must not be given (shape, finite, within the limits).
 
@@ -206,6 +230,7 @@ class BaseDriver:
         self.limits, self.rate_hz, self.watchdog_s = limits, float(rate_hz), float(watchdog_s)
         self.connected = False
         self.torque_on = False
+        self._last_set: FloatArray | None = None
 
     @property
     def period_s(self) -> float:
@@ -244,22 +269,29 @@ class BaseDriver:
         return self._read()
 
     def command(self, q: FloatArray, qd_ff: FloatArray) -> None:
-        """One cycle's set point (checked against :attr:`limits`)."""
+        """One cycle's set point (checked against :attr:`limits` and for jumps:
+        :func:`check_step`)."""
         self._need(torque=True)
         check_command(self.limits, q, qd_ff)
-        self._command(np.asarray(q, dtype=np.float64), np.asarray(qd_ff, dtype=np.float64))
+        qa = np.asarray(q, dtype=np.float64)
+        if self._last_set is not None:
+            check_step(self.limits, self._last_set, qa, self.period_s)
+        self._command(qa, np.asarray(qd_ff, dtype=np.float64))
+        self._last_set = qa.copy()
 
     def hold(self) -> None:
         """Torque on, servo to the present position."""
         self._need()
         self._hold()
         self.torque_on = True
+        self._last_set = self._read().q.copy()
 
     def release(self) -> None:
         """Torque off."""
         self._need()
         self._release()
         self.torque_on = False
+        self._last_set = None
 
     def _connect(self) -> None:
         raise NotImplementedError

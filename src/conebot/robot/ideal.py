@@ -91,9 +91,10 @@ class IdealDriver(BaseDriver):
     Example:
         >>> from conebot.config import load_cell
         >>> cell = load_cell("compact")
+        >>> q = cell.station("home").q + [0.01, 0, 0, 0]
         >>> with IdealDriver(cell) as d:
-        ...     d.hold(); d.command(cell.station("cone").q, np.zeros(4))
-        ...     bool(np.all(d.read().q == cell.station("cone").q))
+        ...     d.hold(); d.command(q, np.zeros(4))
+        ...     bool(np.all(d.read().q == q))
         True
     """
 

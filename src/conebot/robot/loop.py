@@ -15,9 +15,10 @@ read → update → write:
    acceleration limits, then hold); an emergency stop holds at once (category 1 on a servo:
    the set point is the present position) or, with ``release``, cuts the torque (category 0);
 5. **SSM**: the monitor (:class:`~conebot.safety.ssm.SsmMonitor`) ticks up to the cycle's
-   time with the people seen now; the separation it uses is that of the **measured**
-   configuration: each person's radius grows by how much closer the measured arm is to them
-   than the planned one (never shrinks), so the monitor's distance is min(planned, measured);
+   time with the people seen now, on the **measured** arm: the monitor measures the plan at
+   σ, and each person's radius grows by how much closer the measured arm is to them than the
+   set point it was following (the tracking error; never shrinks), so a servo that lags or
+   strays toward a person brings S_p nearer, as it really is;
 6. **write** the plan at the monitor's σ as the set point (velocity feed-forward = the plan's
    q̇ × the rate), then sleep until the next cycle.
 
@@ -159,7 +160,8 @@ def no_people(_t: float) -> People:
 
 
 def grown_radii(cell: Cell, plan_q: FloatArray, q: FloatArray, people: People) -> FloatArray:
-    """Radii that make the monitor's separation min(planned, measured) per person [m]."""
+    """Radii [m] with which the separation at ``plan_q`` is min(at plan_q, at q) per person:
+    each grows by how much nearer the measured ``q`` is to them than ``plan_q``."""
     if not len(people.radii):
         return people.radii
     d_plan = separations(cell, plan_q, people.centers, people.radii)
@@ -305,8 +307,8 @@ class ControlLoop:
             ppl = self.people(t_sim)
             why = why_hold or ppl.stop
             radii = ppl.radii
-            if len(radii) and not why:
-                radii = grown_radii(cell, ref.at(mon.sigma)[0], state.q, ppl)
+            if len(radii) and not why and k:  # the tracking error brings the arm nearer
+                radii = grown_radii(cell, q_cmd, state.q, ppl)
             try:
                 while t_sim + 1e-12 < (k + 1) * period and not mon.done:
                     if why:
