@@ -16,8 +16,9 @@ _FIELDS = ("rate_hz", "watchdog_s", "tracking_tolerance_deg", "station_tolerance
 RATE_RANGE_HZ = (10.0, 1000.0)
 WATCHDOG_RANGE_S = (0.02, 2.54)
 """Dynamixel's bus watchdog counts 1..127 units of 20 ms."""
-BAUDS = (9600, 57600, 115200, 1_000_000, 2_000_000, 3_000_000, 4_000_000, 4_500_000)
-"""Baud rates an XM servo supports (its control table's Baud Rate choices)."""
+BAUDS = (9600, 57600, 115200, 1_000_000, 2_000_000, 3_000_000, 4_000_000)
+"""Baud rates an XM servo supports (its control table's Baud Rate choices) that the
+dynamixel-sdk port handler can set (it has no 4.5 Mbit/s)."""
 MAX_ID = 252
 """Highest Dynamixel id (253 is reserved, 254 is broadcast)."""
 
