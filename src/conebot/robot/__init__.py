@@ -3,7 +3,10 @@
 * :mod:`~conebot.robot.driver` — the :class:`Driver` protocol, :class:`JointState`,
   :class:`DriverFault` (every backend implements it);
 * :mod:`~conebot.robot.clock` — wall, scaled and manual clocks;
-* :mod:`~conebot.robot.ideal` — position = command (demos, fast tests).
+* :mod:`~conebot.robot.ideal` — position = command (demos, fast tests);
+* :mod:`~conebot.robot.dynamixel` — XM430/XM540 servos on a Protocol 2.0 bus (the
+  ``dynamixel-sdk`` extra), with its control table and calibration in
+  :mod:`~conebot.robot.dxl_table`.
 """
 
 from conebot.robot.clock import Clock, ManualClock, WallClock
@@ -16,8 +19,9 @@ from conebot.robot.driver import (
     JointFault,
     JointState,
 )
+from conebot.robot.dynamixel import DynamixelDriver
 from conebot.robot.ideal import IdealDriver, cell_limits
 
 __all__ = ["BaseDriver", "Clock", "Driver", "DriverError", "DriverFault", "DriverLimits",
-           "IdealDriver", "JointFault", "JointState", "ManualClock", "WallClock",
+           "DynamixelDriver", "IdealDriver", "JointFault", "JointState", "ManualClock", "WallClock",
            "cell_limits"]  # fmt: skip
