@@ -285,7 +285,7 @@ def test_a_missing_sdk_says_how_to_install_it(cell: Cell, monkeypatch: pytest.Mo
                                               ) -> None:  # fmt: skip
     monkeypatch.setitem(sys.modules, "dynamixel_sdk", None)  # `import dynamixel_sdk` fails
     with pytest.raises(DriverError, match=r"pip install 'conebot\[robot\]'"):
-        DynamixelDriver(cell, "/dev/null").connect()
+        DynamixelDriver(cell, "never-opened").connect()
 
 
 # -- streaming -----------------------------------------------------------------------------
