@@ -30,6 +30,8 @@ from conebot.errors import InputError
 from conebot.planning import Cell, Plan, plan_order
 from conebot.robot.clock import ManualClock
 from conebot.robot.driver import DriverError
+
+pytest.importorskip("termios")  # the emulator needs a POSIX pseudo-terminal
 from tests.robot.dxl_emulator import (
     ERR_ACCESS,
     ERR_CRC,
