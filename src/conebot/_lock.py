@@ -13,21 +13,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from conebot.errors import ConebotError
+from conebot.errors import ConebotError, LockedError
 
-
-class LockedError(ConebotError):
-    """Another process holds the lock.
-
-    Attributes:
-        what: What is locked, in words ("database /srv/shop.sqlite").
-        holder: Who holds it ("process 1234 (conebot shop ...)"), or "" when unknown.
-    """
-
-    def __init__(self, what: str, holder: str) -> None:
-        self.what, self.holder = what, holder
-        super().__init__(f"{what} is held by {holder or 'another process'}; one controller "
-                         "per arm: stop that one first")  # fmt: skip
+__all__ = ["LockedError", "ProcessLock", "port_lock_path"]
 
 
 class ProcessLock:

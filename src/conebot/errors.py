@@ -101,3 +101,17 @@ class InfeasibleError(ConebotError):
     def __init__(self, message: str, report: Any = None) -> None:
         super().__init__(message)
         self.report = report
+
+
+class LockedError(ConebotError):
+    """Another process holds the lock.
+
+    Attributes:
+        what: What is locked, in words ("database /srv/shop.sqlite").
+        holder: Who holds it ("process 1234 (conebot shop ...)"), or "" when unknown.
+    """
+
+    def __init__(self, what: str, holder: str) -> None:
+        self.what, self.holder = what, holder
+        super().__init__(f"{what} is held by {holder or 'another process'}; one controller "
+                         "per arm: stop that one first")  # fmt: skip

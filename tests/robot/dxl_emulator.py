@@ -149,6 +149,12 @@ class Servo:
         self.last_rx = self.t = t0
         self._sync_present(0.0)
 
+    def place(self, ticks: int) -> None:
+        """Stand the servo at ``ticks`` (power-on: goal and present position there)."""
+        self.position = float(ticks)
+        self._sync_present(0.0)
+        self.table[116:120] = int(ticks).to_bytes(4, "little", signed=True)
+
     def _reset(self, sid: int) -> None:
         self.table[:] = bytes(TABLE_SIZE)
         self.put(MODEL_NUMBER, 2, self.model_number)
@@ -283,11 +289,14 @@ class Bus:
     """
 
     def __init__(self, ids: list[int], models: dict[int, int] | None = None, *,
-                 clock: Callable[[], float] | None = None, lag_s: float = 0.0) -> None:  # fmt: skip
+                 clock: Callable[[], float] | None = None, lag_s: float = 0.0,
+                 positions: dict[int, int] | None = None) -> None:  # fmt: skip
         self.clock = clock or time.monotonic
         t0 = self.clock()
         models = models or {}
         self.servos = {sid: Servo(sid, models.get(sid, 1020), lag_s, t0) for sid in ids}
+        for sid, ticks in (positions or {}).items():  # where the arm stands at power-on
+            self.servos[sid].place(ticks)
         self.log: list[Instruction] = []
         self.lock = threading.RLock()
         self._master, self._slave = os.openpty()

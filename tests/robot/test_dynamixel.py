@@ -297,11 +297,12 @@ def test_a_missing_sdk_says_how_to_install_it(cell: Cell, monkeypatch: pytest.Mo
 def test_a_whole_order_streamed_sends_the_plans_ticks(cell: Cell, plan: Plan, calibration: str,
                                                       clock: ManualClock) -> None:  # fmt: skip
     drive = cell if calibration == "shipped" else calibrated(cell)
-    step = 5 / drive.driver.rate_hz  # every 5th cycle of the 100 Hz stream, to stay quick
+    step = 1 / drive.driver.rate_hz  # every cycle of the 100 Hz stream (5 apart would jump)
     times = np.arange(0.0, plan.cycle_time_s, step)
     q, qd, _, _ = plan.evaluate(times)
     resolution = np.pi / 4096 / np.array(drive.driver.gear)  # half a tick, in joint radians
-    with Bus(IDS, COMPACT_MODELS, clock=clock.now) as b, \
+    home = dict(zip(IDS, expected_ticks(q[0], drive), strict=True))  # the arm stands at home
+    with Bus(IDS, COMPACT_MODELS, clock=clock.now, positions=home) as b, \
             DynamixelDriver(drive, b.port, clock=clock) as d:  # fmt: skip
         d.hold()
         start = len(b.goal_writes())
@@ -378,7 +379,7 @@ def test_a_persistent_error_survives_a_reboot(driver: DynamixelDriver, bus: Bus)
 def test_a_servo_that_stops_answering_is_lost_feedback_then_a_driver_error(
         driver: DynamixelDriver, bus: Bus, clock: ManualClock) -> None:  # fmt: skip
     driver.hold()
-    driver.command(np.array([0.1, 0.2, 0.3, 0.4]), np.zeros(4))
+    driver.command(np.array([0.01, 0.02, 0.03, 0.04]), np.zeros(4))
     known = driver.read().q
     bus.servos[3].silent = True
     reads = sum(1 for i in bus.log if i.instruction == READ and i.sid == 3)
@@ -419,7 +420,8 @@ def test_the_watchdog_holds_the_servos_when_the_host_stops_talking(
             DynamixelDriver(cell, b.port, clock=clock) as d:  # fmt: skip
         d.hold()
         goal = np.array([0.5, -0.4, 0.3, -0.2])
-        d.command(goal, np.zeros(4))
+        for k in range(1, 11):  # set points that never jump (the driver refuses a jump)
+            d.command(goal * k / 10, np.zeros(4))
         b.sync()
         clock.advance(0.09)  # under the 0.1 s watchdog: still armed, still moving
         b.tick()
@@ -443,6 +445,6 @@ def test_the_watchdog_holds_the_servos_when_the_host_stops_talking(
         assert not any(s.watchdog_expired for s in b.servos.values())
         assert [s.get(116, 4) for s in b.servos.values()] == [round(p) for p in held]
         assert d.read().faults == ()
-        d.command(goal, np.zeros(4))
+        d.command(d.read().q, np.zeros(4))  # from where it holds: accepted again
         b.sync()
         assert b.log[-1].refused == {}

@@ -8,7 +8,7 @@ ros2_control's hardware interfaces, in five calls:
 * :meth:`Driver.hold` — torque on and servo to the *present* position (the arm stays still).
 * :meth:`Driver.command` — one control cycle's set point: position ``q`` [rad] with a
   velocity feed-forward ``qd_ff`` [rad/s], streamed at :attr:`Driver.rate_hz`. Only while
-  holding or streaming (after :meth:`hold`); a set point outside :attr:`Driver.limits` is
+  holding or streaming (after :meth:`Driver.hold`); a set point outside :attr:`Driver.limits` is
   refused (:class:`~conebot.errors.InputError`), never clamped.
 * :meth:`Driver.release` — torque off (the arm is free: it may fall under gravity).
 * :meth:`Driver.close` — end the connection (the arm keeps holding its last set point until
@@ -137,11 +137,12 @@ class Driver(Protocol):
     rate_hz: float
     """Control rate the driver is streamed at [Hz]."""
     limits: DriverLimits
-    """What :meth:`command` accepts."""
+    """What :meth:`Driver.command` accepts."""
     watchdog_s: float
     """The arm holds by itself when no command came for this long [s]."""
     torque_on: bool
-    """Whether the motors are energized (after :meth:`hold`, until :meth:`release`)."""
+    """Whether the motors are energized (after :meth:`Driver.hold`, until
+    :meth:`Driver.release`)."""
 
     def connect(self) -> None:
         """Open the connection and read the first state (torque as found)."""
@@ -216,7 +217,7 @@ class BaseDriver:
     """Shared plumbing: the context manager, the torque state, command checks.
 
     Subclasses implement ``_connect``, ``_close``, ``_read``, ``_command``, ``_hold`` and
-    ``_release``; the public methods check the life cycle (a command before :meth:`hold`,
+    ``_release``; the public methods check the life cycle (a command before :meth:`BaseDriver.hold`,
     or any call before :meth:`connect`, raises :class:`DriverError`).
     """
 
@@ -269,7 +270,7 @@ class BaseDriver:
         return self._read()
 
     def command(self, q: FloatArray, qd_ff: FloatArray) -> None:
-        """One cycle's set point (checked against :attr:`limits` and for jumps:
+        """One cycle's set point (checked against ``limits`` and for jumps:
         :func:`check_step`)."""
         self._need(torque=True)
         check_command(self.limits, q, qd_ff)
