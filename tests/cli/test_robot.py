@@ -47,7 +47,7 @@ def test_run_with_a_person_in_the_way_reports_the_monitor_s_events(
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (("--port", "/nonexistent/tty"), "--port /nonexistent/tty: only the dynamixel driver has a port"),
+    (("--port", "/no/tty"), "--port /no/tty: only the dynamixel driver has a port"),
     (("--driver", "dynamixel"), "--driver dynamixel needs --port DEV"),
     (("--baud", "12"), "--baud"),
 ])  # fmt: skip
