@@ -34,6 +34,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -230,10 +231,15 @@ class Executor:
                 return out
 
     def _idle_read(self) -> None:
+        """Read the arm between runs. Nothing streams then, so the driver's watchdog holds the
+        arm by itself (as designed): its ``watchdog`` faults are not shown as faults here;
+        the next run's hold re-arms it."""
         try:
-            self._js = self.driver.read()
+            js = self.driver.read()
         except DriverError as exc:
             self._set_state("fault", str(exc))
+            return
+        self._js = replace(js, faults=tuple(f for f in js.faults if f.kind != "watchdog"))
 
     def _wait(self) -> None:
         with self._wake:
