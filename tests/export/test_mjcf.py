@@ -88,3 +88,26 @@ def test_link_capsules_lie_where_conebots_do(rng: np.random.Generator) -> None:
 def test_refuses_a_negative_payload() -> None:
     with pytest.raises(InputError, match=r"payload_kg = -1 is invalid"):
         mjcf(cell("compact"), payload_kg=-1)
+
+
+def test_the_servo_model_is_a_clipped_pd_servo_on_the_motors(rng: np.random.Generator) -> None:
+    """servo_model's actuator force is clip(u − kp·q − kv·q̇, ±τ_max), computed here by hand."""
+    from conebot.export.mjcf import PAYLOAD_MIN_KG, servo_model
+
+    c = cell("compact")
+    kp, kv = 300.0, 20.0
+    model = servo_model(c, 0.0, kp, kv)
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+    assert model.body_mass[model.body("cone").id] == PAYLOAD_MIN_KG  # massless: still settable
+    data = mujoco.MjData(model)
+    lim = np.array([m.torque_max for m in c.arm.dynamics.motors])  # type: ignore[union-attr]
+    for _ in range(20):
+        data.qpos[:], data.qvel[:] = rng.uniform(-1, 1, 4), rng.uniform(-1, 1, 4)
+        data.ctrl[:] = rng.uniform(-300, 300, 4)
+        mujoco.mj_forward(model, data)
+        want = np.clip(data.ctrl - kp * data.qpos - kv * data.qvel, -lim, lim)
+        np.testing.assert_allclose(data.actuator_force, want, rtol=1e-12, atol=1e-12)
+    with pytest.raises(InputError, match=r"payload_kg = -0\.5 is invalid"):
+        servo_model(c, -0.5)
+    with pytest.raises(InputError, match=r"kv = nan is invalid"):
+        servo_model(c, kv=float("nan"))

@@ -12,13 +12,19 @@
   tilt), and the joint positions and velocities;
 * a ``home`` keyframe at the home station; 1 ms time step, standard gravity.
 
+:func:`servo_model` compiles it (with MuJoCo, imported only there: the ``sim`` extra) and
+makes the motors position servos; ``conebot simulate`` (:mod:`conebot.sim.replay`) and the
+MuJoCo driver (:mod:`conebot.robot.mujoco`) both run that one model.
+
 Bodies follow :mod:`conebot.export.frames`, so body i's pose times A_i is DH frame i.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -44,6 +50,13 @@ TIMESTEP_S = 1e-3
 LINK_BITS, BASE_BITS, FLOOR_BITS = 3, 1, 2
 """contype/conaffinity: link 1 (1) and the floor (2) share no bit; links 2–4 and the cone (3)
 meet both; boxes (3) meet everything."""
+KP_NM_RAD = 400.0
+KV_NM_S_RAD = 40.0
+"""Servo gains of every joint [N·m/rad, N·m·s/rad] (those of the measurements in issue 13)."""
+PAYLOAD_MIN_KG = 1e-6
+""":func:`servo_model` builds the cone body with at least this mass [kg]: a body built
+without mass has no inertial, and a simulation could not give it the dispensed portions
+later (``model.body_mass``)."""
 
 
 def _pose(T: np.ndarray) -> str:
@@ -165,3 +178,62 @@ def write_mjcf(path: str | Path, cell: Cell, *, payload_kg: float | None = None)
     text = mjcf(cell, payload_kg=payload_kg)
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
+
+
+def mujoco_module() -> Any:
+    """mujoco, or an InputError saying how to install it."""
+    try:
+        import mujoco
+    except ImportError:
+        raise InputError("simulation needs MuJoCo: pip install 'conebot[sim]'") from None
+    return mujoco
+
+
+def servo_model(cell: Cell, payload_kg: float | None = None, kp: float = KP_NM_RAD,
+                kv: float = KV_NM_S_RAD, people: Sequence[MovingSphere] = ()) -> Any:  # fmt: skip
+    """The cell's :func:`mjcf` compiled, its motors made torque-limited position servos.
+
+    Each motor's force is ``clip(u − kp·q − kv·q̇, ±τ_max)`` (MuJoCo's affine bias with the
+    control unlimited and the force limited to the cell's motor torques), so a control
+    ``u = τ_ff + kp·q_ref + kv·q̇_ref`` is a position servo with a velocity servo on q̇_ref
+    and a torque feed-forward τ_ff, the sum clipped at the motor's limit. The integrator is
+    explicit Euler: the servo acts on the state at the step's start, as a digital servo
+    does, and the acceleration sensor reads the acceleration the step integrates (the
+    implicit integrators would fold kv into the step and the sensor would not).
+
+    Args:
+        cell: The cell; its arm needs an inertial model.
+        payload_kg: Mass the cone body is built with [kg] (default: the empty cone), at least
+            :data:`PAYLOAD_MIN_KG`; change it later with ``model.body_mass``.
+        kp: Position gain of every joint [N·m/rad], ≥ 0.
+        kv: Velocity gain of every joint [N·m·s/rad], ≥ 0.
+        people: People as mocap spheres (see :func:`mjcf`).
+
+    Returns:
+        A ``mujoco.MjModel``.
+
+    Raises:
+        InputError: No MuJoCo, no inertial model, a negative payload or a bad gain.
+
+    Example:
+        >>> from conebot.config import load_cell
+        >>> float(servo_model(load_cell("compact")).actuator_forcerange[0, 1])
+        12.0
+    """
+    mujoco = mujoco_module()
+    dyn = require_dynamics(cell.arm)
+    for name, g in (("kp", kp), ("kv", kv)):
+        if not (math.isfinite(g) and g >= 0):
+            raise InputError.invalid(name, g, "finite and ≥ 0", "argument")
+    mass = dyn.payload.cone_mass if payload_kg is None else float(payload_kg)
+    if not (math.isfinite(mass) and mass >= 0):
+        raise InputError.invalid("payload_kg", payload_kg, "finite and ≥ 0 [kg]", "argument")
+    model = mujoco.MjModel.from_xml_string(
+        mjcf(cell, payload_kg=max(mass, PAYLOAD_MIN_KG), people=people))
+    model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
+    model.actuator_biasprm[:, :3] = [0.0, -kp, -kv]
+    model.actuator_ctrllimited[:] = 0
+    model.actuator_forcelimited[:] = 1
+    model.actuator_forcerange[:] = np.column_stack([-dyn.torque_max, dyn.torque_max])
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    return model

@@ -1,7 +1,7 @@
 """Replaying a plan in MuJoCo: servos, feed-forward, the growing cone, and what happened.
 
-The cell is the MJCF of :mod:`conebot.export.mjcf` (1 ms step, torque-limited motors). Each
-step the controller of joint j commands
+The cell is :func:`conebot.export.mjcf.servo_model` (1 ms step, torque-limited position
+servos; the MuJoCo driver runs the same model). Each step the controller of joint j commands
 
     τ_j = clip(kp·(q_ref − q) + kv·(q̇_ref − q̇) [+ τ_id(q_ref, q̇_ref, q̈_ref, payload)], ±τ_max)
 
@@ -28,31 +28,19 @@ from conebot._validate import FloatArray
 from conebot.dynamics.feasibility import payload_schedule
 from conebot.dynamics.rnea import inverse_dynamics, require_dynamics
 from conebot.errors import InputError
-from conebot.export.mjcf import TIMESTEP_S, mjcf
+from conebot.export.mjcf import KP_NM_RAD, KV_NM_S_RAD, TIMESTEP_S, mujoco_module, servo_model
 from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 
 Control = Literal["ff", "pd"]
 CONTROLS = ("ff", "pd")
-KP_NM_RAD = 400.0
-KV_NM_S_RAD = 40.0
-"""Servo gains of every joint [N·m/rad, N·m·s/rad] (those of the measurements in issue 13)."""
 CONTACT_GAP_S = 0.01
 """Contacts of one pair less than this apart are one interval (bodies bounce) [s]."""
 SPILL_TILT_DEG = 2.0
 """conebot's spill model: soft serve slides off when the cone tilts more than this [deg]..."""
 ACCEL_SLACK = 0.05
 """...or when the TCP accelerates more than 5 % over the cell's bound."""
-
-
-def mujoco_module() -> Any:
-    """mujoco, or an InputError saying how to install it."""
-    try:
-        import mujoco
-    except ImportError:
-        raise InputError("simulation needs MuJoCo: pip install 'conebot[sim]'") from None
-    return mujoco
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,26 +153,14 @@ def simulate(plan: Plan, cell: Cell, control: Control = "ff", *, kp: float = KP_
     mass = payload_schedule(plan, dyn.payload, t)
     ff = (inverse_dynamics(cell.arm, q_ref, qd_ref, qdd_ref, mass) if control == "ff"
           else np.zeros_like(q_ref))  # fmt: skip
-    model = mujoco.MjModel.from_xml_string(mjcf(cell, payload_kg=max(float(mass.max()), 1e-6),
-                                                people=people))  # fmt: skip
+    model = servo_model(cell, float(mass.max()), kp, kv, people)
     away = np.array([0.0, 0.0, -1000.0])
     tracks = [np.where(p.active(t)[:, None], p.position(t), away) for p in people]
     data = mujoco.MjData(model)
     data.qpos[:] = q_ref[0]
     data.qvel[:] = qd_ref[0]
     mujoco.mj_forward(model, data)
-    # the servo in MuJoCo's actuator: force = u − kp·q − kv·q̇ with u = τ_ff + kp·q_ref +
-    # kv·q̇_ref, clamped to ±τ_max (forcerange): the sum clipped at the motor limit
-    model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
-    model.actuator_biasprm[:, :3] = [0.0, -kp, -kv]
-    model.actuator_ctrllimited[:] = 0
-    model.actuator_forcelimited[:] = 1
-    model.actuator_forcerange[:] = np.column_stack([-dyn.torque_max, dyn.torque_max])
-    u = ff + kp * q_ref + kv * qd_ref
-    # explicit Euler: the servo acts on the state at the step's start, as a digital servo
-    # does, and the acceleration sensor reads the acceleration the step integrates (the
-    # implicit integrators would fold kv into the step and the sensor would not)
-    model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    u = ff + kp * q_ref + kv * qd_ref  # the servo's control (servo_model): force = u − kp·q − kv·q̇
     cone = model.body("cone").id
     r2 = 0.4 * dyn.payload.radius**2
     lim = dyn.torque_max
