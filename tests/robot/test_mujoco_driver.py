@@ -23,7 +23,7 @@ from conebot.dynamics.feasibility import payload_schedule
 from conebot.planning import plan_order
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
-from conebot.robot import Driver, DriverError, JointState, ManualClock
+from conebot.robot import Driver, DriverError, JointFault, JointState, ManualClock
 from conebot.robot.mujoco import MujocoDriver
 
 pytest.importorskip("mujoco")
@@ -327,26 +327,37 @@ def test_lost_frames_repeat_the_last_reading_flagged() -> None:
     assert kinds(states[24:]) == set() and states[24].t_s == pytest.approx(r.t[24], abs=1e-9)
 
 
-def test_a_slow_push_into_the_dispenser_is_a_collision() -> None:
-    """From the chocolate nozzle straight on toward the dispenser column at ~0.1 m/s: MuJoCo's
-    contact, reported as it happens (not only when injected)."""
+def _push(latency_s: float) -> list[list[JointFault]]:
+    """From the chocolate nozzle straight on toward the dispenser column at ~0.1 m/s for 2 s:
+    the collision faults of each reading."""
     from conebot.ik import ik
 
     c = cell("compact")
     a = c.station("chocolate").q
     b = ik(c.arm, [0.52, 0.0, 0.30], q_ref=a)[0].q  # inside the column (x from 0.44 m)
     clock = ManualClock()
-    d = MujocoDriver(c, clock=clock, q0=a, ticks_per_rev=0)
+    d = MujocoDriver(c, clock=clock, q0=a, ticks_per_rev=0, latency_s=latency_s)
     d.connect()
     d.hold()
     duration, n = 2.0, 201
     hits = []
     for k in range(n):
         clock.sleep_until(k / 100)
-        hits += [f for f in d.read().faults if f.kind == "collision"]
+        hits.append([f for f in d.read().faults if f.kind == "collision"])
         d.command(a + (b - a) * k / (n - 1), (b - a) / duration)
-    assert hits and all(f.joint == 0 for f in hits)
-    assert "cone touches dispenser" in hits[0].detail and "mm deep" in hits[0].detail
+    return hits
+
+
+def test_a_slow_push_into_the_dispenser_is_a_collision() -> None:
+    """MuJoCo's contact, reported as it happens (not only when injected), and with a read
+    latency, with the reading of its time."""
+    hits = _push(0.0)
+    first = next(k for k, h in enumerate(hits) if h)
+    assert 0 < first < len(hits) - 1 and all(hits[first:])  # from then on, every reading
+    assert all(f.joint == 0 for h in hits for f in h)
+    assert "cone touches dispenser" in hits[first][0].detail and "mm deep" in hits[first][0].detail
+    late = _push(0.03)
+    assert next(k for k, h in enumerate(late) if h) == first + 3
 
 
 def test_a_fixture_moved_into_the_path_is_hit_and_cleared() -> None:

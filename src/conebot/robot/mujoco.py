@@ -173,7 +173,8 @@ class MujocoDriver(BaseDriver):
         self._stalled: dict[int, float] = {}
         self._lost = 0
         self._last: JointState | None = None
-        self._contacts: list[tuple[float, str, str, float]] = []
+        self._recent: deque[tuple[float, str, str, float]] = deque()  # contacts, time order
+        self._contacts: dict[tuple[str, str], tuple[float, float]] = {}  # first time, deepest
         self.commands = 0
 
     @property
@@ -285,9 +286,17 @@ class MujocoDriver(BaseDriver):
                 d.qpos[j], d.qvel[j] = qj, 0.0
             for c in d.contact[: d.ncon] if d.ncon else ():
                 g1, g2 = sorted((self._names[c.geom1], self._names[c.geom2]))
-                self._contacts.append((t, g1, g2, float(c.dist)))
+                self._recent.append((t, g1, g2, float(c.dist)))
             self._k += 1
             self._record()
+        self._seen(self.t_s - self.latency_s - self._dt)  # what no reading can be older than
+
+    def _seen(self, upto: float) -> None:
+        """The contacts until ``upto`` [s] into one record per pair (bounded memory)."""
+        while self._recent and self._recent[0][0] <= upto:
+            t, g1, g2, dist = self._recent.popleft()
+            t0, d0 = self._contacts.get((g1, g2), (t, dist))
+            self._contacts[g1, g2] = (min(t0, t), min(d0, dist))
 
     # -- the protocol --------------------------------------------------------------------
 
@@ -330,18 +339,11 @@ class MujocoDriver(BaseDriver):
         if self._tripped is not None and fr.t >= self._tripped:
             faults.append(JointFault(0, "watchdog", f"no command for over {self.watchdog_s:g} s "
                                      f"(held since t = {self._tripped:.3f} s; hold() to resume)"))
-        seen: dict[tuple[str, str], tuple[float, float]] = {}  # pair: first time, deepest
-        later = []
-        for t, g1, g2, dist in self._contacts:
-            if t > fr.t:  # after the reading's time (a latency): for a later reading
-                later.append((t, g1, g2, dist))
-                continue
-            t0, d0 = seen.get((g1, g2), (t, dist))
-            seen[g1, g2] = (min(t0, t), min(d0, dist))
-        self._contacts = later
+        self._seen(fr.t)  # (later ones, within the latency, are for a later reading)
         faults += [JointFault(0, "collision", f"{g1} touches {g2} from t = {t0:.3f} s, "
                               f"{max(0.0, -dist) * 1e3:.2f} mm deep")
-                   for (g1, g2), (t0, dist) in seen.items()]
+                   for (g1, g2), (t0, dist) in self._contacts.items()]
+        self._contacts = {}
         state = JointState(fr.t, q, fr.qd.copy(), effort, tuple(faults), self.torque_on)
         self._last = state
         return state
