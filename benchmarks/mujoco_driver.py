@@ -57,7 +57,8 @@ def jitter(cell: Cell, plan: Plan, rate_hz: float, seconds: float,
             clock.sleep_until(t0 + t[k])
             w = time.perf_counter()
             d.read()
-            d.command(q[k], qd[k])
+            nxt = min(k + 1, n - 1)  # a set point is where the arm is to be a period later
+            d.command(q[nxt], qd[nxt])
             stamps[k] = time.perf_counter()
             work[k] = stamps[k] - w
     per = np.diff(stamps) * 1e3
@@ -88,7 +89,8 @@ def stream(cell: Cell, plan: Plan) -> tuple[np.ndarray, np.ndarray, set[str], fl
             read = np.maximum(read, np.abs(s.q - q[k]))
             true = np.maximum(true, np.abs(d.data.qpos - q[k]))  # the state the reading is of
             d.set_payload(float(mass[k]))
-            d.command(q[k], qd[k])
+            nxt = min(k + 1, t.size - 1)  # a set point is where the arm is to be a period later
+            d.command(q[nxt], qd[nxt])
     return true, read, kinds, time.perf_counter() - w0
 
 

@@ -77,7 +77,8 @@ Hook = Callable[[MujocoDriver], None]
 def stream(d: MujocoDriver, clock: ManualClock, r: Ref, stop: int | None = None,
            at: dict[int, Hook] | None = None) -> list[JointState]:  # fmt: skip
     """The loop: per cycle sleep to t_k, read, set the payload, command the plan's (q, q̇) at
-    t_k; ``at[k]`` (a callable taking the driver) runs after reading cycle k."""
+    t_{k+1} (a set point is where the arm is to be at the end of the cycle); ``at[k]`` (a
+    callable taking the driver) runs after reading cycle k."""
     states = []
     for k in range(r.t.size if stop is None else stop):
         clock.sleep_until(float(r.t[k]))
@@ -85,7 +86,8 @@ def stream(d: MujocoDriver, clock: ManualClock, r: Ref, stop: int | None = None,
         if at and k in at:
             at[k](d)
         d.set_payload(float(r.mass[k]))
-        d.command(r.q[k], r.qd[k])
+        nxt = min(k + 1, r.t.size - 1)
+        d.command(r.q[nxt], r.qd[nxt])
     return states
 
 

@@ -6,8 +6,9 @@ ros2_control's hardware interfaces, in five calls:
 * :meth:`Driver.connect` — open the port or model, identify the hardware, read the state. The
   torque stays as found (a real arm is not moved by connecting to it).
 * :meth:`Driver.hold` — torque on and servo to the *present* position (the arm stays still).
-* :meth:`Driver.command` — one control cycle's set point: position ``q`` [rad] with a
-  velocity feed-forward ``qd_ff`` [rad/s], streamed at :attr:`Driver.rate_hz`. Only while
+* :meth:`Driver.command` — one control cycle's set point: where the arm is to be at the end
+  of the cycle (the next reading), position ``q`` [rad] with a velocity feed-forward
+  ``qd_ff`` [rad/s], streamed at :attr:`Driver.rate_hz`. Only while
   holding or streaming (after :meth:`Driver.hold`); a set point outside :attr:`Driver.limits` is
   refused (:class:`~conebot.errors.InputError`), never clamped.
 * :meth:`Driver.release` — torque off (the arm is free: it may fall under gravity).

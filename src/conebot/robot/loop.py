@@ -20,7 +20,8 @@ read → update → write:
    set point it was following (the tracking error; never shrinks), so a servo that lags or
    strays toward a person brings S_p nearer, as it really is;
 6. **write** the plan at the monitor's σ as the set point (velocity feed-forward = the plan's
-   q̇ × the rate), then sleep until the next cycle.
+   q̇ × the rate), then sleep until the next cycle. A simulated arm that can be told its
+   payload (``set_payload``: the twin) is given the cone's mass at σ first.
 
 The loop never touches a store; it reports to callbacks. It ends holding the arm (or with the
 torque off after an emergency release).
@@ -37,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.dynamics.feasibility import payload_schedule
 from conebot.errors import InfeasibleError
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
@@ -224,6 +226,11 @@ class ControlLoop:
         tick = cell.ssm.tick_s
         mon = SsmMonitor(plan, cell)
         ref = Reference(plan)
+        grow = getattr(d, "set_payload", None)  # a simulated arm is told what it holds
+        dyn = cell.arm.dynamics
+        dyn_payload = None if dyn is None else dyn.payload
+        if dyn_payload is None:
+            grow = None
         t0 = clock.now()
         t_sim, k, lost = 0.0, 0, 0
         q_cmd = state.q.copy()
@@ -325,6 +332,8 @@ class ControlLoop:
             except InfeasibleError as exc:
                 return end("blocked", str(exc))
             q_cmd, qd_ref = ref.at(mon.sigma)
+            if grow is not None:  # the twin carries the cone as it is filled
+                grow(float(payload_schedule(plan, dyn_payload, [mon.sigma])[0]))
             d.command(q_cmd, qd_ref * mon.rate)
             if self.trace:
                 tr_c.append(q_cmd.copy())

@@ -360,7 +360,9 @@ class MujocoDriver(BaseDriver):
         if self.feedforward:
             self._ff = inverse_dynamics(self.cell.arm, q, qd_ff, qdd, self.payload_kg)
         self._sp_qdd = qdd
-        self._sp_q, self._sp_qd, self._sp_t = q.copy(), qd_ff.copy(), t
+        # a set point is where the arm is to be at the end of this cycle (the next reading),
+        # as the ideal driver puts it: the reference reaches q one period from now
+        self._sp_q, self._sp_qd, self._sp_t = q.copy(), qd_ff.copy(), t + self.period_s
         self._t_cmd = t
         self._version += 1
         self.commands += 1
