@@ -13,7 +13,7 @@ from conebot.robot.loop import ControlLoop
 from conebot.sim import simulate
 
 pytest.importorskip("mujoco")
-from conebot.robot.mujoco import MujocoDriver  # noqa: E402
+from conebot.robot.mujoco import MujocoDriver
 
 ORDER = ("vanilla", "chocolate", "mango")
 

@@ -332,7 +332,7 @@ class ControlLoop:
             except InfeasibleError as exc:
                 return end("blocked", str(exc))
             q_cmd, qd_ref = ref.at(mon.sigma)
-            if grow is not None:  # the twin carries the cone as it is filled
+            if grow is not None and dyn_payload is not None:  # the twin carries the cone as filled
                 grow(float(payload_schedule(plan, dyn_payload, [mon.sigma])[0]))
             d.command(q_cmd, qd_ref * mon.rate)
             if self.trace:
