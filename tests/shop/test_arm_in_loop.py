@@ -169,3 +169,31 @@ def test_a_second_shop_on_the_same_database_is_refused_and_changes_nothing(
     assert len(second.stderr.strip().splitlines()) == 1  # one line, no traceback
     o = c.get(f"/api/orders/{oid}").json()
     assert o["status"] in ("preparing", "ready")  # not marked interrupted by the second
+
+
+def test_the_shop_serves_on_the_mujoco_twin_and_recovers_it_after_a_stop(tmp_path: Path) -> None:
+    pytest.importorskip("mujoco")
+    srv = ShopServer(tmp_path / "shop.sqlite", speed=5.0,
+                     extra=("--driver", "mujoco")).start()  # fmt: skip
+    try:
+        c = httpx.Client(base_url=srv.url, timeout=10)
+        oid = c.post("/api/orders", json={"flavors": ["vanilla", "mango"]}).json()["id"]
+        _at_step(c, oid, "flavor 2: mango", )
+        arm = _arm(c)
+        assert arm["driver"] == "mujoco"
+        # measured and commanded differ by the servo's error, and only by that
+        err = np.abs(np.array(arm["q_rad"]) - np.array(arm["q_cmd_rad"]))
+        assert np.all(err < np.radians(1.0))
+        c.post("/api/operator/stop", headers=op())
+        _until(lambda: _arm(c)["state"] == "stopped")
+        stopped = np.array(_arm(c)["q_rad"])
+        nxt = c.post("/api/orders", json={"flavors": ["chocolate"]}).json()["id"]
+        c.post("/api/operator/resume", headers=op())
+        wait_for(c, nxt, "ready", timeout=90)
+        rec = next(e for e in _events(c, "arm") if e.get("event") == "recovery")
+        # the recovery starts from the arm as read when it was planned (the held twin barely
+        # moves between the stop and the resume)
+        assert np.max(np.abs(np.array(rec["from_q_rad"]) - stopped)) < np.radians(0.5)
+        assert "executor error" not in str(_events(c))
+    finally:
+        srv.stop()
