@@ -29,7 +29,7 @@ def _arm(c: httpx.Client) -> dict:  # type: ignore[type-arg]
 
 
 def _events(c: httpx.Client, kind: str | None = None) -> list[dict]:  # type: ignore[type-arg]
-    ev = c.get("/api/operator/state", params={"after": 1}, headers=op()).json()["events"]
+    ev = c.get("/api/operator/state", params={"after": 0}, headers=op()).json()["events"]
     return [e for e in ev if kind is None or e["kind"] == kind]
 
 
@@ -197,3 +197,45 @@ def test_the_shop_serves_on_the_mujoco_twin_and_recovers_it_after_a_stop(tmp_pat
         assert "executor error" not in str(_events(c))
     finally:
         srv.stop()
+
+
+def test_the_shop_drives_a_dynamixel_bus_and_a_second_shop_on_its_port_is_refused(
+        tmp_path: Path) -> None:  # fmt: skip
+    """The real SDK in a real shop process, against the Protocol 2.0 emulator on a pty; the
+    arm stands 10° of joint 1 off home at power-on, so the shop recovers before serving."""
+    pytest.importorskip("dynamixel_sdk")
+    pytest.importorskip("termios")
+    import math
+    import os
+
+    from tests.robot.dxl_emulator import Bus
+
+    ids = list(CELL.driver.ids)
+    q0 = CELL.station("home").q + np.array([math.radians(10), 0, 0, 0])
+    ticks = [round(2048 + x * 4096 / (2 * math.pi)) for x in q0]
+    with Bus(ids, {1: 1120, 2: 1120, 3: 1120, 4: 1020},
+             positions=dict(zip(ids, ticks, strict=True))) as bus:  # fmt: skip
+        srv = ShopServer(tmp_path / "shop.sqlite", speed=1.0,
+                         extra=("--driver", "dynamixel", "--serial-port", bus.port)).start()
+        try:
+            c = httpx.Client(base_url=srv.url, timeout=10)
+            seen = [e for e in _events(c, "arm") if e.get("event") == "not at home"]
+            assert len(seen) == 1
+            np.testing.assert_allclose(seen[0]["q_rad"], q0, atol=math.pi / 4096)
+            env = {**os.environ, "CONEBOT_SHOP_TOKEN": TOKEN, "PYTHONPATH": str(SRC)}
+            second = subprocess.run(
+                [sys.executable, "-m", "conebot.cli", "shop", "--cell", "compact", "--db",
+                 str(tmp_path / "other.sqlite"), "--port", "1", "--driver", "dynamixel",
+                 "--serial-port", bus.port], env=env, capture_output=True, text=True,
+                timeout=60)  # fmt: skip
+            assert second.returncode == 2
+            assert srv.proc is not None
+            assert f"serial port {bus.port} is held by process {srv.proc.pid}" in second.stderr
+            oid = c.post("/api/orders", json={"flavors": ["mango"]}).json()["id"]
+            wait_for(c, oid, "ready", timeout=90)
+            home = [round(2048 + x * 4096 / (2 * math.pi)) for x in CELL.station("home").q]
+            _until(lambda: _arm(c)["state"] == "idle", timeout=30)
+            time.sleep(0.5)
+            assert [round(s.position) for s in bus.servos.values()] == home
+        finally:
+            srv.stop()
