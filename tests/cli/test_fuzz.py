@@ -28,7 +28,6 @@ import os
 import signal
 import sys
 import warnings
-from datetime import timedelta
 from pathlib import Path
 from typing import Any
 
@@ -45,7 +44,7 @@ HANG_WALL_S = 60
 
 _BASE = settings(
     derandomize=True,
-    deadline=timedelta(seconds=10),
+    deadline=None,  # a hang is HANG_S of CPU (measured per example), not wall time on a loaded box
     phases=(Phase.explicit, Phase.reuse, Phase.generate),
     suppress_health_check=list(HealthCheck),
     report_multiple_bugs=True,
