@@ -1,12 +1,14 @@
-"""The compiled SSM tick: the same timeline as the Python rule it replaced, bit for bit."""
+"""The compiled SSM tick: the Python rule's timelines (frozen, to a stated tolerance)."""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -14,40 +16,122 @@ import pytest
 from conebot.config import load_cell
 from conebot.errors import InfeasibleError
 from conebot.model._jit import _bind_callees
+from conebot.model.shapes import MovingSphere
 from conebot.planning import plan_order
+from conebot.planning.plan import Plan, Segment
 from conebot.safety.protective import protective_distance, protective_distances
-from conebot.safety.ssm import SsmMonitor, monitor_plan
+from conebot.safety.ssm import SafePlan, SsmMonitor, monitor_plan
 from conebot.safety.tick import _position, _run, plan_arrays
 from conebot.sweep.execution import scenario_seeds
 from conebot.sweep.people import PeopleModel, draw_people
 from conebot.sweep.safety import scenario_entry_radius
+from conebot.trajectory.move import Move
+from conebot.trajectory.profile import Profile
 
 FROZEN = json.loads((Path(__file__).parent / "data" / "ssm_python_rule.json").read_text())
-"""monitor_plan's timelines from the Python tick rule (conebot before the compiled kernel):
-every 101st tick, all events, on five seeded scenarios of three cells (one blocked)."""
+"""monitor_plan's timelines from the Python tick rule (conebot before the compiled kernel, at
+a2e7ddb^; data/record_ssm_python_rule.py), with the plans and measured tracks they ran on:
+every 101st tick, all events, on five scenarios of three cells (one blocked)."""
+CASES = FROZEN["cases"]
+
+ATOL = 1e-9
+"""Tolerance for the frozen timelines' floats (σ, t [s]; rate; separation, S_p [m]).
+
+The file was recorded on another machine, so its floats are compared to a tolerance and its
+discrete outcomes (blocked or not and why, tick count, event kinds, order and people)
+exactly. The inputs are frozen too (the plan and the tracks), so what differs between machines
+is the tick's own arithmetic: libm's sin/cos in the separation kernel (≤ 1 ulp, by libm
+version), a BLAS dot in the arm's speed bound, numba's and numpy's code paths for the CPU.
+Each tick's separation, S_p and rate (values ≤ ~10) then differ by a few ulp, ~1e-15; σ adds
+rate·dt once a tick, each addition rounding by ≤ ulp(60 s)/2 ≈ 3.6e-15, so over the longest
+case's 11,672 ticks σ drifts by ≲ 1e4 × 4e-15 ≈ 5e-11. Measured: every track point moved by
+4e-16 (relative) moves every timeline here by ≤ 2e-14 and changes no event. 1e-9 is 20×
+that bound and 1000× below a 1e-6 change, which fails.
+
+(The plans are frozen because the planner is not that well conditioned: a2 of the compact cell
+one ulp larger moves its three-flavor plan's "to mango" by 6.6e-8 s and this timeline by
+~1e-7, two ulp larger by 3.55 ms — the cone law's shooting, a bisection on a switch time with
+4 ms pieces, loses one piece. Rebuilt from seeds on another machine, the old sample was off by
+up to 2.3e-7.)"""
 
 
-@pytest.mark.parametrize("case", FROZEN, ids=lambda c: f"{c['cell']}-{c['seed']}")
-def test_the_compiled_rule_gives_the_python_rule_s_timeline(case: dict) -> None:  # type: ignore[type-arg]
+def _array(x: list[float], *shape: int) -> np.ndarray:
+    a = np.array(x, dtype=np.float64).reshape(*shape)
+    a.flags.writeable = False
+    return a
+
+
+def _frozen_plan(doc: dict[str, Any]) -> Plan:
+    """The recorded plan (every float as recorded; no verification report)."""
+
+    def move(m: dict[str, Any] | None) -> Move | None:
+        if m is None:
+            return None
+        pr = Profile(*(tuple(m["profile"][k]) for k in ("t", "p", "v", "a", "j")))
+        return Move(_array(m["q_from"], 4), _array(m["q_to"], 4), pr, m["law"], m["time_scale"])
+
+    segments = tuple(Segment(s["kind"], s["start_s"], s["duration_s"], s["origin"], s["target"],
+                             s["label"], _array(s["q_from"], 4), _array(s["q_to"], 4),
+                             move(s["move"])) for s in doc["segments"])  # fmt: skip
+    return Plan(tuple(doc["order"]), doc["cell_name"], doc["law"], segments,
+                tuple((n, _array(q, 4)) for n, q in doc["arrivals"]), doc["cycle_time_s"],
+                doc["cone_slowdown_s"], tuple(doc["branches"]))  # fmt: skip
+
+
+def _frozen_run(case: dict[str, Any]) -> tuple[SafePlan, str]:
+    """monitor_plan on a case's recorded plan and tracks: (the timeline, the block message)."""
     cell = load_cell(case["cell"])
-    plan = plan_order(case["order"], cell)
-    rng = np.random.default_rng(scenario_seeds(case["seed"], 1)[0])
-    m = PeopleModel()
-    ring = scenario_entry_radius(cell, plan, cell.ssm, m)
-    people = draw_people(rng, cell, plan.cycle_time_s, case["people"], m, ring)
+    plan = _frozen_plan(FROZEN["plans"][case["plan"]])
+    people = [MovingSphere(p["name"], p["radius"], _array(p["times"], -1),
+                           _array(p["points"], -1, 3)) for p in case["tracks"]]  # fmt: skip
     params = dataclasses.replace(cell.ssm, max_wait_s=case["max_wait_s"])
-    blocked = ""
     try:
-        safe = monitor_plan(plan, cell, [p.measured for p in people], params)
+        return monitor_plan(plan, cell, people, params), ""
     except InfeasibleError as exc:
-        safe, blocked = exc.report, str(exc)
+        return exc.report, str(exc)
+
+
+def _check_frozen(case: dict[str, Any], safe: SafePlan, blocked: str) -> None:
     assert blocked == case["blocked"] and len(safe.t) == case["ticks"]
+    assert [(e.kind, e.obstacle) for e in safe.events] == [(e[0], e[5]) for e in case["events"]]
     every = slice(None, None, case["sample_every"])
     for f in ("t", "sigma", "rate", "separation_m", "protective_m"):
-        np.testing.assert_array_equal(getattr(safe, f)[every], np.array(case[f]), err_msg=f)
-    got = [[e.kind, e.t_s, e.plan_time_s, e.separation_m, e.protective_distance_m, e.obstacle]
-           for e in safe.events]  # fmt: skip
-    assert got == case["events"]
+        np.testing.assert_allclose(getattr(safe, f)[every], case[f], rtol=0, atol=ATOL, err_msg=f)
+    got = [[e.t_s, e.plan_time_s, e.separation_m, e.protective_distance_m] for e in safe.events]
+    np.testing.assert_allclose(np.reshape(got, (-1, 4)),
+                               np.reshape([e[1:5] for e in case["events"]], (-1, 4)),
+                               rtol=0, atol=ATOL, err_msg="events")  # fmt: skip
+
+
+@functools.cache
+def _frozen_timeline(i: int) -> tuple[SafePlan, str]:
+    """``_frozen_run`` of case i, once a session."""
+    return _frozen_run(CASES[i])
+
+
+@pytest.mark.parametrize("i", range(len(CASES)),
+                         ids=[f"{c['cell']}-{c['seed']}" for c in CASES])  # fmt: skip
+def test_the_compiled_rule_gives_the_python_rule_s_timeline(i: int) -> None:
+    _check_frozen(CASES[i], *_frozen_timeline(i))
+
+
+def test_the_frozen_comparison_fails_on_a_small_change() -> None:
+    """A recorded σ, rate or event time off by 1e-6 fails (and a changed kind, as a sanity
+    check that the comparison is not vacuous)."""
+    case = CASES[4]  # blocked, ten people
+    safe, blocked = _frozen_timeline(4)
+    _check_frozen(case, safe, blocked)
+    for f, i in (("sigma", 17), ("rate", 20), ("separation_m", 30)):
+        bad = {**case, f: [*case[f][:i], case[f][i] + 1e-6, *case[f][i + 1 :]]}
+        with pytest.raises(AssertionError, match=f):
+            _check_frozen(bad, safe, blocked)
+    moved = [list(e) for e in case["events"]]
+    moved[1][1] += 1e-6
+    with pytest.raises(AssertionError, match="events"):
+        _check_frozen({**case, "events": moved}, safe, blocked)
+    moved[1][1], moved[1][0] = case["events"][1][1], "resume"
+    with pytest.raises(AssertionError):
+        _check_frozen({**case, "events": moved}, safe, blocked)
 
 
 def test_the_position_kernel_is_profile_position_at() -> None:
