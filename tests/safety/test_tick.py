@@ -1,4 +1,5 @@
-"""The compiled SSM tick: the Python rule's timelines (frozen, to a stated tolerance)."""
+"""The compiled SSM tick: the Python rule's timelines (frozen, to a stated tolerance), and the
+same bits as its own Python source run in this process."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import functools
 import importlib
 import json
 import sys
+import types
 from pathlib import Path
 from typing import Any
 
@@ -15,10 +17,11 @@ import pytest
 
 from conebot.config import load_cell
 from conebot.errors import InfeasibleError
-from conebot.model._jit import _bind_callees
+from conebot.model._jit import _bind_callees, _callees
 from conebot.model.shapes import MovingSphere
 from conebot.planning import plan_order
 from conebot.planning.plan import Plan, Segment
+from conebot.safety import ssm
 from conebot.safety.protective import protective_distance, protective_distances
 from conebot.safety.ssm import SafePlan, SsmMonitor, monitor_plan
 from conebot.safety.tick import _position, _run, plan_arrays
@@ -132,6 +135,26 @@ def test_the_frozen_comparison_fails_on_a_small_change() -> None:
     moved[1][1], moved[1][0] = case["events"][1][1], "resume"
     with pytest.raises(AssertionError):
         _check_frozen({**case, "events": moved}, safe, blocked)
+
+
+def _python_twin(k: Any) -> Any:
+    """The kernel ``k`` as plain Python: its source, with every kernel it calls (by module-level
+    name) bound to that kernel's Python twin in turn."""
+    fn = k.__wrapped__
+    g = {**fn.__globals__, **{n: _python_twin(c) for n, c in _callees(fn).items()}}
+    return types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+
+
+def test_the_compiled_loop_gives_its_python_source_s_bits(monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:  # fmt: skip
+    """Same process, same machine, the same IEEE operations in the same order (numba does not
+    contract or reorder without fastmath, and calls the same libm): the very same bits."""
+    compiled, why = _frozen_timeline(4)
+    monkeypatch.setattr(ssm, "_run", _python_twin(_run))
+    python, why_python = _frozen_run(CASES[4])
+    assert why_python == why and python.events == compiled.events
+    for f in ("t", "sigma", "rate", "separation_m", "protective_m"):
+        np.testing.assert_array_equal(getattr(python, f), getattr(compiled, f), err_msg=f)
 
 
 def test_the_position_kernel_is_profile_position_at() -> None:
