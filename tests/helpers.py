@@ -6,11 +6,16 @@ import math
 
 import numpy as np
 import pytest
+from numba.core.config import DISABLE_JIT  # type: ignore[import-untyped]
 
 from conebot import Arm, level_configuration, workspace_excess, wrap_angle
 from conebot.cli import main
 from conebot.model.shapes import MovingSphere
 from conebot.planning import Cell
+
+JIT = not DISABLE_JIT
+"""Whether conebot's kernels are compiled in this run (NUMBA_DISABLE_JIT=1 runs their Python
+source: .ci/run does so once, so tests that count compiled signatures skip then)."""
 
 
 def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:

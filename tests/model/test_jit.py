@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from conebot import ik, ik_batch, ik_numeric, ik_numeric_batch, seed_arm
 from conebot.config import load_cell
@@ -11,8 +12,10 @@ from conebot.ik.numeric import _lm
 from conebot.model._jit import c_array
 from conebot.model.separation import _separations
 from conebot.safety.ssm import separations
+from tests.helpers import JIT
 
 
+@pytest.mark.skipif(not JIT, reason="NUMBA_DISABLE_JIT: nothing is compiled, no signatures")
 def test_readonly_and_strided_inputs_do_not_compile_again() -> None:
     arm = seed_arm()
     cell = load_cell("default")

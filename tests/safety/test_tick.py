@@ -30,6 +30,7 @@ from conebot.sweep.people import PeopleModel, draw_people
 from conebot.sweep.safety import scenario_entry_radius
 from conebot.trajectory.move import Move
 from conebot.trajectory.profile import Profile
+from tests.helpers import JIT
 
 FROZEN = json.loads((Path(__file__).parent / "data" / "ssm_python_rule.json").read_text())
 """monitor_plan's timelines from the Python tick rule (conebot before the compiled kernel, at
@@ -145,6 +146,7 @@ def _python_twin(k: Any) -> Any:
     return types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
 
 
+@pytest.mark.skipif(not JIT, reason="NUMBA_DISABLE_JIT: both sides would be the Python source")
 def test_the_compiled_loop_gives_its_python_source_s_bits(monkeypatch: pytest.MonkeyPatch
                                                           ) -> None:  # fmt: skip
     """Same process, same machine, the same IEEE operations in the same order (numba does not
@@ -247,6 +249,7 @@ def test_a_kernel_calling_kernels_is_cached_under_its_callees_source(tmp_path: P
     assert _bind_callees(kb.g.__wrapped__).__globals__["g"] is kb.g  # not bound: no recursion
 
 
+@pytest.mark.skipif(not JIT, reason="NUMBA_DISABLE_JIT: nothing is compiled, no signatures")
 def test_the_loop_compiles_once() -> None:
     cell = load_cell("compact")
     plan = plan_order(["vanilla"], cell)

@@ -10,7 +10,10 @@ that never call a kernel (``conebot --help``, ``conebot order``) never import nu
 
 Kernels are used only where numpy cannot get there: scalar loops whose per-call numpy
 overhead dominates (one SSM separation, an LM solve per target, the SSM tick loop). One
-implementation per kernel: there is no pure-Python twin to keep in sync.
+implementation per kernel: there is no pure-Python twin to keep in sync. With
+``NUMBA_DISABLE_JIT=1`` numba returns the function itself, so every kernel runs its Python
+source (callees bound the same way; a dispatcher then has no ``signatures``): CI runs the
+kernels' tests so, and once with numba compiling for a generic CPU.
 
 **Kernels calling kernels.** A kernel may call other kernels by their module-level names:
 when it is compiled, each name that refers to a kernel is bound to that kernel's compiled
