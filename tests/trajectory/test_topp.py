@@ -109,8 +109,9 @@ def test_on_the_compact_cell_shaped_beats_uniform_and_respects_the_lower_bound(
 
 def test_position_at_is_evaluate_to_round_off() -> None:
     """The scalar path the SSM tick uses gives what the array path gives, on shaped laws and
-    7-phase profiles, at random times, at every breakpoint and outside — to one rounding of
-    the cubic term (numpy's vectorised τ**3 and libm's pow() differ in the last bit)."""
+    7-phase profiles, at random times, at every breakpoint and outside: the same bits wherever
+    numpy's τ**3 is libm's pow(τ, 3) (it is here; numpy's SIMD power, on CPUs that have one,
+    can differ in the last bit), and to one rounding of the cubic term everywhere."""
     from conebot.trajectory.profile import from_pieces
 
     rng = np.random.default_rng(11)
@@ -128,4 +129,10 @@ def test_position_at_is_evaluate_to_round_off() -> None:
         cubic = np.abs(np.asarray(prof.j)).max() * prof.duration**3 / 6 if prof.j else 0.0
         tol = 2 * np.finfo(float).eps * (np.abs(ref) + cubic)
         assert np.all(np.abs(got - ref) <= tol)
-        assert np.mean(got == ref) > 0.9  # mostly the very same bits
+        # the piece and τ as evaluate finds them; where both cubes agree, every other
+        # operation is the same IEEE one (τ = 0 at the breakpoints: always some)
+        tc = np.clip(t, 0.0, prof.t[-1])
+        k = np.clip(np.searchsorted(prof.t, tc, side="right") - 1, 0, len(prof.j) - 1)
+        tau = tc - np.asarray(prof.t)[k]
+        same_cube = tau**3 == np.array([x**3 for x in tau.tolist()])
+        np.testing.assert_array_equal(got[same_cube], ref[same_cube])
