@@ -55,6 +55,30 @@ class InputError(InvalidValueError, ValueError):
     """A value passed to the public API is malformed: wrong shape, NaN/inf, out of range."""
 
 
+class OutputError(InputError):
+    """A path given to write to cannot take the output (or a file to read is not what it
+    should be); nothing was changed there.
+
+    Attributes:
+        path: The path as the caller gave it.
+        reason: Why ("no space left on device", "is a directory", "no reader on FIFO", …).
+        target: Where ``path`` leads through symbolic links, when that is somewhere else.
+
+    Example:
+        >>> str(OutputError("out.csv", "is a directory"))
+        'out.csv: is a directory'
+        >>> str(OutputError("link.csv", "cannot write (Permission denied)", "/etc/x.csv"))
+        'link.csv (a link to /etc/x.csv): cannot write (Permission denied)'
+    """
+
+    def __init__(self, path: object, reason: str, target: object = None) -> None:
+        self.path, self.reason = str(path), reason
+        self.target = None if target is None or str(target) == str(path) else str(target)
+        head = self.path if self.target is None else f"{self.path} (a link to {self.target})"
+        super().__init__(f"{head}: {reason}")
+        self.where, self.value, self.allowed = self.path, self.path, ""
+
+
 class ConfigError(InvalidValueError, ValueError):
     """A configuration (arm or cell file, or its in-memory equivalent) is invalid."""
 
