@@ -82,6 +82,16 @@ def test_bag_reads_back(tmp_path: Path) -> None:
         write_bag(path, plan())
 
 
+def test_a_bag_through_a_link_is_made_at_its_target(tmp_path: Path) -> None:
+    """A dangling link's target is created (as for files); a link to something is refused."""
+    pytest.importorskip("rosbags")
+    (tmp_path / "link").symlink_to("made_bag")
+    write_bag(tmp_path / "link", plan())
+    assert (tmp_path / "link").is_symlink() and (tmp_path / "made_bag" / "metadata.yaml").is_file()
+    with pytest.raises(InputError, match="link: exists; a bag is a new folder"):
+        write_bag(tmp_path / "link", plan())
+
+
 def test_refuses_a_tiny_step() -> None:
     with pytest.raises(InputError, match=r"dt = 1e-06 is invalid"):
         joint_trajectory(plan(), 1e-6)

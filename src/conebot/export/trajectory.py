@@ -113,9 +113,10 @@ def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S) -> None:
         from rosbags.typesys import Stores, get_typestore
     except ImportError:
         raise InputError("writing a bag needs rosbags: pip install 'conebot[bag]'") from None
-    target = Path(path)
+    given = Path(path)
+    target = Path(os.path.realpath(given))  # a dangling link: the bag is made at its target
     if target.exists():
-        raise InputError(f"{target}: exists; a bag is a new folder")
+        raise InputError(f"{given}: exists; a bag is a new folder")
     store = get_typestore(Stores.ROS2_HUMBLE)
     msg = joint_trajectory(plan, dt)
     T = store.types
@@ -128,15 +129,16 @@ def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S) -> None:
               for p in msg["points"]]  # fmt: skip
     header = T["std_msgs/msg/Header"](stamp=Time(sec=0, nanosec=0), frame_id="")
     jt = T[MSGTYPE](header=header, joint_names=list(JOINT_NAMES), points=points)
-    folder = target.parent if str(target.parent) else Path(".")
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=folder))
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     except OSError as exc:
-        raise InputError(f"{target}: cannot write ({exc.strerror or exc})") from None
+        raise InputError(f"{given}: cannot write ({exc.strerror or exc})") from None
     try:
         with Writer(tmp / "bag", version=8) as writer:
             conn = writer.add_connection(TOPIC, MSGTYPE, typestore=store)
             writer.write(conn, 0, store.serialize_cdr(jt, MSGTYPE))
-        os.replace(tmp / "bag", target)
+        os.rename(tmp / "bag", target)
+    except OSError as exc:  # made meanwhile, or the disk filled
+        raise InputError(f"{given}: cannot write ({exc.strerror or exc})") from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
