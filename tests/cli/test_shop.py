@@ -37,3 +37,22 @@ def test_an_empty_token_file_is_refused(capsys: pytest.CaptureFixture[str], tmp_
     f.write_text("  \n")
     code, _, err = run(capsys, "shop", "--token-file", str(f), "--db", str(tmp_path / "s.db"))
     assert code == 2 and "needs one token of 1 to 4096 bytes" in err
+
+
+def test_a_db_that_is_not_sqlite_is_refused_and_left_as_it_was(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """It ended in a traceback (sqlite3.DatabaseError from PRAGMA journal_mode=WAL)."""
+    pytest.importorskip("fastapi")
+    notes = tmp_path / "notes.txt"
+    raw = b"shopping list: cones, sprinkles\n\x00\xff"
+    notes.write_bytes(raw)
+    code, out, err = run(capsys, "shop", "--db", str(notes))
+    assert code == 2 and out == "", err
+    assert err.strip() == (f"conebot shop: error: --db: {notes}: not an SQLite database: "
+                           "starts with 'shopping list: c'")  # fmt: skip
+    assert notes.read_bytes() == raw  # byte for byte, and no -wal or -shm beside it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+    code, _, err = run(capsys, "shop", "--db", str(tmp_path))
+    assert code == 2 and err.strip().endswith(f"{tmp_path}: not an SQLite database: it is a "
+                                              "directory")  # fmt: skip

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import os
 import sqlite3
 import threading
 from pathlib import Path
 
 import pytest
 
-from conebot.shop.store import IdempotencyConflictError, SqliteStore
+from conebot.errors import InputError
+from conebot.shop.store import IdempotencyConflictError, SqliteStore, check_database
 
 
 def test_concurrent_creates_share_commits_and_keep_keys_unique(tmp_path: Path) -> None:
@@ -63,3 +65,23 @@ def test_recover_marks_only_preparing_orders_interrupted(tmp_path: Path) -> None
     with pytest.raises(IdempotencyConflictError):
         again.create_order("x", "h1", ("vanilla",), "", 8.0)
         again.create_order("x", "h2", ("vanilla",), "", 8.0)
+
+
+def test_only_a_database_an_empty_file_or_nothing_is_opened(tmp_path: Path) -> None:
+    empty = tmp_path / "empty.sqlite"
+    empty.touch()
+    for path in (tmp_path / "new.sqlite", empty):  # both become a database with the schema
+        SqliteStore(path).close()
+        with sqlite3.connect(path) as db:
+            assert db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == ("1",)
+    check_database(empty)  # now a real database
+    text = tmp_path / "orders.csv"
+    text.write_text("id,flavors\n")
+    with pytest.raises(InputError, match=r"orders\.csv: not an SQLite database: starts with "
+                       "'id,flavors"):  # fmt: skip
+        SqliteStore(text)
+    assert text.read_text() == "id,flavors\n"
+    fifo = tmp_path / "pipe.sqlite"
+    os.mkfifo(fifo)  # never opened: reading it would wait for a writer
+    with pytest.raises(InputError, match=r"pipe\.sqlite: not an SQLite database: it is a FIFO"):
+        SqliteStore(fifo)

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from conebot.cli.args import EXIT_OK, UsageError, add_cell, add_law, bounded, cell_from
+from conebot.cli.args import EXIT_OK, UsageError, add_cell, add_law, bounded, cell_from, flag
 from conebot.cli.output import say
 
 TOKEN_ENV = "CONEBOT_SHOP_TOKEN"
@@ -50,6 +50,10 @@ def cmd_shop(args: argparse.Namespace) -> int:
     db = Path(args.db)
     if not db.parent.is_dir():
         raise UsageError(f"--db {db}: folder {db.parent} does not exist")
+    from conebot.shop.store import check_database
+
+    with flag("--db"):  # before SQLite opens it: a file that is something else stays as it was
+        check_database(db)
     shop = Shop(cell, db, speed=args.speed, law=args.law, require_people=args.require_people)
     app = create_app(shop, token)
     base = f"http://{args.host}:{args.port}"

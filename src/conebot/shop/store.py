@@ -14,12 +14,16 @@ being prepared; a half-made cone is not resumed).
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
+import stat
 import threading
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from conebot._files import file_kind
+from conebot.errors import InputError
 from conebot.shop.orders import (  # re-exported: the model and the protocol this implements
     STATUSES,
     TERMINAL,
@@ -28,7 +32,45 @@ from conebot.shop.orders import (  # re-exported: the model and the protocol thi
     Store,
 )
 
-__all__ = ["STATUSES", "TERMINAL", "IdempotencyConflictError", "Order", "SqliteStore", "Store"]
+__all__ = ["STATUSES", "TERMINAL", "IdempotencyConflictError", "Order", "SqliteStore", "Store",
+           "check_database"]  # fmt: skip
+
+SQLITE_HEADER = b"SQLite format 3\x00"
+"""The first 16 bytes of every SQLite database file."""
+
+
+def check_database(path: str | Path) -> None:
+    """Refuse ``path`` unless it is nothing yet, an empty file or an SQLite database.
+
+    Only the first 16 bytes are read, so a file that is something else is left exactly as it
+    was (SQLite itself would fail later, after opening it for writing).
+
+    Raises:
+        InputError: Naming the path and what it is instead (its first bytes, or its kind).
+
+    Example:
+        >>> import tempfile, pathlib
+        >>> notes = pathlib.Path(tempfile.mkdtemp()) / "notes.txt"
+        >>> _ = notes.write_text("shopping: cones")
+        >>> check_database(notes)
+        Traceback (most recent call last):
+        ...
+        conebot.errors.InputError: ...: not an SQLite database: starts with 'shopping: cones'
+    """
+    p = Path(path)
+    try:
+        st = os.stat(p)
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"{p}: not an SQLite database: it is {file_kind(st.st_mode)}")
+        with p.open("rb") as f:
+            head = f.read(len(SQLITE_HEADER))
+    except FileNotFoundError:
+        return  # a new database
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    if head and head != SQLITE_HEADER:
+        shown = head.decode("utf-8", "backslashreplace")
+        raise InputError(f"{p}: not an SQLite database: starts with {shown!r}")
 
 SCHEMA_VERSION = 1
 _SCHEMA = """
@@ -88,10 +130,14 @@ class SqliteStore:
 
     Args:
         path: The database file (created with its schema if missing).
+
+    Raises:
+        InputError: When ``path`` is not an SQLite database (:func:`check_database`).
     """
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
+        check_database(self.path)
         self._db = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None,
                                    timeout=30.0)  # fmt: skip
         self._lock = threading.Lock()  # the one writer connection
