@@ -79,3 +79,17 @@ def test_python_dash_m_conebot_cli_runs_a_command() -> None:
     res = subprocess.run([sys.executable, "-m", "conebot.cli", "fk", "0", "0", "0", "0", "--json"],
                          capture_output=True, text=True, check=False)  # fmt: skip
     assert res.returncode == 0 and '"T"' in res.stdout
+
+
+def test_ctrl_c_anywhere_exits_130_with_one_line(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No traceback: the exit code a shell gives a command that SIGINT stopped (128 + 2)."""
+    import conebot.cli.kinematics as kinematics
+
+    def interrupted(*_: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(kinematics, "fk", interrupted)
+    code, out, err = run(capsys, "fk", "0", "0", "0", "0")
+    assert (code, out, err) == (130, "", "conebot fk: interrupted\n")

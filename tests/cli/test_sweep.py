@@ -105,7 +105,7 @@ def test_ctrl_c_writes_partial_results(capsys: pytest.CaptureFixture[str], tmp_p
                         "--scenarios", "50", "--people", "1", "--workers", "1", "--no-plots",
                         "--out", str(out))  # fmt: skip
     assert code == 130
-    assert "interrupted: 2 of 50 scenarios finished" in text
+    assert "interrupted after 2 of 50 scenarios" in text
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is True and summary["scenarios"] == 2
     assert len(list(csv.DictReader((out / "scenarios.csv").open()))) == 2

@@ -27,6 +27,8 @@ from conebot.safety.obstacles import SPHERE_SPEC, load_track_csv, parse_sphere_s
 from conebot.trajectory import LAWS
 
 EXIT_OK, EXIT_UNMET, EXIT_USAGE = 0, 1, 2
+EXIT_INTERRUPTED = 130
+"""Ctrl-C (SIGINT): 128 + 2, what a shell reports for a command that SIGINT stopped."""
 
 # A word that starts like a negative number is a value, not an option (Python 3.13's rule):
 # `--sphere -1,0,1.5:...` and `conebot ik -1e-3 0 1` work without `=`.

@@ -1,7 +1,9 @@
 """conebot's command line: parse → convert units → call the library → print text or JSON.
 
 Exit codes: 0 success; 1 a well-formed request that cannot be met (unreachable target,
-infeasible order); 2 a usage error (bad flag, bad number, invalid arm or cell file).
+infeasible order); 2 a usage error (bad flag, bad number, invalid arm or cell file, an output
+path that cannot take the output); 130 interrupted by Ctrl-C (a sweep first writes what
+finished).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from collections.abc import Sequence
 
 from conebot._version import __version__
 from conebot.cli import export, ik, kinematics, order, pictures, safety, shop, simulate, sweep
-from conebot.cli.args import EXIT_UNMET, EXIT_USAGE, Parser, UsageError
+from conebot.cli.args import EXIT_INTERRUPTED, EXIT_UNMET, EXIT_USAGE, Parser, UsageError
 from conebot.cli.output import say
 from conebot.errors import ConebotError, ConfigError, InputError, OrderError
 
@@ -74,6 +76,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConebotError as exc:
         say(f"{prog}: {_one_line(exc)}", sys.stderr)
         return EXIT_UNMET
+    except KeyboardInterrupt:  # Ctrl-C: one line, no traceback (a sweep wrote its results)
+        say(f"{prog}: interrupted", sys.stderr)
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # `conebot … | head`: the reader left; say nothing more
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

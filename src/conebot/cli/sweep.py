@@ -9,12 +9,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-from conebot.cli.args import EXIT_OK, EXIT_UNMET, UsageError, add_cell, add_json, bounded, flag
+from conebot.cli.args import (
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_UNMET,
+    UsageError,
+    add_cell,
+    add_json,
+    bounded,
+    flag,
+)
 from conebot.cli.output import dumps, emit
 from conebot.cli.pictures import _viz
 from conebot.planning import Cell, Plan, all_orders, parse_order, plan_order
 
-EXIT_INTERRUPTED = 130
 MAX_SCENARIOS = 10_000_000
 MAX_PEOPLE = 100
 MAX_STOP_POINTS = 100_000
@@ -96,8 +104,15 @@ def replay_commands(args: argparse.Namespace, index: int, order: str,
 
 def cmd_safety(args: argparse.Namespace) -> int:
     """``conebot sweep safety``: exit 0 clean, 1 on a violation, 130 interrupted."""
-    from conebot.sweep import Interrupted, run_scenario, safety_sweep, scenario_seeds
-    from conebot.sweep.output import stop_points, summary_text, write_rows, write_tracks
+    from conebot.sweep import Interrupted, SafetySweep, run_scenario, safety_sweep, scenario_seeds
+    from conebot.sweep.output import (
+        interruption_text,
+        scenario_columns,
+        stop_points,
+        summary_text,
+        write_rows,
+        write_tracks,
+    )
     from conebot.sweep.safety import summarize
 
     if args.scenarios <= 0:
@@ -109,29 +124,35 @@ def cmd_safety(args: argparse.Namespace) -> int:
 
     cell = cell_from(args)
     orders = _orders(args, cell)
-    out = _out_dir(args.out)
     if args.replay is not None:
-        return _replay(args, cell, orders, out)
+        return _replay(args, cell, orders, _out_dir(args.out))
     runner = _runner(args)
-    try:
-        plans = _plans(cell, orders, runner)
-    except BaseException:
-        runner.shutdown()
-        raise
-    bar = _bar(args.scenarios, "scenarios")
+    plans: list[Plan] = []
+    sweep, bar, planned, out = None, None, 0, None
     t0 = time.perf_counter()
     interrupted = False
-    try:
+    try:  # Ctrl-C once the folder exists: keep what finished, write it, exit 130
+        out = _out_dir(args.out)
+        plans = _plans(cell, orders, runner)
+        planned = len(plans)
+        bar = _bar(args.scenarios, "scenarios")
+        t0 = time.perf_counter()
         sweep = safety_sweep(cell, plans, args.scenarios, args.people, args.seed, runner,
                              on_done=bar.update)  # fmt: skip
-    except Interrupted as exc:
+    except Interrupted as exc:  # while planning it carries the plans made, and no sweep
         sweep, interrupted = exc.result, True
+        planned = planned or sum(p is not None for p in exc.partial)
+    except KeyboardInterrupt:  # between the sweep's own checks: nothing known finished
+        interrupted = True
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
         runner.shutdown()
+    if out is None:  # Ctrl-C before the folder existed: nowhere to write, nothing done
+        raise KeyboardInterrupt
     elapsed = time.perf_counter() - t0
-    done = sweep.done
-    files = write_rows(out / "scenarios.csv", [r.row() for r in done]) if done else []
+    done = sweep.done if isinstance(sweep, SafetySweep) else []
+    files = write_rows(out / "scenarios.csv", [r.row() for r in done], scenario_columns())
     summary = summarize(done)
     violations = []
     for i in summary.get("violations", [])[:10]:
@@ -143,29 +164,31 @@ def cmd_safety(args: argparse.Namespace) -> int:
                            "contacts_moving": res.contacts_moving,
                            "tracks": [str(m) for m, _, _ in tracks],
                            "replay": replay_commands(args, i, res.order, tracks)})  # fmt: skip
-    if done and not args.no_plots:
-        _viz()
-        from conebot.sweep.plots import safety_figures
-
-        files += safety_figures(out, done, cell)
     payload = {"cell": cell.name, "orders": [" ".join(o) for o in orders],
                "people": args.people, "seed": args.seed, "requested": args.scenarios,
-               "interrupted": interrupted, "runner": runner.name, "elapsed_s": elapsed,
+               "interrupted": interrupted, "interruption": interruption_text(
+               interrupted, len(done), args.scenarios, planned, len(orders)),
+               "runner": runner.name, "elapsed_s": elapsed,
                **summary, "violation_details": violations,
                "stop_points_m": stop_points(done)[:MAX_STOP_POINTS]}  # fmt: skip
-    with flag("--out"):
+    with flag("--out"):  # the data first: a Ctrl-C while drawing leaves them written
         from conebot._files import atomic_path
 
         with atomic_path(out / "summary.json") as tmp:
             tmp.write_text(dumps(payload) + "\n", encoding="utf-8")
     files.append(out / "summary.json")
+    if done and not args.no_plots:
+        _viz()
+        from conebot.sweep.plots import safety_figures
+
+        files += safety_figures(out, done, cell)
     text = summary_text(summary, cell.name, [" ".join(o) for o in orders], args.people,
                         runner.name, elapsed)  # fmt: skip
     for v in violations:
         text += f"\n  scenario {v['scenario']} (seed {args.seed}, spawn key [{v['scenario']}])" \
                 f": margin {v['min_margin_m']:.6f} m; replay:\n    " + "\n    ".join(v["replay"])
     if interrupted:
-        text += f"\ninterrupted: {len(done)} of {args.scenarios} scenarios finished"
+        text += f"\n{payload['interruption']}"
     text += "\nwrote " + ", ".join(str(f) for f in files)
     payload.pop("stop_points_m")
     emit(args, payload, text)

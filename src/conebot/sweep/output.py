@@ -10,6 +10,7 @@ import csv
 import importlib.util
 import math
 from collections.abc import Sequence
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -22,11 +23,20 @@ def _cell(v: Any) -> Any:
     return repr(v) if isinstance(v, float) else v
 
 
-def write_rows(path: str | Path, rows: Sequence[dict[str, Any]]) -> list[Path]:
+def scenario_columns() -> list[str]:
+    """The header of a sweep's ``scenarios.csv``: the keys of :meth:`ScenarioResult.row`."""
+    return [f.name for f in fields(ScenarioResult) if f.name != "stop_points"] + ["violation"]
+
+
+def write_rows(path: str | Path, rows: Sequence[dict[str, Any]],
+               columns: Sequence[str] | None = None) -> list[Path]:  # fmt: skip
     """Write rows (dicts with the same keys) as CSV, plus ``.parquet`` beside it when pyarrow
-    is installed; floats with ``repr`` (round-trip exact). Returns the files written."""
+    is installed; floats with ``repr`` (round-trip exact). Returns the files written.
+
+    ``columns`` names the header when there may be no rows (an interrupted sweep's file then
+    holds the header alone); by default the first row's keys."""
     p = Path(path)
-    keys = list(rows[0]) if rows else []
+    keys = list(columns) if columns is not None else list(rows[0]) if rows else []
     with atomic_path(p) as tmp, tmp.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(keys)
@@ -99,6 +109,21 @@ def summary_text(summary: dict[str, Any], cell: str, orders: Sequence[str], peop
         else "  no violation: separation ≥ S_p whenever the arm moved, no contact while moving",
     ]  # fmt: skip
     return "\n".join(lines)
+
+
+def interruption_text(interrupted: bool, done: int, requested: int, planned: int,
+                      orders: int) -> str | None:  # fmt: skip
+    """``interrupted after N of M scenarios`` (saying so when it stopped while planning the
+    orders), or None for a sweep that ran to the end.
+
+    Example:
+        >>> interruption_text(True, 0, 400, 5, 39)
+        'interrupted after 0 of 400 scenarios (while planning: 5 of 39 orders planned)'
+    """
+    if not interrupted:
+        return None
+    where = f" (while planning: {planned} of {orders} orders planned)" if planned < orders else ""
+    return f"interrupted after {done} of {requested} scenarios{where}"
 
 
 def stop_points(results: Sequence[ScenarioResult]) -> list[list[float]]:
