@@ -143,9 +143,10 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     p = Path(path)
     dest = _destination(p)
     stream = dest.kind == "stream"  # the content waits in a private file, not beside it
-    folder = Path(tempfile.gettempdir()) if stream else dest.target.parent
+    near = p if stream else dest.target  # named after the file it becomes; the suffix given
+    folder = Path(tempfile.gettempdir()) if stream else near.parent
     try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=p.suffix, dir=folder)
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{near.name}.", suffix=p.suffix, dir=folder)
     except OSError as exc:
         raise OutputError(p, _reason(exc), dest.via) from None
     os.close(fd)
