@@ -2,7 +2,9 @@
 
 Exit codes: 0 success; 1 a well-formed request that cannot be met (unreachable target,
 infeasible order, an arm fault during a run); 2 a usage error (bad flag, bad number, invalid
-arm or cell file, an arm that cannot be reached, a database or port another process holds).
+arm or cell file, an output path that cannot take the output, an arm that cannot be reached, a
+database or port another process holds); 130 interrupted by Ctrl-C (a sweep first writes what
+finished).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from conebot.cli import (
     simulate,
     sweep,
 )
-from conebot.cli.args import EXIT_UNMET, EXIT_USAGE, Parser, UsageError
+from conebot.cli.args import EXIT_INTERRUPTED, EXIT_UNMET, EXIT_USAGE, Parser, UsageError
 from conebot.cli.output import say
 from conebot.errors import ConebotError, ConfigError, InputError, OrderError
 from conebot.robot.driver import DriverError
@@ -90,6 +92,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConebotError as exc:
         say(f"{prog}: {_one_line(exc)}", sys.stderr)
         return EXIT_UNMET
+    except KeyboardInterrupt:  # Ctrl-C: one line, no traceback (a sweep wrote its results)
+        say(f"{prog}: interrupted", sys.stderr)
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # `conebot … | head`: the reader left; say nothing more
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
