@@ -126,3 +126,26 @@ def test_a_second_controller_on_a_held_port_is_refused(tmp_path: Path) -> None:
             holder.kill()
             holder.wait()
         ProcessLock(port_lock_path(b.port), "x").release()  # free again once the holder died
+
+
+def test_ctrl_c_during_a_run_brakes_the_arm_and_exits_130(tmp_path: Path) -> None:
+    """A real SIGINT to a real `conebot run` on the MuJoCo twin at real time: a controlled stop
+    (the report says stopped), not a process killed with the arm moving."""
+    pytest.importorskip("mujoco")
+    import signal
+
+    p = subprocess.Popen([sys.executable, "-m", "conebot", "run", "vanilla", "chocolate",
+                          "--cell", "compact", "--driver", "mujoco", "--json"],
+                         env={**os.environ, "PYTHONPATH": str(SRC)}, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)  # fmt: skip
+    assert p.stderr is not None
+    assert p.stderr.readline().startswith("run: streaming")  # planned, connected, moving
+    time.sleep(0.5)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    if p.returncode == 0:
+        pytest.skip("the run was over before the signal (a fast machine)")
+    assert p.returncode == 130, err
+    d = json.loads(out)
+    assert d["outcome"] == "stopped" and d["reason"] == "stopped by the operator"
+    assert d["measured_cycle_s"] < d["planned_cycle_s"]

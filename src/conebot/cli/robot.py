@@ -5,12 +5,16 @@ from __future__ import annotations
 
 import argparse
 import math
-from contextlib import ExitStack
+import signal
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
 from typing import Any
 
 import numpy as np
 
 from conebot.cli.args import (
+    EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_UNMET,
     UsageError,
@@ -22,7 +26,7 @@ from conebot.cli.args import (
     cell_from,
     people_from,
 )
-from conebot.cli.output import emit
+from conebot.cli.output import emit, say
 from conebot.planning.cell import Cell
 
 DRIVER_HELP = ("the arm: ideal (position = command), mujoco (the physics twin in closed loop) "
@@ -60,6 +64,28 @@ def open_arm(args: argparse.Namespace, cell: Cell, stack: ExitStack) -> Any:
     driver.connect()
     stack.callback(driver.close)
     return driver, clock
+
+
+@contextmanager
+def _ctrl_c_stops() -> Iterator[Callable[[], str | None]]:
+    """While an arm runs, Ctrl-C (SIGINT) asks for a controlled stop (the arm brakes along its
+    path and holds) instead of ending the process mid-motion; a second Ctrl-C asks for an
+    emergency stop (hold at once). Yields the loop's command poll."""
+    pending: list[str] = []
+    count = [0]
+
+    def handler(_sig: int, _frame: Any) -> None:
+        count[0] += 1
+        pending.append("stop" if count[0] == 1 else "estop")
+
+    def command() -> str | None:
+        return pending.pop(0) if pending else None
+
+    old = signal.signal(signal.SIGINT, handler)
+    try:
+        yield command
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def _deg(x: Any) -> list[float]:
@@ -105,7 +131,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             bar.update(round(t.sigma - last[0], 2))
             last[0] = t.sigma
 
-        result = ControlLoop(driver, cell, clock, people=seen, on_tick=tick).run(plan)
+        say(f"run: streaming {plan.cycle_time_s:.3f} s at {driver.rate_hz:g} Hz on the "
+            f"{args.driver} driver (Ctrl-C: a controlled stop)", sys.stderr)  # fmt: skip
+        with _ctrl_c_stops() as asked:
+            result = ControlLoop(driver, cell, clock, people=seen, on_tick=tick,
+                                 command=asked).run(plan)  # fmt: skip
     err = result.tracking_error_max
     payload = {
         "order": list(order), "cell": cell.name, "driver": args.driver,
@@ -129,6 +159,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         + ("; ".join(str(f) for f in result.faults) or "none"),
     ])  # fmt: skip
     emit(args, payload, text)
+    if result.outcome == "stopped":
+        return EXIT_INTERRUPTED
     return EXIT_OK if result.outcome == "done" else EXIT_UNMET
 
 
