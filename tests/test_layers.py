@@ -31,7 +31,7 @@ def _layer(module: str) -> int:
     if len(parts) == 1:
         return LAYERS.index("top")
     room = parts[1]
-    if room in ("errors", "_validate", "_files", "_version", "data"):
+    if room in ("errors", "_validate", "_files", "_lock", "_version", "data"):
         return LAYERS.index("base")
     if room == "__main__":  # `python -m conebot`: the command line's second door
         return LAYERS.index("cli")

@@ -14,7 +14,7 @@ from conebot.errors import InfeasibleError
 from conebot.model.kinematics import fk
 from conebot.planning import plan_order
 from conebot.planning.recovery import RECOVERY_SCALE, plan_recovery
-from conebot.planning.route import Recovery
+from conebot.planning.stops import Recovery
 from conebot.planning.verify import verify_plan
 
 CELLS = ("default", "compact", "counter")

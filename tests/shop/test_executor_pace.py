@@ -77,7 +77,7 @@ def test_every_step_is_logged_and_a_stall_drives_no_burst() -> None:
     clock = _Stalling()
     driver = _Recording(cell, clock=clock)
     store = _Store()
-    planner = types.SimpleNamespace(plan=lambda flavors: plan, law=None)
+    planner = types.SimpleNamespace(plan_from=lambda flavors, q: plan, law=None)
     ex = Executor(store, cell, _Feed(), planner, driver, clock)  # type: ignore[arg-type]
     ex.connect()
     ex._serve(types.SimpleNamespace(id=1, flavors=ORDER))  # type: ignore[arg-type]

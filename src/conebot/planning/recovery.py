@@ -6,7 +6,7 @@ measured configuration to the goal with the planner's own legs (straight, throug
 around a singular set, or a detour around a fixture) at slower limits
 (:data:`RECOVERY_SCALE` of the joints' velocity and acceleration), and checks it with the
 verifier (:func:`~conebot.planning.verify.verify_plan` with a
-:class:`~conebot.planning.route.Recovery`): limits, the cone no less level than it is now,
+:class:`~conebot.planning.stops.Recovery`): limits, the cone no less level than it is now,
 the singularity margin, every fixture's clearance, the motors' torque with what the arm holds.
 If no recovery verifies it raises, naming the link and the fixture in the way.
 """
@@ -27,7 +27,7 @@ from conebot.planning.detours import detour_leg
 from conebot.planning.legs import Leg, best_leg, cone_limited
 from conebot.planning.plan import Plan, Segment
 from conebot.planning.planner import default_law
-from conebot.planning.route import Recovery
+from conebot.planning.stops import Recovery
 from conebot.planning.verify import verify_plan
 from conebot.trajectory import Law
 
@@ -140,3 +140,27 @@ def plan_recovery(cell: Cell, q: ArrayLike, *, goal: str = "home", payload_kg: f
         f"no verified recovery from q = {np.round(q0, 4).tolist()} rad to {st.name}: "
         + "; ".join(dict.fromkeys(why))
     )
+
+
+def what_the_arm_holds(cell: Cell, plan: Plan, sigma: float) -> tuple[float, tuple[str, ...]]:
+    """For a recovery from plan time ``sigma`` of ``plan``: the payload held then [kg] and the
+    stations whose fixture allowance applies (the segment's origin and target, where they
+    have one)."""
+    from conebot.dynamics.payload import payload_schedule
+
+    dyn = cell.arm.dynamics
+    held = 0.0 if dyn is None else float(payload_schedule(plan, dyn.payload, [sigma])[0])
+    seg = plan.segments[int(plan.segment_index(min(sigma, plan.cycle_time_s)))]
+    near = tuple(n for n in (seg.origin, seg.target)
+                 if n in cell.stations and cell.stations[n].near)  # fmt: skip
+    return held, near
+
+
+def worst_case_hold(cell: Cell) -> tuple[float, tuple[str, ...]]:
+    """For a recovery from an arm found away from home with nothing known of its cycle (at
+    start-up): the heaviest cone an order can carry [kg], and every station with a fixture
+    allowance (the arm may have stopped at any of them)."""
+    dyn = cell.arm.dynamics
+    worst = 0.0 if dyn is None else dyn.payload.cone_mass + 3 * max(
+        (dyn.payload.portion(f) for f in cell.menu), default=0.0)  # fmt: skip
+    return worst, tuple(n for n, s in cell.stations.items() if s.near)

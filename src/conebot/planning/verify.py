@@ -41,7 +41,7 @@ from conebot.planning.cell import Cell
 from conebot.planning.contacts import SHAPES, check_collisions
 from conebot.planning.instants import certified_margin, sample_times
 from conebot.planning.plan import Plan, VerificationReport
-from conebot.planning.route import (
+from conebot.planning.stops import (
     ARRIVAL_TOL,
     CONTINUITY_TOL,
     DWELL_TOL_S,
@@ -138,7 +138,7 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S, *,
 
     With ``recovery`` the plan is a recovery move, not an order's cycle: its route must start
     at ``recovery.start`` and end at ``recovery.goal`` at rest
-    (:func:`~conebot.planning.route.recovery_checks`); the cone may be as far from level as it
+    (:func:`~conebot.planning.stops.recovery_checks`); the cone may be as far from level as it
     is at the start, never farther; the torques are those with ``recovery.payload_kg`` held;
     the cell's ``max_cycle_s`` does not apply. Every other check is the same.
 

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.dynamics.feasibility import payload_schedule
+from conebot.dynamics.payload import payload_schedule
 from conebot.errors import InfeasibleError
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan

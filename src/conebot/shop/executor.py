@@ -40,26 +40,23 @@ from typing import Any
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.dynamics.feasibility import payload_schedule
 from conebot.errors import ConebotError
 from conebot.model.kinematics import joint_origins, tcp_position
-from conebot.planning import plan_order
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
-from conebot.planning.recovery import plan_recovery
+from conebot.planning.recovery import plan_recovery, what_the_arm_holds, worst_case_hold
 from conebot.robot.clock import Clock
 from conebot.robot.driver import Driver, DriverError, JointState
 from conebot.robot.ideal import PositionFile
 from conebot.robot.loop import ControlLoop, LoopTick, People, RunResult
-from conebot.safety.ssm import STALE
-from conebot.shop.orders import step_name, stop_labels
-from conebot.shop.people import Frame, PeopleFeed
+from conebot.shop.people import PeopleFeed
 from conebot.shop.planner import Planner
+from conebot.shop.progress import OrderProgress
+from conebot.shop.seen import seen_people
 from conebot.shop.store import Order, Store
 
 IDLE_S = 0.2
 """Longest the executor waits for a new order or a resume before looking again [s]."""
-PAUSED = "paused by the operator"
 STATES = ("idle", "planning", "running", "stopping", "stopped", "recovering", "fault", "estop")
 """The executor's states (see the module docstring)."""
 ORDER_STATUS = {"planning": "preparing", "running": "preparing", "stopping": "preparing"}
@@ -119,11 +116,7 @@ class Executor:
         self.driver.connect()
         self._js = self.driver.read()
         if not self._at_home(self._js.q):
-            held = self.cell.arm.dynamics
-            worst = 0.0 if held is None else held.payload.cone_mass + 3 * max(
-                (held.payload.portion(f) for f in self.cell.menu), default=0.0)  # fmt: skip
-            near = tuple(n for n, s in self.cell.stations.items() if s.near)
-            self._recover = (worst, near)
+            self._recover = worst_case_hold(self.cell)
             self.store.log("arm", time.time(), event="not at home", q_rad=self._js.q.tolist())
 
     def start(self) -> None:
@@ -224,11 +217,9 @@ class Executor:
 
     def _drain(self) -> list[str]:
         out = []
-        while True:
-            try:
-                out.append(self._commands.get_nowait())
-            except queue.Empty:
-                return out
+        while not self._commands.empty():
+            out.append(self._commands.get_nowait())
+        return out
 
     def _idle_read(self) -> None:
         """Read the arm between runs. Nothing streams then, so the driver's watchdog holds the
@@ -315,38 +306,13 @@ class Executor:
         self.notify()
 
     def _people(self, _t: float) -> People:
-        frame = self.feed.latest()
-        if self.feed.stale(time.time()):
-            return People(stop=STALE)
-        if frame is None:
-            return People()
-        return People(frame.centers, frame.radii + self._grown(frame),
-                      np.asarray(frame.speeds, dtype=np.float64), frame.names)  # fmt: skip
-
-    def _grown(self, frame: Frame) -> FloatArray:
-        """How far each person may have moved since the frame was seen [m], (K,): v_h·age,
-        v_h the larger of the model's near speed and their own measured speed (plus
-        ``speed_uncertainty_mps``), which keeps the monitor's guarantee between frames."""
-        p = self.cell.ssm
-        age = max(0.0, time.time() - frame.t)
-        vh = np.maximum(max(p.human_speed_mps, p.human_speed_near_mps),
-                        np.asarray(frame.speeds) + p.speed_uncertainty_mps)  # fmt: skip
-        out: FloatArray = vh * age
-        return out
+        return seen_people(self.feed, self.cell.ssm, time.time())
 
     def _after(self, result: RunResult, plan: Plan) -> None:
-        """Where the arm ended: what it holds and which stations' fixtures it may be near."""
+        """Where the arm ended: home after a whole cycle, else a recovery is due."""
         self._js = result.state
-        if self._at_home(result.state.q) and result.outcome == "done":
-            self._recover = None
-            return
-        dyn = self.cell.arm.dynamics
-        held = 0.0 if dyn is None else float(payload_schedule(plan, dyn.payload,
-                                                              [result.sigma])[0])  # fmt: skip
-        seg = plan.segments[int(plan.segment_index(min(result.sigma, plan.cycle_time_s)))]
-        near = tuple(n for n in (seg.origin, seg.target)
-                     if n in self.cell.stations and self.cell.stations[n].near)  # fmt: skip
-        self._recover = (held, near)
+        done = self._at_home(result.state.q) and result.outcome == "done"
+        self._recover = None if done else what_the_arm_holds(self.cell, plan, result.sigma)
 
     def _run_recovery(self) -> None:
         if self._recover is None:
@@ -381,17 +347,6 @@ class Executor:
             state = AFTER_RUN[result.outcome][0]
             self._set_state("stopped" if state == "idle" else state, result.reason)
 
-    def _order_plan(self, order: Order) -> Plan:
-        plan = self.planner.plan(order.flavors)
-        q = self.driver.read().q
-        tol = self.cell.driver.station_tolerance
-        if float(np.max(np.abs(plan.arrivals[0][1] - q))) <= tol:
-            return plan
-        for home in self.cell.station("home").options:  # another IK branch of home
-            if float(np.max(np.abs(home - q))) <= tol:
-                return plan_order(order.flavors, self.cell, law=self.planner.law, home_q=home)
-        raise DriverError(f"the arm is not at home (q = {np.round(q, 4).tolist()} rad)")
-
     def _serve(self, order: Order) -> None:
         now = time.time()
         if not self.store.transition(order.id, ("queued",), "preparing", now, step="planning",
@@ -401,7 +356,7 @@ class Executor:
         self.current = order
         self._set_state("planning")
         try:
-            plan = self._order_plan(order)
+            plan = self.planner.plan_from(order.flavors, self.driver.read().q)
         except DriverError as exc:  # not at home: back to the queue after a recovery
             self.store.transition(order.id, ("preparing",), "queued", time.time(), step="")
             self._recover = (0.0, ())
@@ -413,33 +368,11 @@ class Executor:
             self._set_state("idle")
             return
         self._plan = plan
-        labels, n = stop_labels(plan), len(order.flavors)
-        shown, status, stops = "", ["preparing"], [0]
+        progress = OrderProgress(self.store, order, plan, self.notify)
 
         def on_tick(t: LoopTick) -> None:
-            nonlocal shown
-            tk = t.ssm
-            stops[0] += tk is not None and tk.event is not None and tk.event.kind == "stop"
-            self._tick = {"sigma": t.sigma, "rate": t.rate, "t_s": t.t_s,
-                          "binding": tk.binding if tk is not None else t.why,
-                          "separation_m": None if tk is None or not math.isfinite(
-                              tk.separation_m) else tk.separation_m,
-                          "stops": stops[0]}  # fmt: skip
-            seg = int(plan.segment_index(min(t.sigma, plan.cycle_time_s)))
-            stop = labels[seg]
-            ready = stop >= n + 3 or (stop == n + 2 and plan.segments[seg].kind == "dwell")
-            if status[0] == "preparing" and ready:
-                status[0] = "ready"
-                self.store.transition(order.id, ("preparing",), "ready", time.time(), step="",
-                                      ready_at=time.time(), cycle_s=plan.cycle_time_s,
-                                      ssm_stops=stops[0],
-                                      delay_s=max(0.0, t.t_s - t.sigma))  # fmt: skip
-                self.notify()
-            elif status[0] == "preparing" and step_name(order.flavors, stop) != shown:
-                shown = step_name(order.flavors, stop)
-                self.store.transition(order.id, ("preparing",), "preparing", time.time(),
-                                      step=shown, cycle_s=plan.cycle_time_s)  # fmt: skip
-                self.notify()
+            progress.on_tick(t)
+            self._tick = progress.tick
 
         self._set_state("running")
         try:
@@ -451,10 +384,7 @@ class Executor:
             return
         self._after(result, plan)
         if result.outcome == "done":
-            if status[0] == "preparing":
-                self.store.transition(order.id, ("preparing",), "ready", time.time(), step="",
-                                      ready_at=time.time(), cycle_s=plan.cycle_time_s,
-                                      ssm_stops=stops[0])  # fmt: skip
+            progress.done()
             self._set_state("idle")
             return
         state, order_status = AFTER_RUN[result.outcome]
@@ -468,8 +398,3 @@ class Executor:
             self.set_paused(True)  # the operator resets a fault: resume runs the recovery
         self._set_state(state, reason)
 
-
-def measured_q(snapshot: dict[str, Any]) -> FloatArray | None:
-    """The measured configuration of an :meth:`Executor.snapshot`, or None."""
-    q = snapshot.get("q_rad")
-    return None if q is None else np.asarray(q, dtype=np.float64)

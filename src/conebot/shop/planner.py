@@ -16,10 +16,14 @@ import queue
 import threading
 from typing import Literal
 
+import numpy as np
+
+from conebot._validate import FloatArray
 from conebot.errors import ConebotError
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.planning.planner import plan_order
+from conebot.robot.driver import DriverError
 from conebot.shop.store import Store
 from conebot.trajectory import Law
 
@@ -77,6 +81,24 @@ class Planner:
         if new:
             self.store.put_cycle_time(self.key, flavors, p.cycle_time_s)
         return p
+
+    def plan_from(self, flavors: tuple[str, ...], q: FloatArray) -> Plan:
+        """The verified plan of this order starting where the arm is: ``q`` (4,) [rad] within
+        the cell's ``station_tolerance`` of the cached plan's home, or of another of the home
+        station's configurations (planned for it, not cached).
+
+        Raises:
+            DriverError: The arm is at no home configuration (a recovery comes first).
+            ConebotError: As :meth:`plan`.
+        """
+        plan = self.plan(flavors)
+        tol = self.cell.driver.station_tolerance
+        if float(np.max(np.abs(plan.arrivals[0][1] - q))) <= tol:
+            return plan
+        for home in self.cell.station("home").options:  # another IK branch of home
+            if float(np.max(np.abs(home - q))) <= tol:
+                return plan_order(flavors, self.cell, law=self.law, home_q=home)
+        raise DriverError(f"the arm is not at home (q = {np.round(q, 4).tolist()} rad)")
 
     def cycle_time(self, flavors: tuple[str, ...]) -> tuple[float, Basis]:
         """The cycle time to expect for this order [s] and where the number comes from.

@@ -7,7 +7,7 @@ servos; the MuJoCo driver runs the same model). Each step the controller of join
 
 — a position servo, a velocity servo on q̇_ref, and with ``control="ff"`` conebot's inverse
 dynamics (:func:`conebot.dynamics.inverse_dynamics`) of the reference; ``"pd"`` leaves it out.
-The cone body's mass follows :func:`conebot.dynamics.feasibility.payload_schedule`.
+The cone body's mass follows :func:`conebot.dynamics.payload.payload_schedule`.
 
 Measured: per joint the tracking error and the peak command against the limit (and the steps
 where the command was clipped), the cone's tilt from the simulated link 4 (frame 4's x axis
@@ -25,7 +25,7 @@ from typing import Any, Literal
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.dynamics.feasibility import payload_schedule
+from conebot.dynamics.payload import payload_schedule
 from conebot.dynamics.rnea import inverse_dynamics, require_dynamics
 from conebot.errors import InputError
 from conebot.export.mjcf import KP_NM_RAD, KV_NM_S_RAD, TIMESTEP_S, mujoco_module, servo_model

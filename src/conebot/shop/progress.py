@@ -1,0 +1,67 @@
+"""An order's progress while the arm makes it: the step the customer sees, when it is ready,
+and the SSM stops it met — from the plan time the control loop reached each cycle."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+from conebot.planning.plan import Plan
+from conebot.robot.loop import LoopTick
+from conebot.shop.orders import Order, Store, step_name, stop_labels
+
+
+class OrderProgress:
+    """Follows one order's cycle tick by tick and stores each change of step and the ready.
+
+    The order is ready once the arm rests at the customer (the hand-over dwell) or is past it.
+
+    Args:
+        store: The orders.
+        order: The order being made.
+        plan: Its plan.
+        notify: Called after every change stored.
+    """
+
+    def __init__(self, store: Store, order: Order, plan: Plan,
+                 notify: Callable[[], None]) -> None:  # fmt: skip
+        self.store, self.order, self.plan, self.notify = store, order, plan, notify
+        self.labels = stop_labels(plan)
+        self.shown, self.status, self.stops = "", "preparing", 0
+        self.tick: dict[str, Any] = {}
+        """What the arm is doing, for the shop's snapshot: σ, rate, the binding person."""
+
+    def _ready(self, delay_s: float | None) -> None:
+        self.status = "ready"
+        extra = {} if delay_s is None else {"delay_s": delay_s}
+        self.store.transition(self.order.id, ("preparing",), "ready", time.time(), step="",
+                              ready_at=time.time(), cycle_s=self.plan.cycle_time_s,
+                              ssm_stops=self.stops, **extra)  # fmt: skip
+        self.notify()
+
+    def on_tick(self, t: LoopTick) -> None:
+        """One control cycle: count SSM stops, store a new step or the ready."""
+        tk, plan = t.ssm, self.plan
+        self.stops += tk is not None and tk.event is not None and tk.event.kind == "stop"
+        self.tick = {"sigma": t.sigma, "rate": t.rate, "t_s": t.t_s,
+                     "binding": tk.binding if tk is not None else t.why,
+                     "separation_m": None if tk is None or not math.isfinite(tk.separation_m)
+                     else tk.separation_m, "stops": self.stops}  # fmt: skip
+        if self.status != "preparing":
+            return
+        seg = int(plan.segment_index(min(t.sigma, plan.cycle_time_s)))
+        stop, n = self.labels[seg], len(self.order.flavors)
+        if stop >= n + 3 or (stop == n + 2 and plan.segments[seg].kind == "dwell"):
+            self._ready(max(0.0, t.t_s - t.sigma))
+        elif step_name(self.order.flavors, stop) != self.shown:
+            self.shown = step_name(self.order.flavors, stop)
+            self.store.transition(self.order.id, ("preparing",), "preparing", time.time(),
+                                  step=self.shown, cycle_s=plan.cycle_time_s)  # fmt: skip
+            self.notify()
+
+    def done(self) -> None:
+        """The cycle completed: ready, if no tick said so already."""
+        if self.status == "preparing":
+            self._ready(None)
