@@ -93,3 +93,27 @@ def test_every_step_is_logged_and_a_stall_drives_no_burst() -> None:
     snap = ex.snapshot()  # the arm as measured: home, where the cycle ended
     np.testing.assert_allclose(snap["q_rad"], plan.arrivals[-1][1], atol=1e-12)
     assert snap["q_cmd_rad"] == snap["q_rad"] and snap["driver"] == "ideal"
+
+
+def test_with_no_verified_recovery_the_shop_stays_stopped_and_says_why() -> None:
+    import dataclasses
+
+    from conebot.model.kinematics import fk
+
+    base = load_cell("compact")
+    tcp = fk(base.arm, base.station("home").q)[:3, 3]  # a box where the cone is at home
+    box = dataclasses.replace(base.geometry.boxes[0], name="crate", center=tcp,
+                              half=np.array([0.03, 0.03, 0.03]))  # fmt: skip
+    cell = dataclasses.replace(base, geometry=dataclasses.replace(
+        base.geometry, boxes=(*base.geometry.boxes, box)))  # fmt: skip
+    clock = ManualClock()
+    driver = IdealDriver(cell, clock=clock, q0=cell.station("customer").q)
+    store = _Store()
+    ex = Executor(store, cell, _Feed(), types.SimpleNamespace(), driver, clock)  # type: ignore[arg-type]
+    ex.connect()  # the arm is at the customer, not home: a recovery is due
+    assert ex._recover is not None
+    ex._run_recovery()
+    assert ex.state == "stopped" and "crate" in ex.why and "no verified recovery" in ex.why
+    assert ex.snapshot()["recovery_error"] == ex.why
+    np.testing.assert_array_equal(driver.read().q, cell.station("customer").q)  # unmoved
+    assert any(k == "arm" and f.get("event") == "no recovery" for k, f in store.logs)
