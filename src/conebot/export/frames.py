@@ -19,6 +19,12 @@ from conebot.model.inertia import LinkInertia
 LINK_NAMES = ("link1", "link2", "link3", "link4")
 JOINT_NAMES = ("joint1", "joint2", "joint3", "joint4")
 """Names of the bodies and joints in every exported file (and the trajectory's joint names)."""
+LINK_RGBA = (0.9, 0.5, 0.2, 1.0)
+CONE_RGBA = (0.95, 0.85, 0.6, 1.0)
+FIXTURE_RGBA = (0.6, 0.6, 0.7, 1.0)
+FLOOR_RGBA = (0.8, 0.8, 0.75, 1.0)
+"""Colours (red, green, blue, alpha in 0..1) of the links, the cone, the boxes and the floor in
+every exported model (MJCF geoms, URDF materials)."""
 
 
 def dh_after(a: float, alpha: float, d: float) -> FloatArray:
@@ -88,3 +94,15 @@ def vec(v: FloatArray | tuple[float, ...]) -> str:
 def capsule_ends(A: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Link i's capsule axis in its body frame: from the origin (o_{i−1}) to A_i's origin."""
     return np.zeros(3), A[:3, 3].copy()
+
+
+def xml_comment(text: str) -> str:
+    """``<!-- text -->``, any ``--`` in the text (which XML forbids there) split by a space.
+
+    Example:
+        >>> xml_comment("a--b")
+        '<!-- a- -b -->'
+    """
+    while "--" in text:
+        text = text.replace("--", "- -")
+    return f"<!-- {text.rstrip('-')} -->"

@@ -33,8 +33,12 @@ from conebot._files import atomic_path
 from conebot.dynamics.rnea import require_dynamics
 from conebot.errors import InputError
 from conebot.export.frames import (
+    CONE_RGBA,
+    FIXTURE_RGBA,
+    FLOOR_RGBA,
     JOINT_NAMES,
     LINK_NAMES,
+    LINK_RGBA,
     body_frames,
     capsule_ends,
     link_inertial,
@@ -109,13 +113,13 @@ def mjcf(cell: Cell, *, payload_kg: float | None = None,
     if geo.floor is not None:
         out.append(f'    <geom name="floor" type="plane" pos="0 0 {num(geo.floor.offset)}" '
                    f'size="0 0 0.05" contype="{FLOOR_BITS}" conaffinity="{FLOOR_BITS}" '
-                   'rgba="0.8 0.8 0.75 1"/>')  # fmt: skip
+                   f'rgba="{vec(FLOOR_RGBA)}"/>')  # fmt: skip
     for b in geo.boxes:
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = b.rotation, b.center
         out.append(f"    <geom name={quoteattr(b.name)} type=\"box\" {_pose(T)} "
                    f'size="{vec(b.half)}" contype="{LINK_BITS}" conaffinity="{LINK_BITS}" '
-                   'rgba="0.6 0.6 0.7 1"/>')  # fmt: skip
+                   f'rgba="{vec(FIXTURE_RGBA)}"/>')  # fmt: skip
     for k, person in enumerate(people):
         out += [f'    <body name="person{k + 1}" mocap="true" pos="0 0 -1000">',
                 f"      <geom name={quoteattr(person.name)} type=\"sphere\" "
@@ -140,7 +144,7 @@ def mjcf(cell: Cell, *, payload_kg: float | None = None,
             shape = "capsule" if np.linalg.norm(e) > 0 else "sphere"
             out.append(f'{ind}  <geom name="{LINK_NAMES[i]}" type="{shape}" {kind} '
                        f'size="{num(r)}" contype="{bits}" conaffinity="{bits}" '
-                       'rgba="0.9 0.5 0.2 1"/>')  # fmt: skip
+                       f'rgba="{vec(LINK_RGBA)}"/>')  # fmt: skip
     ind = "    " + "  " * 4
     T4 = after[3]
     com_b = T4[:3, :3] @ np.asarray(pl.com) + T4[:3, 3]
@@ -153,7 +157,7 @@ def mjcf(cell: Cell, *, payload_kg: float | None = None,
     if geo.cone_radius > 0:
         out.append(f'{ind}<geom name="cone" type="sphere" pos="{vec(T4[:3, 3] - com_b)}" '
                    f'size="{num(geo.cone_radius)}" contype="{LINK_BITS}" '
-                   f'conaffinity="{LINK_BITS}" rgba="0.95 0.85 0.6 1"/>')  # fmt: skip
+                   f'conaffinity="{LINK_BITS}" rgba="{vec(CONE_RGBA)}"/>')  # fmt: skip
     out.append(f"{ind[:-2]}</body>")
     out += ["    " + "  " * i + "</body>" for i in range(3, -1, -1)]
     out += ["  </worldbody>", "  <actuator>"]

@@ -25,6 +25,7 @@ import numpy as np
 from conebot._files import atomic_path
 from conebot.errors import InputError
 from conebot.export.frames import JOINT_NAMES
+from conebot.export.yaml_text import yaml_float
 from conebot.planning.plan import Plan
 
 DEFAULT_DT_S = 0.01
@@ -70,15 +71,6 @@ def joint_trajectory(plan: Plan, dt: float = DEFAULT_DT_S) -> dict[str, Any]:
             "joint_names": list(JOINT_NAMES), "points": points}  # fmt: skip
 
 
-def _yaml_float(x: float) -> str:
-    """A float YAML 1.1 readers (PyYAML) parse as a float: a '.' in the mantissa always."""
-    s = repr(float(x))
-    mant, _, exp = s.partition("e")
-    if "." not in mant:
-        mant += ".0"
-    return mant + (f"e{'+' if not exp.startswith('-') else ''}{exp.lstrip('+')}" if exp else "")
-
-
 def to_yaml(msg: dict[str, Any]) -> str:
     """The message as YAML (``ros2 topic pub`` / launch-file style)."""
     out = ["header:", "  stamp: {sec: 0, nanosec: 0}", "  frame_id: ''", "joint_names:"]
@@ -86,9 +78,9 @@ def to_yaml(msg: dict[str, Any]) -> str:
     out.append("points:")
     for p in msg["points"]:
         t = p["time_from_start"]
-        out += [f"  - positions: [{', '.join(_yaml_float(v) for v in p['positions'])}]",
-                f"    velocities: [{', '.join(_yaml_float(v) for v in p['velocities'])}]",
-                f"    accelerations: [{', '.join(_yaml_float(v) for v in p['accelerations'])}]",
+        out += [f"  - positions: [{', '.join(yaml_float(v) for v in p['positions'])}]",
+                f"    velocities: [{', '.join(yaml_float(v) for v in p['velocities'])}]",
+                f"    accelerations: [{', '.join(yaml_float(v) for v in p['accelerations'])}]",
                 "    effort: []",
                 f"    time_from_start: {{sec: {t['sec']}, nanosec: {t['nanosec']}}}"]  # fmt: skip
     return "\n".join(out) + "\n"
