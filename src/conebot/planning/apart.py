@@ -189,8 +189,8 @@ def prove_apart(cell: Cell, shape: str, other: str, *,
         >>> p.verdict, p.joints, round(p.lower_bound_m, 3) > 0
         ('apart', (1, 2), True)
     """
-    if isinstance(max_evaluations, bool) or not isinstance(max_evaluations, int) \
-            or max_evaluations < 1:  # fmt: skip
+    whole = isinstance(max_evaluations, int) and not isinstance(max_evaluations, bool)
+    if not (whole and max_evaluations >= 1):
         raise InputError.invalid("max_evaluations", max_evaluations, "an integer ≥ 1", "argument")
     distance = pair_distance(cell, shape, other)
     distal = other if _rank(other) > _rank(shape) else shape  # its levers move the pair
