@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from conebot.cli.args import EXIT_OK, UsageError, add_cell, add_law, bounded, cell_from
+from conebot.cli.args import EXIT_OK, UsageError, add_cell, add_law, bounded, cell_from, flag
 from conebot.cli.output import say
 
 TOKEN_ENV = "CONEBOT_SHOP_TOKEN"
@@ -50,14 +50,16 @@ def cmd_shop(args: argparse.Namespace) -> int:
     db = Path(args.db)
     if not db.parent.is_dir():
         raise UsageError(f"--db {db}: folder {db.parent} does not exist")
+    from conebot.shop.store import check_database
+
+    with flag("--db"):  # before SQLite opens it: a file that is something else stays as it was
+        check_database(db)
     if args.driver == "dynamixel" and not args.serial_port:
         raise UsageError("--driver dynamixel needs --serial-port DEV (e.g. /dev/ttyUSB0)")
     if args.driver != "dynamixel" and args.serial_port:
         raise UsageError(f"--serial-port {args.serial_port}: only the dynamixel driver has one")
     if args.driver == "dynamixel" and args.speed != 1.0:
         raise UsageError(f"--speed {args.speed:g}: real motors run at --speed 1 only")
-    if db.is_dir():
-        raise UsageError(f"--db {db}: is a folder, not a database file")
     shop = Shop(cell, db, speed=args.speed, law=args.law, require_people=args.require_people,
                 driver=args.driver, port=args.serial_port, baud=args.baud)  # fmt: skip
     try:
