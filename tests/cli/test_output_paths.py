@@ -41,6 +41,8 @@ WRITERS: list[tuple[str, Callable[[str], list[str]], str, bytes, Callable[[], No
      b"<?xml", None),
     ("export mjcf", lambda p: ["export", "mjcf", "--cell", "compact", "-o", p], ".xml",
      b"<mujoco", None),
+    ("export srdf", lambda p: ["export", "srdf", "--cell", "compact", "-o", p], ".srdf",
+     b"<?xml", None),
     ("order --csv", lambda p: ["order", "vanilla", "--cell", "compact", "--csv", p], ".csv",
      b"t,", None),
     ("order --plot", lambda p: ["order", "vanilla", "--cell", "compact", "--plot", p], ".png",
