@@ -9,6 +9,7 @@ import ast
 import functools
 import json
 import re
+import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ from conebot.export.urdf import cell_urdf
 from tests.helpers import run
 
 CELLS = ("compact", "counter", "default")
+DATA = Path(__file__).resolve().parents[2] / "src" / "conebot" / "data"
 
 
 @functools.cache
@@ -89,17 +91,39 @@ def test_the_controllers_the_limits_and_the_solver_have_the_keys_ros_names(name:
     assert list(limits["joint_limits"]) == list(JOINT_NAMES)
 
 
+# What moveit_configs_utils.launches.generate_demo_launch (Humble and later) includes from
+# the package's own launch/ folder: it fails on a missing one (warehouse_db only with db:=true;
+# static_virtual_joint_tfs only if present, and the SRDF has no virtual joint).
+DEMO_INCLUDES = ("rsp", "move_group", "moveit_rviz", "warehouse_db", "spawn_controllers")
+
+
 @pytest.mark.parametrize("name", CELLS)
-def test_the_launch_file_compiles_and_names_the_files_the_package_has(name: str) -> None:
+def test_every_launch_file_the_demo_includes_is_there_and_loads_the_package_files(
+        name: str) -> None:  # fmt: skip
     f = files(name)
-    launch = f["launch/demo.launch.py"]
-    tree = ast.parse(launch)
-    compile(tree, "demo.launch.py", "exec")
-    assert any(isinstance(n, ast.FunctionDef) and n.name == "generate_launch_description"
-               for n in tree.body)  # fmt: skip
-    named = re.findall(r'file_path="([^"]+)"', launch)
-    assert len(named) == 5 and set(named) <= set(f)
-    assert f'package_name="{package_name(load_cell(name))}"' in launch
+    launches = sorted(p for p in f if p.startswith("launch/"))
+    assert launches == sorted(f"launch/{n}.launch.py" for n in ("demo", *DEMO_INCLUDES))
+    for path in launches:
+        launch = f[path]
+        tree = ast.parse(launch)
+        compile(tree, path, "exec")
+        assert any(isinstance(n, ast.FunctionDef) and n.name == "generate_launch_description"
+                   for n in tree.body)  # fmt: skip
+        kind = path.removeprefix("launch/").removesuffix(".launch.py")
+        assert f"import generate_{kind}_launch\n" in launch
+        assert f"return generate_{kind}_launch(moveit_config)" in launch
+        named = re.findall(r'file_path="([^"]+)"', launch)
+        assert len(named) == 5 and set(named) <= set(f)
+        assert f'package_name="{package_name(load_cell(name))}"' in launch
+        assert launch.replace(kind, "demo") == f["launch/demo.launch.py"]  # one configuration
+    # read by moveit_configs_utils at this default path whenever its Pilz pipeline is loaded
+    pilz = _yaml(name, "config/pilz_cartesian_limits.yaml")["cartesian_limits"]
+    assert set(pilz) == {"max_trans_vel", "max_trans_acc", "max_trans_dec", "max_rot_vel"}
+    acc = tomllib.loads((DATA / f"{name}.toml").read_text("utf-8")).get("cell", {}).get(
+        "cone_accel_max_mps2")
+    if acc is not None:
+        assert (pilz["max_trans_acc"], pilz["max_trans_dec"]) == (acc, -acc)
+    assert pilz["max_trans_vel"] > 0 and pilz["max_trans_acc"] > 0 > pilz["max_trans_dec"]
     assert f[f"config/{name}.urdf"] == cell_urdf(load_cell(name))
     assert f[f"config/{name}.srdf"] == srdf(load_cell(name))
 

@@ -12,7 +12,12 @@ The package (``ament_cmake``, built with ``colcon build``) holds:
 * ``config/ros2_controllers.yaml``: :func:`~conebot.export.ros2_control.ros2_controllers_yaml`;
 * ``config/moveit_controllers.yaml``: MoveIt's simple controller manager on that trajectory
   controller's ``follow_joint_trajectory`` action;
-* ``launch/demo.launch.py``: ``moveit_configs_utils``' demo (move_group, RViz, the mock);
+* ``config/pilz_cartesian_limits.yaml``: the Pilz planner's Cartesian limits
+  (``moveit_configs_utils`` loads its default Pilz pipeline and then reads this file, at
+  this path);
+* ``launch/demo.launch.py``: ``moveit_configs_utils``' demo (move_group, RViz, the mock), and
+  the launch files that demo includes from the package (:data:`LAUNCHES`), each building the
+  same configuration;
 * ``README.md``: how to build and run it.
 
 ROBOT is the cell's name made a file name (:func:`robot_stem`). Nothing here needs ROS; what
@@ -51,6 +56,16 @@ EXEC_DEPENDS = ("controller_manager", "hardware_interface", "joint_state_broadca
                 "moveit_simple_controller_manager", "robot_state_publisher", "rviz2", "tf2_ros",
                 "xacro")  # fmt: skip
 """The ROS 2 packages the demo launch runs (``mock_components`` is in hardware_interface)."""
+LAUNCHES = ("demo", "rsp", "move_group", "moveit_rviz", "spawn_controllers", "warehouse_db")
+"""The launch files written, ``launch/NAME.launch.py`` each running ``generate_NAME_launch`` of
+``moveit_configs_utils.launches``: its ``generate_demo_launch`` includes the others from the
+package's own ``launch/`` folder (warehouse_db only with ``db:=true``)."""
+PILZ_MAX_TRANS_VEL_MPS = 1.0
+PILZ_MAX_TRANS_ACC_MPS2 = 2.25
+PILZ_MAX_TRANS_DEC_MPS2 = -5.0
+PILZ_MAX_ROT_VEL_RADPS = 1.57
+"""The Pilz planner's Cartesian limits (MoveIt Setup Assistant's values; a cell's
+``cone_accel_max_mps2`` replaces the acceleration and, negated, the deceleration)."""
 DEFAULT_MAINTAINER = ("conebot user", "user@example.com")
 """package.xml's maintainer unless one is given (name, e-mail): replace it with yours."""
 LICENSE = "MIT"
@@ -146,13 +161,14 @@ def _cmake(package: str) -> str:
     ])  # fmt: skip
 
 
-def _launch(cell: Cell, package: str) -> str:
+def _launch(cell: Cell, package: str, name: str) -> str:
+    """``launch/NAME.launch.py``: ``generate_NAME_launch`` on the package's own files."""
     stem = robot_stem(cell)
     return "\n".join([
-        f'"""MoveIt 2 demo of conebot cell {cell.name!r} on ros2_control\'s mock hardware.',
-        "", "Written by conebot; run: ros2 launch " + package + " demo.launch.py", '"""', "",
-        "from moveit_configs_utils import MoveItConfigsBuilder",
-        "from moveit_configs_utils.launches import generate_demo_launch", "", "",
+        f'"""MoveIt 2 {name} launch of conebot cell {cell.name!r} on ros2_control\'s mock '
+        'hardware.', "", f"Written by conebot; the demo: ros2 launch {package} demo.launch.py",
+        '"""', "", "from moveit_configs_utils import MoveItConfigsBuilder",
+        f"from moveit_configs_utils.launches import generate_{name}_launch", "", "",
         "def generate_launch_description():",
         "    moveit_config = (",
         f'        MoveItConfigsBuilder("{stem}", package_name="{package}")',
@@ -162,8 +178,19 @@ def _launch(cell: Cell, package: str) -> str:
         '        .joint_limits(file_path="config/joint_limits.yaml")',
         '        .trajectory_execution(file_path="config/moveit_controllers.yaml")',
         "        .to_moveit_configs()", "    )",
-        "    return generate_demo_launch(moveit_config)", "",
+        f"    return generate_{name}_launch(moveit_config)", "",
     ])  # fmt: skip
+
+
+def _pilz(cell: Cell) -> dict[str, dict[str, float]]:
+    """``pilz_cartesian_limits.yaml``'s content [m/s, m/s², rad/s]."""
+    acc = cell.cone_accel_max_mps2
+    return {"cartesian_limits": {
+        "max_trans_vel": PILZ_MAX_TRANS_VEL_MPS,
+        "max_trans_acc": PILZ_MAX_TRANS_ACC_MPS2 if acc is None else float(acc),
+        "max_trans_dec": PILZ_MAX_TRANS_DEC_MPS2 if acc is None else -float(acc),
+        "max_rot_vel": PILZ_MAX_ROT_VEL_RADPS,
+    }}  # fmt: skip
 
 
 def _readme(cell: Cell, package: str) -> str:
@@ -230,7 +257,9 @@ def moveit_files(cell: Cell, *, package: str | None = None,
         "config/ros2_controllers.yaml": ros2_controllers_yaml(cell),
         "config/moveit_controllers.yaml": dump(controllers, head + "MoveIt sends its "
                                                "trajectories to this controller's action"),
-        "launch/demo.launch.py": _launch(cell, package),
+        "config/pilz_cartesian_limits.yaml": dump(_pilz(cell), head + "Cartesian limits of "
+                                                  "the Pilz planner [m/s, m/s^2, rad/s]"),
+        **{f"launch/{name}.launch.py": _launch(cell, package, name) for name in LAUNCHES},
         "README.md": _readme(cell, package),
     }  # fmt: skip
 
