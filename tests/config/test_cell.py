@@ -137,5 +137,6 @@ def test_station_too_close_to_a_singularity_is_rejected(tmp_path: Path) -> None:
 
 
 def test_unknown_cell_name_is_a_missing_file() -> None:
-    with pytest.raises(ConfigError, match="huge: file not found"):
+    with pytest.raises(ConfigError, match=r"^huge: file not found, and not a shipped cell "
+                       r"\(default, compact, counter\)$"):  # fmt: skip
         load_cell("huge")

@@ -52,6 +52,7 @@ from pathlib import Path
 from conebot.config.arm import arm_from_mapping, load_arm
 from conebot.config.cell import cell_from_mapping, geometry_from_mapping, ssm_from_mapping
 from conebot.config.toml import read_toml
+from conebot.errors import ConfigError
 from conebot.planning.cell import Cell
 
 __all__ = [
@@ -81,9 +82,13 @@ def load_cell(path_or_name: str | Path) -> Cell:
         ('vanilla', 'chocolate', 'mango')
     """
     key = str(path_or_name)
-    if key in SHIPPED and not Path(key).exists():
+    exists = Path(key).exists()
+    if key in SHIPPED and not exists:
         text = resources.files("conebot.data").joinpath(f"{key}.toml").read_text("utf-8")
         return cell_from_mapping(tomllib.loads(text), source=f"{key} (shipped)")
+    if key and not exists:  # a mistyped name as much as a missing file: name both choices
+        raise ConfigError(f"{key}: file not found, and not a shipped cell "
+                          f"({', '.join(SHIPPED)})")  # fmt: skip
     return cell_from_mapping(read_toml(path_or_name), source=key)
 
 
