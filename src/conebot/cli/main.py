@@ -55,6 +55,7 @@ def build_parser() -> Parser:
             "  conebot collide mango --sphere -1,1,2.5:0.5,1,2.5:0.25:0:20\n"
             "  conebot show 30 20 40 0 --deg --frames -o arm.png\n"
             "  conebot export urdf --cell compact -o compact.urdf\n"
+            "  conebot export moveit ws/src/compact_moveit_config --cell compact   for MoveIt 2\n"
             "  conebot simulate vanilla chocolate mango --cell compact\n"
             "  conebot run vanilla mango --cell compact --driver mujoco   an order, closed loop\n"
             "  conebot arm status --driver dynamixel --port /dev/ttyUSB0 --cell compact\n"
