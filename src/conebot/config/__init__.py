@@ -58,6 +58,7 @@ __all__ = [
     "SHIPPED",
     "arm_from_mapping",
     "cell_from_mapping",
+    "cell_text",
     "default_cell",
     "geometry_from_mapping",
     "load_arm",
@@ -68,6 +69,8 @@ __all__ = [
 
 SHIPPED = ("default", "compact", "counter")
 """Cells shipped with conebot, loadable by name."""
+SHIPPED_SUFFIX = " (shipped)"
+"""How :func:`load_cell` marks a shipped cell's ``source``."""
 
 
 def load_cell(path_or_name: str | Path) -> Cell:
@@ -83,8 +86,26 @@ def load_cell(path_or_name: str | Path) -> Cell:
     key = str(path_or_name)
     if key in SHIPPED and not Path(key).exists():
         text = resources.files("conebot.data").joinpath(f"{key}.toml").read_text("utf-8")
-        return cell_from_mapping(tomllib.loads(text), source=f"{key} (shipped)")
+        return cell_from_mapping(tomllib.loads(text), source=key + SHIPPED_SUFFIX)
     return cell_from_mapping(read_toml(path_or_name), source=key)
+
+
+def cell_text(cell: Cell) -> str | None:
+    """The TOML text a cell was loaded from (a shipped cell's, or its file's if it is still
+    there), or None (a cell built in code, a file since removed).
+
+    Example:
+        >>> cell_text(load_cell("compact")).startswith("#")
+        True
+    """
+    src = cell.source
+    if src.endswith(SHIPPED_SUFFIX) and src[: -len(SHIPPED_SUFFIX)] in SHIPPED:
+        name = src[: -len(SHIPPED_SUFFIX)]
+        return resources.files("conebot.data").joinpath(f"{name}.toml").read_text("utf-8")
+    try:
+        return Path(src).read_text("utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
 
 
 def default_cell() -> Cell:
