@@ -84,6 +84,7 @@ class LoopTick:
         rate: dσ/dt.
         ssm: The last SSM tick of this cycle (None before the first).
         why: Why the arm is braking or held ("" when it follows the plan).
+        people: The people the loop saw this cycle.
     """
 
     t_s: float
@@ -93,6 +94,7 @@ class LoopTick:
     rate: float
     ssm: SsmTick | None
     why: str
+    people: People = field(default_factory=People)
 
 
 @dataclass(frozen=True, slots=True)
@@ -186,6 +188,9 @@ class ControlLoop:
         on_tick: Called every cycle with a :class:`LoopTick`.
         on_event: Called with (kind, fields) for every SSM event and stop.
         trace: Keep per-cycle arrays in the result.
+        on_read: Called with (the cycle's time since the run started [s], the reading, the
+            set point it is checked against (4,) [rad]) for every reading, before the checks
+            (a flight recorder: :mod:`conebot.robot.recorder`).
     """
 
     def __init__(self, driver: Driver, cell: Cell, clock: Clock, *,
@@ -193,10 +198,13 @@ class ControlLoop:
                  command: Callable[[], str | None] = lambda: None,
                  on_tick: Callable[[LoopTick], None] | None = None,
                  on_event: Callable[[str, dict[str, Any]], None] | None = None,
-                 trace: bool = True) -> None:  # fmt: skip
+                 trace: bool = True,
+                 on_read: Callable[[float, JointState, FloatArray], None] | None = None,
+                 ) -> None:  # fmt: skip
         self.driver, self.cell, self.clock = driver, cell, clock
         self.people, self.command = people, command
         self.on_tick, self.on_event, self.trace = on_tick, on_event, trace
+        self.on_read = on_read
         self.tolerance = np.asarray(cell.driver.tracking_tolerance, dtype=np.float64)
 
     def _event(self, kind: str, **fields: Any) -> None:
@@ -268,6 +276,8 @@ class ControlLoop:
             except DriverError as exc:
                 return end("fault", str(exc), (JointFault(0, "no answer", str(exc)),))
             t_sim = t_k - t0
+            if self.on_read is not None:
+                self.on_read(t_sim, new, q_cmd)
             lost_now = any(f.kind == "lost feedback" for f in new.faults)
             hard = tuple(f for f in new.faults if f.kind != "lost feedback")
             if hard:
@@ -338,7 +348,7 @@ class ControlLoop:
             if self.trace:
                 tr_c.append(q_cmd.copy())
             if self.on_tick is not None:
-                self.on_tick(LoopTick(t_sim, state, q_cmd, mon.sigma, mon.rate, last, why))
+                self.on_tick(LoopTick(t_sim, state, q_cmd, mon.sigma, mon.rate, last, why, ppl))
             k += 1
             if stopping and mon.rate == 0.0:
                 return end("stopped", "stopped by the operator")
