@@ -9,6 +9,7 @@ are mapped into the body frame by A_i. The TCP (frame 4) sits at A_4 in link 4.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -88,3 +89,38 @@ def vec(v: FloatArray | tuple[float, ...]) -> str:
 def capsule_ends(A: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Link i's capsule axis in its body frame: from the origin (o_{i−1}) to A_i's origin."""
     return np.zeros(3), A[:3, 3].copy()
+
+
+def quaternion(R: FloatArray) -> tuple[float, float, float, float]:
+    """The unit quaternion (x, y, z, w) of a rotation (3, 3), w ≥ 0 (ROS's order).
+
+    Example:
+        >>> [round(v, 6) for v in quaternion(rot_z(math.pi / 2)[:3, :3])]
+        [0.0, 0.0, 0.707107, 0.707107]
+    """
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_matrix(R).as_quat(canonical=True).tolist()
+    return x, y, z, w
+
+
+def joint_chain(arm: Arm) -> tuple[list[tuple[float, ...]], tuple[float, ...]]:
+    """Per joint i the constant part of ``link(i−1) → link i`` (translation (3,), rotation
+    quaternion (x, y, z, w) of the placement, before the joint's own Rz(q_i)), and the static
+    pose of ``link4 → tcp``, as in the URDF (:func:`conebot.export.frames.body_frames`)."""
+    placements, after = body_frames(arm)
+    chain = [(*T[:3, 3].tolist(), *quaternion(T[:3, :3]))
+             for T in placements]  # fmt: skip
+    A = after[3]
+    tcp = (*A[:3, 3].tolist(), *quaternion(A[:3, :3]))
+    return chain, tcp
+
+
+def link_poses(chain: Sequence[tuple[float, ...]], q: Sequence[float]) -> list[tuple[float, ...]]:
+    """Each joint's transform ``link(i−1) → link i`` at joint angles q (4,) [rad]: the
+    placement's quaternion times Rz(q_i)'s, ``(x, y, z, qx, qy, qz, qw)``."""
+    out: list[tuple[float, ...]] = []
+    for (x, y, z, ax, ay, az, aw), qi in zip(chain, q, strict=True):
+        s, c = math.sin(0.5 * qi), math.cos(0.5 * qi)
+        out.append((x, y, z, ax * c + ay * s, ay * c - ax * s, aw * s + az * c, aw * c - az * s))
+    return out
