@@ -1,0 +1,396 @@
+"""The flight recorder: every run as an MCAP file that Foxglove, PlotJuggler and rosbags open.
+
+One file per run, ROS 2 messages in CDR with their ``ros2msg`` schemas (profile ``ros2``),
+the events as JSON with a JSON schema; every message's log, publish and header time is the
+same real time [ns since the epoch]:
+
+============================ ============================== ==================================
+topic                        type                           when
+============================ ============================== ==================================
+``/joint_states``            ``sensor_msgs/msg/JointState`` each reading the loop checked
+                                                            (measured q, q̇, effort)
+``/joint_commands``          ``sensor_msgs/msg/JointState`` each set point, stamped at the
+                                                            time it is for (the end of its
+                                                            cycle); first the hold at t = 0
+``/tf``                      ``tf2_msgs/msg/TFMessage``     with each reading: ``base_link →
+                                                            link1 → … → link4`` of the
+                                                            measured q (the URDF's links)
+``/tf_static``               ``tf2_msgs/msg/TFMessage``     once: ``link4 → tcp``
+``/robot_description``       ``std_msgs/msg/String``        once: the URDF (arms with
+                                                            ``[arm.dynamics]``)
+``/markers``                 ``visualization_msgs/msg/      once: the fixtures; while people
+                             MarkerArray``                  are seen, every 0.1 s: a sphere
+                                                            each, and the binding one's S_p
+``/conebot/events``          JSON (schemaless)              start, plan segments, SSM
+                                                            slow-downs and stops, operator
+                                                            stops, faults, late cycles, end
+============================ ============================== ==================================
+
+The events are self-describing JSON (MCAP's schemaless ``json``), each
+``{"kind", "t_s", …fields}`` (:data:`EVENT_SCHEMA`): Foxglove and the ``mcap`` reader read
+them as they are, and ``rosbags`` — which refuses to open an MCAP file holding any
+``jsonschema`` schema (rosbags 0.11: no reader for that schema encoding) — opens the whole
+file and hands them over as raw bytes.
+
+**Time.** The first reading's wall time (``time.time_ns()``) plus the loop's cycle time; a
+cycle the host was late for moves every later stamp on by the delay (the loop's own clock
+skips it), so on a real arm the stamps are the wall clock's. A simulation starts now and
+adds the simulated time.
+
+**Atomic, and kept on failure.** The file is written to a temporary sibling
+(:func:`~conebot._files.atomic_path`) and renamed into place by :meth:`FlightRecorder.close`,
+which the context manager calls whatever ended the run (an exception too: that is when a
+flight record matters). Only a killed process leaves the hidden temporary file, complete up
+to its last chunk (~256 KiB); ``mcap recover`` (the MCAP command-line tool) makes it whole.
+
+Why the ``mcap`` writer with conebot's own CDR packing (:mod:`conebot.robot.cdr`) rather than
+``mcap-ros2-support``'s writer or ``foxglove-sdk``: the per-cycle messages have a fixed
+layout, packed in a few microseconds where a general serializer takes 60–160 µs a message
+(``benchmarks/bench_recorder.py``), and a recorder must not load the control loop; the rare
+messages (markers, the URDF) and the schemas come from ``rosbags``, already conebot's bag
+writer. Both need the ``record`` extra and are imported only when a recorder is made.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from contextlib import ExitStack
+from itertools import pairwise
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+
+from conebot._files import atomic_path
+from conebot._validate import FloatArray
+from conebot._version import __version__
+from conebot.config import cell_text
+from conebot.errors import ConebotError, InputError
+from conebot.export.frames import JOINT_NAMES, LINK_NAMES, joint_chain, link_poses
+from conebot.planning.cell import Cell
+from conebot.robot.cdr import JointStatePacker, TransformsPacker
+
+TOPICS = {"/joint_states": "sensor_msgs/msg/JointState",
+          "/joint_commands": "sensor_msgs/msg/JointState", "/tf": "tf2_msgs/msg/TFMessage",
+          "/tf_static": "tf2_msgs/msg/TFMessage", "/robot_description": "std_msgs/msg/String",
+          "/markers": "visualization_msgs/msg/MarkerArray"}  # fmt: skip
+"""The ROS 2 topics of a recording and their types."""
+EVENTS_TOPIC = "/conebot/events"
+EVENT_SCHEMA = {"title": "conebot.Event", "type": "object", "required": ["kind", "t_s"],
+                "properties": {"kind": {"type": "string"}, "t_s": {"type": "number"}},
+                "additionalProperties": True}  # fmt: skip
+"""Every event is ``{"kind": …, "t_s": time since the start [s], …its fields}`` (this JSON
+schema; the channel is schemaless JSON, see the module docstring)."""
+BASE_FRAME = "base_link"
+TCP_FRAME = "tcp"
+MARKER_PERIOD_S = 0.1
+"""People markers at most this often [s] (a vision system sends ~30 frames a second)..."""
+MARKER_LIFETIME_S = 2 * MARKER_PERIOD_S
+"""...each living this long, so that a person who left disappears by themselves [s]."""
+CHUNK_BYTES = 256 * 1024
+"""MCAP chunk size: what a killed process may lose at most (before compression)."""
+METADATA = "conebot"
+"""Name of the MCAP metadata record describing the run (source, cell, order, driver, …)."""
+CELL_ATTACHMENT = "cell.toml"
+Vec = Sequence[float] | FloatArray
+NEEDS = "recording needs the record extra: pip install 'conebot[record]'"
+
+
+def plain(x: Any) -> Any:
+    """A value as JSON can hold it: numbers finite (NaN and inf become None), arrays lists."""
+    if isinstance(x, Mapping):
+        return {str(k): plain(v) for k, v in x.items()}
+    if isinstance(x, list | tuple | np.ndarray):
+        return [plain(v) for v in (x.tolist() if isinstance(x, np.ndarray) else x)]
+    if isinstance(x, bool | int | str) or x is None:
+        return x
+    if isinstance(x, np.bool_):
+        return bool(x)
+    if isinstance(x, float | np.floating):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return str(x)
+
+
+class FlightRecorder:
+    """One run's MCAP file (see the module docstring); a context manager.
+
+    Args:
+        path: The ``.mcap`` file to write (its folder must exist).
+        cell: The cell (arm, fixtures; its TOML text is attached as ``cell.toml``).
+        start_ns: Wall time of t = 0 [ns since the epoch]; default: taken at the first
+            message as ``time.time_ns()`` minus its time.
+        info: What the run was (``source``, ``order``, ``driver``, ``order_id``, …), kept in
+            the ``conebot`` metadata record with the cell's name and the control rate.
+
+    Raises:
+        InputError: The folder cannot be written, or the record extra is missing.
+
+    Example:
+        >>> import tempfile, pathlib
+        >>> from conebot.config import load_cell
+        >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.mcap"
+        >>> with FlightRecorder(path, load_cell("compact"), start_ns=0) as rec:
+        ...     rec.measured(0.0, [0.0] * 4, [0.0] * 4, [0.0] * 4)
+        >>> path.read_bytes()[:8]
+        b'\\x89MCAP0\\r\\n'
+    """
+
+    def __init__(self, path: str | Path, cell: Cell, *, start_ns: int | None = None,
+                 info: Mapping[str, Any] | None = None) -> None:  # fmt: skip
+        try:
+            from mcap.writer import CompressionType, Writer
+            from rosbags.typesys import Stores, get_typestore
+        except ImportError:
+            raise InputError(NEEDS) from None
+        self.path, self.cell = Path(path), cell
+        self._stack = ExitStack()
+        tmp = self._stack.enter_context(atomic_path(self.path))
+        self._file = open(tmp, "wb")  # closed by the stack, before the rename
+        self._stack.callback(self._file.close)
+        self._store = get_typestore(Stores.ROS2_HUMBLE)
+        self._mcap = Writer(self._file, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
+        self._mcap.start(profile="ros2", library=f"conebot {__version__}")
+        self._channels: dict[str, int] = {}
+        schemas: dict[str, int] = {}
+        for topic, msgtype in TOPICS.items():
+            if msgtype not in schemas:
+                text, _ = self._store.generate_msgdef(msgtype, ros_version=2)
+                schemas[msgtype] = self._mcap.register_schema(msgtype, "ros2msg", text.encode())
+            self._channels[topic] = self._mcap.register_channel(topic, "cdr", schemas[msgtype])
+        self._channels[EVENTS_TOPIC] = self._mcap.register_channel(EVENTS_TOPIC, "json", 0)
+        self.info = {"cell": cell.name, "rate_hz": cell.driver.rate_hz, "conebot": __version__,
+                     **(info or {})}  # fmt: skip
+        self._mcap.add_metadata(METADATA, {k: json.dumps(plain(v)) if not isinstance(v, str)
+                                           else v for k, v in self.info.items()})  # fmt: skip
+        toml = cell_text(cell)
+        if toml is not None:
+            self._mcap.add_attachment(time.time_ns(), time.time_ns(), CELL_ATTACHMENT,
+                                      "application/toml", toml.encode())  # fmt: skip
+        self._packers: dict[tuple[int, int, int], JointStatePacker] = {}
+        self._chain, self._tcp = joint_chain(cell.arm)
+        frames = [(BASE_FRAME, LINK_NAMES[0]), *pairwise(LINK_NAMES)]
+        self._tf = TransformsPacker(frames)
+        self._t0 = start_ns
+        self._late_ns = 0
+        self._last: dict[str, int] = {}
+        self._people_at = -math.inf
+        self._people_seen: tuple[str, ...] = ()
+        self.counts: dict[str, int] = dict.fromkeys((*TOPICS, EVENTS_TOPIC), 0)
+        """Messages written per topic."""
+        self.closed = False
+        if start_ns is not None:
+            self._begin()
+
+    # --- time ---------------------------------------------------------------------------------
+    def stamp_ns(self, t_s: float) -> int:
+        """The wall time [ns] of run time ``t_s`` [s] (fixes the start on the first call)."""
+        if self._t0 is None:
+            self._t0 = time.time_ns() - round(t_s * 1e9)
+            self._begin()
+        return self._t0 + self._late_ns + round(t_s * 1e9)
+
+    def late(self, late_s: float) -> None:
+        """The host was late by ``late_s`` [s]: later stamps move on by as much."""
+        self._late_ns += round(late_s * 1e9)
+
+    def _write(self, topic: str, ns: int, data: bytes) -> None:
+        self._mcap.add_message(self._channels[topic], ns, data, ns)
+        self.counts[topic] += 1
+
+    def _begin(self) -> None:
+        """What a viewer needs from the start: the static frame, the URDF, the fixtures."""
+        ns = self.stamp_ns(0.0)
+        self._write("/tf_static", ns, TransformsPacker([(LINK_NAMES[-1], TCP_FRAME)]).pack(
+            ns, [self._tcp]))  # fmt: skip
+        if self.cell.arm.dynamics is not None:
+            from conebot.export.urdf import urdf
+
+            text = urdf(self.cell.arm, link_radius=self.cell.geometry.link_radius)
+            msg = self._store.types["std_msgs/msg/String"](data=text)
+            self._write("/robot_description", ns, self._cdr(msg, "std_msgs/msg/String"))
+        from conebot.robot.markers import fixture_markers
+
+        self._write("/markers", ns, self._cdr(fixture_markers(self._store, self.cell, ns),
+                                              TOPICS["/markers"]))  # fmt: skip
+
+    def _packer(self, *lengths: int) -> JointStatePacker:
+        key = (lengths[0], lengths[1], lengths[2])
+        if key not in self._packers:
+            self._packers[key] = JointStatePacker(JOINT_NAMES, key)
+        return self._packers[key]
+
+    def _cdr(self, msg: Any, msgtype: str) -> bytes:
+        return bytes(self._store.serialize_cdr(msg, msgtype))
+
+    # --- what a run writes ----------------------------------------------------------------------
+    def measured(self, t_s: float, q: Vec, qd: Vec | None, effort: Vec | None) -> None:
+        """A reading at run time ``t_s`` [s]: ``/joint_states`` and the links on ``/tf``.
+
+        Args:
+            t_s: Time since the run started [s].
+            q: Measured joint angles (4,) [rad].
+            qd: Measured joint velocities (4,) [rad/s], or None where unknown (left empty).
+            effort: Joint torques (4,) [N·m], or None where unknown (left empty).
+        """
+        ns = self.stamp_ns(t_s)
+        ql = [float(v) for v in q]
+        qdl = [] if qd is None else [float(v) for v in qd]
+        el = [] if effort is None else [float(v) for v in effort]
+        self._write("/joint_states", ns, self._packer(len(ql), len(qdl), len(el)).pack(
+            ns, ql, qdl, el))  # fmt: skip
+        self._write("/tf", ns, self._tf.pack(ns, link_poses(self._chain, ql)))
+
+    def commanded(self, t_s: float, q: Vec) -> None:
+        """A set point for run time ``t_s`` [s] (where the arm is to be then) on
+        ``/joint_commands``: positions (4,) [rad] only."""
+        ns = self.stamp_ns(t_s)
+        self._write("/joint_commands", ns, self._packer(4, 0, 0).pack(
+            ns, [float(v) for v in q], (), ()))  # fmt: skip
+
+    def people(self, t_s: float, centers: FloatArray, radii: FloatArray,
+               names: Sequence[str], binding: str = "", protective_m: float = math.nan
+               ) -> None:  # fmt: skip
+        """The people seen at ``t_s`` [s] on ``/markers`` (at most every
+        :data:`MARKER_PERIOD_S`, or when who is there changes): a sphere each, and one of
+        radius r + S_p about the person who binds the monitor (``protective_m``, if finite).
+
+        Args:
+            t_s: Time since the run started [s].
+            centers: (K, 3) [m] in the base frame.
+            radii: (K,) [m].
+            names: (K,) names.
+            binding: The name of the person the monitor slows down for ("" for nobody).
+            protective_m: Their protective separation distance S_p [m].
+        """
+        who = tuple(names)
+        if not who or (t_s - self._people_at < MARKER_PERIOD_S - 1e-9
+                       and who == self._people_seen):  # fmt: skip
+            self._people_seen = who
+            return
+        self._people_at, self._people_seen = t_s, who
+        from conebot.robot.markers import people_markers
+
+        ns = self.stamp_ns(t_s)
+        msg = people_markers(self._store, ns, np.asarray(centers), np.asarray(radii), who,
+                             binding, protective_m, MARKER_LIFETIME_S)  # fmt: skip
+        self._write("/markers", ns, self._cdr(msg, TOPICS["/markers"]))
+
+    def event(self, t_s: float, kind: str, fields: Mapping[str, Any] | None = None) -> None:
+        """An event on ``/conebot/events`` at ``t_s`` [s] (stamps kept strictly increasing)."""
+        ns = max(self.stamp_ns(t_s), self._last.get(EVENTS_TOPIC, -1) + 1)
+        self._last[EVENTS_TOPIC] = ns
+        body = {"kind": kind, "t_s": t_s, **plain(dict(fields or {}))}
+        body["kind"], body["t_s"] = kind, float(t_s)
+        self._write(EVENTS_TOPIC, ns, json.dumps(body, allow_nan=False).encode())
+
+    # --- the end ----------------------------------------------------------------------------------
+    def close(self) -> Path:
+        """Finish the file (summary, index) and rename it into place; idempotent.
+
+        Returns:
+            The file.
+        """
+        if not self.closed:
+            self.closed = True
+            if self._t0 is None:  # nothing was recorded: still a whole file with the fixtures
+                self.stamp_ns(0.0)
+            try:
+                self._mcap.finish()  # type: ignore[no-untyped-call]
+            finally:
+                self._stack.close()
+        return self.path
+
+    def __enter__(self) -> FlightRecorder:
+        return self
+
+    def __exit__(self, et: type[BaseException] | None, ev: BaseException | None,
+                 tb: TracebackType | None) -> None:  # fmt: skip
+        self.close()
+
+
+class LoopRecording:
+    """The callbacks that record one :class:`~conebot.robot.loop.ControlLoop` run: pass
+    :meth:`on_read`, :meth:`on_tick` and :meth:`on_event` to the loop (or call them from its
+    own callbacks). A recorder that fails (a full disk) stops recording and says why in
+    :attr:`failed`; it never stops the arm.
+
+    Args:
+        recorder: Where to write.
+        period_s: The loop's control period [s].
+        plan: The plan run (its segments become ``segment`` events), or None.
+    """
+
+    def __init__(self, recorder: FlightRecorder, period_s: float, plan: Any = None) -> None:
+        self.rec, self.period_s, self.plan = recorder, period_s, plan
+        self.cycles = 0
+        """Set points written (the loop's cycles)."""
+        self.failed = ""
+        """Why recording stopped ("" while it works)."""
+        self._t_read = 0.0
+        self._started = False
+        self._segment = -1
+
+    def _guard(self, write: Callable[..., None], *args: Any) -> None:
+        if self.failed:
+            return
+        try:
+            write(*args)
+        except (OSError, ConebotError) as exc:
+            self.failed = f"{self.rec.path}: recording stopped ({exc})"
+
+    def on_read(self, t_s: float, state: Any, q_ref: FloatArray) -> None:
+        """A reading (``ControlLoop.on_read``): measured joints and frames; the first one
+        also records the set point the arm is held at (the run's start)."""
+        self._t_read = t_s
+        self._guard(self._read, t_s, state, q_ref)
+
+    def _read(self, t_s: float, state: Any, q_ref: FloatArray) -> None:
+        if not self._started:
+            self._started = True
+            info = {} if self.plan is None else {"planned_cycle_s": self.plan.cycle_time_s,
+                                                 "order": list(self.plan.order)}  # fmt: skip
+            self.rec.event(t_s, "start", info)
+            self.rec.commanded(t_s, q_ref)
+        kinds = {f.kind for f in state.faults}
+        if "lost feedback" in kinds:
+            self.rec.event(t_s, "lost feedback", {})
+        elif kinds:  # a hard fault: the loop stops on it; the reading goes with the event
+            self.rec.event(t_s, "fault reading", {"q_rad": state.q,
+                                                  "faults": [str(f) for f in state.faults]})
+        else:
+            self.rec.measured(t_s, state.q, state.qd, state.effort)
+
+    def on_tick(self, tick: Any) -> None:
+        """A cycle (``ControlLoop.on_tick``): its set point, the people, the plan's segment."""
+        self.cycles += 1
+        self._guard(self._tick, tick)
+
+    def _tick(self, tick: Any) -> None:
+        t = self._t_read
+        self.rec.commanded(t + self.period_s, tick.q_cmd)
+        ssm, ppl = tick.ssm, tick.people
+        self.rec.people(t, ppl.centers, ppl.radii, ppl.names,
+                        "" if ssm is None else ssm.binding,
+                        math.nan if ssm is None else ssm.protective_m)  # fmt: skip
+        if self.plan is not None:  # reached by the set point, at the end of the cycle
+            k = int(self.plan.segment_index(min(tick.sigma, self.plan.cycle_time_s)))
+            if k != self._segment:
+                self._segment = k
+                seg = self.plan.segments[k]
+                self.rec.event(t + self.period_s, "segment", {
+                    "index": k, "label": seg.label, "segment_kind": seg.kind,
+                    "origin": seg.origin, "target": seg.target, "sigma": tick.sigma})
+
+    def on_event(self, kind: str, fields: Mapping[str, Any]) -> None:
+        """A loop event (``ControlLoop.on_event``); ``end`` gets the cycle count."""
+        t = float(fields.get("t_s", self._t_read))
+        extra = {"cycles": self.cycles} if kind == "end" else {}
+        self._guard(self.rec.event, t, kind, {**fields, **extra})
+        if kind == "late":
+            self.rec.late(float(fields["late_s"]))
