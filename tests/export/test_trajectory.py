@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +13,10 @@ import pytest
 from conebot import InputError
 from conebot.config import load_cell
 from conebot.export.trajectory import (
+    STATES_TOPIC,
     TOPIC,
     joint_trajectory,
+    trajectory_times,
     write_bag,
     write_trajectory,
 )
@@ -63,14 +66,19 @@ def test_bag_reads_back(tmp_path: Path) -> None:
     from rosbags.typesys import Stores, get_typestore
 
     path = tmp_path / "plan_bag"
+    before = time.time_ns()
     write_bag(path, plan())
+    after = time.time_ns()
     store = get_typestore(Stores.ROS2_HUMBLE)
     with Reader(path) as reader:
         conns = [c for c in reader.connections if c.topic == TOPIC]
         assert len(conns) == 1 and conns[0].msgtype == "trajectory_msgs/msg/JointTrajectory"
-        msgs = [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()]
-    assert len(msgs) == 1
-    m = msgs[0]
+        rows = [(ns, store.deserialize_cdr(raw, c.msgtype))
+                for c, ns, raw in reader.messages(connections=conns)]  # fmt: skip
+    assert len(rows) == 1
+    stamp, m = rows[0]
+    assert before <= stamp <= after  # logged at the export's wall time, not 1970
+    assert (m.header.stamp.sec, m.header.stamp.nanosec) == (0, 0)  # JTC: start on arrival
     back = {"joint_names": list(m.joint_names),
             "points": [{"positions": list(pt.positions), "velocities": list(pt.velocities),
                         "accelerations": list(pt.accelerations),
@@ -80,6 +88,31 @@ def test_bag_reads_back(tmp_path: Path) -> None:
     _check_points(back, plan())
     with pytest.raises(InputError, match="exists; a bag is a new folder"):
         write_bag(path, plan())
+
+
+def test_bag_has_the_plan_s_joint_states_at_real_times(tmp_path: Path) -> None:
+    pytest.importorskip("rosbags")
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    path = tmp_path / "plan_bag"
+    start = 1_700_000_000_123_456_789
+    write_bag(path, plan(), 0.02, start_ns=start)
+    ns = trajectory_times(plan(), 0.02)
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as r:
+        conns = [c for c in r.connections if c.topic == STATES_TOPIC]
+        assert [c.msgtype for c in conns] == ["sensor_msgs/msg/JointState"]
+        rows = [(t, r.deserialize(raw, c.msgtype)) for c, t, raw in r.messages(conns)]
+        (jt,) = [t for c, t, _ in r.messages([c for c in r.connections if c.topic == TOPIC])]
+    assert jt == start
+    logged = np.array([t for t, _ in rows])
+    np.testing.assert_array_equal(logged, start + ns)  # strictly increasing, at the points
+    assert [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in rows] == \
+        logged.tolist()  # fmt: skip
+    q, qd, _, _ = plan().evaluate(ns / 1e9)
+    np.testing.assert_array_equal(np.array([m.position for _, m in rows]), q)
+    np.testing.assert_array_equal(np.array([m.velocity for _, m in rows]), qd)
+    assert all(list(m.name) == ["joint1", "joint2", "joint3", "joint4"] for _, m in rows)
 
 
 def test_refuses_a_tiny_step() -> None:

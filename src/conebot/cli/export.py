@@ -60,7 +60,8 @@ def register(sub: Any) -> None:
             "Export for other tools: 'urdf' the cell's arm with inertials, limits and capsule "
             "collision geometry; 'mjcf' the whole cell for MuJoCo (needs an [arm.dynamics] "
             "table); 'trajectory' an order's plan as a ROS 2 trajectory_msgs/JointTrajectory "
-            "(.json for JSON, else YAML); 'bag' the same in a new rosbag2 folder (needs "
+            "(.json for JSON, else YAML); 'bag' the same in a new rosbag2 folder, logged at "
+            "the export's wall time, with the plan's /joint_states at every point (needs "
             "rosbags: pip install 'conebot[bag]')."
         ),
         epilog=(

@@ -7,7 +7,10 @@ plan sampled every ``dt`` plus every law breakpoint and segment boundary (where 
 acceleration steps), at whole nanoseconds; each is the plan's state at exactly that time.
 
 The bag (rosbag2, sqlite3, through rosbags: no ROS install needed) holds the message once on
-:data:`TOPIC`, stamped at 0.
+:data:`TOPIC`, logged at the bag's start time (the export's wall time unless given; its
+``header.stamp`` stays 0, which joint_trajectory_controller reads as "start on arrival"), and
+the plan as the arm would report it on :data:`STATES_TOPIC`: a ``sensor_msgs/JointState``
+(position and velocity) at every point, stamped start + ``time_from_start``.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import math
 import os
 import shutil
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +37,9 @@ MIN_DT_S = 1e-3
 TOPIC = "/joint_trajectory_controller/joint_trajectory"
 """The topic joint_trajectory_controller listens on."""
 MSGTYPE = "trajectory_msgs/msg/JointTrajectory"
+STATES_TOPIC = "/joint_states"
+STATES_MSGTYPE = "sensor_msgs/msg/JointState"
+NS = 1_000_000_000
 
 
 def trajectory_times(plan: Plan, dt: float = DEFAULT_DT_S) -> np.ndarray:
@@ -102,8 +109,11 @@ def write_trajectory(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S) -> 
         tmp.write_text(text, encoding="utf-8")
 
 
-def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S) -> None:
-    """Write the plan's JointTrajectory into a new rosbag2 folder ``path`` (needs rosbags).
+def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S, *,
+              start_ns: int | None = None) -> None:  # fmt: skip
+    """Write the plan's JointTrajectory and its joint states into a new rosbag2 folder
+    ``path`` (needs rosbags); ``start_ns`` is the bag's start [ns since the epoch], default
+    now.
 
     Raises:
         InputError: When ``path`` exists, its folder cannot be written, or rosbags is missing.
@@ -128,6 +138,14 @@ def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S) -> None:
               for p in msg["points"]]  # fmt: skip
     header = T["std_msgs/msg/Header"](stamp=Time(sec=0, nanosec=0), frame_id="")
     jt = T[MSGTYPE](header=header, joint_names=list(JOINT_NAMES), points=points)
+    start = time.time_ns() if start_ns is None else int(start_ns)
+    ns = start + trajectory_times(plan, dt)
+    states = [T[STATES_MSGTYPE](
+        header=T["std_msgs/msg/Header"](stamp=Time(sec=int(n // NS), nanosec=int(n % NS)),
+                                        frame_id=""),
+        name=list(JOINT_NAMES), position=np.array(p["positions"]),
+        velocity=np.array(p["velocities"]), effort=np.zeros(0))
+        for n, p in zip(ns.tolist(), msg["points"], strict=True)]  # fmt: skip
     folder = target.parent if str(target.parent) else Path(".")
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=folder))
@@ -136,7 +154,10 @@ def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S) -> None:
     try:
         with Writer(tmp / "bag", version=8) as writer:
             conn = writer.add_connection(TOPIC, MSGTYPE, typestore=store)
-            writer.write(conn, 0, store.serialize_cdr(jt, MSGTYPE))
+            writer.write(conn, start, store.serialize_cdr(jt, MSGTYPE))
+            conn = writer.add_connection(STATES_TOPIC, STATES_MSGTYPE, typestore=store)
+            for n, m in zip(ns.tolist(), states, strict=True):
+                writer.write(conn, n, store.serialize_cdr(m, STATES_MSGTYPE))
         os.replace(tmp / "bag", target)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
