@@ -50,7 +50,8 @@ def test_console_script_help_runs() -> None:
 
 
 COMMANDS = ("order", "serve", "fk", "jacobian", "singularity", "symbolic", "ik", "ik-compare",
-            "collide", "show", "workspace", "export", "simulate", "shop", "sweep")  # fmt: skip
+            "collide", "show", "workspace", "export", "simulate", "run", "arm", "replay", "shop",
+            "sweep")  # fmt: skip
 
 
 @pytest.mark.parametrize("command", COMMANDS)

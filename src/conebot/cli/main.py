@@ -19,6 +19,7 @@ from conebot.cli import (
     kinematics,
     order,
     pictures,
+    replay,
     robot,
     safety,
     shop,
@@ -55,6 +56,7 @@ def build_parser() -> Parser:
             "  conebot export urdf --cell compact -o compact.urdf\n"
             "  conebot simulate vanilla chocolate mango --cell compact\n"
             "  conebot run vanilla mango --cell compact --driver mujoco   an order, closed loop\n"
+            "  conebot run vanilla --cell compact --record run.mcap && conebot replay run.mcap\n"
             "  conebot arm status --driver dynamixel --port /dev/ttyUSB0 --cell compact\n"
             "  conebot shop --cell compact          the order service: kiosk, operator, robot\n"
             "  conebot sweep safety --cell compact --people 4 --scenarios 2000"
@@ -63,7 +65,8 @@ def build_parser() -> Parser:
     parser.add_argument("--version", action="version", version=f"conebot {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for family in (order, kinematics, ik, safety, pictures, export, simulate, robot, shop, sweep):
+    for family in (order, kinematics, ik, safety, pictures, export, simulate, robot, replay, shop,
+                   sweep):  # fmt: skip
         family.register(sub)
     return parser
 

@@ -23,6 +23,7 @@ from conebot.cli.args import (
     people_from,
 )
 from conebot.cli.output import emit
+from conebot.cli.replay import add_record, open_recorder
 from conebot.planning.cell import Cell
 
 DRIVER_HELP = ("the arm: ideal (position = command), mujoco (the physics twin in closed loop) "
@@ -97,6 +98,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         if off > cell.driver.station_tolerance:
             raise UsageError(f"the arm is {math.degrees(off):.3f}° from home; move it home "
                              f"first: conebot arm home --driver {args.driver}")  # fmt: skip
+        rec = open_recorder(args, cell, source="run", order=list(order), driver=args.driver,
+                            law=plan.law)  # fmt: skip
+        hooks = None
+        if rec is not None:
+            from conebot.robot.recorder import LoopRecording
+
+            stack.enter_context(rec)  # closed (and kept) however the run ends
+            hooks = LoopRecording(rec, 1.0 / driver.rate_hz, plan)
         bar = stack.enter_context(tqdm(total=round(plan.cycle_time_s, 2), unit="s",
                                        disable=args.json or None, leave=False))  # fmt: skip
         last = [0.0]
@@ -104,8 +113,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         def tick(t: Any) -> None:
             bar.update(round(t.sigma - last[0], 2))
             last[0] = t.sigma
+            if hooks is not None:
+                hooks.on_tick(t)
 
-        result = ControlLoop(driver, cell, clock, people=seen, on_tick=tick).run(plan)
+        result = ControlLoop(driver, cell, clock, people=seen, on_tick=tick,
+                             on_event=None if hooks is None else hooks.on_event,
+                             on_read=None if hooks is None else hooks.on_read).run(plan)
     err = result.tracking_error_max
     payload = {
         "order": list(order), "cell": cell.name, "driver": args.driver,
@@ -116,7 +129,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         "ssm_events": [{"kind": e.kind, "t_s": e.t_s, "who": e.obstacle}
                        for e in result.ssm_events],
         "faults": [str(f) for f in result.faults],
-        "final_q_rad": result.state.q.tolist(),
+        "final_q_rad": result.state.q.tolist(), "recording": args.record,
     }  # fmt: skip
     text = "\n".join([
         f"run: {' → '.join(order)} on cell {cell.name}, driver {args.driver} at "
@@ -127,6 +140,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"  tracking error max [deg]: {', '.join(f'{x:.4f}' for x in _deg(err))}",
         f"  SSM events: {len(result.ssm_events)}; faults: "
         + ("; ".join(str(f) for f in result.faults) or "none"),
+        *([f"  recorded {args.record}"] if args.record else []),
     ])  # fmt: skip
     emit(args, payload, text)
     return EXIT_OK if result.outcome == "done" else EXIT_UNMET
@@ -186,7 +200,8 @@ def register(sub: Any) -> None:
             "examples:\n  conebot run vanilla chocolate mango --cell compact\n"
             "  conebot run mango --cell compact --driver mujoco --json\n"
             "  conebot run vanilla --cell compact --driver dynamixel --port /dev/ttyUSB0\n"
-            "  conebot run mango --cell compact --sphere 0.6,-0.6,0.3:0.6,0.6,0.3:0.2:0:10"
+            "  conebot run mango --cell compact --sphere 0.6,-0.6,0.3:0.6,0.6,0.3:0.2:0:10\n"
+            "  conebot run mango --cell compact --driver mujoco --record mango.mcap"
         ),
     )
     p.add_argument("flavors", nargs="+", metavar="FLAVOR", help="1 to 3 flavors, bottom first")
@@ -194,6 +209,7 @@ def register(sub: Any) -> None:
     add_law(p)
     add_driver(p)
     add_people(p)
+    add_record(p)
     add_json(p)
     p.set_defaults(func=cmd_run)
     a = sub.add_parser(

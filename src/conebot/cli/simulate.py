@@ -21,6 +21,7 @@ from conebot.cli.args import (
     people_from,
 )
 from conebot.cli.output import emit
+from conebot.cli.replay import add_record, check_record, open_recorder
 from conebot.planning import parse_order, plan_order
 
 CONTROLS = ("ff", "pd")
@@ -116,12 +117,22 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     from conebot.sim import simulate
 
+    check_record(args)
     steps = int(plan.cycle_time_s * 1000) + 1
     with tqdm(total=steps, unit="step", disable=args.json or None, leave=False) as bar:
         res = simulate(plan, cell, args.control, people=people, progress=bar.update)
     payload = {"order": list(order), "cell": cell.name, "cycle_time_s": plan.cycle_time_s,
                **_result_json(res)}  # fmt: skip
     text = _text(res, plan.cycle_time_s)
+    rec = open_recorder(args, cell, source="simulate", order=list(order), driver="mujoco",
+                        law=plan.law, control=args.control)  # fmt: skip
+    if rec is not None:
+        from conebot.sim.record import record_simulation
+
+        with rec:
+            record_simulation(rec, res, plan, people)
+        payload["recording"] = args.record
+        text += f"\nrecorded {args.record} (at {cell.driver.rate_hz:g} Hz)"
     if args.video is not None:
         from conebot.sim.video import DEFAULT_FPS, RenderUnavailableError, render_video
 
@@ -161,7 +172,8 @@ def register(sub: Any) -> None:
             "  conebot simulate mango --cell compact --control pd --json\n"
             "  conebot simulate vanilla --cell compact --video cycle.mp4\n"
             "  conebot simulate vanilla --cell heavy.toml --kinematic-plan\n"
-            "  conebot simulate vanilla --cell compact --sphere 0.3,-0.6,0.3:0.3,0.6,0.3:0.1:0:8"
+            "  conebot simulate vanilla --cell compact --sphere 0.3,-0.6,0.3:0.3,0.6,0.3:0.1:0:8\n"
+            "  conebot simulate vanilla --cell compact --record sim.mcap   (at the control rate)"
         ),
     )
     p.add_argument("flavors", nargs="*", metavar="FLAVOR", help="1 to 3 flavors, bottom first")
@@ -177,6 +189,7 @@ def register(sub: Any) -> None:
                    help="render the simulation offscreen (MuJoCo, EGL or OSMesa)")
     p.add_argument("--fps", type=bounded(float, 1, 120), default=None,
                    help="video frames per second, 1..120 (default 20)")  # fmt: skip
+    add_record(p)
     p.set_defaults(func=cmd_simulate)
 
 
