@@ -158,7 +158,8 @@ def test_operator_endpoints_need_the_token(server: ShopServer) -> None:
     endpoints = [("POST", "/api/operator/pause"), ("POST", "/api/operator/resume"),
                  ("POST", "/api/operator/stop"), ("POST", f"/api/orders/{o['id']}/cancel"),
                  ("POST", f"/api/orders/{o['id']}/collected"), ("GET", "/api/operator/stats"),
-                 ("GET", "/api/operator/state"), ("GET", "/api/operator/stream")]  # fmt: skip
+                 ("GET", "/api/operator/state"), ("GET", "/api/operator/stream"),
+                 ("GET", f"/api/orders/{o['id']}/recording")]  # fmt: skip
     bad = [{}, {"Authorization": "Bearer wrong"}, {"Authorization": f"Basic {TOKEN}"},
            {"Authorization": f"Bearer {TOKEN}x"}, {"Authorization": TOKEN}]  # fmt: skip
     for method, path in endpoints:

@@ -111,6 +111,12 @@ def _kiosk_then_operator(browser, srv: ShopServer, out: Path) -> None:  # type: 
     wait_for(api, nxt, "ready")
     opage.locator(f"#queue tr[data-id='{nxt}']", has_text="ready").wait_for()
     opage.locator("#log li").nth(5).wait_for()
+    # the served order's flight recording: fetched with the token, saved under its name
+    button = opage.locator(f"#queue tr[data-id='{number}'] button", has_text="Recording")
+    with opage.expect_download() as dl:
+        button.click()
+    assert dl.value.suggested_filename == f"order-{number}.mcap"
+    assert Path(dl.value.path()).read_bytes()[:8] == b"\x89MCAP0\r\n"
     opage.screenshot(path=str(out / "shop-operator.png"), full_page=True)
     for page in (kiosk, opage):  # nothing the customer typed ran as markup
         assert page.evaluate("window.pwned === undefined")

@@ -59,7 +59,8 @@ def cmd_shop(args: argparse.Namespace) -> int:
     if db.is_dir():
         raise UsageError(f"--db {db}: is a folder, not a database file")
     shop = Shop(cell, db, speed=args.speed, law=args.law, require_people=args.require_people,
-                driver=args.driver, port=args.serial_port, baud=args.baud)  # fmt: skip
+                driver=args.driver, port=args.serial_port, baud=args.baud,
+                keep_recordings=args.keep_recordings)  # fmt: skip
     try:
         shop.start_driver()
     except BaseException:
@@ -90,8 +91,10 @@ def register(sub: Any) -> None:
             "vision system posts to /api/people. One shop per database and per arm: a second "
             "on the same --db or --serial-port is refused (exit 2). "
             "Orders live in an SQLite file and survive a crash; the one being prepared is "
-            "marked interrupted. Operator endpoints need the bearer token (--token-file, or "
-            f"${TOKEN_ENV}; otherwise a new one is printed). Needs the shop extra."
+            "marked interrupted. Every order's run is recorded (MCAP, see conebot replay; "
+            "GET /api/orders/ID/recording). Operator endpoints need the bearer token "
+            f"(--token-file, or ${TOKEN_ENV}; otherwise a new one is printed). Needs the shop "
+            "extra."
         ),
         epilog=(
             "examples:\n  conebot shop\n"
@@ -121,6 +124,10 @@ def register(sub: Any) -> None:
                    help="the Dynamixel bus's serial port (--port is the HTTP port)")
     p.add_argument("--baud", type=bounded(int, 9600, 4_500_000), default=None,
                    help="bus speed [bit/s] (default: the cell's [driver] baud)")
+    p.add_argument("--keep-recordings", type=bounded(int, 0, 1_000_000), default=100,
+                   metavar="N",
+                   help="flight recordings kept, one MCAP file per order in DB-STEM-recordings/ "
+                        "beside --db, the oldest deleted beyond N; 0: none (default 100)")
     p.add_argument("--log-level", default="warning",
                    choices=["critical", "error", "warning", "info", "debug"],
                    help="uvicorn's log level (warning)")  # fmt: skip

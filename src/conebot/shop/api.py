@@ -23,7 +23,13 @@ from importlib import resources
 from typing import Any
 
 from fastapi import Depends, FastAPI, Query, Request
-from fastapi.responses import HTMLResponse, JSONResponse, Response, StreamingResponse
+from fastapi.responses import (
+    FileResponse,
+    HTMLResponse,
+    JSONResponse,
+    Response,
+    StreamingResponse,
+)
 from starlette.concurrency import run_in_threadpool
 
 from conebot.errors import InputError
@@ -255,6 +261,19 @@ def create_app(shop: Shop, token: str) -> FastAPI:
             raise InputError.invalid("status", o.status, "ready", f"order {o.id}")
         shop.hub.notify()
         return jsonable(shop.view(order_or_404(order_id)))
+
+    @app.get("/api/orders/{order_id}/recording", tags=["operator"], dependencies=op,
+             response_class=FileResponse)  # fmt: skip
+    def recording(order_id: int) -> Response:
+        """The order's flight recording (MCAP: joint states, set points, TF, markers, events;
+        opens in Foxglove, PlotJuggler, rosbags; ``conebot replay``), once its run ended."""
+        o = order_or_404(order_id)
+        if not shop.recordings.has(o.id):
+            return _error(404, f"order {o.id} has no recording (not run yet, running, or "
+                          f"older than the newest {shop.recordings.keep} kept)", "order_id",
+                          order_id, "an order whose run has ended")  # fmt: skip
+        path = shop.recordings.path(o.id)
+        return FileResponse(path, media_type="application/octet-stream", filename=path.name)
 
     @app.get("/api/operator/stats", tags=["operator"], dependencies=op)
     def stats() -> Any:

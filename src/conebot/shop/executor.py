@@ -51,10 +51,12 @@ from conebot.robot.clock import Clock
 from conebot.robot.driver import Driver, DriverError, JointState
 from conebot.robot.ideal import PositionFile
 from conebot.robot.loop import ControlLoop, LoopTick, People, RunResult
+from conebot.robot.recorder import LoopRecording
 from conebot.safety.ssm import STALE
 from conebot.shop.orders import step_name, stop_labels
 from conebot.shop.people import Frame, PeopleFeed
 from conebot.shop.planner import Planner
+from conebot.shop.recordings import Recordings
 from conebot.shop.store import Order, Store
 
 IDLE_S = 0.2
@@ -84,13 +86,16 @@ class Executor:
         clock: The driver's clock.
         notify: Called (from the executor's thread) after every change it stores.
         memory: Where a simulated arm's measured position is kept across processes.
+        recordings: Where each order's run is recorded (None: nowhere).
     """
 
     def __init__(self, store: Store, cell: Cell, feed: PeopleFeed, planner: Planner,
                  driver: Driver, clock: Clock, *, notify: Callable[[], None] = lambda: None,
-                 memory: PositionFile | None = None) -> None:  # fmt: skip
+                 memory: PositionFile | None = None,
+                 recordings: Recordings | None = None) -> None:  # fmt: skip
         self.store, self.cell, self.feed, self.planner = store, cell, feed, planner
         self.driver, self.clock, self.notify, self.memory = driver, clock, notify, memory
+        self.recordings = recordings or Recordings(".", keep=0)  # None: nothing is recorded
         self.paused = store.setting("paused", "0") == "1"
         self.state, self.why = "idle", ""
         self.current: Order | None = None
@@ -283,13 +288,21 @@ class Executor:
                 self.current, self._plan, self._tick, self._cancel = None, None, {}, None
                 self.notify()
 
-    def _loop(self, on_tick: Callable[[LoopTick], None] | None = None) -> ControlLoop:
+    def _loop(self, on_tick: Callable[[LoopTick], None] | None = None,
+              rec: LoopRecording | None = None) -> ControlLoop:  # fmt: skip
         def tick(t: LoopTick) -> None:
             self._js, self._q_cmd = t.state, t.q_cmd
             if self.memory is not None:
                 self.memory.write(t.state.q)
             if on_tick is not None:
                 on_tick(t)
+            if rec is not None:
+                rec.on_tick(t)
+
+        def event(kind: str, f: dict[str, Any]) -> None:
+            self._on_event(kind, f)
+            if rec is not None:
+                rec.on_event(kind, f)
 
         def command() -> str | None:
             try:
@@ -298,8 +311,8 @@ class Executor:
                 return None
 
         return ControlLoop(self.driver, self.cell, self.clock, people=self._people,
-                           command=command, on_tick=tick, on_event=self._on_event,
-                           trace=False)  # fmt: skip
+                           command=command, on_tick=tick, on_event=event, trace=False,
+                           on_read=None if rec is None else rec.on_read)  # fmt: skip
 
     def _on_event(self, kind: str, f: dict[str, Any]) -> None:
         oid = None if self.current is None else self.current.id
@@ -415,6 +428,8 @@ class Executor:
         self._plan = plan
         labels, n = stop_labels(plan), len(order.flavors)
         shown, status, stops = "", ["preparing"], [0]
+        rec, why = self.recordings.start(order.id, self.cell, plan, self.driver.rate_hz,
+                                         driver=self.driver.name)  # fmt: skip
 
         def on_tick(t: LoopTick) -> None:
             nonlocal shown
@@ -435,20 +450,28 @@ class Executor:
                                       ssm_stops=stops[0],
                                       delay_s=max(0.0, t.t_s - t.sigma))  # fmt: skip
                 self.notify()
+                if rec is not None:
+                    rec.on_event("ready", {"t_s": t.t_s})
             elif status[0] == "preparing" and step_name(order.flavors, stop) != shown:
                 shown = step_name(order.flavors, stop)
+                if rec is not None:
+                    rec.on_event("step", {"t_s": t.t_s, "step": shown})
                 self.store.transition(order.id, ("preparing",), "preparing", time.time(),
                                       step=shown, cycle_s=plan.cycle_time_s)  # fmt: skip
                 self.notify()
 
         self._set_state("running")
         try:
-            result = self._loop(on_tick).run(plan, paused=self.paused)
+            result = self._loop(on_tick, rec).run(plan, paused=self.paused)
         except DriverError as exc:
             self.store.transition(order.id, ("preparing",), "queued", time.time(), step="")
             self._recover = (0.0, ())
             self._set_state("idle", str(exc))
             return
+        finally:
+            why = self.recordings.finish(rec) or why
+            if why:
+                self.store.log("arm", time.time(), order.id, event="no recording", reason=why)
         self._after(result, plan)
         if result.outcome == "done":
             if status[0] == "preparing":

@@ -26,6 +26,7 @@ from conebot.robot.ideal import PositionFile
 from conebot.shop.executor import Executor
 from conebot.shop.people import PeopleFeed
 from conebot.shop.planner import Planner
+from conebot.shop.recordings import DEFAULT_KEEP, Recordings
 from conebot.shop.store import Order, SqliteStore
 from conebot.shop.web import json_object
 from conebot.trajectory import Law
@@ -111,6 +112,8 @@ class Shop:
         driver: The arm's backend: ``"ideal"``, ``"mujoco"`` or ``"dynamixel"``.
         port: The Dynamixel bus's serial port.
         baud: Its speed (default: the cell's ``[driver] baud``).
+        keep_recordings: Flight recordings kept beside the database, one per order (the
+            newest; 0: none are made). See :mod:`conebot.shop.recordings`.
 
     Raises:
         LockedError: Another process holds the database (or the port): one controller per
@@ -120,7 +123,8 @@ class Shop:
 
     def __init__(self, cell: Cell, db: str | Path, *, speed: float = 1.0,
                  law: Law | None = None, require_people: bool = False, driver: str = "ideal",
-                 port: str | None = None, baud: int | None = None) -> None:  # fmt: skip
+                 port: str | None = None, baud: int | None = None,
+                 keep_recordings: int = DEFAULT_KEEP) -> None:  # fmt: skip
         if not (math.isfinite(speed) and 0 < speed <= 1000):
             raise InputError.invalid("speed", speed, "0 < speed ≤ 1000", "shop")
         if driver not in SIMULATED and speed != 1.0:
@@ -139,8 +143,10 @@ class Shop:
         arm = make_driver(driver, cell, clock, port=port, baud=baud,
                           state_path=kept if driver in SIMULATED else None)  # fmt: skip
         memory = PositionFile(kept) if driver == "mujoco" else None
+        self.recordings = Recordings.beside(db, keep_recordings)
         self.executor = Executor(self.store, cell, self.feed, self.planner, arm, clock,
-                                 notify=self.hub.notify, memory=memory)  # fmt: skip
+                                 notify=self.hub.notify, memory=memory,
+                                 recordings=self.recordings)  # fmt: skip
         self.started_at = time.time()
 
     def start_driver(self) -> None:
@@ -193,6 +199,8 @@ class Shop:
     def view(self, order: Order) -> dict[str, Any]:
         """The order with its queue position and estimated ready time (while waiting)."""
         out = order.public()
+        if self.recordings.has(order.id):  # the operator's (GET needs the token)
+            out["recording"] = f"/api/orders/{order.id}/recording"
         if order.status not in ("queued", "preparing"):
             return out
         snap = self.executor.snapshot()

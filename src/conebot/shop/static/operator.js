@@ -63,6 +63,23 @@ function drawArm(arm) {
   }
 }
 
+// The order's flight recording (MCAP): fetched with the token, saved as order-ID.mcap.
+function recordingButton(o) {
+  const b = el("button", "Recording");
+  b.title = "MCAP file: open in Foxglove, PlotJuggler or rosbags; conebot replay FILE";
+  b.addEventListener("click", async () => {
+    const res = await fetch(o.recording, { headers: auth() });
+    if (res.status === 401) { signOut("token refused"); return; }
+    if (!res.ok) return;
+    const a = el("a");
+    a.href = URL.createObjectURL(await res.blob());
+    a.download = `order-${o.id}.mcap`;
+    a.click();
+    setTimeout(() => URL.revokeObjectURL(a.href), 60000);
+  });
+  return b;
+}
+
 function stat(label, value) {
   const d = el("div", label);
   d.prepend(el("b", value));
@@ -103,6 +120,7 @@ function render(s) {
       b.addEventListener("click", () => call(`/api/orders/${o.id}/collected`));
       td.append(b);
     }
+    if (o.recording) td.append(recordingButton(o));
     tr.append(td);
     return tr;
   });
