@@ -15,9 +15,10 @@ topic                        type                           when
 ``/tf``                      ``tf2_msgs/msg/TFMessage``     with each reading: ``base_link →
                                                             link1 → … → link4`` of the
                                                             measured q (the URDF's links)
-``/tf_static``               ``tf2_msgs/msg/TFMessage``     once: ``link4 → tcp``
-``/robot_description``       ``std_msgs/msg/String``        once: the URDF (arms with
-                                                            ``[arm.dynamics]``)
+``/tf_static``               ``tf2_msgs/msg/TFMessage``     once, at the opening:
+                                                            ``link4 → tcp``
+``/robot_description``       ``std_msgs/msg/String``        once, at the opening: the URDF
+                                                            (arms with ``[arm.dynamics]``)
 ``/markers``                 ``visualization_msgs/msg/      once: the fixtures; while people
                              MarkerArray``                  are seen, every 0.1 s: a sphere
                                                             each, and the binding one's S_p
@@ -32,10 +33,10 @@ them as they are, and ``rosbags`` — which refuses to open an MCAP file holding
 ``jsonschema`` schema (rosbags 0.11: no reader for that schema encoding) — opens the whole
 file and hands them over as raw bytes.
 
-**Time.** The first reading's wall time (``time.time_ns()``) plus the loop's cycle time; a
-cycle the host was late for moves every later stamp on by the delay (the loop's own clock
-skips it), so on a real arm the stamps are the wall clock's. A simulation starts now and
-adds the simulated time.
+**Time.** The first reading's wall time (``time.time_ns()``) plus the loop's time; a cycle the
+host was late for moves every later stamp on by the delay (the loop's clock skips it), so on a
+real arm the stamps are the wall clock's. A simulated arm run faster than real time keeps its
+own clock's seconds (velocities read true); a simulation starts now and adds its time.
 
 **Atomic, and kept on failure.** The file is written to a temporary sibling
 (:func:`~conebot._files.atomic_path`) and renamed into place by :meth:`FlightRecorder.close`,
@@ -43,16 +44,20 @@ which the context manager calls whatever ended the run (an exception too: that i
 flight record matters). Only a killed process leaves the hidden temporary file, complete up
 to its last chunk (~256 KiB); ``mcap recover`` (the MCAP command-line tool) makes it whole.
 
-Why the ``mcap`` writer with conebot's own CDR packing (:mod:`conebot.robot.cdr`) rather than
-``mcap-ros2-support``'s writer or ``foxglove-sdk``: the per-cycle messages have a fixed
-layout, packed in a few microseconds where a general serializer takes 60–160 µs a message
-(``benchmarks/bench_recorder.py``), and a recorder must not load the control loop; the rare
-messages (markers, the URDF) and the schemas come from ``rosbags``, already conebot's bag
-writer. Both need the ``record`` extra and are imported only when a recorder is made.
+**Cheap in the loop.** The control thread only packs a cycle's messages — fixed layouts, in
+tens of µs (:mod:`conebot.robot.cdr`) where ``rosbags``' serializer takes ~6× and
+``mcap-ros2-support``'s ~12× as long — and queues them; ``mcap``'s writer runs on a thread of
+its own (:mod:`conebot.robot.mcap_writer`), and so does the building of people markers: the
+loop spends ~0.6× the time in the recorder, and its 99th percentile call ~0.4×, than with the
+writer called in the loop (``benchmarks/bench_recorder.py``). Why not ``foxglove-sdk``: its
+MCAP writer is the same work in Rust, but its ROS 2 messages are not, and rosbags (already
+conebot's bag writer) gives the ``ros2msg`` schemas and the rare messages. Both need the
+``record`` extra and are imported only when a recorder is made.
 """
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import time
@@ -73,6 +78,7 @@ from conebot.errors import ConebotError, InputError
 from conebot.export.frames import JOINT_NAMES, LINK_NAMES, joint_chain, link_poses
 from conebot.planning.cell import Cell
 from conebot.robot.cdr import JointStatePacker, TransformsPacker
+from conebot.robot.mcap_writer import McapFile, Payload, make_bytes
 
 TOPICS = {"/joint_states": "sensor_msgs/msg/JointState",
           "/joint_commands": "sensor_msgs/msg/JointState", "/tf": "tf2_msgs/msg/TFMessage",
@@ -91,8 +97,6 @@ MARKER_PERIOD_S = 0.1
 """People markers at most this often [s] (a vision system sends ~30 frames a second)..."""
 MARKER_LIFETIME_S = 2 * MARKER_PERIOD_S
 """...each living this long, so that a person who left disappears by themselves [s]."""
-CHUNK_BYTES = 256 * 1024
-"""MCAP chunk size: what a killed process may lose at most (before compression)."""
 METADATA = "conebot"
 """Name of the MCAP metadata record describing the run (source, cell, order, driver, …)."""
 CELL_ATTACHMENT = "cell.toml"
@@ -144,7 +148,7 @@ class FlightRecorder:
     def __init__(self, path: str | Path, cell: Cell, *, start_ns: int | None = None,
                  info: Mapping[str, Any] | None = None) -> None:  # fmt: skip
         try:
-            from mcap.writer import CompressionType, Writer
+            import mcap.writer  # noqa: F401
             from rosbags.typesys import Stores, get_typestore
         except ImportError:
             raise InputError(NEEDS) from None
@@ -154,8 +158,8 @@ class FlightRecorder:
         self._file = open(tmp, "wb")  # closed by the stack, before the rename
         self._stack.callback(self._file.close)
         self._store = get_typestore(Stores.ROS2_HUMBLE)
-        self._mcap = Writer(self._file, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
-        self._mcap.start(profile="ros2", library=f"conebot {__version__}")
+        self._out = McapFile(self._file, f"conebot {__version__}")
+        self._mcap = self._out.mcap
         self._channels: dict[str, int] = {}
         schemas: dict[str, int] = {}
         for topic, msgtype in TOPICS.items():
@@ -184,28 +188,26 @@ class FlightRecorder:
         self.counts: dict[str, int] = dict.fromkeys((*TOPICS, EVENTS_TOPIC), 0)
         """Messages written per topic."""
         self.closed = False
-        if start_ns is not None:
-            self._begin()
+        self._begin(time.time_ns() if start_ns is None else start_ns)
+        self._out.start()
 
     # --- time ---------------------------------------------------------------------------------
     def stamp_ns(self, t_s: float) -> int:
         """The wall time [ns] of run time ``t_s`` [s] (fixes the start on the first call)."""
         if self._t0 is None:
             self._t0 = time.time_ns() - round(t_s * 1e9)
-            self._begin()
         return self._t0 + self._late_ns + round(t_s * 1e9)
 
     def late(self, late_s: float) -> None:
         """The host was late by ``late_s`` [s]: later stamps move on by as much."""
         self._late_ns += round(late_s * 1e9)
 
-    def _write(self, topic: str, ns: int, data: bytes) -> None:
-        self._mcap.add_message(self._channels[topic], ns, data, ns)
+    def _write(self, topic: str, ns: int, data: Payload) -> None:
+        self._out.add(self._channels[topic], ns, data)
         self.counts[topic] += 1
 
-    def _begin(self) -> None:
-        """What a viewer needs from the start: the static frame, the URDF, the fixtures."""
-        ns = self.stamp_ns(0.0)
+    def _begin(self, ns: int) -> None:
+        """What a viewer needs from the start, made at the opening (not in the first cycle)."""
         self._write("/tf_static", ns, TransformsPacker([(LINK_NAMES[-1], TCP_FRAME)]).pack(
             ns, [self._tcp]))  # fmt: skip
         if self.cell.arm.dynamics is not None:
@@ -277,9 +279,10 @@ class FlightRecorder:
         from conebot.robot.markers import people_markers
 
         ns = self.stamp_ns(t_s)
-        msg = people_markers(self._store, ns, np.asarray(centers), np.asarray(radii), who,
-                             binding, protective_m, MARKER_LIFETIME_S)  # fmt: skip
-        self._write("/markers", ns, self._cdr(msg, TOPICS["/markers"]))
+        msg = make_bytes(lambda *a: self._cdr(people_markers(*a), TOPICS["/markers"]), self._store,
+                         ns, np.array(centers), np.array(radii), who, binding, protective_m,
+                         MARKER_LIFETIME_S)  # built on the writer's thread  # fmt: skip
+        self._write("/markers", ns, msg)
 
     def event(self, t_s: float, kind: str, fields: Mapping[str, Any] | None = None) -> None:
         """An event on ``/conebot/events`` at ``t_s`` [s] (stamps kept strictly increasing)."""
@@ -298,12 +301,12 @@ class FlightRecorder:
         """
         if not self.closed:
             self.closed = True
-            if self._t0 is None:  # nothing was recorded: still a whole file with the fixtures
-                self.stamp_ns(0.0)
             try:
-                self._mcap.finish()  # type: ignore[no-untyped-call]
-            finally:
-                self._stack.close()
+                self._out.finish()
+            except BaseException as exc:  # no half file: the temporary goes
+                self._stack.__exit__(type(exc), exc, exc.__traceback__)
+                raise InputError(f"{self.path}: cannot write ({exc})") from None
+            self._stack.close()
         return self.path
 
     def __enter__(self) -> FlightRecorder:
@@ -335,6 +338,7 @@ class LoopRecording:
         self._t_read = 0.0
         self._started = False
         self._segment = -1
+        self._starts = [] if plan is None else [seg.start_s for seg in plan.segments]
 
     def _guard(self, write: Callable[..., None], *args: Any) -> None:
         if self.failed:
@@ -379,7 +383,7 @@ class LoopRecording:
                         "" if ssm is None else ssm.binding,
                         math.nan if ssm is None else ssm.protective_m)  # fmt: skip
         if self.plan is not None:  # reached by the set point, at the end of the cycle
-            k = int(self.plan.segment_index(min(tick.sigma, self.plan.cycle_time_s)))
+            k = max(0, bisect.bisect_right(self._starts, tick.sigma) - 1)  # Plan.segment_index
             if k != self._segment:
                 self._segment = k
                 seg = self.plan.segments[k]

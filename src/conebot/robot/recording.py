@@ -39,7 +39,7 @@ class Recording:
         path: The file.
         info: The ``conebot`` metadata (source, cell, order, driver, rate_hz, …).
         cell_toml: The cell's TOML text as attached, or None.
-        start_ns: Wall time of t = 0 [ns since the epoch].
+        start_ns: Wall time of t = 0, the first reading [ns since the epoch].
         t: Reading times since the start (n,) [s].
         q: Measured joint angles (n, 4) [rad].
         qd: Measured joint velocities (n, 4) [rad/s] (empty columns: (n, 0)).
@@ -160,7 +160,7 @@ def read_recording(path: str | Path) -> Recording:
                    f"{type(exc).__name__}: {exc})") from None  # fmt: skip
     if not rows["/joint_states"]:
         raise _bad(p, "no /joint_states messages: nothing was recorded")
-    start = min(ns for r in rows.values() for ns, _ in r)
+    start = rows["/joint_states"][0][0]  # t = 0: the first reading (the opening is earlier)
 
     def joints(topic: str) -> tuple[FloatArray, FloatArray, FloatArray]:
         msgs: list[Any] = [store.deserialize_cdr(d, TOPICS[topic]) for _, d in rows[topic]]
