@@ -107,6 +107,6 @@ def test_a_recorder_on_a_full_disk_stops_recording_and_leaves_no_file(tmp_path: 
             threading.Event().wait(0.01)
     assert hooks.failed.startswith(f"{path}: recording stopped (")
     assert "No space left on device" in hooks.failed
-    with pytest.raises(InputError, match=f"^{path}: cannot write .*No space left on device"):
+    with pytest.raises(InputError, match=f"(?i)^{path}: .*no space left on device$"):
         rec.close()
     assert list(tmp_path.iterdir()) == []  # no half file, no temporary

@@ -123,9 +123,10 @@ def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S, *,
         from rosbags.typesys import Stores, get_typestore
     except ImportError:
         raise InputError("writing a bag needs rosbags: pip install 'conebot[bag]'") from None
-    target = Path(path)
+    given = Path(path)
+    target = Path(os.path.realpath(given))  # a dangling link: the bag is made at its target
     if target.exists():
-        raise InputError(f"{target}: exists; a bag is a new folder")
+        raise InputError(f"{given}: exists; a bag is a new folder")
     store = get_typestore(Stores.ROS2_HUMBLE)
     msg = joint_trajectory(plan, dt)
     T = store.types
@@ -146,11 +147,10 @@ def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S, *,
         name=list(JOINT_NAMES), position=np.array(p["positions"]),
         velocity=np.array(p["velocities"]), effort=np.zeros(0))
         for n, p in zip(ns.tolist(), msg["points"], strict=True)]  # fmt: skip
-    folder = target.parent if str(target.parent) else Path(".")
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=folder))
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     except OSError as exc:
-        raise InputError(f"{target}: cannot write ({exc.strerror or exc})") from None
+        raise InputError(f"{given}: cannot write ({exc.strerror or exc})") from None
     try:
         with Writer(tmp / "bag", version=8) as writer:
             conn = writer.add_connection(TOPIC, MSGTYPE, typestore=store)
@@ -158,6 +158,8 @@ def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S, *,
             conn = writer.add_connection(STATES_TOPIC, STATES_MSGTYPE, typestore=store)
             for n, m in zip(ns.tolist(), states, strict=True):
                 writer.write(conn, n, store.serialize_cdr(m, STATES_MSGTYPE))
-        os.replace(tmp / "bag", target)
+        os.rename(tmp / "bag", target)
+    except OSError as exc:  # made meanwhile, or the disk filled
+        raise InputError(f"{given}: cannot write ({exc.strerror or exc})") from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -48,11 +48,11 @@ to its last chunk (~256 KiB); ``mcap recover`` (the MCAP command-line tool) make
 tens of µs (:mod:`conebot.robot.cdr`) where ``rosbags``' serializer takes ~6× and
 ``mcap-ros2-support``'s ~12× as long — and queues them; ``mcap``'s writer runs on a thread of
 its own (:mod:`conebot.robot.mcap_writer`), and so does the building of people markers: the
-loop spends ~0.6× the time in the recorder, and its 99th percentile call ~0.4×, than with the
-writer called in the loop (``benchmarks/bench_recorder.py``). Why not ``foxglove-sdk``: its
-MCAP writer is the same work in Rust, but its ROS 2 messages are not, and rosbags (already
-conebot's bag writer) gives the ``ros2msg`` schemas and the rare messages. Both need the
-``record`` extra and are imported only when a recorder is made.
+loop spends 0.4–0.6× the time in the recorder, its 99th percentile call 0.1–0.4×, of what it
+does with the writer called in the loop (``benchmarks/bench_recorder.py``). Why not
+``foxglove-sdk``: its MCAP writer is the same work in Rust, but its ROS 2 messages are not,
+and rosbags (already conebot's bag writer) gives the ``ros2msg`` schemas and the rare
+messages. Both need the ``record`` extra and are imported only when a recorder is made.
 """
 
 from __future__ import annotations

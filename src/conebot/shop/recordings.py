@@ -9,17 +9,65 @@ that ended it. A file appears when the order's run has ended (never half-written
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from conebot.errors import ConebotError, InputError
 from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
+from conebot.robot.loop import LoopTick
 from conebot.robot.recorder import FlightRecorder, LoopRecording
 
 DEFAULT_KEEP = 100
 """Recordings kept by default (about 40 MB of three-flavor orders at 100 Hz)."""
 NAME = re.compile(r"order-(\d+)\.mcap")
+
+
+class OrderRecording:
+    """One order's run as the executor's loop feeds it: into ``hooks``, or nowhere (None).
+
+    Args:
+        hooks: The recorder's loop callbacks, or None.
+        why: Why there is no recording ("" when the shop keeps none, or while recording).
+    """
+
+    def __init__(self, hooks: LoopRecording | None = None, why: str = "") -> None:
+        self.hooks, self.why = hooks, why
+        self.on_read = None if hooks is None else hooks.on_read
+        """The loop's ``on_read`` (None when nothing is recorded)."""
+
+    def tick(self, f: Callable[[LoopTick], None]) -> Callable[[LoopTick], None]:
+        """The loop's ``on_tick``: ``f``, then the recorder."""
+        if (h := self.hooks) is None:
+            return f
+
+        def both(t: LoopTick) -> None:
+            f(t)
+            h.on_tick(t)
+
+        return both
+
+    def event(self, f: Callable[[str, dict[str, Any]], None]
+              ) -> Callable[[str, dict[str, Any]], None]:  # fmt: skip
+        """The loop's ``on_event``: ``f``, then the recorder."""
+        if (h := self.hooks) is None:
+            return f
+
+        def both(kind: str, fields: dict[str, Any]) -> None:
+            f(kind, fields)
+            h.on_event(kind, fields)
+
+        return both
+
+    def step(self, kind: str, fields: Mapping[str, Any]) -> None:
+        """An order's new step or its ready, as an event (``OrderProgress``'s ``on_step``)."""
+        if self.hooks is not None:
+            self.hooks.on_event(kind, dict(fields))
+
+
+NOT_RECORDED = OrderRecording()
+"""A run recorded nowhere."""
 
 
 class Recordings:
@@ -84,21 +132,21 @@ class Recordings:
         return old
 
     def start(self, order_id: int, cell: Cell, plan: Plan, rate_hz: float,
-              **info: Any) -> tuple[LoopRecording | None, str]:  # fmt: skip
-        """The loop callbacks recording order ``order_id``'s run, and why there are none
-        ("" when recording, or when ``keep`` is 0): a recording that cannot be made never
-        stops an order."""
+              **info: Any) -> OrderRecording:  # fmt: skip
+        """Order ``order_id``'s run, recorded (or not, saying why when it cannot be: a
+        recording that cannot be made never stops an order)."""
         try:
             rec = self.open(order_id, cell, order=list(plan.order), law=plan.law, **info)
         except ConebotError as exc:
-            return None, str(exc)
-        return (None if rec is None else LoopRecording(rec, 1.0 / rate_hz, plan)), ""
+            return OrderRecording(None, str(exc))
+        return OrderRecording(None if rec is None else LoopRecording(rec, 1.0 / rate_hz, plan))
 
-    def finish(self, hooks: LoopRecording | None) -> str:
+    def finish(self, run: OrderRecording) -> str:
         """Close a run's recording (it appears whole; a run that never read the arm leaves
-        none) and prune; returns what went wrong."""
+        none) and prune; returns what went wrong ("" if nothing)."""
+        hooks = run.hooks
         if hooks is None:
-            return ""
+            return run.why
         why = hooks.failed
         try:
             path = hooks.rec.close()
