@@ -136,7 +136,8 @@ def register(sub: Any) -> None:
             "(package.xml, CMakeLists.txt, config/, launch/; build it with colcon); 'mjcf' the "
             "whole cell for MuJoCo (urdf, srdf, moveit and mjcf need an [arm.dynamics] table); "
             "'trajectory' an order's plan as a ROS 2 trajectory_msgs/JointTrajectory (.json "
-            "for JSON, else YAML); 'bag' the same in a new rosbag2 folder (needs rosbags: pip "
+            "for JSON, else YAML); 'bag' the same in a new rosbag2 folder, logged at the export's "
+            "wall time, with the plan's /joint_states at every point (needs rosbags: pip "
             "install 'conebot[bag]')."
         ),
         epilog=(

@@ -29,7 +29,6 @@ follow :data:`ORDER_STATUS`; every step, slow-down, stop and fault is logged in 
 
 from __future__ import annotations
 
-import math
 import queue
 import threading
 import time
@@ -51,7 +50,8 @@ from conebot.robot.ideal import PositionFile
 from conebot.robot.loop import ControlLoop, LoopTick, People, RunResult
 from conebot.shop.people import PeopleFeed
 from conebot.shop.planner import Planner
-from conebot.shop.progress import OrderProgress
+from conebot.shop.progress import OrderProgress, log_loop_event
+from conebot.shop.recordings import NOT_RECORDED, OrderRecording, Recordings
 from conebot.shop.seen import seen_people
 from conebot.shop.store import Order, Store
 
@@ -81,13 +81,16 @@ class Executor:
         clock: The driver's clock.
         notify: Called (from the executor's thread) after every change it stores.
         memory: Where a simulated arm's measured position is kept across processes.
+        recordings: Where each order's run is recorded (None: nowhere).
     """
 
     def __init__(self, store: Store, cell: Cell, feed: PeopleFeed, planner: Planner,
                  driver: Driver, clock: Clock, *, notify: Callable[[], None] = lambda: None,
-                 memory: PositionFile | None = None) -> None:  # fmt: skip
+                 memory: PositionFile | None = None,
+                 recordings: Recordings | None = None) -> None:  # fmt: skip
         self.store, self.cell, self.feed, self.planner = store, cell, feed, planner
         self.driver, self.clock, self.notify, self.memory = driver, clock, notify, memory
+        self.recordings = recordings or Recordings(".", keep=0)  # None: nothing is recorded
         self.paused = store.setting("paused", "0") == "1"
         self.state, self.why = "idle", ""
         self.current: Order | None = None
@@ -274,7 +277,8 @@ class Executor:
                 self.current, self._plan, self._tick, self._cancel = None, None, {}, None
                 self.notify()
 
-    def _loop(self, on_tick: Callable[[LoopTick], None] | None = None) -> ControlLoop:
+    def _loop(self, on_tick: Callable[[LoopTick], None] | None = None,
+              rec: OrderRecording = NOT_RECORDED) -> ControlLoop:  # fmt: skip
         def tick(t: LoopTick) -> None:
             self._js, self._q_cmd = t.state, t.q_cmd
             if self.memory is not None:
@@ -289,20 +293,11 @@ class Executor:
                 return None
 
         return ControlLoop(self.driver, self.cell, self.clock, people=self._people,
-                           command=command, on_tick=tick, on_event=self._on_event,
-                           trace=False)  # fmt: skip
+                           command=command, on_tick=rec.tick(tick), on_read=rec.on_read,
+                           on_event=rec.event(self._on_event), trace=False)  # fmt: skip
 
     def _on_event(self, kind: str, f: dict[str, Any]) -> None:
-        oid = None if self.current is None else self.current.id
-        if kind == "ssm":
-            sep = f["separation_m"]
-            self.store.log("ssm", time.time(), oid, event=f["event"], cycle_t_s=f["t_s"],
-                           plan_time_s=f["plan_time_s"],
-                           separation_m=sep if math.isfinite(sep) else None,
-                           protective_m=f["protective_m"], who=f["who"])  # fmt: skip
-        else:
-            self.store.log("arm", time.time(), oid, event=kind,
-                           **{k: v for k, v in f.items() if k != "t_s"})  # fmt: skip
+        log_loop_event(self.store, None if self.current is None else self.current.id, kind, f)
         self.notify()
 
     def _people(self, _t: float) -> People:
@@ -368,7 +363,9 @@ class Executor:
             self._set_state("idle")
             return
         self._plan = plan
-        progress = OrderProgress(self.store, order, plan, self.notify)
+        rec = self.recordings.start(order.id, self.cell, plan, self.driver.rate_hz,
+                                    driver=self.driver.name)  # fmt: skip
+        progress = OrderProgress(self.store, order, plan, self.notify, rec.step)
 
         def on_tick(t: LoopTick) -> None:
             progress.on_tick(t)
@@ -376,12 +373,15 @@ class Executor:
 
         self._set_state("running")
         try:
-            result = self._loop(on_tick).run(plan, paused=self.paused)
+            result = self._loop(on_tick, rec).run(plan, paused=self.paused)
         except DriverError as exc:
             self.store.transition(order.id, ("preparing",), "queued", time.time(), step="")
             self._recover = (0.0, ())
             self._set_state("idle", str(exc))
             return
+        finally:
+            if why := self.recordings.finish(rec):
+                self.store.log("arm", time.time(), order.id, event="no recording", reason=why)
         self._after(result, plan)
         if result.outcome == "done":
             progress.done()

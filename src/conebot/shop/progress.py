@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from conebot.planning.plan import Plan
@@ -23,11 +23,15 @@ class OrderProgress:
         order: The order being made.
         plan: Its plan.
         notify: Called after every change stored.
+        on_step: Called with ("step", {"t_s", "step"}) at each new step and ("ready",
+            {"t_s"}) at the ready, at the cycle's time [s] (a flight recorder's events).
     """
 
-    def __init__(self, store: Store, order: Order, plan: Plan,
-                 notify: Callable[[], None]) -> None:  # fmt: skip
+    def __init__(self, store: Store, order: Order, plan: Plan, notify: Callable[[], None],
+                 on_step: Callable[[str, Mapping[str, Any]], None] = lambda k, f: None
+                 ) -> None:  # fmt: skip
         self.store, self.order, self.plan, self.notify = store, order, plan, notify
+        self.on_step = on_step
         self.labels = stop_labels(plan)
         self.shown, self.status, self.stops = "", "preparing", 0
         self.tick: dict[str, Any] = {}
@@ -55,8 +59,10 @@ class OrderProgress:
         stop, n = self.labels[seg], len(self.order.flavors)
         if stop >= n + 3 or (stop == n + 2 and plan.segments[seg].kind == "dwell"):
             self._ready(max(0.0, t.t_s - t.sigma))
+            self.on_step("ready", {"t_s": t.t_s})
         elif step_name(self.order.flavors, stop) != self.shown:
             self.shown = step_name(self.order.flavors, stop)
+            self.on_step("step", {"t_s": t.t_s, "step": self.shown})
             self.store.transition(self.order.id, ("preparing",), "preparing", time.time(),
                                   step=self.shown, cycle_s=plan.cycle_time_s)  # fmt: skip
             self.notify()
@@ -65,3 +71,16 @@ class OrderProgress:
         """The cycle completed: ready, if no tick said so already."""
         if self.status == "preparing":
             self._ready(None)
+
+
+def log_loop_event(store: Store, order_id: int | None, kind: str, f: Mapping[str, Any]) -> None:
+    """Log one of the control loop's events (``ControlLoop.on_event``) in the store: an SSM
+    slow-down or stop in the ``ssm`` log, anything else in the ``arm`` log."""
+    if kind == "ssm":
+        sep = f["separation_m"]
+        store.log("ssm", time.time(), order_id, event=f["event"], cycle_t_s=f["t_s"],
+                  plan_time_s=f["plan_time_s"], separation_m=sep if math.isfinite(sep) else None,
+                  protective_m=f["protective_m"], who=f["who"])  # fmt: skip
+    else:
+        store.log("arm", time.time(), order_id, event=kind,
+                  **{k: v for k, v in f.items() if k != "t_s"})  # fmt: skip
