@@ -131,10 +131,17 @@ def test_bad_orders_are_refused_naming_field_value_allowed(server: ShopServer, b
 
 def test_malformed_json_nan_and_oversize(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
-    r = c.post("/api/orders", content=b'{"flavors": [NaN]}')
-    assert r.status_code == 422 and r.json()["value"] == "NaN"
-    r = c.post("/api/orders", content=b'{"flavors": ')
-    assert r.status_code == 422 and r.json()["field"] == "body"
+    r = c.post("/api/orders", content=b'{"flavors": [NaN]}')  # NaN is not JSON (RFC 8259)
+    assert r.status_code == 400 and r.json()["value"] == '{"flavors": [NaN]}'
+    assert "NaN" in r.json()["error"] and r.json()["field"] == "body"
+    for body in (b'{"flavors": ', b"", b"\xff\xfe", b"[" * 65 + b"]" * 65, b"1" * 5000):
+        r = c.post("/api/orders", content=body)
+        assert r.status_code == 400 and r.json()["field"] == "body", (body[:20], r.text)
+    r = c.post("/api/orders", content=b'{"flavors": ["vanilla"], "name": "\\ud800"}')
+    assert r.status_code == 422 and r.json()["field"] == "name"  # JSON, but not valid text
+    r = c.post("/api/orders", content=b'{"flavors": ["vanilla"]}',
+               headers={"Content-Type": "text/plain"})  # read as JSON whatever the type
+    assert r.status_code == 201
     big = json.dumps({"flavors": ["vanilla"], "name": "x" * 20_000}).encode()
     r = c.post("/api/orders", content=big, headers={"Content-Type": "application/json"})
     assert r.status_code == 413 and "16384" in r.json()["allowed"]
@@ -212,7 +219,7 @@ def test_people_frames_are_validated(server: ShopServer) -> None:
         assert r.status_code == 422 and r.json()["field"] == field, (field, r.text)
     r = c.post("/api/people", content=b'{"people": [{"id": "p", "position": [NaN, 0, 0], '
                                       b'"radius": 0.2, "timestamp": 1}]}')  # fmt: skip
-    assert r.status_code == 422 and r.json()["value"] == "NaN"
+    assert r.status_code == 400 and r.json()["field"] == "body"  # NaN is not JSON
     # an empty frame with a fresh timestamp clears the cell
     assert c.post("/api/people", json={"people": [], "timestamp": time.time()}).status_code == 200
 

@@ -5,14 +5,15 @@ person has an ``id``, a ``position`` [x, y, z] in the cell's base frame [m], a `
 (already inflated by the tracker's uncertainty) and a ``timestamp`` (Unix time [s], the
 moment the camera saw them); a frame with nobody in it carries a top-level ``timestamp``.
 A person's own speed is measured from their previous frame (ISO/TS 15066 allows the measured
-speed; the monitor takes the larger of it and the model's). Data older than the cell's
-``ssm.stale_after_s`` is refused when posted and, when it stops arriving, is stale: the
-executor brakes the arm to a stop.
+speed; the monitor takes the larger of it and the model's). Data older than the cell's sensor
+period × N (``[ssm] sensor_period_s × stale_periods``, :attr:`SsmParams.stale_after_s
+<conebot.planning.cell.SsmParams.stale_after_s>`: 3 periods of a 30 Hz tracker by default; a
+10 Hz tracker sets ``sensor_period_s = 0.1``) is refused when posted and, when no newer frame
+arrives, is stale: the executor brakes the arm to a stop. That one age decides both.
 """
 
 from __future__ import annotations
 
-import math
 import threading
 from dataclasses import dataclass
 from typing import Any
@@ -22,17 +23,10 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.errors import InputError
 from conebot.planning.cell import SsmParams
-from conebot.shop.web import json_object
+from conebot.shop.models import PeopleFrameIn, validated
 
-MAX_PEOPLE = 50
-"""Most people in one frame."""
-MAX_COORD_M = 100.0
-"""Largest |coordinate| of a person [m]."""
-MAX_RADIUS_M = 5.0
-"""Largest person radius [m]."""
 FUTURE_TOLERANCE_S = 0.5
 """A timestamp may be this far ahead of the server's clock (clock skew) [s]."""
-MAX_ID_CHARS = 64
 WHERE = "POST /api/people"
 
 
@@ -57,20 +51,13 @@ class Frame:
     received: float
 
 
-def _number(v: Any, field: str, allowed: str, lo: float, hi: float) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not (
-            math.isfinite(float(v)) and lo <= float(v) <= hi):  # fmt: skip
-        raise InputError.invalid(field, v, allowed, WHERE)
-    return float(v)
-
-
 def parse_frame(body: Any, now: float, params: SsmParams,
                 previous: Frame | None = None) -> Frame:  # fmt: skip
     """Check one posted frame; measure each person's speed against the previous frame.
 
     Args:
-        body: The parsed JSON: ``{"people": [{"id", "position", "radius", "timestamp"}],
-            "timestamp"?}``.
+        body: The parsed JSON, ``{"people": [{"id", "position", "radius", "timestamp"}],
+            "timestamp"?}``, or a :class:`~conebot.shop.models.PeopleFrameIn`.
         now: The server's clock (Unix time) [s].
         params: The cell's SSM parameters (staleness).
         previous: The last accepted frame, or None.
@@ -78,46 +65,25 @@ def parse_frame(body: Any, now: float, params: SsmParams,
     Raises:
         InputError: Naming the field, the value as posted and what is allowed.
     """
-    body = json_object(body, "body", ("people", "timestamp"), 'an object {"people": [...]}',
-                       WHERE)  # fmt: skip
-    people = body.get("people")
-    if not isinstance(people, list) or len(people) > MAX_PEOPLE:
-        raise InputError.invalid("people", people, f"a list of 0 to {MAX_PEOPLE} people", WHERE)
+    frame = validated(PeopleFrameIn, body, WHERE)
     old = now - params.stale_after_s
-    when = f"Unix time [s] within {params.stale_after_s:g} s of the server's clock"
-    stamps = []
-    if "timestamp" in body:
-        stamps.append(_number(body["timestamp"], "timestamp", when, old,
-                              now + FUTURE_TOLERANCE_S))  # fmt: skip
-    elif not people:
+    when = (f"Unix time [s] within {params.stale_after_s:g} s (ssm.sensor_period_s × "
+            "ssm.stale_periods) of the server's clock")  # fmt: skip
+    stamped = [("timestamp", frame.timestamp)] if frame.timestamp is not None else []
+    if not stamped and not frame.people:
         raise InputError.invalid("timestamp", None, f"{when} (an empty frame needs one)", WHERE)
-    names, centers, radii = [], [], []
-    for i, p in enumerate(people):
-        f = f"people[{i}]"
-        p = json_object(p, f, ("id", "position", "radius", "timestamp"),
-                        "an object with id, position, radius, timestamp", WHERE)  # fmt: skip
-        pid = p.get("id")
-        if isinstance(pid, int) and not isinstance(pid, bool):
-            pid = str(pid)
-        if not isinstance(pid, str) or not 0 < len(pid) <= MAX_ID_CHARS or pid in names:
-            raise InputError.invalid(f"{f}.id", p.get("id"),
-                                     f"a unique string of 1 to {MAX_ID_CHARS} characters",
-                                     WHERE)  # fmt: skip
-        pos = p.get("position")
-        if not isinstance(pos, list) or len(pos) != 3:
-            raise InputError.invalid(f"{f}.position", pos, "[x, y, z] in metres", WHERE)
-        xyz = [_number(v, f"{f}.position[{k}]", f"finite, |x| ≤ {MAX_COORD_M:g} m",
-                       -MAX_COORD_M, MAX_COORD_M) for k, v in enumerate(pos)]  # fmt: skip
-        r = _number(p.get("radius"), f"{f}.radius", f"0 < r ≤ {MAX_RADIUS_M:g} m", 0.0,
-                    MAX_RADIUS_M)  # fmt: skip
-        if r <= 0:
-            raise InputError.invalid(f"{f}.radius", p.get("radius"),
-                                     f"0 < r ≤ {MAX_RADIUS_M:g} m", WHERE)  # fmt: skip
-        stamps.append(_number(p.get("timestamp"), f"{f}.timestamp", when, old,
-                              now + FUTURE_TOLERANCE_S))  # fmt: skip
-        names.append(pid)
-        centers.append(xyz)
-        radii.append(r)
+    stamped += [(f"people[{i}].timestamp", p.timestamp) for i, p in enumerate(frame.people)]
+    for field, t in stamped:
+        if not old <= t <= now + FUTURE_TOLERANCE_S:
+            raise InputError.invalid(field, t, when, WHERE)
+    names = [p.id for p in frame.people]
+    for i, pid in enumerate(names):
+        if pid in names[:i]:
+            raise InputError.invalid(f"people[{i}].id", pid, "an id no other person in the "
+                                     "frame has", WHERE)  # fmt: skip
+    centers = [p.position for p in frame.people]
+    radii = [p.radius for p in frame.people]
+    stamps = [t for _, t in stamped]
     c = np.array(centers, dtype=np.float64).reshape(-1, 3)
     t = min(stamps)
     speeds = []

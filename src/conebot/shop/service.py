@@ -13,25 +13,22 @@ import json
 import math
 import threading
 import time
-import unicodedata
 from pathlib import Path
 from typing import Any
 
 from conebot._lock import ProcessLock, port_lock_path
 from conebot.errors import InputError
-from conebot.planning.cell import MAX_FLAVORS, Cell
+from conebot.planning.cell import Cell
 from conebot.robot.clock import PacedClock, WallClock
 from conebot.robot.factory import SIMULATED, make_driver
 from conebot.robot.ideal import PositionFile
 from conebot.shop.executor import Executor
+from conebot.shop.models import OrderIn, validated
 from conebot.shop.people import PeopleFeed
 from conebot.shop.planner import Planner
 from conebot.shop.store import Order, SqliteStore
-from conebot.shop.web import json_object
 from conebot.trajectory import Law
 
-MAX_NAME_CHARS = 40
-"""Longest customer name."""
 ORDERS_WHERE = "POST /api/orders"
 
 
@@ -67,8 +64,14 @@ class Hub:
             loop.call_soon_threadsafe(ev.set)
 
 
-def parse_order_body(cell: Cell, body: Any) -> tuple[tuple[str, ...], str]:
+def parse_order_body(cell: Cell, body: Any,
+                     where: str = ORDERS_WHERE) -> tuple[tuple[str, ...], str]:  # fmt: skip
     """Check an order: ``{"flavors": [1–3 menu names, bottom first], "name"?: text}``.
+
+    Args:
+        cell: The cell whose menu the flavors must be on.
+        body: The parsed JSON (or an :class:`~conebot.shop.models.OrderIn`).
+        where: Where it came from, for the error.
 
     Returns:
         (flavors in lower case, the name as typed, "" if none).
@@ -76,27 +79,15 @@ def parse_order_body(cell: Cell, body: Any) -> tuple[tuple[str, ...], str]:
     Raises:
         InputError: Naming the field, the value as posted and what is allowed.
     """
+    order = validated(OrderIn, body, where)
     menu = ", ".join(cell.menu)
-    body = json_object(body, "body", ("flavors", "name"), '{"flavors": [...], "name": "..."}',
-                       ORDERS_WHERE)  # fmt: skip
-    fl = body.get("flavors")
-    if not isinstance(fl, list) or not 1 <= len(fl) <= MAX_FLAVORS:
-        raise InputError.invalid("flavors", fl, f"a list of 1 to {MAX_FLAVORS} of: {menu}",
-                                 ORDERS_WHERE)  # fmt: skip
     out = []
-    for i, f in enumerate(fl):
-        key = " ".join(f.split()).lower() if isinstance(f, str) else None
+    for i, f in enumerate(order.flavors):
+        key = " ".join(f.split()).lower()
         if key not in cell.menu:
-            raise InputError.invalid(f"flavors[{i}]", f, menu, ORDERS_WHERE)
+            raise InputError.invalid(f"flavors[{i}]", f, menu, where)
         out.append(key)
-    name = body.get("name", "")
-    if name is None:
-        name = ""
-    if not isinstance(name, str) or len(name) > MAX_NAME_CHARS or any(
-            unicodedata.category(c).startswith("C") for c in name):  # fmt: skip
-        raise InputError.invalid("name", name, f"text of at most {MAX_NAME_CHARS} characters, "
-                                 "no control characters", ORDERS_WHERE)  # fmt: skip
-    return tuple(out), name.strip()
+    return tuple(out), (order.name or "").strip()
 
 
 class Shop:
@@ -176,14 +167,20 @@ class Shop:
     def submit(self, body: Any, key: str | None) -> tuple[dict[str, Any], bool]:
         """Validate and store an order (committed before this returns).
 
+        Args:
+            body: The order (an :class:`~conebot.shop.models.OrderIn` or its parsed JSON).
+            key: The client's ``Idempotency-Key``, or None.
+
         Returns:
             (the order's view, created): created is False for an idempotent replay.
 
         Raises:
             InputError: A bad body. IdempotencyConflictError: the key names another body.
         """
-        flavors, name = parse_order_body(self.cell, body)
-        digest = hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
+        body_in = validated(OrderIn, body, ORDERS_WHERE)
+        flavors, name = parse_order_body(self.cell, body_in)
+        posted = body_in.model_dump(exclude_unset=True)  # the body as posted: the same hash
+        digest = hashlib.sha256(json.dumps(posted, sort_keys=True).encode()).hexdigest()
         order, created = self.store.create_order(key, digest, flavors, name, time.time())
         if created:
             self.executor.wake()
@@ -224,7 +221,7 @@ class Shop:
         Raises:
             InputError: A bad flavor list (as for :meth:`submit`).
         """
-        order, _ = parse_order_body(self.cell, {"flavors": flavors})
+        order, _ = parse_order_body(self.cell, {"flavors": flavors}, "GET /api/wait")
         snap = self.executor.snapshot()
         ahead = 0.0
         if snap.get("order_id") is not None and snap.get("cycle_s") is not None:

@@ -61,6 +61,67 @@ async def _too_large(send: Callable[[dict[str, Any]], Awaitable[None]], limit: i
     await send({"type": "http.response.body", "body": body})
 
 
+class MalformedJsonError(InputError):
+    """A request body that is not JSON at all (RFC 8259): the API answers 400, not 422."""
+
+
+JSON_ALLOWED = "a JSON document (RFC 8259: UTF-8, no NaN or Infinity, nested at most 64 deep)"
+MAX_DEPTH = 64
+"""Deepest nesting of arrays and objects a body may have (none of the API's needs 4)."""
+
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not JSON")
+
+
+def parse_json(raw: bytes, where: str) -> Any:
+    """A request body as strict JSON: UTF-8, no ``NaN``/``Infinity``, at most
+    :data:`MAX_DEPTH` deep.
+
+    Args:
+        raw: The body as received.
+        where: The endpoint ("POST /api/orders"), for the error.
+
+    Raises:
+        MalformedJsonError: Not JSON; its value is the start of the body.
+
+    Example:
+        >>> parse_json(b'{"flavors": ["vanilla"]}', "POST /api/orders")
+        {'flavors': ['vanilla']}
+    """
+    try:
+        text = raw.decode("utf-8")
+        if _depth(text) > MAX_DEPTH:
+            raise ValueError(f"nested deeper than {MAX_DEPTH}")
+        return json.loads(text, parse_constant=_reject_constant)
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError and UnicodeDecodeError too
+        head = raw[:80].decode("utf-8", "backslashreplace")
+        raise MalformedJsonError.invalid("body", head, f"{JSON_ALLOWED} ({exc})", where,
+                                         why="not JSON") from None  # fmt: skip
+
+
+def _depth(text: str) -> int:
+    """How deep a JSON text's arrays and objects nest (brackets in strings do not count)."""
+    depth = most = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            most = max(most, depth)
+        elif ch in "]}":
+            depth -= 1
+    return most
+
+
 def jsonable(v: Any) -> Any:
     """Strict JSON: NaN and ±inf become null (also inside lists and objects)."""
     if isinstance(v, float):
@@ -70,16 +131,3 @@ def jsonable(v: Any) -> Any:
     if isinstance(v, list | tuple):
         return [jsonable(x) for x in v]
     return v
-
-
-def json_object(value: Any, field: str, fields: tuple[str, ...], shape: str,
-                where: str) -> dict[str, Any]:  # fmt: skip
-    """``value`` as a JSON object holding only ``fields``, else an :class:`InputError` naming
-    ``field`` (``"body"``: the request body itself) or the first unknown key in it."""
-    if not isinstance(value, dict):
-        raise InputError.invalid(field, value, shape, where)
-    extra = sorted(set(value) - set(fields))
-    if extra:
-        name = extra[0] if field == "body" else f"{field}.{extra[0]}"
-        raise InputError.invalid(name, value[extra[0]], ", ".join(fields), where)
-    return value
