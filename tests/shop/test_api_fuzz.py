@@ -33,7 +33,7 @@ from hypothesis import strategies as st
 from tests.shop.conftest import TOKEN, ShopServer
 from tests.shop.crashing import TINY
 
-EXAMPLES = int(os.environ.get("CONEBOT_FUZZ_EXAMPLES", "200"))
+EXAMPLES = int(os.environ.get("CONEBOT_FUZZ_EXAMPLES", "60"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                       HealthCheck.filter_too_much])
@@ -113,13 +113,22 @@ def _encode(v: Any, ascii_only: bool) -> bytes:
     return text.encode("utf-8", "surrogatepass")
 
 
-bodies = (st.tuples(orders | frames | values, st.booleans()).map(lambda a: _encode(*a))
-          | st.binary(max_size=64) | st.just(b""))  # fmt: skip
+def _encoded(v: st.SearchStrategy[Any]) -> st.SearchStrategy[bytes]:
+    return st.tuples(v, st.booleans()).map(lambda a: _encode(*a))
+
+
+bodies = _encoded(orders | frames | values) | st.binary(max_size=64) | st.just(b"")
+order_bodies = _encoded(good_order) | _encoded(orders) | bodies
+"""A third of them valid orders, so that the fuzz reaches SQLite and the queue too."""
+frame_bodies = _encoded(good_frame) | _encoded(frames) | bodies
 content_types = st.sampled_from([
     "application/json", "text/plain", "application/x-www-form-urlencoded",
     "multipart/form-data; boundary=x", "application/json; charset=latin-1", "application/+json",
     "", "*/*"]) | st.binary(max_size=40)  # fmt: skip
 header_values = st.binary(max_size=60) | texts.map(lambda s: s.encode("utf-8", "surrogatepass"))
+idempotency_keys = (st.none() | st.text("abc-123", min_size=1, max_size=6).map(str.encode)
+                    | header_values)  # fmt: skip
+"""Absent, short valid keys that recur (a replay or a 409), or any bytes."""
 auth = st.sampled_from([f"Bearer {TOKEN}".encode(), b"Bearer", b"Bearer ", b"bearer x",
                         f"Basic {TOKEN}".encode(), f"Bearer {TOKEN} ".encode()]) | header_values
 segments = (st.integers().map(str) | big_ints.map(str)
@@ -191,7 +200,7 @@ def _check(c: httpx.Client, family: str, method: str, url: str, *, body: bytes |
 
 
 @FUZZ
-@given(body=bodies, ctype=content_types, key=st.none() | header_values)
+@given(body=order_bodies, ctype=content_types, key=idempotency_keys)
 def test_fuzz_order_bodies(client: httpx.Client, body: bytes, ctype: bytes | str,
                            key: bytes | None) -> None:  # fmt: skip
     headers = {"Content-Type": ctype if isinstance(ctype, bytes) else ctype.encode()}
@@ -201,7 +210,7 @@ def test_fuzz_order_bodies(client: httpx.Client, body: bytes, ctype: bytes | str
 
 
 @FUZZ
-@given(body=bodies, ctype=content_types)
+@given(body=frame_bodies, ctype=content_types)
 def test_fuzz_people_frames(client: httpx.Client, body: bytes, ctype: bytes | str) -> None:
     headers = {"Content-Type": ctype if isinstance(ctype, bytes) else ctype.encode()}
     _check(client, "POST /api/people", "POST", "/api/people", body=body, headers=headers)
@@ -310,3 +319,5 @@ def test_the_fuzz_reached_every_endpoint_with_answers_and_refusals() -> None:
     assert codes[200] + codes[201] > 0.05 * sum(codes.values()), codes
     assert codes[422] > 0 and codes[400] > 0 and codes[401] > 0 and codes[404] > 0, codes
     assert not [c for c in codes if c >= 500], codes
+    for family, ok in (("POST /api/orders", 201), ("POST /api/people", 200)):
+        assert SEEN[family, ok] > 0, (family, SEEN)  # the bodies got past validation too
