@@ -61,8 +61,8 @@ def customer_routes(shop: Shop) -> APIRouter:
 
     @r.get("/api/wait", tags=["customer"], response_model=Wait)
     def wait(flavors: Annotated[list[str], Query(
-            max_length=MAX_FLAVORS, description=f"1 to {MAX_FLAVORS} flavors of the menu "
-            "(``?flavors=a&flavors=b``)")] = []) -> dict[str, Any]:  # noqa: B006  # fmt: skip
+            max_length=MAX_FLAVORS, description=f"1 to {MAX_FLAVORS} flavors of the menu, "
+            "each its own parameter: ?flavors=a&flavors=b")] = []) -> dict[str, Any]:  # noqa: B006  # fmt: skip
         """The wait for an order of these flavors placed now (nothing is stored)."""
         return shop.quote(flavors)
 

@@ -71,8 +71,8 @@ def operator_routes(shop: Shop, token: str) -> APIRouter:
         return {"paused": True, "stopped": shop.executor.stop()}
 
     @r.post("/api/operator/estop", response_model=Estopped)
-    def estop(release: Annotated[bool, Query(description="true: cut the torque (category "
-                                                         "0)")] = False) -> dict[str, Any]:
+    def estop(release: Annotated[bool, Query(description="true or false (true: cut the torque, "
+                                                         "category 0)")] = False) -> dict[str, Any]:
         """Emergency stop: the arm holds where it is at once (category 1; ``release=true``
         cuts the torque: category 0); the order fails; resume runs the recovery move."""
         return {"paused": True, "estopped": shop.executor.estop(release)}
