@@ -44,6 +44,10 @@ CRAFTED = [
     ("GET", "/api/orders/-9223372036854775809", None, 422, "order_id", "-9223372036854775809"),
     ("GET", "/api/orders/0", None, 422, "order_id", "0"),
     ("GET", "/api/operator/state?after=-1", None, 422, "after", "-1"),
+    # Pydantic's lax integers read these as 10, 1 and 1: an id is its decimal digits
+    ("GET", "/api/orders/1_0", None, 422, "order_id", "1_0"),
+    ("GET", "/api/operator/state?after=%2B1", None, 422, "after", "+1"),
+    ("GET", "/api/operator/state?after=1.0", None, 422, "after", "1.0"),
     ("GET", "/api/operator/stream?after=9223372036854775808", None, 422, "after",
      "9223372036854775808"),
     ("POST", "/api/orders/9223372036854775808/cancel", None, 422, "order_id",

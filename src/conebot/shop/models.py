@@ -79,6 +79,14 @@ def _id_text(v: Any) -> Any:
     return str(v) if isinstance(v, int) and not isinstance(v, bool) else v
 
 
+def decimal_digits(v: Any) -> Any:
+    """An id in a path or a query string is its decimal digits only (not ``1_0``, ``+1``,
+    `` 1`` or ``1.0``, which Pydantic's lax integers would read as 10 and 1)."""
+    if isinstance(v, str) and not (v.isascii() and v.isdigit()):
+        raise PydanticCustomError("decimal_digits", "only the digits 0 to 9")
+    return v
+
+
 _STRICT = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 Text = Annotated[str, AfterValidator(_unicode)]

@@ -23,22 +23,26 @@ from fastapi.dependencies.utils import get_flat_params
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from fastapi.routing import APIRoute
-from pydantic import BaseModel
+from pydantic import BaseModel, BeforeValidator
 from starlette.exceptions import HTTPException
 from starlette.requests import ClientDisconnect
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from conebot.errors import InputError
-from conebot.shop.models import MAX_ID, echo, input_error
+from conebot.shop.models import MAX_ID, decimal_digits, echo, input_error
 from conebot.shop.orders import IdempotencyConflictError, Order
 from conebot.shop.views import ErrorReply
 from conebot.shop.web import MalformedJsonError, jsonable, parse_json
 
 log = logging.getLogger("conebot.shop")
 
-OrderId = Annotated[int, Path(ge=1, le=MAX_ID, description="an order id, 1 to 2^63 − 1")]
+OrderId = Annotated[int, Path(ge=1, le=MAX_ID, description="an order id, 1 to 2^63 − 1"),
+                    BeforeValidator(decimal_digits)]  # fmt: skip
 EventId = Annotated[int, Query(ge=0, le=MAX_ID, description="an event id, 0 to 2^63 − 1 (0: "
-                                                            "the last 100 lines)")]  # fmt: skip
+                                                            "the last 100 lines)"),
+                    BeforeValidator(decimal_digits)]  # fmt: skip
+"""Ids in paths and query strings (the validator after the parameter: before it, FastAPI
+writes ``ge``/``le`` into the schema instead of ``minimum``/``maximum``)."""
 ERRORS: dict[int | str, dict[str, Any]] = {
     413: {"model": ErrorReply, "description": "the body is over 16384 bytes"},
     422: {"model": ErrorReply, "description": "a field, parameter or header is invalid"},
