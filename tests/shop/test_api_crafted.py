@@ -117,7 +117,7 @@ def test_openapi_has_a_schema_for_every_body_and_answer(server: ShopServer) -> N
     spec = httpx.get(server.url + "/openapi.json", timeout=10).json()
     schemas = spec["components"]["schemas"]
     assert {"OrderIn", "PeopleFrameIn", "PersonIn", "OrderView", "Menu", "Wait", "Health",
-            "PeopleAck", "OperatorState", "Arm", "Event", "Stats", "ErrorReply"} <= set(schemas)
+            "PeopleAck", "OperatorState", "ArmView", "Event", "Stats", "ErrorReply"} <= set(schemas)
     assert "HTTPValidationError" not in schemas  # FastAPI's own 422 shape is not ours
     ops = [(m, p, o) for p, item in spec["paths"].items() for m, o in item.items()]
     assert len(ops) == 16

@@ -92,11 +92,16 @@ _STRICT = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 Text = Annotated[str, AfterValidator(_unicode)]
 """A string that is valid Unicode (every string a model takes is one)."""
 Name = Annotated[Text, Field(max_length=MAX_NAME_CHARS), AfterValidator(_no_controls)]
+"""A customer's name: at most :data:`MAX_NAME_CHARS`, no control characters."""
 Flavor = Annotated[Text, Field(min_length=1, max_length=MAX_FLAVOR_CHARS)]
+"""A flavor as posted (the menu check is the service's)."""
 Coordinate = Annotated[float, Field(ge=-MAX_COORD_M, le=MAX_COORD_M)]
+"""One coordinate of a person [m], |x| ≤ :data:`MAX_COORD_M`."""
 TrackId = Annotated[Text, BeforeValidator(_id_text),
                     Field(min_length=1, max_length=MAX_ID_CHARS)]  # fmt: skip
+"""A track id: text (an integer is its decimal text)."""
 UnixTime = Annotated[float, Field(ge=0.0, le=MAX_UNIX_S)]
+"""A Unix time [s] up to :data:`MAX_UNIX_S` (the server's clock decides what is fresh)."""
 
 
 class OrderIn(BaseModel):

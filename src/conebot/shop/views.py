@@ -134,7 +134,7 @@ class Stats(_View):
     paused: bool
 
 
-class Arm(_View):
+class ArmView(_View):
     """The arm as measured and as commanded (see :meth:`Executor.snapshot
     <conebot.shop.executor.Executor.snapshot>`); while it runs an order, its tick."""
 
@@ -171,6 +171,6 @@ class OperatorState(_View):
     """``GET /api/operator/state`` (and each frame of ``/api/operator/stream``)."""
 
     queue: list[OrderView] = Field(description="queued, preparing, ready and interrupted")
-    arm: Arm
+    arm: ArmView
     events: list[Event] = Field(description="log lines after ``after``, oldest first")
     stats: Stats
