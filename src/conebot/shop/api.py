@@ -27,6 +27,7 @@ from fastapi.responses import HTMLResponse, JSONResponse, Response, StreamingRes
 from starlette.concurrency import run_in_threadpool
 
 from conebot.errors import InputError
+from conebot.shop import api_views
 from conebot.shop.service import Shop
 from conebot.shop.store import TERMINAL, IdempotencyConflictError
 from conebot.shop.web import BodyLimit, jsonable
@@ -37,7 +38,8 @@ KEEPALIVE_S = 15.0
 OPERATOR_FRAME_S = 0.25
 """The operator stream sends the arm's state at least this often while it works [s]."""
 STATIC = {"kiosk.js": "text/javascript", "operator.js": "text/javascript",
-          "shop.css": "text/css", "common.js": "text/javascript"}  # fmt: skip
+          "shop.css": "text/css", "common.js": "text/javascript",
+          "view3d.js": "text/javascript"}  # fmt: skip
 CSP = "default-src 'self'; img-src 'self' data:; object-src 'none'; base-uri 'none'"
 
 def _error(status: int, message: str, field: str = "", value: Any = None,
@@ -261,6 +263,8 @@ def create_app(shop: Shop, token: str) -> FastAPI:
         """Today's stats: served, orders/hour, cycle times, SSM delays and stops."""
         return jsonable(shop.stats())
 
+    scene = api_views.register(app, shop, op)
+
     @app.get("/api/operator/state", tags=["operator"], dependencies=op)
     def state(after: int = 0) -> Any:
         """The queue, the arm, and the event log after event id ``after``."""
@@ -270,7 +274,7 @@ def create_app(shop: Shop, token: str) -> FastAPI:
         if after <= 0:  # a new viewer: the last lines of the log
             after = max(0, shop.store.last_event_id() - 100)
         active = shop.store.orders(("queued", "preparing", "ready", "interrupted"), limit=200)
-        return {"queue": [shop.view(o) for o in active], "arm": shop.executor.snapshot(),
+        return {"queue": [shop.view(o) for o in active], "arm": scene.arm(),
                 "events": shop.store.events(after, limit=200), "stats": shop.stats()}
 
     @app.get("/api/operator/stream", tags=["operator"], dependencies=op,

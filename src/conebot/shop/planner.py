@@ -82,6 +82,11 @@ class Planner:
             self.store.put_cycle_time(self.key, flavors, p.cycle_time_s)
         return p
 
+    def cached(self, flavors: tuple[str, ...]) -> Plan | None:
+        """The plan of this order if it was planned already, else None (never plans)."""
+        with self._lock:
+            return self._plans.get(flavors)
+
     def plan_from(self, flavors: tuple[str, ...], q: FloatArray) -> Plan:
         """The verified plan of this order starting where the arm is: ``q`` (4,) [rad] within
         the cell's ``station_tolerance`` of the cached plan's home, or of another of the home

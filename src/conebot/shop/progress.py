@@ -31,7 +31,8 @@ class OrderProgress:
         self.labels = stop_labels(plan)
         self.shown, self.status, self.stops = "", "preparing", 0
         self.tick: dict[str, Any] = {}
-        """What the arm is doing, for the shop's snapshot: σ, rate, the binding person."""
+        """What the arm is doing, for the shop's snapshot: σ, rate, the binding person, the
+        separation from them and their S_p (``protective_m``) [m]."""
 
     def _ready(self, delay_s: float | None) -> None:
         self.status = "ready"
@@ -48,7 +49,9 @@ class OrderProgress:
         self.tick = {"sigma": t.sigma, "rate": t.rate, "t_s": t.t_s,
                      "binding": tk.binding if tk is not None else t.why,
                      "separation_m": None if tk is None or not math.isfinite(tk.separation_m)
-                     else tk.separation_m, "stops": self.stops}  # fmt: skip
+                     else tk.separation_m, "stops": self.stops,
+                     "protective_m": None if tk is None or not math.isfinite(tk.protective_m)
+                     else tk.protective_m}  # fmt: skip
         if self.status != "preparing":
             return
         seg = int(plan.segment_index(min(t.sigma, plan.cycle_time_s)))

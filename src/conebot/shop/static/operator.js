@@ -28,39 +28,9 @@ async function signIn() {
   $("#login").classList.add("hidden");
   $("#panel").classList.remove("hidden");
   $("#state").textContent = "signed in";
+  const cell = await fetch("/api/operator/cell", { headers: auth() });
+  if (cell.ok) window.cellScene = await cell.json();
   start();
-}
-
-function drawArm(arm) {
-  const c = $("#arm"), g = c.getContext("2d");
-  g.clearRect(0, 0, c.width, c.height);
-  const pts = arm.points_m || [];
-  if (!pts.length) return;
-  const reach = Math.max(0.1, ...pts.map((p) => Math.max(Math.hypot(p[0], p[1]), Math.abs(p[2]))));
-  const s = 100 / reach;
-  const views = [
-    { x0: 140, y0: 200, f: (p) => [Math.hypot(p[0], p[1]) * Math.sign(p[0] || 1), p[2]], name: "side" },
-    { x0: 420, y0: 120, f: (p) => [p[0], p[1]], name: "top" },
-  ];
-  for (const v of views) {
-    g.fillStyle = "#7c6f64";
-    g.fillText(v.name, v.x0 - 130, 14);
-    g.strokeStyle = "#c2410c";
-    g.lineWidth = 6;
-    g.lineCap = "round";
-    g.beginPath();
-    pts.forEach((p, i) => {
-      const [a, b] = v.f(p);
-      const X = v.x0 + a * s, Y = v.y0 - b * s;
-      if (i === 0) g.moveTo(X, Y); else g.lineTo(X, Y);
-    });
-    g.stroke();
-    const [a, b] = v.f(pts[pts.length - 1]);
-    g.fillStyle = "#d9a25f";
-    g.beginPath();
-    g.arc(v.x0 + a * s, v.y0 - b * s, 7, 0, 2 * Math.PI);
-    g.fill();
-  }
 }
 
 function stat(label, value) {
@@ -82,8 +52,9 @@ function render(s) {
   $("#safety").textContent = arm.order_id ? `rate ${num(arm.rate, 2)}` +
     (arm.binding ? ` · held by ${arm.binding}` : "") +
     (arm.separation_m !== null && arm.separation_m !== undefined ? ` · ${num(arm.separation_m, 2)} m` : "") : "";
-  drawArm(arm);
+  window.armState = arm;  // drawn by view3d.js
   const st = s.stats;
+  window.shopSpeed = st.speed;
   $("#stats").replaceChildren(stat("served", String(st.served)), stat("orders/hour", num(st.orders_per_hour)),
     stat("mean cycle [s]", num(st.planned_cycle_s.mean)), stat("SSM delay [s]", num(st.ssm_delay_s)),
     stat("SSM stops", String(st.ssm_stops)), stat("interrupted", String(st.by_status.interrupted)));
@@ -116,6 +87,28 @@ function render(s) {
   while (log.children.length > 200) log.lastChild.remove();
 }
 
+// A past order replayed in the 3-D view (view3d.js draws window.replayState), at the shop's
+// speed, so it takes as long as the order did.
+async function replay() {
+  const id = Number($("#replay-id").value);
+  if (!id) return;
+  const res = await fetch(`/api/operator/replay/${id}`, { headers: auth() });
+  const say = (t) => { $("#replay-state").textContent = t; };
+  if (!res.ok) { say(`no order #${id}`); return; }
+  const data = await res.json();
+  if (!data.points_m.length) { say(`#${id} never started: nothing to replay`); return; }
+  $("#live").classList.remove("hidden");
+  window.replayState = { data, start: performance.now(), speed: window.shopSpeed || 1,
+    onframe: (r) => say(`replaying #${id}: ${r.tau.toFixed(1)} s of ${data.timing.at(-1)[0].toFixed(1)} s` +
+      (r.done ? " (end)" : "")) };
+}
+
+function live() {
+  window.replayState = null;
+  $("#live").classList.add("hidden");
+  $("#replay-state").textContent = "";
+}
+
 async function start() {
   controller = new AbortController();
   let after = 0;
@@ -142,5 +135,7 @@ $("#stop").addEventListener("click", () => {
     call("/api/operator/stop");
   }
 });
+$("#replay").addEventListener("click", replay);
+$("#live").addEventListener("click", live);
 $("#estop").addEventListener("click", () => call("/api/operator/estop"));
 if (token) { $("#token").value = token; signIn(); }
