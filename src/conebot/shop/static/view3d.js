@@ -236,7 +236,7 @@ function frame(now) {
   }
   const tweening = now - t0 < tween + 20 && JSON.stringify(from) !== JSON.stringify(to);
   resize();
-  if (!dirty && !tweening) return;
+  if (!dirty && !tweening && !window.view3dEveryFrame) return;  // (set by the benchmark)
   dirty = false;
   if (cell) {
     const r = cell.link_radius_m, cr = cell.cone_radius_m;
