@@ -39,7 +39,8 @@ OPERATOR_FRAME_S = 0.25
 """The operator stream sends the arm's state at least this often while it works [s]."""
 STATIC = {"kiosk.js": "text/javascript", "operator.js": "text/javascript",
           "shop.css": "text/css", "common.js": "text/javascript",
-          "view3d.js": "text/javascript"}  # fmt: skip
+          "view3d.js": "text/javascript", "oplog.js": "text/javascript",
+          "opchart.js": "text/javascript"}  # fmt: skip
 CSP = "default-src 'self'; img-src 'self' data:; object-src 'none'; base-uri 'none'"
 
 def _error(status: int, message: str, field: str = "", value: Any = None,

@@ -4,6 +4,7 @@
 - ``GET /api/operator/cell``: the cell's fixtures for the operator's 3-D view;
 - ``GET /api/operator/replay/{order_id}``: a past order's event log and its plan, sampled;
 - ``GET /api/operator/hourly``: today's orders/hour, cycle time and SSM delay per hour;
+- ``GET /api/operator/events``: the event log of one order and/or of one kind;
 - ``GET /static/vendor/{name}``: the vendored three.js (the operator page works offline).
 
 Kept apart from :mod:`conebot.shop.api` so the views grow without growing the API module.
@@ -26,6 +27,8 @@ from conebot.shop.web import jsonable
 
 VENDOR = {"three.module.js": "text/javascript", "three.core.js": "text/javascript"}
 """The vendored files served under ``/static/vendor/`` (their licenses sit beside them)."""
+EVENTS_LIMIT = 1000
+"""Most events one ``GET /api/operator/events`` returns."""
 
 
 def _missing(field: str, value: Any, message: str, allowed: str) -> JSONResponse:
@@ -66,6 +69,13 @@ def register(app: FastAPI, shop: Shop, op: list[Depends]) -> SceneView:
     def hourly_stats() -> Any:
         """Today's hours (UTC): orders served, mean planned cycle [s], SSM delay [s]."""
         return jsonable(hourly(shop.store))
+
+    @app.get("/api/operator/events", tags=["operator"], dependencies=op)
+    def events(order_id: int | None = None, kind: str = "", after: int = 0) -> Any:
+        """Events after id ``after`` (oldest first, at most :data:`EVENTS_LIMIT`), of one order
+        and/or one kind (``status``, ``ssm``, ``arm``, ``operator``, ``system``)."""
+        evs = shop.store.events(after, order_id=order_id, limit=EVENTS_LIMIT)
+        return jsonable({"events": [e for e in evs if not kind or e["kind"] == kind]})
 
     @app.get("/static/vendor/{name}", include_in_schema=False)
     def vendor(name: str) -> Response:

@@ -78,14 +78,10 @@ function render(s) {
     return tr;
   });
   $("#queue").replaceChildren(...rows);
-  const log = $("#log");
-  for (const e of s.events) {
-    const { id, t, order_id, kind, ...rest } = e;
-    const when = new Date(t * 1000).toLocaleTimeString();
-    log.prepend(el("li", `${when} ${order_id ? "#" + order_id + " " : ""}${kind} ${JSON.stringify(rest)}`));
-  }
-  while (log.children.length > 200) log.lastChild.remove();
+  addEvents(s.events);  // oplog.js
+  if (st.served !== lastServed) { lastServed = st.served; drawCharts(); }  // opchart.js
 }
+let lastServed = null;
 
 // A past order replayed in the 3-D view (view3d.js draws window.replayState), at the shop's
 // speed, so it takes as long as the order did.
@@ -136,6 +132,8 @@ $("#stop").addEventListener("click", () => {
   }
 });
 $("#replay").addEventListener("click", replay);
+$("#log-order").addEventListener("input", refilter);
+$("#log-kind").addEventListener("change", refilter);
 $("#live").addEventListener("click", live);
 $("#estop").addEventListener("click", () => call("/api/operator/estop"));
 if (token) { $("#token").value = token; signIn(); }
