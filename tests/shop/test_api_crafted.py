@@ -120,7 +120,7 @@ def test_openapi_has_a_schema_for_every_body_and_answer(server: ShopServer) -> N
             "PeopleAck", "OperatorState", "ArmView", "Event", "Stats", "ErrorReply"} <= set(schemas)
     assert "HTTPValidationError" not in schemas  # FastAPI's own 422 shape is not ours
     ops = [(m, p, o) for p, item in spec["paths"].items() for m, o in item.items()]
-    assert len(ops) == 17
+    assert len(ops) == 22
     for method, path, o in ops:
         ok = o["responses"].get("201") or o["responses"]["200"]
         content = ok["content"]

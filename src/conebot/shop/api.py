@@ -28,13 +28,16 @@ from fastapi.responses import HTMLResponse, Response
 from conebot.errors import InputError
 from conebot.shop.api_customer import API_VERSION, customer_routes
 from conebot.shop.api_operator import operator_routes
+from conebot.shop.api_views import view_routes
 from conebot.shop.api_vision import vision_routes
 from conebot.shop.routing import SafeJSONResponse, error_reply, install_error_replies
 from conebot.shop.service import Shop
 from conebot.shop.web import BodyLimit
 
 STATIC = {"kiosk.js": "text/javascript", "operator.js": "text/javascript",
-          "shop.css": "text/css", "common.js": "text/javascript"}  # fmt: skip
+          "shop.css": "text/css", "common.js": "text/javascript",
+          "view3d.js": "text/javascript", "oplog.js": "text/javascript",
+          "opchart.js": "text/javascript"}  # fmt: skip
 DOCS_ASSETS = {"swagger-ui-bundle.js": "text/javascript", "swagger-ui.css": "text/css",
                "init.js": "text/javascript", "LICENSE": "text/plain", "NOTICE": "text/plain",
                "swagger-ui-bundle.js.LICENSE.txt": "text/plain"}  # fmt: skip
@@ -75,7 +78,8 @@ def create_app(shop: Shop, token: str) -> FastAPI:
     install_error_replies(app)  # outermost: a last resort for what no handler expected
     app.include_router(customer_routes(shop))
     app.include_router(vision_routes(shop))
-    app.include_router(operator_routes(shop, token))
+    scene = view_routes(app, shop, token)
+    app.include_router(operator_routes(shop, token, scene.arm))
 
     @app.get("/", response_class=HTMLResponse, include_in_schema=False)
     def kiosk() -> HTMLResponse:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import asyncio
 import hmac
 import time
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Query
@@ -38,8 +38,9 @@ EVENTS_SHOWN = 100
 _bearer = HTTPBearer(auto_error=False, description="the operator token the shop printed")
 
 
-def operator_routes(shop: Shop, token: str) -> APIRouter:
-    """The operator's routes of one shop; each needs ``token`` (compared in constant time)."""
+def operator_auth(token: str) -> Callable[..., None]:
+    """The dependency every operator route has: ``Authorization: Bearer token`` (compared in
+    constant time), else :class:`~conebot.shop.routing.UnauthorizedError` (401)."""
     secret = token.encode()
 
     def operator(creds: Annotated[HTTPAuthorizationCredentials | None,
@@ -47,6 +48,16 @@ def operator_routes(shop: Shop, token: str) -> APIRouter:
         given = b"" if creds is None else creds.credentials.encode("utf-8", "backslashreplace")
         if creds is None or not hmac.compare_digest(given, secret):
             raise UnauthorizedError
+
+    return operator
+
+
+def operator_routes(shop: Shop, token: str,
+                    arm: Callable[[], dict[str, Any]] | None = None) -> APIRouter:  # fmt: skip
+    """The operator's routes of one shop; each needs ``token`` (compared in constant time).
+    ``arm`` gives the state's ``arm`` (default: the executor's snapshot)."""
+    arm_now = shop.executor.snapshot if arm is None else arm
+    operator = operator_auth(token)
 
     r = APIRouter(route_class=JsonRoute, responses={**ERRORS, **OPERATOR},
                   dependencies=[Depends(operator)], tags=["operator"])  # fmt: skip
@@ -131,7 +142,7 @@ def operator_routes(shop: Shop, token: str) -> APIRouter:
         if after <= 0:  # a new viewer: the last lines of the log
             after = max(0, shop.store.last_event_id() - EVENTS_SHOWN)
         active = shop.store.orders(("queued", "preparing", "ready", "interrupted"), limit=200)
-        return {"queue": [shop.view(o) for o in active], "arm": shop.executor.snapshot(),
+        return {"queue": [shop.view(o) for o in active], "arm": arm_now(),
                 "events": shop.store.events(after, limit=200), "stats": shop.stats()}
 
     @r.get("/api/operator/stream", response_class=StreamingResponse,

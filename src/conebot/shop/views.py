@@ -134,6 +134,14 @@ class Stats(_View):
     paused: bool
 
 
+class PersonView(_View):
+    """A person the feed reports: a sphere [m]."""
+
+    name: str
+    center: list[float]
+    radius: float
+
+
 class ArmView(_View):
     """The arm as measured and as commanded (see :meth:`Executor.snapshot
     <conebot.shop.executor.Executor.snapshot>`); while it runs an order, its tick."""
@@ -156,6 +164,12 @@ class ArmView(_View):
                                                           'data" when the feed is late)')
     separation_m: float | None = None
     stops: int | None = None
+    points_cmd_m: list[list[float]] | None = Field(default=None,
+                                                   description="the commanded arm's points [m]")
+    people: list[PersonView] = Field(default_factory=list,
+                                     description="as the people feed's newest frame has them")
+    path_m: list[list[float]] = Field(default_factory=list,
+                                      description="the current order's planned TCP path [m]")
 
 
 class Event(_View):
@@ -174,3 +188,72 @@ class OperatorState(_View):
     arm: ArmView
     events: list[Event] = Field(description="log lines after ``after``, oldest first")
     stats: Stats
+
+
+class Board(_View):
+    """``GET /api/board``: what a customer page may know of the shop (numbers, no names)."""
+
+    shop: str = Field(description="open, paused or stopped")
+    ready: list[int] = Field(description="order numbers ready to collect, oldest first")
+    preparing: list[int] = Field(description="order numbers being made")
+    queued: int = Field(description="orders waiting")
+
+
+class BoxView(_View):
+    """A box fixture: center and half extents [m], its axes as the rotation's columns."""
+
+    name: str
+    center: list[float]
+    half: list[float]
+    rotation: list[list[float]]
+
+
+class StationView(_View):
+    """A station's first option as a TCP position [m] (the 3-D view's labels)."""
+
+    name: str
+    tcp_m: list[float]
+
+
+class CellScene(_View):
+    """``GET /api/operator/cell``: the cell's static scene for the operator's 3-D view."""
+
+    boxes: list[BoxView]
+    floor_z_m: float | None = Field(description="the floor's height [m] (null: no floor)")
+    link_radius_m: list[float]
+    cone_radius_m: float
+    stations: list[StationView]
+
+
+class Replay(_View):
+    """``GET /api/operator/replay/{id}``: a past order, its plan sampled and its timing."""
+
+    order: OrderView
+    events: list[Event] = Field(description="its log, oldest first")
+    plan_t_s: list[float] = Field(description="plan time of each frame [s]")
+    points_m: list[list[list[float]]] = Field(description="the arm per frame, (N, 6, 3) [m]")
+    path_m: list[list[float]] = Field(description="the TCP path, (M, 3) [m]")
+    timing: list[list[float]] = Field(description="(cycle time, plan time σ) knots [s]")
+    cycle_s: float | None
+    stored_cycle_s: float | None = None
+
+
+class Hour(_View):
+    """One UTC hour of today."""
+
+    hour: int
+    served: int
+    cycle_s: float | None = Field(description="mean planned cycle of those served [s]")
+    ssm_delay_s: float = Field(description="their added delay, summed [s]")
+
+
+class Hourly(_View):
+    """``GET /api/operator/hourly``: today hour by hour, midnight (UTC) to now."""
+
+    hours: list[Hour]
+
+
+class Events(_View):
+    """``GET /api/operator/events``: log lines of one order and/or one kind."""
+
+    events: list[Event]
