@@ -47,7 +47,7 @@ def _until(pred, timeout: float = 30.0) -> None:  # type: ignore[no-untyped-def]
     while time.monotonic() - t0 < timeout:
         if pred():
             return
-        time.sleep(0.02)
+        time.sleep(0.1)  # an operator page polls a few times a second
     raise AssertionError("timed out")
 
 

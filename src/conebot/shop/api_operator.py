@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import hmac
+import math
 import time
 from collections.abc import AsyncIterator, Callable
 from typing import Annotated, Any
@@ -32,6 +33,11 @@ from conebot.shop.views import Estopped, OperatorState, OrderView, Paused, Stats
 
 OPERATOR_FRAME_S = 0.25
 """The operator stream sends the arm's state at least this often while it works [s]."""
+STATE_REUSE_S = 0.05
+"""The queue, arm and stats of ``/api/operator/state`` are made at most this often and shared
+by every request meanwhile, unless the event log grew [s]: the HTTP server runs in the process
+of the arm's control loop, and requests in a tight loop took the interpreter from it long
+enough to miss a Dynamixel cycle (the log lines are always fresh)."""
 EVENTS_SHOWN = 100
 """A new viewer (``after=0``) gets this many of the newest log lines."""
 
@@ -138,12 +144,19 @@ def operator_routes(shop: Shop, token: str,
         """The queue, the arm, and the event log after event id ``after``."""
         return _state(after)
 
+    made: list[Any] = [-math.inf, -1, None]  # when the shared part was made, the log's end, it
+
     def _state(after: int) -> dict[str, Any]:
+        last = shop.store.last_event_id()
         if after <= 0:  # a new viewer: the last lines of the log
-            after = max(0, shop.store.last_event_id() - EVENTS_SHOWN)
-        active = shop.store.orders(("queued", "preparing", "ready", "interrupted"), limit=200)
-        return {"queue": [shop.view(o) for o in active], "arm": arm_now(),
-                "events": shop.store.events(after, limit=200), "stats": shop.stats()}
+            after = max(0, last - EVENTS_SHOWN)
+        now = time.monotonic()
+        if now - made[0] >= STATE_REUSE_S or last != made[1]:  # a change logged: made anew
+            active = shop.store.orders(("queued", "preparing", "ready", "interrupted"),
+                                       limit=200)  # fmt: skip
+            made[:] = now, last, {"queue": [shop.view(o) for o in active], "arm": arm_now(),
+                            "stats": shop.stats()}  # fmt: skip
+        return {**made[2], "events": shop.store.events(after, limit=200)}
 
     @r.get("/api/operator/stream", response_class=StreamingResponse,
            responses={200: {"content": {"text/event-stream": {}}, "description": "``state`` "
