@@ -173,6 +173,11 @@ def test_a_second_shop_on_the_same_database_is_refused_and_changes_nothing(
 
 def test_the_shop_serves_on_the_mujoco_twin_and_recovers_it_after_a_stop(tmp_path: Path) -> None:
     pytest.importorskip("mujoco")
+    from conebot.planning import plan_order
+
+    plan = plan_order(["vanilla", "mango"], CELL)  # the order's plan, as the shop makes it
+    qd = plan.evaluate(np.linspace(0.0, plan.cycle_time_s, 4000))[1]
+    cycle = np.max(np.abs(qd), axis=0) * 5.0 / CELL.driver.rate_hz  # one --speed 5 cycle
     srv = ShopServer(tmp_path / "shop.sqlite", speed=5.0,
                      extra=("--driver", "mujoco")).start()  # fmt: skip
     try:
@@ -181,9 +186,12 @@ def test_the_shop_serves_on_the_mujoco_twin_and_recovers_it_after_a_stop(tmp_pat
         _at_step(c, oid, "flavor 2: mango", )
         arm = _arm(c)
         assert arm["driver"] == "mujoco"
-        # measured and commanded differ by the servo's error, and only by that
+        # measured and commanded differ by the servo's error (the twin tracks within 0.07°,
+        # docs/benchmarks.md) and the cycle between the reading and the set point it answers
+        # (the set point is where the arm is to be at the cycle's end: at --speed 5 a cycle
+        # moves the command 5 periods of the plan), and only by that
         err = np.abs(np.array(arm["q_rad"]) - np.array(arm["q_cmd_rad"]))
-        assert np.all(err < np.radians(1.0))
+        assert np.all(err <= cycle + np.radians(0.1)), (err, cycle)
         c.post("/api/operator/stop", headers=op())
         _until(lambda: _arm(c)["state"] == "stopped")
         stopped = np.array(_arm(c)["q_rad"])
