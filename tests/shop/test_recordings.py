@@ -35,28 +35,29 @@ def test_paths_and_retention(tmp_path: Path) -> None:
     assert rec.path(7) == tmp_path / "shop-recordings" / "order-7.mcap"
     plan = plan_order(["mango"], CELL)
     for oid in (3, 10, 1, 2):
-        hooks, why = rec.start(oid, CELL, plan, 100.0, driver="ideal")
-        assert why == "" and hooks is not None
-        hooks.rec.measured(0.0, np.zeros(4), np.zeros(4), None)
-        assert rec.finish(hooks) == ""
-    hooks, _ = rec.start(11, CELL, plan, 100.0)
-    assert hooks is not None and rec.finish(hooks) == ""  # a run that never read the arm:
+        run = rec.start(oid, CELL, plan, 100.0, driver="ideal")
+        assert run.why == "" and run.hooks is not None
+        run.hooks.rec.measured(0.0, np.zeros(4), np.zeros(4), None)
+        assert rec.finish(run) == ""
+    run = rec.start(11, CELL, plan, 100.0)
+    assert run.hooks is not None and rec.finish(run) == ""  # a run that never read the arm:
     assert not rec.has(11)  # no file (the order is served again, and recorded then)
     assert rec.ids() == [3, 10]  # by order id, not by when written: the newest orders stay
     (rec.folder / "notes.txt").write_text("kept")  # not a recording: never touched
     assert rec.prune() == [] and (rec.folder / "notes.txt").exists()
     assert read_recording(rec.path(10)).info["order_id"] == 10
     off = Recordings(tmp_path / "off", keep=0)
-    assert off.start(1, CELL, plan, 100.0) == (None, "") and not off.folder.exists()
+    run = off.start(1, CELL, plan, 100.0)
+    assert (run.hooks, run.why, run.on_read) == (None, "", None) and not off.folder.exists()
     with pytest.raises(InputError, match=r"keep = -1 is invalid; allowed: ≥ 0 recordings"):
         Recordings(tmp_path, keep=-1)
 
 
 def test_a_folder_that_cannot_be_made_never_stops_an_order(tmp_path: Path) -> None:
     (tmp_path / "shop-recordings").write_text("a file where the folder would be")
-    hooks, why = Recordings.beside(tmp_path / "shop.sqlite").start(
+    run = Recordings.beside(tmp_path / "shop.sqlite").start(
         1, CELL, plan_order(["mango"], CELL), 100.0)
-    assert hooks is None and "cannot make" in why
+    assert run.hooks is None and "cannot make" in run.why
 
 
 def _until(pred, timeout: float = 60.0) -> None:  # type: ignore[no-untyped-def]
