@@ -69,6 +69,7 @@ def _kiosk_then_operator(browser, srv: ShopServer, out: Path) -> None:  # type: 
     kiosk = browser.new_page(viewport={"width": 390, "height": 844})
     k_err = _watch(kiosk)
     kiosk.goto(srv.url + "/")
+    kiosk.click("#start")  # past the attract screen
     kiosk.click("button.flavor[data-flavor=vanilla]")
     kiosk.click("button.flavor[data-flavor=mango]")
     assert kiosk.locator("#picked li").all_inner_texts() == ["vanilla", "mango"]
@@ -80,7 +81,7 @@ def _kiosk_then_operator(browser, srv: ShopServer, out: Path) -> None:  # type: 
     number = int(kiosk.inner_text("#number"))
     assert kiosk.inner_text("#for") == "for " + EVIL  # shown as text
     kiosk.wait_for_selector("#status[data-status=ready]", timeout=60_000)
-    assert "ready" in kiosk.inner_text("#status")
+    assert kiosk.inner_text("#status") == "Ready — collect your cone here"
     kiosk.screenshot(path=str(out / "shop-kiosk.png"))
     o = api.get(f"/api/orders/{number}").json()
     assert o["flavors"] == ["vanilla", "mango"] and o["name"] == EVIL

@@ -37,7 +37,7 @@ from conebot.shop.web import BodyLimit
 STATIC = {"kiosk.js": "text/javascript", "operator.js": "text/javascript",
           "shop.css": "text/css", "common.js": "text/javascript",
           "view3d.js": "text/javascript", "oplog.js": "text/javascript",
-          "opchart.js": "text/javascript"}  # fmt: skip
+          "opchart.js": "text/javascript", "kiosklive.js": "text/javascript"}  # fmt: skip
 DOCS_ASSETS = {"swagger-ui-bundle.js": "text/javascript", "swagger-ui.css": "text/css",
                "init.js": "text/javascript", "LICENSE": "text/plain", "NOTICE": "text/plain",
                "swagger-ui-bundle.js.LICENSE.txt": "text/plain"}  # fmt: skip

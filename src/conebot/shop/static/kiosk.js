@@ -1,38 +1,53 @@
 "use strict";
-// The kiosk: pick 1–3 flavors, order, follow the order live until it is ready.
+// The kiosk: an attract screen, pick 1–3 flavors, order, follow the order live (the stream
+// resumed after an outage) until it is ready; back to the attract screen after a walk-away.
 let MAX = 3;
 let picked = [];
-let source = null;
-const LABEL = { queued: "queued", preparing: "preparing", ready: "ready — please collect your cone",
-  collected: "collected — enjoy!", cancelled: "cancelled", failed: "failed", interrupted: "interrupted" };
+let follow = null;  // the AbortController of the order's live stream
+let current = null;  // the order being followed, as the server last told it
+
+function screen(name) {
+  for (const s of ["attract", "choose", "track"]) $("#" + s).classList.toggle("hidden", s !== name);
+  document.body.dataset.screen = name;
+}
 
 function render() {
-  const cone = $("#cone");
-  cone.replaceChildren(coneSvg(picked));
-  const list = $("#picked");
-  list.replaceChildren(...picked.map((f) => el("li", f)));
+  $("#cone").replaceChildren(coneSvg(picked));
+  $("#picked").replaceChildren(...picked.map((f) => el("li", f)));
   $("#undo").disabled = picked.length === 0;
-  $("#order").disabled = picked.length === 0;
-  document.querySelectorAll(".flavor").forEach((b) => { b.disabled = picked.length >= MAX; });
+  $("#order").disabled = picked.length === 0 || live.shop === "stopped";
+  document.querySelectorAll(".flavor").forEach((b) => {
+    b.disabled = picked.length >= MAX;
+    b.setAttribute("aria-pressed", picked.includes(b.dataset.flavor) ? "true" : "false");
+  });
   quote();
 }
 
 async function quote() {
   const q = $("#quote");
   if (!picked.length) { q.textContent = ""; return; }
-  const res = await fetch("/api/wait?" + picked.map((f) => "flavors=" + encodeURIComponent(f)).join("&"));
-  if (!res.ok) return;
-  const w = await res.json();
-  q.textContent = `wait ${fmtWait(w.estimated_ready_s)}` + (w.queue_length ? ` · ${w.queue_length} in the queue` : "");
+  try {
+    const res = await fetch("/api/wait?" + picked.map((f) => "flavors=" + encodeURIComponent(f)).join("&"));
+    if (!res.ok) return;
+    const w = await res.json();
+    q.textContent = `Ready in ${fmtWait(w.estimated_ready_s)}` +
+      (w.queue_length ? ` · ${w.queue_length} ${w.queue_length === 1 ? "order" : "orders"} before yours` : "");
+  } catch (e) { q.textContent = ""; }
 }
 
 async function loadMenu() {
-  const res = await fetch("/api/menu");
-  const m = await res.json();
+  for (let tries = 0; ; tries++) {
+    try {
+      const res = await fetch("/api/menu");
+      if (res.ok) { buildMenu(await res.json()); return; }
+    } catch (e) { setOnline(false); }
+    await nap(backoff(tries));
+  }
+}
+
+function buildMenu(m) {
   MAX = m.max_flavors;
   $("#max").textContent = String(MAX);
-  $("#cell").textContent = "cell: " + m.cell;
-  const menu = $("#menu");
   for (const f of m.flavors) {
     const b = el("button", null, "flavor");
     b.dataset.flavor = f;
@@ -40,19 +55,40 @@ async function loadMenu() {
     dot.style.background = flavorColor(f);
     b.append(dot, document.createTextNode(f));
     b.addEventListener("click", () => { if (picked.length < MAX) { picked.push(f); render(); } });
-    menu.appendChild(b);
+    $("#menu").appendChild(b);
   }
   render();
 }
 
 function show(o) {
-  $("#status").textContent = LABEL[o.status] || o.status;
+  if (current && current.status !== o.status) live.kickBoard();  // the board follows at once
+  current = o;
+  const [head, detail, wait] = orderWords(o);
+  $("#status").textContent = head;
   $("#status").dataset.status = o.status;
-  $("#step").textContent = o.status === "preparing" ? "now: " + (o.step || "starting") :
-    (o.reason || "");
-  const pos = o.position;
-  $("#wait").textContent = o.estimated_ready_s !== undefined ?
-    `ready in ${fmtWait(o.estimated_ready_s)}` + (pos ? ` · ${pos} order(s) ahead` : "") : "";
+  $("#step").textContent = detail;
+  $("#wait").textContent = wait;
+  if (live.board) showBoard(live.board);  // mark the number as ours
+}
+
+// The order's server-sent events; after an outage the stream is opened again (with backoff)
+// and its first frame is the order's true state now.
+async function track(id) {
+  const ctl = new AbortController();
+  follow = ctl;
+  for (let tries = 0; !ctl.signal.aborted; tries++) {
+    try {
+      await streamEvents(`/api/orders/${id}/events`, {}, (ev, v) => {
+        if (ev === "status") { setOnline(true); tries = 0; show(v); }
+      }, ctl.signal);
+      if (current && TERMINAL.includes(current.status)) return;  // the stream's own end
+    } catch (e) {
+      if (ctl.signal.aborted) return;
+      if (String(e.message).includes("HTTP 404")) { show({ status: "failed" }); return; }
+      setOnline(false);
+    }
+    await nap(backoff(tries));
+  }
 }
 
 async function placeOrder() {
@@ -66,32 +102,44 @@ async function placeOrder() {
       res = await fetch("/api/orders", { method: "POST", body,
         headers: { "Content-Type": "application/json", "Idempotency-Key": key } });
       break;
-    } catch (e) { if (i === 2) { $("#error").textContent = "cannot reach the shop"; render(); return; } }
+    } catch (e) {
+      if (i === 2) { $("#error").textContent = "We can't reach the shop. Please try again."; render(); return; }
+      await nap(backoff(i));
+    }
   }
   const o = await res.json();
-  if (res.status !== 201) { $("#error").textContent = o.error; render(); return; }
-  $("#choose").classList.add("hidden");
-  $("#track").classList.remove("hidden");
+  if (res.status !== 201) { $("#error").textContent = "Sorry, we couldn't take that order. Please ask a member of staff."; render(); return; }
   $("#number").textContent = String(o.id);
   $("#mycone").replaceChildren(coneSvg(o.flavors));
   $("#for").textContent = o.name ? "for " + o.name : "";
+  screen("track");
   show(o);
-  source = new EventSource(`/api/orders/${o.id}/events`);
-  source.addEventListener("status", (e) => {
-    const v = JSON.parse(e.data);
-    show(v);
-    if (["collected", "cancelled", "failed", "interrupted"].includes(v.status)) source.close();
-  });
+  $("#h-track").focus();
+  track(o.id);
 }
 
-$("#undo").addEventListener("click", () => { picked.pop(); render(); });
-$("#order").addEventListener("click", placeOrder);
-$("#again").addEventListener("click", () => {
-  if (source) source.close();
+function reset(to) {
+  if (follow) follow.abort();
+  follow = null;
+  current = null;
   picked = [];
   $("#name").value = "";
-  $("#track").classList.add("hidden");
-  $("#choose").classList.remove("hidden");
+  $("#number").textContent = "";
+  $("#error").textContent = "";
+  screen(to);
   render();
-});
+}
+
+$("#start").addEventListener("click", () => { screen("choose"); $("#h-choose").focus(); });
+$("#undo").addEventListener("click", () => { picked.pop(); render(); });
+$("#order").addEventListener("click", placeOrder);
+$("#again").addEventListener("click", () => { reset("choose"); $("#h-choose").focus(); });
+live.onShop = () => { render(); if (current) show(current); };
+live.onIdle = () => reset("attract");
+// a walk-away resets the kiosk, but not while the customer's cone is still on its way
+live.idleNow = () => document.body.dataset.screen === "choose" ||
+  (document.body.dataset.screen === "track" && (!current || !["queued", "preparing"].includes(current.status)));
+screen("attract");
 loadMenu();
+pollBoard();
+watchIdle();
