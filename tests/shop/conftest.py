@@ -41,8 +41,9 @@ class ShopServer:
     def url(self) -> str:
         return f"http://127.0.0.1:{self.port}"
 
-    def start(self, wait: bool = True) -> ShopServer:
-        self.port = free_port()
+    def start(self, wait: bool = True, port: int | None = None) -> ShopServer:
+        """Start on ``port`` (a restart on the same one after :meth:`kill`), else a free one."""
+        self.port = port or free_port()
         env = {**os.environ, "CONEBOT_SHOP_TOKEN": TOKEN,
                "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])}
         self.proc = subprocess.Popen(
