@@ -234,3 +234,47 @@ def test_the_operator_page_has_no_serious_axe_findings(shop: ShopServer, browser
         page.wait_for_selector("#log li")
         assert axe_serious(page) == []  # the panel
         ctx.close()
+
+
+def test_failed_cancelled_and_stopped_in_customer_words(tmp_path: Path, browser: Any) -> None:
+    srv = ShopServer(tmp_path / "shop.sqlite", speed=1, cell=TINY).start()  # slow: catch it
+    try:
+        api = httpx.Client(base_url=srv.url, timeout=10)
+        page = _touch_page(browser, 390, 844)
+        page.goto(srv.url + "/")
+        page.tap("#start")
+        page.tap("button.flavor[data-flavor=vanilla]")
+        page.tap("#order")
+        page.wait_for_selector("#status[data-status=preparing]", timeout=30_000)
+        number = int(page.inner_text("#number"))
+        assert page.inner_text("#status") == "Being made now"
+        page.wait_for_function("['Taking a cone', 'Adding vanilla (1 of 1)'].includes("
+                               "document.querySelector('#step').textContent)")  # fmt: skip
+        # an emergency stop: the cone fails, the shop is stopped, no new orders
+        api.post("/api/operator/estop", headers=op())
+        page.wait_for_selector("#status[data-status=failed]", timeout=10_000)
+        assert api.get(f"/api/orders/{number}").json()["status"] == "failed"
+        assert page.inner_text("#status") == "Sorry — we couldn't make your cone"
+        assert page.inner_text("#step") == ("Please ask a member of staff; they will sort it "
+                                            "out for you.")  # fmt: skip
+        page.wait_for_selector("#shopnote[data-shop=stopped]:not(.hidden)", timeout=5_000)
+        assert "stopped" in page.inner_text("#shopnote")
+        page.tap("#again")
+        page.tap("button.flavor[data-flavor=mango]")
+        assert page.is_disabled("#order")
+        assert internal_words(page) == []
+        # the operator resumes while paused: a queued order, then cancelled by the staff
+        api.post("/api/operator/resume", headers=op())
+        api.post("/api/operator/pause", headers=op())
+        page.wait_for_selector("#shopnote[data-shop=paused]", timeout=10_000)
+        page.tap("#order")
+        page.wait_for_selector("#status[data-status=queued]")
+        second = int(page.inner_text("#number"))
+        assert api.post(f"/api/orders/{second}/cancel", headers=op()).status_code == 200
+        page.wait_for_selector("#status[data-status=cancelled]", timeout=10_000)
+        assert page.inner_text("#status") == "Your order was cancelled"
+        assert "ask a member of staff" in page.inner_text("#step")
+        assert axe_serious(page) == []
+        page.context.close()
+    finally:
+        srv.stop()
