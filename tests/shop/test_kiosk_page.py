@@ -148,6 +148,9 @@ def _portrait(browser: Any, srv: ShopServer) -> None:
     page.wait_for_selector("#offline:not(.hidden)", timeout=BANNER_WITHIN_S * 1000)
     assert time.monotonic() - t0 < BANNER_WITHIN_S
     assert "can't reach the shop" in page.inner_text("#offline")
+    assert not page.is_visible("#shopnote")  # "paused" is not known any more
+    after = page.eval_on_selector("#h-board", "h => getComputedStyle(h, '::after').content")
+    assert after == '" (last known)"'  # the board as it was
     # back on the same port and database: reconnected, the true state, the stream resumed
     srv.start(port=srv.port)
     page.wait_for_selector("#offline", state="hidden", timeout=15_000)

@@ -28,6 +28,9 @@ function setOnline(ok) {
   live.online = ok;
   document.body.dataset.online = ok ? "1" : "0";
   $("#offline").classList.toggle("hidden", ok);
+  // while unreachable the shop's state is unknown: its note (paused, stopped) would be stale
+  $("#shopnote").classList.toggle("hidden", !ok || !SHOP_WORDS[live.shop]);
+  $("#pickup").classList.toggle("stale", !ok);
   if (ok) live.wakers.splice(0).forEach((w) => w());
 }
 
