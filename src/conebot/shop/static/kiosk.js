@@ -114,6 +114,7 @@ async function placeOrder() {
   $("#for").textContent = o.name ? "for " + o.name : "";
   screen("track");
   show(o);
+  live.kickBoard();  // the board counts the new order at once
   $("#h-track").focus();
   track(o.id);
 }
