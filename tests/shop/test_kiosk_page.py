@@ -53,6 +53,11 @@ def small_targets(page: Any) -> list[str]:
     return small
 
 
+def fmt_wait(s: float) -> str:
+    """A wait as the kiosk says it (``fmtWait`` in ``common.js``)."""
+    return f"about {max(1, round(s))} s" if s < 60 else f"about {round(s / 60)} min"
+
+
 def internal_words(page: Any) -> list[str]:
     """The words of :data:`INTERNAL` in what the customer can read."""
     text = str(page.evaluate("document.body.innerText")).lower()
@@ -133,6 +138,9 @@ def _portrait(browser: Any, srv: ShopServer) -> None:
     assert "paused" in page.inner_text("#shopnote")
     page.tap("#again")
     page.tap("button.flavor[data-flavor=chocolate]")
+    quote = api.get("/api/wait", params={"flavors": "chocolate"}).json()  # steady: paused
+    page.wait_for_selector("#quote:not(:empty)")
+    assert page.inner_text("#quote") == f"Ready in {fmt_wait(quote['estimated_ready_s'])}"
     page.tap("#order")
     page.wait_for_selector("#status[data-status=queued]")
     second = int(page.inner_text("#number"))
@@ -182,6 +190,23 @@ def test_phone_walk_away_returns_to_the_attract_screen(shop: ShopServer, browser
     page.tap("#start")  # a new customer starts from nothing
     assert page.locator("#picked li").count() == 0 and page.input_value("#name") == ""
     assert page.is_disabled("#order")
+    # not while their cone is still to come: paused, the order waits and so does the screen
+    api = httpx.Client(base_url=shop.url, timeout=10)
+    api.post("/api/operator/pause", headers=op())
+    try:
+        page.tap("button.flavor[data-flavor=mango]")
+        page.tap("#order")
+        page.wait_for_selector("#status[data-status=queued]")
+        number = int(page.inner_text("#number"))
+        time.sleep(2.5)
+        assert page.is_visible("#track") and page.inner_text("#number") == str(number)
+        assert small_targets(page) == []
+    finally:
+        api.post("/api/operator/resume", headers=op())
+    assert wait_for(api, number, "ready")["id"] == number
+    page.wait_for_selector("#attract:not(.hidden)", timeout=10_000)  # ready: now it resets
+    page.wait_for_selector(f"#ready li:text-is('{number}')", timeout=5_000)  # on the board
+    assert page.inner_text("#number") == ""
     page.context.close()
 
 
