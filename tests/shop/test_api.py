@@ -233,6 +233,6 @@ def test_pages_and_docs_are_offline(server: ShopServer) -> None:
         assert "http://" not in r.text and "https://" not in r.text  # no CDN, nothing remote
     spec = c.get("/openapi.json").json()
     assert spec["info"]["version"] == "1" and "/api/orders" in spec["paths"]
-    for name in ("kiosk.js", "operator.js", "common.js", "shop.css"):
+    for name in ("kiosk.js", "kiosklive.js", "operator.js", "common.js", "shop.css"):
         text = c.get(f"/static/{name}").text
         assert "innerHTML" not in text and "https://" not in text  # user text is never markup

@@ -2,9 +2,10 @@
 customer orders by touch on the portrait 1080×1920 screen and finds their number on the pickup
 board; the server is killed (the banner), restarted on the same port and database (the page
 reconnects and follows the order on without a reload); the operator pauses (the customer is
-told); a walk-away returns the phone layout to its attract screen; an order placed with the
-keyboard alone; and axe-core finds nothing serious on the kiosk, the tracking state and the
-operator page."""
+told); a failed, a cancelled and a stopped shop are told in the customer's words; a walk-away
+returns the phone layout to its attract screen (but not while the cone is still to come); an
+order placed with the keyboard alone; and axe-core finds nothing serious or critical on the
+kiosk, the tracking state and the operator page."""
 
 from __future__ import annotations
 
