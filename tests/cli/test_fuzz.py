@@ -37,9 +37,13 @@ from hypothesis import strategies as st
 
 from conebot.cli import main
 
-HANG_S = 9
-"""An example using more CPU seconds than this is a hang (the CLI promises none)."""
-HANG_WALL_S = 60
+HANG_S = 30
+"""An example using more CPU seconds than this is a hang (the CLI promises none). The first
+example of a command compiles its kernels into an empty numba cache (a fresh clone, CI's
+generic-CPU pass): ``conebot ik-compare --n 1`` took 5.7 CPU s so, and CPU seconds grow on a
+machine whose cores are shared (a CI run under a load of 11 failed an early fuzz example with
+9 s here; its output was not kept, this bound is the likely cause)."""
+HANG_WALL_S = 120
 """... or waiting longer than this on the wall clock (a loaded machine is slow, not hung)."""
 
 _BASE = settings(
