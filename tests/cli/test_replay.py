@@ -52,6 +52,9 @@ def test_replay_reports_what_run_reported(capsys: pytest.CaptureFixture[str],
     assert (rep["source"], rep["driver"], rep["cell"]) == ("run", "ideal", "compact")
     code, text, _ = run(capsys, "replay", str(path))
     assert code == 0 and f"{ran['cycles']} cycles at 100 Hz" in text and "done" in text
+    # one reading a cycle, so one JointState and one TF a cycle (the JSON's counts agree)
+    assert f"/joint_states {ran['cycles']}, " in text and f"/tf {ran['cycles']}, " in text
+    assert rep["topics"]["/joint_states"] == rep["topics"]["/tf"] == ran["cycles"]
 
 
 def test_replay_draws_the_run(capsys: pytest.CaptureFixture[str], tmp_path: Path,

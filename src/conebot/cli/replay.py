@@ -127,6 +127,7 @@ def _text(r: dict[str, Any]) -> str:
         + (f" ({r['reason']})" if r["reason"] else ""),
         "  tracking error max [deg]: " + ", ".join(f"{x:.4f}" for x in r["tracking_error_max_deg"]),
         f"  events: {ev}",
+        "  messages: " + ", ".join(f"{t} {n}" for t, n in r["topics"].items()),
     ])  # fmt: skip
 
 
