@@ -89,6 +89,8 @@ nitpick_ignore_regex = [
     # private names in signatures: a TypeVar; FloatArray (NDArray[np.float64], see conebot)
     (r"py:.*", r"conebot(?:\.\w+)*\._\w+(?:\.\w+)*"),
     (r"py:class", r"FloatArray"),
+    # the standard library has no inventory here (offline): its classes in annotations
+    (r"py:class", r"struct\.Struct"),
     # the request models' field types: Annotated aliases of conebot.shop.models (data, no class)
     (r"py:class", r"(?:Text|Name|Flavor|Coordinate|TrackId|UnixTime)"),
     # a one-capital-letter name in a signature is a TypeVar (T, R), which autodoc cannot link

@@ -39,6 +39,7 @@ TOPIC = "/joint_trajectory_controller/joint_trajectory"
 """The topic joint_trajectory_controller listens on."""
 MSGTYPE = "trajectory_msgs/msg/JointTrajectory"
 STATES_TOPIC = "/joint_states"
+"""The topic of the plan's ``sensor_msgs/JointState`` messages in a bag."""
 STATES_MSGTYPE = "sensor_msgs/msg/JointState"
 NS = 1_000_000_000
 

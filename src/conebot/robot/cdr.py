@@ -4,7 +4,7 @@ A control cycle writes a ``sensor_msgs/JointState`` or two and a ``tf2_msgs/TFMe
 whose strings and array lengths never change: only the stamp and the numbers do. Their CDR
 bytes (little-endian XCDR1, the encoding ROS 2 and MCAP's ``cdr`` use) are therefore one
 template with the numbers at fixed offsets, laid out once (alignment included) and filled
-with :func:`struct.pack_into` per message — some 30× faster than a general serializer (the
+with ``struct.pack_into`` per message — some 30× faster than a general serializer (the
 benchmark ``benchmarks/bench_recorder.py`` measures both), and byte for byte what ``rosbags``
 serializes (``tests/robot/test_cdr.py`` checks that on seeded random messages).
 
