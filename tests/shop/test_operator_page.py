@@ -98,6 +98,13 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     assert page.locator("#log li[data-kind=status]").count() == len(want)
     texts = page.locator("#log li .says").all_inner_texts()
     assert any(t.endswith(f"#{ids[0]} ordered, waiting in the queue") for t in texts), texts
+    # an operator's setting in words too (it was a bare "operator:")
+    assert api.post("/api/operator/pause", headers=op()).status_code == 200
+    page.fill("#log-order", "")
+    page.select_option("#log-kind", "operator")
+    until(page, "[...document.querySelectorAll('#log li .says')].some(s => "
+          "s.textContent.endsWith('operator: queue paused'))")  # fmt: skip
+    assert api.post("/api/operator/resume", headers=op()).status_code == 200
 
     # the chart: an hour's bar is the orders that became ready in it (their times from the API)
     orders = [Order(**{k: (tuple(v) if k == "flavors" else v) for k, v in o.items()

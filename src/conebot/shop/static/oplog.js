@@ -33,6 +33,11 @@ function says(e) {
     const n = (e.interrupted || []).length;
     return `shop started (driver ${e.driver})` + (n ? `; ${n} order(s) interrupted` : "");
   }
+  if (e.kind === "operator") {  // a setting the operator changed: {key: value}
+    if (e.paused !== undefined) return e.paused === "1" ? "operator: queue paused" : "operator: queue resumed";
+    const set = Object.entries(e).filter(([k]) => !["id", "t", "order_id", "kind"].includes(k));
+    return "operator: " + (set.map(([k, v]) => `${k} = ${v}`).join(", ") || "changed a setting");
+  }
   return `${e.kind}: ${e.event || e.status || ""}${why}`;
 }
 
