@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import socket
 import time
 from collections import Counter
@@ -142,7 +143,10 @@ ENDPOINTS = [("GET", "/api/health"), ("GET", "/api/menu"), ("GET", "/api/wait"),
              ("GET", "/api/operator/stats"), ("GET", "/api/operator/state"),
              ("GET", "/api/operator/stream"), ("GET", "/"), ("GET", "/operator"),
              ("GET", "/docs"), ("GET", "/docs/{id}"), ("GET", "/static/{id}"),
-             ("GET", "/openapi.json")]  # fmt: skip
+             ("GET", "/openapi.json"), ("GET", "/api/board"), ("GET", "/api/operator/cell"),
+             ("GET", "/api/operator/replay/{id}"), ("GET", "/api/operator/hourly"),
+             ("GET", "/api/operator/events"), ("GET", "/api/orders/{id}/recording"),
+             ("GET", "/static/vendor/{id}")]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -228,8 +232,9 @@ def test_fuzz_path_parameters(client: httpx.Client, ep: tuple[str, str], seg: st
 
 @FUZZ
 @given(ep=st.sampled_from(["/api/wait", "/api/operator/state", "/api/operator/stream",
-                           "/api/operator/estop", "/api/menu"]),
-       params=st.lists(st.tuples(st.sampled_from(["flavors", "after", "release"]) | texts,
+                           "/api/operator/estop", "/api/menu", "/api/operator/events"]),
+       params=st.lists(st.tuples(st.sampled_from(["flavors", "after", "release", "order_id",
+                                                  "kind"]) | texts,
                                  segments | texts), max_size=5))
 def test_fuzz_query_strings(client: httpx.Client, ep: str,
                             params: list[tuple[str, str]]) -> None:  # fmt: skip
@@ -307,6 +312,13 @@ def test_raw_requests_httpx_cannot_send(server: ShopServer, raw: bytes) -> None:
     SEEN["raw", statuses[0] if statuses else 0] += 1
     assert all(code < 500 for code in statuses), got[:500]
     assert httpx.get(server.url + "/api/health", timeout=5).status_code == 200
+
+
+def test_every_route_of_the_api_is_fuzzed(server: ShopServer) -> None:
+    spec = httpx.get(server.url + "/openapi.json", timeout=10).json()
+    routes = {(m.upper(), re.sub(r"\{\w+\}", "{id}", p)) for p, item in spec["paths"].items()
+              for m in item}  # fmt: skip
+    assert routes <= set(ENDPOINTS), routes - set(ENDPOINTS)
 
 
 def test_the_fuzz_reached_every_endpoint_with_answers_and_refusals() -> None:
