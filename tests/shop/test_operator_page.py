@@ -55,6 +55,12 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     page.wait_for_selector("#panel:not(.hidden)")
     page.locator("#log li", has_text="ready to collect").first.wait_for()
     assert page.evaluate("document.documentElement.scrollWidth") <= 390
+    # every queue button inside its card, none cut off in a scrolled box (as they were)
+    page.wait_for_selector("#queue button")
+    edges = page.evaluate("[...document.querySelectorAll('#queue button')].map(b => "
+                          "[b.getBoundingClientRect().right, "
+                          "b.closest('section').getBoundingClientRect().right])")  # fmt: skip
+    assert len(edges) >= 2 and all(b <= card for b, card in edges), edges
 
     # Stop and Emergency stop: both red, not alike; Stop asks, and "no" changes nothing
     stop = page.eval_on_selector("#stop", "b => getComputedStyle(b).backgroundColor")
