@@ -163,7 +163,14 @@ def test_a_person_walking_up_slows_and_stops_the_arm_which_resumes(server: ShopS
     # script runs on the wall clock, so where the arm is in its cycle when they come varies)
     assert any(e["event"] == "stop" and e["who"] in ("hand", "walker") for e in ev), ev
     assert feed.refused <= 0.05 * feed.frames, (feed.refused, feed.frames)
-    assert o["ssm_stops"] >= 1 and o["delay_s"] > 0.5
+    # the order counts every stop it met while it was made (up to its ready; two in one control
+    # cycle were counted as one); the walker runs on the wall clock, so on a loaded machine the
+    # stop may come after the hand-over instead
+    log = c.get("/api/operator/events", params={"order_id": oid}, headers=op()).json()["events"]
+    ready = next(e["t"] for e in log if e["kind"] == "status" and e.get("status") == "ready")
+    made = sum(e["kind"] == "ssm" and e["event"] == "stop" and e["t"] < ready for e in log)
+    assert o["ssm_stops"] == made
+    assert made == 0 or o["delay_s"] > 0.5
     stopped = rate == 0
     assert stopped.any() and (~stopped[np.argmax(stopped):]).any()  # stopped, then moved on
 

@@ -278,7 +278,14 @@ class Executor:
                 self.notify()
 
     def _loop(self, on_tick: Callable[[LoopTick], None] | None = None,
-              rec: OrderRecording = NOT_RECORDED) -> ControlLoop:  # fmt: skip
+              rec: OrderRecording = NOT_RECORDED,
+              on_event: Callable[[str, dict[str, Any]], None] | None = None
+              ) -> ControlLoop:  # fmt: skip
+        def event(kind: str, f: dict[str, Any]) -> None:
+            self._on_event(kind, f)
+            if on_event is not None:
+                on_event(kind, f)
+
         def tick(t: LoopTick) -> None:
             self._js, self._q_cmd = t.state, t.q_cmd
             if self.memory is not None:
@@ -294,7 +301,7 @@ class Executor:
 
         return ControlLoop(self.driver, self.cell, self.clock, people=self._people,
                            command=command, on_tick=rec.tick(tick), on_read=rec.on_read,
-                           on_event=rec.event(self._on_event), trace=False)  # fmt: skip
+                           on_event=rec.event(event), trace=False)  # fmt: skip
 
     def _on_event(self, kind: str, f: dict[str, Any]) -> None:
         log_loop_event(self.store, None if self.current is None else self.current.id, kind, f)
@@ -373,7 +380,7 @@ class Executor:
 
         self._set_state("running")
         try:
-            result = self._loop(on_tick, rec).run(plan, paused=self.paused)
+            result = self._loop(on_tick, rec, progress.on_event).run(plan, paused=self.paused)
         except DriverError as exc:
             self.store.transition(order.id, ("preparing",), "queued", time.time(), step="")
             self._recover = (0.0, ())

@@ -46,10 +46,15 @@ class OrderProgress:
                               ssm_stops=self.stops, **extra)  # fmt: skip
         self.notify()
 
+    def on_event(self, kind: str, f: Mapping[str, Any]) -> None:
+        """An event of the loop: an SSM stop is counted (from the events, not the ticks: the
+        monitor steps several times a control cycle, and a cycle's tick carries its last step
+        only — a stop in an earlier one went uncounted)."""
+        self.stops += kind == "ssm" and f.get("event") == "stop"
+
     def on_tick(self, t: LoopTick) -> None:
-        """One control cycle: count SSM stops, store a new step or the ready."""
+        """One control cycle: store a new step or the ready."""
         tk, plan = t.ssm, self.plan
-        self.stops += tk is not None and tk.event is not None and tk.event.kind == "stop"
         self.tick = {"sigma": t.sigma, "rate": t.rate, "t_s": t.t_s,
                      "binding": tk.binding if tk is not None else t.why,
                      "separation_m": None if tk is None or not math.isfinite(tk.separation_m)
