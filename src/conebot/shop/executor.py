@@ -150,7 +150,6 @@ class Executor:
         with self._wake:
             self._wake.notify_all()
 
-    # --- operator commands --------------------------------------------------------------------
     def set_paused(self, paused: bool) -> None:
         """Pause (the arm brakes to a stop along its path and holds) or resume (after a stop,
         a fault or an emergency stop: run the recovery move, then the queue)."""
@@ -188,7 +187,6 @@ class Executor:
             self._commands.put("stop")
         self.wake()
 
-    # --- what the arm is doing ------------------------------------------------------------------
     def snapshot(self) -> dict[str, Any]:
         """The arm as measured (and, apart, as commanded), the state, the order, σ, the rate."""
         cur, plan, tick, js, qc = self.current, self._plan, dict(self._tick), self._js, self._q_cmd
@@ -278,14 +276,8 @@ class Executor:
                 self.notify()
 
     def _loop(self, on_tick: Callable[[LoopTick], None] | None = None,
-              rec: OrderRecording = NOT_RECORDED,
-              on_event: Callable[[str, dict[str, Any]], None] | None = None
+              rec: OrderRecording = NOT_RECORDED, on_event: Callable[..., None] | None = None
               ) -> ControlLoop:  # fmt: skip
-        def event(kind: str, f: dict[str, Any]) -> None:
-            self._on_event(kind, f)
-            if on_event is not None:
-                on_event(kind, f)
-
         def tick(t: LoopTick) -> None:
             self._js, self._q_cmd = t.state, t.q_cmd
             if self.memory is not None:
@@ -301,7 +293,7 @@ class Executor:
 
         return ControlLoop(self.driver, self.cell, self.clock, people=self._people,
                            command=command, on_tick=rec.tick(tick), on_read=rec.on_read,
-                           on_event=rec.event(event), trace=False)  # fmt: skip
+                           on_event=rec.event(on_event or self._on_event), trace=False)  # fmt: skip
 
     def _on_event(self, kind: str, f: dict[str, Any]) -> None:
         log_loop_event(self.store, None if self.current is None else self.current.id, kind, f)
@@ -380,7 +372,8 @@ class Executor:
 
         self._set_state("running")
         try:
-            result = self._loop(on_tick, rec, progress.on_event).run(plan, paused=self.paused)
+            result = self._loop(on_tick, rec, progress.counting(self._on_event)).run(
+                plan, paused=self.paused)
         except DriverError as exc:
             self.store.transition(order.id, ("preparing",), "queued", time.time(), step="")
             self._recover = (0.0, ())

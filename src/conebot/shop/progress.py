@@ -46,11 +46,17 @@ class OrderProgress:
                               ssm_stops=self.stops, **extra)  # fmt: skip
         self.notify()
 
-    def on_event(self, kind: str, f: Mapping[str, Any]) -> None:
-        """An event of the loop: an SSM stop is counted (from the events, not the ticks: the
-        monitor steps several times a control cycle, and a cycle's tick carries its last step
-        only — a stop in an earlier one went uncounted)."""
-        self.stops += kind == "ssm" and f.get("event") == "stop"
+    def counting(self, f: Callable[[str, dict[str, Any]], None]
+                 ) -> Callable[[str, dict[str, Any]], None]:  # fmt: skip
+        """The loop's ``on_event``: an SSM stop is counted, then ``f``. (Counted from the events,
+        not the ticks: the monitor steps several times a control cycle and a cycle's tick
+        carries its last step only — a stop in an earlier one went uncounted.)"""
+
+        def event(kind: str, fields: dict[str, Any]) -> None:
+            self.stops += kind == "ssm" and fields.get("event") == "stop"
+            f(kind, fields)
+
+        return event
 
     def on_tick(self, t: LoopTick) -> None:
         """One control cycle: store a new step or the ready."""
