@@ -11,13 +11,12 @@ import time
 from pathlib import Path
 
 import httpx
-import pytest
 
 from conebot.shop.hourly import hours_of
 from conebot.shop.orders import Order
 from tests.shop.conftest import TOKEN, ShopServer, op, wait_for
 from tests.shop.crashing import TINY
-from tests.shop.test_pages import ARGS, _chromium
+from tests.shop.test_pages import in_chromium
 from tests.shop.test_view3d import until
 
 
@@ -27,19 +26,8 @@ def rgb(css: str) -> tuple[int, ...]:
 
 
 def test_operator_page_on_a_phone(tmp_path: Path) -> None:
-    exe = _chromium()
-    sync_api = pytest.importorskip("playwright.sync_api")
-    srv = ShopServer(tmp_path / "shop.sqlite", speed=20, cell=TINY).start(wait=False)
-    try:
-        with sync_api.sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=exe, args=ARGS)
-            srv.wait_ready()
-            try:
-                _scenario(browser, srv)
-            finally:
-                browser.close()
-    finally:
-        srv.stop()
+    in_chromium(ShopServer(tmp_path / "shop.sqlite", speed=20, cell=TINY).start(wait=False),
+                _scenario)
 
 
 def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]

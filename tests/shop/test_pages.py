@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import httpx
 import pytest
@@ -28,6 +30,23 @@ def _chromium() -> str:
             pytest.fail("chromium is required (CONEBOT_REQUIRE_CHROMIUM) but not installed")
         pytest.skip("Debian's chromium is not installed (.ci/run installs it)")
     return exe
+
+
+def in_chromium(srv: ShopServer, scenario: Callable[[Any, ShopServer], None]) -> None:
+    """Run ``scenario(browser, srv)`` in Debian's headless Chromium against a shop started with
+    ``start(wait=False)`` (the browser launches while the shop starts), then stop both."""
+    exe = _chromium()
+    sync_api = pytest.importorskip("playwright.sync_api")
+    try:
+        with sync_api.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=exe, args=ARGS)
+            srv.wait_ready()
+            try:
+                scenario(browser, srv)
+            finally:
+                browser.close()
+    finally:
+        srv.stop()
 
 
 def test_kiosk_and_operator_in_headless_chromium(tmp_path: Path) -> None:
