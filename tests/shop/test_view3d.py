@@ -19,7 +19,7 @@ from conebot.config import load_cell
 from conebot.model.kinematics import tcp_position
 from tests.shop.conftest import TOKEN, ShopServer, op, wait_for
 from tests.shop.crashing import TINY
-from tests.shop.test_pages import ARGS, _chromium
+from tests.shop.test_pages import in_chromium
 
 Image = pytest.importorskip("PIL.Image")
 POLL_S = 0.1
@@ -59,19 +59,8 @@ def still_arm(page, settle_s: float = 0.6, timeout_s: float = 30.0) -> list[floa
 
 
 def test_live_3d_view_moves_with_the_arm_holds_when_paused_and_replays(tmp_path: Path) -> None:
-    exe = _chromium()
-    sync_api = pytest.importorskip("playwright.sync_api")
-    srv = ShopServer(tmp_path / "shop.sqlite", speed=1.0, cell=TINY).start(wait=False)
-    try:
-        with sync_api.sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=exe, args=ARGS)
-            srv.wait_ready()
-            try:
-                _scenario(browser, srv)
-            finally:
-                browser.close()
-    finally:
-        srv.stop()
+    in_chromium(ShopServer(tmp_path / "shop.sqlite", speed=1.0, cell=TINY).start(wait=False),
+                _scenario)
 
 
 def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
@@ -139,10 +128,12 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     page.fill("#replay-id", str(oid))
     page.click("#replay")
     until(page, "document.querySelector('#replay-state').textContent.startsWith('replaying')")
-    time.sleep(0.5)
     e1 = pixels(page)
-    time.sleep(0.5)
-    e2 = pixels(page)
+    for _ in range(40):  # the replay stands still where the order was paused: wait it out
+        time.sleep(0.25)
+        e2 = pixels(page)
+        if int(np.any(e1 != e2, axis=-1).sum()) > 200:
+            break
     assert int(np.any(e1 != e2, axis=-1).sum()) > 200  # the replayed arm moves
     until(page, "document.querySelector('#replay-state').textContent.endsWith('(end)')",
           timeout_s=120)  # fmt: skip
