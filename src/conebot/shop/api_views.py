@@ -16,18 +16,17 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, FastAPI, Query
 from fastapi.responses import Response
-from pydantic import BeforeValidator
 
 from conebot.shop.api_operator import operator_auth
 from conebot.shop.board import board
 from conebot.shop.hourly import hourly
-from conebot.shop.models import MAX_ID, decimal_digits
 from conebot.shop.routing import (
     ERRORS,
     NOT_FOUND,
     OPERATOR,
     EventId,
     JsonRoute,
+    OptionalOrderId,
     OrderId,
     error_reply,
     order_or_404,
@@ -42,9 +41,6 @@ VENDOR = {"three.module.js": "text/javascript", "three.core.js": "text/javascrip
 EVENTS_LIMIT = 1000
 """Most events one ``GET /api/operator/events`` returns."""
 
-OptionalOrderId = Annotated[int | None, Query(ge=1, le=MAX_ID, description="an order id, 1 to "
-                                                                           "2^63 − 1"),
-                            BeforeValidator(decimal_digits)]  # fmt: skip
 
 
 def view_routes(app: FastAPI, shop: Shop, token: str) -> SceneView:

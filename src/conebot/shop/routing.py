@@ -41,6 +41,9 @@ OrderId = Annotated[int, Path(ge=1, le=MAX_ID, description="an order id, 1 to 2^
 EventId = Annotated[int, Query(ge=0, le=MAX_ID, description="an event id, 0 to 2^63 − 1 (0: "
                                                             "the last 100 lines)"),
                     BeforeValidator(decimal_digits)]  # fmt: skip
+OptionalOrderId = Annotated[int | None, Query(ge=1, le=MAX_ID, description="an order id, 1 to "
+                                                                           "2^63 − 1"),
+                            BeforeValidator(decimal_digits)]  # fmt: skip
 """Ids in paths and query strings (the validator after the parameter: before it, FastAPI
 writes ``ge``/``le`` into the schema instead of ``minimum``/``maximum``)."""
 ERRORS: dict[int | str, dict[str, Any]] = {
