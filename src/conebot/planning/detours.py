@@ -138,6 +138,8 @@ def detour_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | st
         # the geometry first (cheap, and the same whatever the timing), then the legs
         raw = tuple(plan_move(pts[i], pts[i + 1], cell.arm.limits, law)
                     for i in range(len(pts) - 1))  # fmt: skip
+        if best is not None and sum(mv.duration for mv in raw) >= best.duration:
+            continue  # the cone bound only slows moves: it cannot beat the best (no work)
         if not screened(cell, raw):
             continue
         legs = [straight_leg(cell, pts[i], pts[i + 1], law) for i in range(len(pts) - 1)]

@@ -31,6 +31,8 @@ MARGIN_SAMPLES = 65
 """Samples per move for the singularity-margin check (then refined around the minimum)."""
 ACCEL_SAMPLES = 257
 """Samples per move for the cone-acceleration maximum (then refined around the peak)."""
+ZOOM_PASSES = 3
+"""Extra passes :func:`max_cone_accel` makes around the peak with ``refine=True``."""
 VIA_GRID = 24
 """Elbow angles tried for a via configuration."""
 PATH_GRID = 256
@@ -65,12 +67,11 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
     """Largest TCP acceleration magnitude [m/s²] along a move.
 
     ACCEL_SAMPLES points plus both one-sided limits at the law's breakpoints (where the
-    acceleration steps, the peak is often a left limit), a second vectorised pass around the
-    peak, and (``refine=True``) a bounded Brent search on each side of it, so the maximum is
-    found to ~1e-12 in time.
+    acceleration steps, the peak is often a left limit), then a second vectorised pass around
+    the peak; ``refine=True`` zooms in ZOOM_PASSES more times (each ACCEL_SAMPLES points across
+    the two intervals around the last peak, 128× finer each), so the peak is located to
+    ~1e-11 of the move's duration and its value found to round-off.
     """
-    from scipy.optimize import minimize_scalar  # only cells with a cone bound need it
-
     arm = cell.arm
     T = move.duration
     if T == 0.0:
@@ -85,19 +86,15 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
     t = np.union1d(np.linspace(0.0, T, ACCEL_SAMPLES), move.profile.t)
     a = np.maximum(acc(t), acc(t, "left"))  # both limits at every breakpoint
     k = int(np.argmax(a))
-    lo, hi = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
-    t2 = np.linspace(lo, hi, ACCEL_SAMPLES)
-    a2 = acc(t2)
-    k2 = int(np.argmax(a2))
-    best = float(max(a[k], a2[k2]))
-    if refine:
-        for lo2, hi2 in ((t2[max(k2 - 1, 0)], t2[k2]), (t2[k2], t2[min(k2 + 1, len(t2) - 1)])):
-            if hi2 > lo2:
-                res = minimize_scalar(
-                    lambda x: -float(acc(np.array([x]))[0]), bounds=(lo2, hi2),
-                    method="bounded", options={"xatol": 1e-12},
-                )  # fmt: skip
-                best = max(best, -float(res.fun))
+    best = float(a[k])
+    for _ in range(1 + (ZOOM_PASSES if refine else 0)):
+        lo, hi = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
+        if not hi > lo:
+            break
+        t = np.linspace(lo, hi, ACCEL_SAMPLES)
+        a = acc(t)
+        k = int(np.argmax(a))
+        best = max(best, float(a[k]))
     return best
 
 
@@ -188,29 +185,41 @@ class Leg:
 def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float | None = None
              ) -> Leg | str:  # fmt: skip
     """The fastest feasible way from qa to qb: straight, or through a via point; else a reason.
-    ``margin``: the straight segment's :func:`min_margins`, where the caller has it."""
+    ``margin``: the straight segment's :func:`min_margins`, where the caller has it.
+
+    The via candidates' margins are measured in one batch, and each is timed (the cone bound's
+    slow-down, the costly part) only while its moves at the joints' law could still beat the
+    best so far: the slow-down only lengthens a move, so this is the same choice as timing
+    every candidate (ties go to the first elbow angle, as in a plain scan).
+    """
     straight = straight_leg(cell, qa, qb, law, margin)
     if isinstance(straight, Leg):
         return straight
-    best: Leg | None = None
     arm = cell.arm
     mid = 0.5 * (qa + qb)
-    for e in np.linspace(-math.pi, math.pi, VIA_GRID, endpoint=False):
-        qv = level_configuration(arm, [mid[0], mid[1], e + math.pi / 2 + arm.gamma])
-        if not arm.limits.within(qv):
-            continue
-        first = straight_leg(cell, qa, qv, law)
-        second = straight_leg(cell, qv, qb, law)
+    vias = [qv for e in np.linspace(-math.pi, math.pi, VIA_GRID, endpoint=False)
+            if arm.limits.within(qv := level_configuration(
+                arm, [mid[0], mid[1], e + math.pi / 2 + arm.gamma]))]  # fmt: skip
+    if not vias:
+        return f"{straight}, and no via configuration avoids it"
+    n = len(vias)
+    m = min_margins(cell, np.array([qa] * n + vias), np.array(vias + [qb] * n)).tolist()
+    cands = [(plan_move(qa, qv, arm.limits, law).duration
+              + plan_move(qv, qb, arm.limits, law).duration, i)
+             for i, qv in enumerate(vias)
+             if min(m[i], m[n + i]) >= cell.singularity_margin_m]  # fmt: skip
+    best: tuple[float, int, Leg] | None = None
+    for lower, i in sorted(cands):
+        if best is not None and lower > best[0]:
+            break  # every later candidate takes at least this long
+        first = straight_leg(cell, qa, vias[i], law, m[i])
+        second = straight_leg(cell, vias[i], qb, law, m[n + i])
         if isinstance(first, Leg) and isinstance(second, Leg):
-            cand = Leg(
-                first.moves + second.moves,
-                first.duration + second.duration,
-                first.slowdown + second.slowdown,
-                "via",
-            )
-            if best is None or cand.duration < best.duration:
-                best = cand
-    return best if best is not None else f"{straight}, and no via configuration avoids it"
+            duration = first.duration + second.duration
+            if best is None or (duration, i) < best[:2]:
+                best = (duration, i, Leg(first.moves + second.moves, duration,
+                                         first.slowdown + second.slowdown, "via"))  # fmt: skip
+    return best[2] if best is not None else f"{straight}, and no via configuration avoids it"
 
 
 def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law,

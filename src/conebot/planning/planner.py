@@ -39,7 +39,7 @@ from conebot.planning.detours import detour_leg
 from conebot.planning.legs import Leg, best_leg, cone_limited, min_margins
 from conebot.planning.plan import Plan, Segment, route, station_label
 from conebot.planning.verify import verify_plan
-from conebot.trajectory import LAWS, Law
+from conebot.trajectory import LAWS, Law, Move
 
 MAX_REROUTES = 8
 """How often the planner replaces a leg that came too close to a fixture and routes again."""
@@ -117,6 +117,7 @@ def plan_order(
             raise InputError(
                 f"home_q = {hq.tolist()} is not one of the home station's configurations"
             )
+    timed: dict[int, tuple[Move, Move]] = {}  # the chosen moves, timed, across reroutes
     for _ in range(MAX_REROUTES + 1):
         best, reasons = _best_route(stops, options, homes, leg)
         if best is None:
@@ -125,7 +126,7 @@ def plan_order(
                 f"order {' '.join(flavors)} cannot be served on cell '{cell.name}': {why}"
             )
         _, choice, legs = best
-        plan, spans = _assemble(cell, flavors, stops, choice, legs, use_law)
+        plan, spans = _assemble(cell, flavors, stops, choice, legs, use_law, timed)
         if plan.cycle_time_s > cell.max_cycle_s:
             raise InfeasibleError(
                 f"order {' '.join(flavors)} takes {plan.cycle_time_s:.3f} s on cell "
@@ -207,9 +208,11 @@ def _best_route(
 
 def _assemble(
     cell: Cell, flavors: tuple[str, ...], stops: tuple[str, ...], choice: list[int],
-    legs: list[Leg], law: Law,
+    legs: list[Leg], law: Law, timed: dict[int, tuple[Move, Move]],
 ) -> tuple[Plan, list[tuple[float, float]]]:  # fmt: skip
-    """The plan of the chosen legs, and each leg's time span [s] (its moves)."""
+    """The plan of the chosen legs, and each leg's time span [s] (its moves). ``timed`` keeps
+    each move's exact cone-bound timing by the move's id (with the move, so an id reused by a
+    new object is not mistaken for it): a reroute re-times only the legs it changed."""
     spans: list[tuple[float, float]] = []
     segs: list[Segment] = []
     t = 0.0
@@ -224,7 +227,10 @@ def _assemble(
             lg = legs[i - 1]
             t_leg = t
             for m_idx, mv0 in enumerate(lg.moves):
-                mv = cone_limited(cell, mv0, refine=True)  # exact on the chosen moves
+                hit = timed.get(id(mv0))
+                if hit is None or hit[0] is not mv0:
+                    hit = timed[id(mv0)] = (mv0, cone_limited(cell, mv0, refine=True))
+                mv = hit[1]  # exact on the chosen moves
                 slowdown += mv.duration - mv0.duration
                 if mv.duration > 0:
                     origin = stops[i - 1] if m_idx == 0 else "via"

@@ -37,6 +37,9 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.trajectory.profile import Profile, from_pieces
+from conebot.trajectory.shooting import accel_interval, shoot_law
+
+__all__ = ["accel_interval", "cone_law", "toppra_law", "toppra_lower_bound"]
 
 TICK_S = 4e-3
 """Piece length [s] with which :func:`cone_law` follows the edges of the allowed interval."""
@@ -46,143 +49,6 @@ TOPPRA_GRID = 256
 """Grid intervals of s for toppra (b and c are interpolated onto it)."""
 POLYTOPE_DIRECTIONS = 96
 """Directions of the polytopes that stand in for the ball |p̈| ≤ A in toppra."""
-_BISECT = 60
-
-
-def accel_interval(bb: float, bc: float, cc: float, sd: float, bound: float
-                   ) -> tuple[float, float]:  # fmt: skip
-    """The s̈ interval [lo, hi] the bound |b·s̈ + c·ṡ²| ≤ ``bound`` allows at speed ṡ.
-
-    Args:
-        bb: |b|².
-        bc: b·c.
-        cc: |c|².
-        sd: ṡ.
-        bound: A.
-
-    Returns:
-        (lo, hi); lo > hi (an empty interval) where ṡ is too fast for any s̈.
-
-    Example:
-        >>> accel_interval(1.0, 0.0, 0.0, 0.0, 2.0)     # |s̈| ≤ 2
-        (-2.0, 2.0)
-    """
-    w = sd * sd
-    if bb <= 1e-300:
-        return (-math.inf, math.inf) if cc * w * w <= bound * bound else (1.0, -1.0)
-    disc = (bc * bc - bb * cc) * w * w + bb * bound * bound
-    if disc < 0.0:
-        return 1.0, -1.0
-    r = math.sqrt(disc)
-    return (-bc * w - r) / bb, (-bc * w + r) / bb
-
-
-def _products(b: FloatArray, c: FloatArray) -> tuple[list[float], list[float], list[float]]:
-    return (np.einsum("ij,ij->i", b, b).tolist(), np.einsum("ij,ij->i", b, c).tolist(),
-            np.einsum("ij,ij->i", c, c).tolist())  # fmt: skip
-
-
-class _Shooter:
-    """The jerk-limited forward integration of :func:`cone_law` for one path."""
-
-    def __init__(self, b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float,
-                 j_max: float, tick: float, margin: float) -> None:  # fmt: skip
-        self.bb, self.bc, self.cc = _products(b, c)
-        self.n = len(self.bb) - 1
-        self.bound = bound * (1.0 - margin)
-        self.v = v_max * (1.0 - margin)
-        self.a = a_max * (1.0 - margin)
-        self.j = j_max
-        self.h = tick
-
-    def interval(self, s: float, sd: float) -> tuple[float, float]:
-        x = min(max(s, 0.0), 1.0) * self.n
-        k = min(int(x), self.n - 1)
-        f = x - k
-        g = 1.0 - f
-        lo, hi = accel_interval(
-            self.bb[k] * g + self.bb[k + 1] * f, self.bc[k] * g + self.bc[k + 1] * f,
-            self.cc[k] * g + self.cc[k + 1] * f, sd, self.bound,
-        )  # fmt: skip
-        if lo > hi:  # faster than any s̈ allows: brake as hard as the joints let it
-            return -self.a, -self.a
-        return max(lo, -self.a), min(hi, self.a)
-
-    def accelerate(self) -> list[tuple[float, float, float, float, float]]:
-        """Phase A: states (t, s, ṡ, s̈, jerk of the next tick) at every tick, until s ≥ 1
-        or the edge can no longer be followed."""
-        s = v = a = t = 0.0
-        h, j = self.h, self.j
-        out = []
-        for _ in range(1_000_000):
-            s1, v1 = s + v * h + a * h * h / 2, v + a * h
-            hi = self.interval(s1, v1)[1]
-            if math.isfinite(self.v):
-                hi = min(hi, math.sqrt(2.0 * j * max(self.v - v1, 0.0)))
-            jj = min(max((hi - a) / h, -j), j)
-            out.append((t, s, v, a, jj))
-            if s >= 1.0 or a + jj * h < -self.a:
-                break
-            s, v, a = (s + v * h + a * h * h / 2 + jj * h**3 / 6, v + a * h + jj * h * h / 2,
-                       a + jj * h)  # fmt: skip
-            t += h
-        return out
-
-    def brake(self, t0: float, s: float, v: float, a: float
-              ) -> tuple[list[float], list[float], list[float], float]:  # fmt: skip
-        """Phase B from a state: follow the lower edge, then the last ramp to rest.
-
-        Returns the pieces' durations, jerks and start accelerations, and the final s."""
-        h, j = self.h, self.j
-        dur: list[float] = []
-        jer: list[float] = []
-        acc: list[float] = []
-        for _ in range(1_000_000):
-            s1, v1 = s + v * h + a * h * h / 2, v + a * h
-            lo = self.interval(s1, v1)[0]
-            jj = min(max((lo - a) / h, -j), j)
-            tau = _ramp_start(v, a, jj, j, h)
-            if tau is None and v + a * h + jj * h * h / 2 < 0.0:
-                return dur, jer, acc, -math.inf  # it would go backwards: no law from here
-            if s > 2.0:
-                return dur, jer, acc, math.inf  # it cannot brake in time: far past the end
-            step = h if tau is None else tau
-            if step > 0.0:
-                dur.append(step)
-                jer.append(jj)
-                acc.append(a)
-                s, v, a = (s + v * step + a * step * step / 2 + jj * step**3 / 6,
-                           v + a * step + jj * step * step / 2, a + jj * step)  # fmt: skip
-            if tau is not None:
-                last = -a / j if a < 0.0 else 0.0
-                if last > 0.0:
-                    dur.append(last)
-                    jer.append(j)
-                    acc.append(a)
-                    s += v * last + a * last * last / 2 + j * last**3 / 6
-                return dur, jer, acc, s
-        raise RuntimeError("the braking phase did not end")  # pragma: no cover
-
-
-def _ramp_start(v: float, a: float, jj: float, j: float, h: float) -> float | None:
-    """The first τ in [0, h] at which ramping s̈ up to 0 at jerk j brings ṡ to exactly 0
-    (g(τ) = ṡ(τ) − s̈(τ)²/(2j) = 0 with s̈ < 0), or None if none in this tick."""
-    def g(x: float) -> float:
-        ax = a + jj * x
-        return v + a * x + jj * x * x / 2 - (ax * ax / (2 * j) if ax < 0 else 0.0)
-
-    if g(0.0) <= 0.0:
-        return 0.0
-    if g(h) > 0.0:
-        return None
-    lo, hi = 0.0, h
-    for _ in range(_BISECT):
-        mid = 0.5 * (lo + hi)
-        if g(mid) > 0.0:
-            lo = mid
-        else:
-            hi = mid
-    return hi
 
 
 def cone_law(
@@ -212,56 +78,16 @@ def cone_law(
         >>> round(p.p[-1], 12), abs(p.v[-1]) < 1e-12, max(abs(x) for x in p.a) <= 2.0
         (1.0, True, True)
     """
-    sh = _Shooter(b, c, bound, v_max, a_max, j_max, tick, margin)
-    states = sh.accelerate()
-
-    def shoot(t_sw: float) -> tuple[list[float], list[float], list[float], float]:
-        k = min(int(t_sw / sh.h), len(states) - 1)
-        t, s, v, a, jj = states[k]
-        dur = [sh.h] * k
-        jer = [st[4] for st in states[:k]]
-        acc = [st[3] for st in states[:k]]
-        dt = t_sw - t
-        if dt > 0.0:
-            dur.append(dt)
-            jer.append(jj)
-            acc.append(a)
-            s, v, a = (s + v * dt + a * dt * dt / 2 + jj * dt**3 / 6, v + a * dt + jj * dt * dt / 2,
-                       a + jj * dt)  # fmt: skip
-        d2, j2, a2, s_end = sh.brake(t_sw, s, v, a)
-        return dur + d2, jer + j2, acc + a2, s_end
-
-    # the switch time t_sw: s_end(t_sw) − 1 is increasing; the Illinois variant of regula
-    # falsi (bisection where a side is infinite) brackets its root to round-off
-    lo, hi = 0.0, states[-1][0]
-    f_lo, f_hi = shoot(lo)[3] - 1.0, shoot(hi)[3] - 1.0
-    if f_hi < 0.0:
+    res = shoot_law(b, c, bound * (1.0 - margin), v_max * (1.0 - margin),
+                    a_max * (1.0 - margin), j_max, tick)  # fmt: skip
+    if res is None:
         return None  # the edge cannot be followed far enough
-    if f_lo >= 0.0:
-        hi = lo
-    side = 0
-    for _ in range(_BISECT):
-        if hi - lo <= 1e-13 * max(hi, 1e-3):
-            break
-        x = hi - f_hi * (hi - lo) / (f_hi - f_lo) if math.isfinite(f_lo + f_hi) else math.nan
-        if not lo < x < hi:
-            x = 0.5 * (lo + hi)
-        fx = shoot(x)[3] - 1.0
-        if fx < 0.0:
-            lo, f_lo = x, fx
-            f_hi = f_hi / 2 if side == -1 else f_hi
-            side = -1
-        else:
-            hi, f_hi = x, fx
-            f_lo = f_lo / 2 if side == 1 else f_lo
-            side = 1
-        if fx == 0.0:
-            break
-    dur, jer, acc, s_end = shoot(hi)
+    pieces, s_end = res
     if not math.isfinite(s_end) or s_end <= 0.0:
         return None
     k = 1.0 / s_end  # ≈ 1 ± 1e-12: land exactly on s = 1
-    return from_pieces(dur, [x * k for x in jer], [x * k for x in acc])
+    return from_pieces(pieces[:, 0].tolist(), [x * k for x in pieces[:, 1].tolist()],
+                       [x * k for x in pieces[:, 2].tolist()])  # fmt: skip
 
 
 def _polytope(n: int) -> FloatArray:

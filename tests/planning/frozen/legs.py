@@ -1,0 +1,236 @@
+"""Legs: the ways from one configuration to the next — straight, via, or around a fixture.
+
+* **Straight.** A synchronized straight move in joint space (:mod:`conebot.trajectory.move`),
+  the cone level exactly, minimum-time for the law; slowed uniformly where the cell bounds the
+  cone's acceleration (``k = √(a_peak / a_cone)``).
+* **Via (singularities).** A straight move closer than the cell's margin to a singular set is
+  replaced by two through a via configuration (the elbow bent the other way, on a grid).
+* **Detour (fixtures).** A straight move that comes closer than the cell's clearance to a
+  fixture is replaced by a path through one or two via configurations
+  (:mod:`conebot.planning.detours`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from conebot._validate import FloatArray
+from conebot.model.kinematics import level_configuration, tcp_velocity_acceleration
+from conebot.model.singularity import singularity_margin
+from conebot.planning.cell import Cell
+from conebot.trajectory import Law, Move, plan_move
+from conebot.trajectory.move import path_bounds
+from conebot.trajectory.profile import Side
+from tests.trajectory.frozen.topp import cone_law, toppra_law
+
+MARGIN_SAMPLES = 65
+"""Samples per move for the singularity-margin check (then refined around the minimum)."""
+ACCEL_SAMPLES = 257
+"""Samples per move for the cone-acceleration maximum (then refined around the peak)."""
+VIA_GRID = 24
+"""Elbow angles tried for a via configuration."""
+PATH_GRID = 256
+"""Intervals of s on which a move's b(s), c(s) are tabulated for the shaped law."""
+CONE_SAFETY = 1.0 + 1e-9
+"""The slow-down factor is inflated by this so round-off never leaves the bound exceeded."""
+
+# ---------------------------------------------------------------------------------------------
+# moves between configurations
+
+
+def min_margins(cell: Cell, qa: FloatArray, qb: FloatArray) -> FloatArray:
+    """Smallest singularity margin [m] on each straight segment qa[i] → qb[i] (each (n, 4)).
+
+    Two vectorised passes over all segments at once: MARGIN_SAMPLES points on each, then as
+    many again across the two intervals around its smallest (step ~1/2000 of the move).
+    """
+    arm = cell.arm
+    qa, qb = np.asarray(qa, dtype=np.float64), np.asarray(qb, dtype=np.float64)
+    d = (qb - qa)[:, None, :3]
+    s = np.linspace(0.0, 1.0, MARGIN_SAMPLES)
+    m = singularity_margin(arm, qa[:, None, :3] + s[None, :, None] * d)
+    k = np.argmin(m, axis=1)
+    lo, hi = s[np.maximum(k - 1, 0)], s[np.minimum(k + 1, len(s) - 1)]
+    s2 = np.linspace(lo, hi, MARGIN_SAMPLES, axis=1)
+    m2 = singularity_margin(arm, qa[:, None, :3] + s2[:, :, None] * d)
+    out: FloatArray = np.minimum(m[np.arange(len(k)), k], np.min(m2, axis=1))
+    return out
+
+
+def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
+    """Largest TCP acceleration magnitude [m/s²] along a move.
+
+    ACCEL_SAMPLES points plus both one-sided limits at the law's breakpoints (where the
+    acceleration steps, the peak is often a left limit), a second vectorised pass around the
+    peak, and (``refine=True``) a bounded Brent search on each side of it, so the maximum is
+    found to ~1e-12 in time.
+    """
+    from scipy.optimize import minimize_scalar  # only cells with a cone bound need it
+
+    arm = cell.arm
+    T = move.duration
+    if T == 0.0:
+        return 0.0
+
+    def acc(tt: ArrayLike, side: Side = "right") -> FloatArray:
+        q, qd, qdd, _ = move.evaluate(tt, side)
+        a = tcp_velocity_acceleration(arm, q, qd, qdd)[1]
+        out: FloatArray = np.sqrt(np.einsum("...i,...i->...", a, a))
+        return out
+
+    t = np.union1d(np.linspace(0.0, T, ACCEL_SAMPLES), move.profile.t)
+    a = np.maximum(acc(t), acc(t, "left"))  # both limits at every breakpoint
+    k = int(np.argmax(a))
+    lo, hi = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
+    t2 = np.linspace(lo, hi, ACCEL_SAMPLES)
+    a2 = acc(t2)
+    k2 = int(np.argmax(a2))
+    best = float(max(a[k], a2[k2]))
+    if refine:
+        for lo2, hi2 in ((t2[max(k2 - 1, 0)], t2[k2]), (t2[k2], t2[min(k2 + 1, len(t2) - 1)])):
+            if hi2 > lo2:
+                res = minimize_scalar(
+                    lambda x: -float(acc(np.array([x]))[0]), bounds=(lo2, hi2),
+                    method="bounded", options={"xatol": 1e-12},
+                )  # fmt: skip
+                best = max(best, -float(res.fun))
+    return best
+
+
+def path_accel(cell: Cell, move: Move, n: int = PATH_GRID) -> tuple[FloatArray, FloatArray]:
+    """The move's b(s) = J·Δq and c(s) = Δqᵀ·H·Δq on n + 1 points of s ∈ [0, 1], (n + 1, 3)
+    each: its TCP acceleration is p̈ = b·s̈ + c·ṡ² (see :mod:`conebot.trajectory.topp`)."""
+    d = move.delta
+    q = move.q_from + np.linspace(0.0, 1.0, n + 1)[:, None] * d
+    zero, dq = np.zeros_like(q), np.broadcast_to(d, q.shape)
+    b = tcp_velocity_acceleration(cell.arm, q, zero, dq)[1]
+    c = tcp_velocity_acceleration(cell.arm, q, dq, zero)[1]
+    return b, c
+
+
+def shaped_law(cell: Cell, move: Move) -> Move | None:
+    """The move on the same path under the time-optimal law for the cone bound and the joint
+    limits (:func:`~conebot.trajectory.topp.cone_law` with a jerk bound, toppra's
+    :func:`~conebot.trajectory.topp.toppra_law` without), or None where there is none."""
+    limit = cell.cone_accel_max_mps2
+    if limit is None or move.duration == 0.0:
+        return None
+    b, c = path_accel(cell, move)
+    v, a, j = path_bounds(move.delta, cell.arm.limits)
+    if move.law == "jerk" and math.isfinite(j):
+        prof = cone_law(b, c, limit, v, a, j)
+    else:
+        prof = toppra_law(b, c, limit, v if move.law == "trapezoid" else math.inf, a)
+    if prof is None:
+        return None
+    shaped = Move(move.q_from, move.q_to, prof, move.law, prof.duration / move.duration)
+    if move.law != "jerk":
+        # toppra's polytope sits inside the ball: play the law uniformly faster until the
+        # cone bound (or a joint's acceleration or velocity limit) binds exactly
+        k = max(math.sqrt(max_cone_accel(cell, shaped) / limit) * CONE_SAFETY,
+                math.sqrt(max(abs(x) for x in prof.a) / a) * CONE_SAFETY,
+                prof.peak_speed() / v * CONE_SAFETY if move.law == "trapezoid" else 0.0)
+        shaped = shaped.slowed(k)  # k < 1: faster
+    return shaped
+
+
+def cone_limited(cell: Cell, move: Move, *, refine: bool) -> Move:
+    """The move timed so that its TCP acceleration stays within the cone bound.
+
+    With ``refine=False`` (ranking candidate legs) the law is slowed uniformly by
+    ``k = √(a_peak / a_cone)``. With ``refine=True`` (the chosen moves) the time-optimal law
+    along the path (:func:`shaped_law`) is used where it is faster and its peak cone
+    acceleration, found by :func:`max_cone_accel`, is within the bound; else the uniform one.
+    """
+    limit = cell.cone_accel_max_mps2
+    if limit is None or move.duration == 0.0:
+        return move
+    amax = max_cone_accel(cell, move, refine=refine)
+    if amax <= limit:
+        return move
+    uniform = move.slowed(math.sqrt(amax / limit) * CONE_SAFETY)
+    if not refine:
+        return uniform
+    shaped = shaped_law(cell, move)
+    if (shaped is not None and shaped.duration < uniform.duration
+            and max_cone_accel(cell, shaped) <= limit):  # fmt: skip
+        return shaped
+    return uniform
+
+
+@dataclass(frozen=True, slots=True)
+class Leg:
+    """A way between two configurations: one or more rest-to-rest moves.
+
+    Attributes:
+        moves: The moves, in order, each under the joints' law (the cone bound not yet applied).
+        duration: Their total duration with the cone bound (uniform slow-down) [s], for ranking.
+        slowdown: Time the cone bound added to that [s].
+        kind: ``"straight"``, ``"via"`` (around a singular set) or ``"detour"`` (around a
+            fixture).
+    """
+
+    moves: tuple[Move, ...]
+    duration: float
+    slowdown: float
+    kind: str
+
+    @property
+    def via(self) -> bool:
+        """Whether the leg goes through a via configuration."""
+        return self.kind != "straight"
+
+
+def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float | None = None
+             ) -> Leg | str:  # fmt: skip
+    """The fastest feasible way from qa to qb: straight, or through a via point; else a reason.
+    ``margin``: the straight segment's :func:`min_margins`, where the caller has it."""
+    straight = straight_leg(cell, qa, qb, law, margin)
+    if isinstance(straight, Leg):
+        return straight
+    best: Leg | None = None
+    arm = cell.arm
+    mid = 0.5 * (qa + qb)
+    for e in np.linspace(-math.pi, math.pi, VIA_GRID, endpoint=False):
+        qv = level_configuration(arm, [mid[0], mid[1], e + math.pi / 2 + arm.gamma])
+        if not arm.limits.within(qv):
+            continue
+        first = straight_leg(cell, qa, qv, law)
+        second = straight_leg(cell, qv, qb, law)
+        if isinstance(first, Leg) and isinstance(second, Leg):
+            cand = Leg(
+                first.moves + second.moves,
+                first.duration + second.duration,
+                first.slowdown + second.slowdown,
+                "via",
+            )
+            if best is None or cand.duration < best.duration:
+                best = cand
+    return best if best is not None else f"{straight}, and no via configuration avoids it"
+
+
+def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law,
+                 margin: float | None = None) -> Leg | str:  # fmt: skip
+    """The straight move from ``qa`` to ``qb`` (slowed for the cone bound), or why not.
+
+    Returns a reason instead when the move passes closer to a singular set than the cell's
+    singularity margin (``margin``: its :func:`min_margins`, computed here where not given);
+    the cone-bound slow-down here ranks legs and is made exact later.
+    """
+    m = float(min_margins(cell, qa[None], qb[None])[0]) if margin is None else margin
+    if m < cell.singularity_margin_m:
+        return (
+            f"the straight move passes {m:.4g} m from a singular set (margin required "
+            f"{cell.singularity_margin_m:g} m)"
+        )
+    move = plan_move(qa, qb, cell.arm.limits, law)
+    slowed = cone_limited(cell, move, refine=False)  # its duration ranks the leg
+    # the leg keeps the move at the joints' law: _assemble times the chosen ones exactly
+    return Leg((move,), slowed.duration, slowed.duration - move.duration, "straight")
+
+
+
