@@ -24,7 +24,6 @@ k can exist in principle; conebot never plans into one). Dwells (q̇ = q̈ = 0) 
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -113,15 +112,22 @@ def _samples(plan: Timeline, dt: float
     """Times, q, q̇, q̈ and payload at dense samples and both sides of every breakpoint."""
     if not (math.isfinite(dt) and dt > 0):
         raise InputError.invalid("dt", dt, "finite and > 0 [s]", "argument")
-    parts = []
+    starts, lo, hi = [], [], []
     for seg in plan.segments:
         if seg.move is None:  # at rest: τ = g(q) + payload term, linear in the payload
             continue
-        bp = np.asarray(seg.move.profile.t)
-        for a, b in itertools.pairwise(bp.tolist()):
-            n = min(max(math.ceil((b - a) / dt), PIECE_MIN), PIECE_SAMPLES)
-            parts.append(seg.start_s + a + (b - a) * np.arange(1, n) / n)
-    dense = np.concatenate(parts) if parts else np.zeros(0)
+        bp = seg.move.profile.t
+        starts += [seg.start_s] * (len(bp) - 1)
+        lo += bp[:-1]
+        hi += bp[1:]
+    # per piece [a, b] of a move starting at t0: t0 + a + (b − a)·k / n for k = 1 … n − 1,
+    # n = ceil((b − a) / dt) within [PIECE_MIN, PIECE_SAMPLES]; every piece at once
+    a, b = np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
+    n = np.clip(np.ceil((b - a) / dt), PIECE_MIN, PIECE_SAMPLES).astype(np.int64)
+    rows = np.repeat(np.arange(len(n)), n - 1)
+    k = np.arange(len(rows)) - np.repeat(np.cumsum(n - 1) - (n - 1), n - 1) + 1
+    dense = ((np.array(starts, dtype=np.float64) + a)[rows]
+             + (b - a)[rows] * k / n[rows])  # fmt: skip
     edges = np.asarray(plan.breakpoints)
     t = np.concatenate([dense, edges, edges])
     right = plan.evaluate(np.concatenate([dense, edges]))

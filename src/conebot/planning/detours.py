@@ -31,7 +31,7 @@ from conebot.model.kinematics import level_configuration, tcp_position
 from conebot.model.shapes import link_capsules
 from conebot.planning.cell import Cell
 from conebot.planning.contacts import Clearance, check_collisions
-from conebot.planning.legs import Leg, straight_leg
+from conebot.planning.legs import Leg, cone_duration_bounds, straight_leg
 from conebot.planning.plan import Plan, Segment
 from conebot.trajectory import Law, Move, plan_move
 
@@ -129,17 +129,23 @@ def detour_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | st
     """The fastest path from qa to qb through one or two vias (see the module docstring)
     that keeps the clearance and the singularity margin; else a reason."""
     cands = _candidates(cell, qa, qb)
+    # every candidate's moves at the joints' law, and a lower bound on its timed duration
+    # (see cone_duration_bounds), in one batch: cheap, and they discard most candidates
+    raws = [tuple(plan_move(pts[i], pts[i + 1], cell.arm.limits, law)
+                  for i in range(len(pts) - 1)) for pts in ((qa, *ch, qb) for ch in cands)]
+    flat = cone_duration_bounds(cell, [mv for raw in raws for mv in raw])
+    lower, k = [], 0
+    for raw in raws:
+        lower.append(max(sum(mv.duration for mv in raw), sum(flat[k:k + len(raw)])))
+        k += len(raw)
     best: Leg | None = None
     tried = 0
-    for chain in cands:
+    for chain, raw, low in zip(cands, raws, lower, strict=True):
         if tried >= DETOUR_BUDGET:
             break
         pts = (qa, *chain, qb)
-        # the geometry first (cheap, and the same whatever the timing), then the legs
-        raw = tuple(plan_move(pts[i], pts[i + 1], cell.arm.limits, law)
-                    for i in range(len(pts) - 1))  # fmt: skip
-        if best is not None and sum(mv.duration for mv in raw) >= best.duration:
-            continue  # the cone bound only slows moves: it cannot beat the best (no work)
+        if best is not None and low >= best.duration:
+            continue  # it cannot beat the best (skipped before any costly work)
         if not screened(cell, raw):
             continue
         legs = [straight_leg(cell, pts[i], pts[i + 1], law) for i in range(len(pts) - 1)]

@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,7 +84,7 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
         out: FloatArray = np.sqrt(np.einsum("...i,...i->...", a, a))
         return out
 
-    t = np.union1d(np.linspace(0.0, T, ACCEL_SAMPLES), move.profile.t)
+    t = _accel_grid(move)
     a = np.maximum(acc(t), acc(t, "left"))  # both limits at every breakpoint
     k = int(np.argmax(a))
     best = float(a[k])
@@ -96,6 +97,32 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
         k = int(np.argmax(a))
         best = max(best, float(a[k]))
     return best
+
+
+def _accel_grid(move: Move) -> FloatArray:
+    """The times :func:`max_cone_accel` samples first: a uniform grid and the breakpoints."""
+    out: FloatArray = np.union1d(np.linspace(0.0, move.duration, ACCEL_SAMPLES), move.profile.t)
+    return out
+
+
+def cone_duration_bounds(cell: Cell, moves: Sequence[Move]) -> list[float]:
+    """Lower bounds [s] on each ``cone_limited(cell, move, refine=False).duration``, for a
+    fraction of its work and all moves in one batch: the peak over every 16th of
+    :func:`max_cone_accel`'s first samples (a subset of the points it takes the maximum over,
+    so no larger than its peak) gives a slow-down no larger than the one it will find; a
+    factor 1 − 1e-12 covers round-off. Used to discard candidate legs before they are timed.
+    """
+    limit = cell.cone_accel_max_mps2
+    if limit is None or not moves:
+        return [mv.duration for mv in moves]
+    parts = [mv.evaluate(_accel_grid(mv)[::16])[:3] for mv in moves]
+    q, qd, qdd = (np.concatenate([p[i] for p in parts]) for i in range(3))
+    a = tcp_velocity_acceleration(cell.arm, q, qd, qdd)[1]
+    sq = np.einsum("...i,...i->...", a, a)
+    ends = np.cumsum([len(p[0]) for p in parts])[:-1]
+    peaks = [float(np.max(x)) for x in np.split(sq, ends)]
+    return [mv.duration * max(1.0, math.sqrt(math.sqrt(pk) / limit)) * (1.0 - 1e-12)
+            for mv, pk in zip(moves, peaks, strict=True)]  # fmt: skip
 
 
 def path_accel(cell: Cell, move: Move, n: int = PATH_GRID) -> tuple[FloatArray, FloatArray]:

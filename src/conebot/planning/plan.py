@@ -9,6 +9,9 @@ carries. The types live apart from both so that neither imports the other.
 from __future__ import annotations
 
 import math
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -187,7 +190,7 @@ class Plan:
         flat = ta.reshape(-1)
         if not self.segments:  # a degenerate hand-built plan: nothing moves
             return [np.zeros((*ta.shape, 4)) for _ in range(4 if derivatives else 1)]
-        tab = _PieceTable(self.segments)
+        tab = _table(self.segments)
         idx = self.segment_index(flat, side)
         local = flat - tab.start[idx]  # the time within the segment
         end = tab.end[idx]
@@ -229,6 +232,34 @@ class Plan:
             t = np.append(t, self.cycle_time_s)
         q, qd, qdd, _ = self.evaluate(t)
         return t, q, qd, qdd
+
+
+_SHARED = threading.local()
+
+
+@contextmanager
+def shared_tables() -> Iterator[None]:
+    """Within the block (on this thread), each plan's piece table is built once, not on every
+    evaluation: :func:`~conebot.planning.verify.verify_plan` evaluates one plan some fifteen
+    times. Keyed by the identity of the plan's segments tuple (immutable; held, so the id is
+    not reused); outside such a block nothing is cached."""
+    previous = getattr(_SHARED, "tables", None)
+    _SHARED.tables = {} if previous is None else previous
+    try:
+        yield
+    finally:
+        _SHARED.tables = previous
+
+
+def _table(segments: tuple[Segment, ...]) -> _PieceTable:
+    tables: dict[int, tuple[tuple[Segment, ...], _PieceTable]] | None = getattr(
+        _SHARED, "tables", None)  # fmt: skip
+    if tables is None:
+        return _PieceTable(segments)
+    hit = tables.get(id(segments))
+    if hit is None or hit[0] is not segments:
+        hit = tables[id(segments)] = (segments, _PieceTable(segments))
+    return hit[1]
 
 
 class _PieceTable:

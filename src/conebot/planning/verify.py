@@ -40,7 +40,7 @@ from conebot.model.kinematics import fk, tcp_velocity_acceleration
 from conebot.planning.cell import Cell
 from conebot.planning.contacts import SHAPES, check_collisions
 from conebot.planning.instants import certified_margin, sample_times
-from conebot.planning.plan import Plan, VerificationReport
+from conebot.planning.plan import Plan, VerificationReport, shared_tables
 from conebot.planning.stops import (
     ARRIVAL_TOL,
     CONTINUITY_TOL,
@@ -149,6 +149,12 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S, *,
         >>> verify_plan(plan_order(["mango"], cell), cell).route
         ('home', 'cone', 'mango', 'customer', 'home')
     """
+    with shared_tables():  # the plan's piece table once, not on each of ~15 evaluations
+        return _verify(plan, cell, dt, recovery)
+
+
+def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
+            ) -> VerificationReport:  # fmt: skip
     structural, end_s = _timeline(plan)
     if not math.isfinite(end_s):
         return _failed(structural, end_s)
