@@ -32,7 +32,7 @@ MARGIN_SAMPLES = 65
 """Samples per move for the singularity-margin check (then refined around the minimum)."""
 ACCEL_SAMPLES = 257
 """Samples per move for the cone-acceleration maximum (then refined around the peak)."""
-ZOOM_PASSES = 3
+ZOOM_PASSES = 2
 """Extra passes :func:`max_cone_accel` makes around the peak with ``refine=True``."""
 VIA_GRID = 24
 """Elbow angles tried for a via configuration."""
@@ -71,7 +71,7 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
     acceleration steps, the peak is often a left limit), then a second vectorised pass around
     the peak; ``refine=True`` zooms in ZOOM_PASSES more times (each ACCEL_SAMPLES points across
     the two intervals around the last peak, 128× finer each), so the peak is located to
-    ~1e-11 of the move's duration and its value found to round-off.
+    ~1e-9 of the move's duration; its value, quadratic in that near the peak, to round-off.
     """
     arm = cell.arm
     T = move.duration
@@ -107,15 +107,15 @@ def _accel_grid(move: Move) -> FloatArray:
 
 def cone_duration_bounds(cell: Cell, moves: Sequence[Move]) -> list[float]:
     """Lower bounds [s] on each ``cone_limited(cell, move, refine=False).duration``, for a
-    fraction of its work and all moves in one batch: the peak over every 16th of
-    :func:`max_cone_accel`'s first samples (a subset of the points it takes the maximum over,
+    fraction of its work and all moves in one batch: the peak over every 16th point of
+    :func:`max_cone_accel`'s uniform grid (a subset of the points it takes the maximum over,
     so no larger than its peak) gives a slow-down no larger than the one it will find; a
     factor 1 − 1e-12 covers round-off. Used to discard candidate legs before they are timed.
     """
     limit = cell.cone_accel_max_mps2
     if limit is None or not moves:
         return [mv.duration for mv in moves]
-    parts = [mv.evaluate(_accel_grid(mv)[::16])[:3] for mv in moves]
+    parts = [mv.evaluate(np.linspace(0.0, mv.duration, ACCEL_SAMPLES)[::16])[:3] for mv in moves]
     q, qd, qdd = (np.concatenate([p[i] for p in parts]) for i in range(3))
     a = tcp_velocity_acceleration(cell.arm, q, qd, qdd)[1]
     sq = np.einsum("...i,...i->...", a, a)

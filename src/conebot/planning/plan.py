@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -22,6 +22,8 @@ from conebot._validate import FloatArray
 from conebot.errors import InputError
 from conebot.trajectory import Law, Move
 from conebot.trajectory.profile import Side
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True, slots=True)
@@ -190,7 +192,7 @@ class Plan:
         flat = ta.reshape(-1)
         if not self.segments:  # a degenerate hand-built plan: nothing moves
             return [np.zeros((*ta.shape, 4)) for _ in range(4 if derivatives else 1)]
-        tab = _table(self.segments)
+        tab = scoped(self.segments, None, "pieces", lambda: _PieceTable(self.segments))
         idx = self.segment_index(flat, side)
         local = flat - tab.start[idx]  # the time within the segment
         end = tab.end[idx]
@@ -238,28 +240,32 @@ _SHARED = threading.local()
 
 
 @contextmanager
-def shared_tables() -> Iterator[None]:
-    """Within the block (on this thread), each plan's piece table is built once, not on every
-    evaluation: :func:`~conebot.planning.verify.verify_plan` evaluates one plan some fifteen
-    times. Keyed by the identity of the plan's segments tuple (immutable; held, so the id is
-    not reused); outside such a block nothing is cached."""
-    previous = getattr(_SHARED, "tables", None)
-    _SHARED.tables = {} if previous is None else previous
+def shared_work() -> Iterator[None]:
+    """Within the block (on this thread), work on a plan is done once and shared: its piece
+    table (not rebuilt on each evaluation: :func:`~conebot.planning.verify.verify_plan`
+    evaluates one plan some fifteen times) and what :func:`scoped` keeps. Keyed by the
+    identity of the plan's segments tuple (immutable; held, so the id is not reused); outside
+    such a block nothing is kept. Blocks nest (an inner one shares the outer one's work)."""
+    previous = getattr(_SHARED, "memo", None)
+    _SHARED.memo = {} if previous is None else previous
     try:
         yield
     finally:
-        _SHARED.tables = previous
+        _SHARED.memo = previous
 
 
-def _table(segments: tuple[Segment, ...]) -> _PieceTable:
-    tables: dict[int, tuple[tuple[Segment, ...], _PieceTable]] | None = getattr(
-        _SHARED, "tables", None)  # fmt: skip
-    if tables is None:
-        return _PieceTable(segments)
-    hit = tables.get(id(segments))
-    if hit is None or hit[0] is not segments:
-        hit = tables[id(segments)] = (segments, _PieceTable(segments))
-    return hit[1]
+def scoped(segments: tuple[Segment, ...], other: object, tag: object, make: Callable[[], T]
+           ) -> T:  # fmt: skip
+    """``make()``, or inside a :func:`shared_work` block the value it gave before for the same
+    segments tuple, the same ``other`` object (e.g. the cell) and an equal ``tag``."""
+    memo: dict[object, tuple[object, object, object]] | None = getattr(_SHARED, "memo", None)
+    if memo is None:
+        return make()
+    key = (id(segments), id(other), tag)
+    hit = memo.get(key)
+    if hit is None or hit[0] is not segments or hit[1] is not other:
+        hit = memo[key] = (segments, other, make())
+    return hit[2]  # type: ignore[return-value]
 
 
 class _PieceTable:

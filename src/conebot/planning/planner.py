@@ -37,8 +37,8 @@ from conebot.errors import InfeasibleError, InputError
 from conebot.planning.cell import Cell, parse_order
 from conebot.planning.detours import detour_leg
 from conebot.planning.legs import Leg, best_leg, cone_limited, min_margins
-from conebot.planning.plan import Plan, Segment, route, station_label
-from conebot.planning.verify import verify_plan
+from conebot.planning.plan import Plan, Segment, route, shared_work, station_label
+from conebot.planning.verify import clearance_contacts, verify_plan
 from conebot.trajectory import LAWS, Law, Move
 
 MAX_REROUTES = 8
@@ -117,6 +117,17 @@ def plan_order(
             raise InputError(
                 f"home_q = {hq.tolist()} is not one of the home station's configurations"
             )
+    with shared_work():  # a plan's contact check is made once (clearance_contacts, verify)
+        return _reroute(cell, flavors, stops, options, homes, leg, cache, use_law)
+
+
+def _reroute(
+    cell: Cell, flavors: tuple[str, ...], stops: tuple[str, ...], options: list[FloatArray],
+    homes: list[int], leg: Callable[[int, int, int], Leg | str],
+    cache: dict[tuple[int, int, int], Leg | str], use_law: Law,
+) -> Plan:  # fmt: skip
+    """Route, assemble and verify; where the plan comes too close to a fixture, replace the
+    blocked legs in ``cache`` (a detour, or the reason there is none) and route again."""
     timed: dict[int, tuple[Move, Move]] = {}  # the chosen moves, timed, across reroutes
     for _ in range(MAX_REROUTES + 1):
         best, reasons = _best_route(stops, options, homes, leg)
@@ -132,24 +143,30 @@ def plan_order(
                 f"order {' '.join(flavors)} takes {plan.cycle_time_s:.3f} s on cell "
                 f"'{cell.name}', over its max_cycle_s = {cell.max_cycle_s:g} s"
             )
-        report = verify_plan(plan, cell)
-        for _ in range(RETIME_ROUNDS):  # issue 13: slow the moves the motors cannot drive
-            if not all(math.isfinite(k) for k in report.torque_slowdowns):
-                move_time_scales(plan, cell.arm)  # raises, naming joint, time and torque
-            scales = retime_scales(report.torque_slowdowns)
-            if scales is None:
+        # the verifier's clearance check alone first: a plan with contacts is rerouted
+        # without the rest of the verification (most of its cost), which only the final
+        # plan needs
+        contacts = clearance_contacts(plan, cell)
+        if not contacts:
+            report = verify_plan(plan, cell)
+            for _ in range(RETIME_ROUNDS):  # issue 13: slow the moves the motors cannot drive
+                if not all(math.isfinite(k) for k in report.torque_slowdowns):
+                    move_time_scales(plan, cell.arm)  # raises, naming joint, time and torque
+                scales = retime_scales(report.torque_slowdowns)
+                if scales is None:
+                    break
+                plan = slowed_plan(plan, scales)
+                report = verify_plan(plan, cell)  # at other points of the slowed path
+            if report.ok:
+                return replace(plan, verification=report)
+            others = [k for k, ok in report.checks.items() if not ok and k != "clearance_ok"]
+            if others or not report.contacts:
                 break
-            plan = slowed_plan(plan, scales)
-            report = verify_plan(plan, cell)  # at other points of the slowed path
-        if report.ok:
-            return replace(plan, verification=report)
-        others = [k for k, ok in report.checks.items() if not ok and k != "clearance_ok"]
-        if others or not report.contacts:
-            break
+            contacts = report.contacts
         # a leg comes too close to a fixture: go around it (a detour through a via) or, where
         # none keeps the clearance, forbid that leg (that pair of IK branches); route again
         worst: dict[int, tuple[float, str, str]] = {}  # per blocked leg: its closest contact
-        for t0, _t1, shape, fixture, dist in report.contacts:
+        for t0, _t1, shape, fixture, dist in contacts:
             k = min(range(len(spans)), key=lambda j: _gap(spans[j], t0))
             if k not in worst or dist < worst[k][0]:
                 worst[k] = (dist, shape, fixture)
@@ -164,6 +181,8 @@ def plan_order(
                 cache[key] = around if isinstance(around, Leg) else f"{blocked}; {around}"
             else:
                 cache[key] = f"{blocked} even through a detour"
+    else:  # out of reroutes: the last plan's full report says why
+        report = verify_plan(plan, cell)
     raise InfeasibleError(
         f"order {' '.join(flavors)}: the plan fails verification: " + "; ".join(report.failures),
         report,

@@ -38,9 +38,10 @@ from numpy.typing import ArrayLike
 from conebot.dynamics.feasibility import torque_check
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
 from conebot.planning.cell import Cell
-from conebot.planning.contacts import SHAPES, check_collisions
+from conebot.planning.clearance import Clearance
+from conebot.planning.contacts import SHAPES, ContactReport, check_collisions
 from conebot.planning.instants import certified_margin, sample_times
-from conebot.planning.plan import Plan, VerificationReport, shared_tables
+from conebot.planning.plan import Plan, VerificationReport, scoped, shared_work
 from conebot.planning.stops import (
     ARRIVAL_TOL,
     CONTINUITY_TOL,
@@ -149,8 +150,32 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S, *,
         >>> verify_plan(plan_order(["mango"], cell), cell).route
         ('home', 'cone', 'mango', 'customer', 'home')
     """
-    with shared_tables():  # the plan's piece table once, not on each of ~15 evaluations
+    with shared_work():  # the plan's piece table once, not on each of ~15 evaluations;
+        # the contact check once where the planner looked at it first (clearance_contacts)
         return _verify(plan, cell, dt, recovery)
+
+
+def clearance_contacts(plan: Plan, cell: Cell
+                       ) -> tuple[tuple[float, float, str, str, float], ...]:  # fmt: skip
+    """The report's ``contacts`` alone — the clearance check exactly as :func:`verify_plan`
+    makes it (the stops derived from the motion, their allowances, the continuous check),
+    without the other checks: the planner's first look at a plan that may need detours.
+    A well-formed plan is assumed (verify_plan is what checks that)."""
+    with shared_work():
+        end_s = _timeline(plan)[1]
+        t_all, _ = sample_times(plan, None)
+        q, qd, _, _ = plan.evaluate(t_all)
+        stops = derive_stops(plan, cell, t_all, q, qd, end_s)
+        contacts = _contacts(plan, cell, clearance_windows(cell, stops, end_s))
+    return tuple((c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m)
+                 for c in contacts.intervals)  # fmt: skip
+
+
+def _contacts(plan: Plan, cell: Cell, clearance: Clearance) -> ContactReport:
+    """The continuous contact check against fixtures at ``clearance``, once per plan, cell
+    and clearance inside a :func:`~conebot.planning.plan.shared_work` block."""
+    return scoped(plan.segments, cell, ("contacts", clearance),
+                  lambda: check_collisions(plan, cell, (), clearance))  # fmt: skip
 
 
 def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
@@ -228,7 +253,7 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
     failures += route_bad
     checks["route_ok"] = not route_bad
 
-    contacts = check_collisions(plan, cell, (), clearance)
+    contacts = _contacts(plan, cell, clearance)
     for c in contacts.intervals:
         need = ("no contact" if c.obstacle in SHAPES else
                 f"clearance {clearance.at(c.obstacle, c.start_s):g} m")  # fmt: skip
