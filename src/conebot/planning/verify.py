@@ -35,6 +35,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from conebot._validate import FloatArray
 from conebot.dynamics.feasibility import torque_check
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
 from conebot.planning.cell import Cell
@@ -48,6 +49,7 @@ from conebot.planning.stops import (
     DWELL_TOL_S,
     REST_TOL,
     Recovery,
+    Stop,
     clearance_windows,
     derive_stops,
     recovery_checks,
@@ -163,12 +165,28 @@ def clearance_contacts(plan: Plan, cell: Cell
     A well-formed plan is assumed (verify_plan is what checks that)."""
     with shared_work():
         end_s = _timeline(plan)[1]
-        t_all, _ = sample_times(plan, None)
-        q, qd, _, _ = plan.evaluate(t_all)
-        stops = derive_stops(plan, cell, t_all, q, qd, end_s)
+        t_all, _, (q, qd, _, _) = _motion(plan)
+        stops = _stops(plan, cell, t_all, q, qd, end_s)
         contacts = _contacts(plan, cell, clearance_windows(cell, stops, end_s))
     return tuple((c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m)
                  for c in contacts.intervals)  # fmt: skip
+
+
+def _motion(plan: Plan) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...]]:
+    """The instants to check, the boundaries, and q, q̇, q̈, q⃛ at the instants (once per plan
+    inside a :func:`~conebot.planning.plan.shared_work` block; read, never written)."""
+    def make() -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...]]:
+        t_all, t_edge = sample_times(plan, None)
+        return t_all, t_edge, plan.evaluate(t_all)
+
+    return scoped(plan.segments, None, "motion", make)
+
+
+def _stops(plan: Plan, cell: Cell, t: FloatArray, q: FloatArray, qd: FloatArray, end_s: float
+           ) -> list[Stop]:  # fmt: skip
+    """:func:`~conebot.planning.stops.derive_stops`, once per plan and cell (as _motion)."""
+    return scoped(plan.segments, cell, ("stops", end_s),
+                  lambda: derive_stops(plan, cell, t, q, qd, end_s))  # fmt: skip
 
 
 def _contacts(plan: Plan, cell: Cell, clearance: Clearance) -> ContactReport:
@@ -185,8 +203,7 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
         return _failed(structural, end_s)
     failures = list(structural)
     checks: dict[str, bool] = {"timeline_ok": not structural}
-    t_all, t_edge = sample_times(plan, None)
-    q, qd, qdd, qddd = plan.evaluate(t_all)
+    t_all, t_edge, (q, qd, qdd, qddd) = _motion(plan)
     ql, qdl, qddl, qdddl = plan.evaluate(t_edge, "left")
     qr, qdr, qddr, _ = plan.evaluate(t_edge)
     for arr, tt in ((q, t_all), (ql, t_edge), (qd, t_all), (qdd, t_all), (qddl, t_edge)):
@@ -243,7 +260,7 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
         failures.append(f"the arm is not at rest at the segment boundary {t_edge[e]:.6f} s")
     checks["continuity_ok"] = not (jumps.any() or (moving & at_boundary).any())
 
-    stops = derive_stops(plan, cell, t_all, q, qd, end_s)
+    stops = _stops(plan, cell, t_all, q, qd, end_s)
     if recovery is None:
         route_bad, visited, rests = route_checks(plan, cell, stops, end_s)
         clearance = clearance_windows(cell, stops, end_s)
