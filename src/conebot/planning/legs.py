@@ -85,7 +85,11 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
         return out
 
     t = _accel_grid(move)
-    a = np.maximum(acc(t), acc(t, "left"))  # both limits at every breakpoint
+    right, left = move.evaluate(t), move.evaluate(t, "left")  # both limits at breakpoints
+    q, qd, qdd = (np.concatenate([r, lf]) for r, lf in zip(right[:3], left[:3], strict=True))
+    both = tcp_velocity_acceleration(arm, q, qd, qdd)[1]
+    both_n = np.sqrt(np.einsum("...i,...i->...", both, both))
+    a = np.maximum(both_n[: len(t)], both_n[len(t):])
     k = int(np.argmax(a))
     best = float(a[k])
     for _ in range(1 + (ZOOM_PASSES if refine else 0)):
@@ -131,9 +135,9 @@ def path_accel(cell: Cell, move: Move, n: int = PATH_GRID) -> tuple[FloatArray, 
     d = move.delta
     q = move.q_from + np.linspace(0.0, 1.0, n + 1)[:, None] * d
     zero, dq = np.zeros_like(q), np.broadcast_to(d, q.shape)
-    b = tcp_velocity_acceleration(cell.arm, q, zero, dq)[1]
-    c = tcp_velocity_acceleration(cell.arm, q, dq, zero)[1]
-    return b, c
+    bc = tcp_velocity_acceleration(cell.arm, np.concatenate([q, q]), np.concatenate([zero, dq]),
+                                   np.concatenate([dq, zero]))[1]  # fmt: skip
+    return bc[: n + 1], bc[n + 1:]
 
 
 def shaped_law(cell: Cell, move: Move) -> Move | None:
