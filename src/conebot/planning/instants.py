@@ -25,25 +25,30 @@ MARGIN_GRID = 33
 def velocity_zeros(prof: Profile) -> list[float]:
     """Instants inside pieces where the velocity crosses 0 (where the position turns) [s].
 
-    On a piece ṡ(τ) = v0 + a0·τ + j·τ²/2: the roots in (0, dt) of every piece at once, in
-    time order (a piece's smaller root first), with the operations of the closed forms.
+    On a piece ṡ(τ) = v0 + a0·τ + j·τ²/2: its roots in (0, dt), the smaller first.
     """
-    t = np.asarray(prof.t, dtype=np.float64)
-    if len(t) < 2:
-        return []
-    jj = np.asarray(prof.j, dtype=np.float64)
-    v0 = np.asarray(prof.v[:-1], dtype=np.float64)
-    a0 = np.asarray(prof.a[:-1], dtype=np.float64)
-    dt = t[1:] - t[:-1]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    t, v, a, j = prof.t, prof.v, prof.a, prof.j
+    out: list[float] = []
+    for k, jj in enumerate(j):
+        t0 = t[k]
+        dt = t[k + 1] - t0
+        if dt <= 0.0:
+            continue
+        v0, a0 = v[k], a[k]
+        if jj == 0.0:
+            if a0 != 0.0:
+                r = -v0 / a0
+                if 0.0 < r < dt:
+                    out.append(t0 + r)
+            continue
         disc = a0 * a0 - 2.0 * jj * v0
-        sq = np.sqrt(np.where(disc < 0, np.nan, disc))
-        cubic = np.stack([(-a0 - sq) / jj, (-a0 + sq) / jj], axis=1)
-        linear = np.stack([np.where(a0 != 0.0, -v0 / a0, np.nan), np.full(len(a0), np.nan)],
-                          axis=1)  # fmt: skip
-    roots = np.where((jj == 0.0)[:, None], linear, cubic)
-    ok = (dt > 0.0)[:, None] & (roots > 0.0) & (roots < dt[:, None])
-    out: list[float] = (t[:-1, None] + roots)[ok].tolist()
+        if disc >= 0.0:
+            sq = math.sqrt(disc)
+            r1, r2 = (-a0 - sq) / jj, (-a0 + sq) / jj
+            if 0.0 < r1 < dt:
+                out.append(t0 + r1)
+            if 0.0 < r2 < dt:
+                out.append(t0 + r2)
     return out
 
 

@@ -162,9 +162,11 @@ def clearance_contacts(plan: Plan, cell: Cell
     """The report's ``contacts`` alone — the clearance check exactly as :func:`verify_plan`
     makes it (the stops derived from the motion, their allowances, the continuous check),
     without the other checks: the planner's first look at a plan that may need detours.
-    A well-formed plan is assumed (verify_plan is what checks that)."""
+    A malformed plan has none here (verify_plan is what says how it is malformed)."""
     with shared_work():
-        end_s = _timeline(plan)[1]
+        end_s = scoped(plan.segments, None, "timeline", lambda: _timeline(plan))[1]
+        if not math.isfinite(end_s):
+            return ()  # malformed: verify_plan says how
         t_all, _, (q, qd, _, _) = _motion(plan)
         stops = _stops(plan, cell, t_all, q, qd, end_s)
         contacts = _contacts(plan, cell, clearance_windows(cell, stops, end_s))
@@ -198,7 +200,7 @@ def _contacts(plan: Plan, cell: Cell, clearance: Clearance) -> ContactReport:
 
 def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
             ) -> VerificationReport:  # fmt: skip
-    structural, end_s = _timeline(plan)
+    structural, end_s = scoped(plan.segments, None, "timeline", lambda: _timeline(plan))
     if not math.isfinite(end_s):
         return _failed(structural, end_s)
     failures = list(structural)

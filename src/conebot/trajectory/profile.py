@@ -44,15 +44,15 @@ class Profile(NamedTuple):
         With the breakpoints they hold every extremum of the velocity: on a piece the
         acceleration is linear, so the velocity peaks at a piece end or where s̈ = 0.
         """
-        if len(self.t) < 2:
-            return ()
-        t = np.asarray(self.t, dtype=np.float64)
-        jj = np.asarray(self.j, dtype=np.float64)
-        dt = t[1:] - t[:-1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tau = -np.asarray(self.a[:-1], dtype=np.float64) / jj
-        ok = (jj != 0.0) & (dt > 0.0) & (tau > 0.0) & (tau < dt)
-        return tuple((t[:-1] + tau)[ok].tolist())
+        out = []
+        for k, jj in enumerate(self.j):
+            a0 = self.a[k]
+            dt = self.t[k + 1] - self.t[k]
+            if jj != 0.0 and dt > 0.0:
+                tau = -a0 / jj
+                if 0.0 < tau < dt:
+                    out.append(self.t[k] + tau)
+        return tuple(out)
 
     def peak_speed(self) -> float:
         """The largest |velocity| over the whole profile (exact, pieces' interiors included)."""
