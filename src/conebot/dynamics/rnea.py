@@ -32,13 +32,16 @@ it, and against pinocchio and MuJoCo).
 from __future__ import annotations
 
 import functools
+import math
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from conebot._validate import FloatArray, check_array
+from conebot._validate import MAX_MAGNITUDE, FloatArray, check_array
+from conebot.dynamics.rnea_kernel import _torques, use_kernel, vector
 from conebot.errors import InputError
+from conebot.model._jit import c_array
 from conebot.model.arm import Arm
 from conebot.model.inertia import Dynamics
 from conebot.model.planar import cos_sin
@@ -244,10 +247,32 @@ class TorqueTerms(NamedTuple):
     static: FloatArray
 
 
+def _one_state(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike
+               ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None:  # fmt: skip
+    """One valid state (three (4,) vectors and a float payload) as (1, 4), (1, 4), (1, 4)
+    and (1,) arrays with plain comparisons (~2 µs, a third of the general checks); None for
+    anything else, which the general path checks (and refuses with its own messages)."""
+    if not (isinstance(payload, (int, float)) and payload >= 0 and math.isfinite(payload)):
+        return None
+    try:
+        a, b, c = (np.asarray(x, dtype=np.float64) for x in (q, qd, qdd))
+    except (TypeError, ValueError, OverflowError):
+        return None
+    if not a.shape == b.shape == c.shape == (4,):
+        return None
+    if not all(-MAX_MAGNITUDE <= v <= MAX_MAGNITUDE for v in a.tolist() + b.tolist()
+               + c.tolist()):  # fmt: skip
+        return None
+    return a.reshape(1, 4), b.reshape(1, 4), c.reshape(1, 4), np.array([float(payload)])
+
+
 def _inputs(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike
             ) -> tuple[Dynamics, tuple[int, ...], FloatArray, FloatArray, FloatArray,
                        FloatArray]:  # fmt: skip
     dyn = require_dynamics(arm)
+    one = _one_state(q, qd, qdd, payload)
+    if one is not None:
+        return dyn, (), *one
     qa, qda, qdda = (check_array(x, 4, n) for x, n in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
     try:
         pa = np.asarray(payload, dtype=np.float64)
@@ -330,6 +355,10 @@ def inverse_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
     """
     dyn, shape, qf, qdf, qddf, pf = _inputs(arm, q, qd, qdd, payload)
     tau = np.empty(qf.shape)
+    if use_kernel(len(qf)):  # few states: the compiled scalar loop (rnea_kernel's rule)
+        _torques(vector(arm, dyn, _constants), c_array(qf), c_array(qdf), c_array(qddf),
+                 c_array(pf), tau)  # fmt: skip
+        return tau.reshape(*shape, 4)
     k, grav = _rigid_all(arm, dyn, qf, qdf, qddf, pf, tau)
     tau += grav
     tau += k.armature * qddf + k.viscous * qdf
