@@ -115,3 +115,15 @@ def _bind_callees(fn: Callable[..., Any]) -> Callable[..., Any]:
     bound.__qualname__ = f"{fn.__qualname__}_{digest.hexdigest()[:12]}"
     bound.__module__ = fn.__module__
     return bound
+
+
+def compiled(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """What runs the kernel ``fn`` without :func:`kernel`'s wrapper: its numba dispatcher
+    (numba imported and the kernel compiled or loaded now), or ``fn`` itself when it is not a
+    kernel (a test's Python twin).
+
+    For a caller that calls one kernel many times with many arguments (the live SSM tick: 19):
+    the wrapper's repacking of them costs ~1 µs a call, as much as the kernel's own work.
+    """
+    dispatcher = getattr(fn, "dispatcher", None)
+    return fn if dispatcher is None else dispatcher()

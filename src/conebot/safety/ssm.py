@@ -41,8 +41,9 @@ by more than ``max_wait_s`` raises ``InfeasibleError`` ("blocked by person1 sinc
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -51,6 +52,7 @@ from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray, check_array
 from conebot.errors import InfeasibleError, InputError
+from conebot.model._jit import compiled
 from conebot.model.separation import separation_geometry
 from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell, SsmParams
@@ -246,6 +248,7 @@ class SsmMonitor:
                       a.pieces, a.cycle_s)  # fmt: skip
         self._state = np.array([0.0, 0.0, FULL, 0.0])  # σ, rate, mode, stopped since
         self._out = np.empty(len(OUT))
+        self._kernel: Callable[..., int] | None = None  # _tick, bound to the above
         self.events: list[SsmEvent] = []
         self.blocker = ""
 
@@ -291,19 +294,23 @@ class SsmMonitor:
                 its ``report`` is this tick's measurement (σ and rate unchanged).
         """
         c, r, v = people_arrays(centers, radii, speeds, "SsmMonitor.step")
-        who = [str(n) for n in names]
+        who = names if isinstance(names, (list, tuple)) else [*names]  # str() of the binding one
         if who and len(who) != len(c):
             raise InputError.invalid("names", len(who), f"{len(c)} (one per centre) or none",
                                      "SsmMonitor.step")  # fmt: skip
-        status = _tick(*self._args, self._state, float(t), c, r, v, 1 if stop else 0, self._out)
-        j = int(self._out[4])
-        name = stop or ((who[j] if who else f"person{j + 1}") if j >= 0 else "")
-        return self._tick_record(float(t), self._out, name, status)
+        if self._kernel is None:  # on the first tick (numba loads then), not at construction
+            self._kernel = functools.partial(compiled(_tick), *self._args, self._state)
+        t = float(t)
+        status = self._kernel(t, c, r, v, 1 if stop else 0, self._out)
+        row = self._out.tolist()
+        j = int(row[4])
+        name = stop or ((str(who[j]) if who else f"person{j + 1}") if j >= 0 else "")
+        return self._tick_record(t, row, name, status)
 
-    def _tick_record(self, t: float, row: FloatArray, name: str, status: int) -> SsmTick:
-        """The :class:`SsmTick` of a kernel's output row (logging its event); raises when the
-        row is BLOCKED."""
-        sigma, rate, d, sp = float(row[0]), float(row[1]), float(row[2]), float(row[3])
+    def _tick_record(self, t: float, row: list[float], name: str, status: int) -> SsmTick:
+        """The :class:`SsmTick` of a kernel's output row (as a list; logging its event); raises
+        when the row is BLOCKED."""
+        sigma, rate, d, sp, _, new_sigma, new_rate, kind = row
         if status == BLOCKED:
             since = self.stopped_since if self._state[MODE] == STOPPED else t
             raise InfeasibleError(
@@ -313,11 +320,11 @@ class SsmMonitor:
                 SsmTick(t, sigma, rate, d, sp, name, sigma, rate, None),
             )
         event = None
-        if row[7]:
-            event = SsmEvent(KINDS[int(row[7])], t, sigma, d, sp, name)  # type: ignore[arg-type]
+        if kind:
+            event = SsmEvent(KINDS[int(kind)], t, sigma, d, sp, name)  # type: ignore[arg-type]
             self.events.append(event)
             self.blocker = name or self.blocker
-        return SsmTick(t, sigma, rate, d, sp, name, float(row[5]), float(row[6]), event)
+        return SsmTick(t, sigma, rate, d, sp, name, new_sigma, new_rate, event)
 
 
 def monitor_plan(
@@ -360,7 +367,7 @@ def monitor_plan(
         for i in np.flatnonzero(out[:n, 7]).tolist() + ([n - 1] if status == BLOCKED else []):
             j = int(out[i, 4])
             try:
-                mon._tick_record(float(times[i]), out[i], names[j] if j >= 0 else "",
+                mon._tick_record(float(times[i]), out[i].tolist(), names[j] if j >= 0 else "",
                                  status if i == n - 1 else RUNNING)  # fmt: skip
             except InfeasibleError as exc:
                 partial = _safe_plan(plan, np.concatenate(times_done), np.concatenate(rows),

@@ -111,9 +111,7 @@ def people_arrays(centers: ArrayLike, radii: ArrayLike, speeds: ArrayLike, where
     """Centres (K, 3), radii (K,) and speeds (K,; 0 when none are given) as the compiled
     kernels read them; the kernels trust their shapes, so they are checked here."""
     try:
-        c = c_array(np.asarray(centers, dtype=np.float64))
-        r = c_array(np.asarray(radii, dtype=np.float64))
-        v = c_array(np.asarray(speeds, dtype=np.float64))
+        c, r, v = c_array(centers), _floats(radii), _floats(speeds)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{where}: people must be numeric ({exc})") from None
     if c.size == 0:
@@ -125,6 +123,18 @@ def people_arrays(centers: ArrayLike, radii: ArrayLike, speeds: ArrayLike, where
         raise InputError.invalid("radii, speeds", (r.shape, v.shape), f"shape ({len(c)},) each "
                                  "(one per centre; speeds may be empty)", where)  # fmt: skip
     return c, r, v
+
+
+def _floats(x: ArrayLike) -> FloatArray:
+    """A flat list of numbers as a float64 array by ``np.fromiter`` (half the cost of
+    ``np.asarray`` for the live loop's lists of speeds); anything else by :func:`c_array`."""
+    if isinstance(x, list):
+        try:
+            return np.fromiter(x, np.float64, len(x))
+        except (TypeError, ValueError):
+            pass  # nested, or not numbers: c_array converts it or raises its own error
+    out: FloatArray = c_array(x)
+    return out
 
 
 @kernel
