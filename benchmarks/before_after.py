@@ -1,7 +1,7 @@
 """Before/after in ONE process: an older commit against this checkout (issue 12's rows).
 
 Usage:  python benchmarks/before_after.py [--rev fef8733] [--quick] [--cpu]
-        [--only ssm|fk|plan|rnea|contacts]
+        [--only ssm|fk|plan|rnea|rnea1|contacts]
 
 (The RNEA rows need a ``--rev`` that has ``conebot.dynamics``, e.g. ``--rev d576d19``; the full
 run adds them only when it does.)
@@ -124,9 +124,10 @@ def main() -> int:
     ap.add_argument("--rev", default="fef8733", help="the older commit (default: fef8733)")
     ap.add_argument("--quick", action="store_true", help="fewer rounds, N = 1e5 instead of 1e6")
     ap.add_argument("--cpu", action="store_true", help="CPU time (process_time), not wall time")
-    ap.add_argument("--only", choices=("ssm", "fk", "plan", "rnea", "contacts"),
+    ap.add_argument("--only", choices=("ssm", "fk", "plan", "rnea", "rnea1", "contacts"),
                     help="only these rows: SSM ticks, FK, planning + verification, "
-                    "the RNEA torques or the contact check")  # fmt: skip
+                    "the RNEA torques, inverse dynamics of one state or the contact "
+                    "check")  # fmt: skip
     args = ap.parse_args()
     sys.path[:0] = [str(base_package(args.rev)), str(ROOT / "src"), str(ROOT)]
     import conebot_base
@@ -154,6 +155,12 @@ def main() -> int:
         return 0
     if args.only == "rnea":
         rnea_rows(bench, rows, args.rev)
+        return 0
+    if args.only == "rnea1":
+        cfg = [importlib.import_module(f"{m}.config") for m in ("conebot", "conebot_base")]
+        one_state_rows(bench, rows, cfg[0].load_cell("default").arm,
+                       cfg[1].load_cell("default").arm,
+                       importlib.import_module("conebot_base.dynamics.rnea"))  # fmt: skip
         return 0
     if args.only == "contacts":
         contact_rows(bench, rows, new, old, args.quick)
@@ -345,6 +352,29 @@ def rnea_rows(bench: Bench, rows: list[str], rev: str) -> None:
         r = bench.run({"before": times(lambda a=args: old.torque_terms(armb, *a), calls),
                        "after": times(lambda a=args: torque_terms(arm, *a), calls)})  # fmt: skip
         rows.append(bench.row(title, r))
+    one_state_rows(bench, rows, arm, armb, old)
+
+
+def one_state_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, old: Any) -> None:
+    """inverse_dynamics of one state (4,) per call (issue 25), pinocchio's rnea beside it (on
+    the exported URDF with conebot's gravity, 9.80665, and the rotors' armature; without the
+    joint friction conebot adds)."""
+    import pinocchio as pin
+
+    from conebot.dynamics import inverse_dynamics
+    from tests.oracles import pin_from_urdf
+
+    rng = np.random.default_rng(5)
+    states = [tuple(x) for x in rng.uniform(-2, 2, (300, 3, 4))]
+    model = pin_from_urdf(arm, 0.4)
+    data = model.createData()
+    r = bench.run({
+        "before": each(lambda x: old.inverse_dynamics(armb, *x, 0.4), states),
+        "after": each(lambda x: inverse_dynamics(arm, *x, 0.4), states),
+        "pin": each(lambda x: pin.rnea(model, data, *x), states),
+    }, max(bench.rounds, 7))  # fmt: skip
+    rows.append(bench.row("inverse_dynamics, one state (4,), per call", r,
+                          ("pin", "pinocchio rnea")))  # fmt: skip
 
 
 def fk_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, new: Any, old: Any) -> None:

@@ -1,0 +1,91 @@
+"""Cold start-up of the short commands (issue 25) against an older commit, interleaved.
+
+Usage:  python benchmarks/bench_startup.py [--rev d85c521] [--rounds 5] [--only NAME ...]
+
+Each command (``tests/cli/test_no_numba.py``'s list: ``--help``, ``order`` and ``serve`` of one
+order on the default cell, ``fk``, ``jacobian``, ``singularity``, closed-form ``ik``,
+``symbolic``, every ``export`` format) runs as ``python -m conebot …`` in a fresh interpreter,
+once with this checkout's ``src`` and once with the older commit's, extracted by ``git archive``
+into a temporary folder; the two alternate round by round so both see the same machine load.
+One untimed run of each first writes the bytecode caches. Prints a Markdown table: the median
+wall and CPU (user + system of the child) seconds over the rounds and after / before (the
+issue's bound: ≤ 1.1×).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from tests.cli.test_no_numba import ORDER, SHORT  # noqa: E402  (one list of short commands)
+
+
+def extract(rev: str) -> Path:
+    """``rev``'s ``src`` in a temporary folder; returns that ``src``."""
+    out = Path(tempfile.mkdtemp(prefix="conebot_startup_"))
+    tar = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "src"], check=True,
+                         capture_output=True).stdout  # fmt: skip
+    with tarfile.open(fileobj=io.BytesIO(tar)) as t:
+        t.extractall(out, filter="data")
+    return out / "src"
+
+
+def once(src: Path, argv: list[str], cwd: Path) -> tuple[float, float]:
+    """Wall and CPU seconds of ``python -m conebot argv`` with ``src`` first on the path."""
+    env = {**os.environ, "PYTHONPATH": str(src)}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    out = subprocess.run([sys.executable, "-m", "conebot", *argv], cwd=cwd, env=env,
+                         capture_output=True, text=True)  # fmt: skip
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if out.returncode != 0:
+        raise SystemExit(f"conebot {' '.join(argv)} ({src}) exited {out.returncode}: "
+                         f"{out.stderr[-1000:]}")  # fmt: skip
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rev", default="d85c521", help="the older commit (default: d85c521)")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default: 5)")
+    ap.add_argument("--only", nargs="+", choices=sorted(SHORT), help="only these commands")
+    args = ap.parse_args()
+    sources = {"before": extract(args.rev), "after": ROOT / "src"}
+    work = Path(tempfile.mkdtemp(prefix="conebot_startup_work_"))
+    (work / "one.txt").write_text(" ".join(ORDER) + "\n", encoding="utf-8")
+    names = args.only or list(SHORT)
+    print(f"| command (cold start, {args.rounds} rounds) | before wall | after wall | ratio "
+          "| before CPU | after CPU | ratio |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|")
+    for name in names:
+        argv = SHORT[name]
+        for src in sources.values():  # untimed: bytecode caches
+            once(src, argv, work)
+        s: dict[str, list[tuple[float, float]]] = {k: [] for k in sources}
+        for _ in range(args.rounds):
+            for k, src in sources.items():
+                s[k].append(once(src, argv, work))
+        med = {k: [statistics.median(x[i] for x in v) for i in (0, 1)] for k, v in s.items()}
+        (bw, bc), (aw, ac) = med["before"], med["after"]
+        print(f"| `conebot {' '.join(argv)}` | {bw:.3f} s | {aw:.3f} s | {aw / bw:.2f}× "
+              f"| {bc:.3f} s | {ac:.3f} s | {ac / bc:.2f}× |", flush=True)  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
