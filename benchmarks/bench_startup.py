@@ -42,9 +42,20 @@ def extract(rev: str) -> Path:
     return out / "src"
 
 
+class CommandError(Exception):
+    """The command exits with an error (the older commit may not have it)."""
+
+
 def once(src: Path, argv: list[str], cwd: Path) -> tuple[float, float]:
-    """Wall and CPU seconds of ``python -m conebot argv`` with ``src`` first on the path."""
+    """Wall and CPU seconds of ``python -m conebot argv`` with ``src`` first on the path, in
+    a new folder under cwd holding ``one.txt`` (the order ``serve`` reads).
+
+    Raises:
+        CommandError: When the command exits non-zero.
+    """
     env = {**os.environ, "PYTHONPATH": str(src)}
+    cwd = Path(tempfile.mkdtemp(dir=cwd))  # a fresh folder: export moveit and bag want one
+    (cwd / "one.txt").write_text(" ".join(ORDER) + "\n", encoding="utf-8")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     out = subprocess.run([sys.executable, "-m", "conebot", *argv], cwd=cwd, env=env,
@@ -52,8 +63,7 @@ def once(src: Path, argv: list[str], cwd: Path) -> tuple[float, float]:
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if out.returncode != 0:
-        raise SystemExit(f"conebot {' '.join(argv)} ({src}) exited {out.returncode}: "
-                         f"{out.stderr[-1000:]}")  # fmt: skip
+        raise CommandError(f"exited {out.returncode}: {out.stderr.strip()[-200:]}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return wall, cpu
 
@@ -67,21 +77,31 @@ def main() -> int:
     args = ap.parse_args()
     sources = {"before": extract(args.rev), "after": ROOT / "src"}
     work = Path(tempfile.mkdtemp(prefix="conebot_startup_work_"))
-    (work / "one.txt").write_text(" ".join(ORDER) + "\n", encoding="utf-8")
     names = args.only or list(SHORT)
     print(f"| command (cold start, {args.rounds} rounds) | before wall | after wall | ratio "
           "| before CPU | after CPU | ratio |")  # fmt: skip
     print("|---|---|---|---|---|---|---|")
     for name in names:
         argv = SHORT[name]
-        for src in sources.values():  # untimed: bytecode caches
-            once(src, argv, work)
-        s: dict[str, list[tuple[float, float]]] = {k: [] for k in sources}
+        here = dict(sources)
+        for k, src in sources.items():  # untimed: bytecode caches
+            try:
+                once(src, argv, work)
+            except CommandError as exc:
+                if k == "after":
+                    raise SystemExit(f"conebot {' '.join(argv)}: {exc}") from None
+                del here[k]
+        s: dict[str, list[tuple[float, float]]] = {k: [] for k in here}
         for _ in range(args.rounds):
-            for k, src in sources.items():
+            for k, src in here.items():
                 s[k].append(once(src, argv, work))
         med = {k: [statistics.median(x[i] for x in v) for i in (0, 1)] for k, v in s.items()}
-        (bw, bc), (aw, ac) = med["before"], med["after"]
+        aw, ac = med["after"]
+        if "before" not in med:
+            print(f"| `conebot {' '.join(argv)}` | not in {args.rev} | {aw:.3f} s | "
+                  f"| | {ac:.3f} s | |", flush=True)  # fmt: skip
+            continue
+        bw, bc = med["before"]
         print(f"| `conebot {' '.join(argv)}` | {bw:.3f} s | {aw:.3f} s | {aw / bw:.2f}× "
               f"| {bc:.3f} s | {ac:.3f} s | {ac / bc:.2f}× |", flush=True)  # fmt: skip
     return 0

@@ -1,5 +1,5 @@
-"""The compiled few-state RNEA (:mod:`conebot.dynamics.rnea_kernel`) against the batched numpy
-path it shortcuts (to ``KERNEL_REL``: the numpy path's ``tan`` and 3×3 products round
+"""The compiled RNEA (:mod:`conebot.dynamics.rnea_kernel`) against the batched numpy path it
+replaces in ``inverse_dynamics`` (to ``KERNEL_REL``: the numpy path's ``tan`` and 3×3 products round
 differently) and against pinocchio one state at a time, and its dispatch rule."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import pytest
 
 from conebot.config import load_cell
 from conebot.dynamics import inverse_dynamics, rnea
-from conebot.dynamics.rnea_kernel import KERNEL_MAX_STATES, KERNEL_REL, use_kernel
+from conebot.dynamics.rnea_kernel import KERNEL_REL, use_kernel
 from conebot.model.arm import Arm
 from tests.oracles import pin_from_urdf, random_dynamics_arm
 
@@ -31,23 +31,24 @@ def _states(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
 
 
 def test_the_rule() -> None:
-    assert [use_kernel(n) for n in (0, 1, KERNEL_MAX_STATES, KERNEL_MAX_STATES + 1)] == [
-        False, True, True, False]  # fmt: skip
+    assert [use_kernel(n) for n in (0, 1, 10**6)] == [False, True, True]
 
 
 @pytest.mark.parametrize("which", ARMS)
-def test_one_state_equals_the_numpy_path(which: str, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_kernel_equals_the_numpy_path(which: str, monkeypatch: pytest.MonkeyPatch) -> None:
     arm = _arm(which)
     q, qd, qdd, p = _states(np.random.default_rng(ARMS.index(which)), 600)
     fast = np.array([inverse_dynamics(arm, *x, float(m))
                      for *x, m in zip(q, qd, qdd, p, strict=True)])  # fmt: skip
     small = np.concatenate([inverse_dynamics(arm, q[i : i + 7], qd[i : i + 7], qdd[i : i + 7],
                                              p[i : i + 7]) for i in range(0, 600, 7)])  # fmt: skip
+    whole = inverse_dynamics(arm, q, qd, qdd, p)
     monkeypatch.setattr(rnea, "use_kernel", lambda n: False)
     ref = inverse_dynamics(arm, q, qd, qdd, p)
     scale = float(np.max(np.abs(ref)))
     assert np.max(np.abs(fast - ref)) <= KERNEL_REL * scale
     assert np.max(np.abs(small - ref)) <= KERNEL_REL * scale
+    assert np.max(np.abs(whole - ref)) <= KERNEL_REL * scale
 
 
 @pytest.mark.parametrize("which", ARMS)

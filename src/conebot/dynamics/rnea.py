@@ -26,7 +26,9 @@ sphere of the current mass at its centre in frame 4, inertia ``(2/5) m r²``, so
 term) rides on link 4 as a fourth body beside links 2–4. Batches run in chunks of
 :data:`CHUNK` samples over (bodies, samples) arrays, a few dozen numpy calls a chunk. This gives
 the numbers of the generic base-frame recursion to round-off (tested against a frozen copy of
-it, and against pinocchio and MuJoCo).
+it, and against pinocchio and MuJoCo). :func:`inverse_dynamics` runs the same recursion as a
+compiled scalar loop (:mod:`conebot.dynamics.rnea_kernel`, its dispatch rule and why);
+:func:`torque_terms` and :func:`gravity_torque`, on the short commands' paths, run numpy.
 """
 
 from __future__ import annotations
@@ -332,7 +334,8 @@ def inverse_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
     """Joint torques that produce the motion (q, q̇, q̈) with the payload, by RNEA.
 
     Gravity, Coriolis and centrifugal terms, link and rotor inertia and joint friction
-    (see the module docstring); the torque each motor must give at its joint.
+    (see the module docstring); the torque each motor must give at its joint. Compiled: the
+    first call in a process imports numba (≈0.7 s; see :mod:`conebot.dynamics.rnea_kernel`).
 
     Args:
         arm: An arm with an inertial model (``arm.dynamics``).
@@ -355,7 +358,7 @@ def inverse_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
     """
     dyn, shape, qf, qdf, qddf, pf = _inputs(arm, q, qd, qdd, payload)
     tau = np.empty(qf.shape)
-    if use_kernel(len(qf)):  # few states: the compiled scalar loop (rnea_kernel's rule)
+    if use_kernel(len(qf)):  # the compiled scalar loop (rnea_kernel.use_kernel: the rule)
         _torques(vector(arm, dyn, _constants), c_array(qf), c_array(qdf), c_array(qddf),
                  c_array(pf), tau)  # fmt: skip
         return tau.reshape(*shape, 4)

@@ -1,19 +1,21 @@
-"""The RNEA of :mod:`conebot.dynamics.rnea` as one compiled scalar loop, for few states.
+"""The RNEA of :mod:`conebot.dynamics.rnea` as one compiled scalar loop over the states.
 
 The batched numpy path costs ≈100 numpy calls a chunk whatever its size: ~270 µs for one
 state, where the arithmetic is a few hundred flops. ``_torques`` is the same planar recursion
 (the formulas of the :mod:`~conebot.dynamics.rnea` docstring) written state by state,
-operation by operation in the numpy path's order, so the two agree to a few ulp (the numpy
-path's ``tan`` and its 3×3 matrix product round differently; tested to
-``KERNEL_REL`` = 1e-12 of the largest torque, and against pinocchio).
+operation by operation in the numpy path's order, so the two agree to a few ulp (bit for bit
+on the shipped arms; the numpy path's SIMD ``tan`` and its 3×3 matrix products may round
+differently: tested to :data:`KERNEL_REL` of the largest torque, and against pinocchio). It is
+faster at every size (here ≈9 µs against ≈270 µs for one state with the checks, 0.2 against
+0.66 µs a state at 10⁵).
 
-**When it runs** (:func:`use_kernel`, the one dispatch rule): :func:`inverse_dynamics
-<conebot.dynamics.rnea.inverse_dynamics>` of at most :data:`KERNEL_MAX_STATES` states. Its
-callers with few states are control loops (the mujoco driver's feed-forward, once per
-command), which make thousands of calls: numba's ≈0.7 s load is paid once per process. The
-short commands never call ``inverse_dynamics`` (the planner's torque check runs
-``torque_terms`` and loading a cell ``gravity_torque``, both numpy), so they never import
-numba (``tests/cli/test_no_numba.py``); batches run numpy, whose per-state cost is lower.
+**When it runs** (:func:`use_kernel`, the one dispatch rule): every :func:`inverse_dynamics
+<conebot.dynamics.rnea.inverse_dynamics>` call with at least one state. Its callers are
+loops and long paths — the mujoco driver's feed-forward (once per command, thousands a plan),
+``simulate``'s replay of a whole reference — so numba's ≈0.7 s load (paid once a process)
+is small beside their work. ``torque_terms`` and ``gravity_torque`` stay numpy: the planner's
+torque check (``conebot order``) and loading a cell (its motors must hold the arm) call them,
+and the short commands never import numba (``tests/cli/test_no_numba.py``).
 """
 
 from __future__ import annotations
@@ -31,25 +33,21 @@ if TYPE_CHECKING:  # pragma: no cover
     from conebot.model.arm import Arm
     from conebot.model.inertia import Dynamics
 
-KERNEL_MAX_STATES = 16
-"""At most this many states run the compiled kernel (:func:`use_kernel`); above it numpy's
-per-state cost wins (≈0.5 µs a state for large chunks, the kernel ≈0.1 µs, but the kernel
-only pays for numba's load on loops of many small calls)."""
-
 KERNEL_REL = 1e-12
 """How close the kernel is to the numpy path, relative to the largest torque."""
 
 
 def use_kernel(states: int) -> bool:
-    """The dispatch rule: whether ``states`` states of inverse dynamics run the compiled kernel.
+    """The dispatch rule: whether :func:`~conebot.dynamics.rnea.inverse_dynamics` of ``states``
+    states runs the compiled kernel (see the module docstring for why).
 
     Args:
         states: The number of states in the (flattened) batch.
 
     Returns:
-        True for 1 ≤ states ≤ :data:`KERNEL_MAX_STATES` (see the module docstring).
+        True when there is at least one state (an empty batch loads nothing).
     """
-    return 0 < states <= KERNEL_MAX_STATES
+    return states > 0
 
 
 def vector(arm: Arm, dyn: Dynamics, constants: Callable[[Dynamics], Any]) -> FloatArray:
