@@ -18,6 +18,7 @@ import argparse
 import io
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -77,9 +78,18 @@ def main() -> int:
     args = ap.parse_args()
     sources = {"before": extract(args.rev), "after": ROOT / "src"}
     work = Path(tempfile.mkdtemp(prefix="conebot_startup_work_"))
-    names = args.only or list(SHORT)
-    print(f"| command (cold start, {args.rounds} rounds) | before wall | after wall | ratio "
-          "| before CPU | after CPU | ratio |")  # fmt: skip
+    try:
+        table(args.rev, args.rounds, args.only or list(SHORT), sources, work)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+        shutil.rmtree(sources["before"].parent, ignore_errors=True)
+    return 0
+
+
+def table(rev: str, rounds: int, names: list[str], sources: dict[str, Path], work: Path) -> None:
+    """Print the Markdown table of the commands ``names`` (see the module docstring)."""
+    print(f"| command (cold start, {rounds} rounds) | before wall | after wall | after/before "
+          "| before CPU | after CPU | after/before |")  # fmt: skip
     print("|---|---|---|---|---|---|---|")
     for name in names:
         argv = SHORT[name]
@@ -92,19 +102,18 @@ def main() -> int:
                     raise SystemExit(f"conebot {' '.join(argv)}: {exc}") from None
                 del here[k]
         s: dict[str, list[tuple[float, float]]] = {k: [] for k in here}
-        for _ in range(args.rounds):
+        for _ in range(rounds):
             for k, src in here.items():
                 s[k].append(once(src, argv, work))
         med = {k: [statistics.median(x[i] for x in v) for i in (0, 1)] for k, v in s.items()}
         aw, ac = med["after"]
         if "before" not in med:
-            print(f"| `conebot {' '.join(argv)}` | not in {args.rev} | {aw:.3f} s | "
+            print(f"| `conebot {' '.join(argv)}` | not in {rev} | {aw:.3f} s | "
                   f"| | {ac:.3f} s | |", flush=True)  # fmt: skip
             continue
         bw, bc = med["before"]
         print(f"| `conebot {' '.join(argv)}` | {bw:.3f} s | {aw:.3f} s | {aw / bw:.2f}× "
               f"| {bc:.3f} s | {ac:.3f} s | {ac / bc:.2f}× |", flush=True)  # fmt: skip
-    return 0
 
 
 if __name__ == "__main__":
