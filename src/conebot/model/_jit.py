@@ -45,7 +45,8 @@ def c_array(x: Any, dtype: type = np.float64) -> Any:
     allocated C-contiguous by their callers.
     """
     a: Any = np.asarray(x, dtype=dtype)
-    if a.flags.c_contiguous and a.flags.writeable:
+    flags = a.flags  # a new object at each access: once (the live SSM tick calls this thrice)
+    if flags.c_contiguous and flags.writeable:
         return a
     return np.array(a, dtype=dtype, order="C")
 

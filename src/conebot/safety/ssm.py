@@ -74,7 +74,8 @@ from conebot.safety.tick import (
     SINCE,
     STOPPED,
     _run,
-    _tick,
+    _step,
+    live_arrays,
     people_arrays,
     plan_arrays,
 )  # fmt: skip
@@ -246,9 +247,10 @@ class SsmMonitor:
                                                             g.cone_radius),
                       a.starts, a.ends, a.hold, a.vb, a.beta, a.q_from, a.delta, a.offsets,
                       a.pieces, a.cycle_s)  # fmt: skip
+        self._live = live_arrays(self._args[0], self._args[1], a)  # step's: fewer arguments
         self._state = np.array([0.0, 0.0, FULL, 0.0])  # σ, rate, mode, stopped since
         self._out = np.empty(len(OUT))
-        self._kernel: Callable[..., int] | None = None  # _tick, bound to the above
+        self._kernel: Callable[..., int] | None = None  # _step, bound to the above
         self.events: list[SsmEvent] = []
         self.blocker = ""
 
@@ -299,7 +301,7 @@ class SsmMonitor:
             raise InputError.invalid("names", len(who), f"{len(c)} (one per centre) or none",
                                      "SsmMonitor.step")  # fmt: skip
         if self._kernel is None:  # on the first tick (numba loads then), not at construction
-            self._kernel = functools.partial(compiled(_tick), *self._args, self._state)
+            self._kernel = functools.partial(compiled(_step), *self._live, self._state)
         t = float(t)
         status = self._kernel(t, c, r, v, 1 if stop else 0, self._out)
         row = self._out.tolist()

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -118,8 +119,9 @@ def people_arrays(centers: ArrayLike, radii: ArrayLike, speeds: ArrayLike, where
         c = np.zeros((0, 3))
     if c.ndim != 2 or c.shape[1] != 3:
         raise InputError.invalid("centers", c.shape, "shape (K, 3)", where)
-    v = np.zeros(len(c)) if v.size == 0 else v
-    if r.shape != (len(c),) or v.shape != (len(c),):
+    k = (len(c),)
+    v = np.zeros(k) if v.size == 0 else v
+    if r.shape != k or v.shape != k:
         raise InputError.invalid("radii, speeds", (r.shape, v.shape), f"shape ({len(c)},) each "
                                  "(one per centre; speeds may be empty)", where)  # fmt: skip
     return c, r, v
@@ -236,6 +238,27 @@ def _tick(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
     state[SIGMA], state[RATE] = min(T, sigma), new_rate
     out[5], out[6], out[7] = state[SIGMA], new_rate, kind
     return RUNNING
+
+
+@kernel
+def _step(P: FloatArray, geo: FloatArray, segments: FloatArray, moves: FloatArray,
+          offsets: npt.NDArray[np.int64], pieces: FloatArray, T: float, state: FloatArray,
+          t: float, centers: FloatArray, radii: FloatArray, speeds: FloatArray, stop: int,
+          out: FloatArray) -> int:  # pragma: no cover - compiled by numba  # fmt: skip
+    """``_tick`` with the plan's per-segment arrays stacked (:func:`live_arrays`): the live
+    step's call, 14 arguments instead of 19 (numba's dispatch costs ~50 ns an argument)."""
+    return _tick(P, geo, segments[0], segments[1], segments[2], segments[3], segments[4],
+                 moves[0], moves[1], offsets, pieces, T, state, t, centers, radii, speeds, stop,
+                 out)  # fmt: skip
+
+
+def live_arrays(P: FloatArray, geo: FloatArray, a: PlanArrays) -> tuple[Any, ...]:
+    """What ``_step`` takes before the state: the parameters, the geometry, the plan's (5, S)
+    segment rows (starts, ends, hold, vb, beta) and (2, S, 4) moves (q_from, delta), the
+    pieces' offsets and rows and the cycle time."""
+    segments = np.ascontiguousarray(np.stack([a.starts, a.ends, a.hold, a.vb, a.beta]))
+    moves = np.ascontiguousarray(np.stack([a.q_from, a.delta]))
+    return P, geo, segments, moves, a.offsets, a.pieces, a.cycle_s
 
 
 @kernel
