@@ -88,3 +88,19 @@ def test_inputs_of_every_form_give_the_same_torques() -> None:
     np.testing.assert_array_equal(inverse_dynamics(arm, [0, 0, 0, 0], [0] * 4, [0] * 4, 1),
                                   inverse_dynamics(arm, np.zeros(4), np.zeros(4), np.zeros(4),
                                                    1.0))  # fmt: skip
+
+
+def test_arms_taken_in_turns_each_get_their_own_constants(monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:  # fmt: skip
+    """The kernel keeps the last arm's constants by identity: alternating arms (and an equal
+    copy of one) never reuse another's."""
+    from dataclasses import replace
+
+    arms = [_arm("compact"), _arm("random"), _arm("default")]
+    arms.append(replace(arms[1], a2=arms[1].a2 * 1.5))  # same inertial model, longer link
+    q, qd, qdd, p = _states(np.random.default_rng(21), 40)
+    fast = [inverse_dynamics(arms[i % 4], q[i], qd[i], qdd[i], float(p[i])) for i in range(40)]
+    monkeypatch.setattr(rnea, "use_kernel", lambda n: False)
+    for i in range(40):
+        ref = inverse_dynamics(arms[i % 4], q[i], qd[i], qdd[i], float(p[i]))
+        assert np.max(np.abs(fast[i] - ref)) <= KERNEL_REL * float(np.max(np.abs(ref)))

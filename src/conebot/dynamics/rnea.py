@@ -254,18 +254,21 @@ def _one_state(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike
     """One valid state (three (4,) vectors and a float payload) as (1, 4), (1, 4), (1, 4)
     and (1,) arrays with plain comparisons (~2 µs, a third of the general checks); None for
     anything else, which the general path checks (and refuses with its own messages)."""
-    if not (isinstance(payload, (int, float)) and payload >= 0 and math.isfinite(payload)):
+    if not isinstance(payload, (int, float)):
         return None
     try:
+        p = float(payload)
         a, b, c = (np.asarray(x, dtype=np.float64) for x in (q, qd, qdd))
     except (TypeError, ValueError, OverflowError):
+        return None
+    if not (p >= 0 and math.isfinite(p)):
         return None
     if not a.shape == b.shape == c.shape == (4,):
         return None
     if not all(-MAX_MAGNITUDE <= v <= MAX_MAGNITUDE for v in a.tolist() + b.tolist()
                + c.tolist()):  # fmt: skip
         return None
-    return a.reshape(1, 4), b.reshape(1, 4), c.reshape(1, 4), np.array([float(payload)])
+    return a.reshape(1, 4), b.reshape(1, 4), c.reshape(1, 4), np.array([p])
 
 
 def _inputs(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike

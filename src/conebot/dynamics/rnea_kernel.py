@@ -59,8 +59,9 @@ def vector(arm: Arm, dyn: Dynamics, constants: Callable[[Dynamics], Any]) -> Flo
     The last arm's vector is kept by identity (arms are frozen; hashing one costs ~5 µs, more
     than the kernel); another arm's is built afresh (~10 µs).
     """
-    last = _LAST
-    if last and last[0] is arm and last[1] is dyn:
+    global _LAST
+    last = _LAST  # one tuple, rebound whole: a thread never sees another arm's vector
+    if last[0] is arm and last[1] is dyn:
         out: FloatArray = last[2]
         return out
     k = constants(dyn)
@@ -69,14 +70,14 @@ def vector(arm: Arm, dyn: Dynamics, constants: Callable[[Dynamics], Any]) -> Flo
              np.array([k.mcz, *k.link1, k.sphere, *k.up]), k.armature, k.viscous,
              k.coulomb]  # fmt: skip
     out = np.concatenate([np.asarray(p, dtype=np.float64) for p in parts])
-    _LAST[:] = [arm, dyn, out]
+    _LAST = (arm, dyn, out)
     return out
 
 
-_LAST: list[Any] = []
-"""[arm, its inertial model, their vector] of the last call (by identity)."""
+_LAST: tuple[Any, Any, Any] = (None, None, None)
+"""(arm, its inertial model, their vector) of the last call (by identity)."""
 _MASS, _COM, _INERTIA, _TAIL, _MCZ, _LINK1, _SPHERE, _UP = 4, 7, 19, 46, 48, 49, 52, 53
-_ARMATURE, _VISCOUS, _COULOMB, _SIZE = 56, 60, 64, 68
+_ARMATURE, _VISCOUS, _COULOMB = 56, 60, 64
 """Offsets into the constant vector (:func:`vector`)."""
 
 
