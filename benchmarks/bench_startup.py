@@ -7,9 +7,10 @@ order on the default cell, ``fk``, ``jacobian``, ``singularity``, closed-form ``
 ``symbolic``, every ``export`` format) runs as ``python -m conebot …`` in a fresh interpreter,
 once with this checkout's ``src`` and once with the older commit's, extracted by ``git archive``
 into a temporary folder; the two alternate round by round so both see the same machine load.
-One untimed run of each first writes the bytecode caches. Prints a Markdown table: the median
-wall and CPU (user + system of the child) seconds over the rounds and after / before (the
-issue's bound: ≤ 1.1×).
+One untimed run of each first writes the bytecode caches (each side its own,
+``PYTHONPYCACHEPREFIX``, whatever ``PYTHONDONTWRITEBYTECODE`` says). Prints a Markdown table:
+the median wall and CPU (user + system of the child) seconds over the rounds and after /
+before (the issue's bound: ≤ 1.1×).
 """
 
 from __future__ import annotations
@@ -54,7 +55,10 @@ def once(src: Path, argv: list[str], cwd: Path) -> tuple[float, float]:
     Raises:
         CommandError: When the command exits non-zero.
     """
-    env = {**os.environ, "PYTHONPATH": str(src)}
+    # each side its own bytecode cache, written by the untimed run (PYTHONDONTWRITEBYTECODE
+    # in the caller's environment would leave one side compiling its sources every run)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env |= {"PYTHONPATH": str(src), "PYTHONPYCACHEPREFIX": str(src.parent / "pycache")}
     cwd = Path(tempfile.mkdtemp(dir=cwd))  # a fresh folder: export moveit and bag want one
     (cwd / "one.txt").write_text(" ".join(ORDER) + "\n", encoding="utf-8")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -76,8 +80,11 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default: 5)")
     ap.add_argument("--only", nargs="+", choices=sorted(SHORT), help="only these commands")
     args = ap.parse_args()
-    sources = {"before": extract(args.rev), "after": ROOT / "src"}
     work = Path(tempfile.mkdtemp(prefix="conebot_startup_work_"))
+    here = work / "after" / "src"  # a link to this checkout's src: its cache beside it
+    here.parent.mkdir()
+    here.symlink_to(ROOT / "src")
+    sources = {"before": extract(args.rev), "after": here}
     try:
         table(args.rev, args.rounds, args.only or list(SHORT), sources, work)
     finally:
