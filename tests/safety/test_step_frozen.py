@@ -127,7 +127,8 @@ def test_the_step_gives_the_frozen_step_s_ticks(form: str) -> None:
     new, old = SsmMonitor(plan, cell), SsmMonitor(plan, cell)
     rng = np.random.default_rng(FORMS.index(form))
     t, n, kinds = 0.0, 0, set()
-    while not new.done and n < 4000:
+    ticks = 4000 if form == "arrays" else 600  # the whole cycle once; the forms' conversions
+    while not new.done and n < ticks:
         c, r, v, names = _people(rng, t, int(rng.integers(0, 6)))
         stop = STALE if n % 97 == 50 else ""
         args = _form(form, c, r, v, names)
@@ -138,7 +139,10 @@ def test_the_step_gives_the_frozen_step_s_ticks(form: str) -> None:
         assert repr(new.events) == repr(old.events) and new.blocker == old.blocker
         kinds |= {e.kind for e in new.events}
         t, n = t + cell.ssm.tick_s, n + 1
-    assert new.done and kinds == {"slowdown", "stop", "resume", "full-speed"}
+    if form == "arrays":
+        assert new.done and kinds == {"slowdown", "stop", "resume", "full-speed"}
+    else:
+        assert n == ticks and "stop" in kinds
 
 
 def test_errors_and_the_wait_bound_are_the_frozen_step_s() -> None:

@@ -10,22 +10,53 @@
   :mod:`~conebot.robot.dxl_table`;
 * :mod:`~conebot.robot.loop` — the closed loop: read → faults → tracking → SSM → write;
 * :mod:`~conebot.robot.factory` — a driver by name.
+
+The package's names are imported from their modules on first use (:func:`__getattr__`): a
+module that needs one class (the command line's ``DriverError``) does not import MuJoCo's
+driver and the export room with it (≈60 ms of every command's start-up, issue 25).
 """
 
-from conebot.robot.clock import Clock, ManualClock, PacedClock, WallClock
-from conebot.robot.driver import (
-    BaseDriver,
-    Driver,
-    DriverError,
-    DriverFault,
-    DriverLimits,
-    JointFault,
-    JointState,
-)
-from conebot.robot.dynamixel import DynamixelDriver
-from conebot.robot.ideal import IdealDriver, cell_limits
-from conebot.robot.mujoco import MujocoDriver
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover - the names as type checkers see them
+    from conebot.robot.clock import Clock, ManualClock, PacedClock, WallClock
+    from conebot.robot.driver import (
+        BaseDriver,
+        Driver,
+        DriverError,
+        DriverFault,
+        DriverLimits,
+        JointFault,
+        JointState,
+    )
+    from conebot.robot.dynamixel import DynamixelDriver
+    from conebot.robot.ideal import IdealDriver, cell_limits
+    from conebot.robot.mujoco import MujocoDriver
+
+_HOME = {"Clock": "clock", "ManualClock": "clock", "PacedClock": "clock", "WallClock": "clock",
+         "BaseDriver": "driver", "Driver": "driver", "DriverError": "driver",
+         "DriverFault": "driver", "DriverLimits": "driver", "JointFault": "driver",
+         "JointState": "driver", "DynamixelDriver": "dynamixel", "IdealDriver": "ideal",
+         "cell_limits": "ideal", "MujocoDriver": "mujoco"}  # fmt: skip
+"""The module each public name lives in."""
 
 __all__ = ["BaseDriver", "Clock", "Driver", "DriverError", "DriverFault", "DriverLimits",
            "DynamixelDriver", "IdealDriver", "JointFault", "JointState", "ManualClock",
            "MujocoDriver", "PacedClock", "WallClock", "cell_limits"]  # fmt: skip
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module on first use (PEP 562)."""
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module 'conebot.robot' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"conebot.robot.{home}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_HOME})
