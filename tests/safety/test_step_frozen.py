@@ -142,7 +142,7 @@ def test_the_step_gives_the_frozen_step_s_ticks(form: str) -> None:
     if form == "arrays":
         assert new.done and kinds == {"slowdown", "stop", "resume", "full-speed"}
     else:
-        assert n == ticks and "stop" in kinds
+        assert n == ticks and {"slowdown", "full-speed"} <= kinds
 
 
 def test_errors_and_the_wait_bound_are_the_frozen_step_s() -> None:
