@@ -307,6 +307,8 @@ class MujocoDriver(BaseDriver):
         self.data.qpos[:] = self._q0
         self.model.actuator_biasprm[:, 1:3] = 0.0  # the torque as found: off
         self._mj.mj_forward(self.model, self.data)
+        if self.feedforward:  # the compiled RNEA loads now (≈0.7 s), not at the first command
+            inverse_dynamics(self.cell.arm, self._q0, np.zeros(DOF), np.zeros(DOF), 0.0)
         self._t0, self._k = self.clock.now(), 0
         self._record()
 
