@@ -184,6 +184,27 @@ def _profile_changed(edit: Callable[[object], object]) -> Callable[[Plan, Cell],
     return tamper
 
 
+def _dwell_doubled(p: Plan, c: Cell) -> tuple[Plan, Cell]:
+    """vanilla's dwell segment twice in a row: a double portion in a one-vanilla order."""
+    segs = list(p.segments)
+    k = next(i for i, s in enumerate(segs) if s.kind == "dwell" and s.origin == "vanilla")
+    return _segments(p, [*segs[: k + 1], segs[k], *segs[k + 1:]]), c
+
+
+def _claim_moved(which: str) -> Callable[[Plan, Cell], tuple[Plan, Cell]]:
+    """A move segment's claimed q_from or q_to 0.2 rad from where its motion is (the move
+    itself untouched)."""
+
+    def tamper(p: Plan, c: Cell) -> tuple[Plan, Cell]:
+        segs = list(p.segments)
+        k = _moves(p)[1]
+        off = getattr(segs[k], which) + np.array([0.2, 0.0, 0.0, 0.0])
+        segs[k] = dataclasses.replace(segs[k], **{which: off})
+        return dataclasses.replace(p, segments=tuple(segs)), c
+
+    return tamper
+
+
 def _falling(prof: object) -> object:
     t = prof.t  # type: ignore[attr-defined]
     return prof._replace(t=(t[0], t[2], t[1], *t[3:]))  # type: ignore[attr-defined]
@@ -214,6 +235,11 @@ TAMPERS = {
     "the singularity margin raised": (_margin_raised, r"singularity margin .* < required 1 m"),
     "the cycle limit lowered": (_cycle_limit, r"cycle time 43\.\d+ s > max_cycle_s 10 s"),
     "an extra stop claimed": (_extra_stop, r"dwell .dispensing mango. is not at station mango"),
+    "a flavor's dwell doubled": (_dwell_doubled,
+                                 r"rests 6\.000000 s at vanilla .*longer than .* \(3 s\)"),
+    "a move's q_to claimed 0.2 rad off": (_claim_moved("q_to"), r"claims q_to = .* motion is at"),
+    "a move's q_from claimed 0.2 rad off": (_claim_moved("q_from"),
+                                            r"claims q_from = .* motion is at"),
 }
 
 

@@ -135,6 +135,11 @@ def route_checks(plan: Plan, cell: Cell, stops: list[Stop], end_s: float
         if i < len(need) and name == expected[i] and rest < need[i] - DWELL_TOL_S:
             bad.append(f"the arm rests {rest:.6f} s at {name} (stop {i + 1}); the cell's "
                        f"dwell_s there adds up to {need[i]:g} s")  # fmt: skip
+        elif i < len(need) and name == expected[i] and rest > need[i] + DWELL_TOL_S:
+            # a longer rest at a nozzle is a bigger portion (a duplicated dwell: a double
+            # one); only the SSM lengthens a rest, at run time, never the plan
+            bad.append(f"the arm rests {rest:.6f} s at {name} (stop {i + 1}), longer than "
+                       f"the cell's dwell_s there ({need[i]:g} s)")  # fmt: skip
     # the plan's claims, compared with what the motion does
     arrivals = [(n, qc) for k, (n, qc) in enumerate(plan.arrivals)
                 if k == 0 or n != plan.arrivals[k - 1][0]]  # fmt: skip
@@ -157,6 +162,27 @@ def route_checks(plan: Plan, cell: Cell, stops: list[Stop], end_s: float
         else:
             bad.append(f"the dwell '{seg.label}' names no station of the cell ({seg.origin!r})")
     return bad, visited, rests
+
+
+def claim_checks(plan: Plan) -> list[str]:
+    """Failures of the segments' claimed ends (``q_from``, ``q_to``), compared with where the
+    motion is at each segment's start and end: consumers of a plan (exports, the shop) read
+    the claims; the motion is what the verifier checks everywhere else."""
+    if not plan.segments:
+        return []
+    starts = np.array([seg.start_s for seg in plan.segments], dtype=np.float64)
+    ends = starts + np.array([max(seg.duration_s, 0.0) for seg in plan.segments])
+    at_start, at_end = plan.positions(starts), plan.positions(ends, "left")
+    bad: list[str] = []
+    for k, seg in enumerate(plan.segments):
+        for what, claim, real in (("q_from", seg.q_from, at_start[k]),
+                                  ("q_to", seg.q_to, at_end[k])):  # fmt: skip
+            qc = np.asarray(claim, dtype=np.float64).reshape(-1)
+            if qc.shape != (4,) or float(np.max(np.abs(qc - real))) > ARRIVAL_TOL:
+                bad.append(f"segment {k + 1} ('{seg.label}') claims {what} = "
+                           f"{np.round(qc, 6).tolist()}; its motion is at "
+                           f"{np.round(real, 6).tolist()}")  # fmt: skip
+    return bad
 
 
 def _station_stops(cell: Cell, stops: list[Stop]) -> list[tuple[int, str]]:

@@ -20,8 +20,10 @@ decide anything; it is only compared with what the motion does. :func:`verify_pl
 4. derives the route from the motion: the arm's stops (where it stands still), which
    station each stop is at (joints, or the TCP position by FK), and how long it rests there;
    the cycle must start and end at home at rest, visit home → cone → the flavors in order →
-   customer → home, and rest at each at least its ``dwell_s``;
-5. compares the plan's claims (order, arrivals, cycle time, dwell labels) with what it derived,
+   customer → home, and rest at each exactly its ``dwell_s`` (a longer rest at a nozzle is a
+   bigger portion: only the SSM lengthens a rest, at run time);
+5. compares the plan's claims (order, arrivals, cycle time, dwell labels, each segment's
+   ``q_from`` and ``q_to``) with what it derived,
    and the derived cycle time with the cell's ``max_cycle_s``.
 
 Each failure is one line naming what is wrong, where and when.
@@ -50,6 +52,7 @@ from conebot.planning.stops import (
     REST_TOL,
     Recovery,
     Stop,
+    claim_checks,
     clearance_windows,
     derive_stops,
     recovery_checks,
@@ -269,6 +272,7 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
     else:
         route_bad, visited, rests = recovery_checks(plan, cell, stops, end_s, recovery)
         clearance = recovery_clearance(cell, stops, recovery)
+    route_bad += claim_checks(plan)  # what the segments say of their ends
     failures += route_bad
     checks["route_ok"] = not route_bad
 
