@@ -3,7 +3,9 @@
 S_p = v_h·(T_r + T_s) + v_r·T_r + B + C + Z_d + Z_r (Marvel & Norcross 2017), with the arm's
 stopping time T_s = r/β and braking distance B = v_r·T_s/2 at rate r (see
 :mod:`conebot.safety.ssm`, whose tick rule applies them). Every term is a field of the cell's
-``[ssm]`` table.
+``[ssm]`` table, except the braking rate β of each move, which :func:`braking_rates` derives
+from the arm's limits and the move's time law — once, for the monitor and the safety sweep's
+re-check (:mod:`conebot.sweep.safety`) alike.
 
 The formulas are written once, as compiled kernels (:mod:`conebot.model._jit`) over the
 parameters packed by :func:`params_vector`: the SSM tick (:mod:`conebot.safety.tick`) calls
@@ -14,13 +16,16 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
 from conebot.model._jit import kernel
-from conebot.planning.cell import SsmParams
+from conebot.planning.cell import Cell, SsmParams
+from conebot.planning.plan import Plan
+from conebot.trajectory.move import Move
 
 PARAMS = ("human_speed_mps", "human_speed_near_mps", "near_distance_m", "reaction_time_s",
           "intrusion_m", "sensor_uncertainty_m", "robot_uncertainty_m", "braking_factor",
@@ -122,3 +127,52 @@ def _safe_rate(params: SsmParams, d: float, v_bound: float, beta: float,
     """
     return float(_rate(params_vector(params), float(d), float(v_bound), float(beta),
                        float(track_speed)))  # fmt: skip
+
+
+def braking_rate(move: Move, acceleration: Sequence[float], braking_factor: float) -> float:
+    """β [1/s]: how fast the monitor may change a move's rate r = dσ/dt, braking or resuming.
+
+    On the move q = q_from + Δq·s(σ), so q̈ = Δq·(s̈·r² + ṡ·ṙ). With |Δq_j·s̈| ≤ a_j (the plan
+    keeps its limits) and |ṙ| ≤ β, every joint stays within ``braking_factor``·a_j when
+    β·|Δq_j|·ṡ_peak ≤ (factor − 1)·a_j for all j, that is
+
+        β = (factor − 1)·a_s / ṡ_peak,  a_s = min_j a_j / |Δq_j|,
+
+    with ṡ_peak the exact supremum of |ṡ| over the whole move
+    (:meth:`~conebot.trajectory.profile.Profile.peak_speed`: breakpoints *and* the velocity's
+    turning points inside jerk pieces; the breakpoints alone miss a peak inside a piece and
+    give a larger, unproven β).
+
+    Args:
+        move: The move.
+        acceleration: Joint acceleration limits a_j (4,) [rad/s²].
+        braking_factor: Multiple of the limits braking may use (> 1).
+
+    Returns:
+        β [1/s]; inf when nothing moves (the rate does not matter then).
+
+    Example:
+        >>> from conebot import seed_arm
+        >>> from conebot.trajectory.move import plan_move
+        >>> lim = seed_arm().limits  # 10 °/s²: a_s = (π/18)/(π/2) = 1/9 for 90° on joint 1
+        >>> m = plan_move([0, 0, 0, 0], [math.pi / 2, 0, 0, 0], lim, "bang-bang")
+        >>> round(braking_rate(m, lim.acceleration, 2.0), 9)  # (2 − 1)·a_s / √a_s
+        0.333333333
+    """
+    sdot = move.profile.peak_speed()
+    d = np.abs(move.delta).tolist()
+    a_s = min((a / x for a, x in zip(acceleration, d, strict=True) if x > 0), default=math.inf)
+    return (braking_factor - 1.0) * a_s / sdot if sdot > 0 else math.inf
+
+
+def braking_rates(plan: Plan, cell: Cell, params: SsmParams) -> FloatArray:
+    """:func:`braking_rate` of each segment of a plan (N,) [1/s]; inf for a dwell.
+
+    The SSM monitor (:mod:`conebot.safety.ssm`) brakes at these rates and the safety sweep's
+    re-check (:mod:`conebot.sweep.safety`) computes S_p with them: one formula, so the sweep
+    certifies the monitor under the monitor's own assumption.
+    """
+    acc = cell.arm.limits.acceleration
+    return np.array([math.inf if seg.move is None else
+                     braking_rate(seg.move, acc, params.braking_factor)
+                     for seg in plan.segments], dtype=np.float64)  # fmt: skip

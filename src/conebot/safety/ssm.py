@@ -12,8 +12,9 @@ sensing and robot position uncertainties — every term a field of the cell's ``
 t the arm is at plan time σ(t), with the rate r = dσ/dt ∈ [0, 1] (1 = as planned). Since every
 move is a straight joint-space line, the level cone holds at every instant whatever r does.
 The rate changes at most at ±β per second; braking at −β keeps every joint's acceleration
-within ``braking_factor`` × its planned limit (β = (factor − 1)·a_s / ṡ_peak on each move, so
-|q̈| ≤ r²·|q̈_plan| + |q̇_plan|·β ≤ factor·a_j). From rate r the arm stops in T_s = r/β and
+within ``braking_factor`` × its planned limit (β = (factor − 1)·a_s / ṡ_peak on each move, ṡ_peak
+the exact peak of the move's law, so |q̈| ≤ r²·|q̈_plan| + |q̇_plan|·β ≤ factor·a_j; written once,
+:func:`~conebot.safety.protective.braking_rate`). From rate r the arm stops in T_s = r/β and
 travels at most B = v_r·T_s/2, v_r = r·v_bound (a proven bound on the speed of any point of
 the arm on that move). So S_p(r) = S_0 + (v_h/β + v_bound·T_r)·r + (v_bound/(2β))·r², with
 S_0 = v_h·T_r + C + Z_d + Z_r.
@@ -58,8 +59,8 @@ from conebot.model.shapes import MovingSphere
 from conebot.planning.cell import Cell, SsmParams
 from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
+from conebot.safety.protective import braking_rates, params_vector
 from conebot.safety.protective import human_speed as human_speed  # re-exported
-from conebot.safety.protective import params_vector
 from conebot.safety.protective import protective_distance as protective_distance  # re-exported
 from conebot.safety.tick import (
     BLOCKED,
@@ -150,18 +151,10 @@ class SafePlan:
 def _move_params(
     plan: Plan, cell: Cell, params: SsmParams
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Per segment: start times, point-speed bound at full rate [m/s], braking rate β [1/s]."""
+    """Per segment: start times, point-speed bound at full rate [m/s], braking rate β [1/s]
+    (:func:`~conebot.safety.protective.braking_rates`, the sweep's too)."""
     starts, vb = robot_speed_bound(cell, plan)
-    beta = []
-    for seg in plan.segments:
-        if seg.move is None:
-            beta.append(math.inf)
-            continue
-        sdot = seg.move.profile.peak_speed()
-        d = np.abs(seg.move.delta).tolist()
-        a_s = min(a / x for a, x in zip(cell.arm.limits.acceleration, d, strict=True) if x > 0)
-        beta.append((params.braking_factor - 1.0) * a_s / sdot if sdot > 0 else math.inf)
-    return starts, vb, np.array(beta)
+    return starts, vb, braking_rates(plan, cell, params)
 
 
 def separations(cell: Cell, q: FloatArray, centers: FloatArray, radii: FloatArray) -> FloatArray:
