@@ -6,14 +6,21 @@ checks the result against the *true* people, independently of the monitor's inte
 
 * at every tick where the arm moves (rate > 0 and the plan's q̇ ≠ 0), for every person, the
   true separation (exact capsule–sphere distance of the links and the cone) minus that
-  person's protective distance S_p (:func:`conebot.safety.ssm.protective_distance`, with the
-  move's point-speed bound and its braking rate β = (factor − 1)·a_s/ṡ_peak as documented in
-  :mod:`conebot.safety.ssm`): its minimum is the scenario's **margin**; below
-  −:data:`VIOLATION_TOL_M` it is a **violation**;
+  person's protective distance S_p (:func:`conebot.safety.protective.protective_distances`,
+  with the move's point-speed bound and its braking rate β from
+  :func:`conebot.safety.protective.braking_rates`): its minimum is the scenario's **margin**;
+  below −:data:`VIOLATION_TOL_M` it is a **violation**;
 * a true distance < 0 while the arm moves is a **contact** (also a violation); touching a
   standing arm is counted apart (a person may walk into a stopped arm);
 * the delay, the protective stops and where the cone was at each stop; a cycle that people
   block longer than ``ssm.max_wait_s`` is **blocked** (its delay is then a lower bound).
+
+What is independent is the *outcome*: the true tracks (not the measured ones the monitor
+saw), the sweep's own distance routine and its own evaluation of the plan at the ticks.
+The *definition* of S_p — its kernel, the point-speed bound and β — is the monitor's, called,
+not copied: a second copy of β once drifted (issue 26: it read ṡ_peak at the law's
+breakpoints only, 5.49702631 instead of 5.49700788 1/s, and so certified the monitor with a
+smaller S_p than the monitor keeps). tests/sweep re-derive β from its definition apart.
 """
 
 from __future__ import annotations
@@ -33,7 +40,7 @@ from conebot.model.shapes import MovingSphere, link_capsules
 from conebot.planning.cell import Cell, SsmParams
 from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
-from conebot.safety.protective import protective_distances
+from conebot.safety.protective import braking_rates, protective_distances
 from conebot.safety.ssm import SafePlan, monitor_plan, protective_distance
 from conebot.sweep.execution import (
     Interrupted,
@@ -103,21 +110,6 @@ class ScenarioResult:
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "stop_points"}
         out["violation"] = self.violation
         return out
-
-
-def braking_rates(plan: Plan, cell: Cell, params: SsmParams) -> FloatArray:
-    """β per segment [1/s] as documented in :mod:`conebot.safety.ssm` (inf for a dwell)."""
-    out = []
-    for seg in plan.segments:
-        if seg.move is None:
-            out.append(math.inf)
-            continue
-        sdot = max(abs(v) for v in seg.move.profile.v)
-        d = np.abs(seg.move.delta)
-        a = np.asarray(cell.arm.limits.acceleration)
-        a_s = float(np.min(a[d > 0] / d[d > 0])) if np.any(d > 0) else math.inf
-        out.append((params.braking_factor - 1.0) * a_s / sdot if sdot > 0 else math.inf)
-    return np.array(out)
 
 
 def arm_distances(cell: Cell, q: FloatArray, spheres: list[MovingSphere], t: FloatArray
