@@ -140,3 +140,20 @@ def pin_from_urdf(arm: Arm, payload_kg: float):  # type: ignore[no-untyped-def]
     model.gravity.linear = np.asarray(dyn.gravity)
     model.armature = np.array([m.armature for m in dyn.motors])
     return model
+
+
+def law_speed_bracket(profile, samples: int = 65) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """[lo, hi] ∋ sup |ṡ| of a piecewise-constant-jerk law, from samples alone: ``samples``
+    evenly spaced instants on each piece (through ``evaluate``, not ``peak_speed``); between
+    two samples h apart ṡ is one parabola with |s⃛| = |j|, so it rises at most |j|·h²/8 above
+    the larger of them."""
+    from conebot.trajectory.profile import evaluate
+
+    T, J = np.asarray(profile.t), np.abs(np.asarray(profile.j))
+    dt = np.diff(T)
+    u = np.linspace(0.0, 1.0, samples)
+    t = T[:-1, None] + dt[:, None] * u[None, :]  # (K, samples), both ends of every piece
+    v = np.abs(evaluate(profile, t)[1])
+    v[:, -1] = np.abs(evaluate(profile, T[1:], side="left")[1])  # the piece's own end
+    h = dt / (samples - 1)
+    return float(v.max()), float(np.max(v.max(axis=1) + J * h * h / 8))
