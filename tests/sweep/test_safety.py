@@ -20,7 +20,7 @@ from conebot.planning.contacts import robot_speed_bound
 from conebot.sweep import PeopleModel, draw_people, process_runner, run_scenario, safety_sweep
 from conebot.sweep.people import Person
 from conebot.sweep.safety import VIOLATION_TOL_M, ScenarioResult, check_scenario, summarize
-from tests.oracles import coal_at, coal_capsule, coal_distance
+from tests.oracles import coal_at, coal_capsule, coal_distance, law_speed_bracket
 
 N_SCENARIOS = int(os.environ.get("CONEBOT_SWEEP_SCENARIOS", "2000"))
 K = 4
@@ -52,7 +52,10 @@ def _distance(cell: Cell, q: np.ndarray, s: MovingSphere, t: np.ndarray) -> np.n
 
 
 def _beta(plan: Plan, cell: Cell) -> np.ndarray:
-    """Braking rate per segment, from the SSM's documented rule: (factor − 1)·a_s / ṡ_peak."""
+    """Braking rate per segment, from the SSM's documented rule (factor − 1)·a_s / ṡ_peak, with
+    ṡ_peak the upper end of a bracket from samples: a β no larger than the monitor's, so this
+    re-check is the more conservative one (the law's breakpoints alone, as this test once
+    read them, miss a peak inside a jerk piece: issue 26)."""
     out = []
     for seg in plan.segments:
         if seg.move is None:
@@ -60,7 +63,7 @@ def _beta(plan: Plan, cell: Cell) -> np.ndarray:
             continue
         d = np.abs(seg.move.delta)
         a_s = min(a / x for a, x in zip(cell.arm.limits.acceleration, d, strict=True) if x > 0)
-        out.append((cell.ssm.braking_factor - 1) * a_s / max(abs(v) for v in seg.move.profile.v))
+        out.append((cell.ssm.braking_factor - 1) * a_s / law_speed_bracket(seg.move.profile)[1])
     return np.array(out)
 
 
