@@ -29,6 +29,7 @@ from conebot.planning import all_orders, plan_order
 from conebot.robot import IdealDriver, ManualClock, WallClock
 from conebot.robot.factory import make_driver
 from conebot.robot.loop import ControlLoop
+from conebot.safety.protective import braking_rate
 
 
 class Stamped:
@@ -98,9 +99,7 @@ def braking() -> None:
         for seg in plan.moves:
             if seg.move is None or seg.duration_s < 10 * period:
                 continue
-            d = np.abs(seg.move.delta)
-            a_s = min(a / x for a, x in zip(cell.arm.limits.acceleration, d, strict=True) if x)
-            beta = (cell.ssm.braking_factor - 1) * a_s / seg.move.profile.peak_speed()
+            beta = braking_rate(seg.move, cell.arm.limits.acceleration, cell.ssm.braking_factor)
             for frac in np.linspace(0.1, 0.6, 4):
                 at = int((seg.start_s + frac * seg.duration_s) / period)
                 clock = ManualClock()
