@@ -28,7 +28,7 @@ BISECT = 60
 MAX_TICKS = 1_000_000
 """Ticks after which a phase gives up (the law would last over an hour at 4 ms a tick)."""
 NONE = -2
-"""What :func:`_law` returns as its piece count where no law exists."""
+"""What ``_law`` returns as its piece count where no law exists."""
 
 
 @kernel
