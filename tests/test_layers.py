@@ -1,9 +1,8 @@
 """The house rules, checked on the source: imports flow one way, no cycles, rooms stay small.
 
-Layers, lowest first: the base (errors, _validate, _files) ← model ← ik ← trajectory ←
-dynamics ← planning ← config ← safety ← paper ← export ← robot ← sim ← viz ← sweep ← shop ← cli; the
-top-level ``__init__`` may use anything below paper. Nothing below viz/ and cli/ imports
-matplotlib; nothing below cli/ names a flag.
+The layer order is ``TIERS`` below, stated once: README.md's "Architecture" section quotes it
+and ``test_the_readme_quotes_the_tiers`` keeps the quote equal to it. Nothing below viz/
+imports matplotlib (viz/ and the rooms above it may); nothing below cli/ names a flag.
 """
 
 from __future__ import annotations
@@ -14,9 +13,22 @@ from pathlib import Path
 
 import pytest
 
-SRC = Path(__file__).parents[1] / "src" / "conebot"
-LAYERS = ("base", "model", "ik", "trajectory", "dynamics", "planning", "config", "safety",
-          "paper", "export", "robot", "sim", "viz", "sweep", "shop", "cli", "top")  # fmt: skip
+ROOT = Path(__file__).parents[1]
+SRC = ROOT / "src" / "conebot"
+# The layers, lowest first. A room may import its own tier and the tiers below it, never a
+# higher one; `import conebot` (the curated API) may use the tiers up to TOP_MAY_USE.
+TIERS = (
+    ("errors", "_validate", "_files", "_lock", "_version", "data"),
+    ("model",),
+    ("ik", "trajectory", "dynamics"),
+    ("planning",),
+    ("safety", "config", "export"),
+    ("robot",),
+    ("sim", "shop", "viz", "paper"),
+    ("sweep",),
+    ("cli", "__main__"),
+)
+TOP_MAY_USE = ("safety", "config", "export")
 MAX_LINES = 400
 FLAG = re.compile(r"(?:^|[\s(\"'])--[a-z]")
 
@@ -26,16 +38,17 @@ def _module(path: Path) -> str:
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
+TIER_OF = {room: i for i, tier in enumerate(TIERS) for room in tier}
+TOP = len(TIERS)  # conebot/__init__.py: above cli in what it may see, restricted below
+
+
 def _layer(module: str) -> int:
     parts = module.split(".")
-    if len(parts) == 1:
-        return LAYERS.index("top")
-    room = parts[1]
-    if room in ("errors", "_validate", "_files", "_lock", "_version", "data"):
-        return LAYERS.index("base")
-    if room == "__main__":  # `python -m conebot`: the command line's second door
-        return LAYERS.index("cli")
-    return LAYERS.index(room)
+    return TOP if len(parts) == 1 else TIER_OF[parts[1]]
+
+
+def _name(layer: int) -> str:
+    return "top" if layer == TOP else "/".join(TIERS[layer])
 
 
 def _imports(tree: ast.AST, module: str) -> set[str]:
@@ -65,14 +78,51 @@ def test_the_tree_has_the_rooms_of_the_design() -> None:
                      "config"}  # fmt: skip
 
 
+def test_every_room_has_exactly_one_tier() -> None:
+    """A new room or base module fails here until it is placed in TIERS."""
+    names = [room for tier in TIERS for room in tier]
+    assert len(names) == len(set(names)), names
+    here = {p.stem for p in SRC.iterdir() if p.name != "__init__.py"
+            and (p.suffix == ".py" or (p.is_dir() and not p.name.startswith("__")))}  # fmt: skip
+    assert here == set(names), f"not in TIERS: {here - set(names)}; gone: {set(names) - here}"
+    assert set(TOP_MAY_USE) in [set(t) for t in TIERS]
+
+
+def _quoted_tiers(readme: str) -> str:
+    """The fenced Python block of README.md that begins ``TIERS = (``."""
+    blocks = re.findall(r"^```python\n(TIERS = \(\n.*?^\))\n```$", readme, re.M | re.S)
+    assert len(blocks) == 1, "README.md should quote TIERS once, in a ```python block"
+    return blocks[0]
+
+
+def test_the_readme_quotes_the_tiers() -> None:
+    """README.md's Architecture section quotes TIERS verbatim, so the two cannot drift."""
+    source = Path(__file__).read_text("utf-8")
+    ours = next(n for n in ast.parse(source).body if isinstance(n, ast.Assign)
+                and isinstance(n.targets[0], ast.Name) and n.targets[0].id == "TIERS")  # fmt: skip
+    quoted = _quoted_tiers((ROOT / "README.md").read_text("utf-8"))
+    assert quoted == ast.get_source_segment(source, ours)
+    assert ast.literal_eval(quoted.split("=", 1)[1].strip()) == TIERS
+
+
+def test_the_readme_lists_the_rooms_in_tier_order() -> None:
+    """The room-by-room picture under the quote runs from the top tier down."""
+    readme = (ROOT / "README.md").read_text("utf-8")
+    picture = readme.split("## Architecture", 1)[1].split("\n## ", 1)[0]
+    rooms = re.findall(r"^([a-z_]+)/ ", picture, re.M)
+    assert len(rooms) >= len(TIERS), rooms
+    tiers = [TIER_OF[r] for r in rooms]
+    assert tiers == sorted(tiers, reverse=True), list(zip(rooms, tiers, strict=True))
+
+
 @pytest.mark.parametrize("module", sorted(TREES))
 def test_imports_flow_down_the_layers(module: str) -> None:
     _, tree = TREES[module]
     own = _layer(module)
     for imp in _imports(tree, module):
-        assert _layer(imp) <= own, f"{module} ({LAYERS[own]}) imports {imp} ({LAYERS[_layer(imp)]})"
-        if LAYERS[own] == "top":
-            assert _layer(imp) < LAYERS.index("paper"), f"the top-level API imports {imp}"
+        if own == TOP:
+            assert _layer(imp) <= TIER_OF[TOP_MAY_USE[0]], f"the top-level API imports {imp}"
+        assert _layer(imp) <= own, f"{module} ({_name(own)}) imports {imp} ({_name(_layer(imp))})"
 
 
 def test_no_import_cycles() -> None:
@@ -98,8 +148,8 @@ def test_no_import_cycles() -> None:
 @pytest.mark.parametrize("module", sorted(TREES))
 def test_matplotlib_only_in_viz_and_cli(module: str) -> None:
     _, tree = TREES[module]
-    if _layer(module) >= LAYERS.index("viz") and LAYERS[_layer(module)] != "top":
-        return
+    if module.split(".")[1:2] == ["viz"] or TIER_OF["viz"] < _layer(module) < TOP:
+        return  # viz/ and the tiers above it (sweep, cli)
     for node in ast.walk(tree):
         names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
             [node.module or ""] if isinstance(node, ast.ImportFrom) else [])  # fmt: skip
@@ -120,7 +170,7 @@ def _strings(tree: ast.AST) -> list[str]:
 
 @pytest.mark.parametrize("module", sorted(TREES))
 def test_the_library_names_no_command_line_flag(module: str) -> None:
-    if LAYERS[_layer(module)] == "cli":
+    if _layer(module) == TIER_OF["cli"]:
         return
     _, tree = TREES[module]
     flags = [s for s in _strings(tree) if FLAG.search(s)]
@@ -139,4 +189,7 @@ def test_the_rule_checker_catches_what_it_should() -> None:
     assert any(_layer(i) > _layer("conebot.model.kinematics")
                for i in _imports(bad, "conebot.model.kinematics"))  # fmt: skip
     assert any(FLAG.search(s) for s in _strings(bad))
+    assert _layer("conebot.robot.loop") > _layer("conebot.safety.ssm")  # a tier up: refused
+    assert _layer("conebot.config.cell") == _layer("conebot.safety.ssm")  # same tier: allowed
+    assert _layer("conebot.errors") == 0 and _layer("conebot") == TOP
     assert not FLAG.search("a-b--c and 2 -- 3")
