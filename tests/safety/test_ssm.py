@@ -211,12 +211,19 @@ def test_a_hundred_walkers_up_to_2_5_mps_never_get_inside_s_p(batch: int) -> Non
     assert worst >= -1e-6, f"separation {worst:.4g} m below S_p while moving"
 
 
-def test_a_person_who_never_leaves_blocks_the_cycle_in_bounded_time() -> None:
-    """Bug (issue 10): a person on the arm until t = 1e9 s made the monitor run forever."""
+def test_a_person_who_never_leaves_blocks_the_cycle_in_bounded_time(
+        monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    """Bug (issue 10): a person on the arm until t = 1e6 s made the monitor run forever.
+
+    Bounded in work, not in wall-clock time: each call of the compiled loop runs TICK_BLOCK
+    ticks, and the monitor may need no more calls than reach the cycle's end plus
+    ``max_wait_s`` (then it must raise). A regression fails on the call after that instead of
+    hanging; the partial plan's ticks stop there too.
+    """
     import dataclasses
-    import time
 
     from conebot import InfeasibleError
+    from conebot.safety import ssm
 
     cell = load_cell("compact")
     plan = plan_order(["vanilla"], cell)
@@ -224,12 +231,23 @@ def test_a_person_who_never_leaves_blocks_the_cycle_in_bounded_time() -> None:
     hand = hand_over_station(cell, "cone")
     stay = MovingSphere("person1", 0.08, np.array([0.0, 1e6]),
                         np.array([hand.points[1], hand.points[1]]))  # fmt: skip
-    t0 = time.perf_counter()
+    horizon_s = plan.cycle_time_s + params.max_wait_s  # σ ≤ cycle time, delay ≤ max_wait_s
+    max_calls = math.ceil(horizon_s / (params.tick_s * ssm.TICK_BLOCK)) + 1
+    calls = 0
+    run = ssm._run
+
+    def counted(*args: object) -> tuple[int, int]:
+        nonlocal calls
+        calls += 1
+        assert calls <= max_calls, f"the monitor ran past {horizon_s:.1f} s of plan time"
+        return run(*args)  # type: ignore[no-any-return]
+
+    monkeypatch.setattr(ssm, "_run", counted)
     with pytest.raises(InfeasibleError, match=r"blocked by person1 since \d+\.\d+ s") as info:
         monitor_plan(plan, cell, [stay], params)
-    assert time.perf_counter() - t0 < 30
     partial = info.value.report
     assert partial.delay_s > 3.0 and partial.rate[-1] == 0.0
+    assert partial.t[-1] <= horizon_s + params.tick_s
 
 
 def test_the_live_tick_is_the_offline_rule() -> None:

@@ -193,16 +193,18 @@ def test_people_data_that_stops_arriving_stops_the_arm(server: ShopServer) -> No
         until(lambda a: a["order_id"] == oid and a.get("rate", 0) == 1.0)
     finally:
         feed.close()  # the vision system goes quiet
-    t_stop = time.time()
+    # how soon it stops is tested on an injected clock (tests/shop/test_seen.py); here, that
+    # the server's feed, executor and state API do it at all
     arm = until(lambda a: a["rate"] == 0.0)
-    assert time.time() - t_stop < 3.0, "the arm kept moving without people data"
     assert arm["binding"] == "stale people data"
-    sigma = arm["sigma"]
+    sigma, q_cmd = arm["sigma"], arm["q_cmd_rad"]
     time.sleep(0.5)
     arm = c.get("/api/operator/state", headers=op()).json()["arm"]
     assert arm["rate"] == 0.0 and arm["binding"] == "stale people data"
-    seg = load_cell(TINY)  # σ only advances where the arm stands (a dwell), never in a move
-    assert arm["sigma"] >= sigma and seg is not None
+    # σ only advances where the arm stands (a dwell), never in a move: whether it advanced or
+    # not, the set point has not moved
+    assert arm["sigma"] >= sigma
+    np.testing.assert_array_equal(arm["q_cmd_rad"], q_cmd)
     ev = [e for e in c.get("/api/operator/state", headers=op()).json()["events"]
           if e["order_id"] == oid and e["kind"] == "ssm"]  # fmt: skip
     assert any(e["event"] == "stop" and e["who"] == "stale people data" for e in ev), ev
