@@ -375,6 +375,7 @@ def test_ik(files: dict[str, Any], data: st.DataObject) -> None:
     check(draw_argv(data, "ik", p, chunks, good=good))
 
 
+@pytest.mark.slow  # ~20 s: each example compares the IK methods
 @fuzz(15)
 @given(data=st.data())
 def test_ik_compare(files: dict[str, Any], data: st.DataObject) -> None:

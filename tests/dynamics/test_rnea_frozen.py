@@ -20,8 +20,8 @@ from conebot.model.inertia import Dynamics
 from conebot.model.kinematics import frames
 from tests.oracles import random_dynamics_arm
 
-# ---- conebot.dynamics.rnea at d576d19, verbatim but for docstrings, the public names ----
-# ---- (prefixed _frozen_) and torque_terms returning a plain tuple of its three terms ----
+# Frozen oracle: src/conebot/dynamics/rnea.py at d576d19, verbatim but for docstrings,
+# the public names (prefixed _frozen_) and torque_terms returning a plain tuple.
 
 
 def require_dynamics(arm: Arm) -> Dynamics:

@@ -18,6 +18,7 @@ from conebot.model.planar import TWO_PI, wrap_angle
 from tests.helpers import random_level
 
 
+# Frozen oracle: src/conebot/ik/closed_form.py at ff56186, verbatim but for the prefix cf.
 def _rewrap(x: float) -> float:
     w = x - TWO_PI * round(x / TWO_PI)
     return w + TWO_PI if w <= -math.pi else w

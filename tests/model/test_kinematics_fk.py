@@ -19,6 +19,8 @@ from conebot.model.kinematics import CHUNK
 OLD_CHUNK = 8192
 
 
+# Frozen oracle: src/conebot/model/kinematics.py at 359b7b5, verbatim but for names: fk's
+# batched path, with sincos, cos_sin and tail_sums from src/conebot/model/planar.py.
 def _old_sincos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     t = np.tan(0.5 * x)
     k = 2.0 / (1.0 + t * t)

@@ -20,7 +20,8 @@ from conebot.safety import tick as tick_module
 from conebot.safety.ssm import STALE, SsmEvent, SsmMonitor, SsmTick
 from conebot.safety.tick import BLOCKED, KINDS, MODE, STOPPED
 
-# ---- SsmMonitor.step, _tick_record and people_arrays at d85c521, verbatim but for names ----
+# Frozen oracle: src/conebot/safety/ssm.py at d85c521, verbatim but for names: SsmMonitor.step
+# and _tick_record, with people_arrays from src/conebot/safety/tick.py at the same commit.
 
 
 def _frozen_people_arrays(centers: ArrayLike, radii: ArrayLike, speeds: ArrayLike, where: str

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import httpx
 import numpy as np
+import pytest
 
 from tests.shop.conftest import ShopServer, op
 from tests.shop.crashing import TINY
@@ -18,6 +19,7 @@ SERVED = 12
 """Orders the test watches being served, in queue order (serving all 500 takes minutes)."""
 
 
+@pytest.mark.slow
 def test_fifty_clients_five_hundred_orders_with_retries(tmp_path: Path) -> None:
     srv = ShopServer(tmp_path / "shop.sqlite", speed=400, cell=TINY).start()
     try:

@@ -1,3 +1,4 @@
+# Frozen oracle: src/conebot/planning/contacts.py at d576d19, verbatim but for imports.
 """Continuous-time contact checking of a plan against moving spheres, boxes, the floor, itself.
 
 **Method: sampling with a proven bound on the relative motion.** For a pair of rigid shapes

@@ -1,3 +1,4 @@
+# Frozen oracle: src/conebot/model/distance.py at d576d19, verbatim.
 """Exact signed distances between capsules, spheres, boxes and planes, batched over time.
 
 Every function broadcasts over leading axes (typically time) and returns a

@@ -1,3 +1,4 @@
+# Frozen oracle: src/conebot/planning/legs.py at 61f7c26, verbatim but for imports.
 """Legs: the ways from one configuration to the next — straight, via, or around a fixture.
 
 * **Straight.** A synchronized straight move in joint space (:mod:`conebot.trajectory.move`),

@@ -1,3 +1,4 @@
+# Frozen oracle: src/conebot/planning/pairs.py at d576d19, verbatim but for imports.
 """The pairs a contact check measures, and their signed distances at given configurations.
 
 Shapes: links 1..4 are capsules between consecutive frame origins; the cone is a sphere at the

@@ -1,3 +1,4 @@
+# Frozen oracle: src/conebot/trajectory/topp.py at 61f7c26, verbatim.
 """Time-optimal laws along a fixed path when the cone's acceleration is bounded.
 
 On a straight joint-space move q(s) = q_a + s·Δq (s from 0 to 1) the TCP acceleration is
