@@ -11,9 +11,10 @@
 * :mod:`~conebot.robot.loop` — the closed loop: read → faults → tracking → SSM → write;
 * :mod:`~conebot.robot.factory` — a driver by name.
 
-The package's names are imported from their modules on first use (the module's ``__getattr__``, PEP 562): a
-module that needs one class (the command line's ``DriverError``) does not import MuJoCo's
-driver and the export room with it (≈60 ms of every command's start-up, issue 25).
+The package's names are imported from their modules on first use (the module's
+``__getattr__``, PEP 562): a module that needs one class (the command line's ``DriverError``)
+does not import MuJoCo's driver and the export room with it (≈60 ms of every command's
+start-up, issue 25).
 """
 
 from __future__ import annotations
