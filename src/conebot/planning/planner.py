@@ -11,7 +11,12 @@ is the minimum-time one for the chosen law and the joint limits, joint 4 include
   that cycles repeat).
 * **Singularities.** A move whose straight line passes closer than the cell's margin to a
   singular set is replaced by two moves through a via configuration (the elbow bent the
-  other way, searched on a grid); if none works the order is infeasible, with the reason.
+  other way, searched on a grid); if none works, a lattice search in the level configuration
+  space (:mod:`conebot.planning.roadmap`) looks for any path that keeps the margin and the
+  clearance; only when it finds none within its budget is the order infeasible, with the reason.
+* **Fixtures.** A leg that comes too close to a fixture is replaced by a detour
+  (:mod:`conebot.planning.detours`), else by the lattice search's path, and the route is
+  chosen again.
 * **Cone acceleration.** Where the cell bounds the TCP acceleration, each move's law is
   slowed uniformly by ``k = √(a_max / a_cone)`` (accelerations scale with 1/k², so the bound
   then holds exactly with equality at the worst instant); the time this costs is reported.
@@ -38,6 +43,7 @@ from conebot.planning.cell import Cell, parse_order
 from conebot.planning.detours import detour_leg
 from conebot.planning.legs import Leg, best_leg, cone_limited, min_margins
 from conebot.planning.plan import Plan, Segment, route, station_label
+from conebot.planning.roadmap import Fallback
 from conebot.planning.verify import verify_plan
 from conebot.trajectory import LAWS, Law
 
@@ -103,10 +109,14 @@ def plan_order(
                                          np.array([options[i + 1][b] for i, _, b in keys])
                                          ).tolist(), strict=True))  # fmt: skip
 
+    fallback = Fallback(cell, use_law)  # the lattice search, where nothing else serves a leg
+
     def leg(i: int, a: int, b: int) -> Leg | str:
         key = (i, a, b)
         if key not in cache:
-            cache[key] = best_leg(cell, options[i][a], options[i + 1][b], use_law, margins[key])
+            qa, qb = options[i][a], options[i + 1][b]
+            lg = best_leg(cell, qa, qb, use_law, margins[key])
+            cache[key] = fallback(qa, qb, lg) if isinstance(lg, str) else lg
         return cache[key]
 
     homes = list(range(len(options[0])))
@@ -157,10 +167,11 @@ def plan_order(
             blocked = (f"{shape} comes {dist:.4g} m from {fixture} (clearance "
                        f"{cell.clearance_m:g} m)")  # fmt: skip
             previous = cache.get(key)
-            if isinstance(previous, Leg) and previous.kind != "detour":
-                around = detour_leg(cell, options[k][choice[k]], options[k + 1][choice[k + 1]],
-                                    use_law)  # fmt: skip
-                cache[key] = around if isinstance(around, Leg) else f"{blocked}; {around}"
+            if isinstance(previous, Leg) and previous.kind not in ("detour", "roadmap"):
+                qa, qb = options[k][choice[k]], options[k + 1][choice[k + 1]]
+                around = detour_leg(cell, qa, qb, use_law)
+                cache[key] = around if isinstance(around, Leg) else fallback(
+                    qa, qb, f"{blocked}; {around}")  # fmt: skip
             else:
                 cache[key] = f"{blocked} even through a detour"
     raise InfeasibleError(

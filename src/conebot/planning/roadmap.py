@@ -1,0 +1,298 @@
+"""Roadmap: the complete fallback for legs that the straight move, the vias and the detours
+cannot serve — a lattice search in the level configuration space.
+
+The space is (q1, q2, q3) within the joint limits; q4 follows (``level_configuration``), so
+every straight move in it keeps the cone level. It is searched on a fixed lattice:
+
+* **Lattice.** ``LATTICE_POINTS`` points per joint spanning its limits (7.4° apart for
+  ±175°), 26-connected, plus the leg's two ends, each joined to the ``3 × 3 × 3`` lattice
+  points around it. A lattice point is kept where q4 is within its limits, the singularity
+  margin at it is at least the cell's, and an upper bound on each distance it must keep (the
+  links' axes sampled at ``AXIS_POINTS`` points, the cone, the floor and the self pairs
+  exact) is at least its need: necessary conditions, so no point a valid path uses is dropped.
+* **Lazy search.** Dijkstra (scipy) on that graph, each edge weighted by its joint-space
+  length over the joints' speed limits; the path found is shortcut greedily (from each vertex
+  to the farthest later one that a straight move reaches) with the *exact* tests of every
+  other leg: :func:`~conebot.planning.legs.min_margins` for the margin and the
+  continuous-time :func:`~conebot.planning.detours.exactly_clear` for the clearance, after a
+  necessary screen (``SCREEN_POINTS`` samples, the bounds above). Where even a single edge
+  fails, that edge is removed and the search runs again (lazy edge evaluation).
+* **Timing.** Rest-to-rest straight moves through the vias
+  (:func:`~conebot.planning.legs.straight_leg`, the same law; the cone bound is applied when
+  the plan is assembled), the whole chain checked exactly once more.
+
+**Complete, in this sense:** resolution complete at the lattice above within a budget of
+``EXACT_CHECK_BUDGET`` exact straight-move checks. If any path along lattice edges keeps the
+margin and the clearance, a path is returned (possibly another); a leg is refused only when
+the search has removed every way (no lattice path exists) or the budget is spent, and the
+reason says which. Two ends on opposite sides of the base axis (the sign of the radial
+coordinate r) or of the elbow (the sign of sin e) are refused at once and exactly: every
+level path between them crosses a singular set, at any resolution. Not covered: paths
+through the gaps between lattice points narrower than the lattice (a finer lattice is the
+remedy), and stations allowed closer to a fixture than the clearance (``near``): the search
+keeps the full clearance throughout, so a leg to such a station is refused here.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from conebot._validate import FloatArray
+from conebot.model.distance import point_box_distance
+from conebot.model.kinematics import joint_origins, level_configuration
+from conebot.model.singularity import elbow_angle, level_radial, singularity_margin
+from conebot.planning.cell import Cell
+from conebot.planning.detours import exactly_clear
+from conebot.planning.legs import Leg, min_margins, straight_leg
+from conebot.planning.pairs import SHAPES, make_pairs, pair_distances
+from conebot.trajectory import Law, plan_move
+
+LATTICE_POINTS = 48
+"""Lattice points per joint (q1, q2, q3) across its position limits."""
+AXIS_POINTS = 5
+"""Points on each link's axis for the upper bound on its distance to a box."""
+SCREEN_POINTS = 24
+"""Samples of a straight move in the cheap (necessary) screen before the exact check."""
+EXACT_CHECK_BUDGET = 240
+"""Exact straight-move checks (margin and continuous-time clearance) one leg may spend."""
+_OFFSETS = [d for d in itertools.product((-1, 0, 1), repeat=3) if any(d)]
+
+
+@dataclass(slots=True)
+class Lattice:
+    """The cell's lattice: its points and which are kept (state: built once per cell and law,
+    shared by every leg the fallback plans for that cell).
+
+    Attributes:
+        cell: The cell.
+        law: The law the moves are timed with.
+        axes: Each joint's lattice values (3, LATTICE_POINTS) [rad].
+        q: Every lattice point's level configuration (LATTICE_POINTS³, 4) [rad].
+        free: Which points are kept (see the module docstring), (LATTICE_POINTS³,).
+    """
+
+    cell: Cell
+    law: Law
+    axes: FloatArray
+    q: FloatArray
+    free: np.ndarray
+
+
+class Fallback:
+    """The fallback of one planning call: the lattice is built on the first leg that needs it.
+
+    Attributes:
+        calls: Legs asked of it so far.
+        served: Legs it found a path for.
+    """
+
+    def __init__(self, cell: Cell, law: Law) -> None:
+        self.cell, self.law = cell, law
+        self.lattice: Lattice | None = None
+        self.calls = self.served = 0
+
+    def __call__(self, qa: FloatArray, qb: FloatArray, why: str) -> Leg | str:
+        """The roadmap's leg from qa to qb, or ``why`` (the other ways' reason) with its own."""
+        self.calls += 1
+        apart = separated(self.cell, qa, qb)
+        if apart is not None:
+            return f"{why}; {apart}"
+        if self.lattice is None:
+            self.lattice = build_lattice(self.cell, self.law)
+        leg = roadmap_leg(self.lattice, qa, qb)
+        if isinstance(leg, str):
+            return f"{why}; {leg}"
+        self.served += 1
+        return leg
+
+
+def build_lattice(cell: Cell, law: Law) -> Lattice:
+    """The lattice of a cell (see the module docstring), for moves under ``law``."""
+    lim = cell.arm.limits
+    axes = np.array([np.linspace(lim.position_min[j], lim.position_max[j], LATTICE_POINTS)
+                     for j in range(3)])  # fmt: skip
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    q = level_configuration(cell.arm, grid)
+    free = lim.within(q) & (singularity_margin(cell.arm, grid) >= cell.singularity_margin_m)
+    free[free] = _excess(cell, q[free]) >= 0.0
+    return Lattice(cell, law, axes, q, free)
+
+
+def _excess(cell: Cell, q: FloatArray) -> FloatArray:
+    """An upper bound on the smallest (distance − need) over every pair at each q (m, 4) [m].
+
+    The link–box distances are bounded above by sampled points of each link's axis; the cone,
+    floor and self pairs are exact (:func:`~conebot.planning.pairs.pair_distances`).
+    """
+    g = cell.geometry
+    pairs = [p for p in make_pairs(cell, ()) if not (p.kind == "box" and p.shape != "cone")]
+    d = pair_distances(cell, pairs, (), np.zeros(len(q)), q)
+    need = np.array([cell.clearance_m if p.kind in ("box", "floor") else 0.0 for p in pairs])
+    out: FloatArray = np.min(d - need, axis=1, initial=math.inf)
+    o = joint_origins(cell.arm, q)  # (m, 5, 3)
+    f = np.linspace(0.0, 1.0, AXIS_POINTS)
+    links = [SHAPES.index(s) for s in SHAPES[:4]]
+    a, b = o[:, links], o[:, [i + 1 for i in links]]  # (m, 4, 3)
+    pts = a[:, :, None] + f[None, None, :, None] * (b - a)[:, :, None]  # (m, 4, F, 3)
+    radius = np.array(g.link_radius)[None, :, None]
+    for box in g.boxes:
+        dist = point_box_distance(pts, box) - radius - cell.clearance_m
+        out = np.minimum(out, dist.reshape(len(q), -1).min(axis=1))
+    return out
+
+
+def separated(cell: Cell, qa: FloatArray, qb: FloatArray) -> str | None:
+    """Why no level path from qa to qb keeps a positive singularity margin, at any resolution,
+    or None: the radial coordinate r and sin(elbow angle) vanish only on singular sets, so
+    their signs are the same all along such a path."""
+    if np.sign(level_radial(cell.arm, qa[:3])) != np.sign(level_radial(cell.arm, qb[:3])):
+        return "no level path: its ends lie on opposite sides of the base axis (a singular set)"
+    ea, eb = elbow_angle(cell.arm, qa[2]), elbow_angle(cell.arm, qb[2])
+    if np.sign(np.sin(ea)) != np.sign(np.sin(eb)):
+        return "no level path: its ends bend the elbow opposite ways (across a singular set)"
+    return None
+
+
+def roadmap_leg(lattice: Lattice, qa: FloatArray, qb: FloatArray) -> Leg | str:
+    """A collision-free, singularity-free level path from qa to qb on the lattice, shortcut
+    and timed as rest-to-rest straight moves (see the module docstring); else why not, naming
+    the lattice and the budget."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    cell, law = lattice.cell, lattice.law
+    apart = separated(cell, qa, qb)
+    if apart is not None:
+        return apart
+    n, nodes = LATTICE_POINTS, len(lattice.q)
+    src, dst = _lattice_edges(lattice.free)
+    ends = [_around(lattice, qa), _around(lattice, qb)]
+    src = np.concatenate([src, np.full(len(ends[0]), nodes), np.full(len(ends[1]), nodes + 1)])
+    dst = np.concatenate([dst, ends[0], ends[1]])
+    q_all = np.vstack([lattice.q, qa, qb])
+    v = np.array([x if math.isfinite(x) else 1.0 for x in cell.arm.limits.velocity])
+    weight = np.linalg.norm((q_all[dst] - q_all[src]) / v, axis=1) + 1e-12
+    alive = np.ones(len(src), dtype=bool)
+    edge_of = {(int(s), int(d)): k for k, (s, d) in enumerate(zip(src, dst, strict=True))}
+    checks = 0
+
+    def check(i: int, j: int) -> bool:
+        nonlocal checks
+        checks += 1
+        return _exactly_ok(cell, law, q_all[i], q_all[j])
+
+    while checks < EXACT_CHECK_BUDGET:
+        m = nodes + 2
+        graph = csr_matrix((weight[alive], (src[alive], dst[alive])), shape=(m, m))
+        _, pred = dijkstra(graph, directed=False, indices=nodes, return_predecessors=True)
+        if pred[nodes + 1] < 0:
+            return (f"no level path on the {n}³ joint lattice keeps the singularity margin "
+                    f"{cell.singularity_margin_m:g} m and the clearance {cell.clearance_m:g} m "
+                    f"(searched exhaustively, {checks} exact move checks)")  # fmt: skip
+        path = [nodes + 1]
+        while path[-1] != nodes:
+            path.append(int(pred[path[-1]]))
+        path.reverse()
+        vias = _shortcut(cell, q_all, path, check, lambda: checks < EXACT_CHECK_BUDGET)
+        if isinstance(vias, tuple):  # an edge failed the exact test: drop it, search again
+            a, b = vias
+            alive[edge_of.get((a, b), edge_of.get((b, a), -1))] = False
+            continue
+        if vias is None:
+            break
+        leg = _timed(cell, law, [q_all[k] for k in vias])
+        if leg is not None:
+            return leg
+        break  # the exact check of the chain disagrees with its moves': give up (never seen)
+    return (f"no level path found within the budget of {EXACT_CHECK_BUDGET} exact move checks "
+            f"on the {n}³ joint lattice")  # fmt: skip
+
+
+def _lattice_edges(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every edge (i < j by offset direction) between two kept lattice points, as flat ids."""
+    n = LATTICE_POINTS
+    ids = np.arange(n**3).reshape(n, n, n)
+    ok = free.reshape(n, n, n)
+    src, dst = [], []
+    for d in _OFFSETS:
+        if d <= (0, 0, 0):  # each undirected edge once
+            continue
+        a = tuple(slice(max(-x, 0), n - max(x, 0)) for x in d)
+        b = tuple(slice(max(x, 0), n + min(x, 0)) for x in d)
+        both = ok[a] & ok[b]
+        src.append(ids[a][both])
+        dst.append(ids[b][both])
+    return np.concatenate(src), np.concatenate(dst)
+
+
+def _around(lattice: Lattice, q: FloatArray) -> np.ndarray:
+    """The kept lattice points of the 3 × 3 × 3 block around q's nearest one, flat ids."""
+    n = LATTICE_POINTS
+    step = lattice.axes[:, 1] - lattice.axes[:, 0]
+    near = np.rint((q[:3] - lattice.axes[:, 0]) / step).astype(int)
+    out = []
+    for d in itertools.product((-1, 0, 1), repeat=3):
+        k = near + np.array(d)
+        if np.all((k >= 0) & (k < n)):
+            flat = int(np.ravel_multi_index(tuple(k), (n, n, n)))
+            if lattice.free[flat]:
+                out.append(flat)
+    return np.array(out, dtype=int)
+
+
+def _screened(cell: Cell, qa: FloatArray, qb: FloatArray) -> bool:
+    """Necessary for :func:`_exactly_ok`: the margin and the distance bounds at samples."""
+    s = np.linspace(0.0, 1.0, SCREEN_POINTS)[:, None]
+    q = qa + s * (qb - qa)
+    if float(np.min(singularity_margin(cell.arm, q[:, :3]))) < cell.singularity_margin_m:
+        return False
+    return bool(np.min(_excess(cell, q)) >= 0.0)
+
+
+def _exactly_ok(cell: Cell, law: Law, qa: FloatArray, qb: FloatArray) -> bool:
+    """The straight move qa → qb keeps the margin (:func:`min_margins`) and the clearance
+    (continuous-time), after the screen."""
+    if not _screened(cell, qa, qb):
+        return False
+    if float(min_margins(cell, qa[None], qb[None])[0]) < cell.singularity_margin_m:
+        return False
+    return exactly_clear(cell, (plan_move(qa, qb, cell.arm.limits, law),))
+
+
+def _shortcut(cell: Cell, q: FloatArray, path: list[int], check: Callable[[int, int], bool],
+              more: Callable[[], bool]) -> list[int] | tuple[int, int] | None:  # fmt: skip
+    """The path's vertices kept by greedy shortcutting (farthest reachable first), or the
+    edge (i, j) that failed the exact test itself, or None when the budget ran out."""
+    out = [path[0]]
+    i = 0
+    while i < len(path) - 1:
+        for j in range(len(path) - 1, i, -1):
+            if not more():
+                return None
+            if j > i + 1 and not _screened(cell, q[path[i]], q[path[j]]):
+                continue
+            if check(path[i], path[j]):
+                break
+            if j == i + 1:
+                return (path[i], path[j])
+        out.append(path[j])
+        i = j
+    return out
+
+
+def _timed(cell: Cell, law: Law, pts: list[FloatArray]) -> Leg | None:
+    """Rest-to-rest straight legs through the points, as one leg, if they keep the margin and
+    (exactly) the clearance."""
+    legs = [straight_leg(cell, pts[k], pts[k + 1], law) for k in range(len(pts) - 1)]
+    ok = [lg for lg in legs if isinstance(lg, Leg)]
+    if len(ok) != len(legs):
+        return None
+    moves = tuple(mv for lg in ok for mv in lg.moves)
+    if not exactly_clear(cell, moves):
+        return None
+    return Leg(moves, sum(lg.duration for lg in ok), sum(lg.slowdown for lg in ok), "roadmap")
