@@ -24,6 +24,8 @@ from tests.oracles import coal_at, coal_capsule, coal_distance
 N_CELLS = int(os.environ.get("CONEBOT_RANDOM_CELLS", "6"))
 COMPACT = (Path(__file__).parents[2] / "src/conebot/data/compact.toml").read_text()
 DENSE_DT_S = 1e-3
+SEED = 20261213
+"""The generator's seed (shared with ``benchmarks/bench_random_cells.py``)."""
 
 
 def _random_cell(rng: np.random.Generator, tmp: Path, k: int) -> Path:
@@ -72,7 +74,7 @@ def _coal_min_clearance(plan: Plan, cell: Cell) -> float:
 
 def test_no_emitted_plan_touches_a_fixture(tmp_path: Path) -> None:
     pytest.importorskip("coal")
-    rng = np.random.default_rng(20261213)
+    rng = np.random.default_rng(SEED)
     planned = refused = 0
     for k in range(N_CELLS):
         path = _random_cell(rng, tmp_path, k)

@@ -15,21 +15,23 @@ every straight move in it keeps the cone level. It is searched on a fixed lattic
   to the farthest later one that a straight move reaches) with the *exact* tests of every
   other leg: :func:`~conebot.planning.legs.min_margins` for the margin and the
   continuous-time :func:`~conebot.planning.detours.exactly_clear` for the clearance, after a
-  necessary screen (``SCREEN_POINTS`` samples, the bounds above). Where even a single edge
-  fails, that edge is removed and the search runs again (lazy edge evaluation).
+  necessary screen (``SCREEN_POINTS`` samples, the bounds above). The path's edges that fail
+  the screen, or the one edge that fails the exact test, are removed and the search runs
+  again (lazy edge evaluation: only edges on a shortest path are ever checked).
 * **Timing.** Rest-to-rest straight moves through the vias
   (:func:`~conebot.planning.legs.straight_leg`, the same law; the cone bound is applied when
   the plan is assembled), the whole chain checked exactly once more.
 
-**Complete, in this sense:** resolution complete at the lattice above within a budget of
-``EXACT_CHECK_BUDGET`` exact straight-move checks. If any path along lattice edges keeps the
-margin and the clearance, a path is returned (possibly another); a leg is refused only when
-the search has removed every way (no lattice path exists) or the budget is spent, and the
-reason says which. Two ends on opposite sides of the base axis (the sign of the radial
-coordinate r) or of the elbow (the sign of sin e) are refused at once and exactly: every
-level path between them crosses a singular set, at any resolution. Not covered: paths
-through the gaps between lattice points narrower than the lattice (a finer lattice is the
-remedy), and stations allowed closer to a fixture than the clearance (``near``): the search
+**Complete, in this sense:** resolution complete at the lattice above, within a budget of
+``MAX_ROUNDS`` graph searches and ``EXACT_CHECK_BUDGET`` exact straight-move checks per leg.
+If any path along lattice edges keeps the margin and the clearance, a path is returned
+(possibly another, shortcut off the lattice); a leg is refused only when the search has
+removed every way (no lattice path exists: "searched exhaustively") or the budget is spent
+("within the budget"), and the reason says which. Two ends on opposite sides of the base
+axis (the sign of the radial coordinate r) or of the elbow (the sign of sin e) are refused at
+once and exactly: every level path between them crosses a singular set, at any resolution.
+Not covered: passages narrower than the lattice resolves (a finer lattice is the remedy),
+and stations allowed closer to a fixture than the clearance (``near``): the search
 keeps the full clearance throughout, so a leg to such a station is refused here.
 """
 
@@ -54,12 +56,14 @@ from conebot.trajectory import Law, plan_move
 
 LATTICE_POINTS = 48
 """Lattice points per joint (q1, q2, q3) across its position limits."""
-AXIS_POINTS = 5
+AXIS_POINTS = 9
 """Points on each link's axis for the upper bound on its distance to a box."""
 SCREEN_POINTS = 24
 """Samples of a straight move in the cheap (necessary) screen before the exact check."""
 EXACT_CHECK_BUDGET = 240
 """Exact straight-move checks (margin and continuous-time clearance) one leg may spend."""
+MAX_ROUNDS = 400
+"""Graph searches one leg may spend (each drops the edges of its path that fail a check)."""
 _OFFSETS = [d for d in itertools.product((-1, 0, 1), repeat=3) if any(d)]
 
 
@@ -74,6 +78,7 @@ class Lattice:
         axes: Each joint's lattice values (3, LATTICE_POINTS) [rad].
         q: Every lattice point's level configuration (LATTICE_POINTS³, 4) [rad].
         free: Which points are kept (see the module docstring), (LATTICE_POINTS³,).
+        edges: The lattice edges between kept points, (source ids, target ids), each once.
     """
 
     cell: Cell
@@ -81,6 +86,7 @@ class Lattice:
     axes: FloatArray
     q: FloatArray
     free: np.ndarray
+    edges: tuple[np.ndarray, np.ndarray]
 
 
 class Fallback:
@@ -120,7 +126,7 @@ def build_lattice(cell: Cell, law: Law) -> Lattice:
     q = level_configuration(cell.arm, grid)
     free = lim.within(q) & (singularity_margin(cell.arm, grid) >= cell.singularity_margin_m)
     free[free] = _excess(cell, q[free]) >= 0.0
-    return Lattice(cell, law, axes, q, free)
+    return Lattice(cell, law, axes, q, free, _lattice_edges(free))
 
 
 def _excess(cell: Cell, q: FloatArray) -> FloatArray:
@@ -170,7 +176,7 @@ def roadmap_leg(lattice: Lattice, qa: FloatArray, qb: FloatArray) -> Leg | str:
     if apart is not None:
         return apart
     n, nodes = LATTICE_POINTS, len(lattice.q)
-    src, dst = _lattice_edges(lattice.free)
+    src, dst = lattice.edges
     ends = [_around(lattice, qa), _around(lattice, qb)]
     src = np.concatenate([src, np.full(len(ends[0]), nodes), np.full(len(ends[1]), nodes + 1)])
     dst = np.concatenate([dst, ends[0], ends[1]])
@@ -178,7 +184,6 @@ def roadmap_leg(lattice: Lattice, qa: FloatArray, qb: FloatArray) -> Leg | str:
     v = np.array([x if math.isfinite(x) else 1.0 for x in cell.arm.limits.velocity])
     weight = np.linalg.norm((q_all[dst] - q_all[src]) / v, axis=1) + 1e-12
     alive = np.ones(len(src), dtype=bool)
-    edge_of = {(int(s), int(d)): k for k, (s, d) in enumerate(zip(src, dst, strict=True))}
     checks = 0
 
     def check(i: int, j: int) -> bool:
@@ -186,7 +191,7 @@ def roadmap_leg(lattice: Lattice, qa: FloatArray, qb: FloatArray) -> Leg | str:
         checks += 1
         return _exactly_ok(cell, law, q_all[i], q_all[j])
 
-    while checks < EXACT_CHECK_BUDGET:
+    for _ in range(MAX_ROUNDS):
         m = nodes + 2
         graph = csr_matrix((weight[alive], (src[alive], dst[alive])), shape=(m, m))
         _, pred = dijkstra(graph, directed=False, indices=nodes, return_predecessors=True)
@@ -198,10 +203,18 @@ def roadmap_leg(lattice: Lattice, qa: FloatArray, qb: FloatArray) -> Leg | str:
         while path[-1] != nodes:
             path.append(int(pred[path[-1]]))
         path.reverse()
+        # the path's edges that fail the screen (no exact check needed): drop them all at once
+        bad = [k for k in range(len(path) - 1) if not _screened(cell, q_all[path[k]],
+                                                                  q_all[path[k + 1]])]  # fmt: skip
+        if bad:
+            for k in bad:
+                _drop(alive, src, dst, path[k], path[k + 1])
+            continue
+        if checks >= EXACT_CHECK_BUDGET:
+            break
         vias = _shortcut(cell, q_all, path, check, lambda: checks < EXACT_CHECK_BUDGET)
         if isinstance(vias, tuple):  # an edge failed the exact test: drop it, search again
-            a, b = vias
-            alive[edge_of.get((a, b), edge_of.get((b, a), -1))] = False
+            _drop(alive, src, dst, *vias)
             continue
         if vias is None:
             break
@@ -209,8 +222,13 @@ def roadmap_leg(lattice: Lattice, qa: FloatArray, qb: FloatArray) -> Leg | str:
         if leg is not None:
             return leg
         break  # the exact check of the chain disagrees with its moves': give up (never seen)
-    return (f"no level path found within the budget of {EXACT_CHECK_BUDGET} exact move checks "
-            f"on the {n}³ joint lattice")  # fmt: skip
+    return (f"no level path found within the budget ({MAX_ROUNDS} searches, "
+            f"{EXACT_CHECK_BUDGET} exact move checks) on the {n}³ joint lattice")  # fmt: skip
+
+
+def _drop(alive: np.ndarray, src: np.ndarray, dst: np.ndarray, a: int, b: int) -> None:
+    """Remove the edge a–b (stored once, either way round) from the graph."""
+    alive[((src == a) & (dst == b)) | ((src == b) & (dst == a))] = False
 
 
 def _lattice_edges(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
