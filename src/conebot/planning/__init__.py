@@ -3,6 +3,7 @@
 * :mod:`~conebot.planning.cell` — stations, menu, geometry, SSM parameters;
 * :mod:`~conebot.planning.plan` — :class:`Plan`, :class:`Segment`, :class:`VerificationReport`;
 * :mod:`~conebot.planning.planner` — :func:`plan_order`, minimum-time, verified;
+* :mod:`~conebot.planning.roadmap` — the lattice search where no other way serves a leg;
 * :mod:`~conebot.planning.contacts` — the continuous-time contact check of a plan;
 * :mod:`~conebot.planning.verify` — :func:`verify_plan`, the independent check.
 """
