@@ -51,7 +51,7 @@ from conebot.model.singularity import elbow_angle, level_radial, singularity_mar
 from conebot.planning.cell import Cell
 from conebot.planning.detours import exactly_clear
 from conebot.planning.legs import Leg, min_margins, straight_leg
-from conebot.planning.pairs import SHAPES, make_pairs, pair_distances
+from conebot.planning.pairs import make_pairs, pair_distances
 from conebot.trajectory import Law, plan_move
 
 LATTICE_POINTS = 48
@@ -130,25 +130,32 @@ def build_lattice(cell: Cell, law: Law) -> Lattice:
 
 
 def _excess(cell: Cell, q: FloatArray) -> FloatArray:
-    """An upper bound on the smallest (distance − need) over every pair at each q (m, 4) [m].
+    """A value with the sign of an upper bound on the smallest (distance − need) over every
+    pair at each q (m, 4) [m]: ≥ 0 wherever every pair might keep its need.
 
-    The link–box distances are bounded above by sampled points of each link's axis; the cone,
-    floor and self pairs are exact (:func:`~conebot.planning.pairs.pair_distances`).
+    The link–box distances are bounded above by sampled points of each link's axis (where the
+    sphere around the link, a lower bound, does not already show it clear; there the bound
+    itself stands in, > 0); the cone, floor and self pairs are exact
+    (:func:`~conebot.planning.pairs.pair_distances`).
     """
     g = cell.geometry
     pairs = [p for p in make_pairs(cell, ()) if not (p.kind == "box" and p.shape != "cone")]
     d = pair_distances(cell, pairs, (), np.zeros(len(q)), q)
     need = np.array([cell.clearance_m if p.kind in ("box", "floor") else 0.0 for p in pairs])
     out: FloatArray = np.min(d - need, axis=1, initial=math.inf)
-    o = joint_origins(cell.arm, q)  # (m, 5, 3)
-    f = np.linspace(0.0, 1.0, AXIS_POINTS)
-    links = [SHAPES.index(s) for s in SHAPES[:4]]
-    a, b = o[:, links], o[:, [i + 1 for i in links]]  # (m, 4, 3)
-    pts = a[:, :, None] + f[None, None, :, None] * (b - a)[:, :, None]  # (m, 4, F, 3)
-    radius = np.array(g.link_radius)[None, :, None]
+    o = joint_origins(cell.arm, q)  # (m, 5, 3): link i joins origins i and i + 1
+    a, b = o[:, :4], o[:, 1:]
+    half = 0.5 * np.linalg.norm(b - a, axis=-1)
+    radius = np.array(g.link_radius)
+    f = np.linspace(0.0, 1.0, AXIS_POINTS)[:, None]
     for box in g.boxes:
-        dist = point_box_distance(pts, box) - radius - cell.clearance_m
-        out = np.minimum(out, dist.reshape(len(q), -1).min(axis=1))
+        value = point_box_distance(0.5 * (a + b), box) - half - radius - cell.clearance_m
+        near = np.nonzero(value <= 0.0)  # (node, link) pairs the sphere does not clear
+        pa, pb = a[near], b[near]
+        pts = pa[:, None] + f[None] * (pb - pa)[:, None]  # (k, F, 3)
+        upper = point_box_distance(pts, box).min(axis=1) - radius[near[1]] - cell.clearance_m
+        value[near] = upper
+        out = np.minimum(out, value.min(axis=1))
     return out
 
 
