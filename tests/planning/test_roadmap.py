@@ -4,6 +4,7 @@ a walled-off goal and a spent budget are refused, saying why; the shipped cells 
 from __future__ import annotations
 
 import itertools
+import os
 from dataclasses import replace
 from pathlib import Path
 from typing import ClassVar
@@ -17,14 +18,26 @@ from conebot.planning.legs import Leg, min_margins
 from conebot.planning.planner import all_orders
 from tests.planning.test_random_cells import COMPACT, _coal_min_clearance
 
-# cells 49 and 130 of test_random_cells' generator (seed 20261213): their boxes, and an order
-# the planner refused before the fallback ("link3 comes -0.027 m from rand0 … no detour
-# through 140 candidate via paths")
+# the five cells of test_random_cells' generator (seed 20261213, first 200) that the planner
+# refused before the fallback although a level path exists ("link3 comes -0.027 m from rand0
+# … no detour through 140 candidate via paths"): their random boxes and their order
 REFUSED_BEFORE = {
     "cell49": ([([0.1038, 0.2188, 0.2304], [0.049, 0.0659, 0.0458]),
                 ([0.1945, 0.2154, 0.2327], [0.0293, 0.0523, 0.0201]),
                 ([0.1865, 0.1975, 0.2109], [0.0618, 0.0574, 0.0789])], ["vanilla"]),
+    "cell106": ([([0.3181, 0.0909, 0.3087], [0.0639, 0.0534, 0.0694]),
+                 ([0.1715, -0.2572, 0.269], [0.0527, 0.0698, 0.0681])], ["vanilla"]),
+    "cell108": ([([0.16, 0.3113, 0.2446], [0.057, 0.0259, 0.0444]),
+                 ([0.2933, -0.0867, 0.285], [0.0496, 0.0471, 0.0511])], ["mango", "vanilla"]),
+    "cell130": ([([0.3055, -0.0814, 0.2874], [0.0374, 0.0703, 0.0736]),
+                 ([0.149, 0.1846, 0.2869], [0.0371, 0.0425, 0.0771])], ["mango"]),
+    "cell136": ([([0.155, 0.5281, 0.4607], [0.0355, 0.0413, 0.0275]),
+                 ([0.3113, -0.0705, 0.3416], [0.0739, 0.0393, 0.0777]),
+                 ([0.0996, -0.2114, 0.237], [0.0217, 0.0267, 0.0287])], ["chocolate"]),
 }  # fmt: skip
+FULL = int(os.environ.get("CONEBOT_RANDOM_CELLS", "6")) >= 200
+"""The full run (as test_random_cells'): all five cells; else two (~5 s each)."""
+QUICK = ("cell49", "cell130")
 
 
 def _cell(tmp: Path, name: str, boxes: list[tuple[list[float], list[float]]]) -> Cell:
@@ -63,7 +76,10 @@ class _Off(roadmap.Fallback):
         return why
 
 
-@pytest.mark.parametrize("name", sorted(REFUSED_BEFORE))
+@pytest.mark.parametrize("name", [
+    pytest.param(k, marks=() if FULL or k in QUICK else pytest.mark.skip(
+        reason="the full run only: CONEBOT_RANDOM_CELLS=200")) for k in sorted(REFUSED_BEFORE)
+])  # fmt: skip
 def test_a_previously_refused_cell_is_served(
     name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
