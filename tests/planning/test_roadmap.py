@@ -36,8 +36,8 @@ REFUSED_BEFORE = {
                  ([0.0996, -0.2114, 0.237], [0.0217, 0.0267, 0.0287])], ["chocolate"]),
 }  # fmt: skip
 FULL = int(os.environ.get("CONEBOT_RANDOM_CELLS", "6")) >= 200
-"""The full run (as test_random_cells'): all five cells; else two (~5 s each)."""
-QUICK = ("cell49", "cell130")
+"""The full run (as test_random_cells'): all five cells; else one (~5 s each)."""
+QUICK = ("cell49",)
 
 
 def _cell(tmp: Path, name: str, boxes: list[tuple[list[float], list[float]]]) -> Cell:
@@ -99,6 +99,28 @@ def test_a_previously_refused_cell_is_served(
     assert rep.min_singularity_margin_m >= cell.singularity_margin_m
     assert plan.cycle_time_s <= cell.max_cycle_s
     for lg in legs:  # the fallback's moves as emitted, by coal (not conebot's kernels), at 1 ms
+        worst = _coal_min_clearance(_leg_plan(plan, lg), cell)
+        assert worst >= cell.clearance_m - 1e-6, f"coal finds {worst:.4g} m"
+
+
+def test_a_partition_between_the_cone_and_the_nozzles_is_passed_near_the_base(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # a full-height wall from 0.15 m off the base axis outward, between the cone station and
+    # the nozzles: no lift or single via gets past it; the lattice finds the way round its
+    # inner edge, the links leaning back over the base
+    pytest.importorskip("coal")
+    p = tmp_path / "partition.toml"
+    p.write_text(COMPACT + '\n[[geometry.box]]\nname = "partition"\ncenter_m = [0.3215, 0.4766, '
+                 '0.6]\nsize_m = [0.85, 0.02, 1.2]\nrpy_deg = [0.0, 0.0, 56.0]\n')  # fmt: skip
+    cell = load_cell(p)
+    monkeypatch.setattr(planner, "Fallback", _Spy)
+    _Spy.results = []
+    plan = plan_order(["vanilla"], cell)
+    legs = [r for r in _Spy.results if isinstance(r, Leg)]
+    assert len(legs) >= 2  # cone → vanilla, and home → cone
+    assert plan.verification is not None and plan.verification.ok
+    for lg in legs:
         worst = _coal_min_clearance(_leg_plan(plan, lg), cell)
         assert worst >= cell.clearance_m - 1e-6, f"coal finds {worst:.4g} m"
 
