@@ -162,7 +162,16 @@ def _excess(cell: Cell, q: FloatArray) -> FloatArray:
 def separated(cell: Cell, qa: FloatArray, qb: FloatArray) -> str | None:
     """Why no level path from qa to qb keeps a positive singularity margin, at any resolution,
     or None: the radial coordinate r and sin(elbow angle) vanish only on singular sets, so
-    their signs are the same all along such a path."""
+    their signs are the same all along such a path.
+
+    Example:
+        >>> from conebot.config import load_cell
+        >>> home = load_cell("compact").station("home")
+        >>> home.branches
+        ('front-elbow-up', 'front-elbow-down')
+        >>> separated(load_cell("compact"), *home.options)
+        'no level path: its ends bend the elbow opposite ways (across a singular set)'
+    """
     if np.sign(level_radial(cell.arm, qa[:3])) != np.sign(level_radial(cell.arm, qb[:3])):
         return "no level path: its ends lie on opposite sides of the base axis (a singular set)"
     ea, eb = elbow_angle(cell.arm, qa[2]), elbow_angle(cell.arm, qb[2])
@@ -174,7 +183,16 @@ def separated(cell: Cell, qa: FloatArray, qb: FloatArray) -> str | None:
 def roadmap_leg(lattice: Lattice, qa: FloatArray, qb: FloatArray) -> Leg | str:
     """A collision-free, singularity-free level path from qa to qb on the lattice, shortcut
     and timed as rest-to-rest straight moves (see the module docstring); else why not, naming
-    the lattice and the budget."""
+    the lattice and the budget.
+
+    Example:
+        >>> from conebot.config import load_cell
+        >>> cell = load_cell("compact")
+        >>> home, mango = cell.station("home").options[0], cell.station("mango").options[0]
+        >>> leg = roadmap_leg(build_lattice(cell, "jerk"), home, mango)
+        >>> leg.kind, bool(np.allclose(leg.moves[-1].q_to, mango))
+        ('roadmap', True)
+    """
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import dijkstra
 
