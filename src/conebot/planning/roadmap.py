@@ -67,10 +67,10 @@ MAX_ROUNDS = 400
 _OFFSETS = [d for d in itertools.product((-1, 0, 1), repeat=3) if any(d)]
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class Lattice:
-    """The cell's lattice: its points and which are kept (state: built once per cell and law,
-    shared by every leg the fallback plans for that cell).
+    """The cell's lattice: its points and which are kept (built once per planning call, shared
+    by every leg the fallback plans in it).
 
     Attributes:
         cell: The cell.
