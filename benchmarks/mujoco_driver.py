@@ -32,8 +32,8 @@ import numpy as np
 
 from conebot.config import load_cell
 from conebot.dynamics.feasibility import payload_schedule
+from conebot.model.cell import Cell
 from conebot.planning import plan_order
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.robot import IdealDriver, ManualClock, WallClock
 from conebot.robot.mujoco import MujocoDriver

@@ -190,6 +190,6 @@ def test_the_rule_checker_catches_what_it_should() -> None:
                for i in _imports(bad, "conebot.model.kinematics"))  # fmt: skip
     assert any(FLAG.search(s) for s in _strings(bad))
     assert _layer("conebot.robot.loop") > _layer("conebot.safety.ssm")  # a tier up: refused
-    assert _layer("conebot.config.cell") == _layer("conebot.safety.ssm")  # same tier: allowed
+    assert _layer("conebot.config.cell_file") == _layer("conebot.safety.ssm")  # same tier: allowed
     assert _layer("conebot.errors") == 0 and _layer("conebot") == TOP
     assert not FLAG.search("a-b--c and 2 -- 3")

@@ -10,7 +10,7 @@ import pytest
 
 from conebot import ConfigError
 from conebot.config import load_cell
-from conebot.planning.cell import DriverParams
+from conebot.model.cell import DriverParams
 
 COMPACT = Path(__file__).parents[2] / "src" / "conebot" / "data" / "compact.toml"
 

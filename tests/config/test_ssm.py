@@ -9,7 +9,7 @@ import pytest
 
 from conebot import ConfigError
 from conebot.config import load_cell
-from conebot.planning.cell import SsmParams
+from conebot.model.cell import SsmParams
 
 COMPACT = Path(__file__).parents[2] / "src" / "conebot" / "data" / "compact.toml"
 

@@ -23,9 +23,9 @@ from conebot.dynamics.feasibility import (
     torque_verdict,
 )
 from conebot.model.arm import Arm
+from conebot.model.cell import Cell
 from conebot.model.inertia import Motor
 from conebot.planning import plan_order
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan, Segment
 from conebot.trajectory.move import plan_move
 

@@ -12,7 +12,7 @@ from conebot import InputError
 from conebot.config import load_cell
 from conebot.dynamics import gravity_torque, inverse_dynamics, torque_terms
 from conebot.model.arm import Arm
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from tests.oracles import pin_from_urdf, random_dynamics_arm
 
 TOL_NM = 1e-9

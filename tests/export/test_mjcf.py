@@ -13,8 +13,8 @@ from conebot import InputError
 from conebot.config import load_cell
 from conebot.dynamics import gravity_torque
 from conebot.export.mjcf import mjcf, write_mjcf
+from conebot.model.cell import Cell
 from conebot.model.kinematics import frames
-from conebot.planning.cell import Cell
 
 mujoco = pytest.importorskip("mujoco")
 

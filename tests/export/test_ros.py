@@ -26,10 +26,10 @@ from conebot.export.frames import JOINT_NAMES
 from conebot.export.ros2_control import joint_limits_yaml
 from conebot.export.srdf import collision_links, disabled_pairs, srdf
 from conebot.export.urdf import cell_urdf, fixture_links
+from conebot.model.cell import Cell
 from conebot.model.kinematics import frames
 from conebot.planning import plan_order
 from conebot.planning.apart import pair_distance, prove_apart
-from conebot.planning.cell import Cell
 
 CELLS = ("compact", "counter", "default")
 LIMIT_KEYS = {"has_position_limits", "min_position", "max_position", "has_velocity_limits",

@@ -17,8 +17,8 @@ from conebot.config import load_cell
 from conebot.export import urdf, write_urdf
 from conebot.export.frames import JOINT_NAMES, body_frames
 from conebot.model.arm import Arm
+from conebot.model.cell import Cell
 from conebot.model.kinematics import frames
-from conebot.planning.cell import Cell
 from tests.oracles import random_dynamics_arm
 
 N_CONFIGS = 1000

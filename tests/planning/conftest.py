@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from conebot.config import default_cell, load_cell
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 
 
 @pytest.fixture(scope="module")

@@ -12,6 +12,7 @@ import pytest
 
 from conebot import InputError
 from conebot.config import load_cell
+from conebot.model.cell import Cell
 from conebot.model.kinematics import joint_origins
 from conebot.model.shapes import Box
 from conebot.planning.apart import (
@@ -21,7 +22,6 @@ from conebot.planning.apart import (
     pair_joints,
     prove_apart,
 )
-from conebot.planning.cell import Cell
 from conebot.planning.pairs import SHAPES
 
 CELLS = ("compact", "counter", "default")

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from conebot import load_cell, plan_order
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.planning.detours import clear
 from conebot.planning.legs import Leg, straight_leg
 from conebot.planning.planner import all_orders

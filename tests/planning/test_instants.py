@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from conebot.config import load_cell
+from conebot.model.cell import Cell
 from conebot.model.singularity import singularity_margin
 from conebot.planning import all_orders, plan_order
-from conebot.planning.cell import Cell
 from conebot.planning.instants import MARGIN_GRID, certified_margin, sample_times
 from conebot.planning.plan import Plan
 from conebot.trajectory.profile import evaluate

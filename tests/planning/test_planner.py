@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conebot import InfeasibleError, InputError, OrderError
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.planning.planner import all_orders, plan_order
 from conebot.planning.verify import verify_plan
 
@@ -114,8 +114,8 @@ def test_a_move_that_must_cross_the_base_axis_is_infeasible_with_the_reason(cell
     import math
 
     from conebot import level_configuration
+    from conebot.model.cell import Station
     from conebot.model.singularity import level_radial
-    from conebot.planning.cell import Station
 
     q_back = level_configuration(cell.arm, [0.0, 2.0, 0.9])
     assert float(level_radial(cell.arm, q_back[:3])) < -0.05  # behind the base axis

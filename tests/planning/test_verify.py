@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from conebot import InfeasibleError
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.planning.plan import Plan, Segment
 from conebot.planning.planner import plan_order
 from conebot.planning.verify import verify_plan

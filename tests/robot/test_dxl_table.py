@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from conebot.planning.cell import DriverParams
+from conebot.model.cell import DriverParams
 from conebot.robot.dxl_table import (
     MODELS,
     effort_from_current,

@@ -20,8 +20,8 @@ import pytest
 from conebot import InputError
 from conebot.config import load_cell
 from conebot.dynamics.feasibility import payload_schedule
+from conebot.model.cell import Cell
 from conebot.planning import plan_order
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.robot import Driver, DriverError, JointFault, JointState, ManualClock
 from conebot.robot.mujoco import MujocoDriver

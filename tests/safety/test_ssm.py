@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conebot.config import load_cell
-from conebot.planning.cell import Cell, SsmParams
+from conebot.model.cell import Cell, SsmParams
 from conebot.planning.contacts import make_pairs, pair_distances
 from conebot.planning.planner import plan_order
 from conebot.safety.obstacles import MovingSphere, constant_velocity

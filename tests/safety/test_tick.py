@@ -25,8 +25,8 @@ from conebot.safety import ssm
 from conebot.safety.protective import protective_distance, protective_distances
 from conebot.safety.ssm import SafePlan, SsmMonitor, monitor_plan
 from conebot.safety.tick import _position, _run, plan_arrays
+from conebot.sweep.crowd import PeopleModel, draw_people
 from conebot.sweep.execution import scenario_seeds
-from conebot.sweep.people import PeopleModel, draw_people
 from conebot.sweep.safety import scenario_entry_radius
 from conebot.trajectory.move import Move
 from conebot.trajectory.profile import Profile

@@ -12,9 +12,9 @@ import pytest
 from conebot import InputError
 from conebot.config import load_cell
 from conebot.model.arm import Arm
+from conebot.model.cell import Cell
 from conebot.model.shapes import Box
 from conebot.planning import plan_order
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 
 pytest.importorskip("mujoco")

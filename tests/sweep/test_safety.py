@@ -18,7 +18,7 @@ from conebot.model.shapes import MovingSphere
 from conebot.planning import Cell, Plan
 from conebot.planning.contacts import robot_speed_bound
 from conebot.sweep import PeopleModel, draw_people, process_runner, run_scenario, safety_sweep
-from conebot.sweep.people import Person
+from conebot.sweep.crowd import Person
 from conebot.sweep.safety import VIOLATION_TOL_M, ScenarioResult, check_scenario, summarize
 from tests.oracles import coal_at, coal_capsule, coal_distance, law_speed_bracket
 
@@ -221,7 +221,7 @@ def test_bad_counts_are_refused(compact: Cell, plans: list[Plan]) -> None:
 
 def test_people_enter_outside_the_largest_protective_distance(compact: Cell) -> None:
     """ISO 13855: a person is first seen outside S_p. By hand from the model's fields."""
-    from conebot.sweep.people import entry_radius
+    from conebot.sweep.crowd import entry_radius
 
     m = PeopleModel()
     reach = compact.arm.a2 + compact.arm.a3 + compact.arm.a4

@@ -21,8 +21,8 @@ from conebot._validate import MAX_MAGNITUDE, FloatArray, parse_float
 from conebot.config import load_arm, load_cell
 from conebot.errors import ConfigError, InputError
 from conebot.model.arm import Arm, seed_arm
+from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere
-from conebot.planning.cell import Cell
 from conebot.safety.obstacles import SPHERE_SPEC, load_track_csv, parse_sphere_spec
 from conebot.trajectory import LAWS
 

@@ -18,7 +18,7 @@ from conebot.cli.args import (
     flag,
 )
 from conebot.cli.output import emit
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 
 
 def add_record(p: argparse.ArgumentParser) -> None:

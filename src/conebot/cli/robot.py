@@ -28,7 +28,7 @@ from conebot.cli.args import (
 )
 from conebot.cli.output import emit, say
 from conebot.cli.replay import add_record, open_recorder
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 
 DRIVER_HELP = ("the arm: ideal (position = command), mujoco (the physics twin in closed loop) "
                "or dynamixel (real servos on --port)")  # fmt: skip

@@ -21,7 +21,7 @@ An arm file has an ``[arm]`` table; a cell file has ``[cell]``, ``[arm]``, ``[me
     position_min_deg = -180.0       # optional, default -180
     position_max_deg = 180.0        # optional, default 180
 
-    [arm.dynamics]                  # optional: masses and motors (see conebot.config.inertia)
+    [arm.dynamics]                  # optional: masses and motors (see conebot.config.inertia_file)
     torque_max_nm = [12, 12, 6, 2]  # required there; link masses default from the capsules
 
     [arm.payload]                   # optional: the cone and its portions
@@ -49,11 +49,11 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
-from conebot.config.arm import arm_from_mapping, load_arm
-from conebot.config.cell import cell_from_mapping, geometry_from_mapping, ssm_from_mapping
+from conebot.config.arm_file import arm_from_mapping, load_arm
+from conebot.config.cell_file import cell_from_mapping, geometry_from_mapping, ssm_from_mapping
 from conebot.config.toml import read_toml
 from conebot.errors import ConfigError
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 
 __all__ = [
     "SHIPPED",

@@ -8,7 +8,7 @@ from typing import Any
 
 from conebot._validate import reject_unknown, toml_number, toml_vector
 from conebot.errors import ConfigError
-from conebot.planning.cell import DXL_MODELS, DriverParams
+from conebot.model.cell import DXL_MODELS, DriverParams
 
 _FIELDS = ("rate_hz", "watchdog_s", "tracking_tolerance_deg", "station_tolerance_deg",
            "lost_frames_max", "baud", "ids", "models", "zero_offset_deg", "direction",
@@ -44,7 +44,7 @@ def _ints(table: Mapping[str, Any], key: str, where: str, allowed: str, ok: Any,
 
 
 def driver_from_mapping(table: Mapping[str, Any], where: str) -> DriverParams:
-    """Read a ``[driver]`` table (see :class:`~conebot.planning.cell.DriverParams`).
+    """Read a ``[driver]`` table (see :class:`~conebot.model.cell.DriverParams`).
 
     Raises:
         ConfigError: Naming ``where``, the field, the value as written and what is allowed.

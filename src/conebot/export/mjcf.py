@@ -46,8 +46,8 @@ from conebot.export.frames import (
     vec,
     xyaxes,
 )
+from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere
-from conebot.planning.cell import Cell
 
 TIMESTEP_S = 1e-3
 """The simulation step written into the model [s]."""

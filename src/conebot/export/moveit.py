@@ -43,7 +43,7 @@ from conebot.export.ros2_control import (
 from conebot.export.srdf import GROUP, srdf
 from conebot.export.urdf import cell_urdf
 from conebot.export.yaml_text import dump
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 
 KINEMATICS_SOLVER = "kdl_kinematics_plugin/KDLKinematicsPlugin"
 """The group's IK plugin (MoveIt's default; conebot's closed-form IK is not a MoveIt plugin)."""

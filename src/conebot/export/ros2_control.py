@@ -26,7 +26,7 @@ from conebot.dynamics.rnea import require_dynamics
 from conebot.export.frames import JOINT_NAMES, num, xml_comment
 from conebot.export.yaml_text import dump
 from conebot.model.arm import Arm
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 
 HARDWARE_PLUGIN = "mock_components/GenericSystem"
 """ros2_control's mock hardware (package hardware_interface): runs the description as it is."""

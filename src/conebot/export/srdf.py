@@ -25,8 +25,8 @@ from conebot._files import atomic_path
 from conebot._version import __version__
 from conebot.export.frames import JOINT_NAMES, LINK_NAMES, num, xml_comment
 from conebot.export.urdf import fixture_links
+from conebot.model.cell import Cell
 from conebot.planning.apart import MAX_EVALUATIONS, prove_apart
-from conebot.planning.cell import Cell
 from conebot.planning.pairs import SHAPES
 
 GROUP = "arm"

@@ -50,7 +50,7 @@ from conebot.export.frames import (
 )
 from conebot.export.ros2_control import ros2_control_xml
 from conebot.model.arm import Arm
-from conebot.planning.cell import DEFAULT_LINK_RADIUS_M, Cell
+from conebot.model.cell import DEFAULT_LINK_RADIUS_M, Cell
 
 ROOT_LINK = "world"
 FLOOR_LINK = "floor"

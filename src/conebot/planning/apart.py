@@ -41,9 +41,9 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import InputError
+from conebot.model.cell import Cell
 from conebot.model.distance import capsule_box_distance, closest_segment_segment
 from conebot.model.kinematics import joint_origins
-from conebot.planning.cell import Cell
 from conebot.planning.pairs import SHAPES
 
 PROOF_SLACK_M = 1e-9

@@ -34,8 +34,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere
-from conebot.planning.cell import Cell
 from conebot.planning.clearance import Clearance, need_of
 from conebot.planning.jumps import jump_travel
 from conebot.planning.pairs import (  # re-exported: the pairs are part of this check's API

@@ -26,10 +26,10 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.errors import ConebotError
 from conebot.ik.closed_form import ik
+from conebot.model.cell import Cell
 from conebot.model.distance import point_box_distance
 from conebot.model.kinematics import level_configuration, tcp_position
 from conebot.model.shapes import link_capsules
-from conebot.planning.cell import Cell
 from conebot.planning.contacts import Clearance, check_collisions
 from conebot.planning.legs import Leg, cone_duration_bounds, straight_leg
 from conebot.planning.plan import Plan, Segment

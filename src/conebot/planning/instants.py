@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
+from conebot.model.cell import Cell
 from conebot.model.singularity import singularity_margin
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.trajectory.profile import Profile, evaluate
 

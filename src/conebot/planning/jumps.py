@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.planning.pairs import Pair, pair_speed_bounds
 from conebot.planning.plan import Plan
 

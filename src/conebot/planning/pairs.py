@@ -16,6 +16,7 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import InputError
+from conebot.model.cell import Cell
 from conebot.model.distance import (
     capsule_box_distance,
     capsule_sphere_distance,
@@ -26,7 +27,6 @@ from conebot.model.distance import (
 )
 from conebot.model.kinematics import joint_origins
 from conebot.model.shapes import MovingSphere
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 
 SHAPES = ("link1", "link2", "link3", "link4", "cone")

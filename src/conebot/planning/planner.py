@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray
 from conebot.dynamics.feasibility import RETIME_ROUNDS, move_time_scales, retime_scales, slowed_plan
 from conebot.errors import InfeasibleError, InputError
-from conebot.planning.cell import Cell, parse_order
+from conebot.model.cell import Cell, parse_order
 from conebot.planning.detours import detour_leg
 from conebot.planning.legs import Leg, best_leg, cone_limited, min_margins
 from conebot.planning.plan import Plan, Segment, route, shared_work, station_label

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 from conebot._validate import check_array
 from conebot.dynamics.feasibility import RETIME_ROUNDS, retime_scales, slowed_plan
 from conebot.errors import InfeasibleError
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.planning.detours import detour_leg
 from conebot.planning.legs import Leg, best_leg, cone_limited
 from conebot.planning.plan import Plan, Segment

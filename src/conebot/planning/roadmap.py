@@ -45,10 +45,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.model.cell import Cell
 from conebot.model.distance import point_box_distance
 from conebot.model.kinematics import joint_origins, level_configuration
 from conebot.model.singularity import elbow_angle, level_radial, singularity_margin
-from conebot.planning.cell import Cell
 from conebot.planning.detours import exactly_clear
 from conebot.planning.legs import Leg, min_margins, straight_leg
 from conebot.planning.pairs import make_pairs, pair_distances

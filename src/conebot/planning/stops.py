@@ -14,7 +14,7 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import OrderError
-from conebot.planning.cell import Cell, parse_order, stations_at
+from conebot.model.cell import Cell, parse_order, stations_at
 from conebot.planning.contacts import Clearance
 from conebot.planning.plan import Plan, route
 
@@ -47,7 +47,7 @@ class Recovery:
 @dataclass(frozen=True, slots=True)
 class Stop:
     """Where the motion stands still: a configuration, from when, for how long, and the
-    stations of the cell it is at (:func:`~conebot.planning.cell.stations_at`)."""
+    stations of the cell it is at (:func:`~conebot.model.cell.stations_at`)."""
 
     q: np.ndarray
     start_s: float

@@ -39,8 +39,8 @@ from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
 from conebot.dynamics.feasibility import torque_check
+from conebot.model.cell import Cell
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
-from conebot.planning.cell import Cell
 from conebot.planning.clearance import Clearance
 from conebot.planning.contacts import SHAPES, ContactReport, check_collisions
 from conebot.planning.instants import certified_margin, sample_times

@@ -4,7 +4,7 @@ The XM430 and XM540 servos share one Protocol 2.0 control table (ROBOTIS e-manua
 Table of EEPROM/RAM Area"); the models differ in model number and torque. Addresses below 64
 are EEPROM (kept over power cycles, writable only with the torque off); from 64 on, RAM.
 
-The calibration of :class:`~conebot.planning.cell.DriverParams` maps a joint angle to a servo
+The calibration of :class:`~conebot.model.cell.DriverParams` maps a joint angle to a servo
 position: ``ticks = 2048 + direction·gear·(q − zero_offset)·4096/2π`` (4096 ticks a motor turn,
 2048 the middle of the range). Velocity counts 0.229 rpm a unit, current 2.69 mA a unit.
 
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.planning.cell import DriverParams
+from conebot.model.cell import DriverParams
 from conebot.robot.driver import JointFault
 
 REGISTERS: dict[str, tuple[int, int]] = {
@@ -98,7 +98,7 @@ MODELS = {m.name: m for m in (Model("XM430-W210", 1030, 3.0, 2.3),
                               Model("XM430-W350", 1020, 4.1, 2.3),
                               Model("XM540-W150", 1130, 7.3, 4.4),
                               Model("XM540-W270", 1120, 10.6, 4.4))}  # fmt: skip
-"""The models a cell may name (:data:`~conebot.planning.cell.DXL_MODELS`), by name."""
+"""The models a cell may name (:data:`~conebot.model.cell.DXL_MODELS`), by name."""
 
 
 def model_name(number: int) -> str:
@@ -121,7 +121,7 @@ def ticks_from_q(q: FloatArray, p: DriverParams) -> FloatArray:
     """Servo positions (..., 4) [ticks, unrounded] of joint angles q (..., 4) [rad].
 
     Example:
-        >>> from conebot.planning.cell import DriverParams
+        >>> from conebot.model.cell import DriverParams
         >>> ticks_from_q(np.array([0.0, math.pi / 2, 0.0, -math.pi]), DriverParams())
         array([2048., 3072., 2048.,    0.])
     """
@@ -134,7 +134,7 @@ def q_from_ticks(ticks: FloatArray, p: DriverParams) -> FloatArray:
     :func:`ticks_from_q`).
 
     Example:
-        >>> from conebot.planning.cell import DriverParams
+        >>> from conebot.model.cell import DriverParams
         >>> q_from_ticks(np.array([2048, 3072, 2048, 0]), DriverParams()) / math.pi
         array([ 0. ,  0.5,  0. , -1. ])
     """

@@ -38,7 +38,7 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import InputError
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.robot import dxl_table as dxl
 from conebot.robot.clock import Clock, WallClock
 from conebot.robot.driver import DOF, BaseDriver, DriverError, JointFault, JointState

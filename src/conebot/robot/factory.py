@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from conebot.errors import InputError
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.robot.clock import Clock
 from conebot.robot.driver import Driver
 from conebot.robot.ideal import IdealDriver, PositionFile

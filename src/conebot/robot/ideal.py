@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from conebot._validate import FloatArray, check_array
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.robot.clock import Clock, ManualClock
 from conebot.robot.driver import DOF, BaseDriver, DriverError, DriverLimits, JointFault, JointState
 

@@ -40,7 +40,7 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.dynamics.payload import payload_schedule
 from conebot.errors import InfeasibleError
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.robot.clock import Clock
 from conebot.robot.driver import Driver, DriverError, DriverFault, JointFault, JointState

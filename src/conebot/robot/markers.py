@@ -18,7 +18,7 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.export.frames import quaternion, z_to
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 
 FRAME = "base_link"
 FIXTURE_RGBA = (0.55, 0.55, 0.6, 0.6)

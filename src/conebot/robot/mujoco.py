@@ -44,7 +44,7 @@ injected), ``"watchdog"``, and ``"lost feedback"`` when injected.
 * ``"saturated"`` (joint, factor): that motor's torque limit divided by ``factor``;
 * ``"lost feedback"`` (frames): the next ``frames`` readings repeat the previous one (its
   time stamp too) with a fault ``(0, "lost feedback")``, for the loop to count
-  (:attr:`~conebot.planning.cell.DriverParams.lost_frames_max`);
+  (:attr:`~conebot.model.cell.DriverParams.lost_frames_max`);
 * ``"collision"`` (fixture, center_m): a fixture box moved to ``center_m``, into the path.
 """
 
@@ -61,7 +61,7 @@ from conebot._validate import FloatArray, check_array
 from conebot.dynamics.rnea import gravity_torque, inverse_dynamics, require_dynamics
 from conebot.errors import InputError
 from conebot.export.mjcf import KP_NM_RAD, KV_NM_S_RAD, mujoco_module, servo_model
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.robot.clock import Clock, ManualClock
 from conebot.robot.driver import DOF, BaseDriver, JointFault, JointState
 from conebot.robot.ideal import cell_limits

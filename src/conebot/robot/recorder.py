@@ -76,7 +76,7 @@ from conebot._version import __version__
 from conebot.config import cell_text
 from conebot.errors import ConebotError, InputError
 from conebot.export.frames import JOINT_NAMES, LINK_NAMES, joint_chain, link_poses
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.robot.cdr import JointStatePacker, TransformsPacker
 from conebot.robot.mcap_writer import McapFile, Payload, make_bytes
 

@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
 from conebot.model._jit import kernel
-from conebot.planning.cell import Cell, SsmParams
+from conebot.model.cell import Cell, SsmParams
 from conebot.planning.plan import Plan
 from conebot.trajectory.move import Move
 
@@ -94,7 +94,7 @@ def protective_distances(params: SsmParams, separation: ArrayLike, rate: ArrayLi
     """:func:`protective_distance` elementwise over broadcast arrays [m] (one compiled loop).
 
     Example:
-        >>> from conebot.planning.cell import SsmParams
+        >>> from conebot.model.cell import SsmParams
         >>> protective_distances(SsmParams(), [1.0, 0.3], 0.5, 1.2, 3.0).round(6).tolist()
         [0.606667, 0.713333]
     """

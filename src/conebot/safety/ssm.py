@@ -54,9 +54,9 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray, check_array
 from conebot.errors import InfeasibleError, InputError
 from conebot.model._jit import compiled
+from conebot.model.cell import Cell, SsmParams
 from conebot.model.separation import separation_geometry
 from conebot.model.shapes import MovingSphere
-from conebot.planning.cell import Cell, SsmParams
 from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
 from conebot.safety.protective import braking_rates, params_vector

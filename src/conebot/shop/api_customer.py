@@ -13,7 +13,7 @@ from pydantic import AfterValidator
 from pydantic_core import PydanticCustomError
 from starlette.concurrency import run_in_threadpool
 
-from conebot.planning.cell import MAX_FLAVORS
+from conebot.model.cell import MAX_FLAVORS
 from conebot.shop.models import MAX_KEY_CHARS, OrderIn
 from conebot.shop.orders import TERMINAL
 from conebot.shop.routing import ERRORS, NOT_FOUND, NOT_JSON, JsonRoute, OrderId, order_or_404

@@ -40,8 +40,8 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import ConebotError
+from conebot.model.cell import Cell
 from conebot.model.kinematics import joint_origins, tcp_position
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.planning.recovery import plan_recovery, what_the_arm_holds, worst_case_hold
 from conebot.robot.clock import Clock

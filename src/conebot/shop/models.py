@@ -33,7 +33,7 @@ from pydantic.fields import FieldInfo
 from pydantic_core import PydanticCustomError
 
 from conebot.errors import InputError
-from conebot.planning.cell import MAX_FLAVORS
+from conebot.model.cell import MAX_FLAVORS
 
 MAX_ID = 2**63 - 1
 """Largest order or event id (SQLite's INTEGER)."""

@@ -7,7 +7,7 @@ moment the camera saw them); a frame with nobody in it carries a top-level ``tim
 A person's own speed is measured from their previous frame (ISO/TS 15066 allows the measured
 speed; the monitor takes the larger of it and the model's). Data older than the cell's sensor
 period × N (``[ssm] sensor_period_s × stale_periods``, :attr:`SsmParams.stale_after_s
-<conebot.planning.cell.SsmParams.stale_after_s>`: 3 periods of a 30 Hz tracker by default; a
+<conebot.model.cell.SsmParams.stale_after_s>`: 3 periods of a 30 Hz tracker by default; a
 10 Hz tracker sets ``sensor_period_s = 0.1``) is refused when posted and, when no newer frame
 arrives, is stale: the executor brakes the arm to a stop. That one age decides both.
 """
@@ -22,7 +22,7 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import InputError
-from conebot.planning.cell import SsmParams
+from conebot.model.cell import SsmParams
 from conebot.shop.models import PeopleFrameIn, validated
 
 FUTURE_TOLERANCE_S = 0.5

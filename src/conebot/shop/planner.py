@@ -20,7 +20,7 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import ConebotError
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.planning.planner import plan_order
 from conebot.robot.driver import DriverError

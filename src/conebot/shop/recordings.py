@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from conebot.errors import ConebotError, InputError
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.robot.loop import LoopTick
 from conebot.robot.recorder import FlightRecorder, LoopRecording

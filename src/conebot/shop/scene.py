@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 
 from conebot.model.arm import Arm
+from conebot.model.cell import Cell
 from conebot.model.kinematics import joint_origins, tcp_position
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.shop.orders import Order
 from conebot.shop.service import Shop

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.planning.cell import SsmParams
+from conebot.model.cell import SsmParams
 from conebot.robot.loop import People
 from conebot.safety.ssm import STALE
 from conebot.shop.people import Frame, PeopleFeed

@@ -18,7 +18,7 @@ from typing import Any
 
 from conebot._lock import ProcessLock, port_lock_path
 from conebot.errors import InputError
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.robot.clock import PacedClock, WallClock
 from conebot.robot.factory import SIMULATED, make_driver
 from conebot.robot.ideal import PositionFile

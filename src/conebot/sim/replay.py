@@ -29,8 +29,8 @@ from conebot.dynamics.payload import payload_schedule
 from conebot.dynamics.rnea import inverse_dynamics, require_dynamics
 from conebot.errors import InputError
 from conebot.export.mjcf import KP_NM_RAD, KV_NM_S_RAD, TIMESTEP_S, mujoco_module, servo_model
+from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 
 Control = Literal["ff", "pd"]

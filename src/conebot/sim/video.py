@@ -18,7 +18,7 @@ import numpy as np
 from conebot._files import atomic_path
 from conebot.errors import InputError
 from conebot.export.mjcf import mjcf, mujoco_module
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.sim.replay import SimResult
 
 

@@ -2,13 +2,14 @@
 
 * :mod:`~conebot.sweep.execution` — one execution layer: serial, a local process pool or a
   Dask cluster (any :class:`concurrent.futures.Executor`), seeds from ``SeedSequence.spawn``;
-* :mod:`~conebot.sweep.people` — the people of a scenario and what the sensor sees;
+* :mod:`~conebot.sweep.crowd` — the people of a scenario and what the sensor sees;
 * :mod:`~conebot.sweep.safety` — the safety sweep and its independent checks;
 * :mod:`~conebot.sweep.layout` — the layout search (scipy's differential evolution);
 * :mod:`~conebot.sweep.output` — CSV/JSON/track files and the text summary;
 * :mod:`~conebot.sweep.plots` — the pictures (matplotlib, into the caller's axes).
 """
 
+from conebot.sweep.crowd import PeopleModel, Person, draw_people
 from conebot.sweep.execution import (
     ClusterError,
     Interrupted,
@@ -19,7 +20,6 @@ from conebot.sweep.execution import (
     scenario_seeds,
     serial_runner,
 )
-from conebot.sweep.people import PeopleModel, Person, draw_people
 from conebot.sweep.safety import SafetySweep, ScenarioResult, run_scenario, safety_sweep
 
 __all__ = [

@@ -38,7 +38,7 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.errors import ConebotError, InputError
 from conebot.ik.closed_form import workspace_excess
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.planning.planner import plan_order
 from conebot.sweep.execution import Interrupted, Runner, collect, run_tasks
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from conebot._files import atomic_path
-from conebot.sweep.people import Person
+from conebot.sweep.crowd import Person
 from conebot.sweep.safety import ScenarioResult
 
 

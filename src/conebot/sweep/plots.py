@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from conebot.planning.cell import Cell
+from conebot.model.cell import Cell
 from conebot.sweep.safety import ScenarioResult
 from conebot.viz.render import save_figure
 from conebot.viz.scene import new_figure

@@ -1,6 +1,6 @@
 """Monte-Carlo safety sweep: thousands of seeded people scenarios through the SSM monitor.
 
-Scenario i draws K people (:mod:`conebot.sweep.people`) from ``SeedSequence(seed).spawn(N)[i]``,
+Scenario i draws K people (:mod:`conebot.sweep.crowd`) from ``SeedSequence(seed).spawn(N)[i]``,
 gives the monitor (:func:`conebot.safety.monitor_plan`) their *measured* tracks and then
 checks the result against the *true* people, independently of the monitor's internals:
 
@@ -34,14 +34,15 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import InfeasibleError, InputError
+from conebot.model.cell import Cell, SsmParams
 from conebot.model.distance import capsule_sphere_distance
 from conebot.model.kinematics import tcp_position
 from conebot.model.shapes import MovingSphere, link_capsules
-from conebot.planning.cell import Cell, SsmParams
 from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
 from conebot.safety.protective import braking_rates, protective_distances
 from conebot.safety.ssm import SafePlan, monitor_plan, protective_distance
+from conebot.sweep.crowd import PeopleModel, Person, draw_people, entry_radius
 from conebot.sweep.execution import (
     Interrupted,
     Runner,
@@ -50,7 +51,6 @@ from conebot.sweep.execution import (
     run_tasks,
     scenario_seeds,
 )
-from conebot.sweep.people import PeopleModel, Person, draw_people, entry_radius
 
 VIOLATION_TOL_M = 1e-6
 """A margin below −1 µm is a violation (the monitor's own arithmetic is exact to ~1e-12 m)."""
@@ -165,7 +165,7 @@ def check_scenario(safe: SafePlan, cell: Cell, people: list[Person], params: Ssm
 
 def scenario_entry_radius(cell: Cell, plan: Plan, params: SsmParams, model: PeopleModel
                           ) -> float:  # fmt: skip
-    """Where people enter for this plan [m]: :func:`~conebot.sweep.people.entry_radius` with
+    """Where people enter for this plan [m]: :func:`~conebot.sweep.crowd.entry_radius` with
     the plan's largest S_p (full rate, the fastest person the model draws, on every move)."""
     _, vb = robot_speed_bound(cell, plan)
     beta = braking_rates(plan, cell, params)

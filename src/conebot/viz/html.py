@@ -10,9 +10,9 @@ import numpy as np
 
 from conebot._files import atomic_path
 from conebot.errors import InputError
+from conebot.model.cell import Cell
 from conebot.model.kinematics import tcp_position
 from conebot.model.shapes import MovingSphere, link_capsules
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.safety.ssm import SafePlan
 from conebot.viz.render import check_output

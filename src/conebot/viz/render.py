@@ -18,9 +18,9 @@ from conebot._files import atomic_path
 from conebot._validate import FloatArray
 from conebot.errors import InputError
 from conebot.ik.closed_form import ik_batch
+from conebot.model.cell import Cell
 from conebot.model.kinematics import tcp_position, tcp_velocity_acceleration
 from conebot.model.singularity import singularity_margin
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 from conebot.viz.scene import (
     LINK_COLORS,

@@ -15,9 +15,9 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import InputError
+from conebot.model.cell import Cell
 from conebot.model.kinematics import frames as all_frames
 from conebot.model.shapes import BOX_FACES, Box, link_capsules
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 
 LINK_COLORS = ("#4c72b0", "#55a868", "#dd8452", "#8172b2")

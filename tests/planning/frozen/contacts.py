@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere
-from conebot.planning.cell import Cell
 from conebot.planning.plan import Plan
 from tests.planning.frozen.pairs import (
     FAR,

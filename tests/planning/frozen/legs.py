@@ -20,9 +20,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
+from conebot.model.cell import Cell
 from conebot.model.kinematics import level_configuration, tcp_velocity_acceleration
 from conebot.model.singularity import singularity_margin
-from conebot.planning.cell import Cell
 from conebot.trajectory import Law, Move, plan_move
 from conebot.trajectory.move import path_bounds
 from conebot.trajectory.profile import Side

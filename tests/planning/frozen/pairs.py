@@ -17,8 +17,8 @@ import numpy as np
 
 from conebot._validate import FloatArray
 from conebot.errors import InputError
+from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere, link_capsules
-from conebot.planning.cell import Cell
 from tests.planning.frozen.distance import (
     capsule_box,
     capsule_capsule,

@@ -65,8 +65,8 @@ def record() -> dict[str, Any]:
     from conebot.errors import InfeasibleError
     from conebot.planning import plan_order
     from conebot.safety.ssm import monitor_plan
+    from conebot.sweep.crowd import PeopleModel, draw_people
     from conebot.sweep.execution import scenario_seeds
-    from conebot.sweep.people import PeopleModel, draw_people
     from conebot.sweep.safety import scenario_entry_radius
 
     plans: dict[str, Any] = {}

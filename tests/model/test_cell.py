@@ -6,7 +6,7 @@ import pytest
 
 from conebot import OrderError
 from conebot.config import default_cell
-from conebot.planning.cell import parse_order
+from conebot.model.cell import parse_order
 
 
 def test_orders() -> None:
@@ -26,8 +26,8 @@ def test_stations_at_by_joints_and_by_tcp_position() -> None:
     import numpy as np
 
     from conebot.config import load_cell
+    from conebot.model.cell import stations_at
     from conebot.model.kinematics import tcp_position
-    from conebot.planning.cell import stations_at
 
     cell = load_cell("compact")  # stations given as TCP positions, IK branches as options
     names = list(cell.stations)

@@ -12,16 +12,13 @@ from typing import Any
 import numpy as np
 
 from conebot._validate import FloatArray, reject_unknown, toml_number, toml_table, toml_vector
-from conebot.config.arm import arm_from_mapping
+from conebot.config.arm_file import arm_from_mapping
 from conebot.config.driver import driver_from_mapping
-from conebot.config.inertia import check_portions, hold_station
+from conebot.config.inertia_file import check_portions, hold_station
 from conebot.errors import ConfigError, UnreachableError
 from conebot.ik.closed_form import BRANCHES, ik
 from conebot.model.arm import Arm
-from conebot.model.kinematics import level_configuration
-from conebot.model.shapes import Box, Plane
-from conebot.model.singularity import singularity_margin
-from conebot.planning.cell import (
+from conebot.model.cell import (
     DEFAULT_CLEARANCE_M,
     DEFAULT_CONE_RADIUS_M,
     DEFAULT_LINK_RADIUS_M,
@@ -34,6 +31,9 @@ from conebot.planning.cell import (
     SsmParams,
     Station,
 )
+from conebot.model.kinematics import level_configuration
+from conebot.model.shapes import Box, Plane
+from conebot.model.singularity import singularity_margin
 from conebot.planning.contacts import SHAPES as _SHAPES
 from conebot.planning.contacts import static_clearances
 
@@ -63,7 +63,7 @@ def _checked(table: Mapping[str, Any], key: str, where: str, allowed: str, defau
 
 
 def ssm_from_mapping(table: Mapping[str, Any], where: str) -> SsmParams:
-    """Read an ``[ssm]`` table (field names as in :class:`~conebot.planning.cell.SsmParams`)."""
+    """Read an ``[ssm]`` table (field names as in :class:`~conebot.model.cell.SsmParams`)."""
     reject_unknown(table, sorted(SSM_RANGES), where)
     kw = {}
     for k in table:
@@ -230,7 +230,7 @@ def _menu(data: Mapping[str, Any], source: str) -> tuple[str, ...]:
 
 
 def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
-    """Build and validate a :class:`~conebot.planning.cell.Cell` from a parsed TOML document.
+    """Build and validate a :class:`~conebot.model.cell.Cell` from a parsed TOML document.
 
     Raises:
         ConfigError: Naming ``source``, the table and field, the value and what is allowed.

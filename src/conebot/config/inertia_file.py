@@ -37,6 +37,7 @@ from conebot._validate import FloatArray, reject_unknown, toml_number, toml_vect
 from conebot.dynamics.rnea import gravity_torque
 from conebot.errors import ConfigError
 from conebot.model.arm import Arm
+from conebot.model.cell import MAX_FLAVORS, Station
 from conebot.model.inertia import (
     DEFAULT_DENSITY_KG_M3,
     DEFAULT_PAYLOAD_RADIUS_M,
@@ -47,7 +48,6 @@ from conebot.model.inertia import (
     capsule_link,
     check_inertia,
 )
-from conebot.planning.cell import MAX_FLAVORS, Station
 
 _DYN_FIELDS = {
     "link_mass_kg": "one number or 4, (0, 1000] [kg]",
@@ -227,7 +227,7 @@ def check_portions(dyn: Dynamics | None, menu: tuple[str, ...], where: str) -> N
 def hold_station(arm: Arm, station: Station, menu: tuple[str, ...], where: str) -> Station:
     """The station's options at which the motors can hold the arm still with the heaviest
     payload it can carry there: none at home, the empty cone at the cone station, the cone
-    with :data:`~conebot.planning.cell.MAX_FLAVORS` of the heaviest portion elsewhere
+    with :data:`~conebot.model.cell.MAX_FLAVORS` of the heaviest portion elsewhere
     (gravity plus Coulomb friction, which a motor must also overcome to start moving).
 
     Raises:

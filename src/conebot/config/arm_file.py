@@ -8,11 +8,11 @@ from pathlib import Path
 from typing import Any
 
 from conebot._validate import reject_unknown, toml_number, toml_vector
-from conebot.config.inertia import dynamics_from_mapping
+from conebot.config.inertia_file import dynamics_from_mapping
 from conebot.config.toml import read_toml
 from conebot.errors import ConfigError
 from conebot.model.arm import Arm, JointLimits
-from conebot.planning.cell import DEFAULT_LINK_RADIUS_M
+from conebot.model.cell import DEFAULT_LINK_RADIUS_M
 
 _ARM_FIELDS = {
     "name": "a label",
@@ -26,7 +26,7 @@ _ARM_FIELDS = {
     "velocity_max_deg_s": "one number or 4, 0.001..1e6, or inf [deg/s]",
     "acceleration_max_deg_s2": "one number or 4, 0.001..1e7 [deg/s²]",
     "jerk_max_deg_s3": "one number or 4, 0.001..1e9, or inf [deg/s³]",
-    "dynamics": "a table [arm.dynamics] (see conebot.config.inertia)",
+    "dynamics": "a table [arm.dynamics] (see conebot.config.inertia_file)",
     "payload": "a table [arm.payload] (needs [arm.dynamics])",
 }
 _REQUIRED = ("d1_m", "a2_m", "a3_m", "a4_m", "gamma_deg", "acceleration_max_deg_s2")
@@ -64,7 +64,8 @@ def arm_from_mapping(table: Any, where: str = "arm", link_radii: tuple[float, ..
 
     Args:
         table: Mapping with the keys of ``[arm]`` in an arm or cell file (the optional
-            ``[arm.dynamics]`` and ``[arm.payload]`` are read by :mod:`conebot.config.inertia`).
+            ``[arm.dynamics]`` and ``[arm.payload]`` are read by
+            :mod:`conebot.config.inertia_file`).
         where: Location prefix used in error messages, e.g. ``"cell.toml: arm"``.
         link_radii: Capsule radii of links 1..4 [m], for default link inertias.
 

@@ -1,4 +1,5 @@
-"""People who walk up to the cell, pause near a station and leave — and what a sensor sees.
+"""The crowd model: people who walk up to the cell, pause near a station and leave — and what
+a sensor sees (the live feed of real people is :mod:`conebot.shop.people`).
 
 Each person of a scenario is drawn from :class:`PeopleModel` (every distribution is a field):
 
@@ -34,8 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere
-from conebot.planning.cell import Cell
 
 
 @dataclass(frozen=True, slots=True)
