@@ -126,6 +126,18 @@ def _ramp_start(v: float, a: float, jj: float, j: float, h: float) -> float:
 
 
 @kernel
+def _put(pieces: FloatArray, n: int, duration: float, jerk: float, acc: float) -> int:
+    """Row n of ``pieces`` ← (duration, jerk, start s̈); the next row, or −1 where ``pieces`` is
+    full (with no rows at all it records nothing: the piece is only counted)."""
+    if pieces.shape[0] == 0:
+        return n + 1
+    if n == pieces.shape[0]:
+        return -1
+    pieces[n, 0], pieces[n, 1], pieces[n, 2] = duration, jerk, acc
+    return n + 1
+
+
+@kernel
 def _brake(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, a_max: float,
            j: float, h: float, s: float, v: float, a: float, pieces: FloatArray, n: int
            ) -> tuple[int, float]:  # fmt: skip
@@ -134,7 +146,6 @@ def _brake(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, a_max: 
 
     Returns the row count after them (−1 where ``pieces`` is too short) and the final s
     (−inf: it would go backwards; inf: it cannot brake in time)."""
-    record = pieces.shape[0] > 0
     for _ in range(MAX_TICKS):
         s1, v1 = s + v * h + a * h * h / 2, v + a * h
         lo = _edges(bb, bc, cc, s1, v1, bound, a_max)[0]
@@ -146,21 +157,17 @@ def _brake(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, a_max: 
             return n, math.inf
         step = h if tau < 0.0 else tau
         if step > 0.0:
-            if record:
-                if n == pieces.shape[0]:
-                    return -1, s
-                pieces[n, 0], pieces[n, 1], pieces[n, 2] = step, jj, a
-            n += 1
+            n = _put(pieces, n, step, jj, a)
+            if n < 0:
+                return -1, s
             s, v, a = (s + v * step + a * step * step / 2 + jj * step**3.0 / 6,
                        v + a * step + jj * step * step / 2, a + jj * step)  # fmt: skip
         if tau >= 0.0:
             last = -a / j if a < 0.0 else 0.0
             if last > 0.0:
-                if record:
-                    if n == pieces.shape[0]:
-                        return -1, s
-                    pieces[n, 0], pieces[n, 1], pieces[n, 2] = last, j, a
-                n += 1
+                n = _put(pieces, n, last, j, a)
+                if n < 0:
+                    return -1, s
                 s += v * last + a * last * last / 2 + j * last**3.0 / 6
             return n, s
     return n, math.nan  # pragma: no cover - the braking phase did not end
@@ -174,20 +181,17 @@ def _shoot(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, a_max: 
     no rows), their count (−1: too short), and the final s."""
     k = min(int(t_sw / h), count - 1)
     t, s, v, a, jj = states[k, 0], states[k, 1], states[k, 2], states[k, 3], states[k, 4]
-    record = pieces.shape[0] > 0
     n = k
-    if record:
+    if pieces.shape[0] > 0:
         if k > pieces.shape[0]:
             return -1, s
         for i in range(k):
             pieces[i, 0], pieces[i, 1], pieces[i, 2] = h, states[i, 4], states[i, 3]
     dt = t_sw - t
     if dt > 0.0:
-        if record:
-            if n == pieces.shape[0]:
-                return -1, s
-            pieces[n, 0], pieces[n, 1], pieces[n, 2] = dt, jj, a
-        n += 1
+        n = _put(pieces, n, dt, jj, a)
+        if n < 0:
+            return -1, s
         s, v, a = (s + v * dt + a * dt * dt / 2 + jj * dt**3.0 / 6,
                    v + a * dt + jj * dt * dt / 2, a + jj * dt)  # fmt: skip
     return _brake(bb, bc, cc, bound, a_max, j, h, s, v, a, pieces, n)
