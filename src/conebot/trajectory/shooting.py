@@ -80,6 +80,13 @@ def _edges(bb: FloatArray, bc: FloatArray, cc: FloatArray, s: float, sd: float, 
 
 
 @kernel
+def _advance(s: float, v: float, a: float, jj: float, dt: float) -> tuple[float, float, float]:
+    """(s, ṡ, s̈) after dt at constant jerk jj (the one cubic step of every phase)."""
+    return (s + v * dt + a * dt * dt / 2 + jj * dt**3.0 / 6, v + a * dt + jj * dt * dt / 2,
+            a + jj * dt)  # fmt: skip
+
+
+@kernel
 def _accelerate(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, v_max: float,
                 a_max: float, j: float, h: float, states: FloatArray) -> int:  # fmt: skip
     """Phase A into ``states`` (rows t, s, ṡ, s̈, jerk of the next tick), until s ≥ 1 or the
@@ -98,8 +105,7 @@ def _accelerate(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, v_
         n += 1
         if s >= 1.0 or a + jj * h < -a_max:
             break
-        s, v, a = (s + v * h + a * h * h / 2 + jj * h**3.0 / 6, v + a * h + jj * h * h / 2,
-                   a + jj * h)  # fmt: skip
+        s, v, a = _advance(s, v, a, jj, h)
         t += h
     return n
 
@@ -160,8 +166,7 @@ def _brake(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, a_max: 
             n = _put(pieces, n, step, jj, a)
             if n < 0:
                 return -1, s
-            s, v, a = (s + v * step + a * step * step / 2 + jj * step**3.0 / 6,
-                       v + a * step + jj * step * step / 2, a + jj * step)  # fmt: skip
+            s, v, a = _advance(s, v, a, jj, step)
         if tau >= 0.0:
             last = -a / j if a < 0.0 else 0.0
             if last > 0.0:
@@ -192,8 +197,7 @@ def _shoot(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, a_max: 
         n = _put(pieces, n, dt, jj, a)
         if n < 0:
             return -1, s
-        s, v, a = (s + v * dt + a * dt * dt / 2 + jj * dt**3.0 / 6,
-                   v + a * dt + jj * dt * dt / 2, a + jj * dt)  # fmt: skip
+        s, v, a = _advance(s, v, a, jj, dt)
     return _brake(bb, bc, cc, bound, a_max, j, h, s, v, a, pieces, n)
 
 
