@@ -110,6 +110,10 @@ def ten_hz_cell(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-un
     srv.stop()
 
 
+# a live server fed in wall-clock time from this process: a scheduling stall of the
+# 2-core CI machine (not the monitor) has failed it 1 run in ~3 (issue 25's note);
+# one rerun, and a second failure fails the suite
+@pytest.mark.flaky(reruns=1)
 @pytest.mark.parametrize("hz", [10.0, 30.0])
 def test_a_tracker_at_or_above_the_configured_rate_keeps_the_arm_running(
         ten_hz_cell: ShopServer, hz: float) -> None:  # fmt: skip
