@@ -63,8 +63,10 @@ def plan_rows(bench: Bench, new: dict[str, Any], old: dict[str, Any], quick: boo
                           f"{1 / r['before'][0]:.0f} → {1 / r['after'][0]:.0f}", r))  # fmt: skip
 
     def layout(m: dict[str, Any], n: int) -> tuple[Callable[[], None], int]:
-        lay = m["sweep.layout"]
-        space = lay.layout_space(m["config"].load_cell("compact"), lay.cell_document("compact"))
+        lay = m["sweep.layout"]  # the space is sweep/layout_space.py's since the split
+        spaces = getattr(lay, "layout_space", None) or importlib.import_module(
+            f"{lay.__name__}_space").layout_space  # fmt: skip
+        space = spaces(m["config"].load_cell("compact"), lay.cell_document("compact"))
         rng = np.random.default_rng(25)
         xs = [space.start] + [space.lower + rng.random(len(space.lower)) * (space.upper
                                                                              - space.lower)

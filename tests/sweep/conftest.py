@@ -8,8 +8,9 @@ import pytest
 from conebot import load_cell, plan_order
 from conebot.planning import Cell, Plan
 from conebot.sweep import SafetySweep, safety_sweep
-from conebot.sweep.layout import LayoutResult, LayoutSpace, cell_document, layout_space
+from conebot.sweep.layout import LayoutResult, cell_document
 from conebot.sweep.layout import search_layout as _search
+from conebot.sweep.layout_space import LayoutSpace, layout_space
 
 SMALL_N, SMALL_K, SMALL_SEED = 4, 2, 11
 LAYOUT_BUDGET, LAYOUT_SEED = 5, 3

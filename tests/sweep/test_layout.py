@@ -14,14 +14,12 @@ from conebot.errors import InputError
 from conebot.planning import Cell
 from conebot.sweep.layout import (
     LayoutResult,
-    LayoutSpace,
-    candidate_document,
     cell_document,
     dump_toml,
-    layout_space,
     search_layout,
     spacing_deficit,
 )
+from conebot.sweep.layout_space import LayoutSpace, candidate_document, layout_space
 from tests.sweep.conftest import LAYOUT_BUDGET, LAYOUT_ORDERS
 
 

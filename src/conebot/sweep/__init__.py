@@ -5,6 +5,7 @@
 * :mod:`~conebot.sweep.crowd` — the people of a scenario and what the sensor sees;
 * :mod:`~conebot.sweep.safety` — the safety sweep and its independent checks;
 * :mod:`~conebot.sweep.layout` — the layout search (scipy's differential evolution);
+* :mod:`~conebot.sweep.layout_space` — what it varies, within which bounds; a point as a cell;
 * :mod:`~conebot.sweep.output` — CSV/JSON/track files and the text summary;
 * :mod:`~conebot.sweep.plots` — the pictures (matplotlib, into the caller's axes).
 """
