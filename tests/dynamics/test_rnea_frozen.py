@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray, check_array
 from conebot.config import load_cell
-from conebot.dynamics import gravity_torque, inverse_dynamics, rnea, torque_terms
+from conebot.dynamics import gravity_torque, inverse_dynamics, rnea_numpy, torque_terms
 from conebot.errors import InputError
 from conebot.model.arm import Arm
 from conebot.model.inertia import Dynamics
@@ -228,10 +228,10 @@ def test_equals_the_frozen_rnea_on_every_shape_and_broadcast(
 def test_chunks_join_seamlessly(monkeypatch: pytest.MonkeyPatch) -> None:
     """A batch across several chunks: the default size, then chunks of 7 against one chunk."""
     arm = _arm("random2")
-    q, qd, qdd, p = _states(np.random.default_rng(5), (2 * rnea.CHUNK + 5,))
+    q, qd, qdd, p = _states(np.random.default_rng(5), (2 * rnea_numpy.CHUNK + 5,))
     assert _compare(arm, q, qd, qdd, p) <= REL
     whole = torque_terms(arm, q[:60], qd[:60], qdd[:60], p[:60])
-    monkeypatch.setattr(rnea, "CHUNK", 7)
+    monkeypatch.setattr(rnea_numpy, "CHUNK", 7)
     pieces = torque_terms(arm, q[:60], qd[:60], qdd[:60], p[:60])
     for a, b in zip(pieces, whole, strict=True):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-13)

@@ -54,7 +54,7 @@ def vector(arm: Arm, dyn: Dynamics, constants: Callable[[Dynamics], Any]) -> Flo
     """The kernel's constant vector for an arm and its inertial model: a2, a3, a4, γ, masses
     (3), centres (4 × 3), inertias (3 × 9), the tail masses (2), Σ m c_z, link 1 (3), the
     sphere factor, −g (3), armature, viscous and Coulomb (4 each), from ``constants(dyn)``
-    (:func:`conebot.dynamics.rnea._constants`).
+    (:func:`conebot.dynamics.rnea_numpy._constants`).
 
     The last arm's vector is kept by identity (arms are frozen; hashing one costs ~5 µs, more
     than the kernel); another arm's is built afresh (~10 µs).
@@ -124,7 +124,7 @@ def _torques(K: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray,
             rx[b], ry[b] = C[b] * cx - S[b] * cy, S[b] * cx + C[b] * cy
             px[b], py[b] = ox[b] + rx[b], oy[b] + ry[b]
             mass[b] = K[_MASS + b] if b < 3 else P
-        # the motion without gravity (rnea._inertial)
+        # the motion without gravity (rnea_numpy._inertial)
         W, A = qd[n, 0], qdd[n, 0]
         sig[0], alp[0] = qd[n, 1], qdd[n, 1]
         sig[1], alp[1] = sig[0] + qd[n, 2], alp[0] + qdd[n, 2]
@@ -175,7 +175,7 @@ def _torques(K: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray,
             X0[b] += X0[b + 1]
             X1[b] += X1[b + 1]
             X2[b] += X2[b + 1]
-        # gravity (rnea._rigid): the bodies' weights alone
+        # gravity (rnea_numpy._rigid): the bodies' weights alone
         gx, gy, gz = K[_UP], K[_UP + 1], K[_UP + 2]
         ux, uy, uz = c1 * gx + s1 * gy, gz, s1 * gx - c1 * gy
         for b in range(4):
