@@ -9,7 +9,7 @@ import numpy as np
 from timing import best, interleaved  # type: ignore[import-not-found]
 
 from conebot.config import load_cell
-from conebot.model.distance import capsule_sphere_distance
+from conebot.model.segment_distance import capsule_sphere_distance
 from conebot.model.shapes import link_capsules
 from conebot.planning import plan_order
 from conebot.planning.contacts import check_collisions

@@ -73,7 +73,7 @@ def test_distances_agree_with_coal_on_1e5_random_cases(rng: np.random.Generator)
 
 
 def test_distance_only_kernel_equals_the_full_one(rng: np.random.Generator) -> None:
-    from conebot.model.distance import capsule_sphere_distance
+    from conebot.model.segment_distance import capsule_sphere_distance
 
     a, b, c = rng.normal(size=(3, 5000, 3))
     r, rs = rng.uniform(0, 0.3, (2, 5000))
@@ -115,7 +115,7 @@ def test_chunked_capsule_sphere_distance_is_the_one_piece_result(
     monkeypatch: pytest.MonkeyPatch, a_shape: tuple[int, ...], c_shape: tuple[int, ...],
     r_shape: tuple[int, ...],
 ) -> None:  # fmt: skip
-    import conebot.model.distance as dist
+    import conebot.model.segment_distance as dist
 
     rng = np.random.default_rng(5)
     a, b = rng.uniform(-1, 1, a_shape), rng.uniform(-1, 1, a_shape)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conebot.config import load_cell
-from conebot.model.distance import capsule_sphere_distance
+from conebot.model.segment_distance import capsule_sphere_distance
 from conebot.model.separation import arm_sphere_separations
 from conebot.model.shapes import link_capsules
 

@@ -7,7 +7,7 @@ kernel below does the frame origins and the 5·K point–segment distances in on
 
 It evaluates exactly the formulas of :func:`~conebot.model.kinematics.joint_origins` (the
 planar kernel of :mod:`conebot.model.planar`, single-configuration path) and of
-:func:`~conebot.model.distance.capsule_sphere_distance`, in the same order of operations, so
+:func:`~conebot.model.segment_distance.capsule_sphere_distance`, in the same order of operations, so
 its results equal theirs to the last bit (tested); it is the compiled form of those two, not a
 second model. numba is imported on the first call (see :mod:`conebot.model._jit`).
 """

@@ -16,8 +16,8 @@ from conebot._validate import FloatArray
 from conebot.config import default_cell
 from conebot.model.arm import seed_arm
 from conebot.model.cell import Geometry
-from conebot.model.distance import closest_on_segment
 from conebot.model.kinematics import frames, level_configuration
+from conebot.model.segment_distance import closest_on_segment
 from conebot.paper.trajectory import paper_move
 from conebot.planning.contacts import check_collisions
 from conebot.planning.plan import Plan, Segment

@@ -13,7 +13,7 @@ import numpy as np
 from conebot._files import atomic_path
 from conebot.errors import InputError
 from conebot.model.cell import Cell
-from conebot.model.distance import capsule_sphere_distance
+from conebot.model.segment_distance import capsule_sphere_distance
 from conebot.model.shapes import MovingSphere, link_capsules
 from conebot.planning.plan import Plan
 from conebot.safety.ssm import SafePlan
