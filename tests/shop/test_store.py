@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 from conebot.errors import InputError
-from conebot.shop.store import IdempotencyConflictError, SqliteStore, check_database
+from conebot.shop.database import check_database
+from conebot.shop.store import IdempotencyConflictError, SqliteStore
 
 
 def test_concurrent_creates_share_commits_and_keep_keys_unique(tmp_path: Path) -> None:

@@ -50,7 +50,7 @@ def cmd_shop(args: argparse.Namespace) -> int:
     db = Path(args.db)
     if not db.parent.is_dir():
         raise UsageError(f"--db {db}: folder {db.parent} does not exist")
-    from conebot.shop.store import check_database
+    from conebot.shop.database import check_database
 
     with flag("--db"):  # before SQLite opens it: a file that is something else stays as it was
         check_database(db)

@@ -14,16 +14,13 @@ being prepared; a half-made cone is not resumed).
 from __future__ import annotations
 
 import json
-import os
 import sqlite3
-import stat
 import threading
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from conebot._files import file_kind
-from conebot.errors import InputError
+from conebot.shop.database import _COLUMNS, _SCHEMA, SCHEMA_VERSION, _order, check_database
 from conebot.shop.orders import (  # re-exported: the model and the protocol this implements
     STATUSES,
     TERMINAL,
@@ -32,88 +29,7 @@ from conebot.shop.orders import (  # re-exported: the model and the protocol thi
     Store,
 )
 
-__all__ = ["STATUSES", "TERMINAL", "IdempotencyConflictError", "Order", "SqliteStore", "Store",
-           "check_database"]  # fmt: skip
-
-SQLITE_HEADER = b"SQLite format 3\x00"
-"""The first 16 bytes of every SQLite database file."""
-
-
-def check_database(path: str | Path) -> None:
-    """Refuse ``path`` unless it is nothing yet, an empty file or an SQLite database.
-
-    Only the first 16 bytes are read, so a file that is something else is left exactly as it
-    was (SQLite itself would fail later, after opening it for writing).
-
-    Raises:
-        InputError: Naming the path and what it is instead (its first bytes, or its kind).
-
-    Example:
-        >>> import tempfile, pathlib
-        >>> notes = pathlib.Path(tempfile.mkdtemp()) / "notes.txt"
-        >>> _ = notes.write_text("shopping: cones")
-        >>> check_database(notes)
-        Traceback (most recent call last):
-        ...
-        conebot.errors.InputError: ...: not an SQLite database: starts with 'shopping: cones'
-    """
-    p = Path(path)
-    try:
-        st = os.stat(p)
-        if not stat.S_ISREG(st.st_mode):
-            raise InputError(f"{p}: not an SQLite database: it is {file_kind(st.st_mode)}")
-        with p.open("rb") as f:
-            head = f.read(len(SQLITE_HEADER))
-    except FileNotFoundError:
-        return  # a new database
-    except OSError as exc:
-        raise InputError(f"{p}: cannot read ({exc.strerror or exc})") from None
-    if head and head != SQLITE_HEADER:
-        shown = head.decode("utf-8", "backslashreplace")
-        raise InputError(f"{p}: not an SQLite database: starts with {shown!r}")
-
-SCHEMA_VERSION = 1
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS orders(
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    idem_key TEXT UNIQUE,
-    body_hash TEXT NOT NULL,
-    flavors TEXT NOT NULL,
-    name TEXT NOT NULL,
-    status TEXT NOT NULL,
-    step TEXT NOT NULL DEFAULT '',
-    reason TEXT NOT NULL DEFAULT '',
-    created_at REAL NOT NULL,
-    started_at REAL,
-    ready_at REAL,
-    finished_at REAL,
-    cycle_s REAL,
-    delay_s REAL,
-    ssm_stops INTEGER NOT NULL DEFAULT 0
-);
-CREATE INDEX IF NOT EXISTS orders_status ON orders(status, id);
-CREATE TABLE IF NOT EXISTS events(
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    t REAL NOT NULL,
-    order_id INTEGER,
-    kind TEXT NOT NULL,
-    detail TEXT NOT NULL
-);
-CREATE INDEX IF NOT EXISTS events_order ON events(order_id, id);
-CREATE TABLE IF NOT EXISTS cycle_times(
-    cell TEXT NOT NULL, flavors TEXT NOT NULL, cycle_s REAL NOT NULL,
-    PRIMARY KEY(cell, flavors)
-);
-"""
-
-
-_COLUMNS = ("id, flavors, name, status, step, reason, created_at, started_at, ready_at, "
-            "finished_at, cycle_s, delay_s, ssm_stops")  # fmt: skip
-
-
-def _order(row: tuple[Any, ...]) -> Order:
-    return Order(row[0], tuple(json.loads(row[1])), *row[2:])
+__all__ = ["STATUSES", "TERMINAL", "IdempotencyConflictError", "Order", "SqliteStore", "Store"]
 
 
 class _Pending:
@@ -132,7 +48,8 @@ class SqliteStore:
         path: The database file (created with its schema if missing).
 
     Raises:
-        InputError: When ``path`` is not an SQLite database (:func:`check_database`).
+        InputError: When ``path`` is not an SQLite database
+            (:func:`~conebot.shop.database.check_database`).
     """
 
     def __init__(self, path: str | Path) -> None:
