@@ -34,8 +34,9 @@ from conebot.robot import recorder
 from conebot.robot.clock import PacedClock
 from conebot.robot.factory import make_driver
 from conebot.robot.loop import ControlLoop, People
+from conebot.robot.loop_recording import LoopRecording
 from conebot.robot.mcap_writer import McapFile, Payload
-from conebot.robot.recorder import FlightRecorder, LoopRecording
+from conebot.robot.recorder import FlightRecorder
 
 CELL = load_cell("compact")
 WALKER = MovingSphere("walker", 0.15, np.array([0.0, 12.0]),

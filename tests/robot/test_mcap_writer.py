@@ -17,8 +17,9 @@ from mcap.reader import make_reader
 
 from conebot.config import load_cell
 from conebot.errors import InputError
+from conebot.robot.loop_recording import LoopRecording
 from conebot.robot.mcap_writer import CHUNK_BYTES, McapFile, make_bytes
-from conebot.robot.recorder import FlightRecorder, LoopRecording
+from conebot.robot.recorder import FlightRecorder
 
 
 def _open(stream: io.BytesIO) -> tuple[McapFile, int]:

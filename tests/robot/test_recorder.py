@@ -23,7 +23,8 @@ from conebot.planning import plan_order
 from conebot.robot.clock import ManualClock
 from conebot.robot.factory import make_driver
 from conebot.robot.loop import ControlLoop, People
-from conebot.robot.recorder import EVENTS_TOPIC, MARKER_PERIOD_S, FlightRecorder, LoopRecording
+from conebot.robot.loop_recording import LoopRecording
+from conebot.robot.recorder import EVENTS_TOPIC, MARKER_PERIOD_S, FlightRecorder
 from conebot.robot.recording import read_recording
 from tests.helpers import hand_over_station
 

@@ -128,7 +128,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                             law=plan.law)  # fmt: skip
         hooks = None
         if rec is not None:
-            from conebot.robot.recorder import LoopRecording
+            from conebot.robot.loop_recording import LoopRecording
 
             stack.enter_context(rec)  # closed (and kept) however the run ends
             hooks = LoopRecording(rec, 1.0 / driver.rate_hz, plan)
