@@ -7,7 +7,7 @@
 * :mod:`~conebot.robot.mujoco` — the MuJoCo twin in the loop (needs ``conebot[sim]``);
 * :mod:`~conebot.robot.dynamixel` — XM430/XM540 servos on a Protocol 2.0 bus (the
   ``dynamixel-sdk`` extra), with its control table and calibration in
-  :mod:`~conebot.robot.dxl_table`;
+  :mod:`~conebot.robot.dxl_table` and its bus's transactions in :mod:`~conebot.robot.dxl_bus`;
 * :mod:`~conebot.robot.loop` — the closed loop: read → faults → tracking → SSM → write;
 * :mod:`~conebot.robot.factory` — a driver by name.
 

@@ -21,7 +21,8 @@ driver is made.
 * :meth:`~DynamixelDriver.close` leaves the servos as they are (torque on: the watchdog
   stops them) and closes the port.
 
-The calibration and the control table are in :mod:`conebot.robot.dxl_table`. Timeouts are
+The calibration and the control table are in :mod:`conebot.robot.dxl_table`, the bus's
+transactions (retries, errors in words) in :mod:`conebot.robot.dxl_bus`. Timeouts are
 the SDK's own: a status packet is awaited for its transmission time plus 34 ms (twice the
 USB adapter's 16 ms latency timer, plus 2 ms).
 """
@@ -29,10 +30,6 @@ USB adapter's 16 ms latency timer, plus 2 ms).
 from __future__ import annotations
 
 import math
-import os
-import stat
-from collections.abc import Callable, Sequence
-from typing import Any
 
 import numpy as np
 
@@ -42,49 +39,14 @@ from conebot.model.cell import Cell
 from conebot.robot import dxl_table as dxl
 from conebot.robot.clock import Clock, WallClock
 from conebot.robot.driver import DOF, BaseDriver, DriverError, JointFault, JointState
+from conebot.robot.dxl_bus import RETRIES, DxlBus
 from conebot.robot.ideal import cell_limits
 
-RETRIES = 3
-"""Tries of one transaction (a ping, a write, a read) before the driver gives up."""
-LOST_RETRIES = 1
-"""Extra tries of one servo's feedback when its Sync Read status was lost (a cycle stays short:
-the loop tolerates ``lost_frames_max`` lost frames)."""
 REBOOT_PINGS = 30
 """Pings awaiting a rebooted servo (about 35 ms each when it does not answer yet)."""
 WATCHDOG_SUSPECT = 0.5
 """A gap between transactions of this fraction of ``watchdog_s`` makes the driver read the
 servos' watchdog back (an expired watchdog is not an alert: only the register shows it)."""
-COMM_WORDS = {-1000: "the port is busy", -1001: "the instruction could not be sent",
-              -1002: "no status packet", -2000: "an invalid instruction packet",
-              -3001: "no status packet (timeout)",
-              -3002: "a garbled status packet (bad CRC or length)"}  # fmt: skip
-"""The SDK's communication results, in words."""
-
-
-def _sdk() -> Any:
-    """The ``dynamixel_sdk`` module, or a :class:`DriverError` saying how to install it."""
-    try:
-        import dynamixel_sdk
-    except ImportError:
-        raise DriverError("the dynamixel driver needs the dynamixel-sdk package: "
-                          "pip install 'conebot[robot]'") from None  # fmt: skip
-    return dynamixel_sdk
-
-
-def _check_port_path(port: str) -> None:
-    """Refuse a port path that is absent or is not a character device (POSIX only)."""
-    if os.name != "posix":
-        return
-    try:
-        mode = os.stat(port).st_mode
-    except FileNotFoundError:
-        raise DriverError(f"serial port {port!r} does not exist (is the USB adapter plugged "
-                          "in?)") from None  # fmt: skip
-    except OSError as exc:
-        raise DriverError(f"serial port {port!r} cannot be examined: {exc.strerror}") from None
-    if not stat.S_ISCHR(mode):
-        kind = "a directory" if stat.S_ISDIR(mode) else "a regular file or other non-device"
-        raise DriverError(f"serial port {port!r} is not a serial device: it is {kind}")
 
 
 class DynamixelDriver(BaseDriver):
@@ -134,128 +96,16 @@ class DynamixelDriver(BaseDriver):
                     f"gear_ratio; position mode allows 0..{dxl.MAX_TICK} (one motor turn)")
         # the position limits written to each servo (4,) [ticks]
         self.positions_min, self.positions_max = lo.astype(int), hi.astype(int)
-        self._sdk: Any = None
-        self._port: Any = None
-        self._ph: Any = None
-        self._write: Any = None
+        self._bus = DxlBus(self.port_name, self.baud, p.ids, retries)
         self._q = np.zeros(DOF)
         self._last_tx = -math.inf
         self._watchdog_units = max(1, min(127, round(p.watchdog_s / dxl.WATCHDOG_UNIT_S)))
 
-    # -- transactions ---------------------------------------------------------------------
-
-    def _servo(self, j: int) -> str:
-        return f"joint {j + 1} (id {self.params.ids[j]})"
-
-    def _call(self, what: str, fn: Callable[..., Any], *args: Any) -> Any:
-        """One SDK call; an OS error (the port vanished) becomes a DriverError."""
-        try:
-            return fn(*args)
-        except OSError as exc:  # pyserial's SerialException is an OSError
-            raise DriverError(f"{self.port_name}: {what} failed: {exc}") from None
-
-    def _txrx(self, j: int, what: str, fn: Callable[..., Any], *args: Any,
-              tries: int | None = None) -> tuple[Any, int]:  # fmt: skip
-        """Run an SDK call returning ``(..., result, error)`` on servo j until it answers.
-
-        Returns:
-            The first value (None for writes) and the status packet's error byte.
-        """
-        result = 0
-        for _ in range(tries or self.retries):
-            out = self._call(what, fn, self._port, self.params.ids[j], *args)
-            result, error = out[-2], out[-1]
-            if result == self._sdk.COMM_SUCCESS:
-                return (out[0] if len(out) == 3 else None), int(error)
-        raise DriverError(f"{self.port_name}: no answer from {self._servo(j)} to {what} after "
-                          f"{tries or self.retries} tries: {COMM_WORDS.get(result, result)}")
-
-    def _check_status(self, j: int, what: str, error: int) -> None:
-        code = error & ~dxl.ALERT
-        if code:
-            raise DriverError(f"{self.port_name}: {self._servo(j)} refused {what}: "
-                              f"{dxl.PROTOCOL_ERRORS.get(code, code)}"
-                              + (" (the servo reports a hardware error)"
-                                 if error & dxl.ALERT else ""))  # fmt: skip
-
-    def _read_reg(self, j: int, name: str) -> int:
-        addr, size = dxl.REGISTERS[name]
-        fn = {1: self._ph.read1ByteTxRx, 2: self._ph.read2ByteTxRx, 4: self._ph.read4ByteTxRx}
-        value, error = self._txrx(j, f"a read of {name} ({addr})", fn[size], addr)
-        self._check_status(j, f"a read of {name} ({addr})", error)
-        return int(value)
-
-    def _write_reg(self, j: int, name: str, value: int) -> None:
-        addr, size = dxl.REGISTERS[name]
-        fn = {1: self._ph.write1ByteTxRx, 4: self._ph.write4ByteTxRx}[size]
-        what = f"{name} ({addr}) = {value}"
-        _, error = self._txrx(j, what, fn, addr, value & (1 << 8 * size) - 1)
-        self._check_status(j, what, error)
-
-    def _block(self, j: int, addr: int, size: int) -> bytes:
-        data, error = self._txrx(j, f"a read of {size} bytes at {addr}", self._ph.readTxRx,
-                                 addr, size)  # fmt: skip
-        self._check_status(j, f"a read at {addr}", error & ~dxl.ALERT)
-        return bytes(data)
-
-    def _sync_read(self) -> tuple[list[bytes | None], list[int], list[str]]:
-        """One Sync Read of the feedback block: per joint its bytes (None: lost), the status
-        error byte, and why it was lost."""
-        addr, size = dxl.FEEDBACK
-        ids = list(self.params.ids)
-        # The SDK's GroupSyncRead drops each status packet's error byte (the alert bit): its
-        # two halves, syncReadTx and readRx, keep it.
-        sent = self._call("a sync read", self._ph.syncReadTx, self._port, addr, size, ids,
-                          len(ids), False)  # fmt: skip
-        data: list[bytes | None] = [None] * DOF
-        errors, why = [0] * DOF, ["no status packet"] * DOF
-        for j, sid in enumerate(ids):
-            if sent != self._sdk.COMM_SUCCESS:
-                why[j] = COMM_WORDS.get(sent, str(sent))
-                continue
-            raw, result, error = self._call("a sync read", self._ph.readRx, self._port, sid, size)
-            if result == self._sdk.COMM_SUCCESS and not error & ~dxl.ALERT:
-                data[j], errors[j] = bytes(raw), int(error)
-            else:
-                why[j] = (COMM_WORDS.get(result, str(result)) if result != self._sdk.COMM_SUCCESS
-                          else dxl.PROTOCOL_ERRORS.get(error & ~dxl.ALERT, str(error)))  # fmt: skip
-        for j in range(DOF):  # a lost status, once more on its own
-            if data[j] is None:
-                try:
-                    raw, error = self._txrx(j, "a feedback read", self._ph.readTxRx, addr, size,
-                                            tries=LOST_RETRIES)  # fmt: skip
-                except DriverError:
-                    continue
-                if not error & ~dxl.ALERT:
-                    data[j], errors[j] = bytes(raw), error
-        return data, errors, why
-
-    def _sync_write_goal(self, ticks: Sequence[int]) -> None:
-        self._write.clearParam()
-        for sid, tk in zip(self.params.ids, ticks, strict=True):
-            self._write.addParam(sid, list(int(tk).to_bytes(4, "little", signed=True)))
-        result = self._call("a sync write of goal positions", self._write.txPacket)
-        if result != self._sdk.COMM_SUCCESS:
-            raise DriverError(f"{self.port_name}: the sync write of goal positions failed: "
-                              f"{COMM_WORDS.get(result, result)}")  # fmt: skip
-
     # -- life cycle -----------------------------------------------------------------------
 
     def _connect(self) -> None:
-        self._sdk = sdk = _sdk()
-        port = sdk.PortHandler(self.port_name)
-        if port.getCFlagBaud(self.baud) <= 0:
-            raise DriverError(f"baud = {self.baud} is not a speed the dynamixel-sdk can set; "
-                              "allowed: 57600, 115200, 1000000, 2000000, 3000000, 4000000")
-        _check_port_path(self.port_name)
-        try:
-            port.setBaudRate(self.baud)  # opens the port
-        except OSError as exc:
-            hint = " (is the user in the dialout group?)" if exc.errno == 13 else ""
-            raise DriverError(f"serial port {self.port_name!r} cannot be opened: {exc}{hint}"
-                              ) from None  # fmt: skip
-        self._port, self._ph = port, sdk.PacketHandler(2.0)
-        self._write = sdk.GroupSyncWrite(port, self._ph, *dxl.REGISTERS["goal_position"])
+        self._bus.open()
+        port = self._bus.port
         try:
             self._identify()
             torque = [self._configure(j) for j in range(DOF)]
@@ -272,7 +122,7 @@ class DynamixelDriver(BaseDriver):
     def _identify(self) -> None:
         for j, want in enumerate(self.params.models):
             try:
-                number, _ = self._txrx(j, "a ping", self._ph.ping)
+                number, _ = self._bus.txrx(j, "a ping", self._bus.ph.ping)
             except DriverError as exc:
                 if j == 0:
                     raise DriverError(f"{exc}; is {self.port_name} a Dynamixel bus at "
@@ -281,43 +131,43 @@ class DynamixelDriver(BaseDriver):
             expected = dxl.MODELS[want].number
             if number != expected:
                 raise DriverError(
-                    f"{self.port_name}: {self._servo(j)} is model number {number} "
+                    f"{self.port_name}: {self._bus.servo(j)} is model number {number} "
                     f"({dxl.model_name(number)}); the cell ({self.cell.source}: driver.models) "
                     f"says {want} (model number {expected})")
 
     def _configure(self, j: int) -> bool:
         """Position mode and the position limits on servo j (written only where they differ);
         returns whether its torque is on."""
-        torque = self._read_reg(j, "torque_enable") == 1
+        torque = self._bus.read_reg(j, "torque_enable") == 1
         want = {"operating_mode": dxl.POSITION_MODE,
                 "max_position_limit": int(self.positions_max[j]),
                 "min_position_limit": int(self.positions_min[j])}  # fmt: skip
-        differ = {k: v for k, v in want.items() if self._read_reg(j, k) != v}
+        differ = {k: v for k, v in want.items() if self._bus.read_reg(j, k) != v}
         if differ and torque:
             raise DriverError(
-                f"{self.port_name}: {self._servo(j)} has its torque on and its "
+                f"{self.port_name}: {self._bus.servo(j)} has its torque on and its "
                 f"{', '.join(differ)} differ from the cell's ({differ}); these are EEPROM, "
                 "writable only with the torque off: turn it off (release) and connect again")
         for k, v in differ.items():
-            self._write_reg(j, k, v)
+            self._bus.write_reg(j, k, v)
         return torque
 
     def _arm_watchdog(self) -> None:
         """Clear an expired watchdog (0) and arm it again (watchdog_s in 20 ms units)."""
         for j in range(DOF):
-            self._write_reg(j, "bus_watchdog", 0)
-            self._write_reg(j, "bus_watchdog", self._watchdog_units)
+            self._bus.write_reg(j, "bus_watchdog", 0)
+            self._bus.write_reg(j, "bus_watchdog", self._watchdog_units)
         self._last_tx = self.clock.now()
 
     def _close(self) -> None:
-        self._call("closing the port", self._port.closePort)
+        self._bus.close()
 
     def _watchdog_faults(self, t: float) -> list[JointFault]:
         if not self.torque_on or t - self._last_tx < WATCHDOG_SUSPECT * self.watchdog_s:
             return []
         out = []
         for j in range(DOF):
-            if self._read_reg(j, "bus_watchdog") == 0xFF:  # −1: it expired
+            if self._bus.read_reg(j, "bus_watchdog") == 0xFF:  # −1: it expired
                 out.append(JointFault(j + 1, "watchdog", f"id {self.params.ids[j]}: no "
                                       f"instruction for {t - self._last_tx:.3f} s ≥ "
                                       f"{self._watchdog_units * dxl.WATCHDOG_UNIT_S:g} s; the "
@@ -327,7 +177,7 @@ class DynamixelDriver(BaseDriver):
     def _read(self) -> JointState:
         t = self.clock.now()
         faults = self._watchdog_faults(t)
-        data, errors, why = self._sync_read()
+        data, errors, why = self._bus.sync_read()
         self._last_tx = t
         raw = np.zeros((3, DOF))
         torque_on = self.torque_on
@@ -341,7 +191,7 @@ class DynamixelDriver(BaseDriver):
                          int.from_bytes(block[2:6], "little", signed=True),
                          int.from_bytes(block[6:10], "little", signed=True))  # fmt: skip
             if errors[j] & dxl.ALERT:
-                status = self._block(j, *dxl.STATUS_BLOCK)
+                status = self._bus.block(j, *dxl.STATUS_BLOCK)
                 torque_on = torque_on and status[0] == 1
                 faults += dxl.faults_from_hardware_error(j + 1, status[6], self.params.ids[j])
         q = dxl.q_from_ticks(raw[2], self.params)
@@ -355,26 +205,26 @@ class DynamixelDriver(BaseDriver):
     def _command(self, q: FloatArray, qd_ff: FloatArray) -> None:
         # qd_ff is not sent: position mode with no profile follows the streamed set points.
         t = self.clock.now()
-        self._sync_write_goal([round(x) for x in dxl.ticks_from_q(q, self.params)])
+        self._bus.sync_write_goal([round(x) for x in dxl.ticks_from_q(q, self.params)])
         self._last_tx = t
 
     def _hold(self) -> None:
-        data, _, why = self._sync_read()
-        lost = [f"{self._servo(j)}: {why[j]}" for j, b in enumerate(data) if b is None]
+        data, _, why = self._bus.sync_read()
+        lost = [f"{self._bus.servo(j)}: {why[j]}" for j, b in enumerate(data) if b is None]
         if lost:
             raise DriverError(f"{self.port_name}: cannot hold without the present positions: "
                               + "; ".join(lost))  # fmt: skip
         for j in range(DOF):  # a watchdog that expired makes goal writes read-only
-            self._write_reg(j, "bus_watchdog", 0)
-        self._sync_write_goal([int.from_bytes(b[6:10], "little", signed=True)
+            self._bus.write_reg(j, "bus_watchdog", 0)
+        self._bus.sync_write_goal([int.from_bytes(b[6:10], "little", signed=True)
                                for b in data if b is not None])  # fmt: skip
         for j in range(DOF):
-            self._write_reg(j, "torque_enable", 1)
+            self._bus.write_reg(j, "torque_enable", 1)
         self._arm_watchdog()
 
     def _release(self) -> None:
         for j in range(DOF):
-            self._write_reg(j, "torque_enable", 0)
+            self._bus.write_reg(j, "torque_enable", 0)
 
     def reboot(self, joint: int | None = None) -> None:
         """Reboot one servo (joint 1..4) or all (None): clears their hardware errors. A rebooted
@@ -389,7 +239,8 @@ class DynamixelDriver(BaseDriver):
         if joint is not None and joint not in range(1, DOF + 1):
             raise InputError.invalid("joint", joint, "1..4 or None (all)", "reboot")
         for j in range(DOF) if joint is None else (joint - 1,):
-            self._check_status(j, "a reboot", self._txrx(j, "a reboot", self._ph.reboot)[1])
-            self._txrx(j, "a ping after the reboot", self._ph.ping, tries=REBOOT_PINGS)
+            _, error = self._bus.txrx(j, "a reboot", self._bus.ph.reboot)
+            self._bus.check_status(j, "a reboot", error)
+            self._bus.txrx(j, "a ping after the reboot", self._bus.ph.ping, tries=REBOOT_PINGS)
         self.torque_on = False
         self._arm_watchdog()
