@@ -37,15 +37,8 @@ or the cone against a fixture, the floor or another link; it is always on, not o
 injected), ``"watchdog"``, and ``"lost feedback"`` when injected.
 
 **Injected faults** (:meth:`~MujocoDriver.inject`; :meth:`~MujocoDriver.clear` removes them):
-
-* ``"stalled"`` (joint): the joint jams where it is; no reading names a stall: the tracking
-  error grows (the loop's tracking monitor sees it) and the servo pushing against the jam
-  saturates;
-* ``"saturated"`` (joint, factor): that motor's torque limit divided by ``factor``;
-* ``"lost feedback"`` (frames): the next ``frames`` readings repeat the previous one (its
-  time stamp too) with a fault ``(0, "lost feedback")``, for the loop to count
-  (:attr:`~conebot.model.cell.DriverParams.lost_frames_max`);
-* ``"collision"`` (fixture, center_m): a fixture box moved to ``center_m``, into the path.
+a stalled or saturated joint, lost feedback, a fixture moved into the path
+(:mod:`conebot.robot.mujoco_faults`).
 """
 
 from __future__ import annotations
@@ -65,9 +58,8 @@ from conebot.model.cell import Cell
 from conebot.robot.clock import Clock, ManualClock
 from conebot.robot.driver import DOF, BaseDriver, JointFault, JointState
 from conebot.robot.ideal import cell_limits
+from conebot.robot.mujoco_faults import INJECTABLE, InjectedFaults
 
-INJECTABLE = ("stalled", "saturated", "lost feedback", "collision")
-"""What :meth:`MujocoDriver.inject` can do (see the module docstring)."""
 TICKS_PER_REV = 4096
 """Encoder resolution of the twin by default: a Dynamixel X servo's 4096 ticks a turn."""
 TICKS_MAX = 1 << 24
@@ -151,8 +143,6 @@ class MujocoDriver(BaseDriver):
         self.ticks_per_rev, self.noise_rad, self.latency_s = ticks_per_rev, noise_rad, latency_s
         self._rng = rng
         self._dt = float(self.model.opt.timestep)
-        self._torque_max = dyn.torque_max.copy()
-        self._limit = self._torque_max.copy()
         self._accel_max = np.array(cell.arm.limits.acceleration, dtype=np.float64)
         self._cone = self.model.body("cone").id
         self._r2 = 0.4 * dyn.payload.radius**2
@@ -162,16 +152,14 @@ class MujocoDriver(BaseDriver):
         self._q0 = (np.array(home, dtype=np.float64) if q0 is None
                     else check_array(q0, 4, "q0").reshape(4).copy())  # fmt: skip
         self._names = [self.model.geom(i).name for i in range(self.model.ngeom)]
-        self._boxes = {b.name: self.model.geom(b.name).id for b in cell.geometry.boxes}
-        self._box_pos = {n: self.model.geom_pos[g].copy() for n, g in self._boxes.items()}
+        self._faults = InjectedFaults(self.model, (b.name for b in cell.geometry.boxes),
+                                      dyn.torque_max)  # fmt: skip
         self._frames: deque[_Frame] = deque(maxlen=math.ceil(latency_s / self._dt) + 2)
         self._sp_q, self._sp_qd, self._sp_t = self._q0.copy(), np.zeros(DOF), 0.0
         self._ff, self._sp_qdd = np.zeros(DOF), np.zeros(DOF)
         self._t0, self._k, self._version = 0.0, 0, 0
         self._t_cmd: float | None = None  # last command while streaming (the watchdog armed)
         self._tripped: float | None = None  # when the watchdog froze the set point
-        self._stalled: dict[int, float] = {}
-        self._lost = 0
         self._last: JointState | None = None
         self._recent: deque[tuple[float, str, str, float]] = deque()  # contacts, time order
         self._contacts: dict[tuple[str, str], tuple[float, float]] = {}  # first time, deepest
@@ -195,10 +183,10 @@ class MujocoDriver(BaseDriver):
 
     def inject(self, kind: str, *, joint: int = 0, factor: float = 4.0, frames: int = 1,
                fixture: str = "", center_m: FloatArray | None = None) -> None:  # fmt: skip
-        """Inject a fault from now on (see the module docstring for what each does).
+        """Inject a fault from now on (what each does: :mod:`conebot.robot.mujoco_faults`).
 
         Args:
-            kind: One of :data:`INJECTABLE`.
+            kind: One of :data:`~conebot.robot.mujoco_faults.INJECTABLE`.
             joint: The joint, 1..4 (``"stalled"``, ``"saturated"``).
             factor: The torque limit is divided by this, ≥ 1 (``"saturated"``).
             frames: How many readings are lost, ≥ 1 (``"lost feedback"``).
@@ -209,48 +197,18 @@ class MujocoDriver(BaseDriver):
             InputError: An unknown kind, joint or fixture, or a value out of its range.
             DriverError: Not connected.
         """
-        where = "mujoco driver inject"
         if kind not in INJECTABLE:
-            raise InputError.invalid("kind", kind, ", ".join(INJECTABLE), where)
+            raise InputError.invalid("kind", kind, ", ".join(INJECTABLE), "mujoco driver inject")
         self._need()
         self._advance()
-        if kind in ("stalled", "saturated") and not (isinstance(joint, int) and 1 <= joint <= DOF):
-            raise InputError.invalid("joint", joint, f"1..{DOF}", where)
-        j = joint - 1
-        if kind == "stalled":
-            self._stalled[j] = float(self.data.qpos[j])
-        elif kind == "saturated":
-            if not (math.isfinite(factor) and factor >= 1):
-                raise InputError.invalid("factor", factor, "finite and ≥ 1", where)
-            self._set_limit(j, float(self._torque_max[j]) / factor)
-        elif kind == "lost feedback":
-            if not (isinstance(frames, int) and frames >= 1):
-                raise InputError.invalid("frames", frames, "an integer ≥ 1", where)
-            self._lost += frames
-        else:
-            if fixture not in self._boxes:
-                raise InputError.invalid("fixture", fixture, ", ".join(self._boxes) or "none",
-                                         where)  # fmt: skip
-            c = None if center_m is None else check_array(center_m, 3, "center_m")
-            if c is None or c.shape != (3,):
-                raise InputError.invalid("center_m", center_m, "3 numbers [m]", where)
-            self.model.geom_pos[self._boxes[fixture]] = c
+        self._faults.inject(kind, self.data.qpos, joint=joint, factor=factor, frames=frames,
+                            fixture=fixture, center_m=center_m)  # fmt: skip
 
     def clear(self) -> None:
         """Remove every injected fault: joints free, torque limits and fixtures restored."""
         if self.connected:
             self._advance()
-        self._stalled.clear()
-        self._lost = 0
-        for j in range(DOF):
-            self._set_limit(j, float(self._torque_max[j]))
-        for name, g in self._boxes.items():
-            self.model.geom_pos[g] = self._box_pos[name]
-
-    def _set_limit(self, j: int, limit: float) -> None:
-        self._limit = self._limit.copy()  # frames in the history keep the clip of their time
-        self._limit[j] = limit
-        self.model.actuator_forcerange[j] = (-limit, limit)
+        self._faults.clear()
 
     # -- the physics ---------------------------------------------------------------------
 
@@ -268,7 +226,7 @@ class MujocoDriver(BaseDriver):
         d, t = self.data, self.t_s
         q, qd, u = d.qpos.copy(), d.qvel.copy(), self._control(t)
         force = u - self.kp * q - self.kv * qd if self.torque_on else u
-        self._frames.append(_Frame(t, q, qd, u, force, self._limit, self._version))
+        self._frames.append(_Frame(t, q, qd, u, force, self._faults.limit, self._version))
 
     def _advance(self) -> None:
         """Step the physics up to the clock's time (the watchdog and the faults on the way)."""
@@ -282,7 +240,7 @@ class MujocoDriver(BaseDriver):
             fr = self._frames[-1]  # the state at t; a command since then changed the control
             d.ctrl[:] = fr.u if fr.version == self._version else self._control(t)
             mj.mj_step(m, d)  # the servo and the contacts: of the state at the step's start
-            for j, qj in self._stalled.items():
+            for j, qj in self._faults.stalled.items():
                 d.qpos[j], d.qvel[j] = qj, 0.0
             for c in d.contact[: d.ncon] if d.ncon else ():
                 g1, g2 = sorted((self._names[c.geom1], self._names[c.geom2]))
@@ -317,8 +275,8 @@ class MujocoDriver(BaseDriver):
 
     def _read(self) -> JointState:
         self._advance()
-        if self._lost and self._last is not None:
-            self._lost -= 1
+        if self._faults.lost and self._last is not None:
+            self._faults.lost -= 1
             last = self._last
             lost = JointFault(0, "lost feedback", f"the reading of t = {last.t_s:.3f} s repeated")
             return JointState(last.t_s, last.q, last.qd, last.effort, (lost,), last.torque_on)
