@@ -47,6 +47,8 @@ from conebot.model.cell import Cell
 
 KINEMATICS_SOLVER = "kdl_kinematics_plugin/KDLKinematicsPlugin"
 """The group's IK plugin (MoveIt's default; conebot's closed-form IK is not a MoveIt plugin)."""
+CONTROLLER_MANAGER = "moveit_simple_controller_manager/MoveItSimpleControllerManager"
+"""The MoveIt controller manager the package's ``moveit_controllers.yaml`` names."""
 IK_SEARCH_RESOLUTION = 0.005
 IK_TIMEOUT_S = 0.005
 """KDL's search resolution [rad] and timeout [s] (MoveIt Setup Assistant's defaults)."""
@@ -233,8 +235,7 @@ def moveit_files(cell: Cell, *, package: str | None = None,
     name, email = check_maintainer(*maintainer)
     stem = robot_stem(cell)
     controllers = {
-        "moveit_controller_manager":
-            "moveit_simple_controller_manager/MoveItSimpleControllerManager",
+        "moveit_controller_manager": CONTROLLER_MANAGER,
         "moveit_simple_controller_manager": {
             "controller_names": [TRAJECTORY_CONTROLLER],
             TRAJECTORY_CONTROLLER: {"type": "FollowJointTrajectory",

@@ -25,6 +25,11 @@ API_VERSION = "1"
 KEEPALIVE_S = 15.0
 """A quiet stream sends a comment this often [s]."""
 
+_FlavorsQuery = Annotated[list[str], Query(
+    max_length=MAX_FLAVORS, description=f"1 to {MAX_FLAVORS} flavors of the menu, each its own "
+    "parameter: ?flavors=a&flavors=b")]  # fmt: skip
+"""``GET /api/wait``'s ``flavors``: one query parameter per flavor."""
+
 
 def _printable(key: str) -> str:
     if not key.isprintable():
@@ -60,9 +65,7 @@ def customer_routes(shop: Shop) -> APIRouter:
         return {"flavors": list(shop.cell.menu), "max_flavors": MAX_FLAVORS, "cell": shop.cell.name}
 
     @r.get("/api/wait", tags=["customer"], response_model=Wait)
-    def wait(flavors: Annotated[list[str], Query(
-            max_length=MAX_FLAVORS, description=f"1 to {MAX_FLAVORS} flavors of the menu, "
-            "each its own parameter: ?flavors=a&flavors=b")] = []) -> dict[str, Any]:  # noqa: B006  # fmt: skip
+    def wait(flavors: _FlavorsQuery = []) -> dict[str, Any]:  # noqa: B006
         """The wait for an order of these flavors placed now (nothing is stored)."""
         return shop.quote(flavors)
 
