@@ -4,7 +4,7 @@ and the rigid-body and gravity torques of a batch of states in chunks of :data:`
 The derivation (frame 1's axes, the outward and inward passes, gravity without a second
 pass) is :mod:`conebot.dynamics.rnea`'s docstring; that module checks the inputs and adds the
 rotors and friction. The compiled scalar loop (:mod:`conebot.dynamics.rnea_kernel`) reads
-the same constants (:func:`_constants`).
+the same constants (``_constants``).
 """
 
 from __future__ import annotations
