@@ -34,10 +34,10 @@ from conebot.config import load_cell
 from conebot.dynamics.feasibility import payload_schedule
 from conebot.model.cell import Cell
 from conebot.planning import plan_order
-from conebot.planning.plan import Plan
 from conebot.robot import IdealDriver, ManualClock, WallClock
 from conebot.robot.mujoco import MujocoDriver
 from conebot.sim import simulate
+from conebot.trajectory.plan import Plan
 
 
 def jitter(cell: Cell, plan: Plan, rate_hz: float, seconds: float,

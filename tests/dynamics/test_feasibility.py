@@ -26,8 +26,8 @@ from conebot.model.arm import Arm
 from conebot.model.cell import Cell
 from conebot.model.inertia import Motor
 from conebot.planning import plan_order
-from conebot.planning.plan import Plan, Segment
 from conebot.trajectory.move import plan_move
+from conebot.trajectory.plan import Plan, Segment
 
 ORDER = ("vanilla", "chocolate", "mango")
 

@@ -21,7 +21,7 @@ from conebot.export.trajectory import (
     write_trajectory,
 )
 from conebot.planning import plan_order
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 
 yaml = pytest.importorskip("yaml")
 

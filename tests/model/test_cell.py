@@ -41,3 +41,15 @@ def test_stations_at_by_joints_and_by_tcp_position() -> None:
     assert (names[1] in stations_at(cell, off[None], 1e-9)[0]) == (tcp_err <= 1e-9)
     assert stations_at(cell, q[:1] + 1e-3, 1e-9) == [()]
     assert stations_at(cell, np.zeros((0, 4)), 1e-9) == []
+
+
+def test_station_tcp_is_the_target_or_fk() -> None:
+    import numpy as np
+
+    from conebot.config import load_cell
+    from conebot.model.kinematics import fk
+
+    cell, compact = default_cell(), load_cell("compact")
+    cone = fk(cell.arm, cell.station("cone").q)[:3, 3]
+    np.testing.assert_allclose(cell.station_tcp("cone"), cone, atol=1e-15)
+    np.testing.assert_array_equal(compact.station_tcp("cone"), compact.station("cone").position)

@@ -15,7 +15,7 @@ from conebot.model.cell import Cell
 from conebot.model.singularity import singularity_margin
 from conebot.planning import all_orders, plan_order
 from conebot.planning.instants import MARGIN_GRID, certified_margin, sample_times
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 from conebot.trajectory.profile import evaluate
 
 

@@ -66,7 +66,7 @@ def test_compact_branch_choice_is_optimal(compact: Cell) -> None:
     import itertools
 
     from conebot.planning.legs import best_leg as _leg
-    from conebot.planning.plan import route
+    from conebot.planning.stops import route
 
     order = ("mango",)
     stops = route(order)

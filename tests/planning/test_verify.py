@@ -17,9 +17,9 @@ import pytest
 
 from conebot import InfeasibleError
 from conebot.model.cell import Cell
-from conebot.planning.plan import Plan, Segment
 from conebot.planning.planner import plan_order
 from conebot.planning.verify import verify_plan
+from conebot.trajectory.plan import Plan, Segment
 
 ORDER = ["vanilla", "chocolate", "mango"]
 

@@ -22,9 +22,9 @@ from conebot.config import load_cell
 from conebot.dynamics.feasibility import payload_schedule
 from conebot.model.cell import Cell
 from conebot.planning import plan_order
-from conebot.planning.plan import Plan
 from conebot.robot import Driver, DriverError, JointFault, JointState, ManualClock
 from conebot.robot.mujoco import MujocoDriver
+from conebot.trajectory.plan import Plan
 
 pytest.importorskip("mujoco")
 

@@ -14,11 +14,11 @@ from numpy.typing import ArrayLike
 
 from conebot.config import load_cell
 from conebot.errors import InfeasibleError, InputError
-from conebot.planning.plan import Plan
 from conebot.planning.planner import plan_order
 from conebot.safety import tick as tick_module
 from conebot.safety.ssm import STALE, SsmEvent, SsmMonitor, SsmTick
 from conebot.safety.tick import BLOCKED, KINDS, MODE, STOPPED
+from conebot.trajectory.plan import Plan
 
 # Frozen oracle: src/conebot/safety/ssm.py at d85c521, verbatim but for names: SsmMonitor.step
 # and _tick_record, with people_arrays from src/conebot/safety/tick.py at the same commit.

@@ -20,7 +20,6 @@ from conebot.errors import InfeasibleError
 from conebot.model._jit import _bind_callees, _callees
 from conebot.model.shapes import MovingSphere
 from conebot.planning import plan_order
-from conebot.planning.plan import Plan, Segment
 from conebot.safety import ssm
 from conebot.safety.protective import protective_distance, protective_distances
 from conebot.safety.ssm import SafePlan, SsmMonitor, monitor_plan
@@ -29,6 +28,7 @@ from conebot.sweep.crowd import PeopleModel, draw_people
 from conebot.sweep.execution import scenario_seeds
 from conebot.sweep.safety import scenario_entry_radius
 from conebot.trajectory.move import Move
+from conebot.trajectory.plan import Plan, Segment
 from conebot.trajectory.profile import Profile
 from tests.helpers import JIT
 

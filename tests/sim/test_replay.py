@@ -15,7 +15,7 @@ from conebot.model.arm import Arm
 from conebot.model.cell import Cell
 from conebot.model.shapes import Box
 from conebot.planning import plan_order
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 
 pytest.importorskip("mujoco")
 from conebot.sim import simulate

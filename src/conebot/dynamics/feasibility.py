@@ -270,7 +270,7 @@ _P = TypeVar("_P")
 def slowed_plan(plan: _P, scales: Sequence[float]) -> _P:
     """The plan with move i played ``scales[i]`` times slower (dwells kept), re-timed back to
     back; its verification is cleared. Works on any frozen dataclass plan whose segments are
-    dataclasses with ``move.slowed(k)`` (:class:`conebot.planning.plan.Plan`)."""
+    dataclasses with ``move.slowed(k)`` (:class:`conebot.trajectory.plan.Plan`)."""
     t, segs, i = 0.0, [], 0
     for seg in plan.segments:  # type: ignore[attr-defined]
         if seg.move is not None:

@@ -37,7 +37,7 @@ class _Segment(Protocol):
 
 
 class Timeline(Protocol):
-    """What these checks read of a plan (:class:`conebot.planning.plan.Plan` is one)."""
+    """What these checks read of a plan (:class:`conebot.trajectory.plan.Plan` is one)."""
 
     @property
     def segments(self) -> Sequence[_Segment]:

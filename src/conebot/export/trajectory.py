@@ -30,7 +30,7 @@ from conebot._files import atomic_path
 from conebot.errors import InputError
 from conebot.export.frames import JOINT_NAMES
 from conebot.export.yaml_text import yaml_float
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 
 DEFAULT_DT_S = 0.01
 """Spacing of the sampled points [s] (a controller interpolates between them)."""

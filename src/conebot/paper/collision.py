@@ -20,9 +20,9 @@ from conebot.model.distance import closest_on_segment
 from conebot.model.kinematics import frames, level_configuration
 from conebot.paper.trajectory import paper_move
 from conebot.planning.contacts import check_collisions
-from conebot.planning.plan import Plan, Segment
 from conebot.safety.obstacles import constant_velocity
 from conebot.trajectory import plan_move
+from conebot.trajectory.plan import Plan, Segment
 
 
 @dataclass(frozen=True, slots=True)

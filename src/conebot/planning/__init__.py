@@ -1,7 +1,7 @@
-"""Orders become plans: the plan types, the planner and the verifier (the cell they plan on,
-:class:`Cell`, is data of :mod:`conebot.model.cell`, re-exported here).
+"""Orders become plans: the planner and the verifier. Re-exported here: the cell they plan on
+(:class:`Cell`, data of :mod:`conebot.model.cell`) and the plan types (:class:`Plan`,
+:class:`Segment`, :class:`VerificationReport`, of :mod:`conebot.trajectory.plan`).
 
-* :mod:`~conebot.planning.plan` — :class:`Plan`, :class:`Segment`, :class:`VerificationReport`;
 * :mod:`~conebot.planning.planner` — :func:`plan_order`, minimum-time, verified;
 * :mod:`~conebot.planning.roadmap` — the lattice search where no other way serves a leg;
 * :mod:`~conebot.planning.contacts` — the continuous-time contact check of a plan;
@@ -10,9 +10,10 @@
 
 from conebot.model.cell import Cell, Geometry, SsmParams, Station, parse_order
 from conebot.planning.contacts import Contact, ContactReport, check_collisions
-from conebot.planning.plan import Plan, Segment, VerificationReport, route
 from conebot.planning.planner import all_orders, default_law, plan_order
+from conebot.planning.stops import route
 from conebot.planning.verify import verify_plan
+from conebot.trajectory.plan import Plan, Segment, VerificationReport
 
 __all__ = [
     "Cell",

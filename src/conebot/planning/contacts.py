@@ -53,7 +53,7 @@ from conebot.planning.pairs import (  # re-exported: the pairs are part of this 
     shape_speed_bounds,
     static_clearances,
 )
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 
 __all__ = [
     "FAR", "SELF_PAIRS", "SHAPES", "Clearance", "Contact", "ContactReport", "Pair",

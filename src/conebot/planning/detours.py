@@ -32,8 +32,8 @@ from conebot.model.kinematics import level_configuration, tcp_position
 from conebot.model.shapes import link_capsules
 from conebot.planning.contacts import Clearance, check_collisions
 from conebot.planning.legs import Leg, cone_duration_bounds, straight_leg
-from conebot.planning.plan import Plan, Segment
 from conebot.trajectory import Law, Move, plan_move
+from conebot.trajectory.plan import Plan, Segment
 
 DETOUR_STEPS_RAD = (-0.8, -0.4, 0.0, 0.4, 0.8)
 """Offsets of the detour lattice around the midpoint, per joint q1, q2, q3 [rad]."""

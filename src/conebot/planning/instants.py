@@ -15,7 +15,7 @@ import numpy as np
 
 from conebot.model.cell import Cell
 from conebot.model.singularity import singularity_margin
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 from conebot.trajectory.profile import Profile, evaluate
 
 MARGIN_GRID = 33

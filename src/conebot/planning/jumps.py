@@ -16,14 +16,14 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.model.cell import Cell
 from conebot.planning.pairs import Pair, pair_speed_bounds
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 
 
 def jump_travel(cell: Cell, plan: Plan, pairs: Sequence[Pair], ends: FloatArray) -> FloatArray:
     """How far each pair's distance can jump inside each bracket, (len(ends) − 1, P) [m].
 
     q can jump only where the plan's evaluation switches segment or law piece (its segment
-    starts and :attr:`~conebot.planning.plan.Plan.breakpoints`); there the right- and
+    starts and :attr:`~conebot.trajectory.plan.Plan.breakpoints`); there the right- and
     left-hand limits of q differ by Δq, and a pair's distance by at most
     :func:`~conebot.planning.pairs.pair_speed_bounds` with |Δq| for the joint speeds (the
     straight joint-space path between the two, taken in unit time). A jump belongs to the

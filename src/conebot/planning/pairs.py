@@ -27,7 +27,7 @@ from conebot.model.distance import (
 )
 from conebot.model.kinematics import joint_origins
 from conebot.model.shapes import MovingSphere
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 
 SHAPES = ("link1", "link2", "link3", "link4", "cone")
 """The robot's shapes, in the order pairs index them."""

@@ -42,10 +42,11 @@ from conebot.errors import InfeasibleError, InputError
 from conebot.model.cell import Cell, parse_order
 from conebot.planning.detours import detour_leg
 from conebot.planning.legs import Leg, best_leg, cone_limited, min_margins
-from conebot.planning.plan import Plan, Segment, route, shared_work, station_label
 from conebot.planning.roadmap import Fallback
+from conebot.planning.stops import route, station_label
 from conebot.planning.verify import clearance_contacts, verify_plan
 from conebot.trajectory import LAWS, Law, Move
+from conebot.trajectory.plan import Plan, Segment, shared_work
 
 MAX_REROUTES = 8
 """How often the planner replaces a leg that came too close to a fixture and routes again."""

@@ -25,11 +25,11 @@ from conebot.errors import InfeasibleError
 from conebot.model.cell import Cell
 from conebot.planning.detours import detour_leg
 from conebot.planning.legs import Leg, best_leg, cone_limited
-from conebot.planning.plan import Plan, Segment
 from conebot.planning.planner import default_law
 from conebot.planning.stops import Recovery
 from conebot.planning.verify import verify_plan
 from conebot.trajectory import Law
+from conebot.trajectory.plan import Plan, Segment
 
 RECOVERY_SCALE = 0.5
 """A recovery moves at this fraction of each joint's velocity and acceleration limits."""

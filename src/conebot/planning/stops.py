@@ -1,6 +1,7 @@
 """The route a motion takes, derived from the motion: its stops, the stations they are at,
 the rests there, and the clearance windows those stations allow — for an order's cycle
-(:func:`route_checks`) and for a recovery move from wherever the arm is (:func:`recovery_checks`).
+(:func:`route_checks`) and for a recovery move from wherever the arm is (:func:`recovery_checks`);
+and the route an order should take (:func:`route`) with what the arm does at each stop.
 
 Used by :func:`conebot.planning.verify.verify_plan`; nothing here trusts the plan's claims
 except to compare them with what the motion does.
@@ -16,7 +17,7 @@ from conebot._validate import FloatArray
 from conebot.errors import OrderError
 from conebot.model.cell import Cell, parse_order, stations_at
 from conebot.planning.contacts import Clearance
-from conebot.planning.plan import Plan, route
+from conebot.trajectory.plan import Plan
 
 ARRIVAL_TOL = 1e-9
 """A stop is at a station when its joints (or its TCP, by FK) are this close [rad, m]."""
@@ -24,6 +25,22 @@ CONTINUITY_TOL = 1e-9
 REST_TOL = 1e-9
 """The arm is at rest when no joint moves faster than this [rad/s]."""
 DWELL_TOL_S = 1e-9
+
+
+def route(order: tuple[str, ...]) -> tuple[str, ...]:
+    """Stations visited by an order: home, cone, the flavors, customer, home."""
+    return ("home", "cone", *order, "customer", "home")
+
+
+def station_label(stop: str, order_pos: int | None) -> str:
+    """What the arm does while dwelling at a stop ("dispensing mango (flavor 3)")."""
+    if stop == "cone":
+        return "picking up a cone"
+    if stop == "customer":
+        return "handing over"
+    if stop == "home":
+        return "at home"
+    return f"dispensing {stop}" + (f" (flavor {order_pos})" if order_pos else "")
 
 
 @dataclass(frozen=True, slots=True)

@@ -44,7 +44,6 @@ from conebot.model.kinematics import fk, tcp_velocity_acceleration
 from conebot.planning.clearance import Clearance
 from conebot.planning.contacts import SHAPES, ContactReport, check_collisions
 from conebot.planning.instants import certified_margin, sample_times
-from conebot.planning.plan import Plan, VerificationReport, scoped, shared_work
 from conebot.planning.stops import (
     ARRIVAL_TOL,
     CONTINUITY_TOL,
@@ -59,6 +58,7 @@ from conebot.planning.stops import (
     recovery_clearance,
     route_checks,
 )
+from conebot.trajectory.plan import Plan, VerificationReport, scoped, shared_work
 from conebot.trajectory.profile import Profile
 
 VERIFY_DT_S = 1e-3
@@ -179,7 +179,7 @@ def clearance_contacts(plan: Plan, cell: Cell
 
 def _motion(plan: Plan) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...]]:
     """The instants to check, the boundaries, and q, q̇, q̈, q⃛ at the instants (once per plan
-    inside a :func:`~conebot.planning.plan.shared_work` block; read, never written)."""
+    inside a :func:`~conebot.trajectory.plan.shared_work` block; read, never written)."""
     def make() -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...]]:
         t_all, t_edge = sample_times(plan, None)
         return t_all, t_edge, plan.evaluate(t_all)
@@ -196,7 +196,7 @@ def _stops(plan: Plan, cell: Cell, t: FloatArray, q: FloatArray, qd: FloatArray,
 
 def _contacts(plan: Plan, cell: Cell, clearance: Clearance) -> ContactReport:
     """The continuous contact check against fixtures at ``clearance``, once per plan, cell
-    and clearance inside a :func:`~conebot.planning.plan.shared_work` block."""
+    and clearance inside a :func:`~conebot.trajectory.plan.shared_work` block."""
     return scoped(plan.segments, cell, ("contacts", clearance),
                   lambda: check_collisions(plan, cell, (), clearance))  # fmt: skip
 

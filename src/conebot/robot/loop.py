@@ -41,10 +41,10 @@ from conebot._validate import FloatArray
 from conebot.dynamics.payload import payload_schedule
 from conebot.errors import InfeasibleError
 from conebot.model.cell import Cell
-from conebot.planning.plan import Plan
 from conebot.robot.clock import Clock
 from conebot.robot.driver import Driver, DriverError, DriverFault, JointFault, JointState
 from conebot.safety.ssm import SsmMonitor, SsmTick, separations
+from conebot.trajectory.plan import Plan
 
 PAUSED = "paused by the operator"
 STOPPING = "stopped by the operator"

@@ -24,8 +24,8 @@ from numpy.typing import ArrayLike
 from conebot._validate import FloatArray
 from conebot.model._jit import kernel
 from conebot.model.cell import Cell, SsmParams
-from conebot.planning.plan import Plan
 from conebot.trajectory.move import Move
+from conebot.trajectory.plan import Plan
 
 PARAMS = ("human_speed_mps", "human_speed_near_mps", "near_distance_m", "reaction_time_s",
           "intrusion_m", "sensor_uncertainty_m", "robot_uncertainty_m", "braking_factor",

@@ -58,7 +58,6 @@ from conebot.model.cell import Cell, SsmParams
 from conebot.model.separation import separation_geometry
 from conebot.model.shapes import MovingSphere
 from conebot.planning.contacts import robot_speed_bound
-from conebot.planning.plan import Plan
 from conebot.safety.protective import braking_rates, params_vector
 from conebot.safety.protective import human_speed as human_speed  # re-exported
 from conebot.safety.protective import protective_distance as protective_distance  # re-exported
@@ -80,6 +79,7 @@ from conebot.safety.tick import (
     people_arrays,
     plan_arrays,
 )  # fmt: skip
+from conebot.trajectory.plan import Plan
 
 EventKind = Literal["slowdown", "stop", "resume", "full-speed"]
 STOP_MERGE_S = 1.0

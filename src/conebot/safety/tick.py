@@ -26,8 +26,8 @@ from conebot._validate import FloatArray
 from conebot.errors import InputError
 from conebot.model._jit import c_array, kernel
 from conebot.model.separation import _separations
-from conebot.planning.plan import Plan
 from conebot.safety.protective import MAX_WAIT, TICK, _rate, _sp
+from conebot.trajectory.plan import Plan
 
 FULL, SLOW, STOPPED = 0.0, 1.0, 2.0
 """Modes of the event log's hysteresis (state[2])."""

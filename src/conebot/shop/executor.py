@@ -42,7 +42,6 @@ from conebot._validate import FloatArray
 from conebot.errors import ConebotError
 from conebot.model.cell import Cell
 from conebot.model.kinematics import joint_origins, tcp_position
-from conebot.planning.plan import Plan
 from conebot.planning.recovery import plan_recovery, what_the_arm_holds, worst_case_hold
 from conebot.robot.clock import Clock
 from conebot.robot.driver import Driver, DriverError, JointState
@@ -54,6 +53,7 @@ from conebot.shop.progress import OrderProgress, log_loop_event
 from conebot.shop.recordings import NOT_RECORDED, OrderRecording, Recordings
 from conebot.shop.seen import seen_people
 from conebot.shop.store import Order, Store
+from conebot.trajectory.plan import Plan
 
 IDLE_S = 0.2
 """Longest the executor waits for a new order or a resume before looking again [s]."""

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from conebot.errors import ConebotError
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 
 STATUSES = ("queued", "preparing", "ready", "collected", "cancelled", "failed", "interrupted")
 """Every order status, in lifecycle order."""

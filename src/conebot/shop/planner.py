@@ -21,11 +21,11 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.errors import ConebotError
 from conebot.model.cell import Cell
-from conebot.planning.plan import Plan
 from conebot.planning.planner import plan_order
 from conebot.robot.driver import DriverError
 from conebot.shop.store import Store
 from conebot.trajectory import Law
+from conebot.trajectory.plan import Plan
 
 Basis = Literal["planned", "similar", "cycle limit"]
 

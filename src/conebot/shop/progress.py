@@ -8,9 +8,9 @@ import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from conebot.planning.plan import Plan
 from conebot.robot.loop import LoopTick
 from conebot.shop.orders import Order, Store, step_name, stop_labels
+from conebot.trajectory.plan import Plan
 
 
 class OrderProgress:

@@ -15,9 +15,9 @@ from typing import Any
 
 from conebot.errors import ConebotError, InputError
 from conebot.model.cell import Cell
-from conebot.planning.plan import Plan
 from conebot.robot.loop import LoopTick
 from conebot.robot.recorder import FlightRecorder, LoopRecording
+from conebot.trajectory.plan import Plan
 
 DEFAULT_KEEP = 100
 """Recordings kept by default (about 40 MB of three-flavor orders at 100 Hz)."""

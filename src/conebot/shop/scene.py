@@ -18,9 +18,9 @@ import numpy as np
 from conebot.model.arm import Arm
 from conebot.model.cell import Cell
 from conebot.model.kinematics import joint_origins, tcp_position
-from conebot.planning.plan import Plan
 from conebot.shop.orders import Order
 from conebot.shop.service import Shop
+from conebot.trajectory.plan import Plan
 
 PATH_SAMPLES = 160
 """TCP points of a drawn plan path (the cycle sampled evenly in time)."""

@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 
 from conebot.model.shapes import MovingSphere
-from conebot.planning.plan import Plan
 from conebot.robot.recorder import FlightRecorder
 from conebot.sim.replay import SimResult
+from conebot.trajectory.plan import Plan
 
 
 def sample_steps(res: SimResult, rate_hz: float) -> np.ndarray:

@@ -31,7 +31,7 @@ from conebot.errors import InputError
 from conebot.export.mjcf import KP_NM_RAD, KV_NM_S_RAD, TIMESTEP_S, mujoco_module, servo_model
 from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 
 Control = Literal["ff", "pd"]
 CONTROLS = ("ff", "pd")

@@ -39,7 +39,6 @@ from conebot.model.distance import capsule_sphere_distance
 from conebot.model.kinematics import tcp_position
 from conebot.model.shapes import MovingSphere, link_capsules
 from conebot.planning.contacts import robot_speed_bound
-from conebot.planning.plan import Plan
 from conebot.safety.protective import braking_rates, protective_distances
 from conebot.safety.ssm import SafePlan, monitor_plan, protective_distance
 from conebot.sweep.crowd import PeopleModel, Person, draw_people, entry_radius
@@ -51,6 +50,7 @@ from conebot.sweep.execution import (
     run_tasks,
     scenario_seeds,
 )
+from conebot.trajectory.plan import Plan
 
 VIOLATION_TOL_M = 1e-6
 """A margin below −1 µm is a violation (the monitor's own arithmetic is exact to ~1e-12 m)."""

@@ -5,7 +5,10 @@
 * :mod:`~conebot.trajectory.laws` — minimum-time rest-to-rest laws: bang-bang (acceleration
   bound), trapezoid (velocity and acceleration), jerk-limited (seven phases, closed form);
 * :mod:`~conebot.trajectory.move` — a straight joint-space move: all joints follow one
-  shared law, so every linear relation between joints (the level cone) holds exactly.
+  shared law, so every linear relation between joints (the level cone) holds exactly;
+* :mod:`~conebot.trajectory.plan` — a planned cycle: a timeline of moves and dwells
+  (:class:`~conebot.trajectory.plan.Plan`, :class:`~conebot.trajectory.plan.Segment`) and
+  the verifier's report it carries.
 """
 
 from conebot.trajectory.laws import LAWS, Law, bang_bang, jerk_limited, make_profile, trapezoid

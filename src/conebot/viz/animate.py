@@ -15,8 +15,8 @@ from conebot.errors import InputError
 from conebot.model.cell import Cell
 from conebot.model.distance import capsule_sphere_distance
 from conebot.model.shapes import MovingSphere, link_capsules
-from conebot.planning.plan import Plan
 from conebot.safety.ssm import SafePlan
+from conebot.trajectory.plan import Plan
 from conebot.viz.render import check_output
 from conebot.viz.scene import (
     CONE_COLOR,

@@ -21,7 +21,7 @@ from conebot.ik.closed_form import ik_batch
 from conebot.model.cell import Cell
 from conebot.model.kinematics import tcp_position, tcp_velocity_acceleration
 from conebot.model.singularity import singularity_margin
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 from conebot.viz.scene import (
     LINK_COLORS,
     SUPPORTED,

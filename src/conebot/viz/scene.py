@@ -18,7 +18,7 @@ from conebot.errors import InputError
 from conebot.model.cell import Cell
 from conebot.model.kinematics import frames as all_frames
 from conebot.model.shapes import BOX_FACES, Box, link_capsules
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 
 LINK_COLORS = ("#4c72b0", "#55a868", "#dd8452", "#8172b2")
 PATH_COLOR = "#1f77b4"

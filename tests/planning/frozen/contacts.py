@@ -29,7 +29,7 @@ import numpy as np
 from conebot._validate import FloatArray
 from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 from tests.planning.frozen.pairs import (
     FAR,
     SELF_PAIRS,

@@ -12,7 +12,7 @@ import pytest
 
 from conebot.config import load_cell
 from conebot.planning import all_orders, plan_order
-from conebot.planning.plan import Plan
+from conebot.trajectory.plan import Plan
 from conebot.trajectory.profile import evaluate as profile_evaluate
 
 

@@ -1,9 +1,11 @@
 """The types of a planned order cycle: segments, the plan, and the verifier's report.
 
-A :class:`Plan` is a timeline of :class:`Segment` s — straight level moves and dwells at
-stations — built by :func:`conebot.planning.planner.plan_order` and checked by
+A :class:`Plan` is a timeline of :class:`Segment` s — straight level moves
+(:class:`~conebot.trajectory.move.Move`) and dwells at stations — evaluated at any time; built
+by :func:`conebot.planning.planner.plan_order` and checked by
 :func:`conebot.planning.verify.verify_plan`, whose :class:`VerificationReport` the plan
-carries. The types live apart from both so that neither imports the other.
+carries. The types depend only on this room, so they live here, below the planner, the
+verifier and the collision check that read them (and the rooms of every tier above).
 """
 
 from __future__ import annotations
@@ -332,18 +334,3 @@ class _PieceTable:
             out[k, : len(x)] = x
         return out
 
-
-def route(order: tuple[str, ...]) -> tuple[str, ...]:
-    """Stations visited by an order: home, cone, the flavors, customer, home."""
-    return ("home", "cone", *order, "customer", "home")
-
-
-def station_label(stop: str, order_pos: int | None) -> str:
-    """What the arm does while dwelling at a stop ("dispensing mango (flavor 3)")."""
-    if stop == "cone":
-        return "picking up a cone"
-    if stop == "customer":
-        return "handing over"
-    if stop == "home":
-        return "at home"
-    return f"dispensing {stop}" + (f" (flavor {order_pos})" if order_pos else "")
