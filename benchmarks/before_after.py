@@ -495,15 +495,21 @@ def contact_rows(bench: Bench, rows: list[str], new: dict[str, Any], old: dict[s
     import conebot.planning as planning_new
 
     planning_old = importlib.import_module(old["config"].__name__.replace("config", "planning"))
-    ct_new = importlib.import_module("conebot.planning.contacts")
-    ct_old = importlib.import_module(planning_old.__name__ + ".contacts")
+    ct_new = importlib.import_module("conebot.collision.contacts")
+    cl_new = importlib.import_module("conebot.collision.clearance")
+    base = planning_old.__name__.rsplit(".", 1)[0]
+    try:  # the check's room since issue 26 item 2; planning/ before
+        ct_old = importlib.import_module(base + ".collision.contacts")
+        cl_old = importlib.import_module(base + ".collision.clearance")
+    except ModuleNotFoundError:
+        ct_old = cl_old = importlib.import_module(planning_old.__name__ + ".contacts")
     obst_new = importlib.import_module("conebot.safety.obstacles")
     obst_old = importlib.import_module(old["safety.ssm"].__name__.replace("ssm", "obstacles"))
     order = ["vanilla", "chocolate", "mango"]
     for cname in ("default", "compact", "counter"):
         cell, cellb = new["config"].load_cell(cname), old["config"].load_cell(cname)
         plan, planb = planning_new.plan_order(order, cell), planning_old.plan_order(order, cellb)
-        cl, clb = ct_new.Clearance(cell.clearance_m), ct_old.Clearance(cellb.clearance_m)
+        cl, clb = cl_new.Clearance(cell.clearance_m), cl_old.Clearance(cellb.clearance_m)
         r = bench.run({
             "before": times(lambda a=(planb, cellb, (), clb): ct_old.check_collisions(*a), 10),
             "after": times(lambda a=(plan, cell, (), cl): ct_new.check_collisions(*a), 10),

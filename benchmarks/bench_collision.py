@@ -8,11 +8,11 @@ from collections.abc import Callable
 import numpy as np
 from timing import best, interleaved  # type: ignore[import-not-found]
 
+from conebot.collision.contacts import check_collisions
 from conebot.config import load_cell
 from conebot.model.distance import capsule_sphere_distance
 from conebot.model.shapes import link_capsules
 from conebot.planning import plan_order
-from conebot.planning.contacts import check_collisions
 from conebot.safety.obstacles import constant_velocity
 from conebot.safety.ssm import separations
 

@@ -21,6 +21,7 @@ TIERS = (
     ("errors", "_validate", "_files", "_lock", "_version", "data"),
     ("model",),
     ("ik", "trajectory", "dynamics"),
+    ("collision",),
     ("planning",),
     ("safety", "config", "export"),
     ("robot",),

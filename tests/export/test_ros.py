@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from conebot.collision.apart import pair_distance, prove_apart
 from conebot.config import load_cell
 from conebot.export.frames import JOINT_NAMES
 from conebot.export.ros2_control import joint_limits_yaml
@@ -29,7 +30,6 @@ from conebot.export.urdf import cell_urdf, fixture_links
 from conebot.model.cell import Cell
 from conebot.model.kinematics import frames
 from conebot.planning import plan_order
-from conebot.planning.apart import pair_distance, prove_apart
 
 CELLS = ("compact", "counter", "default")
 LIMIT_KEYS = {"has_position_limits", "min_position", "max_position", "has_velocity_limits",

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from conebot.collision.pairs import make_pairs, pair_distances
 from conebot.config import load_cell
 from conebot.model.cell import Cell, SsmParams
-from conebot.planning.contacts import make_pairs, pair_distances
 from conebot.planning.planner import plan_order
 from conebot.safety.obstacles import MovingSphere, constant_velocity
 from conebot.safety.ssm import monitor_plan, protective_distance

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from conebot import frames
+from conebot.collision.speeds import robot_speed_bound
 from conebot.model.shapes import MovingSphere
 from conebot.planning import Cell, Plan
-from conebot.planning.contacts import robot_speed_bound
 from conebot.sweep import PeopleModel, draw_people, process_runner, run_scenario, safety_sweep
 from conebot.sweep.crowd import Person
 from conebot.sweep.safety import VIOLATION_TOL_M, ScenarioResult, check_scenario, summarize

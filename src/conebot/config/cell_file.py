@@ -12,6 +12,8 @@ from typing import Any
 import numpy as np
 
 from conebot._validate import FloatArray, reject_unknown, toml_number, toml_table, toml_vector
+from conebot.collision.pairs import SHAPES as _SHAPES
+from conebot.collision.pairs import static_clearances
 from conebot.config.arm_file import arm_from_mapping
 from conebot.config.driver import driver_from_mapping
 from conebot.config.inertia_file import check_portions, hold_station
@@ -34,8 +36,6 @@ from conebot.model.cell import (
 from conebot.model.kinematics import level_configuration
 from conebot.model.shapes import Box, Plane
 from conebot.model.singularity import singularity_margin
-from conebot.planning.contacts import SHAPES as _SHAPES
-from conebot.planning.contacts import static_clearances
 
 _TOP_TABLES = ("cell", "arm", "menu", "stations", "geometry", "ssm", "driver")
 _CELL_FIELDS = ("name", "max_cycle_s", "singularity_margin_m", "cone_accel_max_mps2",

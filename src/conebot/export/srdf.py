@@ -9,7 +9,7 @@
   - ``Adjacent``: links no joint moves apart (the fixtures and the floor among themselves,
     link 4 and the cone), links i and i + 1 (they meet at joint i + 1), and link 1 and the
     floor (it stands on it; conebot does not check that pair either);
-  - ``Never``: every other pair that :func:`~conebot.planning.apart.prove_apart` proves apart
+  - ``Never``: every other pair that :func:`~conebot.collision.apart.prove_apart` proves apart
     over the whole joint box (its lower bound is written beside it in a comment): link 1 and
     a box (a constant distance: link 1's capsule lies on joint 1's axis), and whatever else
     the proof settles. A pair the proof finds touching, or cannot decide, stays checked.
@@ -23,11 +23,11 @@ from xml.sax.saxutils import quoteattr
 
 from conebot._files import atomic_path
 from conebot._version import __version__
+from conebot.collision.apart import MAX_EVALUATIONS, prove_apart
+from conebot.collision.pairs import SHAPES
 from conebot.export.frames import JOINT_NAMES, LINK_NAMES, num, xml_comment
 from conebot.export.urdf import fixture_links
 from conebot.model.cell import Cell
-from conebot.planning.apart import MAX_EVALUATIONS, prove_apart
-from conebot.planning.pairs import SHAPES
 
 GROUP = "arm"
 END_EFFECTOR = "cone"
@@ -90,7 +90,7 @@ def disabled_pairs(cell: Cell, *, max_evaluations: int = MAX_EVALUATIONS) -> lis
 
     Args:
         cell: The cell.
-        max_evaluations: Budget of each proof (:func:`~conebot.planning.apart.prove_apart`).
+        max_evaluations: Budget of each proof (:func:`~conebot.collision.apart.prove_apart`).
 
     Returns:
         The pairs, in the order of :func:`collision_links`.

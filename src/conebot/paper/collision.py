@@ -2,7 +2,7 @@
 
 The paper checks the distance from a sphere to a few points at the start of pieces of each
 link, at its trajectory samples only; conebot's exact capsule distances and continuous-time
-check (:mod:`conebot.planning.contacts`) are what it meant.
+check (:mod:`conebot.collision.contacts`) are what it meant.
 """
 
 from __future__ import annotations
@@ -13,13 +13,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.collision.contacts import check_collisions
 from conebot.config import default_cell
 from conebot.model.arm import seed_arm
 from conebot.model.cell import Geometry
 from conebot.model.distance import closest_on_segment
 from conebot.model.kinematics import frames, level_configuration
 from conebot.paper.trajectory import paper_move
-from conebot.planning.contacts import check_collisions
 from conebot.safety.obstacles import constant_velocity
 from conebot.trajectory import plan_move
 from conebot.trajectory.plan import Plan, Segment

@@ -1,15 +1,15 @@
 """Orders become plans: the planner and the verifier. Re-exported here: the cell they plan on
-(:class:`Cell`, data of :mod:`conebot.model.cell`) and the plan types (:class:`Plan`,
-:class:`Segment`, :class:`VerificationReport`, of :mod:`conebot.trajectory.plan`).
+(:class:`Cell`, data of :mod:`conebot.model.cell`), the plan types (:class:`Plan`,
+:class:`Segment`, :class:`VerificationReport`, of :mod:`conebot.trajectory.plan`) and the
+contact check (:func:`check_collisions`, of :mod:`conebot.collision`).
 
 * :mod:`~conebot.planning.planner` — :func:`plan_order`, minimum-time, verified;
 * :mod:`~conebot.planning.roadmap` — the lattice search where no other way serves a leg;
-* :mod:`~conebot.planning.contacts` — the continuous-time contact check of a plan;
 * :mod:`~conebot.planning.verify` — :func:`verify_plan`, the independent check.
 """
 
+from conebot.collision.contacts import Contact, ContactReport, check_collisions
 from conebot.model.cell import Cell, Geometry, SsmParams, Station, parse_order
-from conebot.planning.contacts import Contact, ContactReport, check_collisions
 from conebot.planning.planner import all_orders, default_law, plan_order
 from conebot.planning.stops import route
 from conebot.planning.verify import verify_plan

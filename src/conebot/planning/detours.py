@@ -24,13 +24,14 @@ import math
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.collision.clearance import Clearance
+from conebot.collision.contacts import check_collisions
 from conebot.errors import ConebotError
 from conebot.ik.closed_form import ik
 from conebot.model.cell import Cell
 from conebot.model.distance import point_box_distance
 from conebot.model.kinematics import level_configuration, tcp_position
 from conebot.model.shapes import link_capsules
-from conebot.planning.contacts import Clearance, check_collisions
 from conebot.planning.legs import Leg, cone_duration_bounds, straight_leg
 from conebot.trajectory import Law, Move, plan_move
 from conebot.trajectory.plan import Plan, Segment

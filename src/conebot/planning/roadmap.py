@@ -45,13 +45,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.collision.pairs import make_pairs, pair_distances
 from conebot.model.cell import Cell
 from conebot.model.distance import point_box_distance
 from conebot.model.kinematics import joint_origins, level_configuration
 from conebot.model.singularity import elbow_angle, level_radial, singularity_margin
 from conebot.planning.detours import exactly_clear
 from conebot.planning.legs import Leg, min_margins, straight_leg
-from conebot.planning.pairs import make_pairs, pair_distances
 from conebot.trajectory import Law, plan_move
 
 LATTICE_POINTS = 48
@@ -136,7 +136,7 @@ def _excess(cell: Cell, q: FloatArray) -> FloatArray:
     The link–box distances are bounded above by sampled points of each link's axis (where the
     sphere around the link, a lower bound, does not already show it clear; there the bound
     itself stands in, > 0); the cone, floor and self pairs are exact
-    (:func:`~conebot.planning.pairs.pair_distances`).
+    (:func:`~conebot.collision.pairs.pair_distances`).
     """
     g = cell.geometry
     pairs = [p for p in make_pairs(cell, ()) if not (p.kind == "box" and p.shape != "cone")]

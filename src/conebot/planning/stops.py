@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.collision.clearance import Clearance
 from conebot.errors import OrderError
 from conebot.model.cell import Cell, parse_order, stations_at
-from conebot.planning.contacts import Clearance
 from conebot.trajectory.plan import Plan
 
 ARRIVAL_TOL = 1e-9

@@ -38,11 +38,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
+from conebot.collision.clearance import Clearance
+from conebot.collision.contacts import ContactReport, check_collisions
+from conebot.collision.pairs import SHAPES
 from conebot.dynamics.feasibility import torque_check
 from conebot.model.cell import Cell
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
-from conebot.planning.clearance import Clearance
-from conebot.planning.contacts import SHAPES, ContactReport, check_collisions
 from conebot.planning.instants import certified_margin, sample_times
 from conebot.planning.stops import (
     ARRIVAL_TOL,

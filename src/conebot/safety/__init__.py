@@ -5,7 +5,7 @@
 * :mod:`~conebot.safety.ssm` — speed-and-separation monitoring (ISO/TS 15066).
 
 The geometry (shapes, exact distances) is in :mod:`conebot.model`; the continuous-time contact
-check of a plan in :mod:`conebot.planning.contacts`.
+check of a plan in :mod:`conebot.collision.contacts`.
 """
 
 from conebot.safety.obstacles import constant_velocity, load_track_csv, parse_sphere_spec

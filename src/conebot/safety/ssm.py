@@ -52,12 +52,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray, check_array
+from conebot.collision.speeds import robot_speed_bound
 from conebot.errors import InfeasibleError, InputError
 from conebot.model._jit import compiled
 from conebot.model.cell import Cell, SsmParams
 from conebot.model.separation import separation_geometry
 from conebot.model.shapes import MovingSphere
-from conebot.planning.contacts import robot_speed_bound
 from conebot.safety.protective import braking_rates, params_vector
 from conebot.safety.protective import human_speed as human_speed  # re-exported
 from conebot.safety.protective import protective_distance as protective_distance  # re-exported

@@ -33,12 +33,12 @@ from typing import Any
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.collision.speeds import robot_speed_bound
 from conebot.errors import InfeasibleError, InputError
 from conebot.model.cell import Cell, SsmParams
 from conebot.model.distance import capsule_sphere_distance
 from conebot.model.kinematics import tcp_position
 from conebot.model.shapes import MovingSphere, link_capsules
-from conebot.planning.contacts import robot_speed_bound
 from conebot.safety.protective import braking_rates, protective_distances
 from conebot.safety.ssm import SafePlan, monitor_plan, protective_distance
 from conebot.sweep.crowd import PeopleModel, Person, draw_people, entry_radius

@@ -40,11 +40,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.collision.pairs import SHAPES
 from conebot.errors import InputError
 from conebot.model.cell import Cell
 from conebot.model.distance import capsule_box_distance, closest_segment_segment
 from conebot.model.kinematics import joint_origins
-from conebot.planning.pairs import SHAPES
 
 PROOF_SLACK_M = 1e-9
 """A sub-box counts as proven only where its lower bound exceeds this [m] (round-off)."""
@@ -61,7 +61,7 @@ class ApartProof:
     """What the branch and bound established about one pair.
 
     Attributes:
-        shape: The robot shape (one of :data:`~conebot.planning.pairs.SHAPES`).
+        shape: The robot shape (one of :data:`~conebot.collision.pairs.SHAPES`).
         other: Another shape, a box's name or ``"floor"``.
         joints: The joints (1-based) the pair's distance depends on.
         verdict: ``"apart"`` (never touches: proven), ``"touches"`` (a configuration within

@@ -1,5 +1,5 @@
 """The screened contact check reports exactly what the check before issue 12's work did (kept
-under tests/planning/frozen, verbatim from d576d19): the same collision-free verdict, intervals
+under tests/collision/frozen, verbatim from d576d19): the same collision-free verdict, intervals
 (start, end, pair, depth), minimum distance, its time and pair, bit for bit, for less work.
 
 Plans: the shipped cells' 3-flavor orders, at the cell's clearance, tighter ones (so that there
@@ -15,13 +15,15 @@ import dataclasses
 import numpy as np
 import pytest
 
+from conebot.collision import contacts as new
+from conebot.collision.clearance import Clearance
+from conebot.collision.pairs import SHAPES, make_pairs, pair_distances
+from conebot.collision.speeds import shape_speed_bounds
 from conebot.config import load_cell
 from conebot.model.shapes import Box, MovingSphere, link_capsules
 from conebot.planning import Cell, Plan, plan_order
-from conebot.planning import contacts as new
-from conebot.planning.pairs import SHAPES
 from conebot.safety.obstacles import constant_velocity
-from tests.planning.frozen import contacts as old
+from tests.collision.frozen import contacts as old
 
 ORDER = ["vanilla", "chocolate", "mango"]
 
@@ -46,7 +48,7 @@ Need = tuple[float, tuple[tuple[float, float, str, float], ...]]
 
 def _same(plan: Plan, cell: Cell, spheres: list[MovingSphere], clearance: Need | None) -> int:
     """Assert the two reports agree bit for bit; returns the number of intervals."""
-    c_new = None if clearance is None else new.Clearance(*clearance)
+    c_new = None if clearance is None else Clearance(*clearance)
     c_old = None if clearance is None else old.Clearance(*clearance)
     a = new.check_collisions(plan, cell, spheres, c_new)
     b = old.check_collisions(plan, cell, spheres, c_old)
@@ -125,7 +127,7 @@ def test_each_shape_moves_no_faster_than_its_bound(plans: dict[str, tuple[Cell, 
     """The screen's per-shape bound, against finite differences of points on every shape
     (both axis ends, the middle, and the surface point furthest out) along every move."""
     for cell, plan in plans.values():
-        bound = new.shape_speed_bounds(cell, plan)
+        bound = shape_speed_bounds(cell, plan)
         radius = np.array([*cell.geometry.link_radius, cell.geometry.cone_radius])
         for k, seg in enumerate(plan.segments):
             if seg.move is None:
@@ -151,16 +153,16 @@ def test_base_column_and_level_floor_pairs_do_not_change_with_joint_1(
     (link 1, on the joint-1 axis) and a level floor onto themselves."""
     rng = np.random.default_rng(7)
     for cell, _ in plans.values():
-        pairs = [p for p in new.make_pairs(cell, []) if p.obstacle in ("link1", "floor")]
+        pairs = [p for p in make_pairs(cell, []) if p.obstacle in ("link1", "floor")]
         assert {p.kind for p in pairs} == {"self", "floor"}
         q = rng.uniform(-np.pi, np.pi, (500, 4))
         turned = q + np.array([1.0, 0.0, 0.0, 0.0]) * rng.uniform(-np.pi, np.pi, (500, 1))
         t = np.zeros(500)
-        d, d_turned = (new.pair_distances(cell, pairs, [], t, x) for x in (q, turned))
+        d, d_turned = (pair_distances(cell, pairs, [], t, x) for x in (q, turned))
         np.testing.assert_allclose(d_turned, d, rtol=0, atol=1e-12)
-        others = [p for p in new.make_pairs(cell, []) if p.kind == "box"]
+        others = [p for p in make_pairs(cell, []) if p.kind == "box"]
         if others:  # a box does not turn with the base: those pairs do change
-            b, b_turned = (new.pair_distances(cell, others, [], t, x) for x in (q, turned))
+            b, b_turned = (pair_distances(cell, others, [], t, x) for x in (q, turned))
             assert np.abs(b_turned - b).max() > 0.01
 
 

@@ -1,4 +1,4 @@
-"""Seeded fuzz: the screened contact check against the frozen full one (tests/planning/frozen)
+"""Seeded fuzz: the screened contact check against the frozen full one (tests/collision/frozen)
 on hand-built and crowded plans, bit for bit.
 
 Each case takes a shipped cell's plan and tampers with its timeline (a move left out or a
@@ -22,12 +22,13 @@ import dataclasses
 import numpy as np
 import pytest
 
+from conebot.collision import contacts as new
+from conebot.collision.clearance import Clearance
 from conebot.config import load_cell
 from conebot.model.shapes import Box, MovingSphere, link_capsules
 from conebot.planning import Cell, Plan, Segment, plan_order
-from conebot.planning import contacts as new
 from conebot.safety.obstacles import constant_velocity
-from tests.planning.frozen import contacts as old
+from tests.collision.frozen import contacts as old
 
 CASES = 16
 
@@ -135,7 +136,7 @@ def test_tampered_crowded_plans_report_the_same(plans: list[tuple[Cell, Plan]], 
                     for t0 in starts)  # fmt: skip  (an allowance is at most the need)
     for clearance in (None, (need, relaxed)):
         a = new.check_collisions(
-            plan, cell, people, None if clearance is None else new.Clearance(*clearance)
+            plan, cell, people, None if clearance is None else Clearance(*clearance)
         )
         b = old.check_collisions(
             plan, cell, people, None if clearance is None else old.Clearance(*clearance)

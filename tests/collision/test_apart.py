@@ -11,18 +11,18 @@ import numpy as np
 import pytest
 
 from conebot import InputError
-from conebot.config import load_cell
-from conebot.model.cell import Cell
-from conebot.model.kinematics import joint_origins
-from conebot.model.shapes import Box
-from conebot.planning.apart import (
+from conebot.collision.apart import (
     BOUND_GAP,
     lever_arms,
     pair_distance,
     pair_joints,
     prove_apart,
 )
-from conebot.planning.pairs import SHAPES
+from conebot.collision.pairs import SHAPES
+from conebot.config import load_cell
+from conebot.model.cell import Cell
+from conebot.model.kinematics import joint_origins
+from conebot.model.shapes import Box
 
 CELLS = ("compact", "counter", "default")
 N_SAMPLES = 20_000

@@ -14,8 +14,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.collision.pairs import Pair
+from conebot.collision.speeds import pair_speed_bounds
 from conebot.model.cell import Cell
-from conebot.planning.pairs import Pair, pair_speed_bounds
 from conebot.trajectory.plan import Plan
 
 
@@ -25,7 +26,7 @@ def jump_travel(cell: Cell, plan: Plan, pairs: Sequence[Pair], ends: FloatArray)
     q can jump only where the plan's evaluation switches segment or law piece (its segment
     starts and :attr:`~conebot.trajectory.plan.Plan.breakpoints`); there the right- and
     left-hand limits of q differ by Δq, and a pair's distance by at most
-    :func:`~conebot.planning.pairs.pair_speed_bounds` with |Δq| for the joint speeds (the
+    :func:`~conebot.collision.speeds.pair_speed_bounds` with |Δq| for the joint speeds (the
     straight joint-space path between the two, taken in unit time). A jump belongs to the
     bracket (t_l, t_r] that holds it: at t_r the sample is the right-hand limit while the
     samples before it lie on the left-hand side; at t_l every sample is on one side.

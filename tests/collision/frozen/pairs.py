@@ -19,7 +19,7 @@ from conebot._validate import FloatArray
 from conebot.errors import InputError
 from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere, link_capsules
-from tests.planning.frozen.distance import (
+from tests.collision.frozen.distance import (
     capsule_box,
     capsule_capsule,
     capsule_plane,

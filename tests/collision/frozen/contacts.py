@@ -30,7 +30,7 @@ from conebot._validate import FloatArray
 from conebot.model.cell import Cell
 from conebot.model.shapes import MovingSphere
 from conebot.trajectory.plan import Plan
-from tests.planning.frozen.pairs import (
+from tests.collision.frozen.pairs import (
     FAR,
     SELF_PAIRS,
     SHAPES,

@@ -1,29 +1,13 @@
-"""Continuous-time contact checking of a plan against moving spheres, boxes, the floor, itself.
+"""The continuous-time contact check of a plan against moving spheres, boxes, the floor, itself.
 
-**Method: sampling with a proven bound on the relative motion.** For a pair of rigid shapes
-the signed distance d(t) changes no faster than the largest speed of any point of either
-shape: |ḋ| ≤ L. Between two samples t_k, t_{k+1} = t_k + h this gives
-``d(t) ≥ (d_k + d_{k+1} − L·h) / 2``. The plan is sampled every ``BASE_STEP_S``; every interval
-whose bound is not positive is bisected (vectorised over all such intervals) until it is
-either certified free or a sample with d ≤ 0 is found, down to ``TIME_RESOLUTION_S``. So no
-contact between samples can be missed; contacts shallower than L·TIME_RESOLUTION_S/2
-(micrometres) may be reported as touching or not.
-
-The speed bound L for the arm comes from the plan itself: on each move every joint's peak
-speed is |Δq_j| times the law's peak ṡ, and a point of the arm moves no faster than
-Σ_j |q̇_j|·ℓ_j, with ℓ_j the arm's reach from joint j. An obstacle's speed is its track's
-largest segment speed.
-
-**Screen: the same report for a fraction of the work.** The grid and the proof are the ones
-above, but not every grid sample is evaluated: every ``SCREEN_STRIDE``-th one is, and a
-bracket between two of them is skipped, for one pair, when a bound over the whole bracket
-shows that none of its samples could be the minimum, be inside an interval, or open a
-bisection (``_screen``: the bracket bound sums per-shape speed bounds, tighter than L,
-interval by interval, so a dwell costs nothing). The report — verdict, intervals, minimum,
-its time and pair — is the full evaluation's, bit for bit; only ``evaluations`` drops.
-
-The shapes and pairs, and their distances, are in :mod:`conebot.planning.pairs` (re-exported
-here).
+Sampling with a proven bound on the relative motion: a pair's signed distance changes no faster
+than L (:mod:`~conebot.collision.speeds`), so between two samples h apart it is at least
+(d_k + d_{k+1} − L·h) / 2. The plan is sampled every ``BASE_STEP_S``; every interval whose
+bound is not positive is bisected until it is certified free or a sample in contact is found,
+down to ``TIME_RESOLUTION_S``: no contact between samples can be missed. The screen
+(:mod:`~conebot.collision.screen`) gives the same report for a fraction of the evaluations.
+The method and its proof are written out in the guide (``docs/collision.md``, "The continuous
+check").
 """
 
 from __future__ import annotations
@@ -34,41 +18,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from conebot._validate import FloatArray
-from conebot.model.cell import Cell
-from conebot.model.shapes import MovingSphere
-from conebot.planning.clearance import Clearance, need_of
-from conebot.planning.jumps import jump_travel
-from conebot.planning.pairs import (  # re-exported: the pairs are part of this check's API
-    FAR,
-    SELF_PAIRS,
-    SHAPES,
-    GridSamples,
-    Pair,
+from conebot.collision.clearance import Clearance, need_of
+from conebot.collision.discontinuities import jump_travel
+from conebot.collision.pairs import make_pairs, pair_distances, pair_distances_at
+from conebot.collision.screen import SCREEN_STRIDE, GridSamples, screen
+from conebot.collision.speeds import (
     interval_bound,
     joint_speed_bounds,
-    make_pairs,
-    pair_distances,
-    pair_distances_at,
     pair_speed_bounds,
-    shape_speed_bounds,
-    static_clearances,
+    robot_speed_bound,
 )
+from conebot.model.cell import Cell
+from conebot.model.shapes import MovingSphere
 from conebot.trajectory.plan import Plan
-
-__all__ = [
-    "FAR", "SELF_PAIRS", "SHAPES", "Clearance", "Contact", "ContactReport", "Pair",
-    "check_collisions", "make_pairs", "pair_distances", "robot_speed_bound", "shape_speed_bounds",
-    "static_clearances",
-]  # fmt: skip
 
 BASE_STEP_S = 0.01
 BROAD_MARGIN_M = 0.1
 """Link–box distances above the largest required one + this are only bounded from below."""
 TIME_RESOLUTION_S = 1e-6
-SCREEN_STRIDE = 8
-"""Grid samples per bracket of the screen (see the module docstring)."""
-SCREEN_SLACK_M = 1e-9
-"""Round-off allowance of the screen's inequalities [m]."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,82 +82,11 @@ class ContactReport:
     evaluations: int
 
 
-def robot_speed_bound(
-    cell: Cell, plan: Plan, joint_speeds: FloatArray | None = None
-) -> tuple[FloatArray, FloatArray]:
-    """Segment start times and a bound on the speed of any point of the arm on each [m/s]
-    (from :func:`~conebot.planning.pairs.joint_speed_bounds`, which can be given)."""
-    arm = cell.arm
-    r = max(cell.geometry.link_radius + (cell.geometry.cone_radius,))
-    reach = arm.a2 + arm.a3 + arm.a4 + r  # from joint 2 (and radially from the base axis)
-    lever = np.array([reach, reach, arm.a3 + arm.a4 + r, arm.a4 + r])
-    qdot = joint_speed_bounds(plan) if joint_speeds is None else joint_speeds
-    starts = [seg.start_s for seg in plan.segments]
-    bounds = [float(qdot[k] @ lever) if seg.move is not None else 0.0
-              for k, seg in enumerate(plan.segments)]  # fmt: skip
-    return np.array(starts), np.array(bounds)
-
-
-def _screen(
-    s: GridSamples, needed: FloatArray, coarse: np.ndarray, ask: FloatArray, travel: FloatArray,
-    relaxed: bool,
-) -> int:  # fmt: skip
-    """Evaluate the grid where the old full evaluation could matter; returns the evaluations.
-
-    Every ``SCREEN_STRIDE``-th sample (and the anchors) is evaluated first. Between two such
-    samples l < r (a bracket, every sample in it sharing one obstacle state) each pair's
-    distance obeys d(t) ≥ d_l − W(t_l, t) and d(t) ≥ d_r − W(t, t_r), with W the sum of
-    L_k·h_k over the grid intervals between (L_k a Lipschitz bound on interval k, h_k its
-    width; the part of one interval for its part, plus the size of any jump of q in (t_l, t_r],
-    :func:`~conebot.planning.jumps.jump_travel`), so d(t) ≥ (d_l + d_r − W(t_l, t_r)) / 2
-    =: b (the same argument as for one grid interval). A bracket's inner samples are skipped
-    for a pair when both
-
-    * b > m + slack, with m the smallest exact distance among the first samples (an upper
-      bound on the reported minimum): no skipped sample can be, or tie, the minimum; and
-    * min(b, cutoff) − max need > ask/2 + slack, ask ≥ L_k·h_k for the bracket's grid
-      intervals k with the certificate's own bounds L_k: every skipped value (exact, or a
-      broad-phase bound above the cutoff) exceeds its need by more than L·h/2, so the grid
-      interval it bounds is certified, exactly as the full evaluation would have certified it,
-      and it lies in no reported interval. (b > need alone certifies the bracket and keeps
-      the report; the margin keeps the bisection, and so the work, the old one's too.)
-
-    A pair is evaluated at the inner samples of every bracket it does not skip (and cheap
-    pairs wherever any is), so for each pair a grid interval (never straddling two brackets)
-    either has both ends evaluated or is certified; and a skipped bracket's ends are
-    evaluated, at least one outside every interval (both where d is continuous; the side a
-    sphere is absent on where it appears or vanishes), which keeps two intervals apart.
-    """
-    n_pairs = needed.shape[1]
-    evaluations = s.fill(coarse)
-    if len(coarse) < 2 or not n_pairs:
-        return evaluations
-    lo, hi = coarse[:-1], coarse[1:]
-    b = (s.D[lo] + s.D[hi] - travel) / 2
-    exact = np.where(s.approx[coarse], np.inf, s.D[coarse])
-    best = float(np.min(exact))
-    if relaxed:  # the need changes along the plan
-        need_max = np.maximum(np.maximum.reduceat(needed, lo, axis=0), needed[hi])
-    else:
-        need_max = needed[:1]
-    margin = ask / 2 + SCREEN_SLACK_M
-    skip = (b > best + SCREEN_SLACK_M) & (np.minimum(b, s.cutoff) - need_max > margin)
-    fine = ~skip
-    some = np.flatnonzero(fine.any(axis=1))  # brackets some pair does not skip
-    if not some.size:
-        return evaluations
-    inner = hi[some] - lo[some] - 1  # their inner samples, in order
-    bracket = np.repeat(some, inner)
-    idx = lo[bracket] + 1 + np.arange(bracket.size) - np.repeat(np.cumsum(inner) - inner, inner)
-    evaluations += s.fill(idx, fine[bracket])
-    return evaluations
-
-
 def check_collisions(
     plan: Plan, cell: Cell, obstacles: Sequence[MovingSphere] = (),
     clearance: Clearance | None = None,
 ) -> ContactReport:  # fmt: skip
-    """Continuous-time contact check of a plan (see the module docstring for the proof).
+    """Continuous-time contact check of a plan (see the module docstring for the method).
 
     Args:
         plan: The plan.
@@ -260,8 +156,8 @@ def check_collisions(
         by = np.searchsorted(lo, np.arange(n - 1), side="right") - 1
         H = np.bincount(by * len(seg_t) + seg_of, steps, len(lo) * len(seg_t)).reshape(len(lo), -1)
         travel = H @ tight + jump_travel(cell, plan, pairs, t_grid[coarse])
-    evaluations = _screen(grid, needed_grid, coarse, ask, travel,
-                          bool(clearance and clearance.relaxed))  # fmt: skip
+    evaluations = screen(grid, needed_grid, coarse, ask, travel,
+                         bool(clearance and clearance.relaxed))  # fmt: skip
     rows = np.flatnonzero(grid.have_row)  # from here on, the evaluated samples only
     t, q, D, approx = t_grid[rows], grid.q[rows], grid.D[rows], grid.approx[rows]
     needed, have = needed_grid[rows], grid.have[rows]

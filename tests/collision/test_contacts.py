@@ -8,9 +8,10 @@ import re
 import numpy as np
 import pytest
 
+from conebot.collision.contacts import check_collisions
+from conebot.collision.pairs import make_pairs, pair_distances
 from conebot.config import default_cell, load_cell
 from conebot.model.shapes import link_capsules
-from conebot.planning.contacts import check_collisions, make_pairs, pair_distances
 from conebot.planning.planner import plan_order
 from conebot.safety.obstacles import constant_velocity
 
@@ -60,14 +61,15 @@ def test_the_broad_phase_changes_nothing_but_the_work(monkeypatch: pytest.Monkey
     """Link–box distances far above the clearance are only bounded from below; the report
     (minimum, its pair and time, the intervals) is the same as with every distance exact."""
     from conebot import load_cell, plan_order
-    from conebot.planning import contacts
+    from conebot.collision import contacts
+    from conebot.collision.clearance import Clearance
 
     cell = load_cell("counter")
     plan = plan_order(["mango"], cell)
     # a tighter clearance than the cell's so that there are intervals to compare too
-    fast = check_collisions(plan, cell, (), contacts.Clearance(0.03))
+    fast = check_collisions(plan, cell, (), Clearance(0.03))
     monkeypatch.setattr(contacts, "BROAD_MARGIN_M", math.inf)
-    exact = check_collisions(plan, cell, (), contacts.Clearance(0.03))
+    exact = check_collisions(plan, cell, (), Clearance(0.03))
     assert fast.intervals == exact.intervals and fast.intervals
     assert (fast.min_distance_m, fast.min_distance_t_s, fast.min_distance_pair) == (
         exact.min_distance_m, exact.min_distance_t_s, exact.min_distance_pair)
@@ -84,15 +86,14 @@ def test_a_clearance_that_tightens_or_is_not_a_distance_is_refused(
     fixtures: float, relaxed: tuple[tuple[float, float, str, float], ...], bad: str
 ) -> None:
     from conebot import InputError
-    from conebot.planning.contacts import Clearance
+    from conebot.collision.clearance import Clearance
 
     with pytest.raises(InputError, match=re.escape(f"Clearance.{bad} is invalid")):
         Clearance(fixtures, relaxed)
 
 
 def test_clearance_at_names_the_need_the_check_applies_where_windows_overlap() -> None:
-    from conebot.planning.clearance import need_of
-    from conebot.planning.contacts import Clearance
+    from conebot.collision.clearance import Clearance, need_of
 
     cell = load_cell("compact")
     pairs = make_pairs(cell, ())

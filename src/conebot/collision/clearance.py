@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from conebot._validate import FloatArray
+from conebot.collision.pairs import Pair
 from conebot.errors import InputError
-from conebot.planning.pairs import Pair
 
 __all__ = ["Clearance", "need_of"]
 

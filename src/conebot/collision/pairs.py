@@ -3,13 +3,13 @@
 Shapes: links 1..4 are capsules between consecutive frame origins; the cone is a sphere at the
 TCP. Pairs: every shape against every moving sphere and box; links 2–4 and the cone against
 the floor (link 1 stands on it); self-collision of link 4 and the cone against link 1 (the
-base column); adjacent links are never paired. :mod:`conebot.planning.contacts` turns these
+base column); adjacent links are never paired. :mod:`conebot.collision.contacts` turns these
 distances into a continuous-time check.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +27,6 @@ from conebot.model.distance import (
 )
 from conebot.model.kinematics import joint_origins
 from conebot.model.shapes import MovingSphere
-from conebot.trajectory.plan import Plan
 
 SHAPES = ("link1", "link2", "link3", "link4", "cone")
 """The robot's shapes, in the order pairs index them."""
@@ -234,147 +233,6 @@ def bounded_distances(
                 o[rows, links], o[rows, links + 1], radii, list(g.boxes), box_of
             )
     return out, approx, valid
-
-
-def joint_speed_bounds(plan: Plan) -> FloatArray:
-    """Each joint's peak speed on each plan segment, (segments, 4) [rad/s]: |Δq_j| times the
-    law's peak ṡ (0 on a dwell)."""
-    out = np.zeros((len(plan.segments), 4))
-    for k, seg in enumerate(plan.segments):
-        if seg.move is not None:
-            out[k] = np.abs(seg.move.delta) * seg.move.profile.peak_speed()
-    return out
-
-
-def shape_speed_bounds(
-    cell: Cell, plan: Plan, joint_speeds: FloatArray | None = None
-) -> FloatArray:
-    """A bound on the speed of any point of each shape on each plan segment [m/s].
-
-    Per shape, tighter than :func:`~conebot.planning.contacts.robot_speed_bound` (the whole
-    arm): link i (frame origins i − 1 to i) moves with joints 1..i only; joint j turns it about an
-    axis through origin j − 1 (joint 1: the base axis), at most a_j + … + a_i plus its radius
-    away (the triangle inequality along the chain; the cone at the TCP is link 4's end with
-    the cone's radius). Link 1 is the base column on the joint-1 axis, a capsule that turning
-    about its own axis leaves unchanged: its speed is 0.
-
-    Args:
-        cell: The cell.
-        plan: The plan.
-        joint_speeds: :func:`joint_speed_bounds` of the plan, if at hand.
-
-    Returns:
-        (segments, len(SHAPES)) [m/s]; 0 on a dwell.
-    """
-    arm, g = cell.arm, cell.geometry
-    a = (0.0, arm.a2, arm.a3, arm.a4)  # link i's length, origin i − 1 → i (i = 2..4)
-    radius = (*g.link_radius, g.cone_radius)
-    lever = np.zeros((len(SHAPES), 4))
-    for i in range(1, len(SHAPES)):  # link2, link3, link4, cone (= link 4's end)
-        last = min(i, 3)  # the last link of the chain that carries the shape
-        lever[i, 0] = sum(a[1 : last + 1]) + radius[i]
-        for j in range(1, last + 1):
-            lever[i, j] = sum(a[j : last + 1]) + radius[i]
-    qdot = joint_speed_bounds(plan) if joint_speeds is None else joint_speeds
-    out: FloatArray = qdot @ lever.T
-    return out
-
-
-def pair_speed_bounds(
-    cell: Cell, plan: Plan, pairs: Sequence[Pair], joint_speeds: FloatArray
-) -> FloatArray:
-    """A bound on how fast each pair's distance changes on each plan segment, the obstacle's
-    own speed left out, (segments, P) [m/s]: its shape's :func:`shape_speed_bounds` (plus
-    the other link's for a self pair). Turning joint 1 maps the base column and a level floor
-    onto themselves, so pairs with them do not change with q1: their bound leaves joint 1 out.
-
-    Args:
-        cell: The cell.
-        plan: The plan.
-        pairs: The pairs.
-        joint_speeds: :func:`joint_speed_bounds` of the plan (segments, 4) [rad/s].
-    """
-    shape = shape_speed_bounds(cell, plan, joint_speeds)
-    turned = shape_speed_bounds(cell, plan, joint_speeds * np.array([0.0, 1.0, 1.0, 1.0]))
-    fl = cell.geometry.floor
-    level = fl is not None and fl.normal[0] == 0.0 and fl.normal[1] == 0.0
-    axial = np.array([(p.kind == "self" and p.obstacle == "link1") or (p.kind == "floor" and level)
-                      for p in pairs], dtype=bool)  # fmt: skip
-    of = [SHAPES.index(p.shape) for p in pairs]
-    other = [p.index if p.kind == "self" else 0 for p in pairs]
-    self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)
-    out: FloatArray = np.where(axial, turned[:, of], shape[:, of]) + np.where(
-        self_pair, shape[:, other], 0.0
-    )
-    return out
-
-
-class GridSamples:
-    """A plan's sample grid, its pairs evaluated piece by piece (the contact check's screen).
-
-    Attributes:
-        q: The configurations at the grid times evaluated (n, 4) [rad].
-        D: Bounded distances (:func:`bounded_distances`) where ``have`` (n, P) [m].
-        approx: Where they are broad-phase lower bounds (n, P).
-        have: Where they are evaluated (n, P).
-        have_row: The grid samples where any pair is (n,).
-    """
-
-    def __init__(
-        self, plan: Plan, cell: Cell, pairs: Sequence[Pair], obstacles: Sequence[MovingSphere],
-        t: FloatArray, cutoff: float,
-    ) -> None:  # fmt: skip
-        self.cell, self.pairs, self.obstacles = cell, pairs, obstacles
-        self.t, self.cutoff = t, cutoff
-        self.plan = plan
-        self.q = np.zeros((len(t), 4))
-        self.D = np.zeros((len(t), len(pairs)))
-        self.approx = np.zeros((len(t), len(pairs)), dtype=bool)
-        self.have = np.zeros((len(t), len(pairs)), dtype=bool)
-        self.have_row = np.zeros(len(t), dtype=bool)
-
-    def fill(self, idx: np.ndarray, wanted: np.ndarray | None = None) -> int:
-        """Evaluate the pairs wanted (len(idx), P; default all) at new grid samples idx (the
-        cheap pairs at all of them); returns the evaluations."""
-        if not idx.size:
-            return 0
-        q = self.q[idx] = self.plan.positions(self.t[idx])
-        d, approx, valid = bounded_distances(
-            self.cell, self.pairs, self.obstacles, self.t[idx], q, self.cutoff, wanted
-        )
-        self.D[idx], self.approx[idx], self.have[idx] = d, approx, valid
-        self.have_row[idx] = True
-        return int(np.count_nonzero(valid))
-
-
-def interval_bound(seg_t: FloatArray, seg_v: FloatArray) -> Callable[..., FloatArray]:
-    """The contact check's bound on |ḋ| over time intervals, from one per plan segment.
-
-    Args:
-        seg_t: Segment start times (segments,) [s].
-        seg_v: The bound on each segment for each pair (segments, P) [m/s].
-
-    Returns:
-        ``lipschitz(t0 (m,), t1 (m,), cols (m,) or None)``: the bound for pair cols[k] over
-        [t0[k], t1[k]] (m,), or for every pair (m, P): the max over the segments the interval
-        overlaps (never smaller on a longer interval) [m/s].
-    """
-    cm = np.maximum.accumulate(seg_v, axis=0)
-
-    def lipschitz(t0: FloatArray, t1: FloatArray, cols: np.ndarray | None) -> FloatArray:
-        # the segments holding t0 and t1 (searchsorted − 1 lies in [−1, len − 1])
-        i0 = np.maximum(np.searchsorted(seg_t, t0, side="right") - 1, 0)
-        i1 = np.maximum(np.searchsorted(seg_t, t1, side="left") - 1, 0)
-        at = (i0, i1) if cols is None else ((i0, cols), (i1, cols))
-        rob = np.maximum(seg_v[at[0]], seg_v[at[1]])
-        if len(seg_t) > 1:  # an interval spanning more than two segments: take the max between
-            span = i1 > i0 + 1  # (a cheap upper bound when i1 > i0 + 1)
-            if np.any(span):
-                rob = np.where(span[:, None] if cols is None else span, cm[at[1]], rob)
-        out: FloatArray = rob
-        return out
-
-    return lipschitz
 
 
 def static_clearances(cell: Cell, q: FloatArray) -> list[tuple[str, str, float]]:
