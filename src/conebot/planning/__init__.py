@@ -5,6 +5,8 @@ contact check (:func:`check_collisions`, of :mod:`conebot.collision`).
 
 * :mod:`~conebot.planning.planner` — :func:`plan_order`, minimum-time, verified;
 * :mod:`~conebot.planning.roadmap` — the lattice search where no other way serves a leg;
+* :mod:`~conebot.planning.critical_times` — where a plan's motion must be evaluated;
+* :mod:`~conebot.planning.margin_proof` — the singularity margin, proven on every move;
 * :mod:`~conebot.planning.verify` — :func:`verify_plan`, the independent check.
 """
 

@@ -8,7 +8,7 @@ decide anything; it is only compared with what the motion does. :func:`verify_pl
 2. evaluates the motion (``Plan.evaluate``) at the instants that hold every extremum of a
    piecewise-cubic law: both one-sided limits at every law breakpoint and segment boundary,
    and inside pieces where the velocity turns or crosses zero (see
-   :func:`~conebot.planning.instants.sample_times`); only the cone acceleration, which has
+   :func:`~conebot.planning.critical_times.sample_times`); only the cone acceleration, which has
    no closed form, is also sampled every ``dt ≤ 1 ms``;
    a non-finite value is reported;
 3. checks at those instants every joint's position, velocity, acceleration and jerk limits
@@ -16,7 +16,7 @@ decide anything; it is only compared with what the motion does. :func:`verify_pl
    (not from the q4 formula; the pitch is affine along a straight move), the cone
    acceleration bound, and that q is continuous and the arm at rest at every segment
    boundary; the singularity margin [m] is proven on every move with a Lipschitz bound
-   (:func:`~conebot.planning.instants.certified_margin`), not sampled;
+   (:func:`~conebot.planning.margin_proof.certified_margin`), not sampled;
 4. derives the route from the motion: the arm's stops (where it stands still), which
    station each stop is at (joints, or the TCP position by FK), and how long it rests there;
    the cycle must start and end at home at rest, visit home → cone → the flavors in order →
@@ -44,7 +44,8 @@ from conebot.collision.pairs import SHAPES
 from conebot.dynamics.feasibility import torque_check
 from conebot.model.cell import Cell
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
-from conebot.planning.instants import certified_margin, sample_times
+from conebot.planning.critical_times import sample_times
+from conebot.planning.margin_proof import certified_margin
 from conebot.planning.stops import (
     ARRIVAL_TOL,
     CONTINUITY_TOL,

@@ -14,7 +14,8 @@ from conebot.config import load_cell
 from conebot.model.cell import Cell
 from conebot.model.singularity import singularity_margin
 from conebot.planning import all_orders, plan_order
-from conebot.planning.instants import MARGIN_GRID, certified_margin, sample_times
+from conebot.planning.critical_times import sample_times
+from conebot.planning.margin_proof import MARGIN_GRID, certified_margin
 from conebot.trajectory.plan import Plan
 from conebot.trajectory.profile import evaluate
 
