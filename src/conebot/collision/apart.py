@@ -2,34 +2,13 @@
 
 A robot description for other tools (MoveIt's SRDF) may switch off the collision check of a
 pair that can never touch; conebot proves it, pair by pair, by **branch and bound over the
-joint box** ``[position_min, position_max]`` of the joints the pair depends on:
-
-* *Which joints.* A pair's distance depends only on the joints between its two bodies: turning
-  joint J moves every shape distal to J rigidly, so a pair whose shapes are both distal (or
-  both proximal) keeps its distance. Link 1 and a fixture: none (link 1's capsule lies on joint
-  1's axis); link a and link b > a: joints a+1..b; a fixture and link b: joints 1..b (the cone
-  counts as b = 4).
-* *How fast.* Turning joint J by δ moves a point of the distal shape along an arc of length
-  ρ·|δ|, ρ its distance from the axis. The core of every shape (the capsule's segment, the
-  sphere's centre) lies in the arm's plane, and the distance from axis J of frame origin e is at
-  most ``λ_J = a_max(J,2) + … + a_e`` (axes 2–4 pass through origin J−1 perpendicular to the
-  plane; axis 1 is the z axis, origin 1 on it), so no point of the core moves more than
-  ``λ_J·|δ|``; a radius does not move the bound (it is a constant subtracted from the cores'
-  distance). The cores' distance (segment–segment, segment–box, height above the floor) moves
-  no more than the largest displacement of a point of either core.
-* *The bound.* So over a sub-box with centre q_c and half-widths h,
-  ``d(q) ≥ d(q_c) − Σ_J λ_J·h_J``. Sub-boxes whose bound exceeds :data:`PROOF_SLACK_M` are
-  proven; the others are halved across the joint with the largest ``λ_J·h_J`` until all are
-  proven (the pair is **apart**, with the smallest bound as a proven lower bound on its distance
-  over the whole joint box), a centre has ``d ≤ 0`` (the pair **touches**, that configuration
-  its witness), or :data:`MAX_EVALUATIONS` distances were spent (**unknown**: not proven).
-  Proven sub-boxes are halved further while their bound is below ``(1 − BOUND_GAP)`` times
-  the smallest distance seen, so that the lower bound reported is close to the minimum.
-
-Distances are conebot's kernels (:mod:`conebot.model.distance`): exact closed forms, except
-capsule–box whose golden-section search may overestimate by round-off (~1e-16 m); the slack
-covers it. The floor is the half-space of the cell, which contains the slab an export writes,
-so a bound to it bounds the distance to the slab too.
+joint box** ``[position_min, position_max]`` of the joints the pair depends on: over a sub-box
+with centre q_c and half-widths h, ``d(q) ≥ d(q_c) − Σ_J λ_J·h_J`` (λ_J the largest distance of
+a shape's core from joint J's axis). Sub-boxes are halved until every one is proven (the pair
+is **apart**, with a proven lower bound on its distance), a centre has ``d ≤ 0`` (it
+**touches**, that configuration its witness), or :data:`MAX_EVALUATIONS` distances were spent
+(**unknown**). Which joints a pair depends on, why λ_J bounds the motion, and the round-off
+the slack covers are written out in the guide (``docs/ros.md``, "How a pair is proven apart").
 """
 
 from __future__ import annotations
