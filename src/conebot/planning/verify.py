@@ -8,7 +8,7 @@ decide anything; it is only compared with what the motion does. :func:`verify_pl
 2. evaluates the motion (``Plan.evaluate``) at the instants that hold every extremum of a
    piecewise-cubic law: both one-sided limits at every law breakpoint and segment boundary,
    and inside pieces where the velocity turns or crosses zero (see
-   :func:`~conebot.planning.instants.sample_times`); only the cone acceleration, which has
+   :func:`~conebot.planning.critical_times.sample_times`); only the cone acceleration, which has
    no closed form, is also sampled every ``dt ≤ 1 ms``;
    a non-finite value is reported;
 3. checks at those instants every joint's position, velocity, acceleration and jerk limits
@@ -16,7 +16,7 @@ decide anything; it is only compared with what the motion does. :func:`verify_pl
    (not from the q4 formula; the pitch is affine along a straight move), the cone
    acceleration bound, and that q is continuous and the arm at rest at every segment
    boundary; the singularity margin [m] is proven on every move with a Lipschitz bound
-   (:func:`~conebot.planning.instants.certified_margin`), not sampled;
+   (:func:`~conebot.planning.margin_proof.certified_margin`), not sampled;
 4. derives the route from the motion: the arm's stops (where it stands still), which
    station each stop is at (joints, or the TCP position by FK), and how long it rests there;
    the cycle must start and end at home at rest, visit home → cone → the flavors in order →
@@ -38,13 +38,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
+from conebot.collision.clearance import Clearance
+from conebot.collision.contacts import ContactReport, check_collisions
+from conebot.collision.pairs import SHAPES
 from conebot.dynamics.feasibility import torque_check
 from conebot.model.cell import Cell
 from conebot.model.kinematics import fk, tcp_velocity_acceleration
-from conebot.planning.clearance import Clearance
-from conebot.planning.contacts import SHAPES, ContactReport, check_collisions
-from conebot.planning.instants import certified_margin, sample_times
-from conebot.planning.plan import Plan, VerificationReport, scoped, shared_work
+from conebot.planning.critical_times import sample_times
+from conebot.planning.margin_proof import certified_margin
 from conebot.planning.stops import (
     ARRIVAL_TOL,
     CONTINUITY_TOL,
@@ -59,6 +60,7 @@ from conebot.planning.stops import (
     recovery_clearance,
     route_checks,
 )
+from conebot.trajectory.plan import Plan, VerificationReport, scoped, shared_work
 from conebot.trajectory.profile import Profile
 
 VERIFY_DT_S = 1e-3
@@ -179,7 +181,7 @@ def clearance_contacts(plan: Plan, cell: Cell
 
 def _motion(plan: Plan) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...]]:
     """The instants to check, the boundaries, and q, q̇, q̈, q⃛ at the instants (once per plan
-    inside a :func:`~conebot.planning.plan.shared_work` block; read, never written)."""
+    inside a :func:`~conebot.trajectory.plan.shared_work` block; read, never written)."""
     def make() -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...]]:
         t_all, t_edge = sample_times(plan, None)
         return t_all, t_edge, plan.evaluate(t_all)
@@ -196,7 +198,7 @@ def _stops(plan: Plan, cell: Cell, t: FloatArray, q: FloatArray, qd: FloatArray,
 
 def _contacts(plan: Plan, cell: Cell, clearance: Clearance) -> ContactReport:
     """The continuous contact check against fixtures at ``clearance``, once per plan, cell
-    and clearance inside a :func:`~conebot.planning.plan.shared_work` block."""
+    and clearance inside a :func:`~conebot.trajectory.plan.shared_work` block."""
     return scoped(plan.segments, cell, ("contacts", clearance),
                   lambda: check_collisions(plan, cell, (), clearance))  # fmt: skip
 
