@@ -26,10 +26,10 @@ import numpy as np
 from conebot.config import load_cell
 from conebot.model.kinematics import tcp_position
 from conebot.planning import all_orders, plan_order
+from conebot.planning.protective import braking_rate
 from conebot.robot import IdealDriver, ManualClock, WallClock
 from conebot.robot.factory import make_driver
 from conebot.robot.loop import ControlLoop
-from conebot.safety.protective import braking_rate
 
 
 class Stamped:

@@ -1,4 +1,4 @@
-"""The braking rate β, written once (conebot.safety.protective.braking_rate), checked against
+"""The braking rate β, written once (conebot.planning.protective.braking_rate), checked against
 its definition on the shipped cells' plans: β = (factor − 1)·a_s / sup|ṡ|, sup|ṡ| bracketed
 from samples alone (tests.oracles.law_speed_bracket), and braking at β from full rate keeps
 every joint within factor × its acceleration limit (issue 26)."""
@@ -12,7 +12,7 @@ import pytest
 
 from conebot import load_cell, plan_order
 from conebot.planning import Cell, Plan
-from conebot.safety.protective import braking_rates
+from conebot.planning.protective import braking_rates
 from conebot.safety.ssm import SsmMonitor, _move_params
 from conebot.trajectory.profile import evaluate
 from tests.oracles import law_speed_bracket

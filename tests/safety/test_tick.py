@@ -21,8 +21,8 @@ from conebot.model._jit import _bind_callees, _callees
 from conebot.model.shapes import MovingSphere
 from conebot.planning import plan_order
 from conebot.planning.plan import Plan, Segment
+from conebot.planning.protective import protective_distance, protective_distances
 from conebot.safety import ssm
-from conebot.safety.protective import protective_distance, protective_distances
 from conebot.safety.ssm import SafePlan, SsmMonitor, monitor_plan
 from conebot.safety.tick import _position, _run, plan_arrays
 from conebot.sweep.crowd import PeopleModel, draw_people

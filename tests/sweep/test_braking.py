@@ -1,6 +1,6 @@
 """The sweep's re-check computes S_p with the monitor's own braking rates, bit for bit, on
 the shipped cells' plans (issue 26: a second copy of β had drifted, gentler than the
-monitor's; β is now written once, in conebot.safety.protective)."""
+monitor's; β is now written once, in conebot.planning.protective)."""
 
 from __future__ import annotations
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,7 @@ from conebot.cli.args import (
     add_law,
     add_people,
     add_pictures,
+    bounded,
     cell_from,
     flag,
     people_from,
@@ -42,6 +44,7 @@ def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
         "cycle_time_s": plan.cycle_time_s,
         "law": plan.law,
         "cone_slowdown_s": plan.cone_slowdown_s,
+        "sensing": sensing_json(plan, report),
         "segments": [
             {"from": sg.origin, "to": sg.target, "start_s": sg.start_s,
              "duration_s": sg.duration_s, "q_from": sg.q_from, "q_to": sg.q_to}
@@ -70,6 +73,24 @@ def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
             **report.checks,
         },
     }  # fmt: skip
+
+
+def sensing_json(plan: Plan, report: VerificationReport, range_m: float | None = None
+                 ) -> dict[str, Any]:  # fmt: skip
+    """What the people sensor must see for the plan and what its range costs (issue 27):
+    ``range_m`` null where the cell states none."""
+    return {"range_m": range_m, "need_m": report.sensing_need_m, "need_at": report.sensing_need_at,
+            "max_protective_m": report.max_protective_m, "slowdown_s": plan.sensing_slowdown_s}
+
+
+def sensing_text(plan: Plan, report: VerificationReport, cell: Cell) -> str:
+    """The sensor's line of ``conebot order``: what this plan needs, what the range costs."""
+    R = cell.ssm.sensing_range_m
+    cost = ("no sensing range stated ([ssm] sensing_range_m)" if not math.isfinite(R) else
+            f"the {R:g} m sensing range costs " + (f"{plan.sensing_slowdown_s:.3f} s" if
+                                                   plan.sensing_slowdown_s > 0 else "nothing"))
+    return (f"  people sensor: this plan needs {report.sensing_need_m:.3f} m "
+            f"({report.sensing_need_at}; S_p up to {report.max_protective_m:.3f} m); {cost}")
 
 
 def _legs(plan: Plan) -> list[dict[str, Any]]:
@@ -137,6 +158,7 @@ def plan_text(plan: Plan, report: VerificationReport, cell: Cell) -> str:
         f"  clearance min {report.min_clearance_m:.4f} m ({report.clearance_pair[0]} ↔ "
         f"{report.clearance_pair[1]} at {report.clearance_t_s:.3f} s; required "
         f"{cell.clearance_m:g} m to fixtures);  route {' → '.join(report.route)}",
+        sensing_text(plan, report, cell),
     ]
     lines += [f"  FAILED: {f}" for f in report.failures]
     return "\n".join(lines)
@@ -166,6 +188,8 @@ def cmd_order(args: argparse.Namespace) -> int:
         raise UsageError("--csv: an empty file name was given")
     check_picture_flags(args)
     cell = cell_from(args)
+    if args.sensing_range is not None:  # the cell's [ssm] sensing_range_m, for this order
+        cell = replace(cell, ssm=replace(cell.ssm, sensing_range_m=args.sensing_range))
     people = people_from(args)
     if people and not (args.ssm or args.animate or args.html):
         raise UsageError("--sphere/--track need --ssm, --animate or --html (or use "
@@ -188,6 +212,8 @@ def _serve_one(args: argparse.Namespace, cell: Cell, order: tuple[str, ...],
     if args.csv:
         _write_csv(args.csv, plan, dt)
     payload, text = plan_json(plan, report), plan_text(plan, report, cell)
+    R = cell.ssm.sensing_range_m
+    payload["sensing"]["range_m"] = R if math.isfinite(R) else None
     if report.peak_torque_ratio:  # issue 13: the motors' share of their limits (verified)
         ratio = list(report.peak_torque_ratio)
         payload["peak_torque_ratio"] = ratio
@@ -317,7 +343,8 @@ def register(sub: Any) -> None:
             "  conebot order vanilla vanilla --law trapezoid --csv cycle.csv --dt 0.005\n"
             "  conebot order vanilla --cell compact --ssm \\\n"
             "      --sphere 0.45,-3,0.35:0.45,3,0.35:0.15:0:4\n"
-            "  conebot order vanilla chocolate mango --animate cycle.gif --speed 4"
+            "  conebot order vanilla chocolate mango --animate cycle.gif --speed 4\n"
+            "  conebot order vanilla chocolate mango --sensing-range 4   # a 4 m tracker"
         ),
     )
     p.add_argument("flavors", nargs="*", metavar="FLAVOR", help="1 to 3 flavors, bottom first")
@@ -330,6 +357,14 @@ def register(sub: Any) -> None:
     p.add_argument("--ssm", action="store_true",
                    help="re-time the plan with speed-and-separation monitoring (ISO/TS 15066)",
                )
+    p.add_argument(
+        "--sensing-range",
+        type=bounded(float, 0.01, 1000.0, " m"),
+        default=None,
+        metavar="M",
+        help="how far from the arm the people tracker sees [m] (default: the cell's [ssm] "
+        "sensing_range_m); moves are slowed until it suffices",
+    )
     add_people(p, alias=True)
     add_pictures(p)
     p.set_defaults(func=cmd_order)

@@ -27,6 +27,7 @@ from conebot.model.cell import (
     ROLES,
     SSM_RANGES,
     Cell,
+    EntryZone,
     Geometry,
     SsmParams,
     Station,
@@ -63,16 +64,48 @@ def _checked(table: Mapping[str, Any], key: str, where: str, allowed: str, defau
 
 
 def ssm_from_mapping(table: Mapping[str, Any], where: str) -> SsmParams:
-    """Read an ``[ssm]`` table (field names as in :class:`~conebot.model.cell.SsmParams`)."""
-    reject_unknown(table, sorted(SSM_RANGES), where)
-    kw = {}
+    """Read an ``[ssm]`` table (field names as in :class:`~conebot.model.cell.SsmParams`;
+    ``[[ssm.entry_zone]]`` tables with ``name``, ``center_m`` and ``size_m``)."""
+    reject_unknown(table, [*sorted(SSM_RANGES), "entry_zone"], where)
+    kw: dict[str, Any] = {}
     for k in table:
+        if k == "entry_zone":
+            kw["entry_zones"] = _entry_zones(table[k], f"{where}.entry_zone")
+            continue
         lo, hi = SSM_RANGES[k]
-        allowed = f"{lo:g}..{hi:g}" + (" (and > 1)" if k == "braking_factor" else "")
+        allowed = f"{lo:g}..{hi:g}" + (" (and > 1)" if k == "braking_factor" else
+                                       " or inf (not stated)" if k == "sensing_range_m" else "")
         kw[k] = _checked(table, k, where, allowed, 0.0,
-                         lambda v, lo=lo, hi=hi, k=k: lo <= v <= hi and (k != "braking_factor"
-                                                                        or v > 1))  # fmt: skip
+                         lambda v, lo=lo, hi=hi, k=k: (lo <= v <= hi and (k != "braking_factor"
+                                                                         or v > 1))
+                         or (k == "sensing_range_m" and v == math.inf))  # fmt: skip
     return SsmParams(**kw)
+
+
+def _entry_zones(raw: Any, where: str) -> tuple[EntryZone, ...]:
+    """``[[ssm.entry_zone]]``: axis-aligned boxes where a person can first appear."""
+    if not isinstance(raw, list):
+        raise ConfigError(f"{where} must be an array of tables ([[ssm.entry_zone]])")
+    zones = []
+    for k, z in enumerate(raw):
+        w = f"{where}[{k}]"
+        if not isinstance(z, Mapping):
+            raise ConfigError(f"{w} must be a table")
+        reject_unknown(z, ("name", "center_m", "size_m"), w)
+        name = z.get("name", f"entry{k}")
+        if not isinstance(name, str) or not name:
+            raise ConfigError.invalid("name", name, "a non-empty string", w)
+        allowed = {"center_m": f"x, y, z within ±{MAX_EXTENT_M:g} [m]",
+                   "size_m": f"3 edge lengths in (0, {MAX_EXTENT_M:g}] [m]"}  # fmt: skip
+        center = toml_vector(z, "center_m", 3, w, allowed["center_m"])
+        size = toml_vector(z, "size_m", 3, w, allowed["size_m"])
+        for key, ok in (("center_m", np.abs(center) <= MAX_EXTENT_M),
+                        ("size_m", (size > 0) & (size <= MAX_EXTENT_M))):  # fmt: skip
+            if not np.all(ok):
+                raise ConfigError.invalid(key, z[key], allowed[key], w)
+        c, e = center.tolist(), size.tolist()
+        zones.append(EntryZone(name, (c[0], c[1], c[2]), (e[0], e[1], e[2])))
+    return tuple(zones)
 
 
 def _station(arm: Arm, name: str, table: Any, where: str, margin_m: float) -> Station:

@@ -83,6 +83,16 @@ def kernel(fn: F) -> F:
     return call  # type: ignore[return-value]
 
 
+def python_source(k: F) -> F:
+    """A kernel's own Python function (``__wrapped__``), for a one-shot caller that must not
+    import numba (a command-line path): the same source, run by the interpreter. Only for
+    kernels that call no other kernel (those would compile their callees)."""
+    fn: F = k.__wrapped__  # type: ignore[attr-defined]
+    if _callees(fn):
+        raise TypeError(f"{fn.__name__} calls other kernels: its Python source would compile them")
+    return fn
+
+
 def _callees(fn: Callable[..., Any]) -> dict[str, Any]:
     """The kernels ``fn`` calls by module-level name: {name: kernel wrapper} (not itself: a
     kernel may not call itself, nor kernels that call it back)."""

@@ -84,6 +84,26 @@ class Geometry:
 
 
 @dataclass(frozen=True, slots=True)
+class EntryZone:
+    """A box in which a person can first appear (axis-aligned; hashable, so the SSM
+    parameters that hold it can key caches).
+
+    Attributes:
+        name: Its name in reports.
+        center: Centre (x, y, z) [m].
+        size: Edge lengths (x, y, z) [m], each > 0.
+    """
+
+    name: str
+    center: tuple[float, float, float]
+    size: tuple[float, float, float]
+
+    def box(self) -> Box:
+        """The zone as a :class:`~conebot.model.shapes.Box` (for the distance routines)."""
+        return Box(self.name, np.array(self.center), np.array(self.size) / 2, np.eye(3))
+
+
+@dataclass(frozen=True, slots=True)
 class SsmParams:
     """Speed-and-separation parameters (ISO/TS 15066 terms), SI units.
 
@@ -105,6 +125,16 @@ class SsmParams:
             (1/30: 30 Hz).
         stale_periods: A live monitor whose newest people data is older than this many
             sensor periods stops the arm (the data is stale); see :attr:`stale_after_s`.
+        sensing_range_m: How far from the arm the people tracker sees [m]: every person whose
+            separation from the arm (the monitor's distance) is at most this is in its data,
+            so a person is first seen no nearer than this (walking in from outside). Every
+            plan keeps its protective distance within it while the arm moves
+            (:mod:`conebot.planning.sensing`); inf: not stated (nothing is slowed, and the
+            verifier still reports the range each plan needs).
+        entry_zones: Places inside the range where a person can first appear (a door, the
+            end of a counter): a person's whole body is inside one of these boxes when first
+            seen there, so every plan also keeps its protective distance within each zone's
+            distance from the arm.
     """
 
     human_speed_mps: float = 1.6
@@ -120,6 +150,8 @@ class SsmParams:
     max_wait_s: float = 60.0
     sensor_period_s: float = 1.0 / 30.0
     stale_periods: float = 3.0
+    sensing_range_m: float = math.inf
+    entry_zones: tuple[EntryZone, ...] = ()
 
     @property
     def stale_after_s(self) -> float:
@@ -129,6 +161,8 @@ class SsmParams:
     def __post_init__(self) -> None:
         for name, (lo, hi) in SSM_RANGES.items():
             v = getattr(self, name)
+            if name == "sensing_range_m" and v == math.inf:
+                continue  # not stated
             if not (math.isfinite(v) and lo <= v <= hi):
                 raise ConfigError.invalid(name, v, f"{lo:g}..{hi:g}", "ssm")
         if self.braking_factor <= 1.0:
@@ -152,8 +186,10 @@ SSM_RANGES: dict[str, tuple[float, float]] = {
     "max_wait_s": (0.0, 3600.0),
     "sensor_period_s": (1e-3, 1.0),
     "stale_periods": (1.0, 100.0),
+    "sensing_range_m": (0.01, 1000.0),
 }
-"""Allowed range of each :class:`SsmParams` field (its unit is in its name)."""
+"""Allowed range of each numeric :class:`SsmParams` field (its unit is in its name);
+``sensing_range_m`` may also be inf (not stated)."""
 
 
 DXL_MODELS = ("XM430-W210", "XM430-W350", "XM540-W150", "XM540-W270")

@@ -140,19 +140,23 @@ def path_accel(cell: Cell, move: Move, n: int = PATH_GRID) -> tuple[FloatArray, 
     return bc[: n + 1], bc[n + 1:]
 
 
-def shaped_law(cell: Cell, move: Move) -> Move | None:
+def shaped_law(cell: Cell, move: Move, v_cap: float = math.inf) -> Move | None:
     """The move on the same path under the time-optimal law for the cone bound and the joint
     limits (:func:`~conebot.trajectory.topp.cone_law` with a jerk bound, toppra's
-    :func:`~conebot.trajectory.topp.toppra_law` without), or None where there is none."""
+    :func:`~conebot.trajectory.topp.toppra_law` without), or None where there is none.
+    ``v_cap``: a further bound on the path speed ṡ [1/s] (the people sensor's,
+    :mod:`conebot.planning.sensing`)."""
     limit = cell.cone_accel_max_mps2
     if limit is None or move.duration == 0.0:
         return None
     b, c = path_accel(cell, move)
     v, a, j = path_bounds(move.delta, cell.arm.limits)
     if move.law == "jerk" and math.isfinite(j):
+        v = min(v, v_cap)
         prof = cone_law(b, c, limit, v, a, j)
-    else:
-        prof = toppra_law(b, c, limit, v if move.law == "trapezoid" else math.inf, a)
+    else:  # a bang-bang law ignores the velocity limits
+        v = min(v if move.law == "trapezoid" else math.inf, v_cap)
+        prof = toppra_law(b, c, limit, v, a)
     if prof is None:
         return None
     shaped = Move(move.q_from, move.q_to, prof, move.law, prof.duration / move.duration)
@@ -161,7 +165,7 @@ def shaped_law(cell: Cell, move: Move) -> Move | None:
         # cone bound (or a joint's acceleration or velocity limit) binds exactly
         k = max(math.sqrt(max_cone_accel(cell, shaped) / limit) * CONE_SAFETY,
                 math.sqrt(max(abs(x) for x in prof.a) / a) * CONE_SAFETY,
-                prof.peak_speed() / v * CONE_SAFETY if move.law == "trapezoid" else 0.0)
+                prof.peak_speed() / v * CONE_SAFETY if math.isfinite(v) else 0.0)
         shaped = shaped.slowed(k)  # k < 1: faster
     return shaped
 

@@ -59,6 +59,12 @@ class VerificationReport:
         torque_slowdowns: Per move, the smallest k ≥ 1 from which that move played k or more
             times slower stays within the motor limits (inf: the arm cannot hold still);
             empty without an inertial model. The planner slows moves by these.
+        max_protective_m: The largest protective separation distance S_p over the moves, at
+            full rate [m] (:mod:`conebot.planning.sensing`).
+        sensing_need_m: How far from the arm the people tracker must see for this plan [m]
+            (the largest need over the moves; ``checks["sensing_range_ok"]`` holds it to the
+            cell's ``sensing_range_m`` and entry zones).
+        sensing_need_at: Where that need is (the move's label and start time).
     """
 
     ok: bool
@@ -81,6 +87,9 @@ class VerificationReport:
     contacts: tuple[tuple[float, float, str, str, float], ...] = ()
     peak_torque_ratio: tuple[float, ...] = ()
     torque_slowdowns: tuple[float, ...] = ()
+    max_protective_m: float = math.nan
+    sensing_need_m: float = math.nan
+    sensing_need_at: str = ""
 
 
 SegmentKind = Literal["move", "dwell"]
@@ -128,6 +137,8 @@ class Plan:
         branches: IK branch chosen at each arrival (``joints`` for joint-space stations).
         verification: The verifier's report; :func:`~conebot.planning.planner.plan_order`
             returns only plans whose report passed. None for a plan built by hand.
+        sensing_slowdown_s: Time the people sensor's range added to the moves [s]
+            (:mod:`conebot.planning.sensing`): what the sensor costs.
     """
 
     order: tuple[str, ...]
@@ -139,6 +150,7 @@ class Plan:
     cone_slowdown_s: float
     branches: tuple[str, ...]
     verification: VerificationReport | None = None
+    sensing_slowdown_s: float = 0.0
 
     @property
     def moves(self) -> tuple[Segment, ...]:

@@ -44,6 +44,7 @@ from conebot.planning.detours import detour_leg
 from conebot.planning.legs import Leg, best_leg, cone_limited, min_margins
 from conebot.planning.plan import Plan, Segment, route, shared_work, station_label
 from conebot.planning.roadmap import Fallback
+from conebot.planning.sensing import sensing_limited
 from conebot.planning.verify import clearance_contacts, verify_plan
 from conebot.trajectory import LAWS, Law, Move
 
@@ -153,6 +154,8 @@ def _reroute(
             raise InfeasibleError(
                 f"order {' '.join(flavors)} takes {plan.cycle_time_s:.3f} s on cell "
                 f"'{cell.name}', over its max_cycle_s = {cell.max_cycle_s:g} s"
+                + (f" (the {cell.ssm.sensing_range_m:g} m sensing range adds "
+                   f"{plan.sensing_slowdown_s:.3f} s)" if plan.sensing_slowdown_s > 0 else "")
             )
         # the verifier's clearance check alone first: a plan with contacts is rerouted
         # without the rest of the verification (most of its cost), which only the final
@@ -249,7 +252,7 @@ def _assemble(
     t = 0.0
     arrivals: list[tuple[str, FloatArray]] = []
     branches: list[str] = []
-    slowdown = 0.0
+    slowdown = sensing = 0.0
     order_pos = {i + 2: i + 1 for i in range(len(flavors))}
     for i, stop in enumerate(stops):
         st = cell.station(stop)
@@ -263,6 +266,14 @@ def _assemble(
                     hit = timed[id(mv0)] = (mv0, cone_limited(cell, mv0, refine=True))
                 mv = hit[1]  # exact on the chosen moves
                 slowdown += mv.duration - mv0.duration
+                seen = sensing_limited(cell, mv)  # the people sensor's range (issue 27)
+                if isinstance(seen, str):
+                    why = f"{seen} (the move to {stop})"
+                    raise InfeasibleError(
+                        f"order {' '.join(flavors)} cannot be served on cell '{cell.name}': {why}"
+                    )
+                sensing += seen[0].duration - mv.duration
+                mv = seen[0]
                 if mv.duration > 0:
                     origin = stops[i - 1] if m_idx == 0 else "via"
                     target = stop if m_idx == len(lg.moves) - 1 else "via"
@@ -293,7 +304,8 @@ def _assemble(
     if not segs:  # degenerate: nothing moves and nothing dwells
         q0 = arrivals[0][1]
         segs.append(Segment("dwell", 0.0, 0.0, "home", "home", "at home", q0, q0))
-    plan = Plan(flavors, cell.name, law, tuple(segs), tuple(arrivals), t, slowdown, tuple(branches))
+    plan = Plan(flavors, cell.name, law, tuple(segs), tuple(arrivals), t, slowdown,
+                tuple(branches), sensing_slowdown_s=sensing)  # fmt: skip
     return plan, spans
 
 

@@ -27,6 +27,7 @@ from conebot.planning.detours import detour_leg
 from conebot.planning.legs import Leg, best_leg, cone_limited
 from conebot.planning.plan import Plan, Segment
 from conebot.planning.planner import default_law
+from conebot.planning.sensing import sensing_limited
 from conebot.planning.stops import Recovery
 from conebot.planning.verify import verify_plan
 from conebot.trajectory import Law
@@ -54,6 +55,10 @@ def _plan_of(cell: Cell, q0: np.ndarray, goal: str, qg: np.ndarray, leg: Leg | N
     for k, mv0 in enumerate(moves):
         mv = cone_limited(cell, mv0, refine=True)
         slowdown += mv.duration - mv0.duration
+        seen = sensing_limited(cell, mv)  # the people sensor's range, as for every plan
+        if isinstance(seen, str):
+            raise InfeasibleError(f"no recovery to {goal}: {seen}")
+        mv = seen[0]
         if mv.duration > 0:
             origin = START if k == 0 else "via"
             target = goal if k == len(moves) - 1 else "via"

@@ -45,6 +45,7 @@ from conebot.planning.clearance import Clearance
 from conebot.planning.contacts import SHAPES, ContactReport, check_collisions
 from conebot.planning.instants import certified_margin, sample_times
 from conebot.planning.plan import Plan, VerificationReport, scoped, shared_work
+from conebot.planning.sensing import sensing_check
 from conebot.planning.stops import (
     ARRIVAL_TOL,
     CONTINUITY_TOL,
@@ -304,6 +305,9 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
         checks["torque_ok"] = torque.ok
         failures += [f"motor torque exceeded: {v}" for v in torque.violations]
         torque_ratio, slowdowns = torque.peak_ratio, torque.slowdowns
+    sensing = sensing_check(plan, cell)  # issue 27: the tracker sees far enough on every move
+    checks["sensing_range_ok"] = sensing.ok
+    failures += sensing.failures
     if recovery is None:
         checks["cycle_time_ok"] = end_s <= cell.max_cycle_s
     if not checks.get("cycle_time_ok", True):
@@ -334,4 +338,7 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
                        for c in contacts.intervals),
         peak_torque_ratio=torque_ratio,
         torque_slowdowns=slowdowns,
+        max_protective_m=sensing.protective_max_m,
+        sensing_need_m=sensing.need_max_m,
+        sensing_need_at=sensing.at,
     )

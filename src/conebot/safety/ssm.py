@@ -14,7 +14,7 @@ move is a straight joint-space line, the level cone holds at every instant whate
 The rate changes at most at ±β per second; braking at −β keeps every joint's acceleration
 within ``braking_factor`` × its planned limit (β = (factor − 1)·a_s / ṡ_peak on each move, ṡ_peak
 the exact peak of the move's law, so |q̈| ≤ r²·|q̈_plan| + |q̇_plan|·β ≤ factor·a_j; written once,
-:func:`~conebot.safety.protective.braking_rate`). From rate r the arm stops in T_s = r/β and
+:func:`~conebot.planning.protective.braking_rate`). From rate r the arm stops in T_s = r/β and
 travels at most B = v_r·T_s/2, v_r = r·v_bound (a proven bound on the speed of any point of
 the arm on that move). So S_p(r) = S_0 + (v_h/β + v_bound·T_r)·r + (v_bound/(2β))·r², with
 S_0 = v_h·T_r + C + Z_d + Z_r.
@@ -59,9 +59,9 @@ from conebot.model.separation import separation_geometry
 from conebot.model.shapes import MovingSphere
 from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
-from conebot.safety.protective import braking_rates, params_vector
-from conebot.safety.protective import human_speed as human_speed  # re-exported
-from conebot.safety.protective import protective_distance as protective_distance  # re-exported
+from conebot.planning.protective import braking_rates, params_vector, sensed_within
+from conebot.planning.protective import human_speed as human_speed  # re-exported
+from conebot.planning.protective import protective_distance as protective_distance  # re-exported
 from conebot.safety.tick import (
     BLOCKED,
     FINISHED,
@@ -108,9 +108,12 @@ class SafePlan:
         t: Real times of the ticks (N,) [s].
         sigma: Plan time reached at each tick (N,) [s].
         rate: dσ/dt at each tick (N,).
-        separation_m: Distance from the arm to the binding person at each tick (N,) [m]
-            (the one who allows the smallest rate; inf: nobody there).
-        protective_m: That person's S_p at each tick (N,) [m] (of a standing arm: speed 0).
+        separation_m: Distance from the arm to the binding person at each tick (N,) [m]:
+            the one who allows the smallest rate, who need not be the nearest (a faster
+            person farther away can bind), so comparing the nearest person's distance with
+            these columns shows false breaches; inf: nobody there.
+        protective_m: The binding person's S_p at each tick (N,) [m] (of a standing arm:
+            speed 0), not the nearest person's.
         events: Slow-down / stop / resume log.
         cycle_time_s: Real duration of the cycle [s].
         delay_s: Added time over the plan [s].
@@ -152,7 +155,7 @@ def _move_params(
     plan: Plan, cell: Cell, params: SsmParams
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Per segment: start times, point-speed bound at full rate [m/s], braking rate β [1/s]
-    (:func:`~conebot.safety.protective.braking_rates`, the sweep's too)."""
+    (:func:`~conebot.planning.protective.braking_rates`, the sweep's too)."""
     starts, vb = robot_speed_bound(cell, plan)
     return starts, vb, braking_rates(plan, cell, params)
 
@@ -324,6 +327,7 @@ class SsmMonitor:
 
 def monitor_plan(
     plan: Plan, cell: Cell, obstacles: Sequence[MovingSphere], params: SsmParams | None = None,
+    seen_within_m: float = math.inf,
 ) -> SafePlan:
     """Re-time a plan so every person stays at least S_p from the arm (see the module docstring).
 
@@ -336,12 +340,16 @@ def monitor_plan(
         obstacles: Tracked people (spheres); each one's v_h is the larger of the model's speed
             and its track's own (plus ``speed_uncertainty_mps``).
         params: SSM parameters (default: the cell's ``[ssm]``).
+        seen_within_m: A simulated sensor's range [m]: a person farther from the arm is not
+            seen (the safety sweep's, :mod:`conebot.sweep.safety`); the live monitor sees all.
 
     Raises:
         InfeasibleError: When people delay the cycle by more than ``params.max_wait_s``:
             "blocked by person1 since t"; the partial monitored plan is its ``report``.
     """
     mon = SsmMonitor(plan, cell, params)
+    if math.isfinite(seen_within_m):
+        mon._args = (sensed_within(mon.params, seen_within_m), *mon._args[1:])
     speeds = np.array([o.max_speed for o in obstacles], dtype=np.float64)
     radii = np.array([o.radius for o in obstacles], dtype=np.float64)
     names = [o.name for o in obstacles]

@@ -7,7 +7,7 @@ compiled loop (no Python per tick). There is one rule: both paths run this code.
 
 The plan travels as :class:`PlanArrays` (segments, their braking parameters and the
 constant-jerk pieces of each move's profile), the SSM parameters as
-:func:`~conebot.safety.protective.params_vector`, and the monitor's state as a float vector
+:func:`~conebot.planning.protective.params_vector`, and the monitor's state as a float vector
 (σ, rate, mode, stopped-since). Names, events and errors are built in Python from the codes
 the kernels return.
 """
@@ -27,7 +27,7 @@ from conebot.errors import InputError
 from conebot.model._jit import c_array, kernel
 from conebot.model.separation import _separations
 from conebot.planning.plan import Plan
-from conebot.safety.protective import MAX_WAIT, TICK, _rate, _sp
+from conebot.planning.protective import MAX_WAIT, SEEN, TICK, _rate, _sp
 
 FULL, SLOW, STOPPED = 0.0, 1.0, 2.0
 """Modes of the event log's hysteresis (state[2])."""
@@ -196,13 +196,16 @@ def _tick(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
         _separations(q, geo, centers, radii, dist)
         best = math.inf
         for m in range(centers.shape[0]):  # the binding person: smallest rate, then nearest
+            if dist[m] > P[SEEN]:
+                continue  # beyond a simulated sensor's range: not seen (never live)
             a = _rate(P, dist[m], vb, beta, speeds[m])
             if j < 0 or a < best or (a == best and dist[m] < d):
                 j, best, d = m, a, dist[m]
-        r_safe = best
-        # S_p of the arm as it is: standing, it has speed 0 and stops in no time
-        sp = (_sp(P, d, 0.0, 0.0, math.inf, speeds[j]) if at_rest else
-              _sp(P, d, rate, vb, beta, speeds[j]))  # fmt: skip
+        if j >= 0:
+            r_safe = best
+            # S_p of the arm as it is: standing, it has speed 0 and stops in no time
+            sp = (_sp(P, d, 0.0, 0.0, math.inf, speeds[j]) if at_rest else
+                  _sp(P, d, rate, vb, beta, speeds[j]))  # fmt: skip
     out[0], out[1], out[2], out[3], out[4] = sigma, rate, d, sp, j
     out[5], out[6], out[7] = sigma, rate, 0.0
     if sigma >= T:

@@ -8,7 +8,11 @@ Each person of a scenario is drawn from :class:`PeopleModel` (every distribution
   time]. Its radius is the arm's reach (a2 + a3 + a4) plus ``entry_margin_m`` or, where more,
   plus the largest protective distance of the cycle and the slack of the person's size and
   sensing (:func:`entry_radius`): as ISO 13855 requires of a detection zone, nobody is first
-  seen already inside S_p.
+  seen already inside S_p. Where the cell states a sensing range R, the circle lies beyond it
+  (R plus the same slack) and the monitor sees a person only within R of the arm
+  (``seen_within_m`` of :func:`~conebot.safety.ssm.monitor_plan`): people are first seen at
+  the sensor's edge, mid-move or not. Where the cell has entry zones, a share ``zone_share``
+  of people first appear inside one instead (the whole body in the box).
 * **Walk** toward a station (uniform over every station but home) at a speed uniform in
   [``walk_speed_mps``] — up to ISO 13855's 1.6 m/s walking speed.
 * **Approach**: the last ``approach_m`` before the stop point at a speed uniform in
@@ -35,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from conebot.model.cell import Cell
+from conebot.model.cell import Cell, EntryZone
 from conebot.model.shapes import MovingSphere
 
 
@@ -56,6 +60,7 @@ class PeopleModel:
     radius_m: tuple[float, float] = (0.1, 0.2)
     latency_s: tuple[float, float] = (1 / 30, 0.1)
     noise_m: tuple[float, float] = (0.0, 0.03)
+    zone_share: float = 0.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,8 +116,8 @@ def entry_radius(cell: Cell, model: PeopleModel | None = None, sp_max_m: float =
 
 
 def draw_person(rng: np.random.Generator, cell: Cell, cycle_s: float, name: str,
-                model: PeopleModel | None = None, ring_m: float | None = None
-                ) -> Person:  # fmt: skip
+                model: PeopleModel | None = None, ring_m: float | None = None,
+                zones: tuple[EntryZone, ...] = ()) -> Person:  # fmt: skip
     """One person of a scenario (see the module docstring for every distribution).
 
     Args:
@@ -122,6 +127,8 @@ def draw_person(rng: np.random.Generator, cell: Cell, cycle_s: float, name: str,
         name: The person's name in reports.
         model: The distributions (default :class:`PeopleModel`).
         ring_m: Radius of the entry circle [m] (default: :func:`entry_radius` of the cell).
+        zones: Entry zones: a share ``zone_share`` of people first appear inside one (drawn
+            after every other draw, so a cell without zones draws as before).
     """
     m = model if model is not None else PeopleModel()
     ring = ring_m if ring_m is not None else entry_radius(cell, m)
@@ -141,6 +148,10 @@ def draw_person(rng: np.random.Generator, cell: Cell, cycle_s: float, name: str,
     t0 = float(rng.uniform(-m.lead_s, cycle_s))
     radius = _u(rng, m.radius_m)
     latency, noise = _u(rng, m.latency_s), _u(rng, m.noise_m)
+    if zones and rng.uniform() < m.zone_share:  # appears in a zone (a door): body inside it
+        z = zones[int(rng.integers(len(zones)))]
+        half = np.maximum(np.array(z.size) / 2 - radius, 0.0)
+        start = np.array(z.center) + rng.uniform(-1.0, 1.0, 3) * half
     # the true track: entry → approach start → stop (pause) → exit
     L = float(np.linalg.norm(stop - start))
     near = min(m.approach_m, L)
@@ -166,7 +177,8 @@ def draw_person(rng: np.random.Generator, cell: Cell, cycle_s: float, name: str,
 
 
 def draw_people(rng: np.random.Generator, cell: Cell, cycle_s: float, k: int,
-                model: PeopleModel | None = None, ring_m: float | None = None
-                ) -> list[Person]:  # fmt: skip
+                model: PeopleModel | None = None, ring_m: float | None = None,
+                zones: tuple[EntryZone, ...] = ()) -> list[Person]:  # fmt: skip
     """``k`` people for one scenario, ``person1`` … ``personK`` (see :func:`draw_person`)."""
-    return [draw_person(rng, cell, cycle_s, f"person{i + 1}", model, ring_m) for i in range(k)]
+    return [draw_person(rng, cell, cycle_s, f"person{i + 1}", model, ring_m, zones)
+            for i in range(k)]  # fmt: skip

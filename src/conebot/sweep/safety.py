@@ -6,9 +6,9 @@ checks the result against the *true* people, independently of the monitor's inte
 
 * at every tick where the arm moves (rate > 0 and the plan's q̇ ≠ 0), for every person, the
   true separation (exact capsule–sphere distance of the links and the cone) minus that
-  person's protective distance S_p (:func:`conebot.safety.protective.protective_distances`,
+  person's protective distance S_p (:func:`conebot.planning.protective.protective_distances`,
   with the move's point-speed bound and its braking rate β from
-  :func:`conebot.safety.protective.braking_rates`): its minimum is the scenario's **margin**;
+  :func:`conebot.planning.protective.braking_rates`): its minimum is the scenario's **margin**;
   below −:data:`VIOLATION_TOL_M` it is a **violation**;
 * a true distance < 0 while the arm moves is a **contact** (also a violation); touching a
   standing arm is counted apart (a person may walk into a stopped arm);
@@ -40,7 +40,7 @@ from conebot.model.kinematics import tcp_position
 from conebot.model.shapes import MovingSphere, link_capsules
 from conebot.planning.contacts import robot_speed_bound
 from conebot.planning.plan import Plan
-from conebot.safety.protective import braking_rates, protective_distances
+from conebot.planning.protective import braking_rates, protective_distances
 from conebot.safety.ssm import SafePlan, monitor_plan, protective_distance
 from conebot.sweep.crowd import PeopleModel, Person, draw_people, entry_radius
 from conebot.sweep.execution import (
@@ -198,11 +198,13 @@ def run_scenario(cell: Cell, plan: Plan, seed: np.random.SeedSequence, k: int, i
     p = params if params is not None else cell.ssm
     m = model if model is not None else PeopleModel()
     rng = np.random.default_rng(seed)
-    ring = scenario_entry_radius(cell, plan, p, m)
-    people = draw_people(rng, cell, plan.cycle_time_s, k, m, ring)
+    ring, R = scenario_entry_radius(cell, plan, p, m), p.sensing_range_m
+    if math.isfinite(R):  # unseen until within the sensor's range (issue 27)
+        ring = max(ring, entry_radius(cell, m, R))
+    people = draw_people(rng, cell, plan.cycle_time_s, k, m, ring, p.entry_zones)
     blocked = False
     try:
-        safe = monitor_plan(plan, cell, [x.measured for x in people], p)
+        safe = monitor_plan(plan, cell, [x.measured for x in people], p, seen_within_m=R)
     except InfeasibleError as exc:
         if not isinstance(exc.report, SafePlan):
             raise

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from conebot._validate import FloatArray
-from conebot.model._jit import kernel
+from conebot.model._jit import kernel, python_source
 from conebot.model.cell import Cell, SsmParams
 from conebot.planning.plan import Plan
 from conebot.trajectory.move import Move
@@ -30,15 +30,28 @@ from conebot.trajectory.move import Move
 PARAMS = ("human_speed_mps", "human_speed_near_mps", "near_distance_m", "reaction_time_s",
           "intrusion_m", "sensor_uncertainty_m", "robot_uncertainty_m", "braking_factor",
           "tick_s", "speed_uncertainty_mps", "max_wait_s")  # fmt: skip
-"""The :class:`SsmParams` fields in the order of :func:`params_vector`."""
+"""The :class:`SsmParams` fields in the order of :func:`params_vector` (then :data:`SEEN`)."""
 VH, VH_NEAR, NEAR, TR, INTRUSION, ZD, ZR, BRAKING, TICK, SPEED_UNC, MAX_WAIT = range(len(PARAMS))
+SEEN = len(PARAMS)
+"""Index of the simulated tracker's range in the vector: the monitor ignores a person farther
+than this (inf, everyone, in :func:`params_vector`; :func:`sensed_within` sets it for the
+recorded-track simulations whose sensor sees only so far)."""
 
 
 @functools.lru_cache(maxsize=64)
 def params_vector(params: SsmParams) -> FloatArray:
     """The parameters as the kernels read them: a float64 vector in the order of :data:`PARAMS`
     (built once per parameter set; callers must not write to it)."""
-    return np.array([float(getattr(params, n)) for n in PARAMS], dtype=np.float64)
+    return np.array([float(getattr(params, n)) for n in PARAMS] + [math.inf], dtype=np.float64)
+
+
+def sensed_within(params: SsmParams, range_m: float) -> FloatArray:
+    """:func:`params_vector` for a simulated sensor that sees people only within ``range_m``
+    of the arm (a new vector; the live monitor never uses one: it acts on everyone it is
+    given)."""
+    P = params_vector(params).copy()
+    P[SEEN] = float(range_m)
+    return P
 
 
 @kernel
@@ -50,15 +63,21 @@ def _vh(P: FloatArray, separation: float, track_speed: float
 
 
 @kernel
-def _sp(P: FloatArray, separation: float, rate: float, v_bound: float, beta: float,
-        track_speed: float) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
-    """S_p [m] at rate r (see the module docstring); v_h from ``_vh``."""
-    vh = _vh(P, separation, track_speed)
-    Tr = P[TR]
+def _sp_terms(vh: float, Tr: float, rate: float, v_bound: float, beta: float, C: float,
+              Zd: float, Zr: float) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
+    """S_p [m] from its terms at rate r (see the module docstring): the formula, once."""
     Ts = 0.0 if math.isinf(beta) else rate / beta
     vr = rate * v_bound
     B = vr * Ts / 2.0
-    return float(vh * (Tr + Ts) + vr * Tr + B + P[INTRUSION] + P[ZD] + P[ZR])
+    return float(vh * (Tr + Ts) + vr * Tr + B + C + Zd + Zr)
+
+
+@kernel
+def _sp(P: FloatArray, separation: float, rate: float, v_bound: float, beta: float,
+        track_speed: float) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
+    """S_p [m] at rate r with the cell's terms; v_h from ``_vh``."""
+    return _sp_terms(_vh(P, separation, track_speed), P[TR], rate, v_bound, beta,
+                     P[INTRUSION], P[ZD], P[ZR])  # fmt: skip
 
 
 @kernel
@@ -176,3 +195,38 @@ def braking_rates(plan: Plan, cell: Cell, params: SsmParams) -> FloatArray:
     return np.array([math.inf if seg.move is None else
                      braking_rate(seg.move, acc, params.braking_factor)
                      for seg in plan.segments], dtype=np.float64)  # fmt: skip
+
+
+def sensing_need(params: SsmParams, v_bound: float, beta: float) -> float:
+    """How near a person may first be seen on a move, with the arm at full rate [m].
+
+    The monitor keeps the rate at 1 for a person at separation d while
+    S_p(1) ≤ d − (v_h + v_b)·tick (its rule, :mod:`conebot.safety.ssm`). The need takes v_h
+    as the faster of the model's two speeds, v_fast = max(``human_speed_mps``,
+    ``human_speed_near_mps``): the monitor uses a track's own largest speed where that is
+    more, and a person who runs the last metre (2.0 m/s near the hazard) has that speed on
+    their whole track; ISO 13855's 1.6 m/s far away would under-state it. A person who
+    crossed the sensor's edge just after a frame is seen one ``sensor_period_s`` later, up to
+    (v_fast + v_b)·period nearer, so that is added:
+
+        need = S_p(1; v_fast) + (v_fast + v_b)·(tick + period).
+
+    A person tracked faster than v_fast is outside the plan's guarantee (the monitor still
+    brakes for them from the first tick).
+
+    Args:
+        params: The SSM parameters.
+        v_bound: The move's point-speed bound at full rate [m/s] (0 for a standing arm).
+        beta: Its braking rate [1/s] (inf for a standing arm).
+
+    Example:
+        >>> from conebot.model.cell import SsmParams
+        >>> round(sensing_need(SsmParams(), 0.0, math.inf), 6)  # 2·0.1 + 0.07 + 2·(0.005 + 1/30)
+        0.346667
+    """
+    p = params
+    v = max(p.human_speed_mps, p.human_speed_near_mps)
+    sp = python_source(_sp_terms)  # the kernel's own Python: a one-shot command loads no numba
+    S = sp(v, p.reaction_time_s, 1.0, v_bound, beta, p.intrusion_m, p.sensor_uncertainty_m,
+           p.robot_uncertainty_m)  # fmt: skip
+    return float(S + (v + v_bound) * (p.tick_s + p.sensor_period_s))
