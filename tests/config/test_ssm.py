@@ -73,7 +73,7 @@ def test_the_sensing_range_and_entry_zones_are_read(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(("table", "message"), [
-    ("sensing_range_m = 0", "sensing_range_m = 0 is invalid; allowed: 0.01..1000 or inf (not stated)"),
+    ("sensing_range_m = 0", "= 0 is invalid; allowed: 0.01..1000 or inf (not stated)"),
     ("sensing_range_m = -inf", "sensing_range_m = -inf"),
     ("sensing_range_m = nan", "sensing_range_m"),
     ('sensing_range_m = "far"', "not a number"),

@@ -149,9 +149,9 @@ def draw_person(rng: np.random.Generator, cell: Cell, cycle_s: float, name: str,
     radius = _u(rng, m.radius_m)
     latency, noise = _u(rng, m.latency_s), _u(rng, m.noise_m)
     if zones and rng.uniform() < m.zone_share:  # appears in a zone (a door): body inside it
-        z = zones[int(rng.integers(len(zones)))]
-        half = np.maximum(np.array(z.size) / 2 - radius, 0.0)
-        start = np.array(z.center) + rng.uniform(-1.0, 1.0, 3) * half
+        zone = zones[int(rng.integers(len(zones)))]
+        box_half = np.maximum(np.array(zone.size) / 2 - radius, 0.0)
+        start = np.array(zone.center) + rng.uniform(-1.0, 1.0, 3) * box_half
     # the true track: entry → approach start → stop (pause) → exit
     L = float(np.linalg.norm(stop - start))
     near = min(m.approach_m, L)
