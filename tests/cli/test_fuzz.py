@@ -203,7 +203,7 @@ CELL_EDITS: dict[str, tuple[str, str, str]] = {
                      'name = "a\\nb"\nmax_cycle_s = 1.0'),
     "dwell_huge": ("default", "max_cycle_s = 60.0", "max_cycle_s = 1e308"),
     "link_huge": ("default", "link_radius_m = [0.08, 0.06, 0.05, 0.04]", "link_radius_m = 1e300"),
-    "ssm_tick_tiny": ("default", "floor_z_m = 0.0", "floor_z_m = 0.0\n[ssm]\ntick_s = 1e-300"),
+    "ssm_tick_tiny": ("default", "sensing_range_m = 13.5", "sensing_range_m = 13.5\ntick_s = 1e-300"),
     "cone_accel_tiny": ("compact", "cone_accel_max_mps2 = 2.5", "cone_accel_max_mps2 = 1e-300"),
     "compact_vel_tiny": ("compact", "velocity_max_deg_s = 180.0", "velocity_max_deg_s = 1e-300"),
     "gamma_bool": ("default", "gamma_deg = 45.0", "gamma_deg = true"),

@@ -80,7 +80,7 @@ def test_order_ssm_reports_the_cells_own_tick(
     """Bug (issue 9): the report said 'tick 5 ms' whatever the cell's [ssm] tick_s was."""
     src = (Path(__file__).parents[2] / "src/conebot/data/compact.toml").read_text()
     p = tmp_path / "fast.toml"
-    p.write_text(src + "\n[ssm]\ntick_s = 0.002\n")
+    p.write_text(src.replace("[ssm]\n", "[ssm]\ntick_s = 0.002\n", 1))
     code, out, _ = run(capsys, "order", "vanilla", "--cell", str(p), "--ssm")
     assert code == 0 and "tick 2 ms" in out
 
