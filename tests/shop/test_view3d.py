@@ -75,7 +75,9 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     page.goto(srv.url + "/operator")
     page.fill("#token", TOKEN)
     page.click("#signin")
-    until(page, "!!(window.cellScene && window.view3d && window.view3d.rendered > 0)")
+    # the scene, the first streamed arm state (read below) and a drawn frame
+    until(page, "!!(window.cellScene && window.armState && window.view3d"
+                " && window.view3d.rendered > 0)")
     # the scene's stations are the cell's, as the config loader reads them
     got = {s["name"]: s["tcp_m"] for s in page.evaluate("window.cellScene.stations")}
     for name, st in cell.stations.items():
