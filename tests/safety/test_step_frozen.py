@@ -16,7 +16,8 @@ from conebot.config import load_cell
 from conebot.errors import InfeasibleError, InputError
 from conebot.planning.planner import plan_order
 from conebot.safety import tick as tick_module
-from conebot.safety.ssm import STALE, SsmEvent, SsmMonitor, SsmTick
+from conebot.safety.safe_plan import SsmEvent
+from conebot.safety.ssm import STALE, SsmMonitor, SsmTick
 from conebot.safety.tick import BLOCKED, KINDS, MODE, STOPPED
 from conebot.trajectory.plan import Plan
 

@@ -22,11 +22,12 @@ from conebot.model.shapes import MovingSphere
 from conebot.planning import plan_order
 from conebot.planning.protective import protective_distance, protective_distances
 from conebot.safety import ssm
-from conebot.safety.ssm import SafePlan, SsmMonitor, monitor_plan
+from conebot.safety.safe_plan import SafePlan
+from conebot.safety.ssm import SsmMonitor, monitor_plan
 from conebot.safety.tick import _position, _run, plan_arrays
 from conebot.sweep.crowd import PeopleModel, draw_people
 from conebot.sweep.execution import scenario_seeds
-from conebot.sweep.safety import scenario_entry_radius
+from conebot.sweep.scenario import scenario_entry_radius
 from conebot.trajectory.move import Move
 from conebot.trajectory.plan import Plan, Segment
 from conebot.trajectory.profile import Profile

@@ -9,7 +9,7 @@ import pytest
 
 from conebot import load_cell, plan_order
 from conebot.safety.ssm import _move_params
-from conebot.sweep import safety as sweep_safety
+from conebot.sweep import scenario as sweep_scenario
 
 ORDERS = (("vanilla", "vanilla"), ("vanilla", "chocolate", "mango"))
 
@@ -20,6 +20,6 @@ def test_the_sweep_and_the_monitor_use_the_same_beta(name: str) -> None:
     for order in ORDERS:
         plan = plan_order(order, cell)
         monitor = _move_params(plan, cell, cell.ssm)[2]
-        sweep = sweep_safety.braking_rates(plan, cell, cell.ssm)  # what check_scenario calls
+        sweep = sweep_scenario.braking_rates(plan, cell, cell.ssm)  # what check_scenario calls
         assert np.array_equal(monitor, sweep), f"{name} {order}"
         assert np.isfinite(sweep).sum() == len(plan.moves)

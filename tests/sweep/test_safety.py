@@ -19,7 +19,8 @@ from conebot.model.shapes import MovingSphere
 from conebot.planning import Cell, Plan
 from conebot.sweep import PeopleModel, draw_people, process_runner, run_scenario, safety_sweep
 from conebot.sweep.crowd import Person
-from conebot.sweep.safety import VIOLATION_TOL_M, ScenarioResult, check_scenario, summarize
+from conebot.sweep.safety import summarize
+from conebot.sweep.scenario import VIOLATION_TOL_M, ScenarioResult, check_scenario
 from tests.oracles import coal_at, coal_capsule, coal_distance, law_speed_bracket
 
 N_SCENARIOS = int(os.environ.get("CONEBOT_SWEEP_SCENARIOS", "2000"))
@@ -231,7 +232,7 @@ def test_people_enter_outside_the_largest_protective_distance(compact: Cell) -> 
 
 
 def test_stop_episodes_merge_a_creeping_arm_s_stops() -> None:
-    from conebot.safety.ssm import SafePlan, SsmEvent
+    from conebot.safety.safe_plan import SafePlan, SsmEvent
 
     def ev(kind: str, t: float) -> SsmEvent:
         return SsmEvent(kind, t, 0.0, 0.3, 0.3, "p")  # type: ignore[arg-type]

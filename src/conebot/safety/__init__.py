@@ -9,7 +9,8 @@ check of a plan in :mod:`conebot.collision.contacts`.
 """
 
 from conebot.safety.obstacles import constant_velocity, load_track_csv, parse_sphere_spec
-from conebot.safety.ssm import SafePlan, SsmEvent, monitor_plan
+from conebot.safety.safe_plan import SafePlan, SsmEvent
+from conebot.safety.ssm import monitor_plan
 
 __all__ = [
     "SafePlan",

@@ -1,43 +1,15 @@
 """Speed-and-separation monitoring (ISO/TS 15066): re-time a plan around people, path kept.
 
-The protective separation distance (Marvel & Norcross 2017, ISO/TS 15066):
-
-    S_p = v_h·(T_r + T_s) + v_r·T_r + B + C + Z_d + Z_r
-
-with v_h the human speed (1.6 m/s, or 2.0 m/s within 0.5 m), T_r the reaction time, T_s and B
-the arm's stopping time and braking distance, C the intrusion distance and Z_d, Z_r the
-sensing and robot position uncertainties — every term a field of the cell's ``[ssm]`` table.
-
-**How the plan is re-timed.** The safe motion follows the planned path exactly: at real time
-t the arm is at plan time σ(t), with the rate r = dσ/dt ∈ [0, 1] (1 = as planned). Since every
-move is a straight joint-space line, the level cone holds at every instant whatever r does.
-The rate changes at most at ±β per second; braking at −β keeps every joint's acceleration
-within ``braking_factor`` × its planned limit (β = (factor − 1)·a_s / ṡ_peak on each move, ṡ_peak
-the exact peak of the move's law, so |q̈| ≤ r²·|q̈_plan| + |q̇_plan|·β ≤ factor·a_j; written once,
-:func:`~conebot.planning.protective.braking_rate`). From rate r the arm stops in T_s = r/β and
-travels at most B = v_r·T_s/2, v_r = r·v_bound (a proven bound on the speed of any point of
-the arm on that move). So S_p(r) = S_0 + (v_h/β + v_bound·T_r)·r + (v_bound/(2β))·r², with
-S_0 = v_h·T_r + C + Z_d + Z_r.
-
-Each tick (``tick_s``) the monitor measures the separation d (exact capsule/sphere distance
-from the links and the cone to every person) and computes the largest rate r_safe with
-S_p(r_safe) ≤ d − (v_h + v_bound)·tick_s (the last term covers one tick of approach). If
-r > r_safe it brakes, else it accelerates back toward min(1, r_safe): slow-down, protective
-stop (r = 0: the arm waits, it never moves closer) and resumption to full speed follow from
-this one rule, person by person (the one who allows the smallest rate binds). While braking
-d − S_p cannot decrease (dS_p/dt ≤ −(v_h + v_r) ≤ ḋ), so the separation stays ≥ S_p at every
-instant, provided people move no faster than v_h — and v_h is the larger of the model's speed
-and the person's own track speed (plus ``speed_uncertainty_mps``), so it holds for any track
-the monitor is given; an independent dense re-check over seeded walkers is in the tests.
-
-The rule lives once, in :class:`SsmMonitor` (``step`` = one tick); :func:`monitor_plan` runs it
-over recorded tracks and the shop's executor (:mod:`conebot.shop`) runs it live on the
-people a vision system posts. Live data older than ``stale_after_s`` (the sensor period × N)
-binds as :data:`STALE` with rate 0: the arm brakes to a stop along its path.
-
-A tick whose rate is 0 moves nothing; in a dwell time passes at the station and the next move
-starts at the rate the monitor allows then. The monitor never waits forever: a cycle delayed
-by more than ``max_wait_s`` raises ``InfeasibleError`` ("blocked by person1 since t").
+The safe motion follows the plan's path exactly, at plan time σ(t) with the rate r = dσ/dt in
+[0, 1], changed by at most ±β per second (:func:`~conebot.planning.protective.braking_rate`).
+Each tick the monitor measures every person's separation d and takes the largest rate r_safe
+with S_p(r_safe) ≤ d − (v_h + v_bound)·tick (:mod:`conebot.planning.protective`): it brakes
+when r > r_safe, else accelerates back toward min(1, r_safe) — slow-down, protective stop and
+resumption from this one rule, the person who allows the smallest rate binding. The rule
+lives once, in :class:`SsmMonitor` (``step`` = one tick): :func:`monitor_plan` runs it over
+recorded tracks, the shop's executor live. Stale live data binds as :data:`STALE` (rate 0);
+a cycle delayed over ``max_wait_s`` raises ``InfeasibleError``. The proof that the separation
+stays ≥ S_p, and the model's limits: docs/collision.md, "The monitor's rule".
 """
 
 from __future__ import annotations
@@ -46,7 +18,6 @@ import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -61,6 +32,7 @@ from conebot.model.shapes import MovingSphere
 from conebot.planning.protective import braking_rates, params_vector, sensed_within
 from conebot.planning.protective import human_speed as human_speed  # re-exported
 from conebot.planning.protective import protective_distance as protective_distance  # re-exported
+from conebot.safety.safe_plan import SafePlan, SsmEvent, safe_plan_of
 from conebot.safety.tick import (
     BLOCKED,
     FINISHED,
@@ -80,75 +52,6 @@ from conebot.safety.tick import (
     plan_arrays,
 )  # fmt: skip
 from conebot.trajectory.plan import Plan
-
-EventKind = Literal["slowdown", "stop", "resume", "full-speed"]
-STOP_MERGE_S = 1.0
-"""A stop this soon after a resume [s] continues the same stop episode (see
-:meth:`SafePlan.stop_episodes`)."""
-
-
-@dataclass(frozen=True, slots=True)
-class SsmEvent:
-    """A change of the monitor's behaviour at real time ``t_s``."""
-
-    kind: EventKind
-    t_s: float
-    plan_time_s: float
-    separation_m: float
-    protective_distance_m: float
-    obstacle: str
-
-
-@dataclass(frozen=True, slots=True)
-class SafePlan:
-    """A plan re-timed by the monitor.
-
-    Attributes:
-        plan: The original plan (its path is followed exactly).
-        t: Real times of the ticks (N,) [s].
-        sigma: Plan time reached at each tick (N,) [s].
-        rate: dσ/dt at each tick (N,).
-        separation_m: Distance from the arm to the binding person at each tick (N,) [m]:
-            the one who allows the smallest rate, who need not be the nearest (a faster
-            person farther away can bind), so comparing the nearest person's distance with
-            these columns shows false breaches; inf: nobody there.
-        protective_m: The binding person's S_p at each tick (N,) [m] (of a standing arm:
-            speed 0), not the nearest person's.
-        events: Slow-down / stop / resume log.
-        cycle_time_s: Real duration of the cycle [s].
-        delay_s: Added time over the plan [s].
-    """
-
-    plan: Plan
-    t: FloatArray
-    sigma: FloatArray
-    rate: FloatArray
-    separation_m: FloatArray
-    protective_m: FloatArray
-    events: tuple[SsmEvent, ...]
-    cycle_time_s: float
-    delay_s: float
-
-    def stop_episodes(self, merge_s: float = STOP_MERGE_S) -> tuple[SsmEvent, ...]:
-        """The first stop of each protective-stop episode: a stop less than ``merge_s`` after
-        the last resume continues the episode (an arm creeping past a person who stands at
-        the edge of S_p stops, resumes and stops again every few ticks)."""
-        out: list[SsmEvent] = []
-        resumed = -math.inf
-        for e in self.events:
-            if e.kind == "stop" and (not out or e.t_s - resumed >= merge_s):
-                out.append(e)
-            elif e.kind == "resume":
-                resumed = e.t_s
-        return tuple(out)
-
-    def configuration_at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """Configuration (..., 4) and plan time σ at real times t (linear in σ between ticks).
-
-        (Not ``evaluate``: :meth:`Plan.evaluate` returns q and its derivatives in plan time.)
-        """
-        sig = np.interp(np.asarray(t, dtype=np.float64), self.t, self.sigma)
-        return self.plan.evaluate(sig)[0], sig
 
 
 def _move_params(
@@ -373,25 +276,9 @@ def monitor_plan(
                 mon._tick_record(float(times[i]), out[i].tolist(), names[j] if j >= 0 else "",
                                  status if i == n - 1 else RUNNING)  # fmt: skip
             except InfeasibleError as exc:
-                partial = _safe_plan(plan, np.concatenate(times_done), np.concatenate(rows),
+                partial = safe_plan_of(plan, np.concatenate(times_done), np.concatenate(rows),
                                      mon.events)  # fmt: skip
                 raise InfeasibleError(str(exc), partial) from None
         if status == FINISHED:
-            return _safe_plan(plan, np.concatenate(times_done), np.concatenate(rows), mon.events)
+            return safe_plan_of(plan, np.concatenate(times_done), np.concatenate(rows), mon.events)
         t = float(times[-1]) + dt
-
-
-def _safe_plan(plan: Plan, t: FloatArray, rows: FloatArray, events: list[SsmEvent]
-               ) -> SafePlan:  # fmt: skip
-    """The monitored plan from the ticks' times (N,) and kernel output rows (N, 8)."""
-    return SafePlan(
-        plan=plan,
-        t=t,
-        sigma=rows[:, 0].copy(),
-        rate=rows[:, 1].copy(),
-        separation_m=rows[:, 2].copy(),
-        protective_m=rows[:, 3].copy(),
-        events=tuple(events),
-        cycle_time_s=float(t[-1]),
-        delay_s=float(t[-1]) - plan.cycle_time_s,
-    )

@@ -21,7 +21,8 @@ from conebot.sweep.execution import (
     scenario_seeds,
     serial_runner,
 )
-from conebot.sweep.safety import SafetySweep, ScenarioResult, run_scenario, safety_sweep
+from conebot.sweep.safety import SafetySweep, safety_sweep
+from conebot.sweep.scenario import ScenarioResult, run_scenario
 
 __all__ = [
     "ClusterError",

@@ -1,35 +1,11 @@
 """The crowd model: people who walk up to the cell, pause near a station and leave — and what
 a sensor sees (the live feed of real people is :mod:`conebot.shop.people`).
 
-Each person of a scenario is drawn from :class:`PeopleModel` (every distribution is a field):
-
-* **Entry** on a circle about the base, at an angle uniform in ±``entry_angle_deg`` from the
-  +x axis (the counter's front; the wall is behind), at a time uniform in [``-lead_s``, cycle
-  time]. Its radius is the arm's reach (a2 + a3 + a4) plus ``entry_margin_m`` or, where more,
-  plus the largest protective distance of the cycle and the slack of the person's size and
-  sensing (:func:`entry_radius`): as ISO 13855 requires of a detection zone, nobody is first
-  seen already inside S_p. Where the cell states a sensing range R, the circle lies beyond it
-  (R plus the same slack) and the monitor sees a person only within R of the arm
-  (``seen_within_m`` of :func:`~conebot.safety.ssm.monitor_plan`): people are first seen at
-  the sensor's edge, mid-move or not. Where the cell has entry zones, a share ``zone_share``
-  of people first appear inside one instead (the whole body in the box).
-* **Walk** toward a station (uniform over every station but home) at a speed uniform in
-  [``walk_speed_mps``] — up to ISO 13855's 1.6 m/s walking speed.
-* **Approach**: the last ``approach_m`` before the stop point at a speed uniform in
-  [``approach_speed_mps``] — up to ISO 13855's 2.0 m/s for a body part near the hazard.
-* **Pause** at a stop point ``stop_offset_m`` (uniform) from the station's TCP, horizontally,
-  facing the base, at the station's height plus ``height_m``: a hand reaching for the counter,
-  for an exponentially distributed time (mean ``pause_mean_s``, clipped to ``pause_s``).
-* **Leave** toward an exit point on the entry circle (drawn like the entry) at walking speed.
-* The person is a sphere of radius uniform in ``radius_m``.
-
-**Sensor.** The monitor sees a measured track: the true one delayed by a latency uniform in
-``latency_s`` (one to three frames of a 30 Hz vision system) and displaced at every waypoint by
-an error uniform in a ball of radius ``noise_m`` (drawn per person, uniform in its range); the
-first measured point is held from the person's entry until the delayed track starts. As an
-integrator would, the measured sphere is inflated by ``v_max·latency + noise`` (the person's largest
-speed times the latency, plus the error bound), so it always contains the true person and the
-monitor's protective distance, kept to the measured sphere, is kept to the true person too.
+Each person enters on a circle about the base (beyond the sensing range, or where nobody is
+first seen inside S_p) or inside an entry zone, walks to a station at up to 1.6 m/s, approaches
+at up to 2.0 m/s, pauses and leaves; every distribution is a field of :class:`PeopleModel`.
+The monitor is given a measured track — delayed, noisy and inflated so that it always contains
+the true person. The distributions in full: docs/collision.md, "The crowd model".
 """
 
 from __future__ import annotations

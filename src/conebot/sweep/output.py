@@ -16,7 +16,7 @@ from typing import Any
 
 from conebot._files import atomic_path
 from conebot.sweep.crowd import Person
-from conebot.sweep.safety import ScenarioResult
+from conebot.sweep.scenario import ScenarioResult
 
 
 def _cell(v: Any) -> Any:

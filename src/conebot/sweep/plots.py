@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from conebot.model.cell import Cell
-from conebot.sweep.safety import ScenarioResult
+from conebot.sweep.scenario import ScenarioResult
 from conebot.viz.render import save_figure
 from conebot.viz.scene import new_figure
 

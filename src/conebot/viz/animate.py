@@ -15,7 +15,7 @@ from conebot.errors import InputError
 from conebot.model.cell import Cell
 from conebot.model.segment_distance import capsule_sphere_distance
 from conebot.model.shapes import MovingSphere, link_capsules
-from conebot.safety.ssm import SafePlan
+from conebot.safety.safe_plan import SafePlan
 from conebot.trajectory.plan import Plan
 from conebot.viz.render import check_output
 from conebot.viz.scene import (

@@ -13,7 +13,7 @@ from conebot.errors import InputError
 from conebot.model.cell import Cell
 from conebot.model.kinematics import tcp_position
 from conebot.model.shapes import MovingSphere, link_capsules
-from conebot.safety.ssm import SafePlan
+from conebot.safety.safe_plan import SafePlan
 from conebot.trajectory.plan import Plan
 from conebot.viz.render import check_output
 from conebot.viz.scene import CONE_COLOR, LINK_COLORS

@@ -67,7 +67,7 @@ def record() -> dict[str, Any]:
     from conebot.safety.ssm import monitor_plan
     from conebot.sweep.crowd import PeopleModel, draw_people
     from conebot.sweep.execution import scenario_seeds
-    from conebot.sweep.safety import scenario_entry_radius
+    from conebot.sweep.scenario import scenario_entry_radius
 
     plans: dict[str, Any] = {}
     cases = []
