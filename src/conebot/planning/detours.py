@@ -1,19 +1,13 @@
 """Detours: a way around a fixture when a leg's straight move comes too close to it.
 
-The search is deterministic and small, in the level-cone configuration space (q1, q2, q3;
-q4 keeps the cone level). Candidate paths, each one or two via configurations:
-
-* **lifts** — the classic pick-and-place path: up from the start, across, down to the goal:
-  vias at the TCP positions ``LIFTS_M`` above the start and the goal (the IK branch nearest
-  each end), and one via above the straight path's TCP midpoint;
-* **the lattice** — single vias on a joint-space lattice around the midpoint
-  (``DETOUR_STEPS_RAD`` per joint).
-
-They are ranked by joint-space length (shortest first) and screened cheaply (links as chains
-of spheres, ``SCREEN_SAMPLES`` instants); up to ``DETOUR_BUDGET`` that pass the screen get the
-exact continuous-time check with the cell's clearance, and the fastest that passes wins.
-Every via keeps the joint limits and every move the singularity margin. The arm comes to
-rest at each via (rest-to-rest moves): blending through vias is not done yet.
+A deterministic, small search in the level-cone configuration space: candidate paths of one or
+two vias — **lifts** (up from the start, across, down to the goal: ``LIFTS_M`` above each end,
+and above the straight path's TCP midpoint) and single vias on a joint-space **lattice** about
+the midpoint (``DETOUR_STEPS_RAD``) — ranked by joint-space length, screened cheaply (links as
+sphere chains, ``SCREEN_SAMPLES`` instants); up to ``DETOUR_BUDGET`` get the exact
+continuous-time check with the cell's clearance and the fastest that passes wins. Vias keep
+the joint limits and every move the singularity margin; the arm rests at each via (no
+blending yet). See docs/planning.md, "Fixtures: clearance, reroutes and detours".
 """
 
 from __future__ import annotations

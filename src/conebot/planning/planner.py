@@ -1,29 +1,15 @@
 """Order → plan: a timeline of level-cone moves and dwells through the cell, minimum-time.
 
-The route is home → cone → each flavor in the customer's order (flavor 1 at the bottom) →
-customer → home, dwelling at every station. Every move is a synchronized straight line in
-joint space (:mod:`conebot.trajectory.move`), so the cone stays exactly level; its time law
-is the minimum-time one for the chosen law and the joint limits, joint 4 included.
-
-* **Branches.** A station given by a TCP position has up to four IK branches. The cost of a
-  move depends only on its two ends, so the cheapest branch per visit is found exactly by
-  dynamic programming over the route (home's branch is shared by the start and the end, so
-  that cycles repeat).
-* **Singularities.** A move whose straight line passes closer than the cell's margin to a
-  singular set is replaced by two moves through a via configuration (the elbow bent the
-  other way, searched on a grid); if none works, a lattice search in the level configuration
-  space (:mod:`conebot.planning.roadmap`) looks for any path that keeps the margin and the
-  clearance; only when it finds none within its budget is the order infeasible, with the reason.
-* **Fixtures.** A leg that comes too close to a fixture is replaced by a detour
-  (:mod:`conebot.planning.detours`), else by the lattice search's path, and the route is
-  chosen again.
-* **Cone acceleration.** Where the cell bounds the TCP acceleration, each move's law is
-  slowed uniformly by ``k = √(a_max / a_cone)`` (accelerations scale with 1/k², so the bound
-  then holds exactly with equality at the worst instant); the time this costs is reported.
-  The maximum is found by dense sampling plus a bounded 1-D refinement.
-* **Verification.** :func:`conebot.planning.verify.verify_plan` re-checks every plan;
-  :func:`plan_order` returns only plans that pass, carrying the report, and raises
-  :class:`~conebot.errors.InfeasibleError` (with the report) otherwise.
+The route is home → cone → each flavor (flavor 1 at the bottom) → customer → home, dwelling at
+every station; every move is a synchronized straight line in joint space, so the cone stays
+exactly level, under the minimum-time law for the joint limits. The cheapest IK branch per
+visit is found exactly by dynamic programming over the route; a move too near a singular set
+goes through a via, a leg too near a fixture round a detour (:mod:`conebot.planning.detours`),
+else the lattice search's path (:mod:`conebot.planning.roadmap`); the chosen moves are timed
+for the cone bound (:mod:`conebot.planning.legs`) and the people sensor's range
+(:mod:`conebot.planning.sensing`). :func:`plan_order` returns only plans that pass
+:func:`~conebot.planning.verify.verify_plan`, carrying the report, and raises
+:class:`~conebot.errors.InfeasibleError` otherwise. In full: docs/planning.md.
 """
 
 from __future__ import annotations

@@ -1,38 +1,14 @@
 """Roadmap: the complete fallback for legs that the straight move, the vias and the detours
 cannot serve — a lattice search in the level configuration space.
 
-The space is (q1, q2, q3) within the joint limits; q4 follows (``level_configuration``), so
-every straight move in it keeps the cone level. It is searched on a fixed lattice:
-
-* **Lattice.** ``LATTICE_POINTS`` points per joint spanning its limits (7.4° apart for
-  ±175°), 26-connected, plus the leg's two ends, each joined to the ``3 × 3 × 3`` lattice
-  points around it. A lattice point is kept where q4 is within its limits, the singularity
-  margin at it is at least the cell's, and an upper bound on each distance it must keep (the
-  links' axes sampled at ``AXIS_POINTS`` points, the cone, the floor and the self pairs
-  exact) is at least its need: necessary conditions, so no point a valid path uses is dropped.
-* **Lazy search.** Dijkstra (scipy) on that graph, each edge weighted by its joint-space
-  length over the joints' speed limits; the path found is shortcut greedily (from each vertex
-  to the farthest later one that a straight move reaches) with the *exact* tests of every
-  other leg: :func:`~conebot.planning.legs.min_margins` for the margin and the
-  continuous-time :func:`~conebot.planning.detours.exactly_clear` for the clearance, after a
-  necessary screen (``SCREEN_POINTS`` samples, the bounds above). The path's edges that fail
-  the screen, or the one edge that fails the exact test, are removed and the search runs
-  again (lazy edge evaluation: only edges on a shortest path are ever checked).
-* **Timing.** Rest-to-rest straight moves through the vias
-  (:func:`~conebot.planning.legs.straight_leg`, the same law; the cone bound is applied when
-  the plan is assembled), the whole chain checked exactly once more.
-
-**Complete, in this sense:** resolution complete at the lattice above, within a budget of
-``MAX_ROUNDS`` graph searches and ``EXACT_CHECK_BUDGET`` exact straight-move checks per leg.
-If any path along lattice edges keeps the margin and the clearance, a path is returned
-(possibly another, shortcut off the lattice); a leg is refused only when the search has
-removed every way (no lattice path exists: "searched exhaustively") or the budget is spent
-("within the budget"), and the reason says which. Two ends on opposite sides of the base
-axis (the sign of the radial coordinate r) or of the elbow (the sign of sin e) are refused at
-once and exactly: every level path between them crosses a singular set, at any resolution.
-Not covered: passages narrower than the lattice resolves (a finer lattice is the remedy),
-and stations allowed closer to a fixture than the clearance (``near``): the search
-keeps the full clearance throughout, so a leg to such a station is refused here.
+(q1, q2, q3) within the joint limits on a ``LATTICE_POINTS``-per-joint lattice, 26-connected,
+q4 from the level formula; points kept by necessary conditions only, Dijkstra (scipy) with
+lazy edge checks by the exact tests of every other leg, the path shortcut greedily, the vias
+joined by rest-to-rest straight moves. Resolution complete within a budget of ``MAX_ROUNDS``
+graph searches and ``EXACT_CHECK_BUDGET`` exact move checks per leg; a refusal says which
+("searched exhaustively" or "within the budget"). Ends on opposite sides of the base axis or
+the elbow are refused at once (every level path between them crosses a singular set). In
+full, with what it does not cover: docs/planning.md, "The fallback: a lattice search".
 """
 
 from __future__ import annotations

@@ -1,28 +1,14 @@
 """The people sensor's range against the plan: how near a person must first be seen, and the
 moves slowed until the cell's tracker sees that far.
 
-Speed-and-separation monitoring (:mod:`conebot.safety.ssm`) keeps a person at least S_p from
-the arm only if it sees them while they are still farther than that. The tracker sees every
-person within ``[ssm] sensing_range_m`` R of the arm, and people can also first appear inside
-an entry zone (a door); so on every move, for a person first seen at the edge of what the
-sensor sees, the monitor must be able to keep the move at full rate:
-
-    need = min(S_p(1) + (v_h + v_b)·tick, …) + (v_max + v_b)·T_frame ≤ room,
-
-with S_p(1) the protective distance at full rate on the move (its point-speed bound v_b and
-braking rate β), the tick term the monitor's one-tick look-ahead, and the frame term a
-person who crossed the edge just after a frame, seen one sensor period later (v_max the
-faster of the model's two human speeds); :func:`~conebot.planning.protective.sensing_need`
-has the near-field case. ``room`` is R, or the smallest distance of an entry zone from the
-arm along the move where that is less.
-
-Both v_b and 1/β are proportional to the move's peak path speed ṡ_peak, so ``need`` grows
-with it: each move has a largest ṡ for which the sensor suffices (:func:`speed_cap`), and the
-planner times the moves under it (:func:`sensing_limited`): the time-optimal law with the
-cap as its path-speed bound (a trapezoid for a bang-bang law, the jerk law with the lower
-speed, the cone-bound law with it), or the move slowed uniformly where that is all there is.
-Where even a standing start is too fast — the static terms v_h·T_r + C + Z_d + Z_r alone
-exceed the room — no speed will do and the order is refused, naming the range it needs.
+The monitor keeps a person at least S_p away only if it sees them while they are farther. On
+every move a person first seen at the edge of what the sensor sees (``[ssm] sensing_range_m``,
+or an entry zone's distance from the arm where less) must let the monitor keep full rate:
+need = S_p(1; v_fast) + (v_fast + v_b)·(tick + sensor period)
+(:func:`~conebot.planning.protective.sensing_need`) ≤ room. The need grows with the move's
+peak path speed, so each move has a largest speed that fits (:func:`speed_cap`) and the
+planner times it under that (:func:`sensing_limited`); where even a standing start needs more,
+the order is refused, naming the range. In full: docs/robot.md, "The sensor's range".
 """
 
 from __future__ import annotations

@@ -1,32 +1,16 @@
 """The independent plan verifier: it derives everything from the motion and the cell.
 
-The plan's bookkeeping (its arrivals, cycle time, dwell labels, order) is never used to
-decide anything; it is only compared with what the motion does. :func:`verify_plan`
-
-1. checks the timeline is well-formed: finite numbers, segments back to back from t = 0,
-   each move lasting as long as its law; the motion's end is derived from it;
-2. evaluates the motion (``Plan.evaluate``) at the instants that hold every extremum of a
-   piecewise-cubic law: both one-sided limits at every law breakpoint and segment boundary,
-   and inside pieces where the velocity turns or crosses zero (see
-   :func:`~conebot.planning.critical_times.sample_times`); only the cone acceleration, which has
-   no closed form, is also sampled every ``dt ≤ 1 ms``;
-   a non-finite value is reported;
-3. checks at those instants every joint's position, velocity, acceleration and jerk limits
-   (acceleration steps under a finite jerk bound are infinite jerk), the level cone from FK
-   (not from the q4 formula; the pitch is affine along a straight move), the cone
-   acceleration bound, and that q is continuous and the arm at rest at every segment
-   boundary; the singularity margin [m] is proven on every move with a Lipschitz bound
-   (:func:`~conebot.planning.margin_proof.certified_margin`), not sampled;
-4. derives the route from the motion: the arm's stops (where it stands still), which
-   station each stop is at (joints, or the TCP position by FK), and how long it rests there;
-   the cycle must start and end at home at rest, visit home → cone → the flavors in order →
-   customer → home, and rest at each exactly its ``dwell_s`` (a longer rest at a nozzle is a
-   bigger portion: only the SSM lengthens a rest, at run time);
-5. compares the plan's claims (order, arrivals, cycle time, dwell labels, each segment's
-   ``q_from`` and ``q_to``) with what it derived,
-   and the derived cycle time with the cell's ``max_cycle_s``.
-
-Each failure is one line naming what is wrong, where and when.
+The plan's bookkeeping (arrivals, cycle time, dwell labels, order, each segment's ``q_from`` and
+``q_to``) never decides anything; it is only compared with what the motion does.
+:func:`verify_plan` checks the timeline, evaluates the motion at the instants that hold every
+extremum of a piecewise-cubic law (:func:`~conebot.planning.critical_times.sample_times`; the
+cone acceleration also every ≤ 1 ms), checks the limits, the level cone from FK, continuity,
+the singularity margin proven on every move
+(:func:`~conebot.planning.margin_proof.certified_margin`), derives the route and the rests
+from the motion, checks the clearance in continuous time and the people sensor's range
+(:func:`~conebot.planning.sensing.sensing_check`), and compares the plan's claims with what it
+derived. Each failure is one line naming what is wrong, where and when. In full:
+docs/planning.md, "The verifier".
 """
 
 from __future__ import annotations
