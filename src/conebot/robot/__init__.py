@@ -2,19 +2,16 @@
 
 * :mod:`~conebot.robot.driver` — the :class:`Driver` protocol, :class:`JointState`,
   :class:`DriverFault` (every backend implements it);
-* :mod:`~conebot.robot.clock` — wall, paced and manual clocks;
-* :mod:`~conebot.robot.ideal` — position = command (demos, fast tests);
+* :mod:`~conebot.robot.clock` — wall, paced and manual clocks; :mod:`~conebot.robot.ideal` —
+  position = command (demos, fast tests); :mod:`~conebot.robot.factory` — a driver by name;
 * :mod:`~conebot.robot.mujoco` — the MuJoCo twin in the loop (needs ``conebot[sim]``);
 * :mod:`~conebot.robot.dynamixel` — XM430/XM540 servos on a Protocol 2.0 bus (the
-  ``dynamixel-sdk`` extra), with its control table and calibration in
-  :mod:`~conebot.robot.dxl_table` and its bus's transactions in :mod:`~conebot.robot.dxl_bus`;
-* :mod:`~conebot.robot.loop` — the closed loop: read → faults → tracking → SSM → write;
-* :mod:`~conebot.robot.factory` — a driver by name.
+  ``dynamixel-sdk`` extra; control table and calibration in :mod:`~conebot.robot.dxl_table`,
+  the bus's transactions in :mod:`~conebot.robot.dxl_bus`);
+* :mod:`~conebot.robot.loop` — the closed loop: read → faults → tracking → SSM → write.
 
-The package's names are imported from their modules on first use (the module's
-``__getattr__``, PEP 562): a module that needs one class (the command line's ``DriverError``)
-does not import MuJoCo's driver and the export room with it (≈60 ms of every command's
-start-up, issue 25).
+Names are imported on first use (``__getattr__``, PEP 562): the command line's ``DriverError``
+does not import MuJoCo's driver and the export room (≈60 ms of start-up, issue 25).
 """
 
 from __future__ import annotations

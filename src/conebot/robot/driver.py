@@ -1,38 +1,15 @@
 """The driver protocol: what every arm backend (ideal, MuJoCo twin, Dynamixel) implements.
 
-A driver is the only thing in conebot that knows where the arm is. Its life cycle follows
-ros2_control's hardware interfaces, in five calls:
+A driver is the only thing in conebot that knows where the arm is. Five calls, after
+ros2_control's hardware interfaces: :meth:`Driver.connect` (the torque stays as found),
+:meth:`Driver.hold`, :meth:`Driver.command` (one cycle's set point, refused outside
+:attr:`Driver.limits`, never clamped), :meth:`Driver.release`, :meth:`Driver.close`. Each cycle
+is read → decide → write: :meth:`Driver.read` gives a :class:`JointState`, the caller writes one
+command. **The watchdog rule**: without a command for :attr:`Driver.watchdog_s` the arm holds
+where it is by itself. A joint's faults are :class:`JointFault` records; an arm that cannot be
+reached raises :class:`DriverError`. SI units; joints are numbered 1..4 in messages.
 
-* :meth:`Driver.connect` — open the port or model, identify the hardware, read the state. The
-  torque stays as found (a real arm is not moved by connecting to it).
-* :meth:`Driver.hold` — torque on and servo to the *present* position (the arm stays still).
-* :meth:`Driver.command` — one control cycle's set point: where the arm is to be at the end
-  of the cycle (the next reading), position ``q`` [rad] with a velocity feed-forward
-  ``qd_ff`` [rad/s], streamed at :attr:`Driver.rate_hz`. Only while
-  holding or streaming (after :meth:`Driver.hold`); a set point outside :attr:`Driver.limits` is
-  refused (:class:`~conebot.errors.InputError`), never clamped.
-* :meth:`Driver.release` — torque off (the arm is free: it may fall under gravity).
-* :meth:`Driver.close` — end the connection (the arm keeps holding its last set point until
-  the driver's watchdog stops it; a context manager calls it).
-
-Each control cycle is **read → decide → write**: :meth:`Driver.read` returns a
-:class:`JointState` (time, measured q, q̇, effort, the faults each joint reports now); the caller
-decides and writes one :meth:`Driver.command`. Time is the driver's
-:class:`~conebot.robot.clock.Clock` (wall time for real motors; the twin's physics
-advances to the clock's time at each call, so a :class:`~conebot.robot.clock.ManualClock`
-runs it in lock step, faster than real time).
-
-**The watchdog rule** (every backend): if no command arrives for :attr:`Driver.watchdog_s`,
-the arm holds where it is by itself (Dynamixel: the bus watchdog in the servo; the twin: the
-same rule in its servo loop; ideal: it never moves without a command). A stalled host never
-leaves the arm moving on an old set point.
-
-A joint state's faults are typed records (:class:`JointFault`); a failure to talk to the
-arm at all (a port that is gone, a servo that does not answer within the bounded retries, a
-wrong model) raises :class:`DriverError`. The closed loop (:mod:`conebot.robot.loop`) turns
-a fault into a protective stop and raises :class:`DriverFault`.
-
-Units: SI (rad, rad/s, N·m, s). Joints are numbered 1..4 in messages and records.
+Each call's rules: ``docs/robot.md``, "The protocol".
 """
 
 from __future__ import annotations

@@ -1,30 +1,15 @@
 """The Dynamixel driver: XM430/XM540 servos on a Protocol 2.0 bus, through ``dynamixel-sdk``.
 
-Wiring assumed: one half-duplex TTL or RS-485 bus (a U2D2 or similar USB adapter) with the
-four servos of the cell's ``[driver]`` table, ids and models as listed there, all at
-``baud``. The SDK is an optional extra (``pip install 'conebot[robot]'``), imported when a
-driver is made.
+One half-duplex TTL or RS-485 bus with the four servos of the cell's ``[driver]`` table. The
+SDK is an optional extra (``pip install 'conebot[robot]'``), imported when a driver is made.
+:meth:`~DynamixelDriver.connect` checks every servo and writes position mode and limits where
+they differ (EEPROM: torque off only); each cycle is one Sync Read of present current,
+velocity and position and one Sync Write of goal position; the servos' bus watchdog stops
+them when the host falls silent for ``watchdog_s``, and :meth:`~DynamixelDriver.hold` clears
+it. The calibration and control table are in :mod:`conebot.robot.dxl_table`, the bus's
+transactions in :mod:`conebot.robot.dxl_bus`.
 
-* :meth:`~DynamixelDriver.connect` opens the port, pings every servo (bounded retries),
-  checks each model number against the cell, writes operating mode 3 (position) and the
-  position limits (the cell's joint limits in ticks) where they differ — EEPROM, so only with
-  the torque off — and arms the bus watchdog (``watchdog_s`` in 20 ms units).
-* Each cycle is one Sync Read of present current, velocity and position (addresses 126..135)
-  and one Sync Write of goal position (116). A servo whose status packet carries the alert
-  bit is asked for its torque and hardware error status (64..70): the faults come from those
-  bits. A servo whose status is lost (timeout, bad CRC) is read once more on its own; still
-  lost, it is reported as ``lost feedback`` at its last known angle.
-* The servos' bus watchdog counts every instruction packet: if the host falls silent for
-  ``watchdog_s`` with the torque on, each servo stops where it is and refuses goal writes
-  until :meth:`~DynamixelDriver.hold` clears it. The driver notices such a gap on its own
-  clock and reads the watchdog register back, reporting ``watchdog`` faults.
-* :meth:`~DynamixelDriver.close` leaves the servos as they are (torque on: the watchdog
-  stops them) and closes the port.
-
-The calibration and the control table are in :mod:`conebot.robot.dxl_table`, the bus's
-transactions (retries, errors in words) in :mod:`conebot.robot.dxl_bus`. Timeouts are
-the SDK's own: a status packet is awaited for its transmission time plus 34 ms (twice the
-USB adapter's 16 ms latency timer, plus 2 ms).
+Wiring, addresses, faults, retries, timeouts: ``docs/robot.md``, "The Dynamixel backend".
 """
 
 from __future__ import annotations

@@ -1,30 +1,15 @@
 """The closed loop: stream an SSM-monitored plan to a driver and read the arm back each cycle.
 
-Every control cycle (``1 / driver.rate_hz``), in this order, as ros2_control's
-read → update → write:
-
-1. **read** the driver's :class:`~conebot.robot.driver.JointState`;
-2. **faults**: a fault a joint reports (overload, overheating, a collision, …) → protective
-   stop (the driver holds), the run ends ``"fault"``; a lost feedback frame is tolerated up to
-   ``cell.driver.lost_frames_max`` in a row;
-3. **tracking**: |q_measured − q_commanded| of the last cycle per joint beyond
-   ``cell.driver.tracking_tolerance`` → protective stop, the run ends ``"tracking"`` naming the
-   joint, the error and the time (as joint_trajectory_controller's path tolerance aborts);
-4. **operator**: pause and a controlled stop brake along the path (IEC 60204-1 stop
-   category 2: the SSM monitor's own braking, within ``braking_factor`` × the joints'
-   acceleration limits, then hold); an emergency stop holds at once (category 1 on a servo:
-   the set point is the present position) or, with ``release``, cuts the torque (category 0);
-5. **SSM**: the monitor (:class:`~conebot.safety.ssm.SsmMonitor`) ticks up to the cycle's
-   time with the people seen now, on the **measured** arm: the monitor measures the plan at
-   σ, and each person's radius grows by how much closer the measured arm is to them than the
-   set point it was following (the tracking error; never shrinks), so a servo that lags or
-   strays toward a person brings S_p nearer, as it really is;
-6. **write** the plan at the monitor's σ as the set point (velocity feed-forward = the plan's
-   q̇ × the rate), then sleep until the next cycle. A simulated arm that can be told its
-   payload (``set_payload``: the twin) is given the cone's mass at σ first.
+Every control cycle (``1 / driver.rate_hz``), as ros2_control's read → update → write:
+**read** the driver's :class:`~conebot.robot.driver.JointState`; **faults** → protective stop
+(the run ends ``"fault"``); **tracking** error beyond ``cell.driver.tracking_tolerance`` →
+protective stop (``"tracking"``); **operator** pause, stop (category 2) or emergency stop;
+**SSM** (:class:`~conebot.safety.ssm.SsmMonitor`) on the *measured* arm, each person's radius
+grown by the tracking error toward them; **write** the plan at the monitor's σ.
 
 The loop never touches a store; it reports to callbacks. It ends holding the arm (or with the
-torque off after an emergency release).
+torque off after an emergency release). Each step's rules: ``docs/robot.md``, "The control
+loop".
 """
 
 from __future__ import annotations

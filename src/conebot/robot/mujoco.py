@@ -1,44 +1,16 @@
 """The MuJoCo twin as a driver: the cell's physics in the closed loop, with faults to inject.
 
-The model is :func:`conebot.export.mjcf.servo_model`, the one ``conebot simulate`` runs: the
-cell's MJCF with torque-limited position servos (gains kp, kv, force ``clip(u − kp·q − kv·q̇,
-±τ_max)``), explicit Euler at the model's 1 ms step. The physics advances lazily: every
+The model is :func:`conebot.export.mjcf.servo_model`, the one ``conebot simulate`` runs:
+torque-limited position servos, explicit Euler at 1 ms. The physics advances lazily: every
 :meth:`~MujocoDriver.read`, :meth:`~MujocoDriver.command`, :meth:`~MujocoDriver.hold` and
 :meth:`~MujocoDriver.release` first steps it up to the clock's time (a
-:class:`~conebot.robot.clock.ManualClock` runs the loop and the physics in lock step).
+:class:`~conebot.robot.clock.ManualClock` runs the loop and the physics in lock step). A
+command's set point is interpolated over the cycle from the change of its velocity
+feed-forward; the watchdog is the driver protocol's rule; readings come ``latency_s`` late,
+with noise and an encoder's quantisation; contacts and clipped servo forces are reported as
+faults, and :meth:`~MujocoDriver.inject` adds more (:mod:`conebot.robot.mujoco_faults`).
 
-**The set point.** A command (q, q̇_ff) at time t_c drives the servo toward
-``q + q̇_ff·τ + q̈·τ²/2`` with the velocity reference ``q̇_ff + q̈·τ`` (τ = t − t_c; after one
-cycle on at the velocity then), q̈ the change of q̇_ff since the previous command over that
-interval (clipped at the arm's acceleration limits; 0 for the first command after a hold).
-So the servo interpolates between cycles, as a trajectory interpolator does: ramping at q̇_ff
-alone tracked the compact cell's three-flavor order 5× worse (0.16° against 0.03° on joint
-1). With ``feedforward`` the servo adds the torque of conebot's inverse dynamics
-(:func:`~conebot.dynamics.inverse_dynamics`) of (q, q̇_ff, q̈) with the payload of
-:meth:`~MujocoDriver.set_payload`, constant over the cycle. :meth:`~MujocoDriver.hold`: the
-present position, at rest, with the gravity feed-forward. :meth:`~MujocoDriver.release`: the
-servo forces are zero (the arm falls, slowed only by its joints' friction).
-
-**The watchdog** (the driver protocol's rule, the twin of a Dynamixel bus watchdog): once
-streaming (after a command), if no command comes for ``watchdog_s`` the servo freezes its
-set point at the measured position with zero velocity and the gravity feed-forward (what
-:meth:`~MujocoDriver.hold` does; the arm brakes at the torque limits), and every reading
-reports a :class:`~conebot.robot.driver.JointFault` ``(0, "watchdog")`` until the next
-hold(); commands in between are ignored, as a Dynamixel refuses goal writes until its
-watchdog is cleared.
-Holding does not arm it: a held arm is still by itself.
-
-**Readings.** The state ``latency_s`` ago (a short history of the steps is kept); angles
-with Gaussian noise of ``noise_rad`` and then quantised to ``2π/ticks_per_rev`` (an encoder);
-velocities as simulated; effort the servo force after the clip. Faults with a reading:
-``"saturated"`` for a joint whose servo force is clipped at that instant, ``"collision"``
-(joint 0) for each pair of geoms MuJoCo found in contact since the last reading (an arm link
-or the cone against a fixture, the floor or another link; it is always on, not only when
-injected), ``"watchdog"``, and ``"lost feedback"`` when injected.
-
-**Injected faults** (:meth:`~MujocoDriver.inject`; :meth:`~MujocoDriver.clear` removes them):
-a stalled or saturated joint, lost feedback, a fixture moved into the path
-(:mod:`conebot.robot.mujoco_faults`).
+The rules and what they were measured to do: ``docs/robot.md``, "The MuJoCo twin in the loop".
 """
 
 from __future__ import annotations

@@ -1,58 +1,17 @@
 """The flight recorder: every run as an MCAP file that Foxglove, PlotJuggler and rosbags open.
 
-One file per run, ROS 2 messages in CDR with their ``ros2msg`` schemas (profile ``ros2``),
-the events as JSON with a JSON schema; every message's log, publish and header time is the
-same real time [ns since the epoch]:
+One file per run: ROS 2 messages in CDR with their ``ros2msg`` schemas (``/joint_states``,
+``/joint_commands``, ``/tf``, ``/tf_static``, ``/robot_description``, ``/markers``) and the
+events on ``/conebot/events`` as schemaless JSON (:data:`EVENT_SCHEMA`). Every stamp is real
+time [ns since the epoch]: the first reading's wall time plus the loop's time. The file is
+written to a temporary sibling (:func:`~conebot._files.atomic_path`) and renamed into place by
+:meth:`FlightRecorder.close`, which the context manager calls whatever ended the run. The
+control thread only packs a cycle's messages (:mod:`conebot.robot.cdr`) and queues them;
+``mcap``'s writer runs on a thread of its own (:mod:`conebot.robot.mcap_writer`). Needs the
+``record`` extra, imported only when a recorder is made.
 
-============================ ============================== ==================================
-topic                        type                           when
-============================ ============================== ==================================
-``/joint_states``            ``sensor_msgs/msg/JointState`` each reading the loop checked
-                                                            (measured q, q̇, effort)
-``/joint_commands``          ``sensor_msgs/msg/JointState`` each set point, stamped at the
-                                                            time it is for (the end of its
-                                                            cycle); first the hold at t = 0
-``/tf``                      ``tf2_msgs/msg/TFMessage``     with each reading: ``base_link →
-                                                            link1 → … → link4`` of the
-                                                            measured q (the URDF's links)
-``/tf_static``               ``tf2_msgs/msg/TFMessage``     once, at the opening:
-                                                            ``link4 → tcp``
-``/robot_description``       ``std_msgs/msg/String``        once, at the opening: the URDF
-                                                            (arms with ``[arm.dynamics]``)
-``/markers``                 ``visualization_msgs/msg/      once: the fixtures; while people
-                             MarkerArray``                  are seen, every 0.1 s: a sphere
-                                                            each, and the binding one's S_p
-``/conebot/events``          JSON (schemaless)              start, plan segments, SSM
-                                                            slow-downs and stops, operator
-                                                            stops, faults, late cycles, end
-============================ ============================== ==================================
-
-The events are self-describing JSON (MCAP's schemaless ``json``), each
-``{"kind", "t_s", …fields}`` (:data:`EVENT_SCHEMA`): Foxglove and the ``mcap`` reader read
-them as they are, and ``rosbags`` — which refuses to open an MCAP file holding any
-``jsonschema`` schema (rosbags 0.11: no reader for that schema encoding) — opens the whole
-file and hands them over as raw bytes.
-
-**Time.** The first reading's wall time (``time.time_ns()``) plus the loop's time; a cycle the
-host was late for moves every later stamp on by the delay (the loop's clock skips it), so on a
-real arm the stamps are the wall clock's. A simulated arm run faster than real time keeps its
-own clock's seconds (velocities read true); a simulation starts now and adds its time.
-
-**Atomic, and kept on failure.** The file is written to a temporary sibling
-(:func:`~conebot._files.atomic_path`) and renamed into place by :meth:`FlightRecorder.close`,
-which the context manager calls whatever ended the run (an exception too: that is when a
-flight record matters). Only a killed process leaves the hidden temporary file, complete up
-to its last chunk (~256 KiB); ``mcap recover`` (the MCAP command-line tool) makes it whole.
-
-**Cheap in the loop.** The control thread only packs a cycle's messages — fixed layouts, in
-tens of µs (:mod:`conebot.robot.cdr`) where ``rosbags``' serializer takes ~6× and
-``mcap-ros2-support``'s ~12× as long — and queues them; ``mcap``'s writer runs on a thread of
-its own (:mod:`conebot.robot.mcap_writer`), and so does the building of people markers: the
-loop spends 0.4–0.6× the time in the recorder, its 99th percentile call 0.1–0.4×, of what it
-does with the writer called in the loop (``benchmarks/bench_recorder.py``). Why not
-``foxglove-sdk``: its MCAP writer is the same work in Rust, but its ROS 2 messages are not,
-and rosbags (already conebot's bag writer) gives the ``ros2msg`` schemas and the rare
-messages. Both need the ``record`` extra and are imported only when a recorder is made.
+What each topic holds and when, the time rule, a killed run's file, the cost:
+``docs/recording.md``.
 """
 
 from __future__ import annotations
