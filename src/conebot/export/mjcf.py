@@ -1,22 +1,14 @@
 """The whole cell as MJCF (MuJoCo's format): the arm, its motors, the cone, the fixtures.
 
-* links 1..4 as capsules (the cell's radii) on hinge joints ``joint1`` … ``joint4`` with the
-  joint limits, the rotors' reflected inertia (``armature``), viscous friction (``damping``)
-  and Coulomb friction (``frictionloss``); inertials from ``arm.dynamics``;
-* the cone: a body ``cone`` in link 4 at the payload's centre carrying the payload's mass (a
-  solid sphere) and the cone's collision sphere at the TCP; site ``tcp`` is frame 4;
-* fixtures: boxes as boxes, the floor as a plane (link 1 stands on it: their contact bits do
-  not meet, as conebot pairs them);
-* torque-limited motors (``ctrlrange`` ± the motor's limit, one per joint, named as the
-  joint); sensors at the TCP: position, linear acceleration, frame-4 x axis (the cone's
-  tilt), and the joint positions and velocities;
-* a ``home`` keyframe at the home station; 1 ms time step, standard gravity.
-
+Capsule links on hinge joints ``joint1`` … ``joint4`` with the rotors' armature and the joints'
+friction, a body ``cone`` carrying the payload, the fixtures' boxes and the floor's plane,
+torque-limited motors, TCP and joint sensors, a ``home`` keyframe; 1 ms time step. Bodies
+follow :mod:`conebot.export.frames`, so body i's pose times A_i is DH frame i.
 :func:`servo_model` compiles it (with MuJoCo, imported only there: the ``sim`` extra) and
 makes the motors position servos; ``conebot simulate`` (:mod:`conebot.sim.replay`) and the
 MuJoCo driver (:mod:`conebot.robot.mujoco`) both run that one model.
 
-Bodies follow :mod:`conebot.export.frames`, so body i's pose times A_i is DH frame i.
+What each element is: ``docs/ros.md``, "The MuJoCo model".
 """
 
 from __future__ import annotations

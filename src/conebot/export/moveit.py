@@ -1,27 +1,16 @@
 """The cell as a ROS 2 package for MoveIt 2 on ros2_control's mock hardware.
 
-The package (``ament_cmake``, built with ``colcon build``) holds:
+The package (``ament_cmake``, built with ``colcon build``) holds ``package.xml``,
+``CMakeLists.txt``, ``config/ROBOT.urdf`` (:func:`~conebot.export.urdf.cell_urdf`),
+``config/ROBOT.srdf`` (:func:`~conebot.export.srdf.srdf`), the YAML files MoveIt and
+ros2_control read (:mod:`conebot.export.ros2_control`, the IK solver
+:data:`KINEMATICS_SOLVER`, Pilz's Cartesian limits: ``moveit_configs_utils`` reads that file at
+that path), ``launch/demo.launch.py`` with the launch files it includes (:data:`LAUNCHES`) and
+a ``README.md``. ROBOT is the cell's name made a file name (:func:`robot_stem`). Nothing here
+needs ROS.
 
-* ``package.xml`` (format 3: the build tool and the packages the demo runs) and
-  ``CMakeLists.txt`` (installs ``config/`` and ``launch/`` into the package's share);
-* ``config/ROBOT.urdf``: :func:`~conebot.export.urdf.cell_urdf` (the arm, the fixtures, the
-  floor, ``<ros2_control>`` on the mock hardware);
-* ``config/ROBOT.srdf``: :func:`~conebot.export.srdf.srdf` (group, cone, stations, pairs);
-* ``config/joint_limits.yaml``: :func:`~conebot.export.ros2_control.joint_limits_yaml`;
-* ``config/kinematics.yaml``: the group's IK solver, :data:`KINEMATICS_SOLVER`;
-* ``config/ros2_controllers.yaml``: :func:`~conebot.export.ros2_control.ros2_controllers_yaml`;
-* ``config/moveit_controllers.yaml``: MoveIt's simple controller manager on that trajectory
-  controller's ``follow_joint_trajectory`` action;
-* ``config/pilz_cartesian_limits.yaml``: the Pilz planner's Cartesian limits
-  (``moveit_configs_utils`` loads its default Pilz pipeline and then reads this file, at
-  this path);
-* ``launch/demo.launch.py``: ``moveit_configs_utils``' demo (move_group, RViz, the mock), and
-  the launch files that demo includes from the package (:data:`LAUNCHES`), each building the
-  same configuration;
-* ``README.md``: how to build and run it.
-
-ROBOT is the cell's name made a file name (:func:`robot_stem`). Nothing here needs ROS; what
-conebot can and cannot check without it is in the docs (``docs/ros.md``).
+Each file, and what conebot can and cannot check without ROS: ``docs/ros.md``, "The MoveIt
+package".
 """
 
 from __future__ import annotations

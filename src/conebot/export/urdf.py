@@ -1,22 +1,16 @@
 """The arm, and the whole cell, as URDF: inertials, limits, collision and visual geometry.
 
-:func:`urdf` writes the arm: links with inertials and capsule collision geometry, limited
-joints. URDF has no capsule, so each link's capsule is written as a cylinder and two spheres
-(the usual equivalent), and the cone as the sphere conebot checks at the TCP. Every collision
-element has a ``<visual>`` twin of the same shape, size and origin, coloured as in the MJCF
-(RViz shows the visuals). Bodies follow :mod:`conebot.export.frames`; joint names are
-``joint1`` … ``joint4``, links ``base_link``, ``link1`` … ``link4``, ``tcp`` (frame 4) and
-``cone`` (the payload, a solid sphere, when its mass is > 0). Velocity limits that are
-unbounded in conebot are written as 10⁶ rad/s (URDF has no "unbounded"; conebot refuses
-faster inputs); acceleration and jerk limits have no place in URDF and go to MoveIt's
-``joint_limits.yaml`` (:mod:`conebot.export.ros2_control`).
+:func:`urdf` writes the arm: links with inertials and capsule collision geometry (URDF has no
+capsule: a cylinder and two spheres), each with a ``<visual>`` twin, limited joints ``joint1``
+… ``joint4``, links ``base_link``, ``link1`` … ``link4``, ``tcp`` and ``cone``; bodies follow
+:mod:`conebot.export.frames`. Unbounded velocity limits are written as 10⁶ rad/s; acceleration
+and jerk limits go to MoveIt's ``joint_limits.yaml`` (:mod:`conebot.export.ros2_control`).
+:func:`cell_urdf` writes the cell's robot description: the arm on a root link ``world``, every
+box of the cell as a link fixed to it, the floor as a box under its plane as wide as the reach
+plus :data:`FLOOR_MARGIN_M` (so that it is conebot's half-space wherever the arm can be), and
+the ``<ros2_control>`` block of ros2_control's mock hardware.
 
-:func:`cell_urdf` writes the cell's robot description for ROS: a root link ``world`` (the base
-frame), the arm on it, every box of the cell as a link fixed to ``world`` (named as the box,
-other characters than letters, digits and ``_`` made ``_``), the floor as a box under its
-plane (URDF has no plane) as wide and as deep as the arm's reach plus :data:`FLOOR_MARGIN_M`,
-so that wherever the arm can be the box is conebot's half-space (a collision with one is a
-collision with the other), and the ``<ros2_control>`` block of ros2_control's mock hardware.
+Names, geometry and limits in full: ``docs/ros.md``, "The robot description".
 """
 
 from __future__ import annotations

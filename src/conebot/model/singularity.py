@@ -1,24 +1,14 @@
 """Singularity analysis of the level-cone task, done right (the paper's section, corrected).
 
-The paper concluded that the arm is "always singular" from a Jacobian evaluated on a
-*different*, planar DH table (α1 = 0, no +90° on θ2, γ = 90°; see
-:func:`conebot.paper.paper_results_chain`). With the real table:
+The paper's "always singular" came from a Jacobian of a *different*, planar DH table
+(:func:`conebot.paper.paper_results_chain`). With the real table the 6×4 geometric Jacobian has
+rank 4 except where links 2 and 3 are collinear; the level-cone task (TCP position with link 4
+level, q1..q3 free) has a square 3×3 Jacobian with ``det = −r·a2·a3·sin(q3 − π/2 − γ)``, ``r``
+the TCP's signed radial coordinate: singular on the base axis and at the elbow (stretched or
+folded). A 6×4 matrix is never square, so rank and the smallest singular value are the test.
 
-* the 6×4 geometric Jacobian has rank 4 everywhere except where links 2 and 3 are collinear
-  (elbow stretched or folded);
-* the level-cone task (TCP position with link 4 level, joints q1..q3 free) has a square
-  3×3 Jacobian with ``det = −r·a2·a3·sin(q3 − π/2 − γ)``, where ``r`` is the TCP's signed
-  radial coordinate along the arm plane's direction (cos q1, sin q1). It is singular on the
-  base axis (r = 0) and at the elbow (stretched: q3 = π/2 + γ; folded: q3 = −π/2 + γ).
-
-A 6×4 matrix is never square, so "det = 0" was never the test: rank and the smallest
-singular value are.
-
-Margin unit: metres. The margin is the smallest of
-
-* ``|r|``: the TCP's distance from the base axis, and
-* the distance of the wrist centre (origin of frame 3) from the two circles about joint 2
-  where the elbow is stretched (radius a2 + a3) or folded (radius |a2 − a3|).
+Margin unit: metres, the smallest of ``|r|`` and the wrist centre's distance from the
+stretched- and folded-elbow circles about joint 2. The derivation: ``docs/singularity.md``.
 """
 
 from __future__ import annotations
