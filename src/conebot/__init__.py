@@ -6,17 +6,12 @@ The curated public API (SI units: m, s, rad)::
     arm = conebot.seed_arm()
     T = conebot.fk(arm, [0, 0, 0, 0])                   # (4, 4) tool pose
     sols = conebot.ik(arm, [0.5, 0.2, 1.3])             # every level-cone branch
-
     cell = conebot.load_cell("default")                 # the paper's cell
     plan = conebot.plan_order(["vanilla", "mango"], cell)   # verified: plan.verification
     contacts = conebot.check_collisions(plan, cell)
     tau = conebot.inverse_dynamics(cell.arm, q, qd, qdd, payload)   # (..., 4) [N·m]
 
-The layers, lowest first (each imports only those before it): ``model`` ← ``ik`` ←
-``trajectory`` ← ``planning`` (``config`` reads its cells) ← ``safety`` ← ``paper`` ←
-``viz`` ← ``cli``. The geometry (shapes, exact distances) is in ``model``; the contact check of
-a plan in ``planning``; people and speed-and-separation monitoring in ``safety``. The
-paper's own (mistaken) models are in :mod:`conebot.paper` only.
+The paper's own (mistaken) models: :mod:`conebot.paper` only. Layers: ``tests/test_layers.py``.
 """
 
 from conebot._version import __version__ as __version__

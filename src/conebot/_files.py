@@ -1,23 +1,15 @@
 """Where conebot's output bytes go: every file it writes is whole, and nothing else is harmed.
 
 :func:`atomic_path` is the one door for output. It looks at what the path is *before* the
-writer runs, following symbolic links (chains of them too):
+writer runs, following symbolic links: a regular file (or nothing yet) is written to a
+temporary sibling and renamed into place only when the writer finished without an error,
+keeping an existing file's permissions; a character device or a FIFO is never renamed over,
+it gets the finished content copied into it (a FIFO's reader is waited for at most
+:data:`FIFO_READER_WAIT_S`); a directory, a socket or a block device is refused. Every refusal
+is an :class:`~conebot.errors.OutputError` naming the path and why, and no temporary file is
+left behind.
 
-* **a regular file, or nothing yet**: the writer gets a temporary path in the *target's*
-  folder (same file system) and the file is renamed into place only when the writer finished
-  without an error: a reader never sees half a file, two writers at once leave one whole
-  file. A file that existed keeps its permission bits (and, where the process may, its owner
-  and group), as editors do, and must be writable by this process. A symbolic link stays a
-  link and its target gets the content; a dangling link's target is created.
-* **a character device or a FIFO** (``/dev/null``, ``/dev/stdout``, a named pipe): never
-  renamed over or truncated. The writer writes a private temporary file, which is then
-  copied into the device or pipe, so a writer that fails sends nothing. A FIFO without a
-  reader is waited for at most :data:`FIFO_READER_WAIT_S`, then refused; a full device
-  (``/dev/full``) is refused with "no space left on device".
-* **a directory, a socket, a block device** (a disk): refused.
-
-Every refusal is an :class:`~conebot.errors.OutputError` naming the path (and a link's
-target) and why, and no temporary file is left behind.
+Each case in full: ``docs/internals.md``, "Writing files".
 """
 
 from __future__ import annotations

@@ -1,46 +1,13 @@
 """Reading arms and cells from TOML, every field validated where the user wrote it.
 
-An arm file has an ``[arm]`` table; a cell file has ``[cell]``, ``[arm]``, ``[menu]``,
-``[stations.*]`` and optionally ``[geometry]`` and ``[ssm]``::
+An arm file has an ``[arm]`` table; a cell file has ``[cell]``, ``[arm]`` (with the optional
+``[arm.dynamics]`` and ``[arm.payload]``), ``[menu]``, ``[stations.*]`` (home, cone, customer
+and one per flavor, each a joint configuration or a TCP position) and optionally
+``[geometry]``, ``[ssm]`` and ``[driver]``. Lengths are in metres and angles in degrees, the
+suffixes say so (``a2_m``, ``gamma_deg``). Every error names the file, the field, the value as
+written and what is allowed.
 
-    [cell]
-    name = "default"
-    max_cycle_s = 60.0              # a whole order cycle must fit in this
-    singularity_margin_m = 0.05     # required along every move (metres)
-    cone_accel_max_mps2 = 2.5       # optional: TCP acceleration bound so the swirl stays on
-
-    [arm]
-    d1_m = 1.0                      # lengths in metres, angles in degrees (suffixes say so)
-    a2_m = 1.0
-    a3_m = 1.0
-    a4_m = 1.0
-    gamma_deg = 45.0
-    acceleration_max_deg_s2 = 10.0  # one value, or one per joint
-    velocity_max_deg_s = inf        # optional, default inf
-    jerk_max_deg_s3 = inf           # optional, default inf
-    position_min_deg = -180.0       # optional, default -180
-    position_max_deg = 180.0        # optional, default 180
-
-    [arm.dynamics]                  # optional: masses and motors (see conebot.config.inertia_file)
-    torque_max_nm = [12, 12, 6, 2]  # required there; link masses default from the capsules
-
-    [arm.payload]                   # optional: the cone and its portions
-    cone_mass_kg = 0.02
-    portion_mass_kg = 0.085
-
-    [menu]
-    flavors = ["vanilla", "chocolate", "mango"]   # each needs a station of the same name
-
-    [stations.home]                 # required: home, cone, customer, and one per flavor
-    q_deg = [0, 0, 0]               # joints q1..q3 (q_rad also accepted); q4 keeps the cone level
-    dwell_s = 0.0
-
-    [stations.vanilla]
-    position_m = [0.32, 0.18, 0.30] # or a TCP position, solved by closed-form IK
-    branch = "front-elbow-up"       # optional preferred IK branch
-    dwell_s = 4.0
-
-Every error names the file, the field, the value as written and what is allowed.
+Every table and field, with a whole cell file: ``docs/internals.md``, "Cell and arm files".
 """
 
 from __future__ import annotations

@@ -1,28 +1,13 @@
 """``[arm.dynamics]`` and ``[arm.payload]``: the inertial model, validated where it was written.
 
-::
+``[arm.dynamics]`` requires ``torque_max_nm`` (each motor's peak joint torque); link masses,
+centres of mass and inertias, the gear ratio, rotor inertia and friction are optional.
+``[arm.payload]`` gives the empty cone's mass and a portion's (optionally per flavor), the
+payload's centre in frame 4 and its sphere's radius. Where no centre of mass or inertia is
+given, they are those of the link's capsule (radius from the cell's ``[geometry]
+link_radius_m``) of uniform density; see :func:`conebot.model.inertia.capsule_link`.
 
-    [arm.dynamics]
-    link_mass_kg = [1.0, 0.5, 0.4, 0.15]      # optional: default density × capsule volume
-    density_kg_m3 = 400                       # optional, used only where no mass is given
-    link_com_m = [[0, -0.125, 0], ...]        # optional, per link in its DH frame
-    link_inertia_kgm2 = [[ixx, iyy, izz, ixy, ixz, iyz], ...]   # optional, about the COM
-    torque_max_nm = [12, 12, 6, 2]            # required: peak joint torque of each motor
-    gear_ratio = 100                          # optional (default 1)
-    rotor_inertia_kgm2 = 1e-6                 # optional, motor side (default 0)
-    viscous_nm_s_rad = 0.05                   # optional (default 0)
-    coulomb_nm = 0.1                          # optional (default 0)
-
-    [arm.payload]
-    cone_mass_kg = 0.01                       # the empty cone
-    portion_mass_kg = 0.08                    # one portion of soft serve
-    portions_kg = { mango = 0.09 }            # optional per-flavor portions
-    com_m = [0, 0.04, 0]                      # optional, in frame 4 (y is up when level)
-    radius_m = 0.03                           # optional, the payload's sphere
-
-Where no centre of mass or inertia is given, they are those of the link's capsule (radius from
-the cell's ``[geometry] link_radius_m``) of uniform density; see
-:func:`conebot.model.inertia.capsule_link`.
+Every field and its default: ``docs/internals.md``, "Cell and arm files".
 """
 
 from __future__ import annotations

@@ -1,25 +1,14 @@
 """Torque feasibility of a plan: the motors against the motion with the growing payload.
 
 The payload it carries is :func:`~conebot.dynamics.payload.payload_schedule`'s.
+:func:`torque_check` evaluates :func:`~conebot.dynamics.rnea.inverse_dynamics` at every law
+breakpoint and segment boundary (both one-sided limits) and every ``dt`` inside each law piece
+(at most :data:`PIECE_SAMPLES` a piece), and reports per joint the peak |τ| / limit and every
+interval over it. :func:`torque_time_scale` gives the smallest slow-down k ≥ 1 from which on
+every slower play of a move is feasible: played k times slower, a sample's torque is
+``A/k² + B/k + c``, so k* comes from the smallest positive root of a quadratic in 1/k.
 
-**The check** (:func:`torque_check`) evaluates :func:`~conebot.dynamics.rnea.inverse_dynamics`
-at every law breakpoint and segment boundary (both one-sided limits, where the acceleration
-steps) and every ``dt`` inside each law piece of a move (at most :data:`PIECE_SAMPLES` per
-piece), and reports per joint the peak |τ| / limit and every interval over the limit. During a
-dwell the arm is still and τ is linear in the growing payload, so its ends suffice.
-
-**The slow-down** (:func:`torque_time_scale`): playing a move k ≥ 1 times slower along the same
-path gives ``q̇/k`` and ``q̈/k²`` at the corresponding instants, so every sample's torque is
-
-    τ(k) = A/k² + B/k + c,   A = M(q)q̈ + C(q, q̇)q̇ (+ rotor inertia),  B = b·q̇,
-                             c = g(q) + τ_c·sign(q̇)
-
-(Coriolis terms are quadratic in q̇; Coulomb friction keeps its sign). With u = 1/k each
-sample's |τ| ≤ L is a quadratic condition in u; as u → 0 it tends to |c| ≤ L, the arm held
-still, which must hold or no slow-down helps. The answer is the first u at which any sample
-meets ±L (the smallest positive root of ``A u² + B u + c ∓ L``): k* = max(1, 1/u*). It is the
-smallest k from which on every slower play is feasible too (a narrower band of faster feasible
-k can exist in principle; conebot never plans into one). Dwells (q̇ = q̈ = 0) do not scale.
+The rules and the derivation: ``docs/internals.md``, "Torque feasibility".
 """
 
 from __future__ import annotations

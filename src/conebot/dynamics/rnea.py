@@ -1,35 +1,16 @@
 """Recursive Newton–Euler inverse dynamics of the conebot arm, batched over leading axes.
 
-The arm's structure does most of the work: joint 1 turns about the base's vertical axis and
-joints 2–4 about parallel horizontal axes, so written in frame 1's axes (``e_x`` radial,
-``e_y`` up, ``e_z = z_1 = z_2 = z_3``, positions from o_1 on joint 1's axis) every frame
-origin lies in the plane z = 0, every link frame is a rotation about e_z by its angle φ_b
-(from :func:`conebot.model.planar.cos_sin`) and, with ``σ_b``, ``α_b`` the sums of q̇, q̈ over
-joints 2..b:
-
-* outward (Craig's recursion ``ω_i = ω_{i−1} + z_{i−1} q̇_i``,
-  ``ω̇_i = ω̇_{i−1} + z_{i−1} q̈_i + ω_{i−1} × z_{i−1} q̇_i``, ``a_i = a_{i−1} + ω̇_i × p
-  + ω_i × (ω_i × p)``, in these axes): ``ω_b = (0, q̇1, σ_b)``, ``ω̇_b = (q̇1 σ_b, q̈1, α_b)``
-  and a lever r = (x, y, z) adds ``(q̈1 z − α y − (q̇1² + σ²) x, α x − σ² y,
-  2 q̇1 σ y − q̈1 x − q̇1² z)`` to the acceleration; the centre of mass of link b is
-  ``c_b = o_b + R_b c_b'``;
-* inward, for all links at once: ``F_b = m_b a_cb``, ``N_b = R_b (I_b ω̇' + ω' × I_b ω')``
-  (ω' = R_bᵀ ω in the link's frame, I_b its inertia there) and the moment about o_{j−1}
-  ``n_j = Σ_{b ≥ j} (c_b × F_b + N_b) − o_{j−1} × Σ_{b ≥ j} F_b``; ``τ_1 = e_y·n_1``,
-  ``τ_j = e_z·n_j`` (j = 2..4);
-* gravity without a second pass: ``τ_g,j = z_{j−1}·Σ_{b ≥ j} (c_b − o_{j−1}) × m_b (−g)``;
-* ``τ_i = τ_rigid,i + τ_g,i + G_i² J_r,i q̈_i + b_i q̇_i + τ_c,i sign(q̇_i)``.
-
-Link 1 turns with joint 1 alone, so it adds ``(I_yy + m (c_x² + c_z²)) q̈1`` (its inertia
-about joint 1's axis) and its weight's moment to τ_1 and nothing else. The payload (a solid
-sphere of the current mass at its centre in frame 4, inertia ``(2/5) m r²``, so no gyroscopic
-term) rides on link 4 as a fourth body beside links 2–4. Batches run in chunks of
-:data:`~conebot.dynamics.rnea_numpy.CHUNK` samples over (bodies, samples) arrays, a few dozen
-numpy calls a chunk (:mod:`conebot.dynamics.rnea_numpy`). This gives
-the numbers of the generic base-frame recursion to round-off (tested against a frozen copy of
+Joint 1 turns about the base's vertical axis and joints 2–4 about parallel horizontal axes, so
+in frame 1's axes every frame origin lies in one plane and every link frame is a rotation about
+one axis: the recursion is planar, all links at once, with gravity without a second pass; the
+payload (a solid sphere) rides on link 4 as a fourth body. Batches run in chunks of
+:data:`~conebot.dynamics.rnea_numpy.CHUNK` samples (:mod:`conebot.dynamics.rnea_numpy`); the
+numbers are the generic base-frame recursion's to round-off (tested against a frozen copy of
 it, and against pinocchio and MuJoCo). :func:`inverse_dynamics` runs the same recursion as a
 compiled scalar loop (:mod:`conebot.dynamics.rnea_kernel`, its dispatch rule and why);
 :func:`torque_terms` and :func:`gravity_torque`, on the short commands' paths, run numpy.
+
+The formulas: ``docs/internals.md``, "Inverse dynamics".
 """
 
 from __future__ import annotations

@@ -1,21 +1,14 @@
 """The RNEA of :mod:`conebot.dynamics.rnea` as one compiled scalar loop over the states.
 
-The batched numpy path costs ≈100 numpy calls a chunk whatever its size: ~270 µs for one
-state, where the arithmetic is a few hundred flops. ``_torques`` is the same planar recursion
-(the formulas of the :mod:`~conebot.dynamics.rnea` docstring) written state by state,
-operation by operation in the numpy path's order, so the two agree to a few ulp (bit for bit
-on the shipped arms; the numpy path's SIMD ``tan`` and its 3×3 matrix products may round
-differently: tested to :data:`KERNEL_REL` of the largest torque, and against pinocchio). It is
-faster at every size (here ≈9 µs against ≈270 µs for one state with the checks, 0.2 against
-0.66 µs a state at 10⁵).
+The batched numpy path costs ≈100 numpy calls a chunk whatever its size (~270 µs for one
+state); ``_torques`` is the same planar recursion written state by state, in the numpy path's
+order, so the two agree to a few ulp (tested to :data:`KERNEL_REL` of the largest torque, and
+against pinocchio). **When it runs** (:func:`use_kernel`, the one dispatch rule): every
+:func:`inverse_dynamics <conebot.dynamics.rnea.inverse_dynamics>` call with at least one state;
+``torque_terms`` and ``gravity_torque`` stay numpy, so the short commands never import numba
+(``tests/cli/test_no_numba.py``).
 
-**When it runs** (:func:`use_kernel`, the one dispatch rule): every :func:`inverse_dynamics
-<conebot.dynamics.rnea.inverse_dynamics>` call with at least one state. Its callers are
-loops and long paths — the mujoco driver's feed-forward (once per command, thousands a plan),
-``simulate``'s replay of a whole reference — so numba's ≈0.7 s load (paid once a process)
-is small beside their work. ``torque_terms`` and ``gravity_torque`` stay numpy: the planner's
-torque check (``conebot order``) and loading a cell (its motors must hold the arm) call them,
-and the short commands never import numba (``tests/cli/test_no_numba.py``).
+Why, and what it was measured to cost: ``docs/internals.md``, "Inverse dynamics".
 """
 
 from __future__ import annotations

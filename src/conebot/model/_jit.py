@@ -1,25 +1,14 @@
 """The one compiled-kernel tool of conebot: numba, imported on a kernel's first call.
 
-Why numba (and not Cython): the package stays pure Python (no compiler at install, no
-platform wheels, no build step in CI), a kernel is ordinary Python next to the code that
-uses it, and ``cache=True`` stores the machine code beside the source, so only the very first
-call on a machine compiles (≈1 s per kernel); later processes load it in milliseconds.
-``import numba`` itself costs ≈0.7 s, so no module imports it at import time: a kernel is
-compiled (or loaded from the cache) when it is first called, and the command-line paths
-that never call a kernel (``conebot --help``, ``conebot order``) never import numba.
+``import numba`` costs ≈0.7 s, so no module imports it at import time: a kernel is compiled
+(or loaded from ``cache=True``'s on-disk cache) when it is first called, and the command-line
+paths that never call a kernel never import numba. One implementation per kernel, no
+pure-Python twin; with ``NUMBA_DISABLE_JIT=1`` every kernel runs its Python source. A kernel
+may call other kernels by their module-level names, bound to their compiled forms; the cached
+name of a caller carries a hash of its callees' source files, since numba's cache checks only
+the caller's own file.
 
-Kernels are used only where numpy cannot get there: scalar loops whose per-call numpy
-overhead dominates (one SSM separation, an LM solve per target, the SSM tick loop). One
-implementation per kernel: there is no pure-Python twin to keep in sync. With
-``NUMBA_DISABLE_JIT=1`` numba returns the function itself, so every kernel runs its Python
-source (callees bound the same way; a dispatcher then has no ``signatures``): CI runs the
-kernels' tests so, and once with numba compiling for a generic CPU.
-
-**Kernels calling kernels.** A kernel may call other kernels by their module-level names:
-when it is compiled, each name that refers to a kernel is bound to that kernel's compiled
-form. numba's on-disk cache checks only the caller's own source file, so a change in a
-callee's file would leave a stale caller in the cache; the cached name of a caller therefore
-carries a hash of its callees' source files (a changed callee compiles a fresh caller).
+Why numba, and the rules in full: ``docs/internals.md``, "Compiled kernels".
 """
 
 from __future__ import annotations

@@ -1,29 +1,16 @@
 """Cell-layout search: where the stations go (and how long the links are) for the fastest
 worst-case order.
 
-**Variables.** The cone, customer and flavor (nozzle) stations — home stays where it is — each
-as a TCP position in a box about its shipped position (default
-± :data:`~conebot.sweep.layout_space.DEFAULT_SPAN_M`: the counter area), and with ``vary``
-``"links"`` or ``"both"`` the lengths a2, a3, a4 within
-± :data:`~conebot.sweep.layout_space.DEFAULT_LINK_FRACTION` of the shipped arm. A joint-space
-station is searched as the TCP position it reaches. Nozzles keep at least ``nozzle_spacing_m``
-between them (the space: :mod:`conebot.sweep.layout_space`).
+The variables are the cone, customer and flavor stations' TCP positions in boxes about the
+shipped ones, and with ``vary`` the lengths a2, a3, a4 (the space:
+:mod:`conebot.sweep.layout_space`). Each candidate is a real cell document, loaded by
+:func:`conebot.config.cell_from_mapping` and every order planned and verified by
+:func:`conebot.plan_order`; the objective is the worst cycle time, :data:`PENALTY_S` (plus the
+spacing deficit) for an infeasible candidate. The optimiser is scipy's differential evolution
+with ``updating="deferred"`` and a seeded generator, through any executor: the search is
+bit-identical serially, in a pool and on Dask, and never worse than the shipped layout.
 
-**Objective.** The worst cycle time over the orders (default: every order of the menu). Each
-candidate is a real cell document: it is loaded by :func:`conebot.config.cell_from_mapping`
-(reach, usable IK branches, singularity margin and clearance at every station) and every order
-is planned and verified by :func:`conebot.plan_order` (limits, margin, clearance over the
-whole cycle). A candidate that fails any of these is infeasible and scores
-:data:`PENALTY_S` (plus its spacing deficit); its reason is kept.
-
-**Optimiser.** scipy's differential evolution (scipy is already a dependency): it needs no
-gradients of this piecewise objective, takes bounds directly, evaluates a whole generation at
-once through any map (``workers=``, here :func:`conebot.sweep.execution.run_tasks`, so any
-executor), and with ``updating="deferred"`` and a seeded generator its course does not depend
-on which worker finished first — the search is bit-identical serially, in a pool and on Dask.
-Optuna's TPE asks for one trial at a time and, run in parallel, its choices depend on the
-order trials finish. The shipped layout is a member of the first population, so the best found
-is never worse than the shipped cell.
+Why this optimiser, and the rules in full: ``docs/internals.md``, "The layout search".
 """
 
 from __future__ import annotations

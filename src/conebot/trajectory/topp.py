@@ -1,32 +1,17 @@
 """Time-optimal laws along a fixed path when the cone's acceleration is bounded.
 
-On a straight joint-space move q(s) = q_a + s·Δq (s from 0 to 1) the TCP acceleration is
+On a straight joint-space move q(s) = q_a + s·Δq the TCP acceleration is
+``p̈ = b(s)·s̈ + c(s)·ṡ²``; the cell bounds its norm, and at a state (s, ṡ) that allows an
+interval of s̈ (:func:`accel_interval`, exact). :func:`toppra_law` (no jerk bound) solves the
+acceleration-level problem with TOPP-RA, the ball replaced by an inscribed polytope;
+:func:`toppra_lower_bound` with a circumscribed one gives a lower bound for any law.
+:func:`cone_law` (with a jerk bound, which TOPP-RA does not handle) is a jerk-limited shooting
+along the interval's edges with one switch time found by bisection; its pieces have constant
+jerk, so the result is an ordinary :class:`~conebot.trajectory.profile.Profile`, which the
+caller checks exactly.
 
-    p̈ = b(s)·s̈ + c(s)·ṡ²,   b = J(q)·Δq,   c = Δqᵀ·H(q)·Δq
-
-(the path's first and second derivatives of the TCP position). The cell bounds its norm,
-|p̈| ≤ A; the joints bound ṡ, s̈ and s⃛ (:func:`conebot.trajectory.move.path_bounds`). At a
-state (s, ṡ) the bound allows the interval of s̈ where the quadratic
-|b|²·s̈² + 2(b·c)ṡ²·s̈ + |c|²ṡ⁴ − A² ≤ 0 (:func:`accel_interval`, exact).
-
-Two laws solve the minimum-time problem under these constraints:
-
-* :func:`toppra_law` — no jerk bound: the acceleration-level problem is what TOPP-RA
-  (Pham & Pham 2018, the ``toppra`` package) solves; the cone bound goes in as toppra's
-  second-order constraint with the ball replaced by an inscribed polytope (so it holds), and
-  toppra's piecewise-constant-s̈ answer becomes a profile. :func:`toppra_lower_bound` uses a
-  circumscribed polytope instead: its duration is a lower bound for any law (reported beside
-  the others).
-* :func:`cone_law` — with a jerk bound, which TOPP-RA does not handle: a jerk-limited
-  shooting along the path. The law starts from rest raising s̈ at the full jerk until it meets
-  the upper edge of the interval and then follows that edge (the greediest jerk-limited
-  acceleration); at a switch time it lowers s̈ at the full jerk to the lower edge and follows
-  it; it ends with the ramp s̈ → 0 that brings ṡ to exactly 0. The switch time is found by
-  bisection so that the law ends at s = 1. Every piece has constant jerk, so the result is an
-  ordinary :class:`~conebot.trajectory.profile.Profile`; the edges are followed with a small
-  margin (``margin``) and the caller checks the result exactly (the planner then keeps the
-  faster of it and the uniform slow-down). The velocity bound is kept by capping s̈ at
-  √(2·s⃛_max·(ṡ_max − ṡ)), the largest acceleration from which s̈ can still reach 0 in time.
+The formulas and each law's construction: ``docs/internals.md``, "Time-optimal laws under the
+cone bound".
 """
 
 from __future__ import annotations
