@@ -110,3 +110,53 @@ def h(x):
     found = undocumented(ast.parse(source), "m")
     assert found == ["m.f", "m.C", "m.C.method", "m.C.prop", "m.C.Inner.deep", "m.g"]
     assert undocumented(ast.parse("x = 1\n"), "m") == ["m (module docstring)"]
+
+
+MODULE_DOCSTRING_MAX_LINES = 15
+"""A module docstring's source lines, quotes included; longer explanations live in docs/."""
+LONG_DOCSTRING_ALLOWED = frozenset({
+    # issue 26 item 5: still to move (others were editing these rooms); the list only shrinks
+    "conebot.ik.clik", "conebot.ik.closed_form",
+    "conebot.planning.detours", "conebot.planning.planner", "conebot.planning.roadmap",
+    "conebot.planning.sensing", "conebot.planning.verify",
+    "conebot.safety.ssm", "conebot.shop.api", "conebot.shop.executor",
+    "conebot.sweep.crowd", "conebot.sweep.safety",
+    # issue 26 item 5: still to move (one or two lines over, not in this pass)
+    "conebot.export.ros2_control", "conebot.export.srdf", "conebot.model.distance",
+    "conebot.model.inertia", "conebot.paper.kinematics", "conebot.sim.replay",
+})  # fmt: skip
+
+
+def docstring_lines(tree: ast.Module) -> int:
+    """Source lines of the module's docstring, from the opening quotes to the closing ones."""
+    first = tree.body[0] if tree.body else None
+    if not (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+            and isinstance(first.value.value, str)):  # fmt: skip
+        return 0
+    assert first.end_lineno is not None
+    return first.end_lineno - first.lineno + 1
+
+
+def _long_docstrings() -> set[str]:
+    limit = MODULE_DOCSTRING_MAX_LINES
+    return {_dotted(p) for p in PACKAGE.rglob("*.py")
+            if docstring_lines(ast.parse(p.read_text("utf-8"))) > limit}  # fmt: skip
+
+
+def test_module_docstrings_are_short_and_the_long_ones_are_only_those_not_yet_moved() -> None:
+    """Every module (private ones too) says in at most 15 lines what it is and links the docs;
+    the allow-list names only modules that are still too long, so it can only shrink."""
+    long = _long_docstrings()
+    assert long <= LONG_DOCSTRING_ALLOWED, (
+        f"over {MODULE_DOCSTRING_MAX_LINES} lines (move the "
+        f"explanation to docs/ and link it): {sorted(long - LONG_DOCSTRING_ALLOWED)}"
+    )
+    assert LONG_DOCSTRING_ALLOWED <= long, (
+        f"short now, drop from the allow-list: {sorted(LONG_DOCSTRING_ALLOWED - long)}"
+    )
+
+
+def test_the_docstring_length_rule_counts_source_lines() -> None:
+    assert docstring_lines(ast.parse('"""One."""\n')) == 1
+    assert docstring_lines(ast.parse('"""One.\n\nTwo.\n"""\nx = 1\n')) == 4
+    assert docstring_lines(ast.parse("x = 1\n")) == 0
