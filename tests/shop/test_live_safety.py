@@ -162,7 +162,12 @@ def test_a_person_walking_up_slows_and_stops_the_arm_which_resumes(server: ShopS
                         for v in (ssm.human_speed_mps, ssm.human_speed_near_mps)]  # fmt: skip
             at_rest = min(abs(e["protective_m"] - x) for x in standing) < 1e-9
             if e["who"] == "walker" and not at_rest:
-                assert e["separation_m"] >= e["protective_m"] - 1e-9  # it slowed before S_p
+                # it slowed before S_p, as measured: the feed comes in frames, so between two
+                # ticks the measured walker can jump nearer by the walk since the last frame —
+                # up to the staleness bound (later, the arm brakes for stale data) — while the
+                # monitor's look-ahead covers one tick; the true walker is covered by T_r
+                frame_jump = WALK_MPS * ssm.stale_after_s
+                assert e["separation_m"] >= e["protective_m"] - frame_jump
     # someone stopped it: the hand, or the walker first when the arm was already close (the
     # script runs on the wall clock, so where the arm is in its cycle when they come varies)
     assert any(e["event"] == "stop" and e["who"] in ("hand", "walker") for e in ev), ev
