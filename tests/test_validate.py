@@ -48,6 +48,10 @@ def test_toml_fields() -> None:
         toml_number(t, "c", "f.toml: x", "> 0")
     with pytest.raises(ConfigError, match="missing required field zz"):
         toml_number(t, "zz", "f.toml: x", "> 0")
+    assert toml_number(t, "a", "x", "> 0", ok=lambda v: v > 0) == 1.0
+    assert toml_number(t, "zz", "x", "> 0", -1.0, ok=lambda v: v > 0) == -1.0  # the default
+    with pytest.raises(ConfigError, match=r"x\.n = 5 is invalid; allowed: < 5"):
+        toml_number(t, "n", "x", "< 5", ok=lambda v: v < 5)
     np.testing.assert_array_equal(toml_vector(t, "v", 3, "x", "3 numbers"), [1, 2.5, 3])
     np.testing.assert_array_equal(toml_vector(t, "w", 4, "x", "4", broadcast=True), [4.0] * 4)
     with pytest.raises(ConfigError, match=r"x\.w = 4\.0 is invalid"):

@@ -6,7 +6,7 @@ Inner code trusts its inputs; everything a user hands in passes through one of t
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -81,7 +81,8 @@ def parse_float(text: str, name: str, allowed: str = "a finite number") -> float
 
 
 def toml_number(table: Mapping[str, Any], key: str, where: str, allowed: str,
-                default: float | None = None) -> float:  # fmt: skip
+                default: float | None = None, *,
+                ok: Callable[[float], bool] | None = None) -> float:  # fmt: skip
     """A number field of a TOML table (int or float, not bool); NaN is refused.
 
     Args:
@@ -90,6 +91,7 @@ def toml_number(table: Mapping[str, Any], key: str, where: str, allowed: str,
         where: Location of the table for messages (``"cell.toml: cell"``).
         allowed: What is allowed, for messages.
         default: Value when the field is absent (None: the field is required).
+        ok: A condition a given value must also meet (not checked on the default).
 
     Raises:
         ConfigError: Naming ``where.key``, the value and ``allowed``.
@@ -104,6 +106,8 @@ def toml_number(table: Mapping[str, Any], key: str, where: str, allowed: str,
     out = float(value)
     if math.isnan(out):
         raise ConfigError.invalid(key, value, allowed, where, why="not a number (NaN)")
+    if ok is not None and not ok(out):
+        raise ConfigError.invalid(key, value, allowed, where)
     return out
 
 

@@ -1,5 +1,6 @@
-"""Cell documents: ``[cell]``, ``[menu]``, ``[stations.*]``, ``[geometry]``, ``[ssm]``,
-``[driver]``."""
+"""Cell documents: ``[cell]``, ``[menu]``, ``[geometry]``, ``[ssm]``, and the whole document
+(its ``[stations.*]`` are read by :mod:`conebot.config.stations`, its ``[driver]`` by
+:mod:`conebot.config.driver`, its ``[arm]`` by :mod:`conebot.config.arm_file`)."""
 
 from __future__ import annotations
 
@@ -12,14 +13,11 @@ from typing import Any
 import numpy as np
 
 from conebot._validate import FloatArray, reject_unknown, toml_number, toml_table, toml_vector
-from conebot.collision.pairs import SHAPES as _SHAPES
-from conebot.collision.pairs import static_clearances
 from conebot.config.arm_file import arm_from_mapping
 from conebot.config.driver import driver_from_mapping
 from conebot.config.inertia_file import check_portions, hold_station
-from conebot.errors import ConfigError, UnreachableError
-from conebot.ik.closed_form import BRANCHES, ik
-from conebot.model.arm import Arm
+from conebot.config.stations import clear_station, station_from_mapping
+from conebot.errors import ConfigError
 from conebot.model.cell import (
     DEFAULT_CLEARANCE_M,
     DEFAULT_CONE_RADIUS_M,
@@ -32,35 +30,21 @@ from conebot.model.cell import (
     EntryZone,
     Geometry,
     SsmParams,
-    Station,
 )
-from conebot.model.kinematics import level_configuration
 from conebot.model.shapes import Box, Plane
-from conebot.model.singularity import singularity_margin
 
 _TOP_TABLES = ("cell", "arm", "menu", "stations", "geometry", "ssm", "driver")
 _CELL_FIELDS = ("name", "max_cycle_s", "singularity_margin_m", "cone_accel_max_mps2",
                 "clearance_m")  # fmt: skip
-_STATION_FIELDS = ("q_deg", "q_rad", "position_m", "branch", "dwell_s", "near",
-                   "near_clearance_m")  # fmt: skip
 MAX_CLEARANCE_M = 1.0
 MAX_RADIUS_M = 1.0
 MAX_EXTENT_M = 100.0
-MAX_DWELL_S = 3600.0
 MAX_CYCLE_S = 86_400.0
 CONE_ACCEL_RANGE = (1e-3, 1e3)
-"""Ranges of cell fields: a day's cycle at most, an hour's dwell, fixtures within 100 m."""
+"""Ranges of cell fields: a day's cycle at most, fixtures within 100 m (a station's dwell:
+:data:`~conebot.config.stations.MAX_DWELL_S`)."""
 _GEOMETRY_FIELDS = ("link_radius_m", "cone_radius_m", "floor_z_m", "box")
 _BOX_FIELDS = ("name", "center_m", "size_m", "rpy_deg")
-
-
-def _checked(table: Mapping[str, Any], key: str, where: str, allowed: str, default: float,
-             ok: Any) -> float:  # fmt: skip
-    """A number field that must satisfy ``ok(value)``; the message shows it as written."""
-    v = toml_number(table, key, where, allowed, default)
-    if not ok(v):
-        raise ConfigError.invalid(key, table[key], allowed, where)
-    return v
 
 
 def ssm_from_mapping(table: Mapping[str, Any], where: str) -> SsmParams:
@@ -75,10 +59,11 @@ def ssm_from_mapping(table: Mapping[str, Any], where: str) -> SsmParams:
         lo, hi = SSM_RANGES[k]
         allowed = f"{lo:g}..{hi:g}" + (" (and > 1)" if k == "braking_factor" else
                                        " or inf (not stated)" if k == "sensing_range_m" else "")
-        kw[k] = _checked(table, k, where, allowed, 0.0,
-                         lambda v, lo=lo, hi=hi, k=k: (lo <= v <= hi and (k != "braking_factor"
-                                                                         or v > 1))
-                         or (k == "sensing_range_m" and v == math.inf))  # fmt: skip
+        v = toml_number(table, k, where, allowed)
+        if not ((lo <= v <= hi and (k != "braking_factor" or v > 1))
+                or (k == "sensing_range_m" and v == math.inf)):  # fmt: skip
+            raise ConfigError.invalid(k, table[k], allowed, where)
+        kw[k] = v
     return SsmParams(**kw)
 
 
@@ -108,82 +93,6 @@ def _entry_zones(raw: Any, where: str) -> tuple[EntryZone, ...]:
     return tuple(zones)
 
 
-def _station(arm: Arm, name: str, table: Any, where: str, margin_m: float) -> Station:
-    if not isinstance(table, Mapping):
-        raise ConfigError(f"{where} must be a table, got {table!r}")
-    reject_unknown(table, _STATION_FIELDS, where)
-    given = [k for k in ("q_deg", "q_rad", "position_m") if k in table]
-    if len(given) != 1:
-        raise ConfigError(
-            f"{where}: give exactly one of q_deg, q_rad (joints q1..q3) or position_m "
-            f"(TCP x, y, z), got {given or 'none'}"
-        )
-    dwell = _checked(table, "dwell_s", where, f"0..{MAX_DWELL_S:g} [s]", 0.0,
-                     lambda v: 0 <= v <= MAX_DWELL_S)  # fmt: skip
-    if given[0] in ("q_deg", "q_rad"):
-        if "branch" in table:
-            raise ConfigError(f"{where}.branch only applies to position_m stations")
-        return _joint_station(arm, name, table, given[0], where, margin_m, dwell)
-    p = toml_vector(table, "position_m", 3, where, "3 finite numbers: x, y, z [m]")
-    if not np.all(np.isfinite(p)):
-        raise ConfigError.invalid("position_m", table["position_m"], "3 finite numbers", where)
-    try:
-        sols = ik(arm, p)
-    except UnreachableError as exc:
-        raise ConfigError(f"{where}.position_m = {p.tolist()} is unreachable: {exc}") from None
-    branch = table.get("branch")
-    if branch is not None and branch not in BRANCHES:
-        raise ConfigError(f"{where}.branch = {branch!r}; allowed: {', '.join(BRANCHES)}")
-    ok, reasons = [], []
-    for s in sols:
-        m = float(singularity_margin(arm, s.q[:3]))
-        if not s.within_limits:
-            reasons.append(f"{s.branch}: outside the joint limits")
-        elif m < margin_m:
-            reasons.append(f"{s.branch}: singularity margin {m:.4g} m < {margin_m:g} m")
-        else:
-            ok.append(s)
-    if branch is not None:
-        ok = [s for s in ok if s.branch == branch]
-        if not ok:
-            raise ConfigError(
-                f"{where}.branch = {branch!r} is not usable at {p.tolist()}: "
-                + ("; ".join(r for r in reasons if r.startswith(branch)) or "no such IK solution")
-            )
-    if not ok:
-        raise ConfigError(
-            f"{where}.position_m = {p.tolist()}: no IK branch is usable ({'; '.join(reasons)})"
-        )
-    Q = np.array([s.q for s in ok])
-    return Station(name, Q, tuple(s.branch for s in ok), p, dwell)
-
-
-def _joint_station(arm: Arm, name: str, table: Mapping[str, Any], key: str, where: str,
-                   margin_m: float, dwell: float) -> Station:  # fmt: skip
-    q3 = toml_vector(table, key, 3, where, "3 finite numbers: q1, q2, q3")
-    if not np.all(np.isfinite(q3)):
-        raise ConfigError.invalid(key, table[key], "3 finite numbers: q1, q2, q3", where)
-    deg = key == "q_deg"
-    q = level_configuration(arm, np.radians(q3) if deg else q3)
-    lim = arm.limits
-    unit, conv = ("deg", math.degrees) if deg else ("rad", float)
-    for j in range(4):
-        if not lim.position_min[j] <= q[j] <= lim.position_max[j]:
-            raise ConfigError(
-                f"{where}.{key}: joint {j + 1} = {conv(q[j]):.6g} {unit}"
-                + (" (q4 from the level cone)" if j == 3 else "")
-                + f" is outside its limits [{conv(lim.position_min[j]):.6g}, "
-                f"{conv(lim.position_max[j]):.6g}]"
-            )
-    m = float(singularity_margin(arm, q[:3]))
-    if m < margin_m:
-        raise ConfigError(
-            f"{where}.{key}: singularity margin {m:.4g} m is below the cell's "
-            f"singularity_margin_m = {margin_m:g} m"
-        )
-    return Station(name, q[None, :], ("joints",), None, dwell)
-
-
 def _rotation_rpy(rpy_deg: FloatArray) -> FloatArray:
     """Rz(yaw)·Ry(pitch)·Rx(roll) from roll, pitch, yaw [deg] (scipy's extrinsic xyz)."""
     if not np.any(rpy_deg):
@@ -202,12 +111,12 @@ def geometry_from_mapping(table: Mapping[str, Any], where: str) -> Geometry:
     if not np.all((lr >= 0) & (lr <= MAX_RADIUS_M)):
         raise ConfigError.invalid("link_radius_m", table["link_radius_m"],
                                   f"radii 0..{MAX_RADIUS_M:g} [m]", where)  # fmt: skip
-    cone = _checked(table, "cone_radius_m", where, f"0..{MAX_RADIUS_M:g} [m]",
-                    DEFAULT_CONE_RADIUS_M, lambda v: 0 <= v <= MAX_RADIUS_M)  # fmt: skip
+    cone = toml_number(table, "cone_radius_m", where, f"0..{MAX_RADIUS_M:g} [m]",
+                       DEFAULT_CONE_RADIUS_M, ok=lambda v: 0 <= v <= MAX_RADIUS_M)  # fmt: skip
     floor = None
     if "floor_z_m" in table:
-        z0 = _checked(table, "floor_z_m", where, f"a height within ±{MAX_EXTENT_M:g} [m]", 0.0,
-                      lambda v: abs(v) <= MAX_EXTENT_M)  # fmt: skip
+        z0 = toml_number(table, "floor_z_m", where, f"a height within ±{MAX_EXTENT_M:g} [m]",
+                         0.0, ok=lambda v: abs(v) <= MAX_EXTENT_M)  # fmt: skip
         floor = Plane("floor", np.array([0.0, 0.0, 1.0]), z0)
     raw_boxes = table.get("box", [])
     if not isinstance(raw_boxes, list):
@@ -277,17 +186,18 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     c = toml_table(data, "cell", source)
     where = f"{source}: cell"
     reject_unknown(c, _CELL_FIELDS, where)
-    max_cycle = _checked(c, "max_cycle_s", where, f"(0, {MAX_CYCLE_S:g}] [s]",
-                         DEFAULT_MAX_CYCLE_S, lambda v: 0 < v <= MAX_CYCLE_S)  # fmt: skip
-    margin = _checked(c, "singularity_margin_m", where, "0..10 [m]", DEFAULT_MARGIN_M,
-                      lambda v: 0 <= v <= 10)  # fmt: skip
-    clearance = _checked(c, "clearance_m", where, f"0..{MAX_CLEARANCE_M:g} [m]",
-                         DEFAULT_CLEARANCE_M, lambda v: 0 <= v <= MAX_CLEARANCE_M)  # fmt: skip
+    max_cycle = toml_number(c, "max_cycle_s", where, f"(0, {MAX_CYCLE_S:g}] [s]",
+                            DEFAULT_MAX_CYCLE_S, ok=lambda v: 0 < v <= MAX_CYCLE_S)  # fmt: skip
+    margin = toml_number(c, "singularity_margin_m", where, "0..10 [m]", DEFAULT_MARGIN_M,
+                         ok=lambda v: 0 <= v <= 10)  # fmt: skip
+    clearance = toml_number(c, "clearance_m", where, f"0..{MAX_CLEARANCE_M:g} [m]",
+                            DEFAULT_CLEARANCE_M,
+                            ok=lambda v: 0 <= v <= MAX_CLEARANCE_M)  # fmt: skip
     cone = None
     if "cone_accel_max_mps2" in c:
         lo, hi = CONE_ACCEL_RANGE
-        cone = _checked(c, "cone_accel_max_mps2", where, f"{lo:g}..{hi:g} [m/s²]", 0.0,
-                        lambda v: lo <= v <= hi)  # fmt: skip
+        cone = toml_number(c, "cone_accel_max_mps2", where, f"{lo:g}..{hi:g} [m/s²]", 0.0,
+                           ok=lambda v: lo <= v <= hi)  # fmt: skip
     geometry = geometry_from_mapping(toml_table(data, "geometry", source, required=False),
                                      f"{source}: geometry")  # fmt: skip
     arm = arm_from_mapping(toml_table(data, "arm", source), f"{source}: arm",
@@ -312,7 +222,7 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
                 f"{', '.join(lowered) or 'none'}"
             )
     stations = {
-        key: _station(arm, key, st[raw], f"{source}: stations.{raw}", margin)
+        key: station_from_mapping(arm, key, st[raw], f"{source}: stations.{raw}", margin)
         for key, raw in lowered.items()
     }
     name = c.get("name", Path(source).stem)
@@ -324,43 +234,8 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     cell = Cell(name, arm, stations, menu, max_cycle, margin, cone, source, geometry, ssm,
                 clearance, driver)  # fmt: skip
     fixtures = [b.name for b in geometry.boxes] + (["floor"] if geometry.floor else [])
-    checked = {key: _clear_station(cell, stations[key], st[raw], f"{source}: stations.{raw}",
-                                   fixtures) for key, raw in lowered.items()}  # fmt: skip
+    checked = {key: clear_station(cell, stations[key], st[raw], f"{source}: stations.{raw}",
+                                  fixtures) for key, raw in lowered.items()}  # fmt: skip
     checked = {key: hold_station(arm, checked[key], menu, f"{source}: stations.{raw}")
                for key, raw in lowered.items()}  # fmt: skip
     return replace(cell, stations=checked)
-
-
-def _clear_station(cell: Cell, station: Station, table: Mapping[str, Any], where: str,
-                   fixtures: list[str]) -> Station:  # fmt: skip
-    """The station's fixture allowance, and only those options that keep the clearance."""
-    near = table.get("near", [])
-    if not isinstance(near, list) or not all(isinstance(n, str) for n in near):
-        raise ConfigError.invalid("near", near, "a list of fixture names", where)
-    unknown = [n for n in near if n not in fixtures]
-    if unknown:
-        raise ConfigError(f"{where}.near names {unknown[0]!r}, which is no fixture; fixtures: "
-                          f"{', '.join(fixtures) or 'none'}")  # fmt: skip
-    allowed = f"0..clearance_m ({cell.clearance_m:g}) [m]"
-    near_c = _checked(table, "near_clearance_m", where, allowed, 0.0,
-                      lambda v: 0 <= v <= cell.clearance_m)  # fmt: skip
-    st = replace(station, near=tuple(near), near_clearance_m=near_c)
-    keep, why = [], []
-    for k, q in enumerate(st.options):
-        worst = None
-        for shape, fixture, d in static_clearances(cell, q):
-            need = (near_c if fixture in st.near
-                    else 0.0 if fixture in _SHAPES else cell.clearance_m)  # fmt: skip
-            if d < need and (worst is None or d - need < worst[2] - worst[3]):
-                worst = (shape, fixture, d, need)
-        if worst is None:
-            keep.append(k)
-        else:
-            shape, fixture, d, need = worst
-            inside = "inside" if d < 0 else "within the clearance of"
-            why.append(f"{st.branches[k]}: {shape} is {inside} {fixture} ({d:.4g} m, needs "
-                       f"{need:g} m)")  # fmt: skip
-    if not keep:
-        raise ConfigError(f"{where}: the arm cannot stand at this station: "
-                          + "; ".join(why))  # fmt: skip
-    return replace(st, options=st.options[keep], branches=tuple(st.branches[k] for k in keep))
