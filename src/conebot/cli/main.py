@@ -24,6 +24,7 @@ from conebot.cli import (
     replay,
     robot,
     safety,
+    serve,
     shop,
     simulate,
     sweep,
@@ -68,8 +69,8 @@ def build_parser() -> Parser:
     parser.add_argument("--version", action="version", version=f"conebot {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for family in (order, kinematics, ik, safety, pictures, export, simulate, robot, replay, shop,
-                   sweep):  # fmt: skip
+    for family in (order, serve, kinematics, ik, safety, pictures, export, simulate, robot, replay,
+                   shop, sweep):  # fmt: skip
         family.register(sub)
     return parser
 
