@@ -7,7 +7,7 @@ import pytest
 
 from conebot import ik, ik_batch, ik_numeric, ik_numeric_batch, seed_arm
 from conebot.config import load_cell
-from conebot.ik.closed_form import _ik_finish, _ik_prepare
+from conebot.ik.closed_form_batch import _ik_finish, _ik_prepare
 from conebot.ik.numeric import _lm
 from conebot.model._jit import c_array
 from conebot.model.separation import _separations

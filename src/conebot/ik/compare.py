@@ -18,7 +18,8 @@ from typing import TypeVar
 import numpy as np
 
 from conebot.errors import UnreachableError
-from conebot.ik.closed_form import ik, ik_batch, workspace_excess
+from conebot.ik.closed_form import ik, workspace_excess
+from conebot.ik.closed_form_batch import ik_batch
 from conebot.ik.numeric import ik_numeric, ik_numeric_batch
 from conebot.model.arm import Arm
 from conebot.model.kinematics import level_configuration, tcp_position, wrap_angle

@@ -17,7 +17,7 @@ import numpy as np
 from conebot._files import atomic_path
 from conebot._validate import FloatArray
 from conebot.errors import InputError
-from conebot.ik.closed_form import ik_batch
+from conebot.ik.closed_form_batch import ik_batch
 from conebot.model.cell import Cell
 from conebot.model.kinematics import tcp_position, tcp_velocity_acceleration
 from conebot.model.singularity import singularity_margin
