@@ -7,8 +7,8 @@ import types
 
 import pytest
 
+from conebot.shop.arm import STATES
 from conebot.shop.board import STOPPED_STATES, board, shop_status
-from conebot.shop.executor import STATES
 
 
 @pytest.mark.parametrize("state", STATES)

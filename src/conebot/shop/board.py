@@ -15,7 +15,7 @@ def shop_status(state: str, paused: bool) -> str:
     """The shop as a customer sees it: ``stopped``, ``paused`` or ``open``.
 
     Args:
-        state: The executor's state (:data:`conebot.shop.executor.STATES`).
+        state: The executor's state (:data:`conebot.shop.arm.STATES`).
         paused: Whether the queue is held.
 
     Example:
