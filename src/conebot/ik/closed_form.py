@@ -1,8 +1,6 @@
 """Closed-form inverse kinematics of the level-cone task: every branch, single and batched.
 
-The task is always the level cone: put the TCP at p = (x, y, z) with link 4 horizontal
-(4 equations, 4 unknowns).
-
+The task: the TCP at p = (x, y, z) with link 4 horizontal (4 equations, 4 unknowns).
 **Closed form.** With link 4 level, the TCP is ``(c1·ρ, s1·ρ, z)`` where ``ρ = ρ3 + a4``, so the
 wrist centre (origin of frame 3) sits ``a4`` before the TCP along the radial direction.
 ``q1 = atan2(y, x)`` (*front*, ρ = +R) or ``q1 + π`` (*back*, reaching over the base, ρ = −R).

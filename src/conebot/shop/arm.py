@@ -10,10 +10,9 @@ operator's commands are consumed between its cycles), and the recovery move::
     running → fault (a driver fault, a tracking error)   → (operator resume) → recovering
     running → estop (emergency stop: held at once)        → (operator resume) → recovering
 
-**Recovery.** From the *measured* configuration, a verified move home
-(:func:`~conebot.planning.recovery.plan_recovery`; to a ``discard`` station instead if the cell
-has one and a cone is held), SSM-monitored. If none verifies, the shop stays stopped, saying why.
-"""
+**Recovery.** From the *measured* configuration, a verified, SSM-monitored move home (or to a
+``discard`` station while a cone is held; :func:`~conebot.planning.recovery.plan_recovery`);
+if none verifies, the shop stays stopped, saying why."""
 
 from __future__ import annotations
 

@@ -8,12 +8,10 @@ arm as measured that :meth:`Executor.snapshot` reports, the recovery move.
 
 A recovery runs at once after a cancel or a blocked cycle, when the operator resumes after a
 stop, a fault or an emergency stop, and before anything else at start-up if the arm is not at
-home. Every order starts from the measured configuration: within the cell's
-``station_tolerance`` of the plan's home, else the recovery comes first.
-
-Operator commands arrive on a queue and are consumed between control cycles. Order statuses
-follow :data:`~conebot.shop.arm.ORDER_STATUS`; every step, slow-down, stop and fault is logged.
-"""
+home. Every order starts from the measured configuration (within ``station_tolerance`` of
+the plan's home, else the recovery comes first). Operator commands are consumed between
+control cycles; order statuses follow :data:`~conebot.shop.arm.ORDER_STATUS`; every step,
+slow-down, stop and fault is logged."""
 
 from __future__ import annotations
 
