@@ -27,8 +27,11 @@ SDIST_MUST_HAVE = ("LICENSE", "README.md", "pyproject.toml")
 def source_files(src: Path = SRC) -> set[str]:
     """Every file of the package in the source tree, as ``conebot/...`` (caches left out)."""
     files = (p for p in (src / PACKAGE).rglob("*") if p.is_file())
-    return {p.relative_to(src).as_posix() for p in files
-            if "__pycache__" not in p.parts and p.suffix not in (".pyc", ".pyo")}  # fmt: skip
+    return {
+        p.relative_to(src).as_posix()
+        for p in files
+        if "__pycache__" not in p.parts and p.suffix not in (".pyc", ".pyo")
+    }
 
 
 def source_version(src: Path = SRC) -> str:
@@ -49,8 +52,9 @@ def check_wheel(wheel: Path, shipped: set[str], version: str) -> list[str]:
     info = f"{PACKAGE}-{version}.dist-info/"
     inside = {n for n in names if not n.startswith(info)}
     problems = [f"wheel lacks {n}" for n in sorted(shipped - inside)]
-    problems += [f"wheel has {n}, which is not in src/ (a stale build/?)"
-                 for n in sorted(inside - shipped)]  # fmt: skip
+    problems += [
+        f"wheel has {n}, which is not in src/ (a stale build/?)" for n in sorted(inside - shipped)
+    ]
     if not wheel.name.startswith(f"{PACKAGE}-{version}-"):
         problems.append(f"wheel {wheel.name} is not version {version}")
     if not any(n.startswith(info) and n.endswith("/LICENSE") for n in names):
@@ -65,7 +69,7 @@ def check_sdist(sdist: Path, shipped: set[str], version: str) -> list[str]:
         names = {m.name for m in tf.getmembers() if m.isfile()}
     if not all(n.startswith(top) for n in names):
         return [f"sdist {sdist.name} is not all under {top} (wrong version?)"]
-    rel = {n[len(top):] for n in names}
+    rel = {n[len(top) :] for n in names}
     problems = [f"sdist lacks src/{n}" for n in sorted(shipped) if f"src/{n}" not in rel]
     problems += [f"sdist lacks {n}" for n in SDIST_MUST_HAVE if n not in rel]
     return problems
@@ -79,15 +83,20 @@ def main(argv: list[str]) -> int:
     dist = Path(argv[0])
     wheels, sdists = sorted(dist.glob("*.whl")), sorted(dist.glob("*.tar.gz"))
     if len(wheels) != 1 or len(sdists) != 1:
-        print(f"check_dist: want one wheel and one sdist in {dist}, found "
-              f"{[p.name for p in wheels + sdists]}", file=sys.stderr)  # fmt: skip
+        print(
+            f"check_dist: want one wheel and one sdist in {dist}, found "
+            f"{[p.name for p in wheels + sdists]}",
+            file=sys.stderr,
+        )
         return 1
     shipped, version = source_files(), source_version()
     problems = check_wheel(wheels[0], shipped, version) + check_sdist(sdists[0], shipped, version)
     with zipfile.ZipFile(wheels[0]) as zf:
         infos = sorted(zf.infolist(), key=lambda i: i.filename)
-    print(f"{wheels[0].name}: {wheels[0].stat().st_size / 1024:.1f} KiB, {len(infos)} files "
-          f"({sum(i.file_size for i in infos) / 1024:.1f} KiB unpacked)")  # fmt: skip
+    print(
+        f"{wheels[0].name}: {wheels[0].stat().st_size / 1024:.1f} KiB, {len(infos)} files "
+        f"({sum(i.file_size for i in infos) / 1024:.1f} KiB unpacked)"
+    )
     for i in infos:
         print(f"  {i.file_size:9d}  {i.filename}")
     print(f"{sdists[0].name}: {sdists[0].stat().st_size / 1024:.1f} KiB")

@@ -34,11 +34,18 @@ def main() -> int:
         raise SystemExit(f"smoke: fk at home puts the tool at x = {T[0, 3]}, not √2 m")
 
     def cli(*args: str) -> str:
-        res = subprocess.run([sys.executable, "-m", "conebot", *args], capture_output=True,
-                             text=True, check=False, timeout=120)  # fmt: skip
+        res = subprocess.run(
+            [sys.executable, "-m", "conebot", *args],
+            capture_output=True,
+            text=True,
+            check=False,
+            timeout=120,
+        )
         if res.returncode != 0:
-            raise SystemExit(f"smoke: python -m conebot {' '.join(args)}: exit "
-                             f"{res.returncode}: {res.stderr.strip()}")  # fmt: skip
+            raise SystemExit(
+                f"smoke: python -m conebot {' '.join(args)}: exit "
+                f"{res.returncode}: {res.stderr.strip()}"
+            )
         return res.stdout
 
     if cli("--version").strip() != f"conebot {conebot.__version__}":
@@ -46,8 +53,10 @@ def main() -> int:
     order = json.loads(cli("order", "vanilla", "chocolate", "--json"))
     if order["feasible"] is not True or order["order"] != ["vanilla", "chocolate"]:
         raise SystemExit(f"smoke: order --json is not a feasible vanilla, chocolate: {order}")
-    print(f"smoke: conebot {conebot.__version__} from {where.parent}: shipped cells load and "
-          f"verify; fk, --version, order --json ({order['cycle_time_s']:.3f} s) ok")  # fmt: skip
+    print(
+        f"smoke: conebot {conebot.__version__} from {where.parent}: shipped cells load and "
+        f"verify; fk, --version, order --json ({order['cycle_time_s']:.3f} s) ok"
+    )
     return 0
 
 

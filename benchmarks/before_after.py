@@ -124,10 +124,13 @@ def main() -> int:
     ap.add_argument("--rev", default="fef8733", help="the older commit (default: fef8733)")
     ap.add_argument("--quick", action="store_true", help="fewer rounds, N = 1e5 instead of 1e6")
     ap.add_argument("--cpu", action="store_true", help="CPU time (process_time), not wall time")
-    ap.add_argument("--only", choices=("ssm", "fk", "plan", "rnea", "rnea1", "contacts"),
-                    help="only these rows: SSM ticks, FK, planning + verification, "
-                    "the RNEA torques, inverse dynamics of one state or the contact "
-                    "check")  # fmt: skip
+    ap.add_argument(
+        "--only",
+        choices=("ssm", "fk", "plan", "rnea", "rnea1", "contacts"),
+        help="only these rows: SSM ticks, FK, planning + verification, "
+        "the RNEA torques, inverse dynamics of one state or the contact "
+        "check",
+    )
     args = ap.parse_args()
     sys.path[:0] = [str(base_package(args.rev)), str(ROOT / "src"), str(ROOT)]
     import conebot_base
@@ -158,9 +161,13 @@ def main() -> int:
         return 0
     if args.only == "rnea1":
         cfg = [importlib.import_module(f"{m}.config") for m in ("conebot", "conebot_base")]
-        one_state_rows(bench, rows, cfg[0].load_cell("default").arm,
-                       cfg[1].load_cell("default").arm,
-                       importlib.import_module("conebot_base.dynamics.rnea"))  # fmt: skip
+        one_state_rows(
+            bench,
+            rows,
+            cfg[0].load_cell("default").arm,
+            cfg[1].load_cell("default").arm,
+            importlib.import_module("conebot_base.dynamics.rnea"),
+        )
         return 0
     if args.only == "contacts":
         contact_rows(bench, rows, new, old, args.quick)
@@ -200,8 +207,9 @@ def main() -> int:
             P,
         ),
     ):
-        r = bench.run({"before": each(fo, targets), "after": each(fn, targets),
-                       "rtb": each(rtb, T)})  # fmt: skip
+        r = bench.run(
+            {"before": each(fo, targets), "after": each(fn, targets), "rtb": each(rtb, T)}
+        )
         rows.append(bench.row(title, r, ("rtb", "rtb ik_LM")))
     N = 100_000 if args.quick else 1_000_000
     qb = conebot.level_configuration(arm, rng.uniform(-math.pi, math.pi, (N, 3)))
@@ -293,16 +301,22 @@ def plan_rows(bench: Bench, rows: list[str], quick: bool) -> None:
     order = ("vanilla", "chocolate", "mango")
     for cname, k in (("default", 20), ("compact", 5), ("counter", 1)):
         cell, cellb = cn.load_cell(cname), co.load_cell(cname)
-        r = bench.run({"before": times(lambda c=cellb: po.plan_order(order, c), k),
-                       "after": times(lambda c=cell: pn.plan_order(order, c), k)},
-                      3 if quick or cname == "counter" else None)  # fmt: skip
+        r = bench.run(
+            {
+                "before": times(lambda c=cellb: po.plan_order(order, c), k),
+                "after": times(lambda c=cell: pn.plan_order(order, c), k),
+            },
+            3 if quick or cname == "counter" else None,
+        )
         rows.append(bench.row(f"plan_order + verify, {cname}, 3 flavors, per plan", r))
         if cname == "default":
             plan, planb = pn.plan_order(order, cell), po.plan_order(order, cellb)
-            r = bench.run({
-                "before": times(lambda a=(planb, cellb): po.verify_plan(*a), k),
-                "after": times(lambda a=(plan, cell): pn.verify_plan(*a), k),
-            })  # fmt: skip
+            r = bench.run(
+                {
+                    "before": times(lambda a=(planb, cellb): po.verify_plan(*a), k),
+                    "after": times(lambda a=(plan, cell): pn.verify_plan(*a), k),
+                }
+            )
             rows.append(bench.row(f"verify_plan alone, {cname}, 3 flavors, per plan", r))
 
     def serve(mod: Any, cell: Any) -> Case:
@@ -317,9 +331,13 @@ def plan_rows(bench: Bench, rows: list[str], quick: bool) -> None:
 
     cell, cellb = cn.load_cell("default"), co.load_cell("default")
     r = bench.run({"before": serve(po, cellb), "after": serve(pn, cell)}, 3 if quick else None)
-    rows.append(bench.row(f"serve every order of the default cell (39), per order; orders/s: "
-                          f"{1 / r['before'][0]:.0f} → {1 / r['after'][0]:.0f}", r))  # fmt: skip
-
+    rows.append(
+        bench.row(
+            f"serve every order of the default cell (39), per order; orders/s: "
+            f"{1 / r['before'][0]:.0f} → {1 / r['after'][0]:.0f}",
+            r,
+        )
+    )
 
 
 def rnea_rows(bench: Bench, rows: list[str], rev: str) -> None:
@@ -345,12 +363,21 @@ def rnea_rows(bench: Bench, rows: list[str], rev: str) -> None:
     rng = np.random.default_rng(4)
     for title, args, calls in (
         (f"torque_terms, default 3-flavor plan's {len(t)} samples, per call", (q, qd, qdd, m), 20),
-        *((f"torque_terms, {n:.0e} random states, per call",
-           (*rng.uniform(-2, 2, (3, n, 4)), rng.uniform(0, 1, n)), 1)
-          for n in (10_000, 100_000)),
-    ):  # fmt: skip
-        r = bench.run({"before": times(lambda a=args: old.torque_terms(armb, *a), calls),
-                       "after": times(lambda a=args: torque_terms(arm, *a), calls)})  # fmt: skip
+        *(
+            (
+                f"torque_terms, {n:.0e} random states, per call",
+                (*rng.uniform(-2, 2, (3, n, 4)), rng.uniform(0, 1, n)),
+                1,
+            )
+            for n in (10_000, 100_000)
+        ),
+    ):
+        r = bench.run(
+            {
+                "before": times(lambda a=args: old.torque_terms(armb, *a), calls),
+                "after": times(lambda a=args: torque_terms(arm, *a), calls),
+            }
+        )
         rows.append(bench.row(title, r))
     one_state_rows(bench, rows, arm, armb, old)
 
@@ -368,13 +395,17 @@ def one_state_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, old: Any)
     states = [tuple(x) for x in rng.uniform(-2, 2, (300, 3, 4))]
     model = pin_from_urdf(arm, 0.4)
     data = model.createData()
-    r = bench.run({
-        "before": each(lambda x: old.inverse_dynamics(armb, *x, 0.4), states),
-        "after": each(lambda x: inverse_dynamics(arm, *x, 0.4), states),
-        "pin": each(lambda x: pin.rnea(model, data, *x), states),
-    }, max(bench.rounds, 7))  # fmt: skip
-    rows.append(bench.row("inverse_dynamics, one state (4,), per call", r,
-                          ("pin", "pinocchio rnea")))  # fmt: skip
+    r = bench.run(
+        {
+            "before": each(lambda x: old.inverse_dynamics(armb, *x, 0.4), states),
+            "after": each(lambda x: inverse_dynamics(arm, *x, 0.4), states),
+            "pin": each(lambda x: pin.rnea(model, data, *x), states),
+        },
+        max(bench.rounds, 7),
+    )
+    rows.append(
+        bench.row("inverse_dynamics, one state (4,), per call", r, ("pin", "pinocchio rnea"))
+    )
 
 
 def fk_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, new: Any, old: Any) -> None:
@@ -417,17 +448,30 @@ def fk_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, new: Any, old: A
         for _ in range(k):
             np.tan(src[:4], out=dst[:4])
 
-    r = bench.run({"write": (lambda: np.empty((N, 16)).fill(1.0), N), "passes": (passes, N),
-                   "tan": (tans, N)}, max(bench.rounds, 7))  # fmt: skip
-    line = (f"| FK floor in numpy, per config: fresh (N, 4, 4) write {fmt(r['write'][0])} "
-            f"±{r['write'][1] / 2:.0%} + 46 passes {fmt(r['passes'][0])} ±{r['passes'][1] / 2:.0%}"
-            f" + 4 tan {fmt(r['tan'][0])} ±{r['tan'][1] / 2:.0%} | | | | |")  # fmt: skip
+    r = bench.run(
+        {
+            "write": (lambda: np.empty((N, 16)).fill(1.0), N),
+            "passes": (passes, N),
+            "tan": (tans, N),
+        },
+        max(bench.rounds, 7),
+    )
+    line = (
+        f"| FK floor in numpy, per config: fresh (N, 4, 4) write {fmt(r['write'][0])} "
+        f"±{r['write'][1] / 2:.0%} + 46 passes {fmt(r['passes'][0])} ±{r['passes'][1] / 2:.0%}"
+        f" + 4 tan {fmt(r['tan'][0])} ±{r['tan'][1] / 2:.0%} | | | | |"
+    )
     print(line, flush=True)
     rows.append(line)
     q1 = list(Q[:3000])
-    r = bench.run({"before": each(lambda q: old.fk(armb, q), q1),
-                   "after": each(lambda q: new.fk(arm, q), q1),
-                   "pin": each(pin_fk, q1)}, max(bench.rounds, 7))  # fmt: skip
+    r = bench.run(
+        {
+            "before": each(lambda q: old.fk(armb, q), q1),
+            "after": each(lambda q: new.fk(arm, q), q1),
+            "pin": each(pin_fk, q1),
+        },
+        max(bench.rounds, 7),
+    )
     rows.append(bench.row("FK per call, one configuration (4,)", r, ("pin", "pinocchio")))
     peaks = []
     for f, a in ((old.fk, armb), (new.fk, arm)):
@@ -441,8 +485,9 @@ def fk_rows(bench: Bench, rows: list[str], arm: Any, armb: Any, new: Any, old: A
     rows.append(line)
 
 
-def ssm_rows(bench: Bench, rows: list[str], new: dict[str, Any], old: dict[str, Any],
-             quick: bool) -> None:  # fmt: skip
+def ssm_rows(
+    bench: Bench, rows: list[str], new: dict[str, Any], old: dict[str, Any], quick: bool
+) -> None:
     """One live SSM tick with 10 and 50 people, and whole monitored cycles with 4 walkers."""
     import conebot.planning as planning_new
 
@@ -457,12 +502,20 @@ def ssm_rows(bench: Bench, rows: list[str], new: dict[str, Any], old: dict[str, 
         ppl = [obst_new.constant_velocity(*e) for e in ends]
         pplb = [obst_old.constant_velocity(*e) for e in ends]
         ticks = len(new["safety.ssm"].monitor_plan(plan, cell, ppl).t)
-        r = bench.run({
-            "before": (lambda a=(planb, cellb, pplb): old["safety.ssm"].monitor_plan(*a), 1),
-            "after": (lambda a=(plan, cell, ppl): new["safety.ssm"].monitor_plan(*a), 1),
-        }, 3 if quick else 7)  # fmt: skip
-        rows.append(bench.row(f"SSM monitor_plan, {cname} {' '.join(order)}, 4 walkers "
-                              f"({ticks} ticks), per cycle", r))  # fmt: skip
+        r = bench.run(
+            {
+                "before": (lambda a=(planb, cellb, pplb): old["safety.ssm"].monitor_plan(*a), 1),
+                "after": (lambda a=(plan, cell, ppl): new["safety.ssm"].monitor_plan(*a), 1),
+            },
+            3 if quick else 7,
+        )
+        rows.append(
+            bench.row(
+                f"SSM monitor_plan, {cname} {' '.join(order)}, 4 walkers "
+                f"({ticks} ticks), per cycle",
+                r,
+            )
+        )
         if cname != "compact" or not hasattr(old["safety.ssm"], "SsmMonitor"):
             continue
         for k in (10, 50):
@@ -481,14 +534,19 @@ def ssm_rows(bench: Bench, rows: list[str], new: dict[str, Any], old: dict[str, 
                 return run, 300
 
             group = (cen, rad, spd, names)
-            r = bench.run({"before": live(old["safety.ssm"], planb, cellb, group),
-                           "after": live(new["safety.ssm"], plan, cell, group)},
-                          5 if quick else 15)  # fmt: skip
+            r = bench.run(
+                {
+                    "before": live(old["safety.ssm"], planb, cellb, group),
+                    "after": live(new["safety.ssm"], plan, cell, group),
+                },
+                5 if quick else 15,
+            )
             rows.append(bench.row(f"SSM live tick SsmMonitor.step, compact, {k} people", r))
 
 
-def contact_rows(bench: Bench, rows: list[str], new: dict[str, Any], old: dict[str, Any],
-                 quick: bool) -> None:  # fmt: skip
+def contact_rows(
+    bench: Bench, rows: list[str], new: dict[str, Any], old: dict[str, Any], quick: bool
+) -> None:
     """The continuous contact check of a 3-flavor plan (as the verifier calls it: the cell's
     clearance, no people) on the shipped cells, with 4 walkers on the default cell, and the
     planning that calls it on candidate legs (detours) on the compact and counter cells."""
@@ -510,25 +568,34 @@ def contact_rows(bench: Bench, rows: list[str], new: dict[str, Any], old: dict[s
         cell, cellb = new["config"].load_cell(cname), old["config"].load_cell(cname)
         plan, planb = planning_new.plan_order(order, cell), planning_old.plan_order(order, cellb)
         cl, clb = cl_new.Clearance(cell.clearance_m), cl_old.Clearance(cellb.clearance_m)
-        r = bench.run({
-            "before": times(lambda a=(planb, cellb, (), clb): ct_old.check_collisions(*a), 10),
-            "after": times(lambda a=(plan, cell, (), cl): ct_new.check_collisions(*a), 10),
-        }, 5 if quick else 15)  # fmt: skip
+        r = bench.run(
+            {
+                "before": times(lambda a=(planb, cellb, (), clb): ct_old.check_collisions(*a), 10),
+                "after": times(lambda a=(plan, cell, (), cl): ct_new.check_collisions(*a), 10),
+            },
+            5 if quick else 15,
+        )
         rows.append(bench.row(f"check_collisions, {cname} 3 flavors, cell clearance", r))
         if cname == "default":
             ends = [(f"p{i}", [-3.0, 2 - i, 0.8], [3.0, 2 - i, 0.8], 0.25, 0, 30) for i in range(4)]
             ppl = [obst_new.constant_velocity(*e) for e in ends]
             pplb = [obst_old.constant_velocity(*e) for e in ends]
-            r = bench.run({
-                "before": times(lambda a=(planb, cellb, pplb): ct_old.check_collisions(*a), 3),
-                "after": times(lambda a=(plan, cell, ppl): ct_new.check_collisions(*a), 3),
-            }, 3 if quick else 7)  # fmt: skip
+            r = bench.run(
+                {
+                    "before": times(lambda a=(planb, cellb, pplb): ct_old.check_collisions(*a), 3),
+                    "after": times(lambda a=(plan, cell, ppl): ct_new.check_collisions(*a), 3),
+                },
+                3 if quick else 7,
+            )
             rows.append(bench.row("check_collisions, default 3 flavors, 4 walkers", r))
         else:
-            r = bench.run({
-                "before": (lambda c=cellb: planning_old.plan_order(order, c), 1),
-                "after": (lambda c=cell: planning_new.plan_order(order, c), 1),
-            }, 3 if quick else 5)  # fmt: skip
+            r = bench.run(
+                {
+                    "before": (lambda c=cellb: planning_old.plan_order(order, c), 1),
+                    "after": (lambda c=cell: planning_new.plan_order(order, c), 1),
+                },
+                3 if quick else 5,
+            )
             rows.append(bench.row(f"plan_order, {cname} 3 flavors (checks candidate legs)", r))
 
 

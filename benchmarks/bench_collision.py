@@ -52,9 +52,13 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
 
     n_call = 2000 if quick else 20000
     rows: list[dict[str, object]] = [
-        {"name": "capsule–sphere, 4 links × 1 sphere, per call", "conebot_s": best(ours_4, n_call),
-         "baseline_s": best(coal_4, n_call), "baseline": "coal.distance × 4"},
-    ]  # fmt: skip
+        {
+            "name": "capsule–sphere, 4 links × 1 sphere, per call",
+            "conebot_s": best(ours_4, n_call),
+            "baseline_s": best(coal_4, n_call),
+            "baseline": "coal.distance × 4",
+        },
+    ]
     N = 10_000 if quick else 100_000
     Q = rng.uniform(-math.pi, math.pi, (N, 4))
     S, _ = link_capsules(cell.arm, Q)
@@ -78,8 +82,9 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
         }
     )
     plan = plan_order(["vanilla", "chocolate", "mango"], cell)
-    people = [constant_velocity(f"p{i}", [-3, 2 - i, 1.2], [3, 2 - i, 1.2], 0.25, 0, 40)
-              for i in range(3)]  # fmt: skip
+    people = [
+        constant_velocity(f"p{i}", [-3, 2 - i, 1.2], [3, 2 - i, 1.2], 0.25, 0, 40) for i in range(3)
+    ]
     t_full = best(lambda: check_collisions(plan, cell, people), 1, 3)
     rows.append(
         {
@@ -97,8 +102,7 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
         """The former separations(): frames, then a (5, K) numpy broadcast."""
         seg, cone = link_capsules(cell.arm, qd)
         a, b = np.vstack([seg[:, 0], cone]), np.vstack([seg[:, 1], cone])
-        D = capsule_sphere_distance(a[:, None], b[:, None], r5[:, None], centers[None],
-                                    radii[None])  # fmt: skip
+        D = capsule_sphere_distance(a[:, None], b[:, None], r5[:, None], centers[None], radii[None])
         return D.min(axis=0)
 
     def many(f: Callable[[], object], k: int = 200) -> tuple[Callable[[], None], int]:
@@ -110,10 +114,13 @@ def bench_collision(quick: bool) -> list[dict[str, object]]:
 
     for k in (10, 50):
         centers, radii = rng.uniform(-2, 2, (k, 3)), np.full(k, 0.2)
-        m = interleaved({
-            "ours": many(lambda c=centers, r=radii: separations(cell, qd, c, r)),
-            "numpy": many(lambda c=centers, r=radii: numpy_separations(c, r)),
-        }, repeat=5 if quick else 15)  # fmt: skip
+        m = interleaved(
+            {
+                "ours": many(lambda c=centers, r=radii: separations(cell, qd, c, r)),
+                "numpy": many(lambda c=centers, r=radii: numpy_separations(c, r)),
+            },
+            repeat=5 if quick else 15,
+        )
         rows.append(
             {
                 "name": f"SSM separation, 4 links + cone × {k} spheres",

@@ -48,16 +48,24 @@ def bench_dynamics(quick: bool) -> list[dict[str, object]]:
     repeat = 5 if quick else 11
     (t_ours, s_ours), (t_pin, s_pin) = _interleaved([ours, theirs], repeat)
     rows: list[dict[str, object]] = [
-        {"name": f"RNEA per state, batch of {n} (spread ±{s_ours / n * 1e9 / 2:.0f} ns)",
-         "conebot_s": t_ours / n, "baseline_s": t_pin / n_pin,
-         "baseline": f"pinocchio rnea per call (spread ±{s_pin / n_pin * 1e9 / 2:.0f} ns)"},
-    ]  # fmt: skip
+        {
+            "name": f"RNEA per state, batch of {n} (spread ±{s_ours / n * 1e9 / 2:.0f} ns)",
+            "conebot_s": t_ours / n,
+            "baseline_s": t_pin / n_pin,
+            "baseline": f"pinocchio rnea per call (spread ±{s_pin / n_pin * 1e9 / 2:.0f} ns)",
+        },
+    ]
     from conebot.sim import simulate
 
     plan = plan_order(("vanilla", "chocolate", "mango"), cell)
     walls = [simulate(plan, cell, "ff").wall_s for _ in range(2 if quick else 5)]
-    rows.append({"name": f"simulate compact 3 flavors, {plan.cycle_time_s:.1f} s cycle "
-                         f"(spread {max(walls) - min(walls):.2f} s)",
-                 "conebot_s": statistics.median(walls), "baseline_s": plan.cycle_time_s,
-                 "baseline": "real time (goal ratio ≤ 1/20)"})  # fmt: skip
+    rows.append(
+        {
+            "name": f"simulate compact 3 flavors, {plan.cycle_time_s:.1f} s cycle "
+            f"(spread {max(walls) - min(walls):.2f} s)",
+            "conebot_s": statistics.median(walls),
+            "baseline_s": plan.cycle_time_s,
+            "baseline": "real time (goal ratio ≤ 1/20)",
+        }
+    )
     return rows

@@ -52,9 +52,9 @@ def bench_ik(quick: bool) -> list[dict[str, object]]:
     def rtb(Tk: np.ndarray):  # type: ignore[no-untyped-def]
         return ets.ik_LM(Tk, q0=home, ilimit=100, slimit=10, tol=1e-24, k=1e-8, method="sugihara")
 
-    rtb_ok = np.mean([
-        np.linalg.norm(conebot.fk(arm, rtb(Tk).q)[:3, 3] - Tk[:3, 3]) < 1e-10 for Tk in T[:200]
-    ])  # fmt: skip
+    rtb_ok = np.mean(
+        [np.linalg.norm(conebot.fk(arm, rtb(Tk).q)[:3, 3] - Tk[:3, 3]) < 1e-10 for Tk in T[:200]]
+    )
     lm_ok = np.mean([conebot.ik_numeric(arm, p, home).converged for p in P])
     N = 100_000 if quick else 1_000_000
     PB = conebot.tcp_position(
@@ -62,26 +62,37 @@ def bench_ik(quick: bool) -> list[dict[str, object]]:
     )
     N2 = 10_000
     # every case in turns, so that rtb and conebot see the same load (see timing.interleaved)
-    m = interleaved({
-        "rtb": (loop(rtb, T), n),
-        "cf": (loop(lambda p: conebot.ik(arm, p), P), n),
-        "lm": (loop(lambda p: conebot.ik_numeric(arm, p, home), P), n),
-        "batch": (lambda: conebot.ik_batch(arm, PB, verify=False), N),
-        "batch_verify": (lambda: conebot.ik_batch(arm, PB), N),
-        "lm_batch": (lambda: conebot.ik_numeric_batch(arm, PB[:N2], home), N2),
-    }, repeat=3 if quick else 5)  # fmt: skip
+    m = interleaved(
+        {
+            "rtb": (loop(rtb, T), n),
+            "cf": (loop(lambda p: conebot.ik(arm, p), P), n),
+            "lm": (loop(lambda p: conebot.ik_numeric(arm, p, home), P), n),
+            "batch": (lambda: conebot.ik_batch(arm, PB, verify=False), N),
+            "batch_verify": (lambda: conebot.ik_batch(arm, PB), N),
+            "lm_batch": (lambda: conebot.ik_numeric_batch(arm, PB[:N2], home), N2),
+        },
+        repeat=3 if quick else 5,
+    )
     t_rtb = m["rtb"][0]
     t_lm = m["lm"][0]
 
     def row(name: str, key: str, baseline: str) -> dict[str, object]:
-        return {"name": name, "conebot_s": m[key][0], "baseline_s": t_rtb, "baseline": baseline,
-                "spread": f"±{m[key][1] / 2:.0%} / ±{m['rtb'][1] / 2:.0%}"}  # fmt: skip
+        return {
+            "name": name,
+            "conebot_s": m[key][0],
+            "baseline_s": t_rtb,
+            "baseline": baseline,
+            "spread": f"±{m[key][1] / 2:.0%} / ±{m['rtb'][1] / 2:.0%}",
+        }
 
     rows: list[dict[str, object]] = [
-        row("IK closed form (all branches) per call", "cf",
-            f"rtb ets().ik_LM from home ({rtb_ok:.0%} reach 1e-10 m)"),
+        row(
+            "IK closed form (all branches) per call",
+            "cf",
+            f"rtb ets().ik_LM from home ({rtb_ok:.0%} reach 1e-10 m)",
+        ),
         row(f"IK LM per call ({lm_ok:.0%} to 1e-10 m)", "lm", "rtb ets().ik_LM from home"),
-    ]  # fmt: skip
+    ]
     try:
         chain = _ikpy_chain(arm)
         assert np.allclose(chain.forward_kinematics([0, *q_true[0], 0])[:3, 3], P[0], atol=1e-9)
@@ -105,8 +116,11 @@ def bench_ik(quick: bool) -> list[dict[str, object]]:
 
     rows += [
         row(f"IK closed form batched N={N:.0e}, per target", "batch", "rtb ets().ik_LM per call"),
-        row(f"IK closed form batched N={N:.0e}, verify=True, per target", "batch_verify",
-            "rtb ets().ik_LM per call"),
+        row(
+            f"IK closed form batched N={N:.0e}, verify=True, per target",
+            "batch_verify",
+            "rtb ets().ik_LM per call",
+        ),
         row("IK LM batched N=1e4, per target", "lm_batch", "rtb ets().ik_LM per call"),
-    ]  # fmt: skip
+    ]
     return rows

@@ -53,19 +53,29 @@ def bench_paths(quick: bool) -> list[dict[str, object]]:
         return mv.slowed(math.sqrt(max_cone_accel(compact, mv) / A))
 
     rows: list[dict[str, object]] = [
-        {"name": "shaped law, one compact move (+ peak check)",
-         "conebot_s": best(lambda: shaped_law(compact, mv), n, 3),
-         "baseline_s": best(uniform, n, 3), "baseline": "uniform slow-down (+ peak search)"},
-        {"name": "toppra_law, same move (no jerk bound)",
-         "conebot_s": best(lambda: toppra_law(b, c, A, v, a), 2 if quick else 5, 3),
-         "baseline_s": None, "baseline": "toppra 0.6, 256 intervals, 96 faces"},
-        {"name": "plan_order + verify, counter, 3 flavors",
-         "conebot_s": best(lambda: plan_order(order, counter), 1, 2 if quick else 3),
-         "baseline_s": best(lambda: plan_order(order, compact), 1, 2 if quick else 3),
-         "baseline": "the same on compact (no fixture in the way)"},
-    ]  # fmt: skip
+        {
+            "name": "shaped law, one compact move (+ peak check)",
+            "conebot_s": best(lambda: shaped_law(compact, mv), n, 3),
+            "baseline_s": best(uniform, n, 3),
+            "baseline": "uniform slow-down (+ peak search)",
+        },
+        {
+            "name": "toppra_law, same move (no jerk bound)",
+            "conebot_s": best(lambda: toppra_law(b, c, A, v, a), 2 if quick else 5, 3),
+            "baseline_s": None,
+            "baseline": "toppra 0.6, 256 intervals, 96 faces",
+        },
+        {
+            "name": "plan_order + verify, counter, 3 flavors",
+            "conebot_s": best(lambda: plan_order(order, counter), 1, 2 if quick else 3),
+            "baseline_s": best(lambda: plan_order(order, compact), 1, 2 if quick else 3),
+            "baseline": "the same on compact (no fixture in the way)",
+        },
+    ]
     cycles = cycle_table()
-    print("compact vanilla-chocolate-mango cycle: "
-          f"shaped {cycles['shaped']:.3f} s, uniform slow-down {cycles['uniform']:.3f} s, "
-          f"toppra acceleration-only lower bound {cycles['lower']:.3f} s")  # fmt: skip
+    print(
+        "compact vanilla-chocolate-mango cycle: "
+        f"shaped {cycles['shaped']:.3f} s, uniform slow-down {cycles['uniform']:.3f} s, "
+        f"toppra acceleration-only lower bound {cycles['lower']:.3f} s"
+    )
     return rows

@@ -29,22 +29,33 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from before_after import ROOT, Bench, base_package, times
 
 ORDER = ("vanilla", "chocolate", "mango")
-PARTS = {"_best_route": "routing", "detour_leg": "detours", "_assemble": "timing the moves",
-         "verify_plan": "verification", "clearance_contacts": "verification"}  # fmt: skip
+PARTS = {
+    "_best_route": "routing",
+    "detour_leg": "detours",
+    "_assemble": "timing the moves",
+    "verify_plan": "verification",
+    "clearance_contacts": "verification",
+}
 
 
 def mods(name: str) -> dict[str, Any]:
-    return {m: importlib.import_module(f"{name}.{m}") for m in
-            ("planning", "config", "planning.planner", "sweep.layout")}  # fmt: skip
+    return {
+        m: importlib.import_module(f"{name}.{m}")
+        for m in ("planning", "config", "planning.planner", "sweep.layout")
+    }
 
 
 def plan_rows(bench: Bench, new: dict[str, Any], old: dict[str, Any], quick: bool) -> list[str]:
     rows = []
     for cname, k in (("default", 20), ("compact", 3), ("counter", 1)):
         cell, cellb = new["config"].load_cell(cname), old["config"].load_cell(cname)
-        r = bench.run({"before": times(lambda c=cellb: old["planning"].plan_order(ORDER, c), k),
-                       "after": times(lambda c=cell: new["planning"].plan_order(ORDER, c), k)},
-                      3 if quick else None)  # fmt: skip
+        r = bench.run(
+            {
+                "before": times(lambda c=cellb: old["planning"].plan_order(ORDER, c), k),
+                "after": times(lambda c=cell: new["planning"].plan_order(ORDER, c), k),
+            },
+            3 if quick else None,
+        )
         rows.append(bench.row(f"plan_order + verify, {cname}, 3 flavors, per plan", r))
 
     def serve(m: dict[str, Any], cell: Any) -> tuple[Callable[[], None], int]:
@@ -59,25 +70,38 @@ def plan_rows(bench: Bench, new: dict[str, Any], old: dict[str, Any], quick: boo
 
     cell, cellb = new["config"].load_cell("default"), old["config"].load_cell("default")
     r = bench.run({"before": serve(old, cellb), "after": serve(new, cell)}, 3 if quick else 5)
-    rows.append(bench.row(f"serve of 117 default orders, per order; orders/s "
-                          f"{1 / r['before'][0]:.0f} → {1 / r['after'][0]:.0f}", r))  # fmt: skip
+    rows.append(
+        bench.row(
+            f"serve of 117 default orders, per order; orders/s "
+            f"{1 / r['before'][0]:.0f} → {1 / r['after'][0]:.0f}",
+            r,
+        )
+    )
 
     def layout(m: dict[str, Any], n: int) -> tuple[Callable[[], None], int]:
         lay = m["sweep.layout"]  # the space is sweep/layout_space.py's since the split
-        spaces = getattr(lay, "layout_space", None) or importlib.import_module(
-            f"{lay.__name__}_space").layout_space  # fmt: skip
+        spaces = (
+            getattr(lay, "layout_space", None)
+            or importlib.import_module(f"{lay.__name__}_space").layout_space
+        )
         space = spaces(m["config"].load_cell("compact"), lay.cell_document("compact"))
         rng = np.random.default_rng(25)
-        xs = [space.start] + [space.lower + rng.random(len(space.lower)) * (space.upper
-                                                                             - space.lower)
-                              for _ in range(n - 1)]  # fmt: skip
+        xs = [space.start] + [
+            space.lower + rng.random(len(space.lower)) * (space.upper - space.lower)
+            for _ in range(n - 1)
+        ]
         return (lambda: [lay.evaluate_candidate((space, x)) for x in xs]), len(xs)
 
     n = 3 if quick else 6
     r = bench.run({"before": layout(old, n), "after": layout(new, n)}, 2 if quick else 3)
-    rows.append(bench.row(f"sweep layout --cell compact, per candidate ({n} seeded, every "
-                          f"order planned); candidates per CPU-second {1 / r['before'][0]:.2f} "
-                          f"→ {1 / r['after'][0]:.2f}", r))  # fmt: skip
+    rows.append(
+        bench.row(
+            f"sweep layout --cell compact, per candidate ({n} seeded, every "
+            f"order planned); candidates per CPU-second {1 / r['before'][0]:.2f} "
+            f"→ {1 / r['after'][0]:.2f}",
+            r,
+        )
+    )
     return rows
 
 
@@ -138,8 +162,9 @@ def plot(parts: dict[str, dict[str, dict[str, float]]], path: str, rev: str) -> 
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--rev", default="d85c521", help="the older commit (default: d85c521)")
     ap.add_argument("--quick", action="store_true", help="fewer rounds")
     ap.add_argument("--plot", help="write the time breakdown as stacked bars to this PNG")

@@ -37,21 +37,37 @@ def bench_planning(quick: bool) -> list[dict[str, object]]:
     a = math.radians(20)
     calls = 2000 if quick else 20000
     rows: list[dict[str, object]] = [
-        {"name": "plan_order (verified, 1 kHz), default, 3 flavors", "conebot_s": t_plan,
-         "baseline_s": None, "baseline": "target 20 ms"},
-        {"name": "verify_plan alone, default, 3 flavors", "conebot_s": t_verify,
-         "baseline_s": None, "baseline": ""},
-        {"name": "plan_order + verify, compact (cone bound, DP)", "conebot_s": t_compact,
-         "baseline_s": None, "baseline": ""},
-        {"name": "bang-bang profile per call",
-         "conebot_s": best(lambda: tr.bang_bang(math.pi / 2, a), calls),
-         "baseline_s": best(lambda: ruckig_calc(math.inf, a, math.inf), calls),
-         "baseline": "ruckig calculate, max_jerk=inf"},
-        {"name": "trapezoid profile per call",
-         "conebot_s": best(lambda: tr.trapezoid(math.pi / 2, 0.5, a), calls),
-         "baseline_s": best(lambda: ruckig_calc(0.5, a, math.inf), calls),
-         "baseline": "ruckig calculate, max_jerk=inf"},
-    ]  # fmt: skip
+        {
+            "name": "plan_order (verified, 1 kHz), default, 3 flavors",
+            "conebot_s": t_plan,
+            "baseline_s": None,
+            "baseline": "target 20 ms",
+        },
+        {
+            "name": "verify_plan alone, default, 3 flavors",
+            "conebot_s": t_verify,
+            "baseline_s": None,
+            "baseline": "",
+        },
+        {
+            "name": "plan_order + verify, compact (cone bound, DP)",
+            "conebot_s": t_compact,
+            "baseline_s": None,
+            "baseline": "",
+        },
+        {
+            "name": "bang-bang profile per call",
+            "conebot_s": best(lambda: tr.bang_bang(math.pi / 2, a), calls),
+            "baseline_s": best(lambda: ruckig_calc(math.inf, a, math.inf), calls),
+            "baseline": "ruckig calculate, max_jerk=inf",
+        },
+        {
+            "name": "trapezoid profile per call",
+            "conebot_s": best(lambda: tr.trapezoid(math.pi / 2, 0.5, a), calls),
+            "baseline_s": best(lambda: ruckig_calc(0.5, a, math.inf), calls),
+            "baseline": "ruckig calculate, max_jerk=inf",
+        },
+    ]
 
     def many(f: Callable[[], object], k: int = 1000) -> tuple[Callable[[], None], int]:
         def run() -> None:
@@ -60,10 +76,20 @@ def bench_planning(quick: bool) -> list[dict[str, object]]:
 
         return run, k
 
-    m = interleaved({"ours": many(lambda: tr.jerk_limited(math.pi / 2, 0.5, a, 1.0)),
-                     "ruckig": many(lambda: ruckig_calc(0.5, a, 1.0))},
-                    repeat=5 if quick else 21)  # fmt: skip
-    rows.append({"name": "jerk-limited profile per call (closed form)", "conebot_s": m["ours"][0],
-                 "baseline_s": m["ruckig"][0], "baseline": "ruckig calculate",
-                 "spread": f"±{m['ours'][1] / 2:.0%} / ±{m['ruckig'][1] / 2:.0%}"})  # fmt: skip
+    m = interleaved(
+        {
+            "ours": many(lambda: tr.jerk_limited(math.pi / 2, 0.5, a, 1.0)),
+            "ruckig": many(lambda: ruckig_calc(0.5, a, 1.0)),
+        },
+        repeat=5 if quick else 21,
+    )
+    rows.append(
+        {
+            "name": "jerk-limited profile per call (closed form)",
+            "conebot_s": m["ours"][0],
+            "baseline_s": m["ruckig"][0],
+            "baseline": "ruckig calculate",
+            "spread": f"±{m['ours'][1] / 2:.0%} / ±{m['ruckig'][1] / 2:.0%}",
+        }
+    )
     return rows

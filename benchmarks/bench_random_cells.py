@@ -58,8 +58,10 @@ def run(n_cells: int, fallback: bool) -> list[dict[str, object]]:
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(n_cells):
             path = _random_cell(rng, Path(tmp), k)
-            order = [str(f) for f in rng.choice(["vanilla", "chocolate", "mango"],
-                                                int(rng.integers(1, 3)))]  # fmt: skip
+            order = [
+                str(f)
+                for f in rng.choice(["vanilla", "chocolate", "mango"], int(rng.integers(1, 3)))
+            ]
             row: dict[str, object] = {"cell": k, "order": " ".join(order)}
             try:
                 cell = load_cell(path)
@@ -73,11 +75,13 @@ def run(n_cells: int, fallback: bool) -> list[dict[str, object]]:
                 row |= {"outcome": "served", "cycle_s": plan.cycle_time_s}
             except InfeasibleError as exc:
                 row |= {"outcome": "refused", "why": str(exc)}
-            row |= {"plan_s": time.perf_counter() - t0,
-                    "fallback": _Counting.served_total > before}  # fmt: skip
+            row |= {"plan_s": time.perf_counter() - t0, "fallback": _Counting.served_total > before}
             rows.append(row)
-            print(f"  {'after' if fallback else 'before'} cell {k}: {row['outcome']}",
-                  file=sys.stderr, flush=True)  # fmt: skip
+            print(
+                f"  {'after' if fallback else 'before'} cell {k}: {row['outcome']}",
+                file=sys.stderr,
+                flush=True,
+            )
     return rows
 
 
@@ -86,8 +90,10 @@ def summary(name: str, rows: list[dict[str, object]]) -> str:
     count = {o: sum(r["outcome"] == o for r in rows) for o in ("served", "refused", "cell error")}
     times = [float(str(r["plan_s"])) for r in rows if "plan_s" in r]
     fb = [float(str(r["plan_s"])) for r in rows if r.get("fallback")]
-    lines = [f"| {name} | {len(rows)} | {count['served']} | {count['refused']} | "
-             f"{count['cell error']} | {_ms(times)} | {_ms(fb)} ({len(fb)}) |"]  # fmt: skip
+    lines = [
+        f"| {name} | {len(rows)} | {count['served']} | {count['refused']} | "
+        f"{count['cell error']} | {_ms(times)} | {_ms(fb)} ({len(fb)}) |"
+    ]
     return "\n".join(lines)
 
 

@@ -39,8 +39,9 @@ from conebot.robot.mcap_writer import McapFile, Payload
 from conebot.robot.recorder import FlightRecorder
 
 CELL = load_cell("compact")
-WALKER = MovingSphere("walker", 0.15, np.array([0.0, 12.0]),
-                      np.array([[0.6, -0.8, 0.3], [0.6, 0.8, 0.3]]))  # fmt: skip
+WALKER = MovingSphere(
+    "walker", 0.15, np.array([0.0, 12.0]), np.array([[0.6, -0.8, 0.3], [0.6, 0.8, 0.3]])
+)
 
 
 class InLoop(McapFile):
@@ -68,8 +69,9 @@ def writer(kind: type[McapFile]) -> Iterator[None]:
 def _people(t: float) -> People:
     if not bool(WALKER.active(t)):
         return People()
-    return People(WALKER.position(t).reshape(1, 3), np.array([WALKER.radius]), np.zeros(1),
-                  (WALKER.name,))  # fmt: skip
+    return People(
+        WALKER.position(t).reshape(1, 3), np.array([WALKER.radius]), np.zeros(1), (WALKER.name,)
+    )
 
 
 def one_run(plan: Any, record: Path | None, speed: float) -> tuple[float, int, list[float]]:
@@ -92,8 +94,11 @@ def one_run(plan: Any, record: Path | None, speed: float) -> tuple[float, int, l
 
             return call
 
-        kw = {"on_read": timed(hooks.on_read), "on_tick": timed(hooks.on_tick),
-              "on_event": timed(hooks.on_event)}
+        kw = {
+            "on_read": timed(hooks.on_read),
+            "on_tick": timed(hooks.on_tick),
+            "on_event": timed(hooks.on_event),
+        }
     loop = ControlLoop(arm, CELL, clock, people=_people, trace=False, **kw)
     t0 = time.process_time()
     result = loop.run(plan)
@@ -104,8 +109,11 @@ def one_run(plan: Any, record: Path | None, speed: float) -> tuple[float, int, l
     return cpu, result.cycles, calls
 
 
-CASES = {"no recorder": None, "baseline: mcap Writer in the loop": InLoop,
-         "conebot: queued, mcap Writer on its own thread": McapFile}
+CASES = {
+    "no recorder": None,
+    "baseline: mcap Writer in the loop": InLoop,
+    "conebot: queued, mcap Writer on its own thread": McapFile,
+}
 
 
 def loop_rows(plan: Any, rounds: int, speed: float, tmp: Path) -> None:
@@ -127,13 +135,21 @@ def loop_rows(plan: Any, rounds: int, speed: float, tmp: Path) -> None:
                 p99[name].append(float(np.percentile(calls, 99)))
                 worst[name].append(max(calls))
                 size = path.stat().st_size if path else size
-    print("| case | in callbacks [µs/cycle] | p99 call [µs] | worst call [ms] "
-          "| CPU, all threads [µs/cycle] |\n|---|---|---|---|---|")
+    print(
+        "| case | in callbacks [µs/cycle] | p99 call [µs] | worst call [ms] "
+        "| CPU, all threads [µs/cycle] |\n|---|---|---|---|---|"
+    )
     for name in CASES:
         m = statistics.median
-        row = ("–", "–", "–") if not spent[name] else (
-            f"{m(spent[name]) * 1e6:.0f}", f"{m(p99[name]) * 1e6:.0f}",
-            f"{m(worst[name]) * 1e3:.2f}")  # fmt: skip
+        row = (
+            ("–", "–", "–")
+            if not spent[name]
+            else (
+                f"{m(spent[name]) * 1e6:.0f}",
+                f"{m(p99[name]) * 1e6:.0f}",
+                f"{m(worst[name]) * 1e3:.2f}",
+            )
+        )
         print(f"| {name} | {' | '.join(row)} | {m(cpu[name]) * 1e6:.0f} |")
     print(f"\n{size / cycles:.0f} bytes a cycle in the file")
 
@@ -160,20 +176,31 @@ def serializers(n: int = 1000) -> None:
     g = "geometry_msgs/msg/"
 
     def header(frame: str) -> Any:
-        return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=1, nanosec=2),
-                                        frame_id=frame)  # fmt: skip
+        return T["std_msgs/msg/Header"](
+            stamp=T["builtin_interfaces/msg/Time"](sec=1, nanosec=2), frame_id=frame
+        )
 
     def theirs() -> None:
         a = np.array(q)
         for vel in (a, np.zeros(0)):
-            m = T["sensor_msgs/msg/JointState"](header=header(""), name=list(JOINT_NAMES),
-                                                position=a, velocity=vel, effort=vel)
+            m = T["sensor_msgs/msg/JointState"](
+                header=header(""), name=list(JOINT_NAMES), position=a, velocity=vel, effort=vel
+            )
             store.serialize_cdr(m, "sensor_msgs/msg/JointState")
         poses = link_poses(chain, q)
-        m = T["tf2_msgs/msg/TFMessage"](transforms=[T[g + "TransformStamped"](
-            header=header(p), child_frame_id=c, transform=T[g + "Transform"](
-                translation=T[g + "Vector3"](*pose[:3]), rotation=T[g + "Quaternion"](*pose[3:])))
-            for (p, c), pose in zip(frames, poses, strict=True)])  # fmt: skip
+        m = T["tf2_msgs/msg/TFMessage"](
+            transforms=[
+                T[g + "TransformStamped"](
+                    header=header(p),
+                    child_frame_id=c,
+                    transform=T[g + "Transform"](
+                        translation=T[g + "Vector3"](*pose[:3]),
+                        rotation=T[g + "Quaternion"](*pose[3:]),
+                    ),
+                )
+                for (p, c), pose in zip(frames, poses, strict=True)
+            ]
+        )
         store.serialize_cdr(m, "tf2_msgs/msg/TFMessage")
 
     rows = [("conebot.robot.cdr (fixed layout)", ours), ("rosbags serialize_cdr", theirs)]
@@ -181,26 +208,44 @@ def serializers(n: int = 1000) -> None:
         from mcap_ros2._dynamic import serialize_dynamic
 
         def enc(t: str) -> Any:
-            return serialize_dynamic(t, store.generate_msgdef(t.replace("/", "/msg/"),
-                                                              ros_version=2)[0])[t]  # fmt: skip
+            return serialize_dynamic(
+                t, store.generate_msgdef(t.replace("/", "/msg/"), ros_version=2)[0]
+            )[t]
 
         ej, et = enc("sensor_msgs/JointState"), enc("tf2_msgs/TFMessage")
         h = {"stamp": {"sec": 1, "nanosec": 2}, "frame_id": ""}
 
         def mcap_ros2() -> None:
-            ej({"header": h, "name": list(JOINT_NAMES), "position": q, "velocity": q,
-                "effort": q})  # fmt: skip
-            ej({"header": h, "name": list(JOINT_NAMES), "position": q, "velocity": [],
-                "effort": []})  # fmt: skip
+            ej({"header": h, "name": list(JOINT_NAMES), "position": q, "velocity": q, "effort": q})
+            ej(
+                {
+                    "header": h,
+                    "name": list(JOINT_NAMES),
+                    "position": q,
+                    "velocity": [],
+                    "effort": [],
+                }
+            )
             poses = link_poses(chain, q)
 
             def tf_of(pose: Any) -> dict[str, Any]:
-                return {"translation": dict(zip("xyz", pose[:3], strict=True)),
-                        "rotation": dict(zip("xyzw", pose[3:], strict=True))}  # fmt: skip
+                return {
+                    "translation": dict(zip("xyz", pose[:3], strict=True)),
+                    "rotation": dict(zip("xyzw", pose[3:], strict=True)),
+                }
 
-            et({"transforms": [{"header": {**h, "frame_id": p}, "child_frame_id": c,
-                                "transform": tf_of(pose)}
-                               for (p, c), pose in zip(frames, poses, strict=True)]})  # fmt: skip
+            et(
+                {
+                    "transforms": [
+                        {
+                            "header": {**h, "frame_id": p},
+                            "child_frame_id": c,
+                            "transform": tf_of(pose),
+                        }
+                        for (p, c), pose in zip(frames, poses, strict=True)
+                    ]
+                }
+            )
 
         rows.append(("mcap-ros2-support serializer", mcap_ros2))
     except ImportError:
@@ -226,8 +271,10 @@ def main() -> None:
     ap.add_argument("--order", nargs="+", default=["vanilla"])
     args = ap.parse_args()
     plan = plan_order(args.order, CELL)
-    print(f"order {' → '.join(args.order)} on cell compact at {CELL.driver.rate_hz:g} Hz, "
-          f"{plan.cycle_time_s:.1f} s at speed {args.speed:g}, {args.rounds} rounds, medians\n")
+    print(
+        f"order {' → '.join(args.order)} on cell compact at {CELL.driver.rate_hz:g} Hz, "
+        f"{plan.cycle_time_s:.1f} s at speed {args.speed:g}, {args.rounds} rounds, medians\n"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         loop_rows(plan, args.rounds, args.speed, Path(tmp))
     serializers()

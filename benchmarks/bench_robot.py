@@ -86,8 +86,10 @@ def jitter(driver_kind: str, rate: float, seconds: float, rounds: int) -> None:
     bmed = [statistics.median(r[1][i] for r in rows) for i in range(3)]
     nominal = 1e3 / rate
     over = (statistics.median(loop_p) - nominal) / max(statistics.median(bare_p) - nominal, 1e-6)
-    print(f"| {driver_kind} | {rate:g} Hz ({nominal:.2f} ms) | {med[0]:.3f} / {med[1]:.3f} / "
-          f"{med[2]:.3f} | {bmed[0]:.3f} / {bmed[1]:.3f} / {bmed[2]:.3f} | {over:.2f} |")
+    print(
+        f"| {driver_kind} | {rate:g} Hz ({nominal:.2f} ms) | {med[0]:.3f} / {med[1]:.3f} / "
+        f"{med[2]:.3f} | {bmed[0]:.3f} / {bmed[1]:.3f} / {bmed[2]:.3f} | {over:.2f} |"
+    )
 
 
 def braking() -> None:
@@ -105,6 +107,7 @@ def braking() -> None:
                 clock = ManualClock()
                 drv = IdealDriver(cell, clock=clock)
                 drv.connect()
+
                 def command(at: int = at, n: list[int] = [0]) -> str | None:  # noqa: B006
                     n[0] += 1
                     return "stop" if n[0] == at else None
@@ -112,14 +115,16 @@ def braking() -> None:
                 r = ControlLoop(drv, cell, clock, command=command).run(plan)
                 if r.outcome != "stopped":
                     continue
-                cmd = r.trace_cmd[at - 2:]
+                cmd = r.trace_cmd[at - 2 :]
                 v = np.linalg.norm(np.diff(tcp_position(cell.arm, cmd), axis=0), axis=1) / period
                 rate0 = float(r.trace_rate[at - 1])
                 zero = int(np.argmax(v[1:] < 1e-12)) + 1 if np.any(v[1:] < 1e-12) else len(v)
                 ratios.append((zero - 1) * period / (rate0 / beta))
     arr = np.array(ratios)
-    print(f"stops: {arr.size}; measured / computed braking time: median {np.median(arr):.3f}, "
-          f"max {arr.max():.3f} (≤ 1 + one period: the stop never takes longer than computed)")
+    print(
+        f"stops: {arr.size}; measured / computed braking time: median {np.median(arr):.3f}, "
+        f"max {arr.max():.3f} (≤ 1 + one period: the stop never takes longer than computed)"
+    )
 
 
 def main() -> None:
@@ -129,8 +134,10 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--skip-braking", action="store_true")
     args = ap.parse_args()
-    print("| driver | rate | loop period p50 / p99 / max [ms] | bare sleep loop p50 / p99 / max"
-          " [ms] | p99 jitter loop / bare |")
+    print(
+        "| driver | rate | loop period p50 / p99 / max [ms] | bare sleep loop p50 / p99 / max"
+        " [ms] | p99 jitter loop / bare |"
+    )
     print("|---|---|---|---|---|")
     for rate in (100.0, 250.0):
         jitter(args.driver, rate, args.seconds, args.rounds)

@@ -37,8 +37,9 @@ from tests.shop.crashing import TINY  # noqa: E402
 CLIENTS = 50
 
 
-async def _clients(url: str, n_per: int, post: bool, tag: str, period_s: float | None
-                   ) -> tuple[list[float], float]:  # fmt: skip
+async def _clients(
+    url: str, n_per: int, post: bool, tag: str, period_s: float | None
+) -> tuple[list[float], float]:
     """50 clients in one event loop; each sends n_per requests, back to back (period None:
     saturation) or one every period_s from a random phase (an offered load). Returns the
     latencies [s] and the wall time."""
@@ -54,8 +55,11 @@ async def _clients(url: str, n_per: int, post: bool, tag: str, period_s: float |
                     await asyncio.sleep(max(0.0, t_start + i * period_s - time.perf_counter()))
                 t0 = time.perf_counter()
                 if post:
-                    r = await h.post("/api/orders", json={"flavors": ["vanilla"]},
-                                     headers={"Idempotency-Key": f"{tag}-{c}-{i}"})  # fmt: skip
+                    r = await h.post(
+                        "/api/orders",
+                        json={"flavors": ["vanilla"]},
+                        headers={"Idempotency-Key": f"{tag}-{c}-{i}"},
+                    )
                     assert r.status_code == 201, r.text
                 else:
                     assert (await h.get("/api/health")).status_code == 200
@@ -68,8 +72,12 @@ async def _clients(url: str, n_per: int, post: bool, tag: str, period_s: float |
 
 def _pct(v: list[float]) -> dict[str, float]:
     a = np.array(v) * 1e3
-    return {"p50": float(np.percentile(a, 50)), "p95": float(np.percentile(a, 95)),
-            "p99": float(np.percentile(a, 99)), "n": len(v)}
+    return {
+        "p50": float(np.percentile(a, 50)),
+        "p95": float(np.percentile(a, 95)),
+        "p99": float(np.percentile(a, 99)),
+        "n": len(v),
+    }
 
 
 def bench_intake(srv: ShopServer, n_per: int, rounds: int) -> dict[str, object]:
@@ -77,8 +85,9 @@ def bench_intake(srv: ShopServer, n_per: int, rounds: int) -> dict[str, object]:
     50 orders/s (each client one a second); the arm paused, then (last) running."""
     base = httpx.Client(base_url=srv.url, timeout=30)
     base.post("/api/operator/pause", headers=op())
-    out: dict[str, list[float]] = {k: [] for k in ("get_sat", "post_sat", "get_50", "post_50",
-                                                   "post_50_running")}  # fmt: skip
+    out: dict[str, list[float]] = {
+        k: [] for k in ("get_sat", "post_sat", "get_50", "post_50", "post_50_running")
+    }
     rates = []
     for k in range(rounds):
         out["get_sat"] += asyncio.run(_clients(srv.url, n_per, False, "", None))[0]
@@ -89,8 +98,10 @@ def bench_intake(srv: ShopServer, n_per: int, rounds: int) -> dict[str, object]:
         out["post_50"] += asyncio.run(_clients(srv.url, n_per, True, f"o{k}", 1.0))[0]
     base.post("/api/operator/resume", headers=op())
     out["post_50_running"] += asyncio.run(_clients(srv.url, n_per, True, "run", 1.0))[0]
-    res: dict[str, object] = {"orders_per_s_median": float(np.median(rates)),
-                              "orders_per_s_spread": [float(min(rates)), float(max(rates))]}
+    res: dict[str, object] = {
+        "orders_per_s_median": float(np.median(rates)),
+        "orders_per_s_spread": [float(min(rates)), float(max(rates))],
+    }
     res.update({k: _pct(v) for k, v in out.items()})
     return res
 
@@ -106,8 +117,9 @@ def bench_stream(srv: ShopServer, n: int) -> dict[str, object]:
         got: dict[str, float] = {}
         ready = threading.Event()
 
-        def listen(oid: int = oid, got: dict[str, float] = got,
-                   ready: threading.Event = ready) -> None:  # fmt: skip
+        def listen(
+            oid: int = oid, got: dict[str, float] = got, ready: threading.Event = ready
+        ) -> None:
             with httpx.stream("GET", f"{srv.url}/api/orders/{oid}/events", timeout=30) as r:
                 for line in r.iter_lines():
                     if line.startswith("data: "):
@@ -126,8 +138,12 @@ def bench_stream(srv: ShopServer, n: int) -> dict[str, object]:
         th.join(10)
         lat.append(got["t"] - got["changed"])
     a = np.array(lat) * 1e3
-    return {"p50_ms": float(np.median(a)), "p95_ms": float(np.percentile(a, 95)),
-            "max_ms": float(a.max()), "n": n}
+    return {
+        "p50_ms": float(np.median(a)),
+        "p95_ms": float(np.percentile(a, 95)),
+        "max_ms": float(a.max()),
+        "n": n,
+    }
 
 
 def bench_executor(repeat: int) -> dict[str, object]:
@@ -155,15 +171,18 @@ def bench_executor(repeat: int) -> dict[str, object]:
             o = shop.store.get(view["id"])
             shop.close()
         full.append(((o.ready_at or 0) - (o.started_at or 0)) / ticks)
-    return {"bare_step_us": float(np.median(bare)) * 1e6,
-            "executor_tick_us_to_ready": float(np.median(full)) * 1e6,
-            "spread_bare": [min(bare) * 1e6, max(bare) * 1e6],
-            "spread_executor": [min(full) * 1e6, max(full) * 1e6]}
+    return {
+        "bare_step_us": float(np.median(bare)) * 1e6,
+        "executor_tick_us_to_ready": float(np.median(full)) * 1e6,
+        "spread_bare": [min(bare) * 1e6, max(bare) * 1e6],
+        "spread_executor": [min(full) * 1e6, max(full) * 1e6],
+    }
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--quick", action="store_true", help="fewer requests and repeats")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     args = ap.parse_args()
@@ -176,22 +195,34 @@ def main() -> int:
         finally:
             srv.stop()
     ex = bench_executor(rep)
-    res = {"intake": intake, "stream": stream, "executor": ex,
-           "machine": f"{platform.machine()}, python {platform.python_version()}"}
+    res = {
+        "intake": intake,
+        "stream": stream,
+        "executor": ex,
+        "machine": f"{platform.machine()}, python {platform.python_version()}",
+    }
     print(json.dumps(res, indent=1))
     for kind in ("sat", "50"):
         p, g = intake[f"post_{kind}"], intake[f"get_{kind}"]
         what = "saturating" if kind == "sat" else "offering 50 orders/s"
-        print(f"POST /api/orders, {CLIENTS} clients {what}: p50 {p['p50']:.1f} ms, "  # type: ignore[index]
-              f"p95 {p['p95']:.1f} ms, p99 {p['p99']:.1f} ms (baseline GET /api/health: "  # type: ignore[index]
-              f"p50 {g['p50']:.1f} ms, p95 {g['p95']:.1f} ms)")  # type: ignore[index]
+        print(
+            f"POST /api/orders, {CLIENTS} clients {what}: p50 {p['p50']:.1f} ms, "  # type: ignore[index]
+            f"p95 {p['p95']:.1f} ms, p99 {p['p99']:.1f} ms (baseline GET /api/health: "  # type: ignore[index]
+            f"p50 {g['p50']:.1f} ms, p95 {g['p95']:.1f} ms)"
+        )  # type: ignore[index]
     r = intake["post_50_running"]
-    print(f"  with the arm running: p95 {r['p95']:.1f} ms; saturated throughput "  # type: ignore[index]
-          f"{intake['orders_per_s_median']:.0f} orders/s (goal p95 ≤ 50 ms)")
-    print(f"status stream: p50 {stream['p50_ms']:.1f} ms, p95 {stream['p95_ms']:.1f} ms "
-          "(goal ≤ 200 ms)")
-    print(f"executor: {ex['executor_tick_us_to_ready']:.1f} µs per tick vs bare "
-          f"SsmMonitor.step {ex['bare_step_us']:.1f} µs")
+    print(
+        f"  with the arm running: p95 {r['p95']:.1f} ms; saturated throughput "  # type: ignore[index]
+        f"{intake['orders_per_s_median']:.0f} orders/s (goal p95 ≤ 50 ms)"
+    )
+    print(
+        f"status stream: p50 {stream['p50_ms']:.1f} ms, p95 {stream['p95_ms']:.1f} ms "
+        "(goal ≤ 200 ms)"
+    )
+    print(
+        f"executor: {ex['executor_tick_us_to_ready']:.1f} µs per tick vs bare "
+        f"SsmMonitor.step {ex['bare_step_us']:.1f} µs"
+    )
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2))
     return 0

@@ -37,8 +37,9 @@ from tests.cli.test_no_numba import ORDER, SHORT  # noqa: E402  (one list of sho
 def extract(rev: str) -> Path:
     """``rev``'s ``src`` in a temporary folder; returns that ``src``."""
     out = Path(tempfile.mkdtemp(prefix="conebot_startup_"))
-    tar = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "src"], check=True,
-                         capture_output=True).stdout  # fmt: skip
+    tar = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", rev, "src"], check=True, capture_output=True
+    ).stdout
     with tarfile.open(fileobj=io.BytesIO(tar)) as t:
         t.extractall(out, filter="data")
     return out / "src"
@@ -63,8 +64,9 @@ def once(src: Path, argv: list[str], cwd: Path) -> tuple[float, float]:
     (cwd / "one.txt").write_text(" ".join(ORDER) + "\n", encoding="utf-8")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, "-m", "conebot", *argv], cwd=cwd, env=env,
-                         capture_output=True, text=True)  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-m", "conebot", *argv], cwd=cwd, env=env, capture_output=True, text=True
+    )
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if out.returncode != 0:
@@ -74,8 +76,9 @@ def once(src: Path, argv: list[str], cwd: Path) -> tuple[float, float]:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--rev", default="d85c521", help="the older commit (default: d85c521)")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default: 5)")
     ap.add_argument("--only", nargs="+", choices=sorted(SHORT), help="only these commands")
@@ -95,8 +98,10 @@ def main() -> int:
 
 def table(rev: str, rounds: int, names: list[str], sources: dict[str, Path], work: Path) -> None:
     """Print the Markdown table of the commands ``names`` (see the module docstring)."""
-    print(f"| command (cold start, {rounds} rounds) | before wall | after wall | after/before "
-          "| before CPU | after CPU | after/before |")  # fmt: skip
+    print(
+        f"| command (cold start, {rounds} rounds) | before wall | after wall | after/before "
+        "| before CPU | after CPU | after/before |"
+    )
     print("|---|---|---|---|---|---|---|")
     for name in names:
         argv = SHORT[name]
@@ -115,12 +120,17 @@ def table(rev: str, rounds: int, names: list[str], sources: dict[str, Path], wor
         med = {k: [statistics.median(x[i] for x in v) for i in (0, 1)] for k, v in s.items()}
         aw, ac = med["after"]
         if "before" not in med:
-            print(f"| `conebot {' '.join(argv)}` | not in {rev} | {aw:.3f} s | "
-                  f"| | {ac:.3f} s | |", flush=True)  # fmt: skip
+            print(
+                f"| `conebot {' '.join(argv)}` | not in {rev} | {aw:.3f} s | | | {ac:.3f} s | |",
+                flush=True,
+            )
             continue
         bw, bc = med["before"]
-        print(f"| `conebot {' '.join(argv)}` | {bw:.3f} s | {aw:.3f} s | {aw / bw:.2f}× "
-              f"| {bc:.3f} s | {ac:.3f} s | {ac / bc:.2f}× |", flush=True)  # fmt: skip
+        print(
+            f"| `conebot {' '.join(argv)}` | {bw:.3f} s | {aw:.3f} s | {aw / bw:.2f}× "
+            f"| {bc:.3f} s | {ac:.3f} s | {ac / bc:.2f}× |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -41,17 +41,30 @@ def _port() -> int:
 
 def _cluster(n: int) -> tuple[str, list[subprocess.Popen[bytes]]]:
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(Path(conebot.__file__).parents[1]),
-                                         env.get("PYTHONPATH", "")])  # fmt: skip
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(Path(conebot.__file__).parents[1]), env.get("PYTHONPATH", "")]
+    )
     port = _port()
     addr = f"tcp://127.0.0.1:{port}"
     dask = [sys.executable, "-m", "dask"]
     quiet = subprocess.DEVNULL
-    procs = [subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], env=env, stdout=quiet, stderr=quiet)]
-    procs += [subprocess.Popen([*dask, "worker", addr, "--nthreads", "1", "--host", "127.0.0.1",
-                                "--no-dashboard"], env=env, stdout=quiet, stderr=quiet)
-              for _ in range(n)]  # fmt: skip
+    procs = [
+        subprocess.Popen(
+            [*dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            env=env,
+            stdout=quiet,
+            stderr=quiet,
+        )
+    ]
+    procs += [
+        subprocess.Popen(
+            [*dask, "worker", addr, "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"],
+            env=env,
+            stdout=quiet,
+            stderr=quiet,
+        )
+        for _ in range(n)
+    ]
     from distributed import Client
 
     deadline = time.monotonic() + 120
@@ -123,8 +136,9 @@ def bench_sweep(m: int, repeats: int) -> dict[str, object]:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--scenarios", type=int, default=16, help="scenarios per run (default 16)")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved repeats (default 3)")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")

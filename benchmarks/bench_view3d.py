@@ -35,8 +35,10 @@ from tests.shop.test_pages import ARGS  # noqa: E402
 VIEWPORT = {"width": 1100, "height": 1000}
 """The operator page's size (its 3-D canvas is then about 1000 × 380 px)."""
 SAMPLE_S = 0.2
-COUNTERS = ("[performance.now(), view3d.rendered, view3d.frames, view3d.renderMs, "
-            "JSON.stringify(armState && armState.q_rad), armState && armState.state]")  # fmt: skip
+COUNTERS = (
+    "[performance.now(), view3d.rendered, view3d.frames, view3d.renderMs, "
+    "JSON.stringify(armState && armState.q_rad), armState && armState.state]"
+)
 
 
 def measure(page, url: str, flavors: list[str]) -> dict[str, float]:  # type: ignore[no-untyped-def]
@@ -52,9 +54,13 @@ def measure(page, url: str, flavors: list[str]) -> dict[str, float]:  # type: ig
     moving = [i for i in range(1, len(samples)) if samples[i][4] != samples[i - 1][4]]
     a, b = samples[moving[0] - 1], samples[moving[-1]]
     dt = (b[0] - a[0]) / 1000.0
-    return {"moving_s": dt, "fps": (b[1] - a[1]) / dt, "animation_fps": (b[2] - a[2]) / dt,
-            "render_ms": (b[3] - a[3]) / max(1, b[1] - a[1]),
-            "load_1min": os.getloadavg()[0]}  # fmt: skip
+    return {
+        "moving_s": dt,
+        "fps": (b[1] - a[1]) / dt,
+        "animation_fps": (b[2] - a[2]) / dt,
+        "render_ms": (b[3] - a[3]) / max(1, b[1] - a[1]),
+        "load_1min": os.getloadavg()[0],
+    }
 
 
 def main() -> None:
@@ -79,12 +85,17 @@ def main() -> None:
             page.wait_for_selector("#panel:not(.hidden)")
             page.evaluate("window.view3dEveryFrame = true")
             for i in range(args.orders):
-                r = measure(page, srv.url, [["vanilla", "mango", "chocolate"], ["chocolate"],
-                                            ["mango", "vanilla"]][i % 3])  # fmt: skip
+                r = measure(
+                    page,
+                    srv.url,
+                    [["vanilla", "mango", "chocolate"], ["chocolate"], ["mango", "vanilla"]][i % 3],
+                )
                 rows.append(r)
-                print(f"order {i + 1}: {r['fps']:.1f} frames/s drawn while the arm moved "
-                      f"{r['moving_s']:.1f} s ({r['render_ms']:.1f} ms per render, "
-                      f"load {r['load_1min']:.1f} on {os.cpu_count()} cores)")
+                print(
+                    f"order {i + 1}: {r['fps']:.1f} frames/s drawn while the arm moved "
+                    f"{r['moving_s']:.1f} s ({r['render_ms']:.1f} ms per render, "
+                    f"load {r['load_1min']:.1f} on {os.cpu_count()} cores)"
+                )
         finally:
             browser.close()
             srv.stop()

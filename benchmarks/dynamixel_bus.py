@@ -70,8 +70,12 @@ def emulator(where: str) -> Iterator[str]:
 
 def _stats(samples_s: list[float]) -> dict[str, float]:
     a = np.sort(np.array(samples_s)) * 1e3
-    return {"p50_ms": float(np.percentile(a, 50)), "p99_ms": float(np.percentile(a, 99)),
-            "max_ms": float(a[-1]), "n": len(a)}  # fmt: skip
+    return {
+        "p50_ms": float(np.percentile(a, 50)),
+        "p99_ms": float(np.percentile(a, 99)),
+        "max_ms": float(a[-1]),
+        "n": len(a),
+    }
 
 
 def round_trip(port: str, n: int) -> dict[str, dict[str, float]]:
@@ -95,7 +99,9 @@ def round_trip(port: str, n: int) -> dict[str, dict[str, float]]:
             gsw.txPacket()
 
         cases: dict[str, Callable[[], object]] = {
-            "driver": lambda: (d.read(), d.command(q, np.zeros(4))), "sdk": bare}
+            "driver": lambda: (d.read(), d.command(q, np.zeros(4))),
+            "sdk": bare,
+        }
         for _ in range(20):  # warm up
             for f in cases.values():
                 f()
@@ -129,33 +135,46 @@ def jitter(port: str, rate_hz: float, seconds: float) -> dict[str, float]:
             work.append(clock.now() - start)
         d.release()
     s, w = _stats(late), _stats(work)
-    return {"rate_hz": rate_hz, "late_p50_ms": s["p50_ms"], "late_p99_ms": s["p99_ms"],
-            "late_max_ms": s["max_ms"], "cycles": s["n"],
-            "overruns": sum(x > period for x in work),
-            "work_p50_ms": w["p50_ms"], "work_p99_ms": w["p99_ms"]}  # fmt: skip
+    return {
+        "rate_hz": rate_hz,
+        "late_p50_ms": s["p50_ms"],
+        "late_p99_ms": s["p99_ms"],
+        "late_max_ms": s["max_ms"],
+        "cycles": s["n"],
+        "overruns": sum(x > period for x in work),
+        "work_p50_ms": w["p50_ms"],
+        "work_p99_ms": w["p99_ms"],
+    }
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--quick", action="store_true", help="fewer samples, shorter loops")
     ap.add_argument("--emulator", choices=("thread", "process"), default="process")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     args = ap.parse_args()
     n, seconds = (200, 2.0) if args.quick else (1000, 10.0)
-    res: dict[str, Any] = {"machine": f"{platform.machine()}, Python {platform.python_version()}",
-                           "emulator": args.emulator}  # fmt: skip
+    res: dict[str, Any] = {
+        "machine": f"{platform.machine()}, Python {platform.python_version()}",
+        "emulator": args.emulator,
+    }
     with emulator(args.emulator) as port:
         res["round_trip"] = round_trip(port, n)
         res["jitter"] = [jitter(port, hz, seconds) for hz in (100.0, 250.0)]
     for name, s in res["round_trip"].items():
-        print(f"sync read + sync write, {name}: p50 {s['p50_ms']:.3f} ms, p99 "
-              f"{s['p99_ms']:.3f} ms, max {s['max_ms']:.3f} ms ({s['n']} cycles)")
+        print(
+            f"sync read + sync write, {name}: p50 {s['p50_ms']:.3f} ms, p99 "
+            f"{s['p99_ms']:.3f} ms, max {s['max_ms']:.3f} ms ({s['n']} cycles)"
+        )
     for j in res["jitter"]:
-        print(f"loop at {j['rate_hz']:.0f} Hz: start late by p50 {j['late_p50_ms']:.3f} ms, "
-              f"p99 {j['late_p99_ms']:.3f} ms, max {j['late_max_ms']:.3f} ms; work p50 "
-              f"{j['work_p50_ms']:.3f} ms, p99 {j['work_p99_ms']:.3f} ms, {j['overruns']} "
-              f"overruns in {j['cycles']} cycles")
+        print(
+            f"loop at {j['rate_hz']:.0f} Hz: start late by p50 {j['late_p50_ms']:.3f} ms, "
+            f"p99 {j['late_p99_ms']:.3f} ms, max {j['late_max_ms']:.3f} ms; work p50 "
+            f"{j['work_p50_ms']:.3f} ms, p99 {j['work_p99_ms']:.3f} ms, {j['overruns']} "
+            f"overruns in {j['cycles']} cycles"
+        )
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2))
     return 0

@@ -40,8 +40,9 @@ from conebot.sim import simulate
 from conebot.trajectory.plan import Plan
 
 
-def jitter(cell: Cell, plan: Plan, rate_hz: float, seconds: float,
-           backend: str = "mujoco") -> dict[str, object]:  # fmt: skip
+def jitter(
+    cell: Cell, plan: Plan, rate_hz: float, seconds: float, backend: str = "mujoco"
+) -> dict[str, object]:
     """Periods between successive commands of a real-time loop at ``rate_hz`` [ms]."""
     c = replace(cell, driver=replace(cell.driver, rate_hz=rate_hz))
     kind = MujocoDriver if backend == "mujoco" else IdealDriver
@@ -62,12 +63,17 @@ def jitter(cell: Cell, plan: Plan, rate_hz: float, seconds: float,
             stamps[k] = time.perf_counter()
             work[k] = stamps[k] - w
     per = np.diff(stamps) * 1e3
-    return {"backend": backend, "rate_hz": rate_hz, "cycles": n,
-            "p50_ms": float(np.percentile(per, 50)),
-            "p99_ms": float(np.percentile(per, 99)), "max_ms": float(per.max()),
-            "overruns": int(np.sum(per > 1.5e3 / rate_hz)),
-            "work_p50_ms": float(np.percentile(work, 50) * 1e3),
-            "work_p99_ms": float(np.percentile(work, 99) * 1e3)}  # fmt: skip
+    return {
+        "backend": backend,
+        "rate_hz": rate_hz,
+        "cycles": n,
+        "p50_ms": float(np.percentile(per, 50)),
+        "p99_ms": float(np.percentile(per, 99)),
+        "max_ms": float(per.max()),
+        "overruns": int(np.sum(per > 1.5e3 / rate_hz)),
+        "work_p50_ms": float(np.percentile(work, 50) * 1e3),
+        "work_p99_ms": float(np.percentile(work, 99) * 1e3),
+    }
 
 
 def stream(cell: Cell, plan: Plan) -> tuple[np.ndarray, np.ndarray, set[str], float]:
@@ -98,7 +104,7 @@ def tracking(cell: Cell, quick: bool) -> dict[str, object]:
     """Every compact order streamed: the worst tracking per joint, against the replay's."""
     orders = [o for n in (1, 2, 3) for o in itertools.product(cell.menu, repeat=n)]
     if quick:
-        orders = orders[:: 13]
+        orders = orders[::13]
     true, read, replay = np.zeros(4), np.zeros(4), np.zeros(4)
     faults: dict[str, list[str]] = {}
     worst, wall, sim_s = ("", 0.0), 0.0, 0.0
@@ -114,16 +120,22 @@ def tracking(cell: Cell, quick: bool) -> dict[str, object]:
         for kind in kinds:
             faults.setdefault(kind, []).append("+".join(order))
     deg = [round(math.degrees(x), 4) for x in true]
-    return {"orders": len(orders), "true_deg": deg,
-            "read_deg": [round(math.degrees(x), 4) for x in read],
-            "replay_deg": [round(math.degrees(x), 4) for x in replay],
-            "worst_order": worst[0], "faults": faults, "wall_s": round(wall, 1),
-            "simulated_s": round(sim_s, 1)}  # fmt: skip
+    return {
+        "orders": len(orders),
+        "true_deg": deg,
+        "read_deg": [round(math.degrees(x), 4) for x in read],
+        "replay_deg": [round(math.degrees(x), 4) for x in replay],
+        "worst_order": worst[0],
+        "faults": faults,
+        "wall_s": round(wall, 1),
+        "simulated_s": round(sim_s, 1),
+    }
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--quick", action="store_true", help="shorter loops, 3 of the 39 orders")
     ap.add_argument("--only", choices=("jitter", "tracking"), help="one half")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
@@ -131,23 +143,29 @@ def main() -> int:
     cell = load_cell("compact")
     plan = plan_order(["vanilla", "chocolate", "mango"], cell)
     seconds = 3.0 if args.quick else 20.0
-    res: dict[str, object] = {"machine": f"{platform.machine()}, python "
-                                         f"{platform.python_version()}"}  # fmt: skip
+    res: dict[str, object] = {
+        "machine": f"{platform.machine()}, python {platform.python_version()}"
+    }
     if args.only != "tracking":
-        res["jitter"] = [jitter(cell, plan, r, seconds, b) for r in (100.0, 250.0)
-                         for b in ("mujoco", "ideal")]  # fmt: skip
+        res["jitter"] = [
+            jitter(cell, plan, r, seconds, b) for r in (100.0, 250.0) for b in ("mujoco", "ideal")
+        ]
         for j in res["jitter"]:  # type: ignore[attr-defined]
-            print(f"{j['backend']} {j['rate_hz']:.0f} Hz, {j['cycles']} cycles: period p50 "
-                  f"{j['p50_ms']:.3f} "
-                  f"ms, p99 {j['p99_ms']:.3f} ms, max {j['max_ms']:.3f} ms, {j['overruns']} "
-                  f"over 1.5 T; read + command p50 {j['work_p50_ms']:.3f} ms, p99 "
-                  f"{j['work_p99_ms']:.3f} ms")  # fmt: skip
+            print(
+                f"{j['backend']} {j['rate_hz']:.0f} Hz, {j['cycles']} cycles: period p50 "
+                f"{j['p50_ms']:.3f} "
+                f"ms, p99 {j['p99_ms']:.3f} ms, max {j['max_ms']:.3f} ms, {j['overruns']} "
+                f"over 1.5 T; read + command p50 {j['work_p50_ms']:.3f} ms, p99 "
+                f"{j['work_p99_ms']:.3f} ms"
+            )
     if args.only == "jitter":
         return 0 if not args.json else _write(args.json, res)
     tr = res["tracking"] = tracking(cell, args.quick)
-    print(f"tracking over {tr['orders']} orders ({tr['simulated_s']} s simulated in "  # type: ignore[index]
-          f"{tr['wall_s']} s): true {tr['true_deg']}°, read (4096 ticks) {tr['read_deg']}°, "  # type: ignore[index]
-          f"replay {tr['replay_deg']}°; worst {tr['worst_order']}; faults {tr['faults']}")  # type: ignore[index]
+    print(
+        f"tracking over {tr['orders']} orders ({tr['simulated_s']} s simulated in "  # type: ignore[index]
+        f"{tr['wall_s']} s): true {tr['true_deg']}°, read (4096 ticks) {tr['read_deg']}°, "  # type: ignore[index]
+        f"replay {tr['replay_deg']}°; worst {tr['worst_order']}; faults {tr['faults']}"
+    )  # type: ignore[index]
     return 0 if not args.json else _write(args.json, res)
 
 

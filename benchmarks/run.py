@@ -54,9 +54,7 @@ def main() -> int:
         "--quick", action="store_true", help="fewer repetitions, N = 1e5 instead of 1e6"
     )
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
-    ap.add_argument(
-        "--only", choices=GROUPS, help="run one group"
-    )
+    ap.add_argument("--only", choices=GROUPS, help="run one group")
     args = ap.parse_args()
     rows: list[dict[str, object]] = []
     for name in GROUPS:
@@ -171,8 +169,9 @@ def bench_kinematics(quick: bool) -> list[dict[str, object]]:
             for _ in range(reps):
                 conebot.fk(arm, Q)
 
-        m = interleaved({"fk": (fk_n, n * reps), "pin": (pin_loop_fk, len(Qloop))},
-                        repeat=3 if quick else 7)  # fmt: skip
+        m = interleaved(
+            {"fk": (fk_n, n * reps), "pin": (pin_loop_fk, len(Qloop))}, repeat=3 if quick else 7
+        )
         t_j = best(lambda Q=Q: conebot.jacobian(arm, Q), reps, 3) / n
         rows.append(
             {

@@ -20,8 +20,9 @@ from tests.shop.crashing import check, run_cycles
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--cycles", type=int, default=100, help="kill cycles (100)")
     ap.add_argument("--seed", type=int, default=0, help="random seed (0)")
     args = ap.parse_args()
@@ -30,9 +31,11 @@ def main() -> int:
         t0 = time.monotonic()
         log = run_cycles(db, args.cycles, seed=args.seed)
         counts = check(db, log)
-    print(f"{log.cycles} SIGKILL cycles in {time.monotonic() - t0:.0f} s: "
-          f"{len(log.acked)} acknowledged orders, each stored once; by status {counts}; "
-          f"{len(log.preparing_at_kill)} killed while being prepared, all marked interrupted")
+    print(
+        f"{log.cycles} SIGKILL cycles in {time.monotonic() - t0:.0f} s: "
+        f"{len(log.acked)} acknowledged orders, each stored once; by status {counts}; "
+        f"{len(log.preparing_at_kill)} killed while being prepared, all marked interrupted"
+    )
     return 0
 
 

@@ -56,8 +56,12 @@ autodoc_class_signature = "separated"
 # repeated; references to them are sent to the definition, see _resolve below).
 # Fields are listed (undoc-members) so that a reference to one (:attr:`Plan.verification`)
 # has a target; their descriptions are the class's "Attributes:" section.
-autodoc_default_options = {"members": True, "undoc-members": True, "show-inheritance": True,
-                           "ignore-module-all": True}  # fmt: skip
+autodoc_default_options = {
+    "members": True,
+    "undoc-members": True,
+    "show-inheritance": True,
+    "ignore-module-all": True,
+}
 autodoc_preserve_defaults = True
 napoleon_google_docstring = True
 napoleon_numpy_docstring = False
@@ -67,22 +71,112 @@ napoleon_use_rtype = False
 # Every reference to conebot must resolve (nitpicky, -n). Names from other libraries cannot be
 # linked offline (no intersphinx: CI reaches no documentation sites), so only those are let go.
 _EXTERNAL = (
-    "numpy", "np", "numpy.typing", "npt", "NDArray", "ArrayLike", "DTypeLike", "scipy",
-    "sympy", "matplotlib", "mpl_toolkits", "plotly", "ruckig", "tqdm", "argparse", "collections",
-    "collections.abc", "typing", "types", "pathlib", "os", "io", "dataclasses", "enum",
-    "contextlib", "datetime", "csv", "json", "tomllib", "threading", "concurrent", "PIL",
-    "imageio_ffmpeg", "coal", "asyncio", "fastapi", "starlette", "uvicorn", "pydantic", "mujoco",
-    "dask", "distributed", "rosbags", "yaml", "sqlite3", "http", "signal", "subprocess",
-    "socket", "toppra", "numba", "hmac", "queue", "logging",
-)  # fmt: skip
+    "numpy",
+    "np",
+    "numpy.typing",
+    "npt",
+    "NDArray",
+    "ArrayLike",
+    "DTypeLike",
+    "scipy",
+    "sympy",
+    "matplotlib",
+    "mpl_toolkits",
+    "plotly",
+    "ruckig",
+    "tqdm",
+    "argparse",
+    "collections",
+    "collections.abc",
+    "typing",
+    "types",
+    "pathlib",
+    "os",
+    "io",
+    "dataclasses",
+    "enum",
+    "contextlib",
+    "datetime",
+    "csv",
+    "json",
+    "tomllib",
+    "threading",
+    "concurrent",
+    "PIL",
+    "imageio_ffmpeg",
+    "coal",
+    "asyncio",
+    "fastapi",
+    "starlette",
+    "uvicorn",
+    "pydantic",
+    "mujoco",
+    "dask",
+    "distributed",
+    "rosbags",
+    "yaml",
+    "sqlite3",
+    "http",
+    "signal",
+    "subprocess",
+    "socket",
+    "toppra",
+    "numba",
+    "hmac",
+    "queue",
+    "logging",
+)
 _BUILTINS = (
-    "int", "float", "complex", "str", "bytes", "bool", "object", "None", "list", "dict", "tuple",
-    "set", "frozenset", "type", "slice", "range", "Ellipsis", "BaseException", "Exception",
-    "ValueError", "TypeError", "KeyError", "OSError", "RuntimeError", "NotImplemented",
-    "Path", "Any", "Callable", "Iterable", "Iterator", "Sequence", "Mapping", "Generator",
-    "Literal", "Self", "NoReturn", "Final", "ClassVar", "Protocol", "TypeAlias", "Optional",
-    "Union", "IO", "TextIO", "BinaryIO", "Axes", "Figure", "Axes3D", "Generator",
-)  # fmt: skip
+    "int",
+    "float",
+    "complex",
+    "str",
+    "bytes",
+    "bool",
+    "object",
+    "None",
+    "list",
+    "dict",
+    "tuple",
+    "set",
+    "frozenset",
+    "type",
+    "slice",
+    "range",
+    "Ellipsis",
+    "BaseException",
+    "Exception",
+    "ValueError",
+    "TypeError",
+    "KeyError",
+    "OSError",
+    "RuntimeError",
+    "NotImplemented",
+    "Path",
+    "Any",
+    "Callable",
+    "Iterable",
+    "Iterator",
+    "Sequence",
+    "Mapping",
+    "Generator",
+    "Literal",
+    "Self",
+    "NoReturn",
+    "Final",
+    "ClassVar",
+    "Protocol",
+    "TypeAlias",
+    "Optional",
+    "Union",
+    "IO",
+    "TextIO",
+    "BinaryIO",
+    "Axes",
+    "Figure",
+    "Axes3D",
+    "Generator",
+)
 nitpick_ignore_regex = [
     (r"py:.*", "(?:{})(?:\\..*)?".format("|".join(re.escape(n) for n in _EXTERNAL))),
     (r"py:.*", "(?:{})".format("|".join(_BUILTINS))),
@@ -119,11 +213,18 @@ def _section(dotted: str, underline: str) -> list[str]:
 
 def _top_page(package: Path, src: Path) -> str:
     lines = _section(_dotted(package / "__init__.py", src), "=")
-    lines[-1:] = ["   :no-members:", "", "The curated API", "---------------", "",
-                  "``import conebot`` gives these names; each is documented where it is defined.",
-                  "Arrays are float64: ``ndarray[tuple[Any, ...], dtype[float64]]`` in a",
-                  "signature (and ``FloatArray`` where a signature names it) is",
-                  "``numpy.typing.NDArray[numpy.float64]``.", ""]  # fmt: skip
+    lines[-1:] = [
+        "   :no-members:",
+        "",
+        "The curated API",
+        "---------------",
+        "",
+        "``import conebot`` gives these names; each is documented where it is defined.",
+        "Arrays are float64: ``ndarray[tuple[Any, ...], dtype[float64]]`` in a",
+        "signature (and ``FloatArray`` where a signature names it) is",
+        "``numpy.typing.NDArray[numpy.float64]``.",
+        "",
+    ]
     for name in conebot.__all__:
         obj = getattr(conebot, name)
         if isinstance(obj, type) or callable(obj):
@@ -241,8 +342,9 @@ def _resolve(app: Any, env: Any, node: Any, contnode: Any) -> Any:
     domain = env.get_domain("py")
 
     def xref(name: str) -> Any:
-        return domain.resolve_xref(env, node["refdoc"], app.builder, node["reftype"], name,
-                                   node, contnode)  # fmt: skip
+        return domain.resolve_xref(
+            env, node["refdoc"], app.builder, node["reftype"], name, node, contnode
+        )
 
     for scope in _scopes(node):  # a re-export or an inherited member: where it is defined
         name = scope + target
@@ -250,9 +352,13 @@ def _resolve(app: Any, env: Any, node: Any, contnode: Any) -> Any:
             canonical = _canonical(name)
             if canonical is not None:
                 return xref(canonical)
-    matches = [m for m in domain.find_obj(env, node.get("py:module"), node.get("py:class"),
-                                          target, node.get("reftype"), 1)
-               if m[0].startswith("conebot.")]  # fmt: skip
+    matches = [
+        m
+        for m in domain.find_obj(
+            env, node.get("py:module"), node.get("py:class"), target, node.get("reftype"), 1
+        )
+        if m[0].startswith("conebot.")
+    ]
     return xref(matches[0][0]) if len(matches) == 1 else None
 
 

@@ -109,8 +109,10 @@ def main(out: Path) -> None:
         finally:
             srv.stop()
     for png in sorted(out.glob("*.png")):
-        print(f"{png.relative_to(ROOT) if png.is_relative_to(ROOT) else png}  "
-              f"{png.stat().st_size // 1024} KiB")  # fmt: skip
+        print(
+            f"{png.relative_to(ROOT) if png.is_relative_to(ROOT) else png}  "
+            f"{png.stat().st_size // 1024} KiB"
+        )
 
 
 if __name__ == "__main__":

@@ -11,8 +11,10 @@ for s in conebot.ik(arm, target):  # up to four branches
     print(f"{s.branch:17s} q = {s.q.round(4)}  error {s.position_error_m:.1e} m")
 
 lm = conebot.ik_numeric(arm, target, q0=[0, 0, 0, 0])
-print(f"LM: converged={lm.converged} after {lm.iterations} iterations, "
-      f"error {lm.position_error_m:.1e} m")
+print(
+    f"LM: converged={lm.converged} after {lm.iterations} iterations, "
+    f"error {lm.position_error_m:.1e} m"
+)
 
 try:
     conebot.ik(arm, [5.0, 0.0, 1.0])

@@ -12,5 +12,7 @@ person = conebot.constant_velocity("person", [-1, 0, 1.6], [1, 0, 1.6], 0.3, 5.0
 report = conebot.check_collisions(plan, cell, [person])
 print("collision-free:", report.collision_free)
 for c in report.intervals:
-    print(f"  {c.start_s:.4f}–{c.end_s:.4f} s  {c.link} ↔ {c.obstacle}, "
-          f"deepest {c.min_distance_m:.3f} m")
+    print(
+        f"  {c.start_s:.4f}–{c.end_s:.4f} s  {c.link} ↔ {c.obstacle}, "
+        f"deepest {c.min_distance_m:.3f} m"
+    )

@@ -115,16 +115,35 @@ def random_dynamics_arm(rng: np.random.Generator) -> Arm:
         R = Rotation.random(random_state=int(rng.integers(1 << 31))).as_matrix()
         moments = rng.uniform(1.0, 2.0, 3) * 1e-2  # any ≤ 2 ≤ sum of two: realisable
         Ic = R @ np.diag(moments) @ R.T
-        links.append(LinkInertia(float(rng.uniform(0.2, 3.0)), tuple(rng.uniform(-0.2, 0.2, 3)),
-                                 (Ic[0, 0], Ic[1, 1], Ic[2, 2], Ic[0, 1], Ic[0, 2], Ic[1, 2]),
-                                 f"link {i + 1}"))  # fmt: skip
-    motors = tuple(Motor(50.0, float(rng.uniform(1, 100)), float(rng.uniform(0, 1e-4)),
-                         float(rng.uniform(0, 1)), float(rng.uniform(0, 1))) for _ in range(4))
+        links.append(
+            LinkInertia(
+                float(rng.uniform(0.2, 3.0)),
+                tuple(rng.uniform(-0.2, 0.2, 3)),
+                (Ic[0, 0], Ic[1, 1], Ic[2, 2], Ic[0, 1], Ic[0, 2], Ic[1, 2]),
+                f"link {i + 1}",
+            )
+        )
+    motors = tuple(
+        Motor(
+            50.0,
+            float(rng.uniform(1, 100)),
+            float(rng.uniform(0, 1e-4)),
+            float(rng.uniform(0, 1)),
+            float(rng.uniform(0, 1)),
+        )
+        for _ in range(4)
+    )
     payload = Payload(0.05, 0.1, (), tuple(rng.uniform(-0.1, 0.1, 3)), 0.04)
     lengths = rng.uniform(0.1, 1.0, 4)
-    return Arm(d1=float(lengths[0]), a2=float(lengths[1]), a3=float(lengths[2]),
-               a4=float(lengths[3]), gamma=float(rng.uniform(-1, 1)), name="random",
-               dynamics=Dynamics(tuple(links), motors, payload))  # type: ignore[arg-type]  # fmt: skip
+    return Arm(
+        d1=float(lengths[0]),
+        a2=float(lengths[1]),
+        a3=float(lengths[2]),
+        a4=float(lengths[3]),
+        gamma=float(rng.uniform(-1, 1)),
+        name="random",
+        dynamics=Dynamics(tuple(links), motors, payload),
+    )  # type: ignore[arg-type]
 
 
 def pin_from_urdf(arm: Arm, payload_kg: float):  # type: ignore[no-untyped-def]

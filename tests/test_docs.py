@@ -35,9 +35,20 @@ def _touch(path: Path, text: str = '"""Doc."""\n') -> None:
 def test_a_room_added_later_gets_its_page_without_editing_a_list(tmp_path: Path) -> None:
     conf = _conf()
     package = tmp_path / "src" / "conebot"
-    for rel in ("__init__.py", "errors.py", "_validate.py", "__main__.py", "sweep/__init__.py",
-                "sweep/grid.py", "sweep/_cache.py", "sweep/deep/__init__.py", "sweep/deep/x.py",
-                "sweep/__main__.py", "_private/__init__.py", "_private/y.py"):  # fmt: skip
+    for rel in (
+        "__init__.py",
+        "errors.py",
+        "_validate.py",
+        "__main__.py",
+        "sweep/__init__.py",
+        "sweep/grid.py",
+        "sweep/_cache.py",
+        "sweep/deep/__init__.py",
+        "sweep/deep/x.py",
+        "sweep/__main__.py",
+        "_private/__init__.py",
+        "_private/y.py",
+    ):
         _touch(package / rel)
     (package / "notes").mkdir()  # a folder without __init__.py is not a subpackage
     out = tmp_path / "api"
@@ -45,19 +56,28 @@ def test_a_room_added_later_gets_its_page_without_editing_a_list(tmp_path: Path)
     assert sorted(p.name for p in out.iterdir()) == ["conebot.rst", "conebot.sweep.rst"]
     sweep = (out / "conebot.sweep.rst").read_text("utf-8")
     modules = [line.split()[-1] for line in sweep.splitlines() if "automodule" in line]
-    assert modules == ["conebot.sweep", "conebot.sweep.deep", "conebot.sweep.deep.x",
-                       "conebot.sweep.grid"]  # fmt: skip
+    assert modules == [
+        "conebot.sweep",
+        "conebot.sweep.deep",
+        "conebot.sweep.deep.x",
+        "conebot.sweep.grid",
+    ]
     top = (out / "conebot.rst").read_text("utf-8")
     assert [ln.split()[-1] for ln in top.splitlines() if "automodule" in ln] == [
-        "conebot", "conebot.errors"]  # fmt: skip
+        "conebot",
+        "conebot.errors",
+    ]
     assert ":func:`plan_order <conebot.planning.planner.plan_order>`" in top
 
 
 def test_the_real_tree_has_one_page_per_public_subpackage(tmp_path: Path) -> None:
     conf = _conf()
     package = ROOT / "src" / "conebot"
-    rooms = sorted(f"conebot.{p.parent.name}" for p in package.glob("*/__init__.py")
-                   if not p.parent.name.startswith("_"))  # fmt: skip
+    rooms = sorted(
+        f"conebot.{p.parent.name}"
+        for p in package.glob("*/__init__.py")
+        if not p.parent.name.startswith("_")
+    )
     assert {"conebot.model", "conebot.planning", "conebot.cli"} <= set(rooms)
     assert conf.write_api_pages(package, tmp_path / "api") == ["conebot", *rooms]
 

@@ -25,9 +25,11 @@ def _public_module(path: Path) -> bool:
 
 
 def _is_overload(node: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
-    return any((isinstance(d, ast.Name) and d.id == "overload")
-               or (isinstance(d, ast.Attribute) and d.attr == "overload")
-               for d in node.decorator_list)  # fmt: skip
+    return any(
+        (isinstance(d, ast.Name) and d.id == "overload")
+        or (isinstance(d, ast.Attribute) and d.attr == "overload")
+        for d in node.decorator_list
+    )
 
 
 def _top_level(body: list[ast.stmt]) -> Iterator[ast.stmt]:
@@ -114,20 +116,30 @@ def h(x):
 
 MODULE_DOCSTRING_MAX_LINES = 15
 """A module docstring's source lines, quotes included; longer explanations live in docs/."""
-LONG_DOCSTRING_ALLOWED = frozenset({
-    # issue 26 item 5: still to move (others were editing these rooms); the list only shrinks
-    "conebot.ik.clik", "conebot.shop.api",
-    # issue 26 item 5: still to move (one or two lines over, not in this pass)
-    "conebot.export.ros2_control", "conebot.export.srdf", "conebot.model.distance",
-    "conebot.model.inertia", "conebot.paper.kinematics", "conebot.sim.replay",
-})  # fmt: skip
+LONG_DOCSTRING_ALLOWED = frozenset(
+    {
+        # issue 26 item 5: still to move (others were editing these rooms); the list only shrinks
+        "conebot.ik.clik",
+        "conebot.shop.api",
+        # issue 26 item 5: still to move (one or two lines over, not in this pass)
+        "conebot.export.ros2_control",
+        "conebot.export.srdf",
+        "conebot.model.distance",
+        "conebot.model.inertia",
+        "conebot.paper.kinematics",
+        "conebot.sim.replay",
+    }
+)
 
 
 def docstring_lines(tree: ast.Module) -> int:
     """Source lines of the module's docstring, from the opening quotes to the closing ones."""
     first = tree.body[0] if tree.body else None
-    if not (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
-            and isinstance(first.value.value, str)):  # fmt: skip
+    if not (
+        isinstance(first, ast.Expr)
+        and isinstance(first.value, ast.Constant)
+        and isinstance(first.value.value, str)
+    ):
         return 0
     assert first.end_lineno is not None
     return first.end_lineno - first.lineno + 1
@@ -135,8 +147,11 @@ def docstring_lines(tree: ast.Module) -> int:
 
 def _long_docstrings() -> set[str]:
     limit = MODULE_DOCSTRING_MAX_LINES
-    return {_dotted(p) for p in PACKAGE.rglob("*.py")
-            if docstring_lines(ast.parse(p.read_text("utf-8"))) > limit}  # fmt: skip
+    return {
+        _dotted(p)
+        for p in PACKAGE.rglob("*.py")
+        if docstring_lines(ast.parse(p.read_text("utf-8"))) > limit
+    }
 
 
 def test_module_docstrings_are_short_and_the_long_ones_are_only_those_not_yet_moved() -> None:

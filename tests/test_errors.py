@@ -21,7 +21,11 @@ def test_invalid_builds_its_message_from_typed_fields() -> None:
         "c.toml: stations.cone.dwell_s = -1.5 is invalid; allowed: finite and ≥ 0 [s]"
     )
     assert (err.where, err.name, err.value, err.allowed) == (
-        "c.toml: stations.cone", "dwell_s", -1.5, "finite and ≥ 0 [s]")  # fmt: skip
+        "c.toml: stations.cone",
+        "dwell_s",
+        -1.5,
+        "finite and ≥ 0 [s]",
+    )
     why = InputError.invalid("T0", "abc", "a finite number", why="not a number")
     assert str(why) == "T0 = 'abc' is not a number; allowed: a finite number"
 

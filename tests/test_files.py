@@ -105,8 +105,11 @@ def test_a_dangling_link_gets_its_target_created(tmp_path: Path) -> None:
     write(tmp_path / "link.csv", "new")
     assert (tmp_path / "link.csv").is_symlink() and (tmp_path / "made.csv").read_text() == "new"
     (tmp_path / "nowhere.csv").symlink_to(tmp_path / "missing" / "x.csv")
-    with pytest.raises(OutputError, match=r"nowhere\.csv \(a link to .*missing/x\.csv\): "
-                       "cannot write"):  # fmt: skip
+    with pytest.raises(
+        OutputError,
+        match=r"nowhere\.csv \(a link to .*missing/x\.csv\): "
+        "cannot write",
+    ):
         write(tmp_path / "nowhere.csv", "new")
     assert (tmp_path / "nowhere.csv").is_symlink()
 

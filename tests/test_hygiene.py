@@ -40,8 +40,11 @@ def test_ci_runs_the_slow_tests() -> None:
 
 
 def test_the_marked_tests_are_the_long_ones() -> None:
-    marked = {p.relative_to(TESTS).as_posix() for p in TESTS.rglob("test_*.py")
-              if "@pytest.mark.slow" in p.read_text("utf-8")}  # fmt: skip
+    marked = {
+        p.relative_to(TESTS).as_posix()
+        for p in TESTS.rglob("test_*.py")
+        if "@pytest.mark.slow" in p.read_text("utf-8")
+    }
     assert marked >= {"shop/test_concurrency.py", "cli/test_fuzz.py"}, marked
 
 
@@ -53,8 +56,13 @@ def test_a_frozen_copy_says_what_it_was_copied_from(path: Path) -> None:
 
 def test_every_frozen_oracle_header_has_the_one_form() -> None:
     """Inline copies inside test files use the same header, above the copied code."""
-    lines = [(p, line) for p in TESTS.rglob("*.py") if p != Path(__file__)
-             for line in p.read_text("utf-8").splitlines() if "Frozen oracle:" in line]  # fmt: skip
+    lines = [
+        (p, line)
+        for p in TESTS.rglob("*.py")
+        if p != Path(__file__)
+        for line in p.read_text("utf-8").splitlines()
+        if "Frozen oracle:" in line
+    ]
     assert len(lines) >= len(FROZEN) + 4
     for p, line in lines:
         m = HEADER.match(line)
@@ -66,8 +74,12 @@ def _known(path: str, commit: str) -> bool:
     """Whether ``path`` existed at ``commit`` (a source since moved or removed); without git
     (a source tarball) only today's paths can be checked."""
     try:
-        r = subprocess.run(["git", "cat-file", "-e", f"{commit}:{path}"], cwd=ROOT,
-                           capture_output=True, check=False)  # fmt: skip
+        r = subprocess.run(
+            ["git", "cat-file", "-e", f"{commit}:{path}"],
+            cwd=ROOT,
+            capture_output=True,
+            check=False,
+        )
     except OSError:
         return False
     return r.returncode == 0

@@ -63,8 +63,11 @@ def _imports(tree: ast.AST, module: str) -> set[str]:
                 out.add(node.module)
                 # `from conebot.cli import ik` imports the module conebot.cli.ik
                 base = SRC.parent / node.module.replace(".", "/")
-                out |= {f"{node.module}.{a.name}" for a in node.names
-                        if (base / f"{a.name}.py").exists()}  # fmt: skip
+                out |= {
+                    f"{node.module}.{a.name}"
+                    for a in node.names
+                    if (base / f"{a.name}.py").exists()
+                }
     out.discard(module)
     return out
 
@@ -75,16 +78,29 @@ TREES = {_module(p): (p, ast.parse(p.read_text("utf-8"))) for p in SOURCES}
 
 def test_the_tree_has_the_rooms_of_the_design() -> None:
     rooms = {p.name for p in SRC.iterdir() if p.is_dir() and not p.name.startswith("__")}
-    assert rooms >= {"model", "ik", "trajectory", "planning", "safety", "paper", "viz", "cli",
-                     "config"}  # fmt: skip
+    assert rooms >= {
+        "model",
+        "ik",
+        "trajectory",
+        "planning",
+        "safety",
+        "paper",
+        "viz",
+        "cli",
+        "config",
+    }
 
 
 def test_every_room_has_exactly_one_tier() -> None:
     """A new room or base module fails here until it is placed in TIERS."""
     names = [room for tier in TIERS for room in tier]
     assert len(names) == len(set(names)), names
-    here = {p.stem for p in SRC.iterdir() if p.name != "__init__.py"
-            and (p.suffix == ".py" or (p.is_dir() and not p.name.startswith("__")))}  # fmt: skip
+    here = {
+        p.stem
+        for p in SRC.iterdir()
+        if p.name != "__init__.py"
+        and (p.suffix == ".py" or (p.is_dir() and not p.name.startswith("__")))
+    }
     assert here == set(names), f"not in TIERS: {here - set(names)}; gone: {set(names) - here}"
     assert set(TOP_MAY_USE) in [set(t) for t in TIERS]
 
@@ -99,8 +115,13 @@ def _quoted_tiers(readme: str) -> str:
 def test_the_readme_quotes_the_tiers() -> None:
     """README.md's Architecture section quotes TIERS verbatim, so the two cannot drift."""
     source = Path(__file__).read_text("utf-8")
-    ours = next(n for n in ast.parse(source).body if isinstance(n, ast.Assign)
-                and isinstance(n.targets[0], ast.Name) and n.targets[0].id == "TIERS")  # fmt: skip
+    ours = next(
+        n
+        for n in ast.parse(source).body
+        if isinstance(n, ast.Assign)
+        and isinstance(n.targets[0], ast.Name)
+        and n.targets[0].id == "TIERS"
+    )
     quoted = _quoted_tiers((ROOT / "README.md").read_text("utf-8"))
     assert quoted == ast.get_source_segment(source, ours)
     assert ast.literal_eval(quoted.split("=", 1)[1].strip()) == TIERS
@@ -152,8 +173,11 @@ def test_matplotlib_only_in_viz_and_cli(module: str) -> None:
     if module.split(".")[1:2] == ["viz"] or TIER_OF["viz"] < _layer(module) < TOP:
         return  # viz/ and the tiers above it (sweep, cli)
     for node in ast.walk(tree):
-        names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
-            [node.module or ""] if isinstance(node, ast.ImportFrom) else [])  # fmt: skip
+        names = (
+            [a.name for a in node.names]
+            if isinstance(node, ast.Import)
+            else ([node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+        )
         assert not any(n.split(".")[0] in ("matplotlib", "mpl_toolkits") for n in names), module
 
 
@@ -165,8 +189,11 @@ def _strings(tree: ast.AST) -> list[str]:
         if isinstance(body, list) and body and isinstance(body[0], ast.Expr):
             if isinstance(body[0].value, ast.Constant):
                 docstrings.add(id(body[0].value))
-    return [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
-            and isinstance(n.value, str) and id(n) not in docstrings]  # fmt: skip
+    return [
+        n.value
+        for n in ast.walk(tree)
+        if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docstrings
+    ]
 
 
 @pytest.mark.parametrize("module", sorted(TREES))
@@ -187,8 +214,10 @@ def test_no_module_over_400_lines(path: Path) -> None:
 def test_the_rule_checker_catches_what_it_should() -> None:
     """The checks above can fail: an upward import, a flag and matplotlib are caught."""
     bad = ast.parse("from conebot.viz.render import plot_arm\nx = 'use --sphere'\n")
-    assert any(_layer(i) > _layer("conebot.model.kinematics")
-               for i in _imports(bad, "conebot.model.kinematics"))  # fmt: skip
+    assert any(
+        _layer(i) > _layer("conebot.model.kinematics")
+        for i in _imports(bad, "conebot.model.kinematics")
+    )
     assert any(FLAG.search(s) for s in _strings(bad))
     assert _layer("conebot.robot.loop") > _layer("conebot.safety.ssm")  # a tier up: refused
     assert _layer("conebot.config.cell_file") == _layer("conebot.safety.ssm")  # same tier: allowed

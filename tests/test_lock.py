@@ -39,10 +39,16 @@ def test_a_second_taker_is_refused_until_the_lock_is_released(tmp_path: Path) ->
 
 def test_the_holder_s_death_frees_the_lock(tmp_path: Path) -> None:
     path = tmp_path / "arm.lock"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH",
-                                                                                 "")])}  # fmt: skip
-    child = subprocess.Popen([sys.executable, "-c", HOLDER, str(path)], stdin=subprocess.PIPE,
-                             stdout=subprocess.PIPE, env=env)  # fmt: skip
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")]),
+    }
+    child = subprocess.Popen(
+        [sys.executable, "-c", HOLDER, str(path)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        env=env,
+    )
     try:
         assert child.stdout is not None and child.stdout.readline() == b"held\n"
         with pytest.raises(LockedError, match=rf"held by process {child.pid} \(conebot "):
@@ -55,8 +61,11 @@ def test_the_holder_s_death_frees_the_lock(tmp_path: Path) -> None:
 
 def test_a_lock_file_that_cannot_be_created_names_itself(tmp_path: Path) -> None:
     bad = tmp_path / "no-such-dir" / "arm.lock"
-    with pytest.raises(ConebotError, match=r"cannot create the lock file .*arm\.lock for the "
-                                           r"arm: No such file or directory"):  # fmt: skip
+    with pytest.raises(
+        ConebotError,
+        match=r"cannot create the lock file .*arm\.lock for the "
+        r"arm: No such file or directory",
+    ):
         ProcessLock(bad, "the arm")
 
 

@@ -38,8 +38,15 @@ def _check_dist() -> ModuleType:
 def _run_module(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     path = os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")])
     env = {**os.environ, "PYTHONPATH": path}
-    return subprocess.run([sys.executable, "-m", "conebot", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=120, check=False)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "conebot", *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
 
 
 def test_the_version_is_written_once_and_everything_agrees() -> None:
@@ -53,8 +60,9 @@ def test_the_version_is_written_once_and_everything_agrees() -> None:
     assert cff_version is not None and cff_version[1] == conebot.__version__
     changelog = (ROOT / "CHANGELOG.md").read_text("utf-8")
     assert "## [Unreleased]" in changelog
-    assert re.search(rf"^## \[{re.escape(conebot.__version__)}\] - \d{{4}}-\d\d-\d\d$",
-                     changelog, re.M)  # fmt: skip
+    assert re.search(
+        rf"^## \[{re.escape(conebot.__version__)}\] - \d{{4}}-\d\d-\d\d$", changelog, re.M
+    )
 
 
 def test_the_license_file_is_the_mit_text_that_pyproject_names() -> None:
@@ -96,8 +104,12 @@ def _fake_dist(tmp_path: Path, files: set[str], version: str) -> tuple[Path, Pat
         zf.writestr(f"conebot-{version}.dist-info/licenses/LICENSE", "MIT")
     sdist = tmp_path / f"conebot-{version}.tar.gz"
     with tarfile.open(sdist, "w:gz") as tf:
-        for name in [*(f"src/{n}" for n in sorted(files)), "LICENSE", "README.md",
-                     "pyproject.toml"]:  # fmt: skip
+        for name in [
+            *(f"src/{n}" for n in sorted(files)),
+            "LICENSE",
+            "README.md",
+            "pyproject.toml",
+        ]:
             info = tarfile.TarInfo(f"conebot-{version}/{name}")
             info.size = 1
             tf.addfile(info, io.BytesIO(b"x"))
@@ -107,12 +119,19 @@ def _fake_dist(tmp_path: Path, files: set[str], version: str) -> tuple[Path, Pat
 def test_the_wheel_check_derives_the_files_from_the_source_tree() -> None:
     cd = _check_dist()
     shipped = cd.source_files()
-    assert {"conebot/py.typed", "conebot/data/default.toml", "conebot/data/compact.toml",
-            "conebot/__main__.py", "conebot/_version.py"} <= shipped  # fmt: skip
+    assert {
+        "conebot/py.typed",
+        "conebot/data/default.toml",
+        "conebot/data/compact.toml",
+        "conebot/__main__.py",
+        "conebot/_version.py",
+    } <= shipped
     assert not any("__pycache__" in n or n.endswith(".pyc") for n in shipped)
-    assert shipped == {p.relative_to(ROOT / "src").as_posix()
-                       for p in (ROOT / "src" / "conebot").rglob("*")
-                       if p.is_file() and "__pycache__" not in p.parts}  # fmt: skip
+    assert shipped == {
+        p.relative_to(ROOT / "src").as_posix()
+        for p in (ROOT / "src" / "conebot").rglob("*")
+        if p.is_file() and "__pycache__" not in p.parts
+    }
     assert cd.source_version() == conebot.__version__
 
 
@@ -126,8 +145,9 @@ def test_the_wheel_check_catches_a_missing_data_file_and_a_stale_module(tmp_path
 
     lacking = tmp_path / "lacking"
     lacking.mkdir()
-    wheel, sdist = _fake_dist(lacking, (shipped - {"conebot/data/compact.toml"})
-                              | {"conebot/old_module.py"}, version)  # fmt: skip
+    wheel, sdist = _fake_dist(
+        lacking, (shipped - {"conebot/data/compact.toml"}) | {"conebot/old_module.py"}, version
+    )
     assert cd.check_wheel(wheel, shipped, version) == [
         "wheel lacks conebot/data/compact.toml",
         "wheel has conebot/old_module.py, which is not in src/ (a stale build/?)",

@@ -20,8 +20,12 @@ from conebot.errors import ConfigError, InputError
 
 def test_check_array() -> None:
     assert check_array([[1, 2, 3]], 3, "p").shape == (1, 3)
-    for bad, match in (("x", "numeric"), ([1, 2], r"shape \(\.\.\., 3\)"),
-                       ([1, math.nan, 3], "finite"), ([[1, 2, math.inf]], "finite")):  # fmt: skip
+    for bad, match in (
+        ("x", "numeric"),
+        ([1, 2], r"shape \(\.\.\., 3\)"),
+        ([1, math.nan, 3], "finite"),
+        ([[1, 2, math.inf]], "finite"),
+    ):
         with pytest.raises(InputError, match=match):
             check_array(bad, 3, "p")
 
@@ -31,8 +35,10 @@ def test_parse_float_reads_numbers(text: str, value: float) -> None:
     assert parse_float(text, "x") == value
 
 
-@pytest.mark.parametrize(("text", "why"), [("abc", "not a number"), ("nan", "not finite"),
-                                           ("-inf", "not finite"), ("", "not a number")])
+@pytest.mark.parametrize(
+    ("text", "why"),
+    [("abc", "not a number"), ("nan", "not finite"), ("-inf", "not finite"), ("", "not a number")],
+)
 def test_parse_float_refuses_with_the_text(text: str, why: str) -> None:
     with pytest.raises(InputError, match=f"x = {text!r} is {why}"):
         parse_float(text, "x")

@@ -64,10 +64,15 @@ def file_kind(mode: int) -> str:
         >>> file_kind(os.stat(".").st_mode)
         'a directory'
     """
-    for test, words in ((stat.S_ISREG, "a regular file"), (stat.S_ISDIR, "a directory"),
-                        (stat.S_ISCHR, "a character device"), (stat.S_ISFIFO, "a FIFO"),
-                        (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"),
-                        (stat.S_ISLNK, "a symbolic link")):  # fmt: skip
+    for test, words in (
+        (stat.S_ISREG, "a regular file"),
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISLNK, "a symbolic link"),
+    ):
         if test(mode):
             return words
     return "a special file"
@@ -180,8 +185,9 @@ def _open_stream(path: Path, existing: os.stat_result | None) -> int:
             if exc.errno != errno.ENXIO or not fifo:
                 raise
             if time.monotonic() >= deadline:
-                raise OutputError(path, f"no reader on FIFO (waited "
-                                  f"{FIFO_READER_WAIT_S:g} s for one)") from None  # fmt: skip
+                raise OutputError(
+                    path, f"no reader on FIFO (waited {FIFO_READER_WAIT_S:g} s for one)"
+                ) from None
             time.sleep(_FIFO_POLL_S)
     os.set_blocking(fd, True)  # the reader is there: writes wait for it as a pipe's do
     return fd

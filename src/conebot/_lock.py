@@ -46,8 +46,9 @@ class ProcessLock:
         try:
             self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
-            raise ConebotError(f"cannot create the lock file {self.path} for {what}: "
-                               f"{exc.strerror}") from None  # fmt: skip
+            raise ConebotError(
+                f"cannot create the lock file {self.path} for {what}: {exc.strerror}"
+            ) from None
         try:
             fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

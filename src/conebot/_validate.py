@@ -80,9 +80,15 @@ def parse_float(text: str, name: str, allowed: str = "a finite number") -> float
     return value
 
 
-def toml_number(table: Mapping[str, Any], key: str, where: str, allowed: str,
-                default: float | None = None, *,
-                ok: Callable[[float], bool] | None = None) -> float:  # fmt: skip
+def toml_number(
+    table: Mapping[str, Any],
+    key: str,
+    where: str,
+    allowed: str,
+    default: float | None = None,
+    *,
+    ok: Callable[[float], bool] | None = None,
+) -> float:
     """A number field of a TOML table (int or float, not bool); NaN is refused.
 
     Args:
@@ -112,9 +118,15 @@ def toml_number(table: Mapping[str, Any], key: str, where: str, allowed: str,
 
 
 def toml_vector(
-    table: Mapping[str, Any], key: str, n: int, where: str, allowed: str,
-    default: list[float] | None = None, *, broadcast: bool = False,
-) -> FloatArray:  # fmt: skip
+    table: Mapping[str, Any],
+    key: str,
+    n: int,
+    where: str,
+    allowed: str,
+    default: list[float] | None = None,
+    *,
+    broadcast: bool = False,
+) -> FloatArray:
     """A list of ``n`` finite numbers from a TOML table (one number repeats when ``broadcast``).
 
     Raises:
@@ -138,8 +150,9 @@ def toml_vector(
     return out
 
 
-def toml_table(data: Mapping[str, Any], key: str, where: str, *, required: bool = True
-               ) -> Mapping[str, Any]:  # fmt: skip
+def toml_table(
+    data: Mapping[str, Any], key: str, where: str, *, required: bool = True
+) -> Mapping[str, Any]:
     """A sub-table ``[key]`` of a TOML document (a mapping, not a number or a list).
 
     Raises:
@@ -155,8 +168,9 @@ def toml_table(data: Mapping[str, Any], key: str, where: str, *, required: bool 
     return value
 
 
-def reject_unknown(table: Mapping[str, Any], allowed: tuple[str, ...] | list[str],
-                   where: str) -> None:  # fmt: skip
+def reject_unknown(
+    table: Mapping[str, Any], allowed: tuple[str, ...] | list[str], where: str
+) -> None:
     """Raise ConfigError naming every unknown field of a TOML table and the allowed ones."""
     unknown = sorted(set(table) - set(allowed))
     if unknown:

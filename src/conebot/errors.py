@@ -137,5 +137,7 @@ class LockedError(ConebotError):
 
     def __init__(self, what: str, holder: str) -> None:
         self.what, self.holder = what, holder
-        super().__init__(f"{what} is held by {holder or 'another process'}; one controller "
-                         "per arm: stop that one first")  # fmt: skip
+        super().__init__(
+            f"{what} is held by {holder or 'another process'}; one controller "
+            "per arm: stop that one first"
+        )

@@ -14,7 +14,7 @@ def test_urdf_and_mjcf(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> No
     u, m = tmp_path / "arm.urdf", tmp_path / "cell.xml"
     code, out, _ = run(capsys, "export", "urdf", "--cell", "compact", "-o", str(u), "--json")
     assert code == 0 and json.loads(out)["file"] == str(u)
-    assert "<robot name=\"compact\">" in u.read_text()
+    assert '<robot name="compact">' in u.read_text()
     code, out, _ = run(capsys, "export", "mjcf", "--cell", "compact", "-o", str(m))
     assert code == 0 and "wrote" in out
     mujoco = pytest.importorskip("mujoco")
@@ -23,8 +23,9 @@ def test_urdf_and_mjcf(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> No
 
 def test_trajectory(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     path = tmp_path / "plan.json"
-    code, out, _ = run(capsys, "export", "trajectory", "mango", "-o", str(path), "--dt", "0.1",
-                       "--json")  # fmt: skip
+    code, out, _ = run(
+        capsys, "export", "trajectory", "mango", "-o", str(path), "--dt", "0.1", "--json"
+    )
     assert code == 0
     msg = json.loads(path.read_text())
     assert msg["joint_names"] == ["joint1", "joint2", "joint3", "joint4"]
@@ -42,8 +43,9 @@ def test_trajectory(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
         (["export", "urdf", "-o", "/no/such/dir/x.urdf"], r"-o/--output: .*cannot write"),
     ],
 )
-def test_usage_errors_exit_2(capsys: pytest.CaptureFixture[str], argv: list[str],
-                             match: str) -> None:  # fmt: skip
+def test_usage_errors_exit_2(
+    capsys: pytest.CaptureFixture[str], argv: list[str], match: str
+) -> None:
     import re
 
     code, _, err = run(capsys, *argv)

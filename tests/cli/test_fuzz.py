@@ -106,8 +106,9 @@ def run(argv: list[str], stdin: str = "") -> tuple[int, str, str]:
     return code, out.getvalue(), text
 
 
-def verdict(argv: list[str], stdin: str = "", *, catch: bool = False
-            ) -> tuple[int | None, str | None]:  # fmt: skip
+def verdict(
+    argv: list[str], stdin: str = "", *, catch: bool = False
+) -> tuple[int | None, str | None]:
     """Run ``argv``; (exit code, None) when the promise holds, else (code, what broke).
     An exception escaping ``main`` (or HangError) propagates unless ``catch``."""
     try:
@@ -158,12 +159,42 @@ def check(argv: list[str], stdin: str = "") -> None:
 # vocabulary
 
 GOOD_NUMS = ["0", "0.3", "-0.5", "1", "45", "-90", "1e-3", "0.7"]
-BAD_NUMS = ["nan", "inf", "-inf", "-nan", "1e308", "-1e308", "1e-300", "-0", "1_000", "0x10",
-            "", " 1 ", "abc", "1e400", "9" * 400, "-x", "--", "\u0663", "1e5"]  # fmt: skip
+BAD_NUMS = [
+    "nan",
+    "inf",
+    "-inf",
+    "-nan",
+    "1e308",
+    "-1e308",
+    "1e-300",
+    "-0",
+    "1_000",
+    "0x10",
+    "",
+    " 1 ",
+    "abc",
+    "1e400",
+    "9" * 400,
+    "-x",
+    "--",
+    "\u0663",
+    "1e5",
+]
 NUMS = GOOD_NUMS + BAD_NUMS
 EXTREME_NUMS = ["1e308", "-1e308", "1e300", "1e-300", "-0", "0"]
-FLAVORS = ["vanilla", "chocolate", "mango", "MANGO", " vanilla ", "pistachio", "", "-x",
-           "vanilla\u2028", "vanilla,mango", "van\nilla"]  # fmt: skip
+FLAVORS = [
+    "vanilla",
+    "chocolate",
+    "mango",
+    "MANGO",
+    " vanilla ",
+    "pistachio",
+    "",
+    "-x",
+    "vanilla\u2028",
+    "vanilla,mango",
+    "van\nilla",
+]
 SPHERES = [
     "0.45,-3,0.35:0.45,3,0.35:0.15:0:4",  # the documented example
     "-1,1,2.5:0.5,1,2.5:0.25:0:20",
@@ -173,10 +204,16 @@ SPHERES = [
     "0,0,1:1,0,1:0.2:0:1e-300",  # absurdly short
     "1e308,1e308,1e308:-1e308,-1e308,-1e308:0.1:0:1",
     "0,0,1:1,0,1:1e300:0:10",  # huge radius
-    "0,0,1:1,0,1:-1:0:10", "0,0,1:1,0,1:nan:0:10", "0,0,1:1,0,1:0.1:2:1",
-    "0,0,1:1,0,1:0.1:1", "", "0,0:1,0,1:0.1:0:1", " 0 , 0 , 1 : 1 , 0 , 1 : 0.1 : 0 : 10 ",
-]  # fmt: skip
+    "0,0,1:1,0,1:-1:0:10",
+    "0,0,1:1,0,1:nan:0:10",
+    "0,0,1:1,0,1:0.1:2:1",
+    "0,0,1:1,0,1:0.1:1",
+    "",
+    "0,0:1,0,1:0.1:0:1",
+    " 0 , 0 , 1 : 1 , 0 , 1 : 0.1 : 0 : 10 ",
+]
 SIZES = ["64x64", "80x60", "0x0", "10x10x10", "1_00x1_00", "-100x100", "abc", "", "99999x64"]
+
 
 def _shipped(name: str) -> str:
     from importlib import resources
@@ -195,21 +232,33 @@ CELL_EDITS: dict[str, tuple[str, str, str]] = {
     "all_huge": ("default", "a2_m = 1.0\na3_m = 1.0", "a2_m = 1e300\na3_m = 1e300"),
     "acc_tiny": ("default", "acceleration_max_deg_s2 = 10.0", "acceleration_max_deg_s2 = 1e-300"),
     "acc_huge": ("default", "acceleration_max_deg_s2 = 10.0", "acceleration_max_deg_s2 = 1e300"),
-    "jerk_tiny": ("default", "acceleration_max_deg_s2 = 10.0",
-                  "acceleration_max_deg_s2 = 10.0\njerk_max_deg_s3 = 1e-300"),
-    "jerk_huge": ("default", "acceleration_max_deg_s2 = 10.0",
-                  "acceleration_max_deg_s2 = 10.0\njerk_max_deg_s3 = 1e300"),
-    "name_newline": ("default", 'name = "default"\nmax_cycle_s = 60.0',
-                     'name = "a\\nb"\nmax_cycle_s = 1.0'),
+    "jerk_tiny": (
+        "default",
+        "acceleration_max_deg_s2 = 10.0",
+        "acceleration_max_deg_s2 = 10.0\njerk_max_deg_s3 = 1e-300",
+    ),
+    "jerk_huge": (
+        "default",
+        "acceleration_max_deg_s2 = 10.0",
+        "acceleration_max_deg_s2 = 10.0\njerk_max_deg_s3 = 1e300",
+    ),
+    "name_newline": (
+        "default",
+        'name = "default"\nmax_cycle_s = 60.0',
+        'name = "a\\nb"\nmax_cycle_s = 1.0',
+    ),
     "dwell_huge": ("default", "max_cycle_s = 60.0", "max_cycle_s = 1e308"),
     "link_huge": ("default", "link_radius_m = [0.08, 0.06, 0.05, 0.04]", "link_radius_m = 1e300"),
     "ssm_tick_tiny": ("default", "sensing_range_m = 13.5", "tick_s = 1e-300"),
     "cone_accel_tiny": ("compact", "cone_accel_max_mps2 = 2.5", "cone_accel_max_mps2 = 1e-300"),
     "compact_vel_tiny": ("compact", "velocity_max_deg_s = 180.0", "velocity_max_deg_s = 1e-300"),
     "gamma_bool": ("default", "gamma_deg = 45.0", "gamma_deg = true"),
-    "branch_bad": ("compact", "position_m = [0.32, 0.18, 0.30]",
-                   'position_m = [0.32, 0.18, 0.30]\nbranch = "sideways"'),
-}  # fmt: skip
+    "branch_bad": (
+        "compact",
+        "position_m = [0.32, 0.18, 0.30]",
+        'position_m = [0.32, 0.18, 0.30]\nbranch = "sideways"',
+    ),
+}
 
 TRACKS: dict[str, bytes] = {
     "good": b"t,x,y,z\n0,0.45,-3,0.35\n4,0.45,3,0.35\n",
@@ -226,8 +275,9 @@ TRACKS: dict[str, bytes] = {
 ORDERS: dict[str, bytes] = {
     "good": b"vanilla\nchocolate mango\n",
     "comments": b"# hello\nvanilla # one\n\n   \nmango,chocolate\n",
-    "controls": ("vanilla\x0cmango\nchocolate\x0bmango\nvanilla\x85mango\n"
-                 "mango\u2028vanilla\n").encode(),
+    "controls": (
+        "vanilla\x0cmango\nchocolate\x0bmango\nvanilla\x85mango\nmango\u2028vanilla\n"
+    ).encode(),
     "bad": b"pistachio\nvanilla vanilla vanilla vanilla\nvanilla\n",
     "nonutf8": b"vanilla\n\xffmango\n",
     "bom": "\ufeffvanilla\n".encode(),
@@ -264,10 +314,15 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     (root / "a_file").write_text("x")
     (root / "dir.png").mkdir()
     long = str(root / ("a" * 300))  # one component over NAME_MAX: ENAMETOOLONG
-    bad_paths = ["", str(root), str(root / "missing" / "x"), str(root / "a_file" / "x"), long,
-                 "-x"]  # fmt: skip
-    cell_names = ["default", "compact", "nonexistent", *cells.values(), *bad_paths[:5],
-                  str(root / "a_file")]  # fmt: skip
+    bad_paths = ["", str(root), str(root / "missing" / "x"), str(root / "a_file" / "x"), long, "-x"]
+    cell_names = [
+        "default",
+        "compact",
+        "nonexistent",
+        *cells.values(),
+        *bad_paths[:5],
+        str(root / "a_file"),
+    ]
     return {
         "root": root,
         "cell": cells,
@@ -276,9 +331,14 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
         "tracks": [*tracks.values(), *bad_paths[:5]],
         "orders": ["-", *orders.values(), *bad_paths[:5]],
         "csv": [str(root / "out.csv"), *(p + ".csv" for p in bad_paths), "/", str(root)],
-        "images": [str(root / "out.png"), str(root / "out.svg"), str(root / "dir.png"),
-                   str(root / "out.txt"), str(root / "noext"),
-                   *(p + ".png" for p in bad_paths)],
+        "images": [
+            str(root / "out.png"),
+            str(root / "out.svg"),
+            str(root / "dir.png"),
+            str(root / "out.txt"),
+            str(root / "noext"),
+            *(p + ".png" for p in bad_paths),
+        ],
         "stdin": ORDERS["good"].decode() + "pistachio\n",
     }
 
@@ -291,9 +351,15 @@ def pick_list(data: st.DataObject, values: list[list[str]], label: str) -> list[
     return data.draw(st.sampled_from(values), label=label)
 
 
-def draw_argv(data: st.DataObject, cmd: str, positional: list[str], chunks: list[list[str]],
-              max_chunks: int = 3, prefix: list[str] | None = None,
-              good: list[list[str]] | None = None) -> list[str]:  # fmt: skip
+def draw_argv(
+    data: st.DataObject,
+    cmd: str,
+    positional: list[str],
+    chunks: list[list[str]],
+    max_chunks: int = 3,
+    prefix: list[str] | None = None,
+    good: list[list[str]] | None = None,
+) -> list[str]:
     """``cmd`` + positional values + some option chunks, in a drawn order; chunks from
     ``good`` (sensible options) are drawn three times as often as from ``chunks``."""
     any_chunk = st.sampled_from(chunks)
@@ -329,8 +395,17 @@ def model_chunks(files: dict[str, Any]) -> list[list[str]]:
     return [["--cell", c] for c in files["cells"]] + [["--arm", a] for a in files["arms"]]
 
 
-NONSENSE = [["--law", "jerk"], ["--ssm"], ["--csv", "x.csv"], ["--sphere", SPHERES[0]],
-            ["--size", "64x64"], ["--frames"], ["--n", "3"], ["--json"], ["--deg"]]  # fmt: skip
+NONSENSE = [
+    ["--law", "jerk"],
+    ["--ssm"],
+    ["--csv", "x.csv"],
+    ["--sphere", SPHERES[0]],
+    ["--size", "64x64"],
+    ["--frames"],
+    ["--n", "3"],
+    ["--json"],
+    ["--deg"],
+]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -365,10 +440,25 @@ def test_symbolic(data: st.DataObject) -> None:
 @given(data=st.data())
 def test_ik(files: dict[str, Any], data: st.DataObject) -> None:
     methods = [["--method", m] for m in ("closed-form", "lm", "paper")]
-    q0 = [["--q0", *q] for q in (["0"] * 4, ["10", "20", "30", "0"], ["1e308"] * 4,
-                                  ["nan", "0", "0", "0"], ["0", "0"], [])]  # fmt: skip
-    targets = [["0.5", "0.2", "1.3"], ["1e300", "1e300", "1e300"], ["0", "0", "2"],
-               ["0.6", "0.6", "0.6"], ["0.5", "0.2", "1e308"], ["0.3", "-0.1", "0.3"]]  # fmt: skip
+    q0 = [
+        ["--q0", *q]
+        for q in (
+            ["0"] * 4,
+            ["10", "20", "30", "0"],
+            ["1e308"] * 4,
+            ["nan", "0", "0", "0"],
+            ["0", "0"],
+            [],
+        )
+    ]
+    targets = [
+        ["0.5", "0.2", "1.3"],
+        ["1e300", "1e300", "1e300"],
+        ["0", "0", "2"],
+        ["0.6", "0.6", "0.6"],
+        ["0.5", "0.2", "1e308"],
+        ["0.3", "-0.1", "0.3"],
+    ]
     p = pick_list(data, targets, "p") if data.draw(st.booleans()) else numbers(data, 3, "p")
     good = [*methods, *q0[:3], ["--deg"], ["--json"], ["--cell", "compact"]]
     chunks = [["--method", "x"], *q0, *model_chunks(files), *NONSENSE]
@@ -382,31 +472,50 @@ def test_ik_compare(files: dict[str, Any], data: st.DataObject) -> None:
     n = ["1", "2", "3", "0", "-1", "100001", "1e3", "nan", "1_0", "", "0x5"]
     seeds = ["0", "1", "-1", "9223372036854775807", "9223372036854775808", "1e3", "nan"]
     good = [["--json"], ["--seed", "1"], ["--cell", "compact"]]
-    chunks = [*(["--n", v] for v in n), *(["--seed", s] for s in seeds),
-              *model_chunks(files), ["--deg"], ["0"]]  # fmt: skip
+    chunks = [
+        *(["--n", v] for v in n),
+        *(["--seed", s] for s in seeds),
+        *model_chunks(files),
+        ["--deg"],
+        ["0"],
+    ]
     # always give a small --n first: the default (10000) takes seconds
     prefix = ["--n", pick(data, ["1", "2"], "n")]
     check(draw_argv(data, "ik-compare", [], chunks, prefix=prefix, good=good))
 
 
 def _people(files: dict[str, Any]) -> list[list[str]]:
-    return [*(["--sphere", s] for s in SPHERES), *(["--track", t, "--radius", "0.2"]
-            for t in files["tracks"]), *(["--radius", r] for r in ("0.2", "-1", "nan", "11"))]
+    return [
+        *(["--sphere", s] for s in SPHERES),
+        *(["--track", t, "--radius", "0.2"] for t in files["tracks"]),
+        *(["--radius", r] for r in ("0.2", "-1", "nan", "11")),
+    ]
 
 
 @fuzz(40)
 @given(data=st.data())
 def test_order(files: dict[str, Any], data: st.DataObject) -> None:
-    good = [["--json"], ["--ssm"], ["--cell", "compact"], ["--law", "trapezoid"],
-            ["--csv", files["csv"][0]], ["--sphere", SPHERES[0]], ["--cell", "default"]]
+    good = [
+        ["--json"],
+        ["--ssm"],
+        ["--cell", "compact"],
+        ["--law", "trapezoid"],
+        ["--csv", files["csv"][0]],
+        ["--sphere", SPHERES[0]],
+        ["--cell", "default"],
+    ]
     chunks = [
         *(["--cell", c] for c in files["cells"]),
         *(["--law", law] for law in ("bang-bang", "jerk", "x")),
         *(["--csv", p] for p in files["csv"]),
         *(["--dt", d] for d in ("0.1", "0", "-1", "nan", "inf", "1e-300", "1e308", "1_0")),
-        *_people(files), ["--obstacle", SPHERES[0]],
-        ["--fps", "10"], ["--speed", "2"], ["--size", "64x64"], ["--arm", files["arms"][0]],
-    ]  # fmt: skip
+        *_people(files),
+        ["--obstacle", SPHERES[0]],
+        ["--fps", "10"],
+        ["--speed", "2"],
+        ["--size", "64x64"],
+        ["--arm", files["arms"][0]],
+    ]
     check(draw_argv(data, "order", flavors(data), chunks, max_chunks=4, good=good))
 
 
@@ -415,18 +524,30 @@ def test_order(files: dict[str, Any], data: st.DataObject) -> None:
 def test_serve(files: dict[str, Any], data: st.DataObject) -> None:
     source = data.draw(st.lists(st.sampled_from(files["orders"]), max_size=2), label="file")
     good = [["--json"], ["--cell", "compact"], ["--law", "jerk"]]
-    chunks = [*(["--cell", c] for c in files["cells"]),
-              *(["--law", law] for law in ("bang-bang", "x")), ["--ssm"]]  # fmt: skip
+    chunks = [
+        *(["--cell", c] for c in files["cells"]),
+        *(["--law", law] for law in ("bang-bang", "x")),
+        ["--ssm"],
+    ]
     check(draw_argv(data, "serve", source, chunks, good=good), stdin=files["stdin"])
 
 
 @fuzz(25)
 @given(data=st.data())
 def test_collide(files: dict[str, Any], data: st.DataObject) -> None:
-    good = [["--json"], ["--cell", "compact"], *(["--sphere", s] for s in SPHERES[:3]),
-            ["--track", files["tracks"][0], "--radius", "0.2"]]
-    chunks = [*(["--cell", c] for c in files["cells"]), *_people(files),
-              ["--law", "jerk"], ["--obstacle", SPHERES[0]], ["--ssm"]]  # fmt: skip
+    good = [
+        ["--json"],
+        ["--cell", "compact"],
+        *(["--sphere", s] for s in SPHERES[:3]),
+        ["--track", files["tracks"][0], "--radius", "0.2"],
+    ]
+    chunks = [
+        *(["--cell", c] for c in files["cells"]),
+        *_people(files),
+        ["--law", "jerk"],
+        ["--obstacle", SPHERES[0]],
+        ["--ssm"],
+    ]
     check(draw_argv(data, "collide", flavors(data), chunks, max_chunks=4, good=good))
 
 
@@ -434,9 +555,13 @@ def test_collide(files: dict[str, Any], data: st.DataObject) -> None:
 @given(data=st.data())
 def test_show(files: dict[str, Any], data: st.DataObject) -> None:
     good = [["--frames"], ["--deg"], ["--cell", "compact"]]
-    chunks = [*(["-o", p] for p in files["images"]), *(["--size", s] for s in SIZES),
-              *(["--cell", c] for c in files["cells"]), ["--json"],
-              ["--arm", files["arms"][0]]]  # fmt: skip
+    chunks = [
+        *(["-o", p] for p in files["images"]),
+        *(["--size", s] for s in SIZES),
+        *(["--cell", c] for c in files["cells"]),
+        ["--json"],
+        ["--arm", files["arms"][0]],
+    ]
     out = ["-o", pick(data, files["images"][:2], "output"), "--size", "64x64"]
     check(draw_argv(data, "show", numbers(data, 4, "q"), chunks, prefix=out, good=good))
 
@@ -444,8 +569,13 @@ def test_show(files: dict[str, Any], data: st.DataObject) -> None:
 @fuzz(10)
 @given(data=st.data())
 def test_workspace(files: dict[str, Any], data: st.DataObject) -> None:
-    chunks = [*(["-o", p] for p in files["images"]), *(["--size", s] for s in SIZES),
-              *(["--cell", c] for c in files["cells"]), ["--json"], ["0"]]  # fmt: skip
+    chunks = [
+        *(["-o", p] for p in files["images"]),
+        *(["--size", s] for s in SIZES),
+        *(["--cell", c] for c in files["cells"]),
+        ["--json"],
+        ["0"],
+    ]
     out = ["-o", pick(data, files["images"][:2], "output"), "--size", "64x64"]
     good = [["--cell", "compact"], ["--size", "80x60"]]
     check(draw_argv(data, "workspace", [], chunks, max_chunks=2, prefix=out, good=good))
@@ -461,21 +591,40 @@ KNOWN: dict[str, list[str]] = {
     "paper-far-target": ["ik", "0.5", "0.2", "1e308", "--method", "paper"],
     "long-image-path": ["show", "0", "0", "0", "0", "-o", "{long}.png", "--size", "64x64"],
     "track-not-utf8": ["collide", "vanilla", "--track", "{track:nonutf8}", "--radius", "0.2"],
-    "track-giant-field": ["collide", "vanilla", "--track", "{track:giant_field}", "--radius",
-                          "0.2"],
+    "track-giant-field": [
+        "collide",
+        "vanilla",
+        "--track",
+        "{track:giant_field}",
+        "--radius",
+        "0.2",
+    ],
     "ruckig-tiny-jerk": ["order", "vanilla", "--cell", "{cell:jerk_tiny}"],
-    "collide-huge-dwell": ["collide", "vanilla", "--cell", "{cell:dwell_huge}", "--sphere",
-                           "0.45,-3,0.35:0.45,3,0.35:0.15:0:4"],
+    "collide-huge-dwell": [
+        "collide",
+        "vanilla",
+        "--cell",
+        "{cell:dwell_huge}",
+        "--sphere",
+        "0.45,-3,0.35:0.45,3,0.35:0.15:0:4",
+    ],
     "warnings-then-error": ["order", "vanilla", "--cell", "{cell:all_huge}"],
     "newline-in-cell-name": ["order", "vanilla", "--cell", "{cell:name_newline}"],
     "newline-in-flavor": ["order", "vanilla", "mango", "chocolate", "van\nilla"],
     "cone-accel-tiny": ["order", "vanilla", "--cell", "{cell:cone_accel_tiny}"],
     "hang-collide-short-sphere": ["collide", "vanilla", "--sphere", "0,0,1:1,0,1:0.2:0:1e-300"],
     "hang-collide-huge-links": ["collide", "vanilla", "--cell", "{cell:link_huge}"],
-    "hang-ssm-long-sphere": ["order", "vanilla", "--cell", "compact", "--ssm", "--sphere",
-                             "0,0,1:1,0,1:0.2:0:1e300"],
+    "hang-ssm-long-sphere": [
+        "order",
+        "vanilla",
+        "--cell",
+        "compact",
+        "--ssm",
+        "--sphere",
+        "0,0,1:1,0,1:0.2:0:1e300",
+    ],
     "hang-ssm-tiny-tick": ["order", "vanilla", "--cell", "{cell:ssm_tick_tiny}", "--ssm"],
-}  # fmt: skip
+}
 
 
 def _resolve(word: str, files: dict[str, Any]) -> str:

@@ -92,6 +92,7 @@ def test_negative_exponents_are_numbers_not_flags(capsys: pytest.CaptureFixture[
 
 
 def test_paper_table_refuses_an_arm_it_would_ignore(capsys: pytest.CaptureFixture[str]) -> None:
-    code, _, err = run(capsys, "singularity", "45", "45", "32", "81", "--deg", "--paper-table",
-                       "--cell", "compact")  # fmt: skip
+    code, _, err = run(
+        capsys, "singularity", "45", "45", "32", "81", "--deg", "--paper-table", "--cell", "compact"
+    )
     assert code == 2 and "--arm and --cell do not apply" in err

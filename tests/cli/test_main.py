@@ -49,9 +49,26 @@ def test_console_script_help_runs() -> None:
     assert res.returncode == 0 and "examples:" in res.stdout
 
 
-COMMANDS = ("order", "serve", "fk", "jacobian", "singularity", "symbolic", "ik", "ik-compare",
-            "collide", "show", "workspace", "export", "simulate", "run", "arm", "replay", "shop",
-            "sweep")  # fmt: skip
+COMMANDS = (
+    "order",
+    "serve",
+    "fk",
+    "jacobian",
+    "singularity",
+    "symbolic",
+    "ik",
+    "ik-compare",
+    "collide",
+    "show",
+    "workspace",
+    "export",
+    "simulate",
+    "run",
+    "arm",
+    "replay",
+    "shop",
+    "sweep",
+)
 
 
 @pytest.mark.parametrize("command", COMMANDS)
@@ -77,8 +94,12 @@ def test_every_subcommand_is_tested_for_help() -> None:
 
 
 def test_python_dash_m_conebot_cli_runs_a_command() -> None:
-    res = subprocess.run([sys.executable, "-m", "conebot.cli", "fk", "0", "0", "0", "0", "--json"],
-                         capture_output=True, text=True, check=False)  # fmt: skip
+    res = subprocess.run(
+        [sys.executable, "-m", "conebot.cli", "fk", "0", "0", "0", "0", "--json"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert res.returncode == 0 and '"T"' in res.stdout
 
 

@@ -48,8 +48,14 @@ SHORT = {
 def run_probe(argv: list[str], cwd: Path) -> tuple[int, bool]:
     """Run ``conebot argv`` in a fresh interpreter in cwd: (exit code, numba imported)."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([SRC, os.environ.get("PYTHONPATH", "")])}
-    out = subprocess.run([sys.executable, "-c", PROBE, *argv], cwd=cwd, env=env,
-                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", PROBE, *argv],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     last = [line for line in out.stdout.splitlines() if line.startswith("@@ ")]
     assert last, f"conebot {' '.join(argv)} printed no report; stderr: {out.stderr[-2000:]}"
     _, code, numba = last[-1].split()
@@ -70,6 +76,7 @@ def test_the_probe_sees_numba_when_a_command_loads_it(tmp_path: Path) -> None:
     """The check can fail: a command that runs a compiled kernel (``order --ssm``: the SSM
     monitor) reports numba."""
     pytest.importorskip("numba")
-    code, numba = run_probe(["order", "vanilla", "--ssm", "--sphere",
-                             "-2,0,0.8:2,0,0.8:0.25:0:20"], tmp_path)  # fmt: skip
+    code, numba = run_probe(
+        ["order", "vanilla", "--ssm", "--sphere", "-2,0,0.8:2,0,0.8:0.25:0:20"], tmp_path
+    )
     assert code in (0, 1) and numba

@@ -117,7 +117,8 @@ def test_serve_all_good_exits_0(capsys: pytest.CaptureFixture[str], tmp_path: Pa
 def _cookies_cell(tmp_path: Path) -> Path:
     src = (Path(__file__).parents[2] / "src/conebot/data/compact.toml").read_text()
     src = src.replace('"mango"]', '"Cookies and Cream"]').replace(
-        "[stations.mango]", '[stations."cookies and cream"]')  # fmt: skip
+        "[stations.mango]", '[stations."cookies and cream"]'
+    )
     p = tmp_path / "cookies.toml"
     p.write_text(src)
     return p
@@ -129,13 +130,19 @@ def test_serve_splits_lines_on_newlines_only_and_comments_never_order(
     """Bug (issue 10): str.splitlines() split on \\f, \\v, \\x85 and \\u2028, shifting line
     numbers and turning comment text into orders."""
     f = tmp_path / "orders.txt"
-    f.write_text("vanilla # customer said\fmango\nchocolate\x85vanilla\n# \u2028mango\n"
-                 "vanilla\u2028chocolate\n", encoding="utf-8")  # fmt: skip
+    f.write_text(
+        "vanilla # customer said\fmango\nchocolate\x85vanilla\n# \u2028mango\n"
+        "vanilla\u2028chocolate\n",
+        encoding="utf-8",
+    )
     code, out, err = run(capsys, "serve", str(f), "--cell", "compact", "--json")
     d = json.loads(out)
     assert code == 0, err
     assert [(r["line"], r["order"]) for r in d["served"]] == [
-        (1, ["vanilla"]), (2, ["chocolate", "vanilla"]), (4, ["vanilla", "chocolate"])]  # fmt: skip
+        (1, ["vanilla"]),
+        (2, ["chocolate", "vanilla"]),
+        (4, ["vanilla", "chocolate"]),
+    ]
 
 
 def test_menu_names_with_spaces_are_orderable_everywhere(
@@ -146,8 +153,10 @@ def test_menu_names_with_spaces_are_orderable_everywhere(
     f.write_text("cookies and cream vanilla\nVanilla, Cookies  and cream\ncookies cream\n")
     code, out, err = run(capsys, "serve", str(f), "--cell", cell, "--json")
     d = json.loads(out)
-    assert [r["order"] for r in d["served"]] == [["cookies and cream", "vanilla"],
-                                                 ["vanilla", "cookies and cream"]]  # fmt: skip
+    assert [r["order"] for r in d["served"]] == [
+        ["cookies and cream", "vanilla"],
+        ["vanilla", "cookies and cream"],
+    ]
     assert [r["line"] for r in d["rejected"]] == [3] and "unknown flavor 'cookies'" in err
     code, out, _ = run(capsys, "order", "cookies and cream", "--cell", cell, "--json")
     assert code == 0 and json.loads(out)["order"] == ["cookies and cream"]
@@ -165,12 +174,15 @@ def test_menu_names_with_separators_are_refused(tmp_path: Path) -> None:
 def test_two_writers_of_one_csv_leave_one_whole_file(tmp_path: Path) -> None:
     """Bug (issue 10): two `order --csv same.csv` at once left a file matching neither."""
     out = tmp_path / "same.csv"
-    cmds = [[sys.executable, "-m", "conebot.cli", "order", *o, "--csv", str(out), "--dt", "0.001"]
-            for o in (["vanilla"], ["mango", "chocolate", "vanilla"])]  # fmt: skip
+    cmds = [
+        [sys.executable, "-m", "conebot.cli", "order", *o, "--csv", str(out), "--dt", "0.001"]
+        for o in (["vanilla"], ["mango", "chocolate", "vanilla"])
+    ]
     whole = []
     for k, c in enumerate(cmds):
-        subprocess.run([*c[:-3], str(tmp_path / f"ref{k}.csv"), *c[-2:]], check=True,
-                       capture_output=True)  # fmt: skip
+        subprocess.run(
+            [*c[:-3], str(tmp_path / f"ref{k}.csv"), *c[-2:]], check=True, capture_output=True
+        )
         whole.append((tmp_path / f"ref{k}.csv").read_bytes())
     for _ in range(3):
         procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL) for c in cmds]
@@ -181,8 +193,11 @@ def test_two_writers_of_one_csv_leave_one_whole_file(tmp_path: Path) -> None:
 
 def test_a_closed_stdout_is_no_traceback(tmp_path: Path) -> None:
     """`conebot … | head`: the reader is gone before the output is written."""
-    proc = subprocess.Popen([sys.executable, "-m", "conebot.cli", "order", "vanilla"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "conebot.cli", "order", "vanilla"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     assert proc.stdout is not None and proc.stderr is not None
     proc.stdout.close()
     err = proc.stderr.read().decode()
@@ -195,8 +210,13 @@ def test_a_terminal_that_cannot_show_unicode_gets_ascii(tmp_path: Path) -> None:
 
     env = {**os.environ, "PYTHONIOENCODING": "ascii"}
     for args in (["order", "vanilla"], ["order", "--help"], ["fk", "0", "0", "0"]):
-        res = subprocess.run([sys.executable, "-m", "conebot.cli", *args], capture_output=True,
-                             text=True, env=env, check=False)  # fmt: skip
+        res = subprocess.run(
+            [sys.executable, "-m", "conebot.cli", *args],
+            capture_output=True,
+            text=True,
+            env=env,
+            check=False,
+        )
         assert res.returncode in (0, 2) and "Traceback" not in res.stderr, res.stderr
         assert "?" in res.stdout + res.stderr or args[0] == "fk"  # '→', '×' became '?'
 
@@ -209,8 +229,9 @@ def test_serve_names_undecodable_bytes_alike_from_file_and_stdin(
     f.write_bytes(b"vanilla\n\xffmango\n")
     args = [sys.executable, "-m", "conebot.cli", "serve", "-" if from_stdin else str(f)]
     with f.open("rb") as fh:
-        res = subprocess.run(args, stdin=fh if from_stdin else None, capture_output=True,
-                             text=True, check=False)  # fmt: skip
+        res = subprocess.run(
+            args, stdin=fh if from_stdin else None, capture_output=True, text=True, check=False
+        )
     assert res.returncode == 2
     assert res.stderr.strip().endswith(":2: not UTF-8 text (byte 0xff)"), res.stderr
 

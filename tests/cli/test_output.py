@@ -11,8 +11,13 @@ from conebot.cli.output import dumps, jsonable, say
 
 
 def test_json_is_strict() -> None:
-    payload = {"a": np.array([1.0, np.inf, -np.inf, np.nan]), "b": np.float64(2), "c": np.int64(3),
-               "d": (np.bool_(True),), "e": {"f": float("nan")}}  # fmt: skip
+    payload = {
+        "a": np.array([1.0, np.inf, -np.inf, np.nan]),
+        "b": np.float64(2),
+        "c": np.int64(3),
+        "d": (np.bool_(True),),
+        "e": {"f": float("nan")},
+    }
     text = dumps(payload)
     data = json.loads(text, parse_constant=lambda t: (_ for _ in ()).throw(ValueError(t)))
     assert data == {"a": [1.0, None, None, None], "b": 2.0, "c": 3, "d": [True], "e": {"f": None}}

@@ -35,19 +35,49 @@ def needs_viz() -> None:
 
 # (name, argv for an output path, file suffix, first bytes of the content, a requirement)
 WRITERS: list[tuple[str, Callable[[str], list[str]], str, bytes, Callable[[], None] | None]] = [
-    ("export trajectory", lambda p: ["export", "trajectory", "vanilla", "--cell", "compact",
-                                     "-o", p], ".yaml", b"header:", None),
-    ("export urdf", lambda p: ["export", "urdf", "--cell", "compact", "-o", p], ".urdf",
-     b"<?xml", None),
-    ("export mjcf", lambda p: ["export", "mjcf", "--cell", "compact", "-o", p], ".xml",
-     b"<mujoco", None),
-    ("export srdf", lambda p: ["export", "srdf", "--cell", "compact", "-o", p], ".srdf",
-     b"<?xml", None),
-    ("order --csv", lambda p: ["order", "vanilla", "--cell", "compact", "--csv", p], ".csv",
-     b"t,", None),
-    ("order --plot", lambda p: ["order", "vanilla", "--cell", "compact", "--plot", p], ".png",
-     b"\x89PNG", needs_viz),
-]  # fmt: skip
+    (
+        "export trajectory",
+        lambda p: ["export", "trajectory", "vanilla", "--cell", "compact", "-o", p],
+        ".yaml",
+        b"header:",
+        None,
+    ),
+    (
+        "export urdf",
+        lambda p: ["export", "urdf", "--cell", "compact", "-o", p],
+        ".urdf",
+        b"<?xml",
+        None,
+    ),
+    (
+        "export mjcf",
+        lambda p: ["export", "mjcf", "--cell", "compact", "-o", p],
+        ".xml",
+        b"<mujoco",
+        None,
+    ),
+    (
+        "export srdf",
+        lambda p: ["export", "srdf", "--cell", "compact", "-o", p],
+        ".srdf",
+        b"<?xml",
+        None,
+    ),
+    (
+        "order --csv",
+        lambda p: ["order", "vanilla", "--cell", "compact", "--csv", p],
+        ".csv",
+        b"t,",
+        None,
+    ),
+    (
+        "order --plot",
+        lambda p: ["order", "vanilla", "--cell", "compact", "--plot", p],
+        ".png",
+        b"\x89PNG",
+        needs_viz,
+    ),
+]
 
 
 @pytest.fixture(params=WRITERS, ids=[w[0] for w in WRITERS])
@@ -67,8 +97,9 @@ def one_error_line(err: str, path: Path, why: str) -> None:
     assert f"{path}: {why}" in err or f"{path} {why}" in err, err
 
 
-def test_a_chain_of_links_is_written_through(capsys: pytest.CaptureFixture[str],
-                                             tmp_path: Path, writer: Writer) -> None:  # fmt: skip
+def test_a_chain_of_links_is_written_through(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, writer: Writer
+) -> None:
     argv, suffix, head = writer
     real = tmp_path / "data" / f"real{suffix}"
     real.parent.mkdir()
@@ -83,8 +114,9 @@ def test_a_chain_of_links_is_written_through(capsys: pytest.CaptureFixture[str],
     assert sorted(p.name for p in real.parent.iterdir()) == [real.name]  # no temporary left
 
 
-def test_a_dangling_link_gets_its_target(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                                         writer: Writer) -> None:  # fmt: skip
+def test_a_dangling_link_gets_its_target(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, writer: Writer
+) -> None:
     argv, suffix, head = writer
     link = tmp_path / f"link{suffix}"
     link.symlink_to(f"made{suffix}")
@@ -93,8 +125,9 @@ def test_a_dangling_link_gets_its_target(capsys: pytest.CaptureFixture[str], tmp
     assert link.is_symlink() and (tmp_path / f"made{suffix}").read_bytes().startswith(head)
 
 
-def test_a_fifo_with_a_reader_gets_the_content(capsys: pytest.CaptureFixture[str],
-                                               tmp_path: Path, writer: Writer) -> None:  # fmt: skip
+def test_a_fifo_with_a_reader_gets_the_content(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, writer: Writer
+) -> None:
     argv, suffix, head = writer
     fifo = tmp_path / f"pipe{suffix}"
     os.mkfifo(fifo)
@@ -115,9 +148,12 @@ def test_a_fifo_with_a_reader_gets_the_content(capsys: pytest.CaptureFixture[str
     assert stat.S_ISFIFO(fifo.lstat().st_mode)
 
 
-def test_a_fifo_without_a_reader_is_refused(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                                            writer: Writer,
-                                            monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_a_fifo_without_a_reader_is_refused(
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    writer: Writer,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     monkeypatch.setattr(_files, "FIFO_READER_WAIT_S", 0.1, raising=False)
     argv, suffix, _ = writer
     fifo = tmp_path / f"pipe{suffix}"
@@ -143,8 +179,9 @@ def test_a_full_device_is_refused_and_stays_a_device(
     assert stat.S_ISCHR(full.lstat().st_mode) and full.lstat().st_rdev == os.makedev(1, 7)
 
 
-def test_a_directory_is_refused(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                                writer: Writer) -> None:  # fmt: skip
+def test_a_directory_is_refused(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, writer: Writer
+) -> None:
     argv, suffix, _ = writer
     folder = tmp_path / f"dir{suffix}"
     folder.mkdir()

@@ -32,14 +32,26 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:  # 
     path = tmp_path_factory.mktemp("replay") / "run.mcap"
     out = io.StringIO()  # module scope: no capsys
     with contextlib.redirect_stdout(out):
-        code = main(["run", "mango", "--cell", "compact", "--json", "--record", str(path),
-                     "--sphere", "0.6,-0.8,0.3:0.6,0.8,0.3:0.15:0:12"])  # fmt: skip
+        code = main(
+            [
+                "run",
+                "mango",
+                "--cell",
+                "compact",
+                "--json",
+                "--record",
+                str(path),
+                "--sphere",
+                "0.6,-0.8,0.3:0.6,0.8,0.3:0.15:0:12",
+            ]
+        )
     assert code == 0
     return path, json.loads(out.getvalue())
 
 
-def test_replay_reports_what_run_reported(capsys: pytest.CaptureFixture[str],
-                                          recorded: tuple[Path, dict]) -> None:  # type: ignore[type-arg]  # fmt: skip
+def test_replay_reports_what_run_reported(
+    capsys: pytest.CaptureFixture[str], recorded: tuple[Path, dict]
+) -> None:  # type: ignore[type-arg]
     path, ran = recorded
     assert ran["recording"] == str(path)
     code, out, _ = run(capsys, "replay", str(path), "--json")
@@ -57,12 +69,26 @@ def test_replay_reports_what_run_reported(capsys: pytest.CaptureFixture[str],
     assert rep["topics"]["/joint_states"] == rep["topics"]["/tf"] == ran["cycles"]
 
 
-def test_replay_draws_the_run(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                              recorded: tuple[Path, dict]) -> None:  # type: ignore[type-arg]  # fmt: skip
+def test_replay_draws_the_run(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, recorded: tuple[Path, dict]
+) -> None:  # type: ignore[type-arg]
     path, _ = recorded
     png, gif = tmp_path / "run.png", tmp_path / "run.gif"
-    code, out, err = run(capsys, "replay", str(path), "--plot", str(png), "--animate", str(gif),
-                         "--fps", "2", "--speed", "10", "--size", "800x700")  # fmt: skip
+    code, out, err = run(
+        capsys,
+        "replay",
+        str(path),
+        "--plot",
+        str(png),
+        "--animate",
+        str(gif),
+        "--fps",
+        "2",
+        "--speed",
+        "10",
+        "--size",
+        "800x700",
+    )
     assert code == 0, err
     for p in (png, png.with_name("run_tcp.png"), gif):
         assert p.stat().st_size > 1000 and f"wrote {p}" in out
@@ -72,12 +98,23 @@ def test_replay_draws_the_run(capsys: pytest.CaptureFixture[str], tmp_path: Path
         assert im.n_frames == int(read_recording(path).t[-1] / 10 * 2) + 1
 
 
-def test_the_twin_s_recording_reports_its_tracking_error(capsys: pytest.CaptureFixture[str],
-                                                          tmp_path: Path) -> None:  # fmt: skip
+def test_the_twin_s_recording_reports_its_tracking_error(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     pytest.importorskip("mujoco")
     path = tmp_path / "twin.mcap"
-    code, out, _ = run(capsys, "run", "vanilla", "--cell", "compact", "--driver", "mujoco",
-                       "--json", "--record", str(path))  # fmt: skip
+    code, out, _ = run(
+        capsys,
+        "run",
+        "vanilla",
+        "--cell",
+        "compact",
+        "--driver",
+        "mujoco",
+        "--json",
+        "--record",
+        str(path),
+    )
     assert code == 0
     ran = json.loads(out)
     code, out, _ = run(capsys, "replay", str(path), "--json")
@@ -108,29 +145,34 @@ def test_simulate_records_at_the_control_rate(tmp_path: Path) -> None:
     assert rep["tracking_error_max_rad"] == want.tolist()
     assert rep["outcome"] == res.verdict and rep["cycles"] == idx.size
     assert [e["label"] for e in back.events if e["kind"] == "segment"] == [
-        s.label for s in plan.segments]
+        s.label for s in plan.segments
+    ]
 
 
 def test_simulate_record_flag(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     pytest.importorskip("mujoco")
     path = tmp_path / "s.mcap"
-    code, out, _ = run(capsys, "simulate", "mango", "--cell", "compact", "--json", "--record",
-                       str(path))  # fmt: skip
+    code, out, _ = run(
+        capsys, "simulate", "mango", "--cell", "compact", "--json", "--record", str(path)
+    )
     assert code == 0 and json.loads(out)["recording"] == str(path)
     assert read_recording(path).report()["source"] == "simulate"
 
 
-@pytest.mark.parametrize("args", [("run", "mango", "--cell", "compact"),
-                                  ("simulate", "mango", "--cell", "compact")])
-def test_record_needs_an_mcap_name(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                                   args: tuple[str, ...]) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    "args", [("run", "mango", "--cell", "compact"), ("simulate", "mango", "--cell", "compact")]
+)
+def test_record_needs_an_mcap_name(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, args: tuple[str, ...]
+) -> None:
     code, _, err = run(capsys, *args, "--record", str(tmp_path / "x.bag"))
     assert code == 2 and "--record must name an .mcap file" in err
     assert len(err.strip().splitlines()) == 1
 
 
-def test_replay_of_a_bad_file_is_exit_2_naming_it(capsys: pytest.CaptureFixture[str],
-                                                   tmp_path: Path) -> None:  # fmt: skip
+def test_replay_of_a_bad_file_is_exit_2_naming_it(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     text = tmp_path / "notes.mcap"
     text.write_text("not a recording")
     for path, why in ((text, "not an MCAP file"), (tmp_path / "absent.mcap", "cannot read")):
@@ -140,8 +182,9 @@ def test_replay_of_a_bad_file_is_exit_2_naming_it(capsys: pytest.CaptureFixture[
         assert err.startswith(f"conebot replay: error: {path}: {why}")
 
 
-def test_replay_without_a_recorded_cell_asks_for_one(capsys: pytest.CaptureFixture[str],
-                                                      tmp_path: Path) -> None:  # fmt: skip
+def test_replay_without_a_recorded_cell_asks_for_one(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     path = tmp_path / "nocell.mcap"
     with FlightRecorder(path, replace(CELL, source="built in code")) as rec:
         for k in range(3):
@@ -150,17 +193,25 @@ def test_replay_without_a_recorded_cell_asks_for_one(capsys: pytest.CaptureFixtu
     assert read_recording(path).cell_toml is None
     code, _, err = run(capsys, "replay", str(path), "--plot", str(tmp_path / "p.png"))
     assert code == 2 and "carries no cell; give --cell CELL" in err
-    code, _, err = run(capsys, "replay", str(path), "--plot", str(tmp_path / "p.png"),
-                       "--cell", "compact")  # fmt: skip
+    code, _, err = run(
+        capsys, "replay", str(path), "--plot", str(tmp_path / "p.png"), "--cell", "compact"
+    )
     assert code == 0, err
 
 
 def test_recording_is_lazy_import_conebot_and_help_load_no_mcap() -> None:
-    code = ("import sys, conebot, contextlib, io\n"
-            "from conebot.cli import main\n"
-            "with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):\n"
-            "    main(['--help'])\n"
-            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('mcap', 'rosbags')))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         env={"PYTHONPATH": str(SRC)}, check=True).stdout  # fmt: skip
+    code = (
+        "import sys, conebot, contextlib, io\n"
+        "from conebot.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):\n"
+        "    main(['--help'])\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('mcap', 'rosbags')))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": str(SRC)},
+        check=True,
+    ).stdout
     assert out.strip() == "[]"

@@ -35,39 +35,62 @@ def test_run_serves_an_order_on_the_ideal_arm(capsys: pytest.CaptureFixture[str]
 
 
 def test_run_with_a_person_in_the_way_reports_the_monitor_s_events(
-        capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
-    code, out, _ = run(capsys, "run", "mango", "--cell", "compact", "--json",
-                       "--sphere", "0.6,-0.8,0.3:0.6,0.8,0.3:0.15:0:12")  # fmt: skip
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    code, out, _ = run(
+        capsys,
+        "run",
+        "mango",
+        "--cell",
+        "compact",
+        "--json",
+        "--sphere",
+        "0.6,-0.8,0.3:0.6,0.8,0.3:0.15:0:12",
+    )
     d = json.loads(out)
     assert code == 0 and d["outcome"] == "done"
     kinds = [e["kind"] for e in d["ssm_events"]]
-    assert "slowdown" in kinds and all(e["who"] == "person1" for e in d["ssm_events"]
-                                       if e["kind"] in ("slowdown", "stop"))
+    assert "slowdown" in kinds and all(
+        e["who"] == "person1" for e in d["ssm_events"] if e["kind"] in ("slowdown", "stop")
+    )
     assert d["measured_cycle_s"] > d["planned_cycle_s"]
 
 
-@pytest.mark.parametrize(("args", "message"), [
-    (("--port", "/no/tty"), "--port /no/tty: only the dynamixel driver has a port"),
-    (("--driver", "dynamixel"), "--driver dynamixel needs --port DEV"),
-    (("--baud", "12"), "--baud"),
-])  # fmt: skip
-def test_run_usage_errors(capsys: pytest.CaptureFixture[str], args: tuple[str, ...],
-                          message: str) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("--port", "/no/tty"), "--port /no/tty: only the dynamixel driver has a port"),
+        (("--driver", "dynamixel"), "--driver dynamixel needs --port DEV"),
+        (("--baud", "12"), "--baud"),
+    ],
+)
+def test_run_usage_errors(
+    capsys: pytest.CaptureFixture[str], args: tuple[str, ...], message: str
+) -> None:
     code, _, err = run(capsys, "run", "vanilla", "--cell", "compact", *args)
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
 
 
-def test_an_absent_or_wrong_serial_port_is_exit_2_in_one_line(tmp_path: Path,
-                                                              capsys: pytest.CaptureFixture[str]
-                                                              ) -> None:  # fmt: skip
+def test_an_absent_or_wrong_serial_port_is_exit_2_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     pytest.importorskip("dynamixel_sdk")
     absent = tmp_path / "ttyUSB9"
     plain = tmp_path / "notatty"
     plain.write_text("hello")
     for port in (absent, plain):
         t0 = time.monotonic()
-        code, _, err = run(capsys, "arm", "status", "--cell", "compact", "--driver",
-                           "dynamixel", "--port", str(port))  # fmt: skip
+        code, _, err = run(
+            capsys,
+            "arm",
+            "status",
+            "--cell",
+            "compact",
+            "--driver",
+            "dynamixel",
+            "--port",
+            str(port),
+        )
         assert code == 2, err
         assert str(port) in err and len(err.strip().splitlines()) == 1
         assert "Traceback" not in err and time.monotonic() - t0 < 10
@@ -84,15 +107,36 @@ def test_arm_status_and_home_on_the_emulated_bus(capsys: pytest.CaptureFixture[s
     # the arm stands 20° of joint 1 away from home (somebody moved it by hand)
     q = cell.station("home").q + np.array([math.radians(20), 0, 0, 0])
     ticks = [round(2048 + (q[j] - 0.0) * 4096 / (2 * math.pi)) for j in range(4)]
-    with Bus(ids, {1: 1120, 2: 1120, 3: 1120, 4: 1020}, positions=dict(zip(ids, ticks,
-                                                                           strict=True))) as b:
-        code, out, err = run(capsys, "arm", "status", "--cell", "compact", "--driver",
-                             "dynamixel", "--port", b.port, "--json")  # fmt: skip
+    with Bus(
+        ids, {1: 1120, 2: 1120, 3: 1120, 4: 1020}, positions=dict(zip(ids, ticks, strict=True))
+    ) as b:
+        code, out, err = run(
+            capsys,
+            "arm",
+            "status",
+            "--cell",
+            "compact",
+            "--driver",
+            "dynamixel",
+            "--port",
+            b.port,
+            "--json",
+        )
         assert code == 0, err
         d = json.loads(out)
         np.testing.assert_allclose(d["before"]["q_rad"], q, atol=math.pi / 4096)
-        code, out, err = run(capsys, "arm", "home", "--cell", "compact", "--driver",
-                             "dynamixel", "--port", b.port, "--json")  # fmt: skip
+        code, out, err = run(
+            capsys,
+            "arm",
+            "home",
+            "--cell",
+            "compact",
+            "--driver",
+            "dynamixel",
+            "--port",
+            b.port,
+            "--json",
+        )
         assert code == 0, err
         d = json.loads(out)
         assert d["outcome"] == "done" and 0 < d["duration_s"] < 3
@@ -107,19 +151,40 @@ def test_a_second_controller_on_a_held_port_is_refused(tmp_path: Path) -> None:
     from tests.robot.dxl_emulator import Bus
 
     with Bus([1, 2, 3, 4]) as b:
-        holder = subprocess.Popen([sys.executable, "-c",
-                                   "import sys, time; from conebot._lock import ProcessLock; "
-                                   "from conebot._lock import port_lock_path; "
-                                   f"ProcessLock(port_lock_path({b.port!r}), 'x'); "
-                                   "print('held', flush=True); time.sleep(60)"],
-                                  env={**os.environ, "PYTHONPATH": str(SRC)},
-                                  stdout=subprocess.PIPE, text=True)  # fmt: skip
+        holder = subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                "import sys, time; from conebot._lock import ProcessLock; "
+                "from conebot._lock import port_lock_path; "
+                f"ProcessLock(port_lock_path({b.port!r}), 'x'); "
+                "print('held', flush=True); time.sleep(60)",
+            ],
+            env={**os.environ, "PYTHONPATH": str(SRC)},
+            stdout=subprocess.PIPE,
+            text=True,
+        )
         try:
             assert holder.stdout is not None and holder.stdout.readline().strip() == "held"
-            r = subprocess.run([sys.executable, "-m", "conebot", "arm", "status", "--cell",
-                                "compact", "--driver", "dynamixel", "--port", b.port],
-                               env={**os.environ, "PYTHONPATH": str(SRC)}, capture_output=True,
-                               text=True, timeout=60)  # fmt: skip
+            r = subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "conebot",
+                    "arm",
+                    "status",
+                    "--cell",
+                    "compact",
+                    "--driver",
+                    "dynamixel",
+                    "--port",
+                    b.port,
+                ],
+                env={**os.environ, "PYTHONPATH": str(SRC)},
+                capture_output=True,
+                text=True,
+                timeout=60,
+            )
             assert r.returncode == 2
             assert f"serial port {b.port} is held by process {holder.pid}" in r.stderr
         finally:
@@ -134,10 +199,25 @@ def test_ctrl_c_during_a_run_brakes_the_arm_and_exits_130(tmp_path: Path) -> Non
     pytest.importorskip("mujoco")
     import signal
 
-    p = subprocess.Popen([sys.executable, "-m", "conebot", "run", "vanilla", "chocolate",
-                          "--cell", "compact", "--driver", "mujoco", "--json"],
-                         env={**os.environ, "PYTHONPATH": str(SRC)}, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)  # fmt: skip
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "conebot",
+            "run",
+            "vanilla",
+            "chocolate",
+            "--cell",
+            "compact",
+            "--driver",
+            "mujoco",
+            "--json",
+        ],
+        env={**os.environ, "PYTHONPATH": str(SRC)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     assert p.stderr is not None
     assert p.stderr.readline().startswith("run: streaming")  # planned, connected, moving
     time.sleep(0.5)

@@ -90,16 +90,19 @@ def test_a_sphere_spec_starting_with_minus_needs_no_equals_sign(
     capsys: pytest.CaptureFixture[str], command: str
 ) -> None:
     extra = ["--ssm"] if command == "order" else []
-    code, out, err = run(capsys, command, "mango", "--sphere", "-1,0,1.5:1,0,1.5:0.01:0:0.1",
-                         *extra, "--json")  # fmt: skip
+    code, out, err = run(
+        capsys, command, "mango", "--sphere", "-1,0,1.5:1,0,1.5:0.01:0:0.1", *extra, "--json"
+    )
     assert code == 0, err
     assert json.loads(out)
 
 
 def test_obstacle_is_an_alias_of_sphere_on_order(capsys: pytest.CaptureFixture[str]) -> None:
     spec = "0.45,-3,0.35:0.45,3,0.35:0.15:0:3.75"
-    runs = [run(capsys, "order", "vanilla", "--cell", "compact", "--ssm", flag, spec, "--json")
-            for flag in ("--sphere", "--obstacle")]  # fmt: skip
+    runs = [
+        run(capsys, "order", "vanilla", "--cell", "compact", "--ssm", flag, spec, "--json")
+        for flag in ("--sphere", "--obstacle")
+    ]
     assert runs[0][0] == runs[1][0] == 0
     assert json.loads(runs[0][1])["events"] == json.loads(runs[1][1])["events"]
 
@@ -108,7 +111,16 @@ def test_order_ssm_json_is_strict(capsys: pytest.CaptureFixture[str]) -> None:
     def refuse(token: str) -> None:
         raise ValueError(f"non-standard JSON token {token}")
 
-    code, out, _ = run(capsys, "order", "vanilla", "--cell", "compact", "--ssm",
-                       "--sphere", "0.3,0.5,0.5:0.3,0.5,0.5:0.05:0:1", "--json")  # fmt: skip
+    code, out, _ = run(
+        capsys,
+        "order",
+        "vanilla",
+        "--cell",
+        "compact",
+        "--ssm",
+        "--sphere",
+        "0.3,0.5,0.5:0.3,0.5,0.5:0.05:0:1",
+        "--json",
+    )
     assert code == 0
     json.loads(out, parse_constant=refuse)

@@ -15,16 +15,20 @@ def test_help_has_examples(capsys: pytest.CaptureFixture[str]) -> None:
     assert "--token-file" in out and "--speed" in out
 
 
-@pytest.mark.parametrize(("args", "match"), [
-    (("--port", "0"), "--port: '0' is outside 1..65535"),
-    (("--speed", "nan"), "--speed: 'nan' is outside 0.01..1000"),
-    (("--speed", "0"), "--speed: '0' is outside"),
-    (("--cell", "nowhere.toml"), "--cell"),
-    (("--db", "/does/not/exist/shop.sqlite"), "--db /does/not/exist/shop.sqlite: folder"),
-    (("--token-file", "/does/not/exist"), "--token-file /does/not/exist: cannot read"),
-])  # fmt: skip
-def test_bad_flags_exit_2_with_one_line(capsys: pytest.CaptureFixture[str], args: tuple[str, ...],
-                                        match: str) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (("--port", "0"), "--port: '0' is outside 1..65535"),
+        (("--speed", "nan"), "--speed: 'nan' is outside 0.01..1000"),
+        (("--speed", "0"), "--speed: '0' is outside"),
+        (("--cell", "nowhere.toml"), "--cell"),
+        (("--db", "/does/not/exist/shop.sqlite"), "--db /does/not/exist/shop.sqlite: folder"),
+        (("--token-file", "/does/not/exist"), "--token-file /does/not/exist: cannot read"),
+    ],
+)
+def test_bad_flags_exit_2_with_one_line(
+    capsys: pytest.CaptureFixture[str], args: tuple[str, ...], match: str
+) -> None:
     pytest.importorskip("fastapi")
     code, out, err = run(capsys, "shop", *args)
     assert code == 2 and out == "", err
@@ -49,10 +53,13 @@ def test_a_db_that_is_not_sqlite_is_refused_and_left_as_it_was(
     notes.write_bytes(raw)
     code, out, err = run(capsys, "shop", "--db", str(notes))
     assert code == 2 and out == "", err
-    assert err.strip() == (f"conebot shop: error: --db: {notes}: not an SQLite database: "
-                           "starts with 'shopping list: c'")  # fmt: skip
+    assert err.strip() == (
+        f"conebot shop: error: --db: {notes}: not an SQLite database: "
+        "starts with 'shopping list: c'"
+    )
     assert notes.read_bytes() == raw  # byte for byte, and no -wal or -shm beside it
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
     code, _, err = run(capsys, "shop", "--db", str(tmp_path))
-    assert code == 2 and err.strip().endswith(f"{tmp_path}: not an SQLite database: it is a "
-                                              "directory")  # fmt: skip
+    assert code == 2 and err.strip().endswith(
+        f"{tmp_path}: not an SQLite database: it is a directory"
+    )

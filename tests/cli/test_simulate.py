@@ -35,8 +35,9 @@ def test_json_report_and_exit_codes(capsys: pytest.CaptureFixture[str]) -> None:
         (["simulate", "mango", "--control", "lqr"], "invalid choice: 'lqr'"),
     ],
 )
-def test_usage_errors_exit_2(capsys: pytest.CaptureFixture[str], argv: list[str],
-                             match: str) -> None:  # fmt: skip
+def test_usage_errors_exit_2(
+    capsys: pytest.CaptureFixture[str], argv: list[str], match: str
+) -> None:
     code, _, err = run(capsys, *argv)
     assert code == 2 and match in err, err
 
@@ -47,9 +48,26 @@ def test_video_renders_offscreen(tmp_path: Path) -> None:
     out = tmp_path / "cycle.mp4"
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[2] / "src")}
     env.pop("DISPLAY", None)
-    run_ = subprocess.run([sys.executable, "-m", "conebot.cli", "simulate", "mango", "--cell",
-                           "compact", "--video", str(out), "--fps", "1", "--json"],
-                          capture_output=True, text=True, env=env, check=False)  # fmt: skip
+    run_ = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "conebot.cli",
+            "simulate",
+            "mango",
+            "--cell",
+            "compact",
+            "--video",
+            str(out),
+            "--fps",
+            "1",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
     if run_.returncode == 2 and "cannot render offscreen" in run_.stderr:
         pytest.skip(f"no offscreen OpenGL here: {run_.stderr.strip()}")
     assert run_.returncode == 0, run_.stderr

@@ -20,22 +20,59 @@ def test_safety_sweep_writes_its_results_and_replays_a_scenario(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     out = tmp_path / "s"
-    code, text, _ = run(capsys, "sweep", "safety", "--cell", "compact", "--orders", "mango",
-                        "--scenarios", "3", "--people", "1", "--seed", "4", "--workers", "1",
-                        "--out", str(out))  # fmt: skip
+    code, text, _ = run(
+        capsys,
+        "sweep",
+        "safety",
+        "--cell",
+        "compact",
+        "--orders",
+        "mango",
+        "--scenarios",
+        "3",
+        "--people",
+        "1",
+        "--seed",
+        "4",
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+    )
     assert code == 0, text
     assert "no violation" in text and "orders/hour" in text
-    for f in ("scenarios.csv", "summary.json", "delay_cdf.png", "stops.png", "margins.png",
-              "stop_points.png"):  # fmt: skip
+    for f in (
+        "scenarios.csv",
+        "summary.json",
+        "delay_cdf.png",
+        "stops.png",
+        "margins.png",
+        "stop_points.png",
+    ):
         assert (out / f).stat().st_size > 0, f
     summary = json.loads((out / "summary.json").read_text())
     rows = list(csv.DictReader((out / "scenarios.csv").open()))
     assert summary["scenarios"] == len(rows) == 3 and summary["violations"] == []
     # --replay 2 gives scenario 2's row again, and its `conebot order … --track` command
     # (one person: exact) reproduces the monitored cycle
-    code, text, _ = run(capsys, "sweep", "safety", "--cell", "compact", "--orders", "mango",
-                        "--people", "1", "--seed", "4", "--replay", "2", "--out", str(out),
-                        "--json")  # fmt: skip
+    code, text, _ = run(
+        capsys,
+        "sweep",
+        "safety",
+        "--cell",
+        "compact",
+        "--orders",
+        "mango",
+        "--people",
+        "1",
+        "--seed",
+        "4",
+        "--replay",
+        "2",
+        "--out",
+        str(out),
+        "--json",
+    )
     assert code == 0
     rep = json.loads(text)
     assert repr(rep["cycle_s"]) == rows[2]["cycle_s"] and rep["stops"] == int(rows[2]["stops"])
@@ -59,28 +96,45 @@ def test_safety_sweep_writes_its_results_and_replays_a_scenario(
         (["layout", "--span", "0.1,0.1"], "DX,DY,DZ"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                                         argv: list[str], message: str) -> None:  # fmt: skip
+def test_bad_input_exits_2_with_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, argv: list[str], message: str
+) -> None:
     code, _, err = run(capsys, "sweep", *argv, "--cell", "default", "--out", str(tmp_path))
     assert code == 2
     assert message in err and len(err.strip().splitlines()) == 1
 
 
-def test_an_unreachable_dask_address_fails_clearly(capsys: pytest.CaptureFixture[str],
-                                                   tmp_path: Path) -> None:  # fmt: skip
+def test_an_unreachable_dask_address_fails_clearly(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     pytest.importorskip("distributed")
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    code, _, err = run(capsys, "sweep", "safety", "--cell", "default", "--orders", "mango",
-                       "--scenarios", "2", "--dask", f"tcp://127.0.0.1:{port}",
-                       "--dask-timeout", "1", "--out", str(tmp_path))  # fmt: skip
+    code, _, err = run(
+        capsys,
+        "sweep",
+        "safety",
+        "--cell",
+        "default",
+        "--orders",
+        "mango",
+        "--scenarios",
+        "2",
+        "--dask",
+        f"tcp://127.0.0.1:{port}",
+        "--dask-timeout",
+        "1",
+        "--out",
+        str(tmp_path),
+    )
     assert code == 1
     assert f"cannot reach the Dask scheduler at 'tcp://127.0.0.1:{port}' within 1 s" in err
 
 
-def test_ctrl_c_writes_partial_results(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                                       monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_ctrl_c_writes_partial_results(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """Ctrl-C after two scenarios (KeyboardInterrupt from the progress callback, as Ctrl-C
     raises it in the main process): exit 130, the two rows and a summary marked interrupted."""
     import conebot.sweep as sweep
@@ -101,9 +155,24 @@ def test_ctrl_c_writes_partial_results(capsys: pytest.CaptureFixture[str], tmp_p
 
     monkeypatch.setattr(sweep, "safety_sweep", interrupted_after_two)
     out = tmp_path / "c"
-    code, text, _ = run(capsys, "sweep", "safety", "--cell", "default", "--orders", "mango",
-                        "--scenarios", "50", "--people", "1", "--workers", "1", "--no-plots",
-                        "--out", str(out))  # fmt: skip
+    code, text, _ = run(
+        capsys,
+        "sweep",
+        "safety",
+        "--cell",
+        "default",
+        "--orders",
+        "mango",
+        "--scenarios",
+        "50",
+        "--people",
+        "1",
+        "--workers",
+        "1",
+        "--no-plots",
+        "--out",
+        str(out),
+    )
     assert code == 130
     assert "interrupted after 2 of 50 scenarios" in text
     summary = json.loads((out / "summary.json").read_text())

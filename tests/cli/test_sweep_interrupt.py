@@ -42,12 +42,36 @@ def start(out: Path, log: Path) -> tuple[subprocess.Popen[bytes], int]:
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # 0 columns: no bar
     src = str(Path(conebot.__file__).resolve().parents[1])
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([src, os.environ.get("PYTHONPATH", "")])}
-    cmd = [sys.executable, "-m", "conebot", "sweep", "safety", "--cell", "compact", "--orders",
-           "mango", "--people", "1", "--workers", "2", "--scenarios", str(SCENARIOS),
-           "--no-plots", "--json", "--out", str(out)]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "conebot",
+        "sweep",
+        "safety",
+        "--cell",
+        "compact",
+        "--orders",
+        "mango",
+        "--people",
+        "1",
+        "--workers",
+        "2",
+        "--scenarios",
+        str(SCENARIOS),
+        "--no-plots",
+        "--json",
+        "--out",
+        str(out),
+    ]
     with log.open("wb") as stdout:
-        p = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=stdout, stderr=slave, env=env,
-                             start_new_session=True)  # fmt: skip
+        p = subprocess.Popen(
+            cmd,
+            stdin=subprocess.DEVNULL,
+            stdout=stdout,
+            stderr=slave,
+            env=env,
+            start_new_session=True,
+        )
     os.close(slave)
     return p, master
 
@@ -78,8 +102,7 @@ def finish(p: subprocess.Popen[bytes], master: int) -> tuple[int, str]:
 def results(out: Path, log: Path) -> tuple[dict[str, object], list[dict[str, str]], list[str]]:
     """The JSON printed, the rows of scenarios.csv and its header."""
     printed = json.loads(log.read_text())
-    assert json.loads((out / "summary.json").read_text())["interruption"] == printed[
-        "interruption"]  # fmt: skip
+    assert json.loads((out / "summary.json").read_text())["interruption"] == printed["interruption"]
     with (out / "scenarios.csv").open() as f:
         reader = csv.DictReader(f)
         rows = list(reader)
@@ -114,8 +137,7 @@ def test_sigint_before_the_first_task_finished_exits_130_and_writes_the_summary(
     assert code == 130, err
     printed, rows, header = results(out, log)
     assert printed["interrupted"] is True and printed["scenarios"] == 0 and rows == []
-    assert str(printed["interruption"]).startswith(f"interrupted after 0 of {SCENARIOS} "
-                                                   "scenarios")  # fmt: skip
+    assert str(printed["interruption"]).startswith(f"interrupted after 0 of {SCENARIOS} scenarios")
     assert header == scenario_columns()  # the file is there, with its header
 
 
@@ -128,8 +150,7 @@ def test_sigint_after_some_scenarios_exits_130_and_writes_what_finished(
     while seen == 0:  # the bar: "scenarios:   2%|▎   | 50/2000 [...]"
         assert p.poll() is None and time.monotonic() < deadline, err.decode(errors="replace")
         err += drain(master, 0.05)
-        seen = max((int(n) for n in re.findall(rb"scenarios:[^\r\n]*?\| *(\d+)/", err)),
-                   default=0)  # fmt: skip
+        seen = max((int(n) for n in re.findall(rb"scenarios:[^\r\n]*?\| *(\d+)/", err)), default=0)
     os.kill(p.pid, signal.SIGINT)
     code, rest = finish(p, master)
     assert code == 130, rest

@@ -35,7 +35,7 @@ def cell(name: str) -> Cell:
 
 def _pairs(c: Cell) -> list[tuple[str, str]]:
     fixtures = [b.name for b in c.geometry.boxes] + (["floor"] if c.geometry.floor else [])
-    self_pairs = [(a, b) for i, a in enumerate(SHAPES) for b in SHAPES[i + 1:]]
+    self_pairs = [(a, b) for i, a in enumerate(SHAPES) for b in SHAPES[i + 1 :]]
     return self_pairs + [(s, f) for s in SHAPES for f in fixtures]
 
 
@@ -70,8 +70,9 @@ def test_no_frame_origin_moves_faster_than_its_lever_arm(
     for J in range(4):
         step = np.zeros(4)
         step[J] = h
-        speed = np.linalg.norm(joint_origins(c.arm, q + step) - joint_origins(c.arm, q - step),
-                               axis=-1) / (2 * h)  # fmt: skip
+        speed = np.linalg.norm(
+            joint_origins(c.arm, q + step) - joint_origins(c.arm, q - step), axis=-1
+        ) / (2 * h)
         for e, shape in ((2, "link2"), (3, "link3"), (4, "link4"), (4, "cone")):
             lam = lever_arms(c, shape)[J]
             assert np.max(speed[:, e]) <= lam + 1e-6, (shape, J + 1)

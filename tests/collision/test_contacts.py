@@ -30,11 +30,7 @@ def test_continuous_check_finds_what_10hz_sampling_misses() -> None:
     qs = plan.evaluate(ts)[0]
     sampled = pair_distances(
         cell,
-        [
-            p
-            for p in make_pairs(cell, [crossing])
-            if p.kind == "sphere"
-        ],
+        [p for p in make_pairs(cell, [crossing]) if p.kind == "sphere"],
         [crossing],
         ts,
         qs,
@@ -72,16 +68,22 @@ def test_the_broad_phase_changes_nothing_but_the_work(monkeypatch: pytest.Monkey
     exact = check_collisions(plan, cell, (), Clearance(0.03))
     assert fast.intervals == exact.intervals and fast.intervals
     assert (fast.min_distance_m, fast.min_distance_t_s, fast.min_distance_pair) == (
-        exact.min_distance_m, exact.min_distance_t_s, exact.min_distance_pair)
+        exact.min_distance_m,
+        exact.min_distance_t_s,
+        exact.min_distance_pair,
+    )
     # the work differs now: the screen skips by the (bounded or exact) values it is given
 
 
-@pytest.mark.parametrize(("fixtures", "relaxed", "bad"), [
-    (-0.01, (), "fixtures_m = -0.01"),
-    (math.nan, (), "fixtures_m = nan"),
-    (0.03, ((1.0, 2.0, "floor", 0.05),), "relaxed distance_m = 0.05"),
-    (0.03, ((1.0, 2.0, "floor", -1e-3),), "relaxed distance_m = -0.001"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("fixtures", "relaxed", "bad"),
+    [
+        (-0.01, (), "fixtures_m = -0.01"),
+        (math.nan, (), "fixtures_m = nan"),
+        (0.03, ((1.0, 2.0, "floor", 0.05),), "relaxed distance_m = 0.05"),
+        (0.03, ((1.0, 2.0, "floor", -1e-3),), "relaxed distance_m = -0.001"),
+    ],
+)
 def test_a_clearance_that_tightens_or_is_not_a_distance_is_refused(
     fixtures: float, relaxed: tuple[tuple[float, float, str, float], ...], bad: str
 ) -> None:

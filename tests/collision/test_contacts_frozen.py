@@ -38,9 +38,14 @@ def plans() -> dict[str, tuple[Cell, Plan]]:
 
 
 def _fields(rep: new.ContactReport | old.ContactReport) -> tuple[object, ...]:
-    return (rep.collision_free, rep.min_distance_m, rep.min_distance_t_s, rep.min_distance_pair,
-            [(c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m) for c in rep.intervals],
-            None if rep.first_contact is None else rep.first_contact.start_s)  # fmt: skip
+    return (
+        rep.collision_free,
+        rep.min_distance_m,
+        rep.min_distance_t_s,
+        rep.min_distance_pair,
+        [(c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m) for c in rep.intervals],
+        None if rep.first_contact is None else rep.first_contact.start_s,
+    )
 
 
 Need = tuple[float, tuple[tuple[float, float, str, float], ...]]
@@ -113,8 +118,10 @@ def test_random_boxes_and_people_report_the_same(
     tcp = link_capsules(cell.arm, plan.evaluate(t_mid)[0])[1]
     away = rng.normal(0, 1, (3, 3))
     away *= rng.uniform(0.3, 0.6, (3, 1)) / np.linalg.norm(away, axis=1, keepdims=True)
-    standing = [MovingSphere(f"still{k}", 0.1, np.array([-1.0, plan.cycle_time_s + 1]),
-                             np.array([p, p])) for k, p in enumerate(tcp + away)]  # fmt: skip
+    standing = [
+        MovingSphere(f"still{k}", 0.1, np.array([-1.0, plan.cycle_time_s + 1]), np.array([p, p]))
+        for k, p in enumerate(tcp + away)
+    ]
     for person in standing:
         _same(plan, cell, [person], None)
     found = _same(plan, crowded, [], (cell.clearance_m, ()))
@@ -135,8 +142,10 @@ def test_each_shape_moves_no_faster_than_its_bound(plans: dict[str, tuple[Cell, 
                 continue
             t = np.linspace(seg.start_s, seg.start_s + seg.duration_s, 2001)
             segs, cone = link_capsules(cell.arm, plan.evaluate(t)[0])
-            pts = [np.stack([segs[:, i, 0], 0.5 * segs[:, i].sum(1), segs[:, i, 1]], 1)
-                   for i in range(4)] + [cone[:, None]]  # fmt: skip
+            pts = [
+                np.stack([segs[:, i, 0], 0.5 * segs[:, i].sum(1), segs[:, i, 1]], 1)
+                for i in range(4)
+            ] + [cone[:, None]]
             for i, p in enumerate(pts):
                 v = np.linalg.norm(np.diff(p, axis=0), axis=-1) / np.diff(t)[:, None]
                 # a surface point adds at most ω·r; ω ≤ Σ|q̇| (joint 1 and the planar chain)
@@ -191,8 +200,9 @@ def test_a_jump_in_q_inside_a_bracket_reports_the_same() -> None:
     t_end = plan.segments[3].start_s  # the mango dwell's end, where the next move leaves
     tcp = link_capsules(cell.arm, plan.evaluate(np.array([t_end, t_end + 0.1]))[0])[1]
     away = (tcp[0] - tcp[1]) / np.linalg.norm(tcp[0] - tcp[1])
-    box = Box("blob", tcp[0] + away * (cell.geometry.cone_radius + 0.0095), np.full(3, 0.01),
-              np.eye(3))  # fmt: skip
+    box = Box(
+        "blob", tcp[0] + away * (cell.geometry.cone_radius + 0.0095), np.full(3, 0.01), np.eye(3)
+    )
     touched = dataclasses.replace(
         cell, geometry=dataclasses.replace(cell.geometry, boxes=(*cell.geometry.boxes, box))
     )

@@ -38,8 +38,13 @@ Spans = list[tuple[float, float, str, str, float]]
 
 def _fields(rep: new.ContactReport | old.ContactReport) -> tuple[bool, float, float, object, Spans]:
     spans = [(c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m) for c in rep.intervals]
-    return (rep.collision_free, rep.min_distance_m, rep.min_distance_t_s, rep.min_distance_pair,
-            spans)  # fmt: skip
+    return (
+        rep.collision_free,
+        rep.min_distance_m,
+        rep.min_distance_t_s,
+        rep.min_distance_pair,
+        spans,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -75,8 +80,13 @@ def _tamper(rng: np.random.Generator, plan: Plan, mode: str) -> Plan:
     if mode == "no dwells":
         return _lay(plan, [s for s in segs if s.kind == "move"])
     f = rng.uniform(0.0, 2.0)  # dwells scaled
-    return _lay(plan, [dataclasses.replace(s, duration_s=s.duration_s * f)
-                       if s.kind == "dwell" else s for s in segs])  # fmt: skip
+    return _lay(
+        plan,
+        [
+            dataclasses.replace(s, duration_s=s.duration_s * f) if s.kind == "dwell" else s
+            for s in segs
+        ],
+    )
 
 
 def _box(rng: np.random.Generator, cell: Cell, plan: Plan, k: int) -> Box:
@@ -87,8 +97,12 @@ def _box(rng: np.random.Generator, cell: Cell, plan: Plan, k: int) -> Box:
     a, b = rng.uniform(0, np.pi, 2)
     rz = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
     rx = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(b), -np.sin(b)], [0.0, np.sin(b), np.cos(b)]])
-    return Box(f"rand{k}", at + rng.normal(0, rng.choice([0.03, 0.1, 0.3]), 3),
-               rng.uniform(0.005, 0.15, 3), rz @ rx if rng.random() < 0.5 else rz)  # fmt: skip
+    return Box(
+        f"rand{k}",
+        at + rng.normal(0, rng.choice([0.03, 0.1, 0.3]), 3),
+        rng.uniform(0.005, 0.15, 3),
+        rz @ rx if rng.random() < 0.5 else rz,
+    )
 
 
 def _person(rng: np.random.Generator, cell: Cell, plan: Plan, k: int) -> MovingSphere:
@@ -131,9 +145,15 @@ def test_tampered_crowded_plans_report_the_same(plans: list[tuple[Cell, Plan]], 
     fixtures = [b.name for b in g.boxes] + ["floor"]
     starts = rng.uniform(-1.0, plan.cycle_time_s, int(rng.integers(0, 4)))
     need = float(rng.choice([0.0, 0.01, 0.03, 0.1, rng.uniform(0.0, 0.3)]))
-    relaxed = tuple((float(t0), float(t0 + rng.uniform(0.001, 4.0)), str(rng.choice(fixtures)),
-                     float(rng.choice([0.0, rng.uniform(0.0, need)])))
-                    for t0 in starts)  # fmt: skip  (an allowance is at most the need)
+    relaxed = tuple(
+        (
+            float(t0),
+            float(t0 + rng.uniform(0.001, 4.0)),
+            str(rng.choice(fixtures)),
+            float(rng.choice([0.0, rng.uniform(0.0, need)])),
+        )
+        for t0 in starts
+    )  # (an allowance is at most the need)
     for clearance in (None, (need, relaxed)):
         a = new.check_collisions(
             plan, cell, people, None if clearance is None else Clearance(*clearance)

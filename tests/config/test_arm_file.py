@@ -123,8 +123,9 @@ def test_the_extremes_of_the_ranges_plan_and_verify(tmp_path: Path) -> None:
     src = (Path(__file__).parents[2] / "src/conebot/data/default.toml").read_text()
     for accel, ok in (("1e7", True), ("0.001", False)):
         p = tmp_path / f"a{accel}.toml"
-        p.write_text(src.replace("acceleration_max_deg_s2 = 10.0",
-                                 f"acceleration_max_deg_s2 = {accel}"))  # fmt: skip
+        p.write_text(
+            src.replace("acceleration_max_deg_s2 = 10.0", f"acceleration_max_deg_s2 = {accel}")
+        )
         cell = load_cell(p)
         if ok:
             assert plan_order(["mango"], cell).verification.ok  # type: ignore[union-attr]

@@ -18,10 +18,13 @@ def test_default_cell_is_the_papers_figure_9() -> None:
     c = default_cell()
     assert c.menu == ("vanilla", "chocolate", "mango")
     expect = {
-        "home": (0, 0, 0), "cone": (math.pi / 2, 0.2, 0.2), "vanilla": (0.4, 0.4, 0.4),
-        "chocolate": (0.6, 0.6, 0.6), "mango": (0.8, 0.8, 0.8),
+        "home": (0, 0, 0),
+        "cone": (math.pi / 2, 0.2, 0.2),
+        "vanilla": (0.4, 0.4, 0.4),
+        "chocolate": (0.6, 0.6, 0.6),
+        "mango": (0.8, 0.8, 0.8),
         "customer": (-math.pi / 2, 0, math.pi / 4),
-    }  # fmt: skip
+    }
     for name, q3 in expect.items():
         q = c.station(name).q
         np.testing.assert_allclose(q[:3], q3, atol=1e-15)
@@ -137,6 +140,9 @@ def test_station_too_close_to_a_singularity_is_rejected(tmp_path: Path) -> None:
 
 
 def test_unknown_cell_name_is_a_missing_file() -> None:
-    with pytest.raises(ConfigError, match=r"^huge: file not found, and not a shipped cell "
-                       r"\(default, compact, counter\)$"):  # fmt: skip
+    with pytest.raises(
+        ConfigError,
+        match=r"^huge: file not found, and not a shipped cell "
+        r"\(default, compact, counter\)$",
+    ):
         load_cell("huge")

@@ -36,21 +36,33 @@ def _with(tmp_path: Path, table: str) -> Path:
     return p
 
 
-@pytest.mark.parametrize(("table", "message"), [
-    ("rate_hz = 5", r"driver\.rate_hz = 5 is invalid; allowed: 10\.\.1000 \[Hz\]"),
-    ("watchdog_s = 3.0", r"driver\.watchdog_s = 3\.0 is invalid; allowed: 0\.02\.\.2\.54 \[s\]"),
-    ("tracking_tolerance_deg = [1, 2, 3]", r"driver\.tracking_tolerance_deg = \[1, 2, 3\]"),
-    ("tracking_tolerance_deg = 0", r"tracking_tolerance_deg = 0 is invalid; allowed: 4 numbers"),
-    ("baud = 4500000", r"driver\.baud = 4500000 is invalid; allowed: 9600, 57600, "),
-    ("baud = true", r"driver\.baud = True is invalid"),
-    ("ids = [1, 2, 2, 4]", r"driver\.ids = \[1, 2, 2, 4\] is invalid; allowed: 4 distinct"),
-    ("ids = [1, 2, 3, 253]", r"driver\.ids = \[1, 2, 3, 253\] is invalid"),
-    ('models = ["XM540-W270", "XM540-W270", "XM540-W270", "AX-12"]', r"models = \[.*'AX-12'\]"),
-    ("direction = [1, 1, 0, 1]", r"driver\.direction = \[1, 1, 0, 1\] is invalid; allowed: 4 of"),
-    ("gear_ratio = [1, 1, 1, 0]", r"driver\.gear_ratio = \[1, 1, 1, 0\] is invalid"),
-    ("lost_frames_max = 2.5", r"lost_frames_max = 2\.5 is invalid; allowed: an integer"),
-    ("speed = 3", r"unknown field\(s\) speed; allowed: rate_hz"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ("rate_hz = 5", r"driver\.rate_hz = 5 is invalid; allowed: 10\.\.1000 \[Hz\]"),
+        (
+            "watchdog_s = 3.0",
+            r"driver\.watchdog_s = 3\.0 is invalid; allowed: 0\.02\.\.2\.54 \[s\]",
+        ),
+        ("tracking_tolerance_deg = [1, 2, 3]", r"driver\.tracking_tolerance_deg = \[1, 2, 3\]"),
+        (
+            "tracking_tolerance_deg = 0",
+            r"tracking_tolerance_deg = 0 is invalid; allowed: 4 numbers",
+        ),
+        ("baud = 4500000", r"driver\.baud = 4500000 is invalid; allowed: 9600, 57600, "),
+        ("baud = true", r"driver\.baud = True is invalid"),
+        ("ids = [1, 2, 2, 4]", r"driver\.ids = \[1, 2, 2, 4\] is invalid; allowed: 4 distinct"),
+        ("ids = [1, 2, 3, 253]", r"driver\.ids = \[1, 2, 3, 253\] is invalid"),
+        ('models = ["XM540-W270", "XM540-W270", "XM540-W270", "AX-12"]', r"models = \[.*'AX-12'\]"),
+        (
+            "direction = [1, 1, 0, 1]",
+            r"driver\.direction = \[1, 1, 0, 1\] is invalid; allowed: 4 of",
+        ),
+        ("gear_ratio = [1, 1, 1, 0]", r"driver\.gear_ratio = \[1, 1, 1, 0\] is invalid"),
+        ("lost_frames_max = 2.5", r"lost_frames_max = 2\.5 is invalid; allowed: an integer"),
+        ("speed = 3", r"unknown field\(s\) speed; allowed: rate_hz"),
+    ],
+)
 def test_every_bad_field_is_named_with_the_file(tmp_path: Path, table: str, message: str) -> None:
     path = _with(tmp_path, table)
     with pytest.raises(ConfigError, match=message) as err:

@@ -47,7 +47,10 @@ def test_defaults_come_from_the_capsules(tmp_path: Path) -> None:
 
 
 def test_explicit_values_are_used(tmp_path: Path) -> None:
-    arm = load_arm(write(tmp_path, """[arm.dynamics]
+    arm = load_arm(
+        write(
+            tmp_path,
+            """[arm.dynamics]
 link_mass_kg = [1, 2, 3, 4]
 link_com_m = [[0, -0.1, 0], [-0.1, 0, 0], [-0.1, 0, 0.01], [-0.05, 0, 0]]
 link_inertia_kgm2 = [[1e-3, 1e-3, 1e-3, 0, 0, 0], [1e-3, 2e-3, 2e-3, 1e-4, 0, 0],
@@ -62,7 +65,9 @@ cone_mass_kg = 0.03
 portion_mass_kg = 0.1
 com_m = [0, 0.04, 0]
 radius_m = 0.02
-"""))
+""",
+        )
+    )
     dyn = arm.dynamics
     assert dyn is not None
     assert [link.mass for link in dyn.links] == [1, 2, 3, 4]
@@ -75,40 +80,77 @@ radius_m = 0.02
 @pytest.mark.parametrize(
     ("body", "match"),
     [
-        ("[arm.dynamics]\nlink_mass_kg = 1\n", r"arm\.toml: arm\.dynamics: missing required "
-         r"field torque_max_nm"),
-        ("[arm.dynamics]\ntorque_max_nm = 0\n", r"arm\.toml: arm\.dynamics\.torque_max_nm = 0 is "
-         r"invalid for joint 1 \(0\); allowed: one number or 4, \(0, 1e5\]"),
-        ("[arm.dynamics]\ntorque_max_nm = [1, 1, -2, 1]\n", r"torque_max_nm = \[1, 1, -2, 1\] "
-         r"is invalid for joint 3"),
-        ("[arm.dynamics]\ntorque_max_nm = nan\n", r"arm\.dynamics\.torque_max_nm = nan is not a "
-         r"number \(NaN\)"),
-        ("[arm.dynamics]\ntorque_max_nm = 1\nlink_mass_kg = [1, 0, 1, 1]\n",
-         r"arm\.dynamics\.link_mass_kg = \[1, 0, 1, 1\] is invalid for joint 2"),
+        (
+            "[arm.dynamics]\nlink_mass_kg = 1\n",
+            r"arm\.toml: arm\.dynamics: missing required "
+            r"field torque_max_nm",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 0\n",
+            r"arm\.toml: arm\.dynamics\.torque_max_nm = 0 is "
+            r"invalid for joint 1 \(0\); allowed: one number or 4, \(0, 1e5\]",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = [1, 1, -2, 1]\n",
+            r"torque_max_nm = \[1, 1, -2, 1\] "
+            r"is invalid for joint 3",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = nan\n",
+            r"arm\.dynamics\.torque_max_nm = nan is not a "
+            r"number \(NaN\)",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 1\nlink_mass_kg = [1, 0, 1, 1]\n",
+            r"arm\.dynamics\.link_mass_kg = \[1, 0, 1, 1\] is invalid for joint 2",
+        ),
         ("[arm.dynamics]\ntorque_max_nm = 1\nlink_mass_kg = -1\n", r"link_mass_kg = -1 is invalid"),
-        ("[arm.dynamics]\ntorque_max_nm = 1\nlink_inertia_kgm2 = [[1, 1, 1, 0, 0, 0], "
-         "[1, 1, 1, 0, 0, 0], [1, 1, -1, 0, 0, 0], [1, 1, 1, 0, 0, 0]]\n",
-         r"arm\.toml: arm\.dynamics\.link_inertia_kgm2\[2\] = \[1, 1, -1, 0, 0, 0\] is not "
-         r"positive definite"),
-        ("[arm.dynamics]\ntorque_max_nm = 1\nlink_inertia_kgm2 = [[1, 1, 1, 0, 0, 0], "
-         "[1, 1, 1, 0, 0, 0], [1, 1, 3, 0, 0, 0], [1, 1, 1, 0, 0, 0]]\n",
-         r"link_inertia_kgm2\[2\] = \[1, 1, 3, 0, 0, 0\] is not physically realisable"),
-        ("[arm.dynamics]\ntorque_max_nm = 1\nlink_inertia_kgm2 = [[1, 1, 1]]\n",
-         r"arm\.dynamics\.link_inertia_kgm2 = \[\[1, 1, 1\]\] is invalid; allowed: 4 lists"),
-        ("[arm.dynamics]\ntorque_max_nm = 1\nlink_com_m = [[0, 0, nan], [0, 0, 0], [0, 0, 0], "
-         "[0, 0, 0]]\n", r"arm\.dynamics\.link_com_m = .* is not finite"),
-        ("[arm.dynamics]\ntorque_max_nm = 1\nfriction = 2\n", r"arm\.dynamics: unknown field\(s\) "
-         r"friction; allowed: link_mass_kg"),
-        ("[arm.dynamics]\ntorque_max_nm = 1\n[arm.payload]\ncone_mass_kg = nan\n",
-         r"arm\.toml: arm\.payload\.cone_mass_kg = nan is not a number \(NaN\)"),
-        ("[arm.dynamics]\ntorque_max_nm = 1\n[arm.payload]\nportion_mass_kg = -0.1\n",
-         r"arm\.payload\.portion_mass_kg = -0\.1 is invalid; allowed: 0\.\.100 \[kg\]"),
-        ("[arm.dynamics]\ntorque_max_nm = 1\n[arm.payload]\nportions_kg = { mango = -1 }\n",
-         r"arm\.payload\.portions_kg\.mango = -1 is invalid"),
-        ("[arm.dynamics]\ntorque_max_nm = 1\n[arm.payload]\nradius_m = 0\n",
-         r"arm\.payload\.radius_m = 0 is invalid"),
-        ("[arm.payload]\ncone_mass_kg = 0.1\n", r"arm\.toml: arm\.payload needs an "
-         r"\[arm\.dynamics\] table"),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 1\nlink_inertia_kgm2 = [[1, 1, 1, 0, 0, 0], "
+            "[1, 1, 1, 0, 0, 0], [1, 1, -1, 0, 0, 0], [1, 1, 1, 0, 0, 0]]\n",
+            r"arm\.toml: arm\.dynamics\.link_inertia_kgm2\[2\] = \[1, 1, -1, 0, 0, 0\] is not "
+            r"positive definite",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 1\nlink_inertia_kgm2 = [[1, 1, 1, 0, 0, 0], "
+            "[1, 1, 1, 0, 0, 0], [1, 1, 3, 0, 0, 0], [1, 1, 1, 0, 0, 0]]\n",
+            r"link_inertia_kgm2\[2\] = \[1, 1, 3, 0, 0, 0\] is not physically realisable",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 1\nlink_inertia_kgm2 = [[1, 1, 1]]\n",
+            r"arm\.dynamics\.link_inertia_kgm2 = \[\[1, 1, 1\]\] is invalid; allowed: 4 lists",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 1\nlink_com_m = [[0, 0, nan], [0, 0, 0], [0, 0, 0], "
+            "[0, 0, 0]]\n",
+            r"arm\.dynamics\.link_com_m = .* is not finite",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 1\nfriction = 2\n",
+            r"arm\.dynamics: unknown field\(s\) "
+            r"friction; allowed: link_mass_kg",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 1\n[arm.payload]\ncone_mass_kg = nan\n",
+            r"arm\.toml: arm\.payload\.cone_mass_kg = nan is not a number \(NaN\)",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 1\n[arm.payload]\nportion_mass_kg = -0.1\n",
+            r"arm\.payload\.portion_mass_kg = -0\.1 is invalid; allowed: 0\.\.100 \[kg\]",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 1\n[arm.payload]\nportions_kg = { mango = -1 }\n",
+            r"arm\.payload\.portions_kg\.mango = -1 is invalid",
+        ),
+        (
+            "[arm.dynamics]\ntorque_max_nm = 1\n[arm.payload]\nradius_m = 0\n",
+            r"arm\.payload\.radius_m = 0 is invalid",
+        ),
+        (
+            "[arm.payload]\ncone_mass_kg = 0.1\n",
+            r"arm\.toml: arm\.payload needs an "
+            r"\[arm\.dynamics\] table",
+        ),
         ("dynamics = 3\n", r"arm\.toml: arm\.dynamics must be a table"),
     ],
 )
@@ -127,6 +169,9 @@ def test_portions_must_name_menu_flavors(tmp_path: Path) -> None:
     text = text.replace("radius_m = 0.03\n", "radius_m = 0.03\nportions_kg = { pistachio = 0.1 }\n")
     p = tmp_path / "cell.toml"
     p.write_text(text)
-    with pytest.raises(ConfigError, match=r"portions_kg names 'pistachio', which is not on the "
-                       r"menu; menu: vanilla, chocolate, mango"):  # fmt: skip
+    with pytest.raises(
+        ConfigError,
+        match=r"portions_kg names 'pistachio', which is not on the "
+        r"menu; menu: vanilla, chocolate, mango",
+    ):
         load_cell(p)

@@ -34,15 +34,19 @@ def _bad_toml(tmp_path: Path) -> Path:
     return tmp_path / "bad.toml"
 
 
-@pytest.mark.parametrize(("make", "match"), [
-    (lambda d: d / "missing.toml", r"missing\.toml: file not found$"),
-    (lambda d: d, r": is a directory, expected a TOML file$"),
-    (_not_a_dir, r"plain/cell\.toml: cannot read \(Not a directory\)$"),
-    (_bad_utf8, r"latin1\.toml: not valid UTF-8 text \(invalid continuation byte\)$"),
-    (_bad_toml, r"bad\.toml: invalid TOML: .*line 1"),
-])  # fmt: skip
-def test_every_failure_is_one_config_error_naming_the_file(tmp_path: Path, make: object,
-                                                           match: str) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda d: d / "missing.toml", r"missing\.toml: file not found$"),
+        (lambda d: d, r": is a directory, expected a TOML file$"),
+        (_not_a_dir, r"plain/cell\.toml: cannot read \(Not a directory\)$"),
+        (_bad_utf8, r"latin1\.toml: not valid UTF-8 text \(invalid continuation byte\)$"),
+        (_bad_toml, r"bad\.toml: invalid TOML: .*line 1"),
+    ],
+)
+def test_every_failure_is_one_config_error_naming_the_file(
+    tmp_path: Path, make: object, match: str
+) -> None:
     path = make(tmp_path)  # type: ignore[operator]
     with pytest.raises(ConfigError, match=match):
         read_toml(path)

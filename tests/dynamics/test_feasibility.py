@@ -69,8 +69,9 @@ def test_the_payload_grows_as_the_order_is_served() -> None:
     dwell = {s.target: s for s in p.segments if s.kind == "dwell"}
     pl = dyn.payload
     mid = {k: s.start_s + s.duration_s / 2 for k, s in dwell.items()}
-    got = payload_schedule(p, pl, [0.0, mid["cone"], mid["vanilla"], mid["mango"],
-                                   mid["customer"], p.cycle_time_s])  # fmt: skip
+    got = payload_schedule(
+        p, pl, [0.0, mid["cone"], mid["vanilla"], mid["mango"], mid["customer"], p.cycle_time_s]
+    )
     by_hand = [0.0, 0.02, 0.02 + 0.085 / 2, 0.02 + 2.5 * 0.085, 0.02 + 3 * 0.085, 0.0]
     np.testing.assert_allclose(got, by_hand, atol=1e-15)
 
@@ -165,8 +166,9 @@ def test_the_verifier_reports_torque_over_the_limit() -> None:
 
     p = plan3()
     peak = torque_check(p, compact().arm).peak_torque_nm
-    cell = replace(compact(), arm=_with_limits(compact().arm, [12.0, 12.0, abs(peak[2]) * 0.9,
-                                                               2.0]))  # fmt: skip
+    cell = replace(
+        compact(), arm=_with_limits(compact().arm, [12.0, 12.0, abs(peak[2]) * 0.9, 2.0])
+    )
     report = verify_plan(p, cell)
     assert not report.ok and not report.checks["torque_ok"]
     assert any(f.startswith("motor torque exceeded: joint 3 needs") for f in report.failures)
@@ -194,24 +196,36 @@ def test_the_verifiers_slowdowns_are_per_move_the_smallest_that_work() -> None:
             scales[i] = max(k * f, 1.0)
             slow = slowed_plan(p, scales)
             s2 = slow.segments[moves[i]]
-            inside = [v for v in torque_check(slow, cell.arm).violations
-                      if v.end_s >= s2.start_s and v.start_s <= s2.start_s + s2.duration_s]
+            inside = [
+                v
+                for v in torque_check(slow, cell.arm).violations
+                if v.end_s >= s2.start_s and v.start_s <= s2.start_s + s2.duration_s
+            ]
             assert (not inside) == ok, (i, k, f, seg.label, inside[:1])
 
 
 def test_an_arm_that_cannot_hold_still_is_refused_at_any_speed() -> None:
     p = plan3()
     weak = _with_limits(compact().arm, [12.0, 1.0, 6.0, 2.0])
-    with pytest.raises(InfeasibleError, match=r"joint 2 needs .* N·m to hold the arm .* over "
-                       r"its limit 1 N·m: no slow-down helps"):  # fmt: skip
+    with pytest.raises(
+        InfeasibleError,
+        match=r"joint 2 needs .* N·m to hold the arm .* over "
+        r"its limit 1 N·m: no slow-down helps",
+    ):
         torque_time_scale(p, weak)
 
 
 def test_a_cell_whose_motors_cannot_hold_the_arm_is_rejected(tmp_path: Path) -> None:
     text = resources.files("conebot.data").joinpath("compact.toml").read_text("utf-8")
     path = tmp_path / "weak.toml"
-    path.write_text(text.replace("torque_max_nm = [12.0, 12.0, 6.0, 2.0]",
-                                 "torque_max_nm = [12.0, 12.0, 1.0, 2.0]"))  # fmt: skip
-    with pytest.raises(ConfigError, match=r"weak\.toml: stations\.\w+: the motors cannot "
-                       r"hold the arm here: joint 3 needs \d\.\d+ N·m .* over its limit 1 N·m"):
+    path.write_text(
+        text.replace(
+            "torque_max_nm = [12.0, 12.0, 6.0, 2.0]", "torque_max_nm = [12.0, 12.0, 1.0, 2.0]"
+        )
+    )
+    with pytest.raises(
+        ConfigError,
+        match=r"weak\.toml: stations\.\w+: the motors cannot "
+        r"hold the arm here: joint 3 needs \d\.\d+ N·m .* over its limit 1 N·m",
+    ):
         load_cell(path)

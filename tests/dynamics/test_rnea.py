@@ -99,9 +99,12 @@ def test_batch_equals_loop_and_payload_broadcasts(rng: np.random.Generator) -> N
         p = rng.uniform(0, 1, shape)
         out = inverse_dynamics(arm, q, qd, qdd, p)
         assert out.shape == (*shape, 4)
-        flat = [inverse_dynamics(arm, a, b, c, float(m)) for a, b, c, m in
-                zip(q.reshape(-1, 4), qd.reshape(-1, 4), qdd.reshape(-1, 4), p.reshape(-1),
-                    strict=True)]  # fmt: skip
+        flat = [
+            inverse_dynamics(arm, a, b, c, float(m))
+            for a, b, c, m in zip(
+                q.reshape(-1, 4), qd.reshape(-1, 4), qdd.reshape(-1, 4), p.reshape(-1), strict=True
+            )
+        ]
         np.testing.assert_allclose(out.reshape(-1, 4), np.array(flat), rtol=0, atol=1e-13)
 
 
@@ -112,8 +115,9 @@ def test_terms_sum_to_the_torque_and_scale_as_documented(rng: np.random.Generato
     np.testing.assert_allclose(sum(terms), inverse_dynamics(arm, q, qd, qdd, 0.3), atol=1e-12)
     k = 1.7  # the same path k times slower: q̇/k, q̈/k²
     slow = inverse_dynamics(arm, q, qd / k, qdd / k**2, 0.3)
-    np.testing.assert_allclose(terms.inertial / k**2 + terms.viscous / k + terms.static, slow,
-                               atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        terms.inertial / k**2 + terms.viscous / k + terms.static, slow, atol=1e-12
+    )
     coulomb = _friction(arm, qd) - _friction(arm, 0 * qd) - terms.viscous
     np.testing.assert_allclose(terms.static - coulomb, gravity_torque(arm, q, 0.3), atol=1e-12)
 
@@ -125,8 +129,12 @@ def test_a_point_mass_on_a_horizontal_arm_by_hand() -> None:
     from conebot.model.inertia import GRAVITY_MPS2, Dynamics, LinkInertia, Motor, Payload
 
     tiny = (1e-9, 1e-9, 1e-9, 0.0, 0.0, 0.0)
-    links = (LinkInertia(1.0, (0.0, 0.0, 0.0), tiny), LinkInertia(2.0, (-0.1, 0.0, 0.0), tiny),
-             LinkInertia(0.5, (0.0, 0.0, 0.0), tiny), LinkInertia(0.1, (0.0, 0.0, 0.0), tiny))
+    links = (
+        LinkInertia(1.0, (0.0, 0.0, 0.0), tiny),
+        LinkInertia(2.0, (-0.1, 0.0, 0.0), tiny),
+        LinkInertia(0.5, (0.0, 0.0, 0.0), tiny),
+        LinkInertia(0.1, (0.0, 0.0, 0.0), tiny),
+    )
     dyn = Dynamics(links, (Motor(1.0),) * 4, Payload(com=(0.0, 0.0, 0.0)))  # type: ignore[arg-type]
     arm = replace(cell("compact").arm, dynamics=dyn, gamma=0.0)
     # q2 = −90° lays link 2 along +x; with γ = 0, q3 = +90° keeps links 3 and 4 on it (a COM at

@@ -26,8 +26,10 @@ from tests.oracles import random_dynamics_arm
 
 def require_dynamics(arm: Arm) -> Dynamics:
     if arm.dynamics is None:
-        raise InputError(f"arm '{arm.name}' ({arm.source}) has no inertial model; add an "
-                         "[arm.dynamics] table (torque_max_nm at least)")  # fmt: skip
+        raise InputError(
+            f"arm '{arm.name}' ({arm.source}) has no inertial model; add an "
+            "[arm.dynamics] table (torque_max_nm at least)"
+        )
     return arm.dynamics
 
 
@@ -50,20 +52,32 @@ def _scale(s: FloatArray | float, v: Vec) -> Vec:
 def _rot(R: list[list[FloatArray]], v: Vec, transpose: bool = False) -> Vec:
     """R·v (or Rᵀ·v) for a batch of rotations given as 3×3 component arrays."""
     if transpose:
-        return tuple(R[0][i] * v[0] + R[1][i] * v[1] + R[2][i] * v[2]  # type: ignore[return-value]
-                     for i in range(3))  # fmt: skip
-    return tuple(R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2]  # type: ignore[return-value]
-                 for i in range(3))  # fmt: skip
+        return tuple(
+            R[0][i] * v[0] + R[1][i] * v[1] + R[2][i] * v[2]  # type: ignore[return-value]
+            for i in range(3)
+        )
+    return tuple(
+        R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2]  # type: ignore[return-value]
+        for i in range(3)
+    )
 
 
 def _const(M: FloatArray, v: Vec) -> Vec:
     """A constant 3×3 matrix times a batch of vectors."""
-    return tuple(M[i, 0] * v[0] + M[i, 1] * v[1] + M[i, 2] * v[2]  # type: ignore[return-value]
-                 for i in range(3))  # fmt: skip
+    return tuple(
+        M[i, 0] * v[0] + M[i, 1] * v[1] + M[i, 2] * v[2]  # type: ignore[return-value]
+        for i in range(3)
+    )
 
 
-def _rnea(dyn: Dynamics, F: FloatArray, qd: FloatArray, qdd: FloatArray, payload: FloatArray,
-          gravity: bool) -> FloatArray:  # fmt: skip
+def _rnea(
+    dyn: Dynamics,
+    F: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    payload: FloatArray,
+    gravity: bool,
+) -> FloatArray:
     """Rigid-body joint torques (n, 4) for frames F (n, 5, 4, 4), rates (n, 4), payload (n,)."""
     n = F.shape[0]
     comp = np.ascontiguousarray(np.moveaxis(F[:, :, :3, :], 0, -1))  # (5, 3, 4, n)
@@ -95,8 +109,7 @@ def _rnea(dyn: Dynamics, F: FloatArray, qd: FloatArray, qdd: FloatArray, payload
     # the payload: a solid sphere (isotropic inertia 2/5·m·r²) at its centre in frame 4
     pl = dyn.payload
     R4 = Rs[3]
-    rp = tuple(R4[k][0] * pl.com[0] + R4[k][1] * pl.com[1] + R4[k][2] * pl.com[2]
-               for k in range(3))  # fmt: skip
+    rp = tuple(R4[k][0] * pl.com[0] + R4[k][1] * pl.com[1] + R4[k][2] * pl.com[2] for k in range(3))
     ap = _add(a, _cross(dw, rp), _cross(w, _cross(w, rp)))  # type: ignore[arg-type]  # a: o_4's
     f = _scale(payload, ap)
     nn = _add(_scale((0.4 * pl.radius**2) * payload, dw), _cross(rp, f))  # type: ignore[arg-type]
@@ -110,9 +123,9 @@ def _rnea(dyn: Dynamics, F: FloatArray, qd: FloatArray, qdd: FloatArray, payload
     return tau
 
 
-def _inputs(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike
-            ) -> tuple[Dynamics, tuple[int, ...], FloatArray, FloatArray, FloatArray,
-                       FloatArray]:  # fmt: skip
+def _inputs(
+    arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike
+) -> tuple[Dynamics, tuple[int, ...], FloatArray, FloatArray, FloatArray, FloatArray]:
     dyn = require_dynamics(arm)
     qa, qda, qdda = (check_array(x, 4, n) for x, n in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
     try:
@@ -126,8 +139,9 @@ def _inputs(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: Arra
     return dyn, shape, flat[0], flat[1], flat[2], np.broadcast_to(pa, shape).reshape(-1)
 
 
-def _frozen_torque_terms(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
-                         payload: ArrayLike = 0.0) -> tuple[FloatArray, ...]:  # fmt: skip
+def _frozen_torque_terms(
+    arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike = 0.0
+) -> tuple[FloatArray, ...]:
     dyn, shape, qf, qdf, qddf, pf = _inputs(arm, q, qd, qdd, payload)
     F = frames(arm, qf)
     zero = np.zeros_like(qdf)
@@ -139,8 +153,9 @@ def _frozen_torque_terms(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
     return tuple(x.reshape(*shape, 4) for x in (inertial, visc, static))
 
 
-def _frozen_inverse_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
-                             payload: ArrayLike = 0.0) -> FloatArray:  # fmt: skip
+def _frozen_inverse_dynamics(
+    arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike = 0.0
+) -> FloatArray:
     dyn, shape, qf, qdf, qddf, pf = _inputs(arm, q, qd, qdd, payload)
     F = frames(arm, qf)
     tau = _rnea(dyn, F, qdf, qddf, pf, gravity=True)
@@ -208,9 +223,16 @@ def test_equals_the_frozen_rnea_on_random_states(which: str) -> None:
 
 @pytest.mark.parametrize(
     ("sq", "sqd", "sqdd", "sp"),
-    [((), (), (), ()), ((7,), (7,), (7,), ()), ((2, 3, 5),) * 4, ((5,), (), (1,), (5,)),
-     ((3, 1), (1, 4), (), (3, 4)), ((), (6,), (), (2, 1)), ((0,), (0,), (0,), ())],
-)  # fmt: skip
+    [
+        ((), (), (), ()),
+        ((7,), (7,), (7,), ()),
+        ((2, 3, 5),) * 4,
+        ((5,), (), (1,), (5,)),
+        ((3, 1), (1, 4), (), (3, 4)),
+        ((), (6,), (), (2, 1)),
+        ((0,), (0,), (0,), ()),
+    ],
+)
 def test_equals_the_frozen_rnea_on_every_shape_and_broadcast(
     sq: tuple[int, ...], sqd: tuple[int, ...], sqdd: tuple[int, ...], sp: tuple[int, ...]
 ) -> None:
@@ -242,10 +264,18 @@ Z = np.zeros(4)
 
 @pytest.mark.parametrize(
     "args",
-    [(Z, Z, Z, -1.0), (Z, Z, Z, np.nan), (Z, np.zeros(3), Z, 0.0), (Z, Z, Z, [0.1, -0.2]),
-     (np.zeros((2, 4)), np.zeros((3, 4)), Z, 0.0), ([[0, 0, 0, np.inf]], Z, Z, 0.0),
-     ("a", Z, Z, 0.0), (np.zeros((2, 4)), Z, Z, [0.1, 0.2, 0.3]), (Z, Z, [1e7, 0, 0, 0], 0.0)],
-)  # fmt: skip
+    [
+        (Z, Z, Z, -1.0),
+        (Z, Z, Z, np.nan),
+        (Z, np.zeros(3), Z, 0.0),
+        (Z, Z, Z, [0.1, -0.2]),
+        (np.zeros((2, 4)), np.zeros((3, 4)), Z, 0.0),
+        ([[0, 0, 0, np.inf]], Z, Z, 0.0),
+        ("a", Z, Z, 0.0),
+        (np.zeros((2, 4)), Z, Z, [0.1, 0.2, 0.3]),
+        (Z, Z, [1e7, 0, 0, 0], 0.0),
+    ],
+)
 def test_refuses_what_the_frozen_rnea_refused(args: tuple[object, ...]) -> None:
     arm = _arm("compact")
     pairs = ((inverse_dynamics, _frozen_inverse_dynamics), (torque_terms, _frozen_torque_terms))
@@ -278,5 +308,6 @@ def test_a_model_built_with_arrays_is_not_refused() -> None:
     loose = replace(arm, dynamics=replace(dyn, links=links))  # type: ignore[arg-type]
     q, qd, qdd, p = _states(np.random.default_rng(9), (40,))
     assert _compare(loose, q, qd, qdd, p) <= REL
-    np.testing.assert_array_equal(inverse_dynamics(loose, q, qd, qdd, p),
-                                  inverse_dynamics(arm, q, qd, qdd, p))  # fmt: skip
+    np.testing.assert_array_equal(
+        inverse_dynamics(loose, q, qd, qdd, p), inverse_dynamics(arm, q, qd, qdd, p)
+    )

@@ -38,10 +38,15 @@ def test_the_rule() -> None:
 def test_the_kernel_equals_the_numpy_path(which: str, monkeypatch: pytest.MonkeyPatch) -> None:
     arm = _arm(which)
     q, qd, qdd, p = _states(np.random.default_rng(ARMS.index(which)), 600)
-    fast = np.array([inverse_dynamics(arm, *x, float(m))
-                     for *x, m in zip(q, qd, qdd, p, strict=True)])  # fmt: skip
-    small = np.concatenate([inverse_dynamics(arm, q[i : i + 7], qd[i : i + 7], qdd[i : i + 7],
-                                             p[i : i + 7]) for i in range(0, 600, 7)])  # fmt: skip
+    fast = np.array(
+        [inverse_dynamics(arm, *x, float(m)) for *x, m in zip(q, qd, qdd, p, strict=True)]
+    )
+    small = np.concatenate(
+        [
+            inverse_dynamics(arm, q[i : i + 7], qd[i : i + 7], qdd[i : i + 7], p[i : i + 7])
+            for i in range(0, 600, 7)
+        ]
+    )
     whole = inverse_dynamics(arm, q, qd, qdd, p)
     monkeypatch.setattr(rnea, "use_kernel", lambda n: False)
     ref = inverse_dynamics(arm, q, qd, qdd, p)
@@ -78,20 +83,22 @@ def test_inputs_of_every_form_give_the_same_torques() -> None:
     ro.flags.writeable = False
     wide = np.zeros((4, 2))
     wide[:, 0] = qd[0]
-    for args in ((list(q[0]), list(qd[0]), list(qdd[0]), float(p[0])),
-                 (ro, wide[:, 0], qdd[0], np.float64(p[0])),
-                 (q[0], qd[0], qdd[0], np.array(p[0]))):  # fmt: skip
+    for args in (
+        (list(q[0]), list(qd[0]), list(qdd[0]), float(p[0])),
+        (ro, wide[:, 0], qdd[0], np.float64(p[0])),
+        (q[0], qd[0], qdd[0], np.array(p[0])),
+    ):
         np.testing.assert_array_equal(inverse_dynamics(arm, *args), ref)
     two = inverse_dynamics(arm, q[:1], qd[:1], qdd[:1], p[:1])
     assert two.shape == (1, 4)
     np.testing.assert_array_equal(two[0], ref)
-    np.testing.assert_array_equal(inverse_dynamics(arm, [0, 0, 0, 0], [0] * 4, [0] * 4, 1),
-                                  inverse_dynamics(arm, np.zeros(4), np.zeros(4), np.zeros(4),
-                                                   1.0))  # fmt: skip
+    np.testing.assert_array_equal(
+        inverse_dynamics(arm, [0, 0, 0, 0], [0] * 4, [0] * 4, 1),
+        inverse_dynamics(arm, np.zeros(4), np.zeros(4), np.zeros(4), 1.0),
+    )
 
 
-def test_arms_taken_in_turns_each_get_their_own_constants(monkeypatch: pytest.MonkeyPatch
-                                                          ) -> None:  # fmt: skip
+def test_arms_taken_in_turns_each_get_their_own_constants(monkeypatch: pytest.MonkeyPatch) -> None:
     """The kernel keeps the last arm's constants by identity: alternating arms (and an equal
     copy of one) never reuse another's."""
     from dataclasses import replace

@@ -38,8 +38,9 @@ def test_rpy_is_urdf_s_fixed_axis_xyz() -> None:
     for R in Rotation.random(200, random_state=rng).as_matrix():
         roll, pitch, yaw = rpy(R)
         # URDF: R = Rz(yaw)·Ry(pitch)·Rx(roll), i.e. extrinsic x, then y, then z
-        np.testing.assert_allclose(Rotation.from_euler("xyz", [roll, pitch, yaw]).as_matrix(),
-                                   R, atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(
+            Rotation.from_euler("xyz", [roll, pitch, yaw]).as_matrix(), R, atol=1e-12
+        )
 
 
 @pytest.mark.parametrize("pitch", [math.pi / 2, -math.pi / 2])
@@ -47,8 +48,7 @@ def test_rpy_at_gimbal_lock_still_rebuilds_the_rotation(pitch: float) -> None:
     R = Rotation.from_euler("xyz", [0.3, pitch, -1.1]).as_matrix()
     roll, p, yaw = rpy(R)
     assert yaw == 0.0 and p == pytest.approx(pitch, abs=1e-12)
-    np.testing.assert_allclose(Rotation.from_euler("xyz", [roll, p, yaw]).as_matrix(), R,
-                               atol=1e-7)  # fmt: skip
+    np.testing.assert_allclose(Rotation.from_euler("xyz", [roll, p, yaw]).as_matrix(), R, atol=1e-7)
 
 
 def test_z_to_is_a_rotation_taking_z_onto_the_direction() -> None:
@@ -72,8 +72,11 @@ def test_the_joint_chain_at_q_composes_to_the_arm_s_frames() -> None:
             T = T @ _pose(*pose)
         np.testing.assert_allclose(T @ _pose(*tcp), frames(ARM, q)[-1], atol=1e-12)
     assert len(body_frames(ARM)[0]) == 4
-    np.testing.assert_allclose(link_poses([(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)], [0.4])[0][3:],
-                               Rotation.from_matrix(rot_z(0.4)[:3, :3]).as_quat(), atol=1e-15)
+    np.testing.assert_allclose(
+        link_poses([(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)], [0.4])[0][3:],
+        Rotation.from_matrix(rot_z(0.4)[:3, :3]).as_quat(),
+        atol=1e-15,
+    )
 
 
 def test_numbers_read_back_to_the_same_double_and_comments_are_valid_xml() -> None:

@@ -51,8 +51,13 @@ def test_package_xml_is_a_valid_format_3_ament_package(name: str) -> None:
     assert pkg.get_build_type() == "ament_cmake"
     assert [d.name for d in pkg.buildtool_depends] == ["ament_cmake"]
     assert sorted(d.name for d in pkg.exec_depends) == sorted(EXEC_DEPENDS)
-    assert {"moveit_ros_move_group", "joint_trajectory_controller", "controller_manager",
-            "moveit_configs_utils", "hardware_interface"} <= set(EXEC_DEPENDS)  # fmt: skip
+    assert {
+        "moveit_ros_move_group",
+        "joint_trajectory_controller",
+        "controller_manager",
+        "moveit_configs_utils",
+        "hardware_interface",
+    } <= set(EXEC_DEPENDS)
     assert pkg.maintainers[0].email == "user@example.com"
     cmake = files(name)["CMakeLists.txt"]
     assert f"project({pkg.name})" in cmake and "find_package(ament_cmake REQUIRED)" in cmake
@@ -66,24 +71,32 @@ def test_the_controllers_the_limits_and_the_solver_have_the_keys_ros_names(name:
     cm = ros2["controller_manager"]["ros__parameters"]
     assert cm["update_rate"] == round(c.driver.rate_hz) and isinstance(cm["update_rate"], int)
     assert cm["joint_trajectory_controller"]["type"] == (
-        "joint_trajectory_controller/JointTrajectoryController")
+        "joint_trajectory_controller/JointTrajectoryController"
+    )
     assert cm["joint_state_broadcaster"]["type"] == (
-        "joint_state_broadcaster/JointStateBroadcaster")
+        "joint_state_broadcaster/JointStateBroadcaster"
+    )
     jtc = ros2["joint_trajectory_controller"]["ros__parameters"]
     assert jtc["joints"] == list(JOINT_NAMES)
     assert jtc["command_interfaces"] == ["position"]
     assert jtc["state_interfaces"] == ["position", "velocity"]
     for j, joint in enumerate(JOINT_NAMES):
-        assert jtc["constraints"][joint] == {"trajectory": c.driver.tracking_tolerance[j],
-                                             "goal": c.driver.station_tolerance}  # fmt: skip
+        assert jtc["constraints"][joint] == {
+            "trajectory": c.driver.tracking_tolerance[j],
+            "goal": c.driver.station_tolerance,
+        }
     moveit = _yaml(name, "config/moveit_controllers.yaml")
     assert moveit["moveit_controller_manager"] == (
-        "moveit_simple_controller_manager/MoveItSimpleControllerManager")
+        "moveit_simple_controller_manager/MoveItSimpleControllerManager"
+    )
     simple = moveit["moveit_simple_controller_manager"]
     assert simple["controller_names"] == ["joint_trajectory_controller"]
     assert simple["joint_trajectory_controller"] == {
-        "type": "FollowJointTrajectory", "action_ns": "follow_joint_trajectory",
-        "default": True, "joints": list(JOINT_NAMES)}  # fmt: skip
+        "type": "FollowJointTrajectory",
+        "action_ns": "follow_joint_trajectory",
+        "default": True,
+        "joints": list(JOINT_NAMES),
+    }
     kin = _yaml(name, "config/kinematics.yaml")
     assert kin["arm"]["kinematics_solver"] == "kdl_kinematics_plugin/KDLKinematicsPlugin"
     assert kin["arm"]["kinematics_solver_timeout"] > 0
@@ -99,7 +112,8 @@ DEMO_INCLUDES = ("rsp", "move_group", "moveit_rviz", "warehouse_db", "spawn_cont
 
 @pytest.mark.parametrize("name", CELLS)
 def test_every_launch_file_the_demo_includes_is_there_and_loads_the_package_files(
-        name: str) -> None:  # fmt: skip
+    name: str,
+) -> None:
     f = files(name)
     launches = sorted(p for p in f if p.startswith("launch/"))
     assert launches == sorted(f"launch/{n}.launch.py" for n in ("demo", *DEMO_INCLUDES))
@@ -107,8 +121,10 @@ def test_every_launch_file_the_demo_includes_is_there_and_loads_the_package_file
         launch = f[path]
         tree = ast.parse(launch)
         compile(tree, path, "exec")
-        assert any(isinstance(n, ast.FunctionDef) and n.name == "generate_launch_description"
-                   for n in tree.body)  # fmt: skip
+        assert any(
+            isinstance(n, ast.FunctionDef) and n.name == "generate_launch_description"
+            for n in tree.body
+        )
         kind = path.removeprefix("launch/").removesuffix(".launch.py")
         assert f"import generate_{kind}_launch\n" in launch
         assert f"return generate_{kind}_launch(moveit_config)" in launch
@@ -119,8 +135,11 @@ def test_every_launch_file_the_demo_includes_is_there_and_loads_the_package_file
     # read by moveit_configs_utils at this default path whenever its Pilz pipeline is loaded
     pilz = _yaml(name, "config/pilz_cartesian_limits.yaml")["cartesian_limits"]
     assert set(pilz) == {"max_trans_vel", "max_trans_acc", "max_trans_dec", "max_rot_vel"}
-    acc = tomllib.loads((DATA / f"{name}.toml").read_text("utf-8")).get("cell", {}).get(
-        "cone_accel_max_mps2")
+    acc = (
+        tomllib.loads((DATA / f"{name}.toml").read_text("utf-8"))
+        .get("cell", {})
+        .get("cone_accel_max_mps2")
+    )
     if acc is not None:
         assert (pilz["max_trans_acc"], pilz["max_trans_dec"]) == (acc, -acc)
     assert pilz["max_trans_vel"] > 0 and pilz["max_trans_acc"] > 0 > pilz["max_trans_dec"]
@@ -133,8 +152,9 @@ def test_write_refuses_a_full_folder_unless_forced_and_bad_names(tmp_path: Path)
     target = tmp_path / "pkg"
     written = write_moveit_package(target, c)
     assert sorted(p.relative_to(target).as_posix() for p in written) == sorted(files("compact"))
-    assert all(p.read_text("utf-8") == files("compact")[p.relative_to(target).as_posix()]
-               for p in written)  # fmt: skip
+    assert all(
+        p.read_text("utf-8") == files("compact")[p.relative_to(target).as_posix()] for p in written
+    )
     with pytest.raises(InputError, match="exists and is not empty"):
         write_moveit_package(target, c)
     (target / "mine.txt").write_text("kept")
@@ -155,17 +175,30 @@ def test_write_refuses_a_full_folder_unless_forced_and_bad_names(tmp_path: Path)
     assert not (tmp_path / "new").exists()  # nothing written before the arguments are checked
 
 
-def test_cli_writes_the_package_and_the_srdf(capsys: pytest.CaptureFixture[str],
-                                             tmp_path: Path) -> None:  # fmt: skip
+def test_cli_writes_the_package_and_the_srdf(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     target = tmp_path / "ws" / "src" / "pkg"
-    code, out, err = run(capsys, "export", "moveit", str(target), "--cell", "compact",
-                         "--package", "my_moveit_config", "--maintainer",
-                         "Jane Doe <jane@example.com>", "--json")  # fmt: skip
+    code, out, err = run(
+        capsys,
+        "export",
+        "moveit",
+        str(target),
+        "--cell",
+        "compact",
+        "--package",
+        "my_moveit_config",
+        "--maintainer",
+        "Jane Doe <jane@example.com>",
+        "--json",
+    )
     assert code == 0, err
     payload = json.loads(out)
     assert payload["package"] == "my_moveit_config" and "package.xml" in payload["files"]
-    assert "<maintainer email=\"jane@example.com\">Jane Doe</maintainer>" in (
-        target / "package.xml").read_text()
+    assert (
+        '<maintainer email="jane@example.com">Jane Doe</maintainer>'
+        in (target / "package.xml").read_text()
+    )
     code, _, err = run(capsys, "export", "moveit", str(target), "--cell", "compact")
     assert code == 2 and "exists and is not empty" in err and "--force" in err
     assert len(err.strip().splitlines()) == 1
@@ -191,8 +224,9 @@ def test_cli_writes_the_package_and_the_srdf(capsys: pytest.CaptureFixture[str],
         (["export", "moveit", " "], "DIR: an empty file name"),
     ],
 )
-def test_usage_errors_exit_2_with_one_line(capsys: pytest.CaptureFixture[str], argv: list[str],
-                                           match: str) -> None:  # fmt: skip
+def test_usage_errors_exit_2_with_one_line(
+    capsys: pytest.CaptureFixture[str], argv: list[str], match: str
+) -> None:
     code, _, err = run(capsys, *argv)
     assert code == 2 and re.search(match, err), err
     assert len(err.strip().splitlines()) == 1

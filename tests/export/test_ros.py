@@ -32,9 +32,19 @@ from conebot.model.kinematics import frames
 from conebot.planning import plan_order
 
 CELLS = ("compact", "counter", "default")
-LIMIT_KEYS = {"has_position_limits", "min_position", "max_position", "has_velocity_limits",
-              "max_velocity", "has_acceleration_limits", "max_acceleration", "has_jerk_limits",
-              "max_jerk", "has_effort_limits", "max_effort"}  # fmt: skip
+LIMIT_KEYS = {
+    "has_position_limits",
+    "min_position",
+    "max_position",
+    "has_velocity_limits",
+    "max_velocity",
+    "has_acceleration_limits",
+    "max_acceleration",
+    "has_jerk_limits",
+    "max_jerk",
+    "has_effort_limits",
+    "max_effort",
+}
 """ros2_control's joint_limits parameters (joint_limits::declare_parameters) MoveIt reads."""
 
 
@@ -55,8 +65,9 @@ def srdf_text(name: str) -> str:
 
 def _configs(c: Cell, n: int, seed: int) -> np.ndarray:
     lim = c.arm.limits
-    out: np.ndarray = np.random.default_rng(seed).uniform(lim.position_min, lim.position_max,
-                                                          (n, 4))  # fmt: skip
+    out: np.ndarray = np.random.default_rng(seed).uniform(
+        lim.position_min, lim.position_max, (n, 4)
+    )
     return out
 
 
@@ -66,15 +77,20 @@ def _configs(c: Cell, n: int, seed: int) -> np.ndarray:
 def visual_problems(text: str) -> list[str]:
     """Links whose visuals are not their collisions (shape, size, origin) or have no colour."""
     yourdfpy = pytest.importorskip("yourdfpy")
-    robot = yourdfpy.URDF.load(io.BytesIO(text.encode()), build_scene_graph=False,
-                               load_meshes=False).robot  # fmt: skip
+    robot = yourdfpy.URDF.load(
+        io.BytesIO(text.encode()), build_scene_graph=False, load_meshes=False
+    ).robot
     colours = {m.name: m.color for m in robot.materials}
 
     def key(e: Any) -> tuple[Any, ...]:
         g = e.geometry
-        size = (("box", *g.box.size) if g.box is not None else
-                ("cylinder", g.cylinder.radius, g.cylinder.length) if g.cylinder is not None
-                else ("sphere", g.sphere.radius))  # fmt: skip
+        size = (
+            ("box", *g.box.size)
+            if g.box is not None
+            else ("cylinder", g.cylinder.radius, g.cylinder.length)
+            if g.cylinder is not None
+            else ("sphere", g.sphere.radius)
+        )
         return (*size, *np.round(e.origin, 12).ravel().tolist())
 
     out = []
@@ -128,8 +144,11 @@ def srdf_problems(semantic: str, text: str) -> list[str]:
     used = [e.get(a) for e in root.iter() for a in attrs if e.get(a) is not None]
     used += [e.get("name") for e in root.findall("group/link")]
     out = [f"link {n}" for n in used if n not in links]
-    out += [f"joint {j.get('name')}" for j in root.findall("group_state/joint")
-            if j.get("name") not in joints]  # fmt: skip
+    out += [
+        f"joint {j.get('name')}"
+        for j in root.findall("group_state/joint")
+        if j.get("name") not in joints
+    ]
     if root.get("name") != robot.get("name"):
         out.append("robot names differ")
     return out
@@ -139,12 +158,13 @@ def test_the_checkers_find_a_missing_visual_a_wrong_joint_and_a_wrong_name() -> 
     text, c = urdf_text("compact"), cell("compact")
     no_visuals = re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)
     assert any("visuals differ" in p for p in visual_problems(no_visuals))
-    uncoloured = text.replace("<material name=\"conebot_cone\"><color rgba=\"0.95 0.85 0.6 1.0\"/>"
-                              "</material>", "")  # fmt: skip
+    uncoloured = text.replace(
+        '<material name="conebot_cone"><color rgba="0.95 0.85 0.6 1.0"/></material>', ""
+    )
     assert uncoloured != text and visual_problems(uncoloured) == ["cone: a visual without a colour"]
     renamed = text.replace('<joint name="joint3">', '<joint name="joint_3">')
     assert renamed != text and ros2_control_problems(renamed, c)
-    assert ros2_control_problems(text.replace("velocity\">", "effort\">"), c)
+    assert ros2_control_problems(text.replace('velocity">', 'effort">'), c)
     bad = srdf_text("compact").replace('link2="dispenser"', 'link2="dispensr"')
     assert set(srdf_problems(bad, text)) == {"link dispensr"}
     bad = srdf_text("compact").replace('<joint name="joint4"', '<joint name="joint5"', 1)
@@ -195,7 +215,8 @@ def test_pinocchio_fk_of_the_cell_description_is_conebots(name: str) -> None:
     assert dyn is not None
     assert [float(e.get("effort", "nan")) for e in limit] == [m.torque_max for m in dyn.motors]
     assert [float(e.get("velocity", "nan")) for e in limit] == [
-        v if math.isfinite(v) else 1e6 for v in c.arm.limits.velocity]
+        v if math.isfinite(v) else 1e6 for v in c.arm.limits.velocity
+    ]
 
 
 class Coal:
@@ -275,7 +296,8 @@ def test_joint_limits_yaml_is_the_cell_file_in_si_units(name: str) -> None:
         assert entry["min_position"] == pytest.approx(math.radians(t.get("position_min_deg", -180)))
         assert entry["max_position"] == pytest.approx(math.radians(t.get("position_max_deg", 180)))
         assert entry["max_acceleration"] == pytest.approx(
-            math.radians(t["acceleration_max_deg_s2"]))
+            math.radians(t["acceleration_max_deg_s2"])
+        )
         for key, field in (("velocity", "velocity_max_deg_s"), ("jerk", "jerk_max_deg_s3")):
             assert entry[f"has_{key}_limits"] is (field in t)
             expected = math.radians(t[field]) if field in t else 0.0
@@ -328,8 +350,10 @@ def test_the_srdf_names_what_the_urdf_has_and_disables_every_adjacent_pair(name:
         assert joints == list(zip(JOINT_NAMES, c.station(st).q.tolist(), strict=True))
     ee = root.find("end_effector")
     assert ee is not None and (ee.get("group"), ee.get("parent_link")) == ("cone", "tcp")
-    off = {frozenset((e.get("link1"), e.get("link2"))): e.get("reason")
-           for e in root.findall("disable_collisions")}  # fmt: skip
+    off = {
+        frozenset((e.get("link1"), e.get("link2"))): e.get("reason")
+        for e in root.findall("disable_collisions")
+    }
     assert _adjacent(text) <= set(off)
     assert frozenset(("link1", "link2")) in off
     assert frozenset(("link3", "cone")) not in off  # the cone folds back onto link 3
@@ -374,10 +398,9 @@ def test_pairs_left_enabled_can_touch_and_pairs_disabled_as_never_stay_apart(
     links = list(shape_of)
     touched = 0
     for i, a in enumerate(links):
-        for b in links[i + 1:]:
+        for b in links[i + 1 :]:
             sa, sb = shape_of[a], shape_of[b]
-            if frozenset((a, b)) in off or sa not in ("link1", "link2", "link3", "link4",
-                                                      "cone"):  # fmt: skip
+            if frozenset((a, b)) in off or sa not in ("link1", "link2", "link3", "link4", "cone"):
                 continue
             proof = prove_apart(c, sa, sb)
             assert proof.verdict == "touches", (a, b)

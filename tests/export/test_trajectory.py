@@ -33,8 +33,12 @@ def plan() -> Plan:
 
 def _check_points(msg: dict, p: Plan) -> None:  # type: ignore[type-arg]
     assert msg["joint_names"] == ["joint1", "joint2", "joint3", "joint4"]
-    t = np.array([pt["time_from_start"]["sec"] + pt["time_from_start"]["nanosec"] * 1e-9
-                  for pt in msg["points"]])  # fmt: skip
+    t = np.array(
+        [
+            pt["time_from_start"]["sec"] + pt["time_from_start"]["nanosec"] * 1e-9
+            for pt in msg["points"]
+        ]
+    )
     assert t[0] == 0 and np.all(np.diff(t) > 0)
     assert t[-1] == pytest.approx(p.cycle_time_s, abs=1e-9)
     for key in ("positions", "velocities", "accelerations"):
@@ -73,18 +77,29 @@ def test_bag_reads_back(tmp_path: Path) -> None:
     with Reader(path) as reader:
         conns = [c for c in reader.connections if c.topic == TOPIC]
         assert len(conns) == 1 and conns[0].msgtype == "trajectory_msgs/msg/JointTrajectory"
-        rows = [(ns, store.deserialize_cdr(raw, c.msgtype))
-                for c, ns, raw in reader.messages(connections=conns)]  # fmt: skip
+        rows = [
+            (ns, store.deserialize_cdr(raw, c.msgtype))
+            for c, ns, raw in reader.messages(connections=conns)
+        ]
     assert len(rows) == 1
     stamp, m = rows[0]
     assert before <= stamp <= after  # logged at the export's wall time, not 1970
     assert (m.header.stamp.sec, m.header.stamp.nanosec) == (0, 0)  # JTC: start on arrival
-    back = {"joint_names": list(m.joint_names),
-            "points": [{"positions": list(pt.positions), "velocities": list(pt.velocities),
-                        "accelerations": list(pt.accelerations),
-                        "time_from_start": {"sec": pt.time_from_start.sec,
-                                            "nanosec": pt.time_from_start.nanosec}}
-                       for pt in m.points]}  # fmt: skip
+    back = {
+        "joint_names": list(m.joint_names),
+        "points": [
+            {
+                "positions": list(pt.positions),
+                "velocities": list(pt.velocities),
+                "accelerations": list(pt.accelerations),
+                "time_from_start": {
+                    "sec": pt.time_from_start.sec,
+                    "nanosec": pt.time_from_start.nanosec,
+                },
+            }
+            for pt in m.points
+        ],
+    }
     _check_points(back, plan())
     with pytest.raises(InputError, match="exists; a bag is a new folder"):
         write_bag(path, plan())
@@ -107,8 +122,7 @@ def test_bag_has_the_plan_s_joint_states_at_real_times(tmp_path: Path) -> None:
     assert jt == start
     logged = np.array([t for t, _ in rows])
     np.testing.assert_array_equal(logged, start + ns)  # strictly increasing, at the points
-    assert [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in rows] == \
-        logged.tolist()  # fmt: skip
+    assert [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in rows] == logged.tolist()
     q, qd, _, _ = plan().evaluate(ns / 1e9)
     np.testing.assert_array_equal(np.array([m.position for _, m in rows]), q)
     np.testing.assert_array_equal(np.array([m.velocity for _, m in rows]), qd)

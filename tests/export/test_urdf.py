@@ -102,8 +102,9 @@ def test_yourdfpy_fk_equals_conebots(which: str) -> None:
     import io
 
     arm = _arm(which)
-    robot = yourdfpy.URDF.load(io.BytesIO(_text(which).encode()), build_scene_graph=True,
-                               load_meshes=False)  # fmt: skip
+    robot = yourdfpy.URDF.load(
+        io.BytesIO(_text(which).encode()), build_scene_graph=True, load_meshes=False
+    )
     assert robot.validate()
     assert list(robot.actuated_joint_names) == list(JOINT_NAMES)
     Q = _configs(arm)[:N_CONFIGS]

@@ -12,8 +12,25 @@ import pytest
 from conebot import InputError
 from conebot.export.yaml_text import dump
 
-WORDS = ["joint1", "position", "yes", "No", "on", "OFF", "null", "~", "1.5", "0x10", "a b",
-         "kdl_kinematics_plugin/KDLKinematicsPlugin", "", "-x", "é", "#c", "a: b"]  # fmt: skip
+WORDS = [
+    "joint1",
+    "position",
+    "yes",
+    "No",
+    "on",
+    "OFF",
+    "null",
+    "~",
+    "1.5",
+    "0x10",
+    "a b",
+    "kdl_kinematics_plugin/KDLKinematicsPlugin",
+    "",
+    "-x",
+    "é",
+    "#c",
+    "a: b",
+]
 
 
 def _random(rng: np.random.Generator, depth: int) -> Any:
@@ -28,8 +45,9 @@ def _random(rng: np.random.Generator, depth: int) -> Any:
         return str(rng.choice(WORDS))
     if kind == 4:
         return [_random(rng, depth + 1) for _ in range(rng.integers(0, 4))]
-    return {str(rng.choice(WORDS)) + str(k): _random(rng, depth + 1)
-            for k in range(rng.integers(0, 4))}  # fmt: skip
+    return {
+        str(rng.choice(WORDS)) + str(k): _random(rng, depth + 1) for k in range(rng.integers(0, 4))
+    }
 
 
 def test_pyyaml_reads_back_what_was_written() -> None:

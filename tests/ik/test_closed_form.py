@@ -178,8 +178,9 @@ def _frozen_batch(arm: Arm, P: np.ndarray) -> tuple[np.ndarray, ...]:
             sign = np.where((u >= 0) == up, -1.0, 1.0)
             q2 = at - sign * beta
             q3 = sign * emag + (math.pi / 2 + g)
-            b = np.stack([wrap_angle(base), wrap_angle(q2), wrap_angle(q3),
-                          wrap_angle(g - q2 - q3)], axis=-1)  # fmt: skip
+            b = np.stack(
+                [wrap_angle(base), wrap_angle(q2), wrap_angle(q3), wrap_angle(g - q2 - q3)], axis=-1
+            )
             Q[:, 2 * k + j] = b
             valid[:, 2 * k + j] = ok
             within[:, 2 * k + j] = ok & np.all((b >= qmin) & (b <= qmax), axis=-1)
@@ -197,11 +198,15 @@ def test_batch_is_the_former_numpy_closed_form_bit_for_bit(
 ) -> None:
     arm = request.getfixturevalue(fixture)
     axis = [[0.0, 0.0, 1.3], [0.0, 0.0, 0.2]]  # on the base axis
-    P = np.concatenate([tcp_position(arm, random_level(arm, rng, 20_000)),
-                        rng.uniform(-3, 3, (2000, 3)), axis])  # fmt: skip
+    P = np.concatenate(
+        [tcp_position(arm, random_level(arm, rng, 20_000)), rng.uniform(-3, 3, (2000, 3)), axis]
+    )
     b = ik_batch(arm, P)
-    for got, ref in zip((b.q, b.valid, b.within_limits, b.position_error_m, b.pitch_error_rad),
-                        _frozen_batch(arm, P), strict=True):  # fmt: skip
+    for got, ref in zip(
+        (b.q, b.valid, b.within_limits, b.position_error_m, b.pitch_error_rad),
+        _frozen_batch(arm, P),
+        strict=True,
+    ):
         np.testing.assert_array_equal(got, ref)
     np.testing.assert_array_equal(ik_batch(arm, P, verify=False).q, b.q)
 
@@ -212,8 +217,9 @@ def test_single_solutions_carry_their_fk_verified_errors(
     """The inlined FK check of ik() gives exactly what solution.verified computes."""
     from conebot.ik.solution import verified
 
-    for p in np.concatenate([tcp_position(arm, random_level(arm, rng, 300)),
-                             rng.uniform(-2, 2, (300, 3))]):  # fmt: skip
+    for p in np.concatenate(
+        [tcp_position(arm, random_level(arm, rng, 300)), rng.uniform(-2, 2, (300, 3))]
+    ):
         try:
             sols = ik(arm, p)
         except UnreachableError:

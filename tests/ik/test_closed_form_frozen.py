@@ -34,8 +34,11 @@ def _frozen_ik(arm, p, *, q_ref=None):  # type: ignore[no-untyped-def]
         if pa.ndim != 1:
             raise InputError(f"p must have shape (3,), got {pa.shape}; use ik_batch for batches")
     x, y, z = pa.tolist()
-    if not (-MAX_MAGNITUDE <= x <= MAX_MAGNITUDE and -MAX_MAGNITUDE <= y <= MAX_MAGNITUDE
-            and -MAX_MAGNITUDE <= z <= MAX_MAGNITUDE):  # fmt: skip
+    if not (
+        -MAX_MAGNITUDE <= x <= MAX_MAGNITUDE
+        and -MAX_MAGNITUDE <= y <= MAX_MAGNITUDE
+        and -MAX_MAGNITUDE <= z <= MAX_MAGNITUDE
+    ):
         check_array(pa, 3, "p")  # raises, naming the bad value
     ref = None
     if q_ref is not None:
@@ -102,17 +105,21 @@ def _frozen_ik(arm, p, *, q_ref=None):  # type: ignore[no-untyped-def]
             ex, ey, ez = c1 * rr - x, s1 * rr - y, d1 + hh - z
             pt = b2 + b3 + b4 - g
             flat += (b1, b2, b3, b4)
-            rows.append((
-                cf.BRANCHES[2 * k + j],
-                in1 and lo2 <= b2 <= hi2 and lo3 <= b3 <= hi3 and lo4 <= b4 <= hi4,
-                sqrt(ex * ex + ey * ey + ez * ez),
-                abs(pt if -pi < pt <= pi else wrap(pt)),
-            ))  # fmt: skip
+            rows.append(
+                (
+                    cf.BRANCHES[2 * k + j],
+                    in1 and lo2 <= b2 <= hi2 and lo3 <= b3 <= hi3 and lo4 <= b4 <= hi4,
+                    sqrt(ex * ex + ey * ey + ez * ez),
+                    abs(pt if -pi < pt <= pi else wrap(pt)),
+                )
+            )
     if not rows:
         raise UnreachableError(
-            (x, y, z), float(cf.workspace_excess(arm, pa)), arm.name,
+            (x, y, z),
+            float(cf.workspace_excess(arm, pa)),
+            arm.name,
             (abs(arm.a2 - arm.a3), arm.a2 + arm.a3),
-        )  # fmt: skip
+        )
     Q = np.array(flat).reshape(-1, 4)
     Q.flags.writeable = False  # its rows are the solutions' q (read-only views)
     dt = time.perf_counter() - t0
@@ -121,8 +128,9 @@ def _frozen_ik(arm, p, *, q_ref=None):  # type: ignore[no-untyped-def]
     sols = []
     for qi, (name, inside, perr, pp) in zip(Q, rows, strict=True):
         conv = perr <= tol and pp <= tol
-        msg = note or ("" if conv else
-                       f"did not converge: residual {perr:.3g} m, pitch {pp:.3g} rad")  # fmt: skip
+        msg = note or (
+            "" if conv else f"did not converge: residual {perr:.3g} m, pitch {pp:.3g} rad"
+        )
         sols.append(new(IkSolution, (qi, name, inside, perr, pp, conv, 0, dt, msg)))
     if ref is not None:
         r1, r2, r3, r4 = ref.tolist()
@@ -140,14 +148,23 @@ def _frozen_ik(arm, p, *, q_ref=None):  # type: ignore[no-untyped-def]
 def _fields(sols: tuple[IkSolution, ...]) -> list[dict[str, Any]]:
     """Everything a solution reports except its wall time, floats by their bits."""
     return [
-        {"q": s.q.tobytes(), "shape": s.q.shape, "dtype": s.q.dtype, "type": type(s.q),
-         "flags": (s.q.flags.writeable, s.q.flags.c_contiguous, s.q.flags.aligned),
-         "branch": s.branch, "within_limits": s.within_limits,
-         "position_error_m": s.position_error_m.hex(), "pitch_error_rad": s.pitch_error_rad.hex(),
-         "converged": s.converged, "iterations": s.iterations, "note": s.note,
-         "time_s": type(s.time_s)}
+        {
+            "q": s.q.tobytes(),
+            "shape": s.q.shape,
+            "dtype": s.q.dtype,
+            "type": type(s.q),
+            "flags": (s.q.flags.writeable, s.q.flags.c_contiguous, s.q.flags.aligned),
+            "branch": s.branch,
+            "within_limits": s.within_limits,
+            "position_error_m": s.position_error_m.hex(),
+            "pitch_error_rad": s.pitch_error_rad.hex(),
+            "converged": s.converged,
+            "iterations": s.iterations,
+            "note": s.note,
+            "time_s": type(s.time_s),
+        }
         for s in sols
-    ]  # fmt: skip
+    ]
 
 
 def _outcome(f: Any, arm: Arm, p: Any, **kw: Any) -> object:
@@ -206,16 +223,37 @@ def test_unconverged_notes_are_the_former_ones(monkeypatch: pytest.MonkeyPatch) 
 
 @pytest.mark.parametrize(
     "p",
-    [[0.5, 0.2, 1.3], (0, 0, 1), np.array([0.5, 0.2, 1.3], np.float32), np.arange(6.0)[::2],
-     np.array([[0.5, 0.2, 1.3]]), [0, 0, float("nan")], [float("inf"), 0, 0], [2e6, 0, 0],
-     np.array([0.0, -MAX_MAGNITUDE * 1.5, 1.0]), [1, 2], "xyz", [[1, 2, 3], [1, 2, 3]], 5.0],
-)  # fmt: skip
+    [
+        [0.5, 0.2, 1.3],
+        (0, 0, 1),
+        np.array([0.5, 0.2, 1.3], np.float32),
+        np.arange(6.0)[::2],
+        np.array([[0.5, 0.2, 1.3]]),
+        [0, 0, float("nan")],
+        [float("inf"), 0, 0],
+        [2e6, 0, 0],
+        np.array([0.0, -MAX_MAGNITUDE * 1.5, 1.0]),
+        [1, 2],
+        "xyz",
+        [[1, 2, 3], [1, 2, 3]],
+        5.0,
+    ],
+)
 def test_inputs_and_errors_are_the_former_ones(p: object) -> None:
     arm = ARMS["seed"]
     assert _outcome(cf.ik, arm, p) == _outcome(_frozen_ik, arm, p)
-    for q_ref in ([0.1, 0.2, 0.3, 0.4], [1, 2, 3], [float("nan")] * 4, np.zeros((2, 4)), "abcd",
-                  [1e7, 0, 0, 0], np.array([9.0, -9.0, 4.0, 0.5]), np.array([0, 0, np.nan, 0]),
-                  np.array([0.0, 0.0, 0.0, -2e6]), np.zeros(4, np.float32), np.zeros((1, 4)),
-                  np.arange(8.0)[::2]):  # fmt: skip
+    for q_ref in (
+        [0.1, 0.2, 0.3, 0.4],
+        [1, 2, 3],
+        [float("nan")] * 4,
+        np.zeros((2, 4)),
+        "abcd",
+        [1e7, 0, 0, 0],
+        np.array([9.0, -9.0, 4.0, 0.5]),
+        np.array([0, 0, np.nan, 0]),
+        np.array([0.0, 0.0, 0.0, -2e6]),
+        np.zeros(4, np.float32),
+        np.zeros((1, 4)),
+        np.arange(8.0)[::2],
+    ):
         assert _outcome(cf.ik, arm, p, q_ref=q_ref) == _outcome(_frozen_ik, arm, p, q_ref=q_ref)
-

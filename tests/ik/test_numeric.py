@@ -126,8 +126,10 @@ def _frozen_lm_single(arm, p, q0, tol, max_iterations, max_searches, seed):  # t
         x2 = (y2 - l32 * x3) / l22
         x1 = (y1 - l21 * x2 - l31 * x3) / l11
         d0 = rho * (c1 * ey - s1 * ex) / (rho * rho + lam)
-        q = [min(max(wrap_angle(v + d), lo[j]), hi[j])
-             for j, (v, d) in enumerate(zip(q, (d0, x1, x2, x3), strict=True))]  # fmt: skip
+        q = [
+            min(max(wrap_angle(v + d), lo[j]), hi[j])
+            for j, (v, d) in enumerate(zip(q, (d0, x1, x2, x3), strict=True))
+        ]
         iters += 1
         in_search += 1
 

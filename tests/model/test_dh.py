@@ -40,10 +40,18 @@ def _reference_fk(chain: DHChain, q: np.ndarray) -> np.ndarray:
 
 def _random_chain(rng: np.random.Generator, n: int) -> DHChain:
     kinds = ["revolute", "prismatic"]
-    return DHChain(tuple(DHRow(a=float(rng.uniform(-0.5, 0.5)), alpha=float(rng.uniform(-3, 3)),
-                               d=float(rng.uniform(-0.5, 0.5)), theta=float(rng.uniform(-3, 3)),
-                               kind=kinds[int(rng.integers(2))])  # type: ignore[arg-type]
-                         for _ in range(n)))  # fmt: skip
+    return DHChain(
+        tuple(
+            DHRow(
+                a=float(rng.uniform(-0.5, 0.5)),
+                alpha=float(rng.uniform(-3, 3)),
+                d=float(rng.uniform(-0.5, 0.5)),
+                theta=float(rng.uniform(-3, 3)),
+                kind=kinds[int(rng.integers(2))],
+            )  # type: ignore[arg-type]
+            for _ in range(n)
+        )
+    )
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -95,11 +103,14 @@ def test_the_jacobian_is_the_finite_difference_of_the_pose(seed: int) -> None:
         np.testing.assert_allclose(J[3:, i], [W[2, 1], W[0, 2], W[1, 0]], atol=1e-8)
 
 
-@pytest.mark.parametrize(("kw", "match"), [
-    ({"kind": "spherical"}, r"DHRow\.kind must be 'revolute' or 'prismatic', got 'spherical'"),
-    ({"a": math.nan}, r"DHRow\.a must be finite, got nan"),
-    ({"theta": math.inf}, r"DHRow\.theta must be finite, got inf"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"kind": "spherical"}, r"DHRow\.kind must be 'revolute' or 'prismatic', got 'spherical'"),
+        ({"a": math.nan}, r"DHRow\.a must be finite, got nan"),
+        ({"theta": math.inf}, r"DHRow\.theta must be finite, got inf"),
+    ],
+)
 def test_a_bad_row_is_refused_naming_the_field(kw: dict[str, object], match: str) -> None:
     fields: dict[str, object] = {"a": 0.1, "alpha": 0.0, "d": 0.0, "theta": 0.0, **kw}
     with pytest.raises(ConfigError, match=match):

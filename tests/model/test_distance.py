@@ -90,9 +90,15 @@ def test_capsule_box_distance_is_capsule_box_bit_for_bit(rng: np.random.Generato
     differ from a batched one in the last bit, in either kernel.)"""
     from conebot.model.distance import capsule_box_distance
 
-    boxes = [Box(f"b{k}", rng.normal(0, 0.3, 3), rng.uniform(0.02, 0.3, 3),
-                 Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix())
-             for k in range(3)]  # fmt: skip
+    boxes = [
+        Box(
+            f"b{k}",
+            rng.normal(0, 0.3, 3),
+            rng.uniform(0.02, 0.3, 3),
+            Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix(),
+        )
+        for k in range(3)
+    ]
     a, b = rng.normal(0, 0.5, (2, 4000, 3))
     r = rng.uniform(0, 0.1, 4000)
     b[:20] = a[:20]  # points
@@ -108,13 +114,20 @@ def test_capsule_box_distance_is_capsule_box_bit_for_bit(rng: np.random.Generato
 
 @pytest.mark.parametrize(
     ("a_shape", "c_shape", "r_shape"),
-    [((50, 4, 3), (50, 1, 3), (4,)), ((50, 3), (50, 3), ()), ((4, 3), (50, 1, 3), (4,)),
-     ((1, 7, 3), (50, 1, 3), (50, 7)), ((50, 2, 3, 3), (3, 3), ())],
-)  # fmt: skip
+    [
+        ((50, 4, 3), (50, 1, 3), (4,)),
+        ((50, 3), (50, 3), ()),
+        ((4, 3), (50, 1, 3), (4,)),
+        ((1, 7, 3), (50, 1, 3), (50, 7)),
+        ((50, 2, 3, 3), (3, 3), ()),
+    ],
+)
 def test_chunked_capsule_sphere_distance_is_the_one_piece_result(
-    monkeypatch: pytest.MonkeyPatch, a_shape: tuple[int, ...], c_shape: tuple[int, ...],
+    monkeypatch: pytest.MonkeyPatch,
+    a_shape: tuple[int, ...],
+    c_shape: tuple[int, ...],
     r_shape: tuple[int, ...],
-) -> None:  # fmt: skip
+) -> None:
     import conebot.model.segment_distance as dist
 
     rng = np.random.default_rng(5)

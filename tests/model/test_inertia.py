@@ -25,11 +25,13 @@ def test_capsule_mass_properties_equal_mujocos(length: float, radius: float) -> 
     shape = f'type="capsule" fromto="{fromto}"' if fromto else 'type="sphere"'
     geom = f'<geom {shape} size="{radius}" density="{density}"/>'
     m = mujoco.MjModel.from_xml_string(
-        f'<mujoco><worldbody><body><freejoint/>{geom}</body></worldbody></mujoco>')
+        f"<mujoco><worldbody><body><freejoint/>{geom}</body></worldbody></mujoco>"
+    )
     mass, i_axial, i_trans = capsule_mass_properties(length, radius, density)
     assert mass == pytest.approx(m.body_mass[1], rel=1e-12)
-    np.testing.assert_allclose(sorted(m.body_inertia[1]), sorted([i_trans, i_trans, i_axial]),
-                               rtol=1e-10)  # fmt: skip
+    np.testing.assert_allclose(
+        sorted(m.body_inertia[1]), sorted([i_trans, i_trans, i_axial]), rtol=1e-10
+    )
 
 
 def test_capsule_link_runs_along_the_link_in_its_frame() -> None:
@@ -55,19 +57,28 @@ def test_capsule_link_runs_along_the_link_in_its_frame() -> None:
     ],
 )
 def test_link_inertia_refuses(kwargs: dict[str, object], match: str) -> None:
-    base: dict[str, object] = {"mass": 1.0, "com": (0.0, 0.0, 0.0),
-                               "inertia": (1.0, 1.0, 1.0, 0.0, 0.0, 0.0), "source": "t: link 1"}
+    base: dict[str, object] = {
+        "mass": 1.0,
+        "com": (0.0, 0.0, 0.0),
+        "inertia": (1.0, 1.0, 1.0, 0.0, 0.0, 0.0),
+        "source": "t: link 1",
+    }
     with pytest.raises(ConfigError, match=r"^t: link 1\.\w+ = .*" + match.split(" = ")[-1]):
         LinkInertia(**{**base, **kwargs})  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize(
     ("kwargs", "field"),
-    [({"torque_max": 0.0}, "torque_max"), ({"torque_max": -2.0}, "torque_max"),
-     ({"torque_max": math.nan}, "torque_max"), ({"gear_ratio": 0.0}, "gear_ratio"),
-     ({"rotor_inertia": -1e-6}, "rotor_inertia"), ({"viscous": -0.1}, "viscous"),
-     ({"coulomb": math.inf}, "coulomb")],
-)  # fmt: skip
+    [
+        ({"torque_max": 0.0}, "torque_max"),
+        ({"torque_max": -2.0}, "torque_max"),
+        ({"torque_max": math.nan}, "torque_max"),
+        ({"gear_ratio": 0.0}, "gear_ratio"),
+        ({"rotor_inertia": -1e-6}, "rotor_inertia"),
+        ({"viscous": -0.1}, "viscous"),
+        ({"coulomb": math.inf}, "coulomb"),
+    ],
+)
 def test_motor_refuses(kwargs: dict[str, float], field: str) -> None:
     with pytest.raises(ConfigError, match=rf"m: joint 2\.{field} = .* is invalid"):
         Motor(**{"torque_max": 1.0, **kwargs, "source": "m: joint 2"})  # type: ignore[arg-type]
@@ -81,7 +92,11 @@ def test_payload_grows_with_the_order() -> None:
     p = Payload(0.02, 0.085, (("mango", 0.1),))
     assert p.full(()) == 0.02
     assert p.full(("vanilla", "mango")) == pytest.approx(0.02 + 0.085 + 0.1)
-    for bad in ({"cone_mass": -0.1}, {"portion_mass": math.nan}, {"radius": 0.0},
-                {"portions": (("mango", -1.0),)}):  # fmt: skip
+    for bad in (
+        {"cone_mass": -0.1},
+        {"portion_mass": math.nan},
+        {"radius": 0.0},
+        {"portions": (("mango", -1.0),)},
+    ):
         with pytest.raises(ConfigError, match="is invalid"):
             Payload(**bad)  # type: ignore[arg-type]

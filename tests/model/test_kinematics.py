@@ -176,5 +176,6 @@ def test_joint_origins_are_the_frames_translations(
     from conebot.model.kinematics import joint_origins
 
     q = random_q(rng, shape)
-    np.testing.assert_allclose(joint_origins(odd_arm, q), frames(odd_arm, q)[..., :3, 3],
-                               atol=1e-14)  # fmt: skip
+    np.testing.assert_allclose(
+        joint_origins(odd_arm, q), frames(odd_arm, q)[..., :3, 3], atol=1e-14
+    )

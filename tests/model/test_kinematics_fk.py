@@ -77,8 +77,22 @@ def _same_bits(a: np.ndarray, b: np.ndarray) -> None:
     assert diff.size == 0, f"{diff.size} entries differ, first at {diff[0]}: {a.flat[diff[0]]!r}"
 
 
-SPECIAL = np.array([0.0, -0.0, math.pi / 2, -math.pi / 2, math.pi, -math.pi, 2 * math.pi,
-                    1e-300, 5e-324, -1e-17, 1e-8, 0.7853981633974483])  # fmt: skip
+SPECIAL = np.array(
+    [
+        0.0,
+        -0.0,
+        math.pi / 2,
+        -math.pi / 2,
+        math.pi,
+        -math.pi,
+        2 * math.pi,
+        1e-300,
+        5e-324,
+        -1e-17,
+        1e-8,
+        0.7853981633974483,
+    ]
+)
 
 
 def _inputs(rng: np.random.Generator) -> dict[str, np.ndarray]:

@@ -53,8 +53,9 @@ def test_the_counter_needs_detours_and_gets_them(counter: Cell) -> None:
 
 
 @pytest.mark.parametrize("order", all_orders(load_cell("counter"))[::STEP], ids=" ".join)
-def test_every_counter_order_is_served_collision_free(counter: Cell, order: tuple[str, ...]
-                                                      ) -> None:  # fmt: skip
+def test_every_counter_order_is_served_collision_free(
+    counter: Cell, order: tuple[str, ...]
+) -> None:
     plan = plan_order(order, counter)
     assert plan.cycle_time_s <= counter.max_cycle_s
     rep = plan.verification

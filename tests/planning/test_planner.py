@@ -85,10 +85,13 @@ def test_compact_branch_choice_is_optimal(compact: Cell) -> None:
         if total < best:
             best, best_combo = total, combo
     plan = plan_order(order, compact)
-    chosen = tuple(compact.station(s).branches.index(b) for s, b in zip(stops, plan.branches,
-                                                                      strict=True))  # fmt: skip
-    ranked = sum(_leg(compact, opts[i][chosen[i]], opts[i + 1][chosen[i + 1]], "jerk").duration
-                 for i in range(len(stops) - 1))  # type: ignore[union-attr]  # fmt: skip
+    chosen = tuple(
+        compact.station(s).branches.index(b) for s, b in zip(stops, plan.branches, strict=True)
+    )
+    ranked = sum(
+        _leg(compact, opts[i][chosen[i]], opts[i + 1][chosen[i + 1]], "jerk").duration
+        for i in range(len(stops) - 1)
+    )  # type: ignore[union-attr]
     assert ranked == pytest.approx(best, rel=1e-12), (chosen, best_combo)
     dwell = sum(s.duration_s for s in plan.segments if s.kind == "dwell")
     assert plan.cycle_time_s - dwell <= best * (1 + 1e-12)
@@ -143,8 +146,9 @@ def test_cycles_chain_on_the_same_home_branch(compact: Cell) -> None:
         plan_order(["mango"], compact, home_q=[0, 0, 0, 0])
 
 
-@pytest.mark.parametrize(("bound", "orders"), [(0.1, slice(0, 39, 4)), (0.02, slice(0, 39, 7)),
-                                               (0.2, slice(3, 39, 7))])  # fmt: skip
+@pytest.mark.parametrize(
+    ("bound", "orders"), [(0.1, slice(0, 39, 4)), (0.02, slice(0, 39, 7)), (0.2, slice(3, 39, 7))]
+)
 def test_a_binding_cone_bound_is_met_not_refused(cell: Cell, bound: float, orders: slice) -> None:
     """Bug (issue 10): the peak search read breakpoints as right limits while the true peak
     was a left limit, so the verifier saw 5.6e-8 over the bound and every order was refused."""

@@ -41,8 +41,10 @@ def _random_cell(rng: np.random.Generator, tmp: Path, k: int) -> Path:
         else:  # anywhere in the counter's volume
             center = rng.uniform([-0.7, -0.7, 0.0], [0.7, 0.7, 0.8])
         size = rng.uniform(0.02, 0.08, 3)
-        boxes.append(f'[[geometry.box]]\nname = "rand{b}"\ncenter_m = {center.round(4).tolist()}\n'
-                     f"size_m = {size.round(4).tolist()}\n")  # fmt: skip
+        boxes.append(
+            f'[[geometry.box]]\nname = "rand{b}"\ncenter_m = {center.round(4).tolist()}\n'
+            f"size_m = {size.round(4).tolist()}\n"
+        )
     p = tmp / f"cell{k}.toml"
     p.write_text(COMPACT + "\n" + "\n".join(boxes))
     return p
@@ -59,15 +61,20 @@ def _coal_min_clearance(plan: Plan, cell: Cell) -> float:
     boxes = [(coal.Box(*(2 * b.half)), coal_at(b.center, b.rotation)) for b in g.boxes]
     sphere = coal.Sphere(g.cone_radius)
     for k in range(len(t)):
-        shapes = [coal_capsule(seg[k, i, 0], seg[k, i, 1], g.link_radius[i]) for i in range(4)
-                  if np.linalg.norm(seg[k, i, 1] - seg[k, i, 0]) > 1e-12]  # fmt: skip
+        shapes = [
+            coal_capsule(seg[k, i, 0], seg[k, i, 1], g.link_radius[i])
+            for i in range(4)
+            if np.linalg.norm(seg[k, i, 1] - seg[k, i, 0]) > 1e-12
+        ]
         shapes.append((sphere, coal_at(cone[k])))
         for geom, T in shapes:
             for box, Tb in boxes:
                 worst = min(worst, coal_distance(geom, T, box, Tb))
         if g.floor is not None:  # links 2–4 and the cone above the floor, in closed form
-            low = min(float(seg[k, 1:, :, 2].min() - max(g.link_radius[1:])),
-                      float(cone[k, 2] - g.cone_radius))  # fmt: skip
+            low = min(
+                float(seg[k, 1:, :, 2].min() - max(g.link_radius[1:])),
+                float(cone[k, 2] - g.cone_radius),
+            )
             worst = min(worst, low - g.floor.offset)
     return float(worst)
 

@@ -60,8 +60,7 @@ def test_a_recovery_is_checked_against_where_the_arm_really_is() -> None:
     plan = plan_recovery(cell, q)
     elsewhere = Recovery(q + np.array([0.0, 0.01, 0.0, 0.0]), "home")
     bad = verify_plan(plan, cell, recovery=elsewhere)
-    assert not bad.ok and any("does not start at rest where the arm is" in f
-                              for f in bad.failures)  # fmt: skip
+    assert not bad.ok and any("does not start at rest where the arm is" in f for f in bad.failures)
     other = Recovery(q, "cone")
     bad = verify_plan(plan, cell, recovery=other)
     assert not bad.ok and any("does not end at cone" in f for f in bad.failures)
@@ -92,12 +91,17 @@ def test_no_recovery_from_outside_the_limits_or_through_a_fixture() -> None:
     # a box put where the cone is at home: every way home ends in it
     start = cell.station("customer").q
     tcp = fk(cell.arm, cell.station("home").q)[:3, 3]
-    wall = dataclasses.replace(cell.geometry.boxes[0], name="new wall", center=tcp,
-                               half=np.array([0.03, 0.03, 0.03]))  # fmt: skip
-    blocked = dataclasses.replace(cell, geometry=dataclasses.replace(
-        cell.geometry, boxes=(*cell.geometry.boxes, wall)))  # fmt: skip
-    with pytest.raises(InfeasibleError, match=r"no verified recovery from .* to home: .*(cone|"
-                       r"link \d) would come -?[\d.e-]+ m from new wall"):
+    wall = dataclasses.replace(
+        cell.geometry.boxes[0], name="new wall", center=tcp, half=np.array([0.03, 0.03, 0.03])
+    )
+    blocked = dataclasses.replace(
+        cell, geometry=dataclasses.replace(cell.geometry, boxes=(*cell.geometry.boxes, wall))
+    )
+    with pytest.raises(
+        InfeasibleError,
+        match=r"no verified recovery from .* to home: .*(cone|"
+        r"link \d) would come -?[\d.e-]+ m from new wall",
+    ):
         plan_recovery(blocked, start)
 
 

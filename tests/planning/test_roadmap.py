@@ -22,27 +22,54 @@ from tests.planning.test_random_cells import COMPACT, _coal_min_clearance
 # refused before the fallback although a level path exists ("link3 comes -0.027 m from rand0
 # … no detour through 140 candidate via paths"): their random boxes and their order
 REFUSED_BEFORE = {
-    "cell49": ([([0.1038, 0.2188, 0.2304], [0.049, 0.0659, 0.0458]),
-                ([0.1945, 0.2154, 0.2327], [0.0293, 0.0523, 0.0201]),
-                ([0.1865, 0.1975, 0.2109], [0.0618, 0.0574, 0.0789])], ["vanilla"]),
-    "cell106": ([([0.3181, 0.0909, 0.3087], [0.0639, 0.0534, 0.0694]),
-                 ([0.1715, -0.2572, 0.269], [0.0527, 0.0698, 0.0681])], ["vanilla"]),
-    "cell108": ([([0.16, 0.3113, 0.2446], [0.057, 0.0259, 0.0444]),
-                 ([0.2933, -0.0867, 0.285], [0.0496, 0.0471, 0.0511])], ["mango", "vanilla"]),
-    "cell130": ([([0.3055, -0.0814, 0.2874], [0.0374, 0.0703, 0.0736]),
-                 ([0.149, 0.1846, 0.2869], [0.0371, 0.0425, 0.0771])], ["mango"]),
-    "cell136": ([([0.155, 0.5281, 0.4607], [0.0355, 0.0413, 0.0275]),
-                 ([0.3113, -0.0705, 0.3416], [0.0739, 0.0393, 0.0777]),
-                 ([0.0996, -0.2114, 0.237], [0.0217, 0.0267, 0.0287])], ["chocolate"]),
-}  # fmt: skip
+    "cell49": (
+        [
+            ([0.1038, 0.2188, 0.2304], [0.049, 0.0659, 0.0458]),
+            ([0.1945, 0.2154, 0.2327], [0.0293, 0.0523, 0.0201]),
+            ([0.1865, 0.1975, 0.2109], [0.0618, 0.0574, 0.0789]),
+        ],
+        ["vanilla"],
+    ),
+    "cell106": (
+        [
+            ([0.3181, 0.0909, 0.3087], [0.0639, 0.0534, 0.0694]),
+            ([0.1715, -0.2572, 0.269], [0.0527, 0.0698, 0.0681]),
+        ],
+        ["vanilla"],
+    ),
+    "cell108": (
+        [
+            ([0.16, 0.3113, 0.2446], [0.057, 0.0259, 0.0444]),
+            ([0.2933, -0.0867, 0.285], [0.0496, 0.0471, 0.0511]),
+        ],
+        ["mango", "vanilla"],
+    ),
+    "cell130": (
+        [
+            ([0.3055, -0.0814, 0.2874], [0.0374, 0.0703, 0.0736]),
+            ([0.149, 0.1846, 0.2869], [0.0371, 0.0425, 0.0771]),
+        ],
+        ["mango"],
+    ),
+    "cell136": (
+        [
+            ([0.155, 0.5281, 0.4607], [0.0355, 0.0413, 0.0275]),
+            ([0.3113, -0.0705, 0.3416], [0.0739, 0.0393, 0.0777]),
+            ([0.0996, -0.2114, 0.237], [0.0217, 0.0267, 0.0287]),
+        ],
+        ["chocolate"],
+    ),
+}
 FULL = int(os.environ.get("CONEBOT_RANDOM_CELLS", "6")) >= 200
 """The full run (as test_random_cells'): all five cells; else one (~5 s each)."""
 QUICK = ("cell49",)
 
 
 def _cell(tmp: Path, name: str, boxes: list[tuple[list[float], list[float]]]) -> Cell:
-    text = "".join(f'\n[[geometry.box]]\nname = "rand{k}"\ncenter_m = {c}\nsize_m = {s}\n'
-                   for k, (c, s) in enumerate(boxes))  # fmt: skip
+    text = "".join(
+        f'\n[[geometry.box]]\nname = "rand{k}"\ncenter_m = {c}\nsize_m = {s}\n'
+        for k, (c, s) in enumerate(boxes)
+    )
     p = tmp / f"{name}.toml"
     p.write_text(COMPACT + text)
     return load_cell(p)
@@ -51,8 +78,12 @@ def _cell(tmp: Path, name: str, boxes: list[tuple[list[float], list[float]]]) ->
 def _leg_plan(plan: Plan, leg: Leg) -> Plan:
     """The emitted plan's moves of one leg (found by its ends), as a plan of their own."""
     segs = plan.segments
-    k = next(i for i, sg in enumerate(segs) if np.array_equal(sg.q_from, leg.moves[0].q_from)
-             and np.array_equal(segs[i + len(leg.moves) - 1].q_to, leg.moves[-1].q_to))  # fmt: skip
+    k = next(
+        i
+        for i, sg in enumerate(segs)
+        if np.array_equal(sg.q_from, leg.moves[0].q_from)
+        and np.array_equal(segs[i + len(leg.moves) - 1].q_to, leg.moves[-1].q_to)
+    )
     part = segs[k : k + len(leg.moves)]
     t0 = part[0].start_s
     part = tuple(replace(sg, start_s=sg.start_s - t0) for sg in part)
@@ -76,10 +107,18 @@ class _Off(roadmap.Fallback):
         return why
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param(k, marks=() if FULL or k in QUICK else pytest.mark.skip(
-        reason="the full run only: CONEBOT_RANDOM_CELLS=200")) for k in sorted(REFUSED_BEFORE)
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(
+            k,
+            marks=()
+            if FULL or k in QUICK
+            else pytest.mark.skip(reason="the full run only: CONEBOT_RANDOM_CELLS=200"),
+        )
+        for k in sorted(REFUSED_BEFORE)
+    ],
+)
 def test_a_previously_refused_cell_is_served(
     name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -111,8 +150,10 @@ def test_a_partition_between_the_cone_and_the_nozzles_is_passed_near_the_base(
     # inner edge, the links leaning back over the base
     pytest.importorskip("coal")
     p = tmp_path / "partition.toml"
-    p.write_text(COMPACT + '\n[[geometry.box]]\nname = "partition"\ncenter_m = [0.3215, 0.4766, '
-                 '0.6]\nsize_m = [0.85, 0.02, 1.2]\nrpy_deg = [0.0, 0.0, 56.0]\n')  # fmt: skip
+    p.write_text(
+        COMPACT + '\n[[geometry.box]]\nname = "partition"\ncenter_m = [0.3215, 0.4766, '
+        "0.6]\nsize_m = [0.85, 0.02, 1.2]\nrpy_deg = [0.0, 0.0, 56.0]\n"
+    )
     cell = load_cell(p)
     monkeypatch.setattr(planner, "Fallback", _Spy)
     _Spy.results = []
@@ -158,8 +199,9 @@ def test_a_walled_off_goal_is_refused_after_an_exhaustive_search(compact: Cell) 
     assert "searched exhaustively" in why
 
 
-def test_a_spent_budget_is_refused_naming_it(compact: Cell, monkeypatch: pytest.MonkeyPatch
-                                              ) -> None:  # fmt: skip
+def test_a_spent_budget_is_refused_naming_it(
+    compact: Cell, monkeypatch: pytest.MonkeyPatch
+) -> None:
     lat = roadmap.build_lattice(compact, "jerk")
     monkeypatch.setattr(roadmap, "EXACT_CHECK_BUDGET", 0)
     qa, qb = compact.station("home").options[0], compact.station("mango").options[0]
@@ -170,8 +212,9 @@ def test_a_spent_budget_is_refused_naming_it(compact: Cell, monkeypatch: pytest.
 def test_ends_across_a_singular_set_are_refused_at_once(compact: Cell) -> None:
     # r (the TCP's radial coordinate) and sin(elbow angle) vanish only on singular sets
     home, customer = compact.station("home"), compact.station("customer")
-    up, down = (home.options[home.branches.index(b)] for b in ("front-elbow-up",
-                                                                "front-elbow-down"))  # fmt: skip
+    up, down = (
+        home.options[home.branches.index(b)] for b in ("front-elbow-up", "front-elbow-down")
+    )
     back = customer.options[customer.branches.index("back-elbow-up")]
     assert "opposite ways" in str(roadmap.separated(compact, up, down))
     assert "opposite sides of the base axis" in str(roadmap.separated(compact, up, back))
@@ -179,8 +222,9 @@ def test_ends_across_a_singular_set_are_refused_at_once(compact: Cell) -> None:
 
 
 @pytest.mark.parametrize("name", ["default", "compact", "counter"])
-def test_the_shipped_cells_never_use_the_fallback(name: str, monkeypatch: pytest.MonkeyPatch
-                                                  ) -> None:  # fmt: skip
+def test_the_shipped_cells_never_use_the_fallback(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     # where the planner asks it at all (IK branches on opposite sides of a singular set), it
     # refuses at once without building a lattice, so every plan is the one it was before
     cell = load_cell(name)

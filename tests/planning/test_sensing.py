@@ -97,8 +97,10 @@ def test_capped_moves_are_time_optimal_for_the_speed_bound() -> None:
         cap = b.move.profile.peak_speed()
         a_s = path_bounds(b.move.delta, cell.arm.limits)[1]
         path = toppra.SplineInterpolator([0.0, 1.0], [[0.0], [1.0]])
-        cons = [constraint.JointVelocityConstraint(np.array([[-cap, cap]])),
-                constraint.JointAccelerationConstraint(np.array([[-a_s, a_s]]))]  # fmt: skip
+        cons = [
+            constraint.JointVelocityConstraint(np.array([[-cap, cap]])),
+            constraint.JointAccelerationConstraint(np.array([[-a_s, a_s]])),
+        ]
         traj = algo.TOPPRA(cons, path, gridpoints=np.linspace(0, 1, 2001)).compute_trajectory(0, 0)
         assert b.duration_s == pytest.approx(traj.duration, rel=2e-3)
         assert b.duration_s == pytest.approx(1 / cap + cap / a_s, rel=1e-9)
@@ -120,15 +122,25 @@ def _arm_distance(cell: Cell, q: np.ndarray, centers: np.ndarray, radius: float)
     for i in range(4):
         a, b = o[:, i], o[:, i + 1]
         ab = b - a
-        t = np.clip(np.einsum("ij,ij->i", centers - a, ab) / np.maximum(
-            np.einsum("ij,ij->i", ab, ab), 1e-300), 0.0, 1.0)  # fmt: skip
+        t = np.clip(
+            np.einsum("ij,ij->i", centers - a, ab)
+            / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300),
+            0.0,
+            1.0,
+        )
         d = np.linalg.norm(centers - (a + t[:, None] * ab), axis=1) - g.link_radius[i]
         best = np.minimum(best, d)
     return np.minimum(best, np.linalg.norm(centers - o[:, 4], axis=1) - g.cone_radius) - radius
 
 
-def _walker(cell: Cell, plan, rng: np.random.Generator, R: float, zone: EntryZone | None,
-            radius: float = 0.15) -> MovingSphere:  # type: ignore[no-untyped-def]
+def _walker(
+    cell: Cell,
+    plan,
+    rng: np.random.Generator,
+    R: float,
+    zone: EntryZone | None,
+    radius: float = 0.15,
+) -> MovingSphere:  # type: ignore[no-untyped-def]
     """A person who appears at a random time at the sensor's edge (separation R from the arm
     as it is then: alone, the arm is on its plan until it sees them) or inside ``zone``, and
     walks at v_fast straight at the arm's base."""
@@ -171,14 +183,19 @@ def _worst(cell: Cell, plan, walker: MovingSphere, R: float) -> tuple[float, int
     v = max(p.human_speed_mps, p.human_speed_near_mps, walker.max_speed)
     ts = np.where(np.isfinite(beta[k]), rate / beta[k], 0.0)
     vr = rate * vb[k]
-    sp = (v * (p.reaction_time_s + ts) + vr * p.reaction_time_s + vr * ts / 2
-          + p.intrusion_m + p.sensor_uncertainty_m + p.robot_uncertainty_m)  # fmt: skip
+    sp = (
+        v * (p.reaction_time_s + ts)
+        + vr * p.reaction_time_s
+        + vr * ts / 2
+        + p.intrusion_m
+        + p.sensor_uncertainty_m
+        + p.robot_uncertainty_m
+    )
     margin = d - sp
     return float(np.min(margin[moving], initial=np.inf)), int(np.sum((d < 0) & moving))
 
 
-CASES = [("default", 13.5), ("default", 4.0), ("compact", 3.0), ("compact", 1.45),
-         ("counter", 3.0)]  # fmt: skip
+CASES = [("default", 13.5), ("default", 4.0), ("compact", 3.0), ("compact", 1.45), ("counter", 3.0)]
 
 
 @pytest.mark.parametrize("name, R", CASES)

@@ -58,8 +58,13 @@ def test_every_order_plans_as_before(cells: dict[str, Cell], name: str, step: in
         assert plan.cycle_time_s <= row["cycle_time_s"] + TOL, row["order"]
         assert plan.cycle_time_s == pytest.approx(row["cycle_time_s"], abs=TOL), row["order"]
         assert sum(1 for s in plan.segments if s.kind == "move") == row["moves"], row["order"]
-        for field in ("min_singularity_margin_m", "max_cone_accel_mps2", "min_clearance_m",
-                      "max_velocity_ratio", "max_acceleration_ratio"):  # fmt: skip
+        for field in (
+            "min_singularity_margin_m",
+            "max_cone_accel_mps2",
+            "min_clearance_m",
+            "max_velocity_ratio",
+            "max_acceleration_ratio",
+        ):
             want = row[field]
             got = getattr(rep, field)
             if want is None:
@@ -80,12 +85,14 @@ def _moves(cell: Cell) -> list[object]:
 
 
 @pytest.mark.parametrize("name", ["compact", "counter"])
-def test_the_cone_acceleration_peak_is_the_one_found_before(cells: dict[str, Cell], name: str
-                                                            ) -> None:  # fmt: skip
+def test_the_cone_acceleration_peak_is_the_one_found_before(
+    cells: dict[str, Cell], name: str
+) -> None:
     cell = cells[name]
     for mv in _moves(cell):
         assert new_legs.max_cone_accel(cell, mv, refine=False) == old_legs.max_cone_accel(
-            cell, mv, refine=False)  # fmt: skip
+            cell, mv, refine=False
+        )
         a, b = new_legs.max_cone_accel(cell, mv), old_legs.max_cone_accel(cell, mv)
         assert a == pytest.approx(b, rel=1e-12)
 
@@ -99,8 +106,10 @@ def test_the_compiled_shooting_gives_the_frozen_law(cells: dict[str, Cell], name
         b, c = new_legs.path_accel(cell, mv)
         v, a, j = path_bounds(mv.delta, cell.arm.limits)
         for bound in (cell.cone_accel_max_mps2, 0.5 * cell.cone_accel_max_mps2, 3.0, 0.05):
-            got, want = new_topp.cone_law(b, c, bound, v, a, j), old_topp.cone_law(b, c, bound,
-                                                                                   v, a, j)
+            got, want = (
+                new_topp.cone_law(b, c, bound, v, a, j),
+                old_topp.cone_law(b, c, bound, v, a, j),
+            )
             assert (got is None) == (want is None)
             if got is None or want is None:
                 continue

@@ -45,8 +45,10 @@ def _moves(plan: Plan) -> list[int]:
 
 def _dwells_scaled(f: float) -> Callable[[Plan, Cell], tuple[Plan, Cell]]:
     def tamper(p: Plan, c: Cell) -> tuple[Plan, Cell]:
-        segs = [dataclasses.replace(s, duration_s=s.duration_s * f) if s.kind == "dwell" else s
-                for s in p.segments]  # fmt: skip
+        segs = [
+            dataclasses.replace(s, duration_s=s.duration_s * f) if s.kind == "dwell" else s
+            for s in p.segments
+        ]
         return _segments(p, segs), c
 
     return tamper
@@ -64,9 +66,10 @@ def _skip_first_flavor(p: Plan, c: Cell) -> tuple[Plan, Cell]:
     i = next(k for k, s in enumerate(segs) if s.kind == "move" and s.target == "vanilla")
     j = next(k for k, s in enumerate(segs) if s.kind == "move" and s.target == "chocolate")
     mv = plan_move(segs[i].q_from, segs[j].q_to, c.arm.limits, p.law)
-    direct = Segment("move", 0.0, mv.duration, "cone", "chocolate", "to chocolate", mv.q_from,
-                     mv.q_to, mv)  # fmt: skip
-    plan = _segments(p, [*segs[:i], direct, *segs[j + 1:]])
+    direct = Segment(
+        "move", 0.0, mv.duration, "cone", "chocolate", "to chocolate", mv.q_from, mv.q_to, mv
+    )
+    plan = _segments(p, [*segs[:i], direct, *segs[j + 1 :]])
     return dataclasses.replace(plan, arrivals=tuple(a for a in p.arrivals if a[0] != "vanilla")), c
 
 
@@ -167,18 +170,18 @@ def _extra_stop(p: Plan, c: Cell) -> tuple[Plan, Cell]:
     segs = list(p.segments)
     k = next(i for i, s in enumerate(segs) if s.kind == "dwell" and s.origin == "chocolate")
     fake = dataclasses.replace(segs[k], origin="mango", target="mango", label="dispensing mango")
-    return _segments(p, [*segs[: k + 1], fake, *segs[k + 1:]]), c
+    return _segments(p, [*segs[: k + 1], fake, *segs[k + 1 :]]), c
 
 
-def _profile_changed(edit: Callable[[object], object]) -> Callable[[Plan, Cell],
-                                                                    tuple[Plan, Cell]]:  # fmt: skip
+def _profile_changed(edit: Callable[[object], object]) -> Callable[[Plan, Cell], tuple[Plan, Cell]]:
     def tamper(p: Plan, c: Cell) -> tuple[Plan, Cell]:
         segs = list(p.segments)
         k = _moves(p)[1]
         mv = segs[k].move
         assert mv is not None
-        segs[k] = dataclasses.replace(segs[k], move=dataclasses.replace(mv, profile=edit(
-            mv.profile)))  # fmt: skip
+        segs[k] = dataclasses.replace(
+            segs[k], move=dataclasses.replace(mv, profile=edit(mv.profile))
+        )
         return dataclasses.replace(p, segments=tuple(segs)), c
 
     return tamper
@@ -188,7 +191,7 @@ def _dwell_doubled(p: Plan, c: Cell) -> tuple[Plan, Cell]:
     """vanilla's dwell segment twice in a row: a double portion in a one-vanilla order."""
     segs = list(p.segments)
     k = next(i for i, s in enumerate(segs) if s.kind == "dwell" and s.origin == "vanilla")
-    return _segments(p, [*segs[: k + 1], segs[k], *segs[k + 1:]]), c
+    return _segments(p, [*segs[: k + 1], segs[k], *segs[k + 1 :]]), c
 
 
 def _claim_moved(which: str) -> Callable[[Plan, Cell], tuple[Plan, Cell]]:
@@ -235,11 +238,15 @@ TAMPERS = {
     "the singularity margin raised": (_margin_raised, r"singularity margin .* < required 1 m"),
     "the cycle limit lowered": (_cycle_limit, r"cycle time 43\.\d+ s > max_cycle_s 10 s"),
     "an extra stop claimed": (_extra_stop, r"dwell .dispensing mango. is not at station mango"),
-    "a flavor's dwell doubled": (_dwell_doubled,
-                                 r"rests 6\.000000 s at vanilla .*longer than .* \(3 s\)"),
+    "a flavor's dwell doubled": (
+        _dwell_doubled,
+        r"rests 6\.000000 s at vanilla .*longer than .* \(3 s\)",
+    ),
     "a move's q_to claimed 0.2 rad off": (_claim_moved("q_to"), r"claims q_to = .* motion is at"),
-    "a move's q_from claimed 0.2 rad off": (_claim_moved("q_from"),
-                                            r"claims q_from = .* motion is at"),
+    "a move's q_from claimed 0.2 rad off": (
+        _claim_moved("q_from"),
+        r"claims q_from = .* motion is at",
+    ),
 }
 
 
@@ -268,8 +275,9 @@ def test_a_repeated_flavor_is_one_stop_with_both_dwells(cell: Cell) -> None:
     assert rep is not None and rep.ok
     assert rep.route == ("home", "cone", "vanilla", "mango", "customer", "home")
     assert rep.dwells_s[2] == pytest.approx(6.0)
-    first = next(i for i, s in enumerate(plan.segments)
-                 if s.kind == "dwell" and s.origin == "vanilla")  # fmt: skip
+    first = next(
+        i for i, s in enumerate(plan.segments) if s.kind == "dwell" and s.origin == "vanilla"
+    )
     short = _segments(plan, [s for i, s in enumerate(plan.segments) if i != first])
     assert any("adds up to 6 s" in f for f in verify_plan(short, cell).failures)
 
@@ -284,4 +292,3 @@ def test_plan_order_refuses_what_fails_and_carries_the_report(compact: Cell) -> 
     fast = plan_order(["mango"], dataclasses.replace(compact, cone_accel_max_mps2=None))
     rep2 = verify_plan(fast, compact)
     assert any("cone acceleration" in f for f in rep2.failures)
-

@@ -61,10 +61,22 @@ PRESENT_CURRENT, PRESENT_VELOCITY, PRESENT_POSITION = 126, 128, 132
 TABLE_SIZE = 147
 READ_ONLY = {*range(0, 7), 69, 70, *range(120, TABLE_SIZE)}
 GOAL_REGISTERS = {*range(100, 108), *range(116, 120)}  # goal PWM, current, velocity, position
-DEFAULTS = {FIRMWARE: (1, 46), BAUD: (1, 3), 9: (1, 250), OPERATING_MODE: (1, 3),
-            31: (1, 80), 38: (2, 1193), 44: (4, 200), MAX_POSITION: (4, 4095),
-            MIN_POSITION: (4, 0), SHUTDOWN: (1, 0x34), 68: (1, 2), 84: (2, 800),
-            144: (2, 120), 146: (1, 30)}  # fmt: skip
+DEFAULTS = {
+    FIRMWARE: (1, 46),
+    BAUD: (1, 3),
+    9: (1, 250),
+    OPERATING_MODE: (1, 3),
+    31: (1, 80),
+    38: (2, 1193),
+    44: (4, 200),
+    MAX_POSITION: (4, 4095),
+    MIN_POSITION: (4, 0),
+    SHUTDOWN: (1, 0x34),
+    68: (1, 2),
+    84: (2, 800),
+    144: (2, 120),
+    146: (1, 30),
+}
 MODES = {0, 1, 3, 4, 5, 16}
 SHUTDOWN_BITS = 0x34
 
@@ -165,11 +177,11 @@ class Servo:
 
     def get(self, addr: int, size: int, signed: bool = False) -> int:
         """A register's value."""
-        return int.from_bytes(self.table[addr:addr + size], "little", signed=signed)
+        return int.from_bytes(self.table[addr : addr + size], "little", signed=signed)
 
     def put(self, addr: int, size: int, value: int) -> None:
         """Set a register (no rules: the servo's own side)."""
-        self.table[addr:addr + size] = (value & ((1 << 8 * size) - 1)).to_bytes(size, "little")
+        self.table[addr : addr + size] = (value & ((1 << 8 * size) - 1)).to_bytes(size, "little")
 
     @property
     def sid(self) -> int:
@@ -235,7 +247,7 @@ class Servo:
         """(error number, data) of a read."""
         if size == 0 or addr + size > TABLE_SIZE:
             return ERR_ACCESS, b""
-        return 0, bytes(self.table[addr:addr + size])
+        return 0, bytes(self.table[addr : addr + size])
 
     def write(self, addr: int, data: bytes) -> int:
         """Apply a write by the control table's rules; the error number (0: done)."""
@@ -249,7 +261,7 @@ class Servo:
             return ERR_ACCESS
         new = bytearray(self.table)
         new[addr:end] = data
-        value = lambda a, n: int.from_bytes(new[a:a + n], "little", signed=True)  # noqa: E731
+        value = lambda a, n: int.from_bytes(new[a : a + n], "little", signed=True)  # noqa: E731
         if OPERATING_MODE in span and new[OPERATING_MODE] not in MODES:
             return ERR_RANGE
         if WATCHDOG in span:
@@ -288,9 +300,15 @@ class Bus:
         lag_s: Time constant of each servo's first-order lag [s] (0: position = goal).
     """
 
-    def __init__(self, ids: list[int], models: dict[int, int] | None = None, *,
-                 clock: Callable[[], float] | None = None, lag_s: float = 0.0,
-                 positions: dict[int, int] | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        ids: list[int],
+        models: dict[int, int] | None = None,
+        *,
+        clock: Callable[[], float] | None = None,
+        lag_s: float = 0.0,
+        positions: dict[int, int] | None = None,
+    ) -> None:
         self.clock = clock or time.monotonic
         t0 = self.clock()
         models = models or {}
@@ -311,8 +329,9 @@ class Bus:
         self._thread.start()
         return self
 
-    def __exit__(self, et: type[BaseException] | None, ev: BaseException | None,
-                 tb: TracebackType | None) -> None:  # fmt: skip
+    def __exit__(
+        self, et: type[BaseException] | None, ev: BaseException | None, tb: TracebackType | None
+    ) -> None:
         self.close()
 
     def close(self) -> None:
@@ -362,8 +381,9 @@ class Bus:
                     for k in range(0, len(rows), 1 + size):
                         sid = rows[k]
                         if sid not in ins.refused:
-                            goals[sid] = int.from_bytes(rows[k + 1:k + 1 + size], "little",
-                                                        signed=True)  # fmt: skip
+                            goals[sid] = int.from_bytes(
+                                rows[k + 1 : k + 1 + size], "little", signed=True
+                            )
                     out.append(goals)
         return out
 
@@ -439,7 +459,7 @@ class Bus:
             for k in range(4, len(p), 1 + size):
                 s = self.servos.get(p[k])
                 if s is not None and not s.silent:
-                    err = s.write(addr, p[k + 1:k + 1 + size])
+                    err = s.write(addr, p[k + 1 : k + 1 + size])
                     if err:
                         ins.refused[s.sid] = err
             return []
@@ -455,8 +475,9 @@ class Bus:
         if s is None or s.silent:
             return []
         if op == PING:
-            return self._status(s, 0, s.model_number.to_bytes(2, "little")
-                                + bytes([s.table[FIRMWARE]]))  # fmt: skip
+            return self._status(
+                s, 0, s.model_number.to_bytes(2, "little") + bytes([s.table[FIRMWARE]])
+            )
         if op == READ and len(p) == 4:
             err, data = s.read(int.from_bytes(p[0:2], "little"), int.from_bytes(p[2:4], "little"))
             return self._status(s, err, data)

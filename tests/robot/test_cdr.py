@@ -18,8 +18,9 @@ NAMES = ("joint1", "joint2", "joint3", "joint4")
 
 
 def _header(ns: int, frame: str) -> object:
-    return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
-        sec=ns // 10**9, nanosec=ns % 10**9), frame_id=frame)  # fmt: skip
+    return T["std_msgs/msg/Header"](
+        stamp=T["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9), frame_id=frame
+    )
 
 
 @pytest.mark.parametrize("lengths", [(4, 4, 4), (4, 0, 0), (4, 4, 0), (4, 0, 4)])
@@ -29,8 +30,9 @@ def test_joint_states_are_what_rosbags_serializes(lengths: tuple[int, int, int])
     for _ in range(200):
         ns = int(rng.integers(0, 2**31 * 10**9))
         pos, vel, eff = (rng.normal(0, 3, n) for n in lengths)
-        msg = T["sensor_msgs/msg/JointState"](header=_header(ns, ""), name=list(NAMES),
-                                              position=pos, velocity=vel, effort=eff)
+        msg = T["sensor_msgs/msg/JointState"](
+            header=_header(ns, ""), name=list(NAMES), position=pos, velocity=vel, effort=eff
+        )
         want = bytes(STORE.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
         assert p.pack(ns, pos.tolist(), vel.tolist(), eff.tolist()) == want
 
@@ -43,10 +45,19 @@ def test_transforms_are_what_rosbags_serializes() -> None:
     for _ in range(200):
         ns = int(rng.integers(0, 2**31 * 10**9))
         poses = rng.normal(0, 1, (len(frames), 7))
-        msg = T["tf2_msgs/msg/TFMessage"](transforms=[T[g + "TransformStamped"](
-            header=_header(ns, a), child_frame_id=b, transform=T[g + "Transform"](
-                translation=T[g + "Vector3"](*pose[:3]), rotation=T[g + "Quaternion"](*pose[3:])))
-            for (a, b), pose in zip(frames, poses, strict=True)])  # fmt: skip
+        msg = T["tf2_msgs/msg/TFMessage"](
+            transforms=[
+                T[g + "TransformStamped"](
+                    header=_header(ns, a),
+                    child_frame_id=b,
+                    transform=T[g + "Transform"](
+                        translation=T[g + "Vector3"](*pose[:3]),
+                        rotation=T[g + "Quaternion"](*pose[3:]),
+                    ),
+                )
+                for (a, b), pose in zip(frames, poses, strict=True)
+            ]
+        )
         want = bytes(STORE.serialize_cdr(msg, "tf2_msgs/msg/TFMessage"))
         assert p.pack(ns, poses.tolist()) == want
 

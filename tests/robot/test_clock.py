@@ -58,8 +58,10 @@ def test_a_manual_clock_moves_only_forward() -> None:
 
 def test_a_manual_clock_shared_by_threads_ends_at_the_latest_time() -> None:
     c = ManualClock()
-    threads = [threading.Thread(target=lambda k=k: [c.sleep_until(k + i / 1000)
-                                                    for i in range(1000)]) for k in range(4)]
+    threads = [
+        threading.Thread(target=lambda k=k: [c.sleep_until(k + i / 1000) for i in range(1000)])
+        for k in range(4)
+    ]
     for t in threads:
         t.start()
     for t in threads:

@@ -20,9 +20,14 @@ from conebot.robot.dxl_table import (
     ticks_from_q,
 )
 
-GEARED = dataclasses.replace(DriverParams(), ids=(1, 2, 3, 4), models=("XM430-W350",) * 4,
-                             gear=(2.0, 1.0, 1.0, 3.0), direction=(1, -1, 1, -1),
-                             zero_offset=(0.1, 0.0, -0.2, 0.0))  # fmt: skip
+GEARED = dataclasses.replace(
+    DriverParams(),
+    ids=(1, 2, 3, 4),
+    models=("XM430-W350",) * 4,
+    gear=(2.0, 1.0, 1.0, 3.0),
+    direction=(1, -1, 1, -1),
+    zero_offset=(0.1, 0.0, -0.2, 0.0),
+)
 
 
 def test_a_joint_angle_is_its_motor_turns_in_ticks_around_the_middle() -> None:
@@ -38,8 +43,7 @@ def test_ticks_and_angles_round_trip_over_batches() -> None:
     q = rng.uniform(-1.0, 1.0, (7, 3, 4))
     np.testing.assert_allclose(q_from_ticks(ticks_from_q(q, GEARED), GEARED), q, atol=1e-13)
     ticks = rng.integers(0, 4096, (50, 4)).astype(float)
-    np.testing.assert_allclose(ticks_from_q(q_from_ticks(ticks, GEARED), GEARED), ticks,
-                               atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(ticks_from_q(q_from_ticks(ticks, GEARED), GEARED), ticks, atol=1e-9)
 
 
 def test_a_velocity_unit_is_0_229_rpm_of_the_motor() -> None:
@@ -59,14 +63,23 @@ def test_effort_is_the_current_times_the_stall_torque_constant_and_the_gear() ->
 
 def test_model_numbers_name_the_models_and_others_are_unknown() -> None:
     assert [model_name(n) for n in (1030, 1020, 1130, 1120)] == [
-        "XM430-W210", "XM430-W350", "XM540-W150", "XM540-W270"]  # fmt: skip
+        "XM430-W210",
+        "XM430-W350",
+        "XM540-W150",
+        "XM540-W270",
+    ]
     assert model_name(0) == "an unknown model"
 
 
 def test_each_set_error_bit_is_one_fault_named_by_the_manual() -> None:
     assert faults_from_hardware_error(3, 0, 7) == ()
     faults = faults_from_hardware_error(3, 0b0011_1101, 7)  # bits 0, 2, 3, 4, 5
-    assert [f.kind for f in faults] == ["input voltage", "overheating", "encoder", "electrical",
-                                        "overload"]  # fmt: skip
+    assert [f.kind for f in faults] == [
+        "input voltage",
+        "overheating",
+        "encoder",
+        "electrical",
+        "overload",
+    ]
     assert all(f.joint == 3 and "id 7" in f.detail and "0x3d" in f.detail for f in faults)
     assert [f.kind for f in faults_from_hardware_error(1, 0b0100_0010, 1)] == ["electrical"] * 2

@@ -86,17 +86,26 @@ def driver(cell: Cell, bus: Bus, clock: ManualClock) -> Iterator[DynamixelDriver
 def expected_ticks(q: np.ndarray, cell: Cell) -> list[int]:
     """The calibration as the cell's documentation states it, per joint."""
     p = cell.driver
-    return [round(2048 + p.direction[j] * p.gear[j] * (q[j] - p.zero_offset[j]) * 4096
-                  / (2 * math.pi)) for j in range(4)]  # fmt: skip
+    return [
+        round(2048 + p.direction[j] * p.gear[j] * (q[j] - p.zero_offset[j]) * 4096 / (2 * math.pi))
+        for j in range(4)
+    ]
 
 
 def calibrated(cell: Cell) -> Cell:
     """A cell with offsets, reversed joints and gears; limits narrowed to ±120° so that the
     range fits one motor turn (the compact order stays within ±90°)."""
-    lim = dataclasses.replace(cell.arm.limits, position_min=(math.radians(-120),) * 4,
-                              position_max=(math.radians(120),) * 4)  # fmt: skip
-    drv = dataclasses.replace(cell.driver, zero_offset=tuple(map(math.radians, (10, -15, 5, 20))),
-                              direction=(-1, 1, -1, 1), gear=(1.25, 1.0, 1.2, 1.0))  # fmt: skip
+    lim = dataclasses.replace(
+        cell.arm.limits,
+        position_min=(math.radians(-120),) * 4,
+        position_max=(math.radians(120),) * 4,
+    )
+    drv = dataclasses.replace(
+        cell.driver,
+        zero_offset=tuple(map(math.radians, (10, -15, 5, 20))),
+        direction=(-1, 1, -1, 1),
+        gear=(1.25, 1.0, 1.2, 1.0),
+    )
     return dataclasses.replace(cell, arm=dataclasses.replace(cell.arm, limits=lim), driver=drv)
 
 
@@ -155,8 +164,9 @@ def test_a_packet_with_a_bad_crc_gets_a_crc_error_status(bus: Bus) -> None:
 # -- connect: identification, configuration, bad ports -------------------------------------
 
 
-def test_connect_identifies_configures_and_arms_the_watchdog(driver: DynamixelDriver,
-                                                              bus: Bus) -> None:  # fmt: skip
+def test_connect_identifies_configures_and_arms_the_watchdog(
+    driver: DynamixelDriver, bus: Bus
+) -> None:
     for j, sid in enumerate(IDS):
         s = bus.servos[sid]
         assert s.get(11, 1) == 3  # position mode
@@ -170,8 +180,9 @@ def test_connect_identifies_configures_and_arms_the_watchdog(driver: DynamixelDr
     np.testing.assert_allclose(state.q, 0.0)  # the servos start at the middle tick
 
 
-def test_a_second_connect_writes_no_eeprom(cell: Cell, driver: DynamixelDriver, bus: Bus,
-                                           clock: ManualClock) -> None:  # fmt: skip
+def test_a_second_connect_writes_no_eeprom(
+    cell: Cell, driver: DynamixelDriver, bus: Bus, clock: ManualClock
+) -> None:
     driver.close()
     before = len(bus.log)
     with DynamixelDriver(cell, bus.port, clock=clock):
@@ -181,11 +192,15 @@ def test_a_second_connect_writes_no_eeprom(cell: Cell, driver: DynamixelDriver, 
 
 
 def test_a_wrong_model_number_names_the_joint_and_both_models(
-        cell: Cell, clock: ManualClock) -> None:  # fmt: skip
+    cell: Cell, clock: ManualClock
+) -> None:
     with Bus(IDS, {**COMPACT_MODELS, 3: 1020}, clock=clock.now) as b:
-        with pytest.raises(DriverError, match=r"joint 3 \(id 3\) is model number 1020 "
-                           r"\(XM430-W350\); .*driver.models\) says XM540-W270 \(model number "
-                           r"1120\)"):  # fmt: skip
+        with pytest.raises(
+            DriverError,
+            match=r"joint 3 \(id 3\) is model number 1020 "
+            r"\(XM430-W350\); .*driver.models\) says XM540-W270 \(model number "
+            r"1120\)",
+        ):
             DynamixelDriver(cell, b.port, clock=clock).connect()
 
 
@@ -202,8 +217,9 @@ def test_a_regular_file_is_not_a_serial_port(cell: Cell, tmp_path: Path) -> None
         DynamixelDriver(cell, str(path)).connect()
 
 
-def _far_end(answer: bytes | None) -> tuple[str, list[bytes], threading.Event, threading.Thread,
-                                            int]:  # fmt: skip
+def _far_end(
+    answer: bytes | None,
+) -> tuple[str, list[bytes], threading.Event, threading.Thread, int]:
     """A pty whose far end answers every write with ``answer`` (None: reads, says nothing)."""
     master, slave = os.openpty()
     tty.setraw(slave)
@@ -225,14 +241,21 @@ def _far_end(answer: bytes | None) -> tuple[str, list[bytes], threading.Event, t
     return os.ttyname(slave), heard, stop, thread, slave
 
 
-@pytest.mark.parametrize("answer", [None, b"$GPGGA,123519,4807.038,N*47\r\n", HEADER * 3],
-                         ids=["silent", "text", "headers only"])  # fmt: skip
+@pytest.mark.parametrize(
+    "answer",
+    [None, b"$GPGGA,123519,4807.038,N*47\r\n", HEADER * 3],
+    ids=["silent", "text", "headers only"],
+)
 def test_a_port_that_is_not_a_dynamixel_bus_fails_after_three_pings(
-        cell: Cell, answer: bytes | None) -> None:  # fmt: skip
+    cell: Cell, answer: bytes | None
+) -> None:
     port, heard, stop, thread, slave = _far_end(answer)
     try:
-        with pytest.raises(DriverError, match=r"no answer from joint 1 \(id 1\) to a ping after "
-                           r"3 tries: .*is .* a Dynamixel bus at 1000000 bit/s"):  # fmt: skip
+        with pytest.raises(
+            DriverError,
+            match=r"no answer from joint 1 \(id 1\) to a ping after "
+            r"3 tries: .*is .* a Dynamixel bus at 1000000 bit/s",
+        ):
             DynamixelDriver(cell, port).connect()
     finally:
         stop.set()
@@ -243,28 +266,39 @@ def test_a_port_that_is_not_a_dynamixel_bus_fails_after_three_pings(
 
 def test_a_servo_that_does_not_answer_is_named(cell: Cell, bus: Bus, clock: ManualClock) -> None:
     bus.servos[2].silent = True
-    with pytest.raises(DriverError, match=r"no answer from joint 2 \(id 2\) to a ping after 3 "
-                       r"tries: no status packet \(timeout\) \(joints 1..1 answered\)"):
+    with pytest.raises(
+        DriverError,
+        match=r"no answer from joint 2 \(id 2\) to a ping after 3 "
+        r"tries: no status packet \(timeout\) \(joints 1..1 answered\)",
+    ):
         DynamixelDriver(cell, bus.port, clock=clock).connect()
     bus.sync()
     assert sum(1 for i in bus.log if i.instruction == PING and i.sid == 2) == 3
 
 
 def test_garbled_answers_at_connect_give_up_after_the_retries(
-        cell: Cell, bus: Bus, clock: ManualClock) -> None:  # fmt: skip
+    cell: Cell, bus: Bus, clock: ManualClock
+) -> None:
     bus.servos[1].garble = GARBLE_ALWAYS
-    with pytest.raises(DriverError, match=r"joint 1 \(id 1\) to a ping after 3 tries: a garbled "
-                       r"status packet"):  # fmt: skip
+    with pytest.raises(
+        DriverError,
+        match=r"joint 1 \(id 1\) to a ping after 3 tries: a garbled "
+        r"status packet",
+    ):
         DynamixelDriver(cell, bus.port, clock=clock).connect()
 
 
 def test_eeprom_settings_are_not_forced_on_a_servo_with_torque_on(
-        cell: Cell, driver: DynamixelDriver, bus: Bus, clock: ManualClock) -> None:  # fmt: skip
+    cell: Cell, driver: DynamixelDriver, bus: Bus, clock: ManualClock
+) -> None:
     driver.hold()
     driver.close()  # the servos keep holding
     narrow = calibrated(cell)
-    with pytest.raises(DriverError, match=r"joint 1 \(id 1\) has its torque on and its "
-                       r"max_position_limit, min_position_limit differ.*torque off"):  # fmt: skip
+    with pytest.raises(
+        DriverError,
+        match=r"joint 1 \(id 1\) has its torque on and its "
+        r"max_position_limit, min_position_limit differ.*torque off",
+    ):
         DynamixelDriver(narrow, bus.port, clock=clock).connect()
     assert bus.servos[1].get(48, 4) == 4040  # untouched
 
@@ -273,8 +307,9 @@ def test_bad_driver_settings_are_refused_before_any_port_is_opened(cell: Cell) -
     nobody = dataclasses.replace(cell, driver=dataclasses.replace(cell.driver, ids=()))
     with pytest.raises(DriverError, match=r"needs 4 servo ids and models; the cell names ids"):
         DynamixelDriver(nobody, "/nonexistent")
-    geared = dataclasses.replace(cell, driver=dataclasses.replace(cell.driver,
-                                                                  gear=(1.0, 2.0, 1.0, 1.0)))
+    geared = dataclasses.replace(
+        cell, driver=dataclasses.replace(cell.driver, gear=(1.0, 2.0, 1.0, 1.0))
+    )
     with pytest.raises(DriverError, match=r"joint 2's limits -175..175° map to ticks -1935..6031"):
         DynamixelDriver(geared, "/nonexistent")
     with pytest.raises(InputError, match=r"retries = 0"):
@@ -283,8 +318,7 @@ def test_bad_driver_settings_are_refused_before_any_port_is_opened(cell: Cell) -
         DynamixelDriver(cell, "/nonexistent", baud=4_500_000).connect()
 
 
-def test_a_missing_sdk_says_how_to_install_it(cell: Cell, monkeypatch: pytest.MonkeyPatch
-                                              ) -> None:  # fmt: skip
+def test_a_missing_sdk_says_how_to_install_it(cell: Cell, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "dynamixel_sdk", None)  # `import dynamixel_sdk` fails
     with pytest.raises(DriverError, match=r"pip install 'conebot\[robot\]'"):
         DynamixelDriver(cell, "never-opened").connect()
@@ -294,16 +328,19 @@ def test_a_missing_sdk_says_how_to_install_it(cell: Cell, monkeypatch: pytest.Mo
 
 
 @pytest.mark.parametrize("calibration", ["shipped", "offsets, directions, gears"])
-def test_a_whole_order_streamed_sends_the_plans_ticks(cell: Cell, plan: Plan, calibration: str,
-                                                      clock: ManualClock) -> None:  # fmt: skip
+def test_a_whole_order_streamed_sends_the_plans_ticks(
+    cell: Cell, plan: Plan, calibration: str, clock: ManualClock
+) -> None:
     drive = cell if calibration == "shipped" else calibrated(cell)
     step = 1 / drive.driver.rate_hz  # every cycle of the 100 Hz stream (5 apart would jump)
     times = np.arange(0.0, plan.cycle_time_s, step)
     q, qd, _, _ = plan.evaluate(times)
     resolution = np.pi / 4096 / np.array(drive.driver.gear)  # half a tick, in joint radians
     home = dict(zip(IDS, expected_ticks(q[0], drive), strict=True))  # the arm stands at home
-    with Bus(IDS, COMPACT_MODELS, clock=clock.now, positions=home) as b, \
-            DynamixelDriver(drive, b.port, clock=clock) as d:  # fmt: skip
+    with (
+        Bus(IDS, COMPACT_MODELS, clock=clock.now, positions=home) as b,
+        DynamixelDriver(drive, b.port, clock=clock) as d,
+    ):
         d.hold()
         start = len(b.goal_writes())
         worst, last = np.zeros(4), d.read().q
@@ -324,10 +361,13 @@ def test_a_whole_order_streamed_sends_the_plans_ticks(cell: Cell, plan: Plan, ca
 
 
 def test_velocity_and_effort_are_converted_with_units_direction_and_gear(
-        cell: Cell, clock: ManualClock) -> None:  # fmt: skip
+    cell: Cell, clock: ManualClock
+) -> None:
     drive = calibrated(cell)
-    with Bus(IDS, COMPACT_MODELS, clock=clock.now) as b, \
-            DynamixelDriver(drive, b.port, clock=clock) as d:  # fmt: skip
+    with (
+        Bus(IDS, COMPACT_MODELS, clock=clock.now) as b,
+        DynamixelDriver(drive, b.port, clock=clock) as d,
+    ):
         d.hold()
         s = b.servos[1]
         s.current_units = 100
@@ -343,12 +383,19 @@ def test_velocity_and_effort_are_converted_with_units_direction_and_gear(
 # -- faults --------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("bit", "kind", "shutdown"),
-                         [(0, "input voltage", False), (2, "overheating", True),
-                          (3, "encoder", False), (4, "electrical", True),
-                          (5, "overload", True)])  # fmt: skip
-def test_a_hardware_error_bit_is_a_joint_fault(driver: DynamixelDriver, bus: Bus, bit: int,
-                                               kind: str, shutdown: bool) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    ("bit", "kind", "shutdown"),
+    [
+        (0, "input voltage", False),
+        (2, "overheating", True),
+        (3, "encoder", False),
+        (4, "electrical", True),
+        (5, "overload", True),
+    ],
+)
+def test_a_hardware_error_bit_is_a_joint_fault(
+    driver: DynamixelDriver, bus: Bus, bit: int, kind: str, shutdown: bool
+) -> None:
     driver.hold()
     bus.servos[4].raise_error(1 << bit)
     state = driver.read()
@@ -360,8 +407,11 @@ def test_a_hardware_error_bit_is_a_joint_fault(driver: DynamixelDriver, bus: Bus
 def test_reboot_clears_a_hardware_error(driver: DynamixelDriver, bus: Bus) -> None:
     driver.hold()
     bus.servos[2].raise_error(0x20)  # overload: torque off, torque on refused
-    with pytest.raises(DriverError, match=r"joint 2 \(id 2\) refused torque_enable \(64\) = 1: "
-                       r"result fail \(the servo reports a hardware error\)"):  # fmt: skip
+    with pytest.raises(
+        DriverError,
+        match=r"joint 2 \(id 2\) refused torque_enable \(64\) = 1: "
+        r"result fail \(the servo reports a hardware error\)",
+    ):
         driver.hold()
     driver.reboot(2)
     assert bus.servos[2].get(70, 1) == 0 and bus.servos[2].get(98, 1) == 5  # watchdog re-armed
@@ -377,7 +427,8 @@ def test_a_persistent_error_survives_a_reboot(driver: DynamixelDriver, bus: Bus)
 
 
 def test_a_servo_that_stops_answering_is_lost_feedback_then_a_driver_error(
-        driver: DynamixelDriver, bus: Bus, clock: ManualClock) -> None:  # fmt: skip
+    driver: DynamixelDriver, bus: Bus, clock: ManualClock
+) -> None:
     driver.hold()
     driver.command(np.array([0.01, 0.02, 0.03, 0.04]), np.zeros(4))
     known = driver.read().q
@@ -390,13 +441,17 @@ def test_a_servo_that_stops_answering_is_lost_feedback_then_a_driver_error(
     assert state.q[2] == known[2] and state.qd[2] == 0.0  # its last known angle
     bus.sync()
     assert sum(1 for i in bus.log if i.instruction == READ and i.sid == 3) == reads + 1
-    with pytest.raises(DriverError, match=r"cannot hold without the present positions: joint 3 "
-                       r"\(id 3\)"):  # fmt: skip
+    with pytest.raises(
+        DriverError,
+        match=r"cannot hold without the present positions: joint 3 "
+        r"\(id 3\)",
+    ):
         driver.hold()
 
 
-def test_one_garbled_status_is_read_again_and_not_reported(driver: DynamixelDriver,
-                                                           bus: Bus) -> None:  # fmt: skip
+def test_one_garbled_status_is_read_again_and_not_reported(
+    driver: DynamixelDriver, bus: Bus
+) -> None:
     bus.servos[2].garble = 1
     state = driver.read()
     assert state.faults == ()
@@ -415,9 +470,12 @@ def test_garbled_status_every_time_is_lost_feedback(driver: DynamixelDriver, bus
 
 
 def test_the_watchdog_holds_the_servos_when_the_host_stops_talking(
-        cell: Cell, clock: ManualClock) -> None:  # fmt: skip
-    with Bus(IDS, COMPACT_MODELS, clock=clock.now, lag_s=0.2) as b, \
-            DynamixelDriver(cell, b.port, clock=clock) as d:  # fmt: skip
+    cell: Cell, clock: ManualClock
+) -> None:
+    with (
+        Bus(IDS, COMPACT_MODELS, clock=clock.now, lag_s=0.2) as b,
+        DynamixelDriver(cell, b.port, clock=clock) as d,
+    ):
         d.hold()
         goal = np.array([0.5, -0.4, 0.3, -0.2])
         for k in range(1, 11):  # set points that never jump (the driver refuses a jump)
@@ -430,8 +488,9 @@ def test_the_watchdog_holds_the_servos_when_the_host_stops_talking(
         b.tick()
         assert all(s.watchdog_expired for s in b.servos.values())
         held = [s.position for s in b.servos.values()]
-        way = [(p - 2048) / (g - 2048) for p, g in zip(held, expected_ticks(goal, cell),
-                                                       strict=True)]  # fmt: skip
+        way = [
+            (p - 2048) / (g - 2048) for p, g in zip(held, expected_ticks(goal, cell), strict=True)
+        ]
         assert all(0.2 < w < 0.6 for w in way)  # stopped short of the goal: 1 − e^(−0.1/0.2)
         clock.advance(1.0)
         b.tick()

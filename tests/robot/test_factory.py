@@ -17,14 +17,18 @@ from conebot.robot.ideal import PositionFile
 CELL = load_cell("compact")
 
 
-@pytest.mark.parametrize(("kind", "kw", "match"), [
-    ("servo", {}, r"driver = 'servo' is invalid; allowed: ideal, mujoco, dynamixel"),
-    ("dynamixel", {}, r"the dynamixel driver needs a serial port \(e\.g\. /dev/ttyUSB0\)"),
-    ("ideal", {"port": "/dev/ttyUSB0"}, r"port = '/dev/ttyUSB0' is invalid; allowed: no port"),
-    ("mujoco", {"port": "/dev/ttyUSB0"}, r"port .* the port is for the dynamixel driver"),
-])  # fmt: skip
-def test_a_bad_request_is_refused_saying_what_is_allowed(kind: str, kw: dict[str, str],
-                                                         match: str) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    ("kind", "kw", "match"),
+    [
+        ("servo", {}, r"driver = 'servo' is invalid; allowed: ideal, mujoco, dynamixel"),
+        ("dynamixel", {}, r"the dynamixel driver needs a serial port \(e\.g\. /dev/ttyUSB0\)"),
+        ("ideal", {"port": "/dev/ttyUSB0"}, r"port = '/dev/ttyUSB0' is invalid; allowed: no port"),
+        ("mujoco", {"port": "/dev/ttyUSB0"}, r"port .* the port is for the dynamixel driver"),
+    ],
+)
+def test_a_bad_request_is_refused_saying_what_is_allowed(
+    kind: str, kw: dict[str, str], match: str
+) -> None:
     with pytest.raises(InputError, match=match):
         make_driver(kind, CELL, ManualClock(), **kw)  # type: ignore[arg-type]
 

@@ -54,8 +54,13 @@ def test_a_whole_order_is_streamed_as_planned() -> None:
 
 def test_the_reference_is_the_plan() -> None:
     ref = Reference(PLAN)
-    ts = np.concatenate([np.random.default_rng(3).uniform(0, PLAN.cycle_time_s, 300),
-                         [s.start_s for s in PLAN.segments], [PLAN.cycle_time_s]])  # fmt: skip
+    ts = np.concatenate(
+        [
+            np.random.default_rng(3).uniform(0, PLAN.cycle_time_s, 300),
+            [s.start_s for s in PLAN.segments],
+            [PLAN.cycle_time_s],
+        ]
+    )
     q, qd, _, _ = PLAN.evaluate(ts)
     for i, t in enumerate(ts):
         a, b = ref.at(float(t))
@@ -70,7 +75,7 @@ def test_a_stop_brakes_along_the_path_within_the_limits(cycle: int) -> None:
     assert r.outcome == "stopped" and d.torque_on
     seg = PLAN.segments[int(PLAN.segment_index(r.sigma))]
     assert seg.move is not None, "the stop came in a move"
-    cmd = r.trace_cmd[cycle - 2:]
+    cmd = r.trace_cmd[cycle - 2 :]
     # on the path: every set point is the plan at some σ (the path is a straight line in q)
     lin = (cmd - seg.q_from) @ seg.move.delta / float(seg.move.delta @ seg.move.delta)
     np.testing.assert_allclose(cmd, seg.q_from + lin[:, None] * seg.move.delta, atol=1e-12)
@@ -78,14 +83,16 @@ def test_a_stop_brakes_along_the_path_within_the_limits(cycle: int) -> None:
     assert np.all(np.diff(speed[1:]) <= 1e-9) and speed[-1] < 1e-2 * speed[1]
     # braking rate from the limits (ISO/TS 15066 braking as the monitor's doc states it):
     # β = (factor − 1)·a_s / ṡ_peak with a_s = min_j a_j / |Δq_j|; from rate 1 the stop takes 1/β
-    a_s = min(a / abs(x) for a, x in zip(CELL.arm.limits.acceleration, seg.move.delta,
-                                         strict=True) if x)  # fmt: skip
+    a_s = min(
+        a / abs(x) for a, x in zip(CELL.arm.limits.acceleration, seg.move.delta, strict=True) if x
+    )
     beta = (CELL.ssm.braking_factor - 1) * a_s / seg.move.profile.peak_speed()
     stop_s = (len(cmd) - 2) * PERIOD
     assert stop_s <= 1 / beta + 2 * PERIOD
     qdd = np.diff(cmd, 2, axis=0) / PERIOD**2
-    assert np.all(np.abs(qdd) <= CELL.ssm.braking_factor * np.array(
-        CELL.arm.limits.acceleration) * (1 + 1e-6))  # fmt: skip
+    assert np.all(
+        np.abs(qdd) <= CELL.ssm.braking_factor * np.array(CELL.arm.limits.acceleration) * (1 + 1e-6)
+    )
     assert np.all(np.abs(np.diff(cmd, axis=0)) / PERIOD <= np.array(CELL.arm.limits.velocity))
 
 
@@ -152,8 +159,9 @@ class _Lossy(IdealDriver):
         self.reads += 1
         js = super()._read()
         if self.reads in self.lost:
-            return type(js)(js.t_s, js.q, js.qd, js.effort, (JointFault(0, "lost feedback"),),
-                            js.torque_on)
+            return type(js)(
+                js.t_s, js.q, js.qd, js.effort, (JointFault(0, "lost feedback"),), js.torque_on
+            )
         return js
 
 

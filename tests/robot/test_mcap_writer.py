@@ -42,8 +42,10 @@ def test_messages_come_back_in_order_as_given_across_chunks() -> None:
     out.finish()
     stream.seek(0)
     reader = make_reader(stream)
-    got = [(m.log_time, m.publish_time, m.data) for _, _, m in reader.iter_messages(
-        log_time_order=False)]  # fmt: skip
+    got = [
+        (m.log_time, m.publish_time, m.data)
+        for _, _, m in reader.iter_messages(log_time_order=False)
+    ]
     assert got == [(ns, ns, data) for ns, data in sent]
     summary = reader.get_summary()
     assert summary is not None and summary.statistics is not None
@@ -98,8 +100,7 @@ def test_a_recorder_on_a_full_disk_stops_recording_and_leaves_no_file(tmp_path: 
     hooks = LoopRecording(rec, 0.01)
     w = rec._out.mcap
     w._Writer__stream = FullAfterHeader(w._Writer__stream)  # type: ignore[attr-defined]
-    state = type("State", (), {"q": np.zeros(4), "qd": np.zeros(4), "effort": None,
-                               "faults": ()})()  # fmt: skip
+    state = type("State", (), {"q": np.zeros(4), "qd": np.zeros(4), "effort": None, "faults": ()})()
     for k in range(20_000):
         hooks.on_read(k * 0.01, state, np.zeros(4))
         if hooks.failed:

@@ -74,8 +74,13 @@ def driver(name: str = "compact", **kw: Any) -> tuple[MujocoDriver, ManualClock]
 Hook = Callable[[MujocoDriver], None]
 
 
-def stream(d: MujocoDriver, clock: ManualClock, r: Ref, stop: int | None = None,
-           at: dict[int, Hook] | None = None) -> list[JointState]:  # fmt: skip
+def stream(
+    d: MujocoDriver,
+    clock: ManualClock,
+    r: Ref,
+    stop: int | None = None,
+    at: dict[int, Hook] | None = None,
+) -> list[JointState]:
     """The loop: per cycle sleep to t_k, read, set the payload, command the plan's (q, q̇) at
     t_{k+1} (a set point is where the arm is to be at the end of the cycle); ``at[k]`` (a
     callable taking the driver) runs after reading cycle k."""
@@ -143,8 +148,11 @@ def test_refuses_bad_arguments() -> None:
         d.inject("melted")
     with pytest.raises(InputError, match=r"joint = 5 is invalid; allowed: 1\.\.4"):
         d.inject("stalled", joint=5)
-    with pytest.raises(InputError, match=r"fixture = 'fridge' is invalid; allowed: dispenser, "
-                                         r"wall"):  # fmt: skip
+    with pytest.raises(
+        InputError,
+        match=r"fixture = 'fridge' is invalid; allowed: dispenser, "
+        r"wall",
+    ):
         d.inject("collision", fixture="fridge", center_m=np.zeros(3))
     with pytest.raises(InputError, match=r"payload_kg = -0\.1 is invalid"):
         d.set_payload(-0.1)

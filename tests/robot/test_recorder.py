@@ -54,8 +54,12 @@ class Run:
 
         def people(t: float) -> People:
             on = bool(hand.active(t))
-            return People(hand.position(t).reshape(-1, 3)[:int(on)], np.full(int(on), hand.radius),
-                          np.zeros(int(on)), ("hand",) * int(on))  # fmt: skip
+            return People(
+                hand.position(t).reshape(-1, 3)[: int(on)],
+                np.full(int(on), hand.radius),
+                np.zeros(int(on)),
+                ("hand",) * int(on),
+            )
 
         self.wall0 = time.time_ns()
         with FlightRecorder(self.path, CELL, info={"source": "test", "driver": driver}) as rec:
@@ -65,8 +69,15 @@ class Run:
                 self.readings.append((t, state, q_ref.copy()))
                 hooks.on_read(t, state, q_ref)
 
-            self.result = ControlLoop(arm, CELL, clock, people=people, on_read=read,
-                                      on_tick=hooks.on_tick, on_event=hooks.on_event).run(self.plan)
+            self.result = ControlLoop(
+                arm,
+                CELL,
+                clock,
+                people=people,
+                on_read=read,
+                on_tick=hooks.on_tick,
+                on_event=hooks.on_event,
+            ).run(self.plan)
         self.wall1 = time.time_ns()
         self.counts = dict(rec.counts)
         arm.close()
@@ -116,12 +127,15 @@ def test_the_run_ended_and_was_a_real_one(run: Run) -> None:
 
 def test_topics_types_and_counts_are_the_loop_s(run: Run) -> None:
     types, msgs = _rosbags(run.path)
-    assert types == {"/joint_states": "sensor_msgs/msg/JointState",
-                     "/joint_commands": "sensor_msgs/msg/JointState",
-                     "/tf": "tf2_msgs/msg/TFMessage", "/tf_static": "tf2_msgs/msg/TFMessage",
-                     "/robot_description": "std_msgs/msg/String",
-                     "/markers": "visualization_msgs/msg/MarkerArray",
-                     "/conebot/events": "__schemaless__"}  # fmt: skip
+    assert types == {
+        "/joint_states": "sensor_msgs/msg/JointState",
+        "/joint_commands": "sensor_msgs/msg/JointState",
+        "/tf": "tf2_msgs/msg/TFMessage",
+        "/tf_static": "tf2_msgs/msg/TFMessage",
+        "/robot_description": "std_msgs/msg/String",
+        "/markers": "visualization_msgs/msg/MarkerArray",
+        "/conebot/events": "__schemaless__",
+    }
     n = run.result.cycles
     assert len(run.result.trace_t) == n  # one checked reading per cycle (nothing failed)
     counts = {t: len(m) for t, m in msgs.items()}
@@ -141,8 +155,10 @@ def test_timestamps_are_real_strictly_increasing_and_the_loop_s_clock(run: Run) 
             assert np.all(np.diff(ns) > 0), topic
         assert all(m.publish_time == m.log_time for m, _ in rows)
         if topic.startswith("/joint") or topic == "/tf":
-            stamps = [d.header.stamp if hasattr(d, "header") else d.transforms[0].header.stamp
-                      for _, d in rows]  # fmt: skip
+            stamps = [
+                d.header.stamp if hasattr(d, "header") else d.transforms[0].header.stamp
+                for _, d in rows
+            ]
             assert [s.sec * 10**9 + s.nanosec for s in stamps] == ns.tolist()
     meas = np.array([m.log_time for m, _ in by_topic["/joint_states"]])
     assert run.wall0 <= meas[0] <= run.wall1  # the first reading's wall time
@@ -172,14 +188,13 @@ def _matrix(tr: Any) -> np.ndarray:
     T = np.eye(4)
     r = tr.transform.rotation
     T[:3, :3] = Rotation.from_quat([r.x, r.y, r.z, r.w]).as_matrix()
-    T[:3, 3] = [tr.transform.translation.x, tr.transform.translation.y,
-                tr.transform.translation.z]  # fmt: skip
+    T[:3, 3] = [tr.transform.translation.x, tr.transform.translation.y, tr.transform.translation.z]
     return T
 
 
 def test_tf_frames_are_conebot_s_fk_of_the_measured_q(run: Run) -> None:
     by_topic = _mcap(run.path)
-    (_, static), = by_topic["/tf_static"]
+    ((_, static),) = by_topic["/tf_static"]
     (tcp,) = static.transforms
     assert (tcp.header.frame_id, tcp.child_frame_id) == ("link4", "tcp")
     _, after = body_frames(CELL.arm)
@@ -187,7 +202,11 @@ def test_tf_frames_are_conebot_s_fk_of_the_measured_q(run: Run) -> None:
     for k in range(0, len(q), 37):
         tf = by_topic["/tf"][k][1].transforms
         assert [(t.header.frame_id, t.child_frame_id) for t in tf] == [
-            ("base_link", "link1"), ("link1", "link2"), ("link2", "link3"), ("link3", "link4")]
+            ("base_link", "link1"),
+            ("link1", "link2"),
+            ("link2", "link3"),
+            ("link3", "link4"),
+        ]
         T = np.eye(4)
         want = frames(CELL.arm, q[k])
         for i, t in enumerate(tf):
@@ -218,21 +237,26 @@ def test_people_and_their_protective_distance_are_markers(run: Run) -> None:
     for m, b in zip(fixtures, boxes, strict=False):
         assert (m.ns, m.type, m.header.frame_id) == ("fixtures", 1, "base_link")
         np.testing.assert_allclose([m.scale.x, m.scale.y, m.scale.z], 2 * b.half)
-        np.testing.assert_allclose([m.pose.position.x, m.pose.position.y, m.pose.position.z],
-                                   b.center)  # fmt: skip
+        np.testing.assert_allclose(
+            [m.pose.position.x, m.pose.position.y, m.pose.position.z], b.center
+        )
     seen = rows[1:]
-    assert seen and all(m.ns in ("people", "protective") and m.text == "hand"
-                        for r in seen for m in r.markers)  # fmt: skip
-    t = np.array([r.markers[0].header.stamp.sec + r.markers[0].header.stamp.nanosec / 1e9
-                  for r in seen])  # fmt: skip
+    assert seen and all(
+        m.ns in ("people", "protective") and m.text == "hand" for r in seen for m in r.markers
+    )
+    t = np.array(
+        [r.markers[0].header.stamp.sec + r.markers[0].header.stamp.nanosec / 1e9 for r in seen]
+    )
     assert np.min(np.diff(t)) >= MARKER_PERIOD_S - 1e-6  # throttled
     binding = [r for r in seen if len(r.markers) == 2]
     assert binding  # the monitor was slowed by the hand: its S_p sphere is there
     for r in binding:
         person, sp = r.markers
         assert sp.scale.x > person.scale.x  # r + S_p about the same centre
-        assert (sp.pose.position.x, sp.pose.position.y) == (person.pose.position.x,
-                                                            person.pose.position.y)
+        assert (sp.pose.position.x, sp.pose.position.y) == (
+            person.pose.position.x,
+            person.pose.position.y,
+        )
 
 
 def test_the_report_of_the_file_is_the_run_s(run: Run) -> None:
@@ -281,16 +305,20 @@ def test_a_failing_recorder_never_stops_the_arm(tmp_path: Path) -> None:
                 raise OSError(28, "No space left on device")
 
         rec._write = disk_full  # type: ignore[method-assign]
-        result = ControlLoop(arm, CELL, clock, on_read=hooks.on_read, on_tick=hooks.on_tick,
-                             on_event=hooks.on_event).run(plan)
+        result = ControlLoop(
+            arm, CELL, clock, on_read=hooks.on_read, on_tick=hooks.on_tick, on_event=hooks.on_event
+        ).run(plan)
     assert result.outcome == "done"
     assert "recording stopped" in hooks.failed and "No space left on device" in hooks.failed
 
 
-@pytest.mark.parametrize(("content", "why"), [
-    (b"", "not an MCAP file"),
-    (b"hello, this is text", "not an MCAP file"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("content", "why"),
+    [
+        (b"", "not an MCAP file"),
+        (b"hello, this is text", "not an MCAP file"),
+    ],
+)
 def test_bad_files_are_refused_naming_them(tmp_path: Path, content: bytes, why: str) -> None:
     path = tmp_path / "bad.mcap"
     path.write_bytes(content)
@@ -316,8 +344,11 @@ def test_a_cut_file_and_a_foreign_one_are_refused(tmp_path: Path) -> None:
         w.start()
         w.add_message(w.register_channel("/x", "json", 0), 1, b"{}", 1)
         w.finish()
-    with pytest.raises(InputError, match=f"^{other}: no /joint_states, /joint_commands of "
-                       "type sensor_msgs/msg/JointState: not a conebot recording"):
+    with pytest.raises(
+        InputError,
+        match=f"^{other}: no /joint_states, /joint_commands of "
+        "type sensor_msgs/msg/JointState: not a conebot recording",
+    ):
         read_recording(other)
     with pytest.raises(InputError, match="cannot read"):
         read_recording(tmp_path / "absent.mcap")

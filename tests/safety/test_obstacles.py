@@ -53,7 +53,9 @@ def test_tracks(tmp_path) -> None:  # type: ignore[no-untyped-def]
     ],
 )
 def test_bad_tracks_are_refused_with_file_and_line(
-    tmp_path, content: bytes, match: str  # type: ignore[no-untyped-def]
+    tmp_path,
+    content: bytes,
+    match: str,  # type: ignore[no-untyped-def]
 ) -> None:
     from conebot import ConfigError
 

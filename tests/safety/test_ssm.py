@@ -122,23 +122,31 @@ def test_a_standing_arm_has_the_protective_distance_of_speed_zero() -> None:
     standing = np.array([plan.segments[i].kind == "dwell" for i in k]) | (safe.sigma == 0)
     standing &= np.isfinite(safe.separation_m)
     assert standing.sum() > 100  # the hand is there during the vanilla dwell
-    expected = [protective_distance(params, d, 0.0, 0.0, math.inf) for d in
-                safe.separation_m[standing]]  # fmt: skip
+    expected = [
+        protective_distance(params, d, 0.0, 0.0, math.inf) for d in safe.separation_m[standing]
+    ]
     np.testing.assert_allclose(safe.protective_m[standing], expected, rtol=0, atol=1e-12)
     for e in safe.events:
         seg = plan.segments[int(plan.segment_index(e.plan_time_s))]
         assert seg.kind == "move", f"{e.kind} at plan time {e.plan_time_s} during {seg.label}"
 
 
-def _independent_sp(params: SsmParams, d: float, rate: float, vb: float, beta: float,
-                    walker_speed: float) -> float:  # fmt: skip
+def _independent_sp(
+    params: SsmParams, d: float, rate: float, vb: float, beta: float, walker_speed: float
+) -> float:
     """ISO/TS 15066's S_p written out again, v_h the larger of the model's and the walker's."""
     vh = params.human_speed_near_mps if d < params.near_distance_m else params.human_speed_mps
     vh = max(vh, walker_speed)
     ts = rate / beta if math.isfinite(beta) else 0.0
     vr = rate * vb
-    return (vh * (params.reaction_time_s + ts) + vr * params.reaction_time_s + vr * ts / 2
-            + params.intrusion_m + params.sensor_uncertainty_m + params.robot_uncertainty_m)
+    return (
+        vh * (params.reaction_time_s + ts)
+        + vr * params.reaction_time_s
+        + vr * ts / 2
+        + params.intrusion_m
+        + params.sensor_uncertainty_m
+        + params.robot_uncertainty_m
+    )
 
 
 def _zero_motion_at_rate_zero(safe) -> None:  # type: ignore[no-untyped-def]
@@ -194,8 +202,9 @@ def test_a_hundred_walkers_up_to_2_5_mps_never_get_inside_s_p(batch: int) -> Non
         u = np.array([math.cos(heading), math.sin(heading), 0.0])
         t0 = rng.uniform(-2.0, plan.cycle_time_s)
         half = 3.0 / speed  # 3 m either side of the closest point
-        walker = constant_velocity("w", through - 3 * u, through + 3 * u, rng.uniform(0.1, 0.2),
-                                   t0, t0 + 2 * half)  # fmt: skip
+        walker = constant_velocity(
+            "w", through - 3 * u, through + 3 * u, rng.uniform(0.1, 0.2), t0, t0 + 2 * half
+        )
         safe = monitor_plan(plan, cell, [walker], params)
         _zero_motion_at_rate_zero(safe)
         t = np.union1d(safe.t, 0.5 * (safe.t[1:] + safe.t[:-1]))
@@ -212,7 +221,8 @@ def test_a_hundred_walkers_up_to_2_5_mps_never_get_inside_s_p(batch: int) -> Non
 
 
 def test_a_person_who_never_leaves_blocks_the_cycle_in_bounded_time(
-        monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     """Bug (issue 10): a person on the arm until t = 1e6 s made the monitor run forever.
 
     Bounded in work, not in wall-clock time: each call of the compiled loop runs TICK_BLOCK
@@ -229,8 +239,9 @@ def test_a_person_who_never_leaves_blocks_the_cycle_in_bounded_time(
     plan = plan_order(["vanilla"], cell)
     params = dataclasses.replace(cell.ssm, max_wait_s=3.0)
     hand = hand_over_station(cell, "cone")
-    stay = MovingSphere("person1", 0.08, np.array([0.0, 1e6]),
-                        np.array([hand.points[1], hand.points[1]]))  # fmt: skip
+    stay = MovingSphere(
+        "person1", 0.08, np.array([0.0, 1e6]), np.array([hand.points[1], hand.points[1]])
+    )
     horizon_s = plan.cycle_time_s + params.max_wait_s  # σ ≤ cycle time, delay ≤ max_wait_s
     max_calls = math.ceil(horizon_s / (params.tick_s * ssm.TICK_BLOCK)) + 1
     calls = 0
@@ -262,9 +273,13 @@ def test_the_live_tick_is_the_offline_rule() -> None:
     sig, rate = [], []
     for t in safe.t:
         on = bool(person.active(t))
-        tick = mon.step(float(t), [person.position(t)] if on else [],
-                        [person.radius] if on else [], [person.max_speed] if on else [],
-                        [person.name] if on else [])  # fmt: skip
+        tick = mon.step(
+            float(t),
+            [person.position(t)] if on else [],
+            [person.radius] if on else [],
+            [person.max_speed] if on else [],
+            [person.name] if on else [],
+        )
         sig.append(tick.sigma)
         rate.append(tick.rate)
     np.testing.assert_array_equal(sig, safe.sigma)

@@ -25,8 +25,9 @@ from conebot.trajectory.plan import Plan
 # and _tick_record, with people_arrays from src/conebot/safety/tick.py at the same commit.
 
 
-def _frozen_people_arrays(centers: ArrayLike, radii: ArrayLike, speeds: ArrayLike, where: str
-                          ) -> tuple[Any, Any, Any]:  # fmt: skip
+def _frozen_people_arrays(
+    centers: ArrayLike, radii: ArrayLike, speeds: ArrayLike, where: str
+) -> tuple[Any, Any, Any]:
     from conebot.model._jit import c_array
 
     try:
@@ -41,28 +42,40 @@ def _frozen_people_arrays(centers: ArrayLike, radii: ArrayLike, speeds: ArrayLik
         raise InputError.invalid("centers", c.shape, "shape (K, 3)", where)
     v = np.zeros(len(c)) if v.size == 0 else v
     if r.shape != (len(c),) or v.shape != (len(c),):
-        raise InputError.invalid("radii, speeds", (r.shape, v.shape), f"shape ({len(c)},) each "
-                                 "(one per centre; speeds may be empty)", where)  # fmt: skip
+        raise InputError.invalid(
+            "radii, speeds",
+            (r.shape, v.shape),
+            f"shape ({len(c)},) each (one per centre; speeds may be empty)",
+            where,
+        )
     return c, r, v
 
 
-def _frozen_step(self: SsmMonitor, t: float, centers: ArrayLike = (), radii: ArrayLike = (),
-                 speeds: Sequence[float] = (), names: Sequence[str] = (), *,
-                 stop: str = "") -> SsmTick:  # fmt: skip
+def _frozen_step(
+    self: SsmMonitor,
+    t: float,
+    centers: ArrayLike = (),
+    radii: ArrayLike = (),
+    speeds: Sequence[float] = (),
+    names: Sequence[str] = (),
+    *,
+    stop: str = "",
+) -> SsmTick:
     c, r, v = _frozen_people_arrays(centers, radii, speeds, "SsmMonitor.step")
     who = [str(n) for n in names]
     if who and len(who) != len(c):
-        raise InputError.invalid("names", len(who), f"{len(c)} (one per centre) or none",
-                                 "SsmMonitor.step")  # fmt: skip
-    status = tick_module._tick(*self._args, self._state, float(t), c, r, v, 1 if stop else 0,
-                               self._out)  # fmt: skip
+        raise InputError.invalid(
+            "names", len(who), f"{len(c)} (one per centre) or none", "SsmMonitor.step"
+        )
+    status = tick_module._tick(
+        *self._args, self._state, float(t), c, r, v, 1 if stop else 0, self._out
+    )
     j = int(self._out[4])
     name = stop or ((who[j] if who else f"person{j + 1}") if j >= 0 else "")
     return _frozen_tick_record(self, float(t), self._out, name, status)
 
 
-def _frozen_tick_record(self: SsmMonitor, t: float, row: Any, name: str, status: int
-                        ) -> SsmTick:  # fmt: skip
+def _frozen_tick_record(self: SsmMonitor, t: float, row: Any, name: str, status: int) -> SsmTick:
     sigma, rate, d, sp = float(row[0]), float(row[1]), float(row[2]), float(row[3])
     if status == BLOCKED:
         since = self.stopped_since if self._state[MODE] == STOPPED else t
@@ -100,8 +113,12 @@ def _people(rng: np.random.Generator, t: float, k: int) -> tuple[Any, ...]:
     """k walkers crossing the cell, seeded: their centres at t, radii, speeds and names."""
     y = rng.uniform(-1.5, 1.5, k)
     x = -3.0 + 0.9 * t + rng.uniform(-0.2, 0.2, k)
-    return (np.column_stack([x, y, np.full(k, 0.8)]), np.full(k, 0.25), list(rng.uniform(0, 2, k)),
-            [f"walker{i}" for i in range(k)])  # fmt: skip
+    return (
+        np.column_stack([x, y, np.full(k, 0.8)]),
+        np.full(k, 0.25),
+        list(rng.uniform(0, 2, k)),
+        [f"walker{i}" for i in range(k)],
+    )
 
 
 FORMS = ("arrays", "lists", "tuples", "no names", "no speeds", "generator names", "numpy names")
@@ -150,10 +167,16 @@ def test_the_step_gives_the_frozen_step_s_ticks(form: str) -> None:
 def test_errors_and_the_wait_bound_are_the_frozen_step_s() -> None:
     plan, cell = _plan()
     new, old = SsmMonitor(plan, cell), SsmMonitor(plan, cell)
-    bad = [((np.zeros((2, 2)), [0.2, 0.2]), {}), ((np.zeros((2, 3)), [0.2]), {}),
-           ((np.zeros((2, 3)), [0.2, 0.2], [1.0]), {}), ((["a", "b", "c"], [0.2]), {}),
-           ((np.zeros((2, 3)), [0.2, 0.2], [], ["one"]), {}), (([[0, 0, 0]], [None]), {}),
-           (([[0, 0, 0]], [0.2], [1j]), {}), (([[0, 0, 0]], [[0.2]]), {})]  # fmt: skip
+    bad = [
+        ((np.zeros((2, 2)), [0.2, 0.2]), {}),
+        ((np.zeros((2, 3)), [0.2]), {}),
+        ((np.zeros((2, 3)), [0.2, 0.2], [1.0]), {}),
+        ((["a", "b", "c"], [0.2]), {}),
+        ((np.zeros((2, 3)), [0.2, 0.2], [], ["one"]), {}),
+        (([[0, 0, 0]], [None]), {}),
+        (([[0, 0, 0]], [0.2], [1j]), {}),
+        (([[0, 0, 0]], [[0.2]]), {}),
+    ]
     for args, kw in bad:
         assert _outcome(new.step, 0.0, *args, **kw) == _outcome(_frozen_step, old, 0.0, *args)
     blocker = (np.array([[0.3, 0.0, 0.5]]), [0.3], [0.0], ["Ann"])  # on the arm: a stop

@@ -75,20 +75,40 @@ def _frozen_plan(doc: dict[str, Any]) -> Plan:
         pr = Profile(*(tuple(m["profile"][k]) for k in ("t", "p", "v", "a", "j")))
         return Move(_array(m["q_from"], 4), _array(m["q_to"], 4), pr, m["law"], m["time_scale"])
 
-    segments = tuple(Segment(s["kind"], s["start_s"], s["duration_s"], s["origin"], s["target"],
-                             s["label"], _array(s["q_from"], 4), _array(s["q_to"], 4),
-                             move(s["move"])) for s in doc["segments"])  # fmt: skip
-    return Plan(tuple(doc["order"]), doc["cell_name"], doc["law"], segments,
-                tuple((n, _array(q, 4)) for n, q in doc["arrivals"]), doc["cycle_time_s"],
-                doc["cone_slowdown_s"], tuple(doc["branches"]))  # fmt: skip
+    segments = tuple(
+        Segment(
+            s["kind"],
+            s["start_s"],
+            s["duration_s"],
+            s["origin"],
+            s["target"],
+            s["label"],
+            _array(s["q_from"], 4),
+            _array(s["q_to"], 4),
+            move(s["move"]),
+        )
+        for s in doc["segments"]
+    )
+    return Plan(
+        tuple(doc["order"]),
+        doc["cell_name"],
+        doc["law"],
+        segments,
+        tuple((n, _array(q, 4)) for n, q in doc["arrivals"]),
+        doc["cycle_time_s"],
+        doc["cone_slowdown_s"],
+        tuple(doc["branches"]),
+    )
 
 
 def _frozen_run(case: dict[str, Any]) -> tuple[SafePlan, str]:
     """monitor_plan on a case's recorded plan and tracks: (the timeline, the block message)."""
     cell = load_cell(case["cell"])
     plan = _frozen_plan(FROZEN["plans"][case["plan"]])
-    people = [MovingSphere(p["name"], p["radius"], _array(p["times"], -1),
-                           _array(p["points"], -1, 3)) for p in case["tracks"]]  # fmt: skip
+    people = [
+        MovingSphere(p["name"], p["radius"], _array(p["times"], -1), _array(p["points"], -1, 3))
+        for p in case["tracks"]
+    ]
     params = dataclasses.replace(cell.ssm, max_wait_s=case["max_wait_s"])
     try:
         return monitor_plan(plan, cell, people, params), ""
@@ -103,9 +123,13 @@ def _check_frozen(case: dict[str, Any], safe: SafePlan, blocked: str) -> None:
     for f in ("t", "sigma", "rate", "separation_m", "protective_m"):
         np.testing.assert_allclose(getattr(safe, f)[every], case[f], rtol=0, atol=ATOL, err_msg=f)
     got = [[e.t_s, e.plan_time_s, e.separation_m, e.protective_distance_m] for e in safe.events]
-    np.testing.assert_allclose(np.reshape(got, (-1, 4)),
-                               np.reshape([e[1:5] for e in case["events"]], (-1, 4)),
-                               rtol=0, atol=ATOL, err_msg="events")  # fmt: skip
+    np.testing.assert_allclose(
+        np.reshape(got, (-1, 4)),
+        np.reshape([e[1:5] for e in case["events"]], (-1, 4)),
+        rtol=0,
+        atol=ATOL,
+        err_msg="events",
+    )
 
 
 @functools.cache
@@ -114,8 +138,7 @@ def _frozen_timeline(i: int) -> tuple[SafePlan, str]:
     return _frozen_run(CASES[i])
 
 
-@pytest.mark.parametrize("i", range(len(CASES)),
-                         ids=[f"{c['cell']}-{c['seed']}" for c in CASES])  # fmt: skip
+@pytest.mark.parametrize("i", range(len(CASES)), ids=[f"{c['cell']}-{c['seed']}" for c in CASES])
 def test_the_compiled_rule_gives_the_python_rule_s_timeline(i: int) -> None:
     _check_frozen(CASES[i], *_frozen_timeline(i))
 
@@ -148,8 +171,7 @@ def _python_twin(k: Any) -> Any:
 
 
 @pytest.mark.skipif(not JIT, reason="NUMBA_DISABLE_JIT: both sides would be the Python source")
-def test_the_compiled_loop_gives_its_python_source_s_bits(monkeypatch: pytest.MonkeyPatch
-                                                          ) -> None:  # fmt: skip
+def test_the_compiled_loop_gives_its_python_source_s_bits(monkeypatch: pytest.MonkeyPatch) -> None:
     """Same process, same machine, the same IEEE operations in the same order (numba does not
     contract or reorder without fastmath, and calls the same libm): the very same bits."""
     compiled, why = _frozen_timeline(4)
@@ -191,8 +213,13 @@ def test_the_loop_and_the_live_step_run_one_rule() -> None:
     sep = []
     for t in safe.t:
         on = [p for p in people if p.active(t)]
-        tick = mon.step(float(t), [p.position(t) for p in on], [p.radius for p in on],
-                        [p.max_speed for p in on], [p.name for p in on])  # fmt: skip
+        tick = mon.step(
+            float(t),
+            [p.position(t) for p in on],
+            [p.radius for p in on],
+            [p.max_speed for p in on],
+            [p.name for p in on],
+        )
         sep.append(tick.separation_m)
     np.testing.assert_array_equal(sep, safe.separation_m)
     assert tuple(mon.events) == safe.events and mon.done and len(safe.events) >= 2
@@ -210,19 +237,23 @@ def test_protective_distances_is_the_scalar_formula_elementwise() -> None:
     assert protective_distances(p, [1.0], 0.5, 1.2, 3.0)[0] == pytest.approx(0.6066666666666667)
 
 
-def test_a_kernel_calling_kernels_is_cached_under_its_callees_source(tmp_path: Path,
-                                                                     monkeypatch: pytest.MonkeyPatch
-                                                                     ) -> None:  # fmt: skip
+def test_a_kernel_calling_kernels_is_cached_under_its_callees_source(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """numba checks only the caller's file: the caller's cached name carries its callees'."""
-    (tmp_path / "kb.py").write_text("from conebot.model._jit import kernel\n\n"
-                                    "@kernel\ndef g(x):\n    return x + 1.0\n")  # fmt: skip
-    (tmp_path / "ka.py").write_text("from conebot.model._jit import kernel\nfrom kb import g\n\n"
-                                    "@kernel\ndef f(x):\n    return 2.0 * g(x)\n")  # fmt: skip
+    (tmp_path / "kb.py").write_text(
+        "from conebot.model._jit import kernel\n\n@kernel\ndef g(x):\n    return x + 1.0\n"
+    )
+    (tmp_path / "ka.py").write_text(
+        "from conebot.model._jit import kernel\nfrom kb import g\n\n"
+        "@kernel\ndef f(x):\n    return 2.0 * g(x)\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     names = []
     for body in ("x + 1.0", "x + 2.0"):
-        (tmp_path / "kb.py").write_text("from conebot.model._jit import kernel\n\n"
-                                        f"@kernel\ndef g(x):\n    return {body}\n")  # fmt: skip
+        (tmp_path / "kb.py").write_text(
+            f"from conebot.model._jit import kernel\n\n@kernel\ndef g(x):\n    return {body}\n"
+        )
         for mod in ("ka", "kb"):
             sys.modules.pop(mod, None)
         ka = importlib.import_module("ka")
@@ -233,14 +264,17 @@ def test_a_kernel_calling_kernels_is_cached_under_its_callees_source(tmp_path: P
     assert _bind_callees(ka.g.__wrapped__) is ka.g.__wrapped__  # no callees: itself
     # a file reached only through a callee in an already-seen file counts too: f (ka) → g (kb)
     # → g2 (kb) → h (kc); and a kernel calling itself is not bound to itself
-    kb_src = ("from conebot.model._jit import kernel\nfrom kc import h\n\n"
-              "@kernel\ndef g2(x):\n    return h(x)\n\n"
-              "@kernel\ndef g(x):\n    return g2(x) if x > 0 else g(1.0)\n")
+    kb_src = (
+        "from conebot.model._jit import kernel\nfrom kc import h\n\n"
+        "@kernel\ndef g2(x):\n    return h(x)\n\n"
+        "@kernel\ndef g(x):\n    return g2(x) if x > 0 else g(1.0)\n"
+    )
     (tmp_path / "kb.py").write_text(kb_src)
     chain = []
     for body in ("x + 1.0", "x + 3.0"):
-        (tmp_path / "kc.py").write_text("from conebot.model._jit import kernel\n\n"
-                                        f"@kernel\ndef h(x):\n    return {body}\n")  # fmt: skip
+        (tmp_path / "kc.py").write_text(
+            f"from conebot.model._jit import kernel\n\n@kernel\ndef h(x):\n    return {body}\n"
+        )
         for mod in ("ka", "kb", "kc"):
             sys.modules.pop(mod, None)
         ka = importlib.import_module("ka")
@@ -266,8 +300,12 @@ def test_a_tick_with_mismatched_people_arrays_is_refused() -> None:
 
     cell = load_cell("compact")
     mon = SsmMonitor(plan_order(["vanilla"], cell), cell)
-    for args in ((np.zeros((2, 3)), [0.2], [1.0, 1.0]), (np.zeros((2, 3)), [0.2, 0.2], [1.0]),
-                 ((), [0.2]), ((), (), [1.0])):  # fmt: skip
+    for args in (
+        (np.zeros((2, 3)), [0.2], [1.0, 1.0]),
+        (np.zeros((2, 3)), [0.2, 0.2], [1.0]),
+        ((), [0.2]),
+        ((), (), [1.0]),
+    ):
         with pytest.raises(InputError, match=r"SsmMonitor.step.radii, speeds = .* is invalid"):
             mon.step(0.0, *args)
     with pytest.raises(InputError, match=r"centers = \(2, 2\) is invalid; allowed: shape \(K, 3\)"):
@@ -283,10 +321,12 @@ def test_separations_refuse_what_the_kernel_would_read_past() -> None:
     from conebot.safety.ssm import separations
 
     cell = load_cell("compact")
-    for q, c, r, what in ((np.zeros(2), np.zeros((1, 3)), [0.1], "q must have shape"),
-                          (np.zeros((1, 4)), np.zeros((1, 3)), [0.1], "shape \\(4,\\)"),
-                          (np.zeros(4), np.zeros((2, 2)), [0.1, 0.1], "centers"),
-                          (np.zeros(4), [[0.0, 0.0, 1.0]], [0.1, 0.2], "radii")):  # fmt: skip
+    for q, c, r, what in (
+        (np.zeros(2), np.zeros((1, 3)), [0.1], "q must have shape"),
+        (np.zeros((1, 4)), np.zeros((1, 3)), [0.1], "shape \\(4,\\)"),
+        (np.zeros(4), np.zeros((2, 2)), [0.1, 0.1], "centers"),
+        (np.zeros(4), [[0.0, 0.0, 1.0]], [0.1, 0.2], "radii"),
+    ):
         with pytest.raises(InputError, match=what):
             separations(cell, q, c, r)  # type: ignore[arg-type]
     d = separations(cell, np.zeros(4), [[3.0, 0.0, 0.0]], [0.2])  # type: ignore[arg-type]
@@ -303,8 +343,9 @@ def test_a_plan_the_kernel_cannot_read_is_refused() -> None:
     with pytest.raises(InputError, match="segments = \\(\\) is invalid; allowed: at least one"):
         plan_arrays(dataclasses.replace(plan, segments=()), np.zeros(0), np.zeros(0))
     k = next(i for i, g in enumerate(plan.segments) if g.move is not None)
-    bad = dataclasses.replace(plan.segments[k].move, profile=Profile((0.0,), (0.0,), (0.0,),
-                                                                      (0.0,), ()))  # fmt: skip
+    bad = dataclasses.replace(
+        plan.segments[k].move, profile=Profile((0.0,), (0.0,), (0.0,), (0.0,), ())
+    )
     segs = list(plan.segments)
     segs[k] = dataclasses.replace(segs[k], move=bad)
     with pytest.raises(InputError, match=f"segment {k}.profile = '1 breakpoints, 0 jerks' is"):

@@ -31,8 +31,9 @@ def free_port() -> int:
 class ShopServer:
     """``python -m conebot.cli shop`` on a free port; :meth:`kill` sends SIGKILL."""
 
-    def __init__(self, db: Path, *, speed: float = 50.0, cell: str = "compact",
-                 extra: tuple[str, ...] = ()) -> None:  # fmt: skip
+    def __init__(
+        self, db: Path, *, speed: float = 50.0, cell: str = "compact", extra: tuple[str, ...] = ()
+    ) -> None:
         self.db, self.speed, self.cell, self.extra = db, speed, cell, extra
         self.port = 0
         self.proc: subprocess.Popen[bytes] | None = None
@@ -44,12 +45,31 @@ class ShopServer:
     def start(self, wait: bool = True, port: int | None = None) -> ShopServer:
         """Start on ``port`` (a restart on the same one after :meth:`kill`), else a free one."""
         self.port = port or free_port()
-        env = {**os.environ, "CONEBOT_SHOP_TOKEN": TOKEN,
-               "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])}
+        env = {
+            **os.environ,
+            "CONEBOT_SHOP_TOKEN": TOKEN,
+            "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")]),
+        }
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "conebot.cli", "shop", "--cell", self.cell, "--db",
-             str(self.db), "--port", str(self.port), "--speed", str(self.speed), *self.extra],
-            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "conebot.cli",
+                "shop",
+                "--cell",
+                self.cell,
+                "--db",
+                str(self.db),
+                "--port",
+                str(self.port),
+                "--speed",
+                str(self.speed),
+                *self.extra,
+            ],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )
         if wait:
             self.wait_ready()
         return self
@@ -97,8 +117,7 @@ def op() -> dict[str, str]:
     return {"Authorization": f"Bearer {TOKEN}"}
 
 
-def wait_for(client: httpx.Client, order_id: int, status: str, timeout: float = 60.0
-             ) -> dict:  # type: ignore[type-arg]  # fmt: skip
+def wait_for(client: httpx.Client, order_id: int, status: str, timeout: float = 60.0) -> dict:  # type: ignore[type-arg]
     """Poll an order until it has ``status``; fail on a terminal other status."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:

@@ -39,8 +39,9 @@ class CrashLog:
 
 def _post(client: httpx.Client, log: CrashLog, key: str) -> bool:
     try:
-        r = client.post("/api/orders", json={"flavors": log.bodies[key]},
-                        headers={"Idempotency-Key": key})  # fmt: skip
+        r = client.post(
+            "/api/orders", json={"flavors": log.bodies[key]}, headers={"Idempotency-Key": key}
+        )
     except httpx.TransportError:
         return False
     if r.status_code != 201:
@@ -64,8 +65,9 @@ def run_cycles(db: Path, cycles: int, seed: int, speed: float = 50.0) -> CrashLo
         for key in list(log.pending):  # the answers lost in the last crash: retry
             _post(client, log, key)
 
-        def poster(k0: int, count: int, client: httpx.Client = client,
-                   stop: threading.Event = stop) -> None:  # fmt: skip
+        def poster(
+            k0: int, count: int, client: httpx.Client = client, stop: threading.Event = stop
+        ) -> None:
             for i in range(count):
                 if stop.is_set():
                     return
@@ -86,8 +88,9 @@ def run_cycles(db: Path, cycles: int, seed: int, speed: float = 50.0) -> CrashLo
         th.join(10)
         client.close()
         with sqlite3.connect(db) as con:
-            log.preparing_at_kill |= {r[0] for r in con.execute(
-                "SELECT id FROM orders WHERE status = 'preparing'")}  # fmt: skip
+            log.preparing_at_kill |= {
+                r[0] for r in con.execute("SELECT id FROM orders WHERE status = 'preparing'")
+            }
         log.cycles += 1
     srv = ShopServer(db, speed=speed, cell=TINY).start()
     try:
@@ -97,8 +100,9 @@ def run_cycles(db: Path, cycles: int, seed: int, speed: float = 50.0) -> CrashLo
             t0 = time.monotonic()
             while time.monotonic() - t0 < 120:
                 with sqlite3.connect(db) as con:
-                    left = con.execute("SELECT COUNT(*) FROM orders WHERE status IN "
-                                       "('queued', 'preparing')").fetchone()[0]  # fmt: skip
+                    left = con.execute(
+                        "SELECT COUNT(*) FROM orders WHERE status IN ('queued', 'preparing')"
+                    ).fetchone()[0]
                 if left == 0:
                     break
                 time.sleep(0.1)
@@ -112,10 +116,15 @@ def check(db: Path, log: CrashLog) -> dict[str, int]:
     served in order. Returns counts by status."""
     with sqlite3.connect(db) as con:
         rows = con.execute("SELECT id, idem_key, flavors, status, reason FROM orders").fetchall()
-        prep = [r[0] for r in con.execute("SELECT order_id FROM events WHERE kind = 'status' "
-                                          "AND json_extract(detail, '$.status') = 'preparing' "
-                                          "AND json_extract(detail, '$.step') = 'planning' "
-                                          "ORDER BY id")]  # fmt: skip
+        prep = [
+            r[0]
+            for r in con.execute(
+                "SELECT order_id FROM events WHERE kind = 'status' "
+                "AND json_extract(detail, '$.status') = 'preparing' "
+                "AND json_extract(detail, '$.step') = 'planning' "
+                "ORDER BY id"
+            )
+        ]
     by_key: dict[str, list[tuple[int, list[str], str, str]]] = {}
     for oid, key, fl, st, why in rows:
         by_key.setdefault(key, []).append((oid, json.loads(fl), st, why))

@@ -44,8 +44,11 @@ def test_order_stream_execute_collect(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
     # paused until the stream is open, so that it sees the order from its first state
     assert c.post("/api/operator/pause", headers=op()).status_code == 200
-    r = c.post("/api/orders", json={"flavors": ["vanilla", "Mango"], "name": "Ada"},
-               headers={"Idempotency-Key": "e2e-1"})  # fmt: skip
+    r = c.post(
+        "/api/orders",
+        json={"flavors": ["vanilla", "Mango"], "name": "Ada"},
+        headers={"Idempotency-Key": "e2e-1"},
+    )
     assert r.status_code == 201, r.text
     o = r.json()
     assert o["flavors"] == ["vanilla", "mango"] and o["status"] in ("queued", "preparing")
@@ -53,11 +56,13 @@ def test_order_stream_execute_collect(server: ShopServer) -> None:
     # committed before the 201: the file on disk has it
     with sqlite3.connect(server.db) as db:
         assert db.execute("SELECT flavors FROM orders WHERE id = ?", (o["id"],)).fetchone() == (
-            '["vanilla", "mango"]',)
+            '["vanilla", "mango"]',
+        )
     seen: list[dict] = []  # type: ignore[type-arg]
     done = threading.Event()
-    threading.Thread(target=_stream, args=(f"{server.url}/api/orders/{o['id']}/events", seen,
-                                           done), daemon=True).start()  # fmt: skip
+    threading.Thread(
+        target=_stream, args=(f"{server.url}/api/orders/{o['id']}/events", seen, done), daemon=True
+    ).start()
     t0 = time.monotonic()
     while not seen and time.monotonic() - t0 < 20:  # the stream's first event: its state now
         time.sleep(0.01)
@@ -80,8 +85,9 @@ def test_order_stream_execute_collect(server: ShopServer) -> None:
     # every step is in the database's event log with its time
     ev = c.get("/api/operator/state", headers=op()).json()["events"]
     mine = [e for e in ev if e["order_id"] == o["id"]]
-    assert [e.get("step") for e in mine if e["kind"] == "status"
-            and e["status"] == "preparing"] == order
+    assert [
+        e.get("step") for e in mine if e["kind"] == "status" and e["status"] == "preparing"
+    ] == order
     assert all(b["t"] >= a["t"] for a, b in itertools.pairwise(mine))
 
 
@@ -107,18 +113,25 @@ def test_idempotency_replay_and_conflict(server: ShopServer) -> None:
     assert n == (1,)
 
 
-@pytest.mark.parametrize(("body", "field", "value"), [
-    ({"flavors": ["pistachio"]}, "flavors[0]", "pistachio"),
-    ({"flavors": ["vanilla"] * 4}, "flavors", ["vanilla"] * 4),
-    ({"flavors": []}, "flavors", []),
-    ({}, "flavors", None),
-    ({"flavors": ["vanilla"], "size": "xl"}, "size", "xl"),
-    ({"flavors": ["vanilla"], "name": "x" * 41}, "name", "x" * 41),
-    ({"flavors": ["vanilla"], "name": "a\u0000b"}, "name", "a\u0000b"),
-    ({"flavors": [3]}, "flavors[0]", 3),
-])  # fmt: skip
-def test_bad_orders_are_refused_naming_field_value_allowed(server: ShopServer, body: dict,  # type: ignore[type-arg]
-                                                          field: str, value: object) -> None:
+@pytest.mark.parametrize(
+    ("body", "field", "value"),
+    [
+        ({"flavors": ["pistachio"]}, "flavors[0]", "pistachio"),
+        ({"flavors": ["vanilla"] * 4}, "flavors", ["vanilla"] * 4),
+        ({"flavors": []}, "flavors", []),
+        ({}, "flavors", None),
+        ({"flavors": ["vanilla"], "size": "xl"}, "size", "xl"),
+        ({"flavors": ["vanilla"], "name": "x" * 41}, "name", "x" * 41),
+        ({"flavors": ["vanilla"], "name": "a\u0000b"}, "name", "a\u0000b"),
+        ({"flavors": [3]}, "flavors[0]", 3),
+    ],
+)
+def test_bad_orders_are_refused_naming_field_value_allowed(
+    server: ShopServer,
+    body: dict,  # type: ignore[type-arg]
+    field: str,
+    value: object,
+) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
     before = c.get("/api/operator/stats", headers=op()).json()["orders"]
     r = c.post("/api/orders", json=body)
@@ -139,8 +152,9 @@ def test_malformed_json_nan_and_oversize(server: ShopServer) -> None:
         assert r.status_code == 400 and r.json()["field"] == "body", (body[:20], r.text)
     r = c.post("/api/orders", content=b'{"flavors": ["vanilla"], "name": "\\ud800"}')
     assert r.status_code == 422 and r.json()["field"] == "name"  # JSON, but not valid text
-    r = c.post("/api/orders", content=b'{"flavors": ["vanilla"]}',
-               headers={"Content-Type": "text/plain"})  # read as JSON whatever the type
+    r = c.post(
+        "/api/orders", content=b'{"flavors": ["vanilla"]}', headers={"Content-Type": "text/plain"}
+    )  # read as JSON whatever the type
     assert r.status_code == 201
     big = json.dumps({"flavors": ["vanilla"], "name": "x" * 20_000}).encode()
     r = c.post("/api/orders", content=big, headers={"Content-Type": "application/json"})
@@ -162,13 +176,24 @@ def test_operator_endpoints_need_the_token(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
     o = c.post("/api/orders", json={"flavors": ["vanilla"]}).json()
     before = c.get("/api/operator/state", headers=op()).json()
-    endpoints = [("POST", "/api/operator/pause"), ("POST", "/api/operator/resume"),
-                 ("POST", "/api/operator/stop"), ("POST", f"/api/orders/{o['id']}/cancel"),
-                 ("POST", f"/api/orders/{o['id']}/collected"), ("GET", "/api/operator/stats"),
-                 ("GET", "/api/operator/state"), ("GET", "/api/operator/stream"),
-                 ("GET", f"/api/orders/{o['id']}/recording")]  # fmt: skip
-    bad = [{}, {"Authorization": "Bearer wrong"}, {"Authorization": f"Basic {TOKEN}"},
-           {"Authorization": f"Bearer {TOKEN}x"}, {"Authorization": TOKEN}]  # fmt: skip
+    endpoints = [
+        ("POST", "/api/operator/pause"),
+        ("POST", "/api/operator/resume"),
+        ("POST", "/api/operator/stop"),
+        ("POST", f"/api/orders/{o['id']}/cancel"),
+        ("POST", f"/api/orders/{o['id']}/collected"),
+        ("GET", "/api/operator/stats"),
+        ("GET", "/api/operator/state"),
+        ("GET", "/api/operator/stream"),
+        ("GET", f"/api/orders/{o['id']}/recording"),
+    ]
+    bad = [
+        {},
+        {"Authorization": "Bearer wrong"},
+        {"Authorization": f"Basic {TOKEN}"},
+        {"Authorization": f"Bearer {TOKEN}x"},
+        {"Authorization": TOKEN},
+    ]
     for method, path in endpoints:
         for h in bad:
             r = c.request(method, path, headers=h)
@@ -184,25 +209,36 @@ def test_operator_endpoints_need_the_token(server: ShopServer) -> None:
 def test_sql_in_any_field_is_stored_as_text(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
     evil = "x'); DROP TABLE orders; --"
-    r = c.post("/api/orders", json={"flavors": ["vanilla"], "name": evil},
-               headers={"Idempotency-Key": "k' OR '1'='1"})  # fmt: skip
+    r = c.post(
+        "/api/orders",
+        json={"flavors": ["vanilla"], "name": evil},
+        headers={"Idempotency-Key": "k' OR '1'='1"},
+    )
     assert r.status_code == 201
     oid = r.json()["id"]
     assert c.get(f"/api/orders/{oid}").json()["name"] == evil
     r = c.post("/api/orders", json={"flavors": ["vanilla'; DELETE FROM orders; --"]})
     assert r.status_code == 422
     with sqlite3.connect(server.db) as db:
-        assert db.execute("SELECT name, idem_key FROM orders WHERE id = ?", (oid,)).fetchone() \
-            == (evil, "k' OR '1'='1")  # fmt: skip
+        assert db.execute("SELECT name, idem_key FROM orders WHERE id = ?", (oid,)).fetchone() == (
+            evil,
+            "k' OR '1'='1",
+        )
         assert db.execute("SELECT COUNT(*) FROM orders").fetchone()[0] >= oid
     assert c.get("/api/orders/999999").status_code == 404
 
 
 def test_people_frames_are_validated(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
+
     def good(**kw: object) -> dict:  # type: ignore[type-arg]
-        return {"id": "p1", "position": [2.0, 0.0, 1.0], "radius": 0.2,
-                "timestamp": time.time(), **kw}  # fmt: skip
+        return {
+            "id": "p1",
+            "position": [2.0, 0.0, 1.0],
+            "radius": 0.2,
+            "timestamp": time.time(),
+            **kw,
+        }
 
     assert c.post("/api/people", json={"people": [good()]}).status_code == 200
     cases = [
@@ -218,8 +254,11 @@ def test_people_frames_are_validated(server: ShopServer) -> None:
     for body, field in cases:
         r = c.post("/api/people", json=body())
         assert r.status_code == 422 and r.json()["field"] == field, (field, r.text)
-    r = c.post("/api/people", content=b'{"people": [{"id": "p", "position": [NaN, 0, 0], '
-                                      b'"radius": 0.2, "timestamp": 1}]}')  # fmt: skip
+    r = c.post(
+        "/api/people",
+        content=b'{"people": [{"id": "p", "position": [NaN, 0, 0], '
+        b'"radius": 0.2, "timestamp": 1}]}',
+    )
     assert r.status_code == 400 and r.json()["field"] == "body"  # NaN is not JSON
     # an empty frame with a fresh timestamp clears the cell
     assert c.post("/api/people", json={"people": [], "timestamp": time.time()}).status_code == 200

@@ -33,12 +33,17 @@ def _connection(r: httpx.Response) -> object:
 
 CRAFTED = [
     # refused, then writing the refusal raised UnicodeEncodeError (a lone surrogate)
-    ("POST", "/api/orders", b'{"flavors": ["vanilla"], "name": "\\ud800"}', 422, "name",
-     "\\ud800"),
+    ("POST", "/api/orders", b'{"flavors": ["vanilla"], "name": "\\ud800"}', 422, "name", "\\ud800"),
     # OverflowError from SQLite (its INTEGER is 64-bit)
     ("GET", "/api/orders/9223372036854775808", None, 422, "order_id", "9223372036854775808"),
-    ("GET", "/api/operator/state?after=99999999999999999999999", None, 422, "after",
-     "99999999999999999999999"),
+    (
+        "GET",
+        "/api/operator/state?after=99999999999999999999999",
+        None,
+        422,
+        "after",
+        "99999999999999999999999",
+    ),
     # their neighbours
     ("GET", "/api/orders/9223372036854775807", None, 404, "order_id", 9223372036854775807),
     ("GET", "/api/orders/-9223372036854775809", None, 422, "order_id", "-9223372036854775809"),
@@ -48,26 +53,66 @@ CRAFTED = [
     ("GET", "/api/orders/1_0", None, 422, "order_id", "1_0"),
     ("GET", "/api/operator/state?after=%2B1", None, 422, "after", "+1"),
     ("GET", "/api/operator/state?after=1.0", None, 422, "after", "1.0"),
-    ("GET", "/api/operator/stream?after=9223372036854775808", None, 422, "after",
-     "9223372036854775808"),
-    ("POST", "/api/orders/9223372036854775808/cancel", None, 422, "order_id",
-     "9223372036854775808"),
+    (
+        "GET",
+        "/api/operator/stream?after=9223372036854775808",
+        None,
+        422,
+        "after",
+        "9223372036854775808",
+    ),
+    (
+        "POST",
+        "/api/orders/9223372036854775808/cancel",
+        None,
+        422,
+        "order_id",
+        "9223372036854775808",
+    ),
     ("POST", "/api/orders", b'{"flavors": ["\\udfff"]}', 422, "flavors[0]", "\\udfff"),
-    ("POST", "/api/people", b'{"people": [{"id": "\\ud83d", "position": [1, 1, 1], "radius": 1, '
-     b'"timestamp": 1}]}', 422, "people[0].id", "\\ud83d"),
+    (
+        "POST",
+        "/api/people",
+        b'{"people": [{"id": "\\ud83d", "position": [1, 1, 1], "radius": 1, "timestamp": 1}]}',
+        422,
+        "people[0].id",
+        "\\ud83d",
+    ),
     ("POST", "/api/people", b'{"people": [], "timestamp": 1e400}', 422, "timestamp", "inf"),
-    ("POST", "/api/people", b'{"people": [{"id": 99999999999999999999999999, "position": '
-     b'[1, 1, 1], "radius": 1, "timestamp": 1}]}', 422, "people[0].timestamp", 1.0),
-    ("POST", "/api/orders", b'{"flavors": ["vanilla"], "name": "\xed\xa0\x80"}', 400, "body",
-     None),  # a surrogate encoded in the bytes: not UTF-8, not JSON
-]  # fmt: skip
+    (
+        "POST",
+        "/api/people",
+        b'{"people": [{"id": 99999999999999999999999999, "position": '
+        b'[1, 1, 1], "radius": 1, "timestamp": 1}]}',
+        422,
+        "people[0].timestamp",
+        1.0,
+    ),
+    (
+        "POST",
+        "/api/orders",
+        b'{"flavors": ["vanilla"], "name": "\xed\xa0\x80"}',
+        400,
+        "body",
+        None,
+    ),  # a surrogate encoded in the bytes: not UTF-8, not JSON
+]
 
 
-@pytest.mark.parametrize(("method", "url", "body", "status", "field", "value"), CRAFTED,
-                         ids=[f"{m} {u[:40]} {(b or b'')[:24]!r}" for m, u, b, *_ in CRAFTED])
+@pytest.mark.parametrize(
+    ("method", "url", "body", "status", "field", "value"),
+    CRAFTED,
+    ids=[f"{m} {u[:40]} {(b or b'')[:24]!r}" for m, u, b, *_ in CRAFTED],
+)
 def test_crafted_requests_are_refused_and_the_connection_stays_open(
-        server: ShopServer, method: str, url: str, body: bytes | None, status: int, field: str,
-        value: object) -> None:  # fmt: skip
+    server: ShopServer,
+    method: str,
+    url: str,
+    body: bytes | None,
+    status: int,
+    field: str,
+    value: object,
+) -> None:
     with httpx.Client(base_url=server.url, timeout=10, headers=op()) as c:
         first = c.get("/api/health")
         r = c.request(method, url, content=body)
@@ -86,16 +131,22 @@ def test_crafted_requests_are_refused_and_the_connection_stays_open(
 def test_the_refusal_names_the_field_value_and_allowed(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
     e = c.post("/api/orders", content=b'{"flavors": ["vanilla"], "name": "\\ud800"}').json()
-    assert e["error"] == ("POST /api/orders.name = '\\ud800' is invalid; allowed: text of at "
-                          "most 40 characters, no control characters (optional; null: none)")
+    assert e["error"] == (
+        "POST /api/orders.name = '\\ud800' is invalid; allowed: text of at "
+        "most 40 characters, no control characters (optional; null: none)"
+    )
     e = c.get("/api/orders/9223372036854775808").json()
     assert e["allowed"] == "an order id, 1 to 2^63 − 1"
     e = c.post("/api/orders", json={"flavors": ["vanilla"], "size": "xl"}).json()
     assert "size = 'xl' is not a field; allowed: flavors, name" in e["error"]
     e = c.post("/api/orders", json={"name": "Ada"}).json()
     assert e["field"] == "flavors" and e["value"] is None and "is missing" in e["error"]
-    e = c.post("/api/people", json={"people": [{"id": "p", "position": [0, 0, 0],
-                                                "radius": 0.2, "timestamp": 1, "v": 2}]}).json()
+    e = c.post(
+        "/api/people",
+        json={
+            "people": [{"id": "p", "position": [0, 0, 0], "radius": 0.2, "timestamp": 1, "v": 2}]
+        },
+    ).json()
     assert e["field"] == "people[0].v" and e["allowed"] == "id, position, radius, timestamp"
     long = "x" * 5000
     e = c.post("/api/orders", json={"flavors": [long]}).json()
@@ -116,8 +167,21 @@ def test_unknown_paths_and_methods_have_the_error_shape(server: ShopServer) -> N
 def test_openapi_has_a_schema_for_every_body_and_answer(server: ShopServer) -> None:
     spec = httpx.get(server.url + "/openapi.json", timeout=10).json()
     schemas = spec["components"]["schemas"]
-    assert {"OrderIn", "PeopleFrameIn", "PersonIn", "OrderView", "Menu", "Wait", "Health",
-            "PeopleAck", "OperatorState", "ArmView", "Event", "Stats", "ErrorReply"} <= set(schemas)
+    assert {
+        "OrderIn",
+        "PeopleFrameIn",
+        "PersonIn",
+        "OrderView",
+        "Menu",
+        "Wait",
+        "Health",
+        "PeopleAck",
+        "OperatorState",
+        "ArmView",
+        "Event",
+        "Stats",
+        "ErrorReply",
+    } <= set(schemas)
     assert "HTTPValidationError" not in schemas  # FastAPI's own 422 shape is not ours
     ops = [(m, p, o) for p, item in spec["paths"].items() for m, o in item.items()]
     assert len(ops) == 22
@@ -136,12 +200,14 @@ def test_openapi_has_a_schema_for_every_body_and_answer(server: ShopServer) -> N
         for code, resp in o["responses"].items():
             if code[0] == "4":
                 assert resp["content"]["application/json"]["schema"]["$ref"].endswith(
-                    "/ErrorReply"), (method, path, code)
+                    "/ErrorReply"
+                ), (method, path, code)
         if method == "post" and path in ("/api/orders", "/api/people"):
             body = o["requestBody"]["content"]["application/json"]["schema"]["$ref"]
             assert body.endswith(("/OrderIn", "/PeopleFrameIn")) and "400" in o["responses"]
-        if path.startswith("/api/operator") or path.endswith(("/cancel", "/collected",
-                                                              "/recording")):
+        if path.startswith("/api/operator") or path.endswith(
+            ("/cancel", "/collected", "/recording")
+        ):
             assert o["security"] == [{"HTTPBearer": []}] and "401" in o["responses"]
     order = schemas["OrderIn"]
     assert order["additionalProperties"] is False and order["required"] == ["flavors"]
@@ -154,14 +220,24 @@ def test_openapi_has_a_schema_for_every_body_and_answer(server: ShopServer) -> N
 def test_docs_is_swagger_ui_served_from_the_package(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
     page = c.get("/docs")
-    assert page.status_code == 200 and "default-src 'self'" in page.headers[
-        "content-security-policy"]  # fmt: skip
+    assert (
+        page.status_code == 200 and "default-src 'self'" in page.headers["content-security-policy"]
+    )
     assets = re.findall(r'(?:src|href)="(/docs/[^"]+)"', page.text)
     assert set(assets) == {"/docs/swagger-ui.css", "/docs/swagger-ui-bundle.js", "/docs/init.js"}
-    sums = dict(line.split()[::-1] for line in re.findall(
-        r"^[0-9a-f]{64}  \S+$", (VENDORED / "README.md").read_text("utf-8"), re.M))  # fmt: skip
-    assert set(sums) == {"swagger-ui-bundle.js", "swagger-ui.css", "LICENSE", "NOTICE",
-                         "swagger-ui-bundle.js.LICENSE.txt"}
+    sums = dict(
+        line.split()[::-1]
+        for line in re.findall(
+            r"^[0-9a-f]{64}  \S+$", (VENDORED / "README.md").read_text("utf-8"), re.M
+        )
+    )
+    assert set(sums) == {
+        "swagger-ui-bundle.js",
+        "swagger-ui.css",
+        "LICENSE",
+        "NOTICE",
+        "swagger-ui-bundle.js.LICENSE.txt",
+    }
     for name, digest in sums.items():  # unchanged copies of swagger-ui-dist, in the package
         r = c.get(f"/docs/{name}")
         assert r.status_code == 200 and hashlib.sha256(r.content).hexdigest() == digest, name

@@ -63,7 +63,8 @@ def shop(tmp_path: Path):  # type: ignore[no-untyped-def]
 
 
 def test_a_stop_brakes_and_reports_the_arm_where_it_is_then_recovers_from_there(
-        shop: ShopServer) -> None:  # fmt: skip
+    shop: ShopServer,
+) -> None:
     c = httpx.Client(base_url=shop.url, timeout=10)
     oid = c.post("/api/orders", json={"flavors": ["vanilla", "chocolate", "mango"]}).json()["id"]
     _at_step(c, oid, "flavor 2: chocolate")
@@ -92,8 +93,7 @@ def test_a_stop_brakes_and_reports_the_arm_where_it_is_then_recovers_from_there(
     assert "executor error" not in str(_events(c))  # no jump was ever refused by the driver
 
 
-def test_a_cancel_mid_order_recovers_by_itself_from_where_the_arm_stopped(
-        shop: ShopServer) -> None:  # fmt: skip
+def test_a_cancel_mid_order_recovers_by_itself_from_where_the_arm_stopped(shop: ShopServer) -> None:
     c = httpx.Client(base_url=shop.url, timeout=10)
     oid = c.post("/api/orders", json={"flavors": ["vanilla", "mango"]}).json()["id"]
     nxt = c.post("/api/orders", json={"flavors": ["chocolate"]}).json()["id"]
@@ -125,8 +125,7 @@ def test_an_emergency_stop_holds_at_once_and_resume_recovers(shop: ShopServer) -
     _until(lambda: _arm(c)["state"] == "idle" and _home_distance(_kept(shop.db)) < 1e-9)
 
 
-def test_after_sigkill_the_restarted_shop_reads_the_arm_and_recovers_first(
-        tmp_path: Path) -> None:  # fmt: skip
+def test_after_sigkill_the_restarted_shop_reads_the_arm_and_recovers_first(tmp_path: Path) -> None:
     db = tmp_path / "shop.sqlite"
     srv = ShopServer(db, speed=5.0).start()
     c = httpx.Client(base_url=srv.url, timeout=10)
@@ -153,7 +152,8 @@ def test_after_sigkill_the_restarted_shop_reads_the_arm_and_recovers_first(
 
 
 def test_a_second_shop_on_the_same_database_is_refused_and_changes_nothing(
-        shop: ShopServer) -> None:  # fmt: skip
+    shop: ShopServer,
+) -> None:
     c = httpx.Client(base_url=shop.url, timeout=10)
     oid = c.post("/api/orders", json={"flavors": ["vanilla", "chocolate", "mango"]}).json()["id"]
     wait_for(c, oid, "preparing")
@@ -161,8 +161,23 @@ def test_a_second_shop_on_the_same_database_is_refused_and_changes_nothing(
 
     env = {**os.environ, "CONEBOT_SHOP_TOKEN": TOKEN, "PYTHONPATH": str(SRC)}
     second = subprocess.run(
-        [sys.executable, "-m", "conebot.cli", "shop", "--cell", "compact", "--db", str(shop.db),
-         "--port", "1"], env=env, capture_output=True, text=True, timeout=60)  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "conebot.cli",
+            "shop",
+            "--cell",
+            "compact",
+            "--db",
+            str(shop.db),
+            "--port",
+            "1",
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert second.returncode == 2, second.stderr
     assert shop.proc is not None
     assert f"database {shop.db} is held by process {shop.proc.pid}" in second.stderr
@@ -178,12 +193,15 @@ def test_the_shop_serves_on_the_mujoco_twin_and_recovers_it_after_a_stop(tmp_pat
     plan = plan_order(["vanilla", "mango"], CELL)  # the order's plan, as the shop makes it
     qd = plan.evaluate(np.linspace(0.0, plan.cycle_time_s, 4000))[1]
     cycle = np.max(np.abs(qd), axis=0) * 5.0 / CELL.driver.rate_hz  # one --speed 5 cycle
-    srv = ShopServer(tmp_path / "shop.sqlite", speed=5.0,
-                     extra=("--driver", "mujoco")).start()  # fmt: skip
+    srv = ShopServer(tmp_path / "shop.sqlite", speed=5.0, extra=("--driver", "mujoco")).start()
     try:
         c = httpx.Client(base_url=srv.url, timeout=10)
         oid = c.post("/api/orders", json={"flavors": ["vanilla", "mango"]}).json()["id"]
-        _at_step(c, oid, "flavor 2: mango", )
+        _at_step(
+            c,
+            oid,
+            "flavor 2: mango",
+        )
         arm = _arm(c)
         assert arm["driver"] == "mujoco"
         # measured and commanded differ by the servo's error (the twin tracks within 0.07°,
@@ -208,7 +226,8 @@ def test_the_shop_serves_on_the_mujoco_twin_and_recovers_it_after_a_stop(tmp_pat
 
 
 def test_the_shop_drives_a_dynamixel_bus_and_a_second_shop_on_its_port_is_refused(
-        tmp_path: Path) -> None:  # fmt: skip
+    tmp_path: Path,
+) -> None:
     """The real SDK in a real shop process, against the Protocol 2.0 emulator on a pty; the
     arm stands 10° of joint 1 off home at power-on, so the shop recovers before serving."""
     pytest.importorskip("dynamixel_sdk")
@@ -221,10 +240,14 @@ def test_the_shop_drives_a_dynamixel_bus_and_a_second_shop_on_its_port_is_refuse
     ids = list(CELL.driver.ids)
     q0 = CELL.station("home").q + np.array([math.radians(10), 0, 0, 0])
     ticks = [round(2048 + x * 4096 / (2 * math.pi)) for x in q0]
-    with Bus(ids, {1: 1120, 2: 1120, 3: 1120, 4: 1020},
-             positions=dict(zip(ids, ticks, strict=True))) as bus:  # fmt: skip
-        srv = ShopServer(tmp_path / "shop.sqlite", speed=1.0,
-                         extra=("--driver", "dynamixel", "--serial-port", bus.port)).start()
+    with Bus(
+        ids, {1: 1120, 2: 1120, 3: 1120, 4: 1020}, positions=dict(zip(ids, ticks, strict=True))
+    ) as bus:
+        srv = ShopServer(
+            tmp_path / "shop.sqlite",
+            speed=1.0,
+            extra=("--driver", "dynamixel", "--serial-port", bus.port),
+        ).start()
         try:
             c = httpx.Client(base_url=srv.url, timeout=10)
             seen = [e for e in _events(c, "arm") if e.get("event") == "not at home"]
@@ -232,10 +255,27 @@ def test_the_shop_drives_a_dynamixel_bus_and_a_second_shop_on_its_port_is_refuse
             np.testing.assert_allclose(seen[0]["q_rad"], q0, atol=math.pi / 4096)
             env = {**os.environ, "CONEBOT_SHOP_TOKEN": TOKEN, "PYTHONPATH": str(SRC)}
             second = subprocess.run(
-                [sys.executable, "-m", "conebot.cli", "shop", "--cell", "compact", "--db",
-                 str(tmp_path / "other.sqlite"), "--port", "1", "--driver", "dynamixel",
-                 "--serial-port", bus.port], env=env, capture_output=True, text=True,
-                timeout=60)  # fmt: skip
+                [
+                    sys.executable,
+                    "-m",
+                    "conebot.cli",
+                    "shop",
+                    "--cell",
+                    "compact",
+                    "--db",
+                    str(tmp_path / "other.sqlite"),
+                    "--port",
+                    "1",
+                    "--driver",
+                    "dynamixel",
+                    "--serial-port",
+                    bus.port,
+                ],
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=60,
+            )
             assert second.returncode == 2
             assert srv.proc is not None
             assert f"serial port {bus.port} is held by process {srv.proc.pid}" in second.stderr

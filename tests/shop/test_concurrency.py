@@ -41,8 +41,12 @@ def test_fifty_clients_five_hundred_orders_with_retries(tmp_path: Path) -> None:
                     for attempt in range(1 + int(rng.integers(0, 3))):
                         t = 0.001 if attempt == 0 and rng.random() < 0.2 else 10.0
                         try:
-                            r = h.post("/api/orders", json=body, timeout=t,
-                                       headers={"Idempotency-Key": key})  # fmt: skip
+                            r = h.post(
+                                "/api/orders",
+                                json=body,
+                                timeout=t,
+                                headers={"Idempotency-Key": key},
+                            )
                         except httpx.TimeoutException:
                             continue
                         if r.status_code != 201:
@@ -82,11 +86,19 @@ def test_fifty_clients_five_hundred_orders_with_retries(tmp_path: Path) -> None:
             time.sleep(0.1)
         base.post("/api/operator/pause", headers=op())
         with sqlite3.connect(srv.db) as db:
-            started = [r[0] for r in db.execute(
-                "SELECT order_id FROM events WHERE json_extract(detail, '$.step') = 'planning' "
-                "ORDER BY id")]  # fmt: skip
-            ready = [r[0] for r in db.execute("SELECT id FROM orders WHERE status = 'ready' "
-                                              "ORDER BY ready_at")]  # fmt: skip
+            started = [
+                r[0]
+                for r in db.execute(
+                    "SELECT order_id FROM events WHERE json_extract(detail, '$.step') = 'planning' "
+                    "ORDER BY id"
+                )
+            ]
+            ready = [
+                r[0]
+                for r in db.execute(
+                    "SELECT id FROM orders WHERE status = 'ready' ORDER BY ready_at"
+                )
+            ]
         assert len(ready) >= SERVED
         assert started[: len(ready)] == ready == list(range(1, len(ready) + 1))
     finally:

@@ -82,8 +82,14 @@ def test_every_step_is_logged_and_a_stall_drives_no_burst() -> None:
     ex.connect()
     ex._serve(types.SimpleNamespace(id=1, flavors=ORDER))  # type: ignore[arg-type]
     assert clock.stalled
-    assert store.steps == ["planning", "cone", "flavor 1: vanilla", "flavor 2: chocolate",
-                           "flavor 3: mango", "handing over"]  # fmt: skip
+    assert store.steps == [
+        "planning",
+        "cone",
+        "flavor 1: vanilla",
+        "flavor 2: chocolate",
+        "flavor 3: mango",
+        "handing over",
+    ]
     assert store.statuses[-1] == "ready" and ex.state == "idle"
     late = [k for kind, k in store.logs if kind == "arm" and k.get("event") == "late"]
     assert len(late) == 1 and abs(late[0]["late_s"] - 15.0) < 0.02
@@ -102,10 +108,12 @@ def test_with_no_verified_recovery_the_shop_stays_stopped_and_says_why() -> None
 
     base = load_cell("compact")
     tcp = fk(base.arm, base.station("home").q)[:3, 3]  # a box where the cone is at home
-    box = dataclasses.replace(base.geometry.boxes[0], name="crate", center=tcp,
-                              half=np.array([0.03, 0.03, 0.03]))  # fmt: skip
-    cell = dataclasses.replace(base, geometry=dataclasses.replace(
-        base.geometry, boxes=(*base.geometry.boxes, box)))  # fmt: skip
+    box = dataclasses.replace(
+        base.geometry.boxes[0], name="crate", center=tcp, half=np.array([0.03, 0.03, 0.03])
+    )
+    cell = dataclasses.replace(
+        base, geometry=dataclasses.replace(base.geometry, boxes=(*base.geometry.boxes, box))
+    )
     clock = ManualClock()
     driver = IdealDriver(cell, clock=clock, q0=cell.station("customer").q)
     store = _Store()

@@ -11,17 +11,39 @@ from conebot.shop.orders import Order
 DAY = 20_000 * 86400.0  # a UTC midnight (2024-10-04)
 
 
-def _order(oid: int, ready_at: float | None, cycle_s: float | None = 20.0,
-           delay_s: float | None = 0.0, created_at: float = DAY) -> Order:  # fmt: skip
-    return Order(oid, ("vanilla",), "", "ready", "", "", created_at, None, ready_at, None,
-                 cycle_s, delay_s, 0)  # fmt: skip
+def _order(
+    oid: int,
+    ready_at: float | None,
+    cycle_s: float | None = 20.0,
+    delay_s: float | None = 0.0,
+    created_at: float = DAY,
+) -> Order:
+    return Order(
+        oid,
+        ("vanilla",),
+        "",
+        "ready",
+        "",
+        "",
+        created_at,
+        None,
+        ready_at,
+        None,
+        cycle_s,
+        delay_s,
+        0,
+    )
 
 
 def test_orders_fall_in_the_hour_they_became_ready() -> None:
-    orders = [_order(1, DAY + 10.0, 20.0, 1.5), _order(2, DAY + 3599.999, 30.0, None),
-              _order(3, DAY + 3600.0, None, 2.0),  # the next hour; no cycle known
-              _order(4, DAY + 2 * 3600 + 5, 18.0, 0.25), _order(5, None),  # not ready
-              _order(6, DAY - 1.0)]  # yesterday  # fmt: skip
+    orders = [
+        _order(1, DAY + 10.0, 20.0, 1.5),
+        _order(2, DAY + 3599.999, 30.0, None),
+        _order(3, DAY + 3600.0, None, 2.0),  # the next hour; no cycle known
+        _order(4, DAY + 2 * 3600 + 5, 18.0, 0.25),
+        _order(5, None),  # not ready
+        _order(6, DAY - 1.0),
+    ]  # yesterday
     now = DAY + 2 * 3600 + 60.0  # 02:01 UTC
     rows = hours_of(orders, now)
     assert rows == [
@@ -32,8 +54,9 @@ def test_orders_fall_in_the_hour_they_became_ready() -> None:
 
 
 def test_just_after_midnight_there_is_one_empty_hour() -> None:
-    assert hours_of([], DAY + 1.0) == [{"hour": 0, "served": 0, "cycle_s": None,
-                                        "ssm_delay_s": 0.0}]  # fmt: skip
+    assert hours_of([], DAY + 1.0) == [
+        {"hour": 0, "served": 0, "cycle_s": None, "ssm_delay_s": 0.0}
+    ]
     assert len(hours_of([], DAY + 86399.0)) == 24
 
 

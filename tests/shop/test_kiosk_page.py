@@ -79,8 +79,7 @@ def browser() -> Iterator[Any]:
 
 @pytest.fixture(scope="module")
 def shop(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ShopServer]:
-    srv = ShopServer(tmp_path_factory.mktemp("kiosk") / "shop.sqlite", speed=20,
-                     cell=TINY).start()  # fmt: skip
+    srv = ShopServer(tmp_path_factory.mktemp("kiosk") / "shop.sqlite", speed=20, cell=TINY).start()
     try:
         yield srv
     finally:
@@ -88,13 +87,16 @@ def shop(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ShopServer]:
 
 
 def _touch_page(browser: Any, width: int, height: int) -> Any:
-    ctx = browser.new_context(viewport={"width": width, "height": height}, has_touch=True,
-                              is_mobile=False, bypass_csp=True)  # fmt: skip
+    ctx = browser.new_context(
+        viewport={"width": width, "height": height},
+        has_touch=True,
+        is_mobile=False,
+        bypass_csp=True,
+    )
     return ctx.new_page()
 
 
-def test_portrait_order_by_touch_outage_restart_and_pause(tmp_path: Path,
-                                                          browser: Any) -> None:  # fmt: skip
+def test_portrait_order_by_touch_outage_restart_and_pause(tmp_path: Path, browser: Any) -> None:
     srv = ShopServer(tmp_path / "shop.sqlite", speed=20, cell=TINY).start()
     try:
         _portrait(browser, srv)
@@ -277,15 +279,18 @@ def test_failed_cancelled_and_stopped_in_customer_words(tmp_path: Path, browser:
         page.wait_for_selector("#status[data-status=preparing]", timeout=30_000)
         number = int(page.inner_text("#number"))
         assert page.inner_text("#status") == "Being made now"
-        page.wait_for_function("['Taking a cone', 'Adding vanilla (1 of 1)'].includes("
-                               "document.querySelector('#step').textContent)")  # fmt: skip
+        page.wait_for_function(
+            "['Taking a cone', 'Adding vanilla (1 of 1)'].includes("
+            "document.querySelector('#step').textContent)"
+        )
         # an emergency stop: the cone fails, the shop is stopped, no new orders
         api.post("/api/operator/estop", headers=op())
         page.wait_for_selector("#status[data-status=failed]", timeout=10_000)
         assert api.get(f"/api/orders/{number}").json()["status"] == "failed"
         assert page.inner_text("#status") == "Sorry — we couldn't make your cone"
-        assert page.inner_text("#step") == ("Please ask a member of staff; they will sort it "
-                                            "out for you.")  # fmt: skip
+        assert page.inner_text("#step") == (
+            "Please ask a member of staff; they will sort it out for you."
+        )
         page.wait_for_selector("#shopnote[data-shop=stopped]:not(.hidden)", timeout=5_000)
         assert "stopped" in page.inner_text("#shopnote")
         page.tap("#again")

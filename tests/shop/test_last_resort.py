@@ -51,8 +51,9 @@ def _app() -> FastAPI:
 @pytest.fixture(scope="module")
 def url() -> Iterator[str]:
     port = free_port()
-    server = uvicorn.Server(uvicorn.Config(_app(), host="127.0.0.1", port=port,
-                                           log_level="critical", lifespan="off"))  # fmt: skip
+    server = uvicorn.Server(
+        uvicorn.Config(_app(), host="127.0.0.1", port=port, log_level="critical", lifespan="off")
+    )
     t = threading.Thread(target=server.run, daemon=True)
     t.start()
     t0 = time.monotonic()
@@ -68,7 +69,8 @@ def _addr(r: httpx.Response) -> object:
 
 
 def test_an_unexpected_exception_is_a_json_500_and_the_connection_stays_open(
-        url: str, caplog: pytest.LogCaptureFixture) -> None:  # fmt: skip
+    url: str, caplog: pytest.LogCaptureFixture
+) -> None:
     with caplog.at_level(logging.ERROR, "conebot.shop"), httpx.Client(base_url=url) as c:
         first = c.get("/ok")
         r = c.get("/boom")

@@ -78,9 +78,14 @@ class Feed:
         while self.running:
             t = time.time()
             script = self.people
-            people = [] if script is None else [
-                {"id": n, "position": c.tolist(), "radius": r, "timestamp": t}
-                for n, c, r in script(t)]  # fmt: skip
+            people = (
+                []
+                if script is None
+                else [
+                    {"id": n, "position": c.tolist(), "radius": r, "timestamp": t}
+                    for n, c, r in script(t)
+                ]
+            )
             try:
                 r = self._c.post("/api/people", json={"people": people, "timestamp": t})
                 self.frames += 1
@@ -109,8 +114,12 @@ def server(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped
 def test_a_person_walking_up_slows_and_stops_the_arm_which_resumes(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=5)
     ssm = load_cell(TINY).ssm
-    sp_min = (ssm.human_speed_mps * ssm.reaction_time_s + ssm.intrusion_m
-              + ssm.sensor_uncertainty_m + ssm.robot_uncertainty_m)  # S_p of a standing arm
+    sp_min = (
+        ssm.human_speed_mps * ssm.reaction_time_s
+        + ssm.intrusion_m
+        + ssm.sensor_uncertainty_m
+        + ssm.robot_uncertainty_m
+    )  # S_p of a standing arm
     oid = c.post("/api/orders", json={"flavors": ["chocolate"]}).json()["id"]
     feed = Feed(server.url)
     try:
@@ -124,8 +133,9 @@ def test_a_person_walking_up_slows_and_stops_the_arm_which_resumes(server: ShopS
             arm = c.get("/api/operator/state", headers=op()).json()["arm"]
             if arm["order_id"] != oid:
                 break
-            samples.append((arm["rate"], _separation(arm["points_m"], _people(time.time() - t0)),
-                            arm["sigma"]))  # fmt: skip
+            samples.append(
+                (arm["rate"], _separation(arm["points_m"], _people(time.time() - t0)), arm["sigma"])
+            )
             time.sleep(1 / HZ)
     finally:
         feed.close()
@@ -137,8 +147,11 @@ def test_a_person_walking_up_slows_and_stops_the_arm_which_resumes(server: ShopS
     lag = WALK_MPS * 2.0 / HZ
     assert sep[moving].min() >= sp_min - lag, (sep[moving].min(), sp_min)
     assert sep.min() < 2 * sp_min  # the walker did come close
-    ev = [e for e in c.get("/api/operator/state", headers=op()).json()["events"]
-          if e["order_id"] == oid and e["kind"] == "ssm"]  # fmt: skip
+    ev = [
+        e
+        for e in c.get("/api/operator/state", headers=op()).json()["events"]
+        if e["order_id"] == oid and e["kind"] == "ssm"
+    ]
     kinds = [e["event"] for e in ev]
     assert "slowdown" in kinds and "stop" in kinds and "resume" in kinds, kinds
     assert kinds.index("stop") < len(kinds) - 1 - kinds[::-1].index("resume"), kinds
@@ -158,8 +171,10 @@ def test_a_person_walking_up_slows_and_stops_the_arm_which_resumes(server: ShopS
             # brakes — the stop by the hand asserted below — not that it stopped in advance.
             # An arm at rest (at a station or the start of a move) reports the S_p of a standing
             # arm and starts no faster than the walker allows: it never moves closer.
-            standing = [v * ssm.reaction_time_s + sp_min - ssm.human_speed_mps * ssm.reaction_time_s
-                        for v in (ssm.human_speed_mps, ssm.human_speed_near_mps)]  # fmt: skip
+            standing = [
+                v * ssm.reaction_time_s + sp_min - ssm.human_speed_mps * ssm.reaction_time_s
+                for v in (ssm.human_speed_mps, ssm.human_speed_near_mps)
+            ]
             at_rest = min(abs(e["protective_m"] - x) for x in standing) < 1e-9
             if e["who"] == "walker" and not at_rest:
                 # it slowed before S_p, as measured: the feed comes in frames, so between two
@@ -181,7 +196,7 @@ def test_a_person_walking_up_slows_and_stops_the_arm_which_resumes(server: ShopS
     assert o["ssm_stops"] == made
     assert made == 0 or o["delay_s"] > 0.5
     stopped = rate == 0
-    assert stopped.any() and (~stopped[np.argmax(stopped):]).any()  # stopped, then moved on
+    assert stopped.any() and (~stopped[np.argmax(stopped) :]).any()  # stopped, then moved on
 
 
 def test_people_data_that_stops_arriving_stops_the_arm(server: ShopServer) -> None:
@@ -214,8 +229,11 @@ def test_people_data_that_stops_arriving_stops_the_arm(server: ShopServer) -> No
     # not, the set point has not moved
     assert arm["sigma"] >= sigma
     np.testing.assert_array_equal(arm["q_cmd_rad"], q_cmd)
-    ev = [e for e in c.get("/api/operator/state", headers=op()).json()["events"]
-          if e["order_id"] == oid and e["kind"] == "ssm"]  # fmt: skip
+    ev = [
+        e
+        for e in c.get("/api/operator/state", headers=op()).json()["events"]
+        if e["order_id"] == oid and e["kind"] == "ssm"
+    ]
     assert any(e["event"] == "stop" and e["who"] == "stale people data" for e in ev), ev
     feed = Feed(server.url)  # data again: the arm resumes and the order is served
     try:
@@ -225,7 +243,8 @@ def test_people_data_that_stops_arriving_stops_the_arm(server: ShopServer) -> No
 
 
 def test_operator_stop_fails_the_order_in_progress_and_cancel_ends_a_queued_one(
-        server: ShopServer) -> None:  # fmt: skip
+    server: ShopServer,
+) -> None:
     c = httpx.Client(base_url=server.url, timeout=5)
     feed = Feed(server.url)
     try:

@@ -26,14 +26,16 @@ def rgb(css: str) -> tuple[int, ...]:
 
 
 def test_operator_page_on_a_phone(tmp_path: Path) -> None:
-    in_chromium(ShopServer(tmp_path / "shop.sqlite", speed=20, cell=TINY).start(wait=False),
-                _scenario)
+    in_chromium(
+        ShopServer(tmp_path / "shop.sqlite", speed=20, cell=TINY).start(wait=False), _scenario
+    )
 
 
 def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     api = httpx.Client(base_url=srv.url, timeout=30)
-    ids = [api.post("/api/orders", json={"flavors": [f]}).json()["id"]
-           for f in ("vanilla", "mango")]  # fmt: skip
+    ids = [
+        api.post("/api/orders", json={"flavors": [f]}).json()["id"] for f in ("vanilla", "mango")
+    ]
     for i in ids:
         wait_for(api, i, "ready", timeout=120)
     page = browser.new_page(viewport={"width": 390, "height": 844})
@@ -45,15 +47,18 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     assert page.evaluate("document.documentElement.scrollWidth") <= 390
     # every queue button inside its card, none cut off in a scrolled box (as they were)
     page.wait_for_selector("#queue button")
-    edges = page.evaluate("[...document.querySelectorAll('#queue button')].map(b => "
-                          "[b.getBoundingClientRect().right, "
-                          "b.closest('section').getBoundingClientRect().right])")  # fmt: skip
+    edges = page.evaluate(
+        "[...document.querySelectorAll('#queue button')].map(b => "
+        "[b.getBoundingClientRect().right, "
+        "b.closest('section').getBoundingClientRect().right])"
+    )
     assert len(edges) >= 2 and all(b <= card for b, card in edges), edges
 
     # Stop and Emergency stop: both red, not alike; Stop asks, and "no" changes nothing
     stop = page.eval_on_selector("#stop", "b => getComputedStyle(b).backgroundColor")
-    estop = page.eval_on_selector("#estop", "b => [getComputedStyle(b).backgroundColor, "
-                                  "getComputedStyle(b).borderTopColor]")  # fmt: skip
+    estop = page.eval_on_selector(
+        "#estop", "b => [getComputedStyle(b).backgroundColor, getComputedStyle(b).borderTopColor]"
+    )
     for c in (rgb(stop), rgb(estop[0])):
         assert c[0] >= 130 and c[1] <= 40 and c[2] <= 60, c  # red
     assert rgb(estop[0]) != rgb(stop) and rgb(estop[1])[:2] == (255, 212)  # the yellow ring
@@ -68,8 +73,10 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     time.sleep(0.5)
     assert asked and "Stop the arm" in asked[0]
     assert api.get("/api/operator/stats", headers=op()).json()["paused"] is False
-    assert not any(e["kind"] == "arm" and e.get("event") == "stopping"
-                   for e in api.get("/api/operator/events", headers=op()).json()["events"])
+    assert not any(
+        e["kind"] == "arm" and e.get("event") == "stopping"
+        for e in api.get("/api/operator/events", headers=op()).json()["events"]
+    )
 
     # the log in words; the JSON under one click is the API's event
     line = page.locator("#log li", has_text=f"#{ids[1]} ready to collect").first
@@ -80,11 +87,16 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     assert api.get("/api/operator/events").status_code == 401
     # filters: one order, then one kind
     page.fill("#log-order", str(ids[0]))
-    until(page, "[...document.querySelectorAll('#log li')].every(li => li.dataset.order === "
-          f"'{ids[0]}')")  # fmt: skip
+    until(
+        page,
+        f"[...document.querySelectorAll('#log li')].every(li => li.dataset.order === '{ids[0]}')",
+    )
     n = page.locator("#log li").count()
-    assert n == len(api.get(f"/api/operator/events?order_id={ids[0]}", headers=op())
-                    .json()["events"]) > 3  # fmt: skip
+    assert (
+        n
+        == len(api.get(f"/api/operator/events?order_id={ids[0]}", headers=op()).json()["events"])
+        > 3
+    )
     page.select_option("#log-kind", "status")
     status = api.get(f"/api/operator/events?order_id={ids[0]}&kind=status", headers=op())
     want = status.json()["events"]
@@ -96,14 +108,24 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     assert api.post("/api/operator/pause", headers=op()).status_code == 200
     page.fill("#log-order", "")
     page.select_option("#log-kind", "operator")
-    until(page, "[...document.querySelectorAll('#log li .says')].some(s => "
-          "s.textContent.endsWith('operator: queue paused'))")  # fmt: skip
+    until(
+        page,
+        "[...document.querySelectorAll('#log li .says')].some(s => "
+        "s.textContent.endsWith('operator: queue paused'))",
+    )
     assert api.post("/api/operator/resume", headers=op()).status_code == 200
 
     # the chart: an hour's bar is the orders that became ready in it (their times from the API)
-    orders = [Order(**{k: (tuple(v) if k == "flavors" else v) for k, v in o.items()
-                       if k in Order.__dataclass_fields__})
-              for o in (api.get(f"/api/orders/{i}").json() for i in ids)]  # fmt: skip
+    orders = [
+        Order(
+            **{
+                k: (tuple(v) if k == "flavors" else v)
+                for k, v in o.items()
+                if k in Order.__dataclass_fields__
+            }
+        )
+        for o in (api.get(f"/api/orders/{i}").json() for i in ids)
+    ]
     got = api.get("/api/operator/hourly", headers=op()).json()["hours"]
     rows = hours_of(orders, time.time())
     assert sum(r["served"] for r in rows) == 2  # (one hour, or two across an hour's turn)

@@ -17,8 +17,15 @@ from tests.shop.crashing import TINY
 DOCS = Path(__file__).parents[2] / "docs"
 """Where the screenshots go with CONEBOT_UPDATE_DOCS=1 (otherwise into the test's tmp_path, so
 a test run leaves the repository as it was)."""
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 EVIL = "<script>window.pwned=1</script>"
 EVIL2 = "<img src=x onerror=window.pwned=2>"  # both within the 40-character name limit
 
@@ -73,8 +80,12 @@ def _watch(page) -> list[str]:  # type: ignore[no-untyped-def]
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     page.on("requestfailed", lambda r: errors.append(f"request failed: {r.url}"))
-    page.on("request", lambda r: None if r.url.startswith(srv_url[0]) else
-            errors.append(f"off-site request: {r.url}"))  # fmt: skip
+    page.on(
+        "request",
+        lambda r: (
+            None if r.url.startswith(srv_url[0]) else errors.append(f"off-site request: {r.url}")
+        ),
+    )
     return errors
 
 

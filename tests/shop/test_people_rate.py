@@ -36,8 +36,12 @@ MAX_DELAY_S = 0.05
 def _cell(tmp: Path, period_s: float) -> str:
     """The tiny cell with ``[ssm] sensor_period_s = period_s``, ``stale_periods = 3``."""
     text = Path(TINY).read_text("utf-8")
-    text = re.sub(r"\[ssm\].*", f"[ssm]\nsensor_period_s = {period_s!r}\n"
-                                f"stale_periods = {STALE_PERIODS}\n", text, flags=re.S)
+    text = re.sub(
+        r"\[ssm\].*",
+        f"[ssm]\nsensor_period_s = {period_s!r}\nstale_periods = {STALE_PERIODS}\n",
+        text,
+        flags=re.S,
+    )
     path = tmp / f"tiny-{1 / period_s:.0f}hz.toml"
     path.write_text(text, "utf-8")
     assert load_cell(str(path)).ssm.stale_after_s == pytest.approx(period_s * STALE_PERIODS)
@@ -57,8 +61,9 @@ class Tracker:
     def _run(self) -> None:
         t0 = time.time()
         while self.running:
-            r = self._c.post("/api/people", json={"people": [],
-                                                  "timestamp": time.time() - LATENCY_S})
+            r = self._c.post(
+                "/api/people", json={"people": [], "timestamp": time.time() - LATENCY_S}
+            )
             self.frames += 1
             self.refused += r.status_code != 200
             time.sleep(max(0.0, t0 + self.frames / self.hz - time.time()))  # no drift
@@ -69,8 +74,14 @@ class Tracker:
         self._c.close()
 
 
-def _serve(srv: ShopServer, hz: float, watch_s: float) -> tuple[list[dict], list[dict], int,  # type: ignore[type-arg]
-                                                                 Tracker]:  # fmt: skip
+def _serve(
+    srv: ShopServer, hz: float, watch_s: float
+) -> tuple[
+    list[dict],
+    list[dict],
+    int,  # type: ignore[type-arg]
+    Tracker,
+]:
     """Feed at ``hz``, order a vanilla cone, and once the arm runs it (planning, the first
     time with its compilation, can take seconds on a loaded machine) sample the arm for
     ``watch_s`` or until the order is ready: (arm samples, the order's SSM events, the order
@@ -95,8 +106,11 @@ def _serve(srv: ShopServer, hz: float, watch_s: float) -> tuple[list[dict], list
                 break  # ready and done
             samples.append(arm)
             time.sleep(0.02)
-        ev = [e for e in c.get("/api/operator/state", headers=op()).json()["events"]
-              if e["order_id"] == oid and e["kind"] == "ssm"]  # fmt: skip
+        ev = [
+            e
+            for e in c.get("/api/operator/state", headers=op()).json()["events"]
+            if e["order_id"] == oid and e["kind"] == "ssm"
+        ]
     finally:
         tracker.close()
     return samples, ev, oid, tracker
@@ -116,7 +130,8 @@ def ten_hz_cell(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-un
 @pytest.mark.flaky(reruns=1)
 @pytest.mark.parametrize("hz", [10.0, 30.0])
 def test_a_tracker_at_or_above_the_configured_rate_keeps_the_arm_running(
-        ten_hz_cell: ShopServer, hz: float) -> None:  # fmt: skip
+    ten_hz_cell: ShopServer, hz: float
+) -> None:
     samples, ev, oid, tracker = _serve(ten_hz_cell, hz, watch_s=30.0)
     c = httpx.Client(base_url=ten_hz_cell.url, timeout=5)
     o = wait_for(c, oid, "ready", timeout=30)
@@ -129,7 +144,8 @@ def test_a_tracker_at_or_above_the_configured_rate_keeps_the_arm_running(
 
 
 def test_a_10_hz_tracker_on_a_cell_configured_for_30_hz_brakes_the_arm_for_stale_data(
-        tmp_path: Path) -> None:  # fmt: skip
+    tmp_path: Path,
+) -> None:
     # the same feed as above; the cell says 30 Hz, so its frames are stale after 0.1 s, and
     # each one is 0.05 s old when it comes and 0.15 s old when the next one does
     srv = ShopServer(tmp_path / "shop.sqlite", speed=1.0, cell=_cell(tmp_path, 1 / 30)).start()

@@ -42,8 +42,12 @@ def _run(stale: list[tuple[float, float]]) -> tuple[_Store, OrderProgress, Any, 
     order = types.SimpleNamespace(id=5, flavors=FLAVORS)  # what OrderProgress reads of one
     store = _Store()
     notified = []
-    progress = OrderProgress(store, order, plan,  # type: ignore[arg-type]
-                             lambda: notified.append(1))  # fmt: skip
+    progress = OrderProgress(
+        store,
+        order,
+        plan,  # type: ignore[arg-type]
+        lambda: notified.append(1),
+    )
     clock = ManualClock()
     driver = IdealDriver(cell, clock=clock)
     driver.connect()
@@ -51,8 +55,14 @@ def _run(stale: list[tuple[float, float]]) -> tuple[_Store, OrderProgress, Any, 
     def people(t: float) -> People:
         return People(stop=STALE) if any(a <= t < b for a, b in stale) else People()
 
-    loop = ControlLoop(driver, cell, clock, people=people, on_tick=progress.on_tick,
-                       on_event=progress.counting(lambda k, f: None))  # fmt: skip
+    loop = ControlLoop(
+        driver,
+        cell,
+        clock,
+        people=people,
+        on_tick=progress.on_tick,
+        on_event=progress.counting(lambda k, f: None),
+    )
     result = loop.run(plan)
     progress.done()
     assert result.outcome == "done" and notified
@@ -87,12 +97,32 @@ def test_two_stops_are_counted_and_delay_the_ready() -> None:
 
 def test_loop_events_go_to_the_ssm_and_arm_logs() -> None:
     store = _Store()
-    log_loop_event(store, 5, "ssm", {"event": "stop", "t_s": 2.0, "plan_time_s": 1.5,  # type: ignore[arg-type]
-                                     "separation_m": math.nan, "protective_m": 0.23,
-                                     "who": STALE})  # fmt: skip
+    log_loop_event(
+        store,
+        5,
+        "ssm",
+        {
+            "event": "stop",
+            "t_s": 2.0,
+            "plan_time_s": 1.5,  # type: ignore[arg-type]
+            "separation_m": math.nan,
+            "protective_m": 0.23,
+            "who": STALE,
+        },
+    )
     log_loop_event(store, None, "estop", {"t_s": 3.0, "sigma": 2.5, "release": False})  # type: ignore[arg-type]
     assert store.logs == [
-        ("ssm", 5, {"event": "stop", "cycle_t_s": 2.0, "plan_time_s": 1.5, "separation_m": None,
-                    "protective_m": 0.23, "who": STALE}),
+        (
+            "ssm",
+            5,
+            {
+                "event": "stop",
+                "cycle_t_s": 2.0,
+                "plan_time_s": 1.5,
+                "separation_m": None,
+                "protective_m": 0.23,
+                "who": STALE,
+            },
+        ),
         ("arm", None, {"event": "estop", "sigma": 2.5, "release": False}),
-    ]  # fmt: skip
+    ]

@@ -56,7 +56,8 @@ def test_paths_and_retention(tmp_path: Path) -> None:
 def test_a_folder_that_cannot_be_made_never_stops_an_order(tmp_path: Path) -> None:
     (tmp_path / "shop-recordings").write_text("a file where the folder would be")
     run = Recordings.beside(tmp_path / "shop.sqlite").start(
-        1, CELL, plan_order(["mango"], CELL), 100.0)
+        1, CELL, plan_order(["mango"], CELL), 100.0
+    )
     assert run.hooks is None and "cannot make" in run.why
 
 
@@ -79,8 +80,12 @@ def test_the_shop_records_each_order_and_keeps_the_newest(tmp_path: Path) -> Non
         ids = [c.post("/api/orders", json={"flavors": f}).json()["id"] for f in flavors]
         for oid in ids:
             wait_for(c, oid, "ready")
-        _until(lambda: sorted(p.name for p in folder.iterdir()) ==
-               [f"order-{ids[1]}.mcap", f"order-{ids[2]}.mcap"])  # fmt: skip
+        _until(
+            lambda: (
+                sorted(p.name for p in folder.iterdir())
+                == [f"order-{ids[1]}.mcap", f"order-{ids[2]}.mcap"]
+            )
+        )
         last = ids[-1]
         assert c.get(f"/api/orders/{last}").json()["recording"] == f"/api/orders/{last}/recording"
         assert "recording" not in c.get(f"/api/orders/{ids[0]}").json()  # deleted
@@ -93,9 +98,13 @@ def test_the_shop_records_each_order_and_keeps_the_newest(tmp_path: Path) -> Non
     finally:
         srv.stop()
     with sqlite3.connect(db) as con:  # what the shop logged, read without conebot
-        logged = [json.loads(d).get("step", "") for (d,) in con.execute(
-            "SELECT detail FROM events WHERE order_id = ? AND kind = 'status' ORDER BY id",
-            (last,))]  # fmt: skip
+        logged = [
+            json.loads(d).get("step", "")
+            for (d,) in con.execute(
+                "SELECT detail FROM events WHERE order_id = ? AND kind = 'status' ORDER BY id",
+                (last,),
+            )
+        ]
     steps = [s for s in logged if s and s != "planning"]
     path = folder / f"order-{last}.mcap"
     rec = read_recording(path)

@@ -25,21 +25,25 @@ live shop test's requirement, here measured on the loop's clock, not the host's)
 
 
 def _frame(t: float, *people: tuple[str, list[float], float]) -> dict[str, object]:
-    return {"people": [{"id": n, "position": p, "radius": r, "timestamp": t}
-                       for n, p, r in people], "timestamp": t}  # fmt: skip
+    return {
+        "people": [{"id": n, "position": p, "radius": r, "timestamp": t} for n, p, r in people],
+        "timestamp": t,
+    }
 
 
 def test_a_frame_grows_by_the_larger_speed_times_its_age() -> None:
-    params = dataclasses.replace(CELL.ssm, human_speed_mps=1.6, human_speed_near_mps=2.0,
-                                 speed_uncertainty_mps=0.25)  # fmt: skip
+    params = dataclasses.replace(
+        CELL.ssm, human_speed_mps=1.6, human_speed_near_mps=2.0, speed_uncertainty_mps=0.25
+    )
     feed = PeopleFeed(params)
     feed.post(_frame(10.0, ("a", [1.0, 0.0, 0.5], 0.2), ("b", [2.0, 0.0, 0.5], 0.1)), 10.0)
     feed.post(_frame(10.05, ("a", [1.0, 0.0, 0.5], 0.2), ("b", [2.15, 0.0, 0.5], 0.1)), 10.05)
     frame = feed.latest()
     assert frame is not None
     # a stands (2.0 m/s, the near speed, is larger); b walked 0.15 m in 50 ms: 3 m/s + 0.25
-    np.testing.assert_allclose(grown_by_age(frame, params, 10.09), [2.0 * 0.04, 3.25 * 0.04],
-                               rtol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        grown_by_age(frame, params, 10.09), [2.0 * 0.04, 3.25 * 0.04], rtol=1e-9
+    )
     np.testing.assert_array_equal(grown_by_age(frame, params, 10.0), [0.0, 0.0])  # never < 0
     seen = seen_people(feed, params, 10.09)
     assert seen.stop == "" and seen.names == ("a", "b")
@@ -59,8 +63,7 @@ def test_a_stale_feed_is_a_reason_to_stop_and_no_feed_is_nobody_unless_required(
 
 
 @pytest.mark.parametrize("t_quiet", [0.5, 3.0, 6.0])  # in a move, braking; and in a dwell
-def test_people_data_that_stops_arriving_stops_the_arm_on_the_loops_clock(t_quiet: float
-                                                                          ) -> None:  # fmt: skip
+def test_people_data_that_stops_arriving_stops_the_arm_on_the_loops_clock(t_quiet: float) -> None:
     """Frames stop at ``t_quiet`` and come back 2 s later; the clock is a ManualClock."""
     t_back = t_quiet + 2.0
     clock = ManualClock()
@@ -74,9 +77,14 @@ def test_people_data_that_stops_arriving_stops_the_arm_on_the_loops_clock(t_quie
         return seen_people(feed, CELL.ssm, t)
 
     events: list[dict[str, object]] = []
-    run = ControlLoop(driver, CELL, clock, people=people,
-                      on_event=lambda kind, f: events.append(f) if kind == "ssm" else None)
-    r = run.run(PLAN)  # fmt: skip
+    run = ControlLoop(
+        driver,
+        CELL,
+        clock,
+        people=people,
+        on_event=lambda kind, f: events.append(f) if kind == "ssm" else None,
+    )
+    r = run.run(PLAN)
     assert r.outcome == "done"
     t, rate, cmd = np.array(r.trace_t), np.array(r.trace_rate), np.array(r.trace_cmd)
     period, stale = 1.0 / driver.rate_hz, CELL.ssm.stale_after_s

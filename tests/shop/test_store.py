@@ -78,8 +78,11 @@ def test_only_a_database_an_empty_file_or_nothing_is_opened(tmp_path: Path) -> N
     check_database(empty)  # now a real database
     text = tmp_path / "orders.csv"
     text.write_text("id,flavors\n")
-    with pytest.raises(InputError, match=r"orders\.csv: not an SQLite database: starts with "
-                       "'id,flavors"):  # fmt: skip
+    with pytest.raises(
+        InputError,
+        match=r"orders\.csv: not an SQLite database: starts with "
+        "'id,flavors",
+    ):
         SqliteStore(text)
     assert text.read_text() == "id,flavors\n"
     fifo = tmp_path / "pipe.sqlite"

@@ -59,8 +59,9 @@ def still_arm(page, settle_s: float = 0.6, timeout_s: float = 30.0) -> list[floa
 
 
 def test_live_3d_view_moves_with_the_arm_holds_when_paused_and_replays(tmp_path: Path) -> None:
-    in_chromium(ShopServer(tmp_path / "shop.sqlite", speed=1.0, cell=TINY).start(wait=False),
-                _scenario)
+    in_chromium(
+        ShopServer(tmp_path / "shop.sqlite", speed=1.0, cell=TINY).start(wait=False), _scenario
+    )
 
 
 def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
@@ -70,14 +71,20 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     errors: list[str] = []
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.on("requestfailed", lambda r: errors.append(f"request failed: {r.url}"))
-    page.on("request", lambda r: None if r.url.startswith(srv.url) else
-            errors.append(f"off-site request: {r.url}"))  # fmt: skip
+    page.on(
+        "request",
+        lambda r: (
+            None if r.url.startswith(srv.url) else errors.append(f"off-site request: {r.url}")
+        ),
+    )
     page.goto(srv.url + "/operator")
     page.fill("#token", TOKEN)
     page.click("#signin")
     # the scene, the first streamed arm state (read below) and a drawn frame
-    until(page, "!!(window.cellScene && window.armState && window.view3d"
-                " && window.view3d.rendered > 0)")
+    until(
+        page,
+        "!!(window.cellScene && window.armState && window.view3d && window.view3d.rendered > 0)",
+    )
     # the scene's stations are the cell's, as the config loader reads them
     got = {s["name"]: s["tcp_m"] for s in page.evaluate("window.cellScene.stations")}
     for name, st in cell.stations.items():
@@ -110,7 +117,8 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
     time.sleep(0.8)
     d = pixels(page)
     assert page.evaluate("window.armState.q_rad") == q_held and page.evaluate(
-        "window.armState.paused")
+        "window.armState.paused"
+    )
     assert int(np.any(c != d, axis=-1).sum()) == 0  # held arm: not one pixel changed
     assert q_held != q_home  # held on its way, not at home
 
@@ -137,8 +145,9 @@ def _scenario(browser, srv: ShopServer) -> None:  # type: ignore[no-untyped-def]
         if int(np.any(e1 != e2, axis=-1).sum()) > 200:
             break
     assert int(np.any(e1 != e2, axis=-1).sum()) > 200  # the replayed arm moves
-    until(page, "document.querySelector('#replay-state').textContent.endsWith('(end)')",
-          timeout_s=120)  # fmt: skip
+    until(
+        page, "document.querySelector('#replay-state').textContent.endsWith('(end)')", timeout_s=120
+    )
     page.click("#live")
     assert page.inner_text("#replay-state") == ""
     assert api.get("/api/operator/replay/999", headers=op()).status_code == 404

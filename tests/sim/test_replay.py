@@ -74,8 +74,10 @@ def _weak(arm: Arm) -> Arm:
     terms = torque_terms(arm, q, qd, qdd, payload_schedule(p, dyn.payload, t))
     static = np.max(np.abs(terms.static), axis=0)
     peak = np.max(np.abs(terms.inertial + terms.viscous + terms.static), axis=0)
-    motors = tuple(replace(m, torque_max=float(lim))
-                   for m, lim in zip(dyn.motors, (static + peak) / 2, strict=True))  # fmt: skip
+    motors = tuple(
+        replace(m, torque_max=float(lim))
+        for m, lim in zip(dyn.motors, (static + peak) / 2, strict=True)
+    )
     return replace(arm, dynamics=replace(dyn, motors=motors))
 
 
@@ -110,8 +112,10 @@ def test_refuses_bad_arguments() -> None:
     with pytest.raises(InputError, match=r"kp = -1\.0 is invalid"):
         simulate(plan("compact"), cell("compact"), kp=-1.0)
     with pytest.raises(InputError, match="has no inertial model"):
-        simulate(plan("compact"), replace(cell("compact"), arm=replace(cell("compact").arm,
-                                                                       dynamics=None)))  # fmt: skip
+        simulate(
+            plan("compact"),
+            replace(cell("compact"), arm=replace(cell("compact").arm, dynamics=None)),
+        )
 
 
 def test_people_are_mocap_spheres_whose_contacts_are_collisions() -> None:

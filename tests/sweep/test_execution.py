@@ -96,12 +96,29 @@ class Cluster:
         dask = [sys.executable, "-m", "dask"]
         log = subprocess.DEVNULL
         self.scheduler = subprocess.Popen(
-            [*dask, "scheduler", "--host", "127.0.0.1", "--port", str(self.port),
-             "--no-dashboard"], env=_env(), stdout=log, stderr=log)  # fmt: skip
+            [*dask, "scheduler", "--host", "127.0.0.1", "--port", str(self.port), "--no-dashboard"],
+            env=_env(),
+            stdout=log,
+            stderr=log,
+        )
         self.workers = [
-            subprocess.Popen([*dask, "worker", self.address, "--nworkers", "1", "--nthreads",
-                              "1", "--host", "127.0.0.1", "--no-dashboard"],
-                             env=_env(), stdout=log, stderr=log)
+            subprocess.Popen(
+                [
+                    *dask,
+                    "worker",
+                    self.address,
+                    "--nworkers",
+                    "1",
+                    "--nthreads",
+                    "1",
+                    "--host",
+                    "127.0.0.1",
+                    "--no-dashboard",
+                ],
+                env=_env(),
+                stdout=log,
+                stderr=log,
+            )
             for _ in range(n_workers)
         ]
 
@@ -138,8 +155,9 @@ def cluster() -> Iterator[Cluster]:
         c.stop()
 
 
-def test_safety_sweep_on_dask_equals_serial(cluster: Cluster, compact: Cell, plans: list[Plan],
-                                            serial_safety: SafetySweep) -> None:  # fmt: skip
+def test_safety_sweep_on_dask_equals_serial(
+    cluster: Cluster, compact: Cell, plans: list[Plan], serial_safety: SafetySweep
+) -> None:
     runner = cluster.runner()
     try:
         assert runner.workers == 2
@@ -151,17 +169,35 @@ def test_safety_sweep_on_dask_equals_serial(cluster: Cluster, compact: Cell, pla
 
 
 def test_layout_search_from_the_command_line_on_dask_equals_serial(
-    cluster: Cluster, serial_layout: LayoutResult, capsys: pytest.CaptureFixture[str],
+    cluster: Cluster,
+    serial_layout: LayoutResult,
+    capsys: pytest.CaptureFixture[str],
     tmp_path: Path,
 ) -> None:
     """`conebot sweep layout --dask ADDRESS` gives the serial search's candidates; its best
     cell is a TOML file that `conebot order --cell FILE` accepts."""
     cluster.runner().shutdown()  # wait for both workers
     out = tmp_path / "lay"
-    code, text, err = run(capsys, "sweep", "layout", "--cell", "compact", "--orders",
-                          *LAYOUT_ORDERS[0], "--budget", str(LAYOUT_BUDGET), "--seed",
-                          str(LAYOUT_SEED), "--dask", cluster.address, "--out", str(out),
-                          "--top", "100", "--json")  # fmt: skip
+    code, text, err = run(
+        capsys,
+        "sweep",
+        "layout",
+        "--cell",
+        "compact",
+        "--orders",
+        *LAYOUT_ORDERS[0],
+        "--budget",
+        str(LAYOUT_BUDGET),
+        "--seed",
+        str(LAYOUT_SEED),
+        "--dask",
+        cluster.address,
+        "--out",
+        str(out),
+        "--top",
+        "100",
+        "--json",
+    )
     assert code == 0, err
     d = json.loads(text)
     assert d["runner"].startswith("dask") and d["evaluated"] == LAYOUT_BUDGET
@@ -173,8 +209,9 @@ def test_layout_search_from_the_command_line_on_dask_equals_serial(
     assert d["shipped_worst_cycle_s"] == serial_layout.candidates[0].worst_cycle_s
     assert d["verified_worst_cycle_s"] == d["best_worst_cycle_s"]
     assert (out / "convergence.png").stat().st_size > 0 and (out / "candidates.csv").exists()
-    code, text, _ = run(capsys, "order", *LAYOUT_ORDERS[0], "--cell", str(out / "best_cell.toml"),
-                        "--json")  # fmt: skip
+    code, text, _ = run(
+        capsys, "order", *LAYOUT_ORDERS[0], "--cell", str(out / "best_cell.toml"), "--json"
+    )
     assert code == 0 and json.loads(text)["feasible"] is True
     assert json.loads(text)["cycle_time_s"] == d["best_worst_cycle_s"]
 
@@ -192,8 +229,9 @@ def test_killing_a_worker_mid_sweep_completes_identically(
             victim.kill()
 
     try:
-        got = safety_sweep(compact, plans, SMALL_N, SMALL_K, SMALL_SEED, runner,
-                           on_done=on_done, chunk=1)  # fmt: skip
+        got = safety_sweep(
+            compact, plans, SMALL_N, SMALL_K, SMALL_SEED, runner, on_done=on_done, chunk=1
+        )
     finally:
         runner.shutdown()
     assert victim.poll() is not None  # it really died mid-sweep
@@ -218,8 +256,9 @@ def test_ctrl_c_stops_a_pool_sweep_with_the_finished_scenarios(
     runner = process_runner(2)
     try:
         with pytest.raises(Interrupted, match="interrupted after 2 of") as info:
-            safety_sweep(compact, plans, SMALL_N, SMALL_K, SMALL_SEED, runner, on_done=on_done,
-                         chunk=1)  # fmt: skip
+            safety_sweep(
+                compact, plans, SMALL_N, SMALL_K, SMALL_SEED, runner, on_done=on_done, chunk=1
+            )
     finally:
         runner.shutdown()
     partial = info.value.result

@@ -71,8 +71,11 @@ def test_nozzle_spacing_by_hand(space: LayoutSpace) -> None:
 def test_bounds_that_exclude_every_station_are_refused(compact: Cell) -> None:
     doc = cell_document("compact")
     far = {n: ([5.0, 5.0, 5.0], [6.0, 6.0, 6.0]) for n in compact.stations}
-    with pytest.raises(InputError, match=r"bounds of station 'cone' .* hold no position the "
-                       "arm 'compact' can reach"):  # fmt: skip
+    with pytest.raises(
+        InputError,
+        match=r"bounds of station 'cone' .* hold no position the "
+        "arm 'compact' can reach",
+    ):
         layout_space(compact, doc, boxes=far)
     with pytest.raises(InputError, match="lower ≤ upper"):
         layout_space(compact, doc, boxes={"cone": ([0.1, 0.4, 0.2], [0.0, 0.3, 0.1])})
@@ -113,8 +116,9 @@ def test_candidates_the_motors_cannot_hold_are_refused_naming_the_torque(compact
     cone = next(g for g in plan.segments if g.kind == "dwell").q_from
     dyn = compact.arm.dynamics
     assert dyn is not None
-    tau = conebot.inverse_dynamics(compact.arm, cone, np.zeros(4), np.zeros(4),
-                                   dyn.payload.cone_mass)  # fmt: skip
+    tau = conebot.inverse_dynamics(
+        compact.arm, cone, np.zeros(4), np.zeros(4), dyn.payload.cone_mass
+    )
     need = abs(tau[1]) + dyn.motors[1].coulomb
     want = f"stations.cone: the motors cannot hold the arm here: joint 2 needs {need:.4g} N·m"
     assert want in c.reason

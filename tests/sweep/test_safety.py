@@ -89,8 +89,14 @@ def _dense_margin(cell: Cell, plan: Plan, people: list[Person], safe) -> tuple[f
         vh = np.maximum(model, person.measured.max_speed + p.speed_uncertainty_mps)
         Ts = r / beta
         vr = r * vb
-        sp = (vh * (p.reaction_time_s + Ts) + vr * p.reaction_time_s + vr * Ts / 2
-              + p.intrusion_m + p.sensor_uncertainty_m + p.robot_uncertainty_m)  # fmt: skip
+        sp = (
+            vh * (p.reaction_time_s + Ts)
+            + vr * p.reaction_time_s
+            + vr * Ts / 2
+            + p.intrusion_m
+            + p.sensor_uncertainty_m
+            + p.robot_uncertainty_m
+        )
         gap = np.where(moving & np.isfinite(d_meas), d_true - sp, np.inf)
         j = int(np.argmin(gap))
         if gap[j] < worst:
@@ -144,10 +150,14 @@ def test_a_dense_independent_recheck_of_a_sample(compact: Cell, plans: list[Plan
             c = person.true.position(when)
             ours = (_segment_point(a[0], b[0], c) - rad - person.true.radius).min()
             sphere = __import__("coal").Sphere(person.true.radius)
-            theirs = min(coal_distance(*coal_capsule(a[0, j], b[0, j], rad[j]), sphere,
-                                       coal_at(c)) if j < 4 else
-                         coal_distance(__import__("coal").Sphere(rad[4]), coal_at(a[0, 4]),
-                                       sphere, coal_at(c)) for j in range(5))  # fmt: skip
+            theirs = min(
+                coal_distance(*coal_capsule(a[0, j], b[0, j], rad[j]), sphere, coal_at(c))
+                if j < 4
+                else coal_distance(
+                    __import__("coal").Sphere(rad[4]), coal_at(a[0, 4]), sphere, coal_at(c)
+                )
+                for j in range(5)
+            )
             assert ours == pytest.approx(theirs, abs=1e-7)
 
 
@@ -196,8 +206,25 @@ def test_people_keep_their_distributions(compact: Cell) -> None:
 
 def test_the_summary_by_hand() -> None:
     def row(i: int, planned: float, cycle: float, stops: int, margin: float) -> ScenarioResult:
-        return ScenarioResult(i, "mango", 1, planned, cycle, cycle - planned, stops, stops, 0.0, 0,
-                              False, margin, margin, margin, 0, 0, ())  # fmt: skip
+        return ScenarioResult(
+            i,
+            "mango",
+            1,
+            planned,
+            cycle,
+            cycle - planned,
+            stops,
+            stops,
+            0.0,
+            0,
+            False,
+            margin,
+            margin,
+            margin,
+            0,
+            0,
+            (),
+        )
 
     s = summarize([row(0, 20.0, 25.0, 1, 0.3), row(1, 20.0, 35.0, 3, 0.1)])
     assert s["orders_per_hour_without_people"] == pytest.approx(3600 * 2 / 40)
@@ -237,9 +264,18 @@ def test_stop_episodes_merge_a_creeping_arm_s_stops() -> None:
     def ev(kind: str, t: float) -> SsmEvent:
         return SsmEvent(kind, t, 0.0, 0.3, 0.3, "p")  # type: ignore[arg-type]
 
-    log = [ev("slowdown", 1.0), ev("stop", 2.0), ev("resume", 3.0), ev("stop", 3.2),
-           ev("resume", 3.3), ev("stop", 3.9), ev("resume", 5.0), ev("stop", 6.0),
-           ev("resume", 6.5), ev("full-speed", 7.0)]  # fmt: skip
+    log = [
+        ev("slowdown", 1.0),
+        ev("stop", 2.0),
+        ev("resume", 3.0),
+        ev("stop", 3.2),
+        ev("resume", 3.3),
+        ev("stop", 3.9),
+        ev("resume", 5.0),
+        ev("stop", 6.0),
+        ev("resume", 6.5),
+        ev("full-speed", 7.0),
+    ]
     empty = np.zeros(1)
     safe = SafePlan(None, empty, empty, empty, empty, empty, tuple(log), 8.0, 1.0)  # type: ignore[arg-type]
     assert [e.t_s for e in safe.stop_episodes()] == [2.0, 6.0]  # 3.2, 3.9 continue the first

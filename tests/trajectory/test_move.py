@@ -24,9 +24,16 @@ from conebot.trajectory.move import MIN_MOTION_RAD
 def test_synchronized_move_keeps_level_and_every_joint_limit(
     qa: list[float], qb: list[float], law: str
 ) -> None:
-    arm = Arm(d1=0.4, a2=0.7, a3=0.45, a4=0.2, gamma=0.3,
-              limits=JointLimits((-4,) * 4, (4,) * 4, (1.0, 1.5, 2.0, 0.8), (2.0, 3.0, 1.0, 1.5),
-                                 (10, 20, 15, 5)))  # fmt: skip
+    arm = Arm(
+        d1=0.4,
+        a2=0.7,
+        a3=0.45,
+        a4=0.2,
+        gamma=0.3,
+        limits=JointLimits(
+            (-4,) * 4, (4,) * 4, (1.0, 1.5, 2.0, 0.8), (2.0, 3.0, 1.0, 1.5), (10, 20, 15, 5)
+        ),
+    )
     from conebot import level_configuration
 
     a, b = level_configuration(arm, qa), level_configuration(arm, qb)

@@ -34,11 +34,14 @@ def frozen_evaluate(plan: Plan, t: np.ndarray, side: str = "right") -> tuple[np.
         if seg.move is None:
             out[0][lo:hi] = seg.q_from
             continue
-        s, sd, sdd, sddd = profile_evaluate(seg.move.profile, flat[lo:hi] - seg.start_s,
-                                            side)  # type: ignore[arg-type]  # fmt: skip
+        s, sd, sdd, sddd = profile_evaluate(seg.move.profile, flat[lo:hi] - seg.start_s, side)  # type: ignore[arg-type]
         d = seg.move.delta
-        vals = (seg.move.q_from + s[..., None] * d, sd[..., None] * d, sdd[..., None] * d,
-                sddd[..., None] * d)  # fmt: skip
+        vals = (
+            seg.move.q_from + s[..., None] * d,
+            sd[..., None] * d,
+            sdd[..., None] * d,
+            sddd[..., None] * d,
+        )
         for o, v in zip(out, vals, strict=True):
             o[lo:hi] = v
     if order is not None:
@@ -110,10 +113,18 @@ def test_tampered_plans_give_the_same_bits() -> None:
     rng = np.random.default_rng(5)
     plan = plans()[1]
     segs = list(plan.segments)
-    gap = replace(plan, segments=tuple(replace(s, start_s=s.start_s + (0.3 if k > 2 else 0.0))
-                                       for k, s in enumerate(segs)))  # fmt: skip
-    overlap = replace(plan, segments=tuple(replace(s, start_s=s.start_s - (0.2 if k > 3 else 0))
-                                           for k, s in enumerate(segs)))  # fmt: skip
+    gap = replace(
+        plan,
+        segments=tuple(
+            replace(s, start_s=s.start_s + (0.3 if k > 2 else 0.0)) for k, s in enumerate(segs)
+        ),
+    )
+    overlap = replace(
+        plan,
+        segments=tuple(
+            replace(s, start_s=s.start_s - (0.2 if k > 3 else 0)) for k, s in enumerate(segs)
+        ),
+    )
     for p in (gap, overlap):
         t = np.concatenate([rng.uniform(0, p.cycle_time_s, 2000), p.breakpoints])
         for side in ("right", "left"):
@@ -144,8 +155,9 @@ def test_a_segment_shorter_than_its_law_is_evaluated_by_its_own_pieces() -> None
             for f in (0.0, 0.3):
                 t0, segs = 0.0, []
                 for i, s in enumerate(base.segments):
-                    segs.append(replace(s, start_s=t0,
-                                        duration_s=s.duration_s * (f if i == k else 1)))
+                    segs.append(
+                        replace(s, start_s=t0, duration_s=s.duration_s * (f if i == k else 1))
+                    )
                     t0 += segs[-1].duration_s
                 p = replace(base, segments=tuple(segs), cycle_time_s=t0)
                 t = rng.uniform(0.0, t0, 300)

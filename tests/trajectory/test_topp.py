@@ -43,10 +43,13 @@ def test_the_interval_edges_are_where_the_bound_is_met_exactly() -> None:
             assert np.min(np.linalg.norm(b[None] * xs[:, None] + c * sd * sd, axis=1)) > A * 0.99
 
 
-@pytest.mark.parametrize(("A", "v", "j"), [(2.0, math.inf, 100.0), (2.0, 1.2, 50.0),
-                                           (5.0, math.inf, 20.0), (0.5, 0.4, 3.0)])  # fmt: skip
-def test_on_a_constant_bound_the_shooting_law_is_ruckigs_optimum(A: float, v: float,
-                                                                  j: float) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    ("A", "v", "j"),
+    [(2.0, math.inf, 100.0), (2.0, 1.2, 50.0), (5.0, math.inf, 20.0), (0.5, 0.4, 3.0)],
+)
+def test_on_a_constant_bound_the_shooting_law_is_ruckigs_optimum(
+    A: float, v: float, j: float
+) -> None:
     """With |s̈| ≤ A constant the problem is the 1-D jerk-limited one that ruckig solves
     exactly: the shooting law is as fast, to the margin it keeps (2e-4) and the tick."""
     b, c = _line()
@@ -119,8 +122,13 @@ def test_position_at_is_evaluate_to_round_off() -> None:
     profiles = [cone_law(b, c, 2.0, 1.2, 10.0, 50.0), jerk_limited(1.0, 0.5, 2.0, 9.0)]
     for _ in range(20):
         n = int(rng.integers(1, 9))
-        profiles.append(from_pieces(rng.uniform(0, 1, n).tolist(), rng.normal(0, 3, n).tolist(),
-                                    rng.normal(0, 2, n).tolist()))  # fmt: skip
+        profiles.append(
+            from_pieces(
+                rng.uniform(0, 1, n).tolist(),
+                rng.normal(0, 3, n).tolist(),
+                rng.normal(0, 2, n).tolist(),
+            )
+        )
     for prof in profiles:
         assert prof is not None
         t = np.concatenate([rng.uniform(-0.5, prof.duration + 0.5, 300), np.asarray(prof.t)])

@@ -32,10 +32,21 @@ def test_html_viewer_runs_in_headless_chromium(tmp_path: Path) -> None:
     plan = plan_order(["mango"], cell)
     path, n = write_html(plan, cell, tmp_path / "viewer.html", fps=5)
     assert path.stat().st_size > 1_000_000  # plotly.js is embedded: works offline
-    cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=15000", "--dump-dom",
-           path.as_uri()]  # fmt: skip
+    cmd = [
+        exe,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={tmp_path / 'profile'}",
+        "--virtual-time-budget=15000",
+        "--dump-dom",
+        path.as_uri(),
+    ]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=False)
     body = re.search(r"<body[^>]*>", res.stdout)
     assert body is not None, res.stderr[-2000:]

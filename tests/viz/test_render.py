@@ -108,8 +108,12 @@ def test_the_library_never_switches_the_matplotlib_backend(
 
     cell = default_cell()
     plan = plan_order(["mango"], cell)
-    for fig in (plot_arm(cell, cell.station("mango").q), plot_profiles(plan, cell),
-                plot_tcp(plan, cell), plot_workspace(cell, resolution=40)):  # fmt: skip
+    for fig in (
+        plot_arm(cell, cell.station("mango").q),
+        plot_profiles(plan, cell),
+        plot_tcp(plan, cell),
+        plot_workspace(cell, resolution=40),
+    ):
         save_figure(fig, tmp_path / "x.png")
     animate_cycle(plan, cell, tmp_path / "c.gif", fps=1, size=(200, 160))
     write_html(plan, cell, tmp_path / "v.html", fps=1)

@@ -123,16 +123,22 @@ def add_model(p: argparse.ArgumentParser) -> None:
 
 def add_cell(p: argparse.ArgumentParser) -> None:
     """``--cell CELL``: a cell TOML file or a shipped cell's name; default ``default``."""
-    p.add_argument("--cell", default="default", metavar="CELL",
-                   help="cell TOML file, or a shipped cell: default (the paper's), compact, "
-                        "counter",
-               )
+    p.add_argument(
+        "--cell",
+        default="default",
+        metavar="CELL",
+        help="cell TOML file, or a shipped cell: default (the paper's), compact, counter",
+    )
 
 
 def add_law(p: argparse.ArgumentParser) -> None:
     """``--law``: one of the time laws; default the strongest the cell's limits need."""
-    p.add_argument("--law", choices=list(LAWS), default=None,
-                   help="time law (default: the strongest the cell's limits need)")  # fmt: skip
+    p.add_argument(
+        "--law",
+        choices=list(LAWS),
+        default=None,
+        help="time law (default: the strongest the cell's limits need)",
+    )
 
 
 def add_joints(p: argparse.ArgumentParser) -> None:
@@ -144,25 +150,41 @@ def add_joints(p: argparse.ArgumentParser) -> None:
 def add_people(p: argparse.ArgumentParser, *, alias: bool = False) -> None:
     """``--sphere SPEC`` (repeatable; ``--obstacle`` too where ``alias``), ``--track --radius``."""
     names = ("--sphere", "--obstacle") if alias else ("--sphere",)
-    p.add_argument(*names, dest="sphere", action="append", metavar="SPEC",
-                   help=f"a person as a sphere moving at constant velocity, {SPHERE_SPEC} "
-                   "(m, m, m, s, s); repeatable")  # fmt: skip
+    p.add_argument(
+        *names,
+        dest="sphere",
+        action="append",
+        metavar="SPEC",
+        help=f"a person as a sphere moving at constant velocity, {SPHERE_SPEC} "
+        "(m, m, m, s, s); repeatable",
+    )
     p.add_argument("--track", metavar="FILE.csv", help="a recorded track: rows t, x, y, z")
-    p.add_argument("--radius", type=bounded(float, 0.0, 10.0, " m"),
-                   help="radius of the --track sphere [m]")  # fmt: skip
+    p.add_argument(
+        "--radius", type=bounded(float, 0.0, 10.0, " m"), help="radius of the --track sphere [m]"
+    )
 
 
 def add_pictures(p: argparse.ArgumentParser) -> None:
     """``--plot``, ``--animate``, ``--html`` and their ``--fps/--speed/--size``."""
-    p.add_argument("--plot", metavar="FILE.png",
-                   help="joint profiles (and FILE_tcp.png: TCP path, cone acceleration)",
-               )
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="joint profiles (and FILE_tcp.png: TCP path, cone acceleration)",
+    )
     p.add_argument("--animate", metavar="FILE.gif|FILE.mp4", help="animate the whole cycle")
     p.add_argument("--html", metavar="FILE.html", help="self-contained interactive 3-D viewer")
-    p.add_argument("--fps", type=bounded(float, 1, 120), default=None,
-                   help="animation frames per second, 1..120 (default 20)")  # fmt: skip
-    p.add_argument("--speed", type=bounded(float, 0.01, 100), default=None,
-                   help="animation speed-up, 0.01..100 (default 1 = real time)")  # fmt: skip
+    p.add_argument(
+        "--fps",
+        type=bounded(float, 1, 120),
+        default=None,
+        help="animation frames per second, 1..120 (default 20)",
+    )
+    p.add_argument(
+        "--speed",
+        type=bounded(float, 0.01, 100),
+        default=None,
+        help="animation speed-up, 0.01..100 (default 1 = real time)",
+    )
     p.add_argument("--size", metavar="WxH", help="picture size in pixels, e.g. 800x600")
 
 

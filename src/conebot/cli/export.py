@@ -21,8 +21,11 @@ def _moveit_only(args: argparse.Namespace) -> None:
     """--force, --package and --maintainer belong to export moveit."""
     if args.kind == "moveit":
         return
-    for name, given in (("--force", args.force), ("--package", args.package is not None),
-                        ("--maintainer", args.maintainer is not None)):  # fmt: skip
+    for name, given in (
+        ("--force", args.force),
+        ("--package", args.package is not None),
+        ("--maintainer", args.maintainer is not None),
+    ):
         if given:
             raise UsageError(f"{name} only applies to export moveit")
 
@@ -31,8 +34,10 @@ def _target(args: argparse.Namespace) -> str:
     """The file (or the moveit folder) to write: -o, or moveit's DIR argument."""
     if args.kind == "moveit":
         if len(args.flavors) > 1 or (args.flavors and args.output is not None):
-            raise UsageError("export moveit takes one DIR (or -o DIR), got "
-                             + " ".join([*args.flavors, *([args.output] if args.output else [])]))
+            raise UsageError(
+                "export moveit takes one DIR (or -o DIR), got "
+                + " ".join([*args.flavors, *([args.output] if args.output else [])])
+            )
         target = args.flavors[0] if args.flavors else args.output
         if target is None:
             raise UsageError("export moveit needs the package's DIR")
@@ -63,11 +68,14 @@ def _moveit(args: argparse.Namespace, cell: Any, target: str) -> dict[str, Any]:
         package = check_package(args.package or package_name(cell))
     folder = Path(target)
     if folder.is_dir() and any(folder.iterdir()) and not args.force:
-        raise UsageError(f"DIR {target}: exists and is not empty; give a new or empty folder, "
-                         "or --force to write into it")  # fmt: skip
+        raise UsageError(
+            f"DIR {target}: exists and is not empty; give a new or empty folder, "
+            "or --force to write into it"
+        )
     with flag("DIR"):
-        written = write_moveit_package(folder, cell, package=package, maintainer=maintainer,
-                                       force=args.force)  # fmt: skip
+        written = write_moveit_package(
+            folder, cell, package=package, maintainer=maintainer, force=args.force
+        )
     return {"package": package, "files": [str(p.relative_to(folder)) for p in written]}
 
 
@@ -99,8 +107,12 @@ def cmd_export(args: argparse.Namespace) -> int:
             write_srdf(target, cell)
     elif args.kind == "moveit":
         payload.update(_moveit(args, cell, target))
-        emit(args, payload, f"wrote {target} (ROS 2 package {payload['package']} of cell "
-                            f"'{cell.name}': {len(payload['files'])} files)")  # fmt: skip
+        emit(
+            args,
+            payload,
+            f"wrote {target} (ROS 2 package {payload['package']} of cell "
+            f"'{cell.name}': {len(payload['files'])} files)",
+        )
         return EXIT_OK
     elif args.kind == "mjcf":
         from conebot.export.mjcf import write_mjcf
@@ -126,7 +138,7 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "export",
         help="write the robot description (URDF, SRDF, a MoveIt package), the cell (MJCF) "
-             "or a plan (ROS 2 trajectory, bag)",
+        "or a plan (ROS 2 trajectory, bag)",
         description=(
             "Export for other tools: 'urdf' the cell's robot description (the arm with "
             "inertials, limits, collision and visual geometry, the fixtures fixed to 'world', "
@@ -151,20 +163,42 @@ def register(sub: Any) -> None:
         ),
     )
     p.add_argument("kind", choices=KINDS, help="what to write")
-    p.add_argument("flavors", nargs="*", metavar="FLAVOR",
-                   help="trajectory, bag: 1 to 3 flavors, bottom first; moveit: the package "
-                        "DIR")  # fmt: skip
-    p.add_argument("-o", "--output", default=None, metavar="FILE",
-                   help="file (bag: folder; moveit: the package DIR)")  # fmt: skip
-    p.add_argument("--dt", type=float, default=None,
-                   help="trajectory, bag: spacing of the points in s (default 0.01, ≥ 0.001)")
-    p.add_argument("--force", action="store_true",
-                   help="moveit: write into a DIR that is not empty (other files stay)")
-    p.add_argument("--package", default=None, metavar="NAME",
-                   help="moveit: the package name (default conebot_CELL_moveit_config)")
-    p.add_argument("--maintainer", default=None, metavar="'NAME <EMAIL>'",
-                   help="moveit: package.xml's maintainer (default 'conebot user "
-                        "<user@example.com>')")  # fmt: skip
+    p.add_argument(
+        "flavors",
+        nargs="*",
+        metavar="FLAVOR",
+        help="trajectory, bag: 1 to 3 flavors, bottom first; moveit: the package DIR",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        default=None,
+        metavar="FILE",
+        help="file (bag: folder; moveit: the package DIR)",
+    )
+    p.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        help="trajectory, bag: spacing of the points in s (default 0.01, ≥ 0.001)",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="moveit: write into a DIR that is not empty (other files stay)",
+    )
+    p.add_argument(
+        "--package",
+        default=None,
+        metavar="NAME",
+        help="moveit: the package name (default conebot_CELL_moveit_config)",
+    )
+    p.add_argument(
+        "--maintainer",
+        default=None,
+        metavar="'NAME <EMAIL>'",
+        help="moveit: package.xml's maintainer (default 'conebot user <user@example.com>')",
+    )
     add_cell(p)
     add_law(p)
     add_json(p)

@@ -74,8 +74,11 @@ def cmd_ik(args: argparse.Namespace) -> int:
             "that run exactly on the paper's own models (FK with α1 read as 1.5708°, a planar "
             "Jacobian; see conebot.paper)"
         )
-    emit(args, {"method": args.method, "solutions": [_solution_json(s) for s in sols]},
-         "\n".join(lines))  # fmt: skip
+    emit(
+        args,
+        {"method": args.method, "solutions": [_solution_json(s) for s in sols]},
+        "\n".join(lines),
+    )
     failed = [s for s in sols if not s.converged]
     if failed:
         excess = float(workspace_excess(arm, p))
@@ -84,8 +87,11 @@ def cmd_ik(args: argparse.Namespace) -> int:
             if excess > 0
             else "; the target is reachable (try the closed form or another --q0)"
         )
-        say(f"conebot ik: {args.method} did not converge: residual "
-            f"{failed[0].position_error_m:.6g} m{where}", sys.stderr)  # fmt: skip
+        say(
+            f"conebot ik: {args.method} did not converge: residual "
+            f"{failed[0].position_error_m:.6g} m{where}",
+            sys.stderr,
+        )
         return EXIT_UNMET
     return EXIT_OK
 
@@ -115,8 +121,12 @@ def cmd_ik_compare(args: argparse.Namespace) -> int:
             f"{r.median_iterations:6.0f}/{r.max_iterations:<6d} {r.rejection_rate:8.2%}"
         )
     lines.append("rejects: unreachable targets correctly not reported as solved")
-    payload = {"arm": arm.name, "n": args.n, "seed": args.seed,
-               "methods": [dataclasses.asdict(r) for r in rows]}  # fmt: skip
+    payload = {
+        "arm": arm.name,
+        "n": args.n,
+        "seed": args.seed,
+        "methods": [dataclasses.asdict(r) for r in rows],
+    }
     emit(args, payload, "\n".join(lines))
     return EXIT_OK
 
@@ -138,9 +148,12 @@ def register(sub: Any) -> None:
     )
     p.add_argument("p", nargs="*", metavar="X Y Z", help="target TCP position [m]")
     p.add_argument("--method", choices=["closed-form", "lm", "paper"], default="closed-form")
-    p.add_argument("--q0", nargs="*", metavar="Q",
-                   help="initial guess (lm, paper) or reference for sorting (closed-form)",
-               )
+    p.add_argument(
+        "--q0",
+        nargs="*",
+        metavar="Q",
+        help="initial guess (lm, paper) or reference for sorting (closed-form)",
+    )
     p.add_argument("--deg", action="store_true", help="--q0 and printed angles in degrees")
     add_json(p)
     add_model(p)
@@ -154,10 +167,15 @@ def register(sub: Any) -> None:
         epilog="examples:\n  conebot ik-compare --n 1000\n"
         "  conebot ik-compare --n 10000 --seed 3 --json",
     )
-    p.add_argument("--n", type=bounded(int, 1, IK_COMPARE_MAX_N), default=10_000,
-                   help=f"targets of each kind, 1..{IK_COMPARE_MAX_N} (default 10000)")  # fmt: skip
-    p.add_argument("--seed", type=bounded(int, 0, 2**63 - 1), default=0,
-                   help="random seed ≥ 0 (default 0)")  # fmt: skip
+    p.add_argument(
+        "--n",
+        type=bounded(int, 1, IK_COMPARE_MAX_N),
+        default=10_000,
+        help=f"targets of each kind, 1..{IK_COMPARE_MAX_N} (default 10000)",
+    )
+    p.add_argument(
+        "--seed", type=bounded(int, 0, 2**63 - 1), default=0, help="random seed ≥ 0 (default 0)"
+    )
     add_json(p)
     add_model(p)
     p.set_defaults(func=cmd_ik_compare)

@@ -74,8 +74,10 @@ def cmd_singularity(args: argparse.Namespace) -> int:
     q = joints(args.q, args.deg)
     if args.paper_table:
         if args.arm is not None or args.cell is not None:
-            raise UsageError("--paper-table evaluates the paper's own planar table; --arm and "
-                             "--cell do not apply to it")  # fmt: skip
+            raise UsageError(
+                "--paper-table evaluates the paper's own planar table; --arm and "
+                "--cell do not apply to it"
+            )
         return _paper_table(args, q)
     arm = arm_from(args)
     rep = singularity_report(arm, q)
@@ -165,9 +167,11 @@ def register(sub: Any) -> None:
     add_joints(p)
     add_json(p)
     add_model(p)
-    p.add_argument("--paper-table", action="store_true",
-                   help="evaluate on the paper's mistaken planar table instead of the arm",
-               )
+    p.add_argument(
+        "--paper-table",
+        action="store_true",
+        help="evaluate on the paper's mistaken planar table instead of the arm",
+    )
     p.set_defaults(func=cmd_singularity)
 
     p = sub.add_parser(

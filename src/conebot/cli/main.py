@@ -69,8 +69,20 @@ def build_parser() -> Parser:
     parser.add_argument("--version", action="version", version=f"conebot {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for family in (order, serve, kinematics, ik, safety, pictures, export, simulate, robot, replay,
-                   shop, sweep):  # fmt: skip
+    for family in (
+        order,
+        serve,
+        kinematics,
+        ik,
+        safety,
+        pictures,
+        export,
+        simulate,
+        robot,
+        replay,
+        shop,
+        sweep,
+    ):
         family.register(sub)
     return parser
 

@@ -45,8 +45,14 @@ def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
         "cone_slowdown_s": plan.cone_slowdown_s,
         "sensing": sensing_json(plan, report),
         "segments": [
-            {"from": sg.origin, "to": sg.target, "start_s": sg.start_s,
-             "duration_s": sg.duration_s, "q_from": sg.q_from, "q_to": sg.q_to}
+            {
+                "from": sg.origin,
+                "to": sg.target,
+                "start_s": sg.start_s,
+                "duration_s": sg.duration_s,
+                "q_from": sg.q_from,
+                "q_to": sg.q_to,
+            }
             for sg in plan.moves
         ],
         "legs": _legs(plan),
@@ -57,7 +63,8 @@ def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
         "clearance_t_s": report.clearance_t_s,
         "dwells": [
             {"station": sg.origin, "start_s": sg.start_s, "duration_s": sg.duration_s}
-            for sg in plan.segments if sg.kind == "dwell"
+            for sg in plan.segments
+            if sg.kind == "dwell"
         ],
         "branches": dict(zip([a for a, _ in plan.arrivals], plan.branches, strict=True)),
         "checks": {
@@ -71,25 +78,36 @@ def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
             "samples": report.samples,
             **report.checks,
         },
-    }  # fmt: skip
+    }
 
 
-def sensing_json(plan: Plan, report: VerificationReport, range_m: float | None = None
-                 ) -> dict[str, Any]:  # fmt: skip
+def sensing_json(
+    plan: Plan, report: VerificationReport, range_m: float | None = None
+) -> dict[str, Any]:
     """What the people sensor must see for the plan and what its range costs (issue 27):
     ``range_m`` null where the cell states none."""
-    return {"range_m": range_m, "need_m": report.sensing_need_m, "need_at": report.sensing_need_at,
-            "max_protective_m": report.max_protective_m, "slowdown_s": plan.sensing_slowdown_s}
+    return {
+        "range_m": range_m,
+        "need_m": report.sensing_need_m,
+        "need_at": report.sensing_need_at,
+        "max_protective_m": report.max_protective_m,
+        "slowdown_s": plan.sensing_slowdown_s,
+    }
 
 
 def sensing_text(plan: Plan, report: VerificationReport, cell: Cell) -> str:
     """The sensor's line of ``conebot order``: what this plan needs, what the range costs."""
     R = cell.ssm.sensing_range_m
-    cost = ("no sensing range stated ([ssm] sensing_range_m)" if not math.isfinite(R) else
-            f"the {R:g} m sensing range costs " + (f"{plan.sensing_slowdown_s:.3f} s" if
-                                                   plan.sensing_slowdown_s > 0 else "nothing"))
-    return (f"  people sensor: this plan needs {report.sensing_need_m:.3f} m "
-            f"({report.sensing_need_at}; S_p up to {report.max_protective_m:.3f} m); {cost}")
+    cost = (
+        "no sensing range stated ([ssm] sensing_range_m)"
+        if not math.isfinite(R)
+        else f"the {R:g} m sensing range costs "
+        + (f"{plan.sensing_slowdown_s:.3f} s" if plan.sensing_slowdown_s > 0 else "nothing")
+    )
+    return (
+        f"  people sensor: this plan needs {report.sensing_need_m:.3f} m "
+        f"({report.sensing_need_at}; S_p up to {report.max_protective_m:.3f} m); {cost}"
+    )
 
 
 def _legs(plan: Plan) -> list[dict[str, Any]]:
@@ -191,8 +209,9 @@ def cmd_order(args: argparse.Namespace) -> int:
         cell = replace(cell, ssm=replace(cell.ssm, sensing_range_m=args.sensing_range))
     people = people_from(args)
     if people and not (args.ssm or args.animate or args.html):
-        raise UsageError("--sphere/--track need --ssm, --animate or --html (or use "
-                         "'conebot collide')")  # fmt: skip
+        raise UsageError(
+            "--sphere/--track need --ssm, --animate or --html (or use 'conebot collide')"
+        )
     order = parse_order(cell, args.flavors, where="FLAVOR arguments")
     try:
         return _serve_one(args, cell, order, people, dt)
@@ -202,8 +221,9 @@ def cmd_order(args: argparse.Namespace) -> int:
         raise
 
 
-def _serve_one(args: argparse.Namespace, cell: Cell, order: tuple[str, ...],
-               people: list[Any], dt: float) -> int:  # fmt: skip
+def _serve_one(
+    args: argparse.Namespace, cell: Cell, order: tuple[str, ...], people: list[Any], dt: float
+) -> int:
     plan = plan_order(order, cell, law=args.law)  # verified, once
     report = plan.verification
     if report is None:  # plan_order always verifies; a plan without a report is a bug
@@ -216,8 +236,9 @@ def _serve_one(args: argparse.Namespace, cell: Cell, order: tuple[str, ...],
     if report.peak_torque_ratio:  # issue 13: the motors' share of their limits (verified)
         ratio = list(report.peak_torque_ratio)
         payload["peak_torque_ratio"] = ratio
-        text += "\n  peak torque / limit: " + ", ".join(f"j{j + 1} {r:.3f}" for j, r in
-                                                      enumerate(ratio))  # fmt: skip
+        text += "\n  peak torque / limit: " + ", ".join(
+            f"j{j + 1} {r:.3f}" for j, r in enumerate(ratio)
+        )
     safe = None
     if args.ssm:
         safe, ssm_payload, ssm_text = ssm_report(plan, cell, people)
@@ -257,11 +278,14 @@ def register(sub: Any) -> None:
     add_law(p)
     add_json(p)
     p.add_argument("--csv", metavar="FILE", help="write the sampled trajectory as CSV")
-    p.add_argument("--dt", type=float, default=None,
-                   help=f"CSV sample step in s (default {DEFAULT_DT_S})")  # fmt: skip
-    p.add_argument("--ssm", action="store_true",
-                   help="re-time the plan with speed-and-separation monitoring (ISO/TS 15066)",
-               )
+    p.add_argument(
+        "--dt", type=float, default=None, help=f"CSV sample step in s (default {DEFAULT_DT_S})"
+    )
+    p.add_argument(
+        "--ssm",
+        action="store_true",
+        help="re-time the plan with speed-and-separation monitoring (ISO/TS 15066)",
+    )
     p.add_argument(
         "--sensing-range",
         type=bounded(float, 0.01, 1000.0, " m"),

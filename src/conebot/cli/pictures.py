@@ -48,8 +48,13 @@ def check_picture_flags(args: argparse.Namespace) -> None:
     size_from(args.size, (0, 0))  # validate it now, before any planning
 
 
-def order_pictures(args: argparse.Namespace, plan: Plan, cell: Cell,
-                   people: list[MovingSphere], safe: SafePlan | None) -> list[str]:  # fmt: skip
+def order_pictures(
+    args: argparse.Namespace,
+    plan: Plan,
+    cell: Cell,
+    people: list[MovingSphere],
+    safe: SafePlan | None,
+) -> list[str]:
     """Write the pictures ``order`` was asked for; returns their paths."""
     out: list[str] = []
     if not (args.plot or args.animate or args.html):
@@ -69,17 +74,25 @@ def order_pictures(args: argparse.Namespace, plan: Plan, cell: Cell,
         from conebot.viz.animate import animate_cycle
 
         def bar(it: Any, total: int) -> Any:
-            return tqdm(it, total=total, desc="rendering", unit="frame", file=sys.stderr,
-                        disable=None)  # fmt: skip
+            return tqdm(
+                it, total=total, desc="rendering", unit="frame", file=sys.stderr, disable=None
+            )
 
         fps = args.fps if args.fps is not None else DEFAULT_FPS
         speed = args.speed if args.speed is not None else DEFAULT_SPEED
         with flag("--animate"):
             size = size_from(args.size, (640, 560))
             path, _ = animate_cycle(
-                plan, cell, args.animate, fps=fps, speed=speed, obstacles=people, safe=safe,
-                size=size, progress=bar,
-            )  # fmt: skip
+                plan,
+                cell,
+                args.animate,
+                fps=fps,
+                speed=speed,
+                obstacles=people,
+                safe=safe,
+                size=size,
+                progress=bar,
+            )
         out.append(str(path))
     if args.html:
         try:
@@ -102,8 +115,9 @@ def cmd_show(args: argparse.Namespace) -> int:
     render = _viz()
     with flag("-o"):
         render.check_output(args.output)
-        path = render.save_figure(render.plot_arm(cell, q, size=size, frames=args.frames),
-                                  args.output)  # fmt: skip
+        path = render.save_figure(
+            render.plot_arm(cell, q, size=size, frames=args.frames), args.output
+        )
     say(f"wrote {path}")
     return EXIT_OK
 

@@ -23,9 +23,12 @@ from conebot.model.cell import Cell
 
 def add_record(p: argparse.ArgumentParser) -> None:
     """``--record FILE.mcap``."""
-    p.add_argument("--record", metavar="FILE.mcap",
-                   help="record the run: joint states, set points, TF, markers and events in "
-                        "an MCAP file (Foxglove, PlotJuggler, rosbags; see conebot replay)")
+    p.add_argument(
+        "--record",
+        metavar="FILE.mcap",
+        help="record the run: joint states, set points, TF, markers and events in "
+        "an MCAP file (Foxglove, PlotJuggler, rosbags; see conebot replay)",
+    )
 
 
 def check_record(args: argparse.Namespace) -> None:
@@ -48,8 +51,16 @@ def open_recorder(args: argparse.Namespace, cell: Cell, **info: Any) -> Any:
 class _Segment:
     """A recorded step on the run's own clock, as the pictures read a plan's segment."""
 
-    def __init__(self, kind: str, start_s: float, duration_s: float, origin: str, target: str,
-                 label: str, move: Any) -> None:  # fmt: skip
+    def __init__(
+        self,
+        kind: str,
+        start_s: float,
+        duration_s: float,
+        origin: str,
+        target: str,
+        label: str,
+        move: Any,
+    ) -> None:
         self.kind, self.start_s, self.duration_s = kind, start_s, duration_s
         self.origin, self.target, self.label, self.move = origin, target, label, move
 
@@ -74,13 +85,21 @@ class _Recorded:
         self.law, self.cell_name = "recorded", rec.info.get("cell", "")
         self.cycle_time_s = float(rec.t[-1])
         steps = [e for e in rec.events if e["kind"] == "segment"] or [
-            {"t_s": 0.0, "segment_kind": "move", "origin": "", "target": "", "label": "run"}]
+            {"t_s": 0.0, "segment_kind": "move", "origin": "", "target": "", "label": "run"}
+        ]
         ends = [float(e["t_s"]) for e in steps[1:]] + [self.cycle_time_s]
         self.segments = [
-            _Segment(e.get("segment_kind", "move"), float(e["t_s"]), max(0.0, end - e["t_s"]),
-                     e.get("origin", ""), e.get("target", ""), e.get("label", ""),
-                     _Span(self, float(e["t_s"])))
-            for e, end in zip(steps, ends, strict=True)]  # fmt: skip
+            _Segment(
+                e.get("segment_kind", "move"),
+                float(e["t_s"]),
+                max(0.0, end - e["t_s"]),
+                e.get("origin", ""),
+                e.get("target", ""),
+                e.get("label", ""),
+                _Span(self, float(e["t_s"])),
+            )
+            for e, end in zip(steps, ends, strict=True)
+        ]
         self.breakpoints = np.array([s.start_s for s in self.segments] + [self.cycle_time_s])
         self._qd = rec.qd if rec.qd.shape[1] == 4 else np.gradient(rec.q, rec.t, axis=0)
         self._qdd = np.gradient(self._qd, rec.t, axis=0) if rec.t.size > 1 else 0 * self._qd
@@ -97,8 +116,10 @@ class _Recorded:
     def evaluate(self, t: Any, side: str = "right") -> tuple[Any, Any, Any, Any]:
         ta = np.asarray(t, dtype=np.float64)
         r = self.rec
-        out = [np.stack([np.interp(ta, r.t, x[:, j]) for j in range(4)], -1)
-               for x in (r.q, self._qd, self._qdd)]  # fmt: skip
+        out = [
+            np.stack([np.interp(ta, r.t, x[:, j]) for j in range(4)], -1)
+            for x in (r.q, self._qd, self._qdd)
+        ]
         return out[0], out[1], out[2], np.zeros_like(out[0])
 
 
@@ -118,17 +139,20 @@ def _cell(args: argparse.Namespace, rec: Any) -> Cell:
 def _text(r: dict[str, Any]) -> str:
     order = " → ".join(r["order"]) if r["order"] else "?"
     ev = ", ".join(f"{k} {n}" for k, n in sorted(r["events"].items())) or "none"
-    return "\n".join([
-        f"recording {r['file']}: {r['source'] or 'run'} of {order} on cell {r['cell']}"
-        + (f", driver {r['driver']}" if r["driver"] else "")
-        + (f", order #{r['order_id']}" if r["order_id"] is not None else ""),
-        f"  started {r['start']}; {r['duration_s']:.3f} s, {r['cycles']} cycles at "
-        f"{r['rate_hz']:g} Hz ({r['readings']} readings): {r['outcome']}"
-        + (f" ({r['reason']})" if r["reason"] else ""),
-        "  tracking error max [deg]: " + ", ".join(f"{x:.4f}" for x in r["tracking_error_max_deg"]),
-        f"  events: {ev}",
-        "  messages: " + ", ".join(f"{t} {n}" for t, n in r["topics"].items()),
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            f"recording {r['file']}: {r['source'] or 'run'} of {order} on cell {r['cell']}"
+            + (f", driver {r['driver']}" if r["driver"] else "")
+            + (f", order #{r['order_id']}" if r["order_id"] is not None else ""),
+            f"  started {r['start']}; {r['duration_s']:.3f} s, {r['cycles']} cycles at "
+            f"{r['rate_hz']:g} Hz ({r['readings']} readings): {r['outcome']}"
+            + (f" ({r['reason']})" if r["reason"] else ""),
+            "  tracking error max [deg]: "
+            + ", ".join(f"{x:.4f}" for x in r["tracking_error_max_deg"]),
+            f"  events: {ev}",
+            "  messages: " + ", ".join(f"{t} {n}" for t, n in r["topics"].items()),
+        ]
+    )
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -147,8 +171,14 @@ def cmd_replay(args: argparse.Namespace) -> int:
         pictures = order_pictures(args, _Recorded(rec), cell, list(rec.people), None)  # type: ignore[arg-type]
         report["pictures"] = pictures
         text += "".join(f"\nwrote {p}" for p in pictures)
-    emit(args, {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                for k, v in report.items()}, text)  # fmt: skip
+    emit(
+        args,
+        {
+            k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in report.items()
+        },
+        text,
+    )
     return EXIT_OK
 
 
@@ -173,8 +203,12 @@ def register(sub: Any) -> None:
         ),
     )
     p.add_argument("file", metavar="FILE.mcap", help="the recording")
-    p.add_argument("--cell", default=None, metavar="CELL",
-                   help="draw in this cell instead of the recorded one (file or shipped name)")
+    p.add_argument(
+        "--cell",
+        default=None,
+        metavar="CELL",
+        help="draw in this cell instead of the recorded one (file or shipped name)",
+    )
     add_json(p)
     add_pictures(p)
     p.set_defaults(func=cmd_replay)

@@ -30,17 +30,27 @@ from conebot.cli.output import emit, say
 from conebot.cli.replay import add_record, open_recorder
 from conebot.model.cell import Cell
 
-DRIVER_HELP = ("the arm: ideal (position = command), mujoco (the physics twin in closed loop) "
-               "or dynamixel (real servos on --port)")  # fmt: skip
+DRIVER_HELP = (
+    "the arm: ideal (position = command), mujoco (the physics twin in closed loop) "
+    "or dynamixel (real servos on --port)"
+)
 
 
 def add_driver(p: argparse.ArgumentParser) -> None:
     """``--driver``, ``--port DEV``, ``--baud B``."""
-    p.add_argument("--driver", choices=["ideal", "mujoco", "dynamixel"], default="ideal",
-                   help=DRIVER_HELP + " (default ideal)")  # fmt: skip
+    p.add_argument(
+        "--driver",
+        choices=["ideal", "mujoco", "dynamixel"],
+        default="ideal",
+        help=DRIVER_HELP + " (default ideal)",
+    )
     p.add_argument("--port", metavar="DEV", help="the Dynamixel bus's serial port")
-    p.add_argument("--baud", type=bounded(int, 9600, 4_500_000), default=None,
-                   help="bus speed [bit/s] (default: the cell's [driver] baud)")  # fmt: skip
+    p.add_argument(
+        "--baud",
+        type=bounded(int, 9600, 4_500_000),
+        default=None,
+        help="bus speed [bit/s] (default: the cell's [driver] baud)",
+    )
 
 
 def open_arm(args: argparse.Namespace, cell: Cell, stack: ExitStack) -> Any:
@@ -55,8 +65,10 @@ def open_arm(args: argparse.Namespace, cell: Cell, stack: ExitStack) -> Any:
     if args.driver == "dynamixel" and not args.port:
         raise UsageError("--driver dynamixel needs --port DEV (e.g. /dev/ttyUSB0)")
     if args.driver == "mujoco" and cell.arm.dynamics is None:
-        raise UsageError(f"--cell: cell '{cell.name}' has no [arm.dynamics] table; the MuJoCo "
-                         "twin needs masses and motor torques")  # fmt: skip
+        raise UsageError(
+            f"--cell: cell '{cell.name}' has no [arm.dynamics] table; the MuJoCo "
+            "twin needs masses and motor torques"
+        )
     if args.port:
         lock = ProcessLock(port_lock_path(args.port), f"serial port {args.port}")
         stack.callback(lock.release)
@@ -94,9 +106,15 @@ def _deg(x: Any) -> list[float]:
 
 
 def _state_json(js: Any) -> dict[str, Any]:
-    return {"t_s": js.t_s, "q_rad": js.q.tolist(), "q_deg": _deg(js.q),
-            "qd_rad_s": js.qd.tolist(), "effort_nm": js.effort.tolist(),
-            "torque_on": js.torque_on, "faults": [str(f) for f in js.faults]}  # fmt: skip
+    return {
+        "t_s": js.t_s,
+        "q_rad": js.q.tolist(),
+        "q_deg": _deg(js.q),
+        "qd_rad_s": js.qd.tolist(),
+        "effort_nm": js.effort.tolist(),
+        "torque_on": js.torque_on,
+        "faults": [str(f) for f in js.faults],
+    }
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -113,27 +131,36 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     def seen(t: float) -> People:
         on = [p for p in people if p.active(t)]
-        return People(np.array([p.position(t) for p in on]).reshape(-1, 3),
-                      np.array([p.radius for p in on]), np.array([p.max_speed for p in on]),
-                      tuple(p.name for p in on))  # fmt: skip
+        return People(
+            np.array([p.position(t) for p in on]).reshape(-1, 3),
+            np.array([p.radius for p in on]),
+            np.array([p.max_speed for p in on]),
+            tuple(p.name for p in on),
+        )
 
     with ExitStack() as stack:
         driver, clock = open_arm(args, cell, stack)
         start = driver.read()
         off = float(np.max(np.abs(start.q - plan.arrivals[0][1])))
         if off > cell.driver.station_tolerance:
-            raise UsageError(f"the arm is {math.degrees(off):.3f}° from home; move it home "
-                             f"first: conebot arm home --driver {args.driver}")  # fmt: skip
-        rec = open_recorder(args, cell, source="run", order=list(order), driver=args.driver,
-                            law=plan.law)  # fmt: skip
+            raise UsageError(
+                f"the arm is {math.degrees(off):.3f}° from home; move it home "
+                f"first: conebot arm home --driver {args.driver}"
+            )
+        rec = open_recorder(
+            args, cell, source="run", order=list(order), driver=args.driver, law=plan.law
+        )
         hooks = None
         if rec is not None:
             from conebot.robot.loop_recording import LoopRecording
 
             stack.enter_context(rec)  # closed (and kept) however the run ends
             hooks = LoopRecording(rec, 1.0 / driver.rate_hz, plan)
-        bar = stack.enter_context(tqdm(total=round(plan.cycle_time_s, 2), unit="s",
-                                       disable=args.json or None, leave=False))  # fmt: skip
+        bar = stack.enter_context(
+            tqdm(
+                total=round(plan.cycle_time_s, 2), unit="s", disable=args.json or None, leave=False
+            )
+        )
         last = [0.0]
 
         def tick(t: Any) -> None:
@@ -142,35 +169,55 @@ def cmd_run(args: argparse.Namespace) -> int:
             if hooks is not None:
                 hooks.on_tick(t)
 
-        say(f"run: streaming {plan.cycle_time_s:.3f} s at {driver.rate_hz:g} Hz on the "
-            f"{args.driver} driver (Ctrl-C: a controlled stop)", sys.stderr)  # fmt: skip
+        say(
+            f"run: streaming {plan.cycle_time_s:.3f} s at {driver.rate_hz:g} Hz on the "
+            f"{args.driver} driver (Ctrl-C: a controlled stop)",
+            sys.stderr,
+        )
         with _ctrl_c_stops() as asked:
-            result = ControlLoop(driver, cell, clock, people=seen, on_tick=tick, command=asked,
-                                 on_event=None if hooks is None else hooks.on_event,
-                                 on_read=None if hooks is None else hooks.on_read).run(plan)
+            result = ControlLoop(
+                driver,
+                cell,
+                clock,
+                people=seen,
+                on_tick=tick,
+                command=asked,
+                on_event=None if hooks is None else hooks.on_event,
+                on_read=None if hooks is None else hooks.on_read,
+            ).run(plan)
     err = result.tracking_error_max
     payload = {
-        "order": list(order), "cell": cell.name, "driver": args.driver,
-        "outcome": result.outcome, "reason": result.reason,
-        "planned_cycle_s": plan.cycle_time_s, "measured_cycle_s": result.t_s,
-        "cycles": result.cycles, "rate_hz": driver.rate_hz,
-        "tracking_error_max_rad": err.tolist(), "tracking_error_max_deg": _deg(err),
-        "ssm_events": [{"kind": e.kind, "t_s": e.t_s, "who": e.obstacle}
-                       for e in result.ssm_events],
+        "order": list(order),
+        "cell": cell.name,
+        "driver": args.driver,
+        "outcome": result.outcome,
+        "reason": result.reason,
+        "planned_cycle_s": plan.cycle_time_s,
+        "measured_cycle_s": result.t_s,
+        "cycles": result.cycles,
+        "rate_hz": driver.rate_hz,
+        "tracking_error_max_rad": err.tolist(),
+        "tracking_error_max_deg": _deg(err),
+        "ssm_events": [
+            {"kind": e.kind, "t_s": e.t_s, "who": e.obstacle} for e in result.ssm_events
+        ],
         "faults": [str(f) for f in result.faults],
-        "final_q_rad": result.state.q.tolist(), "recording": args.record,
-    }  # fmt: skip
-    text = "\n".join([
-        f"run: {' → '.join(order)} on cell {cell.name}, driver {args.driver} at "
-        f"{driver.rate_hz:g} Hz: {result.outcome}" + (f" ({result.reason})" if result.reason
-                                                      else ""),
-        f"  cycle: planned {plan.cycle_time_s:.3f} s, run {result.t_s:.3f} s "
-        f"({result.cycles} control cycles)",
-        f"  tracking error max [deg]: {', '.join(f'{x:.4f}' for x in _deg(err))}",
-        f"  SSM events: {len(result.ssm_events)}; faults: "
-        + ("; ".join(str(f) for f in result.faults) or "none"),
-        *([f"  recorded {args.record}"] if args.record else []),
-    ])  # fmt: skip
+        "final_q_rad": result.state.q.tolist(),
+        "recording": args.record,
+    }
+    text = "\n".join(
+        [
+            f"run: {' → '.join(order)} on cell {cell.name}, driver {args.driver} at "
+            f"{driver.rate_hz:g} Hz: {result.outcome}"
+            + (f" ({result.reason})" if result.reason else ""),
+            f"  cycle: planned {plan.cycle_time_s:.3f} s, run {result.t_s:.3f} s "
+            f"({result.cycles} control cycles)",
+            f"  tracking error max [deg]: {', '.join(f'{x:.4f}' for x in _deg(err))}",
+            f"  SSM events: {len(result.ssm_events)}; faults: "
+            + ("; ".join(str(f) for f in result.faults) or "none"),
+            *([f"  recorded {args.record}"] if args.record else []),
+        ]
+    )
     emit(args, payload, text)
     if result.outcome == "stopped":
         return EXIT_INTERRUPTED
@@ -186,20 +233,29 @@ def cmd_arm(args: argparse.Namespace) -> int:
     with ExitStack() as stack:
         driver, clock = open_arm(args, cell, stack)
         js = driver.read()
-        payload: dict[str, Any] = {"action": args.action, "driver": args.driver,
-                                   "cell": cell.name, "before": _state_json(js)}  # fmt: skip
-        lines = [f"arm ({args.driver}): q = {_deg(js.q)} deg, torque "
-                 f"{'on' if js.torque_on else 'off'}, faults: "
-                 + ("; ".join(str(f) for f in js.faults) or "none")]  # fmt: skip
+        payload: dict[str, Any] = {
+            "action": args.action,
+            "driver": args.driver,
+            "cell": cell.name,
+            "before": _state_json(js),
+        }
+        lines = [
+            f"arm ({args.driver}): q = {_deg(js.q)} deg, torque "
+            f"{'on' if js.torque_on else 'off'}, faults: "
+            + ("; ".join(str(f) for f in js.faults) or "none")
+        ]
         code = EXIT_OK
         if args.action == "home":
             plan = plan_recovery(cell, js.q, payload_kg=args.payload_kg)
             result = ControlLoop(driver, cell, clock).run(plan)
             js = result.state
-            payload.update(outcome=result.outcome, reason=result.reason,
-                           duration_s=plan.cycle_time_s)  # fmt: skip
-            lines.append(f"verified move home ({plan.cycle_time_s:.3f} s): {result.outcome}"
-                         + (f" ({result.reason})" if result.reason else ""))  # fmt: skip
+            payload.update(
+                outcome=result.outcome, reason=result.reason, duration_s=plan.cycle_time_s
+            )
+            lines.append(
+                f"verified move home ({plan.cycle_time_s:.3f} s): {result.outcome}"
+                + (f" ({result.reason})" if result.reason else "")
+            )
             code = EXIT_OK if result.outcome == "done" else EXIT_UNMET
         elif args.action == "hold":
             driver.hold()
@@ -262,7 +318,11 @@ def register(sub: Any) -> None:
     a.add_argument("action", choices=["status", "home", "hold", "release"])
     add_cell(a)
     add_driver(a)
-    a.add_argument("--payload-kg", type=bounded(float, 0.0, 100.0, " kg"), default=0.0,
-                   help="what the arm holds, for the move home's torque check (0)")  # fmt: skip
+    a.add_argument(
+        "--payload-kg",
+        type=bounded(float, 0.0, 100.0, " kg"),
+        default=0.0,
+        help="what the arm holds, for the move home's torque check (0)",
+    )
     add_json(a)
     a.set_defaults(func=cmd_arm)

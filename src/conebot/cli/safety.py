@@ -17,8 +17,12 @@ from conebot.safety import SafePlan, monitor_plan
 def _contact_json(c: Contact | None) -> dict[str, Any] | None:
     if c is None:
         return None
-    return {"t_s": c.start_s, "link": c.link, "obstacle": c.obstacle,
-            "distance_m": c.min_distance_m}  # fmt: skip
+    return {
+        "t_s": c.start_s,
+        "link": c.link,
+        "obstacle": c.obstacle,
+        "distance_m": c.min_distance_m,
+    }
 
 
 def cmd_collide(args: argparse.Namespace) -> int:
@@ -35,12 +39,17 @@ def cmd_collide(args: argparse.Namespace) -> int:
         "min_distance_t_s": rep.min_distance_t_s,
         "min_distance_pair": list(rep.min_distance_pair),
         "intervals": [
-            {"start_s": c.start_s, "end_s": c.end_s, "link": c.link, "obstacle": c.obstacle,
-             "min_distance_m": c.min_distance_m}
+            {
+                "start_s": c.start_s,
+                "end_s": c.end_s,
+                "link": c.link,
+                "obstacle": c.obstacle,
+                "min_distance_m": c.min_distance_m,
+            }
             for c in rep.intervals
         ],
         "cycle_time_s": plan.cycle_time_s,
-    }  # fmt: skip
+    }
     lines = [
         f"order: {' → '.join(plan.order)}   cell: {cell.name}   cycle {plan.cycle_time_s:.3f} s   "
         f"people: {', '.join(o.name for o in people) or 'none (static only)'}",
@@ -61,23 +70,29 @@ def cmd_collide(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def ssm_report(plan: Plan, cell: Cell, people: list[MovingSphere]
-               ) -> tuple[SafePlan, dict[str, Any], str]:  # fmt: skip
+def ssm_report(
+    plan: Plan, cell: Cell, people: list[MovingSphere]
+) -> tuple[SafePlan, dict[str, Any], str]:
     """Monitor the plan around people; the monitored plan, its JSON fields and its text."""
     safe = monitor_plan(plan, cell, people)
     moving = safe.rate > 0
     gap = safe.separation_m - safe.protective_m
     payload = {
         "events": [
-            {"kind": e.kind, "t_s": e.t_s, "plan_time_s": e.plan_time_s,
-             "separation_m": e.separation_m, "protective_distance_m": e.protective_distance_m,
-             "obstacle": e.obstacle}
+            {
+                "kind": e.kind,
+                "t_s": e.t_s,
+                "plan_time_s": e.plan_time_s,
+                "separation_m": e.separation_m,
+                "protective_distance_m": e.protective_distance_m,
+                "obstacle": e.obstacle,
+            }
             for e in safe.events
         ],
         "delay_s": safe.delay_s,
         "safe_cycle_time_s": safe.cycle_time_s,
         "min_margin_to_protective_m": float(np.min(gap[moving])) if moving.any() else None,
-    }  # fmt: skip
+    }
     text = (
         f"\nspeed-and-separation monitoring ({len(people)} person(s), tick "
         f"{1000 * cell.ssm.tick_s:g} ms): cycle {safe.cycle_time_s:.3f} s, delay "

@@ -105,8 +105,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
         f"rejected {len(rejected)} line(s)"
     )
     out += [f"  {r['reason']}" for r in rejected]
-    payload = {"cell": cell.name, "served": served, "rejected": rejected, "total_time_s": t,
-               "orders_per_hour": rate}  # fmt: skip
+    payload = {
+        "cell": cell.name,
+        "served": served,
+        "rejected": rejected,
+        "total_time_s": t,
+        "orders_per_hour": rate,
+    }
     emit(args, payload, "\n".join(out))
     return EXIT_OK if not rejected else EXIT_UNMET
 

@@ -40,9 +40,16 @@ def _result_json(res: Any) -> dict[str, Any]:
         "tilt_max_deg": res.tilt_max_deg,
         "tcp_accel_max_mps2": res.tcp_accel_max_mps2,
         "tcp_accel_bound_mps2": res.accel_bound_mps2,
-        "contacts": [{"geom1": c.geom1, "geom2": c.geom2, "start_s": c.start_s,
-                      "end_s": c.end_s, "min_distance_m": c.min_distance_m}
-                     for c in res.contacts],
+        "contacts": [
+            {
+                "geom1": c.geom1,
+                "geom2": c.geom2,
+                "start_s": c.start_s,
+                "end_s": c.end_s,
+                "min_distance_m": c.min_distance_m,
+            }
+            for c in res.contacts
+        ],
         "wall_s": res.wall_s,
     }
 
@@ -64,8 +71,11 @@ def _text(res: Any, cycle_s: float) -> str:
         f"{res.tcp_accel_max_mps2:.4f} m/s²" + (f" (bound {bound:g})" if bound else ""),
         f"  contacts: {len(res.contacts)}",
     ]
-    lines += [f"    {c.geom1} ↔ {c.geom2} from {c.start_s:.3f} to {c.end_s:.3f} s "
-              f"({c.min_distance_m:.4g} m)" for c in res.contacts]  # fmt: skip
+    lines += [
+        f"    {c.geom1} ↔ {c.geom2} from {c.start_s:.3f} to {c.end_s:.3f} s "
+        f"({c.min_distance_m:.4g} m)"
+        for c in res.contacts
+    ]
     return "\n".join(lines)
 
 
@@ -103,13 +113,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise UsageError("--fps only applies with --video FILE.mp4")
     cell = cell_from(args)
     if cell.arm.dynamics is None:
-        raise UsageError(f"--cell: cell '{cell.name}' has no [arm.dynamics] table; a "
-                         "simulation needs masses and motor torques")  # fmt: skip
+        raise UsageError(
+            f"--cell: cell '{cell.name}' has no [arm.dynamics] table; a "
+            "simulation needs masses and motor torques"
+        )
     order = parse_order(cell, args.flavors, where="FLAVOR arguments")
     people = people_from(args)
     # --kinematic-plan: plan as if the arm had no motors (conebot before torque checks)
-    planning_cell = replace(cell, arm=replace(cell.arm, dynamics=None)) if args.kinematic_plan \
-        else cell  # fmt: skip
+    planning_cell = (
+        replace(cell, arm=replace(cell.arm, dynamics=None)) if args.kinematic_plan else cell
+    )
     plan = plan_order(order, planning_cell, law=args.law)
     if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
         os.environ["MUJOCO_GL"] = "egl"  # headless: EGL (Mesa renders without a GPU)
@@ -121,11 +134,22 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     steps = int(plan.cycle_time_s * 1000) + 1
     with tqdm(total=steps, unit="step", disable=args.json or None, leave=False) as bar:
         res = simulate(plan, cell, args.control, people=people, progress=bar.update)
-    payload = {"order": list(order), "cell": cell.name, "cycle_time_s": plan.cycle_time_s,
-               **_result_json(res)}  # fmt: skip
+    payload = {
+        "order": list(order),
+        "cell": cell.name,
+        "cycle_time_s": plan.cycle_time_s,
+        **_result_json(res),
+    }
     text = _text(res, plan.cycle_time_s)
-    rec = open_recorder(args, cell, source="simulate", order=list(order), driver="mujoco",
-                        law=plan.law, control=args.control)  # fmt: skip
+    rec = open_recorder(
+        args,
+        cell,
+        source="simulate",
+        order=list(order),
+        driver="mujoco",
+        law=plan.law,
+        control=args.control,
+    )
     if rec is not None:
         from conebot.sim.record import record_simulation
 
@@ -138,8 +162,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
         fps = DEFAULT_FPS if args.fps is None else args.fps
         frames = int(plan.cycle_time_s * fps) + 1
-        with tqdm(total=frames, unit="frame", disable=args.json or None, leave=False) as bar, \
-                flag("--video"):  # fmt: skip
+        with (
+            tqdm(total=frames, unit="frame", disable=args.json or None, leave=False) as bar,
+            flag("--video"),
+        ):
             try:
                 render_video(res, cell, args.video, fps=fps, progress=bar.update)
                 payload["video_renderer"] = "mujoco"
@@ -180,17 +206,28 @@ def register(sub: Any) -> None:
     add_cell(p)
     add_law(p)
     add_json(p)
-    p.add_argument("--control", choices=CONTROLS, default="ff",
-                   help="ff: servos + inverse-dynamics feed-forward (default); pd: servos only")
-    p.add_argument("--kinematic-plan", action="store_true",
-                   help="plan without the motor torque limits, to see what the motors then do")
+    p.add_argument(
+        "--control",
+        choices=CONTROLS,
+        default="ff",
+        help="ff: servos + inverse-dynamics feed-forward (default); pd: servos only",
+    )
+    p.add_argument(
+        "--kinematic-plan",
+        action="store_true",
+        help="plan without the motor torque limits, to see what the motors then do",
+    )
     add_people(p)
-    p.add_argument("--video", metavar="FILE.mp4",
-                   help="render the simulation offscreen (MuJoCo, EGL or OSMesa)")
-    p.add_argument("--fps", type=bounded(float, 1, 120), default=None,
-                   help="video frames per second, 1..120 (default 20)")  # fmt: skip
+    p.add_argument(
+        "--video",
+        metavar="FILE.mp4",
+        help="render the simulation offscreen (MuJoCo, EGL or OSMesa)",
+    )
+    p.add_argument(
+        "--fps",
+        type=bounded(float, 1, 120),
+        default=None,
+        help="video frames per second, 1..120 (default 20)",
+    )
     add_record(p)
     p.set_defaults(func=cmd_simulate)
-
-
-

@@ -22,16 +22,18 @@ def cmd_layout(args: argparse.Namespace) -> int:
     from conebot.sweep.output import write_rows
 
     if args.budget < 5:
-        raise UsageError(f"--budget {args.budget}: allowed: ≥ 5 (differential evolution's "
-                         "smallest population)")  # fmt: skip
+        raise UsageError(
+            f"--budget {args.budget}: allowed: ≥ 5 (differential evolution's smallest population)"
+        )
     _check_runner_flags(args)
     cell = cell_from(args)
     with flag("--cell"):
         doc = cell_document(args.cell)
     orders = _orders(args, cell)
     with flag("--span"):
-        space = layout_space(cell, doc, args.vary, span_m=args.span, orders=orders,
-                             nozzle_spacing_m=args.spacing)  # fmt: skip
+        space = layout_space(
+            cell, doc, args.vary, span_m=args.span, orders=orders, nozzle_spacing_m=args.spacing
+        )
     out = _out_dir(args.out)
     runner = _runner(args)
     bar = _bar(args.budget, "candidates")
@@ -54,9 +56,15 @@ def cmd_layout(args: argparse.Namespace) -> int:
     worst = max(plan_order(o, check).cycle_time_s for o in orders)
     names = [f"{s}_{c}" for s in space.stations for c in "xyz"]
     names += ["a2_m", "a3_m", "a4_m"] if space.links else []
-    rows = [{"rank": k + 1, "worst_cycle_s": c.worst_cycle_s, "worst_order": " ".join(
-             c.worst_order), **dict(zip(names, c.x.tolist(), strict=True))}
-            for k, c in enumerate(result.top(args.top))]  # fmt: skip
+    rows = [
+        {
+            "rank": k + 1,
+            "worst_cycle_s": c.worst_cycle_s,
+            "worst_order": " ".join(c.worst_order),
+            **dict(zip(names, c.x.tolist(), strict=True)),
+        }
+        for k, c in enumerate(result.top(args.top))
+    ]
     files = write_rows(out / "candidates.csv", rows) if rows else []
     if not args.no_plots:
         _viz()
@@ -64,25 +72,41 @@ def cmd_layout(args: argparse.Namespace) -> int:
         from conebot.viz.render import save_figure
 
         hist = [c.worst_cycle_s for c in result.candidates]
-        files.append(save_figure(plot_convergence(hist, shipped.worst_cycle_s if shipped and
-                                                  shipped.feasible else None),
-                                 out / "convergence.png"))  # fmt: skip
+        files.append(
+            save_figure(
+                plot_convergence(
+                    hist, shipped.worst_cycle_s if shipped and shipped.feasible else None
+                ),
+                out / "convergence.png",
+            )
+        )
     files.append(best_path)
-    payload = {"cell": cell.name, "vary": args.vary, "budget": args.budget, "seed": args.seed,
-               "evaluated": len(result.candidates), "interrupted": result.interrupted,
-               "feasible": sum(c.feasible for c in result.candidates),
-               "shipped_worst_cycle_s": shipped.worst_cycle_s if shipped else None,
-               "best_worst_cycle_s": best.worst_cycle_s, "best_worst_order": list(
-               best.worst_order), "verified_worst_cycle_s": worst, "best_cell": str(best_path),
-               "runner": runner.name, "elapsed_s": elapsed, "top": rows}  # fmt: skip
-    lines = [f"layout search on cell {cell.name} ({args.vary}, {len(orders)} order(s)): "
-             f"{len(result.candidates)} candidates, {payload['feasible']} feasible, on "
-             f"{runner.name} in {elapsed:.1f} s" + (" (interrupted)" if result.interrupted
-                                                   else ""),
-             f"  shipped layout: worst cycle {payload['shipped_worst_cycle_s']:.3f} s;  best: "
-             f"{best.worst_cycle_s:.3f} s ({' '.join(best.worst_order)})",
-             f"  {best_path} loads and every order plans and verifies: worst {worst:.3f} s",
-             f"  {'#':>3s} {'worst [s]':>10s}  worst order"]  # fmt: skip
+    payload = {
+        "cell": cell.name,
+        "vary": args.vary,
+        "budget": args.budget,
+        "seed": args.seed,
+        "evaluated": len(result.candidates),
+        "interrupted": result.interrupted,
+        "feasible": sum(c.feasible for c in result.candidates),
+        "shipped_worst_cycle_s": shipped.worst_cycle_s if shipped else None,
+        "best_worst_cycle_s": best.worst_cycle_s,
+        "best_worst_order": list(best.worst_order),
+        "verified_worst_cycle_s": worst,
+        "best_cell": str(best_path),
+        "runner": runner.name,
+        "elapsed_s": elapsed,
+        "top": rows,
+    }
+    lines = [
+        f"layout search on cell {cell.name} ({args.vary}, {len(orders)} order(s)): "
+        f"{len(result.candidates)} candidates, {payload['feasible']} feasible, on "
+        f"{runner.name} in {elapsed:.1f} s" + (" (interrupted)" if result.interrupted else ""),
+        f"  shipped layout: worst cycle {payload['shipped_worst_cycle_s']:.3f} s;  best: "
+        f"{best.worst_cycle_s:.3f} s ({' '.join(best.worst_order)})",
+        f"  {best_path} loads and every order plans and verifies: worst {worst:.3f} s",
+        f"  {'#':>3s} {'worst [s]':>10s}  worst order",
+    ]
     lines += [f"  {r['rank']:3d} {r['worst_cycle_s']:10.3f}  {r['worst_order']}" for r in rows]
     lines.append("wrote " + ", ".join(str(f) for f in files))
     emit(args, payload, "\n".join(lines))

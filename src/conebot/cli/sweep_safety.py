@@ -38,17 +38,40 @@ def _orders_words(args: argparse.Namespace) -> list[str]:
     return words
 
 
-def replay_commands(args: argparse.Namespace, index: int, order: str,
-                    tracks: list[tuple[Path, Path, float]]) -> list[str]:  # fmt: skip
+def replay_commands(
+    args: argparse.Namespace, index: int, order: str, tracks: list[tuple[Path, Path, float]]
+) -> list[str]:
     """The commands that replay scenario ``index``: the sweep itself, and with one person
     ``conebot order … --ssm --track`` on the saved measured track (what the monitor saw)."""
-    sweep = ["conebot", "sweep", "safety", "--cell", args.cell, *_orders_words(args),
-             "--people", str(args.people), "--seed", str(args.seed), "--replay", str(index)]
+    sweep = [
+        "conebot",
+        "sweep",
+        "safety",
+        "--cell",
+        args.cell,
+        *_orders_words(args),
+        "--people",
+        str(args.people),
+        "--seed",
+        str(args.seed),
+        "--replay",
+        str(index),
+    ]
     out = [shlex.join(sweep)]
     if tracks:
         measured, _, radius = tracks[0]
-        cmd = ["conebot", "order", *order.split(), "--cell", args.cell, "--ssm", "--track",
-               str(measured), "--radius", repr(radius)]  # fmt: skip
+        cmd = [
+            "conebot",
+            "order",
+            *order.split(),
+            "--cell",
+            args.cell,
+            "--ssm",
+            "--track",
+            str(measured),
+            "--radius",
+            repr(radius),
+        ]
         note = "" if len(tracks) == 1 else f"   # person 1 of {len(tracks)}: --track takes one"
         out.append(shlex.join(cmd) + note)
     return out
@@ -89,8 +112,9 @@ def cmd_safety(args: argparse.Namespace) -> int:
         planned = len(plans)
         bar = _bar(args.scenarios, "scenarios")
         t0 = time.perf_counter()
-        sweep = safety_sweep(cell, plans, args.scenarios, args.people, args.seed, runner,
-                             on_done=bar.update)  # fmt: skip
+        sweep = safety_sweep(
+            cell, plans, args.scenarios, args.people, args.seed, runner, on_done=bar.update
+        )
     except Interrupted as exc:  # while planning it carries the plans made, and no sweep
         sweep, interrupted = exc.result, True
         planned = planned or sum(p is not None for p in exc.partial)
@@ -108,21 +132,37 @@ def cmd_safety(args: argparse.Namespace) -> int:
     summary = summarize(done)
     violations = []
     for i in summary.get("violations", [])[:10]:
-        res, people, _ = run_scenario(cell, plans[i % len(plans)], scenario_seeds(args.seed,
-                                      i + 1)[i], args.people, i)  # fmt: skip
+        res, people, _ = run_scenario(
+            cell, plans[i % len(plans)], scenario_seeds(args.seed, i + 1)[i], args.people, i
+        )
         tracks = write_tracks(out, i, people)
-        violations.append({"scenario": i, "seed": args.seed, "spawn_key": [i],
-                           "min_margin_m": res.min_margin_m,
-                           "contacts_moving": res.contacts_moving,
-                           "tracks": [str(m) for m, _, _ in tracks],
-                           "replay": replay_commands(args, i, res.order, tracks)})  # fmt: skip
-    payload = {"cell": cell.name, "orders": [" ".join(o) for o in orders],
-               "people": args.people, "seed": args.seed, "requested": args.scenarios,
-               "interrupted": interrupted, "interruption": interruption_text(
-               interrupted, len(done), args.scenarios, planned, len(orders)),
-               "runner": runner.name, "elapsed_s": elapsed,
-               **summary, "violation_details": violations,
-               "stop_points_m": stop_points(done)[:MAX_STOP_POINTS]}  # fmt: skip
+        violations.append(
+            {
+                "scenario": i,
+                "seed": args.seed,
+                "spawn_key": [i],
+                "min_margin_m": res.min_margin_m,
+                "contacts_moving": res.contacts_moving,
+                "tracks": [str(m) for m, _, _ in tracks],
+                "replay": replay_commands(args, i, res.order, tracks),
+            }
+        )
+    payload = {
+        "cell": cell.name,
+        "orders": [" ".join(o) for o in orders],
+        "people": args.people,
+        "seed": args.seed,
+        "requested": args.scenarios,
+        "interrupted": interrupted,
+        "interruption": interruption_text(
+            interrupted, len(done), args.scenarios, planned, len(orders)
+        ),
+        "runner": runner.name,
+        "elapsed_s": elapsed,
+        **summary,
+        "violation_details": violations,
+        "stop_points_m": stop_points(done)[:MAX_STOP_POINTS],
+    }
     with flag("--out"):  # the data first: a Ctrl-C while drawing leaves them written
         from conebot._files import atomic_path
 
@@ -134,11 +174,14 @@ def cmd_safety(args: argparse.Namespace) -> int:
         from conebot.sweep.plots import safety_figures
 
         files += safety_figures(out, done, cell)
-    text = summary_text(summary, cell.name, [" ".join(o) for o in orders], args.people,
-                        runner.name, elapsed)  # fmt: skip
+    text = summary_text(
+        summary, cell.name, [" ".join(o) for o in orders], args.people, runner.name, elapsed
+    )
     for v in violations:
-        text += f"\n  scenario {v['scenario']} (seed {args.seed}, spawn key [{v['scenario']}])" \
-                f": margin {v['min_margin_m']:.6f} m; replay:\n    " + "\n    ".join(v["replay"])
+        text += (
+            f"\n  scenario {v['scenario']} (seed {args.seed}, spawn key [{v['scenario']}])"
+            f": margin {v['min_margin_m']:.6f} m; replay:\n    " + "\n    ".join(v["replay"])
+        )
     if interrupted:
         text += f"\n{payload['interruption']}"
     text += "\nwrote " + ", ".join(str(f) for f in files)
@@ -149,27 +192,38 @@ def cmd_safety(args: argparse.Namespace) -> int:
     return EXIT_UNMET if summary.get("violations") else EXIT_OK
 
 
-def _replay(args: argparse.Namespace, cell: Cell, orders: list[tuple[str, ...]],
-            out: Path) -> int:  # fmt: skip
+def _replay(args: argparse.Namespace, cell: Cell, orders: list[tuple[str, ...]], out: Path) -> int:
     from conebot.sweep import run_scenario, scenario_seeds
     from conebot.sweep.output import write_tracks
 
     i = args.replay
     plan = plan_order(orders[i % len(orders)], cell)
-    res, people, safe = run_scenario(cell, plan, scenario_seeds(args.seed, i + 1)[i],
-                                     args.people, i)  # fmt: skip
+    res, people, safe = run_scenario(
+        cell, plan, scenario_seeds(args.seed, i + 1)[i], args.people, i
+    )
     tracks = write_tracks(out, i, people)
-    payload = {**res.row(), "violation": res.violation,
-               "events": [{"kind": e.kind, "t_s": e.t_s, "obstacle": e.obstacle,
-                           "separation_m": e.separation_m,
-                           "protective_distance_m": e.protective_distance_m}
-                          for e in safe.events],
-               "tracks": [str(m) for m, _, _ in tracks],
-               "replay": replay_commands(args, i, res.order, tracks)}  # fmt: skip
-    lines = [f"scenario {i} (seed {args.seed}): order {res.order}, {args.people} people, "
-             f"cycle {res.cycle_s:.3f} s (planned {res.planned_cycle_s:.3f}), "
-             f"{res.stops} stop(s), margin {res.min_margin_m:.4f} m, "
-             + ("VIOLATION" if res.violation else "no violation")]  # fmt: skip
+    payload = {
+        **res.row(),
+        "violation": res.violation,
+        "events": [
+            {
+                "kind": e.kind,
+                "t_s": e.t_s,
+                "obstacle": e.obstacle,
+                "separation_m": e.separation_m,
+                "protective_distance_m": e.protective_distance_m,
+            }
+            for e in safe.events
+        ],
+        "tracks": [str(m) for m, _, _ in tracks],
+        "replay": replay_commands(args, i, res.order, tracks),
+    }
+    lines = [
+        f"scenario {i} (seed {args.seed}): order {res.order}, {args.people} people, "
+        f"cycle {res.cycle_s:.3f} s (planned {res.planned_cycle_s:.3f}), "
+        f"{res.stops} stop(s), margin {res.min_margin_m:.4f} m, "
+        + ("VIOLATION" if res.violation else "no violation")
+    ]
     lines += [f"  {e.t_s:8.3f} s  {e.kind:10s} {e.obstacle}" for e in safe.events]
     lines += [f"  track {m} (radius {r:.4f} m; true track {t})" for m, t, r in tracks]
     lines += ["  replay: " + c for c in payload["replay"]]

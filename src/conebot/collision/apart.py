@@ -141,12 +141,14 @@ def lever_arms(cell: Cell, shape: str) -> FloatArray:
     arm = cell.arm
     a = {2: arm.a2, 3: arm.a3, 4: arm.a4}
     e = _rank(shape)
-    return np.array([sum(a[m] for m in range(max(J, 2), e + 1)) if J <= e else 0.0
-                     for J in range(1, 5)])  # fmt: skip
+    return np.array(
+        [sum(a[m] for m in range(max(J, 2), e + 1)) if J <= e else 0.0 for J in range(1, 5)]
+    )
 
 
-def prove_apart(cell: Cell, shape: str, other: str, *,
-                max_evaluations: int = MAX_EVALUATIONS) -> ApartProof:  # fmt: skip
+def prove_apart(
+    cell: Cell, shape: str, other: str, *, max_evaluations: int = MAX_EVALUATIONS
+) -> ApartProof:
     """Prove that a pair never touches within the joint limits, or find where it does.
 
     Args:
@@ -199,8 +201,10 @@ def prove_apart(cell: Cell, shape: str, other: str, *,
         done = (lb > PROOF_SLACK_M) & (lb >= (1.0 - BOUND_GAP) * best)
         bounds.append(float(np.min(lb[done], initial=np.inf)))
         centre, half, lb = centre[~done], half[~done], lb[~done]
-        if not len(centre) or (np.all(lb > PROOF_SLACK_M)
-                               and (not len(joints) or spent + 2 * len(centre) > max_evaluations)):
+        if not len(centre) or (
+            np.all(lb > PROOF_SLACK_M)
+            and (not len(joints) or spent + 2 * len(centre) > max_evaluations)
+        ):
             verdict = "apart"  # every sub-box proven (the last ones with a looser bound)
             bounds.append(float(np.min(lb, initial=np.inf)))
             break
@@ -214,5 +218,6 @@ def prove_apart(cell: Cell, shape: str, other: str, *,
         step[rows, axis] = half[rows, axis]
         centre, half = np.concatenate([centre - step, centre + step]), np.concatenate([half, half])
     bound = min(bounds)
-    return ApartProof(shape, other, joints, verdict, bound if verdict == "apart" else -np.inf,
-                      best, best_q, spent)  # fmt: skip
+    return ApartProof(
+        shape, other, joints, verdict, bound if verdict == "apart" else -np.inf, best, best_q, spent
+    )

@@ -42,8 +42,12 @@ class Clearance:
         for r in self.relaxed:  # the check's certificate assumes a need never rises in a window
             if not (math.isfinite(r[3]) and 0 <= r[3] <= self.fixtures_m):
                 raise InputError.invalid(
-                    "relaxed distance_m", r[3], f"0..fixtures_m ({self.fixtures_m:g}) [m]: an "
-                    "allowance relaxes, never tightens", "Clearance")  # fmt: skip
+                    "relaxed distance_m",
+                    r[3],
+                    f"0..fixtures_m ({self.fixtures_m:g}) [m]: an "
+                    "allowance relaxes, never tightens",
+                    "Clearance",
+                )
 
     def at(self, fixture: str, t: float) -> float:
         """What a shape must keep from this fixture at time t [m]: where windows for the same

@@ -83,9 +83,11 @@ class ContactReport:
 
 
 def check_collisions(
-    plan: Plan, cell: Cell, obstacles: Sequence[MovingSphere] = (),
+    plan: Plan,
+    cell: Cell,
+    obstacles: Sequence[MovingSphere] = (),
     clearance: Clearance | None = None,
-) -> ContactReport:  # fmt: skip
+) -> ContactReport:
     """Continuous-time contact check of a plan (see the module docstring for the method).
 
     Args:
@@ -106,9 +108,7 @@ def check_collisions(
     pairs = make_pairs(cell, obstacles)
     joint_speeds = joint_speed_bounds(plan)
     seg_t, seg_v = robot_speed_bound(cell, plan, joint_speeds)
-    obs_v = np.array([
-        obstacles[p.index].max_speed if p.kind == "sphere" else 0.0 for p in pairs
-    ])  # fmt: skip
+    obs_v = np.array([obstacles[p.index].max_speed if p.kind == "sphere" else 0.0 for p in pairs])
     if obstacles:  # people move during dwells too
         knots = [np.linspace(0.0, T, max(int(np.ceil(T / BASE_STEP_S)), 1) + 1), seg_t]
     else:  # only the arm moves: a dwell (speed bound 0) is certified by its two ends
@@ -124,8 +124,9 @@ def check_collisions(
     t_grid = np.unique(np.concatenate(knots))
     need = need_of(pairs, clearance)
     cols_all = np.arange(len(pairs))
-    needed_grid = np.broadcast_to(need(t_grid[:, None], cols_all[None, :]),
-                                  (len(t_grid), len(pairs)))  # fmt: skip
+    needed_grid = np.broadcast_to(
+        need(t_grid[:, None], cols_all[None, :]), (len(t_grid), len(pairs))
+    )
     cutoff = float(np.max(needed_grid)) + BROAD_MARGIN_M
     self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)
     pair_v = np.where(self_pair, 2 * seg_v[:, None], seg_v[:, None]) + obs_v  # (segments, P)
@@ -149,15 +150,18 @@ def check_collisions(
         # what the certificate asks of each grid interval (≤ c·v_k·h_k + v_obstacle·h_k, c = 2
         # for self pairs): a dwell (v = 0) asks nothing
         c = np.where(self_pair, 2.0, 1.0)
-        ask = (np.maximum.reduceat(seg_v[seg_of] * steps, lo)[:, None] * c
-               + np.maximum.reduceat(steps, lo)[:, None] * obs_v)  # fmt: skip
+        ask = (
+            np.maximum.reduceat(seg_v[seg_of] * steps, lo)[:, None] * c
+            + np.maximum.reduceat(steps, lo)[:, None] * obs_v
+        )
         # how far each distance can move over a bracket: its time in each segment times that
         # segment's tighter (as true) bound, plus any jump of q in it (a hand-built plan)
         by = np.searchsorted(lo, np.arange(n - 1), side="right") - 1
         H = np.bincount(by * len(seg_t) + seg_of, steps, len(lo) * len(seg_t)).reshape(len(lo), -1)
         travel = H @ tight + jump_travel(cell, plan, pairs, t_grid[coarse])
-    evaluations = screen(grid, needed_grid, coarse, ask, travel,
-                         bool(clearance and clearance.relaxed))  # fmt: skip
+    evaluations = screen(
+        grid, needed_grid, coarse, ask, travel, bool(clearance and clearance.relaxed)
+    )
     rows = np.flatnonzero(grid.have_row)  # from here on, the evaluated samples only
     t, q, D, approx = t_grid[rows], grid.q[rows], grid.D[rows], grid.approx[rows]
     needed, have = needed_grid[rows], grid.have[rows]

@@ -70,8 +70,9 @@ def _heights(cell: Cell, o: FloatArray) -> FloatArray:
     return out
 
 
-def _column(cell: Cell, p: Pair, spheres: Sequence[MovingSphere], t: FloatArray,
-            o: FloatArray) -> FloatArray:  # fmt: skip
+def _column(
+    cell: Cell, p: Pair, spheres: Sequence[MovingSphere], t: FloatArray, o: FloatArray
+) -> FloatArray:
     """The distances of one pair at rows with frame origins o (m, 5, 3), (m,) [m]."""
     g = cell.geometry
     cone = o[:, 4]
@@ -83,13 +84,19 @@ def _column(cell: Cell, p: Pair, spheres: Sequence[MovingSphere], t: FloatArray,
     elif p.kind == "sphere":
         sp = spheres[p.index]
         c = sp.position(t)
-        d = (sphere_sphere(cone, r, c, sp.radius).distance if p.shape == "cone"
-             else capsule_sphere_distance(o[:, i], o[:, i + 1], r, c, sp.radius))  # fmt: skip
+        d = (
+            sphere_sphere(cone, r, c, sp.radius).distance
+            if p.shape == "cone"
+            else capsule_sphere_distance(o[:, i], o[:, i + 1], r, c, sp.radius)
+        )
         d = np.where(sp.active(t), d, FAR)
     elif p.kind == "box":
         box = g.boxes[p.index]
-        d = (point_box_distance(cone, box) - r if p.shape == "cone"
-             else capsule_box_distance(o[:, i], o[:, i + 1], r, box))  # fmt: skip
+        d = (
+            point_box_distance(cone, box) - r
+            if p.shape == "cone"
+            else capsule_box_distance(o[:, i], o[:, i + 1], r, box)
+        )
     else:
         k = p.index
         a2, b2 = o[:, k], o[:, k + 1]
@@ -106,9 +113,12 @@ def _column(cell: Cell, p: Pair, spheres: Sequence[MovingSphere], t: FloatArray,
 
 
 def pair_distances(
-    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
+    cell: Cell,
+    pairs: Sequence[Pair],
+    spheres: Sequence[MovingSphere],
+    t: FloatArray,
     q: FloatArray,
-) -> FloatArray:  # fmt: skip
+) -> FloatArray:
     """Signed distances (len(t), len(pairs)) at times t with configurations q (len(t), 4).
 
     The distances alone, each kind of pair in as few array operations as it allows (the
@@ -118,8 +128,9 @@ def pair_distances(
     return _distances(cell, pairs, spheres, t, joint_origins(cell.arm, q))
 
 
-def _distances(cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere],
-               t: FloatArray, o: FloatArray) -> FloatArray:  # fmt: skip
+def _distances(
+    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray, o: FloatArray
+) -> FloatArray:
     """:func:`pair_distances` from the frame origins o (m, 5, 3) (links join consecutive
     origins; the cone is at origin 4)."""
     out = np.empty((len(t), len(pairs)))
@@ -136,9 +147,13 @@ def _distances(cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere
 
 
 def pair_distances_at(
-    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
-    q: FloatArray, cols: np.ndarray,
-) -> FloatArray:  # fmt: skip
+    cell: Cell,
+    pairs: Sequence[Pair],
+    spheres: Sequence[MovingSphere],
+    t: FloatArray,
+    q: FloatArray,
+    cols: np.ndarray,
+) -> FloatArray:
     """The distance of pair ``cols[m]`` at time ``t[m]``, configuration ``q[m]``, (m,) [m].
 
     One kinematics pass for all rows; every link–box row in one search.
@@ -162,9 +177,14 @@ def pair_distances_at(
 
 
 def bounded_distances(
-    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
-    q: FloatArray, cutoff: float, wanted: np.ndarray | None = None,
-) -> tuple[FloatArray, np.ndarray, np.ndarray]:  # fmt: skip
+    cell: Cell,
+    pairs: Sequence[Pair],
+    spheres: Sequence[MovingSphere],
+    t: FloatArray,
+    q: FloatArray,
+    cutoff: float,
+    wanted: np.ndarray | None = None,
+) -> tuple[FloatArray, np.ndarray, np.ndarray]:
     """:func:`pair_distances`, except that a link–box distance known to exceed ``cutoff`` is
     replaced by its cheap lower bound: the distance from the box to the sphere around the
     capsule (centre its midpoint, radius half its length plus its own).
@@ -188,8 +208,11 @@ def bounded_distances(
     m = len(t)
     o = joint_origins(cell.arm, q)
     boxed = [j for j, p in enumerate(pairs) if p.kind == "box" and p.shape != "cone"]
-    cheap = [j for j, p in enumerate(pairs)
-             if p.kind == "floor" or (p.kind == "box" and p.shape == "cone")]  # fmt: skip
+    cheap = [
+        j
+        for j, p in enumerate(pairs)
+        if p.kind == "floor" or (p.kind == "box" and p.shape == "cone")
+    ]
     out = np.empty((m, len(pairs)))
     approx = np.zeros((m, len(pairs)), dtype=bool)
     valid = np.ones((m, len(pairs)), dtype=bool)

@@ -41,9 +41,14 @@ class GridSamples:
     """
 
     def __init__(
-        self, plan: Plan, cell: Cell, pairs: Sequence[Pair], obstacles: Sequence[MovingSphere],
-        t: FloatArray, cutoff: float,
-    ) -> None:  # fmt: skip
+        self,
+        plan: Plan,
+        cell: Cell,
+        pairs: Sequence[Pair],
+        obstacles: Sequence[MovingSphere],
+        t: FloatArray,
+        cutoff: float,
+    ) -> None:
         self.cell, self.pairs, self.obstacles = cell, pairs, obstacles
         self.t, self.cutoff = t, cutoff
         self.plan = plan
@@ -68,9 +73,13 @@ class GridSamples:
 
 
 def screen(
-    s: GridSamples, needed: FloatArray, coarse: np.ndarray, ask: FloatArray, travel: FloatArray,
+    s: GridSamples,
+    needed: FloatArray,
+    coarse: np.ndarray,
+    ask: FloatArray,
+    travel: FloatArray,
     relaxed: bool,
-) -> int:  # fmt: skip
+) -> int:
     """Evaluate the grid where the old full evaluation could matter; returns the evaluations.
 
     Every ``SCREEN_STRIDE``-th sample (and the anchors) is evaluated first. Between two such

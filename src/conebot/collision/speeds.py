@@ -42,8 +42,10 @@ def robot_speed_bound(
     lever = np.array([reach, reach, arm.a3 + arm.a4 + r, arm.a4 + r])
     qdot = joint_speed_bounds(plan) if joint_speeds is None else joint_speeds
     starts = [seg.start_s for seg in plan.segments]
-    bounds = [float(qdot[k] @ lever) if seg.move is not None else 0.0
-              for k, seg in enumerate(plan.segments)]  # fmt: skip
+    bounds = [
+        float(qdot[k] @ lever) if seg.move is not None else 0.0
+        for k, seg in enumerate(plan.segments)
+    ]
     return np.array(starts), np.array(bounds)
 
 
@@ -99,8 +101,13 @@ def pair_speed_bounds(
     turned = shape_speed_bounds(cell, plan, joint_speeds * np.array([0.0, 1.0, 1.0, 1.0]))
     fl = cell.geometry.floor
     level = fl is not None and fl.normal[0] == 0.0 and fl.normal[1] == 0.0
-    axial = np.array([(p.kind == "self" and p.obstacle == "link1") or (p.kind == "floor" and level)
-                      for p in pairs], dtype=bool)  # fmt: skip
+    axial = np.array(
+        [
+            (p.kind == "self" and p.obstacle == "link1") or (p.kind == "floor" and level)
+            for p in pairs
+        ],
+        dtype=bool,
+    )
     of = [SHAPES.index(p.shape) for p in pairs]
     other = [p.index if p.kind == "self" else 0 for p in pairs]
     self_pair = np.array([p.kind == "self" for p in pairs], dtype=bool)

@@ -57,8 +57,7 @@ def load_cell(path_or_name: str | Path) -> Cell:
         text = resources.files("conebot.data").joinpath(f"{key}.toml").read_text("utf-8")
         return cell_from_mapping(tomllib.loads(text), source=key + SHIPPED_SUFFIX)
     if key and not exists:  # a mistyped name as much as a missing file: name both choices
-        raise ConfigError(f"{key}: file not found, and not a shipped cell "
-                          f"({', '.join(SHIPPED)})")  # fmt: skip
+        raise ConfigError(f"{key}: file not found, and not a shipped cell ({', '.join(SHIPPED)})")
     return cell_from_mapping(read_toml(path_or_name), source=key)
 
 

@@ -50,16 +50,16 @@ def _per_joint(table: Mapping[str, Any], key: str, where: str) -> tuple[float, .
     vals = toml_vector(table, key, 4, where, allowed, [default] * 4, broadcast=True)
     for j, v in enumerate(vals.tolist()):
         if not (lo <= v <= hi or (inf_ok and v == math.inf)):
-            raise ConfigError.invalid(key, table[key], allowed, where,
-                                      why=f"invalid for joint {j + 1} ({v:g})")  # fmt: skip
+            raise ConfigError.invalid(
+                key, table[key], allowed, where, why=f"invalid for joint {j + 1} ({v:g})"
+            )
     return tuple(math.radians(v) for v in vals.tolist())
 
 
 _RADII = (DEFAULT_LINK_RADIUS_M,) * 4
 
 
-def arm_from_mapping(table: Any, where: str = "arm", link_radii: tuple[float, ...] = _RADII
-                     ) -> Arm:  # fmt: skip
+def arm_from_mapping(table: Any, where: str = "arm", link_radii: tuple[float, ...] = _RADII) -> Arm:
     """Build an :class:`~conebot.model.arm.Arm` from an ``[arm]`` table (degrees and metres).
 
     Args:
@@ -92,8 +92,9 @@ def arm_from_mapping(table: Any, where: str = "arm", link_radii: tuple[float, ..
     if not -180.0 < gamma_deg < 180.0:
         raise ConfigError.invalid("gamma_deg", table["gamma_deg"], "(-180, 180)", where)
     limits = {k: _per_joint(table, k, where) for k in _PER_JOINT}
-    for j, (lo, hi) in enumerate(zip(limits["position_min_deg"], limits["position_max_deg"],
-                                     strict=True)):  # fmt: skip
+    for j, (lo, hi) in enumerate(
+        zip(limits["position_min_deg"], limits["position_max_deg"], strict=True)
+    ):
         if not lo < hi:
             raise ConfigError(
                 f"{where}: position_min of joint {j + 1} ({math.degrees(lo):g} deg) must be "
@@ -106,11 +107,11 @@ def arm_from_mapping(table: Any, where: str = "arm", link_radii: tuple[float, ..
     dynamics = None
     if "dynamics" in table:
         lengths = (geom["d1_m"], geom["a2_m"], geom["a3_m"], geom["a4_m"])
-        dynamics = dynamics_from_mapping(table["dynamics"], table.get("payload", {}), lengths,
-                                         link_radii, where)  # fmt: skip
+        dynamics = dynamics_from_mapping(
+            table["dynamics"], table.get("payload", {}), lengths, link_radii, where
+        )
     elif "payload" in table:
-        raise ConfigError(f"{where}.payload needs an [arm.dynamics] table (torque_max_nm at "
-                          "least)")  # fmt: skip
+        raise ConfigError(f"{where}.payload needs an [arm.dynamics] table (torque_max_nm at least)")
     return Arm(
         d1=geom["d1_m"],
         a2=geom["a2_m"],

@@ -34,8 +34,7 @@ from conebot.model.cell import (
 from conebot.model.shapes import Box, Plane
 
 _TOP_TABLES = ("cell", "arm", "menu", "stations", "geometry", "ssm", "driver")
-_CELL_FIELDS = ("name", "max_cycle_s", "singularity_margin_m", "cone_accel_max_mps2",
-                "clearance_m")  # fmt: skip
+_CELL_FIELDS = ("name", "max_cycle_s", "singularity_margin_m", "cone_accel_max_mps2", "clearance_m")
 MAX_CLEARANCE_M = 1.0
 MAX_RADIUS_M = 1.0
 MAX_EXTENT_M = 100.0
@@ -57,11 +56,18 @@ def ssm_from_mapping(table: Mapping[str, Any], where: str) -> SsmParams:
             kw["entry_zones"] = _entry_zones(table[k], f"{where}.entry_zone")
             continue
         lo, hi = SSM_RANGES[k]
-        allowed = f"{lo:g}..{hi:g}" + (" (and > 1)" if k == "braking_factor" else
-                                       " or inf (not stated)" if k == "sensing_range_m" else "")
+        allowed = f"{lo:g}..{hi:g}" + (
+            " (and > 1)"
+            if k == "braking_factor"
+            else " or inf (not stated)"
+            if k == "sensing_range_m"
+            else ""
+        )
         v = toml_number(table, k, where, allowed)
-        if not ((lo <= v <= hi and (k != "braking_factor" or v > 1))
-                or (k == "sensing_range_m" and v == math.inf)):  # fmt: skip
+        if not (
+            (lo <= v <= hi and (k != "braking_factor" or v > 1))
+            or (k == "sensing_range_m" and v == math.inf)
+        ):
             raise ConfigError.invalid(k, table[k], allowed, where)
         kw[k] = v
     return SsmParams(**kw)
@@ -80,12 +86,16 @@ def _entry_zones(raw: Any, where: str) -> tuple[EntryZone, ...]:
         name = z.get("name", f"entry{k}")
         if not isinstance(name, str) or not name:
             raise ConfigError.invalid("name", name, "a non-empty string", w)
-        allowed = {"center_m": f"x, y, z within ±{MAX_EXTENT_M:g} [m]",
-                   "size_m": f"3 edge lengths in (0, {MAX_EXTENT_M:g}] [m]"}  # fmt: skip
+        allowed = {
+            "center_m": f"x, y, z within ±{MAX_EXTENT_M:g} [m]",
+            "size_m": f"3 edge lengths in (0, {MAX_EXTENT_M:g}] [m]",
+        }
         center = toml_vector(z, "center_m", 3, w, allowed["center_m"])
         size = toml_vector(z, "size_m", 3, w, allowed["size_m"])
-        for key, ok in (("center_m", np.abs(center) <= MAX_EXTENT_M),
-                        ("size_m", (size > 0) & (size <= MAX_EXTENT_M))):  # fmt: skip
+        for key, ok in (
+            ("center_m", np.abs(center) <= MAX_EXTENT_M),
+            ("size_m", (size > 0) & (size <= MAX_EXTENT_M)),
+        ):
             if not np.all(ok):
                 raise ConfigError.invalid(key, z[key], allowed[key], w)
         c, e = center.tolist(), size.tolist()
@@ -106,17 +116,37 @@ def _rotation_rpy(rpy_deg: FloatArray) -> FloatArray:
 def geometry_from_mapping(table: Mapping[str, Any], where: str) -> Geometry:
     """Read a ``[geometry]`` table: link and cone radii, the floor, ``[[geometry.box]]``."""
     reject_unknown(table, _GEOMETRY_FIELDS, where)
-    lr = toml_vector(table, "link_radius_m", 4, where, "one radius or 4, 0..1 [m]",
-                     [DEFAULT_LINK_RADIUS_M] * 4, broadcast=True)  # fmt: skip
+    lr = toml_vector(
+        table,
+        "link_radius_m",
+        4,
+        where,
+        "one radius or 4, 0..1 [m]",
+        [DEFAULT_LINK_RADIUS_M] * 4,
+        broadcast=True,
+    )
     if not np.all((lr >= 0) & (lr <= MAX_RADIUS_M)):
-        raise ConfigError.invalid("link_radius_m", table["link_radius_m"],
-                                  f"radii 0..{MAX_RADIUS_M:g} [m]", where)  # fmt: skip
-    cone = toml_number(table, "cone_radius_m", where, f"0..{MAX_RADIUS_M:g} [m]",
-                       DEFAULT_CONE_RADIUS_M, ok=lambda v: 0 <= v <= MAX_RADIUS_M)  # fmt: skip
+        raise ConfigError.invalid(
+            "link_radius_m", table["link_radius_m"], f"radii 0..{MAX_RADIUS_M:g} [m]", where
+        )
+    cone = toml_number(
+        table,
+        "cone_radius_m",
+        where,
+        f"0..{MAX_RADIUS_M:g} [m]",
+        DEFAULT_CONE_RADIUS_M,
+        ok=lambda v: 0 <= v <= MAX_RADIUS_M,
+    )
     floor = None
     if "floor_z_m" in table:
-        z0 = toml_number(table, "floor_z_m", where, f"a height within ±{MAX_EXTENT_M:g} [m]",
-                         0.0, ok=lambda v: abs(v) <= MAX_EXTENT_M)  # fmt: skip
+        z0 = toml_number(
+            table,
+            "floor_z_m",
+            where,
+            f"a height within ±{MAX_EXTENT_M:g} [m]",
+            0.0,
+            ok=lambda v: abs(v) <= MAX_EXTENT_M,
+        )
         floor = Plane("floor", np.array([0.0, 0.0, 1.0]), z0)
     raw_boxes = table.get("box", [])
     if not isinstance(raw_boxes, list):
@@ -130,15 +160,19 @@ def geometry_from_mapping(table: Mapping[str, Any], where: str) -> Geometry:
         name = b.get("name", f"box{k}")
         if not isinstance(name, str):
             raise ConfigError.invalid("name", name, "a string", w)
-        box_fields = {"center_m": f"x, y, z within ±{MAX_EXTENT_M:g} [m]",
-                      "size_m": f"3 edge lengths in (0, {MAX_EXTENT_M:g}] [m]",
-                      "rpy_deg": "roll, pitch, yaw within ±3600 [deg]"}  # fmt: skip
+        box_fields = {
+            "center_m": f"x, y, z within ±{MAX_EXTENT_M:g} [m]",
+            "size_m": f"3 edge lengths in (0, {MAX_EXTENT_M:g}] [m]",
+            "rpy_deg": "roll, pitch, yaw within ±3600 [deg]",
+        }
         center = toml_vector(b, "center_m", 3, w, box_fields["center_m"])
         size = toml_vector(b, "size_m", 3, w, box_fields["size_m"])
         rpy = toml_vector(b, "rpy_deg", 3, w, box_fields["rpy_deg"], [0.0] * 3)
-        for key, ok in (("center_m", np.abs(center) <= MAX_EXTENT_M),
-                        ("size_m", (size > 0) & (size <= MAX_EXTENT_M)),
-                        ("rpy_deg", np.abs(rpy) <= 3600)):  # fmt: skip
+        for key, ok in (
+            ("center_m", np.abs(center) <= MAX_EXTENT_M),
+            ("size_m", (size > 0) & (size <= MAX_EXTENT_M)),
+            ("rpy_deg", np.abs(rpy) <= 3600),
+        ):
             if not np.all(ok):
                 raise ConfigError.invalid(key, b[key], box_fields[key], w)
         boxes.append(Box(name, center, size / 2, _rotation_rpy(rpy)))
@@ -157,9 +191,11 @@ def _menu(data: Mapping[str, Any], source: str) -> tuple[str, ...]:
         raise ConfigError(f"{source}: menu.flavors = {flavors!r}: a name is empty")
     odd = [f for f in flavors if "," in f or "#" in f]
     if odd:
-        raise ConfigError(f"{source}: menu.flavors name {odd[0]!r} contains ',' or '#'; "
-                          "allowed: names without them (orders separate flavors with commas "
-                          "and '#' starts a comment)")  # fmt: skip
+        raise ConfigError(
+            f"{source}: menu.flavors name {odd[0]!r} contains ',' or '#'; "
+            "allowed: names without them (orders separate flavors with commas "
+            "and '#' starts a comment)"
+        )
     dup = sorted({f for f in menu if menu.count(f) > 1})
     if dup:
         raise ConfigError(f"{source}: menu.flavors lists {', '.join(dup)} more than once")
@@ -186,22 +222,40 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     c = toml_table(data, "cell", source)
     where = f"{source}: cell"
     reject_unknown(c, _CELL_FIELDS, where)
-    max_cycle = toml_number(c, "max_cycle_s", where, f"(0, {MAX_CYCLE_S:g}] [s]",
-                            DEFAULT_MAX_CYCLE_S, ok=lambda v: 0 < v <= MAX_CYCLE_S)  # fmt: skip
-    margin = toml_number(c, "singularity_margin_m", where, "0..10 [m]", DEFAULT_MARGIN_M,
-                         ok=lambda v: 0 <= v <= 10)  # fmt: skip
-    clearance = toml_number(c, "clearance_m", where, f"0..{MAX_CLEARANCE_M:g} [m]",
-                            DEFAULT_CLEARANCE_M,
-                            ok=lambda v: 0 <= v <= MAX_CLEARANCE_M)  # fmt: skip
+    max_cycle = toml_number(
+        c,
+        "max_cycle_s",
+        where,
+        f"(0, {MAX_CYCLE_S:g}] [s]",
+        DEFAULT_MAX_CYCLE_S,
+        ok=lambda v: 0 < v <= MAX_CYCLE_S,
+    )
+    margin = toml_number(
+        c, "singularity_margin_m", where, "0..10 [m]", DEFAULT_MARGIN_M, ok=lambda v: 0 <= v <= 10
+    )
+    clearance = toml_number(
+        c,
+        "clearance_m",
+        where,
+        f"0..{MAX_CLEARANCE_M:g} [m]",
+        DEFAULT_CLEARANCE_M,
+        ok=lambda v: 0 <= v <= MAX_CLEARANCE_M,
+    )
     cone = None
     if "cone_accel_max_mps2" in c:
         lo, hi = CONE_ACCEL_RANGE
-        cone = toml_number(c, "cone_accel_max_mps2", where, f"{lo:g}..{hi:g} [m/s²]", 0.0,
-                           ok=lambda v: lo <= v <= hi)  # fmt: skip
-    geometry = geometry_from_mapping(toml_table(data, "geometry", source, required=False),
-                                     f"{source}: geometry")  # fmt: skip
-    arm = arm_from_mapping(toml_table(data, "arm", source), f"{source}: arm",
-                           geometry.link_radius)  # fmt: skip
+        cone = toml_number(
+            c,
+            "cone_accel_max_mps2",
+            where,
+            f"{lo:g}..{hi:g} [m/s²]",
+            0.0,
+            ok=lambda v: lo <= v <= hi,
+        )
+    geometry = geometry_from_mapping(
+        toml_table(data, "geometry", source, required=False), f"{source}: geometry"
+    )
+    arm = arm_from_mapping(toml_table(data, "arm", source), f"{source}: arm", geometry.link_radius)
     menu = _menu(data, source)
     check_portions(arm.dynamics, menu, source)
     st = toml_table(data, "stations", source)
@@ -229,13 +283,19 @@ def cell_from_mapping(data: Mapping[str, Any], source: str = "cell") -> Cell:
     if not isinstance(name, str):
         raise ConfigError.invalid("name", name, "a string", where)
     ssm = ssm_from_mapping(toml_table(data, "ssm", source, required=False), f"{source}: ssm")
-    driver = driver_from_mapping(toml_table(data, "driver", source, required=False),
-                                 f"{source}: driver")  # fmt: skip
-    cell = Cell(name, arm, stations, menu, max_cycle, margin, cone, source, geometry, ssm,
-                clearance, driver)  # fmt: skip
+    driver = driver_from_mapping(
+        toml_table(data, "driver", source, required=False), f"{source}: driver"
+    )
+    cell = Cell(
+        name, arm, stations, menu, max_cycle, margin, cone, source, geometry, ssm, clearance, driver
+    )
     fixtures = [b.name for b in geometry.boxes] + (["floor"] if geometry.floor else [])
-    checked = {key: clear_station(cell, stations[key], st[raw], f"{source}: stations.{raw}",
-                                  fixtures) for key, raw in lowered.items()}  # fmt: skip
-    checked = {key: hold_station(arm, checked[key], menu, f"{source}: stations.{raw}")
-               for key, raw in lowered.items()}  # fmt: skip
+    checked = {
+        key: clear_station(cell, stations[key], st[raw], f"{source}: stations.{raw}", fixtures)
+        for key, raw in lowered.items()
+    }
+    checked = {
+        key: hold_station(arm, checked[key], menu, f"{source}: stations.{raw}")
+        for key, raw in lowered.items()
+    }
     return replace(cell, stations=checked)

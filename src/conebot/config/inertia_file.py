@@ -70,26 +70,41 @@ def _per_joint(table: Mapping[str, Any], key: str, where: str) -> FloatArray | N
     default, lo, strict, hi = _PER_JOINT[key]
     if key not in table and default is None:
         return None
-    vals = toml_vector(table, key, 4, where, _DYN_FIELDS[key],
-                       None if default is None else [default] * 4, broadcast=True)  # fmt: skip
+    vals = toml_vector(
+        table,
+        key,
+        4,
+        where,
+        _DYN_FIELDS[key],
+        None if default is None else [default] * 4,
+        broadcast=True,
+    )
     for j, v in enumerate(vals.tolist()):
         if not ((v > lo if strict else v >= lo) and v <= hi):
-            raise ConfigError.invalid(key, table[key], _DYN_FIELDS[key], where,
-                                      why=f"invalid for joint {j + 1} ({v:g})")  # fmt: skip
+            raise ConfigError.invalid(
+                key, table[key], _DYN_FIELDS[key], where, why=f"invalid for joint {j + 1} ({v:g})"
+            )
     return vals
 
 
-def _rows(table: Mapping[str, Any], key: str, n: int, where: str, limit: float
-          ) -> FloatArray | None:  # fmt: skip
+def _rows(
+    table: Mapping[str, Any], key: str, n: int, where: str, limit: float
+) -> FloatArray | None:
     """A (4, n) array of finite numbers from a list of 4 lists, or None when absent."""
     if key not in table:
         return None
     raw = table[key]
     allowed = _DYN_FIELDS[key]
-    ok = isinstance(raw, list) and len(raw) == 4 and all(
-        isinstance(r, list) and len(r) == n
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in r)
-        for r in raw)  # fmt: skip
+    ok = (
+        isinstance(raw, list)
+        and len(raw) == 4
+        and all(
+            isinstance(r, list)
+            and len(r) == n
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in r)
+            for r in raw
+        )
+    )
     if not ok:
         raise ConfigError.invalid(key, raw, allowed, where)
     out = np.array(raw, dtype=np.float64)
@@ -98,8 +113,13 @@ def _rows(table: Mapping[str, Any], key: str, n: int, where: str, limit: float
     return out
 
 
-def dynamics_from_mapping(table: Any, payload: Any, lengths: tuple[float, float, float, float],
-                          radii: tuple[float, ...], where: str) -> Dynamics:  # fmt: skip
+def dynamics_from_mapping(
+    table: Any,
+    payload: Any,
+    lengths: tuple[float, float, float, float],
+    radii: tuple[float, ...],
+    where: str,
+) -> Dynamics:
     """Build :class:`~conebot.model.inertia.Dynamics` from ``[arm.dynamics]``/``[arm.payload]``.
 
     Args:
@@ -118,14 +138,17 @@ def dynamics_from_mapping(table: Any, payload: Any, lengths: tuple[float, float,
             raise ConfigError(f"{w} must be a table, got {t!r}")
     reject_unknown(table, list(_DYN_FIELDS), dwhere)
     if "torque_max_nm" not in table:
-        raise ConfigError(f"{dwhere}: missing required field torque_max_nm "
-                          f"({_DYN_FIELDS['torque_max_nm']})")  # fmt: skip
+        raise ConfigError(
+            f"{dwhere}: missing required field torque_max_nm ({_DYN_FIELDS['torque_max_nm']})"
+        )
     per = {k: _per_joint(table, k, dwhere) for k in _PER_JOINT}
-    density = toml_number(table, "density_kg_m3", dwhere, _DYN_FIELDS["density_kg_m3"],
-                          DEFAULT_DENSITY_KG_M3)  # fmt: skip
+    density = toml_number(
+        table, "density_kg_m3", dwhere, _DYN_FIELDS["density_kg_m3"], DEFAULT_DENSITY_KG_M3
+    )
     if not 0 < density <= 25000:
-        raise ConfigError.invalid("density_kg_m3", table["density_kg_m3"],
-                                  _DYN_FIELDS["density_kg_m3"], dwhere)  # fmt: skip
+        raise ConfigError.invalid(
+            "density_kg_m3", table["density_kg_m3"], _DYN_FIELDS["density_kg_m3"], dwhere
+        )
     com = _rows(table, "link_com_m", 3, dwhere, 100.0)
     inertia = _rows(table, "link_inertia_kgm2", 6, dwhere, 1e6)
     masses = per["link_mass_kg"]
@@ -134,25 +157,33 @@ def dynamics_from_mapping(table: Any, payload: Any, lengths: tuple[float, float,
     for i, a in enumerate((0.0, a2, a3, a4)):
         lw = f"{dwhere} (link {i + 1})"
         r = max(radii[i], MIN_CAPSULE_RADIUS_M)
-        base = capsule_link(i, d1, a, r, density, None if masses is None else float(masses[i]),
-                            lw)  # fmt: skip
+        base = capsule_link(i, d1, a, r, density, None if masses is None else float(masses[i]), lw)
         c = base.com if com is None else (float(com[i, 0]), float(com[i, 1]), float(com[i, 2]))
         inn = base.inertia
         if inertia is not None:
             row = [float(x) for x in inertia[i]]
             inn = (row[0], row[1], row[2], row[3], row[4], row[5])
-            check_inertia(_matrix(inn), table["link_inertia_kgm2"][i], dwhere,
-                          f"link_inertia_kgm2[{i}]")  # fmt: skip
+            check_inertia(
+                _matrix(inn), table["link_inertia_kgm2"][i], dwhere, f"link_inertia_kgm2[{i}]"
+            )
         links.append(LinkInertia(base.mass, c, inn, lw))
     v = {k: [float(x) for x in a] for k, a in per.items() if a is not None}
     motors = tuple(
-        Motor(v["torque_max_nm"][j], v["gear_ratio"][j], v["rotor_inertia_kgm2"][j],
-              v["viscous_nm_s_rad"][j], v["coulomb_nm"][j], f"{dwhere} (joint {j + 1})")
+        Motor(
+            v["torque_max_nm"][j],
+            v["gear_ratio"][j],
+            v["rotor_inertia_kgm2"][j],
+            v["viscous_nm_s_rad"][j],
+            v["coulomb_nm"][j],
+            f"{dwhere} (joint {j + 1})",
+        )
         for j in range(4)
-    )  # fmt: skip
-    return Dynamics((links[0], links[1], links[2], links[3]),
-                    (motors[0], motors[1], motors[2], motors[3]),
-                    payload_from_mapping(payload, pwhere))  # fmt: skip
+    )
+    return Dynamics(
+        (links[0], links[1], links[2], links[3]),
+        (motors[0], motors[1], motors[2], motors[3]),
+        payload_from_mapping(payload, pwhere),
+    )
 
 
 def _matrix(i6: tuple[float, ...]) -> FloatArray:
@@ -177,22 +208,32 @@ def payload_from_mapping(table: Mapping[str, Any], where: str) -> Payload:
     reject_unknown(table, list(_PAYLOAD_FIELDS), where)
     portions_raw = table.get("portions_kg", {})
     if not isinstance(portions_raw, Mapping):
-        raise ConfigError.invalid("portions_kg", portions_raw, _PAYLOAD_FIELDS["portions_kg"],
-                                  where)  # fmt: skip
-    portions = tuple((" ".join(str(f).split()).lower(),
-                      _mass(portions_raw, f"portions_kg.{f}", where, portions_raw[f]))
-                     for f in portions_raw)  # fmt: skip
+        raise ConfigError.invalid(
+            "portions_kg", portions_raw, _PAYLOAD_FIELDS["portions_kg"], where
+        )
+    portions = tuple(
+        (
+            " ".join(str(f).split()).lower(),
+            _mass(portions_raw, f"portions_kg.{f}", where, portions_raw[f]),
+        )
+        for f in portions_raw
+    )
     com = toml_vector(table, "com_m", 3, where, _PAYLOAD_FIELDS["com_m"], [0.0] * 3)
     if not np.all(np.abs(com) <= 10.0):
         raise ConfigError.invalid("com_m", table["com_m"], _PAYLOAD_FIELDS["com_m"], where)
-    radius = toml_number(table, "radius_m", where, _PAYLOAD_FIELDS["radius_m"],
-                         DEFAULT_PAYLOAD_RADIUS_M)  # fmt: skip
+    radius = toml_number(
+        table, "radius_m", where, _PAYLOAD_FIELDS["radius_m"], DEFAULT_PAYLOAD_RADIUS_M
+    )
     if not 0 < radius <= 1.0:
-        raise ConfigError.invalid("radius_m", table["radius_m"], _PAYLOAD_FIELDS["radius_m"],
-                                  where)  # fmt: skip
-    return Payload(_mass(table, "cone_mass_kg", where), _mass(table, "portion_mass_kg", where),
-                   portions, (float(com[0]), float(com[1]), float(com[2])), radius,
-                   where)  # fmt: skip
+        raise ConfigError.invalid("radius_m", table["radius_m"], _PAYLOAD_FIELDS["radius_m"], where)
+    return Payload(
+        _mass(table, "cone_mass_kg", where),
+        _mass(table, "portion_mass_kg", where),
+        portions,
+        (float(com[0]), float(com[1]), float(com[2])),
+        radius,
+        where,
+    )
 
 
 def check_portions(dyn: Dynamics | None, menu: tuple[str, ...], where: str) -> None:
@@ -205,8 +246,10 @@ def check_portions(dyn: Dynamics | None, menu: tuple[str, ...], where: str) -> N
         return
     for flavor, _ in dyn.payload.portions:
         if flavor not in menu:
-            raise ConfigError(f"{where}: arm.payload.portions_kg names {flavor!r}, which is not "
-                              f"on the menu; menu: {', '.join(menu)}")  # fmt: skip
+            raise ConfigError(
+                f"{where}: arm.payload.portions_kg names {flavor!r}, which is not "
+                f"on the menu; menu: {', '.join(menu)}"
+            )
 
 
 def hold_station(arm: Arm, station: Station, menu: tuple[str, ...], where: str) -> Station:
@@ -223,17 +266,21 @@ def hold_station(arm: Arm, station: Station, menu: tuple[str, ...], where: str) 
         return station
     pl = dyn.payload
     heaviest = max((pl.portion(f) for f in menu), default=0.0)
-    mass = {"home": 0.0, "cone": pl.cone_mass}.get(station.name,
-                                                   pl.cone_mass + MAX_FLAVORS * heaviest)
+    mass = {"home": 0.0, "cone": pl.cone_mass}.get(
+        station.name, pl.cone_mass + MAX_FLAVORS * heaviest
+    )
     tau = np.abs(gravity_torque(arm, station.options, mass)) + [m.coulomb for m in dyn.motors]
     ratio = tau / dyn.torque_max
     keep = [k for k in range(len(station.options)) if np.all(ratio[k] <= 1.0)]
     if not keep:
         k = int(np.argmin(ratio.max(axis=1)))  # the least demanding option, its worst joint
         j = int(np.argmax(ratio[k]))
-        raise ConfigError(f"{where}: the motors cannot hold the arm here: joint {j + 1} needs "
-                          f"{tau[k, j]:.4g} N·m (gravity with a {mass:.4g} kg payload, and "
-                          f"Coulomb friction), over its limit {dyn.torque_max[j]:g} N·m "
-                          f"(arm.dynamics.torque_max_nm)")  # fmt: skip
-    return replace(station, options=station.options[keep],
-                   branches=tuple(station.branches[k] for k in keep))  # fmt: skip
+        raise ConfigError(
+            f"{where}: the motors cannot hold the arm here: joint {j + 1} needs "
+            f"{tau[k, j]:.4g} N·m (gravity with a {mass:.4g} kg payload, and "
+            f"Coulomb friction), over its limit {dyn.torque_max[j]:g} N·m "
+            f"(arm.dynamics.torque_max_nm)"
+        )
+    return replace(
+        station, options=station.options[keep], branches=tuple(station.branches[k] for k in keep)
+    )

@@ -32,8 +32,7 @@ MAX_DWELL_S = 3600.0
 """The longest dwell at a station [s]: an hour."""
 
 
-def station_from_mapping(arm: Arm, name: str, table: Any, where: str, margin_m: float
-                         ) -> Station:  # fmt: skip
+def station_from_mapping(arm: Arm, name: str, table: Any, where: str, margin_m: float) -> Station:
     """Read one ``[stations.NAME]`` table: joints, or a TCP position and its usable IK branches.
 
     Raises:
@@ -49,8 +48,9 @@ def station_from_mapping(arm: Arm, name: str, table: Any, where: str, margin_m: 
             f"{where}: give exactly one of q_deg, q_rad (joints q1..q3) or position_m "
             f"(TCP x, y, z), got {given or 'none'}"
         )
-    dwell = toml_number(table, "dwell_s", where, f"0..{MAX_DWELL_S:g} [s]", 0.0,
-                        ok=lambda v: 0 <= v <= MAX_DWELL_S)  # fmt: skip
+    dwell = toml_number(
+        table, "dwell_s", where, f"0..{MAX_DWELL_S:g} [s]", 0.0, ok=lambda v: 0 <= v <= MAX_DWELL_S
+    )
     if given[0] in ("q_deg", "q_rad"):
         if "branch" in table:
             raise ConfigError(f"{where}.branch only applies to position_m stations")
@@ -89,8 +89,15 @@ def station_from_mapping(arm: Arm, name: str, table: Any, where: str, margin_m: 
     return Station(name, Q, tuple(s.branch for s in ok), p, dwell)
 
 
-def _joint_station(arm: Arm, name: str, table: Mapping[str, Any], key: str, where: str,
-                   margin_m: float, dwell: float) -> Station:  # fmt: skip
+def _joint_station(
+    arm: Arm,
+    name: str,
+    table: Mapping[str, Any],
+    key: str,
+    where: str,
+    margin_m: float,
+    dwell: float,
+) -> Station:
     """A station given by its joints (``q_deg`` or ``q_rad``): within the limits, off the
     singular set by the cell's margin."""
     q3 = toml_vector(table, key, 3, where, "3 finite numbers: q1, q2, q3")
@@ -117,8 +124,9 @@ def _joint_station(arm: Arm, name: str, table: Mapping[str, Any], key: str, wher
     return Station(name, q[None, :], ("joints",), None, dwell)
 
 
-def clear_station(cell: Cell, station: Station, table: Mapping[str, Any], where: str,
-                  fixtures: list[str]) -> Station:  # fmt: skip
+def clear_station(
+    cell: Cell, station: Station, table: Mapping[str, Any], where: str, fixtures: list[str]
+) -> Station:
     """The station's fixture allowance (``near``, ``near_clearance_m``), and only those of its
     options that keep the clearance to every fixture.
 
@@ -130,18 +138,20 @@ def clear_station(cell: Cell, station: Station, table: Mapping[str, Any], where:
         raise ConfigError.invalid("near", near, "a list of fixture names", where)
     unknown = [n for n in near if n not in fixtures]
     if unknown:
-        raise ConfigError(f"{where}.near names {unknown[0]!r}, which is no fixture; fixtures: "
-                          f"{', '.join(fixtures) or 'none'}")  # fmt: skip
+        raise ConfigError(
+            f"{where}.near names {unknown[0]!r}, which is no fixture; fixtures: "
+            f"{', '.join(fixtures) or 'none'}"
+        )
     allowed = f"0..clearance_m ({cell.clearance_m:g}) [m]"
-    near_c = toml_number(table, "near_clearance_m", where, allowed, 0.0,
-                         ok=lambda v: 0 <= v <= cell.clearance_m)  # fmt: skip
+    near_c = toml_number(
+        table, "near_clearance_m", where, allowed, 0.0, ok=lambda v: 0 <= v <= cell.clearance_m
+    )
     st = replace(station, near=tuple(near), near_clearance_m=near_c)
     keep, why = [], []
     for k, q in enumerate(st.options):
         worst = None
         for shape, fixture, d in static_clearances(cell, q):
-            need = (near_c if fixture in st.near
-                    else 0.0 if fixture in _SHAPES else cell.clearance_m)  # fmt: skip
+            need = near_c if fixture in st.near else 0.0 if fixture in _SHAPES else cell.clearance_m
             if d < need and (worst is None or d - need < worst[2] - worst[3]):
                 worst = (shape, fixture, d, need)
         if worst is None:
@@ -149,9 +159,9 @@ def clear_station(cell: Cell, station: Station, table: Mapping[str, Any], where:
         else:
             shape, fixture, d, need = worst
             inside = "inside" if d < 0 else "within the clearance of"
-            why.append(f"{st.branches[k]}: {shape} is {inside} {fixture} ({d:.4g} m, needs "
-                       f"{need:g} m)")  # fmt: skip
+            why.append(
+                f"{st.branches[k]}: {shape} is {inside} {fixture} ({d:.4g} m, needs {need:g} m)"
+            )
     if not keep:
-        raise ConfigError(f"{where}: the arm cannot stand at this station: "
-                          + "; ".join(why))  # fmt: skip
+        raise ConfigError(f"{where}: the arm cannot stand at this station: " + "; ".join(why))
     return replace(st, options=st.options[keep], branches=tuple(st.branches[k] for k in keep))

@@ -65,9 +65,11 @@ class TorqueViolation:
     limit_nm: float
 
     def __str__(self) -> str:
-        return (f"joint {self.joint} needs {abs(self.torque_nm):.4g} N·m at t = {self.t_s:.3f} s "
-                f"(over its limit {self.limit_nm:g} N·m from {self.start_s:.3f} to "
-                f"{self.end_s:.3f} s)")  # fmt: skip
+        return (
+            f"joint {self.joint} needs {abs(self.torque_nm):.4g} N·m at t = {self.t_s:.3f} s "
+            f"(over its limit {self.limit_nm:g} N·m from {self.start_s:.3f} to "
+            f"{self.end_s:.3f} s)"
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,8 +98,7 @@ class TorqueReport:
     slowdowns: tuple[float, ...] = ()
 
 
-def _samples(plan: Timeline, dt: float
-             ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+def _samples(plan: Timeline, dt: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Times, q, q̇, q̈ and payload at dense samples and both sides of every breakpoint."""
     if not (math.isfinite(dt) and dt > 0):
         raise InputError.invalid("dt", dt, "finite and > 0 [s]", "argument")
@@ -115,8 +116,7 @@ def _samples(plan: Timeline, dt: float
     n = np.clip(np.ceil((b - a) / dt), PIECE_MIN, PIECE_SAMPLES).astype(np.int64)
     rows = np.repeat(np.arange(len(n)), n - 1)
     k = np.arange(len(rows)) - np.repeat(np.cumsum(n - 1) - (n - 1), n - 1) + 1
-    dense = ((np.array(starts, dtype=np.float64) + a)[rows]
-             + (b - a)[rows] * k / n[rows])  # fmt: skip
+    dense = (np.array(starts, dtype=np.float64) + a)[rows] + (b - a)[rows] * k / n[rows]
     edges = np.asarray(plan.breakpoints)
     t = np.concatenate([dense, edges, edges])
     right = plan.evaluate(np.concatenate([dense, edges]))
@@ -126,8 +126,9 @@ def _samples(plan: Timeline, dt: float
     return t[order], q[order], qd[order], qdd[order]
 
 
-def _sampled(plan: Timeline, arm: Arm, dt: float, payload_kg: float | None = None
-             ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+def _sampled(
+    plan: Timeline, arm: Arm, dt: float, payload_kg: float | None = None
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     dyn = require_dynamics(arm)
     t, q, qd, qdd = _samples(plan, dt)
     if payload_kg is not None:
@@ -135,8 +136,9 @@ def _sampled(plan: Timeline, arm: Arm, dt: float, payload_kg: float | None = Non
     return t, q, qd, qdd, payload_schedule(plan, dyn.payload, t)
 
 
-def torque_check(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S, *,
-                 payload_kg: float | None = None) -> TorqueReport:  # fmt: skip
+def torque_check(
+    plan: Timeline, arm: Arm, dt: float = CHECK_DT_S, *, payload_kg: float | None = None
+) -> TorqueReport:
     """Peak torque ratio per joint and every violation of the motor limits over a plan.
 
     Args:
@@ -173,22 +175,39 @@ def torque_check(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S, *,
         runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
         for run in runs:
             k = run[np.argmax(ratio[run, j])]
-            violations.append(TorqueViolation(j + 1, float(t[k]), float(t[run[0]]),
-                                              float(t[run[-1]]), float(tau[k, j]),
-                                              float(limit[j])))  # fmt: skip
+            violations.append(
+                TorqueViolation(
+                    j + 1,
+                    float(t[k]),
+                    float(t[run[0]]),
+                    float(t[run[-1]]),
+                    float(tau[k, j]),
+                    float(limit[j]),
+                )
+            )
     violations.sort(key=lambda v: (v.start_s, v.joint))
-    return TorqueReport(not violations, tuple(float(ratio[peak[j], j]) for j in range(4)),
-                        tuple(float(tau[peak[j], j]) for j in range(4)),
-                        tuple(float(t[peak[j]]) for j in range(4)), tuple(violations),
-                        len(t), slowdowns)  # fmt: skip
+    return TorqueReport(
+        not violations,
+        tuple(float(ratio[peak[j], j]) for j in range(4)),
+        tuple(float(tau[peak[j], j]) for j in range(4)),
+        tuple(float(t[peak[j]]) for j in range(4)),
+        tuple(violations),
+        len(t),
+        slowdowns,
+    )
 
 
 def _move_rows(plan: Timeline, t: FloatArray) -> list[tuple[int, int]]:
     """Per move segment the rows [lo, hi) of the sorted sample times t inside it (its ends
     included)."""
-    return [(int(np.searchsorted(t, seg.start_s, "left")),
-             int(np.searchsorted(t, seg.start_s + seg.duration_s, "right")))
-            for seg in plan.segments if seg.move is not None]  # fmt: skip
+    return [
+        (
+            int(np.searchsorted(t, seg.start_s, "left")),
+            int(np.searchsorted(t, seg.start_s + seg.duration_s, "right")),
+        )
+        for seg in plan.segments
+        if seg.move is not None
+    ]
 
 
 def _crossings(terms: TorqueTerms, L: FloatArray) -> FloatArray:
@@ -270,8 +289,12 @@ def slowed_plan(plan: _P, scales: Sequence[float]) -> _P:
         else:
             segs.append(replace(seg, start_s=t))
             t += seg.duration_s
-    return replace(plan, segments=tuple(segs), cycle_time_s=t,  # type: ignore[type-var]
-                   verification=None)  # fmt: skip
+    return replace(
+        plan,
+        segments=tuple(segs),
+        cycle_time_s=t,  # type: ignore[type-var]
+        verification=None,
+    )
 
 
 def move_time_scales(plan: Timeline, arm: Arm, dt: float = CHECK_DT_S) -> list[float]:

@@ -54,8 +54,9 @@ class Timeline(Protocol):
         """When the motion ends [s]."""
         ...
 
-    def evaluate(self, t: ArrayLike, side: Any = "right"
-                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    def evaluate(
+        self, t: ArrayLike, side: Any = "right"
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """q, q̇, q̈, q⃛ at times t, each (..., 4)."""
         ...
 

@@ -39,8 +39,10 @@ def require_dynamics(arm: Arm) -> Dynamics:
         InputError: When the arm has none (its file has no ``[arm.dynamics]`` table).
     """
     if arm.dynamics is None:
-        raise InputError(f"arm '{arm.name}' ({arm.source}) has no inertial model; add an "
-                         "[arm.dynamics] table (torque_max_nm at least)")  # fmt: skip
+        raise InputError(
+            f"arm '{arm.name}' ({arm.source}) has no inertial model; add an "
+            "[arm.dynamics] table (torque_max_nm at least)"
+        )
     return arm.dynamics
 
 
@@ -59,8 +61,9 @@ class TorqueTerms(NamedTuple):
     static: FloatArray
 
 
-def _one_state(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike
-               ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None:  # fmt: skip
+def _one_state(
+    q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None:
     """One valid state (three (4,) vectors and a float payload) as (1, 4), (1, 4), (1, 4)
     and (1,) arrays with plain comparisons (~2 µs, a third of the general checks); None for
     anything else, which the general path checks (and refuses with its own messages)."""
@@ -75,15 +78,14 @@ def _one_state(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike
         return None
     if not a.shape == b.shape == c.shape == (4,):
         return None
-    if not all(-MAX_MAGNITUDE <= v <= MAX_MAGNITUDE for v in a.tolist() + b.tolist()
-               + c.tolist()):  # fmt: skip
+    if not all(-MAX_MAGNITUDE <= v <= MAX_MAGNITUDE for v in a.tolist() + b.tolist() + c.tolist()):
         return None
     return a.reshape(1, 4), b.reshape(1, 4), c.reshape(1, 4), np.array([p])
 
 
-def _inputs(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike
-            ) -> tuple[Dynamics, tuple[int, ...], FloatArray, FloatArray, FloatArray,
-                       FloatArray]:  # fmt: skip
+def _inputs(
+    arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike
+) -> tuple[Dynamics, tuple[int, ...], FloatArray, FloatArray, FloatArray, FloatArray]:
     dyn = require_dynamics(arm)
     one = _one_state(q, qd, qdd, payload)
     if one is not None:
@@ -97,14 +99,16 @@ def _inputs(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: Arra
     if not np.all((pa >= 0) & np.isfinite(pa)):
         raise InputError.invalid("payload", payload, "finite masses ≥ 0 [kg]", "argument")
     full = (*shape, 4)  # broadcast_to only where needed: it costs more than the arithmetic
-    flat = [(x if x.shape == full else np.broadcast_to(x, full)).reshape(-1, 4)
-            for x in (qa, qda, qdda)]  # fmt: skip
+    flat = [
+        (x if x.shape == full else np.broadcast_to(x, full)).reshape(-1, 4) for x in (qa, qda, qdda)
+    ]
     pf = (pa if pa.shape == shape else np.broadcast_to(pa, shape)).reshape(-1)
     return dyn, shape, flat[0], flat[1], flat[2], pf
 
 
-def torque_terms(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike = 0.0
-                 ) -> TorqueTerms:  # fmt: skip
+def torque_terms(
+    arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike = 0.0
+) -> TorqueTerms:
     """The joint torques of :func:`inverse_dynamics`, split as :class:`TorqueTerms`.
 
     Args:
@@ -127,8 +131,9 @@ def torque_terms(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload:
     return TorqueTerms(*out)
 
 
-def inverse_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
-                     payload: ArrayLike = 0.0) -> FloatArray:  # fmt: skip
+def inverse_dynamics(
+    arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, payload: ArrayLike = 0.0
+) -> FloatArray:
     """Joint torques that produce the motion (q, q̇, q̈) with the payload, by RNEA.
 
     Gravity, Coriolis and centrifugal terms, link and rotor inertia and joint friction
@@ -157,8 +162,9 @@ def inverse_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
     dyn, shape, qf, qdf, qddf, pf = _inputs(arm, q, qd, qdd, payload)
     tau = np.empty(qf.shape)
     if use_kernel(len(qf)):  # the compiled scalar loop (rnea_kernel.use_kernel: the rule)
-        _torques(vector(arm, dyn, _constants), c_array(qf), c_array(qdf), c_array(qddf),
-                 c_array(pf), tau)  # fmt: skip
+        _torques(
+            vector(arm, dyn, _constants), c_array(qf), c_array(qdf), c_array(qddf), c_array(pf), tau
+        )
         return tau.reshape(*shape, 4)
     k, grav = _rigid_all(arm, dyn, qf, qdf, qddf, pf, tau)
     tau += grav

@@ -58,10 +58,17 @@ def vector(arm: Arm, dyn: Dynamics, constants: Callable[[Dynamics], Any]) -> Flo
         out: FloatArray = last[2]
         return out
     k = constants(dyn)
-    parts = [np.array([arm.a2, arm.a3, arm.a4, arm.gamma]), k.mass.ravel(),
-             k.com[:, :, 0].T.ravel(), k.inertia.ravel(), k.tail_mass.ravel(),
-             np.array([k.mcz, *k.link1, k.sphere, *k.up]), k.armature, k.viscous,
-             k.coulomb]  # fmt: skip
+    parts = [
+        np.array([arm.a2, arm.a3, arm.a4, arm.gamma]),
+        k.mass.ravel(),
+        k.com[:, :, 0].T.ravel(),
+        k.inertia.ravel(),
+        k.tail_mass.ravel(),
+        np.array([k.mcz, *k.link1, k.sphere, *k.up]),
+        k.armature,
+        k.viscous,
+        k.coulomb,
+    ]
     out = np.concatenate([np.asarray(p, dtype=np.float64) for p in parts])
     _LAST = (arm, dyn, out)
     return out
@@ -75,17 +82,34 @@ _ARMATURE, _VISCOUS, _COULOMB = 56, 60, 64
 
 
 @kernel
-def _torques(K: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray,
-             payload: FloatArray, out: FloatArray
-             ) -> None:  # pragma: no cover - compiled by numba  # fmt: skip
+def _torques(
+    K: FloatArray,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    payload: FloatArray,
+    out: FloatArray,
+) -> None:  # pragma: no cover - compiled by numba
     """τ (n, 4) [N·m] of the n states q, qd, qdd (n, 4) with payloads (n,) into out."""
     gamma = K[3]
     C, S, lx, ly = np.empty(4), np.empty(4), np.empty(3), np.empty(3)
-    ox, oy, rx, ry, px, py = (np.empty(4), np.empty(4), np.empty(4), np.empty(4),
-                              np.empty(4), np.empty(4))  # fmt: skip
+    ox, oy, rx, ry, px, py = (
+        np.empty(4),
+        np.empty(4),
+        np.empty(4),
+        np.empty(4),
+        np.empty(4),
+        np.empty(4),
+    )
     mass, sig, alp = np.empty(4), np.empty(4), np.empty(4)
-    Fx, Fy, Fz, X0, X1, X2 = (np.empty(4), np.empty(4), np.empty(4), np.empty(4),
-                              np.empty(4), np.empty(4))  # fmt: skip
+    Fx, Fy, Fz, X0, X1, X2 = (
+        np.empty(4),
+        np.empty(4),
+        np.empty(4),
+        np.empty(4),
+        np.empty(4),
+        np.empty(4),
+    )
     aox, aoy, aoz, mx, my = np.empty(4), np.empty(4), np.empty(4), np.empty(4), np.empty(4)
     for n in range(q.shape[0]):
         P = payload[n]
@@ -182,8 +206,12 @@ def _torques(K: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray,
         g1 = uy * mx[0] - ux * my[0]
         g2 = uy * mx[1] - ux * my[1] - (K[_TAIL] + P) * (uy * ox[0] - ux * oy[0])
         g3 = uy * mx[2] - ux * my[2] - (K[_TAIL + 1] + P) * (uy * ox[1] - ux * oy[1])
-        rigid = (tau0, X0[0], X0[1] - ox[0] * X2[1] + oy[0] * X1[1],
-                 X0[2] - ox[1] * X2[2] + oy[1] * X1[2])  # fmt: skip
+        rigid = (
+            tau0,
+            X0[0],
+            X0[1] - ox[0] * X2[1] + oy[0] * X1[1],
+            X0[2] - ox[1] * X2[2] + oy[1] * X1[2],
+        )
         grav = (g0, g1, g2, g3)
         for j in range(4):
             v = qd[n, j]

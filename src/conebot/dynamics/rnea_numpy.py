@@ -59,12 +59,19 @@ def _build_constants(dyn: Dynamics) -> _Constants:
     m1, (cx, _, cz) = first.mass, first.com
     axial = float(first.matrix[1, 1]) + m1 * (cx * cx + cz * cz)
     gx, gy, gz = dyn.gravity
-    out = _Constants(m[:, None], com, inertia, np.array([[m[1:].sum()], [m[2:].sum()]]),
-                     float(m @ com[2, :3, 0]), (axial, m1 * cz, m1 * cx),
-                     0.4 * dyn.payload.radius**2, (-gx, -gy, -gz),
-                     np.array([mo.armature for mo in dyn.motors]),
-                     np.array([mo.viscous for mo in dyn.motors]),
-                     np.array([mo.coulomb for mo in dyn.motors]))  # fmt: skip
+    out = _Constants(
+        m[:, None],
+        com,
+        inertia,
+        np.array([[m[1:].sum()], [m[2:].sum()]]),
+        float(m @ com[2, :3, 0]),
+        (axial, m1 * cz, m1 * cx),
+        0.4 * dyn.payload.radius**2,
+        (-gx, -gy, -gz),
+        np.array([mo.armature for mo in dyn.motors]),
+        np.array([mo.viscous for mo in dyn.motors]),
+        np.array([mo.coulomb for mo in dyn.motors]),
+    )
     for a in out:
         if isinstance(a, np.ndarray):
             a.flags.writeable = False  # shared between calls through the cache
@@ -74,8 +81,16 @@ def _build_constants(dyn: Dynamics) -> _Constants:
 _cached_constants = functools.lru_cache(maxsize=64)(_build_constants)
 
 
-def _rigid(arm: Arm, k: _Constants, q: FloatArray, qd: FloatArray, qdd: FloatArray,
-           payload: FloatArray, tau: FloatArray | None, tau_g: FloatArray) -> None:  # fmt: skip
+def _rigid(
+    arm: Arm,
+    k: _Constants,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    payload: FloatArray,
+    tau: FloatArray | None,
+    tau_g: FloatArray,
+) -> None:
     """Rigid-body torques of a chunk (n, 4): ``tau`` without gravity, ``tau_g`` gravity alone.
 
     Every vector is written in frame 1's axes (``e_x`` radial, ``e_y`` up, ``e_z`` along joints
@@ -120,10 +135,22 @@ def _rigid(arm: Arm, k: _Constants, q: FloatArray, qd: FloatArray, qdd: FloatArr
     tau_g[:, 2:] = (uy * mx[1:3] - ux * my[1:3] - tail * moment).T
 
 
-def _inertial(k: _Constants, qd: FloatArray, qdd: FloatArray, payload: FloatArray,
-              C: FloatArray, S: FloatArray, lever: FloatArray, o: FloatArray, rx: FloatArray,
-              ry: FloatArray, px: FloatArray, py: FloatArray, mass: FloatArray,
-              tau: FloatArray) -> None:  # fmt: skip
+def _inertial(
+    k: _Constants,
+    qd: FloatArray,
+    qdd: FloatArray,
+    payload: FloatArray,
+    C: FloatArray,
+    S: FloatArray,
+    lever: FloatArray,
+    o: FloatArray,
+    rx: FloatArray,
+    ry: FloatArray,
+    px: FloatArray,
+    py: FloatArray,
+    mass: FloatArray,
+    tau: FloatArray,
+) -> None:
     """The torques of the motion without gravity (``a_0 = 0``) into tau (n, 4), in place.
 
     ``ω_b = (0, q̇1, σ_b)`` and ``ω̇_b = (q̇1·σ_b, q̈1, α_b)`` with σ_b, α_b the sums of q̇, q̈
@@ -175,8 +202,11 @@ def _inertial(k: _Constants, qd: FloatArray, qdd: FloatArray, payload: FloatArra
     Nz = Idw[:, 2] + w[:, 0] * Iw[:, 1] - w[:, 1] * Iw[:, 0]
     sphere = k.sphere * payload  # the payload: (2/5)·m·r² ω̇, no gyroscopic term
     # τ_1 = e_y · Σ_b (c_b × F_b + N_b) about o_1 (on joint 1's axis), link 1 included
-    tau[:, 0] = ((cz * Fx - px * Fz).sum(axis=0) + (S3 * Nx + C3 * Ny).sum(axis=0)
-                 + (sphere + k.link1[0]) * A)  # fmt: skip
+    tau[:, 0] = (
+        (cz * Fx - px * Fz).sum(axis=0)
+        + (S3 * Nx + C3 * Ny).sum(axis=0)
+        + (sphere + k.link1[0]) * A
+    )
     # τ_j = e_z · (Σ_{b ≥ j−2} (c_b × F_b + N_b) − o_{j−1} × Σ_{b ≥ j−2} F_b), j = 2..4
     X = np.empty((3, 4, n))
     X[0] = px * Fy - py * Fx
@@ -190,9 +220,15 @@ def _inertial(k: _Constants, qd: FloatArray, qdd: FloatArray, payload: FloatArra
     tau[:, 2:] = (X[0, 1:3] - o[0, :2] * X[2, 1:3] + o[1, :2] * X[1, 1:3]).T
 
 
-def _rigid_all(arm: Arm, dyn: Dynamics, q: FloatArray, qd: FloatArray, qdd: FloatArray,
-               payload: FloatArray, tau: FloatArray | None
-               ) -> tuple[_Constants, FloatArray]:  # fmt: skip
+def _rigid_all(
+    arm: Arm,
+    dyn: Dynamics,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    payload: FloatArray,
+    tau: FloatArray | None,
+) -> tuple[_Constants, FloatArray]:
     """:func:`_rigid` over a flat batch (n, 4) in chunks: τ without gravity into ``tau``
     (n, 4) [N·m] unless it is None; returns the constants and the gravity torques (n, 4)."""
     k = _constants(dyn)
@@ -200,6 +236,14 @@ def _rigid_all(arm: Arm, dyn: Dynamics, q: FloatArray, qd: FloatArray, qdd: Floa
     grav = np.empty((n, 4))
     for a in range(0, n, CHUNK):
         b = min(a + CHUNK, n)
-        _rigid(arm, k, q[a:b], qd[a:b], qdd[a:b], payload[a:b],
-               None if tau is None else tau[a:b], grav[a:b])  # fmt: skip
+        _rigid(
+            arm,
+            k,
+            q[a:b],
+            qd[a:b],
+            qdd[a:b],
+            payload[a:b],
+            None if tau is None else tau[a:b],
+            grav[a:b],
+        )
     return k, grav

@@ -127,8 +127,7 @@ def joint_chain(arm: Arm) -> tuple[list[tuple[float, ...]], tuple[float, ...]]:
     quaternion (x, y, z, w) of the placement, before the joint's own Rz(q_i)), and the static
     pose of ``link4 → tcp``, as in the URDF (:func:`conebot.export.frames.body_frames`)."""
     placements, after = body_frames(arm)
-    chain = [(*T[:3, 3].tolist(), *quaternion(T[:3, :3]))
-             for T in placements]  # fmt: skip
+    chain = [(*T[:3, 3].tolist(), *quaternion(T[:3, :3])) for T in placements]
     A = after[3]
     tcp = (*A[:3, 3].tolist(), *quaternion(A[:3, :3]))
     return chain, tcp

@@ -65,8 +65,9 @@ def _full(inertia: np.ndarray) -> str:
     return vec((m[0, 0], m[1, 1], m[2, 2], m[0, 1], m[0, 2], m[1, 2]))
 
 
-def mjcf(cell: Cell, *, payload_kg: float | None = None,
-         people: Sequence[MovingSphere] = ()) -> str:  # fmt: skip
+def mjcf(
+    cell: Cell, *, payload_kg: float | None = None, people: Sequence[MovingSphere] = ()
+) -> str:
     """The cell as an MJCF document.
 
     Args:
@@ -95,77 +96,106 @@ def mjcf(cell: Cell, *, payload_kg: float | None = None,
     placements, after = body_frames(arm)
     lim = arm.limits
     geo = cell.geometry
-    out = [f"<mujoco model={quoteattr('conebot-' + cell.name)}>",
-           '  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>',
-           f'  <option timestep="{num(TIMESTEP_S)}" gravity="{vec(dyn.gravity)}" '
-           'integrator="implicitfast"/>',
-           '  <visual><global offwidth="1280" offheight="720"/></visual>',
-           "  <worldbody>",
-           '    <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>']  # fmt: skip
+    out = [
+        f"<mujoco model={quoteattr('conebot-' + cell.name)}>",
+        '  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>',
+        f'  <option timestep="{num(TIMESTEP_S)}" gravity="{vec(dyn.gravity)}" '
+        'integrator="implicitfast"/>',
+        '  <visual><global offwidth="1280" offheight="720"/></visual>',
+        "  <worldbody>",
+        '    <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>',
+    ]
     if geo.floor is not None:
-        out.append(f'    <geom name="floor" type="plane" pos="0 0 {num(geo.floor.offset)}" '
-                   f'size="0 0 0.05" contype="{FLOOR_BITS}" conaffinity="{FLOOR_BITS}" '
-                   f'rgba="{vec(FLOOR_RGBA)}"/>')  # fmt: skip
+        out.append(
+            f'    <geom name="floor" type="plane" pos="0 0 {num(geo.floor.offset)}" '
+            f'size="0 0 0.05" contype="{FLOOR_BITS}" conaffinity="{FLOOR_BITS}" '
+            f'rgba="{vec(FLOOR_RGBA)}"/>'
+        )
     for b in geo.boxes:
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = b.rotation, b.center
-        out.append(f"    <geom name={quoteattr(b.name)} type=\"box\" {_pose(T)} "
-                   f'size="{vec(b.half)}" contype="{LINK_BITS}" conaffinity="{LINK_BITS}" '
-                   f'rgba="{vec(FIXTURE_RGBA)}"/>')  # fmt: skip
+        out.append(
+            f'    <geom name={quoteattr(b.name)} type="box" {_pose(T)} '
+            f'size="{vec(b.half)}" contype="{LINK_BITS}" conaffinity="{LINK_BITS}" '
+            f'rgba="{vec(FIXTURE_RGBA)}"/>'
+        )
     for k, person in enumerate(people):
-        out += [f'    <body name="person{k + 1}" mocap="true" pos="0 0 -1000">',
-                f"      <geom name={quoteattr(person.name)} type=\"sphere\" "
-                f'size="{num(max(person.radius, 1e-6))}" contype="{LINK_BITS}" '
-                f'conaffinity="{LINK_BITS}" rgba="0.3 0.6 0.9 0.5"/>', "    </body>"]  # fmt: skip
+        out += [
+            f'    <body name="person{k + 1}" mocap="true" pos="0 0 -1000">',
+            f'      <geom name={quoteattr(person.name)} type="sphere" '
+            f'size="{num(max(person.radius, 1e-6))}" contype="{LINK_BITS}" '
+            f'conaffinity="{LINK_BITS}" rgba="0.3 0.6 0.9 0.5"/>',
+            "    </body>",
+        ]
     for i in range(4):
         ind = "    " + "  " * i
         com, inertia = link_inertial(dyn.links[i], after[i])
         a, e = capsule_ends(after[i])
         m = dyn.motors[i]
         bits = BASE_BITS if i == 0 else LINK_BITS
-        out += [f'{ind}<body name="{LINK_NAMES[i]}" {_pose(placements[i])}>',
-                f'{ind}  <joint name="{JOINT_NAMES[i]}" type="hinge" axis="0 0 1" '
-                f'range="{num(lim.position_min[i])} {num(lim.position_max[i])}" '
-                f'armature="{num(m.armature)}" damping="{num(m.viscous)}" '
-                f'frictionloss="{num(m.coulomb)}"/>',
-                f'{ind}  <inertial pos="{vec(com)}" mass="{num(dyn.links[i].mass)}" '
-                f'fullinertia="{_full(inertia)}"/>']  # fmt: skip
+        out += [
+            f'{ind}<body name="{LINK_NAMES[i]}" {_pose(placements[i])}>',
+            f'{ind}  <joint name="{JOINT_NAMES[i]}" type="hinge" axis="0 0 1" '
+            f'range="{num(lim.position_min[i])} {num(lim.position_max[i])}" '
+            f'armature="{num(m.armature)}" damping="{num(m.viscous)}" '
+            f'frictionloss="{num(m.coulomb)}"/>',
+            f'{ind}  <inertial pos="{vec(com)}" mass="{num(dyn.links[i].mass)}" '
+            f'fullinertia="{_full(inertia)}"/>',
+        ]
         r = geo.link_radius[i]
         if r > 0:
             kind = f'fromto="{vec((*a, *e))}"' if np.linalg.norm(e) > 0 else f'pos="{vec(a)}"'
             shape = "capsule" if np.linalg.norm(e) > 0 else "sphere"
-            out.append(f'{ind}  <geom name="{LINK_NAMES[i]}" type="{shape}" {kind} '
-                       f'size="{num(r)}" contype="{bits}" conaffinity="{bits}" '
-                       f'rgba="{vec(LINK_RGBA)}"/>')  # fmt: skip
+            out.append(
+                f'{ind}  <geom name="{LINK_NAMES[i]}" type="{shape}" {kind} '
+                f'size="{num(r)}" contype="{bits}" conaffinity="{bits}" '
+                f'rgba="{vec(LINK_RGBA)}"/>'
+            )
     ind = "    " + "  " * 4
     T4 = after[3]
     com_b = T4[:3, :3] @ np.asarray(pl.com) + T4[:3, 3]
-    out += [f'{ind[:-2]}<site name="tcp" {_pose(T4)} size="0.01"/>',
-            f'{ind[:-2]}<body name="cone" pos="{vec(com_b)}">']  # fmt: skip
+    out += [
+        f'{ind[:-2]}<site name="tcp" {_pose(T4)} size="0.01"/>',
+        f'{ind[:-2]}<body name="cone" pos="{vec(com_b)}">',
+    ]
     if mass > 0:
         j = 0.4 * mass * pl.radius**2
-        out.append(f'{ind}<inertial pos="0 0 0" mass="{num(mass)}" '
-                   f'diaginertia="{vec((j, j, j))}"/>')  # fmt: skip
+        out.append(
+            f'{ind}<inertial pos="0 0 0" mass="{num(mass)}" diaginertia="{vec((j, j, j))}"/>'
+        )
     if geo.cone_radius > 0:
-        out.append(f'{ind}<geom name="cone" type="sphere" pos="{vec(T4[:3, 3] - com_b)}" '
-                   f'size="{num(geo.cone_radius)}" contype="{LINK_BITS}" '
-                   f'conaffinity="{LINK_BITS}" rgba="{vec(CONE_RGBA)}"/>')  # fmt: skip
+        out.append(
+            f'{ind}<geom name="cone" type="sphere" pos="{vec(T4[:3, 3] - com_b)}" '
+            f'size="{num(geo.cone_radius)}" contype="{LINK_BITS}" '
+            f'conaffinity="{LINK_BITS}" rgba="{vec(CONE_RGBA)}"/>'
+        )
     out.append(f"{ind[:-2]}</body>")
     out += ["    " + "  " * i + "</body>" for i in range(3, -1, -1)]
     out += ["  </worldbody>", "  <actuator>"]
     for i in range(4):
         t = dyn.motors[i].torque_max
-        out.append(f'    <motor name="{JOINT_NAMES[i]}" joint="{JOINT_NAMES[i]}" '
-                   f'ctrlrange="{num(-t)} {num(t)}"/>')  # fmt: skip
-    out += ["  </actuator>", "  <sensor>",
-            '    <framepos name="tcp_pos" objtype="site" objname="tcp"/>',
-            '    <framelinacc name="tcp_acc" objtype="site" objname="tcp"/>',
-            '    <framexaxis name="tcp_xaxis" objtype="site" objname="tcp"/>']  # fmt: skip
+        out.append(
+            f'    <motor name="{JOINT_NAMES[i]}" joint="{JOINT_NAMES[i]}" '
+            f'ctrlrange="{num(-t)} {num(t)}"/>'
+        )
+    out += [
+        "  </actuator>",
+        "  <sensor>",
+        '    <framepos name="tcp_pos" objtype="site" objname="tcp"/>',
+        '    <framelinacc name="tcp_acc" objtype="site" objname="tcp"/>',
+        '    <framexaxis name="tcp_xaxis" objtype="site" objname="tcp"/>',
+    ]
     out += [f'    <jointpos name="{j}_pos" joint="{j}"/>' for j in JOINT_NAMES]
     out += [f'    <jointvel name="{j}_vel" joint="{j}"/>' for j in JOINT_NAMES]
     home = cell.station("home").q
-    out += ["  </sensor>", "  <keyframe>", f'    <key name="home" qpos="{vec(home)}"/>',
-            "  </keyframe>", "</mujoco>", ""]  # fmt: skip
+    out += [
+        "  </sensor>",
+        "  <keyframe>",
+        f'    <key name="home" qpos="{vec(home)}"/>',
+        "  </keyframe>",
+        "</mujoco>",
+        "",
+    ]
     return "\n".join(out)
 
 
@@ -185,8 +215,13 @@ def mujoco_module() -> Any:
     return mujoco
 
 
-def servo_model(cell: Cell, payload_kg: float | None = None, kp: float = KP_NM_RAD,
-                kv: float = KV_NM_S_RAD, people: Sequence[MovingSphere] = ()) -> Any:  # fmt: skip
+def servo_model(
+    cell: Cell,
+    payload_kg: float | None = None,
+    kp: float = KP_NM_RAD,
+    kv: float = KV_NM_S_RAD,
+    people: Sequence[MovingSphere] = (),
+) -> Any:
     """The cell's :func:`mjcf` compiled, its motors made torque-limited position servos.
 
     Each motor's force is ``clip(u − kp·q − kv·q̇, ±τ_max)`` (MuJoCo's affine bias with the
@@ -225,7 +260,8 @@ def servo_model(cell: Cell, payload_kg: float | None = None, kp: float = KP_NM_R
     if not (math.isfinite(mass) and mass >= 0):
         raise InputError.invalid("payload_kg", payload_kg, "finite and ≥ 0 [kg]", "argument")
     model = mujoco.MjModel.from_xml_string(
-        mjcf(cell, payload_kg=max(mass, PAYLOAD_MIN_KG), people=people))
+        mjcf(cell, payload_kg=max(mass, PAYLOAD_MIN_KG), people=people)
+    )
     model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
     model.actuator_biasprm[:, :3] = [0.0, -kp, -kv]
     model.actuator_ctrllimited[:] = 0

@@ -41,11 +41,22 @@ CONTROLLER_MANAGER = "moveit_simple_controller_manager/MoveItSimpleControllerMan
 IK_SEARCH_RESOLUTION = 0.005
 IK_TIMEOUT_S = 0.005
 """KDL's search resolution [rad] and timeout [s] (MoveIt Setup Assistant's defaults)."""
-EXEC_DEPENDS = ("controller_manager", "hardware_interface", "joint_state_broadcaster",
-                "joint_trajectory_controller", "moveit_configs_utils", "moveit_kinematics",
-                "moveit_planners", "moveit_ros_move_group", "moveit_ros_visualization",
-                "moveit_simple_controller_manager", "robot_state_publisher", "rviz2", "tf2_ros",
-                "xacro")  # fmt: skip
+EXEC_DEPENDS = (
+    "controller_manager",
+    "hardware_interface",
+    "joint_state_broadcaster",
+    "joint_trajectory_controller",
+    "moveit_configs_utils",
+    "moveit_kinematics",
+    "moveit_planners",
+    "moveit_ros_move_group",
+    "moveit_ros_visualization",
+    "moveit_simple_controller_manager",
+    "robot_state_publisher",
+    "rviz2",
+    "tf2_ros",
+    "xacro",
+)
 """The ROS 2 packages the demo launch runs (``mock_components`` is in hardware_interface)."""
 LAUNCHES = ("demo", "rsp", "move_group", "moveit_rviz", "spawn_controllers", "warehouse_db")
 """The launch files written, ``launch/NAME.launch.py`` each running ``generate_NAME_launch`` of
@@ -98,8 +109,12 @@ def check_package(package: str) -> str:
         'my_cell_moveit_config'
     """
     if not (isinstance(package, str) and _PACKAGE.match(package)):
-        raise InputError.invalid("package", package, "lower-case letters, digits and _, "
-                                 "starting with a letter (REP 144)", "argument")  # fmt: skip
+        raise InputError.invalid(
+            "package",
+            package,
+            "lower-case letters, digits and _, starting with a letter (REP 144)",
+            "argument",
+        )
     return package
 
 
@@ -116,8 +131,9 @@ def check_maintainer(name: str, email: str) -> tuple[str, str]:
     if not name.strip() or any(c in name for c in "<>"):
         raise InputError.invalid("maintainer name", name, "a name without < or >", "argument")
     if not _EMAIL.match(email.strip()):
-        raise InputError.invalid("maintainer e-mail", email, "an address like jane@example.com",
-                                 "argument")  # fmt: skip
+        raise InputError.invalid(
+            "maintainer e-mail", email, "an address like jane@example.com", "argument"
+        )
     return name.strip(), email.strip()
 
 
@@ -129,78 +145,116 @@ def _version() -> str:
 
 def _package_xml(cell: Cell, package: str, maintainer: tuple[str, str]) -> str:
     name, email = maintainer
-    return "\n".join([
-        '<?xml version="1.0"?>',
-        '<?xml-model href="http://download.ros.org/schema/package_format3.xsd" '
-        'schematypens="http://www.w3.org/2001/XMLSchema"?>',
-        '<package format="3">', f"  <name>{package}</name>", f"  <version>{_version()}</version>",
-        f"  <description>MoveIt 2 configuration of conebot cell {escape(repr(cell.name))} on "
-        f"ros2_control's mock hardware (written by conebot {__version__})</description>",
-        f"  <maintainer email={quoteattr(email)}>{escape(name)}</maintainer>",
-        f"  <license>{LICENSE}</license>", "  <buildtool_depend>ament_cmake</buildtool_depend>",
-        *(f"  <exec_depend>{d}</exec_depend>" for d in EXEC_DEPENDS),
-        "  <export>", "    <build_type>ament_cmake</build_type>", "  </export>", "</package>", "",
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            '<?xml version="1.0"?>',
+            '<?xml-model href="http://download.ros.org/schema/package_format3.xsd" '
+            'schematypens="http://www.w3.org/2001/XMLSchema"?>',
+            '<package format="3">',
+            f"  <name>{package}</name>",
+            f"  <version>{_version()}</version>",
+            f"  <description>MoveIt 2 configuration of conebot cell {escape(repr(cell.name))} on "
+            f"ros2_control's mock hardware (written by conebot {__version__})</description>",
+            f"  <maintainer email={quoteattr(email)}>{escape(name)}</maintainer>",
+            f"  <license>{LICENSE}</license>",
+            "  <buildtool_depend>ament_cmake</buildtool_depend>",
+            *(f"  <exec_depend>{d}</exec_depend>" for d in EXEC_DEPENDS),
+            "  <export>",
+            "    <build_type>ament_cmake</build_type>",
+            "  </export>",
+            "</package>",
+            "",
+        ]
+    )
 
 
 def _cmake(package: str) -> str:
-    return "\n".join([
-        "cmake_minimum_required(VERSION 3.22)", f"project({package})", "",
-        "find_package(ament_cmake REQUIRED)", "",
-        "install(DIRECTORY config launch DESTINATION share/${PROJECT_NAME})", "",
-        "ament_package()", "",
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            "cmake_minimum_required(VERSION 3.22)",
+            f"project({package})",
+            "",
+            "find_package(ament_cmake REQUIRED)",
+            "",
+            "install(DIRECTORY config launch DESTINATION share/${PROJECT_NAME})",
+            "",
+            "ament_package()",
+            "",
+        ]
+    )
 
 
 def _launch(cell: Cell, package: str, name: str) -> str:
     """``launch/NAME.launch.py``: ``generate_NAME_launch`` on the package's own files."""
     stem = robot_stem(cell)
-    return "\n".join([
-        f'"""MoveIt 2 {name} launch of conebot cell {cell.name!r} on ros2_control\'s mock '
-        'hardware.', "", f"Written by conebot; the demo: ros2 launch {package} demo.launch.py",
-        '"""', "", "from moveit_configs_utils import MoveItConfigsBuilder",
-        f"from moveit_configs_utils.launches import generate_{name}_launch", "", "",
-        "def generate_launch_description():",
-        "    moveit_config = (",
-        f'        MoveItConfigsBuilder("{stem}", package_name="{package}")',
-        f'        .robot_description(file_path="config/{stem}.urdf")',
-        f'        .robot_description_semantic(file_path="config/{stem}.srdf")',
-        '        .robot_description_kinematics(file_path="config/kinematics.yaml")',
-        '        .joint_limits(file_path="config/joint_limits.yaml")',
-        '        .trajectory_execution(file_path="config/moveit_controllers.yaml")',
-        "        .to_moveit_configs()", "    )",
-        f"    return generate_{name}_launch(moveit_config)", "",
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            f'"""MoveIt 2 {name} launch of conebot cell {cell.name!r} on ros2_control\'s mock '
+            "hardware.",
+            "",
+            f"Written by conebot; the demo: ros2 launch {package} demo.launch.py",
+            '"""',
+            "",
+            "from moveit_configs_utils import MoveItConfigsBuilder",
+            f"from moveit_configs_utils.launches import generate_{name}_launch",
+            "",
+            "",
+            "def generate_launch_description():",
+            "    moveit_config = (",
+            f'        MoveItConfigsBuilder("{stem}", package_name="{package}")',
+            f'        .robot_description(file_path="config/{stem}.urdf")',
+            f'        .robot_description_semantic(file_path="config/{stem}.srdf")',
+            '        .robot_description_kinematics(file_path="config/kinematics.yaml")',
+            '        .joint_limits(file_path="config/joint_limits.yaml")',
+            '        .trajectory_execution(file_path="config/moveit_controllers.yaml")',
+            "        .to_moveit_configs()",
+            "    )",
+            f"    return generate_{name}_launch(moveit_config)",
+            "",
+        ]
+    )
 
 
 def _pilz(cell: Cell) -> dict[str, dict[str, float]]:
     """``pilz_cartesian_limits.yaml``'s content [m/s, m/s², rad/s]."""
     acc = cell.cone_accel_max_mps2
-    return {"cartesian_limits": {
-        "max_trans_vel": PILZ_MAX_TRANS_VEL_MPS,
-        "max_trans_acc": PILZ_MAX_TRANS_ACC_MPS2 if acc is None else float(acc),
-        "max_trans_dec": PILZ_MAX_TRANS_DEC_MPS2 if acc is None else -float(acc),
-        "max_rot_vel": PILZ_MAX_ROT_VEL_RADPS,
-    }}  # fmt: skip
+    return {
+        "cartesian_limits": {
+            "max_trans_vel": PILZ_MAX_TRANS_VEL_MPS,
+            "max_trans_acc": PILZ_MAX_TRANS_ACC_MPS2 if acc is None else float(acc),
+            "max_trans_dec": PILZ_MAX_TRANS_DEC_MPS2 if acc is None else -float(acc),
+            "max_rot_vel": PILZ_MAX_ROT_VEL_RADPS,
+        }
+    }
 
 
 def _readme(cell: Cell, package: str) -> str:
-    return "\n".join([
-        f"# {package}", "",
-        f"MoveIt 2 configuration of conebot cell '{cell.name}', written by conebot "
-        f"{__version__} (`conebot export moveit`).", "",
-        "```bash", "# in a ROS 2 workspace (Humble or newer), with this folder under src/",
-        "colcon build", "source install/setup.bash", f"ros2 launch {package} demo.launch.py",
-        "```", "",
-        "The robot runs on ros2_control's mock hardware (`mock_components/GenericSystem`); a "
-        "real arm needs its driver's plugin in the URDF's `<ros2_control>` block. conebot "
-        "checked every file without ROS (see conebot's docs, page \"ROS 2 and MoveIt\"); "
-        "the build and the launch were not run by conebot.", "",
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            f"# {package}",
+            "",
+            f"MoveIt 2 configuration of conebot cell '{cell.name}', written by conebot "
+            f"{__version__} (`conebot export moveit`).",
+            "",
+            "```bash",
+            "# in a ROS 2 workspace (Humble or newer), with this folder under src/",
+            "colcon build",
+            "source install/setup.bash",
+            f"ros2 launch {package} demo.launch.py",
+            "```",
+            "",
+            "The robot runs on ros2_control's mock hardware (`mock_components/GenericSystem`); a "
+            "real arm needs its driver's plugin in the URDF's `<ros2_control>` block. conebot "
+            'checked every file without ROS (see conebot\'s docs, page "ROS 2 and MoveIt"); '
+            "the build and the launch were not run by conebot.",
+            "",
+        ]
+    )
 
 
-def moveit_files(cell: Cell, *, package: str | None = None,
-                 maintainer: tuple[str, str] = DEFAULT_MAINTAINER) -> dict[str, str]:  # fmt: skip
+def moveit_files(
+    cell: Cell, *, package: str | None = None, maintainer: tuple[str, str] = DEFAULT_MAINTAINER
+) -> dict[str, str]:
     """The package's files: relative path -> text (see the module docstring).
 
     Args:
@@ -227,14 +281,21 @@ def moveit_files(cell: Cell, *, package: str | None = None,
         "moveit_controller_manager": CONTROLLER_MANAGER,
         "moveit_simple_controller_manager": {
             "controller_names": [TRAJECTORY_CONTROLLER],
-            TRAJECTORY_CONTROLLER: {"type": "FollowJointTrajectory",
-                                    "action_ns": "follow_joint_trajectory", "default": True,
-                                    "joints": list(JOINT_NAMES)},
+            TRAJECTORY_CONTROLLER: {
+                "type": "FollowJointTrajectory",
+                "action_ns": "follow_joint_trajectory",
+                "default": True,
+                "joints": list(JOINT_NAMES),
+            },
         },
-    }  # fmt: skip
-    kinematics = {GROUP: {"kinematics_solver": KINEMATICS_SOLVER,
-                          "kinematics_solver_search_resolution": IK_SEARCH_RESOLUTION,
-                          "kinematics_solver_timeout": IK_TIMEOUT_S}}  # fmt: skip
+    }
+    kinematics = {
+        GROUP: {
+            "kinematics_solver": KINEMATICS_SOLVER,
+            "kinematics_solver_search_resolution": IK_SEARCH_RESOLUTION,
+            "kinematics_solver_timeout": IK_TIMEOUT_S,
+        }
+    }
     head = f"conebot {__version__}, cell {cell.name!r}: "
     return {
         "package.xml": _package_xml(cell, package, (name, email)),
@@ -242,21 +303,29 @@ def moveit_files(cell: Cell, *, package: str | None = None,
         f"config/{stem}.urdf": cell_urdf(cell),
         f"config/{stem}.srdf": srdf(cell),
         "config/joint_limits.yaml": joint_limits_yaml(cell.arm),
-        "config/kinematics.yaml": dump(kinematics, head + "the IK solver of group "
-                                       f"{GROUP!r} (MoveIt's KDL plugin)"),
+        "config/kinematics.yaml": dump(
+            kinematics, head + f"the IK solver of group {GROUP!r} (MoveIt's KDL plugin)"
+        ),
         "config/ros2_controllers.yaml": ros2_controllers_yaml(cell),
-        "config/moveit_controllers.yaml": dump(controllers, head + "MoveIt sends its "
-                                               "trajectories to this controller's action"),
-        "config/pilz_cartesian_limits.yaml": dump(_pilz(cell), head + "Cartesian limits of "
-                                                  "the Pilz planner [m/s, m/s^2, rad/s]"),
+        "config/moveit_controllers.yaml": dump(
+            controllers, head + "MoveIt sends its trajectories to this controller's action"
+        ),
+        "config/pilz_cartesian_limits.yaml": dump(
+            _pilz(cell), head + "Cartesian limits of the Pilz planner [m/s, m/s^2, rad/s]"
+        ),
         **{f"launch/{name}.launch.py": _launch(cell, package, name) for name in LAUNCHES},
         "README.md": _readme(cell, package),
-    }  # fmt: skip
+    }
 
 
-def write_moveit_package(folder: str | Path, cell: Cell, *, package: str | None = None,
-                         maintainer: tuple[str, str] = DEFAULT_MAINTAINER,
-                         force: bool = False) -> list[Path]:  # fmt: skip
+def write_moveit_package(
+    folder: str | Path,
+    cell: Cell,
+    *,
+    package: str | None = None,
+    maintainer: tuple[str, str] = DEFAULT_MAINTAINER,
+    force: bool = False,
+) -> list[Path]:
     """Write :func:`moveit_files` into ``folder``, each file atomically.
 
     Args:
@@ -278,8 +347,10 @@ def write_moveit_package(folder: str | Path, cell: Cell, *, package: str | None 
     if target.exists() and not target.is_dir():
         raise InputError(f"{target}: exists and is not a folder")
     if target.is_dir() and any(target.iterdir()) and not force:
-        raise InputError(f"{target}: exists and is not empty; a package goes into a new or "
-                         "empty folder (or write into it with force)")  # fmt: skip
+        raise InputError(
+            f"{target}: exists and is not empty; a package goes into a new or "
+            "empty folder (or write into it with force)"
+        )
     return _write_tree(target, files)
 
 

@@ -48,22 +48,31 @@ def ros2_control_xml(cell: Cell) -> list[str]:
     """
     lim = cell.arm.limits
     home = cell.station("home").q
-    out = ["  " + xml_comment(f"ros2_control's mock hardware (conebot {__version__}, cell "
-                              f"{cell.name!r}): a real arm's driver plugin replaces it"),
-           f"  <ros2_control name={quoteattr(cell.name + '_mock')} type=\"system\">",
-           f"    <hardware><plugin>{HARDWARE_PLUGIN}</plugin></hardware>"]  # fmt: skip
+    out = [
+        "  "
+        + xml_comment(
+            f"ros2_control's mock hardware (conebot {__version__}, cell "
+            f"{cell.name!r}): a real arm's driver plugin replaces it"
+        ),
+        f'  <ros2_control name={quoteattr(cell.name + "_mock")} type="system">',
+        f"    <hardware><plugin>{HARDWARE_PLUGIN}</plugin></hardware>",
+    ]
     for j, name in enumerate(JOINT_NAMES):
         out.append(f'    <joint name="{name}">')
         for ci in COMMAND_INTERFACES:
-            out += [f'      <command_interface name="{ci}">',
-                    f'        <param name="min">{num(lim.position_min[j])}</param>',
-                    f'        <param name="max">{num(lim.position_max[j])}</param>',
-                    "      </command_interface>"]  # fmt: skip
+            out += [
+                f'      <command_interface name="{ci}">',
+                f'        <param name="min">{num(lim.position_min[j])}</param>',
+                f'        <param name="max">{num(lim.position_max[j])}</param>',
+                "      </command_interface>",
+            ]
         for si in STATE_INTERFACES:
             initial = home[j] if si == "position" else 0.0
-            out += [f'      <state_interface name="{si}">',
-                    f'        <param name="initial_value">{num(initial)}</param>',
-                    "      </state_interface>"]  # fmt: skip
+            out += [
+                f'      <state_interface name="{si}">',
+                f'        <param name="initial_value">{num(initial)}</param>',
+                "      </state_interface>",
+            ]
         out.append("    </joint>")
     out.append("  </ros2_control>")
     return out
@@ -85,25 +94,34 @@ def ros2_controllers_yaml(cell: Cell) -> str:
     drv = cell.driver
     constraints: dict[str, Any] = {}
     for j, name in enumerate(JOINT_NAMES):
-        constraints[name] = {"trajectory": float(drv.tracking_tolerance[j]),
-                             "goal": float(drv.station_tolerance)}  # fmt: skip
+        constraints[name] = {
+            "trajectory": float(drv.tracking_tolerance[j]),
+            "goal": float(drv.station_tolerance),
+        }
     data = {
-        "controller_manager": {"ros__parameters": {
-            "update_rate": round(drv.rate_hz),
-            TRAJECTORY_CONTROLLER: {"type": TRAJECTORY_CONTROLLER_TYPE},
-            STATE_BROADCASTER: {"type": STATE_BROADCASTER_TYPE},
-        }},
-        TRAJECTORY_CONTROLLER: {"ros__parameters": {
-            "joints": list(JOINT_NAMES),
-            "command_interfaces": list(COMMAND_INTERFACES),
-            "state_interfaces": list(STATE_INTERFACES),
-            "constraints": constraints,
-        }},
-    }  # fmt: skip
-    return dump(data, f"ros2_control controllers of conebot cell {cell.name!r} (conebot "
-                f"{__version__}).\nUpdate rate: the cell's [driver] rate_hz [Hz]. Trajectory "
-                "tolerance: its tracking_tolerance,\ngoal tolerance: its station_tolerance "
-                "[rad].")  # fmt: skip
+        "controller_manager": {
+            "ros__parameters": {
+                "update_rate": round(drv.rate_hz),
+                TRAJECTORY_CONTROLLER: {"type": TRAJECTORY_CONTROLLER_TYPE},
+                STATE_BROADCASTER: {"type": STATE_BROADCASTER_TYPE},
+            }
+        },
+        TRAJECTORY_CONTROLLER: {
+            "ros__parameters": {
+                "joints": list(JOINT_NAMES),
+                "command_interfaces": list(COMMAND_INTERFACES),
+                "state_interfaces": list(STATE_INTERFACES),
+                "constraints": constraints,
+            }
+        },
+    }
+    return dump(
+        data,
+        f"ros2_control controllers of conebot cell {cell.name!r} (conebot "
+        f"{__version__}).\nUpdate rate: the cell's [driver] rate_hz [Hz]. Trajectory "
+        "tolerance: its tracking_tolerance,\ngoal tolerance: its station_tolerance "
+        "[rad].",
+    )
 
 
 def joint_limits_yaml(arm: Arm) -> str:
@@ -137,8 +155,14 @@ def joint_limits_yaml(arm: Arm) -> str:
             "has_effort_limits": True,
             "max_effort": float(dyn.motors[j].torque_max),
         }
-    data = {"default_velocity_scaling_factor": 1.0, "default_acceleration_scaling_factor": 1.0,
-            "joint_limits": joints}  # fmt: skip
-    return dump(data, f"Joint limits of conebot arm {arm.name!r} (conebot {__version__}), SI "
-                "units: rad, rad/s, rad/s^2, rad/s^3, N*m.\nA limit conebot leaves unbounded is "
-                "has_..._limits: false. Scaling 1.0: the arm's own limits.")  # fmt: skip
+    data = {
+        "default_velocity_scaling_factor": 1.0,
+        "default_acceleration_scaling_factor": 1.0,
+        "joint_limits": joints,
+    }
+    return dump(
+        data,
+        f"Joint limits of conebot arm {arm.name!r} (conebot {__version__}), SI "
+        "units: rad, rad/s, rad/s^2, rad/s^3, N*m.\nA limit conebot leaves unbounded is "
+        "has_..._limits: false. Scaling 1.0: the arm's own limits.",
+    )

@@ -104,7 +104,7 @@ def disabled_pairs(cell: Cell, *, max_evaluations: int = MAX_EVALUATIONS) -> lis
     links = list(collision_links(cell).items())
     adjacent, never = [], []
     for i, (l1, s1) in enumerate(links):
-        for l2, s2 in links[i + 1:]:
+        for l2, s2 in links[i + 1 :]:
             why = _adjacent(s1, s2)
             if why:
                 adjacent.append(DisabledPair(l1, l2, "Adjacent", why))
@@ -112,12 +112,21 @@ def disabled_pairs(cell: Cell, *, max_evaluations: int = MAX_EVALUATIONS) -> lis
             shape, other = (s1, s2) if s1 in SHAPES else (s2, s1)
             proof = prove_apart(cell, shape, other, max_evaluations=max_evaluations)
             if proof.verdict == "apart":
-                where = (f"over the joint limits of joints {', '.join(map(str, proof.joints))} "
-                         f"({proof.evaluations} sub-boxes; smallest distance found "
-                         f"{proof.closest_m:.6g} m)" if proof.joints else
-                         "in every configuration (no joint changes it)")  # fmt: skip
-                never.append(DisabledPair(l1, l2, "Never", "proven apart by conebot: distance "
-                                          f">= {proof.lower_bound_m:.6g} m {where}"))  # fmt: skip
+                where = (
+                    f"over the joint limits of joints {', '.join(map(str, proof.joints))} "
+                    f"({proof.evaluations} sub-boxes; smallest distance found "
+                    f"{proof.closest_m:.6g} m)"
+                    if proof.joints
+                    else "in every configuration (no joint changes it)"
+                )
+                never.append(
+                    DisabledPair(
+                        l1,
+                        l2,
+                        "Never",
+                        f"proven apart by conebot: distance >= {proof.lower_bound_m:.6g} m {where}",
+                    )
+                )
     return adjacent + never
 
 
@@ -140,24 +149,35 @@ def srdf(cell: Cell, *, pairs: list[DisabledPair] | None = None) -> str:
         True
     """
     pairs = disabled_pairs(cell) if pairs is None else pairs
-    out = ['<?xml version="1.0" encoding="utf-8"?>',
-           xml_comment(f"conebot {__version__}: the semantic description of cell {cell.name!r}"),
-           f"<robot name={quoteattr(cell.name)}>", f'  <group name="{GROUP}">',
-           f'    <chain base_link="{CHAIN[0]}" tip_link="{CHAIN[1]}"/>', "  </group>",
-           f'  <group name="{END_EFFECTOR}">', '    <link name="cone"/>', "  </group>"]  # fmt: skip
+    out = [
+        '<?xml version="1.0" encoding="utf-8"?>',
+        xml_comment(f"conebot {__version__}: the semantic description of cell {cell.name!r}"),
+        f"<robot name={quoteattr(cell.name)}>",
+        f'  <group name="{GROUP}">',
+        f'    <chain base_link="{CHAIN[0]}" tip_link="{CHAIN[1]}"/>',
+        "  </group>",
+        f'  <group name="{END_EFFECTOR}">',
+        '    <link name="cone"/>',
+        "  </group>",
+    ]
     names = ["home", *(n for n in cell.stations if n != "home")]
     for name in names:
         q = cell.station(name).q
         out.append(f'  <group_state name={quoteattr(name)} group="{GROUP}">')
-        out += [f'    <joint name="{j}" value="{num(v)}"/>' for j, v in zip(JOINT_NAMES, q,
-                                                                            strict=True)]
+        out += [
+            f'    <joint name="{j}" value="{num(v)}"/>' for j, v in zip(JOINT_NAMES, q, strict=True)
+        ]
         out.append("  </group_state>")
-    out.append(f'  <end_effector name="{END_EFFECTOR}" parent_link="{CHAIN[1]}" '
-               f'group="{END_EFFECTOR}" parent_group="{GROUP}"/>')  # fmt: skip
+    out.append(
+        f'  <end_effector name="{END_EFFECTOR}" parent_link="{CHAIN[1]}" '
+        f'group="{END_EFFECTOR}" parent_group="{GROUP}"/>'
+    )
     for p in pairs:
-        out += ["  " + xml_comment(p.note),
-                f"  <disable_collisions link1={quoteattr(p.link1)} link2={quoteattr(p.link2)} "
-                f'reason="{p.reason}"/>']  # fmt: skip
+        out += [
+            "  " + xml_comment(p.note),
+            f"  <disable_collisions link1={quoteattr(p.link1)} link2={quoteattr(p.link2)} "
+            f'reason="{p.reason}"/>',
+        ]
     out += ["</robot>", ""]
     return "\n".join(out)
 

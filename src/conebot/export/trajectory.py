@@ -52,8 +52,9 @@ def trajectory_times(plan: Plan, dt: float = DEFAULT_DT_S) -> np.ndarray:
     """
     if not (math.isfinite(dt) and dt >= MIN_DT_S):
         raise InputError.invalid("dt", dt, f"finite and ≥ {MIN_DT_S:g} [s]", "argument")
-    t = np.concatenate([np.arange(0.0, plan.cycle_time_s, dt), plan.breakpoints,
-                        [plan.cycle_time_s]])  # fmt: skip
+    t = np.concatenate(
+        [np.arange(0.0, plan.cycle_time_s, dt), plan.breakpoints, [plan.cycle_time_s]]
+    )
     ns = np.unique(np.round(t[(t >= 0) & (t <= plan.cycle_time_s)] * 1e9).astype(np.int64))
     return ns
 
@@ -70,13 +71,21 @@ def joint_trajectory(plan: Plan, dt: float = DEFAULT_DT_S) -> dict[str, Any]:
     """
     ns = trajectory_times(plan, dt)
     q, qd, qdd, _ = plan.evaluate(ns / 1e9)
-    points = [{"positions": q[k].tolist(), "velocities": qd[k].tolist(),
-               "accelerations": qdd[k].tolist(), "effort": [],
-               "time_from_start": {"sec": int(n // 1_000_000_000),
-                                   "nanosec": int(n % 1_000_000_000)}}
-              for k, n in enumerate(ns.tolist())]  # fmt: skip
-    return {"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
-            "joint_names": list(JOINT_NAMES), "points": points}  # fmt: skip
+    points = [
+        {
+            "positions": q[k].tolist(),
+            "velocities": qd[k].tolist(),
+            "accelerations": qdd[k].tolist(),
+            "effort": [],
+            "time_from_start": {"sec": int(n // 1_000_000_000), "nanosec": int(n % 1_000_000_000)},
+        }
+        for k, n in enumerate(ns.tolist())
+    ]
+    return {
+        "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
+        "joint_names": list(JOINT_NAMES),
+        "points": points,
+    }
 
 
 def to_yaml(msg: dict[str, Any]) -> str:
@@ -86,11 +95,13 @@ def to_yaml(msg: dict[str, Any]) -> str:
     out.append("points:")
     for p in msg["points"]:
         t = p["time_from_start"]
-        out += [f"  - positions: [{', '.join(yaml_float(v) for v in p['positions'])}]",
-                f"    velocities: [{', '.join(yaml_float(v) for v in p['velocities'])}]",
-                f"    accelerations: [{', '.join(yaml_float(v) for v in p['accelerations'])}]",
-                "    effort: []",
-                f"    time_from_start: {{sec: {t['sec']}, nanosec: {t['nanosec']}}}"]  # fmt: skip
+        out += [
+            f"  - positions: [{', '.join(yaml_float(v) for v in p['positions'])}]",
+            f"    velocities: [{', '.join(yaml_float(v) for v in p['velocities'])}]",
+            f"    accelerations: [{', '.join(yaml_float(v) for v in p['accelerations'])}]",
+            "    effort: []",
+            f"    time_from_start: {{sec: {t['sec']}, nanosec: {t['nanosec']}}}",
+        ]
     return "\n".join(out) + "\n"
 
 
@@ -102,8 +113,9 @@ def write_trajectory(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S) -> 
         tmp.write_text(text, encoding="utf-8")
 
 
-def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S, *,
-              start_ns: int | None = None) -> None:  # fmt: skip
+def write_bag(
+    path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S, *, start_ns: int | None = None
+) -> None:
     """Write the plan's JointTrajectory and its joint states into a new rosbag2 folder
     ``path`` (needs rosbags); ``start_ns`` is the bag's start [ns since the epoch], default
     now.
@@ -125,21 +137,34 @@ def write_bag(path: str | Path, plan: Plan, dt: float = DEFAULT_DT_S, *,
     T = store.types
     Time, Duration = T["builtin_interfaces/msg/Time"], T["builtin_interfaces/msg/Duration"]
     Point = T["trajectory_msgs/msg/JointTrajectoryPoint"]
-    points = [Point(positions=np.array(p["positions"]), velocities=np.array(p["velocities"]),
-                    accelerations=np.array(p["accelerations"]), effort=np.zeros(0),
-                    time_from_start=Duration(sec=p["time_from_start"]["sec"],
-                                             nanosec=p["time_from_start"]["nanosec"]))
-              for p in msg["points"]]  # fmt: skip
+    points = [
+        Point(
+            positions=np.array(p["positions"]),
+            velocities=np.array(p["velocities"]),
+            accelerations=np.array(p["accelerations"]),
+            effort=np.zeros(0),
+            time_from_start=Duration(
+                sec=p["time_from_start"]["sec"], nanosec=p["time_from_start"]["nanosec"]
+            ),
+        )
+        for p in msg["points"]
+    ]
     header = T["std_msgs/msg/Header"](stamp=Time(sec=0, nanosec=0), frame_id="")
     jt = T[MSGTYPE](header=header, joint_names=list(JOINT_NAMES), points=points)
     start = time.time_ns() if start_ns is None else int(start_ns)
     ns = start + trajectory_times(plan, dt)
-    states = [T[STATES_MSGTYPE](
-        header=T["std_msgs/msg/Header"](stamp=Time(sec=int(n // NS), nanosec=int(n % NS)),
-                                        frame_id=""),
-        name=list(JOINT_NAMES), position=np.array(p["positions"]),
-        velocity=np.array(p["velocities"]), effort=np.zeros(0))
-        for n, p in zip(ns.tolist(), msg["points"], strict=True)]  # fmt: skip
+    states = [
+        T[STATES_MSGTYPE](
+            header=T["std_msgs/msg/Header"](
+                stamp=Time(sec=int(n // NS), nanosec=int(n % NS)), frame_id=""
+            ),
+            name=list(JOINT_NAMES),
+            position=np.array(p["positions"]),
+            velocity=np.array(p["velocities"]),
+            effort=np.zeros(0),
+        )
+        for n, p in zip(ns.tolist(), msg["points"], strict=True)
+    ]
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     except OSError as exc:

@@ -52,8 +52,12 @@ ARM_LINKS = ("base_link", *LINK_NAMES, "tcp", "cone")
 """The arm's links (with ``world`` and ``floor``, names a box may not take)."""
 FLOOR_MARGIN_M = 0.5
 """How far the floor's box extends beyond anything the arm can reach [m]."""
-MATERIALS = (("conebot_link", LINK_RGBA), ("conebot_cone", CONE_RGBA),
-             ("conebot_fixture", FIXTURE_RGBA), ("conebot_floor", FLOOR_RGBA))  # fmt: skip
+MATERIALS = (
+    ("conebot_link", LINK_RGBA),
+    ("conebot_cone", CONE_RGBA),
+    ("conebot_fixture", FIXTURE_RGBA),
+    ("conebot_floor", FLOOR_RGBA),
+)
 """The URDF materials: name and colour of the links, the cone, the boxes and the floor."""
 _NOT_NAME = re.compile(r"[^A-Za-z0-9_]")
 
@@ -78,11 +82,20 @@ def _shapes(pieces: list[tuple[str, str]], material: str) -> list[str]:
     """A ``<visual>`` (with ``material``) and a ``<collision>`` of each (origin, geometry)."""
     out = []
     for origin, geometry in pieces:
-        out += ["    <visual>", f"      {origin}", f"      <geometry>{geometry}</geometry>",
-                f'      <material name="{material}"/>', "    </visual>"]  # fmt: skip
+        out += [
+            "    <visual>",
+            f"      {origin}",
+            f"      <geometry>{geometry}</geometry>",
+            f'      <material name="{material}"/>',
+            "    </visual>",
+        ]
     for origin, geometry in pieces:
-        out += ["    <collision>", f"      {origin}", f"      <geometry>{geometry}</geometry>",
-                "    </collision>"]  # fmt: skip
+        out += [
+            "    <collision>",
+            f"      {origin}",
+            f"      <geometry>{geometry}</geometry>",
+            "    </collision>",
+        ]
     return out
 
 
@@ -103,8 +116,9 @@ def _capsule(a: FloatArray, b: FloatArray, r: float) -> list[tuple[str, str]]:
 
 
 def _materials() -> list[str]:
-    return [f'  <material name="{m}"><color rgba="{vec(rgba)}"/></material>'
-            for m, rgba in MATERIALS]  # fmt: skip
+    return [
+        f'  <material name="{m}"><color rgba="{vec(rgba)}"/></material>' for m, rgba in MATERIALS
+    ]
 
 
 def _arm(arm: Arm, radii: Sequence[float], cone_radius: float, payload_kg: float) -> list[str]:
@@ -116,31 +130,55 @@ def _arm(arm: Arm, radii: Sequence[float], cone_radius: float, payload_kg: float
     for i in range(4):
         com, inertia = link_inertial(dyn.links[i], after[i])
         a, b = capsule_ends(after[i])
-        out += [f'  <link name="{LINK_NAMES[i]}">',
-                *_inertial(dyn.links[i].mass, com, inertia),
-                *_shapes(_capsule(a, b, radii[i]), "conebot_link"), "  </link>"]  # fmt: skip
+        out += [
+            f'  <link name="{LINK_NAMES[i]}">',
+            *_inertial(dyn.links[i].mass, com, inertia),
+            *_shapes(_capsule(a, b, radii[i]), "conebot_link"),
+            "  </link>",
+        ]
         parent = "base_link" if i == 0 else LINK_NAMES[i - 1]
         v = lim.velocity[i] if math.isfinite(lim.velocity[i]) else MAX_MAGNITUDE
-        out += [f'  <joint name="{JOINT_NAMES[i]}" type="revolute">',
-                f"    {_origin(placements[i])}", f'    <parent link="{parent}"/>',
-                f'    <child link="{LINK_NAMES[i]}"/>', '    <axis xyz="0 0 1"/>',
-                f'    <limit lower="{num(lim.position_min[i])}" upper="{num(lim.position_max[i])}" '
-                f'effort="{num(dyn.motors[i].torque_max)}" velocity="{num(v)}"/>',
-                f'    <dynamics damping="{num(dyn.motors[i].viscous)}" '
-                f'friction="{num(dyn.motors[i].coulomb)}"/>', "  </joint>"]  # fmt: skip
+        out += [
+            f'  <joint name="{JOINT_NAMES[i]}" type="revolute">',
+            f"    {_origin(placements[i])}",
+            f'    <parent link="{parent}"/>',
+            f'    <child link="{LINK_NAMES[i]}"/>',
+            '    <axis xyz="0 0 1"/>',
+            f'    <limit lower="{num(lim.position_min[i])}" upper="{num(lim.position_max[i])}" '
+            f'effort="{num(dyn.motors[i].torque_max)}" velocity="{num(v)}"/>',
+            f'    <dynamics damping="{num(dyn.motors[i].viscous)}" '
+            f'friction="{num(dyn.motors[i].coulomb)}"/>',
+            "  </joint>",
+        ]
     pl = dyn.payload
     cone = ['  <link name="cone">']
     if payload_kg > 0:
         cone += _inertial(payload_kg, np.zeros(3), np.eye(3) * 0.4 * payload_kg * pl.radius**2)
     if cone_radius > 0:  # conebot's cone sphere is centred at the TCP, −com in this frame
-        cone += _shapes([(f'<origin xyz="{vec(-np.asarray(pl.com))}" rpy="0 0 0"/>',
-                          f'<sphere radius="{num(cone_radius)}"/>')], "conebot_cone")  # fmt: skip
+        cone += _shapes(
+            [
+                (
+                    f'<origin xyz="{vec(-np.asarray(pl.com))}" rpy="0 0 0"/>',
+                    f'<sphere radius="{num(cone_radius)}"/>',
+                )
+            ],
+            "conebot_cone",
+        )
     cone.append("  </link>")
-    out += ['  <link name="tcp"/>', '  <joint name="tcp_joint" type="fixed">',
-            f"    {_origin(after[3])}", '    <parent link="link4"/>', '    <child link="tcp"/>',
-            "  </joint>", *cone, '  <joint name="cone_joint" type="fixed">',
-            f'    <origin xyz="{vec(pl.com)}" rpy="0 0 0"/>', '    <parent link="tcp"/>',
-            '    <child link="cone"/>', "  </joint>"]  # fmt: skip
+    out += [
+        '  <link name="tcp"/>',
+        '  <joint name="tcp_joint" type="fixed">',
+        f"    {_origin(after[3])}",
+        '    <parent link="link4"/>',
+        '    <child link="tcp"/>',
+        "  </joint>",
+        *cone,
+        '  <joint name="cone_joint" type="fixed">',
+        f'    <origin xyz="{vec(pl.com)}" rpy="0 0 0"/>',
+        '    <parent link="tcp"/>',
+        '    <child link="cone"/>',
+        "  </joint>",
+    ]
     return out
 
 
@@ -155,8 +193,13 @@ def _check(link_radius: Sequence[float], payload_kg: float, cone_radius: float) 
     return radii
 
 
-def urdf(arm: Arm, *, link_radius: Sequence[float] = (DEFAULT_LINK_RADIUS_M,) * 4,
-         payload_kg: float = 0.0, cone_radius: float = 0.0) -> str:  # fmt: skip
+def urdf(
+    arm: Arm,
+    *,
+    link_radius: Sequence[float] = (DEFAULT_LINK_RADIUS_M,) * 4,
+    payload_kg: float = 0.0,
+    cone_radius: float = 0.0,
+) -> str:
     """The arm as a URDF document.
 
     Args:
@@ -177,8 +220,14 @@ def urdf(arm: Arm, *, link_radius: Sequence[float] = (DEFAULT_LINK_RADIUS_M,) * 
         True
     """
     radii = _check(link_radius, payload_kg, cone_radius)
-    out = ['<?xml version="1.0" encoding="utf-8"?>', f"<robot name={quoteattr(arm.name)}>",
-           *_materials(), *_arm(arm, radii, cone_radius, payload_kg), "</robot>", ""]  # fmt: skip
+    out = [
+        '<?xml version="1.0" encoding="utf-8"?>',
+        f"<robot name={quoteattr(arm.name)}>",
+        *_materials(),
+        *_arm(arm, radii, cone_radius, payload_kg),
+        "</robot>",
+        "",
+    ]
     return "\n".join(out)
 
 
@@ -198,9 +247,14 @@ def fixture_links(cell: Cell) -> dict[str, str]:
     for b in cell.geometry.boxes:
         link = _NOT_NAME.sub("_", b.name) or "box"
         if link in taken:
-            raise InputError.invalid("box", b.name, "a name whose URDF link (letters, digits and "
-                                     f"_ kept) is not {', '.join(sorted(taken))}",
-                                     f"cell '{cell.name}'", why="a clashing name")  # fmt: skip
+            raise InputError.invalid(
+                "box",
+                b.name,
+                "a name whose URDF link (letters, digits and "
+                f"_ kept) is not {', '.join(sorted(taken))}",
+                f"cell '{cell.name}'",
+                why="a clashing name",
+            )
         taken.add(link)
         out[b.name] = link
     if cell.geometry.floor is not None:
@@ -226,12 +280,18 @@ def _fixtures(cell: Cell) -> list[str]:
         placed.append((FLOOR_LINK, T, np.array([2 * half, 2 * half, half]), "conebot_floor"))
     out = []
     for link, T, size, material in placed:
-        out += [f"  <link name={quoteattr(link)}>",
-                *_shapes([('<origin xyz="0 0 0" rpy="0 0 0"/>', f'<box size="{vec(size)}"/>')],
-                         material), "  </link>",
-                f"  <joint name={quoteattr(link + '_joint')} type=\"fixed\">", f"    {_origin(T)}",
-                f'    <parent link="{ROOT_LINK}"/>', f"    <child link={quoteattr(link)}/>",
-                "  </joint>"]  # fmt: skip
+        out += [
+            f"  <link name={quoteattr(link)}>",
+            *_shapes(
+                [('<origin xyz="0 0 0" rpy="0 0 0"/>', f'<box size="{vec(size)}"/>')], material
+            ),
+            "  </link>",
+            f'  <joint name={quoteattr(link + "_joint")} type="fixed">',
+            f"    {_origin(T)}",
+            f'    <parent link="{ROOT_LINK}"/>',
+            f"    <child link={quoteattr(link)}/>",
+            "  </joint>",
+        ]
     return out
 
 
@@ -257,12 +317,22 @@ def cell_urdf(cell: Cell, *, payload_kg: float | None = None) -> str:
     g = cell.geometry
     mass = require_dynamics(cell.arm).payload.cone_mass if payload_kg is None else payload_kg
     radii = _check(g.link_radius, mass, g.cone_radius)
-    out = ['<?xml version="1.0" encoding="utf-8"?>', f"<robot name={quoteattr(cell.name)}>",
-           *_materials(), f'  <link name="{ROOT_LINK}"/>',
-           '  <joint name="world_joint" type="fixed">', '    <origin xyz="0 0 0" rpy="0 0 0"/>',
-           f'    <parent link="{ROOT_LINK}"/>', '    <child link="base_link"/>', "  </joint>",
-           *_fixtures(cell), *_arm(cell.arm, radii, g.cone_radius, mass),
-           *ros2_control_xml(cell), "</robot>", ""]  # fmt: skip
+    out = [
+        '<?xml version="1.0" encoding="utf-8"?>',
+        f"<robot name={quoteattr(cell.name)}>",
+        *_materials(),
+        f'  <link name="{ROOT_LINK}"/>',
+        '  <joint name="world_joint" type="fixed">',
+        '    <origin xyz="0 0 0" rpy="0 0 0"/>',
+        f'    <parent link="{ROOT_LINK}"/>',
+        '    <child link="base_link"/>',
+        "  </joint>",
+        *_fixtures(cell),
+        *_arm(cell.arm, radii, g.cone_radius, mass),
+        *ros2_control_xml(cell),
+        "</robot>",
+        "",
+    ]
     return "\n".join(out)
 
 

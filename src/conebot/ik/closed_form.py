@@ -197,9 +197,11 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
             rows.append((name, inside, perr, pp, ok, note or ("" if ok else _unmet(perr, pp))))
     if not rows:
         raise UnreachableError(
-            (x, y, z), float(workspace_excess(arm, pa)), arm.name,
+            (x, y, z),
+            float(workspace_excess(arm, pa)),
+            arm.name,
             (abs(arm.a2 - arm.a3), arm.a2 + arm.a3),
-        )  # fmt: skip
+        )
     # Each side gives both elbows, so 2 or 4 solutions: their q are read-only views of one
     # buffer (np.frombuffer of bytes is read-only without a flags call, and costs half of
     # np.array of the list); unrolled, since a loop over the rows cost ~1 µs more.
@@ -214,16 +216,20 @@ def ik(arm: Arm, p: ArrayLike, *, q_ref: ArrayLike | None = None) -> tuple[IkSol
             (n3, w3, e3, p3, c3, m3),
         ) = rows
         dt = perf_counter() - t0
-        sols = (new(S, (Q[0:4], n0, w0, e0, p0, c0, 0, dt, m0)),
-                new(S, (Q[4:8], n1, w1, e1, p1, c1, 0, dt, m1)),
-                new(S, (Q[8:12], n2, w2, e2, p2, c2, 0, dt, m2)),
-                new(S, (Q[12:16], n3, w3, e3, p3, c3, 0, dt, m3)))  # fmt: skip
+        sols = (
+            new(S, (Q[0:4], n0, w0, e0, p0, c0, 0, dt, m0)),
+            new(S, (Q[4:8], n1, w1, e1, p1, c1, 0, dt, m1)),
+            new(S, (Q[8:12], n2, w2, e2, p2, c2, 0, dt, m2)),
+            new(S, (Q[12:16], n3, w3, e3, p3, c3, 0, dt, m3)),
+        )
     else:
         Q = np.frombuffer(_PACK8(*flat))
         (n0, w0, e0, p0, c0, m0), (n1, w1, e1, p1, c1, m1) = rows
         dt = perf_counter() - t0
-        sols = (new(S, (Q[0:4], n0, w0, e0, p0, c0, 0, dt, m0)),
-                new(S, (Q[4:8], n1, w1, e1, p1, c1, 0, dt, m1)))  # fmt: skip
+        sols = (
+            new(S, (Q[0:4], n0, w0, e0, p0, c0, 0, dt, m0)),
+            new(S, (Q[4:8], n1, w1, e1, p1, c1, 0, dt, m1)),
+        )
     if ref is not None:
         return tuple(sorted(sols, key=lambda s: _distance(s.q, ref)))
     return sols

@@ -55,8 +55,9 @@ class IkBatch:
 
 
 @kernel
-def _ik_prepare(P: FloatArray, geo: FloatArray, Y: FloatArray, X: FloatArray,
-                aux: FloatArray) -> None:  # fmt: skip  # pragma: no cover - compiled by numba
+def _ik_prepare(
+    P: FloatArray, geo: FloatArray, Y: FloatArray, X: FloatArray, aux: FloatArray
+) -> None:  # pragma: no cover - compiled by numba
     """Stage 1 of a chunk: the arguments (Y, X) (7, n) of its seven arctan2 and aux (5, n).
 
     Rows: q1 = atan2(y, x); then for the front and the back side |e|/2 = atan2(so, si),
@@ -90,9 +91,16 @@ def _ik_prepare(P: FloatArray, geo: FloatArray, Y: FloatArray, X: FloatArray,
 
 
 @kernel
-def _ik_finish(A: FloatArray, aux: FloatArray, geo: FloatArray, qmin: FloatArray,
-               qmax: FloatArray, Q: FloatArray, valid: np.ndarray,
-               within: np.ndarray) -> None:  # fmt: skip  # pragma: no cover - numba
+def _ik_finish(
+    A: FloatArray,
+    aux: FloatArray,
+    geo: FloatArray,
+    qmin: FloatArray,
+    qmax: FloatArray,
+    Q: FloatArray,
+    valid: np.ndarray,
+    within: np.ndarray,
+) -> None:  # pragma: no cover - numba
     """Stage 2 of a chunk: from the arctan2 values A (7, n), fill Q (n, 4, 4) (NaN where a
     branch does not exist), valid (n, 4) and within (n, 4), in ``BRANCHES`` order."""
     a2, a3, g = geo[1], geo[2], geo[4]
@@ -176,5 +184,10 @@ def ik_batch(arm: Arm, P: ArrayLike, *, verify: bool = True) -> IkBatch:
             ok = valid[start:stop]
             perr[start:stop][ok] = e[ok]
             perr_pitch[start:stop][ok] = ep[ok]
-    return IkBatch(Q.reshape(*lead, 4, 4), valid.reshape(*lead, 4), within.reshape(*lead, 4),
-                   perr.reshape(*lead, 4), perr_pitch.reshape(*lead, 4))  # fmt: skip
+    return IkBatch(
+        Q.reshape(*lead, 4, 4),
+        valid.reshape(*lead, 4),
+        within.reshape(*lead, 4),
+        perr.reshape(*lead, 4),
+        perr_pitch.reshape(*lead, 4),
+    )

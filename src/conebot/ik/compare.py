@@ -83,9 +83,13 @@ def sample_targets(arm: Arm, n: int, rng: np.random.Generator) -> tuple[np.ndarr
 
 
 def _stats(
-    name: str, err: np.ndarray, pitch: np.ndarray, times: np.ndarray, iters: np.ndarray,
+    name: str,
+    err: np.ndarray,
+    pitch: np.ndarray,
+    times: np.ndarray,
+    iters: np.ndarray,
     rejected: np.ndarray,
-) -> MethodStats:  # fmt: skip
+) -> MethodStats:
     ok = (err <= SUCCESS_TOL_M) & (pitch <= SUCCESS_TOL_M)
     return MethodStats(
         method=name,
@@ -157,8 +161,11 @@ def compare_ik(
     for k, p in enumerate(progress(P, n, "lm")):
         s = ik_numeric(arm, p, q0)
         err[k], pitch[k], times[k], iters[k] = (
-            s.position_error_m, s.pitch_error_rad, s.time_s, s.iterations,
-        )  # fmt: skip
+            s.position_error_m,
+            s.pitch_error_rad,
+            s.time_s,
+            s.iterations,
+        )
     rej = np.array(
         [not ik_numeric(arm, u, q0, max_searches=3).converged for u in U[:LM_MAX_UNREACHABLE]]
     )
@@ -169,8 +176,16 @@ def compare_ik(
     nb = ik_numeric_batch(arm, P, q0)
     dt = (time.perf_counter() - t0) / n
     conv_u = ik_numeric_batch(arm, U, q0, max_searches=3).converged
-    rows.append(_stats("lm batched", nb.position_error_m, nb.pitch_error_rad, np.full(n, dt),
-                       nb.iterations, ~conv_u))  # fmt: skip
+    rows.append(
+        _stats(
+            "lm batched",
+            nb.position_error_m,
+            nb.pitch_error_rad,
+            np.full(n, dt),
+            nb.iterations,
+            ~conv_u,
+        )
+    )
 
     # the paper's method
     m = min(n, PAPER_MAX_TARGETS)
@@ -178,8 +193,11 @@ def compare_ik(
     for k, p in enumerate(progress(P[:m], m, "paper")):
         s = ik_numeric(arm, p, q0, method="paper")
         err_p[k], pitch_p[k], times_p[k], it_p[k] = (
-            s.position_error_m, s.pitch_error_rad, s.time_s, s.iterations,
-        )  # fmt: skip
+            s.position_error_m,
+            s.pitch_error_rad,
+            s.time_s,
+            s.iterations,
+        )
     rej_p = np.array(
         [
             ik_numeric(arm, u, q0, method="paper").position_error_m > SUCCESS_TOL_M

@@ -175,8 +175,15 @@ def _restarts(seed: int, lo: tuple[float, ...], hi: tuple[float, ...], count: in
     return out  # private: the kernel only reads it
 
 
-def _solve(arm: Arm, P: FloatArray, Q0: FloatArray, tol: float, max_iterations: int,
-           max_searches: int, seed: int) -> tuple[FloatArray, np.ndarray, FloatArray]:  # fmt: skip
+def _solve(
+    arm: Arm,
+    P: FloatArray,
+    Q0: FloatArray,
+    tol: float,
+    max_iterations: int,
+    max_searches: int,
+    seed: int,
+) -> tuple[FloatArray, np.ndarray, FloatArray]:
     """The LM kernel for targets P (n, 3) from Q0 (n, 4): q (n, 4), iterations, errors (n, 2)."""
     lim = arm.limits
     lo, hi = tuple(lim.position_min), tuple(lim.position_max)
@@ -184,8 +191,19 @@ def _solve(arm: Arm, P: FloatArray, Q0: FloatArray, tol: float, max_iterations: 
     Q = np.empty((P.shape[0], 4))
     iters = np.empty(P.shape[0], dtype=np.int64)
     errors = np.empty((P.shape[0], 2))
-    _lm(c_array(P), c_array(Q0), _geometry(arm), np.array(lo), np.array(hi), restarts,
-        float(tol), int(max_iterations), Q, iters, errors)  # fmt: skip
+    _lm(
+        c_array(P),
+        c_array(Q0),
+        _geometry(arm),
+        np.array(lo),
+        np.array(hi),
+        restarts,
+        float(tol),
+        int(max_iterations),
+        Q,
+        iters,
+        errors,
+    )
     return Q, iters, errors
 
 
@@ -256,8 +274,9 @@ def ik_numeric(
         raise InputError.invalid("tol", tol, "finite and > 0 [m]")
     q_lm, it_lm, _ = _solve(arm, pa[None], qa[None], tol, max_iterations, max_searches, seed)
     dt = time.perf_counter() - t0
-    return verified(arm, [wrap_angle(v) for v in q_lm[0].tolist()], target, "lm",
-                    tol, int(it_lm[0]), dt)  # fmt: skip
+    return verified(
+        arm, [wrap_angle(v) for v in q_lm[0].tolist()], target, "lm", tol, int(it_lm[0]), dt
+    )
 
 
 def ik_numeric_batch(
@@ -304,8 +323,13 @@ def ik_numeric_batch(
     q = wrap_angle(q)
     perr, perr_pitch = err[:, 0], err[:, 1]
     conv = (perr <= tol) & (perr_pitch <= tol)
-    return IkNumericBatch(q.reshape(*lead, 4), conv.reshape(lead), it.reshape(lead),
-                          perr.reshape(lead), perr_pitch.reshape(lead))  # fmt: skip
+    return IkNumericBatch(
+        q.reshape(*lead, 4),
+        conv.reshape(lead),
+        it.reshape(lead),
+        perr.reshape(lead),
+        perr_pitch.reshape(lead),
+    )
 
 
 def paper_loop(

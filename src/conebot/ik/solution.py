@@ -55,12 +55,21 @@ def tcp_and_pitch(arm: Arm, q1: float, q2: float, q3: float, q4: float) -> tuple
 def within_limits(arm: Arm, q: list[float] | tuple[float, ...]) -> bool:
     """Whether the configuration lies within the arm's position limits."""
     lim = arm.limits
-    return all(lo <= v <= hi for v, lo, hi in zip(q, lim.position_min, lim.position_max,
-                                                   strict=True))  # fmt: skip
+    return all(
+        lo <= v <= hi for v, lo, hi in zip(q, lim.position_min, lim.position_max, strict=True)
+    )
 
 
-def verified(arm: Arm, q: list[float], p: tuple[float, float, float], branch: str, tol: float,
-             iterations: int = 0, time_s: float = 0.0, note: str = "") -> IkSolution:  # fmt: skip
+def verified(
+    arm: Arm,
+    q: list[float],
+    p: tuple[float, float, float],
+    branch: str,
+    tol: float,
+    iterations: int = 0,
+    time_s: float = 0.0,
+    note: str = "",
+) -> IkSolution:
     """Package q (plain floats) as an :class:`IkSolution` with its FK-verified errors.
 
     ``converged`` is true only when both errors are within ``tol`` ([m] and [rad]); a note
@@ -75,5 +84,6 @@ def verified(arm: Arm, q: list[float], p: tuple[float, float, float], branch: st
     conv = perr <= tol and perr_pitch <= tol
     if not conv and not note:
         note = f"did not converge: residual {perr:.3g} m, pitch {perr_pitch:.3g} rad"
-    return IkSolution(qa, branch, within_limits(arm, q), perr, perr_pitch, conv, iterations,
-                      time_s, note)  # fmt: skip
+    return IkSolution(
+        qa, branch, within_limits(arm, q), perr, perr_pitch, conv, iterations, time_s, note
+    )

@@ -86,8 +86,11 @@ def _callees(fn: Callable[..., Any]) -> dict[str, Any]:
     """The kernels ``fn`` calls by module-level name: {name: kernel wrapper} (not itself: a
     kernel may not call itself, nor kernels that call it back)."""
     g = fn.__globals__
-    return {n: g[n] for n in fn.__code__.co_names
-            if hasattr(g.get(n), "dispatcher") and g[n].__wrapped__ is not fn}  # fmt: skip
+    return {
+        n: g[n]
+        for n in fn.__code__.co_names
+        if hasattr(g.get(n), "dispatcher") and g[n].__wrapped__ is not fn
+    }
 
 
 def _bind_callees(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -109,9 +112,13 @@ def _bind_callees(fn: Callable[..., Any]) -> Callable[..., Any]:
     for path in sorted(files):
         with open(path, "rb") as f:
             digest.update(f.read())
-    bound = types.FunctionType(fn.__code__, {**fn.__globals__,
-                                             **{n: k.dispatcher() for n, k in callees.items()}},
-                               fn.__name__, fn.__defaults__, fn.__closure__)  # fmt: skip
+    bound = types.FunctionType(
+        fn.__code__,
+        {**fn.__globals__, **{n: k.dispatcher() for n, k in callees.items()}},
+        fn.__name__,
+        fn.__defaults__,
+        fn.__closure__,
+    )
     bound.__qualname__ = f"{fn.__qualname__}_{digest.hexdigest()[:12]}"
     bound.__module__ = fn.__module__
     return bound

@@ -167,8 +167,11 @@ class SsmParams:
                 raise ConfigError.invalid(name, v, f"{lo:g}..{hi:g}", "ssm")
         if self.braking_factor <= 1.0:
             raise ConfigError.invalid(
-                "braking_factor", self.braking_factor, "> 1 (braking beyond the planned "
-                "acceleration is what lets the arm slow a planned move)", "ssm"
+                "braking_factor",
+                self.braking_factor,
+                "> 1 (braking beyond the planned "
+                "acceleration is what lets the arm slow a planned move)",
+                "ssm",
             )
 
 
@@ -324,5 +327,7 @@ def stations_at(cell: Cell, q: FloatArray, tol: float) -> list[tuple[str, ...]]:
             at |= np.linalg.norm(tcp - st.position, axis=1) <= tol
         hits.append(at)
     names = list(cell.stations)
-    return [tuple(n for n, h in zip(names, row, strict=True) if h) for row in
-            (np.array(hits).T if hits else np.zeros((len(q), 0), dtype=bool))]  # fmt: skip
+    return [
+        tuple(n for n, h in zip(names, row, strict=True) if h)
+        for row in (np.array(hits).T if hits else np.zeros((len(q), 0), dtype=bool))
+    ]

@@ -92,8 +92,9 @@ def _pair(
 _UP = np.array([0.0, 0.0, 1.0])
 
 
-def capsule_sphere(a: ArrayLike, b: ArrayLike, r_capsule: ArrayLike, c: ArrayLike,
-                   r_sphere: ArrayLike) -> Distance:  # fmt: skip
+def capsule_sphere(
+    a: ArrayLike, b: ArrayLike, r_capsule: ArrayLike, c: ArrayLike, r_sphere: ArrayLike
+) -> Distance:
     """Capsule (segment ab, radius) against a sphere (centre c, radius)."""
     _, q = closest_on_segment(c, a, b)
     return _pair(q, r_capsule, np.asarray(c, dtype=np.float64), r_sphere, _UP)
@@ -104,8 +105,9 @@ def sphere_sphere(c1: ArrayLike, r1: ArrayLike, c2: ArrayLike, r2: ArrayLike) ->
     return _pair(np.asarray(c1, dtype=np.float64), r1, np.asarray(c2, dtype=np.float64), r2, _UP)
 
 
-def capsule_capsule(a1: ArrayLike, b1: ArrayLike, r1: ArrayLike, a2: ArrayLike, b2: ArrayLike,
-                    r2: ArrayLike) -> Distance:  # fmt: skip
+def capsule_capsule(
+    a1: ArrayLike, b1: ArrayLike, r1: ArrayLike, a2: ArrayLike, b2: ArrayLike, r2: ArrayLike
+) -> Distance:
     """Capsule against capsule."""
     c1, c2 = closest_segment_segment(a1, b1, a2, b2)
     return _pair(c1, r1, c2, r2, _UP)
@@ -257,8 +259,11 @@ def _segment_box_depth(a: FloatArray, b: FloatArray, box: Box) -> tuple[FloatArr
     for u0 in cands:
         for u in (u0, -u0):
             # f(u) = h_S(u) + h_{-B}(u) = max(u·a, u·b) − u·c + Σ h_i |u·e_i|
-            val = (np.maximum(_dot(u, a), _dot(u, b)) - _dot(u, box.center)
-                   + np.abs(u @ box.rotation) @ box.half)  # fmt: skip
+            val = (
+                np.maximum(_dot(u, a), _dot(u, b))
+                - _dot(u, box.center)
+                + np.abs(u @ box.rotation) @ box.half
+            )
             better = val < best
             best = np.where(better, val, best)
             best_u = np.where(better[..., None], u, best_u)
@@ -281,5 +286,3 @@ def sphere_plane(c: ArrayLike, r: ArrayLike, plane: Plane) -> Distance:
     """Sphere against the half-space boundary."""
     ca = np.asarray(c, dtype=np.float64)
     return capsule_plane(ca, ca, r, plane)
-
-

@@ -65,8 +65,9 @@ class LinkInertia:
         if len(self.com) != 3 or not _finite(self.com):
             raise ConfigError.invalid("com", self.com, "3 finite numbers [m]", self.source)
         if len(self.inertia) != 6 or not _finite(self.inertia):
-            raise ConfigError.invalid("inertia", self.inertia, "6 finite numbers [kg·m²]",
-                                      self.source)  # fmt: skip
+            raise ConfigError.invalid(
+                "inertia", self.inertia, "6 finite numbers [kg·m²]", self.source
+            )
         check_inertia(self.matrix, self.inertia, self.source)
 
     @property
@@ -80,8 +81,7 @@ INERTIA_RTOL = 1e-9
 """Relative slack on the triangle inequality of principal moments (a thin rod reaches it)."""
 
 
-def check_inertia(matrix: FloatArray, written: object, where: str, name: str = "inertia"
-                  ) -> None:  # fmt: skip
+def check_inertia(matrix: FloatArray, written: object, where: str, name: str = "inertia") -> None:
     """Refuse an inertia that is not positive definite or not physically realisable.
 
     Raises:
@@ -89,12 +89,22 @@ def check_inertia(matrix: FloatArray, written: object, where: str, name: str = "
     """
     moments = np.linalg.eigvalsh(matrix)
     if not moments[0] > 0:
-        raise ConfigError.invalid(name, written, "a positive definite inertia [kg·m²]", where,
-                                  why=f"not positive definite (principal moments "
-                                  f"{', '.join(f'{m:.4g}' for m in moments)})")  # fmt: skip
+        raise ConfigError.invalid(
+            name,
+            written,
+            "a positive definite inertia [kg·m²]",
+            where,
+            why=f"not positive definite (principal moments "
+            f"{', '.join(f'{m:.4g}' for m in moments)})",
+        )
     if moments[2] > (moments[0] + moments[1]) * (1 + INERTIA_RTOL):
-        raise ConfigError.invalid(name, written, "principal moments with I3 ≤ I1 + I2", where,
-                                  why="not physically realisable")  # fmt: skip
+        raise ConfigError.invalid(
+            name,
+            written,
+            "principal moments with I3 ≤ I1 + I2",
+            where,
+            why="not physically realisable",
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,15 +128,19 @@ class Motor:
     source: str = field(default="Motor", compare=False)
 
     def __post_init__(self) -> None:
-        for name, strict, unit in (("torque_max", True, "N·m"), ("gear_ratio", True, ""),
-                                   ("rotor_inertia", False, "kg·m²"),
-                                   ("viscous", False, "N·m·s/rad"),
-                                   ("coulomb", False, "N·m")):  # fmt: skip
+        for name, strict, unit in (
+            ("torque_max", True, "N·m"),
+            ("gear_ratio", True, ""),
+            ("rotor_inertia", False, "kg·m²"),
+            ("viscous", False, "N·m·s/rad"),
+            ("coulomb", False, "N·m"),
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and (v > 0 if strict else v >= 0)):
                 rel = "> 0" if strict else "≥ 0"
-                raise ConfigError.invalid(name, v, f"finite and {rel} [{unit}]".replace(" []", ""),
-                                          self.source)  # fmt: skip
+                raise ConfigError.invalid(
+                    name, v, f"finite and {rel} [{unit}]".replace(" []", ""), self.source
+                )
 
     @property
     def armature(self) -> float:
@@ -161,8 +175,9 @@ class Payload:
                 raise ConfigError.invalid(name, v, "finite and ≥ 0 [kg]", self.source)
         for flavor, kg in self.portions:
             if not (math.isfinite(kg) and kg >= 0):
-                raise ConfigError.invalid(f"portions.{flavor}", kg, "finite and ≥ 0 [kg]",
-                                          self.source)  # fmt: skip
+                raise ConfigError.invalid(
+                    f"portions.{flavor}", kg, "finite and ≥ 0 [kg]", self.source
+                )
         if len(self.com) != 3 or not _finite(self.com):
             raise ConfigError.invalid("com", self.com, "3 finite numbers [m]", self.source)
         if not (math.isfinite(self.radius) and self.radius > 0):
@@ -208,8 +223,9 @@ def capsule_axis(i: int, d1: float, a: float) -> FloatArray:
     return np.array([0.0, -d1, 0.0]) if i == 0 else np.array([-a, 0.0, 0.0])
 
 
-def capsule_mass_properties(length: float, radius: float, density: float
-                            ) -> tuple[float, float, float]:  # fmt: skip
+def capsule_mass_properties(
+    length: float, radius: float, density: float
+) -> tuple[float, float, float]:
     """Mass [kg] and moments about the centre [kg·m²] of a solid capsule along its axis.
 
     A cylinder of length L and two hemispheres of radius r: returns ``(m, I_axial, I_transverse)``
@@ -224,14 +240,21 @@ def capsule_mass_properties(length: float, radius: float, density: float
     m_c = density * math.pi * r * r * L
     m_h = density * 2.0 * math.pi * r**3 / 3.0  # one hemisphere
     i_axial = m_c * r * r / 2.0 + 2.0 * m_h * 2.0 * r * r / 5.0
-    i_trans = (m_c * (L * L / 12.0 + r * r / 4.0)
-               + 2.0 * m_h * (2.0 * r * r / 5.0 + L * L / 4.0 + 3.0 * L * r / 8.0))  # fmt: skip
+    i_trans = m_c * (L * L / 12.0 + r * r / 4.0) + 2.0 * m_h * (
+        2.0 * r * r / 5.0 + L * L / 4.0 + 3.0 * L * r / 8.0
+    )
     return m_c + 2.0 * m_h, i_axial, i_trans
 
 
-def capsule_link(i: int, d1: float, a: float, radius: float, density: float,
-                 mass: float | None = None, source: str = "LinkInertia"
-                 ) -> LinkInertia:  # fmt: skip
+def capsule_link(
+    i: int,
+    d1: float,
+    a: float,
+    radius: float,
+    density: float,
+    mass: float | None = None,
+    source: str = "LinkInertia",
+) -> LinkInertia:
     """Link i's body as a solid capsule of ``radius`` along its axis (index i from 0).
 
     With ``mass`` given the capsule's inertia is scaled to that mass (uniform density);
@@ -246,5 +269,9 @@ def capsule_link(i: int, d1: float, a: float, radius: float, density: float,
     diag = [it * scale] * 3
     diag[axial] = ia * scale
     com = end / 2.0
-    return LinkInertia(m if mass is None else mass, (float(com[0]), float(com[1]), float(com[2])),
-                       (diag[0], diag[1], diag[2], 0.0, 0.0, 0.0), source)  # fmt: skip
+    return LinkInertia(
+        m if mass is None else mass,
+        (float(com[0]), float(com[1]), float(com[2])),
+        (diag[0], diag[1], diag[2], 0.0, 0.0, 0.0),
+        source,
+    )

@@ -91,13 +91,31 @@ def _jacobian_single(arm: Arm, q: FloatArray) -> FloatArray:
     c1, s1, c2, s2, c3, s3, c4, s4 = cos_sin_scalar(arm, *q.tolist())
     rho, rr3, r4, hh, hh3, h4 = tail_sums(arm, c2, s2, c3, s3, c4, s4)
     values = (
-        -s1 * rho, -c1 * hh, -c1 * hh3, -c1 * h4,
-        c1 * rho, -s1 * hh, -s1 * hh3, -s1 * h4,
-        0.0, rho, rr3, r4,
-        0.0, s1, s1, s1,
-        0.0, -c1, -c1, -c1,
-        1.0, 0.0, 0.0, 0.0,
-    )  # fmt: skip
+        -s1 * rho,
+        -c1 * hh,
+        -c1 * hh3,
+        -c1 * h4,
+        c1 * rho,
+        -s1 * hh,
+        -s1 * hh3,
+        -s1 * h4,
+        0.0,
+        rho,
+        rr3,
+        r4,
+        0.0,
+        s1,
+        s1,
+        s1,
+        0.0,
+        -c1,
+        -c1,
+        -c1,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+    )
     return np.fromiter(values, np.float64, 24).reshape(6, 4)
 
 

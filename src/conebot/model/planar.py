@@ -57,8 +57,9 @@ def wrap_angle(x: ArrayLike | float) -> FloatArray | float:
 def pitch(arm: Arm, q2: float, q3: float, q4: float) -> float: ...
 @overload
 def pitch(arm: Arm, q2: FloatArray, q3: FloatArray, q4: FloatArray) -> FloatArray: ...
-def pitch(arm: Arm, q2: FloatArray | float, q3: FloatArray | float,
-          q4: FloatArray | float) -> FloatArray | float:  # fmt: skip
+def pitch(
+    arm: Arm, q2: FloatArray | float, q3: FloatArray | float, q4: FloatArray | float
+) -> FloatArray | float:
     """Absolute pitch φ4 = q2 + q3 + q4 − γ of link 4 [rad], not wrapped; 0 is level."""
     return q2 + q3 + q4 - arm.gamma
 
@@ -109,24 +110,45 @@ def cos_sin(arm: Arm, q: FloatArray) -> tuple[FloatArray, ...]:
     return (c1, s1, -sq2, cq2, c3, s3, c4, s4)
 
 
-def cos_sin_scalar(arm: Arm, q1: float, q2: float, q3: float,
-                   q4: float) -> tuple[float, ...]:  # fmt: skip
+def cos_sin_scalar(arm: Arm, q1: float, q2: float, q3: float, q4: float) -> tuple[float, ...]:
     """:func:`cos_sin` for one configuration in plain floats (~20× less overhead)."""
     p3 = q2 + q3 - arm.gamma
     p4 = p3 + q4
-    return (math.cos(q1), math.sin(q1), -math.sin(q2), math.cos(q2), math.cos(p3),
-            math.sin(p3), math.cos(p4), math.sin(p4))  # fmt: skip
+    return (
+        math.cos(q1),
+        math.sin(q1),
+        -math.sin(q2),
+        math.cos(q2),
+        math.cos(p3),
+        math.sin(p3),
+        math.cos(p4),
+        math.sin(p4),
+    )
 
 
 @overload
-def tail_sums(arm: Arm, c2: float, s2: float, c3: float, s3: float, c4: float,
-              s4: float) -> tuple[float, ...]: ...  # fmt: skip
+def tail_sums(
+    arm: Arm, c2: float, s2: float, c3: float, s3: float, c4: float, s4: float
+) -> tuple[float, ...]: ...
 @overload
-def tail_sums(arm: Arm, c2: FloatArray, s2: FloatArray, c3: FloatArray, s3: FloatArray,
-              c4: FloatArray, s4: FloatArray) -> tuple[FloatArray, ...]: ...  # fmt: skip
-def tail_sums(arm: Arm, c2: FloatArray | float, s2: FloatArray | float, c3: FloatArray | float,
-              s3: FloatArray | float, c4: FloatArray | float,
-              s4: FloatArray | float) -> tuple[FloatArray | float, ...]:  # fmt: skip
+def tail_sums(
+    arm: Arm,
+    c2: FloatArray,
+    s2: FloatArray,
+    c3: FloatArray,
+    s3: FloatArray,
+    c4: FloatArray,
+    s4: FloatArray,
+) -> tuple[FloatArray, ...]: ...
+def tail_sums(
+    arm: Arm,
+    c2: FloatArray | float,
+    s2: FloatArray | float,
+    c3: FloatArray | float,
+    s3: FloatArray | float,
+    c4: FloatArray | float,
+    s4: FloatArray | float,
+) -> tuple[FloatArray | float, ...]:
     """Planar offsets from joints 2, 3 and 4 to the TCP: ``(ρ, ρ34, ρ4, h, h34, h4)`` [m].
 
     ``ρ = a2·cos φ2 + ρ34``, ``ρ34 = a3·cos φ3 + ρ4``, ``ρ4 = a4·cos φ4`` (radial) and the

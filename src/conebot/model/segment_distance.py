@@ -127,13 +127,15 @@ def capsule_sphere_distance(
 
     for start in range(0, lead[0], step):
         sl = slice(start, start + step)
-        out[sl] = _capsule_sphere(part(aa, 1, sl), part(ba, 1, sl), part(rc, 0, sl),
-                                  part(ca, 1, sl), part(rs, 0, sl))  # fmt: skip
+        out[sl] = _capsule_sphere(
+            part(aa, 1, sl), part(ba, 1, sl), part(rc, 0, sl), part(ca, 1, sl), part(rs, 0, sl)
+        )
     return out
 
 
-def _capsule_sphere(a: FloatArray, b: FloatArray, rc: FloatArray, c: FloatArray,
-                    rs: FloatArray) -> FloatArray:  # fmt: skip
+def _capsule_sphere(
+    a: FloatArray, b: FloatArray, rc: FloatArray, c: FloatArray, rs: FloatArray
+) -> FloatArray:
     """:func:`capsule_sphere_distance` on one chunk."""
     t, wx, wy, wz, ux, uy, uz = _segment_terms(c, a, b)
     ex = wx - t * ux

@@ -76,8 +76,9 @@ def _geometry(values: tuple[float, ...]) -> FloatArray:
     return np.array(values, dtype=np.float64)  # private: the kernel only reads it
 
 
-def separation_geometry(arm: Arm, link_radius: tuple[float, float, float, float],
-                        cone_radius: float) -> FloatArray:  # fmt: skip
+def separation_geometry(
+    arm: Arm, link_radius: tuple[float, float, float, float], cone_radius: float
+) -> FloatArray:
     """The geometry vector the separation kernel reads: (d1, a2, a3, a4, γ, r_link1..4, r_cone)
     (cached; callers must not write to it)."""
     return _geometry((arm.d1, arm.a2, arm.a3, arm.a4, arm.gamma, *link_radius, cone_radius))

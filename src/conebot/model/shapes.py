@@ -103,11 +103,15 @@ class MovingSphere:
                 f"follows t[{k}] = {t[k]}"
             )
         if not (math.isfinite(self.radius) and 0 <= self.radius <= MAX_RADIUS_M):
-            raise InputError(f"obstacle {self.name!r}: radius = {self.radius} m is invalid; "
-                             f"allowed: 0..{MAX_RADIUS_M:g} m")  # fmt: skip
+            raise InputError(
+                f"obstacle {self.name!r}: radius = {self.radius} m is invalid; "
+                f"allowed: 0..{MAX_RADIUS_M:g} m"
+            )
         if np.max(np.abs(t)) > MAX_TIME_S or np.max(np.abs(p)) > MAX_POSITION_M:
-            raise InputError(f"obstacle {self.name!r}: times must lie within ±{MAX_TIME_S:g} s "
-                             f"and points within ±{MAX_POSITION_M:g} m")  # fmt: skip
+            raise InputError(
+                f"obstacle {self.name!r}: times must lie within ±{MAX_TIME_S:g} s "
+                f"and points within ±{MAX_POSITION_M:g} m"
+            )
         if t.size > 1:
             v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
             if np.max(v) > MAX_SPEED_MPS:

@@ -73,4 +73,3 @@ def sample_times(plan: Plan, dt: float | None) -> tuple[np.ndarray, np.ndarray]:
             parts.append(np.linspace(a, b, max(math.ceil(seg.duration_s / dt), 1) + 1))
         edges.append(bp)
     return np.unique(np.concatenate(parts)), np.unique(np.concatenate(edges))
-

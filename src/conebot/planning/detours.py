@@ -126,12 +126,14 @@ def detour_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | st
     cands = _candidates(cell, qa, qb)
     # every candidate's moves at the joints' law, and a lower bound on its timed duration
     # (see cone_duration_bounds), in one batch: cheap, and they discard most candidates
-    raws = [tuple(plan_move(pts[i], pts[i + 1], cell.arm.limits, law)
-                  for i in range(len(pts) - 1)) for pts in ((qa, *ch, qb) for ch in cands)]
+    raws = [
+        tuple(plan_move(pts[i], pts[i + 1], cell.arm.limits, law) for i in range(len(pts) - 1))
+        for pts in ((qa, *ch, qb) for ch in cands)
+    ]
     flat = cone_duration_bounds(cell, [mv for raw in raws for mv in raw])
     lower, k = [], 0
     for raw in raws:
-        lower.append(max(sum(mv.duration for mv in raw), sum(flat[k:k + len(raw)])))
+        lower.append(max(sum(mv.duration for mv in raw), sum(flat[k : k + len(raw)])))
         k += len(raw)
     best: Leg | None = None
     tried = 0
@@ -155,6 +157,8 @@ def detour_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law) -> Leg | st
         if exactly_clear(cell, moves):
             best = Leg(moves, duration, sum(lg.slowdown for lg in ok), "detour")
     if best is None:
-        return (f"no detour through {len(cands)} candidate via paths ({tried} checked "
-                f"exactly) keeps the clearance")
+        return (
+            f"no detour through {len(cands)} candidate via paths ({tried} checked "
+            f"exactly) keeps the clearance"
+        )
     return best

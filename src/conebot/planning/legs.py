@@ -89,7 +89,7 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
     q, qd, qdd = (np.concatenate([r, lf]) for r, lf in zip(right[:3], left[:3], strict=True))
     both = tcp_velocity_acceleration(arm, q, qd, qdd)[1]
     both_n = np.sqrt(np.einsum("...i,...i->...", both, both))
-    a = np.maximum(both_n[: len(t)], both_n[len(t):])
+    a = np.maximum(both_n[: len(t)], both_n[len(t) :])
     k = int(np.argmax(a))
     best = float(a[k])
     for _ in range(1 + (ZOOM_PASSES if refine else 0)):
@@ -125,8 +125,10 @@ def cone_duration_bounds(cell: Cell, moves: Sequence[Move]) -> list[float]:
     sq = np.einsum("...i,...i->...", a, a)
     ends = np.cumsum([len(p[0]) for p in parts])[:-1]
     peaks = [float(np.max(x)) for x in np.split(sq, ends)]
-    return [mv.duration * max(1.0, math.sqrt(math.sqrt(pk) / limit)) * (1.0 - 1e-12)
-            for mv, pk in zip(moves, peaks, strict=True)]  # fmt: skip
+    return [
+        mv.duration * max(1.0, math.sqrt(math.sqrt(pk) / limit)) * (1.0 - 1e-12)
+        for mv, pk in zip(moves, peaks, strict=True)
+    ]
 
 
 def path_accel(cell: Cell, move: Move, n: int = PATH_GRID) -> tuple[FloatArray, FloatArray]:
@@ -135,9 +137,10 @@ def path_accel(cell: Cell, move: Move, n: int = PATH_GRID) -> tuple[FloatArray, 
     d = move.delta
     q = move.q_from + np.linspace(0.0, 1.0, n + 1)[:, None] * d
     zero, dq = np.zeros_like(q), np.broadcast_to(d, q.shape)
-    bc = tcp_velocity_acceleration(cell.arm, np.concatenate([q, q]), np.concatenate([zero, dq]),
-                                   np.concatenate([dq, zero]))[1]  # fmt: skip
-    return bc[: n + 1], bc[n + 1:]
+    bc = tcp_velocity_acceleration(
+        cell.arm, np.concatenate([q, q]), np.concatenate([zero, dq]), np.concatenate([dq, zero])
+    )[1]
+    return bc[: n + 1], bc[n + 1 :]
 
 
 def shaped_law(cell: Cell, move: Move, v_cap: float = math.inf) -> Move | None:
@@ -163,9 +166,11 @@ def shaped_law(cell: Cell, move: Move, v_cap: float = math.inf) -> Move | None:
     if move.law != "jerk":
         # toppra's polytope sits inside the ball: play the law uniformly faster until the
         # cone bound (or a joint's acceleration or velocity limit) binds exactly
-        k = max(math.sqrt(max_cone_accel(cell, shaped) / limit) * CONE_SAFETY,
-                math.sqrt(max(abs(x) for x in prof.a) / a) * CONE_SAFETY,
-                prof.peak_speed() / v * CONE_SAFETY if math.isfinite(v) else 0.0)
+        k = max(
+            math.sqrt(max_cone_accel(cell, shaped) / limit) * CONE_SAFETY,
+            math.sqrt(max(abs(x) for x in prof.a) / a) * CONE_SAFETY,
+            prof.peak_speed() / v * CONE_SAFETY if math.isfinite(v) else 0.0,
+        )
         shaped = shaped.slowed(k)  # k < 1: faster
     return shaped
 
@@ -188,8 +193,11 @@ def cone_limited(cell: Cell, move: Move, *, refine: bool) -> Move:
     if not refine:
         return uniform
     shaped = shaped_law(cell, move)
-    if (shaped is not None and shaped.duration < uniform.duration
-            and max_cone_accel(cell, shaped) <= limit):  # fmt: skip
+    if (
+        shaped is not None
+        and shaped.duration < uniform.duration
+        and max_cone_accel(cell, shaped) <= limit
+    ):
         return shaped
     return uniform
 
@@ -217,8 +225,9 @@ class Leg:
         return self.kind != "straight"
 
 
-def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float | None = None
-             ) -> Leg | str:  # fmt: skip
+def best_leg(
+    cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float | None = None
+) -> Leg | str:
     """The fastest feasible way from qa to qb: straight, or through a via point; else a reason.
     ``margin``: the straight segment's :func:`min_margins`, where the caller has it.
 
@@ -232,17 +241,26 @@ def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float
         return straight
     arm = cell.arm
     mid = 0.5 * (qa + qb)
-    vias = [qv for e in np.linspace(-math.pi, math.pi, VIA_GRID, endpoint=False)
-            if arm.limits.within(qv := level_configuration(
-                arm, [mid[0], mid[1], e + math.pi / 2 + arm.gamma]))]  # fmt: skip
+    vias = [
+        qv
+        for e in np.linspace(-math.pi, math.pi, VIA_GRID, endpoint=False)
+        if arm.limits.within(
+            qv := level_configuration(arm, [mid[0], mid[1], e + math.pi / 2 + arm.gamma])
+        )
+    ]
     if not vias:
         return f"{straight}, and no via configuration avoids it"
     n = len(vias)
     m = min_margins(cell, np.array([qa] * n + vias), np.array(vias + [qb] * n)).tolist()
-    cands = [(plan_move(qa, qv, arm.limits, law).duration
-              + plan_move(qv, qb, arm.limits, law).duration, i)
-             for i, qv in enumerate(vias)
-             if min(m[i], m[n + i]) >= cell.singularity_margin_m]  # fmt: skip
+    cands = [
+        (
+            plan_move(qa, qv, arm.limits, law).duration
+            + plan_move(qv, qb, arm.limits, law).duration,
+            i,
+        )
+        for i, qv in enumerate(vias)
+        if min(m[i], m[n + i]) >= cell.singularity_margin_m
+    ]
     best: tuple[float, int, Leg] | None = None
     for lower, i in sorted(cands):
         if best is not None and lower > best[0]:
@@ -252,13 +270,22 @@ def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float
         if isinstance(first, Leg) and isinstance(second, Leg):
             duration = first.duration + second.duration
             if best is None or (duration, i) < best[:2]:
-                best = (duration, i, Leg(first.moves + second.moves, duration,
-                                         first.slowdown + second.slowdown, "via"))  # fmt: skip
+                best = (
+                    duration,
+                    i,
+                    Leg(
+                        first.moves + second.moves,
+                        duration,
+                        first.slowdown + second.slowdown,
+                        "via",
+                    ),
+                )
     return best[2] if best is not None else f"{straight}, and no via configuration avoids it"
 
 
-def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law,
-                 margin: float | None = None) -> Leg | str:  # fmt: skip
+def straight_leg(
+    cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float | None = None
+) -> Leg | str:
     """The straight move from ``qa`` to ``qb`` (slowed for the cone bound), or why not.
 
     Returns a reason instead when the move passes closer to a singular set than the cell's
@@ -275,6 +302,3 @@ def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law,
     slowed = cone_limited(cell, move, refine=False)  # its duration ranks the leg
     # the leg keeps the move at the joints' law: _assemble times the chosen ones exactly
     return Leg((move,), slowed.duration, slowed.duration - move.duration, "straight")
-
-
-

@@ -19,8 +19,7 @@ MARGIN_GRID = 33
 """Points of a move's s range where the singularity margin is sampled before refining."""
 
 
-def certified_margin(cell: Cell, plan: Plan, t: np.ndarray, q: np.ndarray
-                      ) -> tuple[float, bool]:  # fmt: skip
+def certified_margin(cell: Cell, plan: Plan, t: np.ndarray, q: np.ndarray) -> tuple[float, bool]:
     """The smallest singularity margin [m] found, and whether the required one is proven on
     every move.
 

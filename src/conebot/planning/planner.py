@@ -91,11 +91,23 @@ def plan_order(
     stops = route(flavors)
     options = [cell.station(s).options for s in stops]
     cache: dict[tuple[int, int, int], Leg | str] = {}
-    keys = [(i, a, b) for i in range(len(stops) - 1) for a in range(len(options[i]))
-            for b in range(len(options[i + 1]))]  # fmt: skip
-    margins = dict(zip(keys, min_margins(cell, np.array([options[i][a] for i, a, _ in keys]),
-                                         np.array([options[i + 1][b] for i, _, b in keys])
-                                         ).tolist(), strict=True))  # fmt: skip
+    keys = [
+        (i, a, b)
+        for i in range(len(stops) - 1)
+        for a in range(len(options[i]))
+        for b in range(len(options[i + 1]))
+    ]
+    margins = dict(
+        zip(
+            keys,
+            min_margins(
+                cell,
+                np.array([options[i][a] for i, a, _ in keys]),
+                np.array([options[i + 1][b] for i, _, b in keys]),
+            ).tolist(),
+            strict=True,
+        )
+    )
 
     fallback = Fallback(cell, use_law)  # the lattice search, where nothing else serves a leg
 
@@ -120,10 +132,16 @@ def plan_order(
 
 
 def _reroute(
-    cell: Cell, flavors: tuple[str, ...], stops: tuple[str, ...], options: list[FloatArray],
-    homes: list[int], leg: Callable[[int, int, int], Leg | str],
-    cache: dict[tuple[int, int, int], Leg | str], use_law: Law, fallback: Fallback,
-) -> Plan:  # fmt: skip
+    cell: Cell,
+    flavors: tuple[str, ...],
+    stops: tuple[str, ...],
+    options: list[FloatArray],
+    homes: list[int],
+    leg: Callable[[int, int, int], Leg | str],
+    cache: dict[tuple[int, int, int], Leg | str],
+    use_law: Law,
+    fallback: Fallback,
+) -> Plan:
     """Route, assemble and verify; where the plan comes too close to a fixture, replace the
     blocked legs in ``cache`` (a detour, else the fallback's path, or the reason there is
     none) and route again."""
@@ -141,8 +159,12 @@ def _reroute(
             raise InfeasibleError(
                 f"order {' '.join(flavors)} takes {plan.cycle_time_s:.3f} s on cell "
                 f"'{cell.name}', over its max_cycle_s = {cell.max_cycle_s:g} s"
-                + (f" (the {cell.ssm.sensing_range_m:g} m sensing range adds "
-                   f"{plan.sensing_slowdown_s:.3f} s)" if plan.sensing_slowdown_s > 0 else "")
+                + (
+                    f" (the {cell.ssm.sensing_range_m:g} m sensing range adds "
+                    f"{plan.sensing_slowdown_s:.3f} s)"
+                    if plan.sensing_slowdown_s > 0
+                    else ""
+                )
             )
         # the verifier's clearance check alone first: a plan with contacts is rerouted
         # without the rest of the verification (most of its cost), which only the final
@@ -173,14 +195,16 @@ def _reroute(
                 worst[k] = (dist, shape, fixture)
         for k, (dist, shape, fixture) in worst.items():
             key = (k, choice[k], choice[k + 1])
-            blocked = (f"{shape} comes {dist:.4g} m from {fixture} (clearance "
-                       f"{cell.clearance_m:g} m)")  # fmt: skip
+            blocked = (
+                f"{shape} comes {dist:.4g} m from {fixture} (clearance {cell.clearance_m:g} m)"
+            )
             previous = cache.get(key)
             if isinstance(previous, Leg) and previous.kind not in ("detour", "roadmap"):
                 qa, qb = options[k][choice[k]], options[k + 1][choice[k + 1]]
                 around = detour_leg(cell, qa, qb, use_law)
-                cache[key] = around if isinstance(around, Leg) else fallback(
-                    qa, qb, f"{blocked}; {around}")  # fmt: skip
+                cache[key] = (
+                    around if isinstance(around, Leg) else fallback(qa, qb, f"{blocked}; {around}")
+                )
             else:
                 cache[key] = f"{blocked} even through a detour"
     else:  # out of reroutes: the last plan's full report says why
@@ -197,9 +221,11 @@ def _gap(span: tuple[float, float], t: float) -> float:
 
 
 def _best_route(
-    stops: tuple[str, ...], options: list[FloatArray], homes: list[int],
+    stops: tuple[str, ...],
+    options: list[FloatArray],
+    homes: list[int],
     leg: Callable[[int, int, int], Leg | str],
-) -> tuple[tuple[float, list[int], list[Leg]] | None, list[str]]:  # fmt: skip
+) -> tuple[tuple[float, list[int], list[Leg]] | None, list[str]]:
     """The fastest choice of one option per stop (Viterbi; home's option is shared by the start
     and the end), its legs, and why the legs that could not be used were refused."""
     best: tuple[float, list[int], list[Leg]] | None = None
@@ -228,9 +254,14 @@ def _best_route(
 
 
 def _assemble(
-    cell: Cell, flavors: tuple[str, ...], stops: tuple[str, ...], choice: list[int],
-    legs: list[Leg], law: Law, timed: dict[int, tuple[Move, Move]],
-) -> tuple[Plan, list[tuple[float, float]]]:  # fmt: skip
+    cell: Cell,
+    flavors: tuple[str, ...],
+    stops: tuple[str, ...],
+    choice: list[int],
+    legs: list[Leg],
+    law: Law,
+    timed: dict[int, tuple[Move, Move]],
+) -> tuple[Plan, list[tuple[float, float]]]:
     """The plan of the chosen legs, and each leg's time span [s] (its moves). ``timed`` keeps
     each move's exact cone-bound timing by the move's id (with the move, so an id reused by a
     new object is not mistaken for it): a reroute re-times only the legs it changed."""
@@ -291,8 +322,17 @@ def _assemble(
     if not segs:  # degenerate: nothing moves and nothing dwells
         q0 = arrivals[0][1]
         segs.append(Segment("dwell", 0.0, 0.0, "home", "home", "at home", q0, q0))
-    plan = Plan(flavors, cell.name, law, tuple(segs), tuple(arrivals), t, slowdown,
-                tuple(branches), sensing_slowdown_s=sensing)  # fmt: skip
+    plan = Plan(
+        flavors,
+        cell.name,
+        law,
+        tuple(segs),
+        tuple(arrivals),
+        t,
+        slowdown,
+        tuple(branches),
+        sensing_slowdown_s=sensing,
+    )
     return plan, spans
 
 

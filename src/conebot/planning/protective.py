@@ -27,9 +27,19 @@ from conebot.model.cell import Cell, SsmParams
 from conebot.trajectory.move import Move
 from conebot.trajectory.plan import Plan
 
-PARAMS = ("human_speed_mps", "human_speed_near_mps", "near_distance_m", "reaction_time_s",
-          "intrusion_m", "sensor_uncertainty_m", "robot_uncertainty_m", "braking_factor",
-          "tick_s", "speed_uncertainty_mps", "max_wait_s")  # fmt: skip
+PARAMS = (
+    "human_speed_mps",
+    "human_speed_near_mps",
+    "near_distance_m",
+    "reaction_time_s",
+    "intrusion_m",
+    "sensor_uncertainty_m",
+    "robot_uncertainty_m",
+    "braking_factor",
+    "tick_s",
+    "speed_uncertainty_mps",
+    "max_wait_s",
+)
 """The :class:`SsmParams` fields in the order of :func:`params_vector` (then :data:`SEEN`)."""
 VH, VH_NEAR, NEAR, TR, INTRUSION, ZD, ZR, BRAKING, TICK, SPEED_UNC, MAX_WAIT = range(len(PARAMS))
 SEEN = len(PARAMS)
@@ -55,16 +65,18 @@ def sensed_within(params: SsmParams, range_m: float) -> FloatArray:
 
 
 @kernel
-def _vh(P: FloatArray, separation: float, track_speed: float
-        ) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
+def _vh(
+    P: FloatArray, separation: float, track_speed: float
+) -> float:  # pragma: no cover - compiled by numba
     """v_h [m/s]: the model's (near or far) speed, or the track's own if it is faster."""
     model = P[VH_NEAR] if separation < P[NEAR] else P[VH]
     return float(max(model, track_speed + P[SPEED_UNC] if track_speed > 0 else 0.0))
 
 
 @kernel
-def _sp_terms(vh: float, Tr: float, rate: float, v_bound: float, beta: float, C: float,
-              Zd: float, Zr: float) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
+def _sp_terms(
+    vh: float, Tr: float, rate: float, v_bound: float, beta: float, C: float, Zd: float, Zr: float
+) -> float:  # pragma: no cover - compiled by numba
     """S_p [m] from its terms at rate r (see the module docstring): the formula, once."""
     Ts = 0.0 if math.isinf(beta) else rate / beta
     vr = rate * v_bound
@@ -73,16 +85,19 @@ def _sp_terms(vh: float, Tr: float, rate: float, v_bound: float, beta: float, C:
 
 
 @kernel
-def _sp(P: FloatArray, separation: float, rate: float, v_bound: float, beta: float,
-        track_speed: float) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
+def _sp(
+    P: FloatArray, separation: float, rate: float, v_bound: float, beta: float, track_speed: float
+) -> float:  # pragma: no cover - compiled by numba
     """S_p [m] at rate r with the cell's terms; v_h from ``_vh``."""
-    return _sp_terms(_vh(P, separation, track_speed), P[TR], rate, v_bound, beta,
-                     P[INTRUSION], P[ZD], P[ZR])  # fmt: skip
+    return _sp_terms(
+        _vh(P, separation, track_speed), P[TR], rate, v_bound, beta, P[INTRUSION], P[ZD], P[ZR]
+    )
 
 
 @kernel
-def _rate(P: FloatArray, d: float, v_bound: float, beta: float,
-          track_speed: float) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
+def _rate(
+    P: FloatArray, d: float, v_bound: float, beta: float, track_speed: float
+) -> float:  # pragma: no cover - compiled by numba
     """Largest r ∈ [0, 1] with S_p(r) ≤ d − (v_h + v_bound)·tick (see ``_safe_rate``)."""
     vh = _vh(P, d - P[NEAR], track_speed)
     room = d - (vh + v_bound) * P[TICK] - (vh * P[TR] + P[INTRUSION] + P[ZD] + P[ZR])
@@ -99,17 +114,28 @@ def _rate(P: FloatArray, d: float, v_bound: float, beta: float,
 
 
 @kernel
-def _sp_many(P: FloatArray, separation: FloatArray, rate: FloatArray, v_bound: FloatArray,
-             beta: FloatArray, track_speed: FloatArray, out: FloatArray
-             ) -> None:  # pragma: no cover - compiled by numba  # fmt: skip
+def _sp_many(
+    P: FloatArray,
+    separation: FloatArray,
+    rate: FloatArray,
+    v_bound: FloatArray,
+    beta: FloatArray,
+    track_speed: FloatArray,
+    out: FloatArray,
+) -> None:  # pragma: no cover - compiled by numba
     """out[i] = ``_sp`` of the i-th entries (all (N,))."""
     for i in range(out.shape[0]):
         out[i] = _sp(P, separation[i], rate[i], v_bound[i], beta[i], track_speed[i])
 
 
-def protective_distances(params: SsmParams, separation: ArrayLike, rate: ArrayLike,
-                         v_bound: ArrayLike, beta: ArrayLike, track_speed: ArrayLike = 0.0
-                         ) -> FloatArray:  # fmt: skip
+def protective_distances(
+    params: SsmParams,
+    separation: ArrayLike,
+    rate: ArrayLike,
+    v_bound: ArrayLike,
+    beta: ArrayLike,
+    track_speed: ArrayLike = 0.0,
+) -> FloatArray:
     """:func:`protective_distance` elementwise over broadcast arrays [m] (one compiled loop).
 
     Example:
@@ -117,8 +143,9 @@ def protective_distances(params: SsmParams, separation: ArrayLike, rate: ArrayLi
         >>> protective_distances(SsmParams(), [1.0, 0.3], 0.5, 1.2, 3.0).round(6).tolist()
         [0.606667, 0.713333]
     """
-    args = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64)
-                                 for x in (separation, rate, v_bound, beta, track_speed)))
+    args = np.broadcast_arrays(
+        *(np.asarray(x, dtype=np.float64) for x in (separation, rate, v_bound, beta, track_speed))
+    )
     d, r, v, b, s = (np.array(a, dtype=np.float64).ravel() for a in args)  # own, writeable
     out = np.empty(d.shape[0])
     _sp_many(params_vector(params), d, r, v, b, s, out)
@@ -130,22 +157,38 @@ def human_speed(params: SsmParams, separation: float, track_speed: float = 0.0) 
     return float(_vh(params_vector(params), float(separation), float(track_speed)))
 
 
-def protective_distance(params: SsmParams, separation: float, rate: float, v_bound: float,
-                        beta: float, track_speed: float = 0.0) -> float:  # fmt: skip
+def protective_distance(
+    params: SsmParams,
+    separation: float,
+    rate: float,
+    v_bound: float,
+    beta: float,
+    track_speed: float = 0.0,
+) -> float:
     """S_p [m] for the current rate (see the module docstring); v_h from :func:`human_speed`."""
-    return float(_sp(params_vector(params), float(separation), float(rate), float(v_bound),
-                     float(beta), float(track_speed)))  # fmt: skip
+    return float(
+        _sp(
+            params_vector(params),
+            float(separation),
+            float(rate),
+            float(v_bound),
+            float(beta),
+            float(track_speed),
+        )
+    )
 
 
-def _safe_rate(params: SsmParams, d: float, v_bound: float, beta: float,
-               track_speed: float = 0.0) -> float:  # fmt: skip
+def _safe_rate(
+    params: SsmParams, d: float, v_bound: float, beta: float, track_speed: float = 0.0
+) -> float:
     """Largest r ∈ [0, 1] with S_p(r) ≤ d − (v_h + v_bound)·tick.
 
     Uses the near-field human speed from twice the near distance on, so that S_p's step at
     the near distance never finds the arm too fast.
     """
-    return float(_rate(params_vector(params), float(d), float(v_bound), float(beta),
-                       float(track_speed)))  # fmt: skip
+    return float(
+        _rate(params_vector(params), float(d), float(v_bound), float(beta), float(track_speed))
+    )
 
 
 def braking_rate(move: Move, acceleration: Sequence[float], braking_factor: float) -> float:
@@ -192,9 +235,13 @@ def braking_rates(plan: Plan, cell: Cell, params: SsmParams) -> FloatArray:
     certifies the monitor under the monitor's own assumption.
     """
     acc = cell.arm.limits.acceleration
-    return np.array([math.inf if seg.move is None else
-                     braking_rate(seg.move, acc, params.braking_factor)
-                     for seg in plan.segments], dtype=np.float64)  # fmt: skip
+    return np.array(
+        [
+            math.inf if seg.move is None else braking_rate(seg.move, acc, params.braking_factor)
+            for seg in plan.segments
+        ],
+        dtype=np.float64,
+    )
 
 
 def sensing_need(params: SsmParams, v_bound: float, beta: float) -> float:
@@ -227,6 +274,14 @@ def sensing_need(params: SsmParams, v_bound: float, beta: float) -> float:
     p = params
     v = max(p.human_speed_mps, p.human_speed_near_mps)
     sp = python_source(_sp_terms)  # the kernel's own Python: a one-shot command loads no numba
-    S = sp(v, p.reaction_time_s, 1.0, v_bound, beta, p.intrusion_m, p.sensor_uncertainty_m,
-           p.robot_uncertainty_m)  # fmt: skip
+    S = sp(
+        v,
+        p.reaction_time_s,
+        1.0,
+        v_bound,
+        beta,
+        p.intrusion_m,
+        p.sensor_uncertainty_m,
+        p.robot_uncertainty_m,
+    )
     return float(S + (v + v_bound) * (p.tick_s + p.sensor_period_s))

@@ -41,14 +41,18 @@ START = "recovery"
 def slower_cell(cell: Cell, scale: float = RECOVERY_SCALE) -> Cell:
     """The cell with its joints' velocity, acceleration and jerk limits scaled by ``scale``."""
     lim = cell.arm.limits
-    slow = replace(lim, velocity=tuple(v * scale for v in lim.velocity),
-                   acceleration=tuple(a * scale for a in lim.acceleration),
-                   jerk=tuple(j * scale for j in lim.jerk))  # fmt: skip
+    slow = replace(
+        lim,
+        velocity=tuple(v * scale for v in lim.velocity),
+        acceleration=tuple(a * scale for a in lim.acceleration),
+        jerk=tuple(j * scale for j in lim.jerk),
+    )
     return replace(cell, arm=replace(cell.arm, limits=slow))
 
 
-def _plan_of(cell: Cell, q0: np.ndarray, goal: str, qg: np.ndarray, leg: Leg | None,
-             law: Law) -> Plan:  # fmt: skip
+def _plan_of(
+    cell: Cell, q0: np.ndarray, goal: str, qg: np.ndarray, leg: Leg | None, law: Law
+) -> Plan:
     segs: list[Segment] = []
     t, slowdown = 0.0, 0.0
     moves = leg.moves if leg is not None else ()
@@ -62,18 +66,44 @@ def _plan_of(cell: Cell, q0: np.ndarray, goal: str, qg: np.ndarray, leg: Leg | N
         if mv.duration > 0:
             origin = START if k == 0 else "via"
             target = goal if k == len(moves) - 1 else "via"
-            segs.append(Segment("move", t, mv.duration, origin, target, f"recovery to {goal}",
-                                mv.q_from, mv.q_to, mv))  # fmt: skip
+            segs.append(
+                Segment(
+                    "move",
+                    t,
+                    mv.duration,
+                    origin,
+                    target,
+                    f"recovery to {goal}",
+                    mv.q_from,
+                    mv.q_to,
+                    mv,
+                )
+            )
             t += mv.duration
     if not segs:
         segs.append(Segment("dwell", 0.0, 0.0, goal, goal, f"at {goal}", qg, qg))
-    return Plan((), cell.name, law, tuple(segs), ((START, q0), (goal, qg)), t, slowdown,
-                ("measured", "joints"))  # fmt: skip
+    return Plan(
+        (),
+        cell.name,
+        law,
+        tuple(segs),
+        ((START, q0), (goal, qg)),
+        t,
+        slowdown,
+        ("measured", "joints"),
+    )
 
 
-def plan_recovery(cell: Cell, q: ArrayLike, *, goal: str = "home", payload_kg: float = 0.0,
-                  near: tuple[str, ...] = (), law: Law | None = None,
-                  scale: float = RECOVERY_SCALE) -> Plan:  # fmt: skip
+def plan_recovery(
+    cell: Cell,
+    q: ArrayLike,
+    *,
+    goal: str = "home",
+    payload_kg: float = 0.0,
+    near: tuple[str, ...] = (),
+    law: Law | None = None,
+    scale: float = RECOVERY_SCALE,
+) -> Plan:
     """A verified move from the measured configuration ``q`` to station ``goal``, at rest.
 
     Args:
@@ -108,8 +138,10 @@ def plan_recovery(cell: Cell, q: ArrayLike, *, goal: str = "home", payload_kg: f
     for j in range(4):
         if not lim.position_min[j] <= q0[j] <= lim.position_max[j]:
             lo, hi = math.degrees(lim.position_min[j]), math.degrees(lim.position_max[j])
-            raise InfeasibleError(f"no recovery: joint {j + 1} is at {math.degrees(q0[j]):.3f}°, "
-                                  f"outside its limits {lo:.3g}..{hi:.3g}°")  # fmt: skip
+            raise InfeasibleError(
+                f"no recovery: joint {j + 1} is at {math.degrees(q0[j]):.3f}°, "
+                f"outside its limits {lo:.3g}..{hi:.3g}°"
+            )
     use_law: Law = law if law is not None else default_law(cell)
     slow = slower_cell(cell, scale)
     spec = Recovery(q0, st.name, float(payload_kg), tuple(near))
@@ -120,8 +152,11 @@ def plan_recovery(cell: Cell, q: ArrayLike, *, goal: str = "home", payload_kg: f
             plan = _plan_of(slow, q0, st.name, qg, None, use_law)
             return replace(plan, verification=verify_plan(plan, cell, recovery=spec))
         for kind in ("best", "detour"):
-            leg = (best_leg(slow, q0, qg, use_law) if kind == "best"
-                   else detour_leg(slow, q0, qg, use_law))  # fmt: skip
+            leg = (
+                best_leg(slow, q0, qg, use_law)
+                if kind == "best"
+                else detour_leg(slow, q0, qg, use_law)
+            )
             if not isinstance(leg, Leg):
                 why.append(leg)
                 continue
@@ -137,8 +172,10 @@ def plan_recovery(cell: Cell, q: ArrayLike, *, goal: str = "home", payload_kg: f
                 return replace(plan, verification=report)
             if report.contacts:
                 _, _, shape, fixture, dist = min(report.contacts, key=lambda c: c[4])
-                why.append(f"{shape} would come {dist:.4g} m from {fixture} (clearance "
-                           f"{cell.clearance_m:g} m)")  # fmt: skip
+                why.append(
+                    f"{shape} would come {dist:.4g} m from {fixture} (clearance "
+                    f"{cell.clearance_m:g} m)"
+                )
             else:
                 why.append("; ".join(report.failures))
     raise InfeasibleError(
@@ -156,8 +193,9 @@ def what_the_arm_holds(cell: Cell, plan: Plan, sigma: float) -> tuple[float, tup
     dyn = cell.arm.dynamics
     held = 0.0 if dyn is None else float(payload_schedule(plan, dyn.payload, [sigma])[0])
     seg = plan.segments[int(plan.segment_index(min(sigma, plan.cycle_time_s)))]
-    near = tuple(n for n in (seg.origin, seg.target)
-                 if n in cell.stations and cell.stations[n].near)  # fmt: skip
+    near = tuple(
+        n for n in (seg.origin, seg.target) if n in cell.stations and cell.stations[n].near
+    )
     return held, near
 
 
@@ -166,6 +204,10 @@ def worst_case_hold(cell: Cell) -> tuple[float, tuple[str, ...]]:
     start-up): the heaviest cone an order can carry [kg], and every station with a fixture
     allowance (the arm may have stopped at any of them)."""
     dyn = cell.arm.dynamics
-    worst = 0.0 if dyn is None else dyn.payload.cone_mass + 3 * max(
-        (dyn.payload.portion(f) for f in cell.menu), default=0.0)  # fmt: skip
+    worst = (
+        0.0
+        if dyn is None
+        else dyn.payload.cone_mass
+        + 3 * max((dyn.payload.portion(f) for f in cell.menu), default=0.0)
+    )
     return worst, tuple(n for n, s in cell.stations.items() if s.near)

@@ -96,8 +96,9 @@ class Fallback:
 def build_lattice(cell: Cell, law: Law) -> Lattice:
     """The lattice of a cell (see the module docstring), for moves under ``law``."""
     lim = cell.arm.limits
-    axes = np.array([np.linspace(lim.position_min[j], lim.position_max[j], LATTICE_POINTS)
-                     for j in range(3)])  # fmt: skip
+    axes = np.array(
+        [np.linspace(lim.position_min[j], lim.position_max[j], LATTICE_POINTS) for j in range(3)]
+    )
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     q = level_configuration(cell.arm, grid)
     free = lim.within(q) & (singularity_margin(cell.arm, grid) >= cell.singularity_margin_m)
@@ -197,16 +198,21 @@ def roadmap_leg(lattice: Lattice, qa: FloatArray, qb: FloatArray) -> Leg | str:
         graph = csr_matrix((weight[alive], (src[alive], dst[alive])), shape=(m, m))
         _, pred = dijkstra(graph, directed=False, indices=nodes, return_predecessors=True)
         if pred[nodes + 1] < 0:
-            return (f"no level path on the {n}³ joint lattice keeps the singularity margin "
-                    f"{cell.singularity_margin_m:g} m and the clearance {cell.clearance_m:g} m "
-                    f"(searched exhaustively, {checks} exact move checks)")  # fmt: skip
+            return (
+                f"no level path on the {n}³ joint lattice keeps the singularity margin "
+                f"{cell.singularity_margin_m:g} m and the clearance {cell.clearance_m:g} m "
+                f"(searched exhaustively, {checks} exact move checks)"
+            )
         path = [nodes + 1]
         while path[-1] != nodes:
             path.append(int(pred[path[-1]]))
         path.reverse()
         # the path's edges that fail the screen (no exact check needed): drop them all at once
-        bad = [k for k in range(len(path) - 1) if not _screened(cell, q_all[path[k]],
-                                                                  q_all[path[k + 1]])]  # fmt: skip
+        bad = [
+            k
+            for k in range(len(path) - 1)
+            if not _screened(cell, q_all[path[k]], q_all[path[k + 1]])
+        ]
         if bad:
             for k in bad:
                 _drop(alive, src, dst, path[k], path[k + 1])
@@ -223,8 +229,10 @@ def roadmap_leg(lattice: Lattice, qa: FloatArray, qb: FloatArray) -> Leg | str:
         if leg is not None:
             return leg
         break  # the exact check of the chain disagrees with its moves': give up (never seen)
-    return (f"no level path found within the budget ({MAX_ROUNDS} searches, "
-            f"{EXACT_CHECK_BUDGET} exact move checks) on the {n}³ joint lattice")  # fmt: skip
+    return (
+        f"no level path found within the budget ({MAX_ROUNDS} searches, "
+        f"{EXACT_CHECK_BUDGET} exact move checks) on the {n}³ joint lattice"
+    )
 
 
 def _drop(alive: np.ndarray, src: np.ndarray, dst: np.ndarray, a: int, b: int) -> None:
@@ -283,8 +291,13 @@ def _exactly_ok(cell: Cell, law: Law, qa: FloatArray, qb: FloatArray) -> bool:
     return exactly_clear(cell, (plan_move(qa, qb, cell.arm.limits, law),))
 
 
-def _shortcut(cell: Cell, q: FloatArray, path: list[int], check: Callable[[int, int], bool],
-              more: Callable[[], bool]) -> list[int] | tuple[int, int] | None:  # fmt: skip
+def _shortcut(
+    cell: Cell,
+    q: FloatArray,
+    path: list[int],
+    check: Callable[[int, int], bool],
+    more: Callable[[], bool],
+) -> list[int] | tuple[int, int] | None:
     """The path's vertices kept by greedy shortcutting (farthest reachable first), or the
     edge (i, j) that failed the exact test itself, or None when the budget ran out."""
     out = [path[0]]

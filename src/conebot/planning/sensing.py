@@ -83,8 +83,10 @@ def zone_room(cell: Cell, q_from: np.ndarray, q_to: np.ndarray) -> tuple[float, 
     best, name = math.inf, ""
     for z in zones:
         box = z.box()
-        d = min(float(np.min(capsule_box_distance(a, b, r, box))),
-                float(np.min(point_box_distance(cone, box))) - g.cone_radius)  # fmt: skip
+        d = min(
+            float(np.min(capsule_box_distance(a, b, r, box))),
+            float(np.min(point_box_distance(cone, box))) - g.cone_radius,
+        )
         if d - slack < best:
             best, name = d - slack, z.name
     return best, name
@@ -158,8 +160,10 @@ def sensing_limited(cell: Cell, move: Move) -> tuple[Move, float] | str:
     cap = speed_cap(cell, move, room)
     if cap == 0.0:
         need = sensing_need(cell.ssm, 0.0, math.inf)
-        return (f"the people sensor must see at least {need:.3g} m from the arm even for the "
-                f"slowest move; the {what} gives {room:.3g} m")  # fmt: skip
+        return (
+            f"the people sensor must see at least {need:.3g} m from the arm even for the "
+            f"slowest move; the {what} gives {room:.3g} m"
+        )
     return capped_move(cell, move, cap), room
 
 
@@ -197,15 +201,28 @@ def sensing_check(plan: Plan, cell: Cell) -> SensingReport:
         if seg.move is None or seg.move.duration == 0.0:
             continue
         v, b = float(vb[k]), float(beta[k])
-        best_sp = max(best_sp, float(sp(p.human_speed_mps, p.reaction_time_s, 1.0, v, b,
-                                        p.intrusion_m, p.sensor_uncertainty_m,
-                                        p.robot_uncertainty_m)))  # fmt: skip
+        best_sp = max(
+            best_sp,
+            float(
+                sp(
+                    p.human_speed_mps,
+                    p.reaction_time_s,
+                    1.0,
+                    v,
+                    b,
+                    p.intrusion_m,
+                    p.sensor_uncertainty_m,
+                    p.robot_uncertainty_m,
+                )
+            ),
+        )
         need = sensing_need(p, v, b)
         where = f"'{seg.label}' at {seg.start_s:.3f} s"
         if need > best:
             best, at = need, where
         room, what = room_of(cell, seg.move)
         if need > room * (1 + 1e-9):
-            failures.append(f"the people sensor must see {need:.4g} m on {where}; the {what} "
-                            f"gives {room:.4g} m")  # fmt: skip
+            failures.append(
+                f"the people sensor must see {need:.4g} m on {where}; the {what} gives {room:.4g} m"
+            )
     return SensingReport(best_sp, best, at, not failures, tuple(failures))

@@ -72,8 +72,9 @@ class Stop:
     stations: tuple[str, ...] = ()
 
 
-def derive_stops(plan: Plan, cell: Cell, t: np.ndarray, q: np.ndarray, qd: np.ndarray,
-                 end_s: float) -> list[Stop]:  # fmt: skip
+def derive_stops(
+    plan: Plan, cell: Cell, t: np.ndarray, q: np.ndarray, qd: np.ndarray, end_s: float
+) -> list[Stop]:
     """The motion's stops, derived from the samples: a stop is a maximal run of segments in
     which nothing moves, from one segment boundary to another (zero long where one move meets
     the next). Every boundary belongs to exactly one stop."""
@@ -84,8 +85,10 @@ def derive_stops(plan: Plan, cell: Cell, t: np.ndarray, q: np.ndarray, qd: np.nd
         if hi <= lo:
             still.append(True)
             continue
-        still.append(float(np.max(np.abs(qd[lo:hi]))) <= REST_TOL
-                     and float(np.max(np.ptp(q[lo:hi], axis=0))) <= ARRIVAL_TOL)  # fmt: skip
+        still.append(
+            float(np.max(np.abs(qd[lo:hi]))) <= REST_TOL
+            and float(np.max(np.ptp(q[lo:hi], axis=0))) <= ARRIVAL_TOL
+        )
     n = len(plan.segments)
     bounds = [seg.start_s for seg in plan.segments] + [end_s]
     runs: list[tuple[int, int]] = []  # (first boundary, last) of each stop
@@ -101,12 +104,14 @@ def derive_stops(plan: Plan, cell: Cell, t: np.ndarray, q: np.ndarray, qd: np.nd
     if runs[-1][0] == n:  # ...but the cycle's end: the last segment's end
         q_at[-1] = plan.evaluate(at[-1:], "left")[0][0]
     at_st = stations_at(cell, q_at, ARRIVAL_TOL)
-    return [Stop(q_at[k], bounds[i], bounds[j] - bounds[i], at_st[k])
-            for k, (i, j) in enumerate(runs)]  # fmt: skip
+    return [
+        Stop(q_at[k], bounds[i], bounds[j] - bounds[i], at_st[k]) for k, (i, j) in enumerate(runs)
+    ]
 
 
-def route_checks(plan: Plan, cell: Cell, stops: list[Stop], end_s: float
-                 ) -> tuple[list[str], list[str], list[float]]:  # fmt: skip
+def route_checks(
+    plan: Plan, cell: Cell, stops: list[Stop], end_s: float
+) -> tuple[list[str], list[str], list[float]]:
     """Failures of the derived route, the stations visited, and the rest at each."""
     bad: list[str] = []
     try:
@@ -131,8 +136,10 @@ def route_checks(plan: Plan, cell: Cell, stops: list[Stop], end_s: float
         hits = s.stations
         if not hits:
             if s.rest_s > DWELL_TOL_S:
-                bad.append(f"the arm stands still {s.rest_s:.3f} s from {s.start_s:.3f} s at "
-                           f"q = {np.round(s.q, 6).tolist()}, which is no station")  # fmt: skip
+                bad.append(
+                    f"the arm stands still {s.rest_s:.3f} s from {s.start_s:.3f} s at "
+                    f"q = {np.round(s.q, 6).tolist()}, which is no station"
+                )
             continue  # a via point
         i = len(visited)
         want = expected[i] if i < len(expected) else None
@@ -140,38 +147,54 @@ def route_checks(plan: Plan, cell: Cell, stops: list[Stop], end_s: float
         rests.append(s.rest_s)
         at.append(s)
     if visited != list(expected):
-        bad.append(f"the motion visits {' → '.join(visited) or 'no station'}, but order "
-                   f"{' '.join(plan.order)} needs {' → '.join(expected)}")  # fmt: skip
+        bad.append(
+            f"the motion visits {' → '.join(visited) or 'no station'}, but order "
+            f"{' '.join(plan.order)} needs {' → '.join(expected)}"
+        )
     if not stops or stops[0].start_s > CONTINUITY_TOL or "home" not in stops[0].stations:
         bad.append("the cycle does not start at home at rest")
     last = stops[-1] if stops else None
-    if last is None or abs(last.start_s + last.rest_s - end_s) > CONTINUITY_TOL or (
-            "home" not in last.stations):  # fmt: skip
+    if (
+        last is None
+        or abs(last.start_s + last.rest_s - end_s) > CONTINUITY_TOL
+        or ("home" not in last.stations)
+    ):
         bad.append(f"the cycle does not end at home at rest (the motion ends at {end_s:.6f} s)")
     for i, (name, rest) in enumerate(zip(visited, rests, strict=True)):
         if i < len(need) and name == expected[i] and rest < need[i] - DWELL_TOL_S:
-            bad.append(f"the arm rests {rest:.6f} s at {name} (stop {i + 1}); the cell's "
-                       f"dwell_s there adds up to {need[i]:g} s")  # fmt: skip
+            bad.append(
+                f"the arm rests {rest:.6f} s at {name} (stop {i + 1}); the cell's "
+                f"dwell_s there adds up to {need[i]:g} s"
+            )
         elif i < len(need) and name == expected[i] and rest > need[i] + DWELL_TOL_S:
             # a longer rest at a nozzle is a bigger portion (a duplicated dwell: a double
             # one); only the SSM lengthens a rest, at run time, never the plan
-            bad.append(f"the arm rests {rest:.6f} s at {name} (stop {i + 1}), longer than "
-                       f"the cell's dwell_s there ({need[i]:g} s)")  # fmt: skip
+            bad.append(
+                f"the arm rests {rest:.6f} s at {name} (stop {i + 1}), longer than "
+                f"the cell's dwell_s there ({need[i]:g} s)"
+            )
     # the plan's claims, compared with what the motion does
-    arrivals = [(n, qc) for k, (n, qc) in enumerate(plan.arrivals)
-                if k == 0 or n != plan.arrivals[k - 1][0]]  # fmt: skip
+    arrivals = [
+        (n, qc) for k, (n, qc) in enumerate(plan.arrivals) if k == 0 or n != plan.arrivals[k - 1][0]
+    ]
     claimed = [n for n, _ in arrivals]
     if claimed != visited:
-        bad.append(f"plan.arrivals claims {' → '.join(claimed)}; the motion visits "
-                   f"{' → '.join(visited)}")  # fmt: skip
+        bad.append(
+            f"plan.arrivals claims {' → '.join(claimed)}; the motion visits {' → '.join(visited)}"
+        )
     else:
         for (n, qc), s in zip(arrivals, at, strict=True):
             if float(np.max(np.abs(np.asarray(qc) - s.q))) > ARRIVAL_TOL:
-                bad.append(f"plan.arrivals claims the arm reaches {n} at "
-                           f"{np.round(qc, 6).tolist()}; it stops at {np.round(s.q, 6).tolist()}")
+                bad.append(
+                    f"plan.arrivals claims the arm reaches {n} at "
+                    f"{np.round(qc, 6).tolist()}; it stops at {np.round(s.q, 6).tolist()}"
+                )
     dwells = [seg for seg in plan.segments if seg.kind == "dwell"]
-    dwelt = stations_at(cell, np.array([np.asarray(seg.q_from, dtype=np.float64).reshape(4)
-                                        for seg in dwells]), ARRIVAL_TOL)  # fmt: skip
+    dwelt = stations_at(
+        cell,
+        np.array([np.asarray(seg.q_from, dtype=np.float64).reshape(4) for seg in dwells]),
+        ARRIVAL_TOL,
+    )
     for seg, here in zip(dwells, dwelt, strict=True):
         if seg.origin in cell.stations:
             if seg.origin not in here:
@@ -192,20 +215,28 @@ def claim_checks(plan: Plan) -> list[str]:
     at_start, at_end = plan.positions(starts), plan.positions(ends, "left")
     bad: list[str] = []
     for k, seg in enumerate(plan.segments):
-        for what, claim, real in (("q_from", seg.q_from, at_start[k]),
-                                  ("q_to", seg.q_to, at_end[k])):  # fmt: skip
+        for what, claim, real in (
+            ("q_from", seg.q_from, at_start[k]),
+            ("q_to", seg.q_to, at_end[k]),
+        ):
             qc = np.asarray(claim, dtype=np.float64).reshape(-1)
             if qc.shape != (4,) or float(np.max(np.abs(qc - real))) > ARRIVAL_TOL:
-                bad.append(f"segment {k + 1} ('{seg.label}') claims {what} = "
-                           f"{np.round(qc, 6).tolist()}; its motion is at "
-                           f"{np.round(real, 6).tolist()}")  # fmt: skip
+                bad.append(
+                    f"segment {k + 1} ('{seg.label}') claims {what} = "
+                    f"{np.round(qc, 6).tolist()}; its motion is at "
+                    f"{np.round(real, 6).tolist()}"
+                )
     return bad
 
 
 def _station_stops(cell: Cell, stops: list[Stop]) -> list[tuple[int, str]]:
     """(index into stops, station) of each stop that is at a station with an allowance."""
-    return [(k, name) for k, s in enumerate(stops) for name, st in cell.stations.items()
-            if st.near and name in s.stations]  # fmt: skip
+    return [
+        (k, name)
+        for k, s in enumerate(stops)
+        for name, st in cell.stations.items()
+        if st.near and name in s.stations
+    ]
 
 
 def clearance_windows(cell: Cell, stops: list[Stop], end_s: float) -> Clearance:
@@ -220,8 +251,9 @@ def clearance_windows(cell: Cell, stops: list[Stop], end_s: float) -> Clearance:
     return Clearance(cell.clearance_m, tuple(relaxed))
 
 
-def recovery_checks(plan: Plan, cell: Cell, stops: list[Stop], end_s: float, rec: Recovery
-                    ) -> tuple[list[str], list[str], list[float]]:  # fmt: skip
+def recovery_checks(
+    plan: Plan, cell: Cell, stops: list[Stop], end_s: float, rec: Recovery
+) -> tuple[list[str], list[str], list[float]]:
     """Failures of a recovery move's route, the stations its stops are at, the rests there.
 
     The motion must start at ``rec.start`` at rest at t = 0, rest nowhere but at stations
@@ -233,15 +265,20 @@ def recovery_checks(plan: Plan, cell: Cell, stops: list[Stop], end_s: float, rec
         bad.append(f"a recovery move serves no order; plan.order is {' '.join(plan.order)}")
     first, last = stops[0], stops[-1]
     if first.start_s > CONTINUITY_TOL or float(np.max(np.abs(first.q - rec.start))) > ARRIVAL_TOL:
-        bad.append(f"the recovery does not start at rest where the arm is "
-                   f"(q = {np.round(rec.start, 6).tolist()})")  # fmt: skip
+        bad.append(
+            f"the recovery does not start at rest where the arm is "
+            f"(q = {np.round(rec.start, 6).tolist()})"
+        )
     if abs(last.start_s + last.rest_s - end_s) > CONTINUITY_TOL or rec.goal not in last.stations:
-        bad.append(f"the recovery does not end at {rec.goal} at rest (the motion ends at "
-                   f"{end_s:.6f} s)")  # fmt: skip
+        bad.append(
+            f"the recovery does not end at {rec.goal} at rest (the motion ends at {end_s:.6f} s)"
+        )
     for s in stops[1:-1]:
         if not s.stations and s.rest_s > DWELL_TOL_S:
-            bad.append(f"the arm stands still {s.rest_s:.3f} s from {s.start_s:.3f} s at "
-                       f"q = {np.round(s.q, 6).tolist()}, which is no station")  # fmt: skip
+            bad.append(
+                f"the arm stands still {s.rest_s:.3f} s from {s.start_s:.3f} s at "
+                f"q = {np.round(s.q, 6).tolist()}, which is no station"
+            )
     visited = [s.stations[0] if s.stations else "" for s in stops if s.stations]
     claimed_q = np.asarray(plan.arrivals[-1][1]) if plan.arrivals else None
     if claimed_q is None or float(np.max(np.abs(claimed_q - last.q))) > ARRIVAL_TOL:
@@ -253,6 +290,9 @@ def recovery_clearance(cell: Cell, stops: list[Stop], rec: Recovery) -> Clearanc
     """The cell's clearance, relaxed for ``rec.near`` stations' fixtures until the motion's
     first stop after its start (the arm may begin as close to them as their allowance)."""
     t1 = stops[1].start_s if len(stops) > 1 else stops[0].start_s + stops[0].rest_s
-    relaxed = [(-1.0, t1, f, cell.station(n).near_clearance_m) for n in rec.near
-               for f in cell.station(n).near]  # fmt: skip
+    relaxed = [
+        (-1.0, t1, f, cell.station(n).near_clearance_m)
+        for n in rec.near
+        for f in cell.station(n).near
+    ]
     return Clearance(cell.clearance_m, tuple(relaxed))

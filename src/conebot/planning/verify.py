@@ -53,8 +53,17 @@ VERIFY_DT_S = 1e-3
 LEVEL_TOL_RAD = 1e-9
 LIMIT_RTOL = 1e-9
 """Relative slack on velocity/acceleration/jerk/cone bounds (round-off only)."""
-__all__ = ["ARRIVAL_TOL", "CONTINUITY_TOL", "DWELL_TOL_S", "LEVEL_TOL_RAD", "LIMIT_RTOL",
-           "REST_TOL", "VERIFY_DT_S", "Recovery", "verify_plan"]  # fmt: skip
+__all__ = [
+    "ARRIVAL_TOL",
+    "CONTINUITY_TOL",
+    "DWELL_TOL_S",
+    "LEVEL_TOL_RAD",
+    "LIMIT_RTOL",
+    "REST_TOL",
+    "VERIFY_DT_S",
+    "Recovery",
+    "verify_plan",
+]
 
 
 def _ratio(values: np.ndarray, bounds: tuple[float, ...]) -> float:
@@ -75,27 +84,36 @@ def _timeline(plan: Plan) -> tuple[list[str], float]:
     t = 0.0
     for k, seg in enumerate(plan.segments):
         name = f"segment {k + 1} ('{seg.label}')"
-        numbers: list[ArrayLike] = [(seg.start_s, seg.duration_s), np.ravel(seg.q_from),
-                                    np.ravel(seg.q_to)]  # fmt: skip
+        numbers: list[ArrayLike] = [
+            (seg.start_s, seg.duration_s),
+            np.ravel(seg.q_from),
+            np.ravel(seg.q_to),
+        ]
         if seg.move is not None:
             p = seg.move.profile
-            numbers += [np.ravel(x) for x in (seg.move.q_from, seg.move.q_to, p.t, p.p, p.v,
-                                              p.a, p.j)]  # fmt: skip
+            numbers += [
+                np.ravel(x) for x in (seg.move.q_from, seg.move.q_to, p.t, p.p, p.v, p.a, p.j)
+            ]
         if not np.all(np.isfinite(np.concatenate(numbers, dtype=np.float64))):
             bad.append(f"{name} holds a non-finite number (NaN or inf)")
             return bad, math.nan
         if seg.move is not None and not _well_formed(seg.move.profile):
-            bad.append(f"{name}'s law is malformed (breakpoints not rising from 0, or the "
-                       "pieces' lists of unequal lengths)")  # fmt: skip
+            bad.append(
+                f"{name}'s law is malformed (breakpoints not rising from 0, or the "
+                "pieces' lists of unequal lengths)"
+            )
             return bad, math.nan
         if seg.duration_s < 0:
             bad.append(f"{name} lasts {seg.duration_s:.9g} s (negative)")
         if abs(seg.start_s - t) > CONTINUITY_TOL:
-            bad.append(f"{name} starts at {seg.start_s:.9f} s, but the one before ends at "
-                       f"{t:.9f} s (a gap or an overlap in the timeline)")  # fmt: skip
+            bad.append(
+                f"{name} starts at {seg.start_s:.9f} s, but the one before ends at "
+                f"{t:.9f} s (a gap or an overlap in the timeline)"
+            )
         if seg.move is not None and abs(seg.move.duration - seg.duration_s) > CONTINUITY_TOL:
-            bad.append(f"{name} lasts {seg.duration_s:.9f} s but its move takes "
-                       f"{seg.move.duration:.9f} s")  # fmt: skip
+            bad.append(
+                f"{name} lasts {seg.duration_s:.9f} s but its move takes {seg.move.duration:.9f} s"
+            )
         t = seg.start_s + max(seg.duration_s, 0.0)
     return bad, t
 
@@ -103,8 +121,12 @@ def _timeline(plan: Plan) -> tuple[list[str], float]:
 def _well_formed(p: Profile) -> bool:
     """K ≥ 1 pieces: K + 1 breakpoints from 0, non-decreasing, and K + 1 p, v, a, K j."""
     k = len(p.j)
-    return (k >= 1 and len(p.t) == len(p.p) == len(p.v) == len(p.a) == k + 1 and p.t[0] == 0.0
-            and all(a <= b for a, b in itertools.pairwise(p.t)))  # fmt: skip
+    return (
+        k >= 1
+        and len(p.t) == len(p.p) == len(p.v) == len(p.a) == k + 1
+        and p.t[0] == 0.0
+        and all(a <= b for a, b in itertools.pairwise(p.t))
+    )
 
 
 def _pitch(cell: Cell, q: np.ndarray) -> float:
@@ -120,12 +142,25 @@ def _label_at(plan: Plan, t: float) -> str:
 
 def _failed(failures: list[str], end_s: float) -> VerificationReport:
     nan = math.nan
-    return VerificationReport(False, tuple(failures), 0, False, nan, nan, nan, nan, nan, nan,
-                              {"timeline_ok": False}, cycle_time_s=end_s)  # fmt: skip
+    return VerificationReport(
+        False,
+        tuple(failures),
+        0,
+        False,
+        nan,
+        nan,
+        nan,
+        nan,
+        nan,
+        nan,
+        {"timeline_ok": False},
+        cycle_time_s=end_s,
+    )
 
 
-def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S, *,
-                recovery: Recovery | None = None) -> VerificationReport:  # fmt: skip
+def verify_plan(
+    plan: Plan, cell: Cell, dt: float = VERIFY_DT_S, *, recovery: Recovery | None = None
+) -> VerificationReport:
     """Check a plan against the cell, deriving everything from its motion (see the module
     docstring for the list); never raises for a bad plan, it reports.
 
@@ -147,8 +182,7 @@ def verify_plan(plan: Plan, cell: Cell, dt: float = VERIFY_DT_S, *,
         return _verify(plan, cell, dt, recovery)
 
 
-def clearance_contacts(plan: Plan, cell: Cell
-                       ) -> tuple[tuple[float, float, str, str, float], ...]:  # fmt: skip
+def clearance_contacts(plan: Plan, cell: Cell) -> tuple[tuple[float, float, str, str, float], ...]:
     """The report's ``contacts`` alone — the clearance check exactly as :func:`verify_plan`
     makes it (the stops derived from the motion, their allowances, the continuous check),
     without the other checks: the planner's first look at a plan that may need detours.
@@ -160,13 +194,15 @@ def clearance_contacts(plan: Plan, cell: Cell
         t_all, _, (q, qd, _, _) = _motion(plan)
         stops = _stops(plan, cell, t_all, q, qd, end_s)
         contacts = _contacts(plan, cell, clearance_windows(cell, stops, end_s))
-    return tuple((c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m)
-                 for c in contacts.intervals)  # fmt: skip
+    return tuple(
+        (c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m) for c in contacts.intervals
+    )
 
 
 def _motion(plan: Plan) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...]]:
     """The instants to check, the boundaries, and q, q̇, q̈, q⃛ at the instants (once per plan
     inside a :func:`~conebot.trajectory.plan.shared_work` block; read, never written)."""
+
     def make() -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...]]:
         t_all, t_edge = sample_times(plan, None)
         return t_all, t_edge, plan.evaluate(t_all)
@@ -174,22 +210,27 @@ def _motion(plan: Plan) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...]]
     return scoped(plan.segments, None, "motion", make)
 
 
-def _stops(plan: Plan, cell: Cell, t: FloatArray, q: FloatArray, qd: FloatArray, end_s: float
-           ) -> list[Stop]:  # fmt: skip
+def _stops(
+    plan: Plan, cell: Cell, t: FloatArray, q: FloatArray, qd: FloatArray, end_s: float
+) -> list[Stop]:
     """:func:`~conebot.planning.stops.derive_stops`, once per plan and cell (as _motion)."""
-    return scoped(plan.segments, cell, ("stops", end_s),
-                  lambda: derive_stops(plan, cell, t, q, qd, end_s))  # fmt: skip
+    return scoped(
+        plan.segments, cell, ("stops", end_s), lambda: derive_stops(plan, cell, t, q, qd, end_s)
+    )
 
 
 def _contacts(plan: Plan, cell: Cell, clearance: Clearance) -> ContactReport:
     """The continuous contact check against fixtures at ``clearance``, once per plan, cell
     and clearance inside a :func:`~conebot.trajectory.plan.shared_work` block."""
-    return scoped(plan.segments, cell, ("contacts", clearance),
-                  lambda: check_collisions(plan, cell, (), clearance))  # fmt: skip
+    return scoped(
+        plan.segments,
+        cell,
+        ("contacts", clearance),
+        lambda: check_collisions(plan, cell, (), clearance),
+    )
 
 
-def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
-            ) -> VerificationReport:  # fmt: skip
+def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None) -> VerificationReport:
     structural, end_s = scoped(plan.segments, None, "timeline", lambda: _timeline(plan))
     if not math.isfinite(end_s):
         return _failed(structural, end_s)
@@ -202,8 +243,14 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
         bad = ~np.all(np.isfinite(arr), axis=-1)
         if bad.any():
             k = int(plan.segment_index(tt[np.argmax(bad)]))
-            return _failed([*failures, f"the motion is not finite at t = {tt[np.argmax(bad)]:.6f} "
-                            f"s (segment '{plan.segments[k].label}')"], end_s)  # fmt: skip
+            return _failed(
+                [
+                    *failures,
+                    f"the motion is not finite at t = {tt[np.argmax(bad)]:.6f} "
+                    f"s (segment '{plan.segments[k].label}')",
+                ],
+                end_s,
+            )
     Q, QD, QDD = np.vstack([q, ql]), np.vstack([qd, qdl]), np.vstack([qdd, qddl])
     lim = cell.arm.limits
     lo, hi = np.asarray(lim.position_min), np.asarray(lim.position_max)
@@ -211,8 +258,11 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
     if not pos_ok:
         j = int(np.argmax(np.max(np.maximum(lo - Q, Q - hi), axis=0)))
         failures.append(f"joint {j + 1} leaves its position limits")
-    ratios = {"velocity": _ratio(QD, lim.velocity), "acceleration": _ratio(QDD, lim.acceleration),
-              "jerk": _ratio(np.vstack([qddd, qdddl]), lim.jerk)}  # fmt: skip
+    ratios = {
+        "velocity": _ratio(QD, lim.velocity),
+        "acceleration": _ratio(QDD, lim.acceleration),
+        "jerk": _ratio(np.vstack([qddd, qdddl]), lim.jerk),
+    }
     step = np.abs(qddr - qddl)  # acceleration steps (bang-bang, trapezoid) are infinite jerk
     for j in range(4):
         if math.isfinite(lim.jerk[j]) and np.max(step[:, j]) > 1e-6 * lim.acceleration[j]:
@@ -230,17 +280,20 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
     level = np.abs(np.arcsin(np.clip(T_fk[:, 2, 0], -1.0, 1.0)))  # x4's elevation
     level = np.where(T_fk[:, 2, 1] < 0, np.pi - level, level)  # x4 pointing upside down
     level_max = float(np.max(level))
-    level_tol = LEVEL_TOL_RAD if recovery is None else max(
-        LEVEL_TOL_RAD, _pitch(cell, recovery.start) + LEVEL_TOL_RAD)  # fmt: skip
+    level_tol = (
+        LEVEL_TOL_RAD
+        if recovery is None
+        else max(LEVEL_TOL_RAD, _pitch(cell, recovery.start) + LEVEL_TOL_RAD)
+    )
     checks["level_ok"] = level_max <= level_tol
     if not checks["level_ok"]:
-        failures.append(f"the cone tips: largest link-4 pitch {level_max:.3g} rad > "
-                        f"{level_tol:g}")  # fmt: skip
+        failures.append(f"the cone tips: largest link-4 pitch {level_max:.3g} rad > {level_tol:g}")
     margin, margin_ok = certified_margin(cell, plan, t_all, q)
     checks["singularity_ok"] = margin_ok
     if not checks["singularity_ok"]:
-        failures.append(f"singularity margin {margin:.6g} m < required "
-                        f"{cell.singularity_margin_m:g} m")  # fmt: skip
+        failures.append(
+            f"singularity margin {margin:.6g} m < required {cell.singularity_margin_m:g} m"
+        )
 
     jumps = np.max(np.abs(qr - ql), axis=1) > CONTINUITY_TOL
     moving = np.maximum(np.max(np.abs(qdr), axis=1), np.max(np.abs(qdl), axis=1)) > REST_TOL
@@ -265,29 +318,37 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
 
     contacts = _contacts(plan, cell, clearance)
     for c in contacts.intervals:
-        need = ("no contact" if c.obstacle in SHAPES else
-                f"clearance {clearance.at(c.obstacle, c.start_s):g} m")  # fmt: skip
+        need = (
+            "no contact"
+            if c.obstacle in SHAPES
+            else f"clearance {clearance.at(c.obstacle, c.start_s):g} m"
+        )
         what = "is inside" if c.min_distance_m < 0 else "comes within"
-        failures.append(f"{c.link} {what} {c.obstacle} ({c.min_distance_m:.4g} m, {need}) from "
-                        f"{c.start_s:.3f} s to {c.end_s:.3f} s ('{_label_at(plan, c.start_s)}')")
+        failures.append(
+            f"{c.link} {what} {c.obstacle} ({c.min_distance_m:.4g} m, {need}) from "
+            f"{c.start_s:.3f} s to {c.end_s:.3f} s ('{_label_at(plan, c.start_s)}')"
+        )
     checks["clearance_ok"] = contacts.collision_free
 
     cone = math.nan
     if cell.cone_accel_max_mps2 is not None:  # no closed form: the exact instants + a dt grid
         t_cone = sample_times(plan, dt)[0]
         qc, qdc, qddc, _ = plan.evaluate(t_cone)
-        acc = tcp_velocity_acceleration(cell.arm, np.vstack([qc, ql]), np.vstack([qdc, qdl]),
-                                        np.vstack([qddc, qddl]))[1]  # fmt: skip
+        acc = tcp_velocity_acceleration(
+            cell.arm, np.vstack([qc, ql]), np.vstack([qdc, qdl]), np.vstack([qddc, qddl])
+        )[1]
         cone = float(np.sqrt(np.max(np.einsum("ij,ij->i", acc, acc))))
         checks["cone_accel_ok"] = cone <= cell.cone_accel_max_mps2 * (1 + LIMIT_RTOL)
         if not checks["cone_accel_ok"]:
-            failures.append(f"cone acceleration {cone:.9g} m/s² > limit "
-                            f"{cell.cone_accel_max_mps2:.9g} m/s²")  # fmt: skip
+            failures.append(
+                f"cone acceleration {cone:.9g} m/s² > limit {cell.cone_accel_max_mps2:.9g} m/s²"
+            )
     torque_ratio: tuple[float, ...] = ()
     slowdowns: tuple[float, ...] = ()
     if cell.arm.dynamics is not None:  # issue 13: motor torques with the growing payload
-        torque = torque_check(plan, cell.arm,
-                              payload_kg=None if recovery is None else recovery.payload_kg)
+        torque = torque_check(
+            plan, cell.arm, payload_kg=None if recovery is None else recovery.payload_kg
+        )
         checks["torque_ok"] = torque.ok
         failures += [f"motor torque exceeded: {v}" for v in torque.violations]
         torque_ratio, slowdowns = torque.peak_ratio, torque.slowdowns
@@ -300,8 +361,9 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
         failures.append(f"cycle time {end_s:.3f} s > max_cycle_s {cell.max_cycle_s:g} s")
     checks["claims_ok"] = abs(plan.cycle_time_s - end_s) <= CONTINUITY_TOL
     if not checks["claims_ok"]:
-        failures.append(f"the plan claims a cycle of {plan.cycle_time_s:.6f} s; its motion "
-                        f"lasts {end_s:.6f} s")  # fmt: skip
+        failures.append(
+            f"the plan claims a cycle of {plan.cycle_time_s:.6f} s; its motion lasts {end_s:.6f} s"
+        )
     return VerificationReport(
         ok=not failures,
         failures=tuple(failures),
@@ -320,8 +382,9 @@ def _verify(plan: Plan, cell: Cell, dt: float, recovery: Recovery | None
         min_clearance_m=contacts.min_distance_m,
         clearance_pair=contacts.min_distance_pair,
         clearance_t_s=contacts.min_distance_t_s,
-        contacts=tuple((c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m)
-                       for c in contacts.intervals),
+        contacts=tuple(
+            (c.start_s, c.end_s, c.link, c.obstacle, c.min_distance_m) for c in contacts.intervals
+        ),
         peak_torque_ratio=torque_ratio,
         torque_slowdowns=slowdowns,
         max_protective_m=sensing.protective_max_m,

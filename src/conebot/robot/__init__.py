@@ -34,16 +34,42 @@ if TYPE_CHECKING:  # pragma: no cover - the names as type checkers see them
     from conebot.robot.ideal import IdealDriver, cell_limits
     from conebot.robot.mujoco import MujocoDriver
 
-_HOME = {"Clock": "clock", "ManualClock": "clock", "PacedClock": "clock", "WallClock": "clock",
-         "BaseDriver": "driver", "Driver": "driver", "DriverError": "driver",
-         "DriverFault": "driver", "DriverLimits": "driver", "JointFault": "driver",
-         "JointState": "driver", "DynamixelDriver": "dynamixel", "IdealDriver": "ideal",
-         "cell_limits": "ideal", "MujocoDriver": "mujoco"}  # fmt: skip
+_HOME = {
+    "Clock": "clock",
+    "ManualClock": "clock",
+    "PacedClock": "clock",
+    "WallClock": "clock",
+    "BaseDriver": "driver",
+    "Driver": "driver",
+    "DriverError": "driver",
+    "DriverFault": "driver",
+    "DriverLimits": "driver",
+    "JointFault": "driver",
+    "JointState": "driver",
+    "DynamixelDriver": "dynamixel",
+    "IdealDriver": "ideal",
+    "cell_limits": "ideal",
+    "MujocoDriver": "mujoco",
+}
 """The module each public name lives in."""
 
-__all__ = ["BaseDriver", "Clock", "Driver", "DriverError", "DriverFault", "DriverLimits",
-           "DynamixelDriver", "IdealDriver", "JointFault", "JointState", "ManualClock",
-           "MujocoDriver", "PacedClock", "WallClock", "cell_limits"]  # fmt: skip
+__all__ = [
+    "BaseDriver",
+    "Clock",
+    "Driver",
+    "DriverError",
+    "DriverFault",
+    "DriverLimits",
+    "DynamixelDriver",
+    "IdealDriver",
+    "JointFault",
+    "JointState",
+    "ManualClock",
+    "MujocoDriver",
+    "PacedClock",
+    "WallClock",
+    "cell_limits",
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -78,8 +78,9 @@ class JointStatePacker:
         60
     """
 
-    def __init__(self, names: Sequence[str], lengths: tuple[int, int, int],
-                 frame_id: str = "") -> None:  # fmt: skip
+    def __init__(
+        self, names: Sequence[str], lengths: tuple[int, int, int], frame_id: str = ""
+    ) -> None:
         if any(n not in (0, len(names)) for n in lengths):
             raise InputError.invalid("lengths", lengths, f"each 0 or {len(names)}", "argument")
         lay = Layout()
@@ -95,13 +96,15 @@ class JointStatePacker:
         self.lengths = lengths
         self.template = lay.template()
 
-    def pack(self, ns: int, position: Sequence[float], velocity: Sequence[float],
-             effort: Sequence[float]) -> bytes:  # fmt: skip
+    def pack(
+        self, ns: int, position: Sequence[float], velocity: Sequence[float], effort: Sequence[float]
+    ) -> bytes:
         """The message stamped ``ns`` [ns since the epoch] (arrays of the packer's lengths)."""
         buf = bytearray(self.template)
         struct.pack_into("<iI", buf, self.at_stamp, ns // NS, ns % NS)
-        for (at, st), values, n in zip(self.at, (position, velocity, effort), self.lengths,
-                                       strict=True):  # fmt: skip
+        for (at, st), values, n in zip(
+            self.at, (position, velocity, effort), self.lengths, strict=True
+        ):
             if n:
                 st.pack_into(buf, at, *values)
         return bytes(buf)

@@ -26,9 +26,20 @@ from conebot.errors import ConebotError, InputError
 
 DOF = 4
 """Joints every driver serves."""
-FAULT_KINDS = ("no answer", "overload", "overheating", "electrical", "encoder",
-               "input voltage", "stalled", "saturated", "collision", "lost feedback",
-               "tracking", "watchdog")  # fmt: skip
+FAULT_KINDS = (
+    "no answer",
+    "overload",
+    "overheating",
+    "electrical",
+    "encoder",
+    "input voltage",
+    "stalled",
+    "saturated",
+    "collision",
+    "lost feedback",
+    "tracking",
+    "watchdog",
+)
 """What a :class:`JointFault` may say (hardware error bits, twin faults, the loop's own)."""
 
 
@@ -142,8 +153,9 @@ class Driver(Protocol):
 
     def __enter__(self) -> Driver: ...
 
-    def __exit__(self, et: type[BaseException] | None, ev: BaseException | None,
-                 tb: TracebackType | None) -> None: ...  # fmt: skip
+    def __exit__(
+        self, et: type[BaseException] | None, ev: BaseException | None, tb: TracebackType | None
+    ) -> None: ...
 
 
 JUMP_PERIODS = 2.0
@@ -165,9 +177,14 @@ def check_step(limits: DriverLimits, last: FloatArray, q: FloatArray, period_s: 
     over = np.flatnonzero(step > bound)
     if over.size:
         j = int(over[0])
-        raise InputError.invalid(f"q[{j + 1}]", float(q[j]), f"within {bound[j]:.4g} rad of the "
-                                 f"last set point {float(last[j]):.6g} (a step of "
-                                 f"{step[j]:.4g} rad is a jump)", "driver command")  # fmt: skip
+        raise InputError.invalid(
+            f"q[{j + 1}]",
+            float(q[j]),
+            f"within {bound[j]:.4g} rad of the "
+            f"last set point {float(last[j]):.6g} (a step of "
+            f"{step[j]:.4g} rad is a jump)",
+            "driver command",
+        )
 
 
 def check_command(limits: DriverLimits, q: FloatArray, qd_ff: FloatArray) -> None:
@@ -183,12 +200,14 @@ def check_command(limits: DriverLimits, q: FloatArray, qd_ff: FloatArray) -> Non
     for j in range(DOF):
         lo, hi = float(limits.position_min[j]), float(limits.position_max[j])
         if not (math.isfinite(q[j]) and lo <= q[j] <= hi):
-            raise InputError.invalid(f"q[{j + 1}]", float(q[j]), f"{lo:.6g}..{hi:.6g} [rad]",
-                                     "driver command")  # fmt: skip
+            raise InputError.invalid(
+                f"q[{j + 1}]", float(q[j]), f"{lo:.6g}..{hi:.6g} [rad]", "driver command"
+            )
         vmax = float(limits.velocity_max[j])
         if not (math.isfinite(qd_ff[j]) and abs(qd_ff[j]) <= vmax):
-            raise InputError.invalid(f"qd_ff[{j + 1}]", float(qd_ff[j]),
-                                     f"|q̇| ≤ {vmax:.6g} [rad/s]", "driver command")  # fmt: skip
+            raise InputError.invalid(
+                f"qd_ff[{j + 1}]", float(qd_ff[j]), f"|q̇| ≤ {vmax:.6g} [rad/s]", "driver command"
+            )
 
 
 class BaseDriver:
@@ -220,8 +239,9 @@ class BaseDriver:
         self.connect()
         return self
 
-    def __exit__(self, et: type[BaseException] | None, ev: BaseException | None,
-                 tb: TracebackType | None) -> None:  # fmt: skip
+    def __exit__(
+        self, et: type[BaseException] | None, ev: BaseException | None, tb: TracebackType | None
+    ) -> None:
         self.close()
 
     def _need(self, torque: bool = False) -> None:

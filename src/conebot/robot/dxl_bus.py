@@ -22,10 +22,14 @@ RETRIES = 3
 LOST_RETRIES = 1
 """Extra tries of one servo's feedback when its Sync Read status was lost (a cycle stays short:
 the loop tolerates ``lost_frames_max`` lost frames)."""
-COMM_WORDS = {-1000: "the port is busy", -1001: "the instruction could not be sent",
-              -1002: "no status packet", -2000: "an invalid instruction packet",
-              -3001: "no status packet (timeout)",
-              -3002: "a garbled status packet (bad CRC or length)"}  # fmt: skip
+COMM_WORDS = {
+    -1000: "the port is busy",
+    -1001: "the instruction could not be sent",
+    -1002: "no status packet",
+    -2000: "an invalid instruction packet",
+    -3001: "no status packet (timeout)",
+    -3002: "a garbled status packet (bad CRC or length)",
+}
 """The SDK's communication results, in words."""
 
 
@@ -34,8 +38,9 @@ def _sdk() -> Any:
     try:
         import dynamixel_sdk
     except ImportError:
-        raise DriverError("the dynamixel driver needs the dynamixel-sdk package: "
-                          "pip install 'conebot[robot]'") from None  # fmt: skip
+        raise DriverError(
+            "the dynamixel driver needs the dynamixel-sdk package: pip install 'conebot[robot]'"
+        ) from None
     return dynamixel_sdk
 
 
@@ -46,8 +51,9 @@ def _check_port_path(port: str) -> None:
     try:
         mode = os.stat(port).st_mode
     except FileNotFoundError:
-        raise DriverError(f"serial port {port!r} does not exist (is the USB adapter plugged "
-                          "in?)") from None  # fmt: skip
+        raise DriverError(
+            f"serial port {port!r} does not exist (is the USB adapter plugged in?)"
+        ) from None
     except OSError as exc:
         raise DriverError(f"serial port {port!r} cannot be examined: {exc.strerror}") from None
     if not stat.S_ISCHR(mode):
@@ -82,15 +88,18 @@ class DxlBus:
         self.sdk = sdk = _sdk()
         port = sdk.PortHandler(self.port_name)
         if port.getCFlagBaud(self.baud) <= 0:
-            raise DriverError(f"baud = {self.baud} is not a speed the dynamixel-sdk can set; "
-                              "allowed: 57600, 115200, 1000000, 2000000, 3000000, 4000000")
+            raise DriverError(
+                f"baud = {self.baud} is not a speed the dynamixel-sdk can set; "
+                "allowed: 57600, 115200, 1000000, 2000000, 3000000, 4000000"
+            )
         _check_port_path(self.port_name)
         try:
             port.setBaudRate(self.baud)  # opens the port
         except OSError as exc:
             hint = " (is the user in the dialout group?)" if exc.errno == 13 else ""
-            raise DriverError(f"serial port {self.port_name!r} cannot be opened: {exc}{hint}"
-                              ) from None  # fmt: skip
+            raise DriverError(
+                f"serial port {self.port_name!r} cannot be opened: {exc}{hint}"
+            ) from None
         self.port, self.ph = port, sdk.PacketHandler(2.0)
         self._write = sdk.GroupSyncWrite(port, self.ph, *dxl.REGISTERS["goal_position"])
 
@@ -105,8 +114,9 @@ class DxlBus:
         except OSError as exc:  # pyserial's SerialException is an OSError
             raise DriverError(f"{self.port_name}: {what} failed: {exc}") from None
 
-    def txrx(self, j: int, what: str, fn: Callable[..., Any], *args: Any,
-             tries: int | None = None) -> tuple[Any, int]:  # fmt: skip
+    def txrx(
+        self, j: int, what: str, fn: Callable[..., Any], *args: Any, tries: int | None = None
+    ) -> tuple[Any, int]:
         """Run an SDK call returning ``(..., result, error)`` on servo j until it answers.
 
         Returns:
@@ -118,17 +128,20 @@ class DxlBus:
             result, error = out[-2], out[-1]
             if result == self.sdk.COMM_SUCCESS:
                 return (out[0] if len(out) == 3 else None), int(error)
-        raise DriverError(f"{self.port_name}: no answer from {self.servo(j)} to {what} after "
-                          f"{tries or self.retries} tries: {COMM_WORDS.get(result, result)}")
+        raise DriverError(
+            f"{self.port_name}: no answer from {self.servo(j)} to {what} after "
+            f"{tries or self.retries} tries: {COMM_WORDS.get(result, result)}"
+        )
 
     def check_status(self, j: int, what: str, error: int) -> None:
         """Refuse a status packet's error byte (the alert bit aside) from servo j."""
         code = error & ~dxl.ALERT
         if code:
-            raise DriverError(f"{self.port_name}: {self.servo(j)} refused {what}: "
-                              f"{dxl.PROTOCOL_ERRORS.get(code, code)}"
-                              + (" (the servo reports a hardware error)"
-                                 if error & dxl.ALERT else ""))  # fmt: skip
+            raise DriverError(
+                f"{self.port_name}: {self.servo(j)} refused {what}: "
+                f"{dxl.PROTOCOL_ERRORS.get(code, code)}"
+                + (" (the servo reports a hardware error)" if error & dxl.ALERT else "")
+            )
 
     def read_reg(self, j: int, name: str) -> int:
         """The register ``name`` (:data:`~conebot.robot.dxl_table.REGISTERS`) of servo j."""
@@ -148,8 +161,9 @@ class DxlBus:
 
     def block(self, j: int, addr: int, size: int) -> bytes:
         """``size`` bytes of servo j's control table from ``addr``."""
-        data, error = self.txrx(j, f"a read of {size} bytes at {addr}", self.ph.readTxRx,
-                                addr, size)  # fmt: skip
+        data, error = self.txrx(
+            j, f"a read of {size} bytes at {addr}", self.ph.readTxRx, addr, size
+        )
         self.check_status(j, f"a read at {addr}", error & ~dxl.ALERT)
         return bytes(data)
 
@@ -160,8 +174,9 @@ class DxlBus:
         ids = list(self.ids)
         # The SDK's GroupSyncRead drops each status packet's error byte (the alert bit): its
         # two halves, syncReadTx and readRx, keep it.
-        sent = self.call("a sync read", self.ph.syncReadTx, self.port, addr, size, ids,
-                          len(ids), False)  # fmt: skip
+        sent = self.call(
+            "a sync read", self.ph.syncReadTx, self.port, addr, size, ids, len(ids), False
+        )
         data: list[bytes | None] = [None] * DOF
         errors, why = [0] * DOF, ["no status packet"] * DOF
         for j, sid in enumerate(ids):
@@ -172,13 +187,17 @@ class DxlBus:
             if result == self.sdk.COMM_SUCCESS and not error & ~dxl.ALERT:
                 data[j], errors[j] = bytes(raw), int(error)
             else:
-                why[j] = (COMM_WORDS.get(result, str(result)) if result != self.sdk.COMM_SUCCESS
-                          else dxl.PROTOCOL_ERRORS.get(error & ~dxl.ALERT, str(error)))  # fmt: skip
+                why[j] = (
+                    COMM_WORDS.get(result, str(result))
+                    if result != self.sdk.COMM_SUCCESS
+                    else dxl.PROTOCOL_ERRORS.get(error & ~dxl.ALERT, str(error))
+                )
         for j in range(DOF):  # a lost status, once more on its own
             if data[j] is None:
                 try:
-                    raw, error = self.txrx(j, "a feedback read", self.ph.readTxRx, addr, size,
-                                           tries=LOST_RETRIES)  # fmt: skip
+                    raw, error = self.txrx(
+                        j, "a feedback read", self.ph.readTxRx, addr, size, tries=LOST_RETRIES
+                    )
                 except DriverError:
                     continue
                 if not error & ~dxl.ALERT:
@@ -192,8 +211,10 @@ class DxlBus:
             self._write.addParam(sid, list(int(tk).to_bytes(4, "little", signed=True)))
         result = self.call("a sync write of goal positions", self._write.txPacket)
         if result != self.sdk.COMM_SUCCESS:
-            raise DriverError(f"{self.port_name}: the sync write of goal positions failed: "
-                              f"{COMM_WORDS.get(result, result)}")  # fmt: skip
+            raise DriverError(
+                f"{self.port_name}: the sync write of goal positions failed: "
+                f"{COMM_WORDS.get(result, result)}"
+            )
 
     def close(self) -> None:
         """Close the port."""

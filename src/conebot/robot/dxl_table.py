@@ -63,12 +63,23 @@ WATCHDOG_UNIT_S = 0.02
 """Bus watchdog (98) counts 20 ms a unit, 1..127 (0 off; −1 reads back after it expired)."""
 ALERT = 0x80
 """Status packet error byte: the servo's hardware error status is not 0."""
-PROTOCOL_ERRORS = {1: "result fail", 2: "instruction error", 3: "CRC error",
-                   4: "data range error", 5: "data length error", 6: "data limit error",
-                   7: "access error"}  # fmt: skip
+PROTOCOL_ERRORS = {
+    1: "result fail",
+    2: "instruction error",
+    3: "CRC error",
+    4: "data range error",
+    5: "data length error",
+    6: "data limit error",
+    7: "access error",
+}
 """Status packet error numbers (the low 7 bits of the error byte), Protocol 2.0."""
-HARDWARE_ERRORS = {0: "input voltage", 2: "overheating", 3: "encoder", 4: "electrical",
-                   5: "overload"}  # fmt: skip
+HARDWARE_ERRORS = {
+    0: "input voltage",
+    2: "overheating",
+    3: "encoder",
+    4: "electrical",
+    5: "overload",
+}
 """Hardware error status (70): bit → :data:`~conebot.robot.driver.FAULT_KINDS` entry."""
 
 
@@ -94,10 +105,15 @@ class Model:
         return self.stall_torque / self.stall_current
 
 
-MODELS = {m.name: m for m in (Model("XM430-W210", 1030, 3.0, 2.3),
-                              Model("XM430-W350", 1020, 4.1, 2.3),
-                              Model("XM540-W150", 1130, 7.3, 4.4),
-                              Model("XM540-W270", 1120, 10.6, 4.4))}  # fmt: skip
+MODELS = {
+    m.name: m
+    for m in (
+        Model("XM430-W210", 1030, 3.0, 2.3),
+        Model("XM430-W350", 1020, 4.1, 2.3),
+        Model("XM540-W150", 1130, 7.3, 4.4),
+        Model("XM540-W270", 1120, 10.6, 4.4),
+    )
+}
 """The models a cell may name (:data:`~conebot.model.cell.DXL_MODELS`), by name."""
 
 
@@ -170,6 +186,9 @@ def faults_from_hardware_error(joint: int, bits: int, servo_id: int) -> tuple[Jo
     for bit in range(8):
         if bits >> bit & 1:
             kind = HARDWARE_ERRORS.get(bit, "electrical")
-            out.append(JointFault(joint, kind, f"id {servo_id}: hardware error status "
-                                               f"0x{bits:02x}, bit {bit}"))  # fmt: skip
+            out.append(
+                JointFault(
+                    joint, kind, f"id {servo_id}: hardware error status 0x{bits:02x}, bit {bit}"
+                )
+            )
     return tuple(out)

@@ -56,14 +56,23 @@ class DynamixelDriver(BaseDriver):
 
     name = "dynamixel"
 
-    def __init__(self, cell: Cell, port: str, *, baud: int | None = None,
-                 clock: Clock | None = None, retries: int = RETRIES) -> None:  # fmt: skip
+    def __init__(
+        self,
+        cell: Cell,
+        port: str,
+        *,
+        baud: int | None = None,
+        clock: Clock | None = None,
+        retries: int = RETRIES,
+    ) -> None:
         p = cell.driver
         super().__init__(cell_limits(cell), p.rate_hz, p.watchdog_s)
         where = f"{cell.source}: driver"
         if len(p.ids) != DOF or len(p.models) != DOF:
-            raise DriverError(f"{where}: the dynamixel driver needs 4 servo ids and models; the "
-                              f"cell names ids = {list(p.ids)}, models = {list(p.models)}")
+            raise DriverError(
+                f"{where}: the dynamixel driver needs 4 servo ids and models; the "
+                f"cell names ids = {list(p.ids)}, models = {list(p.models)}"
+            )
         if isinstance(retries, bool) or not isinstance(retries, int) or not 1 <= retries <= 10:
             raise InputError.invalid("retries", retries, "an integer 1..10", "dynamixel driver")
         self.cell, self.params, self.port_name = cell, p, str(port)
@@ -78,7 +87,8 @@ class DynamixelDriver(BaseDriver):
                 raise DriverError(
                     f"{where}: joint {j + 1}'s limits {deg[0]:.6g}..{deg[1]:.6g}° map to ticks "
                     f"{lo[j]:.0f}..{hi[j]:.0f} with its zero_offset_deg, direction and "
-                    f"gear_ratio; position mode allows 0..{dxl.MAX_TICK} (one motor turn)")
+                    f"gear_ratio; position mode allows 0..{dxl.MAX_TICK} (one motor turn)"
+                )
         # the position limits written to each servo (4,) [ticks]
         self.positions_min, self.positions_max = lo.astype(int), hi.astype(int)
         self._bus = DxlBus(self.port_name, self.baud, p.ids, retries)
@@ -110,29 +120,35 @@ class DynamixelDriver(BaseDriver):
                 number, _ = self._bus.txrx(j, "a ping", self._bus.ph.ping)
             except DriverError as exc:
                 if j == 0:
-                    raise DriverError(f"{exc}; is {self.port_name} a Dynamixel bus at "
-                                      f"{self.baud} bit/s, with the servos powered?") from None
+                    raise DriverError(
+                        f"{exc}; is {self.port_name} a Dynamixel bus at "
+                        f"{self.baud} bit/s, with the servos powered?"
+                    ) from None
                 raise DriverError(f"{exc} (joints 1..{j} answered)") from None
             expected = dxl.MODELS[want].number
             if number != expected:
                 raise DriverError(
                     f"{self.port_name}: {self._bus.servo(j)} is model number {number} "
                     f"({dxl.model_name(number)}); the cell ({self.cell.source}: driver.models) "
-                    f"says {want} (model number {expected})")
+                    f"says {want} (model number {expected})"
+                )
 
     def _configure(self, j: int) -> bool:
         """Position mode and the position limits on servo j (written only where they differ);
         returns whether its torque is on."""
         torque = self._bus.read_reg(j, "torque_enable") == 1
-        want = {"operating_mode": dxl.POSITION_MODE,
-                "max_position_limit": int(self.positions_max[j]),
-                "min_position_limit": int(self.positions_min[j])}  # fmt: skip
+        want = {
+            "operating_mode": dxl.POSITION_MODE,
+            "max_position_limit": int(self.positions_max[j]),
+            "min_position_limit": int(self.positions_min[j]),
+        }
         differ = {k: v for k, v in want.items() if self._bus.read_reg(j, k) != v}
         if differ and torque:
             raise DriverError(
                 f"{self.port_name}: {self._bus.servo(j)} has its torque on and its "
                 f"{', '.join(differ)} differ from the cell's ({differ}); these are EEPROM, "
-                "writable only with the torque off: turn it off (release) and connect again")
+                "writable only with the torque off: turn it off (release) and connect again"
+            )
         for k, v in differ.items():
             self._bus.write_reg(j, k, v)
         return torque
@@ -153,10 +169,16 @@ class DynamixelDriver(BaseDriver):
         out = []
         for j in range(DOF):
             if self._bus.read_reg(j, "bus_watchdog") == 0xFF:  # −1: it expired
-                out.append(JointFault(j + 1, "watchdog", f"id {self.params.ids[j]}: no "
-                                      f"instruction for {t - self._last_tx:.3f} s ≥ "
-                                      f"{self._watchdog_units * dxl.WATCHDOG_UNIT_S:g} s; the "
-                                      "servo holds until hold()"))  # fmt: skip
+                out.append(
+                    JointFault(
+                        j + 1,
+                        "watchdog",
+                        f"id {self.params.ids[j]}: no "
+                        f"instruction for {t - self._last_tx:.3f} s ≥ "
+                        f"{self._watchdog_units * dxl.WATCHDOG_UNIT_S:g} s; the "
+                        "servo holds until hold()",
+                    )
+                )
         return out
 
     def _read(self) -> JointState:
@@ -169,12 +191,15 @@ class DynamixelDriver(BaseDriver):
         for j, block in enumerate(data):
             if block is None:
                 raw[2, j] = np.nan
-                faults.append(JointFault(j + 1, "lost feedback",
-                                         f"id {self.params.ids[j]}: {why[j]}"))  # fmt: skip
+                faults.append(
+                    JointFault(j + 1, "lost feedback", f"id {self.params.ids[j]}: {why[j]}")
+                )
                 continue
-            raw[:, j] = (int.from_bytes(block[0:2], "little", signed=True),
-                         int.from_bytes(block[2:6], "little", signed=True),
-                         int.from_bytes(block[6:10], "little", signed=True))  # fmt: skip
+            raw[:, j] = (
+                int.from_bytes(block[0:2], "little", signed=True),
+                int.from_bytes(block[2:6], "little", signed=True),
+                int.from_bytes(block[6:10], "little", signed=True),
+            )
             if errors[j] & dxl.ALERT:
                 status = self._bus.block(j, *dxl.STATUS_BLOCK)
                 torque_on = torque_on and status[0] == 1
@@ -197,12 +222,14 @@ class DynamixelDriver(BaseDriver):
         data, _, why = self._bus.sync_read()
         lost = [f"{self._bus.servo(j)}: {why[j]}" for j, b in enumerate(data) if b is None]
         if lost:
-            raise DriverError(f"{self.port_name}: cannot hold without the present positions: "
-                              + "; ".join(lost))  # fmt: skip
+            raise DriverError(
+                f"{self.port_name}: cannot hold without the present positions: " + "; ".join(lost)
+            )
         for j in range(DOF):  # a watchdog that expired makes goal writes read-only
             self._bus.write_reg(j, "bus_watchdog", 0)
-        self._bus.sync_write_goal([int.from_bytes(b[6:10], "little", signed=True)
-                               for b in data if b is not None])  # fmt: skip
+        self._bus.sync_write_goal(
+            [int.from_bytes(b[6:10], "little", signed=True) for b in data if b is not None]
+        )
         for j in range(DOF):
             self._bus.write_reg(j, "torque_enable", 1)
         self._arm_watchdog()

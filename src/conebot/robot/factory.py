@@ -22,9 +22,16 @@ SIMULATED = ("ideal", "mujoco")
 """Backends that run on any clock (faster than real time too)."""
 
 
-def make_driver(kind: str, cell: Cell, clock: Clock, *, port: str | None = None,
-                baud: int | None = None, state_path: str | Path | None = None,
-                **options: Any) -> Driver:  # fmt: skip
+def make_driver(
+    kind: str,
+    cell: Cell,
+    clock: Clock,
+    *,
+    port: str | None = None,
+    baud: int | None = None,
+    state_path: str | Path | None = None,
+    **options: Any,
+) -> Driver:
     """A driver of the given kind for the cell, not yet connected.
 
     Args:
@@ -54,8 +61,9 @@ def make_driver(kind: str, cell: Cell, clock: Clock, *, port: str | None = None,
 
         return DynamixelDriver(cell, port, baud=baud, clock=clock, **options)  # type: ignore[no-any-return]
     if port:
-        raise InputError.invalid("port", port, "no port: the port is for the dynamixel driver",
-                                 "argument")  # fmt: skip
+        raise InputError.invalid(
+            "port", port, "no port: the port is for the dynamixel driver", "argument"
+        )
     if kind == "ideal":
         return IdealDriver(cell, clock=clock, state_path=state_path, **options)
     from conebot.robot.mujoco import MujocoDriver

@@ -35,11 +35,17 @@ def cell_limits(cell: Cell) -> DriverLimits:
     """
     lim = cell.arm.limits
     dyn = cell.arm.dynamics
-    effort = (np.full(DOF, np.inf) if dyn is None
-              else np.array([m.torque_max for m in dyn.motors], dtype=np.float64))  # fmt: skip
-    return DriverLimits(np.array(lim.position_min, dtype=np.float64),
-                        np.array(lim.position_max, dtype=np.float64),
-                        np.array(lim.velocity, dtype=np.float64), effort)  # fmt: skip
+    effort = (
+        np.full(DOF, np.inf)
+        if dyn is None
+        else np.array([m.torque_max for m in dyn.motors], dtype=np.float64)
+    )
+    return DriverLimits(
+        np.array(lim.position_min, dtype=np.float64),
+        np.array(lim.position_max, dtype=np.float64),
+        np.array(lim.velocity, dtype=np.float64),
+        effort,
+    )
 
 
 class PositionFile:
@@ -56,8 +62,9 @@ class PositionFile:
         try:
             self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
-            raise DriverError(f"ideal driver: cannot open its position file {self.path}: "
-                              f"{exc.strerror}") from None  # fmt: skip
+            raise DriverError(
+                f"ideal driver: cannot open its position file {self.path}: {exc.strerror}"
+            ) from None
 
     def read(self) -> FloatArray | None:
         """The kept position (4,) [rad], or None when the file holds none."""
@@ -100,14 +107,23 @@ class IdealDriver(BaseDriver):
 
     name = "ideal"
 
-    def __init__(self, cell: Cell, *, clock: Clock | None = None, q0: FloatArray | None = None,
-                 state_path: str | Path | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        cell: Cell,
+        *,
+        clock: Clock | None = None,
+        q0: FloatArray | None = None,
+        state_path: str | Path | None = None,
+    ) -> None:
         p = cell.driver
         super().__init__(cell_limits(cell), p.rate_hz, p.watchdog_s)
         self.clock = clock if clock is not None else ManualClock()
         home = cell.station("home").q
-        self._q = (np.array(home, dtype=np.float64) if q0 is None
-                   else check_array(q0, 4, "q0").reshape(4).copy())  # fmt: skip
+        self._q = (
+            np.array(home, dtype=np.float64)
+            if q0 is None
+            else check_array(q0, 4, "q0").reshape(4).copy()
+        )
         self._qd = np.zeros(DOF)
         self._faults: tuple[JointFault, ...] = ()
         self._last_cmd = -math.inf
@@ -124,8 +140,9 @@ class IdealDriver(BaseDriver):
             self._store = PositionFile(self._state_path)
             kept = self._store.read()
             lim = self.limits
-            if kept is not None and bool(np.all((kept >= lim.position_min)
-                                                & (kept <= lim.position_max))):  # fmt: skip
+            if kept is not None and bool(
+                np.all((kept >= lim.position_min) & (kept <= lim.position_max))
+            ):
                 self._q = kept
             else:
                 self._store.write(self._q)
@@ -140,8 +157,9 @@ class IdealDriver(BaseDriver):
         now = self.clock.now()
         if now - self._last_cmd > self.watchdog_s:  # no command for a while: it stands still
             self._qd = np.zeros(DOF)
-        return JointState(now, self._q.copy(), self._qd.copy(), np.zeros(DOF), self._faults,
-                          self.torque_on)  # fmt: skip
+        return JointState(
+            now, self._q.copy(), self._qd.copy(), np.zeros(DOF), self._faults, self.torque_on
+        )
 
     def _command(self, q: FloatArray, qd_ff: FloatArray) -> None:
         self._q, self._qd = q.copy(), qd_ff.copy()

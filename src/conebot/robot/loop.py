@@ -178,14 +178,19 @@ class ControlLoop:
             (a flight recorder: :mod:`conebot.robot.recorder`).
     """
 
-    def __init__(self, driver: Driver, cell: Cell, clock: Clock, *,
-                 people: Callable[[float], People] = no_people,
-                 command: Callable[[], str | None] = lambda: None,
-                 on_tick: Callable[[LoopTick], None] | None = None,
-                 on_event: Callable[[str, dict[str, Any]], None] | None = None,
-                 trace: bool = True,
-                 on_read: Callable[[float, JointState, FloatArray], None] | None = None,
-                 ) -> None:  # fmt: skip
+    def __init__(
+        self,
+        driver: Driver,
+        cell: Cell,
+        clock: Clock,
+        *,
+        people: Callable[[float], People] = no_people,
+        command: Callable[[], str | None] = lambda: None,
+        on_tick: Callable[[LoopTick], None] | None = None,
+        on_event: Callable[[str, dict[str, Any]], None] | None = None,
+        trace: bool = True,
+        on_read: Callable[[float, JointState, FloatArray], None] | None = None,
+    ) -> None:
         self.driver, self.cell, self.clock = driver, cell, clock
         self.people, self.command = people, command
         self.on_tick, self.on_event, self.trace = on_tick, on_event, trace
@@ -249,10 +254,22 @@ class ControlLoop:
             except DriverError:
                 pass
             self._event("end", outcome=outcome, reason=reason, t_s=t_sim, sigma=mon.sigma)
-            return RunResult(outcome, reason, t_sim, mon.sigma, state, q_cmd, err_max,
-                             tuple(mon.events), faults, k, np.array(tr_t),
-                             np.array(tr_q).reshape(-1, 4), np.array(tr_c).reshape(-1, 4),
-                             np.array(tr_r))  # fmt: skip
+            return RunResult(
+                outcome,
+                reason,
+                t_sim,
+                mon.sigma,
+                state,
+                q_cmd,
+                err_max,
+                tuple(mon.events),
+                faults,
+                k,
+                np.array(tr_t),
+                np.array(tr_q).reshape(-1, 4),
+                np.array(tr_c).reshape(-1, 4),
+                np.array(tr_r),
+            )
 
         while True:
             t_k = t0 + k * period
@@ -280,9 +297,11 @@ class ControlLoop:
                 over = np.flatnonzero(err > self.tolerance)
                 if over.size:
                     j = int(over[np.argmax(err[over] - self.tolerance[over])])
-                    reason = (f"joint {j + 1} tracking error {math.degrees(err[j]):.3f}° > "
-                              f"tolerance {math.degrees(self.tolerance[j]):g}° at t = "
-                              f"{t_sim:.3f} s")  # fmt: skip
+                    reason = (
+                        f"joint {j + 1} tracking error {math.degrees(err[j]):.3f}° > "
+                        f"tolerance {math.degrees(self.tolerance[j]):g}° at t = "
+                        f"{t_sim:.3f} s"
+                    )
                     f = (JointFault(j + 1, "tracking", reason),)
                     return end("tracking", reason, f)
             if self.trace:
@@ -316,14 +335,21 @@ class ControlLoop:
                     if why:
                         last = mon.step(t_sim, stop=why)
                     else:
-                        last = mon.step(t_sim, ppl.centers, radii, list(ppl.speeds),
-                                        list(ppl.names))  # fmt: skip
+                        last = mon.step(
+                            t_sim, ppl.centers, radii, list(ppl.speeds), list(ppl.names)
+                        )
                     t_sim += tick
                     if last.event is not None:
                         ev = last.event
-                        self._event("ssm", event=ev.kind, t_s=ev.t_s, plan_time_s=ev.plan_time_s,
-                                    separation_m=ev.separation_m,
-                                    protective_m=ev.protective_distance_m, who=ev.obstacle)
+                        self._event(
+                            "ssm",
+                            event=ev.kind,
+                            t_s=ev.t_s,
+                            plan_time_s=ev.plan_time_s,
+                            separation_m=ev.separation_m,
+                            protective_m=ev.protective_distance_m,
+                            who=ev.obstacle,
+                        )
             except InfeasibleError as exc:
                 return end("blocked", str(exc))
             q_cmd, qd_ref = ref.at(mon.sigma)

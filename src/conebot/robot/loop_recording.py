@@ -54,16 +54,20 @@ class LoopRecording:
     def _read(self, t_s: float, state: Any, q_ref: FloatArray) -> None:
         if not self._started:
             self._started = True
-            info = {} if self.plan is None else {"planned_cycle_s": self.plan.cycle_time_s,
-                                                 "order": list(self.plan.order)}  # fmt: skip
+            info = (
+                {}
+                if self.plan is None
+                else {"planned_cycle_s": self.plan.cycle_time_s, "order": list(self.plan.order)}
+            )
             self.rec.event(t_s, "start", info)
             self.rec.commanded(t_s, q_ref)
         kinds = {f.kind for f in state.faults}
         if "lost feedback" in kinds:
             self.rec.event(t_s, "lost feedback", {})
         elif kinds:  # a hard fault: the loop stops on it; the reading goes with the event
-            self.rec.event(t_s, "fault reading", {"q_rad": state.q,
-                                                  "faults": [str(f) for f in state.faults]})
+            self.rec.event(
+                t_s, "fault reading", {"q_rad": state.q, "faults": [str(f) for f in state.faults]}
+            )
         else:
             self.rec.measured(t_s, state.q, state.qd, state.effort)
 
@@ -76,17 +80,31 @@ class LoopRecording:
         t = self._t_read
         self.rec.commanded(t + self.period_s, tick.q_cmd)
         ssm, ppl = tick.ssm, tick.people
-        self.rec.people(t, ppl.centers, ppl.radii, ppl.names,
-                        "" if ssm is None else ssm.binding,
-                        math.nan if ssm is None else ssm.protective_m)  # fmt: skip
+        self.rec.people(
+            t,
+            ppl.centers,
+            ppl.radii,
+            ppl.names,
+            "" if ssm is None else ssm.binding,
+            math.nan if ssm is None else ssm.protective_m,
+        )
         if self.plan is not None:  # reached by the set point, at the end of the cycle
             k = max(0, bisect.bisect_right(self._starts, tick.sigma) - 1)  # Plan.segment_index
             if k != self._segment:
                 self._segment = k
                 seg = self.plan.segments[k]
-                self.rec.event(t + self.period_s, "segment", {
-                    "index": k, "label": seg.label, "segment_kind": seg.kind,
-                    "origin": seg.origin, "target": seg.target, "sigma": tick.sigma})
+                self.rec.event(
+                    t + self.period_s,
+                    "segment",
+                    {
+                        "index": k,
+                        "label": seg.label,
+                        "segment_kind": seg.kind,
+                        "origin": seg.origin,
+                        "target": seg.target,
+                        "sigma": tick.sigma,
+                    },
+                )
 
     def on_event(self, kind: str, fields: Mapping[str, Any]) -> None:
         """A loop event (``ControlLoop.on_event``); ``end`` gets the cycle count."""

@@ -88,17 +88,28 @@ class MujocoDriver(BaseDriver):
 
     name = "mujoco"
 
-    def __init__(self, cell: Cell, *, clock: Clock | None = None, q0: FloatArray | None = None,
-                 kp: float = KP_NM_RAD, kv: float = KV_NM_S_RAD, feedforward: bool = True,
-                 ticks_per_rev: int = TICKS_PER_REV, noise_rad: float = 0.0,
-                 rng: np.random.Generator | None = None, latency_s: float = 0.0,
-                 payload_kg: float | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        cell: Cell,
+        *,
+        clock: Clock | None = None,
+        q0: FloatArray | None = None,
+        kp: float = KP_NM_RAD,
+        kv: float = KV_NM_S_RAD,
+        feedforward: bool = True,
+        ticks_per_rev: int = TICKS_PER_REV,
+        noise_rad: float = 0.0,
+        rng: np.random.Generator | None = None,
+        latency_s: float = 0.0,
+        payload_kg: float | None = None,
+    ) -> None:
         p = cell.driver
         super().__init__(cell_limits(cell), p.rate_hz, p.watchdog_s)
         where = "mujoco driver"
         if not (isinstance(ticks_per_rev, int) and 0 <= ticks_per_rev <= TICKS_MAX):
-            raise InputError.invalid("ticks_per_rev", ticks_per_rev, f"an integer 0..{TICKS_MAX}",
-                                     where)  # fmt: skip
+            raise InputError.invalid(
+                "ticks_per_rev", ticks_per_rev, f"an integer 0..{TICKS_MAX}", where
+            )
         if not (math.isfinite(noise_rad) and noise_rad >= 0):
             raise InputError.invalid("noise_rad", noise_rad, "finite and ≥ 0 [rad]", where)
         if noise_rad > 0 and not isinstance(rng, np.random.Generator):
@@ -121,11 +132,15 @@ class MujocoDriver(BaseDriver):
         self.payload_kg = 0.0
         self.set_payload(dyn.payload.cone_mass if payload_kg is None else payload_kg)
         home = cell.station("home").q
-        self._q0 = (np.array(home, dtype=np.float64) if q0 is None
-                    else check_array(q0, 4, "q0").reshape(4).copy())  # fmt: skip
+        self._q0 = (
+            np.array(home, dtype=np.float64)
+            if q0 is None
+            else check_array(q0, 4, "q0").reshape(4).copy()
+        )
         self._names = [self.model.geom(i).name for i in range(self.model.ngeom)]
-        self._faults = InjectedFaults(self.model, (b.name for b in cell.geometry.boxes),
-                                      dyn.torque_max)  # fmt: skip
+        self._faults = InjectedFaults(
+            self.model, (b.name for b in cell.geometry.boxes), dyn.torque_max
+        )
         self._frames: deque[_Frame] = deque(maxlen=math.ceil(latency_s / self._dt) + 2)
         self._sp_q, self._sp_qd, self._sp_t = self._q0.copy(), np.zeros(DOF), 0.0
         self._ff, self._sp_qdd = np.zeros(DOF), np.zeros(DOF)
@@ -153,8 +168,16 @@ class MujocoDriver(BaseDriver):
         self.model.body_mass[self._cone] = self.payload_kg
         self.model.body_inertia[self._cone] = self._r2 * self.payload_kg
 
-    def inject(self, kind: str, *, joint: int = 0, factor: float = 4.0, frames: int = 1,
-               fixture: str = "", center_m: FloatArray | None = None) -> None:  # fmt: skip
+    def inject(
+        self,
+        kind: str,
+        *,
+        joint: int = 0,
+        factor: float = 4.0,
+        frames: int = 1,
+        fixture: str = "",
+        center_m: FloatArray | None = None,
+    ) -> None:
         """Inject a fault from now on (what each does: :mod:`conebot.robot.mujoco_faults`).
 
         Args:
@@ -173,8 +196,15 @@ class MujocoDriver(BaseDriver):
             raise InputError.invalid("kind", kind, ", ".join(INJECTABLE), "mujoco driver inject")
         self._need()
         self._advance()
-        self._faults.inject(kind, self.data.qpos, joint=joint, factor=factor, frames=frames,
-                            fixture=fixture, center_m=center_m)  # fmt: skip
+        self._faults.inject(
+            kind,
+            self.data.qpos,
+            joint=joint,
+            factor=factor,
+            frames=frames,
+            fixture=fixture,
+            center_m=center_m,
+        )
 
     def clear(self) -> None:
         """Remove every injected fault: joints free, torque limits and fixtures restored."""
@@ -265,16 +295,33 @@ class MujocoDriver(BaseDriver):
             q = np.round(q / res) * res
         force = fr.force
         effort = np.clip(force, -fr.limit, fr.limit)
-        faults = [JointFault(j + 1, "saturated", f"servo force {force[j]:.4g} N·m clipped at "
-                             f"±{fr.limit[j]:.4g} N·m")
-                  for j in range(DOF) if abs(force[j]) > fr.limit[j]]
+        faults = [
+            JointFault(
+                j + 1,
+                "saturated",
+                f"servo force {force[j]:.4g} N·m clipped at ±{fr.limit[j]:.4g} N·m",
+            )
+            for j in range(DOF)
+            if abs(force[j]) > fr.limit[j]
+        ]
         if self._tripped is not None and fr.t >= self._tripped:
-            faults.append(JointFault(0, "watchdog", f"no command for over {self.watchdog_s:g} s "
-                                     f"(held since t = {self._tripped:.3f} s; hold() to resume)"))
+            faults.append(
+                JointFault(
+                    0,
+                    "watchdog",
+                    f"no command for over {self.watchdog_s:g} s "
+                    f"(held since t = {self._tripped:.3f} s; hold() to resume)",
+                )
+            )
         self._seen(fr.t)  # (later ones, within the latency, are for a later reading)
-        faults += [JointFault(0, "collision", f"{g1} touches {g2} from t = {t0:.3f} s, "
-                              f"{max(0.0, -dist) * 1e3:.2f} mm deep")
-                   for (g1, g2), (t0, dist) in self._contacts.items()]
+        faults += [
+            JointFault(
+                0,
+                "collision",
+                f"{g1} touches {g2} from t = {t0:.3f} s, {max(0.0, -dist) * 1e3:.2f} mm deep",
+            )
+            for (g1, g2), (t0, dist) in self._contacts.items()
+        ]
         self._contacts = {}
         state = JointState(fr.t, q, fr.qd.copy(), effort, tuple(faults), self.torque_on)
         self._last = state
@@ -287,8 +334,9 @@ class MujocoDriver(BaseDriver):
         t = self.clock.now()
         qdd = np.zeros(DOF)
         if self._t_cmd is not None and t > self._t_cmd:
-            qdd = np.clip((qd_ff - self._sp_qd) / (t - self._t_cmd), -self._accel_max,
-                          self._accel_max)  # fmt: skip
+            qdd = np.clip(
+                (qd_ff - self._sp_qd) / (t - self._t_cmd), -self._accel_max, self._accel_max
+            )
         if self.feedforward:
             self._ff = inverse_dynamics(self.cell.arm, q, qd_ff, qdd, self.payload_kg)
         self._sp_qdd = qdd
@@ -304,8 +352,9 @@ class MujocoDriver(BaseDriver):
         q = self.data.qpos.copy()
         self._sp_q, self._sp_t = q, self.t_s
         self._sp_qd, self._sp_qdd = np.zeros(DOF), np.zeros(DOF)
-        self._ff = (gravity_torque(self.cell.arm, q, self.payload_kg) if self.feedforward
-                    else np.zeros(DOF))  # fmt: skip
+        self._ff = (
+            gravity_torque(self.cell.arm, q, self.payload_kg) if self.feedforward else np.zeros(DOF)
+        )
         self._t_cmd = None
         self._version += 1
 

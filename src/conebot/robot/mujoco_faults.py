@@ -46,8 +46,17 @@ class InjectedFaults:
         self.lost = 0
         """Readings still to be lost."""
 
-    def inject(self, kind: str, qpos: FloatArray, *, joint: int, factor: float, frames: int,
-               fixture: str, center_m: FloatArray | None) -> None:  # fmt: skip
+    def inject(
+        self,
+        kind: str,
+        qpos: FloatArray,
+        *,
+        joint: int,
+        factor: float,
+        frames: int,
+        fixture: str,
+        center_m: FloatArray | None,
+    ) -> None:
         """Inject ``kind`` (checked by the driver) with the physics at ``qpos``; the arguments
         as :meth:`MujocoDriver.inject <conebot.robot.mujoco.MujocoDriver.inject>`'s.
 
@@ -70,8 +79,7 @@ class InjectedFaults:
             self.lost += frames
         else:
             if fixture not in self.boxes:
-                raise InputError.invalid("fixture", fixture, ", ".join(self.boxes) or "none",
-                                         where)  # fmt: skip
+                raise InputError.invalid("fixture", fixture, ", ".join(self.boxes) or "none", where)
             c = None if center_m is None else check_array(center_m, 3, "center_m")
             if c is None or c.shape != (3,):
                 raise InputError.invalid("center_m", center_m, "3 numbers [m]", where)

@@ -38,15 +38,23 @@ from conebot.model.cell import Cell
 from conebot.robot.cdr import JointStatePacker, TransformsPacker
 from conebot.robot.mcap_writer import McapFile, Payload, make_bytes
 
-TOPICS = {"/joint_states": "sensor_msgs/msg/JointState",
-          "/joint_commands": "sensor_msgs/msg/JointState", "/tf": "tf2_msgs/msg/TFMessage",
-          "/tf_static": "tf2_msgs/msg/TFMessage", "/robot_description": "std_msgs/msg/String",
-          "/markers": "visualization_msgs/msg/MarkerArray"}  # fmt: skip
+TOPICS = {
+    "/joint_states": "sensor_msgs/msg/JointState",
+    "/joint_commands": "sensor_msgs/msg/JointState",
+    "/tf": "tf2_msgs/msg/TFMessage",
+    "/tf_static": "tf2_msgs/msg/TFMessage",
+    "/robot_description": "std_msgs/msg/String",
+    "/markers": "visualization_msgs/msg/MarkerArray",
+}
 """The ROS 2 topics of a recording and their types."""
 EVENTS_TOPIC = "/conebot/events"
-EVENT_SCHEMA = {"title": "conebot.Event", "type": "object", "required": ["kind", "t_s"],
-                "properties": {"kind": {"type": "string"}, "t_s": {"type": "number"}},
-                "additionalProperties": True}  # fmt: skip
+EVENT_SCHEMA = {
+    "title": "conebot.Event",
+    "type": "object",
+    "required": ["kind", "t_s"],
+    "properties": {"kind": {"type": "string"}, "t_s": {"type": "number"}},
+    "additionalProperties": True,
+}
 """Every event is ``{"kind": …, "t_s": time since the start [s], …its fields}`` (this JSON
 schema; the channel is schemaless JSON, see the module docstring)."""
 BASE_FRAME = "base_link"
@@ -103,8 +111,14 @@ class FlightRecorder:
         b'\\x89MCAP0\\r\\n'
     """
 
-    def __init__(self, path: str | Path, cell: Cell, *, start_ns: int | None = None,
-                 info: Mapping[str, Any] | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        path: str | Path,
+        cell: Cell,
+        *,
+        start_ns: int | None = None,
+        info: Mapping[str, Any] | None = None,
+    ) -> None:
         try:
             import mcap.writer  # noqa: F401
             from rosbags.typesys import Stores, get_typestore
@@ -126,14 +140,24 @@ class FlightRecorder:
                 schemas[msgtype] = self._mcap.register_schema(msgtype, "ros2msg", text.encode())
             self._channels[topic] = self._mcap.register_channel(topic, "cdr", schemas[msgtype])
         self._channels[EVENTS_TOPIC] = self._mcap.register_channel(EVENTS_TOPIC, "json", 0)
-        self.info = {"cell": cell.name, "rate_hz": cell.driver.rate_hz, "conebot": __version__,
-                     **(info or {})}  # fmt: skip
-        self._mcap.add_metadata(METADATA, {k: json.dumps(plain(v)) if not isinstance(v, str)
-                                           else v for k, v in self.info.items()})  # fmt: skip
+        self.info = {
+            "cell": cell.name,
+            "rate_hz": cell.driver.rate_hz,
+            "conebot": __version__,
+            **(info or {}),
+        }
+        self._mcap.add_metadata(
+            METADATA,
+            {
+                k: json.dumps(plain(v)) if not isinstance(v, str) else v
+                for k, v in self.info.items()
+            },
+        )
         toml = cell_text(cell)
         if toml is not None:
-            self._mcap.add_attachment(time.time_ns(), time.time_ns(), CELL_ATTACHMENT,
-                                      "application/toml", toml.encode())  # fmt: skip
+            self._mcap.add_attachment(
+                time.time_ns(), time.time_ns(), CELL_ATTACHMENT, "application/toml", toml.encode()
+            )
         self._packers: dict[tuple[int, int, int], JointStatePacker] = {}
         self._chain, self._tcp = joint_chain(cell.arm)
         frames = [(BASE_FRAME, LINK_NAMES[0]), *pairwise(LINK_NAMES)]
@@ -166,8 +190,9 @@ class FlightRecorder:
 
     def _begin(self, ns: int) -> None:
         """What a viewer needs from the start, made at the opening (not in the first cycle)."""
-        self._write("/tf_static", ns, TransformsPacker([(LINK_NAMES[-1], TCP_FRAME)]).pack(
-            ns, [self._tcp]))  # fmt: skip
+        self._write(
+            "/tf_static", ns, TransformsPacker([(LINK_NAMES[-1], TCP_FRAME)]).pack(ns, [self._tcp])
+        )
         if self.cell.arm.dynamics is not None:
             from conebot.export.urdf import urdf
 
@@ -176,8 +201,11 @@ class FlightRecorder:
             self._write("/robot_description", ns, self._cdr(msg, "std_msgs/msg/String"))
         from conebot.robot.markers import fixture_markers
 
-        self._write("/markers", ns, self._cdr(fixture_markers(self._store, self.cell, ns),
-                                              TOPICS["/markers"]))  # fmt: skip
+        self._write(
+            "/markers",
+            ns,
+            self._cdr(fixture_markers(self._store, self.cell, ns), TOPICS["/markers"]),
+        )
 
     def _packer(self, *lengths: int) -> JointStatePacker:
         key = (lengths[0], lengths[1], lengths[2])
@@ -202,20 +230,28 @@ class FlightRecorder:
         ql = [float(v) for v in q]
         qdl = [] if qd is None else [float(v) for v in qd]
         el = [] if effort is None else [float(v) for v in effort]
-        self._write("/joint_states", ns, self._packer(len(ql), len(qdl), len(el)).pack(
-            ns, ql, qdl, el))  # fmt: skip
+        self._write(
+            "/joint_states", ns, self._packer(len(ql), len(qdl), len(el)).pack(ns, ql, qdl, el)
+        )
         self._write("/tf", ns, self._tf.pack(ns, link_poses(self._chain, ql)))
 
     def commanded(self, t_s: float, q: Vec) -> None:
         """A set point for run time ``t_s`` [s] (where the arm is to be then) on
         ``/joint_commands``: positions (4,) [rad] only."""
         ns = self.stamp_ns(t_s)
-        self._write("/joint_commands", ns, self._packer(4, 0, 0).pack(
-            ns, [float(v) for v in q], (), ()))  # fmt: skip
+        self._write(
+            "/joint_commands", ns, self._packer(4, 0, 0).pack(ns, [float(v) for v in q], (), ())
+        )
 
-    def people(self, t_s: float, centers: FloatArray, radii: FloatArray,
-               names: Sequence[str], binding: str = "", protective_m: float = math.nan
-               ) -> None:  # fmt: skip
+    def people(
+        self,
+        t_s: float,
+        centers: FloatArray,
+        radii: FloatArray,
+        names: Sequence[str],
+        binding: str = "",
+        protective_m: float = math.nan,
+    ) -> None:
         """The people seen at ``t_s`` [s] on ``/markers`` (at most every
         :data:`MARKER_PERIOD_S`, or when who is there changes): a sphere each, and one of
         radius r + S_p about the person who binds the monitor (``protective_m``, if finite).
@@ -229,17 +265,24 @@ class FlightRecorder:
             protective_m: Their protective separation distance S_p [m].
         """
         who = tuple(names)
-        if not who or (t_s - self._people_at < MARKER_PERIOD_S - 1e-9
-                       and who == self._people_seen):  # fmt: skip
+        if not who or (t_s - self._people_at < MARKER_PERIOD_S - 1e-9 and who == self._people_seen):
             self._people_seen = who
             return
         self._people_at, self._people_seen = t_s, who
         from conebot.robot.markers import people_markers
 
         ns = self.stamp_ns(t_s)
-        msg = make_bytes(lambda *a: self._cdr(people_markers(*a), TOPICS["/markers"]), self._store,
-                         ns, np.array(centers), np.array(radii), who, binding, protective_m,
-                         MARKER_LIFETIME_S)  # built on the writer's thread  # fmt: skip
+        msg = make_bytes(
+            lambda *a: self._cdr(people_markers(*a), TOPICS["/markers"]),
+            self._store,
+            ns,
+            np.array(centers),
+            np.array(radii),
+            who,
+            binding,
+            protective_m,
+            MARKER_LIFETIME_S,
+        )  # built on the writer's thread
         self._write("/markers", ns, msg)
 
     def event(self, t_s: float, kind: str, fields: Mapping[str, Any] | None = None) -> None:
@@ -270,8 +313,7 @@ class FlightRecorder:
     def __enter__(self) -> FlightRecorder:
         return self
 
-    def __exit__(self, et: type[BaseException] | None, ev: BaseException | None,
-                 tb: TracebackType | None) -> None:  # fmt: skip
+    def __exit__(
+        self, et: type[BaseException] | None, ev: BaseException | None, tb: TracebackType | None
+    ) -> None:
         self.close()
-
-

@@ -92,18 +92,24 @@ class Recording:
         worst = np.nanmax(err, axis=0) if err.size and np.isfinite(err).any() else np.zeros(4)
         end = self.end()
         return {
-            "file": str(self.path), "source": self.info.get("source", ""),
-            "cell": self.info.get("cell", ""), "order": self.info.get("order", []),
-            "driver": self.info.get("driver", ""), "order_id": self.info.get("order_id"),
+            "file": str(self.path),
+            "source": self.info.get("source", ""),
+            "cell": self.info.get("cell", ""),
+            "order": self.info.get("order", []),
+            "driver": self.info.get("driver", ""),
+            "order_id": self.info.get("order_id"),
             "start": datetime.fromtimestamp(self.start_ns / 1e9, UTC).isoformat(),
             "rate_hz": float(self.info.get("rate_hz", 0.0)),
             "duration_s": recorded_duration(self),
-            "cycles": int(end.get("cycles", self.t_cmd.size)), "readings": int(self.t.size),
-            "outcome": end.get("outcome", "unfinished"), "reason": end.get("reason", ""),
+            "cycles": int(end.get("cycles", self.t_cmd.size)),
+            "readings": int(self.t.size),
+            "outcome": end.get("outcome", "unfinished"),
+            "reason": end.get("reason", ""),
             "tracking_error_max_rad": np.nan_to_num(worst).tolist(),
             "tracking_error_max_deg": np.degrees(np.nan_to_num(worst)).tolist(),
-            "events": dict(Counter(e["kind"] for e in self.events)), "topics": self.counts,
-        }  # fmt: skip
+            "events": dict(Counter(e["kind"] for e in self.events)),
+            "topics": self.counts,
+        }
 
 
 def _bad(path: Path, why: str) -> InputError:
@@ -134,12 +140,16 @@ def read_recording(path: str | Path) -> Recording:
             summary = reader.get_summary()
             if summary is None:
                 raise _bad(p, "no summary: the file was cut short (mcap recover repairs it)")
-            types = {c.topic: summary.schemas[c.schema_id].name if c.schema_id else ""
-                     for c in summary.channels.values()}  # fmt: skip
+            types = {
+                c.topic: summary.schemas[c.schema_id].name if c.schema_id else ""
+                for c in summary.channels.values()
+            }
             missing = [t for t in NEEDED if types.get(t) != TOPICS[t]]
             if missing:
-                raise _bad(p, f"no {', '.join(missing)} of type {TOPICS[NEEDED[0]]}: not a "
-                           "conebot recording")  # fmt: skip
+                raise _bad(
+                    p,
+                    f"no {', '.join(missing)} of type {TOPICS[NEEDED[0]]}: not a conebot recording",
+                )
             for rec in reader.iter_metadata():
                 if rec.name == METADATA:
                     info = {k: _value(v) for k, v in rec.metadata.items()}
@@ -156,8 +166,11 @@ def read_recording(path: str | Path) -> Recording:
             raise
         if not _magic(p):
             raise _bad(p, "not an MCAP file (it does not start with the MCAP magic)") from None
-        raise _bad(p, f"a damaged or cut-short MCAP file (mcap recover repairs a cut one; "
-                   f"{type(exc).__name__}: {exc})") from None  # fmt: skip
+        raise _bad(
+            p,
+            f"a damaged or cut-short MCAP file (mcap recover repairs a cut one; "
+            f"{type(exc).__name__}: {exc})",
+        ) from None
     if not rows["/joint_states"]:
         raise _bad(p, "no /joint_states messages: nothing was recorded")
     start = rows["/joint_states"][0][0]  # t = 0: the first reading (the opening is earlier)
@@ -210,8 +223,11 @@ def _people(store: Any, rows: list[tuple[int, bytes]], start: int) -> tuple[Movi
     for name, pts in tracks.items():
         times = np.array([p[0] for p in pts])
         keep = np.concatenate([[True], np.diff(times) > 0])
-        out.append(MovingSphere(name, max(p[2] for p in pts), times[keep],
-                                np.array([p[1] for p in pts])[keep]))  # fmt: skip
+        out.append(
+            MovingSphere(
+                name, max(p[2] for p in pts), times[keep], np.array([p[1] for p in pts])[keep]
+            )
+        )
     return tuple(out)
 
 
@@ -219,4 +235,3 @@ def recorded_duration(rec: Recording) -> float:
     """The run's length [s]: its ``end`` event's time, else the last reading's."""
     end = rec.end()
     return float(end["t_s"]) if "t_s" in end else (float(rec.t[-1]) if rec.t.size else 0.0)
-

@@ -87,8 +87,9 @@ def load_track_csv(path: str | Path, radius: float, name: str | None = None) -> 
     p = Path(path)
     try:
         if p.stat().st_size > MAX_TRACK_BYTES:
-            raise ConfigError(f"{p}: {p.stat().st_size} bytes; allowed: at most "
-                              f"{MAX_TRACK_BYTES} bytes of track")  # fmt: skip
+            raise ConfigError(
+                f"{p}: {p.stat().st_size} bytes; allowed: at most {MAX_TRACK_BYTES} bytes of track"
+            )
         raw = p.read_bytes()
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read ({exc.strerror or exc})") from None

@@ -87,8 +87,7 @@ class SafePlan:
         return self.plan.evaluate(sig)[0], sig
 
 
-def safe_plan_of(plan: Plan, t: FloatArray, rows: FloatArray, events: list[SsmEvent]
-               ) -> SafePlan:  # fmt: skip
+def safe_plan_of(plan: Plan, t: FloatArray, rows: FloatArray, events: list[SsmEvent]) -> SafePlan:
     """The monitored plan from the ticks' times (N,) and kernel output rows (N, 8)."""
     return SafePlan(
         plan=plan,

@@ -50,7 +50,7 @@ from conebot.safety.tick import (
     live_arrays,
     people_arrays,
     plan_arrays,
-)  # fmt: skip
+)
 from conebot.trajectory.plan import Plan
 
 
@@ -97,6 +97,7 @@ class SsmTick:
         new_rate: Rate after the tick.
         event: The slow-down / stop / resume logged at this tick, or None.
     """
+
     t_s: float
     sigma: float
     rate: float
@@ -142,10 +143,20 @@ class SsmMonitor:
                 vb[i], beta[i] = vb[i + 1], beta[i + 1]
         a, g = plan_arrays(plan, vb, beta), cell.geometry
         # what every kernel call takes first: parameters, geometry, the plan
-        self._args = (params_vector(p), separation_geometry(cell.arm, g.link_radius,
-                                                            g.cone_radius),
-                      a.starts, a.ends, a.hold, a.vb, a.beta, a.q_from, a.delta, a.offsets,
-                      a.pieces, a.cycle_s)  # fmt: skip
+        self._args = (
+            params_vector(p),
+            separation_geometry(cell.arm, g.link_radius, g.cone_radius),
+            a.starts,
+            a.ends,
+            a.hold,
+            a.vb,
+            a.beta,
+            a.q_from,
+            a.delta,
+            a.offsets,
+            a.pieces,
+            a.cycle_s,
+        )
         self._live = live_arrays(self._args[0], self._args[1], a)  # step's: fewer arguments
         self._state = np.array([0.0, 0.0, FULL, 0.0])  # σ, rate, mode, stopped since
         self._out = np.empty(len(OUT))
@@ -173,9 +184,16 @@ class SsmMonitor:
         """The cycle is complete (σ reached the plan's end)."""
         return self.sigma >= self.plan.cycle_time_s
 
-    def step(self, t: float, centers: ArrayLike = (), radii: ArrayLike = (),
-             speeds: Sequence[float] = (), names: Sequence[str] = (), *,
-             stop: str = "") -> SsmTick:  # fmt: skip
+    def step(
+        self,
+        t: float,
+        centers: ArrayLike = (),
+        radii: ArrayLike = (),
+        speeds: Sequence[float] = (),
+        names: Sequence[str] = (),
+        *,
+        stop: str = "",
+    ) -> SsmTick:
         """One tick at real time t: measure, then brake or accelerate and advance σ by tick_s.
 
         Args:
@@ -197,8 +215,9 @@ class SsmMonitor:
         c, r, v = people_arrays(centers, radii, speeds, "SsmMonitor.step")
         who = names if isinstance(names, (list, tuple)) else [*names]  # str() of the binding one
         if who and len(who) != len(c):
-            raise InputError.invalid("names", len(who), f"{len(c)} (one per centre) or none",
-                                     "SsmMonitor.step")  # fmt: skip
+            raise InputError.invalid(
+                "names", len(who), f"{len(c)} (one per centre) or none", "SsmMonitor.step"
+            )
         if self._kernel is None:  # on the first tick (numba loads then), not at construction
             self._kernel = functools.partial(compiled(_step), *self._live, self._state)
         t = float(t)
@@ -229,7 +248,10 @@ class SsmMonitor:
 
 
 def monitor_plan(
-    plan: Plan, cell: Cell, obstacles: Sequence[MovingSphere], params: SsmParams | None = None,
+    plan: Plan,
+    cell: Cell,
+    obstacles: Sequence[MovingSphere],
+    params: SsmParams | None = None,
     seen_within_m: float = math.inf,
 ) -> SafePlan:
     """Re-time a plan so every person stays at least S_p from the arm (see the module docstring).
@@ -273,11 +295,16 @@ def monitor_plan(
         for i in np.flatnonzero(out[:n, 7]).tolist() + ([n - 1] if status == BLOCKED else []):
             j = int(out[i, 4])
             try:
-                mon._tick_record(float(times[i]), out[i].tolist(), names[j] if j >= 0 else "",
-                                 status if i == n - 1 else RUNNING)  # fmt: skip
+                mon._tick_record(
+                    float(times[i]),
+                    out[i].tolist(),
+                    names[j] if j >= 0 else "",
+                    status if i == n - 1 else RUNNING,
+                )
             except InfeasibleError as exc:
-                partial = safe_plan_of(plan, np.concatenate(times_done), np.concatenate(rows),
-                                     mon.events)  # fmt: skip
+                partial = safe_plan_of(
+                    plan, np.concatenate(times_done), np.concatenate(rows), mon.events
+                )
                 raise InfeasibleError(str(exc), partial) from None
         if status == FINISHED:
             return safe_plan_of(plan, np.concatenate(times_done), np.concatenate(rows), mon.events)

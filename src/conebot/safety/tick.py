@@ -93,22 +93,32 @@ def plan_arrays(plan: Plan, vb: FloatArray, beta: FloatArray) -> PlanArrays:
         if mv is not None:
             pr = mv.profile
             if len(pr.t) < 2 or len(pr.j) != len(pr.t) - 1:
-                raise InputError.invalid("profile", f"{len(pr.t)} breakpoints, {len(pr.j)} "
-                                         "jerks", "K + 1 ≥ 2 and K", f"SSM plan: segment "
-                                         f"{len(starts) - 1}")  # fmt: skip
+                raise InputError.invalid(
+                    "profile",
+                    f"{len(pr.t)} breakpoints, {len(pr.j)} jerks",
+                    "K + 1 ≥ 2 and K",
+                    f"SSM plan: segment {len(starts) - 1}",
+                )
             for c, x in zip(cols, (pr.t, pr.p, pr.v, pr.a, (*pr.j, 0.0)), strict=True):
                 c.extend(float(v) for v in x)
         offsets.append(len(cols[0]))
     return PlanArrays(
-        np.array(starts), np.array(ends), np.array(hold), np.array(vb, dtype=np.float64),
-        np.array(beta, dtype=np.float64), np.array(qf, dtype=np.float64).reshape(-1, 4),
-        np.array(dl, dtype=np.float64).reshape(-1, 4), np.array(offsets, dtype=np.int64),
-        np.array(cols, dtype=np.float64).reshape(5, -1), float(plan.cycle_time_s),
-    )  # fmt: skip
+        np.array(starts),
+        np.array(ends),
+        np.array(hold),
+        np.array(vb, dtype=np.float64),
+        np.array(beta, dtype=np.float64),
+        np.array(qf, dtype=np.float64).reshape(-1, 4),
+        np.array(dl, dtype=np.float64).reshape(-1, 4),
+        np.array(offsets, dtype=np.int64),
+        np.array(cols, dtype=np.float64).reshape(5, -1),
+        float(plan.cycle_time_s),
+    )
 
 
-def people_arrays(centers: ArrayLike, radii: ArrayLike, speeds: ArrayLike, where: str
-            ) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
+def people_arrays(
+    centers: ArrayLike, radii: ArrayLike, speeds: ArrayLike, where: str
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Centres (K, 3), radii (K,) and speeds (K,; 0 when none are given) as the compiled
     kernels read them; the kernels trust their shapes, so they are checked here."""
     try:
@@ -122,8 +132,12 @@ def people_arrays(centers: ArrayLike, radii: ArrayLike, speeds: ArrayLike, where
     k = (len(c),)
     v = np.zeros(k) if v.size == 0 else v
     if r.shape != k or v.shape != k:
-        raise InputError.invalid("radii, speeds", (r.shape, v.shape), f"shape ({len(c)},) each "
-                                 "(one per centre; speeds may be empty)", where)  # fmt: skip
+        raise InputError.invalid(
+            "radii, speeds",
+            (r.shape, v.shape),
+            f"shape ({len(c)},) each (one per centre; speeds may be empty)",
+            where,
+        )
     return c, r, v
 
 
@@ -140,8 +154,9 @@ def _floats(x: ArrayLike) -> FloatArray:
 
 
 @kernel
-def _bisect_right(a: FloatArray, lo: int, hi: int, x: float
-                  ) -> int:  # pragma: no cover - compiled by numba  # fmt: skip
+def _bisect_right(
+    a: FloatArray, lo: int, hi: int, x: float
+) -> int:  # pragma: no cover - compiled by numba
     """bisect.bisect_right(a, x, lo, hi): the first index in [lo, hi) whose value is > x."""
     while lo < hi:
         mid = (lo + hi) // 2
@@ -153,25 +168,45 @@ def _bisect_right(a: FloatArray, lo: int, hi: int, x: float
 
 
 @kernel
-def _position(pieces: FloatArray, lo: int, hi: int, t: float
-              ) -> float:  # pragma: no cover - compiled by numba  # fmt: skip
+def _position(
+    pieces: FloatArray, lo: int, hi: int, t: float
+) -> float:  # pragma: no cover - compiled by numba
     """Profile.position_at for the profile stored in pieces[:, lo:hi], operation by operation."""
     T = pieces[0]
     tc = min(max(t, 0.0), T[hi - 1])
     # the piece: bisect_right − 1 over the breakpoints, at most the last piece (hi − 2)
     k = min(max(_bisect_right(T, lo, hi, tc) - 1, lo), hi - 2)
     tau = tc - T[k]
-    return float(pieces[1, k] + pieces[2, k] * tau + pieces[3, k] * tau * tau / 2
-                 + pieces[4, k] * tau**3.0 / 6)  # fmt: skip
+    return float(
+        pieces[1, k]
+        + pieces[2, k] * tau
+        + pieces[3, k] * tau * tau / 2
+        + pieces[4, k] * tau**3.0 / 6
+    )
 
 
 @kernel
-def _tick(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
-          hold: FloatArray, vb_s: FloatArray, beta_s: FloatArray, q_from: FloatArray,
-          delta: FloatArray, offsets: npt.NDArray[np.int64], pieces: FloatArray, T: float,
-          state: FloatArray, t: float, centers: FloatArray, radii: FloatArray,
-          speeds: FloatArray, stop: int, out: FloatArray
-          ) -> int:  # pragma: no cover - compiled by numba  # fmt: skip
+def _tick(
+    P: FloatArray,
+    geo: FloatArray,
+    starts: FloatArray,
+    ends: FloatArray,
+    hold: FloatArray,
+    vb_s: FloatArray,
+    beta_s: FloatArray,
+    q_from: FloatArray,
+    delta: FloatArray,
+    offsets: npt.NDArray[np.int64],
+    pieces: FloatArray,
+    T: float,
+    state: FloatArray,
+    t: float,
+    centers: FloatArray,
+    radii: FloatArray,
+    speeds: FloatArray,
+    stop: int,
+    out: FloatArray,
+) -> int:  # pragma: no cover - compiled by numba
     """One tick at real time t with the K people in centers/radii/speeds; fills out (8,) (see
     :data:`OUT`), updates state, returns RUNNING, FINISHED (σ was at the end: nothing moved) or
     BLOCKED (the wait bound: nothing moved)."""
@@ -204,8 +239,11 @@ def _tick(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
         if j >= 0:
             r_safe = best
             # S_p of the arm as it is: standing, it has speed 0 and stops in no time
-            sp = (_sp(P, d, 0.0, 0.0, math.inf, speeds[j]) if at_rest else
-                  _sp(P, d, rate, vb, beta, speeds[j]))  # fmt: skip
+            sp = (
+                _sp(P, d, 0.0, 0.0, math.inf, speeds[j])
+                if at_rest
+                else _sp(P, d, rate, vb, beta, speeds[j])
+            )
     out[0], out[1], out[2], out[3], out[4] = sigma, rate, d, sp, j
     out[5], out[6], out[7] = sigma, rate, 0.0
     if sigma >= T:
@@ -244,15 +282,45 @@ def _tick(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
 
 
 @kernel
-def _step(P: FloatArray, geo: FloatArray, segments: FloatArray, moves: FloatArray,
-          offsets: npt.NDArray[np.int64], pieces: FloatArray, T: float, state: FloatArray,
-          t: float, centers: FloatArray, radii: FloatArray, speeds: FloatArray, stop: int,
-          out: FloatArray) -> int:  # pragma: no cover - compiled by numba  # fmt: skip
+def _step(
+    P: FloatArray,
+    geo: FloatArray,
+    segments: FloatArray,
+    moves: FloatArray,
+    offsets: npt.NDArray[np.int64],
+    pieces: FloatArray,
+    T: float,
+    state: FloatArray,
+    t: float,
+    centers: FloatArray,
+    radii: FloatArray,
+    speeds: FloatArray,
+    stop: int,
+    out: FloatArray,
+) -> int:  # pragma: no cover - compiled by numba
     """``_tick`` with the plan's per-segment arrays stacked (:func:`live_arrays`): the live
     step's call, 14 arguments instead of 19 (numba's dispatch costs ~50 ns an argument)."""
-    return _tick(P, geo, segments[0], segments[1], segments[2], segments[3], segments[4],
-                 moves[0], moves[1], offsets, pieces, T, state, t, centers, radii, speeds, stop,
-                 out)  # fmt: skip
+    return _tick(
+        P,
+        geo,
+        segments[0],
+        segments[1],
+        segments[2],
+        segments[3],
+        segments[4],
+        moves[0],
+        moves[1],
+        offsets,
+        pieces,
+        T,
+        state,
+        t,
+        centers,
+        radii,
+        speeds,
+        stop,
+        out,
+    )
 
 
 def live_arrays(P: FloatArray, geo: FloatArray, a: PlanArrays) -> tuple[Any, ...]:
@@ -265,12 +333,27 @@ def live_arrays(P: FloatArray, geo: FloatArray, a: PlanArrays) -> tuple[Any, ...
 
 
 @kernel
-def _run(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
-         hold: FloatArray, vb_s: FloatArray, beta_s: FloatArray, q_from: FloatArray,
-         delta: FloatArray, offsets: npt.NDArray[np.int64], pieces: FloatArray, T: float,
-         state: FloatArray, times: FloatArray, centers: FloatArray, active: npt.NDArray[np.bool_],
-         radii: FloatArray, speeds: FloatArray, out: FloatArray
-         ) -> tuple[int, int]:  # pragma: no cover - compiled by numba  # fmt: skip
+def _run(
+    P: FloatArray,
+    geo: FloatArray,
+    starts: FloatArray,
+    ends: FloatArray,
+    hold: FloatArray,
+    vb_s: FloatArray,
+    beta_s: FloatArray,
+    q_from: FloatArray,
+    delta: FloatArray,
+    offsets: npt.NDArray[np.int64],
+    pieces: FloatArray,
+    T: float,
+    state: FloatArray,
+    times: FloatArray,
+    centers: FloatArray,
+    active: npt.NDArray[np.bool_],
+    radii: FloatArray,
+    speeds: FloatArray,
+    out: FloatArray,
+) -> tuple[int, int]:  # pragma: no cover - compiled by numba
     """``_tick`` at each of the N times with the people active then (centers (N, K, 3),
     active (N, K)); out (N, 8) with the binding column as the person's index in K. Returns
     (ticks done, status): it stops after a FINISHED or BLOCKED tick (that tick included)."""
@@ -284,8 +367,27 @@ def _run(P: FloatArray, geo: FloatArray, starts: FloatArray, ends: FloatArray,
                 c[m, 0], c[m, 1], c[m, 2] = centers[i, p, 0], centers[i, p, 1], centers[i, p, 2]
                 r[m], v[m], index[m] = radii[p], speeds[p], p
                 m += 1
-        status = _tick(P, geo, starts, ends, hold, vb_s, beta_s, q_from, delta, offsets,
-                       pieces, T, state, times[i], c[:m], r[:m], v[:m], 0, out[i])  # fmt: skip
+        status = _tick(
+            P,
+            geo,
+            starts,
+            ends,
+            hold,
+            vb_s,
+            beta_s,
+            q_from,
+            delta,
+            offsets,
+            pieces,
+            T,
+            state,
+            times[i],
+            c[:m],
+            r[:m],
+            v[:m],
+            0,
+            out[i],
+        )
         if out[i, 4] >= 0:
             out[i, 4] = index[int(out[i, 4])]
         if status != RUNNING:

@@ -34,19 +34,32 @@ from conebot.shop.routing import SafeJSONResponse, error_reply, install_error_re
 from conebot.shop.service import Shop
 from conebot.shop.web import BodyLimit
 
-STATIC = {"kiosk.js": "text/javascript", "operator.js": "text/javascript",
-          "shop.css": "text/css", "common.js": "text/javascript",
-          "view3d.js": "text/javascript", "oplog.js": "text/javascript",
-          "opchart.js": "text/javascript", "kiosklive.js": "text/javascript"}  # fmt: skip
-DOCS_ASSETS = {"swagger-ui-bundle.js": "text/javascript", "swagger-ui.css": "text/css",
-               "init.js": "text/javascript", "LICENSE": "text/plain", "NOTICE": "text/plain",
-               "swagger-ui-bundle.js.LICENSE.txt": "text/plain"}  # fmt: skip
+STATIC = {
+    "kiosk.js": "text/javascript",
+    "operator.js": "text/javascript",
+    "shop.css": "text/css",
+    "common.js": "text/javascript",
+    "view3d.js": "text/javascript",
+    "oplog.js": "text/javascript",
+    "opchart.js": "text/javascript",
+    "kiosklive.js": "text/javascript",
+}
+DOCS_ASSETS = {
+    "swagger-ui-bundle.js": "text/javascript",
+    "swagger-ui.css": "text/css",
+    "init.js": "text/javascript",
+    "LICENSE": "text/plain",
+    "NOTICE": "text/plain",
+    "swagger-ui-bundle.js.LICENSE.txt": "text/plain",
+}
 """What ``/docs/{name}`` serves from ``apidocs/``: Swagger UI (vendored) and its licenses."""
 CSP = "default-src 'self'; img-src 'self' data:; object-src 'none'; base-uri 'none'"
-TAGS = [{"name": "meta", "description": "Liveness."},
-        {"name": "customer", "description": "The kiosk: menu, wait, orders, live status."},
-        {"name": "vision", "description": "The vision system: tracked people, live."},
-        {"name": "operator", "description": "Bearer token: control, queue, state, stats."}]
+TAGS = [
+    {"name": "meta", "description": "Liveness."},
+    {"name": "customer", "description": "The kiosk: menu, wait, orders, live status."},
+    {"name": "vision", "description": "The vision system: tracked people, live."},
+    {"name": "operator", "description": "Bearer token: control, queue, state, stats."},
+]
 _error = error_reply
 
 
@@ -67,13 +80,20 @@ def create_app(shop: Shop, token: str) -> FastAPI:
         yield
         shop.close()
 
-    app = FastAPI(title="conebot shop", version=API_VERSION, lifespan=lifespan, docs_url=None,
-                  redoc_url=None, openapi_tags=TAGS, default_response_class=SafeJSONResponse,
-                  redirect_slashes=False,  # "/api/orders/" is 404, not a redirect
-                  description="Orders for a soft-serve robot: a kiosk, an operator, a queue "
-                              "that survives a crash, live status, live safety. Every "
-                              "refusal is an ErrorReply: `error`, `field`, `value`, "
-                              "`allowed`.")  # fmt: skip
+    app = FastAPI(
+        title="conebot shop",
+        version=API_VERSION,
+        lifespan=lifespan,
+        docs_url=None,
+        redoc_url=None,
+        openapi_tags=TAGS,
+        default_response_class=SafeJSONResponse,
+        redirect_slashes=False,  # "/api/orders/" is 404, not a redirect
+        description="Orders for a soft-serve robot: a kiosk, an operator, a queue "
+        "that survives a crash, live status, live safety. Every "
+        "refusal is an ErrorReply: `error`, `field`, `value`, "
+        "`allowed`.",
+    )
     app.add_middleware(BodyLimit)  # type: ignore[arg-type]
     install_error_replies(app)  # outermost: a last resort for what no handler expected
     app.include_router(customer_routes(shop))
@@ -103,17 +123,21 @@ def create_app(shop: Shop, token: str) -> FastAPI:
     @app.get("/docs/{name}", include_in_schema=False)
     def docs_asset(name: str) -> Response:
         if name not in DOCS_ASSETS:
-            return _error(404, f"no file {name!r} under /docs", "name", name,
-                          ", ".join(DOCS_ASSETS))  # fmt: skip
+            return _error(
+                404, f"no file {name!r} under /docs", "name", name, ", ".join(DOCS_ASSETS)
+            )
         data = resources.files("conebot.shop").joinpath("apidocs", name).read_bytes()
-        return Response(data, media_type=DOCS_ASSETS[name],
-                        headers={"Cache-Control": "max-age=86400",
-                                 "X-Content-Type-Options": "nosniff"})  # fmt: skip
+        return Response(
+            data,
+            media_type=DOCS_ASSETS[name],
+            headers={"Cache-Control": "max-age=86400", "X-Content-Type-Options": "nosniff"},
+        )
 
     return app
 
 
 def _page(name: str, folder: str = "static") -> HTMLResponse:
     text = resources.files("conebot.shop").joinpath(folder, name).read_text("utf-8")
-    return HTMLResponse(text, headers={"Content-Security-Policy": CSP,
-                                       "X-Content-Type-Options": "nosniff"})  # fmt: skip
+    return HTMLResponse(
+        text, headers={"Content-Security-Policy": CSP, "X-Content-Type-Options": "nosniff"}
+    )

@@ -25,9 +25,14 @@ API_VERSION = "1"
 KEEPALIVE_S = 15.0
 """A quiet stream sends a comment this often [s]."""
 
-_FlavorsQuery = Annotated[list[str], Query(
-    max_length=MAX_FLAVORS, description=f"1 to {MAX_FLAVORS} flavors of the menu, each its own "
-    "parameter: ?flavors=a&flavors=b")]  # fmt: skip
+_FlavorsQuery = Annotated[
+    list[str],
+    Query(
+        max_length=MAX_FLAVORS,
+        description=f"1 to {MAX_FLAVORS} flavors of the menu, each its own "
+        "parameter: ?flavors=a&flavors=b",
+    ),
+]
 """``GET /api/wait``'s ``flavors``: one query parameter per flavor."""
 
 
@@ -39,9 +44,14 @@ def _printable(key: str) -> str:
 
 IdempotencyKey = Annotated[
     Annotated[str, AfterValidator(_printable)] | None,
-    Header(alias="Idempotency-Key", min_length=1, max_length=MAX_KEY_CHARS,
-           description=f"1 to {MAX_KEY_CHARS} printable characters: the same key and body "
-                       "again return the same order (another body: 409)")]  # fmt: skip
+    Header(
+        alias="Idempotency-Key",
+        min_length=1,
+        max_length=MAX_KEY_CHARS,
+        description=f"1 to {MAX_KEY_CHARS} printable characters: the same key and body "
+        "again return the same order (another body: 409)",
+    ),
+]
 
 
 def sse(event: str, data: Any, eid: int | None = None) -> str:
@@ -69,12 +79,23 @@ def customer_routes(shop: Shop) -> APIRouter:
         """The wait for an order of these flavors placed now (nothing is stored)."""
         return shop.quote(flavors)
 
-    @r.post("/api/orders", status_code=201, tags=["customer"], response_model=OrderView,
-            response_model_exclude_unset=True,
-            responses={**NOT_JSON, 409: {"model": ErrorReply, "description": "the "
-                             "Idempotency-Key names an order with another body"}})  # fmt: skip
-    async def post_order(order: OrderIn, response: Response,
-                         key: IdempotencyKey = None) -> dict[str, Any]:  # fmt: skip
+    @r.post(
+        "/api/orders",
+        status_code=201,
+        tags=["customer"],
+        response_model=OrderView,
+        response_model_exclude_unset=True,
+        responses={
+            **NOT_JSON,
+            409: {
+                "model": ErrorReply,
+                "description": "the Idempotency-Key names an order with another body",
+            },
+        },
+    )
+    async def post_order(
+        order: OrderIn, response: Response, key: IdempotencyKey = None
+    ) -> dict[str, Any]:
         """Place an order: committed before the 201; a replayed Idempotency-Key returns the
         same order (header ``Idempotent-Replayed: true``; same key, other body: 409). Answers
         the order with its queue position and the estimated ready time from the planner's
@@ -84,16 +105,29 @@ def customer_routes(shop: Shop) -> APIRouter:
             response.headers["Idempotent-Replayed"] = "true"
         return view
 
-    @r.get("/api/orders/{order_id}", tags=["customer"], response_model=OrderView,
-           response_model_exclude_unset=True, responses=NOT_FOUND)  # fmt: skip
+    @r.get(
+        "/api/orders/{order_id}",
+        tags=["customer"],
+        response_model=OrderView,
+        response_model_exclude_unset=True,
+        responses=NOT_FOUND,
+    )
     def get_order(order_id: OrderId) -> dict[str, Any]:
         """One order: status, step, position and estimate."""
         return shop.view(order_or_404(shop.store.get, order_id))
 
-    @r.get("/api/orders/{order_id}/events", tags=["customer"], response_class=StreamingResponse,
-           responses={**NOT_FOUND, 200: {"content": {"text/event-stream": {}},
-                                         "description": "``status`` events: each an order "
-                                                        "(OrderView)"}})  # fmt: skip
+    @r.get(
+        "/api/orders/{order_id}/events",
+        tags=["customer"],
+        response_class=StreamingResponse,
+        responses={
+            **NOT_FOUND,
+            200: {
+                "content": {"text/event-stream": {}},
+                "description": "``status`` events: each an order (OrderView)",
+            },
+        },
+    )
     async def order_events(order_id: OrderId) -> StreamingResponse:
         """Server-sent events ``status`` for one order until it is collected or ends.
 
@@ -123,7 +157,8 @@ def customer_routes(shop: Shop) -> APIRouter:
             finally:
                 shop.hub.unsubscribe(ev)
 
-        return StreamingResponse(gen(), media_type="text/event-stream",
-                                 headers={"Cache-Control": "no-store"})  # fmt: skip
+        return StreamingResponse(
+            gen(), media_type="text/event-stream", headers={"Cache-Control": "no-store"}
+        )
 
     return r

@@ -49,8 +49,7 @@ def operator_auth(token: str) -> Callable[..., None]:
     constant time), else :class:`~conebot.shop.routing.UnauthorizedError` (401)."""
     secret = token.encode()
 
-    def operator(creds: Annotated[HTTPAuthorizationCredentials | None,
-                                  Depends(_bearer)]) -> None:  # fmt: skip
+    def operator(creds: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]) -> None:
         given = b"" if creds is None else creds.credentials.encode("utf-8", "backslashreplace")
         if creds is None or not hmac.compare_digest(given, secret):
             raise UnauthorizedError
@@ -58,15 +57,20 @@ def operator_auth(token: str) -> Callable[..., None]:
     return operator
 
 
-def operator_routes(shop: Shop, token: str,
-                    arm: Callable[[], dict[str, Any]] | None = None) -> APIRouter:  # fmt: skip
+def operator_routes(
+    shop: Shop, token: str, arm: Callable[[], dict[str, Any]] | None = None
+) -> APIRouter:
     """The operator's routes of one shop; each needs ``token`` (compared in constant time).
     ``arm`` gives the state's ``arm`` (default: the executor's snapshot)."""
     arm_now = shop.executor.snapshot if arm is None else arm
     operator = operator_auth(token)
 
-    r = APIRouter(route_class=JsonRoute, responses={**ERRORS, **OPERATOR},
-                  dependencies=[Depends(operator)], tags=["operator"])  # fmt: skip
+    r = APIRouter(
+        route_class=JsonRoute,
+        responses={**ERRORS, **OPERATOR},
+        dependencies=[Depends(operator)],
+        tags=["operator"],
+    )
 
     @r.post("/api/operator/pause", response_model=Paused)
     def pause() -> dict[str, Any]:
@@ -89,47 +93,74 @@ def operator_routes(shop: Shop, token: str,
         return {"paused": True, "stopped": shop.executor.stop()}
 
     @r.post("/api/operator/estop", response_model=Estopped)
-    def estop(release: Annotated[bool, Query(description="true or false (true: cut the torque, "
-                                                         "category 0)")] = False) -> dict[str, Any]:
+    def estop(
+        release: Annotated[
+            bool, Query(description="true or false (true: cut the torque, category 0)")
+        ] = False,
+    ) -> dict[str, Any]:
         """Emergency stop: the arm holds where it is at once (category 1; ``release=true``
         cuts the torque: category 0); the order fails; resume runs the recovery move."""
         return {"paused": True, "estopped": shop.executor.estop(release)}
 
-    @r.post("/api/orders/{order_id}/cancel", response_model=OrderView,
-            response_model_exclude_unset=True, responses=NOT_FOUND)  # fmt: skip
+    @r.post(
+        "/api/orders/{order_id}/cancel",
+        response_model=OrderView,
+        response_model_exclude_unset=True,
+        responses=NOT_FOUND,
+    )
     def cancel(order_id: OrderId) -> dict[str, Any]:
         """Cancel a queued order, or the one being prepared (its cycle ends now)."""
         o = order_or_404(shop.store.get, order_id)
-        if not shop.store.transition(o.id, ("queued", "preparing"), "cancelled", time.time(),
-                                     reason="cancelled by the operator",
-                                     finished_at=time.time()):  # fmt: skip
+        if not shop.store.transition(
+            o.id,
+            ("queued", "preparing"),
+            "cancelled",
+            time.time(),
+            reason="cancelled by the operator",
+            finished_at=time.time(),
+        ):
             raise InputError.invalid("status", o.status, "queued or preparing", f"order {o.id}")
         shop.executor.abort(o.id, "cancelled", "cancelled by the operator")
         shop.hub.notify()
         return shop.view(order_or_404(shop.store.get, order_id))
 
-    @r.post("/api/orders/{order_id}/collected", response_model=OrderView,
-            response_model_exclude_unset=True, responses=NOT_FOUND)  # fmt: skip
+    @r.post(
+        "/api/orders/{order_id}/collected",
+        response_model=OrderView,
+        response_model_exclude_unset=True,
+        responses=NOT_FOUND,
+    )
     def collected(order_id: OrderId) -> dict[str, Any]:
         """Mark a ready order collected."""
         o = order_or_404(shop.store.get, order_id)
-        if not shop.store.transition(o.id, ("ready",), "collected", time.time(),
-                                     finished_at=time.time()):  # fmt: skip
+        if not shop.store.transition(
+            o.id, ("ready",), "collected", time.time(), finished_at=time.time()
+        ):
             raise InputError.invalid("status", o.status, "ready", f"order {o.id}")
         shop.hub.notify()
         return shop.view(order_or_404(shop.store.get, order_id))
 
-    @r.get("/api/orders/{order_id}/recording", response_class=FileResponse,
-           responses={**NOT_FOUND, 200: {"content": {"application/octet-stream": {}},
-                                         "description": "the MCAP file"}})  # fmt: skip
+    @r.get(
+        "/api/orders/{order_id}/recording",
+        response_class=FileResponse,
+        responses={
+            **NOT_FOUND,
+            200: {"content": {"application/octet-stream": {}}, "description": "the MCAP file"},
+        },
+    )
     def recording(order_id: OrderId) -> Response:
         """The order's flight recording (MCAP: joint states, set points, TF, markers, events;
         opens in Foxglove, PlotJuggler, rosbags; ``conebot replay``), once its run ended."""
         o = order_or_404(shop.store.get, order_id)
         if not shop.recordings.has(o.id):
-            return error_reply(404, f"order {o.id} has no recording (not run yet, running, or "
-                               f"older than the newest {shop.recordings.keep} kept)",
-                               "order_id", order_id, "an order whose run has ended")  # fmt: skip
+            return error_reply(
+                404,
+                f"order {o.id} has no recording (not run yet, running, or "
+                f"older than the newest {shop.recordings.keep} kept)",
+                "order_id",
+                order_id,
+                "an order whose run has ended",
+            )
         path = shop.recordings.path(o.id)
         return FileResponse(path, media_type="application/octet-stream", filename=path.name)
 
@@ -138,8 +169,7 @@ def operator_routes(shop: Shop, token: str,
         """Today's stats: served, orders/hour, cycle times, SSM delays and stops."""
         return shop.stats()
 
-    @r.get("/api/operator/state", response_model=OperatorState,
-           response_model_exclude_unset=True)  # fmt: skip
+    @r.get("/api/operator/state", response_model=OperatorState, response_model_exclude_unset=True)
     def state(after: EventId = 0) -> dict[str, Any]:
         """The queue, the arm, and the event log after event id ``after``."""
         return _state(after)
@@ -152,15 +182,24 @@ def operator_routes(shop: Shop, token: str,
             after = max(0, last - EVENTS_SHOWN)
         now = time.monotonic()
         if now - made[0] >= STATE_REUSE_S or last != made[1]:  # a change logged: made anew
-            active = shop.store.orders(("queued", "preparing", "ready", "interrupted"),
-                                       limit=200)  # fmt: skip
-            made[:] = now, last, {"queue": [shop.view(o) for o in active], "arm": arm_now(),
-                            "stats": shop.stats()}  # fmt: skip
+            active = shop.store.orders(("queued", "preparing", "ready", "interrupted"), limit=200)
+            made[:] = (
+                now,
+                last,
+                {"queue": [shop.view(o) for o in active], "arm": arm_now(), "stats": shop.stats()},
+            )
         return {**made[2], "events": shop.store.events(after, limit=200)}
 
-    @r.get("/api/operator/stream", response_class=StreamingResponse,
-           responses={200: {"content": {"text/event-stream": {}}, "description": "``state`` "
-                            "events: each an OperatorState, its id the last event's"}})
+    @r.get(
+        "/api/operator/stream",
+        response_class=StreamingResponse,
+        responses={
+            200: {
+                "content": {"text/event-stream": {}},
+                "description": "``state`` events: each an OperatorState, its id the last event's",
+            }
+        },
+    )
     async def operator_stream(after: EventId = 0) -> StreamingResponse:
         """Server-sent events ``state`` (queue, arm, new log lines) on every change."""
 
@@ -174,15 +213,17 @@ def operator_routes(shop: Shop, token: str,
                         last = s["events"][-1]["id"]
                     yield sse("state", s, last)
                     try:
-                        await asyncio.wait_for(ev.wait(), OPERATOR_FRAME_S if
-                                               s["arm"]["order_id"] else KEEPALIVE_S)  # fmt: skip
+                        await asyncio.wait_for(
+                            ev.wait(), OPERATOR_FRAME_S if s["arm"]["order_id"] else KEEPALIVE_S
+                        )
                     except TimeoutError:
                         pass
                     await asyncio.sleep(0.05)  # at most ~20 frames a second
             finally:
                 shop.hub.unsubscribe(ev)
 
-        return StreamingResponse(gen(), media_type="text/event-stream",
-                                 headers={"Cache-Control": "no-store"})  # fmt: skip
+        return StreamingResponse(
+            gen(), media_type="text/event-stream", headers={"Cache-Control": "no-store"}
+        )
 
     return r

@@ -42,7 +42,6 @@ EVENTS_LIMIT = 1000
 """Most events one ``GET /api/operator/events`` returns."""
 
 
-
 def view_routes(app: FastAPI, shop: Shop, token: str) -> SceneView:
     """Add the view routes to ``app`` (the operator's need ``token``).
 
@@ -51,8 +50,12 @@ def view_routes(app: FastAPI, shop: Shop, token: str) -> SceneView:
     """
     scene = SceneView(shop)
     customer = APIRouter(route_class=JsonRoute, responses=ERRORS, tags=["customer"])
-    op = APIRouter(route_class=JsonRoute, responses={**ERRORS, **OPERATOR}, tags=["operator"],
-                   dependencies=[Depends(operator_auth(token))])  # fmt: skip
+    op = APIRouter(
+        route_class=JsonRoute,
+        responses={**ERRORS, **OPERATOR},
+        tags=["operator"],
+        dependencies=[Depends(operator_auth(token))],
+    )
 
     @customer.get("/api/board", response_model=Board)
     def pickup_board() -> dict[str, Any]:
@@ -76,10 +79,14 @@ def view_routes(app: FastAPI, shop: Shop, token: str) -> SceneView:
         return jsonable(hourly(shop.store))
 
     @op.get("/api/operator/events", response_model=Events)
-    def events(order_id: OptionalOrderId = None,
-               kind: Annotated[Literal["", "status", "ssm", "arm", "operator", "system"],
-                               Query(description="one kind, or all")] = "",
-               after: EventId = 0) -> Any:  # fmt: skip
+    def events(
+        order_id: OptionalOrderId = None,
+        kind: Annotated[
+            Literal["", "status", "ssm", "arm", "operator", "system"],
+            Query(description="one kind, or all"),
+        ] = "",
+        after: EventId = 0,
+    ) -> Any:
         """Events after id ``after`` (oldest first, at most :data:`EVENTS_LIMIT`), of one order
         and/or one kind (``status``, ``ssm``, ``arm``, ``operator``, ``system``)."""
         evs = shop.store.events(after, order_id=order_id, limit=EVENTS_LIMIT)
@@ -91,10 +98,8 @@ def view_routes(app: FastAPI, shop: Shop, token: str) -> SceneView:
     @app.get("/static/vendor/{name}", include_in_schema=False)
     def vendor(name: str) -> Response:
         if name not in VENDOR:
-            return error_reply(404, f"no vendored file {name!r}", "name", name,
-                               ", ".join(VENDOR))  # fmt: skip
-        text = resources.files("conebot.shop").joinpath("static", "vendor", name).read_text(
-            "utf-8")
+            return error_reply(404, f"no vendored file {name!r}", "name", name, ", ".join(VENDOR))
+        text = resources.files("conebot.shop").joinpath("static", "vendor", name).read_text("utf-8")
         return Response(text, media_type=VENDOR[name], headers={"Cache-Control": "max-age=3600"})
 
     return scene

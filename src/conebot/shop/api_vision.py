@@ -18,12 +18,17 @@ def vision_routes(shop: Shop) -> APIRouter:
     r = APIRouter(route_class=JsonRoute, responses=ERRORS)
     age = shop.cell.ssm.stale_after_s
 
-    @r.post("/api/people", tags=["vision"], response_model=PeopleAck, responses=NOT_JSON,
-            description=f"""A frame of tracked people (id, position [m], radius [m], timestamp
+    @r.post(
+        "/api/people",
+        tags=["vision"],
+        response_model=PeopleAck,
+        responses=NOT_JSON,
+        description=f"""A frame of tracked people (id, position [m], radius [m], timestamp
 [Unix s]), one per sensor period (this cell: `[ssm] sensor_period_s` =
 {shop.cell.ssm.sensor_period_s:g} s). A frame older than {age:g} s (`sensor_period_s ×
 stale_periods`) is refused (422) and kept out; when no newer frame comes for that long, the
-arm brakes to a stop (`binding`: "stale people data").""")  # fmt: skip
+arm brakes to a stop (`binding`: "stale people data").""",
+    )
     def post_people(frame: PeopleFrameIn) -> dict[str, Any]:
         """A frame of tracked people; see the route's description."""
         f = shop.feed.post(frame, time.time())

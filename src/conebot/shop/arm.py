@@ -44,9 +44,13 @@ STATES = ("idle", "planning", "running", "stopping", "stopped", "recovering", "f
 """The executor's states (see the module docstring)."""
 ORDER_STATUS = {"planning": "preparing", "running": "preparing", "stopping": "preparing"}
 """The order status while the executor is in a state (other states have no order running)."""
-AFTER_RUN = {"stopped": ("stopped", "failed"), "estopped": ("estop", "failed"),
-             "fault": ("fault", "failed"), "tracking": ("fault", "failed"),
-             "blocked": ("idle", "failed")}  # fmt: skip
+AFTER_RUN = {
+    "stopped": ("stopped", "failed"),
+    "estopped": ("estop", "failed"),
+    "fault": ("fault", "failed"),
+    "tracking": ("fault", "failed"),
+    "blocked": ("idle", "failed"),
+}
 """A run's outcome → (the executor's next state, the order's status)."""
 DISCARD = "discard"
 """A cell station where a half-made cone is left, if the cell has one."""
@@ -65,9 +69,17 @@ class ShopArm:
         memory: Where a simulated arm's measured position is kept across processes.
     """
 
-    def __init__(self, store: Store, cell: Cell, feed: PeopleFeed, driver: Driver,
-                 clock: Clock, *, notify: Callable[[], None] = lambda: None,
-                 memory: PositionFile | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        store: Store,
+        cell: Cell,
+        feed: PeopleFeed,
+        driver: Driver,
+        clock: Clock,
+        *,
+        notify: Callable[[], None] = lambda: None,
+        memory: PositionFile | None = None,
+    ) -> None:
         self.store, self.cell, self.feed = store, cell, feed
         self.driver, self.clock, self.notify, self.memory = driver, clock, notify, memory
         self.paused = store.setting("paused", "0") == "1"
@@ -87,23 +99,35 @@ class ShopArm:
         arm = self.cell.arm
         q = js.q if js is not None else None
         out: dict[str, Any] = {
-            "state": self.state, "why": self.why, "paused": self.paused,
-            "driver": self.driver.name, "order_id": None if cur is None else cur.id,
+            "state": self.state,
+            "why": self.why,
+            "paused": self.paused,
+            "driver": self.driver.name,
+            "order_id": None if cur is None else cur.id,
             "cycle_s": None if plan is None or cur is None else plan.cycle_time_s,
             "q_rad": None if q is None else q.tolist(),
             "q_cmd_rad": None if qc is None else qc.tolist(),
-            "points_m": None if q is None else
-            np.vstack([joint_origins(arm, q), tcp_position(arm, q)]).tolist(),
+            "points_m": None
+            if q is None
+            else np.vstack([joint_origins(arm, q), tcp_position(arm, q)]).tolist(),
             "faults": [] if js is None else [str(f) for f in js.faults],
-            "recovery_error": self.recovery_error, **tick}  # fmt: skip
+            "recovery_error": self.recovery_error,
+            **tick,
+        }
         return out
 
     # --- the state and the arm --------------------------------------------------------------
     def _set_state(self, state: str, why: str = "") -> None:
         if (state, why) != (self.state, self.why):
             self.state, self.why = state, why
-            self.store.log("arm", time.time(), None if self.current is None else self.current.id,
-                           event="state", state=state, why=why)  # fmt: skip
+            self.store.log(
+                "arm",
+                time.time(),
+                None if self.current is None else self.current.id,
+                event="state",
+                state=state,
+                why=why,
+            )
             self.notify()
 
     def _at_home(self, q: FloatArray) -> bool:
@@ -122,9 +146,12 @@ class ShopArm:
         self._js = replace(js, faults=tuple(f for f in js.faults if f.kind != "watchdog"))
 
     # --- the control loop -------------------------------------------------------------------
-    def _loop(self, on_tick: Callable[[LoopTick], None] | None = None,
-              rec: OrderRecording = NOT_RECORDED, on_event: Callable[..., None] | None = None
-              ) -> ControlLoop:  # fmt: skip
+    def _loop(
+        self,
+        on_tick: Callable[[LoopTick], None] | None = None,
+        rec: OrderRecording = NOT_RECORDED,
+        on_event: Callable[..., None] | None = None,
+    ) -> ControlLoop:
         def tick(t: LoopTick) -> None:
             self._js, self._q_cmd = t.state, t.q_cmd
             if self.memory is not None:
@@ -138,9 +165,17 @@ class ShopArm:
             except queue.Empty:
                 return None
 
-        return ControlLoop(self.driver, self.cell, self.clock, people=self._people,
-                           command=command, on_tick=rec.tick(tick), on_read=rec.on_read,
-                           on_event=rec.event(on_event or self._on_event), trace=False)  # fmt: skip
+        return ControlLoop(
+            self.driver,
+            self.cell,
+            self.clock,
+            people=self._people,
+            command=command,
+            on_tick=rec.tick(tick),
+            on_read=rec.on_read,
+            on_event=rec.event(on_event or self._on_event),
+            trace=False,
+        )
 
     def _on_event(self, kind: str, f: dict[str, Any]) -> None:
         log_loop_event(self.store, None if self.current is None else self.current.id, kind, f)
@@ -170,8 +205,14 @@ class ShopArm:
             self.store.log("arm", time.time(), event="no recovery", reason=str(exc))
             self._set_state("stopped", str(exc))
             return
-        self.store.log("arm", time.time(), event="recovery", goal=goal,
-                       duration_s=plan.cycle_time_s, from_q_rad=q.tolist())  # fmt: skip
+        self.store.log(
+            "arm",
+            time.time(),
+            event="recovery",
+            goal=goal,
+            duration_s=plan.cycle_time_s,
+            from_q_rad=q.tolist(),
+        )
         self._plan = plan
         self._set_state("recovering", f"moving to {goal}")
         try:

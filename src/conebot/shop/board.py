@@ -33,6 +33,9 @@ def board(shop: Shop) -> dict[str, Any]:
     ex = shop.executor
     active = shop.store.orders(("queued", "preparing", "ready"), limit=200)
     ids = {s: sorted(o.id for o in active if o.status == s) for s in ("preparing", "ready")}
-    return {"shop": shop_status(ex.state, ex.paused), "ready": ids["ready"],
-            "preparing": ids["preparing"],
-            "queued": sum(o.status == "queued" for o in active)}  # fmt: skip
+    return {
+        "shop": shop_status(ex.state, ex.paused),
+        "ready": ids["ready"],
+        "preparing": ids["preparing"],
+        "queued": sum(o.status == "queued" for o in active),
+    }

@@ -88,8 +88,10 @@ CREATE TABLE IF NOT EXISTS cycle_times(
 """
 
 
-_COLUMNS = ("id, flavors, name, status, step, reason, created_at, started_at, ready_at, "
-            "finished_at, cycle_s, delay_s, ssm_stops")  # fmt: skip
+_COLUMNS = (
+    "id, flavors, name, status, step, reason, created_at, started_at, ready_at, "
+    "finished_at, cycle_s, delay_s, ssm_stops"
+)
 
 
 def _order(row: tuple[Any, ...]) -> Order:

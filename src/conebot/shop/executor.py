@@ -52,10 +52,19 @@ class Executor(ShopArm):
         recordings: Where each order's run is recorded (None: nowhere).
     """
 
-    def __init__(self, store: Store, cell: Cell, feed: PeopleFeed, planner: Planner,
-                 driver: Driver, clock: Clock, *, notify: Callable[[], None] = lambda: None,
-                 memory: PositionFile | None = None,
-                 recordings: Recordings | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        store: Store,
+        cell: Cell,
+        feed: PeopleFeed,
+        planner: Planner,
+        driver: Driver,
+        clock: Clock,
+        *,
+        notify: Callable[[], None] = lambda: None,
+        memory: PositionFile | None = None,
+        recordings: Recordings | None = None,
+    ) -> None:
         super().__init__(store, cell, feed, driver, clock, notify=notify, memory=memory)
         self.planner = planner
         self.recordings = recordings or Recordings(".", keep=0)  # None: nothing is recorded
@@ -140,8 +149,14 @@ class Executor(ShopArm):
         if cur is not None and cur.id == order_id:
             self._cancel = order_id
             if status == "failed":
-                self.store.transition(order_id, ("preparing",), "failed", time.time(),
-                                      reason=reason, finished_at=time.time())  # fmt: skip
+                self.store.transition(
+                    order_id,
+                    ("preparing",),
+                    "failed",
+                    time.time(),
+                    reason=reason,
+                    finished_at=time.time(),
+                )
             self._commands.put("stop")
         self.wake()
 
@@ -184,9 +199,14 @@ class Executor(ShopArm):
             try:
                 self._serve(order)
             except Exception as exc:  # a bug must not stop the shop: that order fails, logged
-                self.store.transition(order.id, ("preparing", "ready"), "failed", time.time(),
-                                      reason=f"executor error: {type(exc).__name__}: {exc}",
-                                      finished_at=time.time())  # fmt: skip
+                self.store.transition(
+                    order.id,
+                    ("preparing", "ready"),
+                    "failed",
+                    time.time(),
+                    reason=f"executor error: {type(exc).__name__}: {exc}",
+                    finished_at=time.time(),
+                )
                 self._recover = (0.0, ())
                 self.set_paused(True)
                 self._set_state("fault", f"executor error: {exc}")
@@ -196,8 +216,9 @@ class Executor(ShopArm):
 
     def _serve(self, order: Order) -> None:
         now = time.time()
-        if not self.store.transition(order.id, ("queued",), "preparing", now, step="planning",
-                                     started_at=now):  # fmt: skip
+        if not self.store.transition(
+            order.id, ("queued",), "preparing", now, step="planning", started_at=now
+        ):
             return
         self.notify()
         self.current = order
@@ -210,13 +231,20 @@ class Executor(ShopArm):
             self._set_state("idle", str(exc))
             return
         except ConebotError as exc:
-            self.store.transition(order.id, ("preparing",), "failed", time.time(),
-                                  reason=str(exc), finished_at=time.time())  # fmt: skip
+            self.store.transition(
+                order.id,
+                ("preparing",),
+                "failed",
+                time.time(),
+                reason=str(exc),
+                finished_at=time.time(),
+            )
             self._set_state("idle")
             return
         self._plan = plan
-        rec = self.recordings.start(order.id, self.cell, plan, self.driver.rate_hz,
-                                    driver=self.driver.name)  # fmt: skip
+        rec = self.recordings.start(
+            order.id, self.cell, plan, self.driver.rate_hz, driver=self.driver.name
+        )
         progress = OrderProgress(self.store, order, plan, self.notify, rec.step)
 
         def on_tick(t: LoopTick) -> None:
@@ -226,7 +254,8 @@ class Executor(ShopArm):
         self._set_state("running")
         try:
             result = self._loop(on_tick, rec, progress.counting(self._on_event)).run(
-                plan, paused=self.paused)
+                plan, paused=self.paused
+            )
         except DriverError as exc:
             self.store.transition(order.id, ("preparing",), "queued", time.time(), step="")
             self._recover = (0.0, ())
@@ -243,8 +272,14 @@ class Executor(ShopArm):
         state, order_status = AFTER_RUN[result.outcome]
         cancelled = self._cancel == order.id
         reason = result.reason if not cancelled else "cancelled by the operator"
-        self.store.transition(order.id, ("preparing",), order_status, time.time(),
-                              reason=reason, finished_at=time.time())  # fmt: skip
+        self.store.transition(
+            order.id,
+            ("preparing",),
+            order_status,
+            time.time(),
+            reason=reason,
+            finished_at=time.time(),
+        )
         if cancelled and result.outcome == "stopped":
             state = "idle"  # a cancel recovers by itself (unless the queue is paused)
         if state in ("fault", "estop") and not self.paused:

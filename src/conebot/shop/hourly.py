@@ -33,9 +33,14 @@ def hours_of(orders: Iterable[Order], now: float) -> list[dict[str, Any]]:
         lo, hi = day + h * HOUR_S, day + (h + 1) * HOUR_S
         done = [o for o in orders if o.ready_at is not None and lo <= o.ready_at < hi]
         cyc = [o.cycle_s for o in done if o.cycle_s is not None]
-        rows.append({"hour": h, "served": len(done),
-                     "cycle_s": sum(cyc) / len(cyc) if cyc else None,
-                     "ssm_delay_s": float(sum(o.delay_s or 0.0 for o in done))})  # fmt: skip
+        rows.append(
+            {
+                "hour": h,
+                "served": len(done),
+                "cycle_s": sum(cyc) / len(cyc) if cyc else None,
+                "ssm_delay_s": float(sum(o.delay_s or 0.0 for o in done)),
+            }
+        )
     return rows
 
 

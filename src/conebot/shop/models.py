@@ -97,8 +97,7 @@ Flavor = Annotated[Text, Field(min_length=1, max_length=MAX_FLAVOR_CHARS)]
 """A flavor as posted (the menu check is the service's)."""
 Coordinate = Annotated[float, Field(ge=-MAX_COORD_M, le=MAX_COORD_M)]
 """One coordinate of a person [m], |x| ≤ :data:`MAX_COORD_M`."""
-TrackId = Annotated[Text, BeforeValidator(_id_text),
-                    Field(min_length=1, max_length=MAX_ID_CHARS)]  # fmt: skip
+TrackId = Annotated[Text, BeforeValidator(_id_text), Field(min_length=1, max_length=MAX_ID_CHARS)]
 """A track id: text (an integer is its decimal text)."""
 UnixTime = Annotated[float, Field(ge=0.0, le=MAX_UNIX_S)]
 """A Unix time [s] up to :data:`MAX_UNIX_S` (the server's clock decides what is fresh)."""
@@ -109,40 +108,54 @@ class OrderIn(BaseModel):
 
     model_config = _STRICT
     flavors: list[Flavor] = Field(
-        min_length=1, max_length=MAX_FLAVORS,
+        min_length=1,
+        max_length=MAX_FLAVORS,
         description=f"a list of 1 to {MAX_FLAVORS} flavors of the menu (GET /api/menu), bottom "
-                    "first; case and spacing are ignored")  # fmt: skip
+        "first; case and spacing are ignored",
+    )
     name: Name | None = Field(
-        default=None, description=f"text of at most {MAX_NAME_CHARS} characters, no control "
-                                  "characters (optional; null: none)")  # fmt: skip
+        default=None,
+        description=f"text of at most {MAX_NAME_CHARS} characters, no control "
+        "characters (optional; null: none)",
+    )
 
 
 class PersonIn(BaseModel):
     """One tracked person in a people frame."""
 
     model_config = _STRICT
-    id: TrackId = Field(description=f"a string of 1 to {MAX_ID_CHARS} characters (or an "
-                                    "integer), unique in the frame")  # fmt: skip
+    id: TrackId = Field(
+        description=f"a string of 1 to {MAX_ID_CHARS} characters (or an "
+        "integer), unique in the frame"
+    )
     position: list[Coordinate] = Field(
-        min_length=3, max_length=3,
-        description=f"[x, y, z] in the cell's base frame [m], each finite, |x| ≤ {MAX_COORD_M:g}")
-    radius: float = Field(gt=0.0, le=MAX_RADIUS_M,
-                          description=f"0 < r ≤ {MAX_RADIUS_M:g} m, already inflated by the "
-                                      "tracker's uncertainty")  # fmt: skip
+        min_length=3,
+        max_length=3,
+        description=f"[x, y, z] in the cell's base frame [m], each finite, |x| ≤ {MAX_COORD_M:g}",
+    )
+    radius: float = Field(
+        gt=0.0,
+        le=MAX_RADIUS_M,
+        description=f"0 < r ≤ {MAX_RADIUS_M:g} m, already inflated by the tracker's uncertainty",
+    )
     timestamp: UnixTime = Field(
         description="when the camera saw them (Unix time [s]), within the cell's "
-                    "ssm.sensor_period_s × ssm.stale_periods of the server's clock")
+        "ssm.sensor_period_s × ssm.stale_periods of the server's clock"
+    )
 
 
 class PeopleFrameIn(BaseModel):
     """One frame from a vision system (``POST /api/people``): everyone tracked at a moment."""
 
     model_config = _STRICT
-    people: list[PersonIn] = Field(max_length=MAX_PEOPLE,
-                                   description=f"a list of 0 to {MAX_PEOPLE} people")
+    people: list[PersonIn] = Field(
+        max_length=MAX_PEOPLE, description=f"a list of 0 to {MAX_PEOPLE} people"
+    )
     timestamp: UnixTime | None = Field(
-        default=None, description="when the frame was taken (Unix time [s]), within the "
-                                  "staleness of the server's clock (needed when nobody is in it)")
+        default=None,
+        description="when the frame was taken (Unix time [s]), within the "
+        "staleness of the server's clock (needed when nobody is in it)",
+    )
 
 
 def validated(model: type[M], data: Any, where: str) -> M:
@@ -168,9 +181,12 @@ def validated(model: type[M], data: Any, where: str) -> M:
         raise input_error(exc.errors(include_url=False), where, model) from None
 
 
-def input_error(errors: Sequence[Mapping[str, Any]], where: str,
-                body: type[BaseModel] | None = None,
-                params: Mapping[str, FieldInfo] | None = None) -> InputError:  # fmt: skip
+def input_error(
+    errors: Sequence[Mapping[str, Any]],
+    where: str,
+    body: type[BaseModel] | None = None,
+    params: Mapping[str, FieldInfo] | None = None,
+) -> InputError:
     """The :class:`InputError` of the first of Pydantic's (or FastAPI's) validation errors.
 
     Args:
@@ -185,8 +201,9 @@ def input_error(errors: Sequence[Mapping[str, Any]], where: str,
     e: Mapping[str, Any] = errors[0] if errors else {}
     loc = tuple(e.get("loc", ()))
     kind = str(e.get("type", ""))
-    source = str(loc[0]) if loc and loc[0] in ("body", "query", "path", "header", "cookie") \
-        else "body"  # fmt: skip
+    source = (
+        str(loc[0]) if loc and loc[0] in ("body", "query", "path", "header", "cookie") else "body"
+    )
     rest = loc[1:] if loc and loc[0] == source else loc
     if source == "body":
         name, allowed = _body_field(body, rest, kind)
@@ -204,8 +221,7 @@ def input_error(errors: Sequence[Mapping[str, Any]], where: str,
     return err
 
 
-def _body_field(model: type[BaseModel] | None, loc: tuple[Any, ...],
-                kind: str) -> tuple[str, str]:  # fmt: skip
+def _body_field(model: type[BaseModel] | None, loc: tuple[Any, ...], kind: str) -> tuple[str, str]:
     """(the field's name as ``people[0].position[1]``, what it allows) of a body location."""
     name = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in loc).lstrip(".")
     here: Any = model

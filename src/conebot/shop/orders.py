@@ -61,19 +61,29 @@ class Order:
 
     def public(self) -> dict[str, Any]:
         """The order as the JSON API shows it."""
-        return {"id": self.id, "flavors": list(self.flavors), "name": self.name,
-                "status": self.status, "step": self.step, "reason": self.reason,
-                "created_at": self.created_at, "started_at": self.started_at,
-                "ready_at": self.ready_at, "finished_at": self.finished_at,
-                "cycle_s": self.cycle_s, "delay_s": self.delay_s,
-                "ssm_stops": self.ssm_stops}  # fmt: skip
+        return {
+            "id": self.id,
+            "flavors": list(self.flavors),
+            "name": self.name,
+            "status": self.status,
+            "step": self.step,
+            "reason": self.reason,
+            "created_at": self.created_at,
+            "started_at": self.started_at,
+            "ready_at": self.ready_at,
+            "finished_at": self.finished_at,
+            "cycle_s": self.cycle_s,
+            "delay_s": self.delay_s,
+            "ssm_stops": self.ssm_stops,
+        }
 
 
 class Store(Protocol):
     """What the shop needs from its database (implemented by :class:`SqliteStore`)."""
 
-    def create_order(self, key: str | None, body_hash: str, flavors: tuple[str, ...],
-                     name: str, now: float) -> tuple[Order, bool]:  # fmt: skip
+    def create_order(
+        self, key: str | None, body_hash: str, flavors: tuple[str, ...], name: str, now: float
+    ) -> tuple[Order, bool]:
         """Store a new order (or find the one with this idempotency key): (order, created)."""
 
     def get(self, order_id: int) -> Order | None:
@@ -91,15 +101,17 @@ class Store(Protocol):
     def queued_up_to(self, order_id: int) -> dict[tuple[str, ...], int]:
         """Per flavor combination, how many queued orders up to this one have it."""
 
-    def transition(self, order_id: int, expect: Iterable[str], status: str, now: float,
-                   **fields: Any) -> bool:  # fmt: skip
+    def transition(
+        self, order_id: int, expect: Iterable[str], status: str, now: float, **fields: Any
+    ) -> bool:
         """Move an order to ``status`` if it is in one of ``expect`` (compare and set)."""
 
     def log(self, kind: str, now: float, order_id: int | None = None, **detail: Any) -> int:
         """Append an event to the log; its id."""
 
-    def events(self, after: int = 0, order_id: int | None = None,
-               limit: int = 500) -> list[dict[str, Any]]:  # fmt: skip
+    def events(
+        self, after: int = 0, order_id: int | None = None, limit: int = 500
+    ) -> list[dict[str, Any]]:
         """Events after an id (of one order, or all), oldest first, at most ``limit``."""
 
     def recover(self, now: float) -> list[int]:

@@ -51,8 +51,7 @@ class Frame:
     received: float
 
 
-def parse_frame(body: Any, now: float, params: SsmParams,
-                previous: Frame | None = None) -> Frame:  # fmt: skip
+def parse_frame(body: Any, now: float, params: SsmParams, previous: Frame | None = None) -> Frame:
     """Check one posted frame; measure each person's speed against the previous frame.
 
     Args:
@@ -67,8 +66,10 @@ def parse_frame(body: Any, now: float, params: SsmParams,
     """
     frame = validated(PeopleFrameIn, body, WHERE)
     old = now - params.stale_after_s
-    when = (f"Unix time [s] within {params.stale_after_s:g} s (ssm.sensor_period_s × "
-            "ssm.stale_periods) of the server's clock")  # fmt: skip
+    when = (
+        f"Unix time [s] within {params.stale_after_s:g} s (ssm.sensor_period_s × "
+        "ssm.stale_periods) of the server's clock"
+    )
     stamped = [("timestamp", frame.timestamp)] if frame.timestamp is not None else []
     if not stamped and not frame.people:
         raise InputError.invalid("timestamp", None, f"{when} (an empty frame needs one)", WHERE)
@@ -79,8 +80,9 @@ def parse_frame(body: Any, now: float, params: SsmParams,
     names = [p.id for p in frame.people]
     for i, pid in enumerate(names):
         if pid in names[:i]:
-            raise InputError.invalid(f"people[{i}].id", pid, "an id no other person in the "
-                                     "frame has", WHERE)  # fmt: skip
+            raise InputError.invalid(
+                f"people[{i}].id", pid, "an id no other person in the frame has", WHERE
+            )
     centers = [p.position for p in frame.people]
     radii = [p.radius for p in frame.people]
     stamps = [t for _, t in stamped]

@@ -27,9 +27,14 @@ class OrderProgress:
             {"t_s"}) at the ready, at the cycle's time [s] (a flight recorder's events).
     """
 
-    def __init__(self, store: Store, order: Order, plan: Plan, notify: Callable[[], None],
-                 on_step: Callable[[str, Mapping[str, Any]], None] = lambda k, f: None
-                 ) -> None:  # fmt: skip
+    def __init__(
+        self,
+        store: Store,
+        order: Order,
+        plan: Plan,
+        notify: Callable[[], None],
+        on_step: Callable[[str, Mapping[str, Any]], None] = lambda k, f: None,
+    ) -> None:
         self.store, self.order, self.plan, self.notify = store, order, plan, notify
         self.on_step = on_step
         self.labels = stop_labels(plan)
@@ -41,13 +46,22 @@ class OrderProgress:
     def _ready(self, delay_s: float | None) -> None:
         self.status = "ready"
         extra = {} if delay_s is None else {"delay_s": delay_s}
-        self.store.transition(self.order.id, ("preparing",), "ready", time.time(), step="",
-                              ready_at=time.time(), cycle_s=self.plan.cycle_time_s,
-                              ssm_stops=self.stops, **extra)  # fmt: skip
+        self.store.transition(
+            self.order.id,
+            ("preparing",),
+            "ready",
+            time.time(),
+            step="",
+            ready_at=time.time(),
+            cycle_s=self.plan.cycle_time_s,
+            ssm_stops=self.stops,
+            **extra,
+        )
         self.notify()
 
-    def counting(self, f: Callable[[str, dict[str, Any]], None]
-                 ) -> Callable[[str, dict[str, Any]], None]:  # fmt: skip
+    def counting(
+        self, f: Callable[[str, dict[str, Any]], None]
+    ) -> Callable[[str, dict[str, Any]], None]:
         """The loop's ``on_event``: an SSM stop is counted, then ``f``. (Counted from the events,
         not the ticks: the monitor steps several times a control cycle and a cycle's tick
         carries its last step only — a stop in an earlier one went uncounted.)"""
@@ -61,12 +75,19 @@ class OrderProgress:
     def on_tick(self, t: LoopTick) -> None:
         """One control cycle: store a new step or the ready."""
         tk, plan = t.ssm, self.plan
-        self.tick = {"sigma": t.sigma, "rate": t.rate, "t_s": t.t_s,
-                     "binding": tk.binding if tk is not None else t.why,
-                     "separation_m": None if tk is None or not math.isfinite(tk.separation_m)
-                     else tk.separation_m, "stops": self.stops,
-                     "protective_m": None if tk is None or not math.isfinite(tk.protective_m)
-                     else tk.protective_m}  # fmt: skip
+        self.tick = {
+            "sigma": t.sigma,
+            "rate": t.rate,
+            "t_s": t.t_s,
+            "binding": tk.binding if tk is not None else t.why,
+            "separation_m": None
+            if tk is None or not math.isfinite(tk.separation_m)
+            else tk.separation_m,
+            "stops": self.stops,
+            "protective_m": None
+            if tk is None or not math.isfinite(tk.protective_m)
+            else tk.protective_m,
+        }
         if self.status != "preparing":
             return
         seg = int(plan.segment_index(min(t.sigma, plan.cycle_time_s)))
@@ -77,8 +98,14 @@ class OrderProgress:
         elif step_name(self.order.flavors, stop) != self.shown:
             self.shown = step_name(self.order.flavors, stop)
             self.on_step("step", {"t_s": t.t_s, "step": self.shown})
-            self.store.transition(self.order.id, ("preparing",), "preparing", time.time(),
-                                  step=self.shown, cycle_s=plan.cycle_time_s)  # fmt: skip
+            self.store.transition(
+                self.order.id,
+                ("preparing",),
+                "preparing",
+                time.time(),
+                step=self.shown,
+                cycle_s=plan.cycle_time_s,
+            )
             self.notify()
 
     def done(self) -> None:
@@ -92,9 +119,18 @@ def log_loop_event(store: Store, order_id: int | None, kind: str, f: Mapping[str
     slow-down or stop in the ``ssm`` log, anything else in the ``arm`` log."""
     if kind == "ssm":
         sep = f["separation_m"]
-        store.log("ssm", time.time(), order_id, event=f["event"], cycle_t_s=f["t_s"],
-                  plan_time_s=f["plan_time_s"], separation_m=sep if math.isfinite(sep) else None,
-                  protective_m=f["protective_m"], who=f["who"])  # fmt: skip
+        store.log(
+            "ssm",
+            time.time(),
+            order_id,
+            event=f["event"],
+            cycle_t_s=f["t_s"],
+            plan_time_s=f["plan_time_s"],
+            separation_m=sep if math.isfinite(sep) else None,
+            protective_m=f["protective_m"],
+            who=f["who"],
+        )
     else:
-        store.log("arm", time.time(), order_id, event=kind,
-                  **{k: v for k, v in f.items() if k != "t_s"})  # fmt: skip
+        store.log(
+            "arm", time.time(), order_id, event=kind, **{k: v for k, v in f.items() if k != "t_s"}
+        )

@@ -49,8 +49,9 @@ class OrderRecording:
 
         return both
 
-    def event(self, f: Callable[[str, dict[str, Any]], None]
-              ) -> Callable[[str, dict[str, Any]], None]:  # fmt: skip
+    def event(
+        self, f: Callable[[str, dict[str, Any]], None]
+    ) -> Callable[[str, dict[str, Any]], None]:
         """The loop's ``on_event``: ``f``, then the recorder."""
         if (h := self.hooks) is None:
             return f
@@ -113,8 +114,9 @@ class Recordings:
             self.folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise InputError(f"{self.folder}: cannot make ({exc.strerror or exc})") from None
-        return FlightRecorder(self.path(order_id), cell,
-                              info={"source": "shop", "order_id": int(order_id), **info})
+        return FlightRecorder(
+            self.path(order_id), cell, info={"source": "shop", "order_id": int(order_id), **info}
+        )
 
     def ids(self) -> list[int]:
         """The orders that have a recording, oldest first."""
@@ -132,8 +134,9 @@ class Recordings:
             self.path(oid).unlink(missing_ok=True)
         return old
 
-    def start(self, order_id: int, cell: Cell, plan: Plan, rate_hz: float,
-              **info: Any) -> OrderRecording:  # fmt: skip
+    def start(
+        self, order_id: int, cell: Cell, plan: Plan, rate_hz: float, **info: Any
+    ) -> OrderRecording:
         """Order ``order_id``'s run, recorded (or not, saying why when it cannot be: a
         recording that cannot be made never stops an order)."""
         try:

@@ -36,14 +36,21 @@ from conebot.shop.web import MalformedJsonError, jsonable, parse_json
 
 log = logging.getLogger("conebot.shop")
 
-OrderId = Annotated[int, Path(ge=1, le=MAX_ID, description="an order id, 1 to 2^63 − 1"),
-                    BeforeValidator(decimal_digits)]  # fmt: skip
-EventId = Annotated[int, Query(ge=0, le=MAX_ID, description="an event id, 0 to 2^63 − 1 (0: "
-                                                            "the last 100 lines)"),
-                    BeforeValidator(decimal_digits)]  # fmt: skip
-OptionalOrderId = Annotated[int | None, Query(ge=1, le=MAX_ID, description="an order id, 1 to "
-                                                                           "2^63 − 1"),
-                            BeforeValidator(decimal_digits)]  # fmt: skip
+OrderId = Annotated[
+    int,
+    Path(ge=1, le=MAX_ID, description="an order id, 1 to 2^63 − 1"),
+    BeforeValidator(decimal_digits),
+]
+EventId = Annotated[
+    int,
+    Query(ge=0, le=MAX_ID, description="an event id, 0 to 2^63 − 1 (0: the last 100 lines)"),
+    BeforeValidator(decimal_digits),
+]
+OptionalOrderId = Annotated[
+    int | None,
+    Query(ge=1, le=MAX_ID, description="an order id, 1 to 2^63 − 1"),
+    BeforeValidator(decimal_digits),
+]
 """Ids in paths and query strings (the validator after the parameter: before it, FastAPI
 writes ``ge``/``le`` into the schema instead of ``minimum``/``maximum``)."""
 ERRORS: dict[int | str, dict[str, Any]] = {
@@ -52,11 +59,14 @@ ERRORS: dict[int | str, dict[str, Any]] = {
 }
 """The refusals every route may answer (in ``/openapi.json``)."""
 NOT_JSON: dict[int | str, dict[str, Any]] = {
-    400: {"model": ErrorReply, "description": "the body is not JSON"}}
+    400: {"model": ErrorReply, "description": "the body is not JSON"}
+}
 NOT_FOUND: dict[int | str, dict[str, Any]] = {
-    404: {"model": ErrorReply, "description": "no order has this id"}}
+    404: {"model": ErrorReply, "description": "no order has this id"}
+}
 OPERATOR: dict[int | str, dict[str, Any]] = {
-    401: {"model": ErrorReply, "description": "missing or wrong bearer token"}}
+    401: {"model": ErrorReply, "description": "missing or wrong bearer token"}
+}
 
 
 class SafeJSONResponse(JSONResponse):
@@ -65,17 +75,28 @@ class SafeJSONResponse(JSONResponse):
 
     def render(self, content: Any) -> bytes:
         """The body: compact JSON, UTF-8."""
-        text = json.dumps(jsonable(content), ensure_ascii=False, allow_nan=False,
-                          separators=(",", ":"))  # fmt: skip
+        text = json.dumps(
+            jsonable(content), ensure_ascii=False, allow_nan=False, separators=(",", ":")
+        )
         return text.encode("utf-8", "backslashreplace")
 
 
-def error_reply(status: int, message: str, field: str = "", value: Any = None,
-                allowed: str = "", headers: dict[str, str] | None = None) -> Response:  # fmt: skip
+def error_reply(
+    status: int,
+    message: str,
+    field: str = "",
+    value: Any = None,
+    allowed: str = "",
+    headers: dict[str, str] | None = None,
+) -> Response:
     """An :class:`~conebot.shop.views.ErrorReply` with this status (the value shown safely:
     see :func:`~conebot.shop.models.echo`)."""
-    body = {"error": _text(message), "field": _text(field), "value": echo(value),
-            "allowed": _text(allowed)}  # fmt: skip
+    body = {
+        "error": _text(message),
+        "field": _text(field),
+        "value": echo(value),
+        "allowed": _text(allowed),
+    }
     return SafeJSONResponse(body, status_code=status, headers=headers)
 
 
@@ -156,9 +177,14 @@ def install_error_replies(app: FastAPI) -> None:
 
     @app.exception_handler(UnauthorizedError)
     async def _unauthorized(request: Request, exc: UnauthorizedError) -> Response:
-        return error_reply(401, "operator endpoint: missing or wrong bearer token",
-                           "Authorization", None, "Bearer <operator token>",
-                           {"WWW-Authenticate": "Bearer"})  # fmt: skip
+        return error_reply(
+            401,
+            "operator endpoint: missing or wrong bearer token",
+            "Authorization",
+            None,
+            "Bearer <operator token>",
+            {"WWW-Authenticate": "Bearer"},
+        )
 
     @app.exception_handler(NotFoundError)
     async def _missing(request: Request, exc: NotFoundError) -> Response:
@@ -167,15 +193,24 @@ def install_error_replies(app: FastAPI) -> None:
     @app.exception_handler(HTTPException)
     async def _http(request: Request, exc: HTTPException) -> Response:
         if exc.status_code == 404:
-            return error_reply(404, f"{_where(request)} is not an endpoint; allowed: see "
-                                    "/docs", "path", request.url.path, "see /docs")  # fmt: skip
+            return error_reply(
+                404,
+                f"{_where(request)} is not an endpoint; allowed: see /docs",
+                "path",
+                request.url.path,
+                "see /docs",
+            )
         if exc.status_code == 405:
             allow = (exc.headers or {}).get("Allow", "")
-            return error_reply(405, f"{_where(request)}: the method is not allowed; allowed: "
-                                    f"{allow}", "method", request.method, allow,
-                               dict(exc.headers or {}))  # fmt: skip
-        return error_reply(exc.status_code, str(exc.detail), "", None, "",
-                           dict(exc.headers or {}))  # fmt: skip
+            return error_reply(
+                405,
+                f"{_where(request)}: the method is not allowed; allowed: {allow}",
+                "method",
+                request.method,
+                allow,
+                dict(exc.headers or {}),
+            )
+        return error_reply(exc.status_code, str(exc.detail), "", None, "", dict(exc.headers or {}))
 
     app.add_middleware(LastResort)  # type: ignore[arg-type]
 
@@ -209,6 +244,11 @@ class LastResort:
             if started:
                 raise
             name = type(exc).__name__
-            reply = error_reply(500, f"internal error ({name}, logged): the request was not "
-                                     "carried out", "", None, "")  # fmt: skip
+            reply = error_reply(
+                500,
+                f"internal error ({name}, logged): the request was not carried out",
+                "",
+                None,
+                "",
+            )
             await reply(scope, receive, send)

@@ -53,13 +53,26 @@ def fixtures(cell: Cell) -> dict[str, Any]:
     floor = None
     if g.floor is not None and abs(float(g.floor.normal[2])) > 0.99:
         floor = float(g.floor.offset) / float(g.floor.normal[2])
-    stations = [{"name": name, "tcp_m": tcp_position(cell.arm, st.options[0]).tolist()}
-                for name, st in cell.stations.items() if len(st.options)]  # fmt: skip
-    return {"boxes": [{"name": b.name, "center": np.asarray(b.center).tolist(),
-                       "half": np.asarray(b.half).tolist(),
-                       "rotation": np.asarray(b.rotation).tolist()} for b in g.boxes],
-            "floor_z_m": floor, "link_radius_m": list(g.link_radius),
-            "cone_radius_m": g.cone_radius, "stations": stations}  # fmt: skip
+    stations = [
+        {"name": name, "tcp_m": tcp_position(cell.arm, st.options[0]).tolist()}
+        for name, st in cell.stations.items()
+        if len(st.options)
+    ]
+    return {
+        "boxes": [
+            {
+                "name": b.name,
+                "center": np.asarray(b.center).tolist(),
+                "half": np.asarray(b.half).tolist(),
+                "rotation": np.asarray(b.rotation).tolist(),
+            }
+            for b in g.boxes
+        ],
+        "floor_z_m": floor,
+        "link_radius_m": list(g.link_radius),
+        "cone_radius_m": g.cone_radius,
+        "stations": stations,
+    }
 
 
 class SceneView:
@@ -127,8 +140,15 @@ def replay(shop: Shop, order: Order) -> dict[str, Any]:
     An order that never started has no plan to replay: empty frames.
     """
     events = shop.store.events(0, order_id=order.id, limit=5000)
-    out: dict[str, Any] = {"order": order.public(), "events": events, "plan_t_s": [],
-                           "points_m": [], "path_m": [], "timing": [], "cycle_s": None}
+    out: dict[str, Any] = {
+        "order": order.public(),
+        "events": events,
+        "plan_t_s": [],
+        "points_m": [],
+        "path_m": [],
+        "timing": [],
+        "cycle_s": None,
+    }
     if order.started_at is None:
         return out
     plan = shop.planner.plan(tuple(order.flavors))
@@ -144,7 +164,12 @@ def replay(shop: Shop, order: Order) -> dict[str, Any]:
             knots.append((float(e["cycle_t_s"]), min(float(e["plan_time_s"]), cyc)))
     last_t, last_s = knots[-1]
     knots.append((last_t + (cyc - last_s), cyc))
-    out.update(plan_t_s=np.round(t, 4).tolist(), points_m=np.round(pts, 5).tolist(),
-               path_m=plan_path(arm, plan), timing=knots, cycle_s=cyc,
-               stored_cycle_s=order.cycle_s)  # fmt: skip
+    out.update(
+        plan_t_s=np.round(t, 4).tolist(),
+        points_m=np.round(pts, 5).tolist(),
+        path_m=plan_path(arm, plan),
+        timing=knots,
+        cycle_s=cyc,
+        stored_cycle_s=order.cycle_s,
+    )
     return out

@@ -21,8 +21,10 @@ def grown_by_age(frame: Frame, params: SsmParams, now: float) -> FloatArray:
     frames (the rule itself assumes positions that move continuously).
     """
     age = max(0.0, now - frame.t)
-    vh = np.maximum(max(params.human_speed_mps, params.human_speed_near_mps),
-                    np.asarray(frame.speeds) + params.speed_uncertainty_mps)  # fmt: skip
+    vh = np.maximum(
+        max(params.human_speed_mps, params.human_speed_near_mps),
+        np.asarray(frame.speeds) + params.speed_uncertainty_mps,
+    )
     out: FloatArray = vh * age
     return out
 
@@ -35,5 +37,9 @@ def seen_people(feed: PeopleFeed, params: SsmParams, now: float) -> People:
     frame = feed.latest()
     if frame is None:
         return People()
-    return People(frame.centers, frame.radii + grown_by_age(frame, params, now),
-                  np.asarray(frame.speeds, dtype=np.float64), frame.names)  # fmt: skip
+    return People(
+        frame.centers,
+        frame.radii + grown_by_age(frame, params, now),
+        np.asarray(frame.speeds, dtype=np.float64),
+        frame.names,
+    )

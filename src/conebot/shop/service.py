@@ -65,8 +65,9 @@ class Hub:
             loop.call_soon_threadsafe(ev.set)
 
 
-def parse_order_body(cell: Cell, body: Any,
-                     where: str = ORDERS_WHERE) -> tuple[tuple[str, ...], str]:  # fmt: skip
+def parse_order_body(
+    cell: Cell, body: Any, where: str = ORDERS_WHERE
+) -> tuple[tuple[str, ...], str]:
     """Check an order: ``{"flavors": [1–3 menu names, bottom first], "name"?: text}``.
 
     Args:
@@ -112,15 +113,25 @@ class Shop:
         InputError: A bad speed, driver or port (motors run at speed 1 only).
     """
 
-    def __init__(self, cell: Cell, db: str | Path, *, speed: float = 1.0,
-                 law: Law | None = None, require_people: bool = False, driver: str = "ideal",
-                 port: str | None = None, baud: int | None = None,
-                 keep_recordings: int = DEFAULT_KEEP) -> None:  # fmt: skip
+    def __init__(
+        self,
+        cell: Cell,
+        db: str | Path,
+        *,
+        speed: float = 1.0,
+        law: Law | None = None,
+        require_people: bool = False,
+        driver: str = "ideal",
+        port: str | None = None,
+        baud: int | None = None,
+        keep_recordings: int = DEFAULT_KEEP,
+    ) -> None:
         if not (math.isfinite(speed) and 0 < speed <= 1000):
             raise InputError.invalid("speed", speed, "0 < speed ≤ 1000", "shop")
         if driver not in SIMULATED and speed != 1.0:
-            raise InputError.invalid("speed", speed, f"1 (real motors on the {driver} driver "
-                                     "run in real time)", "shop")  # fmt: skip
+            raise InputError.invalid(
+                "speed", speed, f"1 (real motors on the {driver} driver run in real time)", "shop"
+            )
         self.cell, self.speed = cell, speed
         self.locks = [ProcessLock(f"{db}.lock", f"database {db}")]
         if port:
@@ -131,13 +142,27 @@ class Shop:
         self.feed = PeopleFeed(cell.ssm, require_people)
         clock = PacedClock(speed) if driver in SIMULATED else WallClock()
         kept = f"{db}.arm"  # a simulated arm stays where it was across a crash, as a real one
-        arm = make_driver(driver, cell, clock, port=port, baud=baud,
-                          state_path=kept if driver in SIMULATED else None)  # fmt: skip
+        arm = make_driver(
+            driver,
+            cell,
+            clock,
+            port=port,
+            baud=baud,
+            state_path=kept if driver in SIMULATED else None,
+        )
         memory = PositionFile(kept) if driver == "mujoco" else None
         self.recordings = Recordings.beside(db, keep_recordings)
-        self.executor = Executor(self.store, cell, self.feed, self.planner, arm, clock,
-                                 notify=self.hub.notify, memory=memory,
-                                 recordings=self.recordings)  # fmt: skip
+        self.executor = Executor(
+            self.store,
+            cell,
+            self.feed,
+            self.planner,
+            arm,
+            clock,
+            notify=self.hub.notify,
+            memory=memory,
+            recordings=self.recordings,
+        )
         self.started_at = time.time()
 
     def start_driver(self) -> None:
@@ -156,8 +181,9 @@ class Shop:
             DriverError: The arm cannot be reached.
         """
         ids = self.store.recover(time.time())
-        self.store.log("system", time.time(), event="start", interrupted=ids,
-                       driver=self.executor.driver.name)  # fmt: skip
+        self.store.log(
+            "system", time.time(), event="start", interrupted=ids, driver=self.executor.driver.name
+        )
         self.planner.start()
         self.executor.start()
         return ids
@@ -213,14 +239,18 @@ class Shop:
             basis = self.planner.cycle_time(order.flavors)[1]
             out["position"] = self.store.position(order.id)
         else:
-            own = order.cycle_s if order.cycle_s is not None else self.planner.cycle_time(
-                order.flavors)[0]  # fmt: skip
+            own = (
+                order.cycle_s
+                if order.cycle_s is not None
+                else self.planner.cycle_time(order.flavors)[0]
+            )
             sigma = snap.get("sigma", 0.0) if snap.get("order_id") == order.id else 0.0
             ahead_s = max(0.0, own - sigma)
             out["position"] = 0
         wait = ahead_s / self.speed
-        out.update(estimated_ready_s=wait, estimated_ready_at=time.time() + wait,
-                   estimate_basis=basis)  # fmt: skip
+        out.update(
+            estimated_ready_s=wait, estimated_ready_at=time.time() + wait, estimate_basis=basis
+        )
         return out
 
     def quote(self, flavors: list[str]) -> dict[str, Any]:
@@ -237,8 +267,12 @@ class Shop:
         counts = self.store.queued_up_to(2**62)
         ahead += sum(n * self.planner.cycle_time(f)[0] for f, n in counts.items())
         own, basis = self.planner.cycle_time(order)
-        return {"flavors": list(order), "queue_length": sum(counts.values()),
-                "estimated_ready_s": (ahead + own) / self.speed, "estimate_basis": basis}
+        return {
+            "flavors": list(order),
+            "queue_length": sum(counts.values()),
+            "estimated_ready_s": (ahead + own) / self.speed,
+            "estimate_basis": basis,
+        }
 
     def stats(self) -> dict[str, Any]:
         """Today's numbers (since 00:00 UTC): served, orders/hour, cycle times, SSM."""
@@ -247,20 +281,38 @@ class Shop:
         todays = [o for o in self.store.orders(limit=1_000_000) if o.created_at >= day]
         served = [o for o in todays if o.ready_at is not None]
         cycles = [o.cycle_s for o in served if o.cycle_s is not None]
-        real = [(o.ready_at - o.started_at) for o in served
-                if o.ready_at is not None and o.started_at is not None]  # fmt: skip
+        real = [
+            (o.ready_at - o.started_at)
+            for o in served
+            if o.ready_at is not None and o.started_at is not None
+        ]
         first = min((o.started_at for o in served if o.started_at), default=now)
         hours = max((now - first) / 3600.0, 1e-9)
-        count = {s: sum(o.status == s for o in todays) for s in
-                 ("queued", "preparing", "ready", "collected", "cancelled", "failed",
-                  "interrupted")}  # fmt: skip
-        return {"orders": len(todays), "served": len(served), "by_status": count,
-                "orders_per_hour": len(served) / hours if served else 0.0,
-                "planned_cycle_s": _summary(cycles), "wall_to_ready_s": _summary(real),
-                "ssm_delay_s": sum(o.delay_s or 0.0 for o in served),
-                "ssm_stops": sum(o.ssm_stops for o in served),
-                "people_frames": self.feed.frames, "speed": self.speed,
-                "paused": self.executor.paused}  # fmt: skip
+        count = {
+            s: sum(o.status == s for o in todays)
+            for s in (
+                "queued",
+                "preparing",
+                "ready",
+                "collected",
+                "cancelled",
+                "failed",
+                "interrupted",
+            )
+        }
+        return {
+            "orders": len(todays),
+            "served": len(served),
+            "by_status": count,
+            "orders_per_hour": len(served) / hours if served else 0.0,
+            "planned_cycle_s": _summary(cycles),
+            "wall_to_ready_s": _summary(real),
+            "ssm_delay_s": sum(o.delay_s or 0.0 for o in served),
+            "ssm_stops": sum(o.ssm_stops for o in served),
+            "people_frames": self.feed.frames,
+            "speed": self.speed,
+            "paused": self.executor.paused,
+        }
 
 
 def _summary(xs: list[float]) -> dict[str, float | None]:

@@ -55,8 +55,9 @@ class SqliteStore:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         check_database(self.path)
-        self._db = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None,
-                                   timeout=30.0)  # fmt: skip
+        self._db = sqlite3.connect(
+            self.path, check_same_thread=False, isolation_level=None, timeout=30.0
+        )
         self._lock = threading.Lock()  # the one writer connection
         self._local = threading.local()
         self._queue_lock = threading.Lock()
@@ -66,8 +67,9 @@ class SqliteStore:
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.execute("PRAGMA foreign_keys=ON")
             self._db.executescript(_SCHEMA)
-            self._db.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)",
-                             (str(SCHEMA_VERSION),))  # fmt: skip
+            self._db.execute(
+                "INSERT OR IGNORE INTO meta VALUES ('schema', ?)", (str(SCHEMA_VERSION),)
+            )
 
     def close(self) -> None:
         """Close the connection."""
@@ -102,8 +104,9 @@ class SqliteStore:
     def _all(self, q: str, a: tuple[Any, ...] = ()) -> list[Any]:
         return self._reader().execute(q, a).fetchall()
 
-    def create_order(self, key: str | None, body_hash: str, flavors: tuple[str, ...],
-                     name: str, now: float) -> tuple[Order, bool]:  # fmt: skip
+    def create_order(
+        self, key: str | None, body_hash: str, flavors: tuple[str, ...], name: str, now: float
+    ) -> tuple[Order, bool]:
         """Store a new queued order, or return the one this idempotency key made.
 
         Concurrent calls share one transaction (group commit): whichever thread gets the
@@ -147,11 +150,16 @@ class SqliteStore:
             else:
                 r.result = res
 
-    def _insert(self, key: str | None, body_hash: str, flavors: tuple[str, ...], name: str,
-                now: float) -> tuple[Order, bool] | IdempotencyConflictError:  # fmt: skip
-        row = None if key is None else self._db.execute(
-            f"SELECT {_COLUMNS}, body_hash FROM orders WHERE idem_key = ?", (key,)
-        ).fetchone()  # fmt: skip
+    def _insert(
+        self, key: str | None, body_hash: str, flavors: tuple[str, ...], name: str, now: float
+    ) -> tuple[Order, bool] | IdempotencyConflictError:
+        row = (
+            None
+            if key is None
+            else self._db.execute(
+                f"SELECT {_COLUMNS}, body_hash FROM orders WHERE idem_key = ?", (key,)
+            ).fetchone()
+        )
         if row is not None:
             if row[-1] != body_hash:
                 return IdempotencyConflictError(
@@ -165,8 +173,10 @@ class SqliteStore:
             (key, body_hash, json.dumps(list(flavors)), name, now),
         )
         oid = int(cur.lastrowid or 0)
-        self._db.execute("INSERT INTO events(t, order_id, kind, detail) VALUES "
-                         "(?, ?, 'status', ?)", (now, oid, json.dumps({"status": "queued"})))
+        self._db.execute(
+            "INSERT INTO events(t, order_id, kind, detail) VALUES (?, ?, 'status', ?)",
+            (now, oid, json.dumps({"status": "queued"})),
+        )
         row = self._db.execute(f"SELECT {_COLUMNS} FROM orders WHERE id = ?", (oid,)).fetchone()
         return _order(row), True
 
@@ -179,30 +189,37 @@ class SqliteStore:
         """Orders in queue order (all, or those with one of ``statuses``), at most ``limit``."""
         st = tuple(statuses)
         where = f"WHERE status IN ({','.join('?' * len(st))})" if st else ""
-        rows = self._all(f"SELECT {_COLUMNS} FROM orders {where} ORDER BY id LIMIT ?",
-                         (*st, limit))  # fmt: skip
+        rows = self._all(f"SELECT {_COLUMNS} FROM orders {where} ORDER BY id LIMIT ?", (*st, limit))
         return [_order(r) for r in rows]
 
     def next_queued(self) -> Order | None:
         """The oldest queued order, or None."""
-        row = self._one(f"SELECT {_COLUMNS} FROM orders WHERE status = 'queued' "
-                        "ORDER BY id LIMIT 1")  # fmt: skip
+        row = self._one(
+            f"SELECT {_COLUMNS} FROM orders WHERE status = 'queued' ORDER BY id LIMIT 1"
+        )
         return None if row is None else _order(row)
 
     def position(self, order_id: int) -> int:
         """Orders to be served before this one (queued earlier, or being prepared)."""
-        row = self._one("SELECT COUNT(*) FROM orders WHERE (status = 'queued' AND id < ?) "
-                        "OR (status = 'preparing' AND id != ?)", (order_id, order_id))  # fmt: skip
+        row = self._one(
+            "SELECT COUNT(*) FROM orders WHERE (status = 'queued' AND id < ?) "
+            "OR (status = 'preparing' AND id != ?)",
+            (order_id, order_id),
+        )
         return int(row[0])
 
     def queued_up_to(self, order_id: int) -> dict[tuple[str, ...], int]:
         """How many queued orders with id ≤ ``order_id`` there are of each kind."""
-        rows = self._all("SELECT flavors, COUNT(*) FROM orders WHERE status = 'queued' AND "
-                         "id <= ? GROUP BY flavors", (order_id,))  # fmt: skip
+        rows = self._all(
+            "SELECT flavors, COUNT(*) FROM orders WHERE status = 'queued' AND "
+            "id <= ? GROUP BY flavors",
+            (order_id,),
+        )
         return {tuple(json.loads(f)): int(n) for f, n in rows}
 
-    def transition(self, order_id: int, expect: Iterable[str], status: str, now: float,
-                   **fields: Any) -> bool:  # fmt: skip
+    def transition(
+        self, order_id: int, expect: Iterable[str], status: str, now: float, **fields: Any
+    ) -> bool:
         """Move an order to ``status`` if it is in one of ``expect``; log it; atomically.
 
         Args:
@@ -219,17 +236,22 @@ class SqliteStore:
         ex = tuple(expect)
         cols = {"status": status, **fields}
         sets = ", ".join(f"{k} = ?" for k in cols)
-        detail = json.dumps({"status": status, **{k: v for k, v in fields.items()
-                                                   if k in ("step", "reason")}})  # fmt: skip
+        detail = json.dumps(
+            {"status": status, **{k: v for k, v in fields.items() if k in ("step", "reason")}}
+        )
         with self._lock:
             self._db.execute("BEGIN IMMEDIATE")
             try:
                 cur = self._db.execute(
                     f"UPDATE orders SET {sets} WHERE id = ? AND status IN "
-                    f"({','.join('?' * len(ex))})", (*cols.values(), order_id, *ex))
+                    f"({','.join('?' * len(ex))})",
+                    (*cols.values(), order_id, *ex),
+                )
                 if cur.rowcount:
-                    self._db.execute("INSERT INTO events(t, order_id, kind, detail) VALUES "
-                                     "(?, ?, 'status', ?)", (now, order_id, detail))  # fmt: skip
+                    self._db.execute(
+                        "INSERT INTO events(t, order_id, kind, detail) VALUES (?, ?, 'status', ?)",
+                        (now, order_id, detail),
+                    )
                 self._db.execute("COMMIT")
             except BaseException:
                 self._db.execute("ROLLBACK")
@@ -238,20 +260,29 @@ class SqliteStore:
 
     def log(self, kind: str, now: float, order_id: int | None = None, **detail: Any) -> int:
         """Append an event (kind: status, step, ssm, arm, operator, system); returns its id."""
-        cur = self._tx([("INSERT INTO events(t, order_id, kind, detail) VALUES (?, ?, ?, ?)",
-                         (now, order_id, kind, json.dumps(detail)))])[0]  # fmt: skip
+        cur = self._tx(
+            [
+                (
+                    "INSERT INTO events(t, order_id, kind, detail) VALUES (?, ?, ?, ?)",
+                    (now, order_id, kind, json.dumps(detail)),
+                )
+            ]
+        )[0]
         return int(cur.lastrowid or 0)
 
-    def events(self, after: int = 0, order_id: int | None = None,
-               limit: int = 500) -> list[dict[str, Any]]:  # fmt: skip
+    def events(
+        self, after: int = 0, order_id: int | None = None, limit: int = 500
+    ) -> list[dict[str, Any]]:
         """Events with id > ``after`` (of one order, or all), oldest first."""
         q = "SELECT id, t, order_id, kind, detail FROM events WHERE id > ?"
         args: tuple[Any, ...] = (after,)
         if order_id is not None:
             q, args = q + " AND order_id = ?", (after, order_id)
         rows = self._all(q + " ORDER BY id LIMIT ?", (*args, limit))
-        return [{"id": r[0], "t": r[1], "order_id": r[2], "kind": r[3], **json.loads(r[4])}
-                for r in rows]  # fmt: skip
+        return [
+            {"id": r[0], "t": r[1], "order_id": r[2], "kind": r[3], **json.loads(r[4])}
+            for r in rows
+        ]
 
     def last_event_id(self) -> int:
         """The newest event's id (0 if none)."""
@@ -261,15 +292,23 @@ class SqliteStore:
         """After a crash: mark every order that was being prepared ``interrupted``."""
         ids = [r[0] for r in self._all("SELECT id FROM orders WHERE status = 'preparing'")]
         for oid in ids:
-            self.transition(oid, ("preparing",), "interrupted", now, finished_at=now,
-                            reason="the server stopped while it was being prepared; "
-                                   "a half-made cone is not resumed")  # fmt: skip
+            self.transition(
+                oid,
+                ("preparing",),
+                "interrupted",
+                now,
+                finished_at=now,
+                reason="the server stopped while it was being prepared; "
+                "a half-made cone is not resumed",
+            )
         return ids
 
     def cycle_time(self, cell: str, flavors: tuple[str, ...]) -> float | None:
         """The planner's cycle time for this order on this cell [s], if known."""
-        row = self._one("SELECT cycle_s FROM cycle_times WHERE cell = ? AND flavors = ?",
-                        (cell, json.dumps(list(flavors))))  # fmt: skip
+        row = self._one(
+            "SELECT cycle_s FROM cycle_times WHERE cell = ? AND flavors = ?",
+            (cell, json.dumps(list(flavors))),
+        )
         return None if row is None else float(row[0])
 
     def cycle_times(self, cell: str) -> dict[tuple[str, ...], float]:
@@ -279,8 +318,14 @@ class SqliteStore:
 
     def put_cycle_time(self, cell: str, flavors: tuple[str, ...], cycle_s: float) -> None:
         """Remember the planner's cycle time for this order on this cell [s]."""
-        self._tx([("INSERT OR REPLACE INTO cycle_times VALUES (?, ?, ?)",
-                   (cell, json.dumps(list(flavors)), cycle_s))])  # fmt: skip
+        self._tx(
+            [
+                (
+                    "INSERT OR REPLACE INTO cycle_times VALUES (?, ?, ?)",
+                    (cell, json.dumps(list(flavors)), cycle_s),
+                )
+            ]
+        )
 
     def setting(self, key: str, default: str = "") -> str:
         """A persisted setting (e.g. ``paused``)."""
@@ -289,6 +334,12 @@ class SqliteStore:
 
     def put_setting(self, key: str, value: str, now: float) -> None:
         """Persist a setting and log the change."""
-        self._tx([("INSERT OR REPLACE INTO meta VALUES (?, ?)", (f"setting.{key}", value)),
-                  ("INSERT INTO events(t, order_id, kind, detail) VALUES (?, NULL, 'operator', ?)",
-                   (now, json.dumps({key: value})))])  # fmt: skip
+        self._tx(
+            [
+                ("INSERT OR REPLACE INTO meta VALUES (?, ?)", (f"setting.{key}", value)),
+                (
+                    "INSERT INTO events(t, order_id, kind, detail) VALUES (?, NULL, 'operator', ?)",
+                    (now, json.dumps({key: value})),
+                ),
+            ]
+        )

@@ -23,13 +23,15 @@ class _View(BaseModel):
 class ErrorReply(_View):
     """Every 4xx and 5xx answer: one line, and the value as typed fields."""
 
-    error: str = Field(description="one line: the field, the value as posted and what is "
-                                   "allowed")  # fmt: skip
-    field: str = Field(description='the field, parameter or header ("flavors[0]", "after", '
-                                   '"Idempotency-Key", "body"), or ""')  # fmt: skip
-    value: Any = Field(default=None, description="the value as posted (a long one: its start "
-                                                 "and …), or null")  # fmt: skip
-    allowed: str = Field(description="what would have been allowed, or \"\"")
+    error: str = Field(description="one line: the field, the value as posted and what is allowed")
+    field: str = Field(
+        description='the field, parameter or header ("flavors[0]", "after", '
+        '"Idempotency-Key", "body"), or ""'
+    )
+    value: Any = Field(
+        default=None, description="the value as posted (a long one: its start and …), or null"
+    )
+    allowed: str = Field(description='what would have been allowed, or ""')
 
 
 class Health(_View):
@@ -65,8 +67,9 @@ class OrderView(_View):
     id: int
     flavors: list[str] = Field(description="bottom first, lower case")
     name: str = Field(description="as typed; shown escaped, never as markup")
-    status: str = Field(description="queued, preparing, ready, collected, cancelled, failed "
-                                    "or interrupted")  # fmt: skip
+    status: str = Field(
+        description="queued, preparing, ready, collected, cancelled, failed or interrupted"
+    )
     step: str = Field(description='while preparing: "cone", "flavor 2: mango", …')
     reason: str = Field(description="why it was cancelled, failed or interrupted")
     created_at: float = Field(description="Unix time [s]")
@@ -79,8 +82,9 @@ class OrderView(_View):
     position: int | None = Field(default=None, description="orders ahead (while waiting)")
     estimated_ready_s: float | None = Field(default=None, description="[s] from now")
     estimated_ready_at: float | None = Field(default=None, description="Unix time [s]")
-    estimate_basis: str | None = Field(default=None,
-                                       description='"planned", "similar" or "cycle limit"')
+    estimate_basis: str | None = Field(
+        default=None, description='"planned", "similar" or "cycle limit"'
+    )
 
 
 class PeopleAck(_View):
@@ -160,16 +164,20 @@ class ArmView(_View):
     sigma: float | None = Field(default=None, description="plan time reached [s]")
     rate: float | None = Field(default=None, description="dσ/dt in [0, 1]")
     t_s: float | None = None
-    binding: str | None = Field(default=None, description='who sets the rate ("stale people '
-                                                          'data" when the feed is late)')
+    binding: str | None = Field(
+        default=None, description='who sets the rate ("stale people data" when the feed is late)'
+    )
     separation_m: float | None = None
     stops: int | None = None
-    points_cmd_m: list[list[float]] | None = Field(default=None,
-                                                   description="the commanded arm's points [m]")
-    people: list[PersonView] = Field(default_factory=list,
-                                     description="as the people feed's newest frame has them")
-    path_m: list[list[float]] = Field(default_factory=list,
-                                      description="the current order's planned TCP path [m]")
+    points_cmd_m: list[list[float]] | None = Field(
+        default=None, description="the commanded arm's points [m]"
+    )
+    people: list[PersonView] = Field(
+        default_factory=list, description="as the people feed's newest frame has them"
+    )
+    path_m: list[list[float]] = Field(
+        default_factory=list, description="the current order's planned TCP path [m]"
+    )
 
 
 class Event(_View):

@@ -11,8 +11,10 @@ from conebot.errors import InputError
 MAX_BODY_BYTES = 16_384
 """Largest request body [bytes]; a bigger one is 413 before it is read."""
 
-ASGIApp = Callable[[dict[str, Any], Callable[[], Awaitable[Any]],
-                    Callable[[dict[str, Any]], Awaitable[None]]], Awaitable[None]]  # fmt: skip
+ASGIApp = Callable[
+    [dict[str, Any], Callable[[], Awaitable[Any]], Callable[[dict[str, Any]], Awaitable[None]]],
+    Awaitable[None],
+]
 
 
 class BodyLimit:
@@ -21,8 +23,12 @@ class BodyLimit:
     def __init__(self, app: ASGIApp, limit: int = MAX_BODY_BYTES) -> None:
         self.app, self.limit = app, limit
 
-    async def __call__(self, scope: dict[str, Any], receive: Callable[[], Awaitable[Any]],
-                       send: Callable[[dict[str, Any]], Awaitable[None]]) -> None:  # fmt: skip
+    async def __call__(
+        self,
+        scope: dict[str, Any],
+        receive: Callable[[], Awaitable[Any]],
+        send: Callable[[dict[str, Any]], Awaitable[None]],
+    ) -> None:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
@@ -50,14 +56,27 @@ class _TooLargeError(Exception):
     pass
 
 
-async def _too_large(send: Callable[[dict[str, Any]], Awaitable[None]], limit: int,
-                     got: str) -> None:  # fmt: skip
-    body = json.dumps({"error": f"request body = {got} bytes is too large; allowed: at most "
-                                f"{limit} bytes", "field": "body", "value": got,
-                       "allowed": f"≤ {limit} bytes"}).encode()  # fmt: skip
-    await send({"type": "http.response.start", "status": 413,
-                "headers": [(b"content-type", b"application/json"),
-                            (b"content-length", str(len(body)).encode())]})  # fmt: skip
+async def _too_large(
+    send: Callable[[dict[str, Any]], Awaitable[None]], limit: int, got: str
+) -> None:
+    body = json.dumps(
+        {
+            "error": f"request body = {got} bytes is too large; allowed: at most {limit} bytes",
+            "field": "body",
+            "value": got,
+            "allowed": f"≤ {limit} bytes",
+        }
+    ).encode()
+    await send(
+        {
+            "type": "http.response.start",
+            "status": 413,
+            "headers": [
+                (b"content-type", b"application/json"),
+                (b"content-length", str(len(body)).encode()),
+            ],
+        }
+    )
     await send({"type": "http.response.body", "body": body})
 
 
@@ -96,8 +115,9 @@ def parse_json(raw: bytes, where: str) -> Any:
         return json.loads(text, parse_constant=_reject_constant)
     except (ValueError, RecursionError) as exc:  # JSONDecodeError and UnicodeDecodeError too
         head = raw[:80].decode("utf-8", "backslashreplace")
-        raise MalformedJsonError.invalid("body", head, f"{JSON_ALLOWED} ({exc})", where,
-                                         why="not JSON") from None  # fmt: skip
+        raise MalformedJsonError.invalid(
+            "body", head, f"{JSON_ALLOWED} ({exc})", where, why="not JSON"
+        ) from None
 
 
 def _depth(text: str) -> int:

@@ -31,18 +31,35 @@ def sample_steps(res: SimResult, rate_hz: float) -> np.ndarray:
     return idx if idx[-1] == res.t.size - 1 else np.append(idx, res.t.size - 1)
 
 
-def record_simulation(rec: FlightRecorder, res: SimResult, plan: Plan,
-                      people: Sequence[MovingSphere] = ()) -> None:  # fmt: skip
+def record_simulation(
+    rec: FlightRecorder, res: SimResult, plan: Plan, people: Sequence[MovingSphere] = ()
+) -> None:
     """Write a simulation into ``rec`` (see the module docstring); ``rec`` stays open."""
-    rec.event(0.0, "start", {"planned_cycle_s": plan.cycle_time_s, "order": list(plan.order),
-                             "control": res.control})  # fmt: skip
+    rec.event(
+        0.0,
+        "start",
+        {"planned_cycle_s": plan.cycle_time_s, "order": list(plan.order), "control": res.control},
+    )
     idx = sample_steps(res, rec.cell.driver.rate_hz)
-    events = sorted([(seg.start_s, "segment", {"index": i, "label": seg.label,
-                                               "segment_kind": seg.kind, "origin": seg.origin,
-                                               "target": seg.target, "sigma": seg.start_s})
-                     for i, seg in enumerate(plan.segments)]
-                    + [(c.start_s, "contact", _fields(c)) for c in res.contacts],
-                    key=lambda e: e[0])  # fmt: skip
+    events = sorted(
+        [
+            (
+                seg.start_s,
+                "segment",
+                {
+                    "index": i,
+                    "label": seg.label,
+                    "segment_kind": seg.kind,
+                    "origin": seg.origin,
+                    "target": seg.target,
+                    "sigma": seg.start_s,
+                },
+            )
+            for i, seg in enumerate(plan.segments)
+        ]
+        + [(c.start_s, "contact", _fields(c)) for c in res.contacts],
+        key=lambda e: e[0],
+    )
     m = 0
     for k in idx.tolist():
         t = float(res.t[k])
@@ -53,14 +70,29 @@ def record_simulation(rec: FlightRecorder, res: SimResult, plan: Plan,
         rec.measured(t, res.q[k], None, res.tau[k])
         on = [p for p in people if bool(p.active(t))]
         if on:
-            rec.people(t, np.array([p.position(t) for p in on]).reshape(-1, 3),
-                       np.array([p.radius for p in on]), [p.name for p in on])  # fmt: skip
-    rec.event(float(res.t[-1]), "end", {"outcome": res.verdict, "reason": "",
-                                        "cycles": int(idx.size),
-                                        "tilt_max_deg": res.tilt_max_deg,
-                                        "tracking_error_max_rad": res.tracking_error_rad})
+            rec.people(
+                t,
+                np.array([p.position(t) for p in on]).reshape(-1, 3),
+                np.array([p.radius for p in on]),
+                [p.name for p in on],
+            )
+    rec.event(
+        float(res.t[-1]),
+        "end",
+        {
+            "outcome": res.verdict,
+            "reason": "",
+            "cycles": int(idx.size),
+            "tilt_max_deg": res.tilt_max_deg,
+            "tracking_error_max_rad": res.tracking_error_rad,
+        },
+    )
 
 
 def _fields(c: Any) -> dict[str, Any]:
-    return {"geom1": c.geom1, "geom2": c.geom2, "end_s": c.end_s,
-            "min_distance_m": c.min_distance_m}  # fmt: skip
+    return {
+        "geom1": c.geom1,
+        "geom2": c.geom2,
+        "end_s": c.end_s,
+        "min_distance_m": c.min_distance_m,
+    }

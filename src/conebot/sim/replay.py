@@ -111,8 +111,7 @@ class SimResult:
         return float(np.max(self.tcp_accel_mps2))
 
 
-def _verdict(contacts: int, saturated: bool, tilt: float, accel: float,
-             bound: float | None) -> str:  # fmt: skip
+def _verdict(contacts: int, saturated: bool, tilt: float, accel: float, bound: float | None) -> str:
     if contacts:
         return "collided"
     if tilt > SPILL_TILT_DEG or (bound is not None and accel > bound * (1 + ACCEL_SLACK)):
@@ -120,9 +119,16 @@ def _verdict(contacts: int, saturated: bool, tilt: float, accel: float,
     return "motor saturated" if saturated else "served"
 
 
-def simulate(plan: Plan, cell: Cell, control: Control = "ff", *, kp: float = KP_NM_RAD,
-             kv: float = KV_NM_S_RAD, people: Sequence[MovingSphere] = (),
-             progress: Any = None) -> SimResult:  # fmt: skip
+def simulate(
+    plan: Plan,
+    cell: Cell,
+    control: Control = "ff",
+    *,
+    kp: float = KP_NM_RAD,
+    kv: float = KV_NM_S_RAD,
+    people: Sequence[MovingSphere] = (),
+    progress: Any = None,
+) -> SimResult:
     """Replay a plan in MuJoCo at 1 ms (see the module docstring).
 
     Args:
@@ -151,8 +157,11 @@ def simulate(plan: Plan, cell: Cell, control: Control = "ff", *, kp: float = KP_
     t = np.arange(0.0, plan.cycle_time_s + TIMESTEP_S / 2, TIMESTEP_S)
     q_ref, qd_ref, qdd_ref, _ = plan.evaluate(t)
     mass = payload_schedule(plan, dyn.payload, t)
-    ff = (inverse_dynamics(cell.arm, q_ref, qd_ref, qdd_ref, mass) if control == "ff"
-          else np.zeros_like(q_ref))  # fmt: skip
+    ff = (
+        inverse_dynamics(cell.arm, q_ref, qd_ref, qdd_ref, mass)
+        if control == "ff"
+        else np.zeros_like(q_ref)
+    )
     model = servo_model(cell, float(mass.max()), kp, kv, people)
     away = np.array([0.0, 0.0, -1000.0])
     tracks = [np.where(p.active(t)[:, None], p.position(t), away) for p in people]
@@ -201,11 +210,24 @@ def simulate(plan: Plan, cell: Cell, control: Control = "ff", *, kp: float = KP_
     tilt = np.degrees(np.abs(np.arcsin(np.clip(xaxis[:, 2], -1.0, 1.0))))
     contacts = _intervals(hits)
     bound = cell.cone_accel_max_mps2
-    verdict = _verdict(len(contacts), bool(sat.any()), float(tilt.max()), float(accel.max()),
-                       bound)  # fmt: skip
-    return SimResult(control, t, q, q_ref, tau, tilt, accel,
-                     np.max(np.abs(q - q_ref), axis=0), np.max(np.abs(tau), axis=0), lim,
-                     tuple(int(s) for s in sat), bound, contacts, verdict, wall)  # fmt: skip
+    verdict = _verdict(len(contacts), bool(sat.any()), float(tilt.max()), float(accel.max()), bound)
+    return SimResult(
+        control,
+        t,
+        q,
+        q_ref,
+        tau,
+        tilt,
+        accel,
+        np.max(np.abs(q - q_ref), axis=0),
+        np.max(np.abs(tau), axis=0),
+        lim,
+        tuple(int(s) for s in sat),
+        bound,
+        contacts,
+        verdict,
+        wall,
+    )
 
 
 def _intervals(hits: dict[tuple[str, str], list[float]]) -> tuple[SimContact, ...]:

@@ -30,9 +30,15 @@ DEFAULT_FPS = 20.0
 DEFAULT_SIZE = (640, 480)
 
 
-def render_video(result: SimResult, cell: Cell, path: str | Path, *, fps: float = DEFAULT_FPS,
-                 size: tuple[int, int] = DEFAULT_SIZE,
-                 progress: Callable[[int], Any] | None = None) -> int:  # fmt: skip
+def render_video(
+    result: SimResult,
+    cell: Cell,
+    path: str | Path,
+    *,
+    fps: float = DEFAULT_FPS,
+    size: tuple[int, int] = DEFAULT_SIZE,
+    progress: Callable[[int], Any] | None = None,
+) -> int:
     """Render the simulated states to an MP4 at ``fps`` (real time); returns the frame count.
 
     Raises:
@@ -52,9 +58,10 @@ def render_video(result: SimResult, cell: Cell, path: str | Path, *, fps: float 
     try:
         renderer = mujoco.Renderer(model, h, w)
     except Exception as exc:  # the GL backends raise assorted errors
-        raise RenderUnavailableError(f"MuJoCo cannot render offscreen here ({exc}); set "
-                                     "MUJOCO_GL=egl or MUJOCO_GL=osmesa before starting"
-                                     ) from None  # fmt: skip
+        raise RenderUnavailableError(
+            f"MuJoCo cannot render offscreen here ({exc}); set "
+            "MUJOCO_GL=egl or MUJOCO_GL=osmesa before starting"
+        ) from None
     cam = mujoco.MjvCamera()
     tcps = np.array([cell.station_tcp(s) for s in cell.stations])
     cam.lookat[:] = tcps.mean(axis=0)

@@ -62,14 +62,17 @@ def _u(rng: np.random.Generator, lo_hi: tuple[float, float]) -> float:
     return float(rng.uniform(lo_hi[0], lo_hi[1]))
 
 
-def _edge_point(rng: np.random.Generator, radius: float, half_angle: float, z: float
-                ) -> np.ndarray:  # fmt: skip
+def _edge_point(rng: np.random.Generator, radius: float, half_angle: float, z: float) -> np.ndarray:
     a = rng.uniform(-half_angle, half_angle)
     return np.array([radius * math.cos(a), radius * math.sin(a), z])
 
 
-def entry_radius(cell: Cell, model: PeopleModel | None = None, sp_max_m: float = 0.0,
-                 tick_approach_m: float = 0.0) -> float:  # fmt: skip
+def entry_radius(
+    cell: Cell,
+    model: PeopleModel | None = None,
+    sp_max_m: float = 0.0,
+    tick_approach_m: float = 0.0,
+) -> float:
     """Radius of the entry circle [m]: reach + max(``entry_margin_m``, S_p,max + slack).
 
     The slack is the largest link or cone radius, the largest person radius, the largest
@@ -86,14 +89,25 @@ def entry_radius(cell: Cell, model: PeopleModel | None = None, sp_max_m: float =
     m = model if model is not None else PeopleModel()
     arm, g = cell.arm, cell.geometry
     reach = arm.a2 + arm.a3 + arm.a4
-    slack = (max(*g.link_radius, g.cone_radius) + m.radius_m[1] + m.noise_m[1]
-             + m.approach_speed_mps[1] * m.latency_s[1] + tick_approach_m)  # fmt: skip
+    slack = (
+        max(*g.link_radius, g.cone_radius)
+        + m.radius_m[1]
+        + m.noise_m[1]
+        + m.approach_speed_mps[1] * m.latency_s[1]
+        + tick_approach_m
+    )
     return reach + max(m.entry_margin_m, sp_max_m + slack)
 
 
-def draw_person(rng: np.random.Generator, cell: Cell, cycle_s: float, name: str,
-                model: PeopleModel | None = None, ring_m: float | None = None,
-                zones: tuple[EntryZone, ...] = ()) -> Person:  # fmt: skip
+def draw_person(
+    rng: np.random.Generator,
+    cell: Cell,
+    cycle_s: float,
+    name: str,
+    model: PeopleModel | None = None,
+    ring_m: float | None = None,
+    zones: tuple[EntryZone, ...] = (),
+) -> Person:
     """One person of a scenario (see the module docstring for every distribution).
 
     Args:
@@ -152,9 +166,16 @@ def draw_person(rng: np.random.Generator, cell: Cell, cycle_s: float, name: str,
     return Person(true, measured, latency, noise, station)
 
 
-def draw_people(rng: np.random.Generator, cell: Cell, cycle_s: float, k: int,
-                model: PeopleModel | None = None, ring_m: float | None = None,
-                zones: tuple[EntryZone, ...] = ()) -> list[Person]:  # fmt: skip
+def draw_people(
+    rng: np.random.Generator,
+    cell: Cell,
+    cycle_s: float,
+    k: int,
+    model: PeopleModel | None = None,
+    ring_m: float | None = None,
+    zones: tuple[EntryZone, ...] = (),
+) -> list[Person]:
     """``k`` people for one scenario, ``person1`` … ``personK`` (see :func:`draw_person`)."""
-    return [draw_person(rng, cell, cycle_s, f"person{i + 1}", model, ring_m, zones)
-            for i in range(k)]  # fmt: skip
+    return [
+        draw_person(rng, cell, cycle_s, f"person{i + 1}", model, ring_m, zones) for i in range(k)
+    ]

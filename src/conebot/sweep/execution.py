@@ -95,14 +95,19 @@ def dask_executor(address: str, timeout_s: float = DASK_TIMEOUT_S) -> Runner:
     try:
         import distributed
     except ImportError:
-        raise ClusterError("Dask is not installed; install the extra: pip install "
-                           "'conebot[cluster]'") from None  # fmt: skip
+        raise ClusterError(
+            "Dask is not installed; install the extra: pip install 'conebot[cluster]'"
+        ) from None
     dist: Any = distributed  # untyped: called through Any
     cluster: Any = None
     try:
         if address == "local":
-            cluster = dist.LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1,
-                                   processes=True, dashboard_address=None)  # fmt: skip
+            cluster = dist.LocalCluster(
+                n_workers=os.cpu_count() or 1,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+            )
             client = dist.Client(cluster, timeout=timeout_s)
         else:
             client = dist.Client(address, timeout=timeout_s)
@@ -110,8 +115,9 @@ def dask_executor(address: str, timeout_s: float = DASK_TIMEOUT_S) -> Runner:
         if cluster is not None:
             cluster.close()
         why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ClusterError(f"cannot reach the Dask scheduler at {address!r} within "
-                           f"{timeout_s:g} s ({why})") from None  # fmt: skip
+        raise ClusterError(
+            f"cannot reach the Dask scheduler at {address!r} within {timeout_s:g} s ({why})"
+        ) from None
     n = max(1, sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values()))
 
     def close() -> None:
@@ -140,8 +146,9 @@ def scenario_seeds(seed: int, n: int) -> list[np.random.SeedSequence]:
     return list(np.random.SeedSequence(seed).spawn(n))
 
 
-def run_tasks(fn: Callable[[T], R], items: Sequence[T], runner: Runner | None = None
-              ) -> Iterator[tuple[int, R]]:  # fmt: skip
+def run_tasks(
+    fn: Callable[[T], R], items: Sequence[T], runner: Runner | None = None
+) -> Iterator[tuple[int, R]]:
     """Run ``fn`` on every item; yield ``(index, result)`` as each one finishes.
 
     At most ``IN_FLIGHT_PER_WORKER × workers`` tasks are submitted at once; when the caller
@@ -185,8 +192,9 @@ def chunks(n: int, size: int) -> list[range]:
     return [range(i, min(n, i + size)) for i in range(0, n, max(1, size))]
 
 
-def collect(it: Iterator[tuple[int, Any]], n: int, on_done: Callable[[int], None] | None = None
-            ) -> list[Any]:  # fmt: skip
+def collect(
+    it: Iterator[tuple[int, Any]], n: int, on_done: Callable[[int], None] | None = None
+) -> list[Any]:
     """Gather ``(index, result)`` pairs into a list of length n (None where not finished).
 
     Ctrl-C (KeyboardInterrupt) while gathering raises :class:`Interrupted` carrying what had

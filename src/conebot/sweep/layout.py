@@ -79,8 +79,12 @@ def evaluate_candidate(task: tuple[LayoutSpace, FloatArray]) -> Candidate:
     x = np.asarray(x, dtype=float)
     deficit = spacing_deficit(space, x)
     if deficit > 0:
-        return Candidate(x, math.inf, (), f"nozzles closer than {space.nozzle_spacing_m:g} m "
-                         f"(by {deficit:.4f} m)")  # fmt: skip
+        return Candidate(
+            x,
+            math.inf,
+            (),
+            f"nozzles closer than {space.nozzle_spacing_m:g} m (by {deficit:.4f} m)",
+        )
     try:
         cell = cell_from_mapping(candidate_document(space, x), source="candidate")
         worst = -math.inf
@@ -117,18 +121,24 @@ class LayoutResult:
         """The fastest feasible candidate (the shipped layout if none is faster)."""
         ok = [c for c in self.candidates if c.feasible]
         if not ok:
-            raise ConebotError("layout search: no feasible candidate, not even the shipped "
-                               "layout; see the candidates' reasons")  # fmt: skip
+            raise ConebotError(
+                "layout search: no feasible candidate, not even the shipped "
+                "layout; see the candidates' reasons"
+            )
         return min(ok, key=lambda c: c.worst_cycle_s)
 
     def top(self, n: int) -> list[Candidate]:
         """The n best feasible candidates, fastest first."""
-        return sorted((c for c in self.candidates if c.feasible),
-                      key=lambda c: c.worst_cycle_s)[:n]  # fmt: skip
+        return sorted((c for c in self.candidates if c.feasible), key=lambda c: c.worst_cycle_s)[:n]
 
 
-def search_layout(space: LayoutSpace, budget: int, seed: int = 0, runner: Runner | None = None,
-                  on_done: Callable[[int], None] | None = None) -> LayoutResult:  # fmt: skip
+def search_layout(
+    space: LayoutSpace,
+    budget: int,
+    seed: int = 0,
+    runner: Runner | None = None,
+    on_done: Callable[[int], None] | None = None,
+) -> LayoutResult:
     """Differential evolution over the space with at most ``budget`` candidate evaluations.
 
     The population has P = clamp(budget // 4, 5, 10·D) members (the shipped layout first, the
@@ -142,8 +152,11 @@ def search_layout(space: LayoutSpace, budget: int, seed: int = 0, runner: Runner
     from scipy.stats import qmc
 
     if budget < MIN_POPULATION:
-        raise InputError.invalid("budget", budget, f"an integer ≥ {MIN_POPULATION} (the "
-                                 "smallest population differential evolution runs)")  # fmt: skip
+        raise InputError.invalid(
+            "budget",
+            budget,
+            f"an integer ≥ {MIN_POPULATION} (the smallest population differential evolution runs)",
+        )
     if seed < 0:
         raise InputError.invalid("seed", seed, "an integer ≥ 0")
     D = len(space.lower)
@@ -159,17 +172,27 @@ def search_layout(space: LayoutSpace, budget: int, seed: int = 0, runner: Runner
 
     def mapper(_func: Any, xs: Any) -> list[float]:
         pts = [np.where(fixed, space.lower, np.asarray(x, dtype=float)) for x in xs]
-        got = collect(run_tasks(evaluate_candidate, [(space, p) for p in pts], runner),
-                      len(pts), on_done)  # fmt: skip
+        got = collect(
+            run_tasks(evaluate_candidate, [(space, p) for p in pts], runner), len(pts), on_done
+        )
         log.extend(got)
         return [c.score(space) for c in got]
 
     try:
         differential_evolution(
-            _objective, list(zip(lo, hi, strict=True)), args=(space,), maxiter=budget // P - 1,
-            popsize=P, init=init, rng=rng, polish=False, updating="deferred", workers=mapper,
-            tol=0.0, atol=0.0,
-        )  # fmt: skip
+            _objective,
+            list(zip(lo, hi, strict=True)),
+            args=(space,),
+            maxiter=budget // P - 1,
+            popsize=P,
+            init=init,
+            rng=rng,
+            polish=False,
+            updating="deferred",
+            workers=mapper,
+            tol=0.0,
+            atol=0.0,
+        )
     except Interrupted as exc:
         log.extend(c for c in exc.partial if c is not None)
         return LayoutResult(space, tuple(log), interrupted=True)
@@ -205,8 +228,12 @@ def dump_toml(doc: Mapping[str, Any]) -> str:
         return k if k.replace("_", "").replace("-", "").isalnum() else value(k)
 
     def table(path: str, t: Mapping[str, Any]) -> None:
-        plain = {k: v for k, v in t.items() if not isinstance(v, Mapping)
-                 and not (isinstance(v, list) and v and all(isinstance(x, Mapping) for x in v))}
+        plain = {
+            k: v
+            for k, v in t.items()
+            if not isinstance(v, Mapping)
+            and not (isinstance(v, list) and v and all(isinstance(x, Mapping) for x in v))
+        }
         if plain or not path:
             if path:
                 out.append(f"[{path}]")

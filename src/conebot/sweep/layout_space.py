@@ -60,13 +60,16 @@ class LayoutSpace:
     menu: tuple[str, ...] = field(default=())
 
 
-def layout_space(cell: Cell, document: Mapping[str, Any], vary: Vary = "stations",
-                 span_m: Sequence[float] = DEFAULT_SPAN_M,
-                 link_fraction: float = DEFAULT_LINK_FRACTION,
-                 nozzle_spacing_m: float = DEFAULT_NOZZLE_SPACING_M,
-                 orders: Sequence[tuple[str, ...]] | None = None,
-                 boxes: Mapping[str, tuple[Sequence[float], Sequence[float]]] | None = None,
-                 ) -> LayoutSpace:  # fmt: skip
+def layout_space(
+    cell: Cell,
+    document: Mapping[str, Any],
+    vary: Vary = "stations",
+    span_m: Sequence[float] = DEFAULT_SPAN_M,
+    link_fraction: float = DEFAULT_LINK_FRACTION,
+    nozzle_spacing_m: float = DEFAULT_NOZZLE_SPACING_M,
+    orders: Sequence[tuple[str, ...]] | None = None,
+    boxes: Mapping[str, tuple[Sequence[float], Sequence[float]]] | None = None,
+) -> LayoutSpace:
     """The search space for a cell (``document`` is the TOML it was loaded from).
 
     Args:
@@ -90,13 +93,16 @@ def layout_space(cell: Cell, document: Mapping[str, Any], vary: Vary = "stations
         raise InputError.invalid("span_m", list(span_m), "3 finite half-widths ≥ 0 [m]")
     if not (0.0 <= link_fraction <= 0.9):
         raise InputError.invalid("link_fraction", link_fraction, "0..0.9")
-    searched = (vary in ("stations", "both"))
+    searched = vary in ("stations", "both")
     names = tuple(n for n in cell.stations if n != "home") if searched else ()
     lo, hi, x0 = [], [], []
     for n in names:
         p = cell.station_tcp(n)
-        a, b = ((np.asarray(boxes[n][0], float), np.asarray(boxes[n][1], float))
-                if boxes and n in boxes else (p - span, p + span))  # fmt: skip
+        a, b = (
+            (np.asarray(boxes[n][0], float), np.asarray(boxes[n][1], float))
+            if boxes and n in boxes
+            else (p - span, p + span)
+        )
         _check_box(cell, n, a, b)
         lo += a.tolist()
         hi += b.tolist()
@@ -112,26 +118,41 @@ def layout_space(cell: Cell, document: Mapping[str, Any], vary: Vary = "stations
     from conebot.planning.planner import all_orders
 
     use = tuple(tuple(o) for o in orders) if orders else tuple(all_orders(cell))
-    return LayoutSpace(document, names, np.array(lo), np.array(hi), np.array(x0), links,
-                       float(nozzle_spacing_m), use, cell.menu)  # fmt: skip
+    return LayoutSpace(
+        document,
+        names,
+        np.array(lo),
+        np.array(hi),
+        np.array(x0),
+        links,
+        float(nozzle_spacing_m),
+        use,
+        cell.menu,
+    )
 
 
 def _check_box(cell: Cell, name: str, lo: FloatArray, hi: FloatArray) -> None:
     """A station's box must be well formed and hold a position the arm reaches level."""
     if lo.shape != (3,) or hi.shape != (3,) or not np.all(np.isfinite(lo) & (lo <= hi)):
-        raise InputError.invalid(f"bounds of station {name!r}", [lo.tolist(), hi.tolist()],
-                                 "lower ≤ upper corners, 3 finite numbers each [m]")  # fmt: skip
+        raise InputError.invalid(
+            f"bounds of station {name!r}",
+            [lo.tolist(), hi.tolist()],
+            "lower ≤ upper corners, 3 finite numbers each [m]",
+        )
     g = np.linspace(0, 1, 5)
     pts = lo + (hi - lo) * np.array(list(itertools.product(g, g, g)))
     if np.all(workspace_excess(cell.arm, pts) > 0):
         box = ", ".join(f"{c} ∈ [{a:.3f}, {b:.3f}]" for c, a, b in zip("xyz", lo, hi, strict=True))
-        raise InputError(f"bounds of station {name!r} ({box} m) hold no position the arm "
-                         f"'{cell.arm.name}' can reach with the cone level; allowed: a box "
-                         "that meets its workspace")  # fmt: skip
+        raise InputError(
+            f"bounds of station {name!r} ({box} m) hold no position the arm "
+            f"'{cell.arm.name}' can reach with the cone level; allowed: a box "
+            "that meets its workspace"
+        )
 
 
-def candidate_document(space: LayoutSpace, x: FloatArray, name: str | None = None
-                       ) -> dict[str, Any]:  # fmt: skip
+def candidate_document(
+    space: LayoutSpace, x: FloatArray, name: str | None = None
+) -> dict[str, Any]:
     """The TOML document of the candidate ``x`` (stations as ``position_m``)."""
     doc = copy.deepcopy(dict(space.document))
     st = doc["stations"]

@@ -28,8 +28,9 @@ def scenario_columns() -> list[str]:
     return [f.name for f in fields(ScenarioResult) if f.name != "stop_points"] + ["violation"]
 
 
-def write_rows(path: str | Path, rows: Sequence[dict[str, Any]],
-               columns: Sequence[str] | None = None) -> list[Path]:  # fmt: skip
+def write_rows(
+    path: str | Path, rows: Sequence[dict[str, Any]], columns: Sequence[str] | None = None
+) -> list[Path]:
     """Write rows (dicts with the same keys) as CSV, plus ``.parquet`` beside it when pyarrow
     is installed; floats with ``repr`` (round-trip exact). Returns the files written.
 
@@ -55,8 +56,9 @@ def write_rows(path: str | Path, rows: Sequence[dict[str, Any]],
     return out
 
 
-def write_tracks(folder: str | Path, index: int, people: Sequence[Person]
-                 ) -> list[tuple[Path, Path, float]]:  # fmt: skip
+def write_tracks(
+    folder: str | Path, index: int, people: Sequence[Person]
+) -> list[tuple[Path, Path, float]]:
     """Each person's measured track (what the monitor was given) and true track as CSV
     ``t, x, y, z`` (exact to the bit), named ``scenario<i>_<person>_measured.csv`` and
     ``…_true.csv``. Returns (measured file, true file, measured radius [m]) per person."""
@@ -80,8 +82,14 @@ def _m(v: float | None, unit: str = "m", prec: int = 3) -> str:
     return "—" if v is None or not math.isfinite(v) else f"{v:.{prec}f} {unit}"
 
 
-def summary_text(summary: dict[str, Any], cell: str, orders: Sequence[str], people: int,
-                 runner: str, elapsed_s: float) -> str:  # fmt: skip
+def summary_text(
+    summary: dict[str, Any],
+    cell: str,
+    orders: Sequence[str],
+    people: int,
+    runner: str,
+    elapsed_s: float,
+) -> str:
     """The sweep's one-screen text summary."""
     n = summary.get("scenarios", 0)
     if not n:
@@ -105,14 +113,16 @@ def summary_text(summary: dict[str, Any], cell: str, orders: Sequence[str], peop
         f"touched a standing arm: {summary['scenarios_touching_a_standing_arm']}",
         f"  blocked cycles (longer than ssm.max_wait_s): {len(blocked)}"
         + (f" (scenarios {', '.join(map(str, blocked[:10]))})" if blocked else ""),
-        ("  VIOLATIONS: " + ", ".join(f"scenario {i}" for i in viol[:10])) if viol
+        ("  VIOLATIONS: " + ", ".join(f"scenario {i}" for i in viol[:10]))
+        if viol
         else "  no violation: separation ≥ S_p whenever the arm moved, no contact while moving",
-    ]  # fmt: skip
+    ]
     return "\n".join(lines)
 
 
-def interruption_text(interrupted: bool, done: int, requested: int, planned: int,
-                      orders: int) -> str | None:  # fmt: skip
+def interruption_text(
+    interrupted: bool, done: int, requested: int, planned: int, orders: int
+) -> str | None:
     """``interrupted after N of M scenarios`` (saying so when it stopped while planning the
     orders), or None for a sweep that ran to the end.
 

@@ -53,8 +53,11 @@ def plot_margins(results: Sequence[ScenarioResult], ax: Any = None) -> Any:
     m = m[np.isfinite(m)]
     ax.hist(m, bins=40)
     ax.axvline(0.0, color="red", lw=1)
-    ax.set(xlabel="min(separation − S_p) while moving [m]", ylabel="scenarios",
-           title="margin to the protective distance")  # fmt: skip
+    ax.set(
+        xlabel="min(separation − S_p) while moving [m]",
+        ylabel="scenarios",
+        title="margin to the protective distance",
+    )
     return fig
 
 
@@ -90,13 +93,15 @@ def plot_convergence(history: Sequence[float], shipped_s: float | None, ax: Any 
     return fig
 
 
-def safety_figures(folder: str | Path, results: Sequence[ScenarioResult], cell: Cell
-                   ) -> list[Path]:  # fmt: skip
+def safety_figures(folder: str | Path, results: Sequence[ScenarioResult], cell: Cell) -> list[Path]:
     """Write delay_cdf.png, stops.png, margins.png and stop_points.png; returns the paths."""
     base = Path(folder)
     out = []
-    for name, fig in (("delay_cdf", plot_delay_cdf(results)), ("stops", plot_stops(results)),
-                      ("margins", plot_margins(results)),
-                      ("stop_points", plot_stop_points(results, cell))):  # fmt: skip
+    for name, fig in (
+        ("delay_cdf", plot_delay_cdf(results)),
+        ("stops", plot_stops(results)),
+        ("margins", plot_margins(results)),
+        ("stop_points", plot_stop_points(results, cell)),
+    ):
         out.append(save_figure(fig, base / f"{name}.png"))
     return out

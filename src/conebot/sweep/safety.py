@@ -47,8 +47,10 @@ class SafetyTask:
 def safety_chunk(task: SafetyTask) -> list[ScenarioResult]:
     """Run a chunk (module level, so executors can send it): scenario i uses plan i mod n."""
     n = len(task.plans)
-    return [run_scenario(task.cell, task.plans[i % n], s, task.k, i, task.model, task.params)[0]
-            for i, s in zip(task.indices, task.seeds, strict=True)]  # fmt: skip
+    return [
+        run_scenario(task.cell, task.plans[i % n], s, task.k, i, task.model, task.params)[0]
+        for i, s in zip(task.indices, task.seeds, strict=True)
+    ]
 
 
 def summarize(results: list[ScenarioResult]) -> dict[str, Any]:
@@ -66,11 +68,17 @@ def summarize(results: list[ScenarioResult]) -> dict[str, Any]:
         "scenarios": len(results),
         "violations": [r.index for r in results if r.violation],
         "blocked": [r.index for r in results if r.blocked],
-        "delay_s": {"mean": float(delay.mean()), "max": float(delay.max()),
-                    **{f"p{p}": float(np.percentile(delay, p)) for p in pct}},
-        "stops_per_cycle": {"mean": float(stops.mean()), "max": int(stops.max()),
-                            "p50": float(np.percentile(stops, 50)),
-                            "cycles_with_a_stop": float(np.mean(stops > 0))},
+        "delay_s": {
+            "mean": float(delay.mean()),
+            "max": float(delay.max()),
+            **{f"p{p}": float(np.percentile(delay, p)) for p in pct},
+        },
+        "stops_per_cycle": {
+            "mean": float(stops.mean()),
+            "max": int(stops.max()),
+            "p50": float(np.percentile(stops, 50)),
+            "cycles_with_a_stop": float(np.mean(stops > 0)),
+        },
         "stopped_s_per_cycle": float(np.mean([r.stopped_s for r in results])),
         "min_margin_m": float(finite.min()) if finite.size else None,
         "margin_m_p1": float(np.percentile(finite, 1)) if finite.size else None,
@@ -79,7 +87,7 @@ def summarize(results: list[ScenarioResult]) -> dict[str, Any]:
         "scenarios_touching_a_standing_arm": int(sum(r.contacts_standing > 0 for r in results)),
         "orders_per_hour_without_people": 3600.0 * len(results) / planned,
         "orders_per_hour_with_people": 3600.0 * len(results) / real,
-    }  # fmt: skip
+    }
 
 
 def plan_task(task: tuple[Cell, tuple[str, ...]]) -> Plan:
@@ -90,11 +98,16 @@ def plan_task(task: tuple[Cell, tuple[str, ...]]) -> Plan:
     return plan_order(order, cell)
 
 
-def plan_orders(cell: Cell, orders: list[tuple[str, ...]], runner: Runner | None = None,
-                on_done: Callable[[int], None] | None = None) -> list[Plan]:  # fmt: skip
+def plan_orders(
+    cell: Cell,
+    orders: list[tuple[str, ...]],
+    runner: Runner | None = None,
+    on_done: Callable[[int], None] | None = None,
+) -> list[Plan]:
     """Plan (and verify) every order, on the runner; in the orders' order."""
-    out: list[Plan] = collect(run_tasks(plan_task, [(cell, o) for o in orders], runner),
-                              len(orders), on_done)  # fmt: skip
+    out: list[Plan] = collect(
+        run_tasks(plan_task, [(cell, o) for o in orders], runner), len(orders), on_done
+    )
     return out
 
 
@@ -137,10 +150,18 @@ class SafetySweep:
         return [r for r in self.results if r is not None]
 
 
-def safety_sweep(cell: Cell, plans: list[Plan], n: int, k: int, seed: int = 0,
-                 runner: Runner | None = None, model: PeopleModel | None = None,
-                 params: SsmParams | None = None, on_done: Callable[[int], None] | None = None,
-                 chunk: int | None = None) -> SafetySweep:  # fmt: skip
+def safety_sweep(
+    cell: Cell,
+    plans: list[Plan],
+    n: int,
+    k: int,
+    seed: int = 0,
+    runner: Runner | None = None,
+    model: PeopleModel | None = None,
+    params: SsmParams | None = None,
+    on_done: Callable[[int], None] | None = None,
+    chunk: int | None = None,
+) -> SafetySweep:
     """Run N scenarios of K people each over the plans (scenario i: ``plans[i % len]``).
 
     Args:
@@ -168,8 +189,9 @@ def safety_sweep(cell: Cell, plans: list[Plan], n: int, k: int, seed: int = 0,
     m = model if model is not None else PeopleModel()
     p = params if params is not None else cell.ssm
     parts = chunks(n, chunk or chunk_size(n, runner.workers if runner is not None else 1))
-    tasks = [SafetyTask(cell, tuple(plans), k, tuple(r), tuple(seeds[i] for i in r), m, p)
-             for r in parts]  # fmt: skip
+    tasks = [
+        SafetyTask(cell, tuple(plans), k, tuple(r), tuple(seeds[i] for i in r), m, p) for r in parts
+    ]
 
     def counted(it: Iterator[tuple[int, Any]]) -> Iterator[tuple[int, Any]]:
         try:
@@ -193,6 +215,7 @@ def safety_sweep(cell: Cell, plans: list[Plan], n: int, k: int, seed: int = 0,
     try:
         out = collect(counted(run_tasks(safety_chunk, tasks, runner)), len(tasks))
     except Interrupted as exc:
-        raise Interrupted(exc.partial, SafetySweep(tuple(plans), flat(exc.partial), seed, k)
-                          ) from None  # fmt: skip
+        raise Interrupted(
+            exc.partial, SafetySweep(tuple(plans), flat(exc.partial), seed, k)
+        ) from None
     return SafetySweep(tuple(plans), flat(out), seed, k)

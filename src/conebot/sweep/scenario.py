@@ -87,8 +87,9 @@ class ScenarioResult:
         return out
 
 
-def arm_distances(cell: Cell, q: FloatArray, spheres: list[MovingSphere], t: FloatArray
-                  ) -> FloatArray:  # fmt: skip
+def arm_distances(
+    cell: Cell, q: FloatArray, spheres: list[MovingSphere], t: FloatArray
+) -> FloatArray:
     """Distance of the arm at configurations q (N, 4) to each sphere at times t (N,): (N, K)
     [m], inf where a sphere is absent."""
     seg, cone = link_capsules(cell.arm, q)
@@ -107,8 +108,9 @@ def arm_distances(cell: Cell, q: FloatArray, spheres: list[MovingSphere], t: Flo
     return out
 
 
-def check_scenario(safe: SafePlan, cell: Cell, people: list[Person], params: SsmParams
-                   ) -> dict[str, Any]:  # fmt: skip
+def check_scenario(
+    safe: SafePlan, cell: Cell, people: list[Person], params: SsmParams
+) -> dict[str, Any]:
     """Margins and contacts of a monitored cycle against the true and the measured people."""
     plan = safe.plan
     t, sigma, rate = safe.t, safe.sigma, safe.rate
@@ -138,24 +140,33 @@ def check_scenario(safe: SafePlan, cell: Cell, people: list[Person], params: Ssm
     }
 
 
-def scenario_entry_radius(cell: Cell, plan: Plan, params: SsmParams, model: PeopleModel
-                          ) -> float:  # fmt: skip
+def scenario_entry_radius(cell: Cell, plan: Plan, params: SsmParams, model: PeopleModel) -> float:
     """Where people enter for this plan [m]: :func:`~conebot.sweep.crowd.entry_radius` with
     the plan's largest S_p (full rate, the fastest person the model draws, on every move)."""
     _, vb = robot_speed_bound(cell, plan)
     beta = braking_rates(plan, cell, params)
     v_fast = model.approach_speed_mps[1]
-    sp = [protective_distance(params, 0.0, 1.0, float(v), float(b), v_fast)
-          for v, b in zip(vb, beta, strict=True) if math.isfinite(b)]  # fmt: skip
-    vh = max(params.human_speed_near_mps, params.human_speed_mps,
-             v_fast + params.speed_uncertainty_mps)  # fmt: skip
+    sp = [
+        protective_distance(params, 0.0, 1.0, float(v), float(b), v_fast)
+        for v, b in zip(vb, beta, strict=True)
+        if math.isfinite(b)
+    ]
+    vh = max(
+        params.human_speed_near_mps, params.human_speed_mps, v_fast + params.speed_uncertainty_mps
+    )
     tick = (vh + float(np.max(vb, initial=0.0))) * params.tick_s
     return entry_radius(cell, model, max(sp, default=0.0), tick)
 
 
-def run_scenario(cell: Cell, plan: Plan, seed: np.random.SeedSequence, k: int, index: int,
-                 model: PeopleModel | None = None, params: SsmParams | None = None
-                 ) -> tuple[ScenarioResult, list[Person], SafePlan]:  # fmt: skip
+def run_scenario(
+    cell: Cell,
+    plan: Plan,
+    seed: np.random.SeedSequence,
+    k: int,
+    index: int,
+    model: PeopleModel | None = None,
+    params: SsmParams | None = None,
+) -> tuple[ScenarioResult, list[Person], SafePlan]:
     """One scenario: draw K people from ``seed``, monitor the cycle, check it.
 
     Args:
@@ -189,12 +200,17 @@ def run_scenario(cell: Cell, plan: Plan, seed: np.random.SeedSequence, k: int, i
     at = plan.evaluate(np.array([e.plan_time_s for e in stops]))[0].reshape(-1, 4)
     points = tuple(tuple(float(v) for v in tcp_position(cell.arm, q)) for q in at)
     res = ScenarioResult(
-        index=index, order=" ".join(plan.order), people=k,
-        planned_cycle_s=plan.cycle_time_s, cycle_s=safe.cycle_time_s,
-        delay_s=safe.cycle_time_s - plan.cycle_time_s, stops=len(stops),
+        index=index,
+        order=" ".join(plan.order),
+        people=k,
+        planned_cycle_s=plan.cycle_time_s,
+        cycle_s=safe.cycle_time_s,
+        delay_s=safe.cycle_time_s - plan.cycle_time_s,
+        stops=len(stops),
         stop_events=sum(e.kind == "stop" for e in safe.events),
-        slowdowns=sum(e.kind == "slowdown" for e in safe.events), blocked=blocked,
+        slowdowns=sum(e.kind == "slowdown" for e in safe.events),
+        blocked=blocked,
         stop_points=points,  # type: ignore[arg-type]
         **checks,
-    )  # fmt: skip
+    )
     return res, people, safe

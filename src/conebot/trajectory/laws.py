@@ -44,9 +44,12 @@ def bang_bang(distance: float, a_max: float) -> Profile:
         raise InputError(f"a_max must be finite for a bang-bang law, got {a_max}")
     ts = math.sqrt(distance / a_max)  # written out: this runs for every candidate move
     return Profile(
-        (0.0, ts, ts + ts), (0.0, 0.5 * distance, distance), (0.0, a_max * ts, 0.0),
-        (a_max, -a_max, -a_max), (0.0, 0.0),
-    )  # fmt: skip
+        (0.0, ts, ts + ts),
+        (0.0, 0.5 * distance, distance),
+        (0.0, a_max * ts, 0.0),
+        (a_max, -a_max, -a_max),
+        (0.0, 0.0),
+    )
 
 
 def trapezoid(distance: float, v_max: float, a_max: float) -> Profile:
@@ -60,9 +63,12 @@ def trapezoid(distance: float, v_max: float, a_max: float) -> Profile:
         return bang_bang(distance, a_max)
     cruise = (distance - d_acc - d_acc) / v_max
     return Profile(
-        (0.0, ta, ta + cruise, ta + cruise + ta), (0.0, d_acc, distance - d_acc, distance),
-        (0.0, v_max, v_max, 0.0), (a_max, 0.0, -a_max, -a_max), (0.0, 0.0, 0.0),
-    )  # fmt: skip
+        (0.0, ta, ta + cruise, ta + cruise + ta),
+        (0.0, d_acc, distance - d_acc, distance),
+        (0.0, v_max, v_max, 0.0),
+        (a_max, 0.0, -a_max, -a_max),
+        (0.0, 0.0, 0.0),
+    )
 
 
 def jerk_limited(distance: float, v_max: float, a_max: float, j_max: float) -> Profile:
@@ -92,11 +98,17 @@ def jerk_limited(distance: float, v_max: float, a_max: float, j_max: float) -> P
         (3.966666666667, (1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0))
     """
     inf = math.inf
-    if not (0.0 <= distance < inf and v_max > 0 and a_max > 0 and j_max > 0
-            and (a_max < inf or j_max < inf)):  # fmt: skip
+    if not (
+        0.0 <= distance < inf
+        and v_max > 0
+        and a_max > 0
+        and j_max > 0
+        and (a_max < inf or j_max < inf)
+    ):
         _check(distance, v_max=v_max, a_max=a_max, j_max=j_max)
-        raise InputError(f"a_max and j_max cannot both be inf (got {a_max}, {j_max}): "
-                         "the velocity would step")  # fmt: skip
+        raise InputError(
+            f"a_max and j_max cannot both be inf (got {a_max}, {j_max}): the velocity would step"
+        )
     if distance == 0.0:
         return from_pieces((0.0,), (0.0,), (0.0,))
     D, A, J = distance + 0.0, a_max + 0.0, j_max + 0.0  # ints to floats, cheaply
@@ -139,13 +151,16 @@ def jerk_limited(distance: float, v_max: float, a_max: float, j_max: float) -> P
     t5 = t4 + tj
     t6 = t5 + ta
     # the second half mirrors the first: p(T − τ) = D − p(τ), v(T − τ) = v(τ)
-    return _new(Profile, (
-        (0.0, t1, t2, t3, t4, t5, t6, t6 + tj),
-        (0.0, p1, p2, p3, D - p3, D - p2, D - p1, D),
-        (0.0, v1, v2, v3, v3, v2, v1, 0.0),
-        (0.0, ap, ap, 0.0, 0.0, -ap, -ap, 0.0),
-        (jj, 0.0, -jj, 0.0, -jj, 0.0, jj),
-    ))  # fmt: skip
+    return _new(
+        Profile,
+        (
+            (0.0, t1, t2, t3, t4, t5, t6, t6 + tj),
+            (0.0, p1, p2, p3, D - p3, D - p2, D - p1, D),
+            (0.0, v1, v2, v3, v3, v2, v1, 0.0),
+            (0.0, ap, ap, 0.0, 0.0, -ap, -ap, 0.0),
+            (jj, 0.0, -jj, 0.0, -jj, 0.0, jj),
+        ),
+    )
 
 
 def make_profile(law: Law, distance: float, v_max: float, a_max: float, j_max: float) -> Profile:

@@ -53,8 +53,9 @@ class Move:
         """q_to − q_from (4,) [rad]."""
         return self.q_to - self.q_from
 
-    def evaluate(self, t: ArrayLike, side: Side = "right"
-                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    def evaluate(
+        self, t: ArrayLike, side: Side = "right"
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """q, q̇, q̈, q⃛ at times t (any shape, seconds from the move's start), each (..., 4).
 
         ``side="left"`` gives left-hand limits at the law's breakpoints (see

@@ -179,8 +179,9 @@ class Plan:
         idx = np.searchsorted(starts, np.asarray(t), side=side) - 1
         return np.clip(idx, 0, len(starts) - 1)
 
-    def evaluate(self, t: ArrayLike, side: Side = "right"
-                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    def evaluate(
+        self, t: ArrayLike, side: Side = "right"
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """q, q̇, q̈, q⃛ at cycle times t (any shape) [s], each (..., 4).
 
         At a segment boundary or a law breakpoint the right-hand limit, or with
@@ -220,8 +221,9 @@ class Plan:
             count = np.searchsorted(tab.at_all, flat, side) - tab.first[idx]
         else:
             at = tab.padded_starts()[idx]
-            count = np.count_nonzero(at <= flat[:, None] if side == "right"
-                                     else at < flat[:, None], axis=1)  # fmt: skip
+            count = np.count_nonzero(
+                at <= flat[:, None] if side == "right" else at < flat[:, None], axis=1
+            )
         g = tab.first[idx] + np.clip(count - 1, 0, tab.pieces[idx] - 1)
         tau = tc - tab.t0[g]
         jj, a0, v0, p0 = tab.j[g], tab.a[g], tab.v[g], tab.p[g]
@@ -268,8 +270,7 @@ def shared_work() -> Iterator[None]:
         _SHARED.memo = previous
 
 
-def scoped(segments: tuple[Segment, ...], other: object, tag: object, make: Callable[[], T]
-           ) -> T:  # fmt: skip
+def scoped(segments: tuple[Segment, ...], other: object, tag: object, make: Callable[[], T]) -> T:
     """``make()``, or inside a :func:`shared_work` block the value it gave before for the same
     segments tuple, the same ``other`` object (e.g. the cell) and an equal ``tag``."""
     memo: dict[object, tuple[object, object, object]] | None = getattr(_SHARED, "memo", None)
@@ -292,8 +293,22 @@ class _PieceTable:
     it starts within its segment, and s, ṡ, s̈ there and its jerk.
     """
 
-    __slots__ = ("a", "at", "at_all", "delta", "end", "first", "in_order", "j", "p", "pieces",
-                 "q_from", "start", "t0", "v")  # fmt: skip
+    __slots__ = (
+        "a",
+        "at",
+        "at_all",
+        "delta",
+        "end",
+        "first",
+        "in_order",
+        "j",
+        "p",
+        "pieces",
+        "q_from",
+        "start",
+        "t0",
+        "v",
+    )
 
     def __init__(self, segments: tuple[Segment, ...]) -> None:
         t0: list[float] = []
@@ -315,8 +330,10 @@ class _PieceTable:
                 prof = seg.move.profile
                 T, k = prof.t, len(prof.j)
                 if not (k >= 1 and len(T) == len(prof.p) == len(prof.v) == len(prof.a) == k + 1):
-                    raise InputError(f"segment '{seg.label}': its law's lists have unequal "
-                                     "lengths (expected K + 1 t, p, v, a and K ≥ 1 j)")
+                    raise InputError(
+                        f"segment '{seg.label}': its law's lists have unequal "
+                        "lengths (expected K + 1 t, p, v, a and K ≥ 1 j)"
+                    )
                 t0 += prof.t[:k]
                 p += prof.p[:k]
                 v += prof.v[:k]
@@ -333,8 +350,9 @@ class _PieceTable:
         self.at = at
         self.at_all = np.array([x for row in at for x in row], dtype=np.float64)
         self.in_order = bool(np.all(self.at_all[1:] >= self.at_all[:-1]))
-        self.t0, self.p, self.v, self.a, self.j = (np.array(x, dtype=np.float64)
-                                                   for x in (t0, p, v, a, j))  # fmt: skip
+        self.t0, self.p, self.v, self.a, self.j = (
+            np.array(x, dtype=np.float64) for x in (t0, p, v, a, j)
+        )
         self.q_from = np.array(q_from, dtype=np.float64).reshape(-1, 4)
         self.delta = np.array(delta, dtype=np.float64).reshape(-1, 4)
 
@@ -345,4 +363,3 @@ class _PieceTable:
         for k, x in enumerate(self.at):
             out[k, : len(x)] = x
         return out
-

@@ -32,8 +32,7 @@ NONE = -2
 
 
 @kernel
-def accel_interval(bb: float, bc: float, cc: float, sd: float, bound: float
-                   ) -> tuple[float, float]:  # fmt: skip
+def accel_interval(bb: float, bc: float, cc: float, sd: float, bound: float) -> tuple[float, float]:
     """The s̈ interval [lo, hi] the bound |b·s̈ + c·ṡ²| ≤ ``bound`` allows at speed ṡ.
 
     Args:
@@ -63,8 +62,9 @@ def accel_interval(bb: float, bc: float, cc: float, sd: float, bound: float
 
 
 @kernel
-def _edges(bb: FloatArray, bc: FloatArray, cc: FloatArray, s: float, sd: float, bound: float,
-           a_max: float) -> tuple[float, float]:  # fmt: skip
+def _edges(
+    bb: FloatArray, bc: FloatArray, cc: FloatArray, s: float, sd: float, bound: float, a_max: float
+) -> tuple[float, float]:
     """The interval at (s, ṡ), b and c interpolated linearly on the grid, clipped to ±a_max
     (or pinned to −a_max, braking as hard as the joints allow, where it is empty)."""
     n = bb.shape[0] - 1
@@ -72,8 +72,9 @@ def _edges(bb: FloatArray, bc: FloatArray, cc: FloatArray, s: float, sd: float, 
     k = min(int(x), n - 1)
     f = x - k
     g = 1.0 - f
-    lo, hi = accel_interval(bb[k] * g + bb[k + 1] * f, bc[k] * g + bc[k + 1] * f,
-                            cc[k] * g + cc[k + 1] * f, sd, bound)  # fmt: skip
+    lo, hi = accel_interval(
+        bb[k] * g + bb[k + 1] * f, bc[k] * g + bc[k + 1] * f, cc[k] * g + cc[k + 1] * f, sd, bound
+    )
     if lo > hi:
         return -a_max, -a_max
     return max(lo, -a_max), min(hi, a_max)
@@ -82,13 +83,25 @@ def _edges(bb: FloatArray, bc: FloatArray, cc: FloatArray, s: float, sd: float, 
 @kernel
 def _advance(s: float, v: float, a: float, jj: float, dt: float) -> tuple[float, float, float]:
     """(s, ṡ, s̈) after dt at constant jerk jj (the one cubic step of every phase)."""
-    return (s + v * dt + a * dt * dt / 2 + jj * dt**3.0 / 6, v + a * dt + jj * dt * dt / 2,
-            a + jj * dt)  # fmt: skip
+    return (
+        s + v * dt + a * dt * dt / 2 + jj * dt**3.0 / 6,
+        v + a * dt + jj * dt * dt / 2,
+        a + jj * dt,
+    )
 
 
 @kernel
-def _accelerate(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, v_max: float,
-                a_max: float, j: float, h: float, states: FloatArray) -> int:  # fmt: skip
+def _accelerate(
+    bb: FloatArray,
+    bc: FloatArray,
+    cc: FloatArray,
+    bound: float,
+    v_max: float,
+    a_max: float,
+    j: float,
+    h: float,
+    states: FloatArray,
+) -> int:
     """Phase A into ``states`` (rows t, s, ṡ, s̈, jerk of the next tick), until s ≥ 1 or the
     edge can no longer be followed; the row count, or −1 where ``states`` is too short."""
     s = v = a = t = 0.0
@@ -144,9 +157,20 @@ def _put(pieces: FloatArray, n: int, duration: float, jerk: float, acc: float) -
 
 
 @kernel
-def _brake(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, a_max: float,
-           j: float, h: float, s: float, v: float, a: float, pieces: FloatArray, n: int
-           ) -> tuple[int, float]:  # fmt: skip
+def _brake(
+    bb: FloatArray,
+    bc: FloatArray,
+    cc: FloatArray,
+    bound: float,
+    a_max: float,
+    j: float,
+    h: float,
+    s: float,
+    v: float,
+    a: float,
+    pieces: FloatArray,
+    n: int,
+) -> tuple[int, float]:
     """Phase B from a state: follow the lower edge, then the last ramp to rest; its pieces
     (duration, jerk, start s̈) go into rows n… of ``pieces`` (none where it has no rows).
 
@@ -179,9 +203,19 @@ def _brake(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, a_max: 
 
 
 @kernel
-def _shoot(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, a_max: float,
-           j: float, h: float, states: FloatArray, count: int, t_sw: float, pieces: FloatArray
-           ) -> tuple[int, float]:  # fmt: skip
+def _shoot(
+    bb: FloatArray,
+    bc: FloatArray,
+    cc: FloatArray,
+    bound: float,
+    a_max: float,
+    j: float,
+    h: float,
+    states: FloatArray,
+    count: int,
+    t_sw: float,
+    pieces: FloatArray,
+) -> tuple[int, float]:
     """The law that leaves phase A at ``t_sw``: its pieces into ``pieces`` (none where it has
     no rows), their count (−1: too short), and the final s."""
     k = min(int(t_sw / h), count - 1)
@@ -202,9 +236,18 @@ def _shoot(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, a_max: 
 
 
 @kernel
-def _law(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, v_max: float,
-         a_max: float, j: float, h: float, states: FloatArray, pieces: FloatArray
-         ) -> tuple[int, float]:  # fmt: skip
+def _law(
+    bb: FloatArray,
+    bc: FloatArray,
+    cc: FloatArray,
+    bound: float,
+    v_max: float,
+    a_max: float,
+    j: float,
+    h: float,
+    states: FloatArray,
+    pieces: FloatArray,
+) -> tuple[int, float]:
     """Phase A, the switch time (Illinois regula falsi, bisection where a side is infinite)
     and the final law's pieces. Returns (piece count, final s); the count is −1 where an
     array is too short and NONE where the edge cannot be followed far enough."""
@@ -240,8 +283,15 @@ def _law(bb: FloatArray, bc: FloatArray, cc: FloatArray, bound: float, v_max: fl
     return _shoot(bb, bc, cc, bound, a_max, j, h, states, count, hi, pieces)
 
 
-def shoot_law(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float,
-              j_max: float, tick: float) -> tuple[FloatArray, float] | None:  # fmt: skip
+def shoot_law(
+    b: FloatArray,
+    c: FloatArray,
+    bound: float,
+    v_max: float,
+    a_max: float,
+    j_max: float,
+    tick: float,
+) -> tuple[FloatArray, float] | None:
     """The shooting of :func:`~conebot.trajectory.topp.cone_law` with its bounds as given
     (margins already applied): the pieces (rows duration, jerk, start s̈) and the final s,
     or None where the edge cannot be followed far enough."""

@@ -37,9 +37,16 @@ POLYTOPE_DIRECTIONS = 96
 
 
 def cone_law(
-    b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float, j_max: float, *,
-    tick: float = TICK_S, margin: float = MARGIN,
-) -> Profile | None:  # fmt: skip
+    b: FloatArray,
+    c: FloatArray,
+    bound: float,
+    v_max: float,
+    a_max: float,
+    j_max: float,
+    *,
+    tick: float = TICK_S,
+    margin: float = MARGIN,
+) -> Profile | None:
     """A jerk-limited law from s = 0 to 1 at rest that keeps |b·s̈ + c·ṡ²| ≤ ``bound``.
 
     Args:
@@ -63,16 +70,20 @@ def cone_law(
         >>> round(p.p[-1], 12), abs(p.v[-1]) < 1e-12, max(abs(x) for x in p.a) <= 2.0
         (1.0, True, True)
     """
-    res = shoot_law(b, c, bound * (1.0 - margin), v_max * (1.0 - margin),
-                    a_max * (1.0 - margin), j_max, tick)  # fmt: skip
+    res = shoot_law(
+        b, c, bound * (1.0 - margin), v_max * (1.0 - margin), a_max * (1.0 - margin), j_max, tick
+    )
     if res is None:
         return None  # the edge cannot be followed far enough
     pieces, s_end = res
     if not math.isfinite(s_end) or s_end <= 0.0:
         return None
     k = 1.0 / s_end  # ≈ 1 ± 1e-12: land exactly on s = 1
-    return from_pieces(pieces[:, 0].tolist(), [x * k for x in pieces[:, 1].tolist()],
-                       [x * k for x in pieces[:, 2].tolist()])  # fmt: skip
+    return from_pieces(
+        pieces[:, 0].tolist(),
+        [x * k for x in pieces[:, 1].tolist()],
+        [x * k for x in pieces[:, 2].tolist()],
+    )
 
 
 def _polytope(n: int) -> FloatArray:
@@ -80,8 +91,9 @@ def _polytope(n: int) -> FloatArray:
     i = np.arange(n) + 0.5
     phi = np.arccos(1.0 - 2.0 * i / n)
     th = math.pi * (1.0 + math.sqrt(5.0)) * i
-    out: FloatArray = np.stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)],
-                               axis=1)  # fmt: skip
+    out: FloatArray = np.stack(
+        [np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)], axis=1
+    )
     return out
 
 
@@ -94,8 +106,9 @@ def _covering_cos(dirs: FloatArray) -> float:
     return float(math.cos(math.acos(min(float(best), 1.0)) + spacing))
 
 
-def _toppra(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float,
-            scale: float) -> tuple[FloatArray, FloatArray] | None:  # fmt: skip
+def _toppra(
+    b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float, scale: float
+) -> tuple[FloatArray, FloatArray] | None:
     """TOPP-RA on s ∈ [0, 1] with |s̈| ≤ a_max, ṡ ≤ v_max and the polytope n_k·p̈ ≤ scale·A.
 
     Returns (piece durations, s̈ on each piece) or None where toppra finds no solution."""
@@ -119,10 +132,13 @@ def _toppra(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: flo
     cons = [
         con.JointAccelerationConstraint(np.array([[-a_max, a_max]])),
         con.SecondOrderConstraint(
-            accel, lambda q: dirs, lambda q: np.full(len(dirs), scale * bound), dof=1,
+            accel,
+            lambda q: dirs,
+            lambda q: np.full(len(dirs), scale * bound),
+            dof=1,
             discretization_scheme=con.DiscretizationType.Interpolation,
         ),
-    ]  # fmt: skip
+    ]
     if math.isfinite(v_max):
         cons.append(con.JointVelocityConstraint(np.array([[-v_max, v_max]])))
     inst = algo.TOPPRA(cons, path, gridpoints=grid)
@@ -135,16 +151,24 @@ def _toppra(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: flo
     return dt, u
 
 
-def toppra_law(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float, *,
-               margin: float = MARGIN) -> Profile | None:  # fmt: skip
+def toppra_law(
+    b: FloatArray,
+    c: FloatArray,
+    bound: float,
+    v_max: float,
+    a_max: float,
+    *,
+    margin: float = MARGIN,
+) -> Profile | None:
     """The acceleration-level time-optimal law (no jerk bound) from toppra, with the cone ball
     replaced by an inscribed polytope and ``margin`` kept; None where toppra finds none.
 
     Args: as :func:`cone_law` (without the jerk bound).
     """
     dirs = _polytope(POLYTOPE_DIRECTIONS)
-    res = _toppra(b, c, bound, v_max * (1 - margin), a_max * (1 - margin),
-                  _covering_cos(dirs) * (1 - margin))  # fmt: skip
+    res = _toppra(
+        b, c, bound, v_max * (1 - margin), a_max * (1 - margin), _covering_cos(dirs) * (1 - margin)
+    )
     if res is None:
         return None
     dt, u = res
@@ -153,10 +177,10 @@ def toppra_law(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: 
     return from_pieces(dt.tolist(), [0.0] * len(dt), (u * k).tolist())
 
 
-def toppra_lower_bound(b: FloatArray, c: FloatArray, bound: float, v_max: float,
-                       a_max: float) -> float:  # fmt: skip
+def toppra_lower_bound(
+    b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float
+) -> float:
     """A lower bound [s] on the duration of any law under the bounds (no jerk bound, the ball
     replaced by a circumscribed polytope, so toppra's problem is a relaxation); inf if none."""
     res = _toppra(b, c, bound, v_max, a_max, 1.0)
     return math.inf if res is None else float(np.sum(res[0]))
-

@@ -54,10 +54,17 @@ def _ffmpeg() -> str | None:
 
 
 def animate_cycle(
-    plan: Plan, cell: Cell, path: str | Path, *, fps: float = 20.0, speed: float = 1.0,
-    obstacles: Sequence[MovingSphere] = (), safe: SafePlan | None = None,
-    size: tuple[int, int] = (640, 560), progress: Callable[[Any, int], Any] | None = None,
-) -> tuple[Path, int]:  # fmt: skip
+    plan: Plan,
+    cell: Cell,
+    path: str | Path,
+    *,
+    fps: float = 20.0,
+    speed: float = 1.0,
+    obstacles: Sequence[MovingSphere] = (),
+    safe: SafePlan | None = None,
+    size: tuple[int, int] = (640, 560),
+    progress: Callable[[Any, int], Any] | None = None,
+) -> tuple[Path, int]:
     """Render the whole cycle; returns the file and the number of frames.
 
     Time in the animation is real time (plan time, or the monitored time when ``safe`` is
@@ -68,8 +75,17 @@ def animate_cycle(
     out = check_output(path, ANIMATION_FORMATS)
     check_animation_args(fps, speed)
     with atomic_path(out) as tmp:
-        n = _render(plan, cell, tmp, fps=fps, speed=speed, obstacles=obstacles, safe=safe,
-                    size=size, progress=progress)  # fmt: skip
+        n = _render(
+            plan,
+            cell,
+            tmp,
+            fps=fps,
+            speed=speed,
+            obstacles=obstacles,
+            safe=safe,
+            size=size,
+            progress=progress,
+        )
     return out, n
 
 
@@ -86,10 +102,17 @@ def check_animation_args(fps: float, speed: float) -> None:
 
 
 def _render(
-    plan: Plan, cell: Cell, out: Path, *, fps: float, speed: float,
-    obstacles: Sequence[MovingSphere], safe: SafePlan | None, size: tuple[int, int],
+    plan: Plan,
+    cell: Cell,
+    out: Path,
+    *,
+    fps: float,
+    speed: float,
+    obstacles: Sequence[MovingSphere],
+    safe: SafePlan | None,
+    size: tuple[int, int],
     progress: Callable[[Any, int], Any] | None,
-) -> int:  # fmt: skip
+) -> int:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     sink: _Sink = _Mp4Sink(out, fps) if out.suffix.lower() == ".mp4" else _GifSink(out, fps)
@@ -187,17 +210,25 @@ class _GifSink(_Sink):
         im = Image.fromarray(np.ascontiguousarray(rgb))
         if self.palette is None:
             # the first frame plus swatches of every colour that may appear later
-            sw = np.array([[int(c[i : i + 2], 16) for i in (1, 3, 5)] for c in PALETTE_COLORS],
-                          dtype=np.uint8)  # fmt: skip
-            strip = np.repeat(np.repeat(sw[None, :, :], 40, axis=0), rgb.shape[1] // len(sw) + 1,
-                              axis=1)[:, : rgb.shape[1]]  # fmt: skip
+            sw = np.array(
+                [[int(c[i : i + 2], 16) for i in (1, 3, 5)] for c in PALETTE_COLORS], dtype=np.uint8
+            )
+            strip = np.repeat(
+                np.repeat(sw[None, :, :], 40, axis=0), rgb.shape[1] // len(sw) + 1, axis=1
+            )[:, : rgb.shape[1]]
             src = Image.fromarray(np.ascontiguousarray(np.concatenate([rgb, strip], axis=0)))
             self.palette = src.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
         self.frames.append(im.quantize(palette=self.palette, dither=Image.Dither.NONE))
 
     def close(self) -> None:
-        self.frames[0].save(self.path, save_all=True, append_images=self.frames[1:],
-                            duration=round(1000 / self.fps), loop=0, optimize=False)  # fmt: skip
+        self.frames[0].save(
+            self.path,
+            save_all=True,
+            append_images=self.frames[1:],
+            duration=round(1000 / self.fps),
+            loop=0,
+            optimize=False,
+        )
 
 
 class _Mp4Sink(_Sink):
@@ -217,8 +248,9 @@ class _Mp4Sink(_Sink):
             import imageio_ffmpeg
 
             h, w = rgb.shape[:2]
-            self.gen = imageio_ffmpeg.write_frames(str(self.path), (w, h), fps=self.fps,
-                                                   macro_block_size=1, quality=7)  # fmt: skip
+            self.gen = imageio_ffmpeg.write_frames(
+                str(self.path), (w, h), fps=self.fps, macro_block_size=1, quality=7
+            )
             self.gen.send(None)
         self.gen.send(np.ascontiguousarray(rgb).tobytes())
 

@@ -75,10 +75,16 @@ def _figure_of(ax: Any, size: tuple[int, int], three_d: bool = True) -> tuple[An
 
 
 def plot_arm(
-    cell: Cell, q: FloatArray, *, ax: Any = None, size: tuple[int, int] = (800, 700),
-    frames: bool = False, spheres: Sequence[tuple[FloatArray, float]] = (),
-    contact: Sequence[bool] | None = None, title: str | None = None,
-) -> Any:  # fmt: skip
+    cell: Cell,
+    q: FloatArray,
+    *,
+    ax: Any = None,
+    size: tuple[int, int] = (800, 700),
+    frames: bool = False,
+    spheres: Sequence[tuple[FloatArray, float]] = (),
+    contact: Sequence[bool] | None = None,
+    title: str | None = None,
+) -> Any:
     """Draw the arm at q in its cell (stations, boxes, floor) with optional DH triads and
     spheres; links in ``contact`` are red. Returns the figure.
 
@@ -101,16 +107,20 @@ def plot_arm(
     lo, hi = cell_bounds(cell, [np.asarray(c) for c, _ in spheres])
     set_equal(ax, lo, hi)
     deg = np.degrees(qa)
-    ax.set_title(title or f"{cell.arm.name} arm, q = ({', '.join(f'{v:.1f}' for v in deg)})°",
-                 fontsize=10)  # fmt: skip
+    ax.set_title(
+        title or f"{cell.arm.name} arm, q = ({', '.join(f'{v:.1f}' for v in deg)})°", fontsize=10
+    )
     fig.tight_layout()
     return fig
 
 
 def plot_profiles(
-    plan: Plan, cell: Cell, *, axes: Sequence[Any] | None = None,
+    plan: Plan,
+    cell: Cell,
+    *,
+    axes: Sequence[Any] | None = None,
     size: tuple[int, int] = (1100, 900),
-) -> Any:  # fmt: skip
+) -> Any:
     """Joint position, velocity and acceleration against time, limits dashed, dwells shaded.
 
     Args:
@@ -141,8 +151,13 @@ def plot_profiles(
             ax.plot(t, np.degrees(data[:, j]), color=LINK_COLORS[j], label=f"q{j + 1}", lw=1.4)
             if bounds is not None and math.isfinite(bounds[j]):
                 for sgn in (1, -1):
-                    ax.axhline(sgn * math.degrees(bounds[j]), color=LINK_COLORS[j], ls="--", lw=0.8,
-                               alpha=0.7)  # fmt: skip
+                    ax.axhline(
+                        sgn * math.degrees(bounds[j]),
+                        color=LINK_COLORS[j],
+                        ls="--",
+                        lw=0.8,
+                        alpha=0.7,
+                    )
         ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(alpha=0.3)
     for seg in plan.segments:
@@ -151,18 +166,29 @@ def plot_profiles(
             if seg.kind == "dwell":
                 ax.axvspan(seg.start_s, seg.start_s + seg.duration_s, color="#f2e6c9", alpha=0.6)
         if seg.kind == "dwell":
-            axes[0].text(seg.start_s + seg.duration_s / 2, axes[0].get_ylim()[1], seg.label,
-                         rotation=90, va="top", ha="center", fontsize=7)  # fmt: skip
+            axes[0].text(
+                seg.start_s + seg.duration_s / 2,
+                axes[0].get_ylim()[1],
+                seg.label,
+                rotation=90,
+                va="top",
+                ha="center",
+                fontsize=7,
+            )
     axes[0].legend(loc="lower left", ncol=4, fontsize=8)
     axes[2].set_xlabel("time [s]")
-    fig.suptitle(f"order {' → '.join(plan.order)} on cell {cell.name}: joint profiles "
-                 f"({plan.law}; limits dashed; dwells shaded)", fontsize=10)  # fmt: skip
+    fig.suptitle(
+        f"order {' → '.join(plan.order)} on cell {cell.name}: joint profiles "
+        f"({plan.law}; limits dashed; dwells shaded)",
+        fontsize=10,
+    )
     fig.tight_layout()
     return fig
 
 
-def plot_tcp(plan: Plan, cell: Cell, *, fig: Any = None, size: tuple[int, int] = (1100, 500)
-             ) -> Any:  # fmt: skip
+def plot_tcp(
+    plan: Plan, cell: Cell, *, fig: Any = None, size: tuple[int, int] = (1100, 500)
+) -> Any:
     """The TCP path in 3-D and the cone's acceleration against time, the bound dashed.
 
     Args:
@@ -203,8 +229,9 @@ def plot_tcp(plan: Plan, cell: Cell, *, fig: Any = None, size: tuple[int, int] =
     return fig
 
 
-def plot_workspace(cell: Cell, *, ax: Any = None, size: tuple[int, int] = (900, 750),
-                   resolution: int = 300) -> Any:  # fmt: skip
+def plot_workspace(
+    cell: Cell, *, ax: Any = None, size: tuple[int, int] = (900, 750), resolution: int = 300
+) -> Any:
     """The level-cone workspace in the arm's vertical plane, coloured by singularity margin.
 
     Signed radius on the horizontal axis (negative: reaching back over the base), height on
@@ -274,9 +301,12 @@ def plot_workspace(cell: Cell, *, ax: Any = None, size: tuple[int, int] = (900, 
     ax.set_aspect("equal")
     ax.set_xlabel("signed radius r [m] (negative: reaching back over the base)")
     ax.set_ylabel("height z [m]")
-    ax.set_title(f"Level-cone workspace of arm '{arm.name}': singular only on the red/orange "
-                 "sets and the base axis\n(the paper's 'always singular' came from a different, "
-                 "planar table)", fontsize=9)  # fmt: skip
+    ax.set_title(
+        f"Level-cone workspace of arm '{arm.name}': singular only on the red/orange "
+        "sets and the base axis\n(the paper's 'always singular' came from a different, "
+        "planar table)",
+        fontsize=9,
+    )
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     return fig

@@ -52,8 +52,7 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def new_figure(size: tuple[int, int], dpi: int = 100, *, three_d: bool = True
-               ) -> tuple[Any, Any]:  # fmt: skip
+def new_figure(size: tuple[int, int], dpi: int = 100, *, three_d: bool = True) -> tuple[Any, Any]:
     """A figure of exactly ``size`` pixels (no pyplot, no backend switch) and one axes."""
     from matplotlib.figure import Figure
 
@@ -137,8 +136,12 @@ def draw_path(ax: Any, plan: Plan, cell: Cell, *, samples: int = 60) -> None:
         p = tcp_position(cell.arm, q)
         detour = "via" in (seg.origin, seg.target)
         label = "detour" if detour else "straight"
-        ax.plot(*p.T, color=DETOUR_COLOR if detour else PATH_COLOR, lw=2.0 if detour else 1.5,
-                label=None if label in shown else label)  # fmt: skip
+        ax.plot(
+            *p.T,
+            color=DETOUR_COLOR if detour else PATH_COLOR,
+            lw=2.0 if detour else 1.5,
+            label=None if label in shown else label,
+        )
         shown.add(label)
         if seg.target == "via":
             ax.scatter(*p[-1], marker="D", s=30, color=DETOUR_COLOR, depthshade=False)
@@ -157,8 +160,14 @@ class ArmArtists:
     triads: list[Any]
 
 
-def draw_arm(ax: Any, cell: Cell, q: FloatArray, *, frames: bool = False,
-             contact: Sequence[bool] | None = None) -> ArmArtists:  # fmt: skip
+def draw_arm(
+    ax: Any,
+    cell: Cell,
+    q: FloatArray,
+    *,
+    frames: bool = False,
+    contact: Sequence[bool] | None = None,
+) -> ArmArtists:
     """The arm at q: links in their own colours (red where ``contact``), joints, the cone."""
     g = cell.geometry
     seg, cone = link_capsules(cell.arm, q)
@@ -166,8 +175,13 @@ def draw_arm(ax: Any, cell: Cell, q: FloatArray, *, frames: bool = False,
     links = []
     for i in range(4):
         color = CONTACT_COLOR if contact is not None and contact[i] else LINK_COLORS[i]
-        (ln,) = ax.plot(*seg[i].T, color=color, linewidth=max(2.0, g.link_radius[i] * scale / 20),
-                        solid_capstyle="round", zorder=5)  # fmt: skip
+        (ln,) = ax.plot(
+            *seg[i].T,
+            color=color,
+            linewidth=max(2.0, g.link_radius[i] * scale / 20),
+            solid_capstyle="round",
+            zorder=5,
+        )
         links.append(ln)
     o = np.vstack([seg[:, 0], seg[-1:, 1]])
     joints = ax.plot(*o.T, "o", color="#222222", markersize=5, zorder=6)[0]
@@ -187,8 +201,9 @@ def draw_arm(ax: Any, cell: Cell, q: FloatArray, *, frames: bool = False,
     return ArmArtists(links, joints, cone_art, triads)
 
 
-def update_arm(art: ArmArtists, cell: Cell, q: FloatArray,
-               contact: Sequence[bool] | None = None) -> None:  # fmt: skip
+def update_arm(
+    art: ArmArtists, cell: Cell, q: FloatArray, contact: Sequence[bool] | None = None
+) -> None:
     """Move an arm drawn by :func:`draw_arm` to q (no redraw of the figure)."""
     seg, cone = link_capsules(cell.arm, q)
     for i, ln in enumerate(art.links):

@@ -42,9 +42,19 @@ from tests.collision.frozen.pairs import (
 )
 
 __all__ = [
-    "FAR", "SELF_PAIRS", "SHAPES", "Clearance", "Contact", "ContactReport", "Pair",
-    "check_collisions", "make_pairs", "pair_distances", "robot_speed_bound", "static_clearances",
-]  # fmt: skip
+    "FAR",
+    "SELF_PAIRS",
+    "SHAPES",
+    "Clearance",
+    "Contact",
+    "ContactReport",
+    "Pair",
+    "check_collisions",
+    "make_pairs",
+    "pair_distances",
+    "robot_speed_bound",
+    "static_clearances",
+]
 
 BASE_STEP_S = 0.01
 BROAD_MARGIN_M = 0.1
@@ -153,9 +163,11 @@ def _need(pairs: Sequence[Pair], clearance: Clearance | None) -> Callable[..., F
 
 
 def check_collisions(
-    plan: Plan, cell: Cell, obstacles: Sequence[MovingSphere] = (),
+    plan: Plan,
+    cell: Cell,
+    obstacles: Sequence[MovingSphere] = (),
     clearance: Clearance | None = None,
-) -> ContactReport:  # fmt: skip
+) -> ContactReport:
     """Continuous-time contact check of a plan (see the module docstring for the proof).
 
     Args:
@@ -175,9 +187,7 @@ def check_collisions(
     T = plan.cycle_time_s
     pairs = make_pairs(cell, obstacles)
     seg_t, seg_v = robot_speed_bound(cell, plan)
-    obs_v = np.array([
-        obstacles[p.index].max_speed if p.kind == "sphere" else 0.0 for p in pairs
-    ])  # fmt: skip
+    obs_v = np.array([obstacles[p.index].max_speed if p.kind == "sphere" else 0.0 for p in pairs])
     if obstacles:  # people move during dwells too
         knots = [np.linspace(0.0, T, max(int(np.ceil(T / BASE_STEP_S)), 1) + 1), seg_t]
     else:  # only the arm moves: a dwell (speed bound 0) is certified by its two ends

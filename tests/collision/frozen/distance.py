@@ -112,8 +112,9 @@ def _pair(
 _UP = np.array([0.0, 0.0, 1.0])
 
 
-def capsule_sphere(a: ArrayLike, b: ArrayLike, r_capsule: ArrayLike, c: ArrayLike,
-                   r_sphere: ArrayLike) -> Distance:  # fmt: skip
+def capsule_sphere(
+    a: ArrayLike, b: ArrayLike, r_capsule: ArrayLike, c: ArrayLike, r_sphere: ArrayLike
+) -> Distance:
     """Capsule (segment ab, radius) against a sphere (centre c, radius)."""
     _, q = closest_on_segment(c, a, b)
     return _pair(q, r_capsule, np.asarray(c, dtype=np.float64), r_sphere, _UP)
@@ -161,8 +162,9 @@ def closest_segment_segment(
     return p1 + s[..., None] * d1, p2 + t[..., None] * d2
 
 
-def capsule_capsule(a1: ArrayLike, b1: ArrayLike, r1: ArrayLike, a2: ArrayLike, b2: ArrayLike,
-                    r2: ArrayLike) -> Distance:  # fmt: skip
+def capsule_capsule(
+    a1: ArrayLike, b1: ArrayLike, r1: ArrayLike, a2: ArrayLike, b2: ArrayLike, r2: ArrayLike
+) -> Distance:
     """Capsule against capsule."""
     c1, c2 = closest_segment_segment(a1, b1, a2, b2)
     return _pair(c1, r1, c2, r2, _UP)
@@ -356,13 +358,15 @@ def capsule_sphere_distance(
 
     for start in range(0, lead[0], step):
         sl = slice(start, start + step)
-        out[sl] = _capsule_sphere(part(aa, 1, sl), part(ba, 1, sl), part(rc, 0, sl),
-                                  part(ca, 1, sl), part(rs, 0, sl))  # fmt: skip
+        out[sl] = _capsule_sphere(
+            part(aa, 1, sl), part(ba, 1, sl), part(rc, 0, sl), part(ca, 1, sl), part(rs, 0, sl)
+        )
     return out
 
 
-def _capsule_sphere(a: FloatArray, b: FloatArray, rc: FloatArray, c: FloatArray,
-                    rs: FloatArray) -> FloatArray:  # fmt: skip
+def _capsule_sphere(
+    a: FloatArray, b: FloatArray, rc: FloatArray, c: FloatArray, rs: FloatArray
+) -> FloatArray:
     """:func:`capsule_sphere_distance` on one chunk."""
     t, wx, wy, wz, ux, uy, uz = _segment_terms(c, a, b)
     ex = wx - t * ux

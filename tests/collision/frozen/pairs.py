@@ -65,9 +65,12 @@ def make_pairs(cell: Cell, spheres: Sequence[MovingSphere]) -> list[Pair]:
 
 
 def pair_distances(
-    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
+    cell: Cell,
+    pairs: Sequence[Pair],
+    spheres: Sequence[MovingSphere],
+    t: FloatArray,
     q: FloatArray,
-) -> FloatArray:  # fmt: skip
+) -> FloatArray:
     """Signed distances (len(t), len(pairs)) at times t with configurations q (len(t), 4)."""
     seg, cone = link_capsules(cell.arm, q)
     g = cell.geometry
@@ -112,9 +115,13 @@ def pair_distances(
 
 
 def bounded_distances(
-    cell: Cell, pairs: Sequence[Pair], spheres: Sequence[MovingSphere], t: FloatArray,
-    q: FloatArray, cutoff: float,
-) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
+    cell: Cell,
+    pairs: Sequence[Pair],
+    spheres: Sequence[MovingSphere],
+    t: FloatArray,
+    q: FloatArray,
+    cutoff: float,
+) -> tuple[FloatArray, np.ndarray]:
     """:func:`pair_distances`, except that a link–box distance known to exceed ``cutoff`` is
     replaced by its cheap lower bound: the distance from the box to the sphere around the
     capsule (centre its midpoint, radius half its length plus its own). Returns the distances

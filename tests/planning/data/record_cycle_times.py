@@ -18,8 +18,13 @@ from pathlib import Path
 from conebot import load_cell, plan_order
 from conebot.planning.planner import all_orders
 
-FIELDS = ("min_singularity_margin_m", "max_cone_accel_mps2", "min_clearance_m",
-          "max_velocity_ratio", "max_acceleration_ratio")  # fmt: skip
+FIELDS = (
+    "min_singularity_margin_m",
+    "max_cone_accel_mps2",
+    "min_clearance_m",
+    "max_velocity_ratio",
+    "max_acceleration_ratio",
+)
 
 
 def main() -> None:
@@ -32,10 +37,17 @@ def main() -> None:
             rep = plan.verification
             assert rep is not None
             fig = {f: getattr(rep, f) for f in FIELDS}
-            rows.append({"order": list(order), "cycle_time_s": plan.cycle_time_s,
-                         "moves": sum(1 for s in plan.segments if s.kind == "move"),
-                         **{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                            for k, v in fig.items()}})  # fmt: skip
+            rows.append(
+                {
+                    "order": list(order),
+                    "cycle_time_s": plan.cycle_time_s,
+                    "moves": sum(1 for s in plan.segments if s.kind == "move"),
+                    **{
+                        k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                        for k, v in fig.items()
+                    },
+                }
+            )
         out[name] = rows
     path = Path(__file__).with_name("cycle_times.json")
     path.write_text(json.dumps(out, indent=1) + "\n")

@@ -95,9 +95,11 @@ def max_cone_accel(cell: Cell, move: Move, *, refine: bool = True) -> float:
         for lo2, hi2 in ((t2[max(k2 - 1, 0)], t2[k2]), (t2[k2], t2[min(k2 + 1, len(t2) - 1)])):
             if hi2 > lo2:
                 res = minimize_scalar(
-                    lambda x: -float(acc(np.array([x]))[0]), bounds=(lo2, hi2),
-                    method="bounded", options={"xatol": 1e-12},
-                )  # fmt: skip
+                    lambda x: -float(acc(np.array([x]))[0]),
+                    bounds=(lo2, hi2),
+                    method="bounded",
+                    options={"xatol": 1e-12},
+                )
                 best = max(best, -float(res.fun))
     return best
 
@@ -132,9 +134,11 @@ def shaped_law(cell: Cell, move: Move) -> Move | None:
     if move.law != "jerk":
         # toppra's polytope sits inside the ball: play the law uniformly faster until the
         # cone bound (or a joint's acceleration or velocity limit) binds exactly
-        k = max(math.sqrt(max_cone_accel(cell, shaped) / limit) * CONE_SAFETY,
-                math.sqrt(max(abs(x) for x in prof.a) / a) * CONE_SAFETY,
-                prof.peak_speed() / v * CONE_SAFETY if move.law == "trapezoid" else 0.0)
+        k = max(
+            math.sqrt(max_cone_accel(cell, shaped) / limit) * CONE_SAFETY,
+            math.sqrt(max(abs(x) for x in prof.a) / a) * CONE_SAFETY,
+            prof.peak_speed() / v * CONE_SAFETY if move.law == "trapezoid" else 0.0,
+        )
         shaped = shaped.slowed(k)  # k < 1: faster
     return shaped
 
@@ -157,8 +161,11 @@ def cone_limited(cell: Cell, move: Move, *, refine: bool) -> Move:
     if not refine:
         return uniform
     shaped = shaped_law(cell, move)
-    if (shaped is not None and shaped.duration < uniform.duration
-            and max_cone_accel(cell, shaped) <= limit):  # fmt: skip
+    if (
+        shaped is not None
+        and shaped.duration < uniform.duration
+        and max_cone_accel(cell, shaped) <= limit
+    ):
         return shaped
     return uniform
 
@@ -186,8 +193,9 @@ class Leg:
         return self.kind != "straight"
 
 
-def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float | None = None
-             ) -> Leg | str:  # fmt: skip
+def best_leg(
+    cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float | None = None
+) -> Leg | str:
     """The fastest feasible way from qa to qb: straight, or through a via point; else a reason.
     ``margin``: the straight segment's :func:`min_margins`, where the caller has it."""
     straight = straight_leg(cell, qa, qb, law, margin)
@@ -214,8 +222,9 @@ def best_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float
     return best if best is not None else f"{straight}, and no via configuration avoids it"
 
 
-def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law,
-                 margin: float | None = None) -> Leg | str:  # fmt: skip
+def straight_leg(
+    cell: Cell, qa: FloatArray, qb: FloatArray, law: Law, margin: float | None = None
+) -> Leg | str:
     """The straight move from ``qa`` to ``qb`` (slowed for the cone bound), or why not.
 
     Returns a reason instead when the move passes closer to a singular set than the cell's
@@ -232,6 +241,3 @@ def straight_leg(cell: Cell, qa: FloatArray, qb: FloatArray, law: Law,
     slowed = cone_limited(cell, move, refine=False)  # its duration ranks the leg
     # the leg keeps the move at the joints' law: _assemble times the chosen ones exactly
     return Leg((move,), slowed.duration, slowed.duration - move.duration, "straight")
-
-
-

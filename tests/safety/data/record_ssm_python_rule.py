@@ -23,9 +23,13 @@ from typing import Any
 
 import numpy as np
 
-CASES = (("compact", ("vanilla",), 0, 4, 60.0), ("compact", ("vanilla",), 1, 4, 60.0),
-         ("default", ("vanilla", "mango"), 2, 4, 60.0), ("counter", ("chocolate",), 3, 6, 60.0),
-         ("compact", ("mango", "vanilla", "chocolate"), 4, 10, 2.0))  # fmt: skip
+CASES = (
+    ("compact", ("vanilla",), 0, 4, 60.0),
+    ("compact", ("vanilla",), 1, 4, 60.0),
+    ("default", ("vanilla", "mango"), 2, 4, 60.0),
+    ("counter", ("chocolate",), 3, 6, 60.0),
+    ("compact", ("mango", "vanilla", "chocolate"), 4, 10, 2.0),
+)
 """(cell, order, scenario seed, people, max_wait_s): three cells, one case blocked (the last)."""
 SAMPLE_EVERY = 101
 """Every 101st tick of the float columns is kept (the events all)."""
@@ -43,19 +47,37 @@ def plan_document(plan: Any) -> dict[str, Any]:
             return None
         pr = m.profile
         profile = {k: _floats(getattr(pr, k)) for k in ("t", "p", "v", "a", "j")}
-        return {"q_from": _floats(m.q_from), "q_to": _floats(m.q_to), "law": m.law,
-                "time_scale": float(m.time_scale), "profile": profile}  # fmt: skip
+        return {
+            "q_from": _floats(m.q_from),
+            "q_to": _floats(m.q_to),
+            "law": m.law,
+            "time_scale": float(m.time_scale),
+            "profile": profile,
+        }
 
     return {
-        "order": list(plan.order), "cell_name": plan.cell_name, "law": plan.law,
-        "cycle_time_s": float(plan.cycle_time_s), "cone_slowdown_s": float(plan.cone_slowdown_s),
+        "order": list(plan.order),
+        "cell_name": plan.cell_name,
+        "law": plan.law,
+        "cycle_time_s": float(plan.cycle_time_s),
+        "cone_slowdown_s": float(plan.cone_slowdown_s),
         "branches": list(plan.branches),
         "arrivals": [[name, _floats(q)] for name, q in plan.arrivals],
-        "segments": [{"kind": s.kind, "start_s": float(s.start_s),
-                      "duration_s": float(s.duration_s), "origin": s.origin, "target": s.target,
-                      "label": s.label, "q_from": _floats(s.q_from), "q_to": _floats(s.q_to),
-                      "move": move(s.move)} for s in plan.segments],
-    }  # fmt: skip
+        "segments": [
+            {
+                "kind": s.kind,
+                "start_s": float(s.start_s),
+                "duration_s": float(s.duration_s),
+                "origin": s.origin,
+                "target": s.target,
+                "label": s.label,
+                "q_from": _floats(s.q_from),
+                "q_to": _floats(s.q_to),
+                "move": move(s.move),
+            }
+            for s in plan.segments
+        ],
+    }
 
 
 def record() -> dict[str, Any]:
@@ -89,17 +111,38 @@ def record() -> dict[str, Any]:
         doc = plans.setdefault(key, plan_document(plan))
         assert doc == plan_document(plan), key  # one order plans the same in one process
         case: dict[str, Any] = {
-            "cell": name, "order": list(order), "seed": seed, "people": k, "max_wait_s": max_wait,
+            "cell": name,
+            "order": list(order),
+            "seed": seed,
+            "people": k,
+            "max_wait_s": max_wait,
             "plan": key,
-            "tracks": [{"name": p.name, "radius": float(p.radius), "times": _floats(p.times),
-                        "points": _floats(p.points)} for p in people],
-            "ticks": len(safe.t), "blocked": blocked, "sample_every": SAMPLE_EVERY,
-        }  # fmt: skip
+            "tracks": [
+                {
+                    "name": p.name,
+                    "radius": float(p.radius),
+                    "times": _floats(p.times),
+                    "points": _floats(p.points),
+                }
+                for p in people
+            ],
+            "ticks": len(safe.t),
+            "blocked": blocked,
+            "sample_every": SAMPLE_EVERY,
+        }
         for f in ("t", "sigma", "rate", "separation_m", "protective_m"):
             case[f] = _floats(getattr(safe, f)[every])
-        case["events"] = [[e.kind, float(e.t_s), float(e.plan_time_s), float(e.separation_m),
-                           float(e.protective_distance_m), e.obstacle]
-                          for e in safe.events]  # fmt: skip
+        case["events"] = [
+            [
+                e.kind,
+                float(e.t_s),
+                float(e.plan_time_s),
+                float(e.separation_m),
+                float(e.protective_distance_m),
+                e.obstacle,
+            ]
+            for e in safe.events
+        ]
         cases.append(case)
     return {"plans": plans, "cases": cases}
 

@@ -50,8 +50,7 @@ POLYTOPE_DIRECTIONS = 96
 _BISECT = 60
 
 
-def accel_interval(bb: float, bc: float, cc: float, sd: float, bound: float
-                   ) -> tuple[float, float]:  # fmt: skip
+def accel_interval(bb: float, bc: float, cc: float, sd: float, bound: float) -> tuple[float, float]:
     """The s̈ interval [lo, hi] the bound |b·s̈ + c·ṡ²| ≤ ``bound`` allows at speed ṡ.
 
     Args:
@@ -79,15 +78,27 @@ def accel_interval(bb: float, bc: float, cc: float, sd: float, bound: float
 
 
 def _products(b: FloatArray, c: FloatArray) -> tuple[list[float], list[float], list[float]]:
-    return (np.einsum("ij,ij->i", b, b).tolist(), np.einsum("ij,ij->i", b, c).tolist(),
-            np.einsum("ij,ij->i", c, c).tolist())  # fmt: skip
+    return (
+        np.einsum("ij,ij->i", b, b).tolist(),
+        np.einsum("ij,ij->i", b, c).tolist(),
+        np.einsum("ij,ij->i", c, c).tolist(),
+    )
 
 
 class _Shooter:
     """The jerk-limited forward integration of :func:`cone_law` for one path."""
 
-    def __init__(self, b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float,
-                 j_max: float, tick: float, margin: float) -> None:  # fmt: skip
+    def __init__(
+        self,
+        b: FloatArray,
+        c: FloatArray,
+        bound: float,
+        v_max: float,
+        a_max: float,
+        j_max: float,
+        tick: float,
+        margin: float,
+    ) -> None:
         self.bb, self.bc, self.cc = _products(b, c)
         self.n = len(self.bb) - 1
         self.bound = bound * (1.0 - margin)
@@ -102,9 +113,12 @@ class _Shooter:
         f = x - k
         g = 1.0 - f
         lo, hi = accel_interval(
-            self.bb[k] * g + self.bb[k + 1] * f, self.bc[k] * g + self.bc[k + 1] * f,
-            self.cc[k] * g + self.cc[k + 1] * f, sd, self.bound,
-        )  # fmt: skip
+            self.bb[k] * g + self.bb[k + 1] * f,
+            self.bc[k] * g + self.bc[k + 1] * f,
+            self.cc[k] * g + self.cc[k + 1] * f,
+            sd,
+            self.bound,
+        )
         if lo > hi:  # faster than any s̈ allows: brake as hard as the joints let it
             return -self.a, -self.a
         return max(lo, -self.a), min(hi, self.a)
@@ -124,13 +138,17 @@ class _Shooter:
             out.append((t, s, v, a, jj))
             if s >= 1.0 or a + jj * h < -self.a:
                 break
-            s, v, a = (s + v * h + a * h * h / 2 + jj * h**3 / 6, v + a * h + jj * h * h / 2,
-                       a + jj * h)  # fmt: skip
+            s, v, a = (
+                s + v * h + a * h * h / 2 + jj * h**3 / 6,
+                v + a * h + jj * h * h / 2,
+                a + jj * h,
+            )
             t += h
         return out
 
-    def brake(self, t0: float, s: float, v: float, a: float
-              ) -> tuple[list[float], list[float], list[float], float]:  # fmt: skip
+    def brake(
+        self, t0: float, s: float, v: float, a: float
+    ) -> tuple[list[float], list[float], list[float], float]:
         """Phase B from a state: follow the lower edge, then the last ramp to rest.
 
         Returns the pieces' durations, jerks and start accelerations, and the final s."""
@@ -152,8 +170,11 @@ class _Shooter:
                 dur.append(step)
                 jer.append(jj)
                 acc.append(a)
-                s, v, a = (s + v * step + a * step * step / 2 + jj * step**3 / 6,
-                           v + a * step + jj * step * step / 2, a + jj * step)  # fmt: skip
+                s, v, a = (
+                    s + v * step + a * step * step / 2 + jj * step**3 / 6,
+                    v + a * step + jj * step * step / 2,
+                    a + jj * step,
+                )
             if tau is not None:
                 last = -a / j if a < 0.0 else 0.0
                 if last > 0.0:
@@ -168,6 +189,7 @@ class _Shooter:
 def _ramp_start(v: float, a: float, jj: float, j: float, h: float) -> float | None:
     """The first τ in [0, h] at which ramping s̈ up to 0 at jerk j brings ṡ to exactly 0
     (g(τ) = ṡ(τ) − s̈(τ)²/(2j) = 0 with s̈ < 0), or None if none in this tick."""
+
     def g(x: float) -> float:
         ax = a + jj * x
         return v + a * x + jj * x * x / 2 - (ax * ax / (2 * j) if ax < 0 else 0.0)
@@ -187,9 +209,16 @@ def _ramp_start(v: float, a: float, jj: float, j: float, h: float) -> float | No
 
 
 def cone_law(
-    b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float, j_max: float, *,
-    tick: float = TICK_S, margin: float = MARGIN,
-) -> Profile | None:  # fmt: skip
+    b: FloatArray,
+    c: FloatArray,
+    bound: float,
+    v_max: float,
+    a_max: float,
+    j_max: float,
+    *,
+    tick: float = TICK_S,
+    margin: float = MARGIN,
+) -> Profile | None:
     """A jerk-limited law from s = 0 to 1 at rest that keeps |b·s̈ + c·ṡ²| ≤ ``bound``.
 
     Args:
@@ -227,8 +256,11 @@ def cone_law(
             dur.append(dt)
             jer.append(jj)
             acc.append(a)
-            s, v, a = (s + v * dt + a * dt * dt / 2 + jj * dt**3 / 6, v + a * dt + jj * dt * dt / 2,
-                       a + jj * dt)  # fmt: skip
+            s, v, a = (
+                s + v * dt + a * dt * dt / 2 + jj * dt**3 / 6,
+                v + a * dt + jj * dt * dt / 2,
+                a + jj * dt,
+            )
         d2, j2, a2, s_end = sh.brake(t_sw, s, v, a)
         return dur + d2, jer + j2, acc + a2, s_end
 
@@ -270,8 +302,9 @@ def _polytope(n: int) -> FloatArray:
     i = np.arange(n) + 0.5
     phi = np.arccos(1.0 - 2.0 * i / n)
     th = math.pi * (1.0 + math.sqrt(5.0)) * i
-    out: FloatArray = np.stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)],
-                               axis=1)  # fmt: skip
+    out: FloatArray = np.stack(
+        [np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)], axis=1
+    )
     return out
 
 
@@ -284,8 +317,9 @@ def _covering_cos(dirs: FloatArray) -> float:
     return float(math.cos(math.acos(min(float(best), 1.0)) + spacing))
 
 
-def _toppra(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float,
-            scale: float) -> tuple[FloatArray, FloatArray] | None:  # fmt: skip
+def _toppra(
+    b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float, scale: float
+) -> tuple[FloatArray, FloatArray] | None:
     """TOPP-RA on s ∈ [0, 1] with |s̈| ≤ a_max, ṡ ≤ v_max and the polytope n_k·p̈ ≤ scale·A.
 
     Returns (piece durations, s̈ on each piece) or None where toppra finds no solution."""
@@ -309,10 +343,13 @@ def _toppra(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: flo
     cons = [
         con.JointAccelerationConstraint(np.array([[-a_max, a_max]])),
         con.SecondOrderConstraint(
-            accel, lambda q: dirs, lambda q: np.full(len(dirs), scale * bound), dof=1,
+            accel,
+            lambda q: dirs,
+            lambda q: np.full(len(dirs), scale * bound),
+            dof=1,
             discretization_scheme=con.DiscretizationType.Interpolation,
         ),
-    ]  # fmt: skip
+    ]
     if math.isfinite(v_max):
         cons.append(con.JointVelocityConstraint(np.array([[-v_max, v_max]])))
     inst = algo.TOPPRA(cons, path, gridpoints=grid)
@@ -325,16 +362,24 @@ def _toppra(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: flo
     return dt, u
 
 
-def toppra_law(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float, *,
-               margin: float = MARGIN) -> Profile | None:  # fmt: skip
+def toppra_law(
+    b: FloatArray,
+    c: FloatArray,
+    bound: float,
+    v_max: float,
+    a_max: float,
+    *,
+    margin: float = MARGIN,
+) -> Profile | None:
     """The acceleration-level time-optimal law (no jerk bound) from toppra, with the cone ball
     replaced by an inscribed polytope and ``margin`` kept; None where toppra finds none.
 
     Args: as :func:`cone_law` (without the jerk bound).
     """
     dirs = _polytope(POLYTOPE_DIRECTIONS)
-    res = _toppra(b, c, bound, v_max * (1 - margin), a_max * (1 - margin),
-                  _covering_cos(dirs) * (1 - margin))  # fmt: skip
+    res = _toppra(
+        b, c, bound, v_max * (1 - margin), a_max * (1 - margin), _covering_cos(dirs) * (1 - margin)
+    )
     if res is None:
         return None
     dt, u = res
@@ -343,10 +388,10 @@ def toppra_law(b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: 
     return from_pieces(dt.tolist(), [0.0] * len(dt), (u * k).tolist())
 
 
-def toppra_lower_bound(b: FloatArray, c: FloatArray, bound: float, v_max: float,
-                       a_max: float) -> float:  # fmt: skip
+def toppra_lower_bound(
+    b: FloatArray, c: FloatArray, bound: float, v_max: float, a_max: float
+) -> float:
     """A lower bound [s] on the duration of any law under the bounds (no jerk bound, the ball
     replaced by a circumscribed polytope, so toppra's problem is a relaxation); inf if none."""
     res = _toppra(b, c, bound, v_max, a_max, 1.0)
     return math.inf if res is None else float(np.sum(res[0]))
-
