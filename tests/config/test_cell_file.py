@@ -146,3 +146,9 @@ def test_unknown_cell_name_is_a_missing_file() -> None:
         r"\(default, compact, counter\)$",
     ):
         load_cell("huge")
+
+
+def test_a_cell_name_too_long_for_the_system_is_a_config_error() -> None:
+    """Bug (found by tests/cli/test_fuzz.py): ``Path(name).exists()`` raised ENAMETOOLONG."""
+    with pytest.raises(ConfigError, match=r"a{300}: cannot read \(File name too long\)"):
+        load_cell("a" * 300)

@@ -52,7 +52,10 @@ def load_cell(path_or_name: str | Path) -> Cell:
         ('vanilla', 'chocolate', 'mango')
     """
     key = str(path_or_name)
-    exists = Path(key).exists()
+    try:
+        exists = Path(key).exists()
+    except OSError:  # a name the system cannot look up (too long, …): read_toml says why
+        exists = True
     if key in SHIPPED and not exists:
         text = resources.files("conebot.data").joinpath(f"{key}.toml").read_text("utf-8")
         return cell_from_mapping(tomllib.loads(text), source=key + SHIPPED_SUFFIX)
