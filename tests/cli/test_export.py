@@ -50,3 +50,13 @@ def test_usage_errors_exit_2(
 
     code, _, err = run(capsys, *argv)
     assert code == 2 and re.search(match, err), err
+
+
+@pytest.mark.parametrize("fmt", ["moveit", "urdf"])
+def test_an_output_name_the_system_cannot_look_up_is_a_usage_error(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, fmt: str
+) -> None:
+    """Bug: ``export moveit -o NAME`` with a 300-character name raised ENAMETOOLONG."""
+    code, out, err = run(capsys, "export", fmt, "-o", str(tmp_path / ("b" * 300)))
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "File name too long" in err

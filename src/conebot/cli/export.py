@@ -67,7 +67,11 @@ def _moveit(args: argparse.Namespace, cell: Any, target: str) -> dict[str, Any]:
     with flag("--package"):
         package = check_package(args.package or package_name(cell))
     folder = Path(target)
-    if folder.is_dir() and any(folder.iterdir()) and not args.force:
+    try:
+        is_dir = folder.is_dir()
+    except OSError as exc:  # a name the system cannot look up (too long, …)
+        raise UsageError(f"DIR {target}: cannot be written ({exc.strerror})") from None
+    if is_dir and any(folder.iterdir()) and not args.force:
         raise UsageError(
             f"DIR {target}: exists and is not empty; give a new or empty folder, "
             "or --force to write into it"

@@ -344,9 +344,13 @@ def write_moveit_package(
     """
     target = Path(folder)
     files = moveit_files(cell, package=package, maintainer=maintainer)  # every error first
-    if target.exists() and not target.is_dir():
+    try:
+        exists, is_dir = target.exists(), target.is_dir()
+    except OSError as exc:  # a name the system cannot look up (too long, …)
+        raise InputError(f"{target}: cannot be written ({exc.strerror})") from None
+    if exists and not is_dir:
         raise InputError(f"{target}: exists and is not a folder")
-    if target.is_dir() and any(target.iterdir()) and not force:
+    if is_dir and any(target.iterdir()) and not force:
         raise InputError(
             f"{target}: exists and is not empty; a package goes into a new or "
             "empty folder (or write into it with force)"
