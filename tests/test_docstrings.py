@@ -116,20 +116,7 @@ def h(x):
 
 MODULE_DOCSTRING_MAX_LINES = 15
 """A module docstring's source lines, quotes included; longer explanations live in docs/."""
-LONG_DOCSTRING_ALLOWED = frozenset(
-    {
-        # issue 26 item 5: still to move (others were editing these rooms); the list only shrinks
-        "conebot.ik.clik",
-        "conebot.shop.api",
-        # issue 26 item 5: still to move (one or two lines over, not in this pass)
-        "conebot.export.ros2_control",
-        "conebot.export.srdf",
-        "conebot.model.distance",
-        "conebot.model.inertia",
-        "conebot.paper.kinematics",
-        "conebot.sim.replay",
-    }
-)
+LONG_DOCSTRING_ALLOWED: frozenset[str] = frozenset()  # issue 26 item 5: none left
 
 
 def docstring_lines(tree: ast.Module) -> int:

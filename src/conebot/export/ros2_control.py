@@ -11,9 +11,8 @@
   tolerance: the thresholds at which conebot's own loop stops) and a joint state broadcaster;
 * :func:`joint_limits_yaml` — MoveIt's ``joint_limits.yaml`` (the keys of ros2_control's
   ``joint_limits`` parameters): position, velocity, acceleration, jerk and effort per joint
-  in rad, rad/s, rad/s², rad/s³ and N·m; a limit conebot leaves unbounded (velocity or jerk
-  ``inf``) is written ``has_…_limits: false`` with 0, as MoveIt's Setup Assistant writes it.
-"""
+  in rad, rad/s, rad/s², rad/s³ and N·m; an unbounded limit is ``has_…_limits: false`` (as
+  MoveIt's Setup Assistant writes it)."""
 
 from __future__ import annotations
 

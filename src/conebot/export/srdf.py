@@ -1,7 +1,6 @@
 """The cell's SRDF (MoveIt's semantic description): the group, the cone, the stations, the pairs.
 
-* group ``arm``: the chain ``base_link`` → ``tcp`` (joints ``joint1`` … ``joint4``);
-* group ``cone`` with the link ``cone``, the end effector on ``tcp``;
+* groups ``arm`` (the chain ``base_link`` → ``tcp``) and ``cone``, the end effector on ``tcp``;
 * a group state per station (home first), each station's first option (``station.q``);
 * the collision pairs MoveIt need not check (``disable_collisions``), between links that have
   collision geometry in :func:`~conebot.export.urdf.cell_urdf`:

@@ -8,11 +8,9 @@ q4 = γ − q2 − q3 throughout. Three integrators:
 * ``implicit-euler``: ``q⁺ = q + dt·f(t + dt, q⁺)`` (solved by Newton with scipy);
 * ``trapezoidal``: ``q⁺ = q + dt/2·(f(t, q) + f(t + dt, q⁺))``.
 
-Linearised, the task error obeys ``e⁺ = ρ·e`` with ρ = 1 − K·dt (explicit),
-1/(1 + K·dt) (implicit) and (1 − K·dt/2)/(1 + K·dt/2) (trapezoidal): explicit Euler is stable
-only for K·dt < 2; the implicit schemes for every K·dt > 0, the trapezoidal rule
-oscillating (ρ < 0) beyond K·dt = 2. :func:`largest_stable_gain_dt` measures this on the
-real, nonlinear arm; ``docs/ik.md`` reports the numbers.
+Linearised, ``e⁺ = ρ·e`` with ρ = 1 − K·dt, 1/(1 + K·dt) and (1 − K·dt/2)/(1 + K·dt/2): explicit
+Euler is stable only for K·dt < 2, the others for every K·dt > 0 (the trapezoidal rule
+oscillating beyond 2). :func:`largest_stable_gain_dt` measures it on the real arm (docs/ik.md).
 """
 
 from __future__ import annotations

@@ -10,10 +10,9 @@ on each shape (on the surface; when penetrating, the points of deepest penetrati
 * sphere–box is the closed-form point–box signed distance;
 * capsule–box minimises the (convex) signed distance of the box along the capsule's axis by
   golden-section search, to 1e-13 of the segment — exact to round-off, and vectorised;
-* planes (the floor or the table) are half-spaces z ≥ z0 with an arbitrary normal.
+* planes (the floor or the table) are half-spaces with an arbitrary normal.
 
-coal (the maintained successor of FCL) is the ground truth in the tests.
-"""
+coal (the maintained successor of FCL) is the ground truth in the tests."""
 
 from __future__ import annotations
 

@@ -6,15 +6,13 @@ mass, centre or inertia, :func:`capsule_link` derives them from the link's colli
 (the segment from frame origin i − 1 to i, in frame i: ``(0, −d1, 0)`` → 0 for link 1,
 ``(−a_i, 0, 0)`` → 0 for links 2–4) as a solid capsule of uniform density.
 
-Each joint has a motor: a torque limit at the joint (after the gear), and optionally a gear
-ratio G and a rotor inertia J_r (the joint sees ``G²·J_r`` more inertia, MuJoCo's
-``armature``), viscous friction b [N·m·s/rad] and Coulomb friction τ_c [N·m]:
-``τ_friction = b·q̇ + τ_c·sign(q̇)``.
+Each joint has a motor: a torque limit at the joint, optionally a gear ratio G and a rotor
+inertia J_r (``G²·J_r`` more inertia, MuJoCo's ``armature``) and friction
+``τ_friction = b·q̇ + τ_c·sign(q̇)`` [N·m].
 
 The payload is the cone: its empty mass, plus one portion per dispensed flavor, so it grows as
 the order is served. It is a uniform solid sphere of ``radius`` centred at ``com`` in frame 4
-(frame 4's y axis points up when the cone is level, so ``(0, h, 0)`` is h above the TCP).
-"""
+(frame 4's y axis points up when the cone is level, so ``(0, h, 0)`` is h above the TCP)."""
 
 from __future__ import annotations
 

@@ -1,9 +1,8 @@
 """The seed paper's own (mistaken) models, kept so conebot can show where its numbers came from.
 
 Nothing else in conebot uses these: they exist to reproduce the paper's printed results
-exactly and to make its errors visible (see ``docs/paper-errors.md``). This module holds the
-kinematic models and the numerical-IK run; :mod:`conebot.paper.trajectory` and
-:mod:`conebot.paper.collision` the rest.
+exactly and to make its errors visible (``docs/paper-errors.md``); the rest is in
+:mod:`conebot.paper.trajectory` and :mod:`conebot.paper.collision`.
 
 * :func:`paper_results_chain` — the planar table behind the "always singular" Jacobian.
 * :func:`paper_ik_fk_chain` — the FK its numerical IK used: α1 passed through a *degree*
@@ -13,9 +12,7 @@ kinematic models and the numerical-IK run; :mod:`conebot.paper.trajectory` and
 * :func:`paper_ik_jacobian_chain` — the Jacobian its numerical IK used: the symbolic table
   with α1 = 0 (planar), whose first two columns are identical, so pinv splits every step
   equally between q1 and q2 (hence its q1 = q2 = 0.7646).
-* :func:`reproduce_paper_numeric_ik` — its loop on those models: best error 0.4005 m,
-  q = (0.7646, 0.7646, 0.1528, −1.1213), then q4 overwritten and FK (0.347, 1.515, 1.023).
-"""
+* :func:`reproduce_paper_numeric_ik` — its loop on those models (best error 0.4005 m)."""
 
 from __future__ import annotations
 

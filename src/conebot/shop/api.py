@@ -10,9 +10,8 @@ all; ``/docs`` shows it with Swagger UI, served from this package (offline; ther
 "value", "allowed"}``: a body that is not JSON is 400; a bad field, parameter or header 422; a
 body over :data:`~conebot.shop.web.MAX_BODY_BYTES` 413; an unknown order 404; an
 ``Idempotency-Key`` reused with another body 409. Live status is server-sent events
-(``/api/orders/{id}/events``; the operator's ``/api/operator/stream``).
-
-Requires the ``shop`` extra (FastAPI, uvicorn); :func:`create_app` is the only entry.
+(``/api/orders/{id}/events``; the operator's ``/api/operator/stream``). Requires the ``shop``
+extra (FastAPI, uvicorn); :func:`create_app` is the only entry.
 """
 
 from __future__ import annotations

@@ -11,9 +11,8 @@ The cone body's mass follows :func:`conebot.dynamics.payload.payload_schedule`.
 
 Measured: per joint the tracking error and the peak command against the limit (and the steps
 where the command was clipped), the cone's tilt from the simulated link 4 (frame 4's x axis
-out of the horizontal), the TCP's acceleration from MuJoCo's ``framelinacc`` sensor (which
-reads a − g; gravity is added back), and every contact MuJoCo reports, as intervals per pair.
-"""
+out of the horizontal), the TCP's acceleration (``framelinacc``, gravity added back) and every
+contact MuJoCo reports, as intervals per pair."""
 
 from __future__ import annotations
 
