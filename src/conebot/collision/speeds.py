@@ -31,15 +31,21 @@ def joint_speed_bounds(plan: Plan) -> FloatArray:
     return out
 
 
+def point_speed_levers(cell: Cell) -> FloatArray:
+    """How far any point of the arm (links and cone) can be from each joint's axis [m] (4,):
+    a point moves no faster than Σ_j |q̇_j|·lever_j (:func:`robot_speed_bound`)."""
+    arm = cell.arm
+    r = max(cell.geometry.link_radius + (cell.geometry.cone_radius,))
+    reach = arm.a2 + arm.a3 + arm.a4 + r  # from joint 2 (and radially from the base axis)
+    return np.array([reach, reach, arm.a3 + arm.a4 + r, arm.a4 + r])
+
+
 def robot_speed_bound(
     cell: Cell, plan: Plan, joint_speeds: FloatArray | None = None
 ) -> tuple[FloatArray, FloatArray]:
     """Segment start times and a bound on the speed of any point of the arm on each [m/s]
-    (from :func:`joint_speed_bounds`, which can be given)."""
-    arm = cell.arm
-    r = max(cell.geometry.link_radius + (cell.geometry.cone_radius,))
-    reach = arm.a2 + arm.a3 + arm.a4 + r  # from joint 2 (and radially from the base axis)
-    lever = np.array([reach, reach, arm.a3 + arm.a4 + r, arm.a4 + r])
+    (from :func:`joint_speed_bounds`, which can be given, and :func:`point_speed_levers`)."""
+    lever = point_speed_levers(cell)
     qdot = joint_speed_bounds(plan) if joint_speeds is None else joint_speeds
     starts = [seg.start_s for seg in plan.segments]
     bounds = [

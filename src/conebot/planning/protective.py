@@ -191,7 +191,12 @@ def _safe_rate(
     )
 
 
-def braking_rate(move: Move, acceleration: Sequence[float], braking_factor: float) -> float:
+def braking_rate(
+    move: Move,
+    acceleration: Sequence[float],
+    braking_factor: float,
+    peak_speed: float | None = None,
+) -> float:
     """β [1/s]: how fast the monitor may change a move's rate r = dσ/dt, braking or resuming.
 
     On the move q = q_from + Δq·s(σ), so q̈ = Δq·(s̈·r² + ṡ·ṙ). With |Δq_j·s̈| ≤ a_j (the plan
@@ -209,6 +214,7 @@ def braking_rate(move: Move, acceleration: Sequence[float], braking_factor: floa
         move: The move.
         acceleration: Joint acceleration limits a_j (4,) [rad/s²].
         braking_factor: Multiple of the limits braking may use (> 1).
+        peak_speed: ṡ_peak where the caller has it (``move.profile.peak_speed()``).
 
     Returns:
         β [1/s]; inf when nothing moves (the rate does not matter then).
@@ -221,7 +227,7 @@ def braking_rate(move: Move, acceleration: Sequence[float], braking_factor: floa
         >>> round(braking_rate(m, lim.acceleration, 2.0), 9)  # (2 − 1)·a_s / √a_s
         0.333333333
     """
-    sdot = move.profile.peak_speed()
+    sdot = move.profile.peak_speed() if peak_speed is None else peak_speed
     d = np.abs(move.delta).tolist()
     a_s = min((a / x for a, x in zip(acceleration, d, strict=True) if x > 0), default=math.inf)
     return (braking_factor - 1.0) * a_s / sdot if sdot > 0 else math.inf

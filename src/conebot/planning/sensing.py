@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from conebot.collision.speeds import robot_speed_bound
+from conebot.collision.speeds import point_speed_levers, robot_speed_bound
 from conebot.model._jit import python_source
 from conebot.model.cell import Cell
 from conebot.model.distance import capsule_box_distance, point_box_distance
@@ -28,8 +28,7 @@ from conebot.planning.protective import _sp_terms, braking_rate, braking_rates, 
 from conebot.trajectory import Law
 from conebot.trajectory.laws import make_profile
 from conebot.trajectory.move import Move, path_bounds
-from conebot.trajectory.plan import Plan, Segment
-from conebot.trajectory.profile import Profile
+from conebot.trajectory.plan import Plan
 
 PATH_SAMPLES = 65
 """Samples along a move's path for an entry zone's distance (a Lipschitz bound covers the
@@ -39,11 +38,12 @@ CAP_SAFETY = 1.0 - 1e-9
 
 
 def speed_and_braking(cell: Cell, move: Move) -> tuple[float, float]:
-    """(v_b [m/s], β [1/s]) of a move: the monitor's own point-speed bound and braking rate."""
-    seg = Segment("move", 0.0, move.duration, "a", "b", "", move.q_from, move.q_to, move)
-    plan = Plan((), cell.name, move.law, (seg,), (), move.duration, 0.0, ())
-    vb = float(robot_speed_bound(cell, plan)[1][0])
-    return vb, braking_rate(move, cell.arm.limits.acceleration, cell.ssm.braking_factor)
+    """(v_b [m/s], β [1/s]) of a move: the monitor's own point-speed bound
+    (:func:`~conebot.collision.speeds.robot_speed_bound`'s levers) and braking rate."""
+    sdot = move.profile.peak_speed()
+    vb = float((np.abs(move.delta) * sdot) @ point_speed_levers(cell))
+    beta = braking_rate(move, cell.arm.limits.acceleration, cell.ssm.braking_factor, sdot)
+    return vb, beta
 
 
 def move_need(cell: Cell, move: Move) -> float:
@@ -56,13 +56,8 @@ def move_need(cell: Cell, move: Move) -> float:
 
 def path_speed_lever(cell: Cell, q_from: np.ndarray, q_to: np.ndarray) -> float:
     """c [m] with v_b = c·ṡ_peak on the straight path q_from → q_to: the monitor's point-speed
-    bound is linear in the path speed (:func:`~conebot.collision.speeds.robot_speed_bound` of
-    the path at ṡ_peak = 1)."""
-    prof = Profile((0.0, 1.0), (0.0, 1.0), (1.0, 1.0), (0.0, 0.0), (0.0,))
-    mv = Move(q_from, q_to, prof, "bang-bang")
-    seg = Segment("move", 0.0, 1.0, "a", "b", "", q_from, q_to, mv)
-    plan = Plan((), cell.name, "bang-bang", (seg,), (), 1.0, 0.0, ())
-    return float(robot_speed_bound(cell, plan)[1][0])
+    bound is linear in the path speed."""
+    return float(np.abs(q_to - q_from) @ point_speed_levers(cell))
 
 
 def zone_room(cell: Cell, q_from: np.ndarray, q_to: np.ndarray) -> tuple[float, str]:
