@@ -99,6 +99,32 @@ def test_the_wait_for_a_new_order(server: ShopServer) -> None:
     assert r.status_code == 422 and r.json()["field"] == "flavors"
 
 
+def test_the_wait_says_what_the_people_sensor_costs(tmp_path: Path) -> None:
+    """Issue 27: on a cell whose tracker sees 1.55 m (the tiny cell's vanilla mango needs
+    1.93 m) the estimate carries the time the range adds, as the library plans it; null until
+    the order is planned."""
+    import dataclasses
+
+    text = Path(TINY).read_text().replace("[ssm]\n", "[ssm]\nsensing_range_m = 1.55\n", 1)
+    cell_path = tmp_path / "short_range.toml"
+    cell_path.write_text(text)
+    cell = load_cell(str(cell_path))
+    expected = plan_order(["vanilla", "mango"], cell).sensing_slowdown_s
+    free = dataclasses.replace(cell, ssm=dataclasses.replace(cell.ssm, sensing_range_m=1e3))
+    assert expected > 0.1 and plan_order(["vanilla", "mango"], free).sensing_slowdown_s == 0
+    srv = ShopServer(tmp_path / "shop.sqlite", speed=50, cell=str(cell_path)).start()
+    try:
+        c = httpx.Client(base_url=srv.url, timeout=10)
+        flavors = {"flavors": ["vanilla", "mango"]}
+        first = c.get("/api/wait", params=flavors).json()["sensing_cost_s"]
+        assert first is None or first == pytest.approx(expected, abs=1e-9)  # planning races it
+        wait_for(c, c.post("/api/orders", json=flavors).json()["id"], "ready")
+        w = c.get("/api/wait", params=flavors).json()
+        assert w["sensing_cost_s"] == pytest.approx(expected, abs=1e-9)
+    finally:
+        srv.stop()
+
+
 def test_idempotency_replay_and_conflict(server: ShopServer) -> None:
     c = httpx.Client(base_url=server.url, timeout=10)
     body = {"flavors": ["chocolate"]}

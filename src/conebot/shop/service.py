@@ -267,11 +267,13 @@ class Shop:
         counts = self.store.queued_up_to(2**62)
         ahead += sum(n * self.planner.cycle_time(f)[0] for f, n in counts.items())
         own, basis = self.planner.cycle_time(order)
+        plan = self.planner.cached(order)  # what the sensor costs, once the order is planned
         return {
             "flavors": list(order),
             "queue_length": sum(counts.values()),
             "estimated_ready_s": (ahead + own) / self.speed,
             "estimate_basis": basis,
+            "sensing_cost_s": None if plan is None else plan.sensing_slowdown_s,
         }
 
     def stats(self) -> dict[str, Any]:

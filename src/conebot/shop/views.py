@@ -58,6 +58,11 @@ class Wait(_View):
     queue_length: int = Field(description="orders queued ahead")
     estimated_ready_s: float = Field(description="[s] of wall time")
     estimate_basis: str = Field(description='"planned", "similar" or "cycle limit"')
+    sensing_cost_s: float | None = Field(
+        default=None,
+        description="what the people sensor's range adds to this order's cycle [s] (its "
+        "plan's moves slowed until the tracker sees far enough); null until it is planned",
+    )
 
 
 class OrderView(_View):
