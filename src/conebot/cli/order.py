@@ -35,7 +35,7 @@ MAX_CSV_ROWS = 1_000_000
 """Largest CSV the command line writes (~130 MB); a smaller --dt is refused."""
 
 
-def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
+def plan_json(plan: Plan, report: VerificationReport, cell: Cell) -> dict[str, Any]:
     """The plan and its verification as the JSON of ``conebot order --json``."""
     return {
         "order": list(plan.order),
@@ -43,7 +43,7 @@ def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
         "cycle_time_s": plan.cycle_time_s,
         "law": plan.law,
         "cone_slowdown_s": plan.cone_slowdown_s,
-        "sensing": sensing_json(plan, report),
+        "sensing": sensing_json(plan, report, cell),
         "segments": [
             {
                 "from": sg.origin,
@@ -81,13 +81,12 @@ def plan_json(plan: Plan, report: VerificationReport) -> dict[str, Any]:
     }
 
 
-def sensing_json(
-    plan: Plan, report: VerificationReport, range_m: float | None = None
-) -> dict[str, Any]:
+def sensing_json(plan: Plan, report: VerificationReport, cell: Cell) -> dict[str, Any]:
     """What the people sensor must see for the plan and what its range costs (issue 27):
     ``range_m`` null where the cell states none."""
+    R = cell.ssm.sensing_range_m
     return {
-        "range_m": range_m,
+        "range_m": R if math.isfinite(R) else None,
         "need_m": report.sensing_need_m,
         "need_at": report.sensing_need_at,
         "max_protective_m": report.max_protective_m,
@@ -230,9 +229,7 @@ def _serve_one(
         raise InfeasibleError(f"order {' '.join(order)}: the plan carries no verification")
     if args.csv:
         _write_csv(args.csv, plan, dt)
-    payload, text = plan_json(plan, report), plan_text(plan, report, cell)
-    R = cell.ssm.sensing_range_m
-    payload["sensing"]["range_m"] = R if math.isfinite(R) else None
+    payload, text = plan_json(plan, report, cell), plan_text(plan, report, cell)
     if report.peak_torque_ratio:  # issue 13: the motors' share of their limits (verified)
         ratio = list(report.peak_torque_ratio)
         payload["peak_torque_ratio"] = ratio
